@@ -1,0 +1,23 @@
+"""The generic engine: system interface, compiled Runge-Kutta integration, sections.
+
+Nothing here knows about the bogie; every algorithm is tested on systems with known answers.
+"""
+
+from bogie.dynamics.integration import Crossings, Section, StepStatistics, Trajectory, integrate
+from bogie.dynamics.system import MATRIX_FUNCTION, VECTOR_FUNCTION, System
+from bogie.dynamics.tableaux import DOP5, DOP853, PAIRS, RungeKuttaPair
+
+__all__ = [
+    "DOP5",
+    "DOP853",
+    "MATRIX_FUNCTION",
+    "PAIRS",
+    "VECTOR_FUNCTION",
+    "Crossings",
+    "RungeKuttaPair",
+    "Section",
+    "StepStatistics",
+    "System",
+    "Trajectory",
+    "integrate",
+]

@@ -1,0 +1,292 @@
+"""Python front of the compiled integrator: validated options in, plain result objects out."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from bogie.dynamics import rk
+from bogie.dynamics.system import System, no_switches
+from bogie.dynamics.tableaux import PAIRS
+from bogie.errors import IntegrationError, InputError
+
+MAX_SAMPLES = 20_000_000  # rows of sampled output one call may allocate
+
+_STATUS_NAMES = {
+    rk.STATUS_SUCCESS: "success",
+    rk.STATUS_MAX_STEPS: "max_steps",
+    rk.STATUS_STEP_UNDERFLOW: "step_size_underflow",
+    rk.STATUS_NON_FINITE: "non_finite",
+}
+
+
+@dataclass(frozen=True)
+class Section:
+    """The hyperplane ``normal . y = 0``, crossed in ``direction`` (+1 up, -1 down, 0 both).
+
+    Each crossing is labelled section 1 where ``side . y >= 0`` and section 2 elsewhere (the
+    bogie's Sigma1/Sigma2 pair: ``dyt = 0`` split by the sign of ``yt``).
+    """
+
+    normal: NDArray[np.float64]
+    side: NDArray[np.float64]
+    direction: int = 0
+
+    @classmethod
+    def zero_of(
+        cls, dimension: int, index: int, side_index: int | None = None, direction: int = 0
+    ) -> Section:
+        """Section ``y[index] = 0``, split by the sign of ``y[side_index]``."""
+        for name, value in (("index", index), ("side_index", side_index)):
+            if value is not None and not 0 <= value < dimension:
+                raise InputError(f"{name} must be in [0, {dimension}); got {value}")
+        normal = np.zeros(dimension)
+        normal[index] = 1.0
+        side = np.zeros(dimension)
+        if side_index is not None:
+            side[side_index] = 1.0
+        return cls(normal=normal, side=side, direction=direction)
+
+
+@dataclass(frozen=True)
+class Crossings:
+    """Section crossings: times ``t`` (k,) [s], full states ``y`` (k, n), ``section`` (k,) in {1, 2}."""
+
+    t: NDArray[np.float64]
+    y: NDArray[np.float64]
+    section: NDArray[np.int8]
+
+    def on(self, section: int) -> Crossings:
+        """The crossings of one section only."""
+        mask = self.section == section
+        return Crossings(self.t[mask], self.y[mask], self.section[mask])
+
+    def __len__(self) -> int:
+        return int(self.t.size)
+
+
+@dataclass(frozen=True)
+class StepStatistics:
+    """Work done by one integration."""
+
+    steps: int  # accepted steps
+    rejected_steps: int
+    rhs_evaluations: int
+    switches_located: int  # steps cut to end on a switching point
+    crossings: int
+
+    def as_dict(self) -> dict[str, int]:
+        return {
+            "steps": self.steps,
+            "rejected_steps": self.rejected_steps,
+            "rhs_evaluations": self.rhs_evaluations,
+            "switches_located": self.switches_located,
+            "crossings": self.crossings,
+        }
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """The result of :func:`integrate`.
+
+    ``t`` (m,) and ``y`` (m, n) are the uniform samples (empty when none were asked for);
+    ``t_final``/``y_final`` the state where integration stopped; ``status`` is ``"success"`` or
+    the failure (``"max_steps"``, ``"step_size_underflow"``, ``"non_finite"``), ``message`` says
+    where and why.
+    """
+
+    t: NDArray[np.float64]
+    y: NDArray[np.float64]
+    crossings: Crossings
+    stats: StepStatistics
+    status: str
+    message: str
+    t_final: float
+    y_final: NDArray[np.float64]
+    last_step: float
+    method: str
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    def raise_for_status(self) -> Trajectory:
+        """Return self, or raise :class:`IntegrationError` with the message on failure."""
+        if not self.success:
+            raise IntegrationError(self.message)
+        return self
+
+
+def _positive(name: str, value: float) -> float:
+    value = float(value)
+    if not math.isfinite(value) or value <= 0.0:
+        raise InputError(f"{name} must be finite and > 0; got {name}={value!r}")
+    return value
+
+
+def _state(y0: ArrayLike, dimension: int) -> NDArray[np.float64]:
+    try:
+        state = np.array(y0, dtype=np.float64).copy()
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"initial state must be an array of {dimension} numbers: {exc}") from exc
+    if state.shape != (dimension,):
+        raise InputError(f"initial state must have shape ({dimension},); got {state.shape}")
+    if not np.all(np.isfinite(state)):
+        bad = [int(i) for i in np.flatnonzero(~np.isfinite(state))]
+        raise InputError(f"initial state must be finite; non-finite components {bad}")
+    return state
+
+
+def _tolerances(rtol: float, atol: ArrayLike, dimension: int) -> tuple[float, NDArray[np.float64]]:
+    rtol = float(rtol)
+    if not (1e-14 <= rtol < 1.0):
+        raise InputError(f"rtol must satisfy 1e-14 <= rtol < 1; got rtol={rtol!r}")
+    atol_array = np.broadcast_to(np.asarray(atol, dtype=np.float64), (dimension,)).copy()
+    if not np.all(np.isfinite(atol_array)) or np.any(atol_array <= 0.0):
+        raise InputError(f"atol must be finite and > 0 (scalar or shape ({dimension},))")
+    return rtol, atol_array
+
+
+def integrate(
+    system: System,
+    p: ArrayLike,
+    y0: ArrayLike,
+    t_end: float,
+    *,
+    method: str = "DOP853",
+    rtol: float = 1e-8,
+    atol: ArrayLike = 1e-12,
+    sample_rate: float | None = None,
+    section: Section | None = None,
+    locate_switches: bool = True,
+    max_steps: int = 10_000_000,
+    first_step: float | None = None,
+    max_step: float = math.inf,
+) -> Trajectory:
+    """Integrate ``dy/dt = f(y, p)`` of ``system`` from ``t = 0`` (state ``y0``) to ``t_end``.
+
+    Parameters
+    ----------
+    p : array, shape (k,)
+        The system's flat parameter vector.
+    y0 : array, shape (n,)
+    t_end : float
+        End time [s], > 0.
+    method : "DOP853" (default, orders 8(5,3), dense output of order 7) or "DOP5"
+        (Dormand-Prince 5(4), dense output of order 4).
+    rtol, atol : error tolerances; the scaled RMS norm of the local error is kept <= 1 with
+        scale ``atol + rtol * max(|y_old|, |y_new|)`` per component.
+    sample_rate : float, optional
+        Samples per second of the uniform output ``t = 0, 1/rate, ...`` (dense output).
+    section : Section, optional
+        Hyperplane whose crossings are located on the dense output.
+    locate_switches : bool
+        Cut steps to end on the system's switching points (kinks of ``f``).
+    max_steps : int
+        Bound on step attempts; reaching it ends with status ``"max_steps"``.
+
+    Misuse raises :class:`InputError`; numerical failure is reported in ``status``/``message``.
+    """
+    n = system.dimension
+    pair = PAIRS.get(method.upper()) if isinstance(method, str) else None
+    if pair is None:
+        raise InputError(f"method must be one of {sorted(set(PAIRS))}; got {method!r}")
+    parameters = np.ascontiguousarray(p, dtype=np.float64)
+    if parameters.ndim != 1:
+        raise InputError(f"parameter vector must be 1-D; got shape {parameters.shape}")
+    state = _state(y0, n)
+    t_end = _positive("t_end", t_end)
+    rtol, atol_array = _tolerances(rtol, atol, n)
+    if max_steps < 1:
+        raise InputError(f"max_steps must be >= 1; got {max_steps}")
+    max_step = float(max_step)
+    if not max_step > 0.0:
+        raise InputError(f"max_step must be > 0; got {max_step!r}")
+    h_first = 0.0 if first_step is None else _positive("first_step", first_step)
+
+    if sample_rate is None:
+        sample_dt, n_samples = 1.0, 0
+    else:
+        sample_dt = 1.0 / _positive("sample_rate", sample_rate)
+        n_samples = math.floor(t_end / sample_dt * (1.0 + 1e-12)) + 1
+        if n_samples > MAX_SAMPLES:
+            raise InputError(
+                f"t_end * sample_rate asks for {n_samples} samples; at most {MAX_SAMPLES} allowed"
+            )
+
+    if section is None:
+        normal, side, direction, use_section = np.zeros(n), np.zeros(n), 0, False
+    else:
+        normal = np.ascontiguousarray(section.normal, dtype=np.float64)
+        side = np.ascontiguousarray(section.side, dtype=np.float64)
+        if normal.shape != (n,) or side.shape != (n,):
+            raise InputError(f"section normal and side must have shape ({n},)")
+        if section.direction not in (-1, 0, 1):
+            raise InputError(f"section direction must be -1, 0 or 1; got {section.direction}")
+        direction, use_section = int(section.direction), True
+
+    switches = system.switches if system.switches is not None else no_switches
+    n_switches = system.n_switches if system.switches is not None else 0
+
+    raw: Any = rk.integrate_compiled(
+        system.rhs,
+        switches,
+        n_switches,
+        parameters,
+        state,
+        t_end,
+        pair.A,
+        pair.b,
+        pair.E,
+        pair.A_extra,
+        pair.D,
+        pair.error_order,
+        pair.beta,
+        pair.fac_min,
+        pair.fac_max,
+        pair.safety,
+        rtol,
+        atol_array,
+        h_first,
+        max_step,
+        int(max_steps),
+        sample_dt,
+        n_samples,
+        normal,
+        side,
+        direction,
+        use_section,
+        bool(locate_switches),
+    )
+    code, t_final, y_final, samples, n_filled, cross_t, cross_y, cross_section, stats, h = raw
+    status = _STATUS_NAMES[int(code)]
+    message = _message(status, float(t_final), float(h), int(max_steps), system.name)
+    return Trajectory(
+        t=np.arange(n_filled) * sample_dt,
+        y=samples[:n_filled],
+        crossings=Crossings(cross_t, cross_y, cross_section),
+        stats=StepStatistics(*(int(value) for value in stats)),
+        status=status,
+        message=message,
+        t_final=float(t_final),
+        y_final=y_final,
+        last_step=float(h),
+        method=pair.name,
+    )
+
+
+def _message(status: str, t: float, h: float, max_steps: int, name: str) -> str:
+    if status == "success":
+        return f"integrated {name} to t = {t:.6g} s"
+    if status == "max_steps":
+        return f"stopped at t = {t:.9g} s: max_steps = {max_steps} step attempts used"
+    if status == "step_size_underflow":
+        return (
+            f"step size underflow at t = {t:.9g} s (h = {h:.3g} s): the error test cannot be met; "
+            "the solution may be singular or the tolerances too tight"
+        )
+    return f"non-finite state near t = {t:.9g} s (h = {h:.3g} s): the solution diverged"

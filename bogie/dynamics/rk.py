@@ -1,0 +1,476 @@
+"""Compiled adaptive embedded Runge-Kutta integration with dense output, section crossings and
+located switching points.
+
+The one entry point, :func:`integrate_compiled`, is generic: the right-hand side ``f(y, p, dydt)``
+and the switching functions ``g(y, p, out)`` arrive as numba first-class functions (``cfunc``s of
+:data:`bogie.dynamics.system.VECTOR_FUNCTION`), the pair's coefficients as arrays
+(:mod:`bogie.dynamics.tableaux`). Being typed by signature, not by the function object, the
+compiled code is cached on disk once for all systems.
+
+Algorithms (Hairer, Norsett & Wanner, Solving ODEs I, 2nd ed.):
+- step-size control: Hairer's PI controller of DOPRI5/DOP853 (section II.4 and IV.2), initial
+  step by the algorithm of section II.4 (``hinit``);
+- dense output: the continuous extensions of section II.6 (order 4 for DOP5, 7 for DOP853);
+- section crossings: roots of ``normal . y(t)`` on the dense output, bracketed by a sign change
+  over an accepted step and refined by the Illinois method;
+- switching points (where ``f`` has a kink, e.g. the flange force at ``|yw| = eta``): a sign change
+  of a switching function over an accepted step is located on the dense output and the step is
+  redone to end there, so no step straddles the kink (Hairer, section II.6, "discontinuous
+  equations"). Only sign changes between step ends are seen.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+STATUS_SUCCESS = 0
+STATUS_MAX_STEPS = 1
+STATUS_STEP_UNDERFLOW = 2
+STATUS_NON_FINITE = 3
+
+# Stats vector layout.
+STAT_STEPS = 0
+STAT_REJECTED = 1
+STAT_RHS_EVALUATIONS = 2
+STAT_SWITCHES = 3
+STAT_CROSSINGS = 4
+N_STATS = 5
+
+_EPS = 2.220446049250313e-16
+# A located switching point closer than this fraction of the step to either end is not worth a
+# separate step: the kink then acts over a negligible fraction of it.
+_SWITCH_MARGIN = 1e-8
+_ROOT_MAX_ITERATIONS = 200
+
+
+@njit(cache=True)
+def _error_norm(E, K, h, y, y_new, rtol, atol, n_stages1, n):
+    """Scaled RMS norm of the local error estimate ``h * E @ K`` (two rows: DOP853 blend)."""
+    acc5 = 0.0
+    acc3 = 0.0
+    two_rows = E.shape[0] == 2
+    for i in range(n):
+        scale = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
+        e5 = 0.0
+        for j in range(n_stages1):
+            e5 += E[0, j] * K[j, i]
+        acc5 += (e5 / scale) ** 2
+        if two_rows:
+            e3 = 0.0
+            for j in range(n_stages1):
+                e3 += E[1, j] * K[j, i]
+            acc3 += (e3 / scale) ** 2
+    if not two_rows:
+        return abs(h) * math.sqrt(acc5 / n)
+    if acc5 == 0.0 and acc3 == 0.0:
+        return 0.0
+    return abs(h) * acc5 / math.sqrt((acc5 + 0.01 * acc3) * n)
+
+
+@njit(cache=True)
+def _stage_state(A_row, K, n_prev, y, h, out, n):
+    """``out = y + h * sum_j A_row[j] K[j]`` over the first ``n_prev`` stages."""
+    for i in range(n):
+        acc = 0.0
+        for j in range(n_prev):
+            a = A_row[j]
+            if a != 0.0:
+                acc += a * K[j, i]
+        out[i] = y[i] + h * acc
+
+
+@njit(cache=True)
+def _build_dense(f, p, F, K, y, y_new, h, n_stages, A_extra, D, y_stage, n):
+    """Fill the interpolation coefficients ``F`` for the step just taken; returns f-evaluations."""
+    n_stages1 = n_stages + 1
+    n_extra = A_extra.shape[0]
+    for e in range(n_extra):
+        row = n_stages1 + e
+        _stage_state(A_extra[e], K, row, y, h, y_stage, n)
+        f(y_stage, p, K[row])
+    n_k = n_stages1 + n_extra
+    for i in range(n):
+        dy = y_new[i] - y[i]
+        F[0, i] = dy
+        F[1, i] = h * K[0, i] - dy
+        F[2, i] = 2.0 * dy - h * (K[n_stages, i] + K[0, i])
+        for m in range(D.shape[0]):
+            acc = 0.0
+            for j in range(n_k):
+                d = D[m, j]
+                if d != 0.0:
+                    acc += d * K[j, i]
+            F[3 + m, i] = h * acc
+    return n_extra
+
+
+@njit(cache=True)
+def _dense_state(F, y, theta, out, n):
+    """State at ``t0 + theta h`` from the nested interpolation form (see tableaux)."""
+    m = F.shape[0]
+    one_minus = 1.0 - theta
+    for i in range(n):
+        acc = 0.0
+        for r in range(m - 1, -1, -1):
+            acc += F[r, i]
+            if r % 2 == 0:
+                acc *= theta
+            else:
+                acc *= one_minus
+        out[i] = y[i] + acc
+
+
+@njit(cache=True)
+def _dot(a, b, n):
+    acc = 0.0
+    for i in range(n):
+        acc += a[i] * b[i]
+    return acc
+
+
+@njit(cache=True)
+def _section_value(F, y, theta, normal, buffer, n):
+    _dense_state(F, y, theta, buffer, n)
+    return _dot(normal, buffer, n)
+
+
+@njit(cache=True)
+def _switch_value(g, p, F, y, theta, index, buffer, g_buffer, n):
+    _dense_state(F, y, theta, buffer, n)
+    g(buffer, p, g_buffer)
+    return g_buffer[index]
+
+
+@njit(cache=True)
+def _illinois(kind, g, p, F, y, normal, index, f_a, f_b, h, time_tol, buffer, g_buffer, n):
+    """Root in theta in [0, 1] of a section (kind 0) or switching function (kind 1) on the
+    dense output, given its values ``f_a`` at 0 and ``f_b`` at 1 of opposite signs."""
+    a = 0.0
+    b = 1.0
+    side = 0
+    c = 0.5
+    for _ in range(_ROOT_MAX_ITERATIONS):
+        if abs(b - a) * abs(h) <= time_tol:
+            break
+        c = (f_a * b - f_b * a) / (f_a - f_b)
+        if not (min(a, b) < c < max(a, b)):
+            c = 0.5 * (a + b)
+        if kind == 0:
+            f_c = _section_value(F, y, c, normal, buffer, n)
+        else:
+            f_c = _switch_value(g, p, F, y, c, index, buffer, g_buffer, n)
+        if f_c == 0.0:
+            return c
+        if f_c * f_b > 0.0:
+            b = c
+            f_b = f_c
+            if side == -1:
+                f_a *= 0.5
+            side = -1
+        else:
+            a = c
+            f_a = f_c
+            if side == 1:
+                f_b *= 0.5
+            side = 1
+    return 0.5 * (a + b)
+
+
+@njit(cache=True)
+def _initial_step(f, p, y, f0, order, rtol, atol, h_max, t_span, y_stage, f_stage, n):
+    """Hairer's ``hinit``: a first step from the local scale of ``y`` and ``f``."""
+    dnf = 0.0
+    dny = 0.0
+    for i in range(n):
+        scale = atol[i] + rtol * abs(y[i])
+        dnf += (f0[i] / scale) ** 2
+        dny += (y[i] / scale) ** 2
+    if dnf <= 1e-10 or dny <= 1e-10:
+        h = 1e-6
+    else:
+        h = math.sqrt(dny / dnf) * 0.01
+    h = min(h, h_max, t_span)
+    for i in range(n):
+        y_stage[i] = y[i] + h * f0[i]
+    f(y_stage, p, f_stage)
+    der2 = 0.0
+    for i in range(n):
+        scale = atol[i] + rtol * abs(y[i])
+        der2 += ((f_stage[i] - f0[i]) / scale) ** 2
+    der2 = math.sqrt(der2) / h
+    der12 = max(abs(der2), math.sqrt(dnf))
+    if der12 <= 1e-15:
+        h1 = max(1e-6, abs(h) * 1e-3)
+    else:
+        h1 = (0.01 / der12) ** (1.0 / (order + 1))
+    return min(100.0 * h, h1, h_max, t_span)
+
+
+@njit(cache=True)
+def integrate_compiled(
+    f,
+    g,
+    n_switches,
+    p,
+    y0,
+    t_end,
+    A,
+    b,
+    E,
+    A_extra,
+    D,
+    error_order,
+    beta,
+    fac_min,
+    fac_max,
+    safety,
+    rtol,
+    atol,
+    h_first,
+    h_max,
+    max_steps,
+    sample_dt,
+    n_samples,
+    normal,
+    side,
+    direction,
+    use_section,
+    locate_switches,
+):
+    """Integrate the autonomous system ``dy/dt = f(y, p)`` from ``t = 0`` to ``t_end``.
+
+    Returns ``(status, t, y, samples, n_filled, cross_t, cross_y, cross_section, stats, h)``:
+    ``samples[k]`` is the state at ``k * sample_dt`` for ``k < n_filled``; crossings of the
+    section ``normal . y = 0`` (direction +1: increasing only, -1: decreasing only, 0: both)
+    carry their time, state and section label (1 where ``side . y >= 0``, else 2).
+    """
+    n = y0.size
+    n_stages = b.size
+    n_stages1 = n_stages + 1
+    n_k = n_stages1 + A_extra.shape[0]
+    K = np.zeros((n_k, n))
+    F = np.zeros((3 + D.shape[0], n))
+    y = y0.copy()
+    y_new = np.empty(n)
+    y_stage = np.empty(n)
+    buffer = np.empty(n)
+    g_old = np.empty(max(n_switches, 1))
+    g_new = np.empty(max(n_switches, 1))
+    g_scratch = np.empty(max(n_switches, 1))
+    sign_old = np.ones(max(n_switches, 1))
+    stats = np.zeros(N_STATS, dtype=np.int64)
+
+    samples = np.empty((n_samples, n))
+    n_filled = 0
+    capacity = 64
+    cross_t = np.empty(capacity)
+    cross_y = np.empty((capacity, n))
+    cross_section = np.empty(capacity, dtype=np.int8)
+    n_cross = 0
+
+    if n_samples > 0:
+        samples[0, :] = y
+        n_filled = 1
+
+    f(y, p, K[0])
+    stats[STAT_RHS_EVALUATIONS] += 1
+    if n_switches > 0:
+        g(y, p, g_old)
+        for j in range(n_switches):
+            sign_old[j] = 1.0 if g_old[j] >= 0.0 else -1.0
+
+    t = 0.0
+    if h_first > 0.0:
+        h = min(h_first, h_max, t_end)
+    else:
+        h = _initial_step(f, p, y, K[0], error_order + 1, rtol, atol, h_max, t_end, y_stage,
+                          K[1], n)
+        stats[STAT_RHS_EVALUATIONS] += 1
+    expo = 1.0 / (error_order + 1) - 0.75 * beta
+    fac_old = 1e-4
+    rejected_last = False
+    landing = -1  # index of the switching function this step is cut to land on, or -1
+    h_resume = 0.0  # step size to go on with after landing on a switching point
+    status = STATUS_SUCCESS
+    attempts = 0
+    non_finite = False
+
+    while t < t_end:
+        if attempts >= max_steps:
+            status = STATUS_MAX_STEPS
+            break
+        if h < 16.0 * _EPS * max(abs(t), 1.0):
+            status = STATUS_NON_FINITE if non_finite else STATUS_STEP_UNDERFLOW
+            break
+        last = False
+        if t + h >= t_end * (1.0 - 4.0 * _EPS):
+            h = t_end - t
+            last = True
+        attempts += 1
+
+        # Stages; stage s is f(y_new) (FSAL).
+        for st in range(1, n_stages):
+            _stage_state(A[st], K, st, y, h, y_stage, n)
+            f(y_stage, p, K[st])
+        for i in range(n):
+            acc = 0.0
+            for j in range(n_stages):
+                acc += b[j] * K[j, i]
+            y_new[i] = y[i] + h * acc
+        f(y_new, p, K[n_stages])
+        stats[STAT_RHS_EVALUATIONS] += n_stages
+        err = _error_norm(E, K, h, y, y_new, rtol, atol, n_stages1, n)
+        if not math.isfinite(_dot(y_new, y_new, n)):
+            err = math.inf
+
+        if not math.isfinite(err):
+            non_finite = True
+            stats[STAT_REJECTED] += 1
+            rejected_last = True
+            landing = -1
+            h *= 0.1
+            continue
+        fac11 = err**expo if err > 0.0 else 0.0
+        if err > 1.0:
+            stats[STAT_REJECTED] += 1
+            rejected_last = True
+            landing = -1
+            h = h / min(1.0 / fac_min, fac11 / safety)
+            continue
+
+        # Proposed next step size (Hairer's PI controller).
+        if landing >= 0:
+            h_next = h_resume
+        else:
+            fac = fac11 / fac_old**beta
+            fac = max(1.0 / fac_max, min(1.0 / fac_min, fac / safety))
+            h_next = h / fac
+            if rejected_last:
+                h_next = min(h_next, h)
+        dense_ready = False
+        time_tol = max(1e-13, 8.0 * _EPS * (abs(t) + abs(h)))
+
+        # Switching points: cut the step to end on the first one it crosses.
+        if n_switches > 0:
+            g(y_new, p, g_new)
+            if landing >= 0:
+                # This step was cut to end on the switching point of function `landing`: from
+                # here on expect the sign beyond it, whichever side of it the step ended on.
+                for j in range(n_switches):
+                    sign_old[j] = 1.0 if g_new[j] >= 0.0 else -1.0
+                sign_old[landing] = -1.0 if g_old[landing] >= 0.0 else 1.0
+                stats[STAT_SWITCHES] += 1
+                landing = -1
+            elif locate_switches:
+                first_theta = 2.0
+                first_index = -1
+                for j in range(n_switches):
+                    if (g_new[j] >= 0.0) != (sign_old[j] > 0.0):
+                        # g_old is the true value at t; after a landing it may still lie on
+                        # the side just left, which is no crossing of this step.
+                        if g_old[j] * g_new[j] < 0.0:
+                            if not dense_ready:
+                                stats[STAT_RHS_EVALUATIONS] += _build_dense(
+                                    f, p, F, K, y, y_new, h, n_stages, A_extra, D, y_stage, n
+                                )
+                                dense_ready = True
+                            theta = _illinois(1, g, p, F, y, normal, j, g_old[j], g_new[j], h,
+                                              time_tol, buffer, g_scratch, n)
+                            if theta < first_theta:
+                                first_theta = theta
+                                first_index = j
+                if _SWITCH_MARGIN < first_theta < 1.0 - _SWITCH_MARGIN:
+                    h_resume = h_next
+                    h = first_theta * h
+                    landing = first_index
+                    rejected_last = False
+                    continue
+                for j in range(n_switches):
+                    sign_old[j] = 1.0 if g_new[j] >= 0.0 else -1.0
+            else:
+                for j in range(n_switches):
+                    sign_old[j] = 1.0 if g_new[j] >= 0.0 else -1.0
+
+        # Accepted.
+        stats[STAT_STEPS] += 1
+        t_new = t_end if last else t + h
+
+        if use_section:
+            s_old = _dot(normal, y, n)
+            s_new = _dot(normal, y_new, n)
+            crossed = (s_old < 0.0 < s_new and direction >= 0) or (
+                s_old > 0.0 > s_new and direction <= 0
+            )
+            if (s_new == 0.0 and s_old != 0.0) and (
+                direction == 0 or (direction > 0) == (s_old < 0.0)
+            ):
+                crossed = True
+            if crossed:
+                if not dense_ready:
+                    stats[STAT_RHS_EVALUATIONS] += _build_dense(
+                        f, p, F, K, y, y_new, h, n_stages, A_extra, D, y_stage, n
+                    )
+                    dense_ready = True
+                if s_new == 0.0:
+                    theta = 1.0
+                else:
+                    theta = _illinois(0, g, p, F, y, normal, 0, s_old, s_new, h, time_tol,
+                                      buffer, g_scratch, n)
+                if n_cross == capacity:
+                    capacity *= 2
+                    new_t = np.empty(capacity)
+                    new_t[:n_cross] = cross_t[:n_cross]
+                    cross_t = new_t
+                    new_y = np.empty((capacity, n))
+                    new_y[:n_cross] = cross_y[:n_cross]
+                    cross_y = new_y
+                    new_s = np.empty(capacity, dtype=np.int8)
+                    new_s[:n_cross] = cross_section[:n_cross]
+                    cross_section = new_s
+                _dense_state(F, y, theta, buffer, n)
+                cross_t[n_cross] = t + theta * h
+                cross_y[n_cross, :] = buffer
+                cross_section[n_cross] = 1 if _dot(side, buffer, n) >= 0.0 else 2
+                n_cross += 1
+
+        while n_filled < n_samples:
+            t_sample = n_filled * sample_dt
+            if t_sample > t_new and not last:
+                break
+            if not dense_ready:
+                stats[STAT_RHS_EVALUATIONS] += _build_dense(
+                    f, p, F, K, y, y_new, h, n_stages, A_extra, D, y_stage, n
+                )
+                dense_ready = True
+            theta = min(1.0, (t_sample - t) / h)
+            _dense_state(F, y, theta, samples[n_filled], n)
+            n_filled += 1
+
+        # Advance.
+        t = t_new
+        for i in range(n):
+            y[i] = y_new[i]
+            K[0, i] = K[n_stages, i]
+        if n_switches > 0:
+            for j in range(n_switches):
+                g_old[j] = g_new[j]
+        fac_old = max(err, 1e-4)
+        rejected_last = False
+        h = min(h_next, h_max)
+
+    stats[STAT_CROSSINGS] = n_cross
+    return (
+        status,
+        t,
+        y,
+        samples,
+        n_filled,
+        cross_t[:n_cross].copy(),
+        cross_y[:n_cross].copy(),
+        cross_section[:n_cross].copy(),
+        stats,
+        h,
+    )

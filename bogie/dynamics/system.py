@@ -1,0 +1,86 @@
+"""The small interface every analysis consumes: a compiled autonomous ODE system.
+
+A system is ``dy/dt = f(y, p)`` with ``y`` in R^n and a flat float64 parameter vector ``p``. Its
+functions are numba ``cfunc``s with the signatures below, so that the compiled engine (typed by
+signature, not by function object) serves every system from one on-disk cache:
+
+- ``rhs(y, p, dydt)``: writes ``f(y, p)`` into ``dydt`` (shape (n,));
+- ``jacobian(y, p, J)``: writes ``df/dy`` into ``J`` (shape (n, n), C order), optional;
+- ``switches(y, p, out)``: writes the ``n_switches`` switching functions whose zero sets are
+  where ``f`` is not smooth (a kink); the integrator locates their sign changes. Optional.
+
+``symmetry`` is the linear map R with ``f(R y) = R f(y)`` (for the bogie, ``R = -I``), used by
+section classification to compare a section with the mirror image of its twin.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numba import cfunc, njit, types
+from numpy.typing import NDArray
+
+from bogie.errors import InputError
+
+VECTOR_FUNCTION = types.void(types.float64[::1], types.float64[::1], types.float64[::1])
+MATRIX_FUNCTION = types.void(types.float64[::1], types.float64[::1], types.float64[:, ::1])
+
+
+@cfunc(VECTOR_FUNCTION, cache=True)
+def no_switches(y, p, out):  # type: ignore[no-untyped-def]
+    """Placeholder switching function for smooth systems (never called with n_switches = 0)."""
+
+
+@njit(cache=True)
+def _call(function, y, p, out):  # type: ignore[no-untyped-def]
+    """Call a cfunc at compiled speed (calling a CFunc from Python runs its Python source)."""
+    function(y, p, out)
+
+
+@dataclass(frozen=True, eq=False)
+class System:
+    """A compiled autonomous ODE system with its metadata."""
+
+    name: str
+    state_names: tuple[str, ...]
+    rhs: Any  # numba CFunc of VECTOR_FUNCTION
+    jacobian: Any = None  # numba CFunc of MATRIX_FUNCTION, or None
+    switches: Any = None  # numba CFunc of VECTOR_FUNCTION, or None
+    n_switches: int = 0
+    symmetry: NDArray[np.float64] | None = field(default=None, repr=False)
+
+    @property
+    def dimension(self) -> int:
+        return len(self.state_names)
+
+    def evaluate(self, y: NDArray[np.float64], p: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``f(y, p)`` for one state (a convenience; the engine calls the cfunc directly)."""
+        out = np.empty(self.dimension)
+        _call(self.rhs, _vector(y, self.dimension), _parameters(p), out)
+        return out
+
+    def evaluate_jacobian(
+        self, y: NDArray[np.float64], p: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """``df/dy`` at one state, shape (n, n)."""
+        if self.jacobian is None:
+            raise InputError(f"system {self.name!r} provides no Jacobian")
+        out = np.empty((self.dimension, self.dimension))
+        _call(self.jacobian, _vector(y, self.dimension), _parameters(p), out)
+        return out
+
+
+def _vector(y: NDArray[np.float64], n: int) -> NDArray[np.float64]:
+    array = np.ascontiguousarray(y, dtype=np.float64)
+    if array.shape != (n,):
+        raise InputError(f"state must have shape ({n},); got shape {array.shape}")
+    return array
+
+
+def _parameters(p: NDArray[np.float64]) -> NDArray[np.float64]:
+    array = np.ascontiguousarray(p, dtype=np.float64)
+    if array.ndim != 1:
+        raise InputError(f"parameter vector must be 1-D; got shape {array.shape}")
+    return array

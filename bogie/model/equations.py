@@ -1,0 +1,226 @@
+"""The compiled right-hand side of the 7-DOF bogie (``shared/spec/model.md`` sections 2 to 6).
+
+``bogie_rhs_generic`` is written once for real and complex states: the real specialisation is
+the vector field, the complex one serves complex-step differentiation (Squire & Trapp 1998,
+Martins et al. 2003): ``J e_j = Im f(y + i h e_j) / h`` with ``h = 1e-30`` is the exact derivative
+to rounding, with no subtraction and so no truncation-versus-cancellation trade-off (it is
+equivalent to forward-mode automatic differentiation). Branches compare real parts, so at the
+flange kink the derivative of the branch the real state lies in is taken.
+
+State layout: ``y = [yw1, yw2, psw1, psw2, yt, pst, pht, dyw1, dyw2, dpsw1, dpsw2, dyt, dpst,
+dpht]``; parameter vector layout: ``VECTOR_LAYOUT`` (speed first, then spec section 7 order).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import cfunc, njit
+
+from bogie.dynamics.system import MATRIX_FUNCTION, VECTOR_FUNCTION
+
+STATE_NAMES = (
+    "yw1", "yw2", "psw1", "psw2", "yt", "pst", "pht",
+    "dyw1", "dyw2", "dpsw1", "dpsw2", "dyt", "dpst", "dpht",
+)  # fmt: skip
+
+VECTOR_LAYOUT = (
+    "V", "lam", "delta0", "eps0", "sigma", "k0", "eta", "f11", "f22", "f23", "f33", "mu", "W",
+    "a0", "r0", "mw", "iwz", "iwy", "mt", "itx", "itz", "kpx", "kpy", "kpz", "cpx", "cpy",
+    "cpz", "ksx", "ksy", "ksz", "csx", "csy", "csz", "dw", "ds", "lt", "htw", "hbt",
+)  # fmt: skip
+
+COMPLEX_STEP = 1e-30
+
+
+@njit(cache=True, inline="always")
+def _flange_force(yw, k0, eta):
+    """Ft(yw): stiff spring beyond the clearance ``eta`` (spec section 4) [N]."""
+    if yw.real > eta:
+        return k0 * (yw - eta)
+    if yw.real < -eta:
+        return k0 * (yw + eta)
+    return 0.0 * yw
+
+
+@njit(cache=True, inline="always")
+def _wheel_forces(s, yw, psw, dyw, dpsw, phw, dphw, V, Omega, p):
+    """Track-axis forces of one wheel, ``s = +1`` left, ``-1`` right (spec sections 2 to 4).
+
+    Returns ``(FX, FY, MZ, Ny)``: longitudinal and lateral creep force [N], spin creep moment
+    [N m] and lateral component of the normal force [N].
+    """
+    lam = p[1]
+    delta0 = p[2]
+    eps0 = p[3]
+    f11 = p[7]
+    f22 = p[8]
+    f23 = p[9]
+    f33 = p[10]
+    mu = p[11]
+    W = p[12]
+    a0 = p[13]
+    r0 = p[14]
+
+    r = r0 + s * lam * yw
+    delta = delta0 + s * eps0 * yw / a0
+    cos_delta = np.cos(delta)
+    sin_delta = np.sin(delta)
+    xi_x = (V + psw * dyw + r * (psw * dphw - Omega) - s * a0 * dpsw) / V
+    xi_y = (-V * psw + dyw + r * dphw) / (V * cos_delta)
+    xi_sp = (-s * (Omega - psw * dphw) * sin_delta + dpsw * cos_delta) / V
+    Fx = -f11 * xi_x
+    Fy = -f22 * xi_y - f23 * xi_sp
+    Mz = f23 * xi_y - f33 * xi_sp
+
+    # Shen-Hedrick-Elkins saturation; e(beta) written without dividing by beta.
+    Nz = 0.5 * W
+    gamma = delta + s * phw
+    cos_gamma = np.cos(gamma)
+    beta = np.sqrt(Fx * Fx + Fy * Fy) * cos_gamma / (mu * Nz)
+    if beta.real <= 3.0:
+        e = 1.0 - beta / 3.0 + beta * beta / 27.0
+    else:
+        e = 1.0 / beta
+    Fx *= e
+    Fy *= e
+    Mz *= e
+
+    cos_psw = np.cos(psw)
+    sin_psw = np.sin(psw)
+    FX = Fx * cos_psw - Fy * cos_gamma * sin_psw
+    FY = Fx * sin_psw + Fy * cos_gamma * cos_psw
+    MZ = Mz * cos_gamma
+    Ny = -s * Nz * np.tan(gamma)
+    return FX, FY, MZ, Ny
+
+
+@njit(cache=True)
+def bogie_rhs_generic(y, p, out):
+    """Write ``dy/dt`` of the bogie into ``out`` (spec section 6). ``y``, ``out``: (14,)."""
+    V = p[0]
+    sigma = p[4]
+    k0 = p[5]
+    eta = p[6]
+    a0 = p[13]
+    r0 = p[14]
+    mw = p[15]
+    iwz = p[16]
+    iwy = p[17]
+    mt = p[18]
+    itx = p[19]
+    itz = p[20]
+    kpx = p[21]
+    kpy = p[22]
+    kpz = p[23]
+    cpx = p[24]
+    cpy = p[25]
+    cpz = p[26]
+    ksx = p[27]
+    ksy = p[28]
+    ksz = p[29]
+    csx = p[30]
+    csy = p[31]
+    csz = p[32]
+    dw = p[33]
+    ds = p[34]
+    lt = p[35]
+    htw = p[36]
+    hbt = p[37]
+
+    yt = y[4]
+    pst = y[5]
+    pht = y[6]
+    dyt = y[11]
+    dpst = y[12]
+    dpht = y[13]
+    Omega = V / r0
+
+    # Secondary suspension (spec section 5).
+    Fxt = 2.0 * ksx * ds * pst + 2.0 * csx * ds * dpst
+    Fyt = 2.0 * ksy * (yt - hbt * pht) + 2.0 * csy * (dyt - hbt * dpht)
+    Fzt = 2.0 * ksz * ds * pht + 2.0 * csz * ds * dpht
+
+    sum_Fyf = 0.0 * yt
+    diff_Fyf = 0.0 * yt
+    sum_Fxf = 0.0 * yt
+    sum_Fzf = 0.0 * yt
+    for i in range(2):
+        yw = y[i]
+        psw = y[2 + i]
+        dyw = y[7 + i]
+        dpsw = y[9 + i]
+        sign = 1.0 if i == 0 else -1.0  # upper sign for the leading wheelset
+        phw = sigma * yw / a0
+        dphw = sigma * dyw / a0
+
+        Fxf = 2.0 * kpx * dw * (psw - pst) + 2.0 * cpx * dw * (dpsw - dpst)
+        Fyf = 2.0 * kpy * (yw - yt - sign * lt * pst - htw * pht) + 2.0 * cpy * (
+            dyw - dyt - sign * lt * dpst - htw * dpht
+        )
+        Fzf = 2.0 * kpz * dw * (phw - pht) + 2.0 * cpz * dw * (dphw - dpht)
+
+        FX_l, FY_l, MZ_l, Ny_l = _wheel_forces(1.0, yw, psw, dyw, dpsw, phw, dphw, V, Omega, p)
+        FX_r, FY_r, MZ_r, Ny_r = _wheel_forces(-1.0, yw, psw, dyw, dpsw, phw, dphw, V, Omega, p)
+
+        out[i] = dyw
+        out[2 + i] = dpsw
+        out[7 + i] = (-Fyf + FY_l + FY_r + Ny_l + Ny_r - _flange_force(yw, k0, eta)) / mw
+        out[9 + i] = (
+            -dw * Fxf
+            + a0 * (FX_r - FX_l)
+            + a0 * psw * (FY_r + Ny_r - FY_l - Ny_l)
+            + MZ_l
+            + MZ_r
+            - iwy * dphw * Omega
+        ) / iwz
+
+        sum_Fyf += Fyf
+        diff_Fyf += sign * Fyf
+        sum_Fxf += Fxf
+        sum_Fzf += Fzf
+
+    out[4] = dyt
+    out[5] = dpst
+    out[6] = dpht
+    out[11] = (sum_Fyf - Fyt) / mt
+    out[12] = (lt * diff_Fyf + dw * sum_Fxf - ds * Fxt) / itz
+    out[13] = (htw * sum_Fyf + dw * sum_Fzf + hbt * Fyt - ds * Fzt) / itx
+
+
+@njit(cache=True)
+def bogie_jacobian_generic(y, p, out):
+    """Write ``df/dy`` (14, 14) into ``out`` by complex-step differentiation."""
+    n = y.size
+    shifted = np.empty(n, dtype=np.complex128)
+    value = np.empty(n, dtype=np.complex128)
+    for j in range(n):
+        for i in range(n):
+            shifted[i] = y[i]
+        shifted[j] += 1j * COMPLEX_STEP
+        bogie_rhs_generic(shifted, p, value)
+        for i in range(n):
+            out[i, j] = value[i].imag / COMPLEX_STEP
+
+
+@njit(cache=True)
+def bogie_switches_generic(y, p, out):
+    """Switching functions ``yw_i^2 - eta^2``: zero exactly at the flange kinks ``|yw_i| = eta``."""
+    eta = p[6]
+    out[0] = y[0] * y[0] - eta * eta
+    out[1] = y[1] * y[1] - eta * eta
+
+
+# The engine's entry points: cfuncs typed by signature (see bogie.dynamics.system).
+@cfunc(VECTOR_FUNCTION, cache=True)
+def bogie_rhs(y, p, out):  # type: ignore[no-untyped-def]
+    bogie_rhs_generic(y, p, out)
+
+
+@cfunc(MATRIX_FUNCTION, cache=True)
+def bogie_jacobian(y, p, out):  # type: ignore[no-untyped-def]
+    bogie_jacobian_generic(y, p, out)
+
+
+@cfunc(VECTOR_FUNCTION, cache=True)
+def bogie_switches(y, p, out):  # type: ignore[no-untyped-def]
+    bogie_switches_generic(y, p, out)

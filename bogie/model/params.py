@@ -1,0 +1,132 @@
+"""Bogie parameters: names, units and allowed ranges of ``shared/spec/model.md`` section 7.
+
+``BogieParams`` is immutable and validated once; the compiled right-hand side reads a flat float64
+vector built by :meth:`BogieParams.to_vector` (layout: ``VECTOR_LAYOUT``, speed first).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any
+
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from bogie.errors import InputError, ParameterError
+
+# Constraint shorthands. Units and meaning go into each field's description.
+_POSITIVE = {"gt": 0.0}
+_NON_NEGATIVE = {"ge": 0.0}
+
+
+def _field(unit: str, meaning: str, **bounds: float) -> Any:
+    """A parameter field whose description says unit, meaning and allowed range."""
+    if "gt" in bounds:
+        allowed = f"> {bounds['gt']:g}"
+    elif "ge" in bounds:
+        allowed = f">= {bounds['ge']:g}"
+    else:
+        allowed = "any finite value"
+    if "lt" in bounds:
+        allowed += f" and < {bounds['lt']:g}"
+    return Field(
+        description=f"{meaning} [{unit}]; allowed: {allowed}",
+        json_schema_extra={"unit": unit, "allowed": allowed},
+        **bounds,
+    )
+
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+
+class BogieParams(BaseModel):
+    """Parameters of the 7-DOF symmetric bogie (spec section 7); SI units throughout.
+
+    Construct with keyword arguments named as in the spec; ``.model_dump()`` returns them.
+    Invalid values raise :class:`bogie.errors.ParameterError` naming the field and its range.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    lam: Finite = _field("-", "equivalent conicity", **_NON_NEGATIVE)
+    delta0: Finite = _field("rad", "contact angle at the wheel centre", ge=0.0, lt=math.pi / 2)
+    eps0: Finite = _field("-", "contact-angle parameter")
+    sigma: Finite = _field("-", "wheelset roll-angle parameter")
+    k0: Finite = _field("N/m", "flange contact stiffness", **_NON_NEGATIVE)
+    eta: Finite = _field("m", "flange clearance", **_POSITIVE)
+    f11: Finite = _field("N", "longitudinal Kalker creep coefficient", **_POSITIVE)
+    f22: Finite = _field("N", "lateral Kalker creep coefficient", **_POSITIVE)
+    f23: Finite = _field("N m", "lateral/spin Kalker creep coefficient", **_NON_NEGATIVE)
+    f33: Finite = _field("N m^2", "spin Kalker creep coefficient", **_NON_NEGATIVE)
+    mu: Finite = _field("-", "wheel-rail friction coefficient", **_POSITIVE)
+    W: Finite = _field("N", "axle load", **_POSITIVE)
+    a0: Finite = _field("m", "half distance between the contact points", **_POSITIVE)
+    r0: Finite = _field("m", "nominal rolling radius", **_POSITIVE)
+    mw: Finite = _field("kg", "wheelset mass", **_POSITIVE)
+    iwz: Finite = _field("kg m^2", "wheelset yaw inertia", **_POSITIVE)
+    iwy: Finite = _field("kg m^2", "wheelset spin inertia", **_NON_NEGATIVE)
+    mt: Finite = _field("kg", "frame mass", **_POSITIVE)
+    itx: Finite = _field("kg m^2", "frame roll inertia", **_POSITIVE)
+    itz: Finite = _field("kg m^2", "frame yaw inertia", **_POSITIVE)
+    kpx: Finite = _field("N/m", "primary longitudinal stiffness per axle box", **_NON_NEGATIVE)
+    kpy: Finite = _field("N/m", "primary lateral stiffness per axle box", **_NON_NEGATIVE)
+    kpz: Finite = _field("N/m", "primary vertical stiffness per axle box", **_NON_NEGATIVE)
+    cpx: Finite = _field("N s/m", "primary longitudinal damping per axle box", **_NON_NEGATIVE)
+    cpy: Finite = _field("N s/m", "primary lateral damping per axle box", **_NON_NEGATIVE)
+    cpz: Finite = _field("N s/m", "primary vertical damping per axle box", **_NON_NEGATIVE)
+    ksx: Finite = _field("N/m", "secondary longitudinal stiffness per side", **_NON_NEGATIVE)
+    ksy: Finite = _field("N/m", "secondary lateral stiffness per side", **_NON_NEGATIVE)
+    ksz: Finite = _field("N/m", "secondary vertical stiffness per side", **_NON_NEGATIVE)
+    csx: Finite = _field("N s/m", "secondary longitudinal damping per side", **_NON_NEGATIVE)
+    csy: Finite = _field("N s/m", "secondary lateral damping per side", **_NON_NEGATIVE)
+    csz: Finite = _field("N s/m", "secondary vertical damping per side", **_NON_NEGATIVE)
+    dw: Finite = _field("m", "half lateral spacing of the primary springs", **_POSITIVE)
+    ds: Finite = _field("m", "half lateral spacing of the secondary springs", **_POSITIVE)
+    lt: Finite = _field("m", "half wheelbase", **_POSITIVE)
+    htw: Finite = _field("m", "height of the frame centre above the primary lateral force line")
+    hbt: Finite = _field("m", "height of the secondary lateral force line above the frame centre")
+
+    def __init__(self, **fields: Any) -> None:
+        try:
+            super().__init__(**fields)
+        except ValidationError as exc:
+            raise ParameterError(describe_validation_error(exc, type(self))) from exc
+
+    def replace(self, **changes: Any) -> BogieParams:
+        """A copy with some fields changed, validated like a new object."""
+        return BogieParams(**{**self.model_dump(), **changes})
+
+    def to_vector(self, speed: float) -> NDArray[np.float64]:
+        """The flat parameter vector of the compiled right-hand side: ``[V, lam, ..., hbt]``."""
+        speed = float(speed)
+        if not math.isfinite(speed) or speed <= 0.0:
+            raise InputError(f"speed V must be finite and > 0 m/s; got V={speed!r}")
+        values = self.model_dump()
+        return np.array([speed, *(values[name] for name in PARAMETER_NAMES)], dtype=np.float64)
+
+    @classmethod
+    def units(cls) -> dict[str, str]:
+        """Unit of each field, by name."""
+        return {
+            name: str((info.json_schema_extra or {}).get("unit", ""))  # type: ignore[union-attr]
+            for name, info in cls.model_fields.items()
+        }
+
+
+PARAMETER_NAMES: tuple[str, ...] = tuple(BogieParams.model_fields)
+
+
+def describe_validation_error(exc: ValidationError, model: type[BaseModel]) -> str:
+    """One line per bad field: name, what is allowed, what was given."""
+    lines = []
+    for error in exc.errors():
+        name = ".".join(str(part) for part in error["loc"]) or "<input>"
+        info = model.model_fields.get(str(error["loc"][0])) if error["loc"] else None
+        allowed = ""
+        if info is not None and isinstance(info.json_schema_extra, dict):
+            unit = info.json_schema_extra.get("unit", "")
+            allowed = f" (allowed: {info.json_schema_extra.get('allowed')} [{unit}])"
+        given = f"; got {error['input']!r}" if error["type"] != "missing" else ""
+        lines.append(f"{name}: {error['msg']}{allowed}{given}")
+    return f"invalid {model.__name__}: " + "; ".join(lines)

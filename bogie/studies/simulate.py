@@ -1,0 +1,126 @@
+"""One simulation of the bogie at constant speed, with its Poincaré section crossings."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from bogie.dynamics.integration import Crossings, Section, StepStatistics, integrate
+from bogie.errors import InputError
+from bogie.model.equations import STATE_NAMES
+from bogie.model.params import BogieParams
+from bogie.model.system import BOGIE, STATE_INDEX
+
+# Sigma1 / Sigma2 of spec section 8: dyt = 0, labelled by the sign of yt.
+SECTIONS = Section.zero_of(BOGIE.dimension, STATE_INDEX["dyt"], side_index=STATE_INDEX["yt"])
+
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A bogie simulation: samples ``t`` (m,) [s] and ``y`` (m, 14), the Sigma1/Sigma2 crossings
+    (``crossings.section`` is 1 or 2), step statistics, and ``status``/``message``."""
+
+    speed: float
+    params: BogieParams
+    t: NDArray[np.float64]
+    y: NDArray[np.float64]
+    crossings: Crossings
+    stats: StepStatistics
+    status: str
+    message: str
+    t_final: float
+    y_final: NDArray[np.float64]
+    method: str
+    rtol: float
+    atol: float
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict (format ``bogie.simulation`` version ``FORMAT_VERSION``)."""
+        return {
+            "format": "bogie.simulation",
+            "version": FORMAT_VERSION,
+            "speed": self.speed,
+            "params": self.params.model_dump(),
+            "state_names": list(STATE_NAMES),
+            "method": self.method,
+            "rtol": self.rtol,
+            "atol": self.atol,
+            "status": self.status,
+            "message": self.message,
+            "t_final": self.t_final,
+            "y_final": self.y_final.tolist(),
+            "stats": self.stats.as_dict(),
+            "t": self.t.tolist(),
+            "y": self.y.tolist(),
+            "crossings": {
+                "t": self.crossings.t.tolist(),
+                "section": self.crossings.section.tolist(),
+                "y": self.crossings.y.tolist(),
+            },
+        }
+
+
+def simulate(
+    params: BogieParams,
+    V: float,
+    y0: ArrayLike,
+    t_end: float,
+    *,
+    method: str = "DOP853",
+    rtol: float = 1e-8,
+    atol: float = 1e-12,
+    sample_rate: float | None = 1000.0,
+    sections: bool = True,
+    locate_switches: bool = True,
+    max_steps: int = 10_000_000,
+) -> SimulationResult:
+    """Integrate the bogie at speed ``V`` [m/s] from ``y0`` (14,) over ``[0, t_end]`` [s].
+
+    Samples the state at ``sample_rate`` [Hz] (``None``: no samples) and locates the crossings
+    of Sigma1/Sigma2 (``dyt = 0``, split by the sign of ``yt``) on the dense output. Misuse
+    (bad parameters, ``V <= 0``, ``t_end <= 0``, a bad ``y0``) raises a
+    :class:`bogie.errors.BogieError`; a numerical failure returns ``status != "success"``.
+    """
+    if not isinstance(params, BogieParams):
+        raise InputError(f"params must be BogieParams; got {type(params).__name__}")
+    V = float(V)
+    if not math.isfinite(V) or V <= 0.0:
+        raise InputError(f"speed V must be finite and > 0 m/s; got V={V!r}")
+    trajectory = integrate(
+        BOGIE,
+        params.to_vector(V),
+        y0,
+        t_end,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        sample_rate=sample_rate,
+        section=SECTIONS if sections else None,
+        locate_switches=locate_switches,
+        max_steps=max_steps,
+    )
+    return SimulationResult(
+        speed=V,
+        params=params,
+        t=trajectory.t,
+        y=trajectory.y,
+        crossings=trajectory.crossings,
+        stats=trajectory.stats,
+        status=trajectory.status,
+        message=trajectory.message,
+        t_final=trajectory.t_final,
+        y_final=trajectory.y_final,
+        method=trajectory.method,
+        rtol=float(rtol),
+        atol=float(atol),
+    )
