@@ -4,15 +4,14 @@ Nothing here knows about the bogie; every algorithm is tested on systems with kn
 """
 
 from bogie.dynamics.integration import Crossings, Section, StepStatistics, Trajectory, integrate
-from bogie.dynamics.system import MATRIX_FUNCTION, VECTOR_FUNCTION, System
+from bogie.dynamics.system import SYSTEM_FUNCTION, System
 from bogie.dynamics.tableaux import DOP5, DOP853, PAIRS, RungeKuttaPair
 
 __all__ = [
     "DOP5",
     "DOP853",
-    "MATRIX_FUNCTION",
     "PAIRS",
-    "VECTOR_FUNCTION",
+    "SYSTEM_FUNCTION",
     "Crossings",
     "RungeKuttaPair",
     "Section",

@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from bogie.dynamics import rk
 from bogie.dynamics.system import System, no_switches
 from bogie.dynamics.tableaux import PAIRS
-from bogie.errors import IntegrationError, InputError
+from bogie.errors import InputError, IntegrationError
 
 MAX_SAMPLES = 20_000_000  # rows of sampled output one call may allocate
 
@@ -54,7 +54,7 @@ class Section:
 
 @dataclass(frozen=True)
 class Crossings:
-    """Section crossings: times ``t`` (k,) [s], full states ``y`` (k, n), ``section`` (k,) in {1, 2}."""
+    """Section crossings: times ``t`` (k,) [s], states ``y`` (k, n), ``section`` (k,) in {1, 2}."""
 
     t: NDArray[np.float64]
     y: NDArray[np.float64]

@@ -1,9 +1,9 @@
 """Compiled adaptive embedded Runge-Kutta integration with dense output, section crossings and
 located switching points.
 
-The one entry point, :func:`integrate_compiled`, is generic: the right-hand side ``f(y, p, dydt)``
-and the switching functions ``g(y, p, out)`` arrive as numba first-class functions (``cfunc``s of
-:data:`bogie.dynamics.system.VECTOR_FUNCTION`), the pair's coefficients as arrays
+The one entry point, :func:`integrate_compiled`, is generic: the right-hand side ``f`` and the
+switching functions ``g`` arrive as numba first-class functions (``cfunc``s of
+:data:`bogie.dynamics.system.SYSTEM_FUNCTION`), the pair's coefficients as arrays
 (:mod:`bogie.dynamics.tableaux`). Being typed by signature, not by the function object, the
 compiled code is cached on disk once for all systems.
 
@@ -26,6 +26,8 @@ import math
 import numpy as np
 from numba import njit
 
+from bogie.dynamics.pointers import data_pointer, row_pointer
+
 STATUS_SUCCESS = 0
 STATUS_MAX_STEPS = 1
 STATUS_STEP_UNDERFLOW = 2
@@ -47,22 +49,29 @@ _ROOT_MAX_ITERATIONS = 200
 
 
 @njit(cache=True)
-def _error_norm(E, K, h, y, y_new, rtol, atol, n_stages1, n):
-    """Scaled RMS norm of the local error estimate ``h * E @ K`` (two rows: DOP853 blend)."""
-    acc5 = 0.0
-    acc3 = 0.0
+def _error_norm(E, K, h, y, y_new, rtol, atol, n_stages1, n, e5, e3):
+    """Scaled RMS norm of the local error estimate ``h * E @ K`` (two rows: DOP853 blend);
+    ``e5``, ``e3`` are scratch vectors (n,)."""
     two_rows = E.shape[0] == 2
     for i in range(n):
-        scale = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
-        e5 = 0.0
-        for j in range(n_stages1):
-            e5 += E[0, j] * K[j, i]
-        acc5 += (e5 / scale) ** 2
+        e5[i] = 0.0
+        e3[i] = 0.0
+    for j in range(n_stages1):
+        w5 = E[0, j]
+        if w5 != 0.0:
+            for i in range(n):
+                e5[i] += w5 * K[j, i]
         if two_rows:
-            e3 = 0.0
-            for j in range(n_stages1):
-                e3 += E[1, j] * K[j, i]
-            acc3 += (e3 / scale) ** 2
+            w3 = E[1, j]
+            if w3 != 0.0:
+                for i in range(n):
+                    e3[i] += w3 * K[j, i]
+    acc5 = 0.0
+    acc3 = 0.0
+    for i in range(n):
+        scale = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
+        acc5 += (e5[i] / scale) ** 2
+        acc3 += (e3[i] / scale) ** 2
     if not two_rows:
         return abs(h) * math.sqrt(acc5 / n)
     if acc5 == 0.0 and acc3 == 0.0:
@@ -74,12 +83,12 @@ def _error_norm(E, K, h, y, y_new, rtol, atol, n_stages1, n):
 def _stage_state(A_row, K, n_prev, y, h, out, n):
     """``out = y + h * sum_j A_row[j] K[j]`` over the first ``n_prev`` stages."""
     for i in range(n):
-        acc = 0.0
-        for j in range(n_prev):
-            a = A_row[j]
-            if a != 0.0:
-                acc += a * K[j, i]
-        out[i] = y[i] + h * acc
+        out[i] = y[i]
+    for j in range(n_prev):  # stage-major: contiguous rows of K, zero weights skipped
+        a = h * A_row[j]
+        if a != 0.0:
+            for i in range(n):
+                out[i] += a * K[j, i]
 
 
 @njit(cache=True)
@@ -90,20 +99,22 @@ def _build_dense(f, p, F, K, y, y_new, h, n_stages, A_extra, D, y_stage, n):
     for e in range(n_extra):
         row = n_stages1 + e
         _stage_state(A_extra[e], K, row, y, h, y_stage, n)
-        f(y_stage, p, K[row])
+        f(n, data_pointer(y_stage), p.size, data_pointer(p), row_pointer(K, row))
     n_k = n_stages1 + n_extra
     for i in range(n):
         dy = y_new[i] - y[i]
         F[0, i] = dy
         F[1, i] = h * K[0, i] - dy
         F[2, i] = 2.0 * dy - h * (K[n_stages, i] + K[0, i])
-        for m in range(D.shape[0]):
-            acc = 0.0
-            for j in range(n_k):
-                d = D[m, j]
-                if d != 0.0:
-                    acc += d * K[j, i]
-            F[3 + m, i] = h * acc
+    for m in range(D.shape[0]):
+        row = F[3 + m]
+        for i in range(n):
+            row[i] = 0.0
+        for j in range(n_k):
+            d = h * D[m, j]
+            if d != 0.0:
+                for i in range(n):
+                    row[i] += d * K[j, i]
     return n_extra
 
 
@@ -140,7 +151,7 @@ def _section_value(F, y, theta, normal, buffer, n):
 @njit(cache=True)
 def _switch_value(g, p, F, y, theta, index, buffer, g_buffer, n):
     _dense_state(F, y, theta, buffer, n)
-    g(buffer, p, g_buffer)
+    g(n, data_pointer(buffer), p.size, data_pointer(p), data_pointer(g_buffer))
     return g_buffer[index]
 
 
@@ -195,7 +206,7 @@ def _initial_step(f, p, y, f0, order, rtol, atol, h_max, t_span, y_stage, f_stag
     h = min(h, h_max, t_span)
     for i in range(n):
         y_stage[i] = y[i] + h * f0[i]
-    f(y_stage, p, f_stage)
+    f(n, data_pointer(y_stage), p.size, data_pointer(p), data_pointer(f_stage))
     der2 = 0.0
     for i in range(n):
         scale = atol[i] + rtol * abs(y[i])
@@ -257,6 +268,8 @@ def integrate_compiled(
     y_new = np.empty(n)
     y_stage = np.empty(n)
     buffer = np.empty(n)
+    error5 = np.empty(n)
+    error3 = np.empty(n)
     g_old = np.empty(max(n_switches, 1))
     g_new = np.empty(max(n_switches, 1))
     g_scratch = np.empty(max(n_switches, 1))
@@ -275,10 +288,10 @@ def integrate_compiled(
         samples[0, :] = y
         n_filled = 1
 
-    f(y, p, K[0])
+    f(n, data_pointer(y), p.size, data_pointer(p), row_pointer(K, 0))
     stats[STAT_RHS_EVALUATIONS] += 1
     if n_switches > 0:
-        g(y, p, g_old)
+        g(n, data_pointer(y), p.size, data_pointer(p), data_pointer(g_old))
         for j in range(n_switches):
             sign_old[j] = 1.0 if g_old[j] >= 0.0 else -1.0
 
@@ -286,8 +299,9 @@ def integrate_compiled(
     if h_first > 0.0:
         h = min(h_first, h_max, t_end)
     else:
-        h = _initial_step(f, p, y, K[0], error_order + 1, rtol, atol, h_max, t_end, y_stage,
-                          K[1], n)
+        h = _initial_step(
+            f, p, y, K[0], error_order + 1, rtol, atol, h_max, t_end, y_stage, K[1], n
+        )
         stats[STAT_RHS_EVALUATIONS] += 1
     expo = 1.0 / (error_order + 1) - 0.75 * beta
     fac_old = 1e-4
@@ -314,15 +328,11 @@ def integrate_compiled(
         # Stages; stage s is f(y_new) (FSAL).
         for st in range(1, n_stages):
             _stage_state(A[st], K, st, y, h, y_stage, n)
-            f(y_stage, p, K[st])
-        for i in range(n):
-            acc = 0.0
-            for j in range(n_stages):
-                acc += b[j] * K[j, i]
-            y_new[i] = y[i] + h * acc
-        f(y_new, p, K[n_stages])
+            f(n, data_pointer(y_stage), p.size, data_pointer(p), row_pointer(K, st))
+        _stage_state(b, K, n_stages, y, h, y_new, n)
+        f(n, data_pointer(y_new), p.size, data_pointer(p), row_pointer(K, n_stages))
         stats[STAT_RHS_EVALUATIONS] += n_stages
-        err = _error_norm(E, K, h, y, y_new, rtol, atol, n_stages1, n)
+        err = _error_norm(E, K, h, y, y_new, rtol, atol, n_stages1, n, error5, error3)
         if not math.isfinite(_dot(y_new, y_new, n)):
             err = math.inf
 
@@ -355,7 +365,7 @@ def integrate_compiled(
 
         # Switching points: cut the step to end on the first one it crosses.
         if n_switches > 0:
-            g(y_new, p, g_new)
+            g(n, data_pointer(y_new), p.size, data_pointer(p), data_pointer(g_new))
             if landing >= 0:
                 # This step was cut to end on the switching point of function `landing`: from
                 # here on expect the sign beyond it, whichever side of it the step ended on.
@@ -377,8 +387,22 @@ def integrate_compiled(
                                     f, p, F, K, y, y_new, h, n_stages, A_extra, D, y_stage, n
                                 )
                                 dense_ready = True
-                            theta = _illinois(1, g, p, F, y, normal, j, g_old[j], g_new[j], h,
-                                              time_tol, buffer, g_scratch, n)
+                            theta = _illinois(
+                                1,
+                                g,
+                                p,
+                                F,
+                                y,
+                                normal,
+                                j,
+                                g_old[j],
+                                g_new[j],
+                                h,
+                                time_tol,
+                                buffer,
+                                g_scratch,
+                                n,
+                            )
                             if theta < first_theta:
                                 first_theta = theta
                                 first_index = j
@@ -417,8 +441,9 @@ def integrate_compiled(
                 if s_new == 0.0:
                     theta = 1.0
                 else:
-                    theta = _illinois(0, g, p, F, y, normal, 0, s_old, s_new, h, time_tol,
-                                      buffer, g_scratch, n)
+                    theta = _illinois(
+                        0, g, p, F, y, normal, 0, s_old, s_new, h, time_tol, buffer, g_scratch, n
+                    )
                 if n_cross == capacity:
                     capacity *= 2
                     new_t = np.empty(capacity)

@@ -1,13 +1,17 @@
 """The small interface every analysis consumes: a compiled autonomous ODE system.
 
 A system is ``dy/dt = f(y, p)`` with ``y`` in R^n and a flat float64 parameter vector ``p``. Its
-functions are numba ``cfunc``s with the signatures below, so that the compiled engine (typed by
+functions are numba ``cfunc``s of the one signature ``SYSTEM_FUNCTION``,
+``void(n, double* y, n_p, double* p, double* out)``, so that the compiled engine (typed by
 signature, not by function object) serves every system from one on-disk cache:
 
-- ``rhs(y, p, dydt)``: writes ``f(y, p)`` into ``dydt`` (shape (n,));
-- ``jacobian(y, p, J)``: writes ``df/dy`` into ``J`` (shape (n, n), C order), optional;
-- ``switches(y, p, out)``: writes the ``n_switches`` switching functions whose zero sets are
-  where ``f`` is not smooth (a kink); the integrator locates their sign changes. Optional.
+- ``rhs``: writes ``f(y, p)`` into ``out`` (n values);
+- ``jacobian``: writes ``df/dy`` into ``out`` (n * n values, row-major), optional;
+- ``switches``: writes the ``n_switches`` switching functions whose zero sets are where ``f`` is
+  not smooth (a kink); the integrator locates their sign changes. Optional.
+
+A system is written as a numba ``njit`` kernel on arrays plus a three-line ``cfunc`` that views
+the pointers as arrays (``numba.carray``); see ``bogie.model.equations`` for the bogie.
 
 ``symmetry`` is the linear map R with ``f(R y) = R f(y)`` (for the bogie, ``R = -I``), used by
 section classification to compare a section with the mirror image of its twin.
@@ -22,21 +26,24 @@ import numpy as np
 from numba import cfunc, njit, types
 from numpy.typing import NDArray
 
+from bogie.dynamics.pointers import data_pointer
 from bogie.errors import InputError
 
-VECTOR_FUNCTION = types.void(types.float64[::1], types.float64[::1], types.float64[::1])
-MATRIX_FUNCTION = types.void(types.float64[::1], types.float64[::1], types.float64[:, ::1])
+_DOUBLE_POINTER = types.CPointer(types.float64)
+SYSTEM_FUNCTION = types.void(
+    types.intp, _DOUBLE_POINTER, types.intp, _DOUBLE_POINTER, _DOUBLE_POINTER
+)
 
 
-@cfunc(VECTOR_FUNCTION, cache=True)
-def no_switches(y, p, out):  # type: ignore[no-untyped-def]
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def no_switches(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
     """Placeholder switching function for smooth systems (never called with n_switches = 0)."""
 
 
 @njit(cache=True)
 def _call(function, y, p, out):  # type: ignore[no-untyped-def]
     """Call a cfunc at compiled speed (calling a CFunc from Python runs its Python source)."""
-    function(y, p, out)
+    function(y.size, data_pointer(y), p.size, data_pointer(p), data_pointer(out))
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,9 +52,9 @@ class System:
 
     name: str
     state_names: tuple[str, ...]
-    rhs: Any  # numba CFunc of VECTOR_FUNCTION
-    jacobian: Any = None  # numba CFunc of MATRIX_FUNCTION, or None
-    switches: Any = None  # numba CFunc of VECTOR_FUNCTION, or None
+    rhs: Any  # numba CFunc of SYSTEM_FUNCTION
+    jacobian: Any = None  # numba CFunc of SYSTEM_FUNCTION writing n * n values, or None
+    switches: Any = None  # numba CFunc of SYSTEM_FUNCTION writing n_switches values, or None
     n_switches: int = 0
     symmetry: NDArray[np.float64] | None = field(default=None, repr=False)
 
@@ -59,6 +66,15 @@ class System:
         """``f(y, p)`` for one state (a convenience; the engine calls the cfunc directly)."""
         out = np.empty(self.dimension)
         _call(self.rhs, _vector(y, self.dimension), _parameters(p), out)
+        return out
+
+    def evaluate_switches(
+        self, y: NDArray[np.float64], p: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """The switching functions at one state, shape (n_switches,)."""
+        out = np.empty(self.n_switches)
+        if self.switches is not None and self.n_switches:
+            _call(self.switches, _vector(y, self.dimension), _parameters(p), out)
         return out
 
     def evaluate_jacobian(

@@ -14,9 +14,9 @@ dpht]``; parameter vector layout: ``VECTOR_LAYOUT`` (speed first, then spec sect
 from __future__ import annotations
 
 import numpy as np
-from numba import cfunc, njit
+from numba import carray, cfunc, njit
 
-from bogie.dynamics.system import MATRIX_FUNCTION, VECTOR_FUNCTION
+from bogie.dynamics.system import SYSTEM_FUNCTION
 
 STATE_NAMES = (
     "yw1", "yw2", "psw1", "psw2", "yt", "pst", "pht",
@@ -211,16 +211,16 @@ def bogie_switches_generic(y, p, out):
 
 
 # The engine's entry points: cfuncs typed by signature (see bogie.dynamics.system).
-@cfunc(VECTOR_FUNCTION, cache=True)
-def bogie_rhs(y, p, out):  # type: ignore[no-untyped-def]
-    bogie_rhs_generic(y, p, out)
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bogie_rhs(n, y, n_p, p, out):
+    bogie_rhs_generic(carray(y, n), carray(p, n_p), carray(out, n))
 
 
-@cfunc(MATRIX_FUNCTION, cache=True)
-def bogie_jacobian(y, p, out):  # type: ignore[no-untyped-def]
-    bogie_jacobian_generic(y, p, out)
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bogie_jacobian(n, y, n_p, p, out):
+    bogie_jacobian_generic(carray(y, n), carray(p, n_p), carray(out, (n, n)))
 
 
-@cfunc(VECTOR_FUNCTION, cache=True)
-def bogie_switches(y, p, out):  # type: ignore[no-untyped-def]
-    bogie_switches_generic(y, p, out)
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bogie_switches(n, y, n_p, p, out):
+    bogie_switches_generic(carray(y, n), carray(p, n_p), carray(out, 2))

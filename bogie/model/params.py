@@ -33,7 +33,9 @@ def _field(unit: str, meaning: str, **bounds: float) -> Any:
     return Field(
         description=f"{meaning} [{unit}]; allowed: {allowed}",
         json_schema_extra={"unit": unit, "allowed": allowed},
-        **bounds,
+        gt=bounds.get("gt"),
+        ge=bounds.get("ge"),
+        lt=bounds.get("lt"),
     )
 
 

@@ -91,9 +91,7 @@ def reference_rhs(y: NDArray[np.float64], V: float, q: BogieParams) -> NDArray[n
         c = wheelset_contact(q, V, yw[i], psw[i], dyw[i], dpsw[i])
         (FX_l, FX_r), (FY_l, FY_r) = c["FX"], c["FY"]
         (MZ_l, MZ_r), (Ny_l, Ny_r) = c["MZ"], c["Ny"]
-        ddyw[i] = (
-            -Fyf[i] + FY_l + FY_r + Ny_l + Ny_r - flange_force(yw[i], q.k0, q.eta)
-        ) / q.mw
+        ddyw[i] = (-Fyf[i] + FY_l + FY_r + Ny_l + Ny_r - flange_force(yw[i], q.k0, q.eta)) / q.mw
         ddpsw[i] = (
             -q.dw * Fxf[i]
             + q.a0 * (FX_r - FX_l)

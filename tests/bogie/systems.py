@@ -1,0 +1,190 @@
+"""Small compiled systems with known answers, for testing the generic engine.
+
+Each is an ``njit`` kernel on arrays and a ``cfunc`` of ``SYSTEM_FUNCTION`` viewing the raw
+pointers as arrays, the way every system is written.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import carray, cfunc, njit
+
+from bogie.dynamics.system import SYSTEM_FUNCTION, System
+
+
+@njit(cache=True)
+def _oscillator(y, p, out):  # type: ignore[no-untyped-def]
+    """x' = v, v' = -w^2 x (p = [w]): x = cos(w t) from (1, 0)."""
+    out[0] = y[1]
+    out[1] = -p[0] * p[0] * y[0]
+
+
+@njit(cache=True)
+def _oscillator_jacobian(y, p, out):  # type: ignore[no-untyped-def]
+    out[0, 0] = 0.0
+    out[0, 1] = 1.0
+    out[1, 0] = -p[0] * p[0]
+    out[1, 1] = 0.0
+
+
+@njit(cache=True)
+def _linear(y, p, out):  # type: ignore[no-untyped-def]
+    """y' = M y with M = p.reshape(n, n), n = len(y)."""
+    n = y.size
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += p[i * n + j] * y[j]
+        out[i] = acc
+
+
+@njit(cache=True)
+def _linear_jacobian(y, p, out):  # type: ignore[no-untyped-def]
+    n = y.size
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = p[i * n + j]
+
+
+@njit(cache=True)
+def _stop(y, p, out):  # type: ignore[no-untyped-def]
+    """x' = v, v' = -x - K (x - 1)_+ (p = [K]): an oscillator hitting a stiff stop at x = 1,
+    a kink of f at x = 1 like the bogie's flange."""
+    out[0] = y[1]
+    force = p[0] * (y[0] - 1.0) if y[0] > 1.0 else 0.0
+    out[1] = -y[0] - force
+
+
+@njit(cache=True)
+def _stop_jacobian(y, p, out):  # type: ignore[no-untyped-def]
+    out[0, 0] = 0.0
+    out[0, 1] = 1.0
+    out[1, 0] = -1.0 - (p[0] if y[0] > 1.0 else 0.0)
+    out[1, 1] = 0.0
+
+
+@njit(cache=True)
+def _blowup(y, p, out):  # type: ignore[no-untyped-def]
+    """y' = y^2: from y(0) = 1 the solution 1 / (1 - t) is singular at t = 1."""
+    out[0] = y[0] * y[0]
+
+
+@njit(cache=True)
+def _sqrt(y, p, out):  # type: ignore[no-untyped-def]
+    """x' = -1, y' = sqrt(x): the vector field is NaN once x < 0 (from x(0) = 1, at t > 1)."""
+    out[0] = -1.0
+    out[1] = np.sqrt(y[0])
+
+
+@njit(cache=True)
+def _lorenz(y, p, out):  # type: ignore[no-untyped-def]
+    """Lorenz system, p = [sigma, rho, beta]."""
+    out[0] = p[0] * (y[1] - y[0])
+    out[1] = y[0] * (p[1] - y[2]) - y[1]
+    out[2] = y[0] * y[1] - p[2] * y[2]
+
+
+@njit(cache=True)
+def _lorenz_jacobian(y, p, out):  # type: ignore[no-untyped-def]
+    out[0, 0] = -p[0]
+    out[0, 1] = p[0]
+    out[0, 2] = 0.0
+    out[1, 0] = p[1] - y[2]
+    out[1, 1] = -1.0
+    out[1, 2] = -y[0]
+    out[2, 0] = y[1]
+    out[2, 1] = y[0]
+    out[2, 2] = -p[2]
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def oscillator_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _oscillator(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def oscillator_jacobian(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _oscillator_jacobian(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def linear_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _linear(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def linear_jacobian(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _linear_jacobian(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def stop_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _stop(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def stop_jacobian(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _stop_jacobian(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def stop_switches(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    out[0] = y[0] - 1.0
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def blowup_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _blowup(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def sqrt_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _sqrt(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def lorenz_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _lorenz(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def lorenz_jacobian(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _lorenz_jacobian(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+
+
+OSCILLATOR = System(
+    name="oscillator",
+    state_names=("x", "v"),
+    rhs=oscillator_rhs,
+    jacobian=oscillator_jacobian,
+    symmetry=-np.eye(2),
+)
+
+
+def linear_system(n: int) -> System:
+    return System(
+        name=f"linear{n}",
+        state_names=tuple(f"y{i}" for i in range(n)),
+        rhs=linear_rhs,
+        jacobian=linear_jacobian,
+        symmetry=-np.eye(n),
+    )
+
+
+STOP = System(
+    name="stop",
+    state_names=("x", "v"),
+    rhs=stop_rhs,
+    jacobian=stop_jacobian,
+    switches=stop_switches,
+    n_switches=1,
+)
+BLOWUP = System(name="blowup", state_names=("y",), rhs=blowup_rhs)
+SQRT = System(name="sqrt", state_names=("x", "y"), rhs=sqrt_rhs)
+LORENZ = System(
+    name="lorenz",
+    state_names=("x", "y", "z"),
+    rhs=lorenz_rhs,
+    jacobian=lorenz_jacobian,
+    symmetry=np.diag([-1.0, -1.0, 1.0]),
+)

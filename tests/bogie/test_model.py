@@ -1,0 +1,182 @@
+"""The bogie vector field against its specification (shared/spec/model.md sections 2 to 6)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from bogie import BogieParams, InputError, jacobian, presets, rhs, state
+from bogie.model import reference
+from bogie.model.reference import reference_rhs
+
+REFERENCE = presets.get("reference")
+SPEEDS = [5.0, 40.0, 92.6, 130.0, 300.0]
+# Typical magnitudes of the 14 state components: m, rad, m/s, rad/s.
+STATE_SCALE = np.array([0.01] * 7 + [0.2] * 7)
+
+
+def random_states(count: int, seed: int) -> np.ndarray:
+    return np.random.default_rng(seed).normal(size=(count, 14)) * STATE_SCALE
+
+
+def random_params(rng: np.random.Generator) -> BogieParams:
+    """A valid parameter set: every reference value scaled by a factor in [0.5, 1.5]."""
+    values = {name: value * rng.uniform(0.5, 1.5) for name, value in REFERENCE.model_dump().items()}
+    values["eps0"] = rng.uniform(0.0, 0.5)
+    values["cpx"] = rng.uniform(0.0, 1e4)
+    return BogieParams(**values)
+
+
+@pytest.mark.parametrize("V", SPEEDS)
+def test_zero_is_an_equilibrium(V: float) -> None:
+    assert np.array_equal(rhs(np.zeros(14), V, REFERENCE), np.zeros(14))
+
+
+def test_mirror_symmetry() -> None:
+    for V in SPEEDS:
+        for y in random_states(50, seed=1):
+            a = rhs(-y, V, REFERENCE)
+            b = -rhs(y, V, REFERENCE)
+            assert np.allclose(a, b, rtol=1e-13, atol=1e-13 * np.abs(b).max())
+
+
+def test_compiled_and_reference_agree_on_random_states_and_parameters() -> None:
+    rng = np.random.default_rng(2)
+    worst = 0.0
+    for _ in range(40):
+        params = random_params(rng)
+        V = rng.uniform(5.0, 200.0)
+        for y in random_states(10, seed=int(rng.integers(1 << 30))):
+            a = rhs(y, V, params)
+            b = reference_rhs(y, V, params)
+            # Relative per component; a component that is a sum of large cancelling forces
+            # is compared at the scale of the forces of its block (velocities, accelerations).
+            for block in (slice(0, 7), slice(7, 14)):
+                scale = np.maximum(np.abs(b[block]), 1e-3 * np.abs(b[block]).max())
+                worst = max(worst, float(np.max(np.abs(a[block] - b[block]) / scale)))
+    assert worst < 1e-12, worst
+
+
+def test_vector_field_is_continuous_across_the_flange_kink() -> None:
+    eta = REFERENCE.eta
+    for y in random_states(10, seed=3):
+        below, above = y.copy(), y.copy()
+        below[0], above[0] = eta * (1 - 1e-12), eta * (1 + 1e-12)
+        assert np.allclose(
+            rhs(below, 100.0, REFERENCE), rhs(above, 100.0, REFERENCE), rtol=1e-8, atol=1e-6
+        )
+
+
+def central_difference_jacobian(fun, y: np.ndarray, step: float = 1e-7) -> np.ndarray:
+    columns = []
+    for j in range(y.size):
+        e = np.zeros_like(y)
+        e[j] = step * max(1.0, abs(y[j]) / STATE_SCALE[j])
+        columns.append((fun(y + e) - fun(y - e)) / (2 * e[j]))
+    return np.array(columns).T
+
+
+def test_jacobian_matches_central_differences() -> None:
+    for V in (40.0, 100.0):
+        for y in random_states(8, seed=4):
+            y[:2] = np.clip(y[:2], -0.008, 0.008)  # keep away from the kink at |yw| = eta
+            exact = jacobian(y, V, REFERENCE)
+            approx = central_difference_jacobian(lambda z, V=V: rhs(z, V, REFERENCE), y)
+            # Central differences are accurate to O(step^2) plus rounding / step.
+            assert np.allclose(exact, approx, rtol=1e-5, atol=1e-5 * np.abs(exact).max())
+
+
+def test_jacobian_inside_the_flange_contact_includes_the_flange_stiffness() -> None:
+    y = state(yw1=REFERENCE.eta + 1e-3)
+    inside = jacobian(y, 100.0, REFERENCE)
+    outside = jacobian(state(yw1=REFERENCE.eta - 1e-3), 100.0, REFERENCE)
+    assert inside[7, 0] - outside[7, 0] == pytest.approx(-REFERENCE.k0 / REFERENCE.mw, rel=2e-3)
+
+
+def linear_kalker_jacobian(V: float, params: BogieParams, monkeypatch) -> np.ndarray:
+    """Jacobian at 0 of the reference model with the saturation removed (e = 1)."""
+    with monkeypatch.context() as patch:
+        patch.setattr(reference, "saturation", lambda beta: np.ones_like(beta))
+        return central_difference_jacobian(
+            lambda z: reference.reference_rhs(z, V, params), np.zeros(14), step=1e-8
+        )
+
+
+def test_with_very_large_friction_the_jacobian_at_zero_is_linear_kalker(monkeypatch) -> None:
+    params = REFERENCE.replace(mu=1e12)
+    for V in (50.0, 100.0):
+        exact = jacobian(np.zeros(14), V, params)
+        linear = linear_kalker_jacobian(V, params, monkeypatch)
+        assert np.allclose(exact, linear, rtol=1e-6, atol=1e-6 * np.abs(exact).max())
+
+
+def test_linear_kalker_hopf_point_of_the_reference_preset_matches_the_spec() -> None:
+    # Spec section 7: "the zero solution loses stability near 92.6 m/s at about 18.9 rad/s".
+    # That figure is for unsaturated (linear Kalker) creep; see the next test.
+    params = REFERENCE.replace(mu=1e12)
+
+    def growth(V: float) -> float:
+        return float(np.linalg.eigvals(jacobian(np.zeros(14), V, params)).real.max())
+
+    V_hopf = brentq(growth, 80.0, 100.0, xtol=1e-8)
+    eigenvalues = np.linalg.eigvals(jacobian(np.zeros(14), V_hopf, params))
+    frequency = abs(eigenvalues[np.argmax(eigenvalues.real)].imag)
+    assert V_hopf == pytest.approx(92.6, abs=0.05)
+    assert frequency == pytest.approx(18.9, abs=0.05)
+
+
+def test_static_spin_creep_saturates_the_centred_contact() -> None:
+    # At y = 0 the spin creepage -+sin(delta0)/r0 gives lateral creep forces +-f23 sin/r0 that
+    # cancel between the wheels but reduce e(beta) below 1 (spec section 3).
+    V = 100.0
+    contact = reference.wheelset_contact(REFERENCE, V, 0.0, 0.0, 0.0, 0.0)
+    spin = np.sin(REFERENCE.delta0) / REFERENCE.r0
+    beta = REFERENCE.f23 * spin * np.cos(REFERENCE.delta0) / (REFERENCE.mu * REFERENCE.W / 2)
+    e = 1 - beta / 3 + beta**2 / 27
+    expected_FY = e * REFERENCE.f23 * spin * np.cos(REFERENCE.delta0)
+    assert contact["FY"] == pytest.approx([expected_FY, -expected_FY], rel=1e-12)
+
+
+def test_symmetry_of_the_system_object() -> None:
+    from bogie.model import BOGIE
+
+    R = BOGIE.symmetry
+    p = REFERENCE.to_vector(110.0)
+    for y in random_states(5, seed=5):
+        assert np.allclose(
+            BOGIE.evaluate(R @ y, p), R @ BOGIE.evaluate(y, p), rtol=1e-13, atol=1e-10
+        )
+
+
+@pytest.mark.parametrize(
+    ("y", "V", "match"),
+    [
+        (np.zeros(13), 100.0, "shape"),
+        (np.zeros((2, 14)), 100.0, "shape"),
+        (np.zeros(14), 0.0, "V"),
+        (np.zeros(14), -10.0, "V"),
+        (np.zeros(14), float("nan"), "V"),
+    ],
+)
+def test_rhs_misuse(y: np.ndarray, V: float, match: str) -> None:
+    with pytest.raises(InputError, match=match):
+        rhs(y, V, REFERENCE)
+
+
+def test_state_builder() -> None:
+    y = state(yw1=0.012, dyt=0.5)
+    assert y[0] == 0.012 and y[11] == 0.5 and np.count_nonzero(y) == 2
+    with pytest.raises(InputError, match="unknown state component"):
+        state(yaw=1.0)
+
+
+def test_switching_functions_vanish_exactly_at_the_flange_kinks() -> None:
+    from bogie.model import BOGIE
+
+    p = REFERENCE.to_vector(100.0)
+    eta = REFERENCE.eta
+    values = BOGIE.evaluate_switches(state(yw1=eta, yw2=-eta), p)
+    assert np.allclose(values, 0.0, atol=1e-18)
+    assert np.all(BOGIE.evaluate_switches(state(yw1=0.5 * eta), p)[:1] < 0)
+    assert np.all(BOGIE.evaluate_switches(state(yw1=1.5 * eta), p)[:1] > 0)

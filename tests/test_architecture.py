@@ -1,0 +1,40 @@
+"""The layering of STYLE.md, machine-checked: each floor imports only the floors below it."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# package -> prefixes it must never import
+FORBIDDEN = {
+    "bogie": ("app", "fastapi", "starlette", "uvicorn", "sqlite3", "logging.config"),
+    "bogie/dynamics": ("bogie.model", "bogie.studies", "bogie.cli"),
+    "bogie/model": ("bogie.studies", "bogie.cli"),
+    "bogie/studies": ("bogie.cli",),
+}
+
+
+def imports_of(path: Path) -> set[str]:
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+    return names
+
+
+@pytest.mark.parametrize("package", sorted(FORBIDDEN))
+def test_layers_import_only_downwards(package: str) -> None:
+    files = sorted((ROOT / package).rglob("*.py"))
+    assert files
+    for path in files:
+        for name in imports_of(path):
+            for forbidden in FORBIDDEN[package]:
+                assert not (name == forbidden or name.startswith(forbidden + ".")), (
+                    f"{path.relative_to(ROOT)} imports {name}"
+                )

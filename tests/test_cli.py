@@ -1,0 +1,121 @@
+"""The ``bogie`` command line, in process and as the installed console script."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bogie import presets, simulate, state
+from bogie.cli import main
+
+
+def run_json(capsys: pytest.CaptureFixture[str], *argv: str) -> dict:
+    assert main(list(argv)) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_simulate_json_is_the_simulation_result(capsys: pytest.CaptureFixture[str]) -> None:
+    data = run_json(
+        capsys, "simulate", "--preset", "reference", "--speed", "100", "--t-end", "2", "--json"
+    )
+    expected = simulate(presets.get("reference"), 100.0, state(yw1=0.012), 2.0, sample_rate=100.0)
+    assert data["status"] == "success"
+    assert np.array_equal(np.array(data["y_final"]), expected.y_final)
+    assert data["crossings"]["t"] == expected.crossings.t.tolist()
+    assert len(data["t"]) == 201
+
+
+def test_params_file_overrides_only_its_fields(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "params.json"
+    path.write_text(json.dumps({"mu": 0.3, "k0": 1.46e7}))
+    data = run_json(
+        capsys,
+        "simulate",
+        "--speed",
+        "100",
+        "--t-end",
+        "0.5",
+        "--params",
+        str(path),
+        "--json",
+        "--sample-rate",
+        "0",
+    )
+    expected = presets.get("reference").replace(mu=0.3, k0=1.46e7).model_dump()
+    assert data["params"] == expected
+    assert data["t"] == []
+
+
+def test_human_summary(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["simulate", "--speed", "100", "--t-end", "1", "--init", "yw1=0.01,yt=0.001"]) == 0
+    out = capsys.readouterr().out
+    assert "status: success" in out and "Sigma1" in out and "simulated s per s" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--speed", "-1", "--t-end", "1"], "speed V must be finite and > 0"),
+        (["--speed", "100", "--t-end", "0"], "t_end must be finite and > 0"),
+        (["--speed", "100", "--t-end", "1", "--preset", "nope"], "unknown preset 'nope'"),
+        (["--speed", "100", "--t-end", "1", "--init", "yaw=1"], "unknown state component"),
+        (["--speed", "100", "--t-end", "1", "--init", "yw1"], "name=value"),
+        (["--speed", "100", "--t-end", "1", "--params", "/nonexistent.json"], "cannot read"),
+    ],
+)
+def test_bad_input_exits_2_with_a_message(
+    argv: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["simulate", *argv]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_bad_parameter_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps({"mw": -3}))
+    assert main(["simulate", "--speed", "100", "--t-end", "1", "--params", str(path)]) == 2
+    assert "mw: Input should be greater than 0 (allowed: > 0 [kg]); got -3" in (
+        capsys.readouterr().err
+    )
+    path.write_text("{not json")
+    assert main(["simulate", "--speed", "100", "--t-end", "1", "--params", str(path)]) == 2
+
+
+def test_numerical_failure_exits_1(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["simulate", "--speed", "100", "--t-end", "10", "--max-steps", "10"]) == 1
+    assert "status: max_steps" in capsys.readouterr().out
+
+
+def test_console_script(tmp_path: Path) -> None:
+    script = shutil.which("bogie", path=str(Path(sys.executable).parent))
+    assert script is not None, "the bogie console script is not installed"
+    out = tmp_path / "run.json"
+    completed = subprocess.run(
+        [
+            script,
+            "simulate",
+            "--preset",
+            "reference",
+            "--speed",
+            "100",
+            "--t-end",
+            "1",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert completed.returncode == 0, completed.stderr
+    assert "status: success" in completed.stdout
+    assert json.loads(out.read_text())["speed"] == 100.0
