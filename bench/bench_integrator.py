@@ -27,6 +27,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import NDArray
 
 import bogie
 from bogie.model.reference import reference_rhs
@@ -41,12 +42,19 @@ Y0 = bogie.state(yw1=0.012)
 
 def best_time(run: Callable[[], object], repeats: int) -> float:
     """Best of ``repeats`` wall-clock times (the machine is noisy; the minimum is the signal)."""
-    times = []
+    return best_times({"run": run}, repeats)["run"]
+
+
+def best_times(runs: dict[str, Callable[[], object]], repeats: int) -> dict[str, float]:
+    """Best wall-clock time of each run, the runs interleaved round-robin so that a slow spell
+    of this shared machine hits all contenders alike."""
+    best = dict.fromkeys(runs, float("inf"))
     for _ in range(repeats):
-        started = time.perf_counter()
-        run()
-        times.append(time.perf_counter() - started)
-    return min(times)
+        for name, run in runs.items():
+            started = time.perf_counter()
+            run()
+            best[name] = min(best[name], time.perf_counter() - started)
+    return best
 
 
 def ours(method: str, **options: object) -> Callable[[], bogie.SimulationResult]:
@@ -75,7 +83,7 @@ def scipy_dop853() -> object:
     return result
 
 
-def numbalsoda_runner() -> Callable[[], object] | None:
+def numbalsoda_runner(rtol: float = RTOL) -> Callable[[], NDArray[np.float64]] | None:
     try:
         import numbalsoda
     except ImportError:
@@ -111,7 +119,7 @@ def process_time(code: str, cache_dir: str) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=9)
     parser.add_argument("--skip-scipy", action="store_true")
     args = parser.parse_args()
 
@@ -119,7 +127,6 @@ def main() -> None:
         f"case: reference preset, V = {V} m/s, yw1(0) = 12 mm, {T_END} s, "
         f"rtol = {RTOL:g}, atol = {ATOL:g}; best of {args.repeats}"
     )
-    rates: dict[str, float] = {}
     runs: dict[str, Callable[[], object]] = {
         "bogie-lab DOP5": ours("DOP5", sample_rate=None),
         "bogie-lab DOP853": ours("DOP853", sample_rate=None),
@@ -129,9 +136,9 @@ def main() -> None:
     nbl = numbalsoda_runner()
     if nbl is not None:
         runs["numbalsoda DOP853 (same compiled rhs)"] = nbl
-    for name, run in runs.items():
+    for run in runs.values():
         run()  # compile / warm up
-        rates[name] = T_END / best_time(run, args.repeats)
+    rates = {name: T_END / seconds for name, seconds in best_times(runs, args.repeats).items()}
     if not args.skip_scipy:
         rates["scipy solve_ivp DOP853 (Python rhs)"] = T_END / best_time(scipy_dop853, 1)
     width = max(map(len, rates)) + 2
@@ -164,6 +171,23 @@ def main() -> None:
                 f"{s.rejected_steps:5d}, rhs evaluations {s.rhs_evaluations:7d}, "
                 f"relative error {error:.2e}, {rate:7.1f} simulated s per s"
             )
+
+    print("work-precision (relative error of y(10 s) against rtol = 1e-13 @ simulated s per s):")
+    for rtol in (1e-7, 1e-8, 1e-9, 1e-10):
+        with_rtol: dict[str, Callable[[], object]] = {
+            method: ours(method, rtol, sample_rate=None) for method in ("DOP5", "DOP853")
+        }
+        nbl_rtol = numbalsoda_runner(rtol)
+        if nbl_rtol is not None:
+            with_rtol["numbalsoda"] = nbl_rtol
+        finals = {name: run() for name, run in with_rtol.items()}
+        seconds = best_times(with_rtol, max(3, args.repeats // 3))
+        cells = []
+        for name, final in finals.items():
+            y_final = final.y_final if isinstance(final, bogie.SimulationResult) else final
+            error = np.abs(np.asarray(y_final) - exact.y_final).max() / scale
+            cells.append(f"{name} {error:.1e} @ {T_END / seconds[name]:3.0f}")
+        print(f"  rtol {rtol:g}: " + " | ".join(cells))
 
     code = (
         "import bogie; bogie.simulate(bogie.presets.get('reference'), 100.0, "

@@ -26,7 +26,9 @@ import math
 import numpy as np
 from numba import njit
 
+from bogie.dynamics import rk_kernels
 from bogie.dynamics.pointers import data_pointer, row_pointer
+from bogie.dynamics.tableaux import DOP5, DOP853
 
 STATUS_SUCCESS = 0
 STATUS_MAX_STEPS = 1
@@ -48,77 +50,32 @@ _SWITCH_MARGIN = 1e-8
 _ROOT_MAX_ITERATIONS = 200
 
 
-@njit(cache=True)
-def _error_norm(E, K, h, y, y_new, rtol, atol, n_stages1, n, e5, e3):
-    """Scaled RMS norm of the local error estimate ``h * E @ K`` (two rows: DOP853 blend);
-    ``e5``, ``e3`` are scratch vectors (n,)."""
-    two_rows = E.shape[0] == 2
-    for i in range(n):
-        e5[i] = 0.0
-        e3[i] = 0.0
-    for j in range(n_stages1):
-        w5 = E[0, j]
-        if w5 != 0.0:
-            for i in range(n):
-                e5[i] += w5 * K[j, i]
-        if two_rows:
-            w3 = E[1, j]
-            if w3 != 0.0:
-                for i in range(n):
-                    e3[i] += w3 * K[j, i]
-    acc5 = 0.0
-    acc3 = 0.0
-    for i in range(n):
-        scale = atol[i] + rtol * max(abs(y[i]), abs(y_new[i]))
-        acc5 += (e5[i] / scale) ** 2
-        acc3 += (e3[i] / scale) ** 2
-    if not two_rows:
-        return abs(h) * math.sqrt(acc5 / n)
-    if acc5 == 0.0 and acc3 == 0.0:
-        return 0.0
-    return abs(h) * acc5 / math.sqrt((acc5 + 0.01 * acc3) * n)
+METHOD_IDS = {"DOP5": 0, "DOP853": 1}
+# Rows of K (stages, f(y_new), extra dense stages) and of F (interpolation coefficients).
+_K_ROWS = (DOP5.D.shape[1], DOP853.D.shape[1])
+_F_ROWS = (3 + DOP5.D.shape[0], 3 + DOP853.D.shape[0])
+_STAGES = (DOP5.stages, DOP853.stages)
 
 
-@njit(cache=True)
-def _stage_state(A_row, K, n_prev, y, h, out, n):
-    """``out = y + h * sum_j A_row[j] K[j]`` over the first ``n_prev`` stages."""
-    for i in range(n):
-        out[i] = y[i]
-    for j in range(n_prev):  # stage-major: contiguous rows of K, zero weights skipped
-        a = h * A_row[j]
-        if a != 0.0:
-            for i in range(n):
-                out[i] += a * K[j, i]
+@njit(cache=True, error_model="numpy")
+def _attempt(method, f, p, y, h, K, y_stage, y_new, rtol, atol, n):
+    """One trial step of the pair ``method``; returns (error norm, f-evaluations)."""
+    if method == 0:
+        evaluations = rk_kernels.dop5_stages(f, p, y, h, K, y_stage, y_new, n)
+        return rk_kernels.dop5_error(K, h, y, y_new, rtol, atol, n), evaluations
+    evaluations = rk_kernels.dop853_stages(f, p, y, h, K, y_stage, y_new, n)
+    return rk_kernels.dop853_error(K, h, y, y_new, rtol, atol, n), evaluations
 
 
-@njit(cache=True)
-def _build_dense(f, p, F, K, y, y_new, h, n_stages, A_extra, D, y_stage, n):
-    """Fill the interpolation coefficients ``F`` for the step just taken; returns f-evaluations."""
-    n_stages1 = n_stages + 1
-    n_extra = A_extra.shape[0]
-    for e in range(n_extra):
-        row = n_stages1 + e
-        _stage_state(A_extra[e], K, row, y, h, y_stage, n)
-        f(n, data_pointer(y_stage), p.size, data_pointer(p), row_pointer(K, row))
-    n_k = n_stages1 + n_extra
-    for i in range(n):
-        dy = y_new[i] - y[i]
-        F[0, i] = dy
-        F[1, i] = h * K[0, i] - dy
-        F[2, i] = 2.0 * dy - h * (K[n_stages, i] + K[0, i])
-    for m in range(D.shape[0]):
-        row = F[3 + m]
-        for i in range(n):
-            row[i] = 0.0
-        for j in range(n_k):
-            d = h * D[m, j]
-            if d != 0.0:
-                for i in range(n):
-                    row[i] += d * K[j, i]
-    return n_extra
+@njit(cache=True, error_model="numpy")
+def _build_dense(method, f, p, F, K, y, y_new, h, y_stage, n):
+    """Dense output of the step just taken into ``F``; returns the f-evaluations it cost."""
+    if method == 0:
+        return rk_kernels.dop5_dense(f, p, F, K, y, y_new, h, y_stage, n)
+    return rk_kernels.dop853_dense(f, p, F, K, y, y_new, h, y_stage, n)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _dense_state(F, y, theta, out, n):
     """State at ``t0 + theta h`` from the nested interpolation form (see tableaux)."""
     m = F.shape[0]
@@ -134,7 +91,7 @@ def _dense_state(F, y, theta, out, n):
         out[i] = y[i] + acc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _dot(a, b, n):
     acc = 0.0
     for i in range(n):
@@ -142,20 +99,20 @@ def _dot(a, b, n):
     return acc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _section_value(F, y, theta, normal, buffer, n):
     _dense_state(F, y, theta, buffer, n)
     return _dot(normal, buffer, n)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _switch_value(g, p, F, y, theta, index, buffer, g_buffer, n):
     _dense_state(F, y, theta, buffer, n)
     g(n, data_pointer(buffer), p.size, data_pointer(p), data_pointer(g_buffer))
     return g_buffer[index]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _illinois(kind, g, p, F, y, normal, index, f_a, f_b, h, time_tol, buffer, g_buffer, n):
     """Root in theta in [0, 1] of a section (kind 0) or switching function (kind 1) on the
     dense output, given its values ``f_a`` at 0 and ``f_b`` at 1 of opposite signs."""
@@ -190,7 +147,7 @@ def _illinois(kind, g, p, F, y, normal, index, f_a, f_b, h, time_tol, buffer, g_
     return 0.5 * (a + b)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _initial_step(f, p, y, f0, order, rtol, atol, h_max, t_span, y_stage, f_stage, n):
     """Hairer's ``hinit``: a first step from the local scale of ``y`` and ``f``."""
     dnf = 0.0
@@ -220,7 +177,7 @@ def _initial_step(f, p, y, f0, order, rtol, atol, h_max, t_span, y_stage, f_stag
     return min(100.0 * h, h1, h_max, t_span)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def integrate_compiled(
     f,
     g,
@@ -228,11 +185,7 @@ def integrate_compiled(
     p,
     y0,
     t_end,
-    A,
-    b,
-    E,
-    A_extra,
-    D,
+    method,
     error_order,
     beta,
     fac_min,
@@ -259,17 +212,13 @@ def integrate_compiled(
     carry their time, state and section label (1 where ``side . y >= 0``, else 2).
     """
     n = y0.size
-    n_stages = b.size
-    n_stages1 = n_stages + 1
-    n_k = n_stages1 + A_extra.shape[0]
-    K = np.zeros((n_k, n))
-    F = np.zeros((3 + D.shape[0], n))
+    n_stages = _STAGES[method]
+    K = np.zeros((_K_ROWS[method], n))
+    F = np.zeros((_F_ROWS[method], n))
     y = y0.copy()
     y_new = np.empty(n)
     y_stage = np.empty(n)
     buffer = np.empty(n)
-    error5 = np.empty(n)
-    error3 = np.empty(n)
     g_old = np.empty(max(n_switches, 1))
     g_new = np.empty(max(n_switches, 1))
     g_scratch = np.empty(max(n_switches, 1))
@@ -325,14 +274,9 @@ def integrate_compiled(
             last = True
         attempts += 1
 
-        # Stages; stage s is f(y_new) (FSAL).
-        for st in range(1, n_stages):
-            _stage_state(A[st], K, st, y, h, y_stage, n)
-            f(n, data_pointer(y_stage), p.size, data_pointer(p), row_pointer(K, st))
-        _stage_state(b, K, n_stages, y, h, y_new, n)
-        f(n, data_pointer(y_new), p.size, data_pointer(p), row_pointer(K, n_stages))
-        stats[STAT_RHS_EVALUATIONS] += n_stages
-        err = _error_norm(E, K, h, y, y_new, rtol, atol, n_stages1, n, error5, error3)
+        # Stages; the last one is f(y_new), the next step's first (FSAL).
+        err, evaluations = _attempt(method, f, p, y, h, K, y_stage, y_new, rtol, atol, n)
+        stats[STAT_RHS_EVALUATIONS] += evaluations
         if not math.isfinite(_dot(y_new, y_new, n)):
             err = math.inf
 
@@ -384,7 +328,7 @@ def integrate_compiled(
                         if g_old[j] * g_new[j] < 0.0:
                             if not dense_ready:
                                 stats[STAT_RHS_EVALUATIONS] += _build_dense(
-                                    f, p, F, K, y, y_new, h, n_stages, A_extra, D, y_stage, n
+                                    method, f, p, F, K, y, y_new, h, y_stage, n
                                 )
                                 dense_ready = True
                             theta = _illinois(
@@ -435,7 +379,7 @@ def integrate_compiled(
             if crossed:
                 if not dense_ready:
                     stats[STAT_RHS_EVALUATIONS] += _build_dense(
-                        f, p, F, K, y, y_new, h, n_stages, A_extra, D, y_stage, n
+                        method, f, p, F, K, y, y_new, h, y_stage, n
                     )
                     dense_ready = True
                 if s_new == 0.0:
@@ -467,7 +411,7 @@ def integrate_compiled(
                 break
             if not dense_ready:
                 stats[STAT_RHS_EVALUATIONS] += _build_dense(
-                    f, p, F, K, y, y_new, h, n_stages, A_extra, D, y_stage, n
+                    method, f, p, F, K, y, y_new, h, y_stage, n
                 )
                 dense_ready = True
             theta = min(1.0, (t_sample - t) / h)

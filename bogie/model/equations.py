@@ -32,7 +32,7 @@ VECTOR_LAYOUT = (
 COMPLEX_STEP = 1e-30
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _flange_force(yw, k0, eta):
     """Ft(yw): stiff spring beyond the clearance ``eta`` (spec section 4) [N]."""
     if yw.real > eta:
@@ -42,7 +42,7 @@ def _flange_force(yw, k0, eta):
     return 0.0 * yw
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _wheel_forces(s, yw, psw, dyw, dpsw, phw, dphw, V, Omega, p):
     """Track-axis forces of one wheel, ``s = +1`` left, ``-1`` right (spec sections 2 to 4).
 
@@ -94,7 +94,7 @@ def _wheel_forces(s, yw, psw, dyw, dpsw, phw, dphw, V, Omega, p):
     return FX, FY, MZ, Ny
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bogie_rhs_generic(y, p, out):
     """Write ``dy/dt`` of the bogie into ``out`` (spec section 6). ``y``, ``out``: (14,)."""
     V = p[0]
@@ -187,7 +187,7 @@ def bogie_rhs_generic(y, p, out):
     out[13] = (htw * sum_Fyf + dw * sum_Fzf + hbt * Fyt - ds * Fzt) / itx
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bogie_jacobian_generic(y, p, out):
     """Write ``df/dy`` (14, 14) into ``out`` by complex-step differentiation."""
     n = y.size
@@ -202,7 +202,7 @@ def bogie_jacobian_generic(y, p, out):
             out[i, j] = value[i].imag / COMPLEX_STEP
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bogie_switches_generic(y, p, out):
     """Switching functions ``yw_i^2 - eta^2``: zero exactly at the flange kinks ``|yw_i| = eta``."""
     eta = p[6]
