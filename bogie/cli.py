@@ -1,5 +1,4 @@
-"""The ``bogie`` command line: ``bogie simulate ...`` (more subcommands come with sweeps,
-analyses and continuation)."""
+"""The ``bogie`` command line: ``bogie simulate ...``, ``bogie sweep ...``."""
 
 from __future__ import annotations
 
@@ -16,6 +15,7 @@ from bogie.model import presets
 from bogie.model.params import BogieParams
 from bogie.model.system import state
 from bogie.studies.simulate import SimulationResult, simulate
+from bogie.studies.sweep import SweepResult, speed_grid, sweep
 
 DEFAULT_INITIAL_STATE = "yw1=0.012"
 
@@ -104,6 +104,109 @@ def _summary(result: SimulationResult, wall: float) -> str:
     )
 
 
+class Progress:
+    """Speeds done, rate and ETA on stderr: one updating line on a terminal, else a line per
+    tenth of the work."""
+
+    def __init__(self, total: int, enabled: bool = True) -> None:
+        self.total = total
+        self.done = 0
+        self.started = time.perf_counter()
+        self.enabled = enabled
+        self.live = sys.stderr.isatty()
+        self._next_report = 0.1
+
+    def update(self, speed: float, label: str) -> None:
+        self.done += 1
+        if not self.enabled:
+            return
+        elapsed = time.perf_counter() - self.started
+        rate = self.done / elapsed if elapsed > 0 else 0.0
+        eta = (self.total - self.done) / rate if rate > 0 else 0.0
+        line = (
+            f"sweep: {self.done}/{self.total} speeds ({100 * self.done / self.total:.0f}%), "
+            f"{rate:.1f} speeds/s, ETA {int(eta) // 60}:{int(eta) % 60:02d}"
+            f"  [{speed:.2f} m/s: {label}]"
+        )
+        if self.live:
+            print(f"\r{line:<110}", end="", file=sys.stderr, flush=True)
+            if self.done == self.total:
+                print(file=sys.stderr)
+        elif self.done / self.total >= self._next_report or self.done == self.total:
+            print(line, file=sys.stderr, flush=True)
+            self._next_report += 0.1
+
+
+def _sweep_command(args: argparse.Namespace) -> int:
+    params = load_params(args.preset, args.params)
+    disturbance = state(**parse_state(args.init))
+    keep = tuple(filter(None, (name.strip() for name in args.keep.split(","))))
+    speeds = speed_grid(args.v_from, args.v_to, args.step)
+    directions = 2 if args.direction == "both" else 1
+    progress = Progress(directions * speeds.size, enabled=not args.quiet)
+    settings = {
+        "v_start": args.v_from, "v_end": args.v_to, "dv": args.step,
+        "direction": args.direction, "transient": args.transient, "record": args.record,
+        "disturbance": disturbance.tolist(), "warm_start": not args.cold, "keep": list(keep),
+        "workers": args.workers, "warmup": args.warmup, "method": args.method,
+        "rtol": args.rtol, "atol": args.atol,
+    }  # fmt: skip
+    result = SweepResult(params, components=keep, settings=settings)
+    records = sweep(
+        params, args.v_from, args.v_to, args.step, direction=args.direction,
+        transient=args.transient, record=args.record, disturbance=disturbance,
+        warm_start=not args.cold, keep=keep, workers=args.workers, warmup=args.warmup,
+        method=args.method, rtol=args.rtol, atol=args.atol,
+    )  # fmt: skip
+    for record in records:
+        result.add(record)
+        progress.update(record.value, record.classification.label)
+    if args.out:
+        Path(args.out).write_text(json.dumps(result.to_dict()) + "\n", encoding="utf-8")
+    if args.csv:
+        Path(args.csv).write_text(result.to_csv(), encoding="utf-8")
+    if args.html:
+        from bogie.studies.figures import resultant_diagram, to_html
+
+        title = f"bogie-lab sweep {args.v_from:g}-{args.v_to:g} m/s ({args.preset})"
+        Path(args.html).write_text(to_html(resultant_diagram(result), title), encoding="utf-8")
+    print(_sweep_summary(result))
+    failed = [r for r in result.records if not r.success]
+    return 1 if failed else 0
+
+
+def _sweep_summary(result: SweepResult) -> str:
+    lines = []
+    for direction in ("up", "down"):
+        spans = result.ranges(direction)
+        if not spans:
+            continue
+        lines.append(f"{direction} sweep:")
+        lines += [f"  {a:8.3f} .. {b:8.3f} m/s  {label}" for a, b, label in spans]
+        for t in result.transitions().get(direction, []):
+            lines.append(f"  transition {t.before:g} -> {t.after:g} m/s: {t.label}")
+    failed = [r for r in result.records if not r.success]
+    if failed:
+        lines.append(
+            f"{len(failed)} speeds failed, first at {failed[0].value:g} m/s: {failed[0].message}"
+        )
+    return "\n".join(lines)
+
+
+def _add_model_options(command: argparse.ArgumentParser) -> None:
+    command.add_argument(
+        "--preset", default="reference", help="parameter preset (default: reference)"
+    )
+    command.add_argument(
+        "--params",
+        metavar="FILE.json",
+        help="JSON object of parameters replacing the preset's values",
+    )
+    command.add_argument("--method", default="DOP853", choices=["DOP853", "DOP5"])
+    command.add_argument("--rtol", type=float, default=1e-8)
+    command.add_argument("--atol", type=float, default=1e-12)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="bogie", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -128,9 +231,6 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"initial state as name=value,... the rest zero "
         f"(default: {DEFAULT_INITIAL_STATE}, in m, rad, m/s, rad/s)",
     )
-    sim.add_argument("--method", default="DOP853", choices=["DOP853", "DOP5"])
-    sim.add_argument("--rtol", type=float, default=1e-8)
-    sim.add_argument("--atol", type=float, default=1e-12)
     sim.add_argument(
         "--sample-rate",
         type=float,
@@ -146,6 +246,50 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--json", action="store_true", help="print the result as JSON only")
     sim.add_argument("--out", metavar="FILE", help="write the JSON result to FILE")
     sim.set_defaults(run=_simulate_command)
+
+    sw = commands.add_parser(
+        "sweep",
+        help="sweep the speed and build the resultant bifurcation diagram",
+        description="Follow the attractor over a speed range, collect its Sigma1/Sigma2 points "
+        "and classify the motion at each speed. Exit status 0 on success, 1 if a speed failed "
+        "numerically, 2 on bad input.",
+    )
+    _add_model_options(sw)
+    sw.add_argument("--from", dest="v_from", type=float, required=True, help="first speed [m/s]")
+    sw.add_argument("--to", dest="v_to", type=float, required=True, help="last speed [m/s]")
+    sw.add_argument("--step", type=float, required=True, help="speed step [m/s]")
+    sw.add_argument("--direction", default="up", choices=["up", "down", "both"])
+    sw.add_argument(
+        "--transient", type=float, default=3.0, help="discarded time per speed [s] (default 3)"
+    )
+    sw.add_argument(
+        "--record", type=float, default=5.0, help="recorded time per speed [s] (default 5)"
+    )
+    sw.add_argument(
+        "--init",
+        default="yw1=0.001",
+        help="initial disturbance as name=value,... (default: yw1=0.001)",
+    )
+    sw.add_argument(
+        "--cold",
+        action="store_true",
+        help="start every speed from the disturbance (default: warm start)",
+    )
+    sw.add_argument(
+        "--keep", default="yt,yw1", help="state components kept at each crossing (default: yt,yw1)"
+    )
+    sw.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    sw.add_argument(
+        "--warmup",
+        type=int,
+        default=3,
+        help="speeds a parallel chunk runs before its range (default 3)",
+    )
+    sw.add_argument("--out", metavar="FILE.json", help="write the sweep (bogie.sweep JSON)")
+    sw.add_argument("--html", metavar="FILE.html", help="write the interactive diagram")
+    sw.add_argument("--csv", metavar="FILE.csv", help="write the section points")
+    sw.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    sw.set_defaults(run=_sweep_command)
     return parser
 
 

@@ -94,7 +94,8 @@ class Trajectory:
     """The result of :func:`integrate`.
 
     ``t`` (m,) and ``y`` (m, n) are the uniform samples (empty when none were asked for);
-    ``t_final``/``y_final`` the state where integration stopped; ``status`` is ``"success"`` or
+    ``t_final``/``y_final`` the state where integration stopped; ``peaks`` the largest
+    ``|y_i|`` reached (at the step ends and crossings); ``status`` is ``"success"`` or
     the failure (``"max_steps"``, ``"step_size_underflow"``, ``"non_finite"``), ``message`` says
     where and why.
     """
@@ -109,6 +110,7 @@ class Trajectory:
     y_final: NDArray[np.float64]
     last_step: float
     method: str
+    peaks: NDArray[np.float64]  # (n,) largest |y_i| at y0, the step ends and the crossings
 
     @property
     def success(self) -> bool:
@@ -258,7 +260,19 @@ def integrate(
         use_section,
         bool(locate_switches),
     )
-    code, t_final, y_final, samples, n_filled, cross_t, cross_y, cross_section, stats, h = raw
+    (
+        code,
+        t_final,
+        y_final,
+        samples,
+        n_filled,
+        cross_t,
+        cross_y,
+        cross_section,
+        stats,
+        h,
+        peaks,
+    ) = raw
     status = _STATUS_NAMES[int(code)]
     message = _message(status, float(t_final), float(h), int(max_steps), system.name)
     return Trajectory(
@@ -272,6 +286,7 @@ def integrate(
         y_final=y_final,
         last_step=float(h),
         method=pair.name,
+        peaks=peaks,
     )
 
 

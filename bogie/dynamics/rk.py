@@ -206,10 +206,13 @@ def integrate_compiled(
 ):
     """Integrate the autonomous system ``dy/dt = f(y, p)`` from ``t = 0`` to ``t_end``.
 
-    Returns ``(status, t, y, samples, n_filled, cross_t, cross_y, cross_section, stats, h)``:
+    Returns ``(status, t, y, samples, n_filled, cross_t, cross_y, cross_section, stats, h,
+    peaks)``:
     ``samples[k]`` is the state at ``k * sample_dt`` for ``k < n_filled``; crossings of the
     section ``normal . y = 0`` (direction +1: increasing only, -1: decreasing only, 0: both)
-    carry their time, state and section label (1 where ``side . y >= 0``, else 2).
+    carry their time, state and section label (1 where ``side . y >= 0``, else 2); ``peaks``
+    is the largest ``|y_i|`` over the accepted step ends and the crossings (steps resolve the
+    motion, and a crossing of ``dx/dt = 0`` is an extremum of ``x``).
     """
     n = y0.size
     n_stages = _STAGES[method]
@@ -224,6 +227,7 @@ def integrate_compiled(
     g_scratch = np.empty(max(n_switches, 1))
     sign_old = np.ones(max(n_switches, 1))
     stats = np.zeros(N_STATS, dtype=np.int64)
+    peaks = np.abs(y0)  # running max |y_i| over the accepted step ends
 
     samples = np.empty((n_samples, n))
     n_filled = 0
@@ -404,6 +408,8 @@ def integrate_compiled(
                 cross_y[n_cross, :] = buffer
                 cross_section[n_cross] = 1 if _dot(side, buffer, n) >= 0.0 else 2
                 n_cross += 1
+                for i in range(n):  # a crossing of dx_i/dt = 0 is an extremum of x_i
+                    peaks[i] = max(peaks[i], abs(buffer[i]))
 
         while n_filled < n_samples:
             t_sample = n_filled * sample_dt
@@ -422,6 +428,7 @@ def integrate_compiled(
         t = t_new
         for i in range(n):
             y[i] = y_new[i]
+            peaks[i] = max(peaks[i], abs(y_new[i]))
             K[0, i] = K[n_stages, i]
         if n_switches > 0:
             for j in range(n_switches):
@@ -442,4 +449,5 @@ def integrate_compiled(
         cross_section[:n_cross].copy(),
         stats,
         h,
+        peaks,
     )

@@ -19,6 +19,7 @@ section classification to compare a section with the mirror image of its twin.
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -57,6 +58,17 @@ class System:
     switches: Any = None  # numba CFunc of SYSTEM_FUNCTION writing n_switches values, or None
     n_switches: int = 0
     symmetry: NDArray[np.float64] | None = field(default=None, repr=False)
+    # "package.module:NAME" of this object, so that it pickles by reference (compiled functions
+    # do not pickle): needed to run it in worker processes.
+    importable_as: str | None = None
+
+    def __reduce__(self) -> tuple[Any, tuple[str]]:
+        if self.importable_as is None:
+            raise InputError(
+                f"system {self.name!r} has no importable_as reference: it cannot be sent to "
+                "worker processes"
+            )
+        return (load_system, (self.importable_as,))
 
     @property
     def dimension(self) -> int:
@@ -100,3 +112,12 @@ def _parameters(p: NDArray[np.float64]) -> NDArray[np.float64]:
     if array.ndim != 1:
         raise InputError(f"parameter vector must be 1-D; got shape {array.shape}")
     return array
+
+
+def load_system(reference: str) -> System:
+    """The :class:`System` at ``"package.module:NAME"``."""
+    module_name, _, attribute = reference.partition(":")
+    system = getattr(importlib.import_module(module_name), attribute)
+    if not isinstance(system, System):
+        raise InputError(f"{reference} is not a System")
+    return system

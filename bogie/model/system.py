@@ -23,6 +23,7 @@ BOGIE = System(
     switches=bogie_switches,
     n_switches=2,
     symmetry=-np.eye(len(STATE_NAMES)),
+    importable_as="bogie.model.system:BOGIE",
 )
 
 STATE_INDEX = {name: index for index, name in enumerate(STATE_NAMES)}

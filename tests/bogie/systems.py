@@ -188,3 +188,35 @@ LORENZ = System(
     jacobian=lorenz_jacobian,
     symmetry=np.diag([-1.0, -1.0, 1.0]),
 )
+
+
+@njit(cache=True)
+def _symmetry_breaker(y, p, out):  # type: ignore[no-untyped-def]
+    """A limit cycle of radius 1 about (z, 0) in the (x, w) plane, with z' = mu z - z^3.
+
+    State (x, w, z), p = [mu]; u = x - z. Odd in y, so R = -I maps solutions to solutions. For
+    mu < 0 the cycle is centred (symmetric: its points at w = 0 are x = +1 and -1); for mu > 0
+    a pitchfork moves it to z = +-sqrt(mu), x = z +- 1: asymmetric, with R(Sigma2) - Sigma1 = -2z
+    in x. Symmetry breaks exactly at mu = 0.
+    """
+    u = y[0] - y[2]
+    w = y[1]
+    r2 = u * u + w * w
+    dz = p[0] * y[2] - y[2] ** 3
+    out[0] = w + u * (1.0 - r2) + dz
+    out[1] = -u + w * (1.0 - r2)
+    out[2] = dz
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def symmetry_breaker_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _symmetry_breaker(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+SYMMETRY_BREAKER = System(
+    name="symmetry_breaker",
+    state_names=("x", "w", "z"),
+    rhs=symmetry_breaker_rhs,
+    symmetry=-np.eye(3),
+    importable_as="tests.bogie.systems:SYMMETRY_BREAKER",
+)

@@ -1,0 +1,269 @@
+"""Classification of an attractor from its points on a section pair (pure functions, no I/O).
+
+Given the points of the recorded motion on section 1 and the mirror images ``R(p)`` of its points
+on section 2 (for the bogie: Sigma1 and R(Sigma2), ``R: y -> -y``), decide
+
+- **stationary**: the motion has died out (amplitude below ``stationary_tol`` and not growing)
+  or is dying out (its amplitude fell by more than the factor ``settle_ratio`` over the
+  recording), or no longer crosses the sections;
+- **transient**: the motion has not settled: its amplitude grew by more than ``settle_ratio``
+  over the recording (for example a small perturbation of an unstable equilibrium), and is
+  above ``noise_floor`` (below it, at the integrator's absolute tolerance, growth is noise);
+- **periodic** with ``n1``/``n2`` points per section: the points fall into at most
+  ``max_period`` clusters of width ``cluster_tol`` (relative to the amplitude), each visited at
+  least ``min_repeats`` times;
+- **irregular**: quasi-periodic or chaotic (no small ``n``);
+
+and whether the attractor is **symmetric** (it is its own mirror image): for periodic motion the
+cluster centres of section 1 and of R(section 2) coincide (Hausdorff distance below
+``symmetry_tol`` of the amplitude); for irregular motion the two clouds have the same centre and
+spread per component (to ``cloud_symmetry_tol`` of the amplitude beyond three standard errors),
+a statistical test, since two samples of one chaotic set never coincide point by point.
+
+All distances are measured on points divided by ``scale`` (one number per component: the
+amplitude of the motion), so the tolerances are dimensionless.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from bogie.errors import InputError
+
+STATIONARY = "stationary"
+PERIODIC = "periodic"
+IRREGULAR = "irregular"
+TRANSIENT = "transient"
+
+
+@dataclass(frozen=True)
+class ClassifyOptions:
+    """Thresholds of :func:`classify_sections` (validated on construction)."""
+
+    stationary_tol: float = 1e-6  # amplitude (units of the components) below which it is at rest
+    cluster_tol: float = 2e-3  # width of a point cluster of a periodic orbit / amplitude
+    max_period: int = 16  # largest number of points per section reported as periodic
+    min_repeats: int = 2  # visits of each cluster needed to call the motion periodic
+    symmetry_tol: float = 1e-2  # Hausdorff distance of the periodic point sets / amplitude
+    cloud_symmetry_tol: float = 0.1  # distance of irregular clouds' centres and spreads / amplitude
+    settle_ratio: float = 2.0  # amplitude change (last third / first third) that means unsettled
+    noise_floor: float = 1e-9  # amplitude below which growth is not judged (integration noise)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "stationary_tol",
+            "cluster_tol",
+            "symmetry_tol",
+            "cloud_symmetry_tol",
+            "settle_ratio",
+            "noise_floor",
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise InputError(f"{name} must be finite and > 0; got {name}={value!r}")
+        if self.max_period < 1 or self.min_repeats < 1:
+            raise InputError(
+                f"max_period and min_repeats must be >= 1; got {self.max_period}, "
+                f"{self.min_repeats}"
+            )
+
+
+@dataclass(frozen=True)
+class Classification:
+    """What the motion at one parameter value is."""
+
+    kind: str  # "stationary", "transient", "periodic" or "irregular"
+    points: tuple[int, int] | None  # periodic: distinct points on section 1 and section 2
+    symmetric: bool | None  # None where it cannot be told (no points)
+    asymmetry: float  # the distance the symmetry decision compared with its tolerance
+    amplitude: float  # largest |component| / the scale it was measured in
+
+    @property
+    def label(self) -> str:
+        if self.kind == PERIODIC and self.points is not None:
+            text = f"periodic {self.points[0]}/{self.points[1]}"
+        else:
+            text = self.kind
+        if self.kind == TRANSIENT:
+            return "transient (growing)"
+        if self.symmetric is None or self.kind == STATIONARY:
+            return text
+        return f"{text}, {'symmetric' if self.symmetric else 'asymmetric'}"
+
+    def as_dict(self) -> dict[str, Any]:
+        data = asdict(self)
+        data["points"] = list(self.points) if self.points is not None else None
+        data["label"] = self.label
+        return data
+
+
+def cluster_points(points: NDArray[np.float64], tol: float) -> list[NDArray[np.float64]]:
+    """Greedy clusters of ``points`` (k, d): a point joins the first cluster whose first point is
+    within ``tol`` (max norm), else opens a new one. Returns the clusters' members."""
+    representatives: list[NDArray[np.float64]] = []
+    members: list[list[NDArray[np.float64]]] = []
+    for point in points:
+        for index, representative in enumerate(representatives):
+            if np.max(np.abs(point - representative)) <= tol:
+                members[index].append(point)
+                break
+        else:
+            representatives.append(point)
+            members.append([point])
+    return [np.array(group) for group in members]
+
+
+def _hausdorff(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    distances = np.max(np.abs(a[:, None, :] - b[None, :, :]), axis=2)
+    return float(max(distances.min(axis=1).max(), distances.min(axis=0).max()))
+
+
+def classify_sections(
+    section1: ArrayLike,
+    mirrored_section2: ArrayLike,
+    scale: ArrayLike,
+    options: ClassifyOptions | None = None,
+    growth: float = 1.0,
+) -> Classification:
+    """Classify from the points on section 1 (k1, d) and the R-images of those on section 2
+    (k2, d). ``scale`` (scalar or (d,)) is the amplitude of the motion per component; the
+    motion is stationary where it is below ``options.stationary_tol``. ``growth`` is the ratio
+    of the amplitude late in the recording to that early in it (1: settled)."""
+    options = options or ClassifyOptions()
+    first = np.atleast_2d(np.asarray(section1, dtype=np.float64))
+    second = np.atleast_2d(np.asarray(mirrored_section2, dtype=np.float64))
+    if first.size == 0:
+        first = first.reshape(0, second.shape[1] if second.size else 1)
+    if second.size == 0:
+        second = second.reshape(0, first.shape[1])
+    if first.shape[1] != second.shape[1]:
+        raise InputError(f"section point sets differ in width: {first.shape} vs {second.shape}")
+    scales = np.broadcast_to(np.asarray(scale, dtype=np.float64), (first.shape[1],))
+    amplitude = float(np.max(scales)) if scales.size else 0.0
+    if growth > options.settle_ratio and amplitude > options.noise_floor:
+        return Classification(TRANSIENT, None, None, 0.0, amplitude)
+    decaying = growth < 1.0 / options.settle_ratio
+    if amplitude < options.stationary_tol or decaying or (len(first) + len(second)) < 2:
+        return Classification(STATIONARY, None, None, 0.0, amplitude)
+
+    safe = np.where(scales > 0, scales, 1.0)
+    first, second = first / safe, second / safe
+    clusters1 = cluster_points(first, options.cluster_tol)
+    clusters2 = cluster_points(second, options.cluster_tol)
+    periodic = (
+        0 < len(clusters1) <= options.max_period
+        and 0 < len(clusters2) <= options.max_period
+        and min(len(c) for c in clusters1 + clusters2) >= options.min_repeats
+    )
+    if periodic:
+        centres1 = np.array([c.mean(axis=0) for c in clusters1])
+        centres2 = np.array([c.mean(axis=0) for c in clusters2])
+        distance = _hausdorff(centres1, centres2)
+        symmetric = len(clusters1) == len(clusters2) and distance <= options.symmetry_tol
+        return Classification(
+            PERIODIC, (len(clusters1), len(clusters2)), symmetric, distance, amplitude
+        )
+    if len(first) < 2 or len(second) < 2:
+        return Classification(IRREGULAR, None, None, math.inf, amplitude)
+    return _compare_clouds(first, second, amplitude, options)
+
+
+def _compare_clouds(
+    first: NDArray[np.float64],
+    second: NDArray[np.float64],
+    amplitude: float,
+    options: ClassifyOptions,
+) -> Classification:
+    """Irregular motion: a two-sample test of equal centre and spread per component. The
+    clouds count as one set where each difference is within ``cloud_symmetry_tol`` plus three
+    standard errors of the difference (finite samples of one chaotic set differ by that)."""
+    k1, k2 = len(first), len(second)
+    s1, s2 = first.std(axis=0), second.std(axis=0)
+    mean_gap = np.abs(first.mean(axis=0) - second.mean(axis=0))
+    spread_gap = np.abs(s1 - s2)
+    mean_error = np.sqrt(s1**2 / k1 + s2**2 / k2)
+    spread_error = np.sqrt(s1**2 / (2 * k1) + s2**2 / (2 * k2))
+    excess = max(
+        float(np.max(mean_gap - 3 * mean_error)), float(np.max(spread_gap - 3 * spread_error))
+    )
+    distance = max(0.0, excess)
+    return Classification(
+        IRREGULAR, None, distance <= options.cloud_symmetry_tol, distance, amplitude
+    )
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A candidate bifurcation between two consecutive parameter values of one sweep."""
+
+    before: float
+    after: float
+    label: str
+    kind_before: str
+    kind_after: str
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def describe_change(
+    previous: Classification, current: Classification, jump_tol: float = 0.25
+) -> str | None:
+    """A short label for what changed between two classifications, or None."""
+    labels = []
+    if previous.kind != current.kind:
+        pair = (previous.kind, current.kind)
+        labels.append(
+            {
+                (STATIONARY, PERIODIC): "onset of oscillation (Hopf or jump to a cycle)",
+                (PERIODIC, STATIONARY): "oscillation dies out (cycle lost)",
+                (PERIODIC, IRREGULAR): "onset of irregular motion (chaos or quasi-periodicity)",
+                (IRREGULAR, PERIODIC): "end of irregular motion (periodic window)",
+                (STATIONARY, IRREGULAR): "onset of irregular motion from rest",
+                (IRREGULAR, STATIONARY): "irregular motion dies out",
+            }.get(pair, f"{previous.kind} -> {current.kind}")
+        )
+    elif current.kind == PERIODIC and previous.points and current.points:
+        (a1, a2), (b1, b2) = previous.points, current.points
+        if (b1, b2) == (2 * a1, 2 * a2):
+            labels.append(f"period doubling {a1} -> {b1}")
+        elif (a1, a2) == (2 * b1, 2 * b2):
+            labels.append(f"period halving {a1} -> {b1}")
+        elif (a1, a2) != (b1, b2):
+            labels.append(f"period change {a1}/{a2} -> {b1}/{b2}")
+    if (
+        previous.symmetric is not None
+        and current.symmetric is not None
+        and previous.symmetric != current.symmetric
+        and STATIONARY not in (previous.kind, current.kind)
+    ):
+        labels.append("symmetry breaking" if previous.symmetric else "symmetry restoring")
+    if previous.kind == current.kind and current.kind in (PERIODIC, IRREGULAR) and not labels:
+        larger = max(previous.amplitude, current.amplitude)
+        if larger > 0 and abs(current.amplitude - previous.amplitude) > jump_tol * larger:
+            labels.append("amplitude jump (fold or coexisting attractor)")
+    return "; ".join(labels) if labels else None
+
+
+def find_transitions(
+    values: ArrayLike, classifications: list[Classification], jump_tol: float = 0.25
+) -> list[Transition]:
+    """Candidate bifurcations along one sweep: consecutive values whose classifications differ
+    (kind, points per section, symmetry) or whose amplitude jumps by more than ``jump_tol``."""
+    grid = np.asarray(values, dtype=np.float64)
+    if grid.size != len(classifications):
+        raise InputError("values and classifications must have the same length")
+    transitions = []
+    for k in range(1, grid.size):
+        previous, current = classifications[k - 1], classifications[k]
+        label = describe_change(previous, current, jump_tol)
+        if label is not None:
+            transitions.append(
+                Transition(float(grid[k - 1]), float(grid[k]), label, previous.label, current.label)
+            )
+    return transitions

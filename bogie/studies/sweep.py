@@ -1,0 +1,248 @@
+"""Speed sweeps of the bogie: the resultant bifurcation diagram (spec section 8).
+
+``sweep`` yields one :class:`~bogie.dynamics.sweep.SweepRecord` per speed as soon as it is
+computed; ``SweepResult`` collects them, finds the transitions, and writes the versioned JSON
+format (the one the service streams), CSV of the section points, and the interactive diagram.
+
+JSON format ``bogie.sweep`` version 1::
+
+    {"format": "bogie.sweep", "version": 1,
+     "params": {...}, "settings": {...}, "components": ["yt", "yw1"],
+     "records": [record, ...], "transitions": [transition, ...]}
+
+    record = {"speed": 100.0 [m/s], "direction": "up" | "down", "index": 0,
+              "sigma1": {"yt": [...], "yw1": [...]},    # crossings with yt >= 0 [m]
+              "sigma2": {"yt": [...], "yw1": [...]},    # crossings with yt < 0, not mirrored
+              "amplitude": {"yt": 0.0, "yw1": 0.0},     # max |value| while recording [m]
+              "classification": {"kind": "stationary" | "periodic" | "irregular",
+                                 "points": [n1, n2] | null, "symmetric": true | false | null,
+                                 "asymmetry": 0.0, "amplitude": 0.0, "label": "..."},
+              "stats": {"steps": ..., ...}, "status": "success", "message": "...",
+              "final_state": [14 numbers]}
+
+    transition = {"direction": "up", "before": 84.9, "after": 85.0, "label": "...",
+                  "kind_before": "...", "kind_after": "..."}
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from bogie.dynamics.classify import ClassifyOptions, Transition, find_transitions
+from bogie.dynamics.executors import Executor, ProcessExecutor
+from bogie.dynamics.sweep import DIRECTIONS, SweepRecord, SweepSpec, sweep_values
+from bogie.errors import InputError
+from bogie.model.params import BogieParams
+from bogie.model.system import BOGIE, STATE_INDEX, state
+from bogie.studies.simulate import SECTIONS
+
+FORMAT_VERSION = 1
+DEFAULT_KEEP = ("yt", "yw1")
+MAX_SPEEDS = 100_000
+
+
+def speed_grid(v_start: float, v_end: float, dv: float) -> NDArray[np.float64]:
+    """``v_start, v_start + dv, ...`` up to ``v_end`` (included when it lies on the grid)."""
+    for name, value in (("v_start", v_start), ("v_end", v_end), ("dv", dv)):
+        if not math.isfinite(value):
+            raise InputError(f"{name} must be finite; got {name}={value!r}")
+    if v_start <= 0 or v_end <= 0:
+        raise InputError(f"speeds must be > 0 m/s; got v_start={v_start}, v_end={v_end}")
+    if dv == 0 or (v_end != v_start and (v_end - v_start) * dv < 0):
+        raise InputError(
+            f"dv must be non-zero with the sign of v_end - v_start; got dv={dv} for "
+            f"{v_start} -> {v_end}"
+        )
+    count = math.floor((v_end - v_start) / dv * (1 + 1e-12) + 1e-9) + 1
+    if count > MAX_SPEEDS:
+        raise InputError(f"the sweep has {count} speeds; at most {MAX_SPEEDS} allowed")
+    return np.asarray(v_start + dv * np.arange(count), dtype=np.float64)
+
+
+def bogie_sweep_spec(
+    params: BogieParams,
+    *,
+    transient: float = 3.0,
+    record: float = 5.0,
+    disturbance: ArrayLike | None = None,
+    warm_start: bool = True,
+    keep: Iterable[str] = DEFAULT_KEEP,
+    method: str = "DOP853",
+    rtol: float = 1e-8,
+    atol: float = 1e-12,
+    classify: ClassifyOptions | None = None,
+) -> SweepSpec:
+    """The generic sweep description for the bogie (speed is parameter 0)."""
+    if not isinstance(params, BogieParams):
+        raise InputError(f"params must be BogieParams; got {type(params).__name__}")
+    names = tuple(keep)
+    unknown = [name for name in names if name not in STATE_INDEX]
+    if unknown or not names:
+        raise InputError(f"keep must name state components; unknown: {unknown or 'none given'}")
+    y0 = state(yw1=1e-3) if disturbance is None else np.array(disturbance, dtype=float)
+    if y0.shape != (BOGIE.dimension,) or not np.all(np.isfinite(y0)):
+        raise InputError(f"disturbance must be a finite state of shape ({BOGIE.dimension},)")
+    return SweepSpec(
+        system=BOGIE,
+        base_vector=params.to_vector(1.0),
+        parameter_index=0,
+        disturbance=y0,
+        transient=float(transient),
+        record=float(record),
+        section=SECTIONS,
+        keep=tuple(STATE_INDEX[name] for name in names),
+        warm_start=warm_start,
+        integrator={"method": method, "rtol": rtol, "atol": atol},
+        classify=classify or ClassifyOptions(),
+    )
+
+
+def sweep(
+    params: BogieParams,
+    v_start: float,
+    v_end: float,
+    dv: float,
+    *,
+    direction: str = "up",
+    transient: float = 3.0,
+    record: float = 5.0,
+    disturbance: ArrayLike | None = None,
+    warm_start: bool = True,
+    keep: Iterable[str] = DEFAULT_KEEP,
+    workers: int = 1,
+    executor: Executor | None = None,
+    warmup: int = 3,
+    method: str = "DOP853",
+    rtol: float = 1e-8,
+    atol: float = 1e-12,
+    classify: ClassifyOptions | None = None,
+) -> Iterator[SweepRecord]:
+    """Sweep the speeds ``v_start, v_start + dv, ... v_end`` [m/s] and yield one record per
+    speed as soon as it is computed (in speed order within each direction).
+
+    ``direction``: "up" (increasing speed), "down", or "both" (the two run in parallel, each
+    starting from ``disturbance``, default ``yw1 = 1 mm``). Each speed integrates ``transient``
+    seconds (discarded), then ``record`` seconds whose Sigma1/Sigma2 crossings are kept
+    (components ``keep``) and classified. ``warm_start``: the end state at one speed starts the
+    next; otherwise every speed starts from ``disturbance``. ``workers > 1`` (or an
+    ``executor``) splits each direction into contiguous chunks run in parallel, each started
+    ``warmup`` speeds early. Closing the generator stops the work.
+    """
+    if direction not in DIRECTIONS:
+        raise InputError(f"direction must be one of {DIRECTIONS}; got {direction!r}")
+    speeds = speed_grid(v_start, v_end, dv)
+    spec = bogie_sweep_spec(
+        params, transient=transient, record=record, disturbance=disturbance,
+        warm_start=warm_start, keep=keep, method=method, rtol=rtol, atol=atol,
+        classify=classify,
+    )  # fmt: skip
+    if workers < 1:
+        raise InputError(f"workers must be >= 1; got {workers}")
+    owned = ProcessExecutor(workers) if executor is None and workers > 1 else None
+    try:
+        yield from sweep_values(
+            spec, speeds.tolist(), direction, executor=executor or owned, warmup=warmup
+        )
+    finally:
+        if owned is not None:
+            owned.close()
+
+
+def record_to_dict(record: SweepRecord, components: tuple[str, ...]) -> dict[str, Any]:
+    """One record in the ``bogie.sweep`` JSON format (see the module docstring)."""
+
+    def columns(points: NDArray[np.float64]) -> dict[str, list[float]]:
+        return {name: points[:, k].tolist() for k, name in enumerate(components)}
+
+    return {
+        "speed": record.value,
+        "direction": record.direction,
+        "index": record.index,
+        "sigma1": columns(record.section1),
+        "sigma2": columns(record.section2),
+        "amplitude": {
+            name: (None if math.isnan(v) else float(v))
+            for name, v in zip(components, record.peaks, strict=True)
+        },
+        "classification": record.classification.as_dict(),
+        "stats": record.stats.as_dict(),
+        "status": record.status,
+        "message": record.message,
+        "final_state": record.final_state.tolist(),
+    }
+
+
+@dataclass
+class SweepResult:
+    """The records of a sweep, by direction, with their transitions and outputs."""
+
+    params: BogieParams
+    components: tuple[str, ...] = DEFAULT_KEEP
+    settings: dict[str, Any] = field(default_factory=dict)
+    records: list[SweepRecord] = field(default_factory=list)
+
+    def add(self, record: SweepRecord) -> None:
+        self.records.append(record)
+
+    def direction(self, name: str) -> list[SweepRecord]:
+        """The records of one direction in path order."""
+        return sorted((r for r in self.records if r.direction == name), key=lambda r: r.index)
+
+    def transitions(self) -> dict[str, list[Transition]]:
+        found = {}
+        for name in ("up", "down"):
+            records = self.direction(name)
+            if records:
+                found[name] = find_transitions(
+                    [r.value for r in records], [r.classification for r in records]
+                )
+        return found
+
+    def to_dict(self) -> dict[str, Any]:
+        transitions = [
+            {"direction": name, **t.as_dict()}
+            for name, found in self.transitions().items()
+            for t in found
+        ]
+        return {
+            "format": "bogie.sweep",
+            "version": FORMAT_VERSION,
+            "params": self.params.model_dump(),
+            "settings": self.settings,
+            "components": list(self.components),
+            "records": [record_to_dict(r, self.components) for r in self.records],
+            "transitions": transitions,
+        }
+
+    def to_csv(self) -> str:
+        """One row per section point: direction, speed, section (1, 2), kept components."""
+        out = io.StringIO()
+        writer = csv.writer(out)
+        writer.writerow(["direction", "speed", "section", *self.components, "classification"])
+        for record in sorted(self.records, key=lambda r: (r.direction, r.index)):
+            for section, points in ((1, record.section1), (2, record.section2)):
+                for row in points:
+                    writer.writerow(
+                        [record.direction, f"{record.value:.10g}", section,
+                         *(f"{v:.12g}" for v in row), record.classification.label]
+                    )  # fmt: skip
+        return out.getvalue()
+
+    def ranges(self, name: str) -> list[tuple[float, float, str]]:
+        """Contiguous speed ranges of one direction with the same classification label."""
+        spans: list[tuple[float, float, str]] = []
+        for record in self.direction(name):
+            label = record.classification.label
+            if spans and spans[-1][2] == label:
+                spans[-1] = (spans[-1][0], record.value, label)
+            else:
+                spans.append((record.value, record.value, label))
+        return spans
