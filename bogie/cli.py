@@ -217,12 +217,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Integrate the bogie at constant speed and locate its Sigma1/Sigma2 "
         "crossings. Exit status 0 on success, 1 on numerical failure, 2 on bad input.",
     )
-    sim.add_argument("--preset", default="reference", help="parameter preset (default: reference)")
-    sim.add_argument(
-        "--params",
-        metavar="FILE.json",
-        help="JSON object of parameters replacing the preset's values",
-    )
+    _add_model_options(sim)
     sim.add_argument("--speed", type=float, required=True, help="forward speed V [m/s]")
     sim.add_argument("--t-end", type=float, required=True, help="simulated time [s]")
     sim.add_argument(

@@ -119,3 +119,40 @@ def test_console_script(tmp_path: Path) -> None:
     assert completed.returncode == 0, completed.stderr
     assert "status: success" in completed.stdout
     assert json.loads(out.read_text())["speed"] == 100.0
+
+
+def test_sweep_writes_json_csv_html_and_reports_progress(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out, csv_path, html = tmp_path / "s.json", tmp_path / "s.csv", tmp_path / "s.html"
+    code = main(["sweep", "--from", "40", "--to", "50", "--step", "5", "--direction", "both",
+                 "--transient", "2", "--record", "3", "--out", str(out), "--csv", str(csv_path),
+                 "--html", str(html)])  # fmt: skip
+    assert code == 0
+    captured = capsys.readouterr()
+    assert "sweep: 6/6 speeds (100%)" in captured.err
+    assert "up sweep:" in captured.out and "down sweep:" in captured.out
+    assert "stationary" in captured.out
+    data = json.loads(out.read_text())
+    assert data["format"] == "bogie.sweep" and len(data["records"]) == 6
+    assert data["settings"]["direction"] == "both"
+    assert csv_path.read_text().startswith("direction,speed,section,yt,yw1,classification")
+    page = html.read_text()
+    assert page.startswith("<html>") and "plotly" in page
+    assert "R(\\u03a32)" in page  # a trace name, JSON-escaped
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--from", "100", "--to", "110", "--step", "0"], "dv must be non-zero"),
+        (["--from", "110", "--to", "100", "--step", "1"], "dv must be non-zero"),
+        (["--from", "100", "--to", "101", "--step", "1", "--keep", "yt,zz"], "keep"),
+        (["--from", "100", "--to", "101", "--step", "1", "--record", "0"], "record"),
+    ],
+)
+def test_sweep_bad_input_exits_2(
+    argv: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["sweep", *argv]) == 2
+    assert message in capsys.readouterr().err

@@ -21,7 +21,7 @@ spread per component (to ``cloud_symmetry_tol`` of the amplitude beyond three st
 a statistical test, since two samples of one chaotic set never coincide point by point.
 
 All distances are measured on points divided by ``scale`` (one number per component: the
-amplitude of the motion), so the tolerances are dimensionless.
+amplitude of the motion, floored at 1e-3 of the largest), so the tolerances are dimensionless.
 """
 
 from __future__ import annotations
@@ -135,14 +135,13 @@ def classify_sections(
     motion is stationary where it is below ``options.stationary_tol``. ``growth`` is the ratio
     of the amplitude late in the recording to that early in it (1: settled)."""
     options = options or ClassifyOptions()
-    first = np.atleast_2d(np.asarray(section1, dtype=np.float64))
-    second = np.atleast_2d(np.asarray(mirrored_section2, dtype=np.float64))
-    if first.size == 0:
-        first = first.reshape(0, second.shape[1] if second.size else 1)
-    if second.size == 0:
-        second = second.reshape(0, first.shape[1])
-    if first.shape[1] != second.shape[1]:
-        raise InputError(f"section point sets differ in width: {first.shape} vs {second.shape}")
+    first = np.asarray(section1, dtype=np.float64)
+    second = np.asarray(mirrored_section2, dtype=np.float64)
+    if first.ndim != 2 or second.ndim != 2 or first.shape[1] != second.shape[1]:
+        raise InputError(
+            f"section point sets must be (k, d) arrays of one width d; got {first.shape} and "
+            f"{second.shape}"
+        )
     scales = np.broadcast_to(np.asarray(scale, dtype=np.float64), (first.shape[1],))
     amplitude = float(np.max(scales)) if scales.size else 0.0
     if growth > options.settle_ratio and amplitude > options.noise_floor:
@@ -151,7 +150,9 @@ def classify_sections(
     if amplitude < options.stationary_tol or decaying or (len(first) + len(second)) < 2:
         return Classification(STATIONARY, None, None, 0.0, amplitude)
 
-    safe = np.where(scales > 0, scales, 1.0)
+    # A component far smaller than the others (a mode at rest) is measured at 1e-3 of the
+    # largest amplitude, so that its noise does not split clusters.
+    safe = np.maximum(scales, 1e-3 * amplitude)
     first, second = first / safe, second / safe
     clusters1 = cluster_points(first, options.cluster_tol)
     clusters2 = cluster_points(second, options.cluster_tol)

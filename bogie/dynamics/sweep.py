@@ -226,13 +226,10 @@ def sweep_values(
         raise InputError("the sweep has no values")
     executor = executor or SerialExecutor()
     directions = ["up", "down"] if direction == "both" else [direction]
-    # Twice as many chunks as workers: chunks of one path differ in cost (a stationary range is
-    # cheap, flange contact is not), and a pool that takes the next chunk when one is free
-    # balances them; each chunk after the first costs ``warmup`` extra values.
-    workers = executor.workers
-    per_direction = chunks_per_direction or (
-        1 if workers == 1 else max(1, 2 * workers // len(directions))
-    )
+    # One chunk per worker: each further chunk costs ``warmup`` extra values and a cold start,
+    # whose transient may even settle on another attractor where several coexist (measured on
+    # the bogie: 2 chunks on 2 workers 1.74 s, 4 chunks 1.90 s, 6 chunks 2.28 s).
+    per_direction = chunks_per_direction or max(1, executor.workers // len(directions))
     tasks: list[Task] = []
     task_direction: list[str] = []
     for name in directions:

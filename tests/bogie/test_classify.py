@@ -1,0 +1,139 @@
+"""Classification of section point sets, on constructed sets with known answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bogie.dynamics.classify import (
+    IRREGULAR,
+    PERIODIC,
+    STATIONARY,
+    TRANSIENT,
+    Classification,
+    ClassifyOptions,
+    classify_sections,
+    cluster_points,
+    find_transitions,
+)
+from bogie.errors import InputError
+
+rng = np.random.default_rng(42)
+OPTIONS = ClassifyOptions()
+
+
+def repeated(values: list[float], repeats: int = 5, noise: float = 0.0) -> np.ndarray:
+    """Points (k, 2) cycling through ``values`` (second column half the first)."""
+    base = np.array([[v, 0.5 * v] for v in values] * repeats)
+    return base + noise * rng.uniform(-1, 1, size=base.shape)
+
+
+def test_one_point_per_section_is_a_symmetric_period_one_cycle() -> None:
+    c = classify_sections(repeated([1.0], noise=1e-5), repeated([1.0], noise=1e-5), 1.0)
+    assert (c.kind, c.points, c.symmetric) == (PERIODIC, (1, 1), True)
+    assert c.label == "periodic 1/1, symmetric"
+
+
+def test_n_points_per_section() -> None:
+    values = [1.0, 0.7, 0.4]
+    c = classify_sections(repeated(values), repeated(values[::-1]), 1.0)
+    assert (c.kind, c.points, c.symmetric) == (PERIODIC, (3, 3), True)
+
+
+def test_shifted_mirror_image_is_asymmetric() -> None:
+    c = classify_sections(repeated([1.0, 0.6]), repeated([0.9, 0.6]), 1.0)
+    assert (c.kind, c.points, c.symmetric) == (PERIODIC, (2, 2), False)
+    assert c.asymmetry == pytest.approx(0.1)
+
+
+def test_different_point_counts_are_asymmetric() -> None:
+    c = classify_sections(repeated([1.0, 0.5]), repeated([1.0]), 1.0)
+    assert c.points == (2, 1) and c.symmetric is False
+
+
+@pytest.mark.parametrize(("noise_fraction", "clusters"), [(0.45, 1), (1.5, 2)])
+def test_noise_at_the_cluster_tolerance_edge(noise_fraction: float, clusters: int) -> None:
+    tol = OPTIONS.cluster_tol
+    # Points alternate between 1 and 1 + noise_fraction * tol.
+    points = np.array([[1.0 + noise_fraction * tol * (k % 2), 0.0] for k in range(10)])
+    assert len(cluster_points(points, tol)) == clusters
+    c = classify_sections(points, points, 1.0)
+    assert c.points == (clusters, clusters)
+
+
+def test_scale_makes_tolerances_relative() -> None:
+    small = repeated([1.0], noise=1e-4) * 1e-3  # mm-size motion, 0.1 % noise
+    c = classify_sections(small, small, 1e-3)
+    assert c.points == (1, 1)
+    c_unscaled = classify_sections(small, small, 1e-3, ClassifyOptions(cluster_tol=1e-9))
+    assert c_unscaled.kind == IRREGULAR
+
+
+def test_cloud_of_one_distribution_is_irregular_and_symmetric() -> None:
+    a = rng.uniform(0.2, 1.0, size=(200, 2))
+    b = rng.uniform(0.2, 1.0, size=(200, 2))
+    c = classify_sections(a, b, 1.0)
+    assert (c.kind, c.symmetric) == (IRREGULAR, True)
+
+
+def test_shifted_cloud_is_asymmetric() -> None:
+    a = rng.uniform(0.2, 1.0, size=(200, 2))
+    b = rng.uniform(0.2, 1.0, size=(200, 2)) - 0.3
+    c = classify_sections(a, b, 1.0)
+    assert (c.kind, c.symmetric) == (IRREGULAR, False)
+
+
+def test_rest_decay_and_growth() -> None:
+    points = repeated([1.0])
+    assert classify_sections(points * 1e-9, points * 1e-9, 1e-9).kind == STATIONARY
+    assert classify_sections(points, points, 1.0, growth=0.1).kind == STATIONARY
+    assert classify_sections(points, points, 1.0, growth=10.0).kind == TRANSIENT
+    # Below the noise floor growth is not judged.
+    assert classify_sections(points * 1e-12, points * 1e-12, 1e-12, growth=10.0).kind == (
+        STATIONARY
+    )
+    assert classify_sections(np.zeros((0, 2)), np.zeros((0, 2)), 1.0).kind == STATIONARY
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [dict(cluster_tol=0.0), dict(symmetry_tol=-1.0), dict(stationary_tol=float("nan")),
+     dict(max_period=0), dict(settle_ratio=float("inf"))],
+)  # fmt: skip
+def test_options_are_validated(bad: dict) -> None:
+    with pytest.raises(InputError):
+        ClassifyOptions(**bad)
+
+
+def test_mismatched_widths_are_refused() -> None:
+    with pytest.raises(InputError, match="width"):
+        classify_sections(np.zeros((3, 2)), np.zeros((3, 3)), 1.0)
+    with pytest.raises(InputError, match="width"):
+        classify_sections(np.zeros(3), np.zeros((3, 1)), 1.0)
+
+
+def test_transitions_are_labelled() -> None:
+    sequence = [
+        Classification(STATIONARY, None, None, 0.0, 0.0),
+        Classification(PERIODIC, (1, 1), True, 0.0, 1.0),
+        Classification(PERIODIC, (2, 2), True, 0.0, 1.0),
+        Classification(PERIODIC, (2, 2), False, 0.2, 1.0),
+        Classification(IRREGULAR, None, False, 0.3, 1.0),
+        Classification(IRREGULAR, None, False, 0.3, 2.0),
+        Classification(PERIODIC, (1, 1), True, 0.0, 2.0),
+    ]
+    found = find_transitions([1, 2, 3, 4, 5, 6, 7], sequence)
+    labels = [(t.before, t.label) for t in found]
+    assert labels == [
+        (1.0, "onset of oscillation (Hopf or jump to a cycle)"),
+        (2.0, "period doubling 1 -> 2"),
+        (3.0, "symmetry breaking"),
+        (4.0, "onset of irregular motion (chaos or quasi-periodicity)"),
+        (5.0, "amplitude jump (fold or coexisting attractor)"),
+        (6.0, "end of irregular motion (periodic window); symmetry restoring"),
+    ]
+
+
+def test_no_crossings_at_all() -> None:
+    c = classify_sections(np.zeros((0, 2)), np.zeros((0, 2)), np.array([1e-3, 2e-3]))
+    assert c.kind == STATIONARY

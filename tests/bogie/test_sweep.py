@@ -1,0 +1,245 @@
+"""Parameter sweeps: a known symmetry breaking, parallel against sequential, cancellation."""
+
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing
+import time
+
+import numpy as np
+import pytest
+
+import bogie
+from bogie.dynamics import Section
+from bogie.dynamics.executors import ProcessExecutor, SerialExecutor
+from bogie.dynamics.sweep import SweepSpec, plan_chunks, sweep_values
+from bogie.errors import InputError
+from bogie.studies.sweep import SweepResult, record_to_dict, speed_grid, sweep
+from tests.bogie.systems import SYMMETRY_BREAKER
+
+REFERENCE = bogie.presets.get("reference")
+
+
+def breaker_spec(**changes: object) -> SweepSpec:
+    values = dict(
+        system=SYMMETRY_BREAKER,
+        base_vector=np.array([0.0]),
+        parameter_index=0,
+        disturbance=np.array([1.0, 0.0, 0.01]),
+        transient=300.0,
+        record=40.0,
+        section=Section.zero_of(3, index=1, side_index=0),
+        keep=(0, 2),
+        integrator={"rtol": 1e-10, "atol": 1e-12},
+    )
+    values.update(changes)
+    return SweepSpec(**values)  # type: ignore[arg-type]
+
+
+def test_sweep_finds_the_symmetry_breaking_at_the_pitchfork() -> None:
+    # Cold starts from z = 0.01: a warm start would carry z ~ 1e-180 from the symmetric side
+    # (the symmetric subspace is invariant) and take thousands of time units to leave it.
+    mus = np.round(np.arange(-0.45, 0.46, 0.1), 10)
+    records = list(sweep_values(breaker_spec(warm_start=False), mus, "up"))
+    assert [r.value for r in records] == sorted(mus)
+    for record in records:
+        c = record.classification
+        assert c.kind == "periodic" and c.points == (1, 1), (record.value, c)
+        assert c.symmetric == (record.value < 0), (record.value, c)
+        if record.value > 0:
+            # Sigma1 sits at x = z + 1 with z = +-sqrt(mu) (either branch of the pitchfork).
+            z = record.section1[:, 1].mean()
+            assert abs(z) == pytest.approx(math.sqrt(record.value), rel=1e-4)
+            assert record.section1[:, 0] == pytest.approx(z + 1.0, abs=1e-6)
+    result_transitions = [
+        (t.before, t.after, t.label)
+        for t in bogie.dynamics.classify.find_transitions(
+            [r.value for r in records], [r.classification for r in records]
+        )
+    ]
+    assert result_transitions == [(-0.05, 0.05, "symmetry breaking")]
+
+
+def test_down_sweep_runs_the_grid_backwards_and_both_runs_both() -> None:
+    mus = [-0.4, -0.3, -0.2]
+    down = list(sweep_values(breaker_spec(transient=50.0, record=20.0), mus, "down"))
+    assert [r.value for r in down] == [-0.2, -0.3, -0.4] and [r.index for r in down] == [0, 1, 2]
+    both = list(sweep_values(breaker_spec(transient=50.0, record=20.0), mus, "both"))
+    assert sorted((r.direction, r.index) for r in both) == sorted(
+        [("up", k) for k in range(3)] + [("down", k) for k in range(3)]
+    )
+
+
+def test_plan_chunks_covers_the_path_with_warmup() -> None:
+    path = list(range(10))
+    plan = plan_chunks(path, 3, warmup=2)
+    assert [p[1] for p in plan] == [0, 3, 7]
+    assert plan[0] == (tuple(range(0, 3)), 0, 0)
+    assert plan[1] == (tuple(range(1, 7)), 3, 2)
+    assert plan_chunks(path, 1, warmup=2) == [(tuple(path), 0, 0)]
+
+
+def _same(a: list, b: list) -> bool:
+    return len(a) == len(b) and all(
+        x.value == y.value
+        and x.direction == y.direction
+        and np.array_equal(x.section1, y.section1)
+        and np.array_equal(x.section2, y.section2)
+        and np.array_equal(x.final_state, y.final_state)
+        and x.classification == y.classification
+        for x, y in zip(a, b, strict=True)
+    )
+
+
+@pytest.fixture(scope="module")
+def pool() -> ProcessExecutor:
+    executor = ProcessExecutor(2)
+    yield executor
+    executor.close()
+
+
+def test_one_chunk_on_worker_processes_is_the_sequential_sweep(pool: ProcessExecutor) -> None:
+    kwargs = dict(direction="up", transient=1.0, record=2.0, disturbance=bogie.state(yw1=0.012))
+    sequential = list(sweep(REFERENCE, 95.0, 100.0, 1.0, **kwargs))
+    spec_speeds = speed_grid(95.0, 100.0, 1.0)
+    from bogie.studies.sweep import bogie_sweep_spec
+
+    spec = bogie_sweep_spec(
+        REFERENCE, transient=1.0, record=2.0, disturbance=bogie.state(yw1=0.012)
+    )
+    parallel = list(
+        sweep_values(spec, spec_speeds.tolist(), "up", executor=pool, chunks_per_direction=1)
+    )
+    assert _same(sequential, parallel)
+
+
+def test_two_chunks_match_the_sequential_sweep_where_the_attractor_is_unique(
+    pool: ProcessExecutor,
+) -> None:
+    # 88 to 97 m/s: above the Hopf speed the symmetric hunting cycle is the one attractor that
+    # a 12 mm disturbance reaches (from 98 m/s on it lands on a larger, asymmetric one); the
+    # chunks after the first start 3 speeds early, from that disturbance.
+    kwargs = dict(direction="up", transient=3.0, record=4.0, disturbance=bogie.state(yw1=0.012))
+    sequential = list(sweep(REFERENCE, 88.0, 97.0, 1.0, **kwargs))
+    chunked = list(sweep(REFERENCE, 88.0, 97.0, 1.0, executor=pool, **kwargs))
+    assert [r.value for r in chunked] == [r.value for r in sequential]
+    for a, b in zip(sequential, chunked, strict=True):
+        assert a.classification.label == b.classification.label == "periodic 1/1, symmetric"
+        assert np.allclose(a.section1.mean(axis=0), b.section1.mean(axis=0), rtol=1e-6)
+        assert np.allclose(a.peaks, b.peaks, rtol=1e-5)
+
+
+def test_closing_the_generator_stops_the_workers() -> None:
+    others = {child.pid for child in multiprocessing.active_children()}  # e.g. the pool fixture
+    records = sweep(
+        REFERENCE,
+        90.0,
+        130.0,
+        0.1,
+        direction="both",
+        workers=2,
+        transient=3.0,
+        record=5.0,
+        disturbance=bogie.state(yw1=0.012),
+    )
+    first = next(records)
+    assert first.direction in ("up", "down")
+    workers = [c for c in multiprocessing.active_children() if c.pid not in others]
+    assert len(workers) == 2
+    started = time.perf_counter()
+    records.close()
+    assert time.perf_counter() - started < 10.0
+    deadline = time.perf_counter() + 10.0
+    while any(w.is_alive() for w in workers) and time.perf_counter() < deadline:
+        time.sleep(0.05)
+    assert not any(w.is_alive() for w in workers)
+
+
+def test_cancelled_stream_leaves_a_pool_usable(pool: ProcessExecutor) -> None:
+    spec = breaker_spec(transient=20.0, record=10.0)
+    stream = sweep_values(spec, np.linspace(-0.4, -0.1, 30).tolist(), "up", executor=pool)
+    next(stream)
+    stream.close()
+    again = list(sweep_values(spec, [-0.4, -0.3], "up", executor=pool))
+    assert [r.index for r in again] == [0, 1]
+
+
+def test_worker_errors_reach_the_caller(pool: ProcessExecutor) -> None:
+    spec = breaker_spec(integrator={"method": "no-such-method"})
+    with pytest.raises(InputError, match="method"):
+        list(sweep_values(spec, [-0.4, -0.3], "up", executor=pool, chunks_per_direction=2))
+
+
+def test_cold_start_restarts_every_speed_from_the_disturbance() -> None:
+    warm = list(sweep_values(breaker_spec(transient=5.0, record=10.0), [-0.4, -0.3], "up"))
+    cold = list(
+        sweep_values(breaker_spec(transient=5.0, record=10.0, warm_start=False), [-0.4, -0.3], "up")
+    )
+    assert np.array_equal(warm[0].final_state, cold[0].final_state)
+    alone = list(sweep_values(breaker_spec(transient=5.0, record=10.0), [-0.3], "up"))
+    assert np.array_equal(cold[1].final_state, alone[0].final_state)
+    assert not np.array_equal(warm[1].final_state, cold[1].final_state)
+
+
+def test_reference_low_speeds_are_stationary_and_the_json_is_the_documented_format() -> None:
+    result = SweepResult(REFERENCE)
+    for record in sweep(REFERENCE, 40.0, 50.0, 5.0, transient=5.0, record=5.0):
+        result.add(record)
+    assert [r.classification.kind for r in result.records] == ["stationary"] * 3
+    data = json.loads(json.dumps(result.to_dict()))
+    assert data["format"] == "bogie.sweep" and data["version"] == 1
+    assert data["components"] == ["yt", "yw1"]
+    record = data["records"][0]
+    assert record["speed"] == 40.0 and record["direction"] == "up"
+    assert set(record["sigma1"]) == {"yt", "yw1"}
+    assert record["classification"]["kind"] == "stationary"
+    assert len(record["final_state"]) == 14
+    assert record == record_to_dict(result.records[0], ("yt", "yw1"))
+    assert result.ranges("up") == [(40.0, 50.0, "stationary")]
+    assert result.to_csv().splitlines()[0] == "direction,speed,section,yt,yw1,classification"
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        ((100.0, 110.0, 0.0), "dv"),
+        ((100.0, 110.0, -1.0), "dv"),
+        ((110.0, 100.0, 1.0), "dv"),
+        ((0.0, 10.0, 1.0), "speeds"),
+        ((100.0, float("inf"), 1.0), "finite"),
+        ((1.0, 1e6, 1.0), "at most"),
+    ],
+)
+def test_bad_speed_grids_are_refused(args: tuple, match: str) -> None:
+    with pytest.raises(InputError, match=match):
+        list(sweep(REFERENCE, *args))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(direction="sideways"), "direction"),
+        (dict(keep=("yt", "nope")), "keep"),
+        (dict(record=0.0), "record"),
+        (dict(transient=-1.0), "transient"),
+        (dict(workers=0), "workers"),
+        (dict(disturbance=np.zeros(3)), "disturbance"),
+    ],
+)
+def test_bad_sweep_settings_are_refused(kwargs: dict, match: str) -> None:
+    with pytest.raises(InputError, match=match):
+        list(sweep(REFERENCE, 100.0, 101.0, 1.0, **kwargs))
+
+
+def test_downward_grid() -> None:
+    assert speed_grid(130.0, 120.0, -2.5).tolist() == [130.0, 127.5, 125.0, 122.5, 120.0]
+    assert speed_grid(60.0, 130.0, 0.1).size == 701
+
+
+def test_serial_executor_is_the_default() -> None:
+    spec = breaker_spec(transient=5.0, record=10.0)
+    assert _same(
+        list(sweep_values(spec, [-0.4], "up")),
+        list(sweep_values(spec, [-0.4], "up", executor=SerialExecutor())),
+    )
