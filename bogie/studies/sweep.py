@@ -36,8 +36,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from bogie.dynamics.classify import ClassifyOptions, Transition, find_transitions
+from bogie.dynamics.classify import Classification, ClassifyOptions, Transition, find_transitions
 from bogie.dynamics.executors import Executor, ProcessExecutor
+from bogie.dynamics.integration import StepStatistics
 from bogie.dynamics.sweep import DIRECTIONS, SweepRecord, SweepSpec, sweep_values
 from bogie.errors import InputError
 from bogie.model.params import BogieParams
@@ -180,6 +181,36 @@ def record_to_dict(record: SweepRecord, components: tuple[str, ...]) -> dict[str
     }
 
 
+def record_from_dict(data: dict[str, Any], components: tuple[str, ...]) -> SweepRecord:
+    """The inverse of :func:`record_to_dict`."""
+
+    def points(section: dict[str, list[float]]) -> NDArray[np.float64]:
+        columns = [np.asarray(section[name], dtype=np.float64) for name in components]
+        return np.stack(columns, axis=1) if columns else np.zeros((0, 0))
+
+    c = data["classification"]
+    amplitude = data["amplitude"]
+    return SweepRecord(
+        value=float(data["speed"]),
+        direction=data["direction"],
+        index=int(data["index"]),
+        section1=points(data["sigma1"]),
+        section2=points(data["sigma2"]),
+        peaks=np.array([np.nan if amplitude[n] is None else amplitude[n] for n in components]),
+        classification=Classification(
+            kind=c["kind"],
+            points=tuple(c["points"]) if c["points"] is not None else None,
+            symmetric=c["symmetric"],
+            asymmetry=float(c["asymmetry"]),
+            amplitude=float(c["amplitude"]),
+        ),
+        stats=StepStatistics(**data["stats"]),
+        status=data["status"],
+        message=data["message"],
+        final_state=np.asarray(data["final_state"], dtype=np.float64),
+    )
+
+
 @dataclass
 class SweepResult:
     """The records of a sweep, by direction, with their transitions and outputs."""
@@ -221,6 +252,22 @@ class SweepResult:
             "records": [record_to_dict(r, self.components) for r in self.records],
             "transitions": transitions,
         }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> SweepResult:
+        """A result read back from the ``bogie.sweep`` JSON format."""
+        if data.get("format") != "bogie.sweep" or data.get("version") != FORMAT_VERSION:
+            raise InputError(
+                f"not a bogie.sweep version {FORMAT_VERSION} document: format "
+                f"{data.get('format')!r}, version {data.get('version')!r}"
+            )
+        components = tuple(data["components"])
+        return cls(
+            params=BogieParams(**data["params"]),
+            components=components,
+            settings=dict(data.get("settings", {})),
+            records=[record_from_dict(r, components) for r in data["records"]],
+        )
 
     def to_csv(self) -> str:
         """One row per section point: direction, speed, section (1, 2), kept components."""

@@ -197,6 +197,10 @@ def test_reference_low_speeds_are_stationary_and_the_json_is_the_documented_form
     assert len(record["final_state"]) == 14
     assert record == record_to_dict(result.records[0], ("yt", "yw1"))
     assert result.ranges("up") == [(40.0, 50.0, "stationary")]
+    again = SweepResult.from_dict(data)
+    assert again.to_dict() == data
+    with pytest.raises(InputError, match="bogie.sweep"):
+        SweepResult.from_dict({**data, "version": 99})
     assert result.to_csv().splitlines()[0] == "direction,speed,section,yt,yw1,classification"
 
 
@@ -243,3 +247,22 @@ def test_serial_executor_is_the_default() -> None:
         list(sweep_values(spec, [-0.4], "up")),
         list(sweep_values(spec, [-0.4], "up", executor=SerialExecutor())),
     )
+
+
+def test_resultant_diagram_has_a_panel_per_direction_and_the_overlay() -> None:
+    from bogie.studies.figures import resultant_diagram, to_html
+
+    result = SweepResult(REFERENCE)
+    for record in sweep(REFERENCE, 95.0, 97.0, 1.0, direction="both", transient=1.0,
+                        record=2.0, disturbance=bogie.state(yw1=0.012)):  # fmt: skip
+        result.add(record)
+    figure = resultant_diagram(result)
+    names = [trace.name for trace in figure.data]
+    assert {"up: Σ1", "up: R(Σ2)", "down: Σ1", "down: R(Σ2)"} <= set(names)
+    up_sigma2 = next(t for t in figure.data if t.name == "up: R(Σ2)")
+    # The R-image: -yt of the Sigma2 points, in mm.
+    expected = -np.concatenate([r.section2[:, 0] for r in result.direction("up")]) * 1e3
+    assert np.allclose(up_sigma2.y, expected)
+    assert to_html(figure, "t").count("<title>t</title>") == 1
+    with pytest.raises(ValueError, match="kept"):
+        resultant_diagram(result, "pht")
