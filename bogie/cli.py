@@ -7,9 +7,11 @@ import json
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any
 
+from bogie.dynamics.classify import ClassifyOptions
 from bogie.errors import BogieError, InputError, ParameterError
 from bogie.model import presets
 from bogie.model.params import BogieParams
@@ -104,6 +106,24 @@ def _summary(result: SimulationResult, wall: float) -> str:
     )
 
 
+def parse_classify(text: str) -> ClassifyOptions:
+    """``"cluster_tol=1e-3,max_period=8"`` -> validated :class:`ClassifyOptions`."""
+    known = {f.name: f.type for f in fields(ClassifyOptions)}
+    values: dict[str, Any] = {}
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or name not in known:
+            raise InputError(
+                f"--classify item {item!r} must be name=value with name one of {sorted(known)}"
+            )
+        try:
+            values[name] = int(value) if known[name] in (int, "int") else float(value)
+        except ValueError as exc:
+            raise InputError(f"--classify {name}: {value!r} is not a number") from exc
+    return ClassifyOptions(**values)
+
+
 class Progress:
     """Speeds done, rate and ETA on stderr: one updating line on a terminal, else a line per
     tenth of the work."""
@@ -152,11 +172,13 @@ def _sweep_command(args: argparse.Namespace) -> int:
         "rtol": args.rtol, "atol": args.atol,
     }  # fmt: skip
     result = SweepResult(params, components=keep, settings=settings)
+    classify = parse_classify(args.classify)
+    settings["classify"] = asdict(classify)
     records = sweep(
         params, args.v_from, args.v_to, args.step, direction=args.direction,
         transient=args.transient, record=args.record, disturbance=disturbance,
         warm_start=not args.cold, keep=keep, workers=args.workers, warmup=args.warmup,
-        method=args.method, rtol=args.rtol, atol=args.atol,
+        method=args.method, rtol=args.rtol, atol=args.atol, classify=classify,
     )  # fmt: skip
     for record in records:
         result.add(record)
@@ -279,6 +301,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=3,
         help="speeds a parallel chunk runs before its range (default 3)",
+    )
+    sw.add_argument(
+        "--classify",
+        default="",
+        metavar="NAME=VALUE,...",
+        help="classification thresholds (bogie.dynamics.classify.ClassifyOptions): "
+        + ", ".join(f"{f.name} (default {f.default})" for f in fields(ClassifyOptions)),
     )
     sw.add_argument("--out", metavar="FILE.json", help="write the sweep (bogie.sweep JSON)")
     sw.add_argument("--html", metavar="FILE.html", help="write the interactive diagram")

@@ -136,6 +136,7 @@ def test_sweep_writes_json_csv_html_and_reports_progress(
     data = json.loads(out.read_text())
     assert data["format"] == "bogie.sweep" and len(data["records"]) == 6
     assert data["settings"]["direction"] == "both"
+    assert data["settings"]["classify"]["cluster_tol"] == 2e-3
     assert csv_path.read_text().startswith("direction,speed,section,yt,yw1,classification")
     page = html.read_text()
     assert page.startswith("<html>") and "plotly" in page
@@ -149,6 +150,11 @@ def test_sweep_writes_json_csv_html_and_reports_progress(
         (["--from", "110", "--to", "100", "--step", "1"], "dv must be non-zero"),
         (["--from", "100", "--to", "101", "--step", "1", "--keep", "yt,zz"], "keep"),
         (["--from", "100", "--to", "101", "--step", "1", "--record", "0"], "record"),
+        (["--from", "100", "--to", "101", "--step", "1", "--classify", "nope=1"], "--classify"),
+        (
+            ["--from", "100", "--to", "101", "--step", "1", "--classify", "cluster_tol=0"],
+            "cluster_tol must be finite and > 0",
+        ),
     ],
 )
 def test_sweep_bad_input_exits_2(

@@ -199,7 +199,7 @@ def test_reference_low_speeds_are_stationary_and_the_json_is_the_documented_form
     assert result.ranges("up") == [(40.0, 50.0, "stationary")]
     again = SweepResult.from_dict(data)
     assert again.to_dict() == data
-    with pytest.raises(InputError, match="bogie.sweep"):
+    with pytest.raises(InputError, match=r"bogie\.sweep version 1"):
         SweepResult.from_dict({**data, "version": 99})
     assert result.to_csv().splitlines()[0] == "direction,speed,section,yt,yw1,classification"
 
