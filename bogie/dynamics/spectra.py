@@ -1,0 +1,178 @@
+"""Power spectra of sampled signals, their peaks, harmonics and broadband content.
+
+Used on a state component sampled uniformly after the transient (view 8 of the study): a
+periodic attractor has a line spectrum (a base frequency and harmonics; odd harmonics only is a
+sign of a symmetric cycle, since ``R: y -> -y`` maps the cycle onto itself shifted by half a
+period), a chaotic one a broadband spectrum. Generic: any real signal and sample rate.
+
+Estimates: the windowed periodogram (one segment) or Welch's average of overlapping windowed
+segments (``scipy.signal``), one-sided power spectral density [unit^2/Hz]. Peak frequencies are
+refined by a parabola through the log-power of the three bins around each maximum.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy import signal as sps
+
+from bogie.errors import InputError
+
+METHODS = ("welch", "periodogram")
+
+
+@dataclass(frozen=True)
+class Peak:
+    """A spectral line: refined frequency [Hz], PSD at the maximum, harmonic order or None."""
+
+    frequency: float
+    power: float
+    harmonic: int | None = None
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """One-sided PSD of a signal, with its lines.
+
+    ``base_frequency`` is the fundamental of the lines (None if no line); ``harmonics`` the
+    orders found; ``odd_harmonics_only`` whether at least two orders were found and all are odd;
+    ``broadband_fraction`` the share of the signal's power (after detrending) outside the
+    line bands: near 0 for periodic motion, large for chaotic motion.
+    """
+
+    frequency: NDArray[np.float64]
+    power: NDArray[np.float64]
+    method: str
+    resolution: float  # [Hz] bin spacing
+    peaks: list[Peak] = field(default_factory=list)
+    base_frequency: float | None = None
+    harmonics: tuple[int, ...] = ()
+    odd_harmonics_only: bool = False
+    broadband_fraction: float = 1.0
+
+    def as_dict(self, with_arrays: bool = True) -> dict[str, Any]:
+        data: dict[str, Any] = {
+            "method": self.method,
+            "resolution": self.resolution,
+            "peaks": [asdict(p) for p in self.peaks],
+            "base_frequency": self.base_frequency,
+            "harmonics": list(self.harmonics),
+            "odd_harmonics_only": self.odd_harmonics_only,
+            "broadband_fraction": self.broadband_fraction,
+        }
+        if with_arrays:
+            data["frequency"] = self.frequency.tolist()
+            data["power"] = self.power.tolist()
+        return data
+
+
+def _refine(frequency: NDArray[np.float64], log_power: NDArray[np.float64], k: int) -> float:
+    """Vertex of the parabola through the log-power at bins k-1, k, k+1."""
+    if k <= 0 or k >= log_power.size - 1:
+        return float(frequency[k])
+    a, b, c = log_power[k - 1], log_power[k], log_power[k + 1]
+    denominator = a - 2 * b + c
+    offset = 0.5 * (a - c) / denominator if denominator != 0 else 0.0
+    return float(frequency[k] + np.clip(offset, -0.5, 0.5) * (frequency[1] - frequency[0]))
+
+
+def power_spectrum(
+    values: ArrayLike,
+    sample_rate: float,
+    *,
+    method: str = "welch",
+    segment_seconds: float | None = None,
+    window: str = "hann",
+    dynamic_range_db: float = 50.0,
+    max_peaks: int = 20,
+    harmonic_tol: float = 0.02,
+    line_width_bins: int = 3,
+) -> Spectrum:
+    """PSD of ``values`` (m,) sampled at ``sample_rate`` [Hz], its peaks and harmonics.
+
+    ``method``: "welch" (segments of ``segment_seconds``, default a quarter of the signal,
+    50 % overlap) or "periodogram" (the whole signal, one window). Peaks are local maxima
+    within ``dynamic_range_db`` of the highest; a peak is harmonic ``n`` of the base frequency
+    ``f0`` when ``|f / f0 - n| <= harmonic_tol * n`` (plus one bin). The base frequency is the
+    strongest peak, or the lowest of its subharmonics ``f0 / m`` that is itself a peak (a
+    period-doubled cycle has lines at half its main frequency).
+    """
+    x = np.asarray(values, dtype=np.float64)
+    rate = float(sample_rate)
+    if not (math.isfinite(rate) and rate > 0):
+        raise InputError(f"sample_rate must be finite and > 0 Hz; got {sample_rate!r}")
+    if x.ndim != 1 or x.size < 16:
+        raise InputError(f"values must be a 1-D signal of at least 16 samples; got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise InputError("values must be finite")
+    if method not in METHODS:
+        raise InputError(f"method must be one of {METHODS}; got {method!r}")
+    if dynamic_range_db <= 0 or max_peaks < 1 or not 0 < harmonic_tol < 0.5:
+        raise InputError("need dynamic_range_db > 0, max_peaks >= 1, 0 < harmonic_tol < 0.5")
+
+    if method == "welch":
+        seconds = segment_seconds if segment_seconds is not None else x.size / rate / 4
+        segment = round(seconds * rate)
+        if not 16 <= segment <= x.size:
+            raise InputError(
+                f"segment_seconds must give 16 to {x.size} samples; got {segment} samples"
+            )
+        frequency, power = sps.welch(
+            x, fs=rate, window=window, nperseg=segment, detrend="constant", scaling="density"
+        )
+    else:
+        frequency, power = sps.periodogram(
+            x, fs=rate, window=window, detrend="constant", scaling="density"
+        )
+    frequency = np.asarray(frequency, dtype=np.float64)
+    power = np.asarray(power, dtype=np.float64)
+    resolution = float(frequency[1] - frequency[0])
+    total = float(np.sum(power))
+    if total <= 0:
+        return Spectrum(frequency, power, method, resolution, broadband_fraction=0.0)
+
+    floor = power.max() * 10 ** (-dynamic_range_db / 10)
+    log_power = np.log(np.maximum(power, power.max() * 1e-300))
+    found, _ = sps.find_peaks(power, height=floor)
+    found = [k for k in found if k > 0]  # no line at DC (the signal is detrended)
+    found = sorted(found, key=lambda k: -power[k])[:max_peaks]
+    peaks = [Peak(_refine(frequency, log_power, int(k)), float(power[k])) for k in found]
+    if not peaks:
+        return Spectrum(frequency, power, method, resolution)
+
+    strongest = peaks[0].frequency
+    base = strongest
+    for m in range(8, 1, -1):  # the lowest subharmonic that is itself a line
+        if any(abs(p.frequency - strongest / m) <= resolution for p in peaks):
+            base = strongest / m
+            break
+    base_peak = min(peaks, key=lambda p: abs(p.frequency - base))
+    if abs(base_peak.frequency - base) <= resolution:
+        base = base_peak.frequency
+
+    labelled = []
+    for peak in sorted(peaks, key=lambda p: p.frequency):
+        order = round(peak.frequency / base)
+        close = abs(peak.frequency - order * base) <= harmonic_tol * order * base + resolution
+        labelled.append(Peak(peak.frequency, peak.power, order if order >= 1 and close else None))
+    orders = tuple(sorted({p.harmonic for p in labelled if p.harmonic is not None}))
+
+    in_lines = np.zeros(power.size, dtype=bool)
+    for k in found:
+        in_lines[max(0, k - line_width_bins) : k + line_width_bins + 1] = True
+    broadband = float(power[~in_lines].sum() / total)
+    return Spectrum(
+        frequency=frequency,
+        power=power,
+        method=method,
+        resolution=resolution,
+        peaks=labelled,
+        base_frequency=float(base),
+        harmonics=orders,
+        odd_harmonics_only=len(orders) >= 2 and all(n % 2 == 1 for n in orders),
+        broadband_fraction=broadband,
+    )
