@@ -9,6 +9,12 @@ signature, not by function object) serves every system from one on-disk cache:
 - ``jacobian``: writes ``df/dy`` into ``out`` (n * n values, row-major), optional;
 - ``switches``: writes the ``n_switches`` switching functions whose zero sets are where ``f`` is
   not smooth (a kink); the integrator locates their sign changes. Optional.
+- ``variational``: the first-variation system of dimension ``n (1 + k)``: for
+  ``y = [x, v_1, ..., v_k]`` it writes ``[f(x), J(x) v_1, ..., J(x) v_k]`` (``k`` from the
+  length). Optional; needed for Lyapunov exponents and monodromy matrices. Where ``f`` is only
+  continuous (a kink), no jump of the tangent vectors is needed at a switching point: the
+  saltation matrix ``I + (f+ - f-) n^T / (n^T f-)`` is the identity since ``f+ = f-``; located
+  switching points keep every step on one smooth piece.
 
 A system is written as a numba ``njit`` kernel on arrays plus a three-line ``cfunc`` that views
 the pointers as arrays (``numba.carray``); see ``bogie.model.equations`` for the bogie.
@@ -58,6 +64,7 @@ class System:
     switches: Any = None  # numba CFunc of SYSTEM_FUNCTION writing n_switches values, or None
     n_switches: int = 0
     symmetry: NDArray[np.float64] | None = field(default=None, repr=False)
+    variational: Any = None  # numba CFunc of SYSTEM_FUNCTION on [x, v_1..v_k], or None
     # "package.module:NAME" of this object, so that it pickles by reference (compiled functions
     # do not pickle): needed to run it in worker processes.
     importable_as: str | None = None
@@ -88,6 +95,24 @@ class System:
         if self.switches is not None and self.n_switches:
             _call(self.switches, _vector(y, self.dimension), _parameters(p), out)
         return out
+
+    def tangent_system(self, k: int) -> System:
+        """The variational system with ``k`` tangent vectors, as a System of dimension
+        ``n (1 + k)`` (same switching functions: they read the first ``n`` components)."""
+        if self.variational is None:
+            raise InputError(f"system {self.name!r} provides no variational equations")
+        if k < 1:
+            raise InputError(f"the number of tangent vectors must be >= 1; got {k}")
+        names = self.state_names + tuple(
+            f"d{name}[{j}]" for j in range(k) for name in self.state_names
+        )
+        return System(
+            name=f"{self.name} (variational, {k} tangent vectors)",
+            state_names=names,
+            rhs=self.variational,
+            switches=self.switches,
+            n_switches=self.n_switches,
+        )
 
     def evaluate_jacobian(
         self, y: NDArray[np.float64], p: NDArray[np.float64]

@@ -203,6 +203,24 @@ def bogie_jacobian_generic(y, p, out):
 
 
 @njit(cache=True, error_model="numpy")
+def bogie_variational_generic(y, p, out):
+    """First-variation system: ``y = [x, v_1..v_k]`` -> ``[f(x), J v_1, ..., J v_k]``, each
+    directional derivative by one complex-step evaluation (exact to rounding)."""
+    n = 14
+    k = y.size // n - 1
+    bogie_rhs_generic(y[:n], p, out[:n])
+    shifted = np.empty(n, dtype=np.complex128)
+    value = np.empty(n, dtype=np.complex128)
+    for j in range(k):
+        start = n * (j + 1)
+        for i in range(n):
+            shifted[i] = y[i] + 1j * COMPLEX_STEP * y[start + i]
+        bogie_rhs_generic(shifted, p, value)
+        for i in range(n):
+            out[start + i] = value[i].imag / COMPLEX_STEP
+
+
+@njit(cache=True, error_model="numpy")
 def bogie_switches_generic(y, p, out):
     """Switching functions ``yw_i^2 - eta^2``: zero exactly at the flange kinks ``|yw_i| = eta``."""
     eta = p[6]
@@ -219,6 +237,11 @@ def bogie_rhs(n, y, n_p, p, out):
 @cfunc(SYSTEM_FUNCTION, cache=True)
 def bogie_jacobian(n, y, n_p, p, out):
     bogie_jacobian_generic(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bogie_variational(n, y, n_p, p, out):
+    bogie_variational_generic(carray(y, n), carray(p, n_p), carray(out, n))
 
 
 @cfunc(SYSTEM_FUNCTION, cache=True)

@@ -12,6 +12,7 @@ from bogie.model.equations import (
     bogie_jacobian,
     bogie_rhs,
     bogie_switches,
+    bogie_variational,
 )
 from bogie.model.params import BogieParams
 
@@ -23,6 +24,7 @@ BOGIE = System(
     switches=bogie_switches,
     n_switches=2,
     symmetry=-np.eye(len(STATE_NAMES)),
+    variational=bogie_variational,
     importable_as="bogie.model.system:BOGIE",
 )
 

@@ -161,16 +161,6 @@ OSCILLATOR = System(
 )
 
 
-def linear_system(n: int) -> System:
-    return System(
-        name=f"linear{n}",
-        state_names=tuple(f"y{i}" for i in range(n)),
-        rhs=linear_rhs,
-        jacobian=linear_jacobian,
-        symmetry=-np.eye(n),
-    )
-
-
 STOP = System(
     name="stop",
     state_names=("x", "v"),
@@ -181,13 +171,6 @@ STOP = System(
 )
 BLOWUP = System(name="blowup", state_names=("y",), rhs=blowup_rhs)
 SQRT = System(name="sqrt", state_names=("x", "y"), rhs=sqrt_rhs)
-LORENZ = System(
-    name="lorenz",
-    state_names=("x", "y", "z"),
-    rhs=lorenz_rhs,
-    jacobian=lorenz_jacobian,
-    symmetry=np.diag([-1.0, -1.0, 1.0]),
-)
 
 
 @njit(cache=True)
@@ -219,4 +202,53 @@ SYMMETRY_BREAKER = System(
     rhs=symmetry_breaker_rhs,
     symmetry=-np.eye(3),
     importable_as="tests.bogie.systems:SYMMETRY_BREAKER",
+)
+
+
+@njit(cache=True)
+def _lorenz_variational(y, p, out):  # type: ignore[no-untyped-def]
+    _lorenz(y[:3], p, out[:3])
+    J = np.empty((3, 3))
+    _lorenz_jacobian(y[:3], p, J)
+    for j in range(y.size // 3 - 1):
+        v = y[3 * (j + 1) : 3 * (j + 2)]
+        out[3 * (j + 1) : 3 * (j + 2)] = J @ v
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def lorenz_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _lorenz_variational(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@njit(cache=True)
+def _linear_variational(y, p, out):  # type: ignore[no-untyped-def]
+    # n from p = M.ravel(): n*n entries; y = [x, v_1..v_k] all evolve with the same M.
+    n = int(np.sqrt(p.size) + 0.5)
+    for block in range(y.size // n):
+        _linear(y[block * n : (block + 1) * n], p, out[block * n : (block + 1) * n])
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def linear_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _linear_variational(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+def linear_system(n: int) -> System:
+    return System(
+        name=f"linear{n}",
+        state_names=tuple(f"y{i}" for i in range(n)),
+        rhs=linear_rhs,
+        jacobian=linear_jacobian,
+        symmetry=-np.eye(n),
+        variational=linear_variational,
+    )
+
+
+LORENZ = System(
+    name="lorenz",
+    state_names=("x", "y", "z"),
+    rhs=lorenz_rhs,
+    jacobian=lorenz_jacobian,
+    symmetry=np.diag([-1.0, -1.0, 1.0]),
+    variational=lorenz_variational,
 )

@@ -42,6 +42,16 @@ def test_system_conformance(system: System, p: np.ndarray, scale: float) -> None
             assert np.allclose(
                 system.evaluate(R @ y, p), R @ f, rtol=1e-12, atol=1e-12 * np.abs(f).max()
             )
+        if system.variational is not None and system.jacobian is not None:
+            k = 2
+            V = np.random.default_rng(5).normal(size=(k, n))
+            tangent = system.tangent_system(k)
+            out = tangent.evaluate(np.concatenate([y, V.ravel()]), p)
+            J = system.evaluate_jacobian(y, p)
+            assert np.allclose(out[:n], f, rtol=1e-14, atol=0)
+            assert np.allclose(
+                out[n:].reshape(k, n), V @ J.T, rtol=1e-9, atol=1e-9 * np.abs(J).max()
+            )
         if system.switches is not None:
             assert system.evaluate_switches(y, p).shape == (system.n_switches,)
     result = integrate(system, p, np.full(n, 0.1 * scale), 0.1)
