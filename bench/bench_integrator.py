@@ -57,10 +57,12 @@ def best_times(runs: dict[str, Callable[[], object]], repeats: int) -> dict[str,
     return best
 
 
-def ours(method: str, **options: object) -> Callable[[], bogie.SimulationResult]:
+def ours(
+    method: str, rtol: float = RTOL, **options: object
+) -> Callable[[], bogie.SimulationResult]:
     def run() -> bogie.SimulationResult:
         result = bogie.simulate(
-            PARAMS, V, Y0, T_END, method=method, rtol=RTOL, atol=ATOL, **options
+            PARAMS, V, Y0, T_END, method=method, rtol=rtol, atol=ATOL, **options
         )  # type: ignore[arg-type]
         assert result.success, result.message
         return result
@@ -100,12 +102,12 @@ def numbalsoda_runner(rtol: float = RTOL) -> Callable[[], NDArray[np.float64]] |
     data = PARAMS.to_vector(V)
     t_eval = np.array([0.0, T_END])
 
-    def run() -> object:
+    def run() -> NDArray[np.float64]:
         usol, success = numbalsoda.dop853(
-            address, Y0.copy(), t_eval, data=data, rtol=RTOL, atol=ATOL, mxstep=10_000_000
+            address, Y0.copy(), t_eval, data=data, rtol=rtol, atol=ATOL, mxstep=10_000_000
         )
         assert success
-        return usol
+        return np.asarray(usol[-1])
 
     return run
 

@@ -13,10 +13,13 @@ Algorithms (Hairer, Norsett & Wanner, Solving ODEs I, 2nd ed.):
 - dense output: the continuous extensions of section II.6 (order 4 for DOP5, 7 for DOP853);
 - section crossings: roots of ``normal . y(t)`` on the dense output, bracketed by a sign change
   over an accepted step and refined by the Illinois method;
-- switching points (where ``f`` has a kink, e.g. the flange force at ``|yw| = eta``): a sign change
-  of a switching function over an accepted step is located on the dense output and the step is
-  redone to end there, so no step straddles the kink (Hairer, section II.6, "discontinuous
-  equations"). Only sign changes between step ends are seen.
+- switching points (where ``f`` has a kink, e.g. the flange force at ``|yw| = eta``): the
+  integrator appends one flag per switching function to the parameter vector (1 on the side
+  where the function is >= 0) and the vector field evaluates the piece the flags name. A step
+  whose end lies beyond a switching point is located on the dense output and redone to end
+  there; the flag changes between steps. So no step mixes two pieces, the error estimate never
+  sees a kink, and the tangent dynamics (whose derivative jumps at a kink) stay accurate.
+  Only sign changes between step ends are seen (a grazing touch inside one step is missed).
 """
 
 from __future__ import annotations
@@ -44,9 +47,6 @@ STAT_CROSSINGS = 4
 N_STATS = 5
 
 _EPS = 2.220446049250313e-16
-# A located switching point closer than this fraction of the step to either end is not worth a
-# separate step: the kink then acts over a negligible fraction of it.
-_SWITCH_MARGIN = 1e-8
 _ROOT_MAX_ITERATIONS = 200
 
 
@@ -225,7 +225,6 @@ def integrate_compiled(
     g_old = np.empty(max(n_switches, 1))
     g_new = np.empty(max(n_switches, 1))
     g_scratch = np.empty(max(n_switches, 1))
-    sign_old = np.ones(max(n_switches, 1))
     stats = np.zeros(N_STATS, dtype=np.int64)
     peaks = np.abs(y0)  # running max |y_i| over the accepted step ends
 
@@ -241,19 +240,28 @@ def integrate_compiled(
         samples[0, :] = y
         n_filled = 1
 
-    f(n, data_pointer(y), p.size, data_pointer(p), row_pointer(K, 0))
-    stats[STAT_RHS_EVALUATIONS] += 1
+    # Piece flags: q = [p, flag_1..flag_m], flag_j = 1 on the side g_j >= 0. The vector field
+    # reads them, so every stage of a step evaluates one smooth piece (extended a little past
+    # its switching point where a step ends there inexactly), and the error estimate never
+    # sees a kink. Without location, q = p and the field picks its piece from the state.
+    n_p = p.size
+    use_flags = locate_switches and n_switches > 0
+    q = np.empty(n_p + (n_switches if use_flags else 0))
+    q[:n_p] = p
     if n_switches > 0:
-        g(n, data_pointer(y), p.size, data_pointer(p), data_pointer(g_old))
-        for j in range(n_switches):
-            sign_old[j] = 1.0 if g_old[j] >= 0.0 else -1.0
+        g(n, data_pointer(y), n_p, data_pointer(p), data_pointer(g_old))
+        if use_flags:
+            for j in range(n_switches):
+                q[n_p + j] = 1.0 if g_old[j] >= 0.0 else 0.0
+    f(n, data_pointer(y), q.size, data_pointer(q), row_pointer(K, 0))
+    stats[STAT_RHS_EVALUATIONS] += 1
 
     t = 0.0
     if h_first > 0.0:
         h = min(h_first, h_max, t_end)
     else:
         h = _initial_step(
-            f, p, y, K[0], error_order + 1, rtol, atol, h_max, t_end, y_stage, K[1], n
+            f, q, y, K[0], error_order + 1, rtol, atol, h_max, t_end, y_stage, K[1], n
         )
         stats[STAT_RHS_EVALUATIONS] += 1
     expo = 1.0 / (error_order + 1) - 0.75 * beta
@@ -261,6 +269,7 @@ def integrate_compiled(
     rejected_last = False
     landing = -1  # index of the switching function this step is cut to land on, or -1
     h_resume = 0.0  # step size to go on with after landing on a switching point
+    refresh_fsal = False  # a flag changed at the end of the step: f(y_new) needs its new piece
     status = STATUS_SUCCESS
     attempts = 0
     non_finite = False
@@ -279,7 +288,7 @@ def integrate_compiled(
         attempts += 1
 
         # Stages; the last one is f(y_new), the next step's first (FSAL).
-        err, evaluations = _attempt(method, f, p, y, h, K, y_stage, y_new, rtol, atol, n)
+        err, evaluations = _attempt(method, f, q, y, h, K, y_stage, y_new, rtol, atol, n)
         stats[STAT_RHS_EVALUATIONS] += evaluations
         if not math.isfinite(_dot(y_new, y_new, n)):
             err = math.inf
@@ -311,60 +320,47 @@ def integrate_compiled(
         dense_ready = False
         time_tol = max(1e-13, 8.0 * _EPS * (abs(t) + abs(h)))
 
-        # Switching points: cut the step to end on the first one it crosses.
-        if n_switches > 0:
-            g(n, data_pointer(y_new), p.size, data_pointer(p), data_pointer(g_new))
+        # Switching points: a step that leaves the piece its flags name is cut to end on the
+        # first switching point it crosses; the flag changes there, between steps.
+        if use_flags:
+            g(n, data_pointer(y_new), q.size, data_pointer(q), data_pointer(g_new))
             if landing >= 0:
-                # This step was cut to end on the switching point of function `landing`: from
-                # here on expect the sign beyond it, whichever side of it the step ended on.
-                for j in range(n_switches):
-                    sign_old[j] = 1.0 if g_new[j] >= 0.0 else -1.0
-                sign_old[landing] = -1.0 if g_old[landing] >= 0.0 else 1.0
+                q[n_p + landing] = 1.0 - q[n_p + landing]
                 stats[STAT_SWITCHES] += 1
                 landing = -1
-            elif locate_switches:
+                refresh_fsal = True
+            else:
                 first_theta = 2.0
                 first_index = -1
                 for j in range(n_switches):
-                    if (g_new[j] >= 0.0) != (sign_old[j] > 0.0):
-                        # g_old is the true value at t; after a landing it may still lie on
-                        # the side just left, which is no crossing of this step.
-                        if g_old[j] * g_new[j] < 0.0:
-                            if not dense_ready:
-                                stats[STAT_RHS_EVALUATIONS] += _build_dense(
-                                    method, f, p, F, K, y, y_new, h, y_stage, n
-                                )
-                                dense_ready = True
-                            theta = _illinois(
-                                1,
-                                g,
-                                p,
-                                F,
-                                y,
-                                normal,
-                                j,
-                                g_old[j],
-                                g_new[j],
-                                h,
-                                time_tol,
-                                buffer,
-                                g_scratch,
-                                n,
+                    if (g_new[j] >= 0.0) == (q[n_p + j] > 0.5):
+                        continue  # still on the flagged piece
+                    if (g_old[j] >= 0.0) != (q[n_p + j] > 0.5):
+                        theta = 0.0  # the step began beyond the switching point already
+                    else:
+                        if not dense_ready:
+                            stats[STAT_RHS_EVALUATIONS] += _build_dense(
+                                method, f, q, F, K, y, y_new, h, y_stage, n
                             )
-                            if theta < first_theta:
-                                first_theta = theta
-                                first_index = j
-                if _SWITCH_MARGIN < first_theta < 1.0 - _SWITCH_MARGIN:
+                            dense_ready = True
+                        theta = _illinois(1, g, q, F, y, normal, j, g_old[j], g_new[j], h,
+                                          time_tol, buffer, g_scratch, n)  # fmt: skip
+                    if theta < first_theta:
+                        first_theta = theta
+                        first_index = j
+                if first_index >= 0:
+                    rejected_last = False
+                    if first_theta * h <= 4.0 * _EPS * max(abs(t), 1.0):
+                        # At the switching point now: change the piece and redo the step.
+                        q[n_p + first_index] = 1.0 - q[n_p + first_index]
+                        stats[STAT_SWITCHES] += 1
+                        f(n, data_pointer(y), q.size, data_pointer(q), row_pointer(K, 0))
+                        stats[STAT_RHS_EVALUATIONS] += 1
+                        continue
                     h_resume = h_next
                     h = first_theta * h
                     landing = first_index
-                    rejected_last = False
                     continue
-                for j in range(n_switches):
-                    sign_old[j] = 1.0 if g_new[j] >= 0.0 else -1.0
-            else:
-                for j in range(n_switches):
-                    sign_old[j] = 1.0 if g_new[j] >= 0.0 else -1.0
 
         # Accepted.
         stats[STAT_STEPS] += 1
@@ -383,14 +379,14 @@ def integrate_compiled(
             if crossed:
                 if not dense_ready:
                     stats[STAT_RHS_EVALUATIONS] += _build_dense(
-                        method, f, p, F, K, y, y_new, h, y_stage, n
+                        method, f, q, F, K, y, y_new, h, y_stage, n
                     )
                     dense_ready = True
                 if s_new == 0.0:
                     theta = 1.0
                 else:
                     theta = _illinois(
-                        0, g, p, F, y, normal, 0, s_old, s_new, h, time_tol, buffer, g_scratch, n
+                        0, g, q, F, y, normal, 0, s_old, s_new, h, time_tol, buffer, g_scratch, n
                     )
                 if n_cross == capacity:
                     capacity *= 2
@@ -417,7 +413,7 @@ def integrate_compiled(
                 break
             if not dense_ready:
                 stats[STAT_RHS_EVALUATIONS] += _build_dense(
-                    method, f, p, F, K, y, y_new, h, y_stage, n
+                    method, f, q, F, K, y, y_new, h, y_stage, n
                 )
                 dense_ready = True
             theta = min(1.0, (t_sample - t) / h)
@@ -430,9 +426,13 @@ def integrate_compiled(
             y[i] = y_new[i]
             peaks[i] = max(peaks[i], abs(y_new[i]))
             K[0, i] = K[n_stages, i]
-        if n_switches > 0:
+        if use_flags:
             for j in range(n_switches):
                 g_old[j] = g_new[j]
+        if refresh_fsal:
+            f(n, data_pointer(y), q.size, data_pointer(q), row_pointer(K, 0))
+            stats[STAT_RHS_EVALUATIONS] += 1
+            refresh_fsal = False
         fac_old = max(err, 1e-4)
         rejected_last = False
         h = min(h_next, h_max)

@@ -8,7 +8,9 @@ equivalent to forward-mode automatic differentiation). Branches compare real par
 flange kink the derivative of the branch the real state lies in is taken.
 
 State layout: ``y = [yw1, yw2, psw1, psw2, yt, pst, pht, dyw1, dyw2, dpsw1, dpsw2, dyt, dpst,
-dpht]``; parameter vector layout: ``VECTOR_LAYOUT`` (speed first, then spec section 7 order).
+dpht]``; parameter vector layout: ``VECTOR_LAYOUT`` (speed first, then spec section 7 order),
+optionally followed by the integrator's two piece flags (flange contact of wheelset 1 and 2; see
+:mod:`bogie.dynamics.rk`).
 """
 
 from __future__ import annotations
@@ -30,15 +32,20 @@ VECTOR_LAYOUT = (
 )  # fmt: skip
 
 COMPLEX_STEP = 1e-30
+# Length of the parameter vector; the integrator appends the two flange-contact piece flags.
+N_PARAMETERS = len(VECTOR_LAYOUT)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _flange_force(yw, k0, eta):
-    """Ft(yw): stiff spring beyond the clearance ``eta`` (spec section 4) [N]."""
-    if yw.real > eta:
-        return k0 * (yw - eta)
-    if yw.real < -eta:
-        return k0 * (yw + eta)
+def _flange_force(yw, k0, eta, flag):
+    """Ft(yw): stiff spring beyond the clearance ``eta`` (spec section 4) [N].
+
+    ``flag`` < 0: the piece follows the state; 0 or 1: the integrator's piece flag (1: in
+    contact, ``yw^2 >= eta^2``), whose piece is continued smoothly a little past the kink.
+    """
+    contact = (yw.real * yw.real >= eta * eta) if flag < 0.0 else flag > 0.5
+    if contact:
+        return k0 * (yw - eta) if yw.real >= 0.0 else k0 * (yw + eta)
     return 0.0 * yw
 
 
@@ -164,7 +171,9 @@ def bogie_rhs_generic(y, p, out):
 
         out[i] = dyw
         out[2 + i] = dpsw
-        out[7 + i] = (-Fyf + FY_l + FY_r + Ny_l + Ny_r - _flange_force(yw, k0, eta)) / mw
+        flag = p[N_PARAMETERS + i] if p.size > N_PARAMETERS else -1.0
+        Ft = _flange_force(yw, k0, eta, flag)
+        out[7 + i] = (-Fyf + FY_l + FY_r + Ny_l + Ny_r - Ft) / mw
         out[9 + i] = (
             -dw * Fxf
             + a0 * (FX_r - FX_l)

@@ -51,7 +51,9 @@ def _stop(y, p, out):  # type: ignore[no-untyped-def]
     """x' = v, v' = -x - K (x - 1)_+ (p = [K]): an oscillator hitting a stiff stop at x = 1,
     a kink of f at x = 1 like the bogie's flange."""
     out[0] = y[1]
-    force = p[0] * (y[0] - 1.0) if y[0] > 1.0 else 0.0
+    # The piece: the integrator's flag p[1] when given, else the state.
+    touching = p[1] > 0.5 if p.size > 1 else y[0] > 1.0
+    force = p[0] * (y[0] - 1.0) if touching else 0.0
     out[1] = -y[0] - force
 
 
@@ -59,7 +61,8 @@ def _stop(y, p, out):  # type: ignore[no-untyped-def]
 def _stop_jacobian(y, p, out):  # type: ignore[no-untyped-def]
     out[0, 0] = 0.0
     out[0, 1] = 1.0
-    out[1, 0] = -1.0 - (p[0] if y[0] > 1.0 else 0.0)
+    touching = p[1] > 0.5 if p.size > 1 else y[0] > 1.0
+    out[1, 0] = -1.0 - (p[0] if touching else 0.0)
     out[1, 1] = 0.0
 
 
