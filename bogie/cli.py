@@ -1,4 +1,4 @@
-"""The ``bogie`` command line: ``bogie simulate ...``, ``bogie sweep ...``."""
+"""The ``bogie`` command line: ``bogie simulate``, ``bogie sweep``, ``bogie analyze``."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ from bogie.errors import BogieError, InputError, ParameterError
 from bogie.model import presets
 from bogie.model.params import BogieParams
 from bogie.model.system import state
+from bogie.studies.analyze import analyze
 from bogie.studies.simulate import SimulationResult, simulate
 from bogie.studies.sweep import SweepResult, speed_grid, sweep
 
@@ -197,6 +198,60 @@ def _sweep_command(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _analyze_command(args: argparse.Namespace) -> int:
+    params = load_params(args.preset, args.params)
+    y0 = state(**parse_state(args.init))
+    started = time.perf_counter()
+    analysis = analyze(
+        params, args.speed, y0, transient=args.transient, record=args.record,
+        sample_rate=args.sample_rate, spectrum_component=args.component,
+        spectrum_method=args.spectrum_method, lyapunov=args.lyapunov,
+        lyapunov_interval=args.interval, lyapunov_check=args.check, method=args.method,
+        rtol=args.rtol, atol=args.atol,
+    )  # fmt: skip
+    wall = time.perf_counter() - started
+    if args.out:
+        Path(args.out).write_text(json.dumps(analysis.to_dict()) + "\n", encoding="utf-8")
+    if args.html:
+        from bogie.studies.figures import analysis_figure, to_html
+
+        title = f"bogie-lab analysis at {args.speed:g} m/s ({args.preset})"
+        Path(args.html).write_text(to_html(analysis_figure(analysis), title), encoding="utf-8")
+    print(_analysis_summary(analysis, wall))
+    return 0 if analysis.record.success else 1
+
+
+def _analysis_summary(analysis: Any, wall: float) -> str:
+    record = analysis.record
+    lines = [
+        f"V = {analysis.speed:g} m/s: {record.classification.label} ({record.status})",
+        f"crossings: {int((record.crossings.section == 1).sum())} on Sigma1, "
+        f"{int((record.crossings.section == 2).sum())} on Sigma2",
+    ]
+    spectrum = analysis.spectrum
+    if spectrum is not None:
+        base = f"{spectrum.base_frequency:.4f} Hz" if spectrum.base_frequency else "none"
+        lines.append(
+            f"spectrum of {analysis.spectrum_component}: base frequency {base}, harmonics "
+            f"{list(spectrum.harmonics)}{' (odd only)' if spectrum.odd_harmonics_only else ''}"
+            f", broadband fraction {spectrum.broadband_fraction:.2e}"
+            f"{' (broadband)' if spectrum.broadband else ' (lines)'}"
+        )
+    if analysis.lyapunov is not None:
+        values = ", ".join(
+            f"{v:+.4f} ± {e:.4f}"
+            for v, e in zip(analysis.lyapunov.exponents, analysis.lyapunov.error, strict=True)
+        )
+        lines.append(f"Lyapunov exponents [1/s]: {values}")
+    if analysis.lyapunov_check is not None:
+        lines.append(
+            f"largest exponent from two trajectories: "
+            f"{analysis.lyapunov_check.exponents[0]:+.4f} 1/s"
+        )
+    lines.append(f"wall time {wall:.2f} s")
+    return "\n".join(lines)
+
+
 def _sweep_summary(result: SweepResult) -> str:
     lines = []
     for direction in ("up", "down"):
@@ -314,6 +369,46 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--csv", metavar="FILE.csv", help="write the section points")
     sw.add_argument("--quiet", action="store_true", help="no progress on stderr")
     sw.set_defaults(run=_sweep_command)
+
+    an = commands.add_parser(
+        "analyze",
+        help="phase portrait, Poincaré maps, spectrum and Lyapunov exponents at one speed",
+        description="Analyse the attractor at one speed after a transient. Exit status 0 on "
+        "success, 1 on numerical failure, 2 on bad input.",
+    )
+    _add_model_options(an)
+    an.add_argument("--speed", type=float, required=True, help="forward speed V [m/s]")
+    an.add_argument("--transient", type=float, default=20.0, help="discarded time [s]")
+    an.add_argument("--record", type=float, default=20.0, help="analysed time [s]")
+    an.add_argument(
+        "--init",
+        default=DEFAULT_INITIAL_STATE,
+        help=f"initial state as name=value,... (default: {DEFAULT_INITIAL_STATE})",
+    )
+    an.add_argument("--sample-rate", type=float, default=1000.0, help="samples per s [Hz]")
+    an.add_argument("--component", default="yt", help="component for the spectrum (yt)")
+    an.add_argument("--spectrum-method", default="welch", choices=["welch", "periodogram"])
+    an.add_argument(
+        "--lyapunov",
+        type=int,
+        default=0,
+        metavar="K",
+        help="number of Lyapunov exponents (0: none)",
+    )
+    an.add_argument(
+        "--interval",
+        type=float,
+        default=0.5,
+        help="re-orthonormalisation interval [s] (default 0.5)",
+    )
+    an.add_argument(
+        "--check",
+        action="store_true",
+        help="also the largest exponent from two nearby trajectories",
+    )
+    an.add_argument("--out", metavar="FILE.json", help="write the analysis (bogie.analysis)")
+    an.add_argument("--html", metavar="FILE.html", help="write the figures")
+    an.set_defaults(run=_analyze_command)
     return parser
 
 

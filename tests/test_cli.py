@@ -162,3 +162,15 @@ def test_sweep_bad_input_exits_2(
 ) -> None:
     assert main(["sweep", *argv]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_analyze_writes_json_and_html(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out, html = tmp_path / "a.json", tmp_path / "a.html"
+    code = main(["analyze", "--speed", "95", "--transient", "5", "--record", "5",
+                 "--lyapunov", "2", "--out", str(out), "--html", str(html)])  # fmt: skip
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "V = 95 m/s: periodic 1/1, symmetric" in printed and "Lyapunov exponents" in printed
+    assert json.loads(out.read_text())["lyapunov"]["exponents"][1] < 0
+    assert "plotly" in html.read_text()
+    assert main(["analyze", "--speed", "95", "--lyapunov", "20"]) == 2

@@ -23,6 +23,7 @@ from scipy import signal as sps
 from bogie.errors import InputError
 
 METHODS = ("welch", "periodogram")
+BROADBAND_THRESHOLD = 1e-3  # broadband_fraction above which a spectrum is broadband
 
 
 @dataclass(frozen=True)
@@ -40,8 +41,9 @@ class Spectrum:
 
     ``base_frequency`` is the fundamental of the lines (None if no line); ``harmonics`` the
     orders found; ``odd_harmonics_only`` whether at least two orders were found and all are odd;
-    ``broadband_fraction`` the share of the signal's power (after detrending) outside the
-    line bands: near 0 for periodic motion, large for chaotic motion.
+    ``broadband_fraction`` the share of the power outside the strongest lines
+    (:func:`broadband_fraction`): below 1e-4 for periodic motion, about 1e-2 or more for
+    chaotic motion; ``broadband`` compares it with ``BROADBAND_THRESHOLD``.
     """
 
     frequency: NDArray[np.float64]
@@ -54,6 +56,10 @@ class Spectrum:
     odd_harmonics_only: bool = False
     broadband_fraction: float = 1.0
 
+    @property
+    def broadband(self) -> bool:
+        return self.broadband_fraction > BROADBAND_THRESHOLD
+
     def as_dict(self, with_arrays: bool = True) -> dict[str, Any]:
         data: dict[str, Any] = {
             "method": self.method,
@@ -63,11 +69,41 @@ class Spectrum:
             "harmonics": list(self.harmonics),
             "odd_harmonics_only": self.odd_harmonics_only,
             "broadband_fraction": self.broadband_fraction,
+            "broadband": self.broadband,
         }
         if with_arrays:
             data["frequency"] = self.frequency.tolist()
             data["power"] = self.power.tolist()
         return data
+
+
+def broadband_fraction(
+    values: NDArray[np.float64],
+    sample_rate: float,
+    *,
+    lines: int = 10,
+    half_width: int = 2,
+    window: str = "hann",
+) -> float:
+    """Share of the power outside the ``lines`` strongest spectral lines.
+
+    Measured on the full-length windowed periodogram (the finest resolution the record allows):
+    a line is the ``2 half_width + 1`` bins around a local maximum (the Hann main lobe holds
+    all but about 1e-5 of a sinusoid's power). A periodic signal keeps its power in its
+    fundamental and a few harmonics: a fraction below 1e-4. Chaotic motion leaves a continuous
+    floor: for the bogie's phase-coherent chaos, whose hunting line stays sharp, about 1e-2;
+    for noise, near 1. ``BROADBAND_THRESHOLD`` separates the two.
+    """
+    _, power = sps.periodogram(values, fs=sample_rate, window=window, detrend="constant",
+                               scaling="density")  # fmt: skip
+    total = float(np.sum(power))
+    if total <= 0:
+        return 0.0
+    maxima, _ = sps.find_peaks(power)
+    in_lines = np.zeros(power.size, dtype=bool)
+    for k in sorted(maxima, key=lambda m: -power[m])[:lines]:
+        in_lines[max(0, k - half_width) : k + half_width + 1] = True
+    return float(power[~in_lines].sum() / total)
 
 
 def _refine(frequency: NDArray[np.float64], log_power: NDArray[np.float64], k: int) -> float:
@@ -90,7 +126,6 @@ def power_spectrum(
     dynamic_range_db: float = 50.0,
     max_peaks: int = 20,
     harmonic_tol: float = 0.02,
-    line_width_bins: int = 3,
 ) -> Spectrum:
     """PSD of ``values`` (m,) sampled at ``sample_rate`` [Hz], its peaks and harmonics.
 
@@ -161,10 +196,7 @@ def power_spectrum(
         labelled.append(Peak(peak.frequency, peak.power, order if order >= 1 and close else None))
     orders = tuple(sorted({p.harmonic for p in labelled if p.harmonic is not None}))
 
-    in_lines = np.zeros(power.size, dtype=bool)
-    for k in found:
-        in_lines[max(0, k - line_width_bins) : k + line_width_bins + 1] = True
-    broadband = float(power[~in_lines].sum() / total)
+    broadband = broadband_fraction(x, rate, window=window)
     return Spectrum(
         frequency=frequency,
         power=power,

@@ -22,9 +22,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from bogie.dynamics.classify import Classification, ClassifyOptions, classify_sections
+from bogie.dynamics.analysis import record_attractor
+from bogie.dynamics.classify import Classification, ClassifyOptions
 from bogie.dynamics.executors import Executor, SerialExecutor, Task
-from bogie.dynamics.integration import Section, StepStatistics, integrate
+from bogie.dynamics.integration import Section, StepStatistics
 from bogie.dynamics.system import System
 from bogie.errors import InputError
 
@@ -94,12 +95,6 @@ class SweepRecord:
         return self.status == "success"
 
 
-def _add(a: StepStatistics, b: StepStatistics) -> StepStatistics:
-    return StepStatistics(
-        *(x + y for x, y in zip(a.as_dict().values(), b.as_dict().values(), strict=True))
-    )
-
-
 def follow(
     spec: SweepSpec,
     values: Sequence[float],
@@ -111,78 +106,31 @@ def follow(
     (earlier values warm the attractor up), indexed from ``first_index``."""
     state = spec.disturbance.copy()
     keep = list(spec.keep)
-    R = np.asarray(spec.system.symmetry)
     for position, value in enumerate(values):
         if not spec.warm_start:
             state = spec.disturbance.copy()
-        p = spec.vector(float(value))
-        transient = None
-        if spec.transient > 0:
-            transient = integrate(spec.system, p, state, spec.transient, **spec.integrator)
-        if transient is not None and not transient.success:
-            recorded, status, message = transient, transient.status, transient.message
-        else:
-            start = transient.y_final if transient is not None else state
-            recorded = integrate(
-                spec.system, p, start, spec.record, section=spec.section, **spec.integrator
-            )
-            status, message = recorded.status, recorded.message
-        stats = (
-            recorded.stats
-            if transient is None or transient is recorded
-            else _add(transient.stats, recorded.stats)
-        )
-        crossings = recorded.crossings if recorded is not transient else None
-        if crossings is not None:
-            on1 = crossings.section == 1
-            section1 = crossings.y[on1][:, keep]
-            mirrored2 = (crossings.y[~on1] @ R.T)[:, keep]
-            section2 = crossings.y[~on1][:, keep]
-            peaks = recorded.peaks[keep]
-        else:
-            width = len(keep)
-            section1 = section2 = mirrored2 = np.zeros((0, width))
-            peaks = np.full(width, np.nan)
-        growth = (
-            amplitude_growth(crossings.t, crossings.y[:, keep], spec.record)
-            if crossings is not None
-            else 1.0
-        )
-        classification = classify_sections(
-            section1, mirrored2, np.nan_to_num(peaks), spec.classify, growth=growth
-        )
+        recorded = record_attractor(
+            spec.system, spec.vector(float(value)), state, transient=spec.transient,
+            record=spec.record, section=spec.section, keep=spec.keep, sample_rate=None,
+            classify=spec.classify, **spec.integrator,
+        )  # fmt: skip
+        on1 = recorded.crossings.section == 1
         # A failed value restarts the next one from the disturbance.
-        state = recorded.y_final.copy() if status == "success" else spec.disturbance.copy()
-        final_state = recorded.y_final.copy()
+        state = recorded.final_state.copy() if recorded.success else spec.disturbance.copy()
         if position >= record_from:
             yield SweepRecord(
                 value=float(value),
                 direction=direction,
                 index=first_index + position - record_from,
-                section1=section1,
-                section2=section2,
-                peaks=peaks,
-                classification=classification,
-                stats=stats,
-                status=status,
-                message=message,
-                final_state=final_state,
+                section1=recorded.crossings.y[on1][:, keep],
+                section2=recorded.crossings.y[~on1][:, keep],
+                peaks=recorded.peaks[keep],
+                classification=recorded.classification,
+                stats=recorded.stats,
+                status=recorded.status,
+                message=recorded.message,
+                final_state=recorded.final_state.copy(),
             )
-
-
-def amplitude_growth(
-    times: NDArray[np.float64], points: NDArray[np.float64], duration: float
-) -> float:
-    """Largest |point| in the last third of the recording over that in the first third (1 when
-    either third has no crossing): far from 1, the motion has not settled yet."""
-    if times.size == 0:
-        return 1.0
-    size = np.max(np.abs(points), axis=1)
-    first = size[times <= duration / 3]
-    last = size[times >= 2 * duration / 3]
-    if first.size == 0 or last.size == 0 or first.max() == 0:
-        return 1.0
-    return float(last.max() / first.max())
 
 
 def _follow_task(

@@ -54,7 +54,11 @@ def test_noise_is_broadband_lines_are_not() -> None:
     noise = np.random.default_rng(0).normal(size=T.size)
     assert power_spectrum(noise, RATE).broadband_fraction > 0.8
     lines = np.sin(2 * np.pi * F0 * T) + 0.1 * np.sin(2 * np.pi * 3 * F0 * T)
-    assert power_spectrum(lines, RATE).broadband_fraction < 0.01
+    s = power_spectrum(lines, RATE)
+    assert s.broadband_fraction < 1e-4 and not s.broadband
+    # A sharp line over a weak continuous floor (phase-coherent chaos) is broadband.
+    floor = 0.05 * np.random.default_rng(1).normal(size=T.size)  # 0.5 % of the power
+    assert power_spectrum(np.sin(2 * np.pi * F0 * T) + floor, RATE).broadband
 
 
 def test_constant_signal_has_no_lines() -> None:

@@ -1,0 +1,120 @@
+"""The attractor at one parameter value: trajectory, section points, classification.
+
+Generic over systems: integrate a transient (discarded), then record the sampled trajectory and
+the crossings of a section pair, and classify them as a sweep does (:mod:`classify`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from bogie.dynamics.classify import Classification, ClassifyOptions, classify_sections
+from bogie.dynamics.integration import Crossings, Section, StepStatistics, integrate
+from bogie.dynamics.system import System
+from bogie.errors import InputError
+
+
+def amplitude_growth(
+    times: NDArray[np.float64], points: NDArray[np.float64], duration: float
+) -> float:
+    """Largest |point| in the last third of the recording over that in the first third (1 when
+    either third has no crossing): far from 1, the motion has not settled yet."""
+    if times.size == 0:
+        return 1.0
+    size = np.max(np.abs(points), axis=1)
+    first = size[times <= duration / 3]
+    last = size[times >= 2 * duration / 3]
+    if first.size == 0 or last.size == 0 or first.max() == 0:
+        return 1.0
+    return float(last.max() / first.max())
+
+
+@dataclass(frozen=True)
+class AttractorRecord:
+    """The recorded motion: samples ``t`` (m,) from the end of the transient, ``y`` (m, n) all
+    components; the crossings with full states; the classification on the components
+    ``keep``; amplitudes ``peaks`` (n,)."""
+
+    t: NDArray[np.float64]
+    y: NDArray[np.float64]
+    crossings: Crossings
+    keep: tuple[int, ...]
+    classification: Classification
+    peaks: NDArray[np.float64]
+    start_state: NDArray[np.float64]  # after the transient
+    final_state: NDArray[np.float64]
+    stats: StepStatistics
+    status: str
+    message: str
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+
+def record_attractor(
+    system: System,
+    p: ArrayLike,
+    y0: ArrayLike,
+    *,
+    transient: float,
+    record: float,
+    section: Section,
+    keep: tuple[int, ...],
+    sample_rate: float | None = 1000.0,
+    classify: ClassifyOptions | None = None,
+    **options: Any,
+) -> AttractorRecord:
+    """Integrate ``transient`` seconds (discarded), then ``record`` seconds sampled at
+    ``sample_rate`` [Hz] (None: no samples) with the crossings of ``section``; classify the
+    section points (components ``keep``; section 2 through the system's symmetry map).
+    ``options`` go to :func:`bogie.dynamics.integrate`."""
+    if transient < 0 or record <= 0:
+        raise InputError(f"need transient >= 0 and record > 0; got {transient}, {record}")
+    if system.symmetry is None:
+        raise InputError(f"system {system.name!r} has no symmetry map for R(Sigma2)")
+    parameters = np.ascontiguousarray(p, dtype=np.float64)
+    state = np.array(y0, dtype=np.float64)
+    if transient > 0:
+        settled = integrate(system, parameters, state, transient, **options)
+        if not settled.success:
+            width = len(keep)
+            empty = Crossings(np.zeros(0), np.zeros((0, system.dimension)),
+                              np.zeros(0, dtype=np.int8))  # fmt: skip
+            return AttractorRecord(
+                np.zeros(0), np.zeros((0, system.dimension)), empty, keep,
+                classify_sections(np.zeros((0, width)), np.zeros((0, width)), 0.0, classify),
+                np.full(system.dimension, np.nan), state, settled.y_final, settled.stats,
+                settled.status, f"transient: {settled.message}",
+            )  # fmt: skip
+        state = settled.y_final
+    recorded = integrate(system, parameters, state, record, section=section,
+                         sample_rate=sample_rate, **options)  # fmt: skip
+    crossings = recorded.crossings
+    on1 = crossings.section == 1
+    R = np.asarray(system.symmetry)
+    columns = list(keep)
+    classification = classify_sections(
+        crossings.y[on1][:, columns],
+        (crossings.y[~on1] @ R.T)[:, columns],
+        recorded.peaks[columns],
+        classify,
+        growth=amplitude_growth(crossings.t, crossings.y[:, columns], record),
+    )
+    return AttractorRecord(
+        t=recorded.t,
+        y=recorded.y,
+        crossings=crossings,
+        keep=keep,
+        classification=classification,
+        peaks=recorded.peaks,
+        start_state=state,
+        final_state=recorded.y_final,
+        stats=recorded.stats,
+        status=recorded.status,
+        message=recorded.message,
+    )

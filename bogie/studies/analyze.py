@@ -1,0 +1,170 @@
+"""Analysis of the bogie's motion at one speed: the evidence that tells periodic from chaotic
+motion (``shared/spec/figures.md`` views 7 to 11).
+
+JSON format ``bogie.analysis`` version 1::
+
+    {"format": "bogie.analysis", "version": 1, "speed": 125.0, "params": {...},
+     "settings": {...}, "status": "success", "message": "...",
+     "classification": {...},                                  # as in bogie.sweep records
+     "trajectory": {"t": [...], "yt": [...], "yw1": [...], ...},  # after the transient [s, m]
+     "sigma1": {"t": [...], "yt": [...], "yw1": [...]},         # crossings, full time [s]
+     "sigma2": {"t": [...], "yt": [...], "yw1": [...]},
+     "spectrum": {"component": "yt", "method": "welch", "frequency": [...] [Hz],
+                  "power": [...] [m^2/Hz], "peaks": [...], "base_frequency": ...,
+                  "harmonics": [...], "odd_harmonics_only": ..., "broadband_fraction": ...},
+     "lyapunov": {"method": "Benettin QR", "exponents": [...] [1/s], "error": [...],
+                  "times": [...], "running": [[...], ...]} | null,
+     "lyapunov_check": {... "two trajectories" ...} | null}
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from bogie.dynamics.analysis import AttractorRecord, record_attractor
+from bogie.dynamics.classify import ClassifyOptions
+from bogie.dynamics.lyapunov import (
+    LyapunovResult,
+    lyapunov_spectrum,
+    maximal_exponent_two_trajectories,
+)
+from bogie.dynamics.spectra import Spectrum, power_spectrum
+from bogie.errors import InputError
+from bogie.model.equations import STATE_NAMES
+from bogie.model.params import BogieParams
+from bogie.model.system import BOGIE, STATE_INDEX, state
+from bogie.studies.simulate import SECTIONS
+from bogie.studies.sweep import DEFAULT_KEEP
+
+FORMAT_VERSION = 1
+DEFAULT_COMPONENTS = ("yt", "yw1", "dyw1", "pst")
+
+
+@dataclass
+class Analysis:
+    """The motion at one speed: recorded attractor, spectrum, Lyapunov exponents."""
+
+    speed: float
+    params: BogieParams
+    record: AttractorRecord
+    spectrum: Spectrum | None
+    spectrum_component: str
+    lyapunov: LyapunovResult | None = None
+    lyapunov_check: LyapunovResult | None = None
+    components: tuple[str, ...] = DEFAULT_COMPONENTS
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    def section_points(self, section: int, names: Iterable[str] = DEFAULT_KEEP) -> dict[str, Any]:
+        crossings = self.record.crossings.on(section)
+        data: dict[str, Any] = {"t": crossings.t.tolist()}
+        for name in names:
+            data[name] = crossings.y[:, STATE_INDEX[name]].tolist()
+        return data
+
+    def to_dict(self) -> dict[str, Any]:
+        trajectory: dict[str, Any] = {"t": self.record.t.tolist()}
+        for name in self.components:
+            trajectory[name] = self.record.y[:, STATE_INDEX[name]].tolist()
+        spectrum = None
+        if self.spectrum is not None:
+            spectrum = {"component": self.spectrum_component, **self.spectrum.as_dict()}
+        return {
+            "format": "bogie.analysis",
+            "version": FORMAT_VERSION,
+            "speed": self.speed,
+            "params": self.params.model_dump(),
+            "settings": self.settings,
+            "status": self.record.status,
+            "message": self.record.message,
+            "classification": self.record.classification.as_dict(),
+            "amplitude": {
+                name: float(self.record.peaks[STATE_INDEX[name]]) for name in DEFAULT_KEEP
+            },
+            "trajectory": trajectory,
+            "sigma1": self.section_points(1),
+            "sigma2": self.section_points(2),
+            "spectrum": spectrum,
+            "lyapunov": self.lyapunov.as_dict() if self.lyapunov else None,
+            "lyapunov_check": self.lyapunov_check.as_dict() if self.lyapunov_check else None,
+        }
+
+
+def analyze(
+    params: BogieParams,
+    V: float,
+    y0: ArrayLike | None = None,
+    *,
+    transient: float = 20.0,
+    record: float = 20.0,
+    sample_rate: float = 1000.0,
+    components: Iterable[str] = DEFAULT_COMPONENTS,
+    spectrum_component: str = "yt",
+    spectrum_method: str = "welch",
+    lyapunov: int = 0,
+    lyapunov_interval: float = 0.5,
+    lyapunov_check: bool = False,
+    method: str = "DOP853",
+    rtol: float = 1e-8,
+    atol: float = 1e-12,
+    classify: ClassifyOptions | None = None,
+) -> Analysis:
+    """Analyse the attractor at speed ``V`` [m/s] reached from ``y0`` (default
+    ``yw1 = 12 mm``): discard ``transient`` seconds, record ``record`` seconds sampled at
+    ``sample_rate`` [Hz] with the Sigma1/Sigma2 crossings, classify them, take the power
+    spectrum of ``spectrum_component``, and (``lyapunov = k > 0``) the k largest Lyapunov
+    exponents over the recording window (``lyapunov_check``: also the largest one from two
+    nearby trajectories)."""
+    if not isinstance(params, BogieParams):
+        raise InputError(f"params must be BogieParams; got {type(params).__name__}")
+    speed = float(V)
+    if not (math.isfinite(speed) and speed > 0):
+        raise InputError(f"speed V must be finite and > 0 m/s; got V={V!r}")
+    names = tuple(components)
+    for name in (*names, spectrum_component):
+        if name not in STATE_INDEX:
+            raise InputError(f"unknown state component {name!r}; known: {', '.join(STATE_NAMES)}")
+    if not 0 <= lyapunov <= BOGIE.dimension:
+        raise InputError(f"lyapunov must be in [0, {BOGIE.dimension}]; got {lyapunov}")
+    options: dict[str, Any] = {"method": method, "rtol": rtol, "atol": atol}
+    p = params.to_vector(speed)
+    start = state(yw1=0.012) if y0 is None else np.array(y0, dtype=np.float64)
+    keep = tuple(STATE_INDEX[name] for name in DEFAULT_KEEP)
+    recorded = record_attractor(
+        BOGIE, p, start, transient=transient, record=record, section=SECTIONS, keep=keep,
+        sample_rate=sample_rate, classify=classify, **options,
+    )  # fmt: skip
+    spectrum = None
+    if recorded.success and recorded.t.size >= 16:
+        signal = recorded.y[:, STATE_INDEX[spectrum_component]]
+        spectrum = power_spectrum(signal, sample_rate, method=spectrum_method)
+    exponents = check = None
+    if lyapunov > 0 and recorded.success:
+        exponents = lyapunov_spectrum(
+            BOGIE,
+            p,
+            recorded.start_state,
+            count=lyapunov,
+            duration=record,
+            interval=lyapunov_interval,
+            **options,
+        )
+        if lyapunov_check:
+            check = maximal_exponent_two_trajectories(
+                BOGIE, p, recorded.start_state, duration=record, interval=lyapunov_interval,
+                method=method, rtol=min(rtol, 1e-11), atol=min(atol, 1e-13),
+            )  # fmt: skip
+    settings = {
+        "transient": transient, "record": record, "sample_rate": sample_rate,
+        "initial_state": start.tolist(), "spectrum_component": spectrum_component,
+        "spectrum_method": spectrum_method, "lyapunov": lyapunov,
+        "lyapunov_interval": lyapunov_interval, "lyapunov_check": lyapunov_check,
+        "method": method, "rtol": rtol, "atol": atol,
+    }  # fmt: skip
+    return Analysis(speed, params, recorded, spectrum, spectrum_component, exponents, check,
+                    names, settings)  # fmt: skip

@@ -1,0 +1,66 @@
+"""Analysis at one speed on the reference preset: a symmetric cycle and chaotic motion."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import bogie
+from bogie.errors import InputError
+from bogie.studies.analyze import analyze
+from bogie.studies.figures import analysis_figure
+
+REFERENCE = bogie.presets.get("reference")
+
+
+def test_symmetric_cycle_has_odd_harmonics_and_a_zero_exponent() -> None:
+    # 95 m/s from 12 mm: the symmetric hunting cycle (see the reference sweep).
+    a = analyze(REFERENCE, 95.0, transient=20.0, record=40.0, lyapunov=2, lyapunov_check=True)
+    assert a.record.classification.label == "periodic 1/1, symmetric"
+    assert a.spectrum is not None and a.spectrum.odd_harmonics_only
+    assert a.spectrum.harmonics[:3] == (1, 3, 5) and not a.spectrum.broadband
+    # Base frequency: the inverse of the time between Sigma1 crossings.
+    period = np.diff(a.record.crossings.on(1).t).mean()
+    assert a.spectrum.base_frequency == pytest.approx(1.0 / period, rel=2e-3)
+    assert a.lyapunov is not None and a.lyapunov_check is not None
+    assert abs(a.lyapunov_check.exponents[0]) < 0.05
+    assert abs(a.lyapunov.exponents[0]) < 3 * a.lyapunov.error[0] + 0.05
+    assert a.lyapunov.exponents[1] < -1.0
+
+
+def test_chaotic_motion_has_a_positive_exponent_and_a_broadband_spectrum() -> None:
+    # 125 m/s from 12 mm: the irregular attractor that coexists with the cycle there.
+    a = analyze(REFERENCE, 125.0, transient=20.0, record=40.0, lyapunov=1, lyapunov_check=True)
+    assert a.record.classification.kind == "irregular"
+    assert a.spectrum is not None and a.spectrum.broadband
+    assert a.lyapunov is not None and a.lyapunov.exponents[0] > 1.0
+    assert a.lyapunov_check is not None
+    assert a.lyapunov_check.exponents[0] == pytest.approx(a.lyapunov.exponents[0], rel=0.15)
+
+
+def test_analysis_serialises_and_draws() -> None:
+    a = analyze(REFERENCE, 95.0, transient=5.0, record=5.0, lyapunov=1)
+    data = json.loads(json.dumps(a.to_dict()))
+    assert data["format"] == "bogie.analysis" and data["version"] == 1
+    assert len(data["trajectory"]["t"]) == 5001 and set(data["trajectory"]) >= {"yt", "yw1"}
+    assert data["spectrum"]["component"] == "yt" and data["lyapunov"]["method"] == "Benettin QR"
+    assert len(data["sigma1"]["t"]) == int((a.record.crossings.section == 1).sum())
+    names = {trace.name for trace in analysis_figure(a).data}
+    assert {"trajectory", "yt(t)", "Σ1", "Σ2", "PSD", "peaks"} <= names
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(V=0.0), "speed"),
+        (dict(V=100.0, components=("nope",)), "unknown state component"),
+        (dict(V=100.0, spectrum_component="zz"), "unknown state component"),
+        (dict(V=100.0, lyapunov=15), "lyapunov"),
+        (dict(V=100.0, record=0.0), "record"),
+    ],
+)
+def test_bad_input(kwargs: dict, match: str) -> None:
+    with pytest.raises(InputError, match=match):
+        analyze(REFERENCE, **kwargs)
