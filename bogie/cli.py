@@ -18,6 +18,7 @@ from bogie.model.params import BogieParams
 from bogie.model.system import state
 from bogie.studies.analyze import analyze
 from bogie.studies.simulate import SimulationResult, simulate
+from bogie.studies.stationary import hopf_point, stationary_branch
 from bogie.studies.sweep import SweepResult, speed_grid, sweep
 
 DEFAULT_INITIAL_STATE = "yw1=0.012"
@@ -252,6 +253,36 @@ def _analysis_summary(analysis: Any, wall: float) -> str:
     return "\n".join(lines)
 
 
+def _continue_command(args: argparse.Namespace) -> int:
+    params = load_params(args.preset, args.params)
+    started = time.perf_counter()
+    hopf = hopf_point(params, args.v_min, args.v_max)
+    wall = time.perf_counter() - started
+    data: dict[str, Any] = {"format": "bogie.stationary", "version": 1,
+                            "params": params.model_dump(), "hopf": hopf.as_dict()}  # fmt: skip
+    print(
+        f"Hopf point of the stationary solution: V = {hopf.value:.9f} m/s\n"
+        f"  eigenvalue pair {hopf.eigenvalue.real:+.3e} +- {hopf.frequency:.6f}i 1/s "
+        f"({hopf.frequency_hz:.6f} Hz)\n"
+        f"  d Re(lambda) / dV = {hopf.crossing_speed:+.6f} 1/m: "
+        f"{'stability lost' if hopf.crossing_speed > 0 else 'stability gained'} as V rises\n"
+        f"  located in {wall * 1e3:.1f} ms"
+    )
+    if args.locus:
+        points = list(stationary_branch(params, args.v_min, args.v_max, args.step))
+        data["branch"] = [p.as_dict() for p in points]
+        if args.html:
+            from bogie.studies.figures import root_locus_figure, to_html
+
+            Path(args.html).write_text(
+                to_html(root_locus_figure(points, hopf), "bogie-lab root locus"),
+                encoding="utf-8",
+            )
+    if args.out:
+        Path(args.out).write_text(json.dumps(data) + "\n", encoding="utf-8")
+    return 0
+
+
 def _sweep_summary(result: SweepResult) -> str:
     lines = []
     for direction in ("up", "down"):
@@ -409,6 +440,26 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--out", metavar="FILE.json", help="write the analysis (bogie.analysis)")
     an.add_argument("--html", metavar="FILE.html", help="write the figures")
     an.set_defaults(run=_analyze_command)
+
+    co = commands.add_parser(
+        "continue",
+        help="the stationary solution: Hopf point and root locus",
+        description="Locate the Hopf point of the stationary solution (the linear critical "
+        "speed) and, with --locus, the eigenvalues along the speed (root locus).",
+    )
+    _add_model_options(co)
+    co.add_argument(
+        "--hopf",
+        action="store_true",
+        help="locate the Hopf point (always done; the flag reads as intended)",
+    )
+    co.add_argument("--v-min", type=float, default=5.0, help="lowest speed [m/s] (default 5)")
+    co.add_argument("--v-max", type=float, default=300.0, help="highest speed [m/s] (default 300)")
+    co.add_argument("--locus", action="store_true", help="also the root locus over the range")
+    co.add_argument("--step", type=float, default=1.0, help="root-locus speed step [m/s]")
+    co.add_argument("--out", metavar="FILE.json", help="write the results as JSON")
+    co.add_argument("--html", metavar="FILE.html", help="write the root locus (with --locus)")
+    co.set_defaults(run=_continue_command)
     return parser
 
 

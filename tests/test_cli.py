@@ -174,3 +174,16 @@ def test_analyze_writes_json_and_html(tmp_path: Path, capsys: pytest.CaptureFixt
     assert json.loads(out.read_text())["lyapunov"]["exponents"][1] < 0
     assert "plotly" in html.read_text()
     assert main(["analyze", "--speed", "95", "--lyapunov", "20"]) == 2
+
+
+def test_continue_hopf_and_root_locus(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out, html = tmp_path / "c.json", tmp_path / "c.html"
+    assert main(["continue", "--preset", "reference", "--hopf"]) == 0
+    assert "Hopf point of the stationary solution: V = 84.929" in capsys.readouterr().out
+    assert main(["continue", "--hopf", "--locus", "--v-min", "60", "--v-max", "100",
+                 "--step", "5", "--out", str(out), "--html", str(html)]) == 0  # fmt: skip
+    data = json.loads(out.read_text())
+    assert data["hopf"]["value"] == pytest.approx(84.929066, abs=1e-5)
+    assert [p["value"] for p in data["branch"]] == [60.0 + 5 * k for k in range(9)]
+    assert "plotly" in html.read_text()
+    assert main(["continue", "--v-min", "10", "--v-max", "50"]) == 2

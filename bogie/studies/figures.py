@@ -13,6 +13,7 @@ import numpy as np
 if TYPE_CHECKING:
     from plotly.graph_objects import Figure
 
+    from bogie.dynamics.equilibria import EquilibriumPoint, HopfPoint
     from bogie.studies.analyze import Analysis
     from bogie.studies.sweep import SweepResult
 
@@ -214,5 +215,47 @@ def analysis_figure(analysis: Analysis) -> Figure:
         template="plotly_white",
         height=1150,
         showlegend=True,
+    )
+    return figure
+
+
+def root_locus_figure(points: list[EquilibriumPoint], hopf: HopfPoint | None = None) -> Figure:
+    """View 2: the critical eigenvalue pair of the Jacobian at the stationary solution, Re
+    against Im, as the speed varies (colour: speed); the Hopf point marked."""
+    import plotly.graph_objects as go
+
+    speeds = [p.value for p in points]
+    figure = go.Figure()
+    for sign, name in ((1, "critical pair (Im > 0)"), (-1, "its conjugate")):
+        figure.add_trace(
+            go.Scatter(
+                x=[p.critical.real for p in points],
+                y=[sign * p.critical.imag for p in points],
+                mode="lines+markers",
+                name=name,
+                marker={"size": 5, "color": speeds, "colorscale": "Viridis",
+                        "showscale": sign == 1, "colorbar": {"title": "V [m/s]"}},
+                line={"color": "#999", "width": 1},
+                customdata=speeds,
+                hovertemplate="V = %{customdata:.2f} m/s<br>Re = %{x:.4f} 1/s<br>"
+                "Im = %{y:.4f} rad/s<extra></extra>",
+            )
+        )  # fmt: skip
+    if hopf is not None:
+        figure.add_trace(
+            go.Scatter(
+                x=[0.0, 0.0], y=[hopf.frequency, -hopf.frequency], mode="markers+text",
+                name=f"Hopf point A: V = {hopf.value:.6f} m/s",
+                marker={"symbol": "x", "size": 12, "color": "#d62728"},
+                text=[f"A ({hopf.value:.3f} m/s)", ""], textposition="middle right",
+            )
+        )  # fmt: skip
+    figure.add_vline(x=0.0, line={"color": "#444", "width": 1})
+    figure.update_layout(
+        title="Eigenvalue migration of the stationary solution (root locus)",
+        xaxis_title="Re λ [1/s]",
+        yaxis_title="Im λ [rad/s]",
+        template="plotly_white",
+        legend={"orientation": "h", "y": -0.18},
     )
     return figure

@@ -255,3 +255,44 @@ LORENZ = System(
     symmetry=np.diag([-1.0, -1.0, 1.0]),
     variational=lorenz_variational,
 )
+
+
+@njit(cache=True)
+def _hopf_normal_form(y, p, out):  # type: ignore[no-untyped-def]
+    """Hopf normal form, p = [mu, omega, a]: r' = mu r + a r^3, theta' = omega.
+
+    Equilibrium 0 with eigenvalues mu +- i omega: a Hopf point at mu = 0, crossing speed 1.
+    a < 0: supercritical (stable cycles r = sqrt(-mu / a) for mu > 0); a > 0: subcritical.
+    """
+    r2 = y[0] * y[0] + y[1] * y[1]
+    out[0] = p[0] * y[0] - p[1] * y[1] + p[2] * r2 * y[0]
+    out[1] = p[1] * y[0] + p[0] * y[1] + p[2] * r2 * y[1]
+
+
+@njit(cache=True)
+def _hopf_normal_form_jacobian(y, p, out):  # type: ignore[no-untyped-def]
+    x, z = y[0], y[1]
+    r2 = x * x + z * z
+    out[0, 0] = p[0] + p[2] * (r2 + 2 * x * x)
+    out[0, 1] = -p[1] + p[2] * 2 * x * z
+    out[1, 0] = p[1] + p[2] * 2 * x * z
+    out[1, 1] = p[0] + p[2] * (r2 + 2 * z * z)
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def hopf_normal_form_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _hopf_normal_form(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def hopf_normal_form_jacobian(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _hopf_normal_form_jacobian(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+
+
+HOPF_NORMAL_FORM = System(
+    name="hopf_normal_form",
+    state_names=("x", "y"),
+    rhs=hopf_normal_form_rhs,
+    jacobian=hopf_normal_form_jacobian,
+    symmetry=-np.eye(2),
+)

@@ -1,0 +1,38 @@
+"""The bogie's stationary solution along the speed: eigenvalues, root locus, Hopf point (the
+linear critical speed); ``shared/spec/figures.md`` view 2 and point A of view 1."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+
+import numpy as np
+
+from bogie.dynamics.equilibria import EquilibriumPoint, HopfPoint, follow_equilibrium, locate_hopf
+from bogie.errors import InputError
+from bogie.model.params import BogieParams
+from bogie.model.system import BOGIE
+from bogie.studies.sweep import speed_grid
+
+
+def stationary_branch(
+    params: BogieParams,
+    v_start: float,
+    v_end: float,
+    dv: float,
+    *,
+    stop: Callable[[], bool] | None = None,
+) -> Iterator[EquilibriumPoint]:
+    """The zero solution (continued by Newton's method from 0) at ``v_start, v_start + dv, ...
+    v_end`` [m/s]: one point per speed with all eigenvalues [1/s] and the critical pair."""
+    speeds = speed_grid(v_start, v_end, dv)
+    yield from follow_equilibrium(BOGIE, params.to_vector(1.0), 0, speeds.tolist(),
+                                  np.zeros(BOGIE.dimension), stop=stop)  # fmt: skip
+
+
+def hopf_point(params: BogieParams, v_min: float = 5.0, v_max: float = 300.0) -> HopfPoint:
+    """The lowest speed [m/s] in ``[v_min, v_max]`` where the zero solution loses stability
+    through a Hopf bifurcation, located to 1e-9 m/s, with the eigenvalue pair there."""
+    if v_min <= 0:
+        raise InputError(f"v_min must be > 0 m/s; got {v_min}")
+    return locate_hopf(BOGIE, params.to_vector(1.0), 0, v_min, v_max,
+                       np.zeros(BOGIE.dimension), scan_points=60)  # fmt: skip
