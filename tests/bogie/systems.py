@@ -296,3 +296,60 @@ HOPF_NORMAL_FORM = System(
     jacobian=hopf_normal_form_jacobian,
     symmetry=-np.eye(2),
 )
+
+
+@njit(cache=True)
+def _quintic_hopf(y, p, out):  # type: ignore[no-untyped-def]
+    """r' = mu r + r^3 - r^5, theta' = omega (p = [mu, omega]): a subcritical Hopf point at
+    mu = 0 whose unstable cycles (r^2 = (1 - sqrt(1 + 4 mu)) / 2) fold at mu = -1/4,
+    r^2 = 1/2, into the stable ones (r^2 = (1 + sqrt(1 + 4 mu)) / 2)."""
+    r2 = y[0] * y[0] + y[1] * y[1]
+    g = p[0] + r2 - r2 * r2
+    out[0] = g * y[0] - p[1] * y[1]
+    out[1] = p[1] * y[0] + g * y[1]
+
+
+@njit(cache=True)
+def _quintic_hopf_jacobian(y, p, out):  # type: ignore[no-untyped-def]
+    x, z = y[0], y[1]
+    r2 = x * x + z * z
+    g = p[0] + r2 - r2 * r2
+    dg = 1.0 - 2.0 * r2  # d g / d r2
+    out[0, 0] = g + 2 * x * x * dg
+    out[0, 1] = -p[1] + 2 * x * z * dg
+    out[1, 0] = p[1] + 2 * x * z * dg
+    out[1, 1] = g + 2 * z * z * dg
+
+
+@njit(cache=True)
+def _quintic_hopf_variational(y, p, out):  # type: ignore[no-untyped-def]
+    _quintic_hopf(y[:2], p, out[:2])
+    J = np.empty((2, 2))
+    _quintic_hopf_jacobian(y[:2], p, J)
+    for j in range(y.size // 2 - 1):
+        out[2 * (j + 1) : 2 * (j + 2)] = J @ y[2 * (j + 1) : 2 * (j + 2)]
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def quintic_hopf_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _quintic_hopf(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def quintic_hopf_jacobian(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _quintic_hopf_jacobian(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def quintic_hopf_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _quintic_hopf_variational(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+QUINTIC_HOPF = System(
+    name="quintic_hopf",
+    state_names=("x", "y"),
+    rhs=quintic_hopf_rhs,
+    jacobian=quintic_hopf_jacobian,
+    symmetry=-np.eye(2),
+    variational=quintic_hopf_variational,
+)

@@ -1,0 +1,89 @@
+"""Periodic orbits and their continuation on systems with known cycles, and the monodromy
+matrix of the bogie across its flange kinks."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import bogie
+from bogie.dynamics.integration import integrate
+from bogie.dynamics.periodic import (
+    FOLD,
+    OrbitSettings,
+    _Problem,
+    continue_orbits,
+    cycle_from_hopf,
+)
+from bogie.errors import InputError
+from tests.bogie.systems import QUINTIC_HOPF
+
+OMEGA = 2.0
+
+
+def test_cycle_radius_period_and_multipliers_of_the_quintic_normal_form() -> None:
+    # r' = mu r + r^3 - r^5: at mu = -0.09 the unstable cycle has r^2 = (1 - sqrt(0.64)) / 2.
+    mu = -0.09
+    r2 = (1 - math.sqrt(1 + 4 * mu)) / 2
+    guess, period = cycle_from_hopf(QUINTIC_HOPF, [mu, OMEGA], [0.0, 0.0], 0.3)
+    point = next(continue_orbits(QUINTIC_HOPF, [mu, OMEGA], 0, guess, period, mu))
+    assert float(np.hypot(*point.state)) == pytest.approx(math.sqrt(r2), rel=1e-8)
+    assert point.period == pytest.approx(2 * math.pi / OMEGA, rel=1e-9)
+    # Radial multiplier exp(T dg/dr r) with g = mu + r^2 - r^4: d(r g)/dr - g = 2 r^2 - 4 r^4.
+    expected = math.exp(point.period * (2 * r2 - 4 * r2 * r2))
+    assert abs(point.multipliers[0]) == pytest.approx(expected, rel=1e-6)
+    assert point.trivial_multiplier_error < 1e-7 and not point.stable
+
+
+def test_branch_from_the_hopf_point_folds_at_the_known_value() -> None:
+    small, period = cycle_from_hopf(QUINTIC_HOPF, [0.0, OMEGA], [0.0, 0.0], 0.1)
+    larger, _ = cycle_from_hopf(QUINTIC_HOPF, [0.0, OMEGA], [0.0, 0.0], 0.15)
+    points = list(
+        continue_orbits(QUINTIC_HOPF, [0.0, OMEGA], 0, small, period, -0.0099,
+                        second=(larger, -0.0225),
+                        settings=OrbitSettings(ds=0.1, ds_max=0.3, max_points=80, mu_max=0.05))
+    )  # fmt: skip
+    folds = [p for p in points if p.label == FOLD]
+    assert len(folds) == 1
+    fold = folds[0]
+    assert fold.value == pytest.approx(-0.25, abs=1e-5)
+    assert float(np.hypot(*fold.state)) == pytest.approx(math.sqrt(0.5), abs=1e-3)
+    before = [p for p in points if p.value > -0.24 and p is not fold]
+    # Unstable small cycles before the fold, stable large ones after it.
+    assert all(not p.stable for p in points[: points.index(fold)])
+    assert all(p.stable for p in points[points.index(fold) + 1 :])
+    assert before and points[-1].value > 0.0  # it ends past mu_max on the stable branch
+
+
+def test_bogie_monodromy_matches_finite_differences_across_flange_contact() -> None:
+    params = bogie.presets.get("reference")
+    problem = _Problem(bogie.BOGIE, params.to_vector(1.0), 0,
+                       OrbitSettings(rtol=1e-12, atol=1e-15))  # fmt: skip
+    V = 95.0
+    # A point of the hunting cycle (flange contact twice a period) and its period.
+    settled = integrate(bogie.BOGIE, params.to_vector(V), bogie.state(yw1=0.012), 20.0,
+                        rtol=1e-10)  # fmt: skip
+    x0, T = settled.y_final, 0.3
+    assert settled.peaks[0] > params.eta  # the trajectory reaches the flange
+    _, M = problem.flow_with_monodromy(x0, T, V)
+    step = 1e-7
+    columns = []
+    for j in range(14):
+        e = np.zeros(14)
+        e[j] = step * max(1.0, abs(x0[j]) / 1e-3)
+        columns.append((problem.flow(x0 + e, T, V) - problem.flow(x0 - e, T, V)) / (2 * e[j]))
+    fd = np.array(columns).T
+    assert np.allclose(M, fd, rtol=1e-4, atol=1e-4 * np.abs(M).max())
+    # The multipliers agree to the finite-difference accuracy.
+    a = np.sort_complex(np.linalg.eigvals(M))
+    b = np.sort_complex(np.linalg.eigvals(fd))
+    assert np.allclose(a, b, atol=1e-4 * np.abs(a).max())
+
+
+def test_settings_are_validated() -> None:
+    with pytest.raises(InputError, match="ds"):
+        OrbitSettings(ds=0.0)
+    with pytest.raises(InputError, match="mu_min"):
+        OrbitSettings(mu_min=2.0, mu_max=1.0)
