@@ -271,16 +271,67 @@ def _continue_command(args: argparse.Namespace) -> int:
     if args.locus:
         points = list(stationary_branch(params, args.v_min, args.v_max, args.step))
         data["branch"] = [p.as_dict() for p in points]
-        if args.html:
+        if args.html and not args.from_hopf:
             from bogie.studies.figures import root_locus_figure, to_html
 
             Path(args.html).write_text(
                 to_html(root_locus_figure(points, hopf), "bogie-lab root locus"),
                 encoding="utf-8",
             )
+    status = 0
+    if args.from_hopf:
+        orbits, status = _trace_branch(params, hopf, args)
+        data["branch_periodic"] = [p.as_dict() for p in orbits]
+        if args.html:
+            from bogie.studies.figures import branch_figure, to_html
+
+            Path(args.html).write_text(
+                to_html(branch_figure(orbits, hopf), "bogie-lab continuation"),
+                encoding="utf-8",
+            )
     if args.out:
         Path(args.out).write_text(json.dumps(data) + "\n", encoding="utf-8")
-    return 0
+    return status
+
+
+def _trace_branch(
+    params: BogieParams, hopf: Any, args: argparse.Namespace
+) -> tuple[list[Any], int]:
+    from bogie.dynamics.periodic import OrbitSettings
+    from bogie.errors import ConvergenceError
+    from bogie.studies.continuation import periodic_branch_from_hopf
+
+    settings = OrbitSettings(rtol=min(args.rtol, 1e-9), atol=min(args.atol, 1e-12), ds=0.2,
+                             ds_max=2.0, max_points=args.max_points, mu_min=args.v_min,
+                             mu_max=args.v_max)  # fmt: skip
+    points: list[Any] = []
+    started = time.perf_counter()
+    try:
+        for point in periodic_branch_from_hopf(params, v_min=args.v_min, v_max=args.v_max,
+                                               hopf=hopf, settings=settings):  # fmt: skip
+            points.append(point)
+            if point.label:
+                print(
+                    f"  {point.label} at V = {point.value:.6f} m/s: period {point.period:.5f} s, "
+                    f"max |yw1| {point.peaks[0] * 1e3:.4f} mm"
+                )
+            if not args.quiet:
+                print(f"\rbranch: {len(points)} points, V = {point.value:.4f} m/s, "
+                      f"{'stable' if point.stable else 'unstable'}, "
+                      f"{time.perf_counter() - started:.1f} s", end="", file=sys.stderr,
+                      flush=True)  # fmt: skip
+    except ConvergenceError as exc:
+        if not args.quiet:
+            print(file=sys.stderr)
+        print(f"continuation stopped after {len(points)} points: {exc}")
+        return points, 1
+    if not args.quiet:
+        print(file=sys.stderr)
+    print(
+        f"branch: {len(points)} points in {time.perf_counter() - started:.1f} s, from "
+        f"{points[0].value:.4f} to {points[-1].value:.4f} m/s"
+    )
+    return points, 0
 
 
 def _sweep_summary(result: SweepResult) -> str:
@@ -443,9 +494,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     co = commands.add_parser(
         "continue",
-        help="the stationary solution: Hopf point and root locus",
+        help="Hopf point, root locus, and the periodic branch from the Hopf point",
         description="Locate the Hopf point of the stationary solution (the linear critical "
-        "speed) and, with --locus, the eigenvalues along the speed (root locus).",
+        "speed); with --locus, the eigenvalues along the speed (root locus); with --from-hopf, "
+        "the branch of periodic orbits born there, with Floquet multipliers and folds.",
     )
     _add_model_options(co)
     co.add_argument(
@@ -457,8 +509,24 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("--v-max", type=float, default=300.0, help="highest speed [m/s] (default 300)")
     co.add_argument("--locus", action="store_true", help="also the root locus over the range")
     co.add_argument("--step", type=float, default=1.0, help="root-locus speed step [m/s]")
+    co.add_argument(
+        "--from-hopf",
+        action="store_true",
+        help="continue the periodic orbits born at the Hopf point",
+    )
+    co.add_argument(
+        "--max-points",
+        type=int,
+        default=300,
+        help="most points of the periodic branch (default 300)",
+    )
+    co.add_argument("--quiet", action="store_true", help="no progress on stderr")
     co.add_argument("--out", metavar="FILE.json", help="write the results as JSON")
-    co.add_argument("--html", metavar="FILE.html", help="write the root locus (with --locus)")
+    co.add_argument(
+        "--html",
+        metavar="FILE.html",
+        help="write the root locus (--locus) or the branch (--from-hopf)",
+    )
     co.set_defaults(run=_continue_command)
     return parser
 

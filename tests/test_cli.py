@@ -187,3 +187,16 @@ def test_continue_hopf_and_root_locus(tmp_path: Path, capsys: pytest.CaptureFixt
     assert [p["value"] for p in data["branch"]] == [60.0 + 5 * k for k in range(9)]
     assert "plotly" in html.read_text()
     assert main(["continue", "--v-min", "10", "--v-max", "50"]) == 2
+
+
+def test_continue_from_hopf_writes_the_branch(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out, html = tmp_path / "b.json", tmp_path / "b.html"
+    assert main(["continue", "--from-hopf", "--max-points", "4", "--quiet", "--out", str(out),
+                 "--html", str(html)]) == 0  # fmt: skip
+    assert "branch: 4 points" in capsys.readouterr().out
+    branch = json.loads(out.read_text())["branch_periodic"]
+    assert len(branch) == 4 and all(abs(p["value"] - 84.93) < 0.1 for p in branch)
+    assert len(branch[0]["multipliers"]) == 14 and branch[0]["trivial_multiplier_error"] < 1e-6
+    assert "limit cycles" in html.read_text()

@@ -14,6 +14,7 @@ if TYPE_CHECKING:
     from plotly.graph_objects import Figure
 
     from bogie.dynamics.equilibria import EquilibriumPoint, HopfPoint
+    from bogie.dynamics.periodic import OrbitPoint
     from bogie.studies.analyze import Analysis
     from bogie.studies.sweep import SweepResult
 
@@ -257,5 +258,104 @@ def root_locus_figure(points: list[EquilibriumPoint], hopf: HopfPoint | None = N
         yaxis_title="Im λ [rad/s]",
         template="plotly_white",
         legend={"orientation": "h", "y": -0.18},
+    )
+    return figure
+
+
+def branch_figure(points: list[OrbitPoint], hopf: HopfPoint | None = None) -> Figure:
+    """View 1: max |yw1| against the speed for the zero solution (stable solid, unstable dashed)
+    and the periodic branch (stable solid, unstable dashed), special points labelled; view 3
+    beside it: limit cycles yw1 vs dyw1 at several points of the branch."""
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+
+    figure = make_subplots(rows=1, cols=2, column_widths=[0.62, 0.38],
+                           subplot_titles=("bifurcation diagram: max |yw1| vs V",
+                                           "limit cycles: yw1 vs dyw1"))  # fmt: skip
+    speeds = [p.value for p in points]
+    if hopf is not None and speeds:
+        low, high = min([*speeds, hopf.value]), max([*speeds, hopf.value])
+        for a, b, dash, name in (
+            (low, hopf.value, "solid", "zero solution, stable"),
+            (hopf.value, high, "dash", "zero solution, unstable"),
+        ):
+            figure.add_trace(
+                go.Scatter(
+                    x=[a, b],
+                    y=[0, 0],
+                    mode="lines",
+                    name=name,
+                    line={"color": "#444", "dash": dash},
+                ),
+                row=1,
+                col=1,
+            )
+    # Split the branch into runs of equal stability.
+    start = 0
+    for k in range(1, len(points) + 1):
+        if k == len(points) or points[k].stable != points[start].stable:
+            run = points[start : min(k + 1, len(points))]
+            stable = points[start].stable
+            figure.add_trace(
+                go.Scatter(
+                    x=[p.value for p in run], y=[p.peaks[0] * 1e3 for p in run], mode="lines",
+                    line={"color": "#1f77b4" if stable else "#d62728",
+                          "dash": "solid" if stable else "dash"},
+                    name="periodic, stable" if stable else "periodic, unstable",
+                    legendgroup="stable" if stable else "unstable",
+                    showlegend=start == 0 or stable != points[0].stable,
+                    customdata=[[p.period, abs(p.multipliers[0])] for p in run],
+                    hovertemplate="V = %{x:.4f} m/s<br>max|yw1| = %{y:.4f} mm<br>"
+                    "T = %{customdata[0]:.5f} s<br>|multiplier| max = %{customdata[1]:.4f}"
+                    "<extra></extra>",
+                ),
+                row=1, col=1,
+            )  # fmt: skip
+            start = k
+    special = [p for p in points if p.label]
+    marks = [("A", hopf.value, 0.0, "Hopf point")] if hopf is not None else []
+    folds = [q for q in special if q.label and "fold" in q.label]
+    lowest = min(folds, key=lambda q: q.value) if folds else None  # C: the critical speed
+    others = iter(range(1, len(folds) + 1))
+    marks += [
+        ("C" if p is lowest else f"F{next(others)}", p.value, p.peaks[0] * 1e3, p.label or "")
+        for p in folds
+    ]
+    marks += [
+        ("PD", p.value, p.peaks[0] * 1e3, p.label or "")
+        for p in special
+        if p.label and "doubling" in p.label
+    ]
+    marks += [
+        ("NS", p.value, p.peaks[0] * 1e3, p.label or "")
+        for p in special
+        if p.label and "Neimark" in p.label
+    ]
+    if marks:
+        figure.add_trace(
+            go.Scatter(x=[m[1] for m in marks], y=[m[2] for m in marks], mode="markers+text",
+                       text=[m[0] for m in marks], textposition="top left",
+                       marker={"size": 9, "color": "#2ca02c"}, name="special points",
+                       customdata=[f"{m[3]} at {m[1]:.5f} m/s" for m in marks],
+                       hovertemplate="%{customdata}<extra></extra>"),
+            row=1, col=1,
+        )  # fmt: skip
+    if points:
+        for index in np.linspace(0, len(points) - 1, min(8, len(points))).round().astype(int):
+            p = points[int(index)]
+            figure.add_trace(
+                go.Scatter(x=p.orbit[:, 0] * 1e3, y=p.orbit[:, 7], mode="lines",
+                           name=f"V = {p.value:.2f} m/s ({'stable' if p.stable else 'unstable'})",
+                           line={"width": 1, "dash": "solid" if p.stable else "dash"}),
+                row=1, col=2,
+            )  # fmt: skip
+    figure.update_xaxes(title_text="speed V [m/s]", row=1, col=1)
+    figure.update_yaxes(title_text="max |yw1| [mm]", row=1, col=1)
+    figure.update_xaxes(title_text="yw1 [mm]", row=1, col=2)
+    figure.update_yaxes(title_text="dyw1 [m/s]", row=1, col=2)
+    figure.update_layout(
+        title="Continuation of the hunting cycles from the Hopf point",
+        template="plotly_white",
+        height=600,
     )
     return figure

@@ -39,6 +39,7 @@ class SimulationResult:
     method: str
     rtol: float
     atol: float
+    peaks: NDArray[np.float64]  # (14,) largest |y_i| at the step ends and crossings
 
     @property
     def success(self) -> bool:
@@ -60,6 +61,7 @@ class SimulationResult:
             "t_final": self.t_final,
             "y_final": self.y_final.tolist(),
             "stats": self.stats.as_dict(),
+            "peaks": self.peaks.tolist(),
             "t": self.t.tolist(),
             "y": self.y.tolist(),
             "crossings": {
@@ -123,4 +125,5 @@ def simulate(
         method=trajectory.method,
         rtol=float(rtol),
         atol=float(atol),
+        peaks=trajectory.peaks,
     )

@@ -87,3 +87,35 @@ def test_settings_are_validated() -> None:
         OrbitSettings(ds=0.0)
     with pytest.raises(InputError, match="mu_min"):
         OrbitSettings(mu_min=2.0, mu_max=1.0)
+
+
+@pytest.mark.slow
+def test_bogie_branch_from_hopf_folds_at_the_nonlinear_critical_speed() -> None:
+    from bogie.studies.continuation import periodic_branch_from_hopf
+
+    params = bogie.presets.get("reference")
+    points = []
+    after_fold = 0
+    for point in periodic_branch_from_hopf(
+        params, settings=OrbitSettings(rtol=1e-9, atol=1e-12, ds=0.2, ds_max=2.0,
+                                       max_points=140, mu_min=40.0, mu_max=140.0)
+    ):  # fmt: skip
+        points.append(point)
+        folds = [p for p in points if p.label == FOLD and p.value < 80.0]
+        after_fold += bool(folds)
+        if after_fold > 6:
+            break
+    fold = next(p for p in points if p.label == FOLD and p.value < 80.0)
+    # The lowest speed of hunting: the down sweep keeps the cycle to 76.9 m/s.
+    assert 76.5 < fold.value < 77.3
+    assert fold.peaks[0] > params.eta  # in flange contact
+    assert all(p.trivial_multiplier_error < 1e-5 for p in points)
+    # Past the fold the cycles are stable; a brute-force simulation from a perturbed orbit
+    # point settles on the continued cycle (amplitude and period).
+    stable = points[-1]
+    assert stable.stable and stable.value > fold.value
+    settled = bogie.simulate(params, stable.value, stable.state * 1.01, 40.0, sample_rate=None)
+    final = bogie.simulate(params, stable.value, settled.y_final, 10.0, sample_rate=None)
+    assert final.peaks[0] == pytest.approx(stable.peaks[0], rel=2e-3)
+    sigma1 = final.crossings.on(1).t
+    assert np.diff(sigma1).mean() == pytest.approx(stable.period, rel=1e-3)
