@@ -59,6 +59,14 @@ def _check_times(duration: float, interval: float, transient: float) -> None:
         raise InputError(f"interval ({interval} s) must not exceed duration ({duration} s)")
 
 
+def _schedule(duration: float, interval: float) -> tuple[float, NDArray[np.float64]]:
+    """The renormalisation interval that divides ``duration`` evenly near ``interval``, and
+    the times of the renormalisations."""
+    steps = max(1, round(duration / interval))
+    step = duration / steps
+    return step, step * np.arange(1, steps + 1, dtype=np.float64)
+
+
 def _spread(running: NDArray[np.float64]) -> NDArray[np.float64]:
     tail = running[-max(1, running.shape[0] // 4) :]
     return np.asarray(tail.max(axis=0) - tail.min(axis=0), dtype=np.float64)
@@ -107,11 +115,10 @@ def lyapunov_spectrum(
 
     rng = np.random.default_rng(seed)
     basis, _ = np.linalg.qr(rng.normal(size=(n, count)))
-    steps = max(1, round(duration / interval))
-    step = duration / steps
+    step, times = _schedule(duration, interval)
+    steps = times.size
     log_sums = np.zeros(count)
     running = np.empty((steps, count))
-    times = step * np.arange(1, steps + 1, dtype=np.float64)
     for k in range(steps):
         augmented = np.concatenate([state, basis.T.ravel()])
         result = integrate(tangent, parameters, augmented, step, **options)
@@ -157,11 +164,10 @@ def maximal_exponent_two_trajectories(
     d0 = separation * max(1.0, float(np.linalg.norm(state)))
     direction = np.random.default_rng(seed).normal(size=state.size)
     other = state + d0 * direction / np.linalg.norm(direction)
-    steps = max(1, round(duration / interval))
-    step = duration / steps
+    step, times = _schedule(duration, interval)
+    steps = times.size
     log_sum = 0.0
     running = np.empty((steps, 1))
-    times = step * np.arange(1, steps + 1, dtype=np.float64)
     for k in range(steps):
         a = integrate(system, parameters, state, step, **options)
         b = integrate(system, parameters, other, step, **options)
