@@ -18,7 +18,7 @@ from bogie.model.params import BogieParams
 from bogie.model.system import state
 from bogie.studies.analyze import analyze
 from bogie.studies.simulate import SimulationResult, simulate
-from bogie.studies.stationary import hopf_point, stationary_branch
+from bogie.studies.stationary import hopf_point, hopf_type, stationary_branch
 from bogie.studies.sweep import SweepResult, speed_grid, sweep
 
 DEFAULT_INITIAL_STATE = "yw1=0.012"
@@ -258,14 +258,17 @@ def _continue_command(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     hopf = hopf_point(params, args.v_min, args.v_max)
     wall = time.perf_counter() - started
+    kind, l1 = hopf_type(params, hopf)
     data: dict[str, Any] = {"format": "bogie.stationary", "version": 1,
-                            "params": params.model_dump(), "hopf": hopf.as_dict()}  # fmt: skip
+                            "params": params.model_dump(),
+                            "hopf": {**hopf.as_dict(), "type": kind, "l1": l1}}  # fmt: skip
     print(
         f"Hopf point of the stationary solution: V = {hopf.value:.9f} m/s\n"
         f"  eigenvalue pair {hopf.eigenvalue.real:+.3e} +- {hopf.frequency:.6f}i 1/s "
         f"({hopf.frequency_hz:.6f} Hz)\n"
         f"  d Re(lambda) / dV = {hopf.crossing_speed:+.6f} 1/m: "
         f"{'stability lost' if hopf.crossing_speed > 0 else 'stability gained'} as V rises\n"
+        f"  type: {kind} (first Lyapunov coefficient l1 = {l1:+.4g})\n"
         f"  located in {wall * 1e3:.1f} ms"
     )
     if args.locus:

@@ -212,3 +212,73 @@ def locate_hopf(
     raise ConvergenceError(
         f"no complex pair of {system.name!r} crosses the imaginary axis between {low} and {high}"
     )
+
+
+def first_lyapunov_coefficient(
+    system: System, p: ArrayLike, equilibrium: ArrayLike, *, step: float | None = None
+) -> float:
+    """The first Lyapunov coefficient l1 of a Hopf point (Kuznetsov, Elements of Applied
+    Bifurcation Theory, 3rd ed., eq. 3.20): l1 < 0 supercritical (stable cycles appear where
+    the equilibrium is unstable), l1 > 0 subcritical. Its size depends on the normalisation
+    ``|q| = 1``: for ``z' = (mu + i omega) z + a z |z|^2`` with ``z = x + i y`` it is
+    ``2 a / omega``.
+
+    ``A q = i omega q``, ``A^T p = -i omega p``, ``<p, q> = 1``; the multilinear forms B and C
+    of the Taylor expansion of f are evaluated by central differences of the vector field
+    along complex directions (real and imaginary parts by polarisation), with ``step``
+    (default: 1e-4 of the state's scale, at least 1e-6: third differences lose about
+    ``eps / step^3`` to rounding, so much smaller steps are worse).
+    """
+    parameters = np.ascontiguousarray(p, dtype=np.float64)
+    x = np.asarray(equilibrium, dtype=np.float64)
+    A = system.evaluate_jacobian(x, parameters)
+    eigenvalues, right = np.linalg.eig(A)
+    upper = np.flatnonzero(eigenvalues.imag > 0)
+    k = int(upper[np.argmax(eigenvalues.real[upper])])
+    omega = float(eigenvalues[k].imag)
+    q = right[:, k]
+    left_values, left = np.linalg.eig(A.T)
+    j = int(np.argmin(np.abs(left_values - (-1j * omega))))
+    p_vec = left[:, j]
+    p_vec = p_vec / np.conj(np.vdot(p_vec, q))  # <p, q> = conj(p) . q = 1
+    h = step if step is not None else max(1e-6, 1e-4 * max(1.0, float(np.abs(x).max())))
+
+    def f(u: NDArray[np.float64]) -> NDArray[np.float64]:
+        return system.evaluate(x + u, parameters)
+
+    def bilinear_real(u: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+        # d^2 f(x + s u + t v) / ds dt at 0, central differences.
+        return (f(h * (u + v)) - f(h * (u - v)) - f(h * (v - u)) + f(-h * (u + v))) / (4 * h * h)
+
+    def trilinear_real(u: NDArray[np.float64]) -> NDArray[np.float64]:
+        # C(u, u, u) = d^3 f(x + s u) / ds^3 at 0.
+        return (f(2 * h * u) - 2 * f(h * u) + 2 * f(-h * u) - f(-2 * h * u)) / (2 * h**3)
+
+    def B(u: NDArray[Any], v: NDArray[Any]) -> NDArray[np.complex128]:
+        ur, ui, vr, vi = u.real, u.imag, v.real, v.imag
+        return (bilinear_real(ur, vr) - bilinear_real(ui, vi)) + 1j * (
+            bilinear_real(ur, vi) + bilinear_real(ui, vr)
+        )
+
+    def C(u: NDArray[Any], v: NDArray[Any], w: NDArray[Any]) -> NDArray[np.complex128]:
+        # Symmetric trilinear form from its cubic by polarisation over real directions.
+        def real_form(
+            a: NDArray[np.float64], b: NDArray[np.float64], c: NDArray[np.float64]
+        ) -> NDArray[np.float64]:
+            return (trilinear_real(a + b + c) - trilinear_real(a + b - c)
+                    - trilinear_real(a - b + c) + trilinear_real(a - b - c)) / 24.0  # fmt: skip
+
+        total = np.zeros(x.size, dtype=np.complex128)
+        for part_u, weight_u in ((u.real, 1.0), (u.imag, 1j)):
+            for part_v, weight_v in ((v.real, 1.0), (v.imag, 1j)):
+                for part_w, weight_w in ((w.real, 1.0), (w.imag, 1j)):
+                    total += weight_u * weight_v * weight_w * real_form(part_u, part_v, part_w)
+        return total
+
+    n = x.size
+    identity = np.eye(n)
+    q_bar = np.conj(q)
+    term_c = np.vdot(p_vec, C(q, q, q_bar))
+    term_b1 = np.vdot(p_vec, B(q, np.linalg.solve(A, B(q, q_bar))))
+    term_b2 = np.vdot(p_vec, B(q_bar, np.linalg.solve(2j * omega * identity - A, B(q, q))))
+    return float((term_c - 2 * term_b1 + term_b2).real / (2 * omega))

@@ -312,6 +312,7 @@ def continue_orbits(
     ds = settings.ds
     produced = 1
     z_previous = z - ds * tangent * scale
+    visited: list[NDArray[np.float64]] = []
     while produced < settings.max_points:
         if stop is not None and stop():
             return
@@ -356,6 +357,20 @@ def continue_orbits(
         if label is not None:
             candidate = _point(problem, z_new, M_new, iterations, float(tangent_new[n + 1]),
                                label)  # fmt: skip
+        # A sharp (non-smooth) turn makes the oriented tangent run back along the branch.
+        visited.append(z / scale)
+        earlier = np.array(visited[:-4]) if len(visited) > 4 else None
+        # Crawling forward moves away from the points k steps back (about k step lengths);
+        # running back lands within a step length of one of them.
+        step_length = float(np.linalg.norm((z_new - z) / scale))
+        if (
+            earlier is not None
+            and float(np.min(np.linalg.norm(earlier - z_new / scale, axis=1))) < 0.5 * step_length
+        ):
+            raise ConvergenceError(
+                f"the branch runs back onto itself after mu = {z[n + 1]:.9g}: a non-smooth "
+                "turning point (the smooth continuation ends there)"
+            )
         yield candidate
         produced += 1
         z_previous = z
@@ -373,7 +388,10 @@ def _jump(
     tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int, NDArray[np.float64]]
     | None
 ):
-    """Correct a predictor 1, 2 or 4 steps ``ds`` along the secant ``z_previous -> z``."""
+    """Past a corner of the branch: correct a predictor 1, 2 or 4 steps ``ds`` along the
+    secant ``z_previous -> z``; failing that, solve at fixed parameter values a little beyond
+    the current one (natural continuation, in the direction of the last parameter change
+    first) from the current orbit. Returns the corrected point and a unit direction."""
     n = z.size - 2
     scale = problem.scale
     secant = (z - z_previous) / scale
@@ -387,6 +405,22 @@ def _jump(
         except (ConvergenceError, np.linalg.LinAlgError):
             continue
         return (*corrected, secant)
+    fix_mu = np.zeros(n + 2)
+    fix_mu[n + 1] = 1.0
+    forward = 1.0 if z[n + 1] >= z_previous[n + 1] else -1.0
+    for sign in (forward,):
+        for offset in (0.1, 0.3, 1.0):
+            target = float(z[n + 1] + sign * offset * ds * scale[n + 1])
+            guess = z.copy()
+            guess[n + 1] = target
+            try:
+                corrected = _correct(problem, guess, None, z[:n], fixed=(fix_mu, target))
+            except (ConvergenceError, np.linalg.LinAlgError):
+                continue
+            moved = (corrected[0] - z) / scale
+            if float(np.linalg.norm(moved)) == 0:
+                continue
+            return (*corrected, moved / np.linalg.norm(moved))
     return None
 
 

@@ -7,7 +7,13 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
-from bogie.dynamics.equilibria import EquilibriumPoint, HopfPoint, follow_equilibrium, locate_hopf
+from bogie.dynamics.equilibria import (
+    EquilibriumPoint,
+    HopfPoint,
+    first_lyapunov_coefficient,
+    follow_equilibrium,
+    locate_hopf,
+)
 from bogie.errors import InputError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE
@@ -36,3 +42,9 @@ def hopf_point(params: BogieParams, v_min: float = 5.0, v_max: float = 300.0) ->
         raise InputError(f"v_min must be > 0 m/s; got {v_min}")
     return locate_hopf(BOGIE, params.to_vector(1.0), 0, v_min, v_max,
                        np.zeros(BOGIE.dimension), scan_points=60)  # fmt: skip
+
+
+def hopf_type(params: BogieParams, hopf: HopfPoint) -> tuple[str, float]:
+    """("supercritical" or "subcritical", first Lyapunov coefficient l1) of the Hopf point."""
+    l1 = first_lyapunov_coefficient(BOGIE, params.to_vector(hopf.value), hopf.state)
+    return ("supercritical" if l1 < 0 else "subcritical"), l1

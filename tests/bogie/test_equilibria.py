@@ -83,3 +83,23 @@ def test_no_crossing_and_bad_input() -> None:
         hopf_point(REFERENCE, 0.0, 50.0)
     with pytest.raises(InputError):
         locate_hopf(HOPF_NORMAL_FORM, [0.0, 1.0, -1.0], 0, 1.0, -1.0, [0.0, 0.0])
+
+
+@pytest.mark.parametrize(("a", "omega"), [(-1.0, 2.0), (1.0, 2.0), (-0.3, 5.0)])
+def test_first_lyapunov_coefficient_of_the_normal_form(a: float, omega: float) -> None:
+    from bogie.dynamics.equilibria import first_lyapunov_coefficient
+
+    l1 = first_lyapunov_coefficient(HOPF_NORMAL_FORM, [0.0, omega, a], [0.0, 0.0])
+    assert l1 == pytest.approx(2 * a / omega, rel=1e-6)
+
+
+def test_bogie_hopf_point_is_supercritical_with_a_step_independent_coefficient() -> None:
+    from bogie.dynamics.equilibria import first_lyapunov_coefficient
+    from bogie.studies.stationary import hopf_type
+
+    hopf = hopf_point(REFERENCE)
+    kind, l1 = hopf_type(REFERENCE, hopf)
+    assert kind == "supercritical" and l1 < 0
+    other = first_lyapunov_coefficient(bogie.BOGIE, REFERENCE.to_vector(hopf.value),
+                                       hopf.state, step=1e-3)  # fmt: skip
+    assert other == pytest.approx(l1, rel=0.01)
