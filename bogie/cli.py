@@ -520,8 +520,8 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument(
         "--max-points",
         type=int,
-        default=300,
-        help="most points of the periodic branch (default 300)",
+        default=600,
+        help="most points of the periodic branch (default 600)",
     )
     co.add_argument("--quiet", action="store_true", help="no progress on stderr")
     co.add_argument("--out", metavar="FILE.json", help="write the results as JSON")
