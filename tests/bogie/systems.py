@@ -353,3 +353,86 @@ QUINTIC_HOPF = System(
     symmetry=-np.eye(2),
     variational=quintic_hopf_variational,
 )
+
+
+@njit(cache=True)
+def _twisted(y, p, out):  # type: ignore[no-untyped-def]
+    """A cycle with known period doubling and Neimark-Sacker points, p = [mu, omega].
+
+    (x, y): the unit circle, theta' = 1, period 2 pi. (u, v): a Moebius-band coordinate,
+    w' = J w / 2 + R(theta/2) diag(mu, -1) R(-theta/2) w, so that in the frame turning with
+    theta/2 it grows like exp(mu t) and after one turn it is mirrored: multiplier
+    -exp(2 pi mu), through -1 at mu = 0 (period doubling). (a, b): w2' = (mu - 1/2) w2 +
+    omega J w2: multipliers exp(2 pi (mu - 1/2 +- i omega)), through the unit circle as a
+    complex pair at mu = 1/2 (Neimark-Sacker). The orbit itself does not depend on mu.
+    """
+    r2 = y[0] * y[0] + y[1] * y[1]
+    r = np.sqrt(r2)
+    c = y[0] / r
+    s = y[1] / r
+    out[0] = y[0] * (1.0 - r2) - y[1]
+    out[1] = y[1] * (1.0 - r2) + y[0]
+    mu = p[0]
+    half_sum = 0.5 * (mu - 1.0)
+    half_difference = 0.5 * (mu + 1.0)
+    u = y[2]
+    v = y[3]
+    out[2] = -0.5 * v + half_sum * u + half_difference * (c * u + s * v)
+    out[3] = 0.5 * u + half_sum * v + half_difference * (s * u - c * v)
+    damping = mu - 0.5
+    out[4] = damping * y[4] - p[1] * y[5]
+    out[5] = p[1] * y[4] + damping * y[5]
+
+
+@njit(cache=True)
+def _twisted_variational(y, p, out):  # type: ignore[no-untyped-def]
+    n = 6
+    _twisted(y[:n], p, out[:n])
+    shifted = np.empty(n, dtype=np.complex128)
+    value = np.empty(n, dtype=np.complex128)
+    for j in range(y.size // n - 1):
+        start = n * (j + 1)
+        for i in range(n):
+            shifted[i] = y[i] + 1e-30j * y[start + i]
+        _twisted(shifted, p, value)
+        for i in range(n):
+            out[start + i] = value[i].imag / 1e-30
+
+
+@njit(cache=True)
+def _twisted_jacobian(y, p, out):  # type: ignore[no-untyped-def]
+    n = 6
+    shifted = np.empty(n, dtype=np.complex128)
+    value = np.empty(n, dtype=np.complex128)
+    for j in range(n):
+        for i in range(n):
+            shifted[i] = y[i]
+        shifted[j] += 1e-30j
+        _twisted(shifted, p, value)
+        for i in range(n):
+            out[i, j] = value[i].imag / 1e-30
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def twisted_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _twisted(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def twisted_jacobian(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _twisted_jacobian(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def twisted_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _twisted_variational(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+TWISTED = System(
+    name="twisted",
+    state_names=("x", "y", "u", "v", "a", "b"),
+    rhs=twisted_rhs,
+    jacobian=twisted_jacobian,
+    symmetry=-np.eye(6),
+    variational=twisted_variational,
+)

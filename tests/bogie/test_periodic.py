@@ -119,3 +119,40 @@ def test_bogie_branch_from_hopf_folds_at_the_nonlinear_critical_speed() -> None:
     assert final.peaks[0] == pytest.approx(stable.peaks[0], rel=2e-3)
     sigma1 = final.crossings.on(1).t
     assert np.diff(sigma1).mean() == pytest.approx(stable.period, rel=1e-3)
+
+
+def test_period_doubling_and_neimark_sacker_are_detected_where_known() -> None:
+    from bogie.dynamics.periodic import NEIMARK_SACKER, PERIOD_DOUBLING
+    from tests.bogie.systems import TWISTED
+
+    omega = 0.3
+    start = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    stops = []
+    points = list(
+        continue_orbits(TWISTED, [-0.31, omega], 0, start, 2 * math.pi, -0.31,
+                        second=(start, -0.26), state_scale=1.0, mu_scale=1.0,
+                        settings=OrbitSettings(ds=0.05, ds_max=0.05, max_points=40, mu_max=0.8),
+                        stop=lambda: bool(stops.append(1)) and len(stops) > 100)
+    )  # fmt: skip
+    values = [p.value for p in points]
+    assert values[-1] > 0.8 or len(points) == 40
+    # The multiplier -exp(2 pi mu) of the twisted direction, checked at every point.
+    for p in points:
+        assert np.min(np.abs(p.multipliers + math.exp(2 * math.pi * p.value))) < 1e-6
+    labels = {p.label: p.value for p in points if p.label}
+    previous = {p.label: values[values.index(p.value) - 1] for p in points if p.label}
+    assert previous[PERIOD_DOUBLING] < 0.0 <= labels[PERIOD_DOUBLING]
+    assert previous[NEIMARK_SACKER] < 0.5 <= labels[NEIMARK_SACKER]
+
+
+def test_closing_the_continuation_generator_or_a_stop_callback_ends_it() -> None:
+    guess, period = cycle_from_hopf(QUINTIC_HOPF, [-0.09, OMEGA], [0.0, 0.0], 0.3)
+    calls = []
+    points = list(
+        continue_orbits(QUINTIC_HOPF, [-0.09, OMEGA], 0, guess, period, -0.09,
+                        stop=lambda: len(calls.append(1) or calls) > 2)
+    )  # fmt: skip
+    assert len(points) == 3  # the first point, then two steps before stop() said so
+    stream = continue_orbits(QUINTIC_HOPF, [-0.09, OMEGA], 0, guess, period, -0.09)
+    next(stream)
+    stream.close()
