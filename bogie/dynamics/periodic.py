@@ -235,6 +235,19 @@ def _point(
     )
 
 
+def _near_branch_point(point: OrbitPoint) -> str:
+    """A note when a second multiplier is close to 1: the corrector's Jacobian is then nearly
+    singular (a fold, or a branch point such as a symmetry-breaking pitchfork of cycles)."""
+    others = np.delete(point.multipliers, int(np.argmin(np.abs(point.multipliers - 1.0))))
+    gap = float(np.min(np.abs(others - 1.0))) if others.size else math.inf
+    if gap < 0.05:
+        return (
+            f"; a second Floquet multiplier lies within {gap:.3g} of 1: a branch point "
+            "(symmetry-breaking pitchfork or fold of cycles) is near"
+        )
+    return ""
+
+
 def _unstable_counts(point: OrbitPoint) -> tuple[int, int]:
     """Multipliers outside the unit circle (trivial one excluded): real negative, complex."""
     m = np.delete(point.multipliers, int(np.argmin(np.abs(point.multipliers - 1.0))))
@@ -330,6 +343,7 @@ def continue_orbits(
                 raise ConvergenceError(
                     f"continuation stopped at mu = {z[n + 1]:.9g}: no convergence with "
                     f"ds >= ds_min = {settings.ds_min}, nor past it along the secant"
+                    f"{_near_branch_point(current)}"
                 ) from None
             z_new, J_new, M_new, iterations, secant = jumped
             tangent = secant
