@@ -103,7 +103,7 @@ def _summary(result: SimulationResult, wall: float) -> str:
             f"crossings: {sigma1} on Sigma1, {sigma2} on Sigma2",
             f"steps {stats.steps}, rejected {stats.rejected_steps}, rhs evaluations "
             f"{stats.rhs_evaluations}, switching points {stats.switches_located}",
-            f"wall time {wall:.3f} s ({rate:.0f} simulated s per s)",
+            f"wall time {wall:.3f} s ({rate:.0f} simulated s per s)" + _compile_note(),
         ]
     )
 
@@ -367,6 +367,14 @@ def _add_model_options(command: argparse.ArgumentParser) -> None:
     command.add_argument("--method", default="DOP853", choices=["DOP853", "DOP5"])
     command.add_argument("--rtol", type=float, default=1e-8)
     command.add_argument("--atol", type=float, default=1e-12)
+
+
+def _compile_note() -> str:
+    """Say so when this process compiled the integrator (the first run after an install)."""
+    from bogie.dynamics.rk import integrate_compiled
+
+    compiled = sum(integrate_compiled.stats.cache_misses.values())
+    return "; includes compiling the integrator, a one-time cost" if compiled else ""
 
 
 def build_parser() -> argparse.ArgumentParser:
