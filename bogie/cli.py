@@ -304,9 +304,9 @@ def _trace_branch(
     from bogie.errors import ConvergenceError
     from bogie.studies.continuation import periodic_branch_from_hopf
 
-    settings = OrbitSettings(rtol=min(args.rtol, 1e-9), atol=min(args.atol, 1e-12), ds=0.2,
-                             ds_max=2.0, max_points=args.max_points, mu_min=args.v_min,
-                             mu_max=args.v_max)  # fmt: skip
+    settings = OrbitSettings(rtol=min(args.rtol, 1e-10), atol=min(args.atol, 1e-13),
+                             newton_tol=1e-8, ds=0.2, ds_max=2.0, max_points=args.max_points,
+                             mu_min=args.v_min, mu_max=args.v_max)  # fmt: skip
     points: list[Any] = []
     started = time.perf_counter()
     try:

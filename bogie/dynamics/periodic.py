@@ -30,6 +30,7 @@ from bogie.errors import ConvergenceError, InputError
 FOLD = "fold of cycles"
 PERIOD_DOUBLING = "period doubling"
 NEIMARK_SACKER = "Neimark-Sacker"
+BRANCH_POINT = "branch point"  # a non-trivial multiplier through +1 (e.g. symmetry breaking)
 
 
 @dataclass(frozen=True)
@@ -235,6 +236,49 @@ def _point(
     )
 
 
+def _branch_test(point: OrbitPoint) -> float:
+    """prod (m_i - 1) over the non-trivial multipliers: real (conjugate pairs give
+    |m - 1|^2 > 0), it changes sign exactly where a real multiplier passes through +1."""
+    others = np.delete(point.multipliers, int(np.argmin(np.abs(point.multipliers - 1.0))))
+    return float(np.prod(others - 1.0).real)
+
+
+def _locate_branch_point(
+    problem: _Problem, near: OrbitPoint, other: OrbitPoint, tol: float
+) -> OrbitPoint | None:
+    """The zero of :func:`_branch_test` between two points of the branch, by the secant method
+    on the arclength fraction s of the chord from ``other`` (s = 0) to ``near`` (s = 1); each
+    trial point is corrected on the hyperplane orthogonal to the chord (outside [0, 1] when
+    both points lie on one side: then it extrapolates)."""
+    n = near.state.size
+    scale = problem.scale
+    z_a = np.concatenate([other.state, [other.period, other.value]])
+    z_b = np.concatenate([near.state, [near.period, near.value]])
+    chord = (z_b - z_a) / scale
+    length = float(np.linalg.norm(chord))
+    if length == 0:
+        return None
+    chord /= length
+    a, fa = 0.0, _branch_test(other)
+    b, fb = 1.0, _branch_test(near)
+    mu_b = near.value
+    for _ in range(40):
+        if fa == fb or not (math.isfinite(fa) and math.isfinite(fb)):
+            return None
+        c = b - fb * (b - a) / (fb - fa)
+        predictor = z_a + c * (z_b - z_a)
+        try:
+            z, _, M, iterations = _correct(problem, predictor, chord, z_b[:n])
+        except (ConvergenceError, np.linalg.LinAlgError):
+            return None
+        point = _point(problem, z, M, iterations, 0.0)
+        a, fa, b, fb = b, fb, c, _branch_test(point)
+        if abs(point.value - mu_b) <= tol:
+            return _point(problem, z, M, iterations, 0.0, BRANCH_POINT)
+        mu_b = point.value
+    return None
+
+
 def _near_branch_point(point: OrbitPoint) -> str:
     """A note when a second multiplier is close to 1: the corrector's Jacobian is then nearly
     singular (a fold, or a branch point such as a symmetry-breaking pitchfork of cycles)."""
@@ -326,6 +370,7 @@ def continue_orbits(
     produced = 1
     z_previous = z - ds * tangent * scale
     visited: list[NDArray[np.float64]] = []
+    previous_point: OrbitPoint | None = None
     while produced < settings.max_points:
         if stop is not None and stop():
             return
@@ -339,6 +384,12 @@ def continue_orbits(
             # A corner of the branch (a grazing contact makes the orbit map non-smooth) stops
             # the tangent predictor: try to step over it along the secant of the last points.
             jumped = _jump(problem, z, z_previous, settings.ds)
+            if jumped is None and previous_point is not None and _near_branch_point(current):
+                branch_point = _locate_branch_point(problem, current, previous_point,
+                                                    settings.fold_tol)  # fmt: skip
+                if branch_point is not None:
+                    yield branch_point  # the smooth continuation ends at the branch point
+                    return
             if jumped is None:
                 raise ConvergenceError(
                     f"continuation stopped at mu = {z[n + 1]:.9g}: no convergence with "
@@ -351,7 +402,8 @@ def continue_orbits(
         tangent_new = _null_tangent(J_new, scale, tangent)
         candidate = _point(problem, z_new, M_new, iterations, float(tangent_new[n + 1]))
         label = None
-        if tangent[n + 1] * tangent_new[n + 1] < 0:
+        folded = bool(tangent[n + 1] * tangent_new[n + 1] < 0)
+        if folded:
             try:
                 fold = _refine_fold(problem, z, tangent, ds, settings.fold_tol)
             except (ConvergenceError, np.linalg.LinAlgError):
@@ -362,6 +414,20 @@ def continue_orbits(
             else:
                 label = f"{FOLD} (not refined)"
         before, after = _unstable_counts(current), _unstable_counts(candidate)
+        test_before, test_after = _branch_test(current), _branch_test(candidate)
+        # A fold passes a multiplier through +1 too: a branch point is such a pass without one.
+        if (
+            not folded
+            and label is None
+            and test_before * test_after < 0
+            and math.isfinite(test_before * test_after)
+        ):
+            branch_point = _locate_branch_point(problem, candidate, current, settings.fold_tol)
+            if branch_point is not None:
+                yield branch_point
+                produced += 1
+            else:
+                label = f"{BRANCH_POINT} (not refined)"
         if label is not None:
             pass
         elif before[0] != after[0]:
@@ -387,6 +453,7 @@ def continue_orbits(
             )
         yield candidate
         produced += 1
+        previous_point = current
         z_previous = z
         current, z, tangent = candidate, z_new, tangent_new
         if not settings.mu_min <= z[n + 1] <= settings.mu_max:

@@ -39,8 +39,11 @@ def periodic_branch_from_hopf(
     p = params.to_vector(hopf.value)
     direction, period = cycle_from_hopf(BOGIE, p, np.zeros(BOGIE.dimension), 1.0)
     unit = direction / np.abs(direction[:7]).max()  # largest displacement 1 m
-    settings = settings or OrbitSettings(rtol=1e-9, atol=1e-12, ds=0.2, ds_max=2.0,
-                                         max_points=300, mu_min=v_min, mu_max=v_max)  # fmt: skip
+    # Newton's tolerance well above the integration error: near a branch point the corrector's
+    # matrix is ill-conditioned and amplifies that error.
+    settings = settings or OrbitSettings(rtol=1e-10, atol=1e-13, newton_tol=1e-8, ds=0.2,
+                                         ds_max=2.0, max_points=600, mu_min=v_min,
+                                         mu_max=v_max)  # fmt: skip
     yield from continue_orbits(
         BOGIE, params.to_vector(1.0), 0, amplitude * unit, period, hopf.value,
         second=(1.5 * amplitude * unit, hopf.value), state_scale=1e-3, mu_scale=1.0,

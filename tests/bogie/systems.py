@@ -199,11 +199,32 @@ def symmetry_breaker_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
     _symmetry_breaker(carray(y, n), carray(p, n_p), carray(out, n))
 
 
+@njit(cache=True)
+def _symmetry_breaker_variational(y, p, out):  # type: ignore[no-untyped-def]
+    n = 3
+    _symmetry_breaker(y[:n], p, out[:n])
+    shifted = np.empty(n, dtype=np.complex128)
+    value = np.empty(n, dtype=np.complex128)
+    for j in range(y.size // n - 1):
+        start = n * (j + 1)
+        for i in range(n):
+            shifted[i] = y[i] + 1e-30j * y[start + i]
+        _symmetry_breaker(shifted, p, value)
+        for i in range(n):
+            out[start + i] = value[i].imag / 1e-30
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def symmetry_breaker_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _symmetry_breaker_variational(carray(y, n), carray(p, n_p), carray(out, n))
+
+
 SYMMETRY_BREAKER = System(
     name="symmetry_breaker",
     state_names=("x", "w", "z"),
     rhs=symmetry_breaker_rhs,
     symmetry=-np.eye(3),
+    variational=symmetry_breaker_variational,
     importable_as="tests.bogie.systems:SYMMETRY_BREAKER",
 )
 

@@ -156,3 +156,22 @@ def test_closing_the_continuation_generator_or_a_stop_callback_ends_it() -> None
     stream = continue_orbits(QUINTIC_HOPF, [-0.09, OMEGA], 0, guess, period, -0.09)
     next(stream)
     stream.close()
+
+
+def test_symmetry_breaking_branch_point_is_located_where_known() -> None:
+    from bogie.dynamics.periodic import BRANCH_POINT
+    from tests.bogie.systems import SYMMETRY_BREAKER
+
+    # The centred cycle's z-multiplier is exp(2 pi mu): through +1 at mu = 0, where the
+    # asymmetric cycles z = +-sqrt(mu) branch off (a pitchfork of cycles).
+    start = np.array([1.0, 0.0, 0.0])
+    points = list(
+        continue_orbits(SYMMETRY_BREAKER, [-0.31], 0, start, 2 * math.pi, -0.31,
+                        second=(start, -0.26), state_scale=1.0,
+                        settings=OrbitSettings(ds=0.05, ds_max=0.05, max_points=20, mu_max=0.2))
+    )  # fmt: skip
+    branch_points = [p for p in points if p.label == BRANCH_POINT]
+    assert len(branch_points) == 1
+    assert branch_points[0].value == pytest.approx(0.0, abs=1e-5)
+    assert all(p.stable for p in points if p.value < -1e-3)
+    assert not any(p.stable for p in points if p.value > 1e-3)
