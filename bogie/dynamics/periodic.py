@@ -248,8 +248,11 @@ def _locate_branch_point(
 ) -> OrbitPoint | None:
     """The zero of :func:`_branch_test` between two points of the branch, by the secant method
     on the arclength fraction s of the chord from ``other`` (s = 0) to ``near`` (s = 1); each
-    trial point is corrected on the hyperplane orthogonal to the chord (outside [0, 1] when
-    both points lie on one side: then it extrapolates)."""
+    trial point is corrected on the hyperplane orthogonal to the chord.
+
+    Close to a branch point the corrector's matrix is singular and Newton may fail there; then
+    the zero is interpolated linearly in the parameter between the closest trial points on
+    either side, and the nearer of them is returned with that value in its label."""
     n = near.state.size
     scale = problem.scale
     z_a = np.concatenate([other.state, [other.period, other.value]])
@@ -259,24 +262,46 @@ def _locate_branch_point(
     if length == 0:
         return None
     chord /= length
-    a, fa = 0.0, _branch_test(other)
-    b, fb = 1.0, _branch_test(near)
-    mu_b = near.value
+    a, fa, b, fb = 0.0, _branch_test(other), 1.0, _branch_test(near)
+    # Closest evaluated points on the negative and positive side: (test value, point).
+    sides: dict[bool, tuple[float, OrbitPoint]] = {fa > 0: (fa, other), fb > 0: (fb, near)}
+    mu_previous = near.value
     for _ in range(40):
         if fa == fb or not (math.isfinite(fa) and math.isfinite(fb)):
             return None
-        c = b - fb * (b - a) / (fb - fa)
-        predictor = z_a + c * (z_b - z_a)
-        try:
-            z, _, M, iterations = _correct(problem, predictor, chord, z_b[:n])
-        except (ConvergenceError, np.linalg.LinAlgError):
-            return None
+        target = b - fb * (b - a) / (fb - fa)
+        corrected = None
+        for retreat in (0.0, 0.3, 0.6, 0.9):  # back towards the last trial where it fails
+            c = target + retreat * (b - target)
+            try:
+                corrected = _correct(problem, z_a + c * (z_b - z_a), chord, z_b[:n])
+                break
+            except (ConvergenceError, np.linalg.LinAlgError):
+                continue
+        if corrected is None:
+            return _interpolated_branch_point(sides)
+        z, _, M, iterations = corrected
         point = _point(problem, z, M, iterations, 0.0)
-        a, fa, b, fb = b, fb, c, _branch_test(point)
-        if abs(point.value - mu_b) <= tol:
+        value = _branch_test(point)
+        if abs(value) < abs(sides.get(value > 0, (math.inf, point))[0]):
+            sides[value > 0] = (value, point)
+        if abs(point.value - mu_previous) <= tol and c == target:
             return _point(problem, z, M, iterations, 0.0, BRANCH_POINT)
-        mu_b = point.value
-    return None
+        mu_previous = point.value
+        a, fa, b, fb = b, fb, c, value
+    return _interpolated_branch_point(sides)
+
+
+def _interpolated_branch_point(sides: dict[bool, tuple[float, OrbitPoint]]) -> OrbitPoint | None:
+    if True not in sides or False not in sides:
+        return None
+    (f_neg, p_neg), (f_pos, p_pos) = sides[False], sides[True]
+    mu = p_neg.value + f_neg * (p_pos.value - p_neg.value) / (f_neg - f_pos)
+    nearest = p_neg if abs(f_neg) < abs(f_pos) else p_pos
+    spread = abs(p_pos.value - p_neg.value)
+    return OrbitPoint(
+        **{**vars(nearest), "label": f"{BRANCH_POINT} at {mu:.6f} (interpolated, +-{spread:.1e})"}
+    )
 
 
 def _near_branch_point(point: OrbitPoint) -> str:
