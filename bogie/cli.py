@@ -286,12 +286,15 @@ def _continue_command(args: argparse.Namespace) -> int:
         orbits, status = _trace_branch(params, hopf, args)
         data["branch_periodic"] = [p.as_dict() for p in orbits]
         if args.html:
-            from bogie.studies.figures import branch_figure, to_html
+            from bogie.studies.figures import branch_figure, root_locus_figure, to_html
 
+            # View 1 (and 3) with the root locus (view 2) of the stationary solution below.
+            locus = list(stationary_branch(params, args.v_min, args.v_max, args.step))
             Path(args.html).write_text(
-                to_html(branch_figure(orbits, hopf), "bogie-lab continuation"),
+                to_html(branch_figure(orbits, hopf), "bogie-lab continuation",
+                        root_locus_figure(locus, hopf)),
                 encoding="utf-8",
-            )
+            )  # fmt: skip
     if args.out:
         Path(args.out).write_text(json.dumps(data) + "\n", encoding="utf-8")
     return status

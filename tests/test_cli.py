@@ -199,4 +199,5 @@ def test_continue_from_hopf_writes_the_branch(
     branch = json.loads(out.read_text())["branch_periodic"]
     assert len(branch) == 4 and all(abs(p["value"] - 84.93) < 0.1 for p in branch)
     assert len(branch[0]["multipliers"]) == 14 and branch[0]["trivial_multiplier_error"] < 1e-6
-    assert "limit cycles" in html.read_text()
+    page = html.read_text()
+    assert "limit cycles" in page and "root locus" in page and page.count("<script") >= 2

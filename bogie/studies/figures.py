@@ -114,10 +114,13 @@ def resultant_diagram(result: SweepResult, component: str = "yt") -> Figure:
     return figure
 
 
-def to_html(figure: Figure, title: str = "bogie-lab") -> str:
-    """A self-contained HTML page (plotly.js embedded) showing ``figure``."""
-    html: Any = figure.to_html(full_html=True, include_plotlyjs=True)
-    return str(html).replace("<head>", f"<head><title>{title}</title>", 1)
+def to_html(figure: Figure, title: str = "bogie-lab", *more: Figure) -> str:
+    """A self-contained HTML page (plotly.js embedded once) showing ``figure`` and ``more``
+    figures below it."""
+    html = str(figure.to_html(full_html=True, include_plotlyjs=True))
+    extra = "".join(str(f.to_html(full_html=False, include_plotlyjs=False)) for f in more)
+    html = html.replace("</body>", f"{extra}</body>", 1) if extra else html
+    return html.replace("<head>", f"<head><title>{title}</title>", 1)
 
 
 def analysis_figure(analysis: Analysis) -> Figure:
@@ -325,6 +328,11 @@ def branch_figure(points: list[OrbitPoint], hopf: HopfPoint | None = None) -> Fi
         ("PD", p.value, p.peaks[0] * 1e3, p.label or "")
         for p in special
         if p.label and "doubling" in p.label
+    ]
+    marks += [
+        ("D" if p.stable != points[-1].stable else "BP", p.value, p.peaks[0] * 1e3, p.label or "")
+        for p in special
+        if p.label and "branch point" in p.label
     ]
     marks += [
         ("NS", p.value, p.peaks[0] * 1e3, p.label or "")
