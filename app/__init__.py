@@ -1,5 +1,4 @@
-"""The bogie-lab service (FastAPI jobs API, worker pool, job store): see issue 6.
-
-Nothing lives here yet; the package exists so that the project layout and its import contract
-(``bogie`` never imports ``app``) hold from the start.
+"""The bogie-lab service (issue 6). So far: the job lifecycle (``app.jobs.lifecycle``, a pure
+state machine) and the durable job store (``app.jobs.store``: SQLite file and in-memory). The
+FastAPI jobs API, the worker pool and the event streams build on them.
 """

@@ -1,0 +1,1 @@
+"""Jobs: their lifecycle (a pure state machine) and their durable store."""
