@@ -1,0 +1,49 @@
+"""Health, presets, settings and the error mapping of the app factory (in-process client)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.main import create_app
+from app.settings import load_settings
+from bogie import presets
+
+
+@pytest.fixture
+def client(tmp_path: Path) -> TestClient:
+    return TestClient(create_app(load_settings(database=tmp_path / "jobs.sqlite", workers=1)))
+
+
+def test_health(client: TestClient) -> None:
+    response = client.get("/api/v1/health")
+    assert response.status_code == 200 and response.json()["status"] == "ok"
+
+
+def test_presets_with_units(client: TestClient) -> None:
+    assert client.get("/api/v1/presets").json() == {"presets": presets.names()}
+    data = client.get("/api/v1/presets/reference").json()
+    assert data["values"] == presets.get("reference").model_dump()
+    assert data["units"]["mw"] == "kg" and "flange clearance" in data["descriptions"]["eta"]
+
+
+def test_unknown_preset_is_404(client: TestClient) -> None:
+    response = client.get("/api/v1/presets/nope")
+    assert response.status_code == 404 and "unknown preset 'nope'" in response.json()["detail"]
+
+
+def test_openapi_schema_is_served(client: TestClient) -> None:
+    schema = client.get("/openapi.json").json()
+    assert "/api/v1/presets/{name}" in schema["paths"]
+    assert client.get("/docs").status_code == 200
+
+
+def test_settings_from_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("BOGIE_WORKERS", "3")
+    monkeypatch.setenv("BOGIE_TOKEN", "secret")
+    settings = load_settings()
+    assert settings.workers == 3 and settings.token == "secret"
+    with pytest.raises(ValueError, match="workers"):
+        load_settings(workers=0)
