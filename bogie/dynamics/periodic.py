@@ -204,6 +204,11 @@ def _correct(
     raise ConvergenceError(f"Newton did not converge in {settings.max_newton} iterations")
 
 
+def _nontrivial(multipliers: NDArray[Any]) -> NDArray[Any]:
+    """The Floquet multipliers without the trivial one (the one nearest 1: the flow direction)."""
+    return np.delete(multipliers, int(np.argmin(np.abs(multipliers - 1.0))))
+
+
 def _point(
     problem: _Problem,
     z: NDArray[np.float64],
@@ -217,7 +222,7 @@ def _point(
     multipliers = np.linalg.eigvals(M)
     multipliers = multipliers[np.argsort(-np.abs(multipliers))]
     trivial = int(np.argmin(np.abs(multipliers - 1.0)))
-    others = np.delete(multipliers, trivial)
+    others = _nontrivial(multipliers)
     samples = problem.settings.samples_per_orbit
     trajectory = integrate(problem.system, problem.vector(mu), x0, T,
                            sample_rate=samples / T, **problem.options())  # fmt: skip
@@ -239,7 +244,7 @@ def _point(
 def _branch_test(point: OrbitPoint) -> float:
     """prod (m_i - 1) over the non-trivial multipliers: real (conjugate pairs give
     |m - 1|^2 > 0), it changes sign exactly where a real multiplier passes through +1."""
-    others = np.delete(point.multipliers, int(np.argmin(np.abs(point.multipliers - 1.0))))
+    others = _nontrivial(point.multipliers)
     return float(np.prod(others - 1.0).real)
 
 
@@ -307,7 +312,7 @@ def _interpolated_branch_point(sides: dict[bool, tuple[float, OrbitPoint]]) -> O
 def _near_branch_point(point: OrbitPoint) -> str:
     """A note when a second multiplier is close to 1: the corrector's Jacobian is then nearly
     singular (a fold, or a branch point such as a symmetry-breaking pitchfork of cycles)."""
-    others = np.delete(point.multipliers, int(np.argmin(np.abs(point.multipliers - 1.0))))
+    others = _nontrivial(point.multipliers)
     gap = float(np.min(np.abs(others - 1.0))) if others.size else math.inf
     if gap < 0.05:
         return (
@@ -319,7 +324,7 @@ def _near_branch_point(point: OrbitPoint) -> str:
 
 def _unstable_counts(point: OrbitPoint) -> tuple[int, int]:
     """Multipliers outside the unit circle (trivial one excluded): real negative, complex."""
-    m = np.delete(point.multipliers, int(np.argmin(np.abs(point.multipliers - 1.0))))
+    m = _nontrivial(point.multipliers)
     outside = m[np.abs(m) > 1.0]
     real = outside[np.abs(outside.imag) <= 1e-9 * np.abs(outside)]
     return int(np.sum(real.real < 0)), int(np.sum(np.abs(outside.imag) > 1e-9 * np.abs(outside)))
