@@ -1,29 +1,65 @@
 """The app factory: ``create_app(settings)`` builds the FastAPI application; errors of the core
-are mapped to HTTP statuses here, in one place."""
+and of the jobs service are mapped to HTTP statuses here, in one place.
+
+The jobs service (store, worker pool, job threads) starts and stops with the application's
+lifespan. Tests pass their own store or executor (an in-memory store, a serial executor).
+"""
 
 from __future__ import annotations
+
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, Request
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import JSONResponse
 
 import bogie
-from app.api import presets
+from app.api import jobs, presets
+from app.api.limits import BodySizeLimit
+from app.jobs.lifecycle import InvalidTransition
+from app.jobs.pool import WorkerPool
+from app.jobs.service import JobService, ServiceBusy
+from app.jobs.store import JobStore, SQLiteJobStore, UnknownJob
 from app.settings import Settings, load_settings
+from bogie.dynamics.executors import Executor
 from bogie.errors import BogieError, ConvergenceError, PresetNotFoundError
 
 API_PREFIX = "/api/v1"
 
 
-def create_app(settings: Settings | None = None) -> FastAPI:
-    """The service, configured by ``settings`` (default: from the environment)."""
+def create_app(
+    settings: Settings | None = None,
+    *,
+    store: JobStore | None = None,
+    executor: Executor | None = None,
+) -> FastAPI:
+    """The service, configured by ``settings`` (default: from the environment), on ``store``
+    (default: the SQLite file of the settings) and ``executor`` (default: a pool of
+    ``settings.workers`` processes)."""
     settings = settings or load_settings()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        pool = executor or WorkerPool(settings.workers)
+        service = JobService(store or SQLiteJobStore(settings.database), pool, settings)
+        service.start()
+        app.state.jobs = service
+        try:
+            yield
+        finally:
+            service.stop()
+            if executor is None:
+                pool.close()
+
     app = FastAPI(
         title="bogie-lab",
         version=bogie.__version__,
         description="Nonlinear lateral dynamics of railway bogies: jobs and results.",
+        lifespan=lifespan,
     )
     app.state.settings = settings
+    app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins,
                            allow_methods=["*"], allow_headers=["*"])  # fmt: skip
@@ -34,9 +70,23 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             500 if isinstance(exc, ConvergenceError) else 422)  # fmt: skip
         return JSONResponse(status_code=status, content={"detail": str(exc)})
 
+    @app.exception_handler(UnknownJob)
+    async def unknown_job(request: Request, exc: UnknownJob) -> JSONResponse:
+        return JSONResponse(status_code=404, content={"detail": f"no job {exc.args[0]}"})
+
+    @app.exception_handler(InvalidTransition)
+    async def invalid_transition(request: Request, exc: InvalidTransition) -> JSONResponse:
+        return JSONResponse(status_code=409, content={"detail": str(exc)})
+
+    @app.exception_handler(ServiceBusy)
+    async def busy(request: Request, exc: ServiceBusy) -> JSONResponse:
+        return JSONResponse(status_code=503, content={"detail": str(exc)},
+                            headers={"Retry-After": "30"})  # fmt: skip
+
     @app.get(f"{API_PREFIX}/health", tags=["service"], summary="Liveness and version")
     def health() -> dict[str, str]:
         return {"status": "ok", "version": bogie.__version__}
 
     app.include_router(presets.router, prefix=API_PREFIX)
+    app.include_router(jobs.router, prefix=API_PREFIX)
     return app

@@ -22,6 +22,17 @@ class Settings(BaseSettings):
     open_reads: bool = Field(True, description="reads need no token even when one is set")
     cors_origins: list[str] = Field(default_factory=list, description="allowed CORS origins")
     max_body_bytes: int = Field(1_000_000, ge=1_000, description="largest request body")
+    max_running_jobs: int = Field(2, ge=1, le=256, description="jobs run at the same time")
+    max_queued_jobs: int = Field(200, ge=1, description="jobs waiting before submissions get 503")
+    max_speeds: int = Field(20_000, ge=1, le=100_000, description="speeds of one sweep")
+    max_points: int = Field(2_000, ge=2, description="points of one continuation")
+    max_samples: int = Field(5_000_000, ge=1_000, description="samples of one analysis")
+    max_simulated_seconds: float = Field(
+        250_000.0, gt=0, description="integrated time of one job [s] (all speeds together)"
+    )
+    resume_interrupted: bool = Field(
+        True, description="on start, resume jobs a stopped server left running"
+    )
 
 
 def load_settings(**overrides: object) -> Settings:

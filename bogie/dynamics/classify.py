@@ -98,6 +98,8 @@ class Classification:
     def as_dict(self) -> dict[str, Any]:
         data = asdict(self)
         data["points"] = list(self.points) if self.points is not None else None
+        # JSON has no infinity: point sets too unequal to compare read as null.
+        data["asymmetry"] = self.asymmetry if math.isfinite(self.asymmetry) else None
         data["label"] = self.label
         return data
 

@@ -168,3 +168,51 @@ def analyze(
     }  # fmt: skip
     return Analysis(speed, params, recorded, spectrum, spectrum_component, exponents, check,
                     names, settings)  # fmt: skip
+
+
+def lyapunov_exponents(
+    params: BogieParams,
+    V: float,
+    y0: ArrayLike | None = None,
+    *,
+    count: int = 3,
+    transient: float = 20.0,
+    duration: float = 100.0,
+    interval: float = 0.5,
+    check: bool = False,
+    method: str = "DOP853",
+    rtol: float = 1e-8,
+    atol: float = 1e-12,
+) -> dict[str, Any]:
+    """The ``count`` largest Lyapunov exponents [1/s] at speed ``V`` [m/s] from ``y0`` (default
+    ``yw1 = 12 mm``) over ``duration`` seconds after a ``transient``, as the JSON document
+    ``bogie.lyapunov`` version 1: ``{"format", "version", "speed", "params", "settings",
+    "lyapunov": {...}, "lyapunov_check": {...} | null}`` (entries as in ``bogie.analysis``)."""
+    if not isinstance(params, BogieParams):
+        raise InputError(f"params must be BogieParams; got {type(params).__name__}")
+    speed = float(V)
+    if not (math.isfinite(speed) and speed > 0):
+        raise InputError(f"speed V must be finite and > 0 m/s; got V={V!r}")
+    start = state(yw1=0.012) if y0 is None else np.array(y0, dtype=np.float64)
+    p = params.to_vector(speed)
+    options: dict[str, Any] = {"method": method, "rtol": rtol, "atol": atol}
+    exponents = lyapunov_spectrum(BOGIE, p, start, count=count, duration=duration,
+                                  interval=interval, transient=transient, **options)  # fmt: skip
+    second = None
+    if check:
+        second = maximal_exponent_two_trajectories(
+            BOGIE, p, start, duration=duration, interval=interval, transient=transient,
+            method=method, rtol=min(rtol, 1e-11), atol=min(atol, 1e-13),
+        )  # fmt: skip
+    settings = {"count": count, "transient": transient, "duration": duration,
+                "interval": interval, "check": check, "initial_state": start.tolist(),
+                **options}  # fmt: skip
+    return {
+        "format": "bogie.lyapunov",
+        "version": 1,
+        "speed": speed,
+        "params": params.model_dump(),
+        "settings": settings,
+        "lyapunov": exponents.as_dict(),
+        "lyapunov_check": second.as_dict() if second else None,
+    }

@@ -16,7 +16,8 @@ JSON format ``bogie.sweep`` version 1::
               "amplitude": {"yt": 0.0, "yw1": 0.0},     # max |value| while recording [m]
               "classification": {"kind": "stationary" | "periodic" | "irregular",
                                  "points": [n1, n2] | null, "symmetric": true | false | null,
-                                 "asymmetry": 0.0, "amplitude": 0.0, "label": "..."},
+                                 "asymmetry": 0.0 | null (incomparable),
+                                 "amplitude": 0.0, "label": "..."},
               "stats": {"steps": ..., ...}, "status": "success", "message": "...",
               "final_state": [14 numbers]}
 
@@ -201,7 +202,7 @@ def record_from_dict(data: dict[str, Any], components: tuple[str, ...]) -> Sweep
             kind=c["kind"],
             points=tuple(c["points"]) if c["points"] is not None else None,
             symmetric=c["symmetric"],
-            asymmetry=float(c["asymmetry"]),
+            asymmetry=math.inf if c["asymmetry"] is None else float(c["asymmetry"]),
             amplitude=float(c["amplitude"]),
         ),
         stats=StepStatistics(**data["stats"]),

@@ -1,0 +1,196 @@
+"""``/jobs``: submit, list, inspect, cancel, delete and resume jobs; stream their records as
+Server-Sent Events; fetch their results as JSON or CSV."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import time
+from collections.abc import AsyncIterator
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, Body, Header, Path, Query, Response
+from fastapi.concurrency import run_in_threadpool
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import PlainTextResponse, StreamingResponse
+from pydantic import BaseModel
+
+from app.api.deps import CanRead, CanWrite, CurrentSettings, Jobs
+from app.jobs.lifecycle import JobStatus
+from app.jobs.service import JobService
+from app.jobs.specs import KINDS, JobCreate, limit_errors
+from app.jobs.store import Job, UnknownJob
+
+router = APIRouter(prefix="/jobs", tags=["jobs"])
+JobId = Annotated[str, Path(pattern="^[0-9a-f]{32}$", description="the job's id")]
+KEEPALIVE_S = 15.0  # a comment line this often keeps proxies from closing an idle stream
+ENDED = (*(s for s in JobStatus if s.finished), JobStatus.INTERRUPTED)
+
+
+class Progress(BaseModel):
+    done: int  # units done: speeds (sweep), continuation steps, analyses
+    total: int
+    fraction: float
+
+
+class JobPublic(BaseModel):
+    id: str
+    kind: str
+    status: JobStatus
+    spec: dict[str, Any]
+    progress: Progress
+    records: int  # records stored: the last event id
+    created: float  # Unix time [s]
+    started: float | None
+    finished: float | None
+    elapsed: float | None  # running time so far or in all [s]
+    error: str | None
+    links: dict[str, str]
+
+    @classmethod
+    def of(cls, job: Job, now: float | None = None) -> JobPublic:
+        end = job.finished if job.finished is not None else now
+        base = f"/api/v1/jobs/{job.id}"
+        return cls(
+            id=job.id, kind=job.kind, status=job.status, spec=job.spec,
+            progress=Progress(done=job.done, total=job.total,
+                              fraction=job.done / job.total if job.total else 0.0),
+            records=job.records, created=job.created, started=job.started,
+            finished=job.finished,
+            elapsed=(end - job.started) if job.started is not None and end else None,
+            error=job.error,
+            links={"self": base, "events": f"{base}/events", "result": f"{base}/result"},
+        )  # fmt: skip
+
+
+class JobsPublic(BaseModel):
+    jobs: list[JobPublic]
+    limit: int
+    offset: int
+    next_offset: int | None  # the next page, if there may be one
+
+
+@router.post("", status_code=201, dependencies=[CanWrite], summary="Submit a job")
+def submit(
+    jobs: Jobs, settings: CurrentSettings, spec: Annotated[JobCreate, Body(discriminator="kind")]
+) -> JobPublic:
+    errors = limit_errors(spec, settings)
+    if errors:
+        raise RequestValidationError(errors)
+    return JobPublic.of(jobs.submit(spec))
+
+
+@router.get("", dependencies=[CanRead], summary="Jobs, newest first")
+def list_jobs(
+    jobs: Jobs,
+    status: JobStatus | None = None,
+    kind: Annotated[Literal[KINDS] | None, Query()] = None,  # type: ignore[valid-type]
+    limit: Annotated[int, Query(ge=1, le=500)] = 50,
+    offset: Annotated[int, Query(ge=0, le=10**9)] = 0,
+) -> JobsPublic:
+    found = jobs.list_jobs(status, kind, limit, offset)
+    now = time.time()
+    return JobsPublic(jobs=[JobPublic.of(j, now) for j in found], limit=limit, offset=offset,
+                      next_offset=offset + limit if len(found) == limit else None)  # fmt: skip
+
+
+@router.get("/{job_id}", dependencies=[CanRead], summary="A job: status, progress, timings")
+def get_job(jobs: Jobs, job_id: JobId) -> JobPublic:
+    return JobPublic.of(jobs.get(job_id), time.time())
+
+
+@router.delete(
+    "/{job_id}",
+    dependencies=[CanWrite],
+    summary="Cancel an unfinished job (200), or delete a finished one with its data (204)",
+    responses={204: {"description": "deleted"}},
+)
+def delete_job(jobs: Jobs, job_id: JobId) -> Any:
+    cancelled = jobs.delete(job_id)
+    if cancelled is None:
+        return Response(status_code=204)
+    return JobPublic.of(cancelled, time.time())
+
+
+@router.post("/{job_id}/resume", dependencies=[CanWrite], summary="Resume an interrupted job")
+def resume_job(jobs: Jobs, job_id: JobId) -> JobPublic:
+    return JobPublic.of(jobs.resume(job_id), time.time())
+
+
+@router.get(
+    "/{job_id}/result",
+    dependencies=[CanRead],
+    summary="The result so far: JSON (the core's document) or CSV of the points",
+)
+def get_result(jobs: Jobs, job_id: JobId, format: Literal["json", "csv"] = "json") -> Any:
+    from app.jobs.results import result_csv, result_document
+
+    job = jobs.get(job_id)
+    records = [record for _, record in jobs.records_after(job_id, 0)]
+    if format == "csv":
+        return PlainTextResponse(
+            result_csv(job, records), media_type="text/csv",
+            headers={"Content-Disposition": f'attachment; filename="{job.kind}-{job.id}.csv"'},
+        )  # fmt: skip
+    return result_document(job, records)
+
+
+@router.get(
+    "/{job_id}/events",
+    dependencies=[CanRead],
+    summary="Server-Sent Events: one per record (id = record number), then an end event",
+    response_class=StreamingResponse,
+    responses={200: {"content": {"text/event-stream": {}}}},
+)
+async def stream_events(
+    jobs: Jobs,
+    job_id: JobId,
+    last_event_id: Annotated[int | None, Header(ge=0, le=2**62)] = None,
+    after: Annotated[int | None, Query(ge=0, le=2**62, description="as Last-Event-ID")] = None,
+) -> StreamingResponse:
+    await run_in_threadpool(jobs.get, job_id)  # 404 before the stream starts
+    start = last_event_id if last_event_id is not None else (after or 0)
+    return StreamingResponse(
+        _events(jobs, job_id, start), media_type="text/event-stream",
+        headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"},
+    )  # fmt: skip
+
+
+def _record_event(sequence: int, data: str) -> str:
+    return f"id: {sequence}\nevent: record\ndata: {data}\n\n"
+
+
+def _end_event(job: Job | None) -> str:
+    data = {"status": job.status.value if job else "deleted", "records": job.records if job else 0,
+            "error": job.error if job else None}  # fmt: skip
+    return f"event: end\ndata: {json.dumps(data)}\n\n"
+
+
+async def _events(jobs: JobService, job_id: str, last: int) -> AsyncIterator[str]:
+    """Records after ``last`` from the store, then live ones from the hub (the store again
+    after any gap), until the job ends."""
+    with jobs.hub.subscribe(job_id) as inbox:
+        while True:
+            try:
+                job = await run_in_threadpool(jobs.get, job_id)
+                backlog = await run_in_threadpool(jobs.records_after, job_id, last)
+            except UnknownJob:
+                yield _end_event(None)
+                return
+            for sequence, record in backlog:
+                yield _record_event(sequence, json.dumps(record))
+                last = sequence
+            if job.status in ENDED:
+                yield _end_event(job)
+                return
+            while True:  # live records, as long as they come in order
+                try:
+                    published = await asyncio.wait_for(inbox.get(), KEEPALIVE_S)
+                except TimeoutError:
+                    yield ": keepalive\n\n"
+                    break  # and look at the store: the job may have ended meanwhile
+                if published.end or published.sequence > last + 1:
+                    break
+                if published.sequence == last + 1:
+                    yield _record_event(published.sequence, published.data)
+                    last = published.sequence

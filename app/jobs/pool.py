@@ -1,0 +1,257 @@
+"""The service's worker pool: worker processes that many jobs share at once.
+
+It implements the core's :class:`~bogie.dynamics.executors.Executor` interface, so a sweep's
+chunks run on it in parallel exactly as on the core's pool; unlike that one it serves several
+streams at the same time (one per running job, from the jobs' threads), and it cancels by
+killing: closing a stream terminates the processes running its tasks and starts fresh ones, so
+a cancelled job stops within a second even in the middle of a long analysis.
+
+Each worker has its own pipe (no shared queue a killed process could leave locked). A worker
+whose parent dies reads end-of-file and exits.
+"""
+
+from __future__ import annotations
+
+import itertools
+import multiprocessing
+import queue
+import threading
+from collections import deque
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+from bogie.dynamics.executors import Task
+from bogie.errors import InputError
+
+_START_TIMEOUT = 60.0  # s: a worker that has not said "ready" by then is broken
+
+
+class WorkerDied(RuntimeError):
+    """A worker process ended while it ran a task (crash, out of memory, killed)."""
+
+
+class Cancelled(Exception):  # an outcome, not an error
+    """The stream's ``stop`` event was set; its tasks were stopped."""
+
+
+def _worker_main(connection: Connection) -> None:
+    """The loop of a worker process: run tasks, send their items, until end-of-file."""
+    import bogie  # noqa: F401  (import the science once, before the first task)
+
+    connection.send(("ready", None))
+    while True:
+        try:
+            message = connection.recv()
+        except (EOFError, OSError):
+            return  # the server is gone
+        if message is None:
+            return
+        function, args = message
+        try:
+            for item in function(*args):
+                connection.send(("item", item))
+            connection.send(("done", None))
+        except (BrokenPipeError, OSError):
+            return
+        except BaseException as exc:  # every failure is reported to the job
+            try:
+                connection.send(("error", exc))
+            except Exception:  # the exception does not pickle
+                connection.send(("error", RuntimeError(f"{type(exc).__name__}: {exc}")))
+
+
+@dataclass
+class _Worker:
+    process: Any  # multiprocessing.Process
+    connection: Connection
+    task: tuple[int, int] | None = None  # (stream, task index) it runs
+
+
+class WorkerPool:
+    """``size`` worker processes (spawned: safe with numba and threads) shared by all streams.
+
+    ``stream(tasks)`` may be called from several threads at once; tasks run first come, first
+    served as workers become free.
+    """
+
+    def __init__(self, size: int) -> None:
+        if size < 1:
+            raise InputError(f"workers must be >= 1; got {size}")
+        self._size = size
+        self._context = multiprocessing.get_context("spawn")
+        self._lock = threading.Lock()
+        self._pending: deque[tuple[int, int, Task]] = deque()
+        self._outputs: dict[int, queue.SimpleQueue[tuple[int, str, Any]]] = {}
+        self._workers: list[_Worker] = []
+        self._stream_ids = itertools.count(1)
+        self._closed = False
+        self._wake_reader, self._wake_writer = self._context.Pipe(duplex=False)
+        for _ in range(size):
+            self._workers.append(self._spawn())
+        self._router = threading.Thread(target=self._route, name="worker-pool", daemon=True)
+        self._router.start()
+
+    @property
+    def workers(self) -> int:
+        return self._size
+
+    def _spawn(self) -> _Worker:
+        parent, child = self._context.Pipe()
+        process = self._context.Process(target=_worker_main, args=(child,), daemon=True)
+        process.start()
+        child.close()
+        return _Worker(process, parent, task=(0, -1))  # busy until it says "ready"
+
+    def stream(
+        self, tasks: Sequence[Task], stop: threading.Event | None = None
+    ) -> Iterator[tuple[int, Any]]:
+        """The items of ``tasks`` as produced (see the Executor protocol). Setting ``stop``
+        (from any thread) kills the stream's tasks and raises :class:`Cancelled` in it within
+        a tenth of a second."""
+        with self._lock:
+            if self._closed:
+                raise RuntimeError("the worker pool is closed")
+            stream_id = next(self._stream_ids)
+            output: queue.SimpleQueue[tuple[int, str, Any]] = queue.SimpleQueue()
+            self._outputs[stream_id] = output
+            self._pending.extend((stream_id, index, task) for index, task in enumerate(tasks))
+        self._wake()
+        return self._items(stream_id, output, len(tasks), stop or threading.Event())
+
+    def _items(
+        self,
+        stream_id: int,
+        output: queue.SimpleQueue[tuple[int, str, Any]],
+        count: int,
+        stop: threading.Event,
+    ) -> Iterator[tuple[int, Any]]:
+        finished = 0
+        try:
+            while finished < count:
+                if stop.is_set():
+                    raise Cancelled
+                try:
+                    index, kind, payload = output.get(timeout=0.1)
+                except queue.Empty:
+                    continue
+                if kind == "item":
+                    yield index, payload
+                elif kind == "done":
+                    finished += 1
+                else:
+                    raise payload
+        finally:
+            self._cancel(stream_id)
+
+    def _wake(self) -> None:
+        self._wake_writer.send_bytes(b"!")
+
+    def _cancel(self, stream_id: int) -> None:
+        """Forget the stream's queued tasks and replace the workers that run its tasks."""
+        with self._lock:
+            self._outputs.pop(stream_id, None)
+            self._pending = deque(t for t in self._pending if t[0] != stream_id)
+            for position, worker in enumerate(self._workers):
+                if worker.task is not None and worker.task[0] == stream_id:
+                    worker.process.kill()
+                    worker.process.join(timeout=1.0)  # reap it: SIGKILL acts at once
+                    worker.connection.close()
+                    if not self._closed:
+                        self._workers[position] = self._spawn()
+        self._wake()
+
+    def _dispatch(self) -> None:
+        """Give queued tasks to idle workers (called with the lock held)."""
+        for worker in self._workers:
+            if not self._pending:
+                return
+            if worker.task is None:
+                stream_id, index, task = self._pending.popleft()
+                worker.task = (stream_id, index)
+                try:
+                    worker.connection.send((task.function, task.args))
+                except Exception as exc:  # the task does not pickle, or the worker is gone
+                    worker.task = None
+                    self._deliver(stream_id, index, "error", exc)
+
+    def _deliver(self, stream_id: int, index: int, kind: str, payload: Any) -> None:
+        output = self._outputs.get(stream_id)
+        if output is not None:
+            output.put((index, kind, payload))
+
+    def _route(self) -> None:
+        """The router thread: read every worker's pipe, hand items to their streams."""
+        while True:
+            with self._lock:
+                if self._closed:
+                    return
+                self._dispatch()
+                by_connection = {w.connection: w for w in self._workers}
+            ready = wait([*by_connection, self._wake_reader], timeout=1.0)
+            for connection in ready:
+                if connection is self._wake_reader:
+                    while self._wake_reader.poll():
+                        self._wake_reader.recv_bytes()
+                    continue
+                worker = by_connection[connection]  # type: ignore[index]
+                with self._lock:
+                    if worker not in self._workers:
+                        continue  # replaced (its stream was cancelled)
+                    self._receive(worker)
+
+    def _receive(self, worker: _Worker) -> None:
+        """One message from ``worker`` (called with the lock held)."""
+        try:
+            kind, payload = worker.connection.recv()
+        except (EOFError, OSError):
+            kind, payload = "died", None
+        if kind == "ready":
+            worker.task = None
+            return
+        if worker.task is None:
+            return
+        stream_id, index = worker.task
+        if kind == "died":
+            worker.process.join(timeout=1.0)  # EOF comes first; the exit code just after
+            code = worker.process.exitcode
+            self._deliver(stream_id, index, "error", WorkerDied(
+                f"the worker process ended while it ran the task (exit code {code})"))  # fmt: skip
+            position = self._workers.index(worker)
+            worker.connection.close()
+            if not self._closed:
+                self._workers[position] = self._spawn()
+            return
+        if kind in ("done", "error"):
+            worker.task = None
+        self._deliver(stream_id, index, kind, payload)
+
+    def close(self) -> None:
+        """Stop every worker (running tasks are killed) and the router."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            for output in self._outputs.values():
+                output.put((-1, "error", RuntimeError("the worker pool was closed")))
+            workers, self._workers = self._workers, []
+        self._wake()
+        self._router.join(timeout=5.0)
+        for worker in workers:
+            try:
+                worker.connection.send(None)
+            except OSError:
+                pass
+        for worker in workers:
+            worker.process.join(timeout=2.0)
+            if worker.process.is_alive():
+                worker.process.kill()
+                worker.process.join()
+            worker.connection.close()
+
+    def __enter__(self) -> WorkerPool:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()

@@ -1,0 +1,75 @@
+"""A job's full result, assembled from its stored records: the versioned JSON documents of the
+core (``bogie.sweep``, ``bogie.analysis``, ``bogie.lyapunov``, and ``bogie.continuation`` here)
+and CSV of the points. A running job's result holds the records so far."""
+
+from __future__ import annotations
+
+import csv
+import io
+from typing import Any
+
+from app.jobs.specs import SweepJobCreate, parse_spec
+from app.jobs.store import Job
+from bogie.studies.sweep import FORMAT_VERSION, SweepResult
+
+
+def _job_header(job: Job) -> dict[str, Any]:
+    return {"id": job.id, "kind": job.kind, "status": job.status.value,
+            "complete": job.status.value == "succeeded", "records": job.records}  # fmt: skip
+
+
+def _sweep(job: Job, records: list[dict[str, Any]]) -> SweepResult:
+    spec = parse_spec(job.spec)
+    assert isinstance(spec, SweepJobCreate)
+    return SweepResult.from_dict({
+        "format": "bogie.sweep", "version": FORMAT_VERSION,
+        "params": spec.params.build().model_dump(), "settings": job.spec,
+        "components": list(spec.keep), "records": records,
+    })  # fmt: skip
+
+
+def result_document(job: Job, records: list[dict[str, Any]]) -> dict[str, Any]:
+    """The result as one JSON document, with a ``job`` entry (id, status, complete)."""
+    if job.kind == "sweep":
+        document = _sweep(job, records).to_dict()
+    elif job.kind == "continuation":
+        hopf = next((r for r in records if r.get("type") == "hopf"), None)
+        document = {
+            "format": "bogie.continuation", "version": 1, "settings": job.spec, "hopf": hopf,
+            "branch_periodic": [r for r in records if r.get("type") == "orbit"],
+        }  # fmt: skip
+    else:  # analysis, lyapunov: one record, the core's document
+        document = dict(records[0]) if records else {"format": f"bogie.{job.kind}"}
+    document["job"] = _job_header(job)
+    return document
+
+
+def result_csv(job: Job, records: list[dict[str, Any]]) -> str:
+    """The points as CSV: section points (sweep, analysis), branch points (continuation),
+    running estimates (lyapunov)."""
+    if job.kind == "sweep":
+        return _sweep(job, records).to_csv()
+    out = io.StringIO()
+    writer = csv.writer(out)
+    if job.kind == "continuation":
+        writer.writerow(["speed", "period", "stable", "label", "max_abs_yw1", "max_abs_yt",
+                         "leading_multiplier_modulus"])  # fmt: skip
+        for r in records:
+            if r.get("type") == "orbit":
+                leading = abs(complex(*r["multipliers"][0])) if r["multipliers"] else ""
+                writer.writerow([f"{r['value']:.10g}", f"{r['period']:.10g}", r["stable"],
+                                 r["label"] or "", f"{r['peaks'][0]:.10g}",
+                                 f"{r['peaks'][4]:.10g}", leading])  # fmt: skip
+    elif job.kind == "analysis" and records:
+        sections = {1: records[0]["sigma1"], 2: records[0]["sigma2"]}
+        names = list(sections[1])
+        writer.writerow(["section", *names])
+        for number, points in sections.items():
+            for row in zip(*(points[name] for name in names), strict=True):
+                writer.writerow([number, *(f"{v:.12g}" for v in row)])
+    elif job.kind == "lyapunov" and records:
+        estimates = records[0]["lyapunov"]
+        writer.writerow(["time", *(f"lambda{k + 1}" for k in range(len(estimates["exponents"])))])
+        for time, row in zip(estimates["times"], estimates["running"], strict=True):
+            writer.writerow([f"{time:.10g}", *(f"{v:.10g}" for v in row)])
+    return out.getvalue()

@@ -1,0 +1,141 @@
+"""How each job kind runs: the core's study generators, turned into records (JSON-ready
+dictionaries, one per stream event) and run through an executor.
+
+A sweep hands its chunks to the executor (they run in parallel); the other kinds are one task
+each. Every kind can resume after the records already stored (``done``):
+
+- a sweep continues each direction after its last stored speed, warm-started from that
+  record's final state;
+- a continuation is deterministic, so it is recomputed and the stored points are skipped;
+- an analysis or a Lyapunov job has a single record: done, or run again.
+
+Records:
+
+- sweep: a ``bogie.sweep`` record (``bogie.studies.sweep`` module docstring);
+- continuation: ``{"type": "hopf", ...}`` first (the Hopf point, its type and l1), then
+  ``{"type": "orbit", "value": V, "period": T, "multipliers": ..., "stable": ...,
+  "peaks": [...], "label": ..., "state": [...]}`` per continuation step;
+- analysis: the ``bogie.analysis`` document; lyapunov: the ``bogie.lyapunov`` document.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from app.jobs.specs import (
+    AnalysisJobCreate,
+    ContinuationJobCreate,
+    JobSpec,
+    LyapunovJobCreate,
+    SweepJobCreate,
+    initial_state,
+)
+from bogie.dynamics.executors import Executor, Task
+from bogie.dynamics.periodic import OrbitSettings
+from bogie.dynamics.sweep import sweep_values
+from bogie.studies.analyze import analyze, lyapunov_exponents
+from bogie.studies.continuation import periodic_branch_from_hopf
+from bogie.studies.stationary import hopf_point, hopf_type
+from bogie.studies.sweep import bogie_sweep_spec, record_to_dict, speed_grid
+
+Record = dict[str, Any]
+
+
+def run_job(spec: JobSpec, executor: Executor, done: Sequence[Record] = ()) -> Iterator[Record]:
+    """The records of the job ``spec`` that follow the stored ones ``done``."""
+    if isinstance(spec, SweepJobCreate):
+        yield from _sweep_records(spec, executor, done)
+        return
+    task: Callable[[Any, int], Iterator[Record]] = {  # type: ignore[assignment]
+        ContinuationJobCreate: _continuation_task,
+        AnalysisJobCreate: _analysis_task,
+        LyapunovJobCreate: _lyapunov_task,
+    }[type(spec)]
+    stream = executor.stream([Task(task, (spec, len(done)))])
+    try:
+        for _, record in stream:
+            yield record
+    finally:
+        getattr(stream, "close", lambda: None)()
+
+
+def _sweep_records(
+    spec: SweepJobCreate, executor: Executor, done: Sequence[Record]
+) -> Iterator[Record]:
+    base = bogie_sweep_spec(
+        spec.params.build(), transient=spec.transient, record=spec.record,
+        disturbance=initial_state(spec.disturbance), warm_start=spec.warm_start, keep=spec.keep,
+        method=spec.method, rtol=spec.rtol, atol=spec.atol, classify=spec.classify_options(),
+    )  # fmt: skip
+    grid = speed_grid(spec.v_start, spec.v_end, spec.dv).tolist()
+    keep = tuple(spec.keep)
+    if not done:
+        for record in sweep_values(base, grid, spec.direction, executor=executor,
+                                   warmup=spec.warmup):  # fmt: skip
+            yield record_to_dict(record, keep)
+        return
+    # Resume each direction after its stored records, one direction after the other.
+    for name in ["up", "down"] if spec.direction == "both" else [spec.direction]:
+        stored = [r for r in done if r["direction"] == name]
+        path = sorted(grid, reverse=(name == "down"))
+        remaining = path[len(stored) :]
+        if not remaining:
+            continue
+        resumed = base
+        if stored and spec.warm_start and stored[-1]["status"] == "success":
+            resumed = replace(base, disturbance=np.array(stored[-1]["final_state"]))
+        for record in sweep_values(resumed, remaining, name, executor=executor,
+                                   warmup=spec.warmup):  # fmt: skip
+            data = record_to_dict(record, keep)
+            data["index"] += len(stored)
+            yield data
+
+
+def _continuation_task(spec: ContinuationJobCreate, skip: int) -> Iterator[Record]:
+    """In a worker: the Hopf point, then the branch; the first ``skip`` records are left out
+    (the computation is deterministic: they equal the stored ones)."""
+    return itertools.islice(_continuation_records(spec), skip, None)
+
+
+def _continuation_records(spec: ContinuationJobCreate) -> Iterator[Record]:
+    params = spec.params.build()
+    hopf = hopf_point(params, spec.v_min, spec.v_max)
+    kind, l1 = hopf_type(params, hopf)
+    yield {"type": "hopf", **hopf.as_dict(), "hopf_type": kind, "l1": l1}
+    settings = OrbitSettings(rtol=1e-10, atol=1e-13, newton_tol=1e-8, ds=0.2, ds_max=2.0,
+                             max_points=spec.max_points, mu_min=spec.v_min,
+                             mu_max=spec.v_max)  # fmt: skip
+    for point in periodic_branch_from_hopf(params, v_min=spec.v_min, v_max=spec.v_max,
+                                           amplitude=spec.amplitude, hopf=hopf,
+                                           settings=settings):  # fmt: skip
+        data = point.as_dict()
+        del data["orbit"]  # (m, 14) samples: too heavy to stream for every step
+        yield {"type": "orbit", **data}
+
+
+def _analysis_task(spec: AnalysisJobCreate, skip: int) -> Iterator[Record]:
+    if skip:
+        return
+    analysis = analyze(
+        spec.params.build(), spec.speed, initial_state(spec.disturbance),
+        transient=spec.transient, record=spec.record, sample_rate=spec.sample_rate,
+        spectrum_component=spec.spectrum_component, spectrum_method=spec.spectrum_method,
+        lyapunov=spec.lyapunov, lyapunov_interval=spec.interval, lyapunov_check=spec.check,
+        method=spec.method, rtol=spec.rtol, atol=spec.atol,
+    )  # fmt: skip
+    yield analysis.to_dict()
+
+
+def _lyapunov_task(spec: LyapunovJobCreate, skip: int) -> Iterator[Record]:
+    if skip:
+        return
+    yield lyapunov_exponents(
+        spec.params.build(), spec.speed, initial_state(spec.disturbance), count=spec.count,
+        transient=spec.transient, duration=spec.duration, interval=spec.interval,
+        check=spec.check, method=spec.method, rtol=spec.rtol, atol=spec.atol,
+    )  # fmt: skip

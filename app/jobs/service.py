@@ -1,0 +1,230 @@
+"""The jobs service: queues jobs, runs them on job threads that feed the worker pool, stores
+every record as it is produced and publishes it to the job's listeners. The routes call this,
+never the science.
+
+Decisions come from the lifecycle state machine (``app.jobs.lifecycle``); this module carries
+out its actions. Policy:
+
+- Every submission is a new job (identical submissions are computed again: a result is cheap
+  next to the confusion of jobs that share records).
+- ``DELETE`` cancels a queued, running or interrupted job (its records stay); a finished job is
+  deleted with its records.
+- On start, jobs a stopped or killed server left running are marked interrupted, and resumed
+  after their last stored record when ``settings.resume_interrupted`` (the default); otherwise
+  ``resume`` does it on request. Queued jobs are queued again.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import queue
+import threading
+import time
+from typing import Any
+
+from app.jobs.hub import EventHub, Published
+from app.jobs.lifecycle import Action, Event, JobStatus, transition
+from app.jobs.pool import Cancelled, WorkerPool
+from app.jobs.runners import run_job
+from app.jobs.specs import JobSpec, parse_spec
+from app.jobs.store import Job, JobStore
+from app.settings import Settings
+from bogie.dynamics.executors import Executor
+
+log = logging.getLogger("bogie-lab.jobs")
+
+
+class ServiceBusy(RuntimeError):
+    """The queue is full."""
+
+
+def finite_json(value: Any) -> Any:
+    """``value`` with non-finite floats replaced by None (JSON has no NaN)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite_json(v) for v in value]
+    return value
+
+
+class _StoppableExecutor:
+    """The pool, with the job's stop event given to every stream (so a cancelled job's
+    workers stop even while a task has no item to yield)."""
+
+    def __init__(self, executor: Executor, stop: threading.Event) -> None:
+        self._executor, self._stop = executor, stop
+
+    @property
+    def workers(self) -> int:
+        return self._executor.workers
+
+    def stream(self, tasks: Any) -> Any:
+        if isinstance(self._executor, WorkerPool):
+            return self._executor.stream(tasks, stop=self._stop)
+        return self._checked(self._executor.stream(tasks))  # checked between items
+
+    def _checked(self, items: Any) -> Any:
+        for item in items:
+            if self._stop.is_set():
+                raise Cancelled
+            yield item
+
+    def close(self) -> None:
+        return None
+
+
+class JobService:
+    """Jobs on ``store``, computed on ``executor``, published on ``hub``."""
+
+    def __init__(
+        self, store: JobStore, executor: Executor, settings: Settings, hub: EventHub | None = None
+    ) -> None:
+        self.store, self.executor, self.settings = store, executor, settings
+        self.hub = hub or EventHub()
+        self._queue: queue.Queue[str | None] = queue.Queue()
+        self._stops: dict[str, threading.Event] = {}
+        self._lock = threading.RLock()  # status changes and record appends
+        self._threads: list[threading.Thread] = []
+        self._closing = False
+
+    # -- lifecycle of the service ---------------------------------------------------------
+
+    def start(self) -> None:
+        """Recover what a previous server left, then start the job threads."""
+        everything = 1 << 62
+        for job in self.store.list_jobs(JobStatus.RUNNING, limit=everything):
+            self._apply(job, Event.INTERRUPT)
+            log.warning("job %s was interrupted by a server stop", job.id)
+        if self.settings.resume_interrupted:
+            for job in self.store.list_jobs(JobStatus.INTERRUPTED, limit=everything):
+                self._apply(job, Event.RESUME)
+        for job in reversed(self.store.list_jobs(JobStatus.QUEUED, limit=everything)):
+            self._queue.put(job.id)
+        for number in range(self.settings.max_running_jobs):
+            thread = threading.Thread(target=self._work, name=f"job-{number}", daemon=True)
+            thread.start()
+            self._threads.append(thread)
+
+    def stop(self, timeout: float = 10.0) -> None:
+        """Stop the job threads; running jobs become interrupted (resumed on the next start)."""
+        with self._lock:
+            self._closing = True
+            for job_id, stop in list(self._stops.items()):
+                self._apply(self.store.get(job_id), Event.INTERRUPT)
+                stop.set()
+        for _ in self._threads:
+            self._queue.put(None)
+        deadline = time.monotonic() + timeout
+        for thread in self._threads:
+            thread.join(max(0.0, deadline - time.monotonic()))
+        self._threads.clear()
+
+    # -- what the routes call -------------------------------------------------------------
+
+    def submit(self, spec: JobSpec) -> Job:
+        if self._queue.qsize() >= self.settings.max_queued_jobs:
+            raise ServiceBusy(f"{self._queue.qsize()} jobs are waiting; try again later")
+        job = self.store.create(spec.kind, spec.model_dump(mode="json"), total=spec.units())
+        self._queue.put(job.id)
+        return job
+
+    def get(self, job_id: str) -> Job:
+        return self.store.get(job_id)
+
+    def list_jobs(
+        self, status: JobStatus | None, kind: str | None, limit: int, offset: int
+    ) -> list[Job]:
+        return self.store.list_jobs(status, kind, limit, offset)
+
+    def records_after(self, job_id: str, after: int) -> list[tuple[int, dict[str, Any]]]:
+        return self.store.records_after(job_id, after)
+
+    def cancel(self, job_id: str) -> Job:
+        """Cancel a queued, running or interrupted job (InvalidTransition otherwise)."""
+        with self._lock:
+            return self._apply(self.store.get(job_id), Event.CANCEL, finished=time.time())
+
+    def delete(self, job_id: str) -> Job | None:
+        """Cancel an unfinished job (returned), or delete a finished one (None)."""
+        with self._lock:
+            job = self.store.get(job_id)
+            if not job.status.finished:
+                return self._apply(job, Event.CANCEL, finished=time.time())
+            self.store.delete(job_id)
+        self.hub.publish(job_id, Published(job.records, end=True))
+        return None
+
+    def resume(self, job_id: str) -> Job:
+        """Queue an interrupted job again; it continues after its last stored record."""
+        with self._lock:
+            return self._apply(self.store.get(job_id), Event.RESUME)
+
+    # -- inside ---------------------------------------------------------------------------
+
+    def _apply(self, job: Job, event: Event, **changes: Any) -> Job:
+        """Carry out ``event`` on ``job``: the new status and the state machine's actions."""
+        with self._lock:
+            step = transition(job.status, event)
+            job = self.store.update(job.id, status=step.status, **changes)
+            for action in step.actions:
+                if action is Action.STOP_WORKER and job.id in self._stops:
+                    self._stops[job.id].set()
+                elif action is Action.CLOSE_STREAMS:
+                    self.hub.publish(job.id, Published(job.records, end=True))
+                elif action is Action.ENQUEUE:
+                    self._queue.put(job.id)
+            return job
+
+    def _work(self) -> None:
+        while (job_id := self._queue.get()) is not None:
+            try:
+                self._run(job_id)
+            except Exception:  # the job's failure is stored by _run; this is a bug
+                log.exception("job %s: the service failed", job_id)
+
+    def _run(self, job_id: str) -> None:
+        stop = threading.Event()
+        with self._lock:
+            try:
+                job = self.store.get(job_id)
+            except KeyError:
+                return  # deleted while queued
+            if job.status is not JobStatus.QUEUED or self._closing:
+                return  # cancelled while queued, or the server stops
+            self._stops[job_id] = stop
+            job = self._apply(job, Event.START, started=job.started or time.time(), error=None)
+        try:
+            self._produce(job, stop)
+        except Cancelled:
+            pass
+        except Exception as exc:  # a failed job is data; the server goes on
+            log.info("job %s failed: %s", job_id, exc)
+            with self._lock:
+                if not stop.is_set():
+                    self._apply(self.store.get(job_id), Event.FAIL, finished=time.time(),
+                                error=f"{type(exc).__name__}: {exc}")  # fmt: skip
+        else:
+            with self._lock:
+                job = self.store.get(job_id)
+                if not stop.is_set():
+                    self._apply(job, Event.FINISH, finished=time.time(), total=job.records,
+                                done=job.records)  # fmt: skip
+        finally:
+            with self._lock:
+                self._stops.pop(job_id, None)
+
+    def _produce(self, job: Job, stop: threading.Event) -> None:
+        done = [record for _, record in self.store.records_after(job.id)]
+        spec = parse_spec(job.spec)
+        for record in run_job(spec, _StoppableExecutor(self.executor, stop), done):
+            record = finite_json(record)
+            with self._lock:
+                if stop.is_set():
+                    return
+                sequence = self.store.append(job.id, record, done=len(done) + 1)
+                done.append(record)
+            self.hub.publish(job.id, Published(sequence, json.dumps(record)))

@@ -1,0 +1,30 @@
+"""Module-level task functions for the worker-pool tests (workers import them by name)."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Iterator
+
+
+def count(n: int, delay: float = 0.0) -> Iterator[int]:
+    for k in range(n):
+        if delay:
+            time.sleep(delay)
+        yield k
+
+
+def pid_after(delay: float) -> Iterator[int]:
+    yield os.getpid()
+    time.sleep(delay)
+    yield os.getpid()
+
+
+def fail_after(n: int) -> Iterator[int]:
+    yield from range(n)
+    raise ValueError(f"failed after {n}")
+
+
+def die() -> Iterator[int]:
+    yield 1
+    os._exit(3)

@@ -1,0 +1,88 @@
+"""The service's worker pool with real worker processes: items, concurrent streams, errors,
+crashes, and cancellation by killing (within a second)."""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from collections.abc import Iterator
+
+import pytest
+
+from app.jobs.pool import Cancelled, WorkerDied, WorkerPool
+from bogie.dynamics.executors import Task
+from tests.app import tasks
+
+
+@pytest.fixture(scope="module")
+def pool() -> Iterator[WorkerPool]:
+    with WorkerPool(2) as workers:
+        yield workers
+
+
+def _by_task(items: Iterator[tuple[int, int]]) -> dict[int, list[int]]:
+    found: dict[int, list[int]] = {}
+    for index, item in items:
+        found.setdefault(index, []).append(item)
+    return found
+
+
+def test_tasks_stream_their_items_in_order(pool: WorkerPool) -> None:
+    found = _by_task(pool.stream([Task(tasks.count, (50,)), Task(tasks.count, (30,))]))
+    assert found == {0: list(range(50)), 1: list(range(30))}
+
+
+def test_streams_from_several_threads_share_the_pool(pool: WorkerPool) -> None:
+    results: dict[int, dict[int, list[int]]] = {}
+
+    def run(number: int) -> None:
+        results[number] = _by_task(pool.stream([Task(tasks.count, (20 + number, 0.001))]))
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(30)
+    assert results == {k: {0: list(range(20 + k))} for k in range(4)}
+
+
+def test_a_task_error_reaches_the_stream_and_the_pool_goes_on(pool: WorkerPool) -> None:
+    seen = []
+    with pytest.raises(ValueError, match="failed after 3"):
+        for _, item in pool.stream([Task(tasks.fail_after, (3,))]):
+            seen.append(item)
+    assert seen == [0, 1, 2]
+    assert _by_task(pool.stream([Task(tasks.count, (3,))])) == {0: [0, 1, 2]}
+
+
+def test_a_dying_worker_fails_its_stream_and_is_replaced(pool: WorkerPool) -> None:
+    with pytest.raises(WorkerDied, match="exit code 3"):
+        list(pool.stream([Task(tasks.die)]))
+    assert _by_task(pool.stream([Task(tasks.count, (2,)), Task(tasks.count, (2,))])) == {
+        0: [0, 1],
+        1: [0, 1],
+    }
+
+
+def test_stop_kills_a_busy_task_within_a_second(pool: WorkerPool) -> None:
+    stop = threading.Event()
+    stream = pool.stream([Task(tasks.pid_after, (60.0,))], stop=stop)
+    _, pid = next(stream)  # the task now sleeps a minute
+    stopped = time.perf_counter()
+    stop.set()
+    with pytest.raises(Cancelled):
+        next(stream)
+    assert time.perf_counter() - stopped < 1.0
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)  # the worker process is gone (killed and reaped)
+    assert _by_task(pool.stream([Task(tasks.count, (2,))])) == {0: [0, 1]}
+
+
+def test_closing_a_stream_cancels_its_queued_tasks(pool: WorkerPool) -> None:
+    stream = pool.stream([Task(tasks.count, (10**6, 0.01)) for _ in range(5)])
+    next(stream)
+    stream.close()
+    started = time.perf_counter()
+    assert _by_task(pool.stream([Task(tasks.count, (2,))])) == {0: [0, 1]}
+    assert time.perf_counter() - started < 10.0  # the five long tasks were not run first
