@@ -11,6 +11,8 @@ from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, Request
+from fastapi.encoders import jsonable_encoder
+from fastapi.exceptions import RequestValidationError
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import JSONResponse
 
@@ -19,7 +21,7 @@ from app.api import jobs, presets
 from app.api.limits import BodySizeLimit
 from app.jobs.lifecycle import InvalidTransition
 from app.jobs.pool import WorkerPool
-from app.jobs.service import JobService, ServiceBusy
+from app.jobs.service import JobService, ServiceBusy, finite_json
 from app.jobs.store import JobStore, SQLiteJobStore, UnknownJob
 from app.settings import Settings, load_settings
 from bogie.dynamics.executors import Executor
@@ -63,6 +65,12 @@ def create_app(
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins,
                            allow_methods=["*"], allow_headers=["*"])  # fmt: skip
+
+    @app.exception_handler(RequestValidationError)
+    async def invalid_request(request: Request, exc: RequestValidationError) -> JSONResponse:
+        # FastAPI's own handler fails on a NaN among the inputs it echoes (JSON has no NaN).
+        return JSONResponse(status_code=422,
+                            content={"detail": finite_json(jsonable_encoder(exc.errors()))})  # fmt: skip
 
     @app.exception_handler(BogieError)
     async def bogie_error(request: Request, exc: BogieError) -> JSONResponse:

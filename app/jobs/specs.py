@@ -277,4 +277,4 @@ def limit_errors(spec: JobSpec, settings: Settings) -> list[dict[str, Any]]:
 
 def initial_state(disturbance: Mapping[StateName, float]) -> list[float]:
     """The full state vector [m, rad, m/s, rad/s] of a disturbance given by components."""
-    return [float(v) for v in state(**disturbance)]
+    return [float(v) for v in state(**{str(k): v for k, v in disturbance.items()})]

@@ -1,0 +1,170 @@
+"""The jobs API on the real store (an SQLite file) and real worker processes: submit, stream,
+resume with Last-Event-ID, several listeners, cancel, delete, failures, every job kind."""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+import numpy as np
+from fastapi.testclient import TestClient
+
+from app.jobs.service import finite_json
+from bogie import presets
+from bogie.studies.sweep import record_to_dict, sweep
+from tests.app.conftest import read_events, submit
+
+SWEEP = {"kind": "sweep", "v_start": 90.0, "v_end": 92.0, "dv": 0.5, "direction": "both",
+         "transient": 1.0, "record": 1.0}  # fmt: skip
+LONG_SWEEP = {"kind": "sweep", "v_start": 80.0, "v_end": 120.0, "dv": 0.1, "transient": 3.0,
+              "record": 5.0}  # fmt: skip
+
+
+def wait_for(client: TestClient, job_id: str, status: str, timeout: float = 120.0) -> Any:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        job = client.get(f"/api/v1/jobs/{job_id}").json()
+        if job["status"] == status:
+            return job
+        time.sleep(0.05)
+    raise AssertionError(f"job {job_id} is {job['status']}, not {status}, after {timeout} s")
+
+
+def test_sweep_streams_every_speed_as_the_core_computes_it(client: TestClient) -> None:
+    job = submit(client, SWEEP)
+    assert job["status"] == "queued" and job["progress"] == {"done": 0, "total": 10,
+                                                              "fraction": 0.0}  # fmt: skip
+    events = read_events(client, job["id"])
+    records, end = events[:-1], events[-1]
+    assert [int(e["id"]) for e in records] == list(range(1, 11))
+    assert end == {"event": "end", "data": {"status": "succeeded", "records": 10, "error": None}}
+    # The same speeds computed by the core in this process: identical, bit for bit (one chunk
+    # per direction on two workers is the sequential sweep).
+    expected = [finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(
+        presets.get("reference"), 90.0, 92.0, 0.5, direction="both", transient=1.0, record=1.0)]
+    key = lambda r: (r["direction"], r["index"])  # noqa: E731
+    assert sorted((e["data"] for e in records), key=key) == sorted(expected, key=key)
+
+    final = client.get(f"/api/v1/jobs/{job['id']}").json()
+    assert final["status"] == "succeeded" and final["progress"]["fraction"] == 1.0
+    assert final["started"] >= final["created"] and final["elapsed"] > 0
+    result = client.get(f"/api/v1/jobs/{job['id']}/result").json()
+    assert result["format"] == "bogie.sweep" and result["job"]["complete"] is True
+    assert len(result["records"]) == 10 and "transitions" in result
+    csv = client.get(f"/api/v1/jobs/{job['id']}/result", params={"format": "csv"})
+    assert csv.headers["content-type"].startswith("text/csv")
+    rows = csv.text.strip().splitlines()
+    points = sum(len(r["sigma1"]["yt"]) + len(r["sigma2"]["yt"]) for r in expected)
+    assert rows[0] == "direction,speed,section,yt,yw1,classification" and len(rows) == points + 1
+
+
+def test_last_event_id_gives_exactly_the_records_after_it(client: TestClient) -> None:
+    job = submit(client, LONG_SWEEP | {"v_end": 84.0})  # 41 speeds
+    first = read_events(client, job["id"], stop_after=5)  # while it runs
+    assert [int(e["id"]) for e in first] == [1, 2, 3, 4, 5]
+    rest = read_events(client, job["id"], last_event_id=5)
+    assert [int(e["id"]) for e in rest[:-1]] == list(range(6, 42))
+    assert rest[-1]["data"]["status"] == "succeeded"
+    # Long finished: the same records from the store.
+    again = read_events(client, job["id"], last_event_id=3)
+    assert [e["data"] for e in again[:-1]] == [e["data"] for e in first[3:] + rest[:-1]]
+    assert read_events(client, job["id"], last_event_id=41) == [rest[-1]]
+    speeds = [e["data"]["speed"] for e in first + rest[:-1]]
+    assert np.allclose(speeds, np.arange(80.0, 84.05, 0.1))
+
+
+def test_two_clients_see_the_same_records(client: TestClient) -> None:
+    job = submit(client, LONG_SWEEP | {"v_end": 83.0})
+    seen: dict[int, list[Any]] = {}
+
+    def listen(number: int) -> None:
+        seen[number] = read_events(client, job["id"])
+
+    threads = [threading.Thread(target=listen, args=(k,)) for k in range(2)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(120)
+    assert len(seen[0]) == 32 and seen[0] == seen[1]
+
+
+def test_delete_cancels_a_running_job_within_a_second_then_deletes_it(client: TestClient) -> None:
+    job = submit(client, LONG_SWEEP)
+    read_events(client, job["id"], stop_after=2)
+    cancelled = client.delete(f"/api/v1/jobs/{job['id']}")
+    assert cancelled.status_code == 200 and cancelled.json()["status"] == "cancelled"
+    time.sleep(1.0)
+    count = client.get(f"/api/v1/jobs/{job['id']}").json()["records"]
+    time.sleep(1.0)
+    stopped = client.get(f"/api/v1/jobs/{job['id']}").json()
+    assert stopped["records"] == count < 401 and stopped["status"] == "cancelled"
+    end = read_events(client, job["id"])[-1]
+    assert end["event"] == "end" and end["data"]["status"] == "cancelled"
+    # The workers are free: a new job runs at once.
+    quick = submit(client, SWEEP | {"direction": "up", "v_end": 90.0})
+    wait_for(client, quick["id"], "succeeded", timeout=30)
+    assert client.delete(f"/api/v1/jobs/{job['id']}").status_code == 204
+    assert client.get(f"/api/v1/jobs/{job['id']}").status_code == 404
+    assert client.get(f"/api/v1/jobs/{job['id']}/events").status_code == 404
+    assert client.get(f"/api/v1/jobs/{job['id']}/result").status_code == 404
+    assert client.delete(f"/api/v1/jobs/{job['id']}").status_code == 404
+
+
+def test_a_failing_job_fails_with_its_reason_and_disturbs_no_other(client: TestClient) -> None:
+    failing = submit(client, {"kind": "continuation", "v_min": 10.0, "v_max": 20.0})
+    other = submit(client, SWEEP)
+    failed = wait_for(client, failing["id"], "failed")
+    assert "ConvergenceError" in failed["error"] and "between 10.0 and 20.0" in failed["error"]
+    end = read_events(client, failing["id"])[-1]
+    assert end["data"] == {"status": "failed", "records": 0, "error": failed["error"]}
+    assert len(read_events(client, other["id"])) == 11
+    assert client.get(f"/api/v1/jobs/{other['id']}").json()["status"] == "succeeded"
+    assert client.get("/api/v1/health").status_code == 200
+
+
+def test_continuation_job_from_the_hopf_point(client: TestClient) -> None:
+    job = submit(client, {"kind": "continuation", "max_points": 4})
+    events = read_events(client, job["id"])
+    hopf, orbits = events[0]["data"], [e["data"] for e in events[1:-1]]
+    assert hopf["type"] == "hopf" and abs(hopf["value"] - 84.929066429) < 1e-6
+    assert hopf["hopf_type"] == "supercritical"
+    assert len(orbits) == 4 and all(o["type"] == "orbit" for o in orbits)
+    assert all(abs(o["value"] - hopf["value"]) < 1.0 for o in orbits)
+    result = client.get(f"/api/v1/jobs/{job['id']}/result").json()
+    assert result["format"] == "bogie.continuation" and len(result["branch_periodic"]) == 4
+    csv = client.get(f"/api/v1/jobs/{job['id']}/result?format=csv").text.splitlines()
+    assert csv[0].startswith("speed,period,stable") and len(csv) == 5
+
+
+def test_analysis_and_lyapunov_jobs(client: TestClient) -> None:
+    analysis = submit(client, {"kind": "analysis", "speed": 95.0, "transient": 5.0,
+                               "record": 5.0})  # fmt: skip
+    lyapunov = submit(client, {"kind": "lyapunov", "speed": 95.0, "count": 2,
+                               "transient": 5.0, "duration": 5.0})  # fmt: skip
+    a = read_events(client, analysis["id"])
+    assert a[0]["data"]["format"] == "bogie.analysis" and a[-1]["data"]["status"] == "succeeded"
+    assert a[0]["data"]["classification"]["kind"] == "periodic"
+    assert abs(a[0]["data"]["spectrum"]["base_frequency"] - 3.195) < 0.05
+    lines = client.get(f"/api/v1/jobs/{analysis['id']}/result?format=csv").text.splitlines()
+    assert lines[0] == "section,t,yt,yw1" and len(lines) > 20
+    b = read_events(client, lyapunov["id"])
+    exponents = b[0]["data"]["lyapunov"]["exponents"]
+    assert len(exponents) == 2 and exponents[0] > exponents[1]
+    assert b[0]["data"]["format"] == "bogie.lyapunov"
+
+
+def test_list_filter_and_page(client: TestClient) -> None:
+    jobs = [submit(client, SWEEP | {"direction": "up", "v_end": 90.0}) for _ in range(3)]
+    for job in jobs:
+        wait_for(client, job["id"], "succeeded")
+    page = client.get("/api/v1/jobs", params={"kind": "sweep", "limit": 2}).json()
+    assert [j["id"] for j in page["jobs"]] == [jobs[2]["id"], jobs[1]["id"]]
+    assert page["next_offset"] == 2
+    nxt = client.get("/api/v1/jobs", params={"kind": "sweep", "limit": 2, "offset": 2}).json()
+    assert nxt["jobs"][0]["id"] == jobs[0]["id"]
+    failed = client.get("/api/v1/jobs", params={"status": "failed"}).json()["jobs"]
+    assert all(j["status"] == "failed" for j in failed)
+    assert client.get("/api/v1/jobs", params={"kind": "continuation"}).json()["jobs"] == [
+        j for j in client.get("/api/v1/jobs", params={"limit": 500}).json()["jobs"]
+        if j["kind"] == "continuation"]  # fmt: skip

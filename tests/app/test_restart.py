@@ -1,0 +1,70 @@
+"""A server killed with SIGKILL in the middle of a sweep and started again on the same SQLite
+file: every record it had streamed is kept, the interrupted job resumes after its last stored
+record and completes, finished jobs are served as before."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bogie.studies.sweep import speed_grid
+from tests.app.conftest import parse_events
+from tests.app.live import LiveServer
+
+pytestmark = pytest.mark.slow
+SWEEP = {"kind": "sweep", "v_start": 80.0, "v_end": 120.0, "dv": 0.05, "transient": 5.0,
+         "record": 5.0, "direction": "up"}  # fmt: skip
+
+
+def test_sigkill_mid_sweep_loses_nothing_and_the_job_resumes(tmp_path: Path) -> None:
+    database = tmp_path / "jobs.sqlite"
+    first = LiveServer(database).start()
+    try:
+        with first.client() as http:
+            small = http.post("/api/v1/jobs", json=SWEEP | {"v_end": 80.5}).json()
+            with http.stream("GET", f"/api/v1/jobs/{small['id']}/events") as response:
+                small_events = parse_events(response.iter_lines())
+            job = http.post("/api/v1/jobs", json=SWEEP).json()
+            with http.stream("GET", f"/api/v1/jobs/{job['id']}/events") as response:
+                seen = parse_events(response.iter_lines(), stop_after=60)
+        first.kill()  # mid-sweep: 801 speeds, about 6 s of work on two workers
+    finally:
+        first.stop()
+    assert small_events[-1]["data"]["status"] == "succeeded"
+    assert [int(e["id"]) for e in seen] == list(range(1, 61))
+    with sqlite3.connect(database) as db:  # as the kill left it: mid-sweep
+        status, count = db.execute("SELECT status, records FROM jobs WHERE id = ?",
+                                   (job["id"],)).fetchone()  # fmt: skip
+    assert status == "running" and 60 <= count < 801
+
+    second = LiveServer(database).start()
+    try:
+        with second.client() as http:
+            old = http.get(f"/api/v1/jobs/{small['id']}").json()
+            assert old["status"] == "succeeded" and old["records"] == 11
+            with http.stream("GET", f"/api/v1/jobs/{small['id']}/events") as response:
+                assert parse_events(response.iter_lines()) == small_events
+            # Resumed at start; a client carries on from the last record it saw.
+            with http.stream("GET", f"/api/v1/jobs/{job['id']}/events",
+                             headers={"Last-Event-ID": "60"}) as response:  # fmt: skip
+                rest = parse_events(response.iter_lines())
+            assert rest[-1]["event"] == "end" and rest[-1]["data"]["status"] == "succeeded"
+            stored = http.get(f"/api/v1/jobs/{job['id']}/result").json()["records"]
+            final = http.get(f"/api/v1/jobs/{job['id']}").json()
+    finally:
+        second.stop()
+
+    records = [e["data"] for e in seen + rest[:-1]]
+    ids = [int(e["id"]) for e in seen + rest[:-1]]
+    assert ids == list(range(1, len(ids) + 1))  # none lost, none repeated
+    grid = speed_grid(80.0, 120.0, 0.05)
+    assert [r["index"] for r in records] == list(range(grid.size))
+    assert np.array_equal([r["speed"] for r in records], grid)
+    assert stored == records  # what was streamed is what is stored
+    assert json.dumps(seen[-1]["data"]) == json.dumps(stored[59])
+    assert final["progress"] == {"done": grid.size, "total": grid.size, "fraction": 1.0}
+    assert final["records"] == grid.size
