@@ -7,6 +7,7 @@ lifespan. Tests pass their own store or executor (an in-memory store, a serial e
 
 from __future__ import annotations
 
+import gc
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
@@ -43,10 +44,14 @@ def create_app(
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        pool = executor or WorkerPool(settings.workers)
+        pool = executor or WorkerPool(settings.workers, settings.worker_niceness)
         service = JobService(store or SQLiteJobStore(settings.database), pool, settings)
         service.start()
         app.state.jobs = service
+        # The imported science is hundreds of thousands of long-lived objects: keep them out
+        # of the collector's full passes, which otherwise pause the event loop (measured).
+        gc.collect()
+        gc.freeze()
         try:
             yield
         finally:
@@ -69,8 +74,8 @@ def create_app(
     @app.exception_handler(RequestValidationError)
     async def invalid_request(request: Request, exc: RequestValidationError) -> JSONResponse:
         # FastAPI's own handler fails on a NaN among the inputs it echoes (JSON has no NaN).
-        return JSONResponse(status_code=422,
-                            content={"detail": finite_json(jsonable_encoder(exc.errors()))})  # fmt: skip
+        detail = finite_json(jsonable_encoder(exc.errors()))
+        return JSONResponse(status_code=422, content={"detail": detail})
 
     @app.exception_handler(BogieError)
     async def bogie_error(request: Request, exc: BogieError) -> JSONResponse:

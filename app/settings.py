@@ -22,6 +22,9 @@ class Settings(BaseSettings):
     open_reads: bool = Field(True, description="reads need no token even when one is set")
     cors_origins: list[str] = Field(default_factory=list, description="allowed CORS origins")
     max_body_bytes: int = Field(1_000_000, ge=1_000, description="largest request body")
+    worker_niceness: int = Field(
+        10, ge=0, le=19, description="scheduling niceness of the workers (the API stays quick)"
+    )
     max_running_jobs: int = Field(2, ge=1, le=256, description="jobs run at the same time")
     max_queued_jobs: int = Field(200, ge=1, description="jobs waiting before submissions get 503")
     max_speeds: int = Field(20_000, ge=1, le=100_000, description="speeds of one sweep")

@@ -4,7 +4,6 @@ Server-Sent Events; fetch their results as JSON or CSV."""
 from __future__ import annotations
 
 import asyncio
-import json
 import time
 from collections.abc import AsyncIterator
 from typing import Annotated, Any, Literal
@@ -17,13 +16,21 @@ from pydantic import BaseModel
 
 from app.api.deps import CanRead, CanWrite, CurrentSettings, Jobs
 from app.jobs.lifecycle import JobStatus
-from app.jobs.service import JobService
+from app.jobs.service import JobService, end_event
 from app.jobs.specs import KINDS, JobCreate, limit_errors
 from app.jobs.store import Job, UnknownJob
 
 router = APIRouter(prefix="/jobs", tags=["jobs"])
 JobId = Annotated[str, Path(pattern="^[0-9a-f]{32}$", description="the job's id")]
 KEEPALIVE_S = 15.0  # a comment line this often keeps proxies from closing an idle stream
+# Live records are sent at most this often per stream, in one write: with 50 listeners of a
+# fast sweep, one write per record kept the event loop so busy that GET /jobs/{id} took over
+# 100 ms at the 99th percentile (tests/app/test_load.py); a plot does not see 50 ms.
+COALESCE_S = 0.05
+# A write does not give the event loop back (the socket takes it or the transport buffers it):
+# bursts (a finished chunk of a sweep, a reconnect's backlog) go out in parts, with a turn for
+# the other tasks between them.
+EVENTS_PER_WRITE = 50
 ENDED = (*(s for s in JobStatus if s.finished), JobStatus.INTERRUPTED)
 
 
@@ -95,7 +102,10 @@ def list_jobs(
 
 
 @router.get("/{job_id}", dependencies=[CanRead], summary="A job: status, progress, timings")
-def get_job(jobs: Jobs, job_id: JobId) -> JobPublic:
+async def get_job(jobs: Jobs, job_id: JobId) -> JobPublic:
+    # One primary-key read (WAL: never waits for the writers), done on the event loop: a trip
+    # through the thread pool costs more than the read while job threads hold the GIL
+    # (measured in tests/app/test_load.py: p99 over 100 ms that way).
     return JobPublic.of(jobs.get(job_id), time.time())
 
 
@@ -148,7 +158,7 @@ async def stream_events(
     last_event_id: Annotated[int | None, Header(ge=0, le=2**62)] = None,
     after: Annotated[int | None, Query(ge=0, le=2**62, description="as Last-Event-ID")] = None,
 ) -> StreamingResponse:
-    await run_in_threadpool(jobs.get, job_id)  # 404 before the stream starts
+    jobs.get(job_id)  # 404 before the stream starts (a quick read: see get_job)
     start = last_event_id if last_event_id is not None else (after or 0)
     return StreamingResponse(
         _events(jobs, job_id, start), media_type="text/event-stream",
@@ -160,37 +170,53 @@ def _record_event(sequence: int, data: str) -> str:
     return f"id: {sequence}\nevent: record\ndata: {data}\n\n"
 
 
-def _end_event(job: Job | None) -> str:
-    data = {"status": job.status.value if job else "deleted", "records": job.records if job else 0,
-            "error": job.error if job else None}  # fmt: skip
-    return f"event: end\ndata: {json.dumps(data)}\n\n"
+def _end_event(data: str) -> str:
+    return f"event: end\ndata: {data}\n\n"
 
 
 async def _events(jobs: JobService, job_id: str, last: int) -> AsyncIterator[str]:
     """Records after ``last`` from the store, then live ones from the hub (the store again
-    after any gap), until the job ends."""
+    after any gap), until the job ends. Events waiting together go out in one write."""
     with jobs.hub.subscribe(job_id) as inbox:
         while True:
             try:
-                job = await run_in_threadpool(jobs.get, job_id)
-                backlog = await run_in_threadpool(jobs.records_after, job_id, last)
+                job = jobs.get(job_id)
+                backlog = await run_in_threadpool(jobs.record_texts_after, job_id, last)
             except UnknownJob:
-                yield _end_event(None)
+                yield _end_event(end_event(None))
                 return
-            for sequence, record in backlog:
-                yield _record_event(sequence, json.dumps(record))
-                last = sequence
+            for start in range(0, len(backlog), EVENTS_PER_WRITE):
+                part = backlog[start : start + EVENTS_PER_WRITE]
+                yield "".join(_record_event(sequence, text) for sequence, text in part)
+                last = part[-1][0]
+                await asyncio.sleep(0)  # the other streams and requests get their turn
             if job.status in ENDED:
-                yield _end_event(job)
+                yield _end_event(end_event(job))
                 return
-            while True:  # live records, as long as they come in order
+            in_order = True
+            while in_order:  # live records, as long as they come in order
                 try:
-                    published = await asyncio.wait_for(inbox.get(), KEEPALIVE_S)
+                    waiting = [await asyncio.wait_for(inbox.get(), KEEPALIVE_S)]
                 except TimeoutError:
                     yield ": keepalive\n\n"
                     break  # and look at the store: the job may have ended meanwhile
-                if published.end or published.sequence > last + 1:
-                    break
-                if published.sequence == last + 1:
-                    yield _record_event(published.sequence, published.data)
-                    last = published.sequence
+                await asyncio.sleep(COALESCE_S)  # let a burst gather: one write, not hundreds
+                while not inbox.empty():
+                    waiting.append(inbox.get_nowait())
+                chunk: list[str] = []
+                for published in waiting:
+                    if published.end and published.sequence == last:
+                        yield "".join(chunk) + _end_event(published.data)  # all were sent
+                        return
+                    if published.end or published.sequence > last + 1:
+                        in_order = False  # the end, or a gap: the store has the rest
+                        break
+                    if published.sequence == last + 1:
+                        chunk.append(_record_event(published.sequence, published.data))
+                        last = published.sequence
+                    if len(chunk) == EVENTS_PER_WRITE:
+                        yield "".join(chunk)
+                        chunk = []
+                        await asyncio.sleep(0)
+                if chunk:
+                    yield "".join(chunk)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 @dataclass(frozen=True)
 class Published:
     """A record stored as event ``sequence`` (``data``: its JSON text), or, with ``end`` set,
-    the job's end."""
+    the job's end after ``sequence`` records (``data``: the end event's JSON)."""
 
     sequence: int
     data: str = ""
@@ -55,10 +55,19 @@ class EventHub:
             return len(self._listeners.get(job_id, ()))
 
     def publish(self, job_id: str, event: Published) -> None:
+        by_loop: dict[asyncio.AbstractEventLoop, list[asyncio.Queue[Published]]] = {}
         with self._lock:
-            listeners = list(self._listeners.get(job_id, ()))
-        for loop, events in listeners:
+            for loop, events in self._listeners.get(job_id, ()):
+                by_loop.setdefault(loop, []).append(events)
+        # One wake-up of each event loop, not one per listener (50 listeners of a sweep that
+        # releases hundreds of records at once would otherwise flood the loop).
+        for loop, queues in by_loop.items():
             try:
-                loop.call_soon_threadsafe(events.put_nowait, event)
+                loop.call_soon_threadsafe(_deliver, queues, event)
             except RuntimeError:
-                pass  # that loop is closed: its listener is gone
+                pass  # that loop is closed: its listeners are gone
+
+
+def _deliver(queues: list[asyncio.Queue[Published]], event: Published) -> None:
+    for events in queues:
+        events.put_nowait(event)

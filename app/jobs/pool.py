@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import itertools
 import multiprocessing
+import os
 import queue
 import threading
 from collections import deque
@@ -36,9 +37,12 @@ class Cancelled(Exception):  # an outcome, not an error
     """The stream's ``stop`` event was set; its tasks were stopped."""
 
 
-def _worker_main(connection: Connection) -> None:
+def _worker_main(connection: Connection, niceness: int) -> None:
     """The loop of a worker process: run tasks, send their items, until end-of-file."""
     import bogie  # noqa: F401  (import the science once, before the first task)
+
+    if niceness:
+        os.nice(niceness)  # the science yields the processor to the service that serves it
 
     connection.send(("ready", None))
     while True:
@@ -76,10 +80,12 @@ class WorkerPool:
     served as workers become free.
     """
 
-    def __init__(self, size: int) -> None:
+    def __init__(self, size: int, niceness: int = 0) -> None:
         if size < 1:
             raise InputError(f"workers must be >= 1; got {size}")
-        self._size = size
+        if not 0 <= niceness <= 19:
+            raise InputError(f"niceness must be in [0, 19]; got {niceness}")
+        self._size, self._niceness = size, niceness
         self._context = multiprocessing.get_context("spawn")
         self._lock = threading.Lock()
         self._pending: deque[tuple[int, int, Task]] = deque()
@@ -99,7 +105,8 @@ class WorkerPool:
 
     def _spawn(self) -> _Worker:
         parent, child = self._context.Pipe()
-        process = self._context.Process(target=_worker_main, args=(child,), daemon=True)
+        process = self._context.Process(target=_worker_main, args=(child, self._niceness),
+                                        daemon=True)  # fmt: skip
         process.start()
         child.close()
         return _Worker(process, parent, task=(0, -1))  # busy until it says "ready"

@@ -51,6 +51,13 @@ def finite_json(value: Any) -> Any:
     return value
 
 
+def end_event(job: Job | None) -> str:
+    """The JSON of a stream's final event: how the job ended (None: it was deleted)."""
+    return json.dumps({"status": job.status.value if job else "deleted",
+                       "records": job.records if job else 0,
+                       "error": job.error if job else None})  # fmt: skip
+
+
 class _StoppableExecutor:
     """The pool, with the job's stop event given to every stream (so a cancelled job's
     workers stop even while a task has no item to yield)."""
@@ -143,6 +150,9 @@ class JobService:
     def records_after(self, job_id: str, after: int) -> list[tuple[int, dict[str, Any]]]:
         return self.store.records_after(job_id, after)
 
+    def record_texts_after(self, job_id: str, after: int) -> list[tuple[int, str]]:
+        return self.store.record_texts_after(job_id, after)
+
     def cancel(self, job_id: str) -> Job:
         """Cancel a queued, running or interrupted job (InvalidTransition otherwise)."""
         with self._lock:
@@ -155,7 +165,7 @@ class JobService:
             if not job.status.finished:
                 return self._apply(job, Event.CANCEL, finished=time.time())
             self.store.delete(job_id)
-        self.hub.publish(job_id, Published(job.records, end=True))
+        self.hub.publish(job_id, Published(job.records, end_event(None), end=True))
         return None
 
     def resume(self, job_id: str) -> Job:
@@ -174,7 +184,7 @@ class JobService:
                 if action is Action.STOP_WORKER and job.id in self._stops:
                     self._stops[job.id].set()
                 elif action is Action.CLOSE_STREAMS:
-                    self.hub.publish(job.id, Published(job.records, end=True))
+                    self.hub.publish(job.id, Published(job.records, end_event(job), end=True))
                 elif action is Action.ENQUEUE:
                     self._queue.put(job.id)
             return job
@@ -221,10 +231,14 @@ class JobService:
         done = [record for _, record in self.store.records_after(job.id)]
         spec = parse_spec(job.spec)
         for record in run_job(spec, _StoppableExecutor(self.executor, stop), done):
-            record = finite_json(record)
+            try:
+                text = json.dumps(record, allow_nan=False)
+            except ValueError:  # a NaN or an infinity somewhere: null in JSON
+                record = finite_json(record)
+                text = json.dumps(record)
             with self._lock:
                 if stop.is_set():
                     return
-                sequence = self.store.append(job.id, record, done=len(done) + 1)
+                sequence = self.store.append(job.id, record, done=len(done) + 1, text=text)
                 done.append(record)
-            self.hub.publish(job.id, Published(sequence, json.dumps(record)))
+            self.hub.publish(job.id, Published(sequence, text))

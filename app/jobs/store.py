@@ -49,8 +49,10 @@ class JobStore(Protocol):
     def list_jobs(self, status: JobStatus | None = None, kind: str | None = None,
              limit: int = 50, offset: int = 0) -> list[Job]: ...  # fmt: skip
     def update(self, job_id: str, **changes: Any) -> Job: ...
-    def append(self, job_id: str, record: dict[str, Any], done: int | None = None) -> int: ...
+    def append(self, job_id: str, record: dict[str, Any], done: int | None = None,
+               text: str | None = None) -> int: ...  # fmt: skip
     def records_after(self, job_id: str, after: int = 0) -> list[tuple[int, dict[str, Any]]]: ...
+    def record_texts_after(self, job_id: str, after: int = 0) -> list[tuple[int, str]]: ...
     def delete(self, job_id: str) -> None: ...
 
 
@@ -88,10 +90,11 @@ class InMemoryJobStore:
             self._jobs[job_id] = job
         return job
 
-    def append(self, job_id: str, record: dict[str, Any], done: int | None = None) -> int:
+    def append(self, job_id: str, record: dict[str, Any], done: int | None = None,
+               text: str | None = None) -> int:  # fmt: skip
         with self._lock:
             job = self.get(job_id)
-            self._records[job_id].append(json.loads(json.dumps(record)))
+            self._records[job_id].append(json.loads(text or json.dumps(record)))
             sequence = len(self._records[job_id])
             self._jobs[job_id] = replace(job, records=sequence,
                                          done=job.done if done is None else done)  # fmt: skip
@@ -100,6 +103,9 @@ class InMemoryJobStore:
     def records_after(self, job_id: str, after: int = 0) -> list[tuple[int, dict[str, Any]]]:
         self.get(job_id)
         return [(k + 1, r) for k, r in enumerate(self._records[job_id]) if k + 1 > after]
+
+    def record_texts_after(self, job_id: str, after: int = 0) -> list[tuple[int, str]]:
+        return [(k, json.dumps(r)) for k, r in self.records_after(job_id, after)]
 
     def delete(self, job_id: str) -> None:
         with self._lock:
@@ -141,6 +147,9 @@ class SQLiteJobStore:
         if db is None:
             db = sqlite3.connect(self.path, timeout=30.0)
             db.execute("PRAGMA journal_mode=WAL")
+            # A commit is in the WAL file (the OS's cache) before it returns: it survives the
+            # process being killed; only an OS crash or power loss could lose the last ones.
+            db.execute("PRAGMA synchronous=NORMAL")
             db.execute("PRAGMA foreign_keys=ON")
             self._local.db = db
         with db:  # one transaction, committed on leaving
@@ -202,19 +211,25 @@ class SQLiteJobStore:
             raise UnknownJob(job_id)
         return self.get(job_id)
 
-    def append(self, job_id: str, record: dict[str, Any], done: int | None = None) -> int:
+    def append(self, job_id: str, record: dict[str, Any], done: int | None = None,
+               text: str | None = None) -> int:  # fmt: skip
+        """Store ``record`` (``text``: its JSON, when the caller has it) as the job's next."""
         with self._connection() as db:
             row = db.execute("SELECT records, done FROM jobs WHERE id = ?", (job_id,)).fetchone()
             if row is None:
                 raise UnknownJob(job_id)
             sequence = int(row[0]) + 1
             db.execute("INSERT INTO records (job_id, sequence, payload) VALUES (?,?,?)",
-                       (job_id, sequence, json.dumps(record)))  # fmt: skip
+                       (job_id, sequence, text or json.dumps(record)))  # fmt: skip
             db.execute("UPDATE jobs SET records = ?, done = ? WHERE id = ?",
                        (sequence, row[1] if done is None else done, job_id))  # fmt: skip
         return sequence
 
     def records_after(self, job_id: str, after: int = 0) -> list[tuple[int, dict[str, Any]]]:
+        return [(k, json.loads(text)) for k, text in self.record_texts_after(job_id, after)]
+
+    def record_texts_after(self, job_id: str, after: int = 0) -> list[tuple[int, str]]:
+        """The records after ``after`` as stored: their JSON text."""
         self.get(job_id)
         with self._connection() as db:
             rows = db.execute(
@@ -222,7 +237,7 @@ class SQLiteJobStore:
                 "ORDER BY sequence",
                 (job_id, after),
             ).fetchall()
-        return [(int(sequence), json.loads(payload)) for sequence, payload in rows]
+        return [(int(sequence), str(payload)) for sequence, payload in rows]
 
     def delete(self, job_id: str) -> None:
         with self._connection() as db:

@@ -33,7 +33,9 @@ def worker_pool() -> Iterator[WorkerPool]:
 
 
 @pytest.fixture(scope="module")
-def client(tmp_path_factory: pytest.TempPathFactory, worker_pool: WorkerPool) -> Iterator[TestClient]:
+def client(
+    tmp_path_factory: pytest.TempPathFactory, worker_pool: WorkerPool
+) -> Iterator[TestClient]:
     """The real thing in process: an SQLite file and two worker processes."""
     database = tmp_path_factory.mktemp("service") / "jobs.sqlite"
     app = create_app(load_settings(database=database, workers=2, max_running_jobs=2),

@@ -72,3 +72,37 @@ class LiveServer:
 
     def client(self, **options: Any) -> httpx2.Client:
         return httpx2.Client(base_url=self.url, timeout=options.pop("timeout", 30.0), **options)
+
+
+def listen(url: str, job_id: str, clients: int, out: str, niceness: int = 0) -> None:
+    """(In a process of its own) ``clients`` concurrent SSE streams of one job; writes the
+    event ids each received, and its end event, to the JSON file ``out``."""
+    import asyncio
+    import json
+
+    os.nice(niceness)
+
+    async def one(http: httpx2.AsyncClient) -> dict[str, Any]:
+        ids: list[int] = []
+        end = None
+        async with http.stream("GET", f"/api/v1/jobs/{job_id}/events") as response:
+            event: dict[str, str] = {}
+            async for line in response.aiter_lines():
+                if line == "":
+                    if event.get("event") == "record":
+                        ids.append(int(event["id"]))
+                    elif event.get("event") == "end":
+                        end = json.loads(event["data"])
+                        break
+                    event = {}
+                elif not line.startswith(":"):
+                    name, _, value = line.partition(": ")
+                    event[name] = value
+        return {"ids": ids, "end": end}
+
+    async def main() -> list[dict[str, Any]]:
+        limits = httpx2.Limits(max_connections=clients + 10)
+        async with httpx2.AsyncClient(base_url=url, timeout=300, limits=limits) as http:
+            return list(await asyncio.gather(*(one(http) for _ in range(clients))))
+
+    Path(out).write_text(json.dumps(asyncio.run(main())), encoding="utf-8")

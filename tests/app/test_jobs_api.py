@@ -41,8 +41,12 @@ def test_sweep_streams_every_speed_as_the_core_computes_it(client: TestClient) -
     assert end == {"event": "end", "data": {"status": "succeeded", "records": 10, "error": None}}
     # The same speeds computed by the core in this process: identical, bit for bit (one chunk
     # per direction on two workers is the sequential sweep).
-    expected = [finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(
-        presets.get("reference"), 90.0, 92.0, 0.5, direction="both", transient=1.0, record=1.0)]
+    expected = [
+        finite_json(record_to_dict(r, ("yt", "yw1")))
+        for r in sweep(
+            presets.get("reference"), 90.0, 92.0, 0.5, direction="both", transient=1.0, record=1.0
+        )
+    ]
     key = lambda r: (r["direction"], r["index"])  # noqa: E731
     assert sorted((e["data"] for e in records), key=key) == sorted(expected, key=key)
 

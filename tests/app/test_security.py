@@ -66,8 +66,10 @@ def test_no_token_configured_means_open(serial_client: TestClient) -> None:
 def test_cors_is_off_by_default_and_configurable(tmp_path: Path,
                                                  serial_client: TestClient) -> None:  # fmt: skip
     origin = {"Origin": "https://example.org"}
-    assert "access-control-allow-origin" not in serial_client.get("/api/v1/health",
-                                                                  headers=origin).headers
+    assert (
+        "access-control-allow-origin"
+        not in serial_client.get("/api/v1/health", headers=origin).headers
+    )
     with _client(tmp_path, cors_origins=["https://example.org"]) as client:
         allowed = client.get("/api/v1/health", headers=origin)
         assert allowed.headers["access-control-allow-origin"] == "https://example.org"

@@ -1,0 +1,73 @@
+"""A property-based fuzz of the running service from its own OpenAPI schema (schemathesis's
+strategies, valid and invalid, driven by hypothesis): whatever a client sends, no response is a
+5xx and none hangs (each call has a timeout), also on the ids of jobs that exist."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+import httpx2
+import pytest
+import schemathesis
+from hypothesis import HealthCheck, given, settings
+from hypothesis.errors import Unsatisfiable
+from schemathesis import GenerationMode
+
+from tests.app.live import LiveServer
+
+pytestmark = pytest.mark.slow
+
+# Small limits: the valid jobs the fuzzer manages to submit stay cheap.
+LIMITS = {"BOGIE_MAX_SPEEDS": "4", "BOGIE_MAX_POINTS": "3", "BOGIE_MAX_SAMPLES": "20000",
+          "BOGIE_MAX_SIMULATED_SECONDS": "10", "BOGIE_MAX_QUEUED_JOBS": "10000"}  # fmt: skip
+EXAMPLES = 40  # per operation and mode
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
+    live = LiveServer(tmp_path_factory.mktemp("fuzz") / "jobs.sqlite", workers=1, **LIMITS)
+    live.start()
+    yield live
+    live.stop()
+
+
+def _fuzz(server: LiveServer, strategy: Any, statuses: dict[int, int]) -> None:
+    @given(case=strategy)
+    @settings(max_examples=EXAMPLES, deadline=None, database=None,
+              suppress_health_check=list(HealthCheck))  # fmt: skip
+    def check(case: Any) -> None:
+        if case.path.endswith("/events"):  # a stream lasts as long as its job: read the backlog
+            case.query = {**(case.query or {}), "after": 0}
+        response = case.call(base_url=server.url, timeout=20)
+        statuses[response.status_code] = statuses.get(response.status_code, 0) + 1
+        label = f"{case.method} {case.path}"
+        assert response.status_code < 500, (label, case.query, case.body, response.text)
+
+    check()
+
+
+def test_no_input_makes_a_server_error_or_a_hang(server: LiveServer) -> None:
+    schema = schemathesis.openapi.from_url(f"{server.url}/openapi.json")
+    operations = [result.ok() for result in schema.get_all_operations()]
+    assert len(operations) >= 10
+    statuses: dict[int, int] = {}
+    for operation in operations:
+        for mode in GenerationMode:
+            try:
+                _fuzz(server, operation.as_strategy(generation_mode=mode), statuses)
+            except Unsatisfiable:  # no invalid input exists (no inputs, or any string fits)
+                assert mode is GenerationMode.NEGATIVE
+    assert statuses.get(201, 0) > 0 and statuses.get(422, 0) > 0  # both sides were reached
+
+    # The operations on one job, on the ids of jobs the fuzzer created.
+    jobs = httpx2.get(f"{server.url}/api/v1/jobs", params={"limit": 5}, timeout=10).json()
+    assert jobs["jobs"]
+    for job in jobs["jobs"]:
+        for operation in operations:
+            if "{job_id}" in operation.path:
+                strategy = operation.as_strategy(path_parameters={"job_id": job["id"]})
+                _fuzz(server, strategy, statuses)
+    print(statuses)
+    assert server.process is not None and server.process.poll() is None  # still serving
+    assert httpx2.get(f"{server.url}/api/v1/health", timeout=5).status_code == 200
