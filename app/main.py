@@ -15,7 +15,7 @@ from fastapi import FastAPI, Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.middleware.cors import CORSMiddleware
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, RedirectResponse
 
 import bogie
 from app.api import jobs, presets
@@ -95,6 +95,10 @@ def create_app(
     async def busy(request: Request, exc: ServiceBusy) -> JSONResponse:
         return JSONResponse(status_code=503, content={"detail": str(exc)},
                             headers={"Retry-After": "30"})  # fmt: skip
+
+    @app.get("/", include_in_schema=False)
+    def home() -> RedirectResponse:
+        return RedirectResponse("/docs")  # the API's own page, until the dashboard lives here
 
     @app.get(f"{API_PREFIX}/health", tags=["service"], summary="Liveness and version")
     def health() -> dict[str, str]:

@@ -16,6 +16,10 @@ Records:
   ``{"type": "orbit", "value": V, "period": T, "multipliers": ..., "stable": ...,
   "peaks": [...], "label": ..., "state": [...]}`` per continuation step;
 - analysis: the ``bogie.analysis`` document; lyapunov: the ``bogie.lyapunov`` document.
+
+A numerical failure fails an analysis, a Lyapunov or a continuation job (with the reason; an
+analysis keeps its record). In a sweep it is data: that speed's record says so, the next speed
+starts again from the disturbance, and the job goes on.
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ from app.jobs.specs import (
 from bogie.dynamics.executors import Executor, Task
 from bogie.dynamics.periodic import OrbitSettings
 from bogie.dynamics.sweep import sweep_values
+from bogie.errors import IntegrationError
 from bogie.studies.analyze import analyze, lyapunov_exponents
 from bogie.studies.continuation import periodic_branch_from_hopf
 from bogie.studies.stationary import hopf_point, hopf_type
@@ -128,7 +133,10 @@ def _analysis_task(spec: AnalysisJobCreate, skip: int) -> Iterator[Record]:
         lyapunov=spec.lyapunov, lyapunov_interval=spec.interval, lyapunov_check=spec.check,
         method=spec.method, rtol=spec.rtol, atol=spec.atol,
     )  # fmt: skip
-    yield analysis.to_dict()
+    yield analysis.to_dict()  # kept, with what was computed before a failure
+    if not analysis.record.success:
+        raise IntegrationError(f"the integration at {spec.speed} m/s failed: "
+                               f"{analysis.record.message}")  # fmt: skip
 
 
 def _lyapunov_task(spec: LyapunovJobCreate, skip: int) -> Iterator[Record]:

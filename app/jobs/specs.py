@@ -19,13 +19,12 @@ from bogie import BogieParams, presets
 from bogie.dynamics.classify import ClassifyOptions
 from bogie.errors import BogieError, InputError
 from bogie.model.params import PARAMETER_NAMES
-from bogie.model.system import STATE_INDEX, state
+from bogie.model.system import state
 from bogie.studies.sweep import speed_grid
 
-STATE_NAMES = tuple(STATE_INDEX)
-StateName = Literal[
-    "yw1", "psiw1", "yw2", "psiw2", "yt", "psit", "yb",
-    "dyw1", "dpsiw1", "dyw2", "dpsiw2", "dyt", "dpsit", "dyb",
+StateName = Literal[  # bogie.model.system.STATE_NAMES (a test checks they agree)
+    "yw1", "yw2", "psw1", "psw2", "yt", "pst", "pht",
+    "dyw1", "dyw2", "dpsw1", "dpsw2", "dyt", "dpst", "dpht",
 ]  # fmt: skip
 Speed = Annotated[float, Field(gt=0, le=1000, description="forward speed [m/s]")]
 Seconds = Annotated[float, Field(ge=0, le=1e5, description="[s]")]

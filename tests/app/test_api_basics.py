@@ -47,3 +47,8 @@ def test_settings_from_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
     assert settings.workers == 3 and settings.token == "secret"
     with pytest.raises(ValueError, match="workers"):
         load_settings(workers=0)
+
+
+def test_the_root_leads_to_the_api_page(client: TestClient) -> None:
+    response = client.get("/", follow_redirects=False)
+    assert response.status_code == 307 and response.headers["location"] == "/docs"

@@ -3,10 +3,13 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, get_args
 
 import pytest
 from fastapi.testclient import TestClient
+
+from app.jobs.specs import StateName
+from bogie import STATE_NAMES
 
 OK_SWEEP = {"kind": "sweep", "v_start": 90.0, "v_end": 91.0, "dv": 0.5}
 OK_ANALYSIS = {"kind": "analysis", "speed": 100.0}
@@ -128,3 +131,7 @@ def test_a_good_request_is_accepted(serial_client: TestClient) -> None:
     response = serial_client.post("/api/v1/jobs", json=OK_SWEEP)
     assert response.status_code == 201 and response.json()["kind"] == "sweep"
     assert response.headers["content-type"] == "application/json"
+
+
+def test_the_state_names_of_the_api_are_the_model_s() -> None:
+    assert get_args(StateName) == STATE_NAMES

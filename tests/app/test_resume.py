@@ -1,0 +1,115 @@
+"""Resuming interrupted jobs (a server stopped in the middle of them), on the SQLite store:
+the records after the stored ones are exactly those the uninterrupted job would have produced.
+Also: the queue limit, and a numerical failure that fails its job."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from fastapi.testclient import TestClient
+
+from app.jobs.runners import _continuation_records
+from app.jobs.service import finite_json
+from app.jobs.specs import ContinuationJobCreate, SweepJobCreate
+from app.jobs.store import InMemoryJobStore, SQLiteJobStore
+from app.main import create_app
+from app.settings import load_settings
+from bogie import presets
+from bogie.dynamics.executors import SerialExecutor
+from bogie.studies.sweep import record_to_dict, sweep
+from tests.app.conftest import read_events, submit
+
+
+def wait_for(client: TestClient, job_id: str, status: str, timeout: float = 120.0) -> Any:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        job = client.get(f"/api/v1/jobs/{job_id}").json()
+        if job["status"] == status:
+            return job
+        time.sleep(0.05)
+    raise AssertionError(f"job {job_id} is {job['status']}, not {status}")
+
+
+def _interrupted(database: Path, kind: str, spec: Any, records: list[Any]) -> str:
+    """A job as a killed server leaves it: running, with its first records stored."""
+    store = SQLiteJobStore(database)
+    job = store.create(kind, spec.model_dump(mode="json"), total=spec.units())
+    for record in records:
+        store.append(job.id, record)
+    store.update(job.id, status="running", started=time.time())
+    return job.id
+
+
+def test_a_sweep_resumed_on_request_continues_exactly(tmp_path: Path) -> None:
+    spec = SweepJobCreate(kind="sweep", v_start=90.0, v_end=92.0, dv=0.5, direction="both",
+                          transient=1.0, record=1.0)  # fmt: skip
+    full = [finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(
+        presets.get("reference"), 90.0, 92.0, 0.5, direction="both", transient=1.0,
+        record=1.0)]  # fmt: skip
+    assert [r["direction"] for r in full] == ["up"] * 5 + ["down"] * 5
+    database = tmp_path / "jobs.sqlite"
+    job_id = _interrupted(database, "sweep", spec, full[:7])  # all "up", two "down"
+
+    settings = load_settings(database=database, workers=1, resume_interrupted=False)
+    with TestClient(create_app(settings, executor=SerialExecutor())) as client:
+        job = client.get(f"/api/v1/jobs/{job_id}").json()
+        assert job["status"] == "interrupted" and job["records"] == 7
+        assert read_events(client, job_id)[-1]["data"]["status"] == "interrupted"
+        partial = client.get(f"/api/v1/jobs/{job_id}/result").json()
+        assert partial["job"]["complete"] is False and len(partial["records"]) == 7
+        resumed = client.post(f"/api/v1/jobs/{job_id}/resume")
+        assert resumed.status_code == 200 and resumed.json()["status"] == "queued"
+        wait_for(client, job_id, "succeeded")
+        rest = read_events(client, job_id, last_event_id=7)
+        assert [int(e["id"]) for e in rest[:-1]] == [8, 9, 10]
+        records = client.get(f"/api/v1/jobs/{job_id}/result").json()["records"]
+        again = client.post(f"/api/v1/jobs/{job_id}/resume")
+        assert again.status_code == 409 and "succeeded job cannot resume" in again.text
+    # Warm-started from the last stored state: bit for bit the uninterrupted sweep.
+    assert records == full
+
+
+def test_a_continuation_resumes_at_start_without_repeating_a_point(tmp_path: Path) -> None:
+    spec = ContinuationJobCreate(kind="continuation", max_points=4)
+    full = [finite_json(r) for r in _continuation_records(spec)]
+    assert len(full) == 5 and full[0]["type"] == "hopf"
+    database = tmp_path / "jobs.sqlite"
+    job_id = _interrupted(database, "continuation", spec, full[:3])
+    with TestClient(create_app(load_settings(database=database, workers=1),
+                               executor=SerialExecutor())) as client:  # fmt: skip
+        end = read_events(client, job_id, last_event_id=3)
+        assert [int(e["id"]) for e in end[:-1]] == [4, 5]
+        assert end[-1]["data"]["status"] == "succeeded"
+        result = client.get(f"/api/v1/jobs/{job_id}/result").json()
+    assert [result["hopf"], *result["branch_periodic"]] == full
+
+
+def test_a_full_queue_answers_503(tmp_path: Path) -> None:
+    settings = load_settings(database=tmp_path / "x.sqlite", workers=1, max_running_jobs=1,
+                             max_queued_jobs=1)  # fmt: skip
+    long = {"kind": "sweep", "v_start": 60.0, "v_end": 70.0, "dv": 0.1, "record": 10.0}
+    with TestClient(create_app(settings, store=InMemoryJobStore(),
+                               executor=SerialExecutor())) as client:  # fmt: skip
+        running = submit(client, long)
+        wait_for(client, running["id"], "running")
+        waiting = submit(client, long)
+        refused = client.post("/api/v1/jobs", json=long)
+        assert refused.status_code == 503 and refused.headers["retry-after"] == "30"
+        assert "1 jobs are waiting" in refused.json()["detail"]
+        assert client.delete(f"/api/v1/jobs/{waiting['id']}").json()["status"] == "cancelled"
+        assert client.delete(f"/api/v1/jobs/{running['id']}").json()["status"] == "cancelled"
+
+
+def test_a_numerical_failure_fails_an_analysis_with_its_reason(
+    serial_client: TestClient,
+) -> None:
+    wild = {"yw1": 1.0, "psw1": 1.0}  # 1 m and 1 rad at 1000 m/s: the solution is singular
+    job = submit(serial_client, {"kind": "analysis", "speed": 1000.0, "transient": 1.0,
+                                 "record": 1.0, "disturbance": wild})  # fmt: skip
+    end = read_events(serial_client, job["id"])
+    assert end[-1]["data"]["status"] == "failed"
+    assert "IntegrationError" in end[-1]["data"]["error"]
+    assert "step size underflow" in end[-1]["data"]["error"]
+    assert end[0]["data"]["status"] == "step_size_underflow"  # the partial record is kept
