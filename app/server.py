@@ -24,7 +24,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     overrides = {k: v for k, v in (("database", args.database), ("workers", args.workers))
                  if v is not None}  # fmt: skip
     app = create_app(load_settings(**overrides))
-    uvicorn.run(app, host=args.host, port=args.port, log_level="info")
+    # Streams last as long as their jobs: on a stop, give them a few seconds, then close them
+    # (clients reconnect with Last-Event-ID; the jobs are resumed on the next start).
+    uvicorn.run(app, host=args.host, port=args.port, log_level="info",
+                timeout_graceful_shutdown=3)  # fmt: skip
     return 0
 
 

@@ -95,6 +95,15 @@ class Analysis:
         }
 
 
+def _checked_speed(params: BogieParams, V: float) -> float:
+    if not isinstance(params, BogieParams):
+        raise InputError(f"params must be BogieParams; got {type(params).__name__}")
+    speed = float(V)
+    if not (math.isfinite(speed) and speed > 0):
+        raise InputError(f"speed V must be finite and > 0 m/s; got V={V!r}")
+    return speed
+
+
 def analyze(
     params: BogieParams,
     V: float,
@@ -120,11 +129,7 @@ def analyze(
     spectrum of ``spectrum_component``, and (``lyapunov = k > 0``) the k largest Lyapunov
     exponents over the recording window (``lyapunov_check``: also the largest one from two
     nearby trajectories)."""
-    if not isinstance(params, BogieParams):
-        raise InputError(f"params must be BogieParams; got {type(params).__name__}")
-    speed = float(V)
-    if not (math.isfinite(speed) and speed > 0):
-        raise InputError(f"speed V must be finite and > 0 m/s; got V={V!r}")
+    speed = _checked_speed(params, V)
     names = tuple(components)
     for name in (*names, spectrum_component):
         if name not in STATE_INDEX:
@@ -188,11 +193,7 @@ def lyapunov_exponents(
     ``yw1 = 12 mm``) over ``duration`` seconds after a ``transient``, as the JSON document
     ``bogie.lyapunov`` version 1: ``{"format", "version", "speed", "params", "settings",
     "lyapunov": {...}, "lyapunov_check": {...} | null}`` (entries as in ``bogie.analysis``)."""
-    if not isinstance(params, BogieParams):
-        raise InputError(f"params must be BogieParams; got {type(params).__name__}")
-    speed = float(V)
-    if not (math.isfinite(speed) and speed > 0):
-        raise InputError(f"speed V must be finite and > 0 m/s; got V={V!r}")
+    speed = _checked_speed(params, V)
     start = state(yw1=0.012) if y0 is None else np.array(y0, dtype=np.float64)
     p = params.to_vector(speed)
     options: dict[str, Any] = {"method": method, "rtol": rtol, "atol": atol}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -82,3 +83,14 @@ def submit(client: TestClient, body: dict[str, Any], **headers: str) -> dict[str
     response = client.post("/api/v1/jobs", json=body, headers=headers)
     assert response.status_code == 201, response.text
     return response.json()  # type: ignore[no-any-return]
+
+
+def wait_for(client: TestClient, job_id: str, status: str, timeout: float = 120.0) -> Any:
+    """The job once it has ``status`` (polled)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        job = client.get(f"/api/v1/jobs/{job_id}").json()
+        if job["status"] == status:
+            return job
+        time.sleep(0.05)
+    raise AssertionError(f"job {job_id} is {job['status']}, not {status}, after {timeout} s")

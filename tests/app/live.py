@@ -54,6 +54,14 @@ class LiveServer:
         self.process.send_signal(signal.SIGKILL)
         self.process.wait(10)
 
+    def terminate(self, timeout: float) -> float:
+        """SIGTERM (what docker stop sends); the seconds until the server exited."""
+        assert self.process is not None
+        started = time.monotonic()
+        self.process.send_signal(signal.SIGTERM)
+        self.process.wait(timeout)
+        return time.monotonic() - started
+
     def stop(self) -> None:
         """Stop the server and anything left of its process group."""
         if self.process is None:

@@ -13,22 +13,12 @@ from fastapi.testclient import TestClient
 from app.jobs.service import finite_json
 from bogie import presets
 from bogie.studies.sweep import record_to_dict, sweep
-from tests.app.conftest import read_events, submit
+from tests.app.conftest import read_events, submit, wait_for
 
 SWEEP = {"kind": "sweep", "v_start": 90.0, "v_end": 92.0, "dv": 0.5, "direction": "both",
          "transient": 1.0, "record": 1.0}  # fmt: skip
 LONG_SWEEP = {"kind": "sweep", "v_start": 80.0, "v_end": 120.0, "dv": 0.1, "transient": 3.0,
               "record": 5.0}  # fmt: skip
-
-
-def wait_for(client: TestClient, job_id: str, status: str, timeout: float = 120.0) -> Any:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        job = client.get(f"/api/v1/jobs/{job_id}").json()
-        if job["status"] == status:
-            return job
-        time.sleep(0.05)
-    raise AssertionError(f"job {job_id} is {job['status']}, not {status}, after {timeout} s")
 
 
 def test_sweep_streams_every_speed_as_the_core_computes_it(client: TestClient) -> None:

@@ -68,3 +68,35 @@ def test_sigkill_mid_sweep_loses_nothing_and_the_job_resumes(tmp_path: Path) -> 
     assert json.dumps(seen[-1]["data"]) == json.dumps(stored[59])
     assert final["progress"] == {"done": grid.size, "total": grid.size, "fraction": 1.0}
     assert final["records"] == grid.size
+
+
+def test_a_stopped_server_interrupts_its_jobs_and_resumes_them(tmp_path: Path) -> None:
+    database = tmp_path / "jobs.sqlite"
+    first = LiveServer(database).start()
+    try:
+        with first.client() as http:
+            job = http.post("/api/v1/jobs", json=SWEEP).json()
+            with http.stream("GET", f"/api/v1/jobs/{job['id']}/events") as response:
+                lines = response.iter_lines()
+                seen = parse_events(lines, stop_after=20)
+                # SIGTERM with the stream still open: the server closes it and exits.
+                assert first.terminate(timeout=30) < 15
+    finally:
+        first.stop()
+    with sqlite3.connect(database) as db:
+        status, count = db.execute("SELECT status, records FROM jobs WHERE id = ?",
+                                   (job["id"],)).fetchone()  # fmt: skip
+    assert status == "interrupted" and 20 <= count < 801
+    second = LiveServer(database).start()
+    try:
+        with (
+            second.client() as http,
+            http.stream(
+                "GET", f"/api/v1/jobs/{job['id']}/events", headers={"Last-Event-ID": "20"}
+            ) as response,
+        ):
+            rest = parse_events(response.iter_lines())
+    finally:
+        second.stop()
+    ids = [int(e["id"]) for e in seen + rest[:-1]]
+    assert ids == list(range(1, 802)) and rest[-1]["data"]["status"] == "succeeded"

@@ -19,17 +19,7 @@ from app.settings import load_settings
 from bogie import presets
 from bogie.dynamics.executors import SerialExecutor
 from bogie.studies.sweep import record_to_dict, sweep
-from tests.app.conftest import read_events, submit
-
-
-def wait_for(client: TestClient, job_id: str, status: str, timeout: float = 120.0) -> Any:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        job = client.get(f"/api/v1/jobs/{job_id}").json()
-        if job["status"] == status:
-            return job
-        time.sleep(0.05)
-    raise AssertionError(f"job {job_id} is {job['status']}, not {status}")
+from tests.app.conftest import read_events, submit, wait_for
 
 
 def _interrupted(database: Path, kind: str, spec: Any, records: list[Any]) -> str:
