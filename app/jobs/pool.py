@@ -26,8 +26,6 @@ from typing import Any
 from bogie.dynamics.executors import Task
 from bogie.errors import InputError
 
-_START_TIMEOUT = 60.0  # s: a worker that has not said "ready" by then is broken
-
 
 class WorkerDied(RuntimeError):
     """A worker process ended while it ran a task (crash, out of memory, killed)."""

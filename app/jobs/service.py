@@ -121,7 +121,9 @@ class JobService:
         with self._lock:
             self._closing = True
             for job_id, stop in list(self._stops.items()):
-                self._apply(self.store.get(job_id), Event.INTERRUPT)
+                job = self.store.get(job_id)
+                if job.status is JobStatus.RUNNING:  # not one just cancelled or failed
+                    self._apply(job, Event.INTERRUPT)
                 stop.set()
         for _ in self._threads:
             self._queue.put(None)

@@ -172,7 +172,7 @@ class ContinuationJobCreate(_Strict):
         return v_max
 
     def units(self) -> int:
-        return self.max_points
+        return self.max_points + 1  # the Hopf point, then the branch
 
     def simulated_seconds(self) -> float:
         return 0.0
