@@ -79,7 +79,8 @@ def test_a_continuation_resumes_at_start_without_repeating_a_point(tmp_path: Pat
 def test_a_full_queue_answers_503(tmp_path: Path) -> None:
     settings = load_settings(database=tmp_path / "x.sqlite", workers=1, max_running_jobs=1,
                              max_queued_jobs=1)  # fmt: skip
-    long = {"kind": "sweep", "v_start": 60.0, "v_end": 70.0, "dv": 0.1, "record": 10.0}
+    # Hunting speeds (slow to integrate, unlike the stationary ones): some 7 s of work.
+    long = {"kind": "sweep", "v_start": 100.0, "v_end": 120.0, "dv": 0.1, "record": 20.0}
     with TestClient(create_app(settings, store=InMemoryJobStore(),
                                executor=SerialExecutor())) as client:  # fmt: skip
         running = submit(client, long)
