@@ -208,10 +208,10 @@ async def _events(jobs: JobService, job_id: str, last: int) -> AsyncIterator[str
                     if published.end and published.sequence == last:
                         yield "".join(chunk) + _end_event(published.data)  # all were sent
                         return
-                    if published.end or published.sequence > last + 1:
-                        in_order = False  # the end, or a gap: the store has the rest
+                    if published.end or not 0 < published.sequence <= last + 1:
+                        in_order = False  # the end, a gap, an overflow: the store has the rest
                         break
-                    if published.sequence == last + 1:
+                    if published.sequence == last + 1:  # (not one read from the store before)
                         chunk.append(_record_event(published.sequence, published.data))
                         last = published.sequence
                     if len(chunk) == EVENTS_PER_WRITE:

@@ -25,6 +25,12 @@ class Published:
     end: bool = False
 
 
+# What a slow listener may have waiting (some 3 kB a sweep record); beyond it, its queue is
+# replaced by OVERFLOW and it catches up from the store.
+INBOX_SIZE = 2_000
+OVERFLOW = Published(-1)
+
+
 class EventHub:
     """Listeners by job id; ``publish`` may be called from any thread."""
 
@@ -36,8 +42,9 @@ class EventHub:
     @contextmanager
     def subscribe(self, job_id: str) -> Iterator[asyncio.Queue[Published]]:
         """A queue receiving what is published for ``job_id`` while the block runs (call from
-        the event loop that reads the queue)."""
-        entry = (asyncio.get_running_loop(), asyncio.Queue[Published]())
+        the event loop that reads the queue); :data:`OVERFLOW` in it means events were
+        dropped."""
+        entry = (asyncio.get_running_loop(), asyncio.Queue[Published](maxsize=INBOX_SIZE))
         with self._lock:
             self._listeners.setdefault(job_id, set()).add(entry)
         try:
@@ -70,4 +77,9 @@ class EventHub:
 
 def _deliver(queues: list[asyncio.Queue[Published]], event: Published) -> None:
     for events in queues:
-        events.put_nowait(event)
+        try:
+            events.put_nowait(event)
+        except asyncio.QueueFull:  # a listener that does not keep up: it reads the store
+            while not events.empty():
+                events.get_nowait()
+            events.put_nowait(OVERFLOW)

@@ -85,6 +85,8 @@ class InMemoryJobStore:
         return jobs[offset : offset + limit]
 
     def update(self, job_id: str, **changes: Any) -> Job:
+        if "status" in changes:
+            changes["status"] = JobStatus(changes["status"])  # as the SQLite store reads it
         with self._lock:
             job = replace(self.get(job_id), **changes)
             self._jobs[job_id] = job
