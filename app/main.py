@@ -49,7 +49,7 @@ def create_app(
         service.start()
         app.state.jobs = service
         # The imported science is hundreds of thousands of long-lived objects: keep them out
-        # of the collector's full passes, which otherwise pause the event loop (measured).
+        # of the collector's full passes, each a pause of the event loop.
         gc.collect()
         gc.freeze()
         try:

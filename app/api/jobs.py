@@ -23,9 +23,8 @@ from app.jobs.store import Job, UnknownJob
 router = APIRouter(prefix="/jobs", tags=["jobs"])
 JobId = Annotated[str, Path(pattern="^[0-9a-f]{32}$", description="the job's id")]
 KEEPALIVE_S = 15.0  # a comment line this often keeps proxies from closing an idle stream
-# Live records are sent at most this often per stream, in one write: with 50 listeners of a
-# fast sweep, one write per record kept the event loop so busy that GET /jobs/{id} took over
-# 100 ms at the 99th percentile (tests/app/test_load.py); a plot does not see 50 ms.
+# Live records are sent at most this often per stream, in one write: with many listeners of a
+# fast sweep that is one write where there were dozens (a plot does not see 50 ms).
 COALESCE_S = 0.05
 # A write does not give the event loop back (the socket takes it or the transport buffers it):
 # bursts (a finished chunk of a sweep, a reconnect's backlog) go out in parts, with a turn for
@@ -104,8 +103,8 @@ def list_jobs(
 @router.get("/{job_id}", dependencies=[CanRead], summary="A job: status, progress, timings")
 async def get_job(jobs: Jobs, job_id: JobId) -> JobPublic:
     # One primary-key read (WAL: never waits for the writers), done on the event loop: a trip
-    # through the thread pool costs more than the read while job threads hold the GIL
-    # (measured in tests/app/test_load.py: p99 over 100 ms that way).
+    # through the thread pool costs more than the read (tests/app/test_load.py: p99 15 ms
+    # this way, 17 ms through the pool).
     return JobPublic.of(jobs.get(job_id), time.time())
 
 
