@@ -15,10 +15,10 @@ from fastapi import FastAPI, Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.middleware.cors import CORSMiddleware
-from fastapi.responses import JSONResponse, RedirectResponse
+from fastapi.responses import JSONResponse
 
 import bogie
-from app.api import jobs, presets
+from app.api import dashboard, jobs, presets
 from app.api.limits import BodySizeLimit
 from app.jobs.lifecycle import InvalidTransition
 from app.jobs.pool import WorkerPool
@@ -96,14 +96,11 @@ def create_app(
         return JSONResponse(status_code=503, content={"detail": str(exc)},
                             headers={"Retry-After": "30"})  # fmt: skip
 
-    @app.get("/", include_in_schema=False)
-    def home() -> RedirectResponse:
-        return RedirectResponse("/docs")  # the API's own page, until the dashboard lives here
-
     @app.get(f"{API_PREFIX}/health", tags=["service"], summary="Liveness and version")
     def health() -> dict[str, str]:
         return {"status": "ok", "version": bogie.__version__}
 
     app.include_router(presets.router, prefix=API_PREFIX)
     app.include_router(jobs.router, prefix=API_PREFIX)
+    dashboard.mount(app)
     return app

@@ -29,7 +29,7 @@ class Settings(BaseSettings):
     max_queued_jobs: int = Field(200, ge=1, description="jobs waiting before submissions get 503")
     max_speeds: int = Field(20_000, ge=1, le=100_000, description="speeds of one sweep")
     max_points: int = Field(2_000, ge=2, description="points of one continuation")
-    max_samples: int = Field(5_000_000, ge=1_000, description="samples of one analysis")
+    max_samples: int = Field(5_000_000, ge=1_000, description="sampled values of one analysis")
     max_simulated_seconds: float = Field(
         250_000.0, gt=0, description="integrated time of one job [s] (all speeds together)"
     )

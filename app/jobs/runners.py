@@ -129,7 +129,8 @@ def _analysis_task(spec: AnalysisJobCreate, skip: int) -> Iterator[Record]:
     analysis = analyze(
         spec.params.build(), spec.speed, initial_state(spec.disturbance),
         transient=spec.transient, record=spec.record, sample_rate=spec.sample_rate,
-        spectrum_component=spec.spectrum_component, spectrum_method=spec.spectrum_method,
+        components=spec.components, spectrum_component=spec.spectrum_component,
+        spectrum_method=spec.spectrum_method,
         lyapunov=spec.lyapunov, lyapunov_interval=spec.interval, lyapunov_check=spec.check,
         method=spec.method, rtol=spec.rtol, atol=spec.atol,
     )  # fmt: skip

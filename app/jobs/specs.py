@@ -189,6 +189,9 @@ class AnalysisJobCreate(_Integration):
     record: Annotated[float, Field(gt=0, le=1e5, description="analysed time [s]")] = 20.0
     disturbance: Disturbance = Field({"yw1": 0.012})
     sample_rate: float = Field(1000.0, ge=1.0, le=1e5, description="samples per second [Hz]")
+    components: list[StateName] = Field(
+        ["yt", "yw1", "dyw1", "pst"], min_length=1, max_length=14, description="sampled"
+    )
     spectrum_component: StateName = "yt"
     spectrum_method: Literal["welch", "periodogram"] = "welch"
     lyapunov: int = Field(0, ge=0, le=14, description="number of Lyapunov exponents")
@@ -203,7 +206,7 @@ class AnalysisJobCreate(_Integration):
         return self.transient + self.record * (1 + self.lyapunov + 2 * self.check)
 
     def samples(self) -> float:
-        return self.record * self.sample_rate
+        return self.record * self.sample_rate * len(self.components)
 
 
 class LyapunovJobCreate(_Integration):
@@ -263,8 +266,9 @@ def limit_errors(spec: JobSpec, settings: Settings) -> list[dict[str, Any]]:
         error("max_points", f"at most {settings.max_points} points allowed (BOGIE_MAX_POINTS)",
               spec.max_points)  # fmt: skip
     if isinstance(spec, AnalysisJobCreate) and spec.samples() > settings.max_samples:
-        error("sample_rate", f"record * sample_rate = {spec.samples():.0f} samples; at most "
-              f"{settings.max_samples} allowed (BOGIE_MAX_SAMPLES)", spec.sample_rate)  # fmt: skip
+        error("sample_rate", f"record * sample_rate * components = {spec.samples():.0f} "
+              f"values; at most {settings.max_samples} allowed (BOGIE_MAX_SAMPLES)",
+              spec.sample_rate)  # fmt: skip
     seconds = spec.simulated_seconds()
     if not errors and seconds > settings.max_simulated_seconds:
         field = "record" if isinstance(spec, SweepJobCreate | AnalysisJobCreate) else "duration"

@@ -49,6 +49,12 @@ def test_settings_from_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
         load_settings(workers=0)
 
 
-def test_the_root_leads_to_the_api_page(client: TestClient) -> None:
-    response = client.get("/", follow_redirects=False)
-    assert response.status_code == 307 and response.headers["location"] == "/docs"
+def test_the_dashboard_and_its_files_are_served(client: TestClient) -> None:
+    page = client.get("/")
+    assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
+    for path in ("/ui/dashboard.js", "/ui/views.js", "/ui/api.js", "/ui/style.css"):
+        assert client.get(path).status_code == 200, path
+        assert path in page.text or path.endswith(("views.js", "api.js"))
+    plotly_js = client.get("/vendor/plotly.min.js")
+    assert plotly_js.status_code == 200 and len(plotly_js.content) > 1_000_000
+    assert client.get("/ui/../app/settings.py").status_code == 404

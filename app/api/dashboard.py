@@ -1,0 +1,33 @@
+"""The dashboard: the static page and its scripts (``frontend/``), and Plotly.js from the
+installed plotly package (no CDN: the dashboard works offline)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import plotly
+from fastapi import APIRouter, FastAPI
+from fastapi.responses import FileResponse
+from fastapi.staticfiles import StaticFiles
+
+FRONTEND = Path(__file__).resolve().parents[2] / "frontend"
+PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
+
+router = APIRouter(include_in_schema=False)
+
+
+@router.get("/")
+def dashboard() -> FileResponse:
+    return FileResponse(FRONTEND / "index.html", headers={"Cache-Control": "no-cache"})
+
+
+@router.get("/vendor/plotly.min.js")
+def plotly_js() -> FileResponse:
+    return FileResponse(PLOTLY_JS, media_type="text/javascript",
+                        headers={"Cache-Control": "public, max-age=86400"})  # fmt: skip
+
+
+def mount(app: FastAPI) -> None:
+    """Serve the dashboard at ``/`` (its files under ``/ui``)."""
+    app.include_router(router)
+    app.mount("/ui", StaticFiles(directory=FRONTEND), name="ui")

@@ -1,0 +1,65 @@
+// The service's REST API and event streams, as the dashboard uses them.
+
+const API = "/api/v1";
+
+export class ApiError extends Error {
+  constructor(status, detail) {
+    super(typeof detail === "string" ? detail : JSON.stringify(detail));
+    this.status = status;
+    this.detail = detail;
+  }
+
+  // One line per problem: "field: message" for validation errors.
+  lines() {
+    if (!Array.isArray(this.detail)) return [String(this.message)];
+    return this.detail.map((e) => {
+      const where = (e.loc || []).filter((p) => p !== "body" && !["sweep", "analysis"].includes(p));
+      return `${where.join(".") || "request"}: ${e.msg}`;
+    });
+  }
+}
+
+async function request(method, path, body) {
+  const options = { method, headers: {} };
+  if (body !== undefined) {
+    options.headers["content-type"] = "application/json";
+    options.body = JSON.stringify(body);
+  }
+  const response = await fetch(API + path, options);
+  if (response.status === 204) return null;
+  const data = await response.json().catch(() => ({ detail: response.statusText }));
+  if (!response.ok) throw new ApiError(response.status, data.detail);
+  return data;
+}
+
+export const getJson = (path) => request("GET", path);
+export const submitJob = (spec) => request("POST", "/jobs", spec);
+export const cancelJob = (id) => request("DELETE", `/jobs/${id}`);
+
+// Follow a job's records: onRecords(list) gets them in order (batched per animation frame),
+// onEnd(end) once. EventSource reconnects by itself with Last-Event-ID; closing the returned
+// function stops listening.
+export function followJob(id, onRecords, onEnd) {
+  const source = new EventSource(`${API}/jobs/${id}/events`);
+  let waiting = [];
+  let scheduled = false;
+  const flush = () => {
+    scheduled = false;
+    const batch = waiting;
+    waiting = [];
+    if (batch.length) onRecords(batch);
+  };
+  source.addEventListener("record", (event) => {
+    waiting.push(JSON.parse(event.data));
+    if (!scheduled) {
+      scheduled = true;
+      requestAnimationFrame(flush);
+    }
+  });
+  source.addEventListener("end", (event) => {
+    source.close();  // or EventSource would reconnect
+    flush();
+    onEnd(JSON.parse(event.data));
+  });
+  return () => source.close();
+}

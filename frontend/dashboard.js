@@ -1,0 +1,184 @@
+// The dashboard: run or open a sweep, watch its resultant diagram grow, click a speed to
+// analyse the motion there. State lives here; figures come from views.js, I/O from api.js.
+
+import { ApiError, cancelJob, followJob, getJson, submitJob } from "./api.js";
+import {
+  analysisFigures, classificationRanges, hysteresisFigure, resultantFigure, sectionsFigure,
+} from "./views.js";
+
+const STATE_NAMES = ["yw1", "yw2", "psw1", "psw2", "yt", "pst", "pht",
+  "dyw1", "dyw2", "dpsw1", "dpsw2", "dyt", "dpst", "dpht"];
+const $ = (selector) => document.querySelector(selector);
+const plotConfig = { responsive: true, displaylogo: false };
+
+const state = {
+  sweep: null,        // the job shown
+  records: [],        // its records so far
+  stop: null,         // stops following it
+  analysis: null,     // the last analysis document
+};
+window.bogieLab = state;  // for the browser tests and for the curious
+
+function draw(element, figure) {
+  Plotly.react(element, figure.data, figure.layout, plotConfig);
+}
+
+function shownDirection() {
+  return document.querySelector("input[name=shown-direction]:checked").value;
+}
+
+function drawSweep() {
+  const records = state.records;
+  draw("resultant", resultantFigure(records, shownDirection()));
+  draw("hysteresis", hysteresisFigure(records));
+  draw("sections", sectionsFigure(records));
+  const body = $("#ranges tbody");
+  body.replaceChildren(...classificationRanges(records).map((range) => {
+    const row = document.createElement("tr");
+    for (const value of [range.direction, range.from.toFixed(2), range.to.toFixed(2),
+      range.label]) {
+      const cell = document.createElement("td");
+      cell.textContent = value;
+      row.append(cell);
+    }
+    return row;
+  }));
+  const total = state.sweep ? state.sweep.progress.total : 0;
+  $("#sweep-progress").value = total ? records.length / total : 0;
+}
+
+function setStatus(text) {
+  $("#sweep-status").textContent = text;
+}
+
+function showSweep(job) {
+  if (state.stop) state.stop();
+  state.sweep = job;
+  state.records = [];
+  const spec = job.spec;
+  // Show a direction that the sweep has.
+  const direction = spec.direction === "down" ? "down" : "up";
+  document.querySelector(`input[name=shown-direction][value=${direction}]`).checked = true;
+  setStatus(`Sweep ${job.id.slice(0, 8)}: ${spec.v_start}–${spec.v_end} m/s, step ${spec.dv}, ` +
+    `${spec.direction}: ${job.status}`);
+  $("#cancel-sweep").hidden = !["queued", "running"].includes(job.status);
+  drawSweep();
+  state.stop = followJob(job.id, (records) => {
+    state.records.push(...records);
+    setStatus(`Sweep ${job.id.slice(0, 8)}: ${state.records.length} of ` +
+      `${job.progress.total} speeds`);
+    drawSweep();
+  }, (end) => {
+    state.sweep = { ...state.sweep, status: end.status };
+    setStatus(`Sweep ${job.id.slice(0, 8)}: ${end.status}, ${end.records} speeds` +
+      (end.error ? `: ${end.error}` : ""));
+    $("#cancel-sweep").hidden = true;
+    drawSweep();
+    listJobs();
+  });
+  listJobs();
+}
+
+function parseOverrides(text) {
+  const overrides = {};
+  for (const line of text.split("\n").map((l) => l.trim()).filter(Boolean)) {
+    const [name, value] = line.split("=").map((part) => part.trim());
+    overrides[name] = value === undefined || value === "" ? NaN : Number(value);
+  }
+  return overrides;
+}
+
+async function runSweep(event) {
+  event.preventDefault();
+  const form = new FormData(event.target);
+  const number = (name) => (form.get(name) === "" ? null : Number(form.get(name)));
+  const spec = {
+    kind: "sweep",
+    params: { preset: form.get("preset"), overrides: parseOverrides(form.get("overrides")) },
+    v_start: number("v_start"), v_end: number("v_end"), dv: number("dv"),
+    direction: form.get("direction"), transient: number("transient"), record: number("record"),
+  };
+  $("#form-errors").textContent = "";
+  try {
+    showSweep(await submitJob(spec));
+  } catch (error) {
+    $("#form-errors").textContent = error instanceof ApiError ? error.lines().join("\n")
+      : String(error);
+  }
+}
+
+async function listJobs() {
+  const { jobs } = await getJson("/jobs?kind=sweep&limit=15");
+  $("#jobs").replaceChildren(...jobs.map((job) => {
+    const item = document.createElement("li");
+    const spec = job.spec;
+    item.textContent = `${spec.v_start}–${spec.v_end} m/s (${spec.direction}, ` +
+      `step ${spec.dv}): ${job.status}`;
+    item.dataset.id = job.id;
+    item.classList.toggle("current", state.sweep !== null && state.sweep.id === job.id);
+    item.addEventListener("click", () => showSweep(job));
+    return item;
+  }));
+}
+
+// Analyse the motion at the speed of a clicked point, from the state the sweep left there
+// (so the analysis sees the attractor the sweep followed).
+async function analyse(direction, index) {
+  const record = state.records.find((r) => r.direction === direction && r.index === index);
+  if (!record) return;
+  const start = Object.fromEntries(STATE_NAMES.map((name, k) => [name, record.final_state[k]]));
+  const spec = {
+    kind: "analysis", params: state.sweep.spec.params, speed: record.speed,
+    disturbance: start, transient: 5, record: 20, sample_rate: 200, lyapunov: 3,
+    components: STATE_NAMES,
+  };
+  $("#analysis-title").textContent = `Analysis at V = ${record.speed} m/s (${direction} sweep)`;
+  $("#analysis-status").textContent = "computing…";
+  try {
+    const job = await submitJob(spec);
+    followJob(job.id, (records) => { state.analysis = records[0]; }, (end) => {
+      if (!state.analysis || end.status !== "succeeded") {
+        $("#analysis-status").textContent = `analysis ${end.status}: ${end.error || ""}`;
+        return;
+      }
+      $("#analysis-status").textContent = `${state.analysis.classification.label}`;
+      drawAnalysis();
+    });
+  } catch (error) {
+    $("#analysis-status").textContent = error instanceof ApiError ? error.lines().join("; ")
+      : String(error);
+  }
+}
+
+function drawAnalysis() {
+  if (!state.analysis) return;
+  const figures = analysisFigures(state.analysis, $("#series-component").value);
+  for (const [name, figure] of Object.entries(figures)) draw(name, figure);
+}
+
+function onClick(element) {
+  document.getElementById(element).on("plotly_click", (event) => {
+    const point = event.points[0];
+    if (point && point.customdata) analyse(point.customdata[0], point.customdata[1]);
+  });
+}
+
+async function start() {
+  const [health, presets] = await Promise.all([getJson("/health"), getJson("/presets")]);
+  $("#version").textContent = `v${health.version}`;
+  $("#preset").replaceChildren(...presets.presets.map((name) => new Option(name, name)));
+  $("#series-component").replaceChildren(...STATE_NAMES.map((n) => new Option(n, n)));
+  $("#series-component").value = "yt";
+  $("#series-component").addEventListener("change", drawAnalysis);
+  $("#sweep-form").addEventListener("submit", runSweep);
+  $("#cancel-sweep").addEventListener("click", () => state.sweep && cancelJob(state.sweep.id));
+  for (const input of document.querySelectorAll("input[name=shown-direction]")) {
+    input.addEventListener("change", drawSweep);
+  }
+  drawSweep();
+  for (const element of ["resultant", "hysteresis", "sections"]) onClick(element);
+  await listJobs();
+  document.body.dataset.ready = "true";
+}
+
+start();

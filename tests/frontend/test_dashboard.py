@@ -1,0 +1,171 @@
+"""The dashboard in a real browser (Debian's chromium driven by Playwright) against a real
+server: what it draws is what the API computed, it grows while a sweep runs, a click on a
+point analyses that speed from the state the sweep left there, bad input is shown."""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx2
+import pytest
+
+from bogie.studies.sweep import SweepResult
+from tests.app.live import LiveServer
+
+pytestmark = pytest.mark.slow
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+SMALL = {"v_start": "90", "v_end": "95", "dv": "0.5", "transient": "1", "record": "2"}
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
+    live = LiveServer(tmp_path_factory.mktemp("dashboard") / "jobs.sqlite").start()
+    yield live
+    live.stop()
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Any]:
+    from playwright.sync_api import sync_playwright
+
+    if not Path(CHROMIUM).exists():
+        pytest.fail("the browser tests need Debian's chromium: apt-get install -y chromium")
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        yield browser
+        browser.close()
+
+
+@pytest.fixture
+def page(browser: Any, server: LiveServer) -> Iterator[Any]:
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    errors: list[str] = []
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.goto(server.url)
+    page.wait_for_function("document.body.dataset.ready === 'true'", timeout=30_000)
+    yield page
+    page.close()
+    # The only console errors allowed are the 422s the bad-input test provokes.
+    assert [e for e in errors if "422" not in e] == []
+
+
+def run_sweep(page: Any, **fields: str) -> None:
+    for name, value in {**SMALL, **fields}.items():
+        page.fill(f"input[name={name}]", value)
+    page.click("#run-sweep")
+
+
+def wait_status(page: Any, text: str, timeout: float = 120_000) -> None:
+    page.wait_for_function(
+        f"document.querySelector('#sweep-status').textContent.includes({text!r})", timeout=timeout
+    )
+
+
+def test_the_diagrams_show_what_the_api_computed(page: Any, server: LiveServer) -> None:
+    assert page.title() == "bogie-lab"
+    assert page.eval_on_selector_all("#preset option", "os => os.map(o => o.value)") == [
+        "reference"
+    ]
+    run_sweep(page)
+    wait_status(page, "succeeded")
+    job_id = page.evaluate("window.bogieLab.sweep.id")
+    document = httpx2.get(f"{server.url}/api/v1/jobs/{job_id}/result", timeout=30).json()
+    result = SweepResult.from_dict(document)
+    up = result.direction("up")
+    assert len(up) == 11 and len(result.direction("down")) == 11
+    drawn = page.evaluate("document.getElementById('resultant').data.map(t => [t.x, t.y])")
+    # Trace 0: Sigma1 values; trace 1: R-images of the Sigma2 values, in mm.
+    for trace, section, sign in ((0, "section1", 1.0), (1, "section2", -1.0)):
+        x = [r.value for r in up for _ in getattr(r, section)[:, 0]]
+        y = [sign * 1e3 * v for r in up for v in getattr(r, section)[:, 0]]
+        assert drawn[trace][0] == x
+        assert drawn[trace][1] == pytest.approx(y, rel=1e-12)
+    assert len(page.evaluate("document.getElementById('hysteresis').data")) == 4
+    rows = page.eval_on_selector_all(
+        "#ranges tbody tr", "rs => rs.map(r => [...r.cells].map(c => c.textContent))"
+    )
+    expected = [[d, f"{a:.2f}", f"{b:.2f}", label] for d in ("up", "down")
+                for a, b, label in result.ranges(d)]  # fmt: skip
+    assert rows == expected
+    assert page.eval_on_selector("#sweep-progress", "p => p.value") == 1
+
+
+def test_the_diagram_grows_while_the_sweep_runs(page: Any) -> None:
+    run_sweep(page, v_start="80", v_end="120", dv="0.05", transient="3", record="5")
+    page.wait_for_function("window.bogieLab.records.length > 20", timeout=60_000)
+    first = page.evaluate("document.getElementById('hysteresis').data[0].x.length")
+    page.wait_for_function(
+        f"document.getElementById('hysteresis').data[0].x.length > {first}", timeout=60_000
+    )
+    assert "of 1602 speeds" in page.inner_text("#sweep-status")  # 801 speeds, both ways
+    page.click("#cancel-sweep")
+    wait_status(page, "cancelled", timeout=30_000)
+    count = page.evaluate("window.bogieLab.records.length")
+    assert 20 < count < 1602 and page.is_hidden("#cancel-sweep")
+
+
+def test_a_click_on_a_point_analyses_that_speed(page: Any, server: LiveServer) -> None:
+    run_sweep(page)
+    wait_status(page, "succeeded")
+    point = page.evaluate("""() => {
+        const gd = document.getElementById('resultant'), layout = gd._fullLayout;
+        const trace = gd.data[1], i = trace.x.length - 1, box = gd.getBoundingClientRect();
+        return {x: box.left + layout._size.l + layout.xaxis.d2p(trace.x[i]),
+                y: box.top + layout._size.t + layout.yaxis.d2p(trace.y[i]),
+                speed: trace.x[i], record: trace.customdata[i]};
+    }""")
+    page.mouse.move(point["x"], point["y"])
+    page.mouse.click(point["x"], point["y"])
+    page.wait_for_function("document.getElementById('lyapunov').data !== undefined",
+                           timeout=120_000)  # fmt: skip
+    assert page.inner_text("#analysis-title") == (
+        f"Analysis at V = {point['speed']:g} m/s (up sweep)"
+    )
+    analysis = page.evaluate("window.bogieLab.analysis")
+    assert analysis["speed"] == point["speed"]
+    record = page.evaluate(
+        f"window.bogieLab.records.find(r => r.direction === 'up' && r.index === "
+        f"{point['record'][1]})"
+    )
+    assert analysis["settings"]["initial_state"] == record["final_state"]  # the sweep's state
+    assert page.inner_text("#analysis-status") == analysis["classification"]["label"]
+    legend = page.evaluate("document.getElementById('lyapunov').data.map(t => t.name)")
+    exponents = analysis["lyapunov"]["exponents"]
+    assert len(legend) == 3 and legend[0].startswith(f"λ1 = {exponents[0]:+.4f}")
+    title = page.evaluate("document.getElementById('spectrum').layout.title.text")
+    assert f"f0 = {analysis['spectrum']['base_frequency']:.3f} Hz" in title
+    phase = page.evaluate("document.getElementById('phase').data[0].y.length")
+    assert phase == len(analysis["trajectory"]["yt"]) == 4001  # 20 s at 200 Hz, both ends
+    page.select_option("#series-component", "dpst")
+    series = page.evaluate("document.getElementById('series').data[0]")
+    assert series["name"] == "dpst" and series["y"][5] == pytest.approx(
+        1e3 * analysis["trajectory"]["dpst"][5])  # fmt: skip
+
+
+def test_bad_input_is_shown_with_the_field_and_nothing_runs(page: Any, server: LiveServer) -> None:
+    before = httpx2.get(f"{server.url}/api/v1/jobs", params={"limit": 500}, timeout=10).json()
+    run_sweep(page, dv="0")
+    page.wait_for_function("document.querySelector('#form-errors').textContent !== ''")
+    assert page.inner_text("#form-errors") == "dv: Value error, dv must be non-zero"
+    page.fill("textarea[name=overrides]", "mu=-1\nnot_a_parameter=3")
+    run_sweep(page)
+    page.wait_for_function("document.querySelector('#form-errors').textContent.includes('mu')")
+    assert "not_a_parameter" in page.inner_text("#form-errors")
+    after = httpx2.get(f"{server.url}/api/v1/jobs", params={"limit": 500}, timeout=10).json()
+    assert len(after["jobs"]) == len(before["jobs"])
+
+
+def test_a_recent_sweep_opens_again(page: Any) -> None:
+    run_sweep(page)
+    wait_status(page, "succeeded")
+    job_id = page.evaluate("window.bogieLab.sweep.id")
+    page.reload()
+    page.wait_for_function("document.body.dataset.ready === 'true'")
+    page.click(f"#jobs li[data-id='{job_id}']")
+    wait_status(page, "succeeded")
+    assert page.evaluate("window.bogieLab.records.length") == 22
+    page.wait_for_selector(f"#jobs li.current[data-id='{job_id}']")  # marked in the list
