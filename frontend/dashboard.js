@@ -3,7 +3,8 @@
 
 import { ApiError, cancelJob, followJob, getJson, submitJob } from "./api.js";
 import {
-  analysisFigures, classificationRanges, hysteresisFigure, resultantFigure, sectionsFigure,
+  analysisFigures, branchFigure, classificationRanges, cyclesFigure, hysteresisFigure,
+  resultantFigure, rootLocusFigure, sectionsFigure,
 } from "./views.js";
 
 const STATE_NAMES = ["yw1", "yw2", "psw1", "psw2", "yt", "pst", "pht",
@@ -16,6 +17,7 @@ const state = {
   records: [],        // its records so far
   stop: null,         // stops following it
   analysis: null,     // the last analysis document
+  continuation: null, // {job, records, stop}
 };
 window.bogieLab = state;  // for the browser tests and for the curious
 
@@ -88,13 +90,21 @@ function parseOverrides(text) {
   return overrides;
 }
 
+// The parameters of the sweep form (preset and overrides), shared by the continuation.
+function params() {
+  const form = new FormData($("#sweep-form"));
+  return { preset: form.get("preset"), overrides: parseOverrides(form.get("overrides")) };
+}
+
+const numbers = (form) => (name) => (form.get(name) === "" ? null : Number(form.get(name)));
+
 async function runSweep(event) {
   event.preventDefault();
   const form = new FormData(event.target);
-  const number = (name) => (form.get(name) === "" ? null : Number(form.get(name)));
+  const number = numbers(form);
   const spec = {
     kind: "sweep",
-    params: { preset: form.get("preset"), overrides: parseOverrides(form.get("overrides")) },
+    params: params(),
     v_start: number("v_start"), v_end: number("v_end"), dv: number("dv"),
     direction: form.get("direction"), transient: number("transient"), record: number("record"),
   };
@@ -105,6 +115,48 @@ async function runSweep(event) {
     $("#form-errors").textContent = error instanceof ApiError ? error.lines().join("\n")
       : String(error);
   }
+}
+
+function drawContinuation() {
+  const { job, records } = state.continuation;
+  draw("branch", branchFigure(records));
+  draw("locus", rootLocusFigure(records));
+  draw("cycles", cyclesFigure(records));
+  $("#continuation-progress").value = job.progress.total ? records.length / job.progress.total : 0;
+}
+
+async function runContinuation(event) {
+  event.preventDefault();
+  const number = numbers(new FormData(event.target));
+  const spec = {
+    kind: "continuation", params: params(), v_min: number("v_min"), v_max: number("v_max"),
+    max_points: number("max_points"), locus_step: number("locus_step"),
+  };
+  $("#continuation-errors").textContent = "";
+  let job;
+  try {
+    job = await submitJob(spec);
+  } catch (error) {
+    $("#continuation-errors").textContent = error instanceof ApiError
+      ? error.lines().join("\n") : String(error);
+    return;
+  }
+  if (state.continuation) state.continuation.stop();
+  state.continuation = { job, records: [], stop: null };
+  $("#continuation-view").hidden = false;
+  $("#continuation-status").textContent = `Continuation ${job.id.slice(0, 8)}: ${job.status}`;
+  state.continuation.stop = followJob(job.id, (records) => {
+    state.continuation.records.push(...records);
+    const orbits = state.continuation.records.filter((r) => r.type === "orbit");
+    $("#continuation-status").textContent = `Continuation ${job.id.slice(0, 8)}: ` +
+      `${orbits.length} points on the periodic branch` +
+      (orbits.length ? `, V = ${orbits[orbits.length - 1].value.toFixed(3)} m/s` : "");
+    drawContinuation();
+  }, (end) => {
+    $("#continuation-status").textContent = `Continuation ${job.id.slice(0, 8)}: ${end.status}` +
+      (end.error ? `: ${end.error}` : "");
+    $("#continuation-progress").value = 1;
+  });
 }
 
 async function listJobs() {
@@ -171,6 +223,7 @@ async function start() {
   $("#series-component").value = "yt";
   $("#series-component").addEventListener("change", drawAnalysis);
   $("#sweep-form").addEventListener("submit", runSweep);
+  $("#continuation-form").addEventListener("submit", runContinuation);
   $("#cancel-sweep").addEventListener("click", () => state.sweep && cancelJob(state.sweep.id));
   for (const input of document.querySelectorAll("input[name=shown-direction]")) {
     input.addEventListener("change", drawSweep);

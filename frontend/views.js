@@ -184,3 +184,111 @@ export function analysisFigures(analysis, component = "yt") {
   }
   return figures;
 }
+
+// View 1: max |yw1| vs V of the zero solution (stable solid, unstable dashed) and of the
+// periodic branch (stable solid, unstable dashed), with A, C (the fold of cycles at the lowest
+// speed: the critical speed), other folds, D (end of the stable branch at a branch point), PD
+// and NS marked. Records: those of a continuation job.
+export function branchFigure(records) {
+  const hopf = records.find((r) => r.type === "hopf");
+  const orbits = records.filter((r) => r.type === "orbit");
+  const stationary = records.filter((r) => r.type === "stationary");
+  const data = [];
+  const speeds = [...orbits, ...stationary].map((r) => r.value);
+  if (hopf && speeds.length) {
+    const low = Math.min(hopf.value, ...speeds), high = Math.max(hopf.value, ...speeds);
+    for (const [a, b, dash, name] of [[low, hopf.value, "solid", "zero solution, stable"],
+      [hopf.value, high, "dash", "zero solution, unstable"]]) {
+      data.push({ type: "scatter", mode: "lines", name, x: [a, b], y: [0, 0],
+        line: { color: "#444", dash } });
+    }
+  }
+  let start = 0;
+  const named = new Set();
+  for (let k = 1; k <= orbits.length; k++) {
+    if (k === orbits.length || orbits[k].stable !== orbits[start].stable) {
+      const run = orbits.slice(start, Math.min(k + 1, orbits.length));
+      const stable = orbits[start].stable;
+      data.push({ type: "scatter", mode: "lines", x: run.map((p) => p.value),
+        y: run.map((p) => p.peaks[0] * MM),
+        name: stable ? "periodic, stable" : "periodic, unstable",
+        legendgroup: stable ? "stable" : "unstable",
+        showlegend: !named.has(stable),
+        line: { color: stable ? "#1f77b4" : "#d62728", dash: stable ? "solid" : "dash" },
+        customdata: run.map((p) => p.period),
+        hovertemplate: "V = %{x:.4f} m/s<br>max|yw1| = %{y:.4f} mm<br>T = %{customdata:.5f} s" +
+          "<extra></extra>" });
+      named.add(stable);
+      start = k;
+    }
+  }
+  const marks = hopf ? [["A", hopf.value, 0, "Hopf point"]] : [];
+  const labelled = orbits.filter((p) => p.label);
+  const folds = labelled.filter((p) => p.label.includes("fold"));
+  const lowest = folds.reduce((a, p) => (a === null || p.value < a.value ? p : a), null);
+  let other = 0;
+  for (const p of folds) marks.push([p === lowest ? "C" : `F${++other}`, p.value, p.peaks[0] * MM, p.label]);
+  const last = orbits[orbits.length - 1];
+  for (const p of labelled) {
+    const at = [p.value, p.peaks[0] * MM, p.label];
+    if (p.label.includes("doubling")) marks.push(["PD", ...at]);
+    if (p.label.includes("branch point")) marks.push([p.stable !== last.stable ? "D" : "BP", ...at]);
+    if (p.label.includes("Neimark")) marks.push(["NS", ...at]);
+  }
+  if (marks.length) {
+    data.push({ type: "scatter", mode: "markers+text", name: "special points",
+      x: marks.map((m) => m[1]), y: marks.map((m) => m[2]), text: marks.map((m) => m[0]),
+      textposition: "top left", marker: { size: 9, color: "#2ca02c" },
+      customdata: marks.map((m) => `${m[3]} at ${m[1].toFixed(5)} m/s`),
+      hovertemplate: "%{customdata}<extra></extra>" });
+  }
+  return {
+    data,
+    layout: { ...base, title: { text: "Continuation: max |yw1| vs V" }, height: 420,
+      xaxis: speedAxis, yaxis: { title: { text: "max |yw1| [mm]" } } },
+  };
+}
+
+// View 2: the critical eigenvalue pair of the zero solution as the speed varies.
+export function rootLocusFigure(records) {
+  const points = records.filter((r) => r.type === "stationary");
+  const hopf = records.find((r) => r.type === "hopf");
+  const data = [1, -1].map((sign) => ({
+    type: "scatter", mode: "markers+lines", name: sign > 0 ? "critical pair" : "its conjugate",
+    x: points.map((p) => p.critical[0]), y: points.map((p) => sign * p.critical[1]),
+    text: points.map((p) => `V = ${p.value} m/s`),
+    marker: { size: 5, color: points.map((p) => p.value), colorscale: "Viridis",
+      showscale: sign > 0, colorbar: { title: { text: "V [m/s]" } } },
+    line: { color: "#999", width: 1 },
+    hovertemplate: "%{text}<br>Re = %{x:.4f}<br>Im = %{y:.4f} 1/s<extra></extra>" }));
+  if (hopf) {
+    data.push({ type: "scatter", mode: "markers", name: `Hopf point A: ${hopf.value.toFixed(6)} m/s`,
+      x: [0], y: [hopf.frequency], marker: { symbol: "x", size: 12, color: "#d62728" } });
+  }
+  return {
+    data,
+    layout: { ...base, title: { text: "Root locus of the zero solution" }, height: 420,
+      legend: { orientation: "h", y: -0.25 },
+      xaxis: { title: { text: "Re λ [1/s]" }, zeroline: true },
+      yaxis: { title: { text: "Im λ [1/s]" } } },
+  };
+}
+
+// View 3: limit cycles (yw1, dyw1) at up to `count` points spread along the branch.
+export function cyclesFigure(records, count = 8) {
+  const orbits = records.filter((r) => r.type === "orbit" && r.orbit_yw1);
+  const chosen = [];
+  const n = Math.min(count, orbits.length);
+  for (let k = 0; k < n; k++) {
+    const index = n === 1 ? 0 : Math.round((k * (orbits.length - 1)) / (n - 1));
+    if (!chosen.includes(orbits[index])) chosen.push(orbits[index]);
+  }
+  return {
+    data: chosen.map((p) => ({ type: "scatter", mode: "lines",
+      name: `V = ${p.value.toFixed(2)} m/s (${p.stable ? "stable" : "unstable"})`,
+      x: p.orbit_yw1.map((v) => v * MM), y: p.orbit_dyw1,
+      line: { width: 1, dash: p.stable ? "solid" : "dash" } })),
+    layout: { ...base, title: { text: "Limit cycles: yw1 vs dyw1" }, height: 420,
+      xaxis: { title: { text: "yw1 [mm]" } }, yaxis: { title: { text: "dyw1 [m/s]" } } },
+  };
+}

@@ -36,6 +36,7 @@ def result_document(job: Job, records: list[dict[str, Any]]) -> dict[str, Any]:
         hopf = next((r for r in records if r.get("type") == "hopf"), None)
         document = {
             "format": "bogie.continuation", "version": 1, "settings": job.spec, "hopf": hopf,
+            "branch_stationary": [r for r in records if r.get("type") == "stationary"],
             "branch_periodic": [r for r in records if r.get("type") == "orbit"],
         }  # fmt: skip
     else:  # analysis, lyapunov: one record, the core's document

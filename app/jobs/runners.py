@@ -13,8 +13,11 @@ Records:
 
 - sweep: a ``bogie.sweep`` record (``bogie.studies.sweep`` module docstring);
 - continuation: ``{"type": "hopf", ...}`` first (the Hopf point, its type and l1), then
+  ``{"type": "stationary", "value": V, "eigenvalues": [[re, im], ...], "critical": [re, im],
+  "rightmost": ..., "stable": ..., "state": [...]}`` per speed of the root locus, then
   ``{"type": "orbit", "value": V, "period": T, "multipliers": ..., "stable": ...,
-  "peaks": [...], "label": ..., "state": [...]}`` per continuation step;
+  "peaks": [...], "label": ..., "state": [...], "orbit_yw1": [...] [m],
+  "orbit_dyw1": [...] [m/s]}`` per continuation step (the orbit over one period, by columns);
 - analysis: the ``bogie.analysis`` document; lyapunov: the ``bogie.lyapunov`` document.
 
 A numerical failure fails an analysis, a Lyapunov or a continuation job (with the reason; an
@@ -43,9 +46,10 @@ from bogie.dynamics.executors import Executor, Task
 from bogie.dynamics.periodic import OrbitSettings
 from bogie.dynamics.sweep import sweep_values
 from bogie.errors import IntegrationError
+from bogie.model.system import STATE_INDEX
 from bogie.studies.analyze import analyze, lyapunov_exponents
 from bogie.studies.continuation import periodic_branch_from_hopf
-from bogie.studies.stationary import hopf_point, hopf_type
+from bogie.studies.stationary import hopf_point, hopf_type, stationary_branch
 from bogie.studies.sweep import bogie_sweep_spec, record_to_dict, speed_grid
 
 Record = dict[str, Any]
@@ -112,6 +116,8 @@ def _continuation_records(spec: ContinuationJobCreate) -> Iterator[Record]:
     hopf = hopf_point(params, spec.v_min, spec.v_max)
     kind, l1 = hopf_type(params, hopf)
     yield {"type": "hopf", **hopf.as_dict(), "hopf_type": kind, "l1": l1}
+    for equilibrium in stationary_branch(params, spec.v_min, spec.v_max, spec.locus_step):
+        yield {"type": "stationary", **equilibrium.as_dict()}
     settings = OrbitSettings(rtol=1e-10, atol=1e-13, newton_tol=1e-8, ds=0.2, ds_max=2.0,
                              max_points=spec.max_points, mu_min=spec.v_min,
                              mu_max=spec.v_max)  # fmt: skip
@@ -119,8 +125,9 @@ def _continuation_records(spec: ContinuationJobCreate) -> Iterator[Record]:
                                            amplitude=spec.amplitude, hopf=hopf,
                                            settings=settings):  # fmt: skip
         data = point.as_dict()
-        del data["orbit"]  # (m, 14) samples: too heavy to stream for every step
-        yield {"type": "orbit", **data}
+        del data["orbit"]  # all 14 components: the two of view 3 are enough to stream
+        yield {"type": "orbit", **data, "orbit_yw1": point.orbit[:, STATE_INDEX["yw1"]].tolist(),
+               "orbit_dyw1": point.orbit[:, STATE_INDEX["dyw1"]].tolist()}  # fmt: skip
 
 
 def _analysis_task(spec: AnalysisJobCreate, skip: int) -> Iterator[Record]:

@@ -162,6 +162,9 @@ class ContinuationJobCreate(_Strict):
     v_max: Speed = 140.0
     max_points: int = Field(600, ge=2, description="most points of the periodic branch")
     amplitude: float = Field(3e-4, gt=0, lt=5e-3, description="first cycle's size [m]")
+    locus_step: float = Field(
+        1.0, gt=0, le=100, description="speed step of the root locus of the zero solution [m/s]"
+    )
 
     @field_validator("v_max")
     @classmethod
@@ -171,8 +174,11 @@ class ContinuationJobCreate(_Strict):
             raise ValueError(f"v_max must be > v_min = {v_min}")
         return v_max
 
+    def locus_points(self) -> int:
+        return int(speed_grid(self.v_min, self.v_max, self.locus_step).size)
+
     def units(self) -> int:
-        return self.max_points + 1  # the Hopf point, then the branch
+        return 1 + self.locus_points() + self.max_points  # Hopf point, root locus, branch
 
     def simulated_seconds(self) -> float:
         return 0.0
@@ -265,6 +271,9 @@ def limit_errors(spec: JobSpec, settings: Settings) -> list[dict[str, Any]]:
     if isinstance(spec, ContinuationJobCreate) and spec.max_points > settings.max_points:
         error("max_points", f"at most {settings.max_points} points allowed (BOGIE_MAX_POINTS)",
               spec.max_points)  # fmt: skip
+    if isinstance(spec, ContinuationJobCreate) and spec.locus_points() > settings.max_speeds:
+        error("locus_step", f"the root locus has {spec.locus_points()} speeds; at most "
+              f"{settings.max_speeds} allowed (BOGIE_MAX_SPEEDS)", spec.locus_step)  # fmt: skip
     if isinstance(spec, AnalysisJobCreate) and spec.samples() > settings.max_samples:
         error("sample_rate", f"record * sample_rate * components = {spec.samples():.0f} "
               f"values; at most {settings.max_samples} allowed (BOGIE_MAX_SAMPLES)",

@@ -8,6 +8,7 @@ import time
 from typing import Any
 
 import numpy as np
+import pytest
 from fastapi.testclient import TestClient
 
 from app.jobs.service import finite_json
@@ -118,15 +119,25 @@ def test_a_failing_job_fails_with_its_reason_and_disturbs_no_other(client: TestC
 
 
 def test_continuation_job_from_the_hopf_point(client: TestClient) -> None:
-    job = submit(client, {"kind": "continuation", "max_points": 4})
+    job = submit(client, {"kind": "continuation", "max_points": 4, "locus_step": 10.0})
+    assert job["progress"]["total"] == 1 + 11 + 4
     events = read_events(client, job["id"])
-    hopf, orbits = events[0]["data"], [e["data"] for e in events[1:-1]]
+    hopf = events[0]["data"]
+    stationary = [e["data"] for e in events if e["data"].get("type") == "stationary"]
+    orbits = [e["data"] for e in events if e["data"].get("type") == "orbit"]
     assert hopf["type"] == "hopf" and abs(hopf["value"] - 84.929066429) < 1e-6
     assert hopf["hopf_type"] == "supercritical"
-    assert len(orbits) == 4 and all(o["type"] == "orbit" for o in orbits)
-    assert all(abs(o["value"] - hopf["value"]) < 1.0 for o in orbits)
+    # The root locus: 40, 50, ... 140 m/s, stable exactly below the Hopf point.
+    assert [p["value"] for p in stationary] == [40.0 + 10 * k for k in range(11)]
+    assert [p["stable"] for p in stationary] == [p["value"] < hopf["value"] for p in stationary]
+    assert len(orbits) == 4 and all(abs(o["value"] - hopf["value"]) < 1.0 for o in orbits)
+    for orbit in orbits:  # the samples of view 3 reach the orbit's peak (to their spacing)
+        assert max(abs(v) for v in orbit["orbit_yw1"]) == pytest.approx(orbit["peaks"][0],
+                                                                        rel=5e-3)  # fmt: skip
+        assert len(orbit["orbit_yw1"]) == len(orbit["orbit_dyw1"]) > 50
     result = client.get(f"/api/v1/jobs/{job['id']}/result").json()
     assert result["format"] == "bogie.continuation" and len(result["branch_periodic"]) == 4
+    assert result["branch_stationary"] == stationary
     csv = client.get(f"/api/v1/jobs/{job['id']}/result?format=csv").text.splitlines()
     assert csv[0].startswith("speed,period,stable") and len(csv) == 5
 

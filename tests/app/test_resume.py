@@ -62,18 +62,18 @@ def test_a_sweep_resumed_on_request_continues_exactly(tmp_path: Path) -> None:
 
 
 def test_a_continuation_resumes_at_start_without_repeating_a_point(tmp_path: Path) -> None:
-    spec = ContinuationJobCreate(kind="continuation", max_points=4)
+    spec = ContinuationJobCreate(kind="continuation", max_points=4, locus_step=25.0)
     full = [finite_json(r) for r in _continuation_records(spec)]
-    assert len(full) == 5 and full[0]["type"] == "hopf"
+    assert [r["type"] for r in full] == ["hopf"] + ["stationary"] * 5 + ["orbit"] * 4
     database = tmp_path / "jobs.sqlite"
-    job_id = _interrupted(database, "continuation", spec, full[:3])
+    job_id = _interrupted(database, "continuation", spec, full[:7])
     with TestClient(create_app(load_settings(database=database, workers=1),
                                executor=SerialExecutor())) as client:  # fmt: skip
-        end = read_events(client, job_id, last_event_id=3)
-        assert [int(e["id"]) for e in end[:-1]] == [4, 5]
+        end = read_events(client, job_id, last_event_id=7)
+        assert [int(e["id"]) for e in end[:-1]] == [8, 9, 10]
         assert end[-1]["data"]["status"] == "succeeded"
         result = client.get(f"/api/v1/jobs/{job_id}/result").json()
-    assert [result["hopf"], *result["branch_periodic"]] == full
+    assert [result["hopf"], *result["branch_stationary"], *result["branch_periodic"]] == full
 
 
 def test_a_full_queue_answers_503(tmp_path: Path) -> None:

@@ -169,3 +169,54 @@ def test_a_recent_sweep_opens_again(page: Any) -> None:
     wait_status(page, "succeeded")
     assert page.evaluate("window.bogieLab.records.length") == 22
     page.wait_for_selector(f"#jobs li.current[data-id='{job_id}']")  # marked in the list
+
+
+def test_a_continuation_draws_the_branch_the_locus_and_the_cycles(
+    page: Any, server: LiveServer
+) -> None:
+    page.fill("input[name=max_points]", "30")
+    page.fill("input[name=locus_step]", "5")
+    page.click("#run-continuation")
+    page.wait_for_function(
+        "document.querySelector('#continuation-status').textContent.includes('succeeded')",
+        timeout=120_000,
+    )
+    job_id = page.evaluate("window.bogieLab.continuation.job.id")
+    result = httpx2.get(f"{server.url}/api/v1/jobs/{job_id}/result", timeout=30).json()
+    hopf, orbits = result["hopf"], result["branch_periodic"]
+    assert len(orbits) == 30 and len(result["branch_stationary"]) == 21
+    branch = page.evaluate("document.getElementById('branch').data")
+    marks = next(t for t in branch if t["name"] == "special points")
+    assert marks["text"][0] == "A" and marks["x"][0] == hopf["value"]
+    drawn = [y for t in branch if t["name"].startswith("periodic") for y in t["y"]]
+    expected = [1e3 * o["peaks"][0] for o in orbits]
+    assert set(drawn) == set(expected)  # runs share their end points
+    locus = page.evaluate("document.getElementById('locus').data")
+    assert locus[0]["x"] == [p["critical"][0] for p in result["branch_stationary"]]
+    assert locus[2]["y"] == [hopf["frequency"]]
+    cycles = page.evaluate("document.getElementById('cycles').data")
+    assert len(cycles) == 8 and cycles[0]["y"] == orbits[0]["orbit_dyw1"]
+
+
+def test_the_branch_marks_its_special_points(page: Any) -> None:
+    # The labelling of view 1 on a made-up branch: A, two folds (C is the lower), a branch
+    # point ending the stable part (D).
+    def orbit(value: float, stable: bool, label: str | None = None) -> dict[str, Any]:
+        return {"type": "orbit", "value": value, "stable": stable, "label": label,
+                "peaks": [value / 1e4], "period": 0.3}  # fmt: skip
+
+    records = [{"type": "hopf", "value": 85.0, "frequency": 17.0},
+               orbit(85.0, True), orbit(86.0, True, "fold"), orbit(80.0, False),
+               orbit(77.0, False, "fold"), orbit(100.0, True),
+               orbit(125.0, True, "branch point"), orbit(130.0, False)]  # fmt: skip
+    figure = page.evaluate(
+        "async (records) => (await import('/ui/views.js')).branchFigure(records)", records
+    )
+    marks = next(t for t in figure["data"] if t["name"] == "special points")
+    assert list(zip(marks["text"], marks["x"], strict=True)) == [
+        ("A", 85.0), ("F1", 86.0), ("C", 77.0), ("D", 125.0)]  # fmt: skip
+    runs = [(t["name"], t["x"]) for t in figure["data"] if t["name"].startswith("periodic")]
+    assert runs == [("periodic, stable", [85.0, 86.0, 80.0]),
+                    ("periodic, unstable", [80.0, 77.0, 100.0]),
+                    ("periodic, stable", [100.0, 125.0, 130.0]),
+                    ("periodic, unstable", [130.0])]  # fmt: skip
