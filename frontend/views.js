@@ -40,13 +40,34 @@ function trace(points, name, colour, direction) {
 
 const speedAxis = { title: { text: "speed V [m/s]" } };
 
-// View 5: Sigma1 and R(Sigma2) of one direction.
+// Where the classification changes between neighbouring speeds (candidate bifurcations).
+export function transitions(records) {
+  const found = [];
+  for (let k = 1; k < records.length; k++) {
+    const before = records[k - 1].classification.label, after = records[k].classification.label;
+    if (before !== after) {
+      found.push({ speed: 0.5 * (records[k - 1].speed + records[k].speed),
+        text: `${records[k - 1].speed} → ${records[k].speed} m/s: ${before} → ${after}` });
+    }
+  }
+  return found;
+}
+
+// View 5: Sigma1 and R(Sigma2) of one direction, the classification changes marked on top.
 export function resultantFigure(records, direction, component = "yt") {
   const shown = byDirection(records, direction);
+  const data = [1, 2].map((section) => trace(sectionPoints(shown, section, component, true),
+    `${direction}: ${section === 1 ? "Σ1" : "R(Σ2)"}`, COLOURS[`${direction}-${section}`],
+    direction));
+  // (reduce, not Math.max(...): a long sweep has more points than a call has arguments)
+  const top = data.reduce((m, t) => t.y.reduce((a, v) => Math.max(a, v), m), 0) * 1.1;
+  const changes = transitions(shown);
+  data.push({ type: "scatter", mode: "markers", name: "classification changes",
+    x: changes.map((c) => c.speed), y: changes.map(() => top), text: changes.map((c) => c.text),
+    marker: { symbol: "triangle-down", size: 9, color: "#555" },
+    hovertemplate: "%{text}<extra></extra>" });
   return {
-    data: [1, 2].map((section) => trace(sectionPoints(shown, section, component, true),
-      `${direction}: ${section === 1 ? "Σ1" : "R(Σ2)"}`, COLOURS[`${direction}-${section}`],
-      direction)),
+    data,
     layout: { ...base, title: { text: `Resultant bifurcation diagram, ${direction} sweep` },
       xaxis: speedAxis, yaxis: { title: { text: `${component} [mm]` } }, height: 380 },
   };
@@ -196,7 +217,8 @@ export function branchFigure(records) {
   const data = [];
   const speeds = [...orbits, ...stationary].map((r) => r.value);
   if (hopf && speeds.length) {
-    const low = Math.min(hopf.value, ...speeds), high = Math.max(hopf.value, ...speeds);
+    const low = speeds.reduce((a, v) => Math.min(a, v), hopf.value);
+    const high = speeds.reduce((a, v) => Math.max(a, v), hopf.value);
     for (const [a, b, dash, name] of [[low, hopf.value, "solid", "zero solution, stable"],
       [hopf.value, high, "dash", "zero solution, unstable"]]) {
       data.push({ type: "scatter", mode: "lines", name, x: [a, b], y: [0, 0],

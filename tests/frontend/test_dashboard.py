@@ -91,6 +91,10 @@ def test_the_diagrams_show_what_the_api_computed(page: Any, server: LiveServer) 
     expected = [[d, f"{a:.2f}", f"{b:.2f}", label] for d in ("up", "down")
                 for a, b, label in result.ranges(d)]  # fmt: skip
     assert rows == expected
+    # The classification changes of the up sweep, marked above its points.
+    marks = page.evaluate("document.getElementById('resultant').data[2]")
+    assert marks["name"] == "classification changes"
+    assert len(marks["x"]) == len(result.ranges("up")) - 1
     assert page.eval_on_selector("#sweep-progress", "p => p.value") == 1
 
 
