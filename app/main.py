@@ -10,6 +10,7 @@ from __future__ import annotations
 import gc
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.encoders import jsonable_encoder
@@ -31,6 +32,20 @@ from bogie.errors import BogieError, ConvergenceError, PresetNotFoundError
 API_PREFIX = "/api/v1"
 
 
+def _executor(settings: Settings, given: Executor | None) -> tuple[Executor, Any]:
+    """The executor jobs run on, and the Dask client to close (if any)."""
+    if given is not None:
+        return given, None
+    if settings.dask_scheduler:
+        from distributed import Client
+
+        from bogie.dynamics.dask_executor import DaskExecutor
+
+        client = Client(settings.dask_scheduler)
+        return DaskExecutor(client), client
+    return WorkerPool(settings.workers, settings.worker_niceness), None
+
+
 def create_app(
     settings: Settings | None = None,
     *,
@@ -38,13 +53,13 @@ def create_app(
     executor: Executor | None = None,
 ) -> FastAPI:
     """The service, configured by ``settings`` (default: from the environment), on ``store``
-    (default: the SQLite file of the settings) and ``executor`` (default: a pool of
-    ``settings.workers`` processes)."""
+    (default: the SQLite file of the settings) and ``executor`` (default: the Dask cluster at
+    ``settings.dask_scheduler`` if set, else a pool of ``settings.workers`` processes)."""
     settings = settings or load_settings()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        pool = executor or WorkerPool(settings.workers, settings.worker_niceness)
+        pool, cluster = _executor(settings, executor)
         service = JobService(store or SQLiteJobStore(settings.database), pool, settings)
         service.start()
         app.state.jobs = service
@@ -58,6 +73,8 @@ def create_app(
             service.stop()
             if executor is None:
                 pool.close()
+            if cluster is not None:
+                cluster.close()
 
     app = FastAPI(
         title="bogie-lab",

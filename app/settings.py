@@ -22,6 +22,11 @@ class Settings(BaseSettings):
     open_reads: bool = Field(True, description="reads need no token even when one is set")
     cors_origins: list[str] = Field(default_factory=list, description="allowed CORS origins")
     max_body_bytes: int = Field(1_000_000, ge=1_000, description="largest request body")
+    dask_scheduler: str | None = Field(
+        None,
+        description="address of a Dask scheduler (tcp://host:8786): jobs run on that "
+        "cluster instead of local worker processes (needs the dask extra)",
+    )
     worker_niceness: int = Field(
         10, ge=0, le=19, description="scheduling niceness of the workers (the API stays quick)"
     )

@@ -23,16 +23,12 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from bogie.dynamics.executors import Task
+from bogie.dynamics.executors import Cancelled, Task
 from bogie.errors import InputError
 
 
 class WorkerDied(RuntimeError):
     """A worker process ended while it ran a task (crash, out of memory, killed)."""
-
-
-class Cancelled(Exception):  # an outcome, not an error
-    """The stream's ``stop`` event was set; its tasks were stopped."""
 
 
 def _worker_main(connection: Connection, niceness: int) -> None:
@@ -77,6 +73,8 @@ class WorkerPool:
     ``stream(tasks)`` may be called from several threads at once; tasks run first come, first
     served as workers become free.
     """
+
+    takes_stop = True  # stream(tasks, stop=event)
 
     def __init__(self, size: int, niceness: int = 0) -> None:
         if size < 1:

@@ -26,12 +26,11 @@ from typing import Any
 
 from app.jobs.hub import EventHub, Published
 from app.jobs.lifecycle import Action, Event, JobStatus, transition
-from app.jobs.pool import Cancelled, WorkerPool
 from app.jobs.runners import run_job
 from app.jobs.specs import JobSpec, parse_spec
 from app.jobs.store import Job, JobStore
 from app.settings import Settings
-from bogie.dynamics.executors import Executor
+from bogie.dynamics.executors import Cancelled, Executor
 
 log = logging.getLogger("bogie-lab.jobs")
 
@@ -70,8 +69,8 @@ class _StoppableExecutor:
         return self._executor.workers
 
     def stream(self, tasks: Any) -> Any:
-        if isinstance(self._executor, WorkerPool):
-            return self._executor.stream(tasks, stop=self._stop)
+        if getattr(self._executor, "takes_stop", False):  # the worker pool, Dask
+            return self._executor.stream(tasks, stop=self._stop)  # type: ignore[call-arg]
         return self._checked(self._executor.stream(tasks))  # checked between items
 
     def _checked(self, items: Any) -> Any:

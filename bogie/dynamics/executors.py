@@ -19,6 +19,10 @@ from typing import Any, Protocol
 from bogie.errors import InputError
 
 
+class Cancelled(Exception):  # an outcome, not an error
+    """A stream's ``stop`` event was set (executors that take one): its tasks were stopped."""
+
+
 @dataclass(frozen=True)
 class Task:
     """``function(*args)``, an iterable of items; both must pickle for process executors."""

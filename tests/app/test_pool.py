@@ -10,8 +10,8 @@ from collections.abc import Iterator
 
 import pytest
 
-from app.jobs.pool import Cancelled, WorkerDied, WorkerPool
-from bogie.dynamics.executors import Task
+from app.jobs.pool import WorkerDied, WorkerPool
+from bogie.dynamics.executors import Cancelled, Task
 from tests.app import tasks
 
 

@@ -1,0 +1,57 @@
+"""The service on a Dask cluster (``BOGIE_DASK_SCHEDULER``): a real LocalCluster of two worker
+processes computes the jobs; the records are the core's, a cancelled job stops its tasks."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.jobs.service import finite_json
+from app.main import create_app
+from app.settings import load_settings
+from bogie import presets
+from bogie.studies.sweep import record_to_dict, sweep
+from tests.app.conftest import read_events, submit
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def cluster() -> Iterator[Any]:
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:  # fmt: skip
+        yield cluster
+
+
+def test_jobs_run_on_the_cluster(cluster: Any, tmp_path: Path) -> None:
+    settings = load_settings(database=tmp_path / "jobs.sqlite",
+                             dask_scheduler=cluster.scheduler_address)  # fmt: skip
+    with TestClient(create_app(settings)) as client:
+        assert client.app.state.jobs.executor.workers == 2  # type: ignore[attr-defined]
+        job = submit(client, {"kind": "sweep", "v_start": 90.0, "v_end": 92.0, "dv": 0.5,
+                              "direction": "both", "transient": 1.0, "record": 1.0})  # fmt: skip
+        events = read_events(client, job["id"])
+        assert events[-1]["data"]["status"] == "succeeded"
+        expected = [finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(
+            presets.get("reference"), 90.0, 92.0, 0.5, direction="both", transient=1.0,
+            record=1.0)]  # fmt: skip
+        key = lambda r: (r["direction"], r["index"])  # noqa: E731
+        assert sorted((e["data"] for e in events[:-1]), key=key) == sorted(expected, key=key)
+
+        long = submit(client, {"kind": "sweep", "v_start": 80.0, "v_end": 120.0, "dv": 0.05})
+        read_events(client, long["id"], stop_after=3)
+        assert client.delete(f"/api/v1/jobs/{long['id']}").json()["status"] == "cancelled"
+        from distributed import Client
+
+        with Client(cluster) as dask:
+            deadline = time.monotonic() + 20
+            while any(dask.processing().values()) and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert not any(dask.processing().values())  # its tasks stopped
