@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from pydantic import Field
+from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 
@@ -41,6 +41,11 @@ class Settings(BaseSettings):
     resume_interrupted: bool = Field(
         True, description="on start, resume jobs a stopped server left running"
     )
+
+    @field_validator("token", "dask_scheduler", mode="before")
+    @classmethod
+    def _empty_is_unset(cls, value: object) -> object:
+        return None if value == "" else value  # BOGIE_TOKEN= (as compose passes it): no token
 
 
 def load_settings(**overrides: object) -> Settings:
