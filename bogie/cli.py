@@ -1,4 +1,5 @@
-"""The ``bogie`` command line: ``bogie simulate``, ``bogie sweep``, ``bogie analyze``."""
+"""The ``bogie`` command line: ``bogie simulate``, ``sweep``, ``analyze``, ``continue``,
+``calibrate``."""
 
 from __future__ import annotations
 
@@ -340,6 +341,74 @@ def _trace_branch(
     return points, 0
 
 
+def parse_unknown(text: str) -> Any:
+    """``name=low:high`` as a calibration Unknown."""
+    from bogie.studies.calibrate import Unknown
+
+    name, _, bounds = text.partition("=")
+    low, _, high = bounds.partition(":")
+    try:
+        return Unknown(name.strip(), float(low), float(high))
+    except ValueError:
+        raise InputError(f"an unknown is name=low:high, e.g. kpy=1e6:1e7; got {text!r}") from None
+
+
+def parse_target(text: str) -> Any:
+    """``quantity=value`` as a calibration Target."""
+    from bogie.studies.calibrate import Target
+
+    quantity, _, value = text.partition("=")
+    try:
+        return Target(quantity.strip(), float(value))
+    except ValueError:
+        raise InputError(
+            f"a target is quantity=value, e.g. fold_speed=74.8; got {text!r}"
+        ) from None
+
+
+def _calibrate_command(args: argparse.Namespace) -> int:
+    from bogie.errors import ConvergenceError
+    from bogie.studies.calibrate import QUANTITIES, calibrate
+
+    params = load_params(args.preset, args.params)
+    unknowns = [parse_unknown(text) for text in args.unknown]
+    targets = [parse_target(text) for text in args.target]
+    evaluations = []
+    status, message = 0, "converged"
+    started = time.perf_counter()
+    try:
+        for evaluation in calibrate(params, unknowns, targets, v_min=args.v_min,
+                                    v_max=args.v_max, rtol=args.tol,
+                                    max_evaluations=args.max_evaluations):  # fmt: skip
+            evaluations.append(evaluation)
+            values = ", ".join(f"{k} = {v:.9g}" for k, v in evaluation.values.items())
+            found = ", ".join(f"{k} = {v:.9g} {QUANTITIES[k]}"
+                              for k, v in evaluation.quantities.items())  # fmt: skip
+            print(
+                f"{len(evaluations):3d} {evaluation.purpose:8s} {values}: {found} "
+                f"(error {evaluation.error:.2e})"
+            )
+    except ConvergenceError as exc:
+        status, message = 1, str(exc)
+        print(f"calibration failed after {len(evaluations)} evaluations: {exc}")
+    if status == 0:
+        answer = evaluations[-1]
+        print(f"calibrated in {len(evaluations)} evaluations, "
+              f"{time.perf_counter() - started:.1f} s: "
+              + ", ".join(f"{k} = {v:.9g}" for k, v in answer.values.items()))  # fmt: skip
+    if args.out:
+        data = {
+            "format": "bogie.calibration", "version": 1, "params": params.model_dump(),
+            "unknowns": [asdict(u) for u in unknowns], "targets": [asdict(t) for t in targets],
+            "settings": {"v_min": args.v_min, "v_max": args.v_max, "tol": args.tol},
+            "status": "converged" if status == 0 else "failed", "message": message,
+            "result": evaluations[-1].values if status == 0 else None,
+            "evaluations": [e.as_dict() for e in evaluations],
+        }  # fmt: skip
+        Path(args.out).write_text(json.dumps(data) + "\n", encoding="utf-8")
+    return status
+
+
 def _sweep_summary(result: SweepResult) -> str:
     lines = []
     for direction in ("up", "down"):
@@ -542,6 +611,27 @@ def build_parser() -> argparse.ArgumentParser:
         help="write the root locus (--locus) or the branch (--from-hopf)",
     )
     co.set_defaults(run=_continue_command)
+
+    ca = commands.add_parser(
+        "calibrate",
+        help="find unknown parameters from bifurcation values (published or measured)",
+        description="Find the values of unknown parameters (as many as targets) for which the "
+        "model reproduces given bifurcation values: hopf_speed (the linear critical speed "
+        "[m/s]), hopf_frequency [Hz], fold_speed (the nonlinear critical speed C [m/s]). "
+        "Exit status 0 when converged, 1 when not, 2 on bad input.",
+    )
+    _add_model_options(ca)
+    ca.add_argument("--unknown", action="append", required=True, metavar="NAME=LOW:HIGH",
+                    help="a parameter to find and its bounds (repeat for several)")  # fmt: skip
+    ca.add_argument("--target", action="append", required=True, metavar="QUANTITY=VALUE",
+                    help="a value to reproduce (repeat for several)")  # fmt: skip
+    ca.add_argument("--v-min", type=float, default=40.0, help="lowest speed [m/s] (default 40)")
+    ca.add_argument("--v-max", type=float, default=140.0, help="highest speed [m/s] (140)")
+    ca.add_argument("--tol", type=float, default=1e-7,
+                    help="relative tolerance on the targets (default 1e-7)")  # fmt: skip
+    ca.add_argument("--max-evaluations", type=int, default=40, help="model runs (default 40)")
+    ca.add_argument("--out", metavar="FILE.json", help="write the evaluations and the result")
+    ca.set_defaults(run=_calibrate_command)
     return parser
 
 

@@ -201,3 +201,24 @@ def test_continue_from_hopf_writes_the_branch(
     assert len(branch[0]["multipliers"]) == 14 and branch[0]["trivial_multiplier_error"] < 1e-6
     page = html.read_text()
     assert "limit cycles" in page and "root locus" in page and page.count("<script") >= 2
+
+
+def test_calibrate_finds_a_parameter_from_a_critical_speed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from bogie.studies.calibrate import model_quantities
+
+    target = model_quantities(presets.get("reference").replace(kpy=4.2e6), ["hopf_speed"],
+                              40.0, 140.0)["hopf_speed"]  # fmt: skip
+    out = tmp_path / "cal.json"
+    assert main(["calibrate", "--unknown", "kpy=1e6:1e7", "--target", f"hopf_speed={target!r}",
+                 "--out", str(out)]) == 0  # fmt: skip
+    assert "calibrated in" in capsys.readouterr().out
+    data = json.loads(out.read_text())
+    assert data["format"] == "bogie.calibration" and data["status"] == "converged"
+    assert data["result"]["kpy"] == pytest.approx(4.2e6, rel=1e-6)
+    assert data["evaluations"][-1]["converged"] is True
+    # Out of reach: exit status 1 with the reason; malformed: 2.
+    assert main(["calibrate", "--unknown", "kpy=1e6:1e7", "--target", "hopf_speed=300"]) == 1
+    assert "does not bracket" in capsys.readouterr().out
+    assert main(["calibrate", "--unknown", "kpy", "--target", "hopf_speed=80"]) == 2

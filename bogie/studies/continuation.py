@@ -10,7 +10,7 @@ import numpy as np
 
 from bogie.dynamics.equilibria import HopfPoint
 from bogie.dynamics.periodic import OrbitPoint, OrbitSettings, continue_orbits, cycle_from_hopf
-from bogie.errors import InputError
+from bogie.errors import ConvergenceError, InputError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE
 from bogie.studies.stationary import hopf_point
@@ -49,3 +49,33 @@ def periodic_branch_from_hopf(
         second=(1.5 * amplitude * unit, hopf.value), state_scale=1e-3, mu_scale=1.0,
         settings=settings, stop=stop,
     )  # fmt: skip
+
+
+def fold_of_cycles(
+    params: BogieParams,
+    *,
+    v_min: float = 40.0,
+    v_max: float = 140.0,
+    hopf: HopfPoint | None = None,
+    settings: OrbitSettings | None = None,
+) -> OrbitPoint:
+    """The fold of cycles C: the lowest-speed turning point of the branch from the Hopf point,
+    where hunting first becomes possible (the nonlinear critical speed). The continuation runs
+    only until the branch has turned up again after it. Raises ConvergenceError if the branch
+    leaves ``[v_min, v_max]`` or ends before a fold that is a minimum of the speed."""
+    previous: OrbitPoint | None = None
+    fold: tuple[OrbitPoint, OrbitPoint] | None = None  # (the point before it, the fold)
+    for point in periodic_branch_from_hopf(params, v_min=v_min, v_max=v_max, hopf=hopf,
+                                           settings=settings):  # fmt: skip
+        if fold is not None:
+            before, candidate = fold
+            if before.value > candidate.value < point.value:
+                return candidate  # the speed turned up: a minimum
+            fold = None
+        if point.label and "fold" in point.label and previous is not None:
+            fold = (previous, point)
+        previous = point
+    raise ConvergenceError(
+        f"the branch from the Hopf point has no fold of cycles at a minimum of the speed in "
+        f"[{v_min}, {v_max}] m/s"
+    )
