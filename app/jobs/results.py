@@ -39,6 +39,11 @@ def result_document(job: Job, records: list[dict[str, Any]]) -> dict[str, Any]:
             "branch_stationary": [r for r in records if r.get("type") == "stationary"],
             "branch_periodic": [r for r in records if r.get("type") == "orbit"],
         }  # fmt: skip
+    elif job.kind == "calibration":
+        answer = records[-1] if records and records[-1].get("converged") else None
+        document = {"format": "bogie.calibration", "version": 1, "settings": job.spec,
+                    "result": answer["values"] if answer else None,
+                    "evaluations": records}  # fmt: skip
     else:  # analysis, lyapunov: one record, the core's document
         document = dict(records[0]) if records else {"format": f"bogie.{job.kind}"}
     document["job"] = _job_header(job)
@@ -47,7 +52,7 @@ def result_document(job: Job, records: list[dict[str, Any]]) -> dict[str, Any]:
 
 def result_csv(job: Job, records: list[dict[str, Any]]) -> str:
     """The points as CSV: section points (sweep, analysis), branch points (continuation),
-    running estimates (lyapunov)."""
+    running estimates (lyapunov), evaluations (calibration)."""
     if job.kind == "sweep":
         return _sweep(job, records).to_csv()
     out = io.StringIO()
@@ -68,6 +73,15 @@ def result_csv(job: Job, records: list[dict[str, Any]]) -> str:
         for number, points in sections.items():
             for row in zip(*(points[name] for name in names), strict=True):
                 writer.writerow([number, *(f"{v:.12g}" for v in row)])
+    elif job.kind == "calibration" and records:
+        names, quantities = list(records[0]["values"]), list(records[0]["quantities"])
+        writer.writerow(["evaluation", "purpose", "converged", *names, *quantities,
+                         *(f"residual_{q}" for q in quantities)])  # fmt: skip
+        for number, r in enumerate(records, start=1):
+            writer.writerow([number, r["purpose"], r["converged"],
+                             *(f"{r['values'][n]:.12g}" for n in names),
+                             *(f"{r['quantities'][q]:.12g}" for q in quantities),
+                             *(f"{r['residuals'][q]:.3e}" for q in quantities)])  # fmt: skip
     elif job.kind == "lyapunov" and records:
         estimates = records[0]["lyapunov"]
         writer.writerow(["time", *(f"lambda{k + 1}" for k in range(len(estimates["exponents"])))])

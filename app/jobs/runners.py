@@ -18,7 +18,10 @@ Records:
   ``{"type": "orbit", "value": V, "period": T, "multipliers": ..., "stable": ...,
   "peaks": [...], "label": ..., "state": [...], "orbit_yw1": [...] [m],
   "orbit_dyw1": [...] [m/s]}`` per continuation step (the orbit over one period, by columns);
-- analysis: the ``bogie.analysis`` document; lyapunov: the ``bogie.lyapunov`` document.
+- analysis: the ``bogie.analysis`` document; lyapunov: the ``bogie.lyapunov`` document;
+- calibration: ``{"values", "quantities", "residuals", "purpose", "converged"}`` per model
+  evaluation (``bogie.studies.calibrate``), the last one converged; deterministic, so resumed
+  like a continuation.
 
 A numerical failure fails an analysis, a Lyapunov or a continuation job (with the reason; an
 analysis keeps its record). In a sweep it is data: that speed's record says so, the next speed
@@ -36,6 +39,7 @@ import numpy as np
 
 from app.jobs.specs import (
     AnalysisJobCreate,
+    CalibrationJobCreate,
     ContinuationJobCreate,
     JobSpec,
     LyapunovJobCreate,
@@ -48,6 +52,7 @@ from bogie.dynamics.sweep import sweep_values
 from bogie.errors import IntegrationError
 from bogie.model.system import STATE_INDEX
 from bogie.studies.analyze import analyze, lyapunov_exponents
+from bogie.studies.calibrate import Target, Unknown, calibrate
 from bogie.studies.continuation import periodic_branch_from_hopf
 from bogie.studies.stationary import hopf_point, hopf_type, stationary_branch
 from bogie.studies.sweep import bogie_sweep_spec, record_to_dict, speed_grid
@@ -64,6 +69,7 @@ def run_job(spec: JobSpec, executor: Executor, done: Sequence[Record] = ()) -> I
         ContinuationJobCreate: _continuation_task,
         AnalysisJobCreate: _analysis_task,
         LyapunovJobCreate: _lyapunov_task,
+        CalibrationJobCreate: _calibration_task,
     }[type(spec)]
     stream = executor.stream([Task(task, (spec, len(done)))])
     try:
@@ -155,3 +161,16 @@ def _lyapunov_task(spec: LyapunovJobCreate, skip: int) -> Iterator[Record]:
         transient=spec.transient, duration=spec.duration, interval=spec.interval,
         check=spec.check, method=spec.method, rtol=spec.rtol, atol=spec.atol,
     )  # fmt: skip
+
+
+def _calibration_task(spec: CalibrationJobCreate, skip: int) -> Iterator[Record]:
+    return itertools.islice(_calibration_records(spec), skip, None)
+
+
+def _calibration_records(spec: CalibrationJobCreate) -> Iterator[Record]:
+    unknowns = [Unknown(u.name, u.low, u.high) for u in spec.unknowns]
+    targets = [Target(t.quantity, t.value) for t in spec.targets]
+    for evaluation in calibrate(spec.params.build(), unknowns, targets, v_min=spec.v_min,
+                                v_max=spec.v_max, rtol=spec.tol,
+                                max_evaluations=spec.max_evaluations):  # fmt: skip
+        yield evaluation.as_dict()

@@ -235,14 +235,89 @@ class LyapunovJobCreate(_Integration):
         return self.transient + self.duration * (1 + self.count + 2 * self.check)
 
 
-JobSpec = SweepJobCreate | ContinuationJobCreate | AnalysisJobCreate | LyapunovJobCreate
+class UnknownSpec(_Strict):
+    """A parameter to find, within bounds (units of the spec)."""
+
+    name: str
+    low: float
+    high: float
+
+    @field_validator("name")
+    @classmethod
+    def _known(cls, name: str) -> str:
+        if name not in PARAMETER_NAMES:
+            raise ValueError(f"unknown parameter {name!r}; known: {', '.join(PARAMETER_NAMES)}")
+        return name
+
+    @field_validator("high")
+    @classmethod
+    def _above_low(cls, high: float, info: ValidationInfo) -> float:
+        low = info.data.get("low")
+        if low is not None and not high > low:
+            raise ValueError(f"high must be > low = {low}")
+        return high
+
+
+class TargetSpec(_Strict):
+    """A bifurcation value to reproduce: hopf_speed [m/s], hopf_frequency [Hz], fold_speed
+    [m/s] (the nonlinear critical speed C)."""
+
+    quantity: Literal["hopf_speed", "hopf_frequency", "fold_speed"]
+    value: float = Field(gt=0)
+
+
+class CalibrationJobCreate(_Strict):
+    """Unknown parameters from published or measured bifurcation values (``bogie
+    calibrate``): as many unknowns as targets."""
+
+    kind: Literal["calibration"]
+    params: ParamsSpec = Field(default_factory=ParamsSpec)
+    unknowns: list[UnknownSpec] = Field(min_length=1, max_length=4)
+    targets: list[TargetSpec] = Field(min_length=1, max_length=4)
+    v_min: Speed = 40.0
+    v_max: Speed = 140.0
+    tol: float = Field(1e-7, ge=1e-12, lt=1, description="relative tolerance on the targets")
+    max_evaluations: int = Field(40, ge=2, le=200, description="most model runs")
+
+    @field_validator("targets")
+    @classmethod
+    def _as_many(cls, targets: list[TargetSpec], info: ValidationInfo) -> list[TargetSpec]:
+        unknowns = info.data.get("unknowns")
+        if unknowns is not None and len(unknowns) != len(targets):
+            raise ValueError(f"there must be as many targets as unknowns ({len(unknowns)})")
+        if len({t.quantity for t in targets}) != len(targets):
+            raise ValueError("the targets must be different quantities")
+        return targets
+
+    @field_validator("unknowns")
+    @classmethod
+    def _different(cls, unknowns: list[UnknownSpec]) -> list[UnknownSpec]:
+        if len({u.name for u in unknowns}) != len(unknowns):
+            raise ValueError("the unknowns must be different parameters")
+        return unknowns
+
+    def units(self) -> int:
+        return self.max_evaluations
+
+    def simulated_seconds(self) -> float:
+        return 0.0
+
+
+JobSpec = (
+    SweepJobCreate
+    | ContinuationJobCreate
+    | AnalysisJobCreate
+    | LyapunovJobCreate
+    | CalibrationJobCreate
+)
 JobCreate = Annotated[JobSpec, Field(discriminator="kind")]
-KINDS = ("sweep", "continuation", "analysis", "lyapunov")
+KINDS = ("sweep", "continuation", "analysis", "lyapunov", "calibration")
 _MODELS: dict[str, type[BaseModel]] = {
     "sweep": SweepJobCreate,
     "continuation": ContinuationJobCreate,
     "analysis": AnalysisJobCreate,
     "lyapunov": LyapunovJobCreate,
+    "calibration": CalibrationJobCreate,
 }
 
 

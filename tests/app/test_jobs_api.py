@@ -173,3 +173,29 @@ def test_list_filter_and_page(client: TestClient) -> None:
     assert client.get("/api/v1/jobs", params={"kind": "continuation"}).json()["jobs"] == [
         j for j in client.get("/api/v1/jobs", params={"limit": 500}).json()["jobs"]
         if j["kind"] == "continuation"]  # fmt: skip
+
+
+def test_calibration_job_recovers_a_parameter(client: TestClient) -> None:
+    from bogie.studies.calibrate import model_quantities
+
+    target = model_quantities(presets.get("reference").replace(kpy=4.2e6), ["hopf_speed"],
+                              40.0, 140.0)["hopf_speed"]  # fmt: skip
+    job = submit(client, {"kind": "calibration",
+                          "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
+                          "targets": [{"quantity": "hopf_speed", "value": target}]})  # fmt: skip
+    events = read_events(client, job["id"])
+    assert events[-1]["data"]["status"] == "succeeded"
+    evaluations = [e["data"] for e in events[:-1]]
+    assert evaluations[-1]["converged"] and not any(e["converged"] for e in evaluations[:-1])
+    result = client.get(f"/api/v1/jobs/{job['id']}/result").json()
+    assert result["format"] == "bogie.calibration"
+    assert result["result"]["kpy"] == pytest.approx(4.2e6, rel=1e-6)
+    rows = client.get(f"/api/v1/jobs/{job['id']}/result?format=csv").text.splitlines()
+    assert rows[0] == "evaluation,purpose,converged,kpy,hopf_speed,residual_hopf_speed"
+    assert len(rows) == len(evaluations) + 1
+    # Out of reach: the job fails with the reason, after its evaluations.
+    failing = submit(client, {"kind": "calibration",
+                              "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
+                              "targets": [{"quantity": "hopf_speed", "value": 300.0}]})  # fmt: skip
+    end = read_events(client, failing["id"])[-1]["data"]
+    assert end["status"] == "failed" and "does not bracket" in end["error"]

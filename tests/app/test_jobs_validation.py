@@ -77,6 +77,49 @@ BAD_REQUESTS: list[tuple[str, Any, str, str]] = [
     ("too many points", {"kind": "continuation", "max_points": 10**6}, "max_points", "at most"),
     ("huge first cycle", {"kind": "continuation", "amplitude": 0.1}, "amplitude", "less than"),
     ("not an object", [1, 2, 3], "body", "valid dictionary"),
+    (
+        "calibration, unknown parameter",
+        {
+            "kind": "calibration",
+            "unknowns": [{"name": "stiffness", "low": 1, "high": 2}],
+            "targets": [{"quantity": "hopf_speed", "value": 80}],
+        },
+        "name",
+        "unknown parameter",
+    ),
+    (
+        "calibration, empty bounds",
+        {
+            "kind": "calibration",
+            "unknowns": [{"name": "kpy", "low": 2e6, "high": 1e6}],
+            "targets": [{"quantity": "hopf_speed", "value": 80}],
+        },
+        "high",
+        "> low",
+    ),
+    (
+        "calibration, fewer targets",
+        {
+            "kind": "calibration",
+            "unknowns": [
+                {"name": "kpy", "low": 1e6, "high": 1e7},
+                {"name": "ksy", "low": 1, "high": 2},
+            ],
+            "targets": [{"quantity": "hopf_speed", "value": 80}],
+        },
+        "targets",
+        "as many",
+    ),
+    (
+        "calibration, unknown quantity",
+        {
+            "kind": "calibration",
+            "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
+            "targets": [{"quantity": "top_speed", "value": 80}],
+        },
+        "quantity",
+        "fold_speed",
+    ),
 ]
 
 
