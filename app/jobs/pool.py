@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from bogie.dynamics.executors import Cancelled, Task
+from bogie.dynamics.executors import Cancelled, Task, task_items
 from bogie.errors import InputError
 
 
@@ -130,21 +130,17 @@ class WorkerPool:
         count: int,
         stop: threading.Event,
     ) -> Iterator[tuple[int, Any]]:
-        finished = 0
-        try:
-            while finished < count:
+        def messages() -> Iterator[tuple[int, str, Any]]:
+            while True:
                 if stop.is_set():
                     raise Cancelled
                 try:
-                    index, kind, payload = output.get(timeout=0.1)
+                    yield output.get(timeout=0.1)
                 except queue.Empty:
                     continue
-                if kind == "item":
-                    yield index, payload
-                elif kind == "done":
-                    finished += 1
-                else:
-                    raise payload
+
+        try:
+            yield from task_items(messages(), count)
         finally:
             self._cancel(stream_id)
 

@@ -17,7 +17,7 @@ import uuid
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
 
-from bogie.dynamics.executors import Cancelled, Task
+from bogie.dynamics.executors import Cancelled, Task, task_items
 
 
 def _run_task(
@@ -73,27 +73,24 @@ class DaskExecutor:
     def _items(
         self, queue: Any, stopped: Any, futures: list[Any], stop: threading.Event
     ) -> Iterator[tuple[int, Any]]:
-        finished = 0
-        try:
-            while finished < len(futures):
+        def messages() -> Iterator[tuple[int, str, Any]]:
+            while True:
                 if stop.is_set():
                     raise Cancelled
                 try:
-                    message = queue.get(timeout=0.1)
+                    yield pickle.loads(queue.get(timeout=0.1))
                 except TimeoutError:
                     for future in futures:
                         if future.status == "error":  # the task failed outside its loop
                             raise future.exception() from None
-                    continue
-                index, kind, payload = pickle.loads(message)
-                if kind == "item":
-                    yield index, payload
-                elif kind == "done":
-                    finished += 1
-                else:
-                    raise payload
+
+        items = task_items(messages(), len(futures))
+        done = False
+        try:
+            yield from items
+            done = True
         finally:
-            if finished < len(futures):
+            if not done:
                 stopped.set()
                 self._client.cancel(futures)
             queue.close()

@@ -31,6 +31,24 @@ class Task:
     args: tuple[Any, ...] = field(default_factory=tuple)
 
 
+def task_items(messages: Iterable[tuple[int, str, Any]], tasks: int) -> Iterator[tuple[int, Any]]:
+    """``(task index, item)`` from the messages of running tasks (``(index, "item", item)``,
+    ``(index, "done", None)``, ``(index, "error", exception)``) until all ``tasks`` are done;
+    a task's error is raised here."""
+    finished = 0
+    if tasks == 0:
+        return
+    for index, kind, payload in messages:
+        if kind == "item":
+            yield index, payload
+        elif kind == "done":
+            finished += 1
+            if finished == tasks:
+                return
+        else:
+            raise payload
+
+
 class Executor(Protocol):
     """Runs tasks and streams their items."""
 
@@ -123,24 +141,23 @@ class ProcessExecutor:
             self._pool.submit(_run_in_worker, run, index, task.function, task.args)
             for index, task in enumerate(tasks)
         ]
-        finished: set[int] = set()
-        try:
-            while len(finished) < len(futures):
+        completed = False
+
+        def messages() -> Iterator[tuple[int, str, Any]]:
+            while True:
                 try:
                     message_run, index, kind, payload = self._results.get(timeout=0.2)
                 except queue.Empty:
                     _raise_failed(futures)  # a worker process that died reports here
                     continue
-                if message_run != run:
-                    continue  # left over from a cancelled stream
-                if kind == "item":
-                    yield index, payload
-                elif kind == "done":
-                    finished.add(index)
-                else:
-                    raise payload
+                if message_run == run:  # (not one left over from a cancelled stream)
+                    yield index, kind, payload
+
+        try:
+            yield from task_items(messages(), len(futures))
+            completed = True
         finally:
-            if len(finished) < len(futures):
+            if not completed:
                 self._cancelled.value = run
                 for future in futures:
                     future.cancel()
