@@ -19,8 +19,16 @@ export class ApiError extends Error {
   }
 }
 
+// The service's bearer token (BOGIE_TOKEN), if it has one: sent with every request. (Event
+// streams cannot carry it: with closed reads, BOGIE_OPEN_READS=false, they are refused.)
+let token = "";
+export function setToken(value) {
+  token = value.trim();
+}
+
 async function request(method, path, body) {
   const options = { method, headers: {} };
+  if (token) options.headers.authorization = `Bearer ${token}`;
   if (body !== undefined) {
     options.headers["content-type"] = "application/json";
     options.body = JSON.stringify(body);

@@ -1,7 +1,7 @@
 // The dashboard: run or open a sweep, watch its resultant diagram grow, click a speed to
 // analyse the motion there. State lives here; figures come from views.js, I/O from api.js.
 
-import { ApiError, cancelJob, followJob, getJson, submitJob } from "./api.js";
+import { ApiError, cancelJob, followJob, getJson, setToken, submitJob } from "./api.js";
 import {
   analysisFigures, branchFigure, classificationRanges, cyclesFigure, hysteresisFigure,
   resultantFigure, rootLocusFigure, sectionsFigure,
@@ -222,6 +222,13 @@ async function start() {
   $("#series-component").replaceChildren(...STATE_NAMES.map((n) => new Option(n, n)));
   $("#series-component").value = "yt";
   $("#series-component").addEventListener("change", drawAnalysis);
+  const token = $("#token");
+  token.value = sessionStorage.getItem("bogie-token") || "";
+  setToken(token.value);
+  token.addEventListener("change", () => {
+    setToken(token.value);
+    sessionStorage.setItem("bogie-token", token.value);
+  });
   $("#sweep-form").addEventListener("submit", runSweep);
   $("#continuation-form").addEventListener("submit", runContinuation);
   $("#cancel-sweep").addEventListener("click", () => state.sweep && cancelJob(state.sweep.id));

@@ -224,3 +224,25 @@ def test_the_branch_marks_its_special_points(page: Any) -> None:
                     ("periodic, unstable", [80.0, 77.0, 100.0]),
                     ("periodic, stable", [100.0, 125.0, 130.0]),
                     ("periodic, unstable", [130.0])]  # fmt: skip
+
+
+def test_a_service_with_a_token_takes_it_from_the_page(
+    browser: Any, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    server = LiveServer(tmp_path_factory.mktemp("token") / "jobs.sqlite", workers=1,
+                        BOGIE_TOKEN="s3cret").start()  # fmt: skip
+    page = browser.new_page()
+    try:
+        page.goto(server.url)
+        page.wait_for_function("document.body.dataset.ready === 'true'", timeout=30_000)
+        run_sweep(page)
+        page.wait_for_function("document.querySelector('#form-errors').textContent !== ''")
+        assert page.inner_text("#form-errors") == "this endpoint needs a bearer token"
+        page.fill("#token", "s3cret")
+        page.dispatch_event("#token", "change")
+        run_sweep(page)
+        wait_status(page, "succeeded")
+        assert page.evaluate("window.bogieLab.records.length") == 22
+    finally:
+        page.close()
+        server.stop()
