@@ -175,6 +175,8 @@ async function listJobs() {
 
 // Analyse the motion at the speed of a clicked point, from the state the sweep left there
 // (so the analysis sees the attractor the sweep followed).
+let analysisRequests = 0;
+
 async function analyse(direction, index) {
   const record = state.records.find((r) => r.direction === direction && r.index === index);
   if (!record) return;
@@ -186,14 +188,18 @@ async function analyse(direction, index) {
   };
   $("#analysis-title").textContent = `Analysis at V = ${record.speed} m/s (${direction} sweep)`;
   $("#analysis-status").textContent = "computing…";
+  const request = ++analysisRequests;  // a later click wins over an earlier one
   try {
     const job = await submitJob(spec);
-    followJob(job.id, (records) => { state.analysis = records[0]; }, (end) => {
-      if (!state.analysis || end.status !== "succeeded") {
+    let result = null;
+    followJob(job.id, (records) => { result = records[0]; }, (end) => {
+      if (request !== analysisRequests) return;
+      if (!result || end.status !== "succeeded") {
         $("#analysis-status").textContent = `analysis ${end.status}: ${end.error || ""}`;
         return;
       }
-      $("#analysis-status").textContent = `${state.analysis.classification.label}`;
+      state.analysis = result;
+      $("#analysis-status").textContent = `${result.classification.label}`;
       drawAnalysis();
     });
   } catch (error) {
