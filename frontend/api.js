@@ -51,8 +51,10 @@ export function followJob(id, onRecords, onEnd) {
   const source = new EventSource(`${API}/jobs/${id}/events`);
   let waiting = [];
   let scheduled = false;
+  let closed = false;
   const flush = () => {
     scheduled = false;
+    if (closed) return;  // a batch that came before the caller stopped listening
     const batch = waiting;
     waiting = [];
     if (batch.length) onRecords(batch);
@@ -67,7 +69,10 @@ export function followJob(id, onRecords, onEnd) {
   source.addEventListener("end", (event) => {
     source.close();  // or EventSource would reconnect
     flush();
-    onEnd(JSON.parse(event.data));
+    if (!closed) onEnd(JSON.parse(event.data));
   });
-  return () => source.close();
+  return () => {
+    closed = true;
+    source.close();
+  };
 }

@@ -66,7 +66,7 @@ function showSweep(job) {
   $("#cancel-sweep").hidden = !["queued", "running"].includes(job.status);
   drawSweep();
   state.stop = followJob(job.id, (records) => {
-    state.records.push(...records);
+    for (const record of records) state.records.push(record);  // (a backlog can be long)
     setStatus(`Sweep ${job.id.slice(0, 8)}: ${state.records.length} of ` +
       `${job.progress.total} speeds`);
     drawSweep();
@@ -146,7 +146,7 @@ async function runContinuation(event) {
   $("#continuation-view").hidden = false;
   $("#continuation-status").textContent = `Continuation ${job.id.slice(0, 8)}: ${job.status}`;
   state.continuation.stop = followJob(job.id, (records) => {
-    state.continuation.records.push(...records);
+    for (const record of records) state.continuation.records.push(record);
     const orbits = state.continuation.records.filter((r) => r.type === "orbit");
     $("#continuation-status").textContent = `Continuation ${job.id.slice(0, 8)}: ` +
       `${orbits.length} points on the periodic branch` +
