@@ -346,9 +346,15 @@ def limit_errors(spec: JobSpec, settings: Settings) -> list[dict[str, Any]]:
     if isinstance(spec, ContinuationJobCreate) and spec.max_points > settings.max_points:
         error("max_points", f"at most {settings.max_points} points allowed (BOGIE_MAX_POINTS)",
               spec.max_points)  # fmt: skip
-    if isinstance(spec, ContinuationJobCreate) and spec.locus_points() > settings.max_speeds:
-        error("locus_step", f"the root locus has {spec.locus_points()} speeds; at most "
-              f"{settings.max_speeds} allowed (BOGIE_MAX_SPEEDS)", spec.locus_step)  # fmt: skip
+    if isinstance(spec, ContinuationJobCreate):
+        try:
+            points = spec.locus_points()
+        except BogieError as exc:
+            error("locus_step", str(exc), spec.locus_step)
+            return errors
+        if points > settings.max_speeds:
+            error("locus_step", f"the root locus has {points} speeds; at most "
+                  f"{settings.max_speeds} allowed (BOGIE_MAX_SPEEDS)", spec.locus_step)  # fmt: skip
     if isinstance(spec, AnalysisJobCreate) and spec.samples() > settings.max_samples:
         error("sample_rate", f"record * sample_rate * components = {spec.samples():.0f} "
               f"values; at most {settings.max_samples} allowed (BOGIE_MAX_SAMPLES)",

@@ -63,7 +63,11 @@ def speed_grid(v_start: float, v_end: float, dv: float) -> NDArray[np.float64]:
             f"dv must be non-zero with the sign of v_end - v_start; got dv={dv} for "
             f"{v_start} -> {v_end}"
         )
-    count = math.floor((v_end - v_start) / dv * (1 + 1e-12) + 1e-9) + 1
+    steps = (v_end - v_start) / dv * (1 + 1e-12) + 1e-9
+    if not steps < MAX_SPEEDS:  # (also an infinite count: a step below the float resolution)
+        raise InputError(f"the sweep has more than {MAX_SPEEDS} speeds; at most {MAX_SPEEDS} "
+                         f"allowed (v_start={v_start}, v_end={v_end}, dv={dv})")  # fmt: skip
+    count = math.floor(steps) + 1
     if count > MAX_SPEEDS:
         raise InputError(f"the sweep has {count} speeds; at most {MAX_SPEEDS} allowed")
     return np.asarray(v_start + dv * np.arange(count), dtype=np.float64)

@@ -75,6 +75,14 @@ BAD_REQUESTS: list[tuple[str, Any, str, str]] = [
         "v_min",
     ),
     ("too many points", {"kind": "continuation", "max_points": 10**6}, "max_points", "at most"),
+    # (found by the fuzz test: 100 m/s / 5e-324 overflowed the count of speeds, a 500)
+    (
+        "subnormal locus step",
+        {"kind": "continuation", "locus_step": 5e-324},
+        "locus_step",
+        "at most",
+    ),
+    ("subnormal speed step", OK_SWEEP | {"dv": 5e-324}, "dv", "at most"),
     ("huge first cycle", {"kind": "continuation", "amplitude": 0.1}, "amplitude", "less than"),
     ("not an object", [1, 2, 3], "body", "valid dictionary"),
     (
