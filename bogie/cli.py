@@ -283,7 +283,7 @@ def _continue_command(args: argparse.Namespace) -> int:
                 encoding="utf-8",
             )
     status = 0
-    if args.from_hopf:
+    if args.from_hopf or args.from_speed is not None:
         orbits, status = _trace_branch(params, hopf, args)
         data["branch_periodic"] = [p.as_dict() for p in orbits]
         if args.html:
@@ -306,7 +306,7 @@ def _trace_branch(
 ) -> tuple[list[Any], int]:
     from bogie.dynamics.periodic import OrbitSettings
     from bogie.errors import ConvergenceError
-    from bogie.studies.continuation import periodic_branch_from_hopf
+    from bogie.studies.continuation import periodic_branch_from_hopf, periodic_branch_from_speed
 
     settings = OrbitSettings(rtol=min(args.rtol, 1e-10), atol=min(args.atol, 1e-13),
                              newton_tol=1e-8, ds=0.2, ds_max=2.0, max_points=args.max_points,
@@ -314,8 +314,15 @@ def _trace_branch(
     points: list[Any] = []
     started = time.perf_counter()
     try:
-        for point in periodic_branch_from_hopf(params, v_min=args.v_min, v_max=args.v_max,
-                                               hopf=hopf, settings=settings):  # fmt: skip
+        if args.from_speed is not None:  # through the attractor simulated there
+            branch = periodic_branch_from_speed(
+                params, args.from_speed, state(**parse_state(args.init)), toward=args.toward,
+                v_min=args.v_min, v_max=args.v_max, settings=settings,
+            )  # fmt: skip
+        else:
+            branch = periodic_branch_from_hopf(params, v_min=args.v_min, v_max=args.v_max,
+                                               hopf=hopf, settings=settings)  # fmt: skip
+        for point in branch:
             points.append(point)
             if point.label:
                 print(
@@ -596,6 +603,24 @@ def build_parser() -> argparse.ArgumentParser:
         "--from-hopf",
         action="store_true",
         help="continue the periodic orbits born at the Hopf point",
+    )
+    co.add_argument(
+        "--from-speed",
+        type=float,
+        metavar="V",
+        help="continue instead the periodic orbits through the attractor simulated at V [m/s] "
+        "from --init (e.g. the asymmetric cycles beyond D)",
+    )
+    co.add_argument(
+        "--init",
+        default=DEFAULT_INITIAL_STATE,
+        help=f"initial state for --from-speed (default {DEFAULT_INITIAL_STATE})",
+    )
+    co.add_argument(
+        "--toward",
+        default="up",
+        choices=["up", "down"],
+        help="first direction along the speed for --from-speed (default up)",
     )
     co.add_argument(
         "--max-points",

@@ -222,3 +222,16 @@ def test_calibrate_finds_a_parameter_from_a_critical_speed(
     assert main(["calibrate", "--unknown", "kpy=1e6:1e7", "--target", "hopf_speed=300"]) == 1
     assert "does not bracket" in capsys.readouterr().out
     assert main(["calibrate", "--unknown", "kpy", "--target", "hopf_speed=80"]) == 2
+
+
+def test_continue_from_a_simulated_attractor(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "s.json"
+    assert main(["continue", "--from-speed", "95", "--toward", "down", "--max-points", "4",
+                 "--quiet", "--out", str(out)]) == 0  # fmt: skip
+    branch = json.loads(out.read_text())["branch_periodic"]
+    speeds = [p["value"] for p in branch]
+    assert speeds[0] == 95.0 and speeds == sorted(speeds, reverse=True) and branch[0]["stable"]
+    assert main(["continue", "--from-speed", "125", "--max-points", "4", "--quiet"]) == 2
+    assert "not periodic" in capsys.readouterr().err
