@@ -8,7 +8,7 @@ Both report errors in FastAPI's 422 format, with the field's location and the al
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import fields
 from typing import Annotated, Any, Literal
 
@@ -334,27 +334,28 @@ def limit_errors(spec: JobSpec, settings: Settings) -> list[dict[str, Any]]:
         errors.append({"loc": ("body", field), "msg": message, "type": "value_error",
                        "input": value})  # fmt: skip
 
-    if isinstance(spec, SweepJobCreate):
+    def grid_within(field: str, what: str, count: Callable[[], int], value: float) -> bool:
+        """Whether a speed grid can be built and is short enough (else the error is added)."""
         try:
-            speeds = spec.speeds()
-        except BogieError as exc:
-            error("dv", str(exc), spec.dv)
-            return errors
+            speeds = count()
+        except BogieError as exc:  # e.g. a step below the float resolution
+            error(field, str(exc), value)
+            return False
         if speeds > settings.max_speeds:
-            error("dv", f"the sweep has {speeds} speeds; at most {settings.max_speeds} allowed "
-                  "(BOGIE_MAX_SPEEDS)", spec.dv)  # fmt: skip
-    if isinstance(spec, ContinuationJobCreate) and spec.max_points > settings.max_points:
-        error("max_points", f"at most {settings.max_points} points allowed (BOGIE_MAX_POINTS)",
-              spec.max_points)  # fmt: skip
+            error(field, f"{what} has {speeds} speeds; at most {settings.max_speeds} allowed "
+                  "(BOGIE_MAX_SPEEDS)", value)  # fmt: skip
+            return False
+        return True
+
+    if isinstance(spec, SweepJobCreate) and not grid_within("dv", "the sweep", spec.speeds,
+                                                            spec.dv):  # fmt: skip
+        return errors
     if isinstance(spec, ContinuationJobCreate):
-        try:
-            points = spec.locus_points()
-        except BogieError as exc:
-            error("locus_step", str(exc), spec.locus_step)
+        if spec.max_points > settings.max_points:
+            error("max_points", f"at most {settings.max_points} points allowed "
+                  "(BOGIE_MAX_POINTS)", spec.max_points)  # fmt: skip
+        if not grid_within("locus_step", "the root locus", spec.locus_points, spec.locus_step):
             return errors
-        if points > settings.max_speeds:
-            error("locus_step", f"the root locus has {points} speeds; at most "
-                  f"{settings.max_speeds} allowed (BOGIE_MAX_SPEEDS)", spec.locus_step)  # fmt: skip
     if isinstance(spec, AnalysisJobCreate) and spec.samples() > settings.max_samples:
         error("sample_rate", f"record * sample_rate * components = {spec.samples():.0f} "
               f"values; at most {settings.max_samples} allowed (BOGIE_MAX_SAMPLES)",
