@@ -304,13 +304,15 @@ def _continue_command(args: argparse.Namespace) -> int:
 def _trace_branch(
     params: BogieParams, hopf: Any, args: argparse.Namespace
 ) -> tuple[list[Any], int]:
-    from bogie.dynamics.periodic import OrbitSettings
     from bogie.errors import ConvergenceError
-    from bogie.studies.continuation import periodic_branch_from_hopf, periodic_branch_from_speed
+    from bogie.studies.continuation import (
+        branch_settings,
+        periodic_branch_from_hopf,
+        periodic_branch_from_speed,
+    )
 
-    settings = OrbitSettings(rtol=min(args.rtol, 1e-10), atol=min(args.atol, 1e-13),
-                             newton_tol=1e-8, ds=0.2, ds_max=2.0, max_points=args.max_points,
-                             mu_min=args.v_min, mu_max=args.v_max)  # fmt: skip
+    settings = branch_settings(args.v_min, args.v_max, args.max_points,
+                               rtol=min(args.rtol, 1e-10), atol=min(args.atol, 1e-13))  # fmt: skip
     points: list[Any] = []
     started = time.perf_counter()
     try:

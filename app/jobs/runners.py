@@ -47,13 +47,12 @@ from app.jobs.specs import (
     initial_state,
 )
 from bogie.dynamics.executors import Executor, Task
-from bogie.dynamics.periodic import OrbitSettings
 from bogie.dynamics.sweep import sweep_values
 from bogie.errors import IntegrationError
 from bogie.model.system import STATE_INDEX
 from bogie.studies.analyze import analyze, lyapunov_exponents
 from bogie.studies.calibrate import Target, Unknown, calibrate
-from bogie.studies.continuation import periodic_branch_from_hopf
+from bogie.studies.continuation import branch_settings, periodic_branch_from_hopf
 from bogie.studies.stationary import hopf_point, hopf_type, stationary_branch
 from bogie.studies.sweep import bogie_sweep_spec, record_to_dict, speed_grid
 
@@ -124,9 +123,7 @@ def _continuation_records(spec: ContinuationJobCreate) -> Iterator[Record]:
     yield {"type": "hopf", **hopf.as_dict(), "hopf_type": kind, "l1": l1}
     for equilibrium in stationary_branch(params, spec.v_min, spec.v_max, spec.locus_step):
         yield {"type": "stationary", **equilibrium.as_dict()}
-    settings = OrbitSettings(rtol=1e-10, atol=1e-13, newton_tol=1e-8, ds=0.2, ds_max=2.0,
-                             max_points=spec.max_points, mu_min=spec.v_min,
-                             mu_max=spec.v_max)  # fmt: skip
+    settings = branch_settings(spec.v_min, spec.v_max, spec.max_points)
     for point in periodic_branch_from_hopf(params, v_min=spec.v_min, v_max=spec.v_max,
                                            amplitude=spec.amplitude, hopf=hopf,
                                            settings=settings):  # fmt: skip

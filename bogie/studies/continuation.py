@@ -18,6 +18,24 @@ from bogie.studies.simulate import simulate
 from bogie.studies.stationary import hopf_point
 
 
+def branch_settings(
+    v_min: float, v_max: float, max_points: int = 600, rtol: float = 1e-10, atol: float = 1e-13
+) -> OrbitSettings:
+    """The continuation settings of the bogie's branches within ``[v_min, v_max]`` [m/s]."""
+    # Newton's tolerance well above the integration error: near a branch point the corrector's
+    # matrix is ill-conditioned and amplifies that error.
+    return OrbitSettings(
+        rtol=rtol,
+        atol=atol,
+        newton_tol=1e-8,
+        ds=0.2,
+        ds_max=2.0,
+        max_points=max_points,
+        mu_min=v_min,
+        mu_max=v_max,
+    )
+
+
 def periodic_branch_from_hopf(
     params: BogieParams,
     *,
@@ -41,11 +59,7 @@ def periodic_branch_from_hopf(
     p = params.to_vector(hopf.value)
     direction, period = cycle_from_hopf(BOGIE, p, np.zeros(BOGIE.dimension), 1.0)
     unit = direction / np.abs(direction[:7]).max()  # largest displacement 1 m
-    # Newton's tolerance well above the integration error: near a branch point the corrector's
-    # matrix is ill-conditioned and amplifies that error.
-    settings = settings or OrbitSettings(rtol=1e-10, atol=1e-13, newton_tol=1e-8, ds=0.2,
-                                         ds_max=2.0, max_points=600, mu_min=v_min,
-                                         mu_max=v_max)  # fmt: skip
+    settings = settings or branch_settings(v_min, v_max)
     yield from continue_orbits(
         BOGIE, params.to_vector(1.0), 0, amplitude * unit, period, hopf.value,
         second=(1.5 * amplitude * unit, hopf.value), state_scale=1e-3, mu_scale=1.0,
@@ -103,9 +117,7 @@ def periodic_branch_from_speed(
     if toward not in ("up", "down"):
         raise InputError(f"toward must be 'up' or 'down'; got {toward!r}")
     x0, period = simulated_cycle(params, V, y0, transient=transient)
-    settings = settings or OrbitSettings(rtol=1e-10, atol=1e-13, newton_tol=1e-8, ds=0.2,
-                                         ds_max=2.0, max_points=600, mu_min=v_min,
-                                         mu_max=v_max)  # fmt: skip
+    settings = settings or branch_settings(v_min, v_max)
     # A second guess a little further on sets the direction: the two are corrected at their
     # speeds (the line between them is along the speed only).
     step = 0.1 if toward == "up" else -0.1
