@@ -229,9 +229,10 @@ class JobService:
                 self._stops.pop(job_id, None)
 
     def _produce(self, job: Job, stop: threading.Event) -> None:
-        done = [record for _, record in self.store.records_after(job.id)]
+        stored = [record for _, record in self.store.records_after(job.id)]
+        produced = len(stored)  # progress: one unit a record
         spec = parse_spec(job.spec)
-        for record in run_job(spec, _StoppableExecutor(self.executor, stop), done):
+        for record in run_job(spec, _StoppableExecutor(self.executor, stop), stored):
             try:
                 text = json.dumps(record, allow_nan=False)
             except ValueError:  # a NaN or an infinity somewhere: null in JSON
@@ -240,6 +241,6 @@ class JobService:
             with self._lock:
                 if stop.is_set():
                     return
-                sequence = self.store.append(job.id, record, done=len(done) + 1, text=text)
-                done.append(record)
+                produced += 1
+                sequence = self.store.append(job.id, record, done=produced, text=text)
             self.hub.publish(job.id, Published(sequence, text))
