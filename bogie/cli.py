@@ -111,8 +111,8 @@ def _summary(result: SimulationResult, wall: float) -> str:
 
 def parse_classify(text: str) -> ClassifyOptions:
     """``"cluster_tol=1e-3,max_period=8"`` -> validated :class:`ClassifyOptions`."""
-    known = {f.name: f.type for f in fields(ClassifyOptions)}
-    values: dict[str, Any] = {}
+    known = {f.name for f in fields(ClassifyOptions)}
+    values: dict[str, float] = {}
     for item in filter(None, (part.strip() for part in text.split(","))):
         name, sep, value = item.partition("=")
         name = name.strip()
@@ -121,10 +121,10 @@ def parse_classify(text: str) -> ClassifyOptions:
                 f"--classify item {item!r} must be name=value with name one of {sorted(known)}"
             )
         try:
-            values[name] = int(value) if known[name] in (int, "int") else float(value)
+            values[name] = float(value)
         except ValueError as exc:
             raise InputError(f"--classify {name}: {value!r} is not a number") from exc
-    return ClassifyOptions(**values)
+    return ClassifyOptions.from_values(values)
 
 
 class Progress:

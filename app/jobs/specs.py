@@ -17,7 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validat
 from app.settings import Settings
 from bogie import BogieParams, presets
 from bogie.dynamics.classify import ClassifyOptions
-from bogie.errors import BogieError, InputError
+from bogie.errors import BogieError
 from bogie.model.params import PARAMETER_NAMES
 from bogie.model.system import state
 from bogie.studies.sweep import speed_grid
@@ -69,23 +69,6 @@ class ParamsSpec(_Strict):
         return presets.get(self.preset).replace(**self.overrides)
 
 
-def classify_options(values: dict[str, float]) -> ClassifyOptions:
-    """The classification thresholds ``values`` (by name) over the defaults; raises
-    InputError naming a bad one."""
-    types = {f.name: str(f.type) for f in fields(ClassifyOptions)}
-    unknown = sorted(set(values) - set(types))
-    if unknown:
-        raise InputError(f"unknown classify options {unknown}; known: {', '.join(types)}")
-    options: dict[str, Any] = {}
-    for name, value in values.items():
-        if types[name] == "int":
-            if not float(value).is_integer():
-                raise InputError(f"classify option {name} must be an integer; got {value}")
-            value = int(value)
-        options[name] = value
-    return ClassifyOptions(**options)
-
-
 Disturbance = Annotated[
     dict[StateName, Annotated[float, Field(ge=-1.0, le=1.0)]],
     Field(description="initial state components (the rest zero) [m, rad, m/s, rad/s]"),
@@ -134,7 +117,7 @@ class SweepJobCreate(_Integration):
     @classmethod
     def _classify(cls, values: dict[str, float]) -> dict[str, float]:
         try:
-            classify_options(values)
+            ClassifyOptions.from_values(values)
         except BogieError as exc:
             raise ValueError(str(exc)) from None
         return values
@@ -149,7 +132,7 @@ class SweepJobCreate(_Integration):
         return self.units() * (self.transient + self.record)
 
     def classify_options(self) -> ClassifyOptions:
-        return classify_options(self.classify)
+        return ClassifyOptions.from_values(self.classify)
 
 
 class ContinuationJobCreate(_Strict):

@@ -27,7 +27,8 @@ amplitude of the motion, floored at 1e-3 of the largest), so the tolerances are 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -71,6 +72,23 @@ class ClassifyOptions:
                 f"max_period and min_repeats must be >= 1; got {self.max_period}, "
                 f"{self.min_repeats}"
             )
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, float]) -> ClassifyOptions:
+        """Thresholds by name (numbers; the counts must be whole) over the defaults; raises
+        InputError naming an unknown or a bad one."""
+        types = {f.name: str(f.type) for f in fields(cls)}
+        unknown = sorted(set(values) - set(types))
+        if unknown:
+            raise InputError(f"unknown classify options {unknown}; known: {', '.join(types)}")
+        options: dict[str, Any] = {}
+        for name, value in values.items():
+            if types[name] == "int":
+                if not float(value).is_integer():
+                    raise InputError(f"classify option {name} must be an integer; got {value}")
+                value = int(value)
+            options[name] = value
+        return cls(**options)
 
 
 @dataclass(frozen=True)

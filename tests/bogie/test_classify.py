@@ -137,3 +137,13 @@ def test_transitions_are_labelled() -> None:
 def test_no_crossings_at_all() -> None:
     c = classify_sections(np.zeros((0, 2)), np.zeros((0, 2)), np.array([1e-3, 2e-3]))
     assert c.kind == STATIONARY
+
+
+def test_options_from_values_by_name() -> None:
+    options = ClassifyOptions.from_values({"cluster_tol": 1e-3, "max_period": 8.0})
+    assert options.cluster_tol == 1e-3 and options.max_period == 8
+    assert isinstance(options.max_period, int)
+    with pytest.raises(InputError, match=r"unknown classify options \['tolerance'\]"):
+        ClassifyOptions.from_values({"tolerance": 1.0})
+    with pytest.raises(InputError, match=r"max_period must be an integer; got 2\.5"):
+        ClassifyOptions.from_values({"max_period": 2.5})
