@@ -30,6 +30,8 @@ Speed = Annotated[float, Field(gt=0, le=1000, description="forward speed [m/s]")
 Seconds = Annotated[float, Field(ge=0, le=1e5, description="[s]")]
 Tolerance = Annotated[float, Field(ge=1e-14, le=1e-3)]
 Method = Literal["DOP853", "DOP5"]
+# bogie.studies.calibrate.QUANTITIES (a test checks they agree)
+Quantity = Literal["hopf_speed", "hopf_frequency", "fold_speed"]
 
 
 class _Strict(BaseModel):
@@ -245,7 +247,7 @@ class TargetSpec(_Strict):
     """A bifurcation value to reproduce: hopf_speed [m/s], hopf_frequency [Hz], fold_speed
     [m/s] (the nonlinear critical speed C)."""
 
-    quantity: Literal["hopf_speed", "hopf_frequency", "fold_speed"]
+    quantity: Quantity
     value: float = Field(gt=0)
 
 

@@ -8,8 +8,9 @@ from typing import Any, get_args
 import pytest
 from fastapi.testclient import TestClient
 
-from app.jobs.specs import StateName
+from app.jobs.specs import Quantity, StateName
 from bogie import STATE_NAMES
+from bogie.studies.calibrate import QUANTITIES
 
 OK_SWEEP = {"kind": "sweep", "v_start": 90.0, "v_end": 91.0, "dv": 0.5}
 OK_ANALYSIS = {"kind": "analysis", "speed": 100.0}
@@ -186,3 +187,7 @@ def test_a_good_request_is_accepted(serial_client: TestClient) -> None:
 
 def test_the_state_names_of_the_api_are_the_model_s() -> None:
     assert get_args(StateName) == STATE_NAMES
+
+
+def test_the_calibration_quantities_of_the_api_are_the_core_s() -> None:
+    assert get_args(Quantity) == tuple(QUANTITIES)
