@@ -197,8 +197,9 @@ def bogie_rhs_generic(y, p, out):
 
 
 @njit(cache=True, error_model="numpy")
-def bogie_jacobian_generic(y, p, out):
-    """Write ``df/dy`` (14, 14) into ``out`` by complex-step differentiation."""
+def bogie_jacobian_complex_step_generic(y, p, out):
+    """Write ``df/dy`` (14, 14) into ``out`` by complex-step differentiation (the reference of
+    the analytic Jacobian in :mod:`bogie.model.derivatives`)."""
     n = y.size
     shifted = np.empty(n, dtype=np.complex128)
     value = np.empty(n, dtype=np.complex128)
@@ -212,7 +213,7 @@ def bogie_jacobian_generic(y, p, out):
 
 
 @njit(cache=True, error_model="numpy")
-def bogie_variational_generic(y, p, out):
+def bogie_variational_complex_step_generic(y, p, out):
     """First-variation system: ``y = [x, v_1..v_k]`` -> ``[f(x), J v_1, ..., J v_k]``, each
     directional derivative by one complex-step evaluation (exact to rounding)."""
     n = 14
@@ -244,13 +245,13 @@ def bogie_rhs(n, y, n_p, p, out):
 
 
 @cfunc(SYSTEM_FUNCTION, cache=True)
-def bogie_jacobian(n, y, n_p, p, out):
-    bogie_jacobian_generic(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+def bogie_jacobian_complex_step(n, y, n_p, p, out):
+    bogie_jacobian_complex_step_generic(carray(y, n), carray(p, n_p), carray(out, (n, n)))
 
 
 @cfunc(SYSTEM_FUNCTION, cache=True)
-def bogie_variational(n, y, n_p, p, out):
-    bogie_variational_generic(carray(y, n), carray(p, n_p), carray(out, n))
+def bogie_variational_complex_step(n, y, n_p, p, out):
+    bogie_variational_complex_step_generic(carray(y, n), carray(p, n_p), carray(out, n))
 
 
 @cfunc(SYSTEM_FUNCTION, cache=True)

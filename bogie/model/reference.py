@@ -36,7 +36,8 @@ def wheelset_contact(
 ) -> dict[str, NDArray[np.float64]]:
     """Track-axis contact forces on the left and right wheel of one wheelset.
 
-    Returns arrays of shape (2,) (left, right): ``FX``, ``FY`` [N], ``MZ`` [N m], ``Ny`` [N].
+    Returns arrays of shape (2,) (left, right): ``FX``, ``FY`` [N], ``MZ`` [N m], ``Ny`` [N], and
+    the saturation measure ``beta`` [-].
     """
     s = SIDES
     r = q.r0 + s * q.lam * yw
@@ -64,6 +65,7 @@ def wheelset_contact(
         "FY": Fx * np.sin(psw) + Fy * np.cos(contact_roll) * np.cos(psw),
         "MZ": Mz * np.cos(contact_roll),
         "Ny": -s * Nz * np.tan(delta + s * phw),
+        "beta": beta,
     }
 
 

@@ -7,12 +7,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from bogie.dynamics.system import System
 from bogie.errors import InputError
+from bogie.model.derivatives import bogie_jacobian, bogie_variational
 from bogie.model.equations import (
     STATE_NAMES,
-    bogie_jacobian,
+    bogie_jacobian_complex_step,
     bogie_rhs,
     bogie_switches,
-    bogie_variational,
+    bogie_variational_complex_step,
 )
 from bogie.model.params import BogieParams
 
@@ -26,6 +27,20 @@ BOGIE = System(
     symmetry=-np.eye(len(STATE_NAMES)),
     variational=bogie_variational,
     importable_as="bogie.model.system:BOGIE",
+)
+
+# The same field with its derivatives by complex step (exact to rounding, 10 times slower): the
+# reference the analytic Jacobian is tested against, and the baseline of the benchmarks.
+BOGIE_COMPLEX_STEP = System(
+    name="bogie (complex-step derivatives)",
+    state_names=STATE_NAMES,
+    rhs=bogie_rhs,
+    jacobian=bogie_jacobian_complex_step,
+    switches=bogie_switches,
+    n_switches=2,
+    symmetry=-np.eye(len(STATE_NAMES)),
+    variational=bogie_variational_complex_step,
+    importable_as="bogie.model.system:BOGIE_COMPLEX_STEP",
 )
 
 STATE_INDEX = {name: index for index, name in enumerate(STATE_NAMES)}

@@ -87,6 +87,58 @@ def test_jacobian_matches_central_differences() -> None:
             assert np.allclose(exact, approx, rtol=1e-5, atol=1e-5 * np.abs(exact).max())
 
 
+@pytest.mark.parametrize("state_scale", [0.05, 1.0, 20.0])
+def test_analytic_jacobian_equals_the_complex_step_one(state_scale: float) -> None:
+    """The analytic Jacobian (bogie.model.derivatives) against complex step, exact to rounding,
+    over random states and parameter sets, with the flange piece from the state and from the
+    integrator's flags (both pieces on both wheelsets), and small (unsaturated) to large
+    (beta > 3) creep forces."""
+    from bogie.model.system import BOGIE, BOGIE_COMPLEX_STEP
+
+    rng = np.random.default_rng(21)
+    worst = 0.0
+    betas = []
+    for _ in range(25):
+        params = random_params(rng)
+        V = rng.uniform(5.0, 200.0)
+        p = params.to_vector(V)
+        for y in random_states(8, seed=int(rng.integers(1 << 30))) * state_scale:
+            for i in range(2):
+                betas.extend(reference.wheelset_contact(params, V, y[i], y[2 + i], y[7 + i],
+                                                        y[9 + i])["beta"])  # fmt: skip
+            for flags in (None, (0.0, 0.0), (1.0, 1.0), (1.0, 0.0), (0.0, 1.0)):
+                q = p if flags is None else np.concatenate([p, flags])
+                exact = BOGIE_COMPLEX_STEP.evaluate_jacobian(y, q)
+                # Relative per entry, entries far below their row's size compared at 1e-3 of it.
+                scale = np.maximum(np.abs(exact), 1e-3 * np.abs(exact).max(axis=1, keepdims=True))
+                worst = max(worst, float(np.max(np.abs(BOGIE.evaluate_jacobian(y, q) - exact)
+                                                / scale)))  # fmt: skip
+    assert worst < 1e-12, worst
+    # Both branches of the saturation law were exercised (beta <= 3 and beta > 3).
+    share = float(np.mean(np.array(betas) > 3.0))
+    assert {0.05: share == 0.0, 1.0: 0.0 < share < 1.0, 20.0: share > 0.5}[state_scale], share
+
+
+def test_analytic_variational_equations_apply_the_jacobian_to_every_tangent_vector() -> None:
+    from bogie.model.system import BOGIE, BOGIE_COMPLEX_STEP
+
+    p = REFERENCE.to_vector(120.0)
+    tangent = BOGIE.tangent_system(14)
+    reference_tangent = BOGIE_COMPLEX_STEP.tangent_system(14)
+    rng = np.random.default_rng(22)
+    for y in random_states(10, seed=23):
+        vectors = rng.normal(size=(14, 14))
+        full = np.concatenate([y, vectors.ravel()])
+        out = tangent.evaluate(full, p)
+        assert np.array_equal(out[:14], BOGIE.evaluate(y, p))
+        expected = vectors @ BOGIE.evaluate_jacobian(y, p).T
+        assert np.allclose(
+            out[14:].reshape(14, 14), expected, rtol=1e-13, atol=1e-13 * np.abs(expected).max()
+        )
+        assert np.allclose(out, reference_tangent.evaluate(full, p), rtol=1e-11,
+                           atol=1e-11 * np.abs(out).max())  # fmt: skip
+
+
 def test_jacobian_inside_the_flange_contact_includes_the_flange_stiffness() -> None:
     y = state(yw1=REFERENCE.eta + 1e-3)
     inside = jacobian(y, 100.0, REFERENCE)

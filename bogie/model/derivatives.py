@@ -1,0 +1,286 @@
+"""The analytic Jacobian of the bogie's vector field and its variational equations.
+
+Why: the monodromy matrices of the continuation integrate ``J(x) V`` for 14 tangent vectors at
+every stage; by complex step that is 14 complex evaluations of the whole field, here it is one
+real evaluation of the contact forces with their gradients and one 7 x 14 by 14 x 14 product.
+
+The derivatives are written out by the chain rule from the same formulas as
+:mod:`bogie.model.equations` (``shared/spec/model.md`` sections 2 to 6). Only the wheel-rail
+forces are nonlinear, and each depends on four states of its own wheelset, ``u = (yw, psw, dyw,
+dpsw)``: their gradients are 4-tuples. The suspension is linear: its forces' gradients are
+constant rows. The pieces follow the same rules as the field: the flange piece from the
+integrator's flag when given (else from the state), the saturation branch from ``beta``.
+
+Checked against the complex-step Jacobian (exact to rounding) to 1e-12 relative on random states
+and parameter sets, inside and outside flange contact (``tests/bogie/test_model.py``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import carray, cfunc, njit
+
+from bogie.dynamics.system import SYSTEM_FUNCTION
+from bogie.model.equations import N_PARAMETERS, bogie_rhs_generic
+
+_N = 14
+
+
+@njit(cache=True, inline="always")
+def _combine(a, x, b, y):
+    """``a x + b y`` for 4-tuples ``x``, ``y`` (gradients over ``u``)."""
+    return (a * x[0] + b * y[0], a * x[1] + b * y[1], a * x[2] + b * y[2], a * x[3] + b * y[3])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _wheel_forces_and_gradients(s, yw, psw, dyw, dpsw, V, p):
+    """``(FX, FY, MZ, Ny)`` of one wheel (``s = +1`` left, ``-1`` right) as in
+    ``equations._wheel_forces``, and their gradients over ``u = (yw, psw, dyw, dpsw)``."""
+    lam = p[1]
+    delta0 = p[2]
+    eps0 = p[3]
+    sigma = p[4]
+    f11 = p[7]
+    f22 = p[8]
+    f23 = p[9]
+    f33 = p[10]
+    mu = p[11]
+    W = p[12]
+    a0 = p[13]
+    r0 = p[14]
+
+    roll = sigma / a0  # d phw / d yw = d dphw / d dyw
+    dphw = roll * dyw
+    Omega = V / r0
+    r = r0 + s * lam * yw
+    d_delta = s * eps0 / a0  # d delta / d yw
+    delta = delta0 + d_delta * yw
+    cos_delta = np.cos(delta)
+    sin_delta = np.sin(delta)
+
+    # Creepages (spec section 3) and their gradients.
+    xi_x = (V + psw * dyw + r * (psw * dphw - Omega) - s * a0 * dpsw) / V
+    g_xi_x = (
+        s * lam * (psw * dphw - Omega) / V,
+        (dyw + r * dphw) / V,
+        (psw + r * psw * roll) / V,
+        -s * a0 / V,
+    )
+    lateral = -V * psw + dyw + r * dphw
+    xi_y = lateral / (V * cos_delta)
+    g_xi_y = (
+        (s * lam * dphw + lateral * sin_delta * d_delta / cos_delta) / (V * cos_delta),
+        -1.0 / cos_delta,
+        (1.0 + r * roll) / (V * cos_delta),
+        0.0,
+    )
+    spin = Omega - psw * dphw
+    xi_sp = (-s * spin * sin_delta + dpsw * cos_delta) / V
+    g_xi_sp = (
+        (-s * spin * cos_delta - dpsw * sin_delta) * d_delta / V,
+        s * dphw * sin_delta / V,
+        s * psw * roll * sin_delta / V,
+        cos_delta / V,
+    )
+
+    # Kalker's linear forces.
+    Fx = -f11 * xi_x
+    g_Fx = _combine(-f11, g_xi_x, 0.0, g_xi_x)
+    Fy = -f22 * xi_y - f23 * xi_sp
+    g_Fy = _combine(-f22, g_xi_y, -f23, g_xi_sp)
+    Mz = f23 * xi_y - f33 * xi_sp
+    g_Mz = _combine(f23, g_xi_y, -f33, g_xi_sp)
+
+    # Saturation e(beta), beta = |F| cos(gamma) / (mu Nz); gamma depends on yw only.
+    Nz = 0.5 * W
+    d_gamma = d_delta + s * roll
+    gamma = delta + s * roll * yw
+    cos_gamma = np.cos(gamma)
+    sin_gamma = np.sin(gamma)
+    magnitude = np.sqrt(Fx * Fx + Fy * Fy)
+    beta = magnitude * cos_gamma / (mu * Nz)
+    # d|F| = (Fx dFx + Fy dFy) / |F|; at |F| = 0 it multiplies forces that vanish there.
+    inverse = 1.0 / magnitude if magnitude > 0.0 else 0.0
+    g_magnitude = _combine(Fx * inverse, g_Fx, Fy * inverse, g_Fy)
+    g_beta = _combine(cos_gamma / (mu * Nz), g_magnitude, 0.0, g_magnitude)
+    g_beta = (g_beta[0] - magnitude * sin_gamma * d_gamma / (mu * Nz), g_beta[1], g_beta[2],
+              g_beta[3])  # fmt: skip
+    if beta <= 3.0:
+        e = 1.0 - beta / 3.0 + beta * beta / 27.0
+        de = -1.0 / 3.0 + 2.0 * beta / 27.0
+    else:
+        e = 1.0 / beta
+        de = -1.0 / (beta * beta)
+    g_e = _combine(de, g_beta, 0.0, g_beta)
+    Fx_s = e * Fx
+    g_Fx_s = _combine(e, g_Fx, Fx, g_e)
+    Fy_s = e * Fy
+    g_Fy_s = _combine(e, g_Fy, Fy, g_e)
+    Mz_s = e * Mz
+    g_Mz_s = _combine(e, g_Mz, Mz, g_e)
+
+    # Track axes (spec section 3) and the normal force (section 4).
+    cos_psw = np.cos(psw)
+    sin_psw = np.sin(psw)
+    FX = Fx_s * cos_psw - Fy_s * cos_gamma * sin_psw
+    g_FX = _combine(cos_psw, g_Fx_s, -cos_gamma * sin_psw, g_Fy_s)
+    g_FX = (
+        g_FX[0] + Fy_s * sin_gamma * d_gamma * sin_psw,
+        g_FX[1] - Fx_s * sin_psw - Fy_s * cos_gamma * cos_psw,
+        g_FX[2],
+        g_FX[3],
+    )
+    FY = Fx_s * sin_psw + Fy_s * cos_gamma * cos_psw
+    g_FY = _combine(sin_psw, g_Fx_s, cos_gamma * cos_psw, g_Fy_s)
+    g_FY = (
+        g_FY[0] - Fy_s * sin_gamma * d_gamma * cos_psw,
+        g_FY[1] + Fx_s * cos_psw - Fy_s * cos_gamma * sin_psw,
+        g_FY[2],
+        g_FY[3],
+    )
+    MZ = Mz_s * cos_gamma
+    g_MZ = _combine(cos_gamma, g_Mz_s, 0.0, g_Mz_s)
+    g_MZ = (g_MZ[0] - Mz_s * sin_gamma * d_gamma, g_MZ[1], g_MZ[2], g_MZ[3])
+    Ny = -s * Nz * np.tan(gamma)
+    g_Ny = (-s * Nz * d_gamma / (cos_gamma * cos_gamma), 0.0, 0.0, 0.0)
+    return FX, FY, MZ, Ny, g_FX, g_FY, g_MZ, g_Ny
+
+
+@njit(cache=True, error_model="numpy")
+def bogie_jacobian_analytic(y, p, out):
+    """Write ``df/dy`` (14, 14) of the bogie into ``out``, by the chain rule."""
+    V = p[0]
+    sigma = p[4]
+    k0 = p[5]
+    eta = p[6]
+    a0 = p[13]
+    r0 = p[14]
+    mw = p[15]
+    iwz = p[16]
+    iwy = p[17]
+    mt = p[18]
+    itx = p[19]
+    itz = p[20]
+    kpx = p[21]
+    kpy = p[22]
+    kpz = p[23]
+    cpx = p[24]
+    cpy = p[25]
+    cpz = p[26]
+    ksx = p[27]
+    ksy = p[28]
+    ksz = p[29]
+    csx = p[30]
+    csy = p[31]
+    csz = p[32]
+    dw = p[33]
+    ds = p[34]
+    lt = p[35]
+    htw = p[36]
+    hbt = p[37]
+    roll = sigma / a0
+    Omega = V / r0
+
+    for i in range(_N):
+        for j in range(_N):
+            out[i, j] = 0.0
+    for j in range(7):
+        out[j, 7 + j] = 1.0  # d(position)/dt = velocity
+
+    # Gradients (rows over the 14 states) of the linear suspension forces (spec section 5):
+    # 0, 1: Fyf_1, Fyf_2; 2, 3: Fxf_1, Fxf_2; 4, 5: Fzf_1, Fzf_2; 6: Fyt; 7: Fxt; 8: Fzt.
+    g = np.zeros((9, _N))
+    for i in range(2):
+        sign = 1.0 if i == 0 else -1.0
+        g[i, i] = 2.0 * kpy
+        g[i, 4] = -2.0 * kpy
+        g[i, 5] = -2.0 * kpy * sign * lt
+        g[i, 6] = -2.0 * kpy * htw
+        g[i, 7 + i] = 2.0 * cpy
+        g[i, 11] = -2.0 * cpy
+        g[i, 12] = -2.0 * cpy * sign * lt
+        g[i, 13] = -2.0 * cpy * htw
+        g[2 + i, 2 + i] = 2.0 * kpx * dw
+        g[2 + i, 5] = -2.0 * kpx * dw
+        g[2 + i, 9 + i] = 2.0 * cpx * dw
+        g[2 + i, 12] = -2.0 * cpx * dw
+        g[4 + i, i] = 2.0 * kpz * dw * roll
+        g[4 + i, 6] = -2.0 * kpz * dw
+        g[4 + i, 7 + i] = 2.0 * cpz * dw * roll
+        g[4 + i, 13] = -2.0 * cpz * dw
+    g[6, 4] = 2.0 * ksy
+    g[6, 6] = -2.0 * ksy * hbt
+    g[6, 11] = 2.0 * csy
+    g[6, 13] = -2.0 * csy * hbt
+    g[7, 5] = 2.0 * ksx * ds
+    g[7, 12] = 2.0 * csx * ds
+    g[8, 6] = 2.0 * ksz * ds
+    g[8, 13] = 2.0 * csz * ds
+
+    for j in range(_N):
+        out[11, j] = (g[0, j] + g[1, j] - g[6, j]) / mt
+        out[12, j] = (lt * (g[0, j] - g[1, j]) + dw * (g[2, j] + g[3, j]) - ds * g[7, j]) / itz
+        out[13, j] = (
+            htw * (g[0, j] + g[1, j]) + dw * (g[4, j] + g[5, j]) + hbt * g[6, j] - ds * g[8, j]
+        ) / itx
+
+    for i in range(2):
+        yw = y[i]
+        psw = y[2 + i]
+        dyw = y[7 + i]
+        dpsw = y[9 + i]
+        _, FY_l, _, Ny_l, gFX_l, gFY_l, gMZ_l, gNy_l = _wheel_forces_and_gradients(
+            1.0, yw, psw, dyw, dpsw, V, p
+        )
+        _, FY_r, _, Ny_r, gFX_r, gFY_r, gMZ_r, gNy_r = _wheel_forces_and_gradients(
+            -1.0, yw, psw, dyw, dpsw, V, p
+        )
+        for j in range(_N):
+            out[7 + i, j] = -g[i, j] / mw
+            out[9 + i, j] = -dw * g[2 + i, j] / iwz
+        columns = (i, 2 + i, 7 + i, 9 + i)  # yw_i, psw_i, dyw_i, dpsw_i
+        for c in range(4):
+            lateral = gFY_l[c] + gFY_r[c] + gNy_l[c] + gNy_r[c]
+            yaw = (
+                a0 * (gFX_r[c] - gFX_l[c])
+                + a0 * psw * (gFY_r[c] + gNy_r[c] - gFY_l[c] - gNy_l[c])
+                + gMZ_l[c]
+                + gMZ_r[c]
+            )
+            out[7 + i, columns[c]] += lateral / mw
+            out[9 + i, columns[c]] += yaw / iwz
+        out[9 + i, 2 + i] += a0 * (FY_r + Ny_r - FY_l - Ny_l) / iwz  # d(a0 psw (...))/d psw
+        out[9 + i, 7 + i] -= iwy * roll * Omega / iwz  # gyroscopic term iwy dphw Omega
+        flag = p[N_PARAMETERS + i] if p.size > N_PARAMETERS else -1.0
+        contact = (yw * yw >= eta * eta) if flag < 0.0 else flag > 0.5
+        if contact:
+            out[7 + i, i] -= k0 / mw  # the flange spring
+
+
+@njit(cache=True, error_model="numpy")
+def bogie_variational_analytic(y, p, out):
+    """First-variation system: ``y = [x, v_1..v_k]`` -> ``[f(x), J v_1, ..., J v_k]``, with the
+    analytic Jacobian evaluated once for all tangent vectors."""
+    k = y.size // _N - 1
+    bogie_rhs_generic(y[:_N], p, out[:_N])
+    J = np.empty((_N, _N))
+    bogie_jacobian_analytic(y[:_N], p, J)
+    for j in range(k):
+        start = _N * (j + 1)
+        for i in range(7):  # the upper half of J is [0 I]
+            out[start + i] = y[start + 7 + i]
+        for i in range(7, _N):
+            acc = 0.0
+            for m in range(_N):
+                acc += J[i, m] * y[start + m]
+            out[start + i] = acc
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bogie_jacobian(n, y, n_p, p, out):
+    bogie_jacobian_analytic(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bogie_variational(n, y, n_p, p, out):
+    bogie_variational_analytic(carray(y, n), carray(p, n_p), carray(out, n))
