@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -168,6 +169,7 @@ def integrate(
     max_steps: int = 10_000_000,
     first_step: float | None = None,
     max_step: float = math.inf,
+    frozen_pieces: Mapping[int, bool] | None = None,
 ) -> Trajectory:
     """Integrate ``dy/dt = f(y, p)`` of ``system`` from ``t = 0`` (state ``y0``) to ``t_end``.
 
@@ -188,6 +190,10 @@ def integrate(
         Hyperplane whose crossings are located on the dense output.
     locate_switches : bool
         Cut steps to end on the system's switching points (kinks of ``f``).
+    frozen_pieces : mapping, optional
+        ``{j: side}``: keep switching function ``j`` on one piece throughout (``True``: the
+        piece where it is >= 0), its formula continued past the surface: the smooth system
+        on which a grazing orbit is located.
     max_steps : int
         Bound on step attempts; reaching it ends with status ``"max_steps"``.
 
@@ -233,6 +239,11 @@ def integrate(
 
     switches = system.switches if system.switches is not None else no_switches
     n_switches = system.n_switches if system.switches is not None else 0
+    frozen = np.full(max(n_switches, 1), -1.0)
+    for j, piece in (frozen_pieces or {}).items():
+        if not 0 <= j < n_switches or not locate_switches:
+            raise InputError(f"no switching function {j} to freeze (located: {locate_switches})")
+        frozen[j] = 1.0 if piece else 0.0
 
     raw: Any = rk.integrate_compiled(
         system.rhs,
@@ -259,6 +270,7 @@ def integrate(
         direction,
         use_section,
         bool(locate_switches),
+        frozen,
     )
     (
         code,

@@ -1,54 +1,87 @@
-"""Periodic orbits of any system and their continuation in a parameter: single shooting with a
-Poincaré phase condition, Newton corrections on the monodromy matrix from the variational
-equations, pseudo-arclength continuation with step control, Floquet multipliers, and the
-detection of folds of cycles (refined), period doubling and Neimark-Sacker points.
+"""Periodic orbits of any system and their continuation in a parameter: shooting on the full or,
+for symmetric cycles, the half-period map (:mod:`bogie.dynamics.shooting`), pseudo-arclength
+continuation with step control, Floquet multipliers, and special points located and typed as
+data (:class:`SpecialPoint`): folds, symmetry-breaking pitchforks, period doublings,
+Neimark-Sacker points, branch points and grazing of the system's switching surfaces.
 
-Unknowns ``z = (x0, T, mu)``: a point of the orbit, its period, the parameter. Equations:
-``phi_T(x0; mu) - x0 = 0`` (n), the phase condition ``(x0 - x_ref) . f(x_ref) = 0`` and the
-arclength condition ``t_prev . (z - z_prev) = ds`` in scaled unknowns (``x / x_scale``,
-``T / T_scale``, ``mu / mu_scale``). The Jacobian is ``[M - I, f(phi_T), d phi / d mu]`` with
-the monodromy matrix ``M`` (the variational equations integrated with the state) and
-``d phi / d mu`` by central differences (the system interface has no parameter derivative).
-Where the vector field has kinks the located switching points keep ``M`` exact: the saltation
-matrix of a continuous field is the identity (see :mod:`bogie.dynamics.system`).
+Each special point is located between two points of the branch where its test function changes
+sign, by the Illinois (modified secant) method on the fraction ``s`` of the chord between them;
+each trial point is corrected on the hyperplane through it orthogonal to the chord, so the
+search stays on the branch. Test functions, continuous along a branch:
+
+- fold: the parameter component of the branch tangent;
+- symmetry breaking (half-period map only): ``prod (h_i + 1)`` over the non-trivial multipliers
+  of H, which changes sign exactly where a real one passes -1 (conjugate pairs give
+  ``|h + 1|^2 > 0``). A pair of H through +-i would double the full period, but for a symmetric
+  cycle that is a codimension-two event (Swift & Wiesenfeld 1984): its period doublings happen
+  on the asymmetric branches born at these points;
+- period doubling (full period): ``prod (m_i + 1)``; branch point: ``prod (m_i - 1)`` where the
+  branch does not fold (a fold passes a multiplier through +1 too);
+- Neimark-Sacker: ``|m| - 1`` of the complex pair nearest the unit circle, where the number of
+  complex multipliers outside it changes;
+- grazing: the largest and the smallest value of each switching function over the orbit (the
+  orbit starts or stops touching that surface where one of them is zero). A second touch
+  within one period (a local extremum reaching the surface while another is beyond it) is not
+  located: the branch shows it as a corner.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import minimize_scalar
 
-from bogie.dynamics.integration import integrate
+from bogie.dynamics.integration import Crossings, Section, Trajectory
+from bogie.dynamics.shooting import (
+    CORRECTORS,
+    Corrected,
+    Shooting,
+    Vector,
+    nontrivial,
+    null_tangent,
+)
 from bogie.dynamics.system import System
 from bogie.errors import ConvergenceError, InputError
 
-FOLD = "fold of cycles"
-PERIOD_DOUBLING = "period doubling"
-NEIMARK_SACKER = "Neimark-Sacker"
-BRANCH_POINT = "branch point"  # a non-trivial multiplier through +1 (e.g. symmetry breaking)
+FOLD = "fold"
+SYMMETRY_BREAKING = "symmetry_breaking"
+PERIOD_DOUBLING = "period_doubling"
+NEIMARK_SACKER = "neimark_sacker"
+BRANCH_POINT = "branch_point"
+GRAZING = "grazing"
+SPECIAL_KINDS = (FOLD, SYMMETRY_BREAKING, PERIOD_DOUBLING, NEIMARK_SACKER, BRANCH_POINT, GRAZING)
+SYMMETRY_MODES = ("auto", "off")
 
 
 @dataclass(frozen=True)
 class OrbitSettings:
-    """Validated settings of the corrector and the continuation."""
+    """Validated settings of the corrector and the continuation.
+
+    ``symmetry``: ``"auto"`` continues a cycle with the system's spatio-temporal symmetry on the
+    half-period map, ``"off"`` always on the full period. ``corrector``: see
+    :meth:`bogie.dynamics.shooting.Shooting.correct`. ``special_tol``: the parameter accuracy
+    to which special points are located.
+    """
 
     rtol: float = 1e-10
     atol: float = 1e-13
     method: str = "DOP853"
-    newton_tol: float = 1e-9  # on the scaled residual
-    max_newton: int = 8
+    newton_tol: float = 1e-9  # on the scaled step
+    max_newton: int = 12  # iterations of the corrector per point
+    corrector: str = "chord"
+    symmetry: str = "auto"
     ds: float = 0.05  # first arclength step, scaled unknowns
     ds_min: float = 1e-5
     ds_max: float = 0.5
     max_points: int = 200
     mu_min: float = -math.inf
     mu_max: float = math.inf
-    fold_tol: float = 1e-5  # parameter accuracy of a refined fold
+    special_tol: float = 1e-7
     samples_per_orbit: int = 200
 
     def __post_init__(self) -> None:
@@ -61,273 +94,406 @@ class OrbitSettings:
             raise InputError("max_points and max_newton must be >= 1")
         if not self.mu_min < self.mu_max:
             raise InputError(f"need mu_min < mu_max; got {self.mu_min}, {self.mu_max}")
-        for name in ("rtol", "atol", "newton_tol", "fold_tol"):
+        for name in ("rtol", "atol", "newton_tol", "special_tol"):
             if not getattr(self, name) > 0:
                 raise InputError(f"{name} must be > 0")
+        if self.corrector not in CORRECTORS:
+            raise InputError(f"corrector must be one of {CORRECTORS}; got {self.corrector!r}")
+        if self.symmetry not in SYMMETRY_MODES:
+            raise InputError(f"symmetry must be one of {SYMMETRY_MODES}; got {self.symmetry!r}")
+        if self.samples_per_orbit < 8:
+            raise InputError(f"samples_per_orbit must be >= 8; got {self.samples_per_orbit}")
+
+
+@dataclass(frozen=True)
+class SpecialPoint:
+    """What makes an orbit special, and how well that is known.
+
+    ``kind``: one of :data:`SPECIAL_KINDS`. ``precision``: the width of the parameter interval
+    known to contain it (the last bracket of the search). ``located_by``: the test function and
+    method, or why it was not refined (``refined`` False: then the orbit is the nearer end of
+    the bracket). ``stable_before``/``stable_after``: stability of the branch on either side,
+    in branch order. ``turn``: for folds, whether the parameter has a ``"minimum"`` or a
+    ``"maximum"`` there. ``switching_function``/``extremum``: for grazing, which switching
+    function reaches zero and whether at its ``"max"`` or ``"min"`` over the orbit.
+    """
+
+    kind: str
+    precision: float
+    located_by: str
+    refined: bool
+    stable_before: bool
+    stable_after: bool
+    turn: str | None = None
+    switching_function: int | None = None
+    extremum: str | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "kind": self.kind,
+            "precision": self.precision,
+            "located_by": self.located_by,
+            "refined": self.refined,
+            "stable_before": self.stable_before,
+            "stable_after": self.stable_after,
+            "turn": self.turn,
+            "switching_function": self.switching_function,
+            "extremum": self.extremum,
+        }
 
 
 @dataclass(frozen=True)
 class OrbitPoint:
-    """A periodic orbit on the branch."""
+    """A periodic orbit on a branch.
+
+    ``multipliers`` are the full orbit's Floquet multipliers, by decreasing modulus; on the
+    half-period map (``symmetric``) ``half_multipliers`` are those of H, and the full ones their
+    squares. ``peaks`` (n,): max ``|x_i|`` over the orbit; ``orbit`` (m, n): samples over one
+    period; ``crossings``: the orbit's crossings of the continuation's section over one period
+    (empty without one); ``switching_extrema`` (n_switches, 2): the largest and smallest value
+    of each switching function over the orbit. ``special`` marks a located special point.
+    """
 
     value: float  # the parameter
     state: NDArray[np.float64]  # x0, a point of the orbit
     period: float
-    multipliers: NDArray[np.complex128]  # Floquet multipliers, by decreasing modulus
-    trivial_multiplier_error: float  # distance of the closest multiplier to 1
+    multipliers: NDArray[np.complex128]
+    half_multipliers: NDArray[np.complex128] | None
+    trivial_multiplier_error: float  # distance of the multiplier nearest 1 to 1
     stable: bool
-    peaks: NDArray[np.float64]  # max |x_i| over the orbit
-    orbit: NDArray[np.float64]  # (m, n) samples over one period
-    label: str | None = None  # special point: fold, period doubling, Neimark-Sacker
+    peaks: NDArray[np.float64]
+    orbit: NDArray[np.float64]
+    crossings: Crossings
+    switching_extrema: NDArray[np.float64]
+    special: SpecialPoint | None = None
+    branch: int = 0
     newton_iterations: int = 0
     tangent_direction: float = 0.0  # d mu / ds along the branch
 
+    @property
+    def symmetric(self) -> bool:
+        return self.half_multipliers is not None
+
     def as_dict(self) -> dict[str, Any]:
+        def pairs(values: NDArray[np.complex128]) -> list[list[float]]:
+            return [[float(m.real), float(m.imag)] for m in values]
+
         return {
             "value": self.value,
             "state": self.state.tolist(),
             "period": self.period,
-            "multipliers": [[float(m.real), float(m.imag)] for m in self.multipliers],
+            "symmetric": self.symmetric,
+            "multipliers": pairs(self.multipliers),
+            "half_multipliers": None if self.half_multipliers is None
+            else pairs(self.half_multipliers),
             "trivial_multiplier_error": self.trivial_multiplier_error,
             "stable": self.stable,
             "peaks": self.peaks.tolist(),
             "orbit": self.orbit.tolist(),
-            "label": self.label,
+            "crossings": {"t": self.crossings.t.tolist(), "y": self.crossings.y.tolist(),
+                          "section": self.crossings.section.tolist()},
+            "switching_extrema": self.switching_extrema.tolist(),
+            "special": None if self.special is None else self.special.as_dict(),
+            "branch": self.branch,
             "newton_iterations": self.newton_iterations,
-        }
+        }  # fmt: skip
 
 
 @dataclass
-class _Problem:
-    system: System
-    base: NDArray[np.float64]
-    index: int
+class _Node:
+    """A corrected point of a branch with what the next steps need."""
+
+    corrected: Corrected
+    point: OrbitPoint
+    tangent: Vector  # unit, scaled unknowns
+
+    @property
+    def z(self) -> Vector:
+        return self.corrected.z
+
+
+@dataclass
+class _Context:
+    """What every point of one branch is built with."""
+
+    shooting: Shooting
     settings: OrbitSettings
-    scale: NDArray[np.float64] = field(default_factory=lambda: np.ones(1))  # of z
-
-    def vector(self, mu: float) -> NDArray[np.float64]:
-        p = self.base.copy()
-        p[self.index] = mu
-        return p
-
-    def options(self) -> dict[str, Any]:
-        s = self.settings
-        return {"method": s.method, "rtol": s.rtol, "atol": s.atol}
-
-    def flow(self, x0: NDArray[np.float64], T: float, mu: float) -> NDArray[np.float64]:
-        result = integrate(self.system, self.vector(mu), x0, T, **self.options())
-        if not result.success:
-            raise ConvergenceError(f"orbit integration failed: {result.message}")
-        return result.y_final
-
-    def flow_with_monodromy(
-        self, x0: NDArray[np.float64], T: float, mu: float
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        n = x0.size
-        tangent = self.system.tangent_system(n)
-        start = np.concatenate([x0, np.eye(n).ravel()])
-        result = integrate(tangent, self.vector(mu), start, T, **self.options())
-        if not result.success:
-            raise ConvergenceError(f"variational integration failed: {result.message}")
-        # Row j of the tangent block is the image of e_j: column j of M.
-        return result.y_final[:n], result.y_final[n:].reshape(n, n).T
-
-    def parameter_derivative(self, x0: NDArray[np.float64], T: float, mu: float) -> NDArray[Any]:
-        delta = 1e-6 * max(1.0, abs(mu))
-        return (self.flow(x0, T, mu + delta) - self.flow(x0, T, mu - delta)) / (2 * delta)
+    section: Section | None
+    branch: int
 
 
-def _jacobian_rows(
-    problem: _Problem, z: NDArray[np.float64], reference: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Residual (n + 1) and Jacobian (n + 1, n + 2) of periodicity and phase, and M."""
-    n = z.size - 2
+def _sorted(values: NDArray[Any]) -> NDArray[np.complex128]:
+    return np.asarray(values[np.argsort(-np.abs(values), kind="stable")], dtype=np.complex128)
+
+
+def _orbit_samples(context: _Context, x0: Vector, T: float, mu: float) -> Trajectory:
+    shooting = context.shooting
+    return shooting.trajectory(shooting.system, x0, T, mu, section=context.section,
+                               sample_rate=context.settings.samples_per_orbit / T)  # fmt: skip
+
+
+def _switching_extrema(context: _Context, samples: NDArray[np.float64], T: float,
+                       mu: float) -> NDArray[np.float64]:  # fmt: skip
+    """(n_switches, 2): max and min of each switching function over the orbit, refined where
+    one of them is near zero (its sign decides whether the orbit touches the surface)."""
+    system = context.shooting.system
+    if not system.n_switches or system.switches is None:
+        return np.zeros((0, 2))
+    p = context.shooting.vector(mu)
+    cyclic = samples[:-1]  # the last sample closes the period
+    values = system.evaluate_switches_along(cyclic, p)
+    dt = T / context.settings.samples_per_orbit
+    extrema = np.zeros((system.n_switches, 2))
+    for j in range(system.n_switches):
+        column = values[:, j]
+        spread = float(column.max() - column.min())
+        for side, sign in ((0, 1.0), (1, -1.0)):
+            k = int(np.argmax(sign * column))
+            extrema[j, side] = column[k]
+            if abs(column[k]) > 0.05 * spread or spread == 0.0:
+                continue  # far from zero: the samples decide the sign
+            start = cyclic[k - 1]
+
+            def value(tau: float, start: Vector = start, j: int = j, sign: float = sign) -> float:
+                end = start if tau <= 0 else context.shooting.flow(start, tau, mu)
+                return -sign * float(system.evaluate_switches(end, p)[j])
+
+            best = minimize_scalar(value, bounds=(0.0, 2 * dt), method="bounded",
+                                   options={"xatol": 1e-9 * dt})  # fmt: skip
+            extrema[j, side] = sign * max(sign * column[k], -float(best.fun))
+    return extrema
+
+
+def _build_point(context: _Context, corrected: Corrected, direction: float,
+                 special: SpecialPoint | None = None) -> OrbitPoint:  # fmt: skip
+    shooting = context.shooting
+    n = shooting.n
+    z = corrected.z
     x0, T, mu = z[:n], float(z[n]), float(z[n + 1])
-    xT, M = problem.flow_with_monodromy(x0, T, mu)
-    p = problem.vector(mu)
-    f_ref = problem.system.evaluate(reference, p)
-    residual = np.concatenate([xT - x0, [float((x0 - reference) @ f_ref)]])
-    J = np.zeros((n + 1, n + 2))
-    J[:n, :n] = M - np.eye(n)
-    J[:n, n] = problem.system.evaluate(xT, p)
-    J[:n, n + 1] = problem.parameter_derivative(x0, T, mu)
-    J[n, :n] = f_ref
-    return residual, J, M
-
-
-def _null_tangent(
-    J: NDArray[np.float64], scale: NDArray[np.float64], previous: NDArray[np.float64] | None
-) -> NDArray[np.float64]:
-    """Unit tangent (scaled unknowns) of the branch: the null vector of ``J`` (n + 1, n + 2),
-    oriented along ``previous``."""
-    _, _, vt = np.linalg.svd(J * scale[None, :])
-    tangent = vt[-1]
-    if previous is not None and tangent @ previous < 0:
-        tangent = -tangent
-    return np.asarray(tangent / np.linalg.norm(tangent), dtype=np.float64)
-
-
-def _correct(
-    problem: _Problem,
-    predictor: NDArray[np.float64],
-    tangent: NDArray[np.float64] | None,
-    reference: NDArray[np.float64],
-    anchor: NDArray[np.float64] | None = None,
-    fixed: tuple[NDArray[np.float64], float] | None = None,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int]:
-    """Newton on periodicity + phase + one more equation: the pseudo-arclength condition
-    ``tangent . (z - predictor) = 0`` (scaled), or ``fixed = (w, c)``: ``w . z = c``.
-    Returns (z, Jacobian rows, monodromy, iterations)."""
-    n = predictor.size - 2
-    scale = problem.scale
-    z = predictor.copy()
-    settings = problem.settings
-    for iteration in range(1, settings.max_newton + 1):
-        residual, J, M = _jacobian_rows(problem, z, reference)
-        if fixed is not None:
-            w, c = fixed
-            extra_row, extra_value = w, float(w @ z - c)
-        else:
-            assert tangent is not None
-            extra_row = tangent / scale
-            extra_value = float(tangent @ ((z - predictor) / scale))
-        A = np.vstack([J, extra_row])
-        b = np.concatenate([residual, [extra_value]])
-        step = np.linalg.solve(A, -b)
-        z = z + step
-        size = float(np.max(np.abs(step / scale)))
-        if not np.all(np.isfinite(z)) or z[n] <= 0:
-            raise ConvergenceError("Newton diverged (non-finite or non-positive period)")
-        if size <= settings.newton_tol:
-            residual, J, M = _jacobian_rows(problem, z, reference)
-            return z, J, M, iteration
-    raise ConvergenceError(f"Newton did not converge in {settings.max_newton} iterations")
-
-
-def _nontrivial(multipliers: NDArray[Any]) -> NDArray[Any]:
-    """The Floquet multipliers without the trivial one (the one nearest 1: the flow direction)."""
-    return np.delete(multipliers, int(np.argmin(np.abs(multipliers - 1.0))))
-
-
-def _point(
-    problem: _Problem,
-    z: NDArray[np.float64],
-    M: NDArray[np.float64],
-    iterations: int,
-    direction: float,
-    label: str | None = None,
-) -> OrbitPoint:
-    n = z.size - 2
-    x0, T, mu = z[:n], float(z[n]), float(z[n + 1])
-    multipliers = np.linalg.eigvals(M)
-    multipliers = multipliers[np.argsort(-np.abs(multipliers))]
-    trivial = int(np.argmin(np.abs(multipliers - 1.0)))
-    others = _nontrivial(multipliers)
-    samples = problem.settings.samples_per_orbit
-    trajectory = integrate(problem.system, problem.vector(mu), x0, T,
-                           sample_rate=samples / T, **problem.options())  # fmt: skip
+    eigenvalues = _sorted(np.linalg.eigvals(corrected.linearisation.map_derivative))
+    half = eigenvalues if shooting.symmetric else None
+    multipliers = eigenvalues**2 if half is not None else eigenvalues
+    trivial = float(np.min(np.abs(eigenvalues - 1.0)))
+    others = nontrivial(eigenvalues)
+    trajectory = _orbit_samples(context, x0, T, mu)
     return OrbitPoint(
         value=mu,
         state=x0.copy(),
         period=T,
-        multipliers=np.asarray(multipliers, dtype=np.complex128),
-        trivial_multiplier_error=float(abs(multipliers[trivial] - 1.0)),
+        multipliers=multipliers,
+        half_multipliers=half,
+        trivial_multiplier_error=trivial,
         stable=bool(np.all(np.abs(others) < 1.0)),
         peaks=trajectory.peaks,
         orbit=trajectory.y,
-        label=label,
-        newton_iterations=iterations,
+        crossings=trajectory.crossings,
+        switching_extrema=_switching_extrema(context, trajectory.y, T, mu),
+        special=special,
+        branch=context.branch,
+        newton_iterations=corrected.iterations,
         tangent_direction=direction,
     )
 
 
-def _branch_test(point: OrbitPoint) -> float:
-    """prod (m_i - 1) over the non-trivial multipliers: real (conjugate pairs give
-    |m - 1|^2 > 0), it changes sign exactly where a real multiplier passes through +1."""
-    others = _nontrivial(point.multipliers)
-    return float(np.prod(others - 1.0).real)
+def _node(context: _Context, corrected: Corrected, orientation: Vector | None) -> _Node:
+    scale = context.shooting.scale
+    tangent = null_tangent(corrected.linearisation.jacobian, scale, orientation)
+    n = context.shooting.n
+    return _Node(corrected, _build_point(context, corrected, float(tangent[n + 1])), tangent)
 
 
-def _locate_branch_point(
-    problem: _Problem, near: OrbitPoint, other: OrbitPoint, tol: float
-) -> OrbitPoint | None:
-    """The zero of :func:`_branch_test` between two points of the branch, by the secant method
-    on the arclength fraction s of the chord from ``other`` (s = 0) to ``near`` (s = 1); each
-    trial point is corrected on the hyperplane orthogonal to the chord.
+# Test functions of the special points (see the module docstring), on nodes.
+def _fold_test(node: _Node) -> float:
+    return float(node.tangent[-1])
 
-    Close to a branch point the corrector's matrix is singular and Newton may fail there; then
-    the zero is interpolated linearly in the parameter between the closest trial points on
-    either side, and the nearer of them is returned with that value in its label."""
-    n = near.state.size
-    scale = problem.scale
-    z_a = np.concatenate([other.state, [other.period, other.value]])
-    z_b = np.concatenate([near.state, [near.period, near.value]])
-    chord = (z_b - z_a) / scale
+
+def _product_test(values: NDArray[np.complex128], shift: float) -> float:
+    return float(np.prod(nontrivial(values) + shift).real)
+
+
+def _symmetry_breaking_test(node: _Node) -> float:
+    half = node.point.half_multipliers
+    return math.nan if half is None else _product_test(half, 1.0)
+
+
+def _period_doubling_test(node: _Node) -> float:
+    return _product_test(node.point.multipliers, 1.0)
+
+
+def _branch_point_test(node: _Node) -> float:
+    return _product_test(node.point.multipliers, -1.0)
+
+
+def _complex_pairs(node: _Node) -> NDArray[np.complex128]:
+    """The non-trivial complex multipliers, without the pairs within 0.1 of +1: near a fold
+    the trivial and the critical multiplier form a Jordan block, which rounding splits into
+    such a pair."""
+    m = nontrivial(node.point.multipliers)
+    return m[(np.abs(m.imag) > 1e-9 * np.abs(m)) & (np.abs(m - 1.0) > 0.1)]
+
+
+def _complex_outside(node: _Node) -> int:
+    return int(np.sum(np.abs(_complex_pairs(node)) > 1.0))
+
+
+def _neimark_sacker_test(node: _Node) -> float:
+    complex_ = _complex_pairs(node)
+    if complex_.size == 0:
+        return math.nan
+    return float(np.abs(complex_)[np.argmin(np.abs(np.abs(complex_) - 1.0))] - 1.0)
+
+
+def _grazing_test(j: int, side: int) -> Callable[[_Node], float]:
+    def test(node: _Node) -> float:
+        return float(node.point.switching_extrema[j, side])
+
+    return test
+
+
+@dataclass(frozen=True)
+class _Event:
+    kind: str
+    test: Callable[[_Node], float]
+    description: str
+    switching_function: int | None = None
+    extremum: str | None = None
+
+
+def _events(context: _Context, a: _Node, b: _Node) -> list[_Event]:
+    """The special points between consecutive nodes ``a`` and ``b``, by sign changes."""
+
+    def changes(test: Callable[[_Node], float]) -> bool:
+        fa, fb = test(a), test(b)
+        return math.isfinite(fa) and math.isfinite(fb) and fa * fb < 0
+
+    found = []
+    folded = changes(_fold_test)
+    if folded:
+        found.append(_Event(FOLD, _fold_test, "parameter component of the tangent"))
+    if context.shooting.symmetric:
+        if changes(_symmetry_breaking_test):
+            found.append(_Event(SYMMETRY_BREAKING, _symmetry_breaking_test,
+                                "a multiplier of the half-period map through -1"))  # fmt: skip
+    else:
+        if changes(_period_doubling_test):
+            found.append(_Event(PERIOD_DOUBLING, _period_doubling_test,
+                                "a multiplier through -1"))  # fmt: skip
+        if not folded and changes(_branch_point_test):
+            found.append(_Event(BRANCH_POINT, _branch_point_test,
+                                "a non-trivial multiplier through +1"))  # fmt: skip
+    if _complex_outside(a) != _complex_outside(b) and changes(_neimark_sacker_test):
+        found.append(_Event(NEIMARK_SACKER, _neimark_sacker_test,
+                            "a complex pair of multipliers through the unit circle"))  # fmt: skip
+    for j in range(a.point.switching_extrema.shape[0]):
+        for side, name in ((0, "max"), (1, "min")):
+            test = _grazing_test(j, side)
+            if changes(test):
+                found.append(_Event(GRAZING, test, f"the {name} of switching function {j} "
+                                    "over the orbit", j, name))  # fmt: skip
+    return found
+
+
+def _locate(context: _Context, a: _Node, b: _Node, event: _Event) -> tuple[_Node, float, bool]:
+    """The zero of ``event.test`` between ``a`` and ``b``: Illinois iterations on the chord
+    fraction ``s``, trial points corrected orthogonally to the chord, until the bracket is at
+    most ``special_tol`` wide in the parameter. Returns (node, bracket width, refined)."""
+    shooting, settings = context.shooting, context.settings
+    scale = shooting.scale
+    n = shooting.n
+    chord = (b.z - a.z) / scale
     length = float(np.linalg.norm(chord))
-    if length == 0:
-        return None
-    chord /= length
-    a, fa, b, fb = 0.0, _branch_test(other), 1.0, _branch_test(near)
-    # Closest evaluated points on the negative and positive side: (test value, point).
-    sides: dict[bool, tuple[float, OrbitPoint]] = {fa > 0: (fa, other), fb > 0: (fb, near)}
-    mu_previous = near.value
-    for _ in range(40):
-        if fa == fb or not (math.isfinite(fa) and math.isfinite(fb)):
-            return None
-        target = b - fb * (b - a) / (fb - fa)
-        corrected = None
-        for retreat in (0.0, 0.3, 0.6, 0.9):  # back towards the last trial where it fails
-            c = target + retreat * (b - target)
-            try:
-                corrected = _correct(problem, z_a + c * (z_b - z_a), chord, z_b[:n])
+    unit = chord / length
+    w = unit / scale
+    low, f_low, node_low = 0.0, event.test(a), a
+    high, f_high, node_high = 1.0, event.test(b), b
+    true_values = {id(a): abs(f_low), id(b): abs(f_high)}  # Illinois scales f_low, f_high
+    side = 0
+    for _ in range(60):
+        width = abs(node_high.z[n + 1] - node_low.z[n + 1])
+        if width <= settings.special_tol or high - low < 1e-13:
+            break
+        s = (low * f_high - high * f_low) / (f_high - f_low)
+        if not low < s < high:
+            s = 0.5 * (low + high)
+        node = None
+        for _ in range(4):  # a failed trial moves halfway to the nearer end of the bracket
+            near_low = s - low < high - s
+            nearer = node_low if near_low else node_high
+            node = _trial(context, a.z + s * (b.z - a.z), w, nearer)
+            if node is not None:
                 break
-            except (ConvergenceError, np.linalg.LinAlgError):
-                continue
-        if corrected is None:
-            return _interpolated_branch_point(sides)
-        z, _, M, iterations = corrected
-        point = _point(problem, z, M, iterations, 0.0)
-        value = _branch_test(point)
-        if abs(value) < abs(sides.get(value > 0, (math.inf, point))[0]):
-            sides[value > 0] = (value, point)
-        if abs(point.value - mu_previous) <= tol and c == target:
-            return _point(problem, z, M, iterations, 0.0, BRANCH_POINT)
-        mu_previous = point.value
-        a, fa, b, fb = b, fb, c, value
-    return _interpolated_branch_point(sides)
+            s = 0.5 * (s + (low if near_low else high))
+        if node is None:
+            break
+        f = event.test(node)
+        if not math.isfinite(f):
+            break
+        true_values[id(node)] = abs(f)
+        if f == 0.0:
+            return node, 0.0, True
+        if (f > 0) == (f_high > 0):
+            high, f_high, node_high = s, f, node
+            if side == -1:
+                f_low *= 0.5
+            side = -1
+        else:
+            low, f_low, node_low = s, f, node
+            if side == 1:
+                f_high *= 0.5
+            side = 1
+    width = abs(node_high.z[n + 1] - node_low.z[n + 1])
+    best = min(node_low, node_high, key=lambda node: true_values[id(node)])
+    if best is a or best is b:  # no trial point converged: the bracket is the step itself
+        return best, width, False
+    return best, width, width <= settings.special_tol
 
 
-def _interpolated_branch_point(sides: dict[bool, tuple[float, OrbitPoint]]) -> OrbitPoint | None:
-    if True not in sides or False not in sides:
-        return None
-    (f_neg, p_neg), (f_pos, p_pos) = sides[False], sides[True]
-    mu = p_neg.value + f_neg * (p_pos.value - p_neg.value) / (f_neg - f_pos)
-    nearest = p_neg if abs(f_neg) < abs(f_pos) else p_pos
-    spread = abs(p_pos.value - p_neg.value)
-    return OrbitPoint(
-        **{**vars(nearest), "label": f"{BRANCH_POINT} at {mu:.6f} (interpolated, +-{spread:.1e})"}
-    )
+def _trial(context: _Context, guess: Vector, w: Vector, nearer: _Node) -> _Node | None:
+    """A trial point of a search corrected on the hyperplane ``w . z = w . guess``: by chord
+    iterations from ``nearer``'s Jacobian, then by Newton's method; None if both fail."""
+    shooting, settings = context.shooting, context.settings
+    n = shooting.n
+    for corrector, iterations in ((settings.corrector, settings.max_newton),
+                                  ("newton", 2 * settings.max_newton)):  # fmt: skip
+        try:
+            corrected = shooting.correct(
+                guess, (w, float(w @ guess)), nearer.z[:n], tol=settings.newton_tol,
+                max_iterations=iterations, corrector=corrector,
+                jacobian=nearer.corrected.linearisation.jacobian,
+            )  # fmt: skip
+            return _node(context, corrected, nearer.tangent)
+        except (ConvergenceError, np.linalg.LinAlgError):
+            continue
+    return None
 
 
-def _near_branch_point(point: OrbitPoint) -> str:
-    """A note when a second multiplier is close to 1: the corrector's Jacobian is then nearly
-    singular (a fold, or a branch point such as a symmetry-breaking pitchfork of cycles)."""
-    others = _nontrivial(point.multipliers)
-    gap = float(np.min(np.abs(others - 1.0))) if others.size else math.inf
-    if gap < 0.05:
-        return (
-            f"; a second Floquet multiplier lies within {gap:.3g} of 1: a branch point "
-            "(symmetry-breaking pitchfork or fold of cycles) is near"
-        )
-    return ""
-
-
-def _unstable_counts(point: OrbitPoint) -> tuple[int, int]:
-    """Multipliers outside the unit circle (trivial one excluded): real negative, complex."""
-    m = _nontrivial(point.multipliers)
-    outside = m[np.abs(m) > 1.0]
-    real = outside[np.abs(outside.imag) <= 1e-9 * np.abs(outside)]
-    return int(np.sum(real.real < 0)), int(np.sum(np.abs(outside.imag) > 1e-9 * np.abs(outside)))
+def _special_point(context: _Context, a: _Node, b: _Node, event: _Event) -> tuple[float, _Node]:
+    """The located special point as a node whose point carries its :class:`SpecialPoint`, and
+    its position on the chord (for ordering several in one step)."""
+    where = context
+    if event.kind == GRAZING:
+        # Across a stiff contact the orbit map is barely smooth: locate the grazing orbit on
+        # the smooth system whose piece is held as on the side where the orbit does not touch
+        # that surface (it is an orbit of both: it touches with zero penetration).
+        assert event.switching_function is not None
+        f_a = event.test(a)
+        apart = f_a < 0 if event.extremum == "max" else f_a > 0  # a does not touch
+        side = (f_a if apart else event.test(b)) > 0
+        where = replace(context, shooting=context.shooting.with_frozen_piece(
+            event.switching_function, bool(side)))  # fmt: skip
+    node, width, refined = _locate(where, a, b, event)
+    turn = None
+    if event.kind == FOLD:
+        turn = "maximum" if a.tangent[-1] > 0 else "minimum"
+    how = "Illinois on the chord" if refined else "not refined (bracket of the step)"
+    special = SpecialPoint(
+        kind=event.kind, precision=float(width), located_by=f"{event.description}: {how}",
+        refined=refined, stable_before=a.point.stable, stable_after=b.point.stable, turn=turn,
+        switching_function=event.switching_function, extremum=event.extremum,
+    )  # fmt: skip
+    position = float(np.linalg.norm(node.z - a.z)) / max(float(np.linalg.norm(b.z - a.z)), 1e-300)
+    located = _Node(node.corrected, replace(node.point, special=special), node.tangent)
+    return position, located
 
 
 def cycle_from_hopf(
@@ -345,6 +511,81 @@ def cycle_from_hopf(
     return x + amplitude * v.real, float(2 * math.pi / eigenvalues[k].imag)
 
 
+def is_symmetric_orbit(shooting: Shooting, z: Vector, tol: float = 1e-6) -> bool:
+    """Whether the orbit through ``z`` has the spatio-temporal symmetry ``R x(t + T/2) = x(t)``
+    to ``tol`` relative to its size."""
+    if shooting.R is None:
+        return False
+    n = shooting.n
+    x0, T, mu = z[:n], float(z[n]), float(z[n + 1])
+    mirrored = shooting.R @ shooting.flow(x0, 0.5 * T, mu)
+    size = float(np.max(np.abs(x0 / shooting.scale[:n])))
+    return float(np.max(np.abs((mirrored - x0) / shooting.scale[:n]))) <= tol * max(size, 1.0)
+
+
+@dataclass
+class Start:
+    """Where a branch starts: its shooting problem, first corrected point and direction."""
+
+    shooting: Shooting
+    corrected: Corrected
+    direction: Vector  # scaled unknowns: the first tangent is oriented along it
+
+
+def start_from_guess(
+    system: System,
+    base_vector: ArrayLike,
+    parameter_index: int,
+    first: ArrayLike,
+    period: float,
+    mu: float,
+    *,
+    second: tuple[ArrayLike, float] | None = None,
+    state_scale: ArrayLike | None = None,
+    mu_scale: float = 1.0,
+    settings: OrbitSettings | None = None,
+) -> Start:
+    """The first point of a branch, corrected from an orbit guess ``first`` (n,) with ``period``
+    and ``mu``: at fixed ``mu`` when ``second`` is None; with ``second = (x, mu2)`` (a second
+    guess, for example a larger Hopf cycle) at fixed size along the line between them, which
+    also sets the direction of continuation. ``state_scale`` (scalar or (n,)) and ``mu_scale``
+    make the unknowns commensurate (default: the guess's size). With ``symmetry = "auto"`` an
+    orbit found symmetric is then corrected on the half-period map."""
+    settings = settings or OrbitSettings()
+    base = np.ascontiguousarray(base_vector, dtype=np.float64)
+    x_first = np.array(first, dtype=np.float64)
+    n = x_first.size
+    if state_scale is None:
+        state_scale = max(float(np.max(np.abs(x_first))), 1e-12)
+    states = np.broadcast_to(np.asarray(state_scale, dtype=np.float64), (n,))
+    scale = np.concatenate([states, [period, mu_scale]])
+    shooting = Shooting(system, base, parameter_index, False, scale, settings.rtol,
+                        settings.atol, settings.method)  # fmt: skip
+    z0 = np.concatenate([x_first, [period, mu]])
+    if second is None:
+        w = np.zeros(n + 2)
+        w[n + 1] = 1.0
+        constraint = (w, mu)
+        direction = w.copy()
+    else:
+        x_second, mu_second = second
+        z1 = np.concatenate([np.asarray(x_second, dtype=np.float64), [period, mu_second]])
+        direction = (z1 - z0) / scale
+        direction /= np.linalg.norm(direction)
+        w = direction / scale  # fix the projection on the guess direction (a size), free mu
+        constraint = (w, float(w @ z0))
+
+    def correct(problem: Shooting, guess: Vector) -> Corrected:
+        return problem.correct(guess, constraint, x_first, tol=settings.newton_tol,
+                               max_iterations=settings.max_newton, corrector="newton")  # fmt: skip
+
+    corrected = correct(shooting, z0)
+    if settings.symmetry == "auto" and is_symmetric_orbit(shooting, corrected.z):
+        shooting = shooting.with_formulation(True)
+        corrected = correct(shooting, corrected.z)
+    return Start(shooting, corrected, direction)
+
+
 def continue_orbits(
     system: System,
     base_vector: ArrayLike,
@@ -354,213 +595,160 @@ def continue_orbits(
     mu: float,
     *,
     second: tuple[ArrayLike, float] | None = None,
-    state_scale: float | None = None,
+    state_scale: ArrayLike | None = None,
     mu_scale: float = 1.0,
     settings: OrbitSettings | None = None,
     stop: Callable[[], bool] | None = None,
+    section: Section | None = None,
 ) -> Iterator[OrbitPoint]:
-    """Continue a branch of periodic orbits, one point per step.
-
-    ``first`` (n,) with ``period`` and ``mu`` is a guess of an orbit (from a simulation, or from
-    :func:`cycle_from_hopf`); it is corrected at fixed ``mu`` when ``second`` is None. With
-    ``second = (x, mu2)`` (a second guess, for example a larger Hopf cycle) the first two
-    points are corrected at fixed size along the line between them, which also sets the
-    direction of continuation. ``state_scale`` and ``mu_scale`` make the unknowns
-    commensurate (default: the first orbit's size). Folds of cycles are refined to
-    ``settings.fold_tol``; period doublings and Neimark-Sacker points are labelled.
-    """
+    """Continue a branch of periodic orbits from a guess (see :func:`start_from_guess`), one
+    point per step, located special points included as points of their own. A continuation that
+    cannot go on raises :class:`ConvergenceError` after the points it produced."""
     settings = settings or OrbitSettings()
-    base = np.ascontiguousarray(base_vector, dtype=np.float64)
-    problem = _Problem(system, base, parameter_index, settings)
-    x_first = np.array(first, dtype=np.float64)
-    n = x_first.size
-    size = state_scale or max(float(np.max(np.abs(x_first))), 1e-12)
-    problem.scale = np.concatenate([np.full(n, size), [period, mu_scale]])
-    scale = problem.scale
+    start = start_from_guess(system, base_vector, parameter_index, first, period, mu,
+                             second=second, state_scale=state_scale, mu_scale=mu_scale,
+                             settings=settings)  # fmt: skip
+    yield from follow_branch(start, settings, stop=stop, section=section)
 
-    z0 = np.concatenate([x_first, [period, mu]])
-    if second is None:
-        fix_mu = np.zeros(n + 2)
-        fix_mu[n + 1] = 1.0
-        z, J, M, iterations = _correct(problem, z0, None, x_first, fixed=(fix_mu, mu))
-        tangent = _null_tangent(J, scale, None)
-    else:
-        x_second, mu_second = second
-        z1_guess = np.concatenate([np.asarray(x_second, dtype=np.float64), [period, mu_second]])
-        direction = (z1_guess - z0) / scale
-        direction /= np.linalg.norm(direction)
-        # Fix the projection on the guess direction (a size), free mu.
-        w = direction / scale
-        z, J, M, iterations = _correct(problem, z0, None, x_first, fixed=(w, float(w @ z0)))
-        tangent = _null_tangent(J, scale, direction)
-    current = _point(problem, z, M, iterations, float(tangent[n + 1]))
-    yield current
 
-    ds = settings.ds
+def follow_branch(
+    start: Start,
+    settings: OrbitSettings,
+    *,
+    stop: Callable[[], bool] | None = None,
+    section: Section | None = None,
+    branch: int = 0,
+    max_points: int | None = None,
+) -> Iterator[OrbitPoint]:
+    """The branch from ``start``: its first point, then one per step, special points located
+    between them; until it leaves ``[mu_min, mu_max]`` or ``max_points`` (default
+    ``settings.max_points``) are produced. Raises :class:`ConvergenceError` where it cannot go
+    on."""
+    shooting = start.shooting
+    context = _Context(shooting, settings, section, branch)
+    scale = shooting.scale
+    n = shooting.n
+    limit = settings.max_points if max_points is None else max_points
+    current = _node(context, start.corrected, start.direction)
+    yield current.point
     produced = 1
-    z_previous = z - ds * tangent * scale
-    visited: list[NDArray[np.float64]] = []
-    previous_point: OrbitPoint | None = None
-    while produced < settings.max_points:
+    ds = settings.ds
+    z_previous = current.z - ds * current.tangent * scale
+    visited: list[Vector] = []
+    grow, keep = (3, 5) if settings.corrector == "newton" else (5, 8)
+    while produced < limit:
         if stop is not None and stop():
             return
-        predictor = z + ds * tangent * scale
+        predictor = current.z + ds * current.tangent * scale
+        w = current.tangent / scale
         try:
-            z_new, J_new, M_new, iterations = _correct(problem, predictor, tangent, z[:n])
+            corrected = shooting.correct(
+                predictor, (w, float(w @ predictor)), current.z[:n], tol=settings.newton_tol,
+                max_iterations=settings.max_newton, corrector=settings.corrector,
+                jacobian=current.corrected.linearisation.jacobian,
+            )  # fmt: skip
+            candidate = _node(context, corrected, current.tangent)
         except (ConvergenceError, np.linalg.LinAlgError):
             ds /= 2
             if ds >= settings.ds_min:
                 continue
             # A corner of the branch (a grazing contact makes the orbit map non-smooth) stops
             # the tangent predictor: try to step over it along the secant of the last points.
-            jumped = _jump(problem, z, z_previous, settings.ds)
-            if jumped is None and previous_point is not None and _near_branch_point(current):
-                branch_point = _locate_branch_point(problem, current, previous_point,
-                                                    settings.fold_tol)  # fmt: skip
-                if branch_point is not None:
-                    yield branch_point  # the smooth continuation ends at the branch point
-                    return
+            jumped = _jump(context, current, z_previous, settings.ds)
             if jumped is None:
                 raise ConvergenceError(
-                    f"continuation stopped at mu = {z[n + 1]:.9g}: no convergence with "
+                    f"continuation stopped at mu = {current.z[n + 1]:.9g}: no convergence with "
                     f"ds >= ds_min = {settings.ds_min}, nor past it along the secant"
-                    f"{_near_branch_point(current)}"
+                    f"{_near_singular(current)}"
                 ) from None
-            z_new, J_new, M_new, iterations, secant = jumped
-            tangent = secant
+            candidate = jumped
             ds = settings.ds
-        tangent_new = _null_tangent(J_new, scale, tangent)
-        candidate = _point(problem, z_new, M_new, iterations, float(tangent_new[n + 1]))
-        label = None
-        folded = bool(tangent[n + 1] * tangent_new[n + 1] < 0)
-        if folded:
-            try:
-                fold = _refine_fold(problem, z, tangent, ds, settings.fold_tol)
-            except (ConvergenceError, np.linalg.LinAlgError):
-                fold = None
-            if fold is not None:
-                yield fold
-                produced += 1
-            else:
-                label = f"{FOLD} (not refined)"
-        before, after = _unstable_counts(current), _unstable_counts(candidate)
-        test_before, test_after = _branch_test(current), _branch_test(candidate)
-        # A fold passes a multiplier through +1 too: a branch point is such a pass without one.
-        if (
-            not folded
-            and label is None
-            and test_before * test_after < 0
-            and math.isfinite(test_before * test_after)
-        ):
-            branch_point = _locate_branch_point(problem, candidate, current, settings.fold_tol)
-            if branch_point is not None:
-                yield branch_point
-                produced += 1
-            else:
-                label = f"{BRANCH_POINT} (not refined)"
-        if label is not None:
-            pass
-        elif before[0] != after[0]:
-            label = PERIOD_DOUBLING
-        elif before[1] != after[1]:
-            label = NEIMARK_SACKER
-        if label is not None:
-            candidate = _point(problem, z_new, M_new, iterations, float(tangent_new[n + 1]),
-                               label)  # fmt: skip
-        # A sharp (non-smooth) turn makes the oriented tangent run back along the branch.
-        visited.append(z / scale)
-        earlier = np.array(visited[:-4]) if len(visited) > 4 else None
-        # Crawling forward moves away from the points k steps back (about k step lengths);
+        located = sorted(
+            (_special_point(context, current, candidate, event)
+             for event in _events(context, current, candidate)),
+            key=lambda item: item[0],
+        )  # fmt: skip
+        for _, special in located:
+            yield special.point
+            produced += 1
+        # A sharp (non-smooth) turn makes the oriented tangent run back along the branch:
+        # crawling forward moves away from the points k steps back (about k step lengths);
         # running back lands within a step length of one of them.
-        step_length = float(np.linalg.norm((z_new - z) / scale))
+        visited.append(current.z / scale)
+        step_length = float(np.linalg.norm((candidate.z - current.z) / scale))
         if (
-            earlier is not None
-            and float(np.min(np.linalg.norm(earlier - z_new / scale, axis=1))) < 0.5 * step_length
+            len(visited) > 4
+            and float(np.min(np.linalg.norm(np.array(visited[:-4]) - candidate.z / scale, axis=1)))
+            < 0.5 * step_length
         ):
             raise ConvergenceError(
-                f"the branch runs back onto itself after mu = {z[n + 1]:.9g}: a non-smooth "
-                "turning point (the smooth continuation ends there)"
+                f"the branch runs back onto itself after mu = {current.z[n + 1]:.9g}: a "
+                "non-smooth turning point (the smooth continuation ends there)"
             )
-        yield candidate
+        yield candidate.point
         produced += 1
-        previous_point = current
-        z_previous = z
-        current, z, tangent = candidate, z_new, tangent_new
-        if not settings.mu_min <= z[n + 1] <= settings.mu_max:
+        z_previous = current.z
+        iterations = candidate.corrected.iterations
+        current = candidate
+        if not settings.mu_min <= current.z[n + 1] <= settings.mu_max:
             return
-        ds = min(
-            settings.ds_max, ds * (1.4 if iterations <= 3 else 1.0 if iterations <= 5 else 0.6)
+        factor = 1.4 if iterations <= grow else 1.0 if iterations <= keep else 0.6
+        ds = min(settings.ds_max, ds * factor)
+
+
+def _near_singular(node: _Node) -> str:
+    """A note when a second multiplier is close to 1: the corrector's Jacobian is then nearly
+    singular (a fold, or a branch point such as a symmetry-breaking pitchfork of cycles)."""
+    values = node.point.half_multipliers
+    values = node.point.multipliers if values is None else values
+    others = nontrivial(values)
+    gap = float(np.min(np.abs(others - 1.0))) if others.size else math.inf
+    if gap < 0.05:
+        return (
+            f"; a second Floquet multiplier lies within {gap:.3g} of 1: a branch point "
+            "or fold of cycles is near"
         )
+    return ""
 
 
-def _jump(
-    problem: _Problem, z: NDArray[np.float64], z_previous: NDArray[np.float64], ds: float
-) -> (
-    tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int, NDArray[np.float64]]
-    | None
-):
+def _jump(context: _Context, current: _Node, z_previous: Vector, ds: float) -> _Node | None:
     """Past a corner of the branch: correct a predictor 1, 2 or 4 steps ``ds`` along the
     secant ``z_previous -> z``; failing that, solve at fixed parameter values a little beyond
-    the current one (natural continuation, in the direction of the last parameter change
-    first) from the current orbit. Returns the corrected point and a unit direction."""
-    n = z.size - 2
-    scale = problem.scale
+    the current one (natural continuation, in the direction of the last parameter change)."""
+    shooting, settings = context.shooting, context.settings
+    n = shooting.n
+    scale = shooting.scale
+    z = current.z
     secant = (z - z_previous) / scale
     norm = float(np.linalg.norm(secant))
     if norm == 0:
         return None
     secant = secant / norm
-    for factor in (1.0, 2.0, 4.0):
+
+    def attempt(guess: Vector, constraint: tuple[Vector, float]) -> Corrected | None:
         try:
-            corrected = _correct(problem, z + factor * ds * secant * scale, secant, z[:n])
+            return shooting.correct(guess, constraint, z[:n], tol=settings.newton_tol,
+                                    max_iterations=settings.max_newton,
+                                    corrector="newton")  # fmt: skip
         except (ConvergenceError, np.linalg.LinAlgError):
-            continue
-        return (*corrected, secant)
+            return None
+
+    for factor in (1.0, 2.0, 4.0):
+        guess = z + factor * ds * secant * scale
+        corrected = attempt(guess, (secant / scale, float(secant / scale @ guess)))
+        if corrected is not None:
+            return _node(context, corrected, secant)
     fix_mu = np.zeros(n + 2)
     fix_mu[n + 1] = 1.0
-    forward = 1.0 if z[n + 1] >= z_previous[n + 1] else -1.0
-    for sign in (forward,):
-        for offset in (0.1, 0.3, 1.0):
-            target = float(z[n + 1] + sign * offset * ds * scale[n + 1])
-            guess = z.copy()
-            guess[n + 1] = target
-            try:
-                corrected = _correct(problem, guess, None, z[:n], fixed=(fix_mu, target))
-            except (ConvergenceError, np.linalg.LinAlgError):
-                continue
-            moved = (corrected[0] - z) / scale
-            if float(np.linalg.norm(moved)) == 0:
-                continue
-            return (*corrected, moved / np.linalg.norm(moved))
-    return None
-
-
-def _refine_fold(
-    problem: _Problem, z: NDArray[np.float64], tangent: NDArray[np.float64], ds: float, tol: float
-) -> OrbitPoint | None:
-    """The fold between ``z`` and the next point (at arclength ``ds``): the zero of the
-    parameter component of the tangent, by the secant method on the arclength."""
-    n = z.size - 2
-    scale = problem.scale
-
-    def at(s: float) -> tuple[float, NDArray[np.float64], NDArray[np.float64], int]:
-        zz, J, M, iterations = _correct(problem, z + s * tangent * scale, tangent, z[:n])
-        t = _null_tangent(J, scale, tangent)
-        return float(t[n + 1]), zz, M, iterations
-
-    a, b = 0.0, ds
-    fa = float(tangent[n + 1])
-    fb, zb, Mb, ib = at(b)
-    previous_mu = math.inf
-    for _ in range(30):
-        c = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
-        if not min(a, b) < c < max(a, b):
-            c = 0.5 * (a + b)
-        fc, zc, Mc, ic = at(c)
-        if fc * fb < 0:
-            a, fa = b, fb
-        b, fb, zb, Mb, ib = c, fc, zc, Mc, ic
-        if abs(zb[n + 1] - previous_mu) <= tol:
-            return _point(problem, zb, Mb, ib, fb, FOLD)
-        previous_mu = float(zb[n + 1])
+    sign = 1.0 if z[n + 1] >= z_previous[n + 1] else -1.0
+    for offset in (0.1, 0.3, 1.0):
+        target = float(z[n + 1] + sign * offset * ds * scale[n + 1])
+        guess = z.copy()
+        guess[n + 1] = target
+        corrected = attempt(guess, (fix_mu, target))
+        if corrected is None:
+            continue
+        moved = (corrected.z - z) / scale
+        if float(np.linalg.norm(moved)) > 0:
+            return _node(context, corrected, moved)
     return None

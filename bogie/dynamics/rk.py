@@ -19,7 +19,11 @@ Algorithms (Hairer, Norsett & Wanner, Solving ODEs I, 2nd ed.):
   whose end lies beyond a switching point is located on the dense output and redone to end
   there; the flag changes between steps. So no step mixes two pieces, the error estimate never
   sees a kink, and the tangent dynamics (whose derivative jumps at a kink) stay accurate.
-  Only sign changes between step ends are seen (a grazing touch inside one step is missed).
+  A touch inside one step (both ends on the same side) is caught where the end slopes of a
+  switching function point at an extremum toward its surface: the extremum is found on the
+  dense output, and the step is cut at the first crossing. The new piece after a switching
+  point is the one the flow enters there (the field is continuous, so the slope of the
+  switching function is the same on both pieces), from the next step on.
 """
 
 from __future__ import annotations
@@ -113,11 +117,68 @@ def _switch_value(g, p, F, y, theta, index, buffer, g_buffer, n):
 
 
 @njit(cache=True, error_model="numpy")
-def _illinois(kind, g, p, F, y, normal, index, f_a, f_b, h, time_tol, buffer, g_buffer, n):
-    """Root in theta in [0, 1] of a section (kind 0) or switching function (kind 1) on the
-    dense output, given its values ``f_a`` at 0 and ``f_b`` at 1 of opposite signs."""
+def _switch_slope(g, p, y, K, row, index, value, h, buffer, g_buffer, n):
+    """``h d g_index / dt`` at ``y`` (whose vector field is ``K[row]``), by a forward
+    difference along the flow."""
+    eps = 1e-6 * h
+    for i in range(n):
+        buffer[i] = y[i] + eps * K[row, i]
+    g(n, data_pointer(buffer), p.size, data_pointer(p), data_pointer(g_buffer))
+    return (g_buffer[index] - value) / eps * h
+
+
+@njit(cache=True, error_model="numpy")
+def _exit_after_touch(
+    g, p, F, K, y, y_new, index, g0, g1, positive, n_stages, h, time_tol, buffer, g_buffer, n
+):
+    """For a step that begins on switching surface ``index`` (flagged ``positive``) and ends on
+    the other side: theta of its exit after an excursion to the flagged side, or 0 if it
+    makes none (it leaves at once)."""
+    d0 = _switch_slope(g, p, y, K, 0, index, g0, h, buffer, g_buffer, n)
+    d1 = _switch_slope(g, p, y_new, K, n_stages, index, g1, h, buffer, g_buffer, n)
+    toward = 1.0 if positive else -1.0  # into the flagged side, seen in g
+    if not (toward * d0 > 0.0 and toward * d1 < 0.0):
+        return 0.0
+    extremum, value = _dense_extremum(g, p, F, y, index, toward, buffer, g_buffer, n)
+    if (value >= 0.0) != positive:
+        return 0.0
+    return _illinois(1, g, p, F, y, y, index, value, g1, extremum, 1.0, h, time_tol, buffer,
+                     g_buffer, n)  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def _dense_extremum(g, p, F, y, index, toward, buffer, g_buffer, n):
+    """Theta in [0, 1] where ``toward * g_index`` is largest on the dense output, and g there
+    (golden-section search: g has one extremum in the step, its end slopes say so)."""
+    ratio = 0.6180339887498949
     a = 0.0
     b = 1.0
+    c = b - ratio * (b - a)
+    d = a + ratio * (b - a)
+    fc = toward * _switch_value(g, p, F, y, c, index, buffer, g_buffer, n)
+    fd = toward * _switch_value(g, p, F, y, d, index, buffer, g_buffer, n)
+    for _ in range(60):
+        if fc > fd:
+            b, d, fd = d, c, fc
+            c = b - ratio * (b - a)
+            fc = toward * _switch_value(g, p, F, y, c, index, buffer, g_buffer, n)
+        else:
+            a, c, fc = c, d, fd
+            d = a + ratio * (b - a)
+            fd = toward * _switch_value(g, p, F, y, d, index, buffer, g_buffer, n)
+    theta = 0.5 * (a + b)
+    return theta, _switch_value(g, p, F, y, theta, index, buffer, g_buffer, n)
+
+
+@njit(cache=True, error_model="numpy")
+def _illinois(
+    kind, g, p, F, y, normal, index, f_a, f_b, lower, upper, h, time_tol, buffer, g_buffer, n
+):
+    """Root in theta in [lower, upper] of a section (kind 0) or switching function (kind 1) on
+    the dense output, given its values ``f_a`` at ``lower`` and ``f_b`` at ``upper`` of
+    opposite signs."""
+    a = lower
+    b = upper
     side = 0
     c = 0.5
     for _ in range(_ROOT_MAX_ITERATIONS):
@@ -203,6 +264,7 @@ def integrate_compiled(
     direction,
     use_section,
     locate_switches,
+    frozen,
 ):
     """Integrate the autonomous system ``dy/dt = f(y, p)`` from ``t = 0`` to ``t_end``.
 
@@ -212,7 +274,9 @@ def integrate_compiled(
     section ``normal . y = 0`` (direction +1: increasing only, -1: decreasing only, 0: both)
     carry their time, state and section label (1 where ``side . y >= 0``, else 2); ``peaks``
     is the largest ``|y_i|`` over the accepted step ends and the crossings (steps resolve the
-    motion, and a crossing of ``dx/dt = 0`` is an extremum of ``x``).
+    motion, and a crossing of ``dx/dt = 0`` is an extremum of ``x``). ``frozen[j]`` >= 0 holds
+    the piece of switching function ``j`` at that flag for the whole integration (the field is
+    then smooth across that surface: its piece continued past it); -1 lets it switch.
     """
     n = y0.size
     n_stages = _STAGES[method]
@@ -252,7 +316,10 @@ def integrate_compiled(
         g(n, data_pointer(y), n_p, data_pointer(p), data_pointer(g_old))
         if use_flags:
             for j in range(n_switches):
-                q[n_p + j] = 1.0 if g_old[j] >= 0.0 else 0.0
+                if frozen[j] >= 0.0:
+                    q[n_p + j] = frozen[j]
+                else:
+                    q[n_p + j] = 1.0 if g_old[j] >= 0.0 else 0.0
     f(n, data_pointer(y), q.size, data_pointer(q), row_pointer(K, 0))
     stats[STAT_RHS_EVALUATIONS] += 1
 
@@ -268,6 +335,9 @@ def integrate_compiled(
     fac_old = 1e-4
     rejected_last = False
     landing = -1  # index of the switching function this step is cut to land on, or -1
+    landed = -1  # the switching function the step begins on (it just landed there), or -1
+    landed_next = -1
+    new_piece = 0.0  # the flag of landed_next from the next step on
     h_resume = 0.0  # step size to go on with after landing on a switching point
     refresh_fsal = False  # a flag changed at the end of the step: f(y_new) needs its new piece
     status = STATUS_SUCCESS
@@ -325,29 +395,73 @@ def integrate_compiled(
         if use_flags:
             g(n, data_pointer(y_new), q.size, data_pointer(q), data_pointer(g_new))
             if landing >= 0:
-                q[n_p + landing] = 1.0 - q[n_p + landing]
+                # The step ends on a switching point: the piece from here is the one the flow
+                # enters (the field is continuous there, so d g / dt is one on both pieces).
+                # It takes effect after the step's samples and crossings, which its dense
+                # output gives on the step's own piece.
+                slope = _switch_slope(g, q, y_new, K, n_stages, landing, g_new[landing], h,
+                                      buffer, g_scratch, n)  # fmt: skip
+                new_piece = 1.0 if slope > 0.0 else 0.0
                 stats[STAT_SWITCHES] += 1
+                landed_next = landing
                 landing = -1
                 refresh_fsal = True
             else:
                 first_theta = 2.0
                 first_index = -1
                 for j in range(n_switches):
-                    if (g_new[j] >= 0.0) == (q[n_p + j] > 0.5):
-                        continue  # still on the flagged piece
-                    if (g_old[j] >= 0.0) != (q[n_p + j] > 0.5):
+                    if frozen[j] >= 0.0 or (g_new[j] >= 0.0) == (q[n_p + j] > 0.5):
+                        continue  # a frozen piece, or still on the flagged piece
+                    if not dense_ready:
+                        stats[STAT_RHS_EVALUATIONS] += _build_dense(
+                            method, f, q, F, K, y, y_new, h, y_stage, n
+                        )
+                        dense_ready = True
+                    if j == landed:
+                        # The step began on this switching point (rounding puts it on either
+                        # side) and ends beyond it: it leaves after an excursion to the
+                        # flagged side (a touch, in and out), where g_j turns back, or at once.
+                        flagged = q[n_p + j] > 0.5
+                        theta = _exit_after_touch(g, q, F, K, y, y_new, j, g_old[j], g_new[j],
+                                                  flagged, n_stages, h, time_tol, buffer,
+                                                  g_scratch, n)  # fmt: skip
+                    elif (g_old[j] >= 0.0) != (q[n_p + j] > 0.5):
                         theta = 0.0  # the step began beyond the switching point already
                     else:
+                        theta = _illinois(1, g, q, F, y, normal, j, g_old[j], g_new[j], 0.0,
+                                          1.0, h, time_tol, buffer, g_scratch, n)  # fmt: skip
+                    if theta < first_theta:
+                        first_theta = theta
+                        first_index = j
+                if first_index < 0:
+                    # A touch inside the step: g_j reaches its surface and turns back between
+                    # two ends on the same side. The end derivatives of g_j along the flow
+                    # (forward differences) show an extremum toward the surface, found on the
+                    # dense output and checked there.
+                    for j in range(n_switches):
+                        if frozen[j] >= 0.0 or j == landed:
+                            continue  # a landed surface: its excursions are seen above
+                        positive = q[n_p + j] > 0.5
+                        d0 = _switch_slope(g, q, y, K, 0, j, g_old[j], h, buffer, g_scratch, n)
+                        d1 = _switch_slope(g, q, y_new, K, n_stages, j, g_new[j], h, buffer,
+                                           g_scratch, n)  # fmt: skip
+                        toward = -1.0 if positive else 1.0  # the surface, seen in g_j
+                        if not (toward * d0 > 0.0 and toward * d1 < 0.0):
+                            continue
                         if not dense_ready:
                             stats[STAT_RHS_EVALUATIONS] += _build_dense(
                                 method, f, q, F, K, y, y_new, h, y_stage, n
                             )
                             dense_ready = True
-                        theta = _illinois(1, g, q, F, y, normal, j, g_old[j], g_new[j], h,
-                                          time_tol, buffer, g_scratch, n)  # fmt: skip
-                    if theta < first_theta:
-                        first_theta = theta
-                        first_index = j
+                        extremum, value = _dense_extremum(g, q, F, y, j, toward, buffer,
+                                                          g_scratch, n)  # fmt: skip
+                        if (value >= 0.0) == positive:
+                            continue
+                        theta = _illinois(1, g, q, F, y, normal, j, g_old[j], value, 0.0,
+                                          extremum, h, time_tol, buffer, g_scratch, n)  # fmt: skip
+                        if theta < first_theta:
+                            first_theta = theta
+                            first_index = j
                 if first_index >= 0:
                     rejected_last = False
                     if first_theta * h <= 4.0 * _EPS * max(abs(t), 1.0):
@@ -385,9 +499,8 @@ def integrate_compiled(
                 if s_new == 0.0:
                     theta = 1.0
                 else:
-                    theta = _illinois(
-                        0, g, q, F, y, normal, 0, s_old, s_new, h, time_tol, buffer, g_scratch, n
-                    )
+                    theta = _illinois(0, g, q, F, y, normal, 0, s_old, s_new, 0.0, 1.0, h,
+                                      time_tol, buffer, g_scratch, n)  # fmt: skip
                 if n_cross == capacity:
                     capacity *= 2
                     new_t = np.empty(capacity)
@@ -430,11 +543,14 @@ def integrate_compiled(
             for j in range(n_switches):
                 g_old[j] = g_new[j]
         if refresh_fsal:
+            q[n_p + landed_next] = new_piece
             f(n, data_pointer(y), q.size, data_pointer(q), row_pointer(K, 0))
             stats[STAT_RHS_EVALUATIONS] += 1
             refresh_fsal = False
         fac_old = max(err, 1e-4)
         rejected_last = False
+        landed = landed_next
+        landed_next = -1
         h = min(h_next, h_max)
 
     stats[STAT_CROSSINGS] = n_cross

@@ -53,6 +53,13 @@ def _call(function, y, p, out):  # type: ignore[no-untyped-def]
     function(y.size, data_pointer(y), p.size, data_pointer(p), data_pointer(out))
 
 
+@njit(cache=True)
+def _call_rows(function, Y, p, out):  # type: ignore[no-untyped-def]
+    """``function`` at every row of ``Y`` into the rows of ``out``."""
+    for k in range(Y.shape[0]):
+        function(Y.shape[1], data_pointer(Y[k]), p.size, data_pointer(p), data_pointer(out[k]))
+
+
 @dataclass(frozen=True, eq=False)
 class System:
     """A compiled autonomous ODE system with its metadata."""
@@ -94,6 +101,18 @@ class System:
         out = np.empty(self.n_switches)
         if self.switches is not None and self.n_switches:
             _call(self.switches, _vector(y, self.dimension), _parameters(p), out)
+        return out
+
+    def evaluate_switches_along(
+        self, Y: NDArray[np.float64], p: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """The switching functions at every row of ``Y`` (m, n): shape (m, n_switches)."""
+        states = np.ascontiguousarray(Y, dtype=np.float64)
+        if states.ndim != 2 or states.shape[1] != self.dimension:
+            raise InputError(f"states must have shape (m, {self.dimension}); got {states.shape}")
+        out = np.zeros((states.shape[0], self.n_switches))
+        if self.switches is not None and self.n_switches and states.shape[0]:
+            _call_rows(self.switches, states, _parameters(p), out)
         return out
 
     def tangent_system(self, k: int) -> System:

@@ -9,21 +9,45 @@ from collections.abc import Callable, Iterator
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from bogie.dynamics.branching import BranchEnd, BranchStart, follow_tree
 from bogie.dynamics.equilibria import HopfPoint
-from bogie.dynamics.periodic import OrbitPoint, OrbitSettings, continue_orbits, cycle_from_hopf
+from bogie.dynamics.periodic import (
+    FOLD,
+    OrbitPoint,
+    OrbitSettings,
+    Start,
+    cycle_from_hopf,
+    follow_branch,
+    start_from_guess,
+)
+from bogie.dynamics.system import System
 from bogie.errors import ConvergenceError, InputError
 from bogie.model.params import BogieParams
-from bogie.model.system import BOGIE, state
-from bogie.studies.simulate import simulate
+from bogie.model.system import BOGIE, BOGIE_COMPLEX_STEP, state
+from bogie.studies.simulate import SECTIONS, simulate
 from bogie.studies.stationary import hopf_point
+
+# The scale of the unknowns: 1 mm of a state component weighs like 1 m/s of speed.
+STATE_SCALE = 1e-3
 
 
 def branch_settings(
-    v_min: float, v_max: float, max_points: int = 600, rtol: float = 1e-10, atol: float = 1e-13
+    v_min: float,
+    v_max: float,
+    max_points: int = 600,
+    rtol: float = 1e-10,
+    atol: float = 1e-13,
+    *,
+    baseline: bool = False,
 ) -> OrbitSettings:
-    """The continuation settings of the bogie's branches within ``[v_min, v_max]`` [m/s]."""
+    """The continuation settings of the bogie's branches within ``[v_min, v_max]`` [m/s].
+
+    ``baseline``: the method before the half-period map (kept to measure against, see
+    ``bench/bench_continuation.py``): full period always, a fresh Jacobian at every Newton
+    iteration, at most 8 iterations. It also wants :data:`BASELINE_SYSTEM`."""
     # Newton's tolerance well above the integration error: near a branch point the corrector's
     # matrix is ill-conditioned and amplifies that error.
+    method = {"corrector": "newton", "symmetry": "off", "max_newton": 8} if baseline else {}
     return OrbitSettings(
         rtol=rtol,
         atol=atol,
@@ -33,7 +57,12 @@ def branch_settings(
         max_points=max_points,
         mu_min=v_min,
         mu_max=v_max,
+        **method,  # type: ignore[arg-type]
     )
+
+
+# The baseline's vector field: derivatives by complex step.
+BASELINE_SYSTEM = BOGIE_COMPLEX_STEP
 
 
 def periodic_branch_from_hopf(
@@ -45,6 +74,7 @@ def periodic_branch_from_hopf(
     hopf: HopfPoint | None = None,
     settings: OrbitSettings | None = None,
     stop: Callable[[], bool] | None = None,
+    system: System = BOGIE,
 ) -> Iterator[OrbitPoint]:
     """The branch of periodic orbits born at the Hopf point, one point per continuation step,
     until it leaves ``[v_min, v_max]`` [m/s] or ``settings.max_points`` are produced.
@@ -53,18 +83,57 @@ def periodic_branch_from_hopf(
     and 1.5 times that [m]); their corrections fix the direction. A continuation that cannot go
     on raises :class:`bogie.errors.ConvergenceError` after the points it produced.
     """
+    settings = settings or branch_settings(v_min, v_max)
+    start = start_from_hopf(params, v_min=v_min, v_max=v_max, amplitude=amplitude, hopf=hopf,
+                            settings=settings, system=system)  # fmt: skip
+    yield from follow_branch(start, settings, stop=stop, section=SECTIONS)
+
+
+def start_from_hopf(
+    params: BogieParams,
+    *,
+    v_min: float = 40.0,
+    v_max: float = 140.0,
+    amplitude: float = 3e-4,
+    hopf: HopfPoint | None = None,
+    settings: OrbitSettings | None = None,
+    system: System = BOGIE,
+) -> Start:
+    """The first point of the branch of hunting cycles born at the Hopf point (see
+    :func:`periodic_branch_from_hopf`), continued on the half-period map (the cycles born there
+    are symmetric)."""
     if not 0 < amplitude < 5e-3:
         raise InputError(f"amplitude must be in (0, 5 mm); got {amplitude}")
     hopf = hopf or hopf_point(params, v_min, v_max)
     p = params.to_vector(hopf.value)
     direction, period = cycle_from_hopf(BOGIE, p, np.zeros(BOGIE.dimension), 1.0)
     unit = direction / np.abs(direction[:7]).max()  # largest displacement 1 m
-    settings = settings or branch_settings(v_min, v_max)
-    yield from continue_orbits(
-        BOGIE, params.to_vector(1.0), 0, amplitude * unit, period, hopf.value,
-        second=(1.5 * amplitude * unit, hopf.value), state_scale=1e-3, mu_scale=1.0,
-        settings=settings, stop=stop,
+    return start_from_guess(
+        system, params.to_vector(1.0), 0, amplitude * unit, period, hopf.value,
+        second=(1.5 * amplitude * unit, hopf.value), state_scale=STATE_SCALE, mu_scale=1.0,
+        settings=settings or branch_settings(v_min, v_max),
     )  # fmt: skip
+
+
+def branch_tree_from_hopf(
+    params: BogieParams,
+    *,
+    v_min: float = 40.0,
+    v_max: float = 140.0,
+    switch: str = "all",
+    hopf: HopfPoint | None = None,
+    settings: OrbitSettings | None = None,
+    stop: Callable[[], bool] | None = None,
+) -> Iterator[OrbitPoint | BranchStart | BranchEnd]:
+    """The tree of periodic branches from the Hopf point: the symmetric hunting cycles (on the
+    half-period map), the two mirror-image asymmetric branches born at each symmetry-breaking
+    point D, the doubled branches born at each period doubling (``switch``: which of them to
+    start, see :data:`bogie.dynamics.branching.SWITCHES`), ``settings.max_points`` in all.
+    Points carry their branch id; :class:`BranchStart` / :class:`BranchEnd` records frame
+    each branch."""
+    settings = settings or branch_settings(v_min, v_max)
+    start = start_from_hopf(params, v_min=v_min, v_max=v_max, hopf=hopf, settings=settings)
+    yield from follow_tree(start, settings, switch=switch, section=SECTIONS, stop=stop)
 
 
 def simulated_cycle(
@@ -121,9 +190,10 @@ def periodic_branch_from_speed(
     # A second guess a little further on sets the direction: the two are corrected at their
     # speeds (the line between them is along the speed only).
     step = 0.1 if toward == "up" else -0.1
-    yield from continue_orbits(BOGIE, params.to_vector(1.0), 0, x0, period, float(V),
-                               second=(x0, float(V) + step), state_scale=1e-3, mu_scale=1.0,
-                               settings=settings, stop=stop)  # fmt: skip
+    start = start_from_guess(BOGIE, params.to_vector(1.0), 0, x0, period, float(V),
+                             second=(x0, float(V) + step), state_scale=STATE_SCALE,
+                             mu_scale=1.0, settings=settings)  # fmt: skip
+    yield from follow_branch(start, settings, stop=stop, section=SECTIONS)
 
 
 def fold_of_cycles(
@@ -134,22 +204,20 @@ def fold_of_cycles(
     hopf: HopfPoint | None = None,
     settings: OrbitSettings | None = None,
 ) -> OrbitPoint:
-    """The fold of cycles C: the lowest-speed turning point of the branch from the Hopf point,
-    where hunting first becomes possible (the nonlinear critical speed). The continuation runs
-    only until the branch has turned up again after it. Raises ConvergenceError if the branch
-    leaves ``[v_min, v_max]`` or ends before a fold that is a minimum of the speed."""
-    previous: OrbitPoint | None = None
-    fold: tuple[OrbitPoint, OrbitPoint] | None = None  # (the point before it, the fold)
+    """The fold of cycles C: the first turning point of the branch from the Hopf point at a
+    minimum of the speed where the cycles change stability; above it hunting is possible (the
+    nonlinear critical speed). The continuation stops there. Raises ConvergenceError if the
+    branch leaves ``[v_min, v_max]`` or ends before such a fold."""
     for point in periodic_branch_from_hopf(params, v_min=v_min, v_max=v_max, hopf=hopf,
                                            settings=settings):  # fmt: skip
-        if fold is not None:
-            before, candidate = fold
-            if before.value > candidate.value < point.value:
-                return candidate  # the speed turned up: a minimum
-            fold = None
-        if point.label and "fold" in point.label and previous is not None:
-            fold = (previous, point)
-        previous = point
+        special = point.special
+        if (
+            special is not None
+            and special.kind == FOLD
+            and special.turn == "minimum"
+            and special.stable_before != special.stable_after
+        ):
+            return point
     raise ConvergenceError(
         f"the branch from the Hopf point has no fold of cycles at a minimum of the speed in "
         f"[{v_min}, {v_max}] m/s"

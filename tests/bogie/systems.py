@@ -449,11 +449,141 @@ def twisted_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
     _twisted_variational(carray(y, n), carray(p, n_p), carray(out, n))
 
 
+# No symmetry: the Moebius coupling reads cos and sin of the angle, which R = -I flips.
 TWISTED = System(
     name="twisted",
     state_names=("x", "y", "u", "v", "a", "b"),
     rhs=twisted_rhs,
     jacobian=twisted_jacobian,
-    symmetry=-np.eye(6),
     variational=twisted_variational,
+)
+
+
+@njit(cache=True)
+def _halving_level(a, b, C, S, rate, growth):  # type: ignore[no-untyped-def]
+    """One level of :data:`CASCADE`: ``w = (a, b)`` seen in a frame turning at ``rate`` whose
+    angle is half that of ``(C, S) = (cos, sin)`` evolves as ``w_1' = growth(w) w_1 - w_1^3``,
+    ``w_2' = -w_2`` (``growth`` without the cubic term); returns ``w'`` in fixed axes."""
+    q2 = 0.5 * (1.0 + C) * a * a + S * a * b + 0.5 * (1.0 - C) * b * b  # (frame component 1)^2
+    g = growth - q2
+    da = -rate * b + 0.5 * (g - 1.0) * a + 0.5 * (g + 1.0) * (C * a + S * b)
+    db = rate * a + 0.5 * (g - 1.0) * b + 0.5 * (g + 1.0) * (S * a - C * b)
+    return da, db
+
+
+@njit(cache=True)
+def _cascade(y, p, out):  # type: ignore[no-untyped-def]
+    """A period-doubling cascade at known parameter values, p = [mu, mu2, mu3].
+
+    The unit circle (x, y) with theta' = 1 (period 2 pi), and three Moebius levels, each seen in
+    a frame turning at half the angle of the level below (on its orbit): level k's first frame
+    component obeys w' = (mu - mu_k) w - w^3, so after one period of the orbit below it is
+    mirrored with multiplier -exp((mu - mu_k) P): a period doubling exactly at mu = mu_k
+    (mu_1 = 0), whose doubled orbit has |w_k| = sqrt(mu - mu_k); the periods are 2 pi, 4 pi,
+    8 pi, 16 pi. The frames of levels 2 and 3 read the angle of the level below from its
+    state divided by its known amplitude (exact on its orbit; kept away from 0 below mu_k).
+    """
+    r = np.sqrt(y[0] * y[0] + y[1] * y[1])
+    out[0] = y[0] * (1.0 - r * r) - y[1]
+    out[1] = y[1] * (1.0 - r * r) + y[0]
+    mu = p[0]
+    C, S = y[0] / r, y[1] / r
+    thresholds = (0.0, p[1], p[2])
+    for k in range(3):
+        a, b = y[2 + 2 * k], y[3 + 2 * k]
+        da, db = _halving_level(a, b, C, S, 0.5 ** (k + 1), mu - thresholds[k])
+        out[2 + 2 * k] = da
+        out[3 + 2 * k] = db
+        amplitude = np.sqrt(max(mu - thresholds[k], 1e-6))
+        C, S = a / amplitude, b / amplitude
+
+
+@njit(cache=True)
+def _cascade_variational(y, p, out):  # type: ignore[no-untyped-def]
+    n = 8
+    _cascade(y[:n], p, out[:n])
+    shifted = np.empty(n, dtype=np.complex128)
+    value = np.empty(n, dtype=np.complex128)
+    for j in range(y.size // n - 1):
+        start = n * (j + 1)
+        for i in range(n):
+            shifted[i] = y[i] + 1e-30j * y[start + i]
+        _cascade(shifted, p, value)
+        for i in range(n):
+            out[start + i] = value[i].imag / 1e-30
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def cascade_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _cascade(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def cascade_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _cascade_variational(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+CASCADE = System(
+    name="cascade",
+    state_names=("x", "y", "a1", "b1", "a2", "b2", "a3", "b3"),
+    rhs=cascade_rhs,
+    variational=cascade_variational,
+)
+
+
+@njit(cache=True)
+def _grazer(y, p, out):  # type: ignore[no-untyped-def]
+    """A Hopf normal form whose cycle (radius sqrt(mu)) meets stops at |x| = eta, p = [mu, K,
+    eta] (+ the integrator's piece flag): x' = mu x - y - x r^2 - K (x -+ eta) beyond the
+    stops, y' = x + mu y - y r^2. Odd (R = -I). The cycle grazes the stops at mu = eta^2
+    exactly; below, it does not feel them."""
+    x, z = y[0], y[1]
+    r2 = x * x + z * z
+    eta = p[2]
+    touching = p[3] > 0.5 if p.size > 3 else x.real * x.real >= eta * eta
+    stop = 0.0 * x
+    if touching:
+        stop = p[1] * (x - eta) if x.real >= 0.0 else p[1] * (x + eta)
+    out[0] = p[0] * x - z - x * r2 - stop
+    out[1] = x + p[0] * z - z * r2
+
+
+@njit(cache=True)
+def _grazer_variational(y, p, out):  # type: ignore[no-untyped-def]
+    n = 2
+    _grazer(y[:n], p, out[:n])
+    shifted = np.empty(n, dtype=np.complex128)
+    value = np.empty(n, dtype=np.complex128)
+    for j in range(y.size // n - 1):
+        start = n * (j + 1)
+        for i in range(n):
+            shifted[i] = y[i] + 1e-30j * y[start + i]
+        _grazer(shifted, p, value)
+        for i in range(n):
+            out[start + i] = value[i].imag / 1e-30
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def grazer_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _grazer(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def grazer_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _grazer_variational(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def grazer_switches(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    out[0] = y[0] * y[0] - p[2] * p[2]
+
+
+GRAZER = System(
+    name="grazer",
+    state_names=("x", "y"),
+    rhs=grazer_rhs,
+    switches=grazer_switches,
+    n_switches=1,
+    symmetry=-np.eye(2),
+    variational=grazer_variational,
 )

@@ -135,6 +135,54 @@ def _stop_exact(t_end: float, K: float) -> np.ndarray:
     return np.array([math.cos(tau) + v2 * math.sin(tau), -math.sin(tau) + v2 * math.cos(tau)])
 
 
+def _stop_exact_at(t: float, K: float, a: float) -> np.ndarray:
+    """(x, v) of STOP from (0, a), a > 1, at any time up to its return: x = a sin t until it
+    reaches the stop x = 1 at t1, then x - x_eq = A cos(omega (t - t1) - phase), then free."""
+    omega = math.sqrt(1.0 + K)
+    x_eq = K / (1.0 + K)
+    t1 = math.asin(1.0 / a)
+    if t <= t1:
+        return np.array([a * math.sin(t), a * math.cos(t)])
+    v1 = a * math.cos(t1)
+    amplitude = math.hypot(1.0 - x_eq, v1 / omega)
+    phase = math.atan2(v1 / omega, 1.0 - x_eq)
+    dwell = 2.0 * phase / omega
+    tau = t - t1
+    if tau <= dwell:
+        angle = omega * tau - phase
+        return np.array([x_eq + amplitude * math.cos(angle), -amplitude * omega * math.sin(angle)])
+    v2 = -amplitude * omega * math.sin(omega * dwell - phase)
+    tau -= dwell
+    return np.array([math.cos(tau) + v2 * math.sin(tau), -math.sin(tau) + v2 * math.cos(tau)])
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_samples_are_accurate_in_the_steps_that_end_on_a_switching_point(method: str) -> None:
+    # The dense output of a step is that of the piece it was taken on, also when the step ends
+    # on a switching point (the new piece starts with the next step).
+    K = 400.0
+    result = integrate(STOP, [K], [0.0, 2.0], 3.0, method=method, rtol=1e-10, atol=1e-13,
+                       sample_rate=2000.0)  # fmt: skip
+    exact = np.array([_stop_exact_at(t, K, 2.0) for t in result.t])
+    assert np.abs(result.y - exact).max() < 1e-7
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_touch_inside_one_step_is_located(method: str) -> None:
+    # From (0, 1 + 1e-7) the oscillator presses 1e-7 into the stop for about 1e-3 s, far less
+    # than a step at this tolerance: seen from the slopes at the step ends, cut there.
+    K, a = 400.0, 1.0 + 1e-7
+    result = integrate(STOP, [K], [0.0, a], 3.0, method=method, rtol=1e-8, atol=1e-11,
+                       sample_rate=1000.0)  # fmt: skip
+    assert result.stats.switches_located == 2
+    assert np.abs(result.y_final - _stop_exact_at(3.0, K, a)).max() < 1e-8
+    exact = np.array([_stop_exact_at(t, K, a) for t in result.t])
+    assert np.abs(result.y - exact).max() < 1e-7  # dense output over steps of 0.5 s
+    # Further away it does not touch: no switching point, and no extra work to speak of.
+    clear = integrate(STOP, [K], [0.0, 1.0 - 1e-7], 3.0, method=method, rtol=1e-8, atol=1e-11)
+    assert clear.stats.switches_located == 0
+
+
 @pytest.mark.parametrize("method", METHODS)
 def test_located_switching_points_keep_accuracy_at_a_kink(method: str) -> None:
     K = 400.0

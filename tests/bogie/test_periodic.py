@@ -13,10 +13,10 @@ from bogie.dynamics.integration import integrate
 from bogie.dynamics.periodic import (
     FOLD,
     OrbitSettings,
-    _Problem,
     continue_orbits,
     cycle_from_hopf,
 )
+from bogie.dynamics.shooting import Shooting
 from bogie.errors import InputError
 from tests.bogie.systems import QUINTIC_HOPF
 
@@ -35,6 +35,10 @@ def test_cycle_radius_period_and_multipliers_of_the_quintic_normal_form() -> Non
     expected = math.exp(point.period * (2 * r2 - 4 * r2 * r2))
     assert abs(point.multipliers[0]) == pytest.approx(expected, rel=1e-6)
     assert point.trivial_multiplier_error < 1e-7 and not point.stable
+    # A circle about the origin is symmetric (R = -I half a period later): continued on the
+    # half-period map, whose radial multiplier is the square root of the full one.
+    assert point.symmetric and point.half_multipliers is not None
+    assert abs(point.half_multipliers[0]) == pytest.approx(math.sqrt(expected), rel=1e-6)
 
 
 def test_branch_from_the_hopf_point_folds_at_the_known_value() -> None:
@@ -45,10 +49,13 @@ def test_branch_from_the_hopf_point_folds_at_the_known_value() -> None:
                         second=(larger, -0.0225),
                         settings=OrbitSettings(ds=0.1, ds_max=0.3, max_points=80, mu_max=0.05))
     )  # fmt: skip
-    folds = [p for p in points if p.label == FOLD]
+    folds = [p for p in points if p.special is not None and p.special.kind == FOLD]
     assert len(folds) == 1
     fold = folds[0]
-    assert fold.value == pytest.approx(-0.25, abs=1e-5)
+    assert fold.value == pytest.approx(-0.25, abs=1e-7)
+    assert fold.special is not None and fold.special.refined and fold.special.turn == "minimum"
+    assert fold.special.precision <= 1e-7
+    assert not fold.special.stable_before and fold.special.stable_after
     assert float(np.hypot(*fold.state)) == pytest.approx(math.sqrt(0.5), abs=1e-3)
     before = [p for p in points if p.value > -0.24 and p is not fold]
     # Unstable small cycles before the fold, stable large ones after it.
@@ -59,15 +66,15 @@ def test_branch_from_the_hopf_point_folds_at_the_known_value() -> None:
 
 def test_bogie_monodromy_matches_finite_differences_across_flange_contact() -> None:
     params = bogie.presets.get("reference")
-    problem = _Problem(bogie.BOGIE, params.to_vector(1.0), 0,
-                       OrbitSettings(rtol=1e-12, atol=1e-15))  # fmt: skip
+    problem = Shooting(bogie.BOGIE, params.to_vector(1.0), 0, False, np.ones(16), rtol=1e-12,
+                       atol=1e-15)  # fmt: skip
     V = 95.0
     # A point of the hunting cycle (flange contact twice a period) and its period.
     settled = integrate(bogie.BOGIE, params.to_vector(V), bogie.state(yw1=0.012), 20.0,
                         rtol=1e-10)  # fmt: skip
     x0, T = settled.y_final, 0.3
     assert settled.peaks[0] > params.eta  # the trajectory reaches the flange
-    _, M = problem.flow_with_monodromy(x0, T, V)
+    _, M = problem.map_with_derivative(x0, T, V)
     step = 1e-7
     columns = []
     for j in range(14):
@@ -91,24 +98,22 @@ def test_settings_are_validated() -> None:
 
 @pytest.mark.slow
 def test_bogie_branch_from_hopf_folds_at_the_nonlinear_critical_speed() -> None:
-    from bogie.studies.continuation import periodic_branch_from_hopf
+    from bogie.studies.continuation import branch_settings, periodic_branch_from_hopf
 
     params = bogie.presets.get("reference")
     points = []
     after_fold = 0
-    for point in periodic_branch_from_hopf(
-        params, settings=OrbitSettings(rtol=1e-9, atol=1e-12, ds=0.2, ds_max=2.0,
-                                       max_points=140, mu_min=40.0, mu_max=140.0)
-    ):  # fmt: skip
+    for point in periodic_branch_from_hopf(params, settings=branch_settings(40.0, 140.0, 200)):
         points.append(point)
-        folds = [p for p in points if p.label == FOLD and p.value < 80.0]
+        folds = [p for p in points if p.special and p.special.kind == FOLD and p.value < 80.0]
         after_fold += bool(folds)
         if after_fold > 6:
             break
-    fold = next(p for p in points if p.label == FOLD and p.value < 80.0)
+    fold = next(p for p in points if p.special and p.special.kind == FOLD and p.value < 80.0)
     # The lowest speed of hunting: the down sweep keeps the cycle to 76.9 m/s.
     assert 76.5 < fold.value < 77.3
     assert fold.peaks[0] > params.eta  # in flange contact
+    # (At a fold the trivial multiplier is half of a double one: rounding splits it by ~1e-5.)
     assert all(p.trivial_multiplier_error < 1e-5 for p in points)
     # Past the fold the cycles are stable; a brute-force simulation from a perturbed orbit
     # point settles on the continued cycle (amplitude and period).
@@ -139,10 +144,13 @@ def test_period_doubling_and_neimark_sacker_are_detected_where_known() -> None:
     # The multiplier -exp(2 pi mu) of the twisted direction, checked at every point.
     for p in points:
         assert np.min(np.abs(p.multipliers + math.exp(2 * math.pi * p.value))) < 1e-6
-    labels = {p.label: p.value for p in points if p.label}
-    previous = {p.label: values[values.index(p.value) - 1] for p in points if p.label}
-    assert previous[PERIOD_DOUBLING] < 0.0 <= labels[PERIOD_DOUBLING]
-    assert previous[NEIMARK_SACKER] < 0.5 <= labels[NEIMARK_SACKER]
+    found = {p.special.kind: p for p in points if p.special}
+    assert set(found) == {PERIOD_DOUBLING, NEIMARK_SACKER}
+    assert found[PERIOD_DOUBLING].value == pytest.approx(0.0, abs=1e-7)
+    assert found[NEIMARK_SACKER].value == pytest.approx(0.5, abs=1e-7)
+    assert all(p.special.refined and p.special.precision <= 1e-7 for p in found.values())
+    assert found[PERIOD_DOUBLING].special.stable_before
+    assert not found[PERIOD_DOUBLING].special.stable_after
 
 
 def test_closing_the_continuation_generator_or_a_stop_callback_ends_it() -> None:
@@ -156,22 +164,3 @@ def test_closing_the_continuation_generator_or_a_stop_callback_ends_it() -> None
     stream = continue_orbits(QUINTIC_HOPF, [-0.09, OMEGA], 0, guess, period, -0.09)
     next(stream)
     stream.close()
-
-
-def test_symmetry_breaking_branch_point_is_located_where_known() -> None:
-    from bogie.dynamics.periodic import BRANCH_POINT
-    from tests.bogie.systems import SYMMETRY_BREAKER
-
-    # The centred cycle's z-multiplier is exp(2 pi mu): through +1 at mu = 0, where the
-    # asymmetric cycles z = +-sqrt(mu) branch off (a pitchfork of cycles).
-    start = np.array([1.0, 0.0, 0.0])
-    points = list(
-        continue_orbits(SYMMETRY_BREAKER, [-0.31], 0, start, 2 * math.pi, -0.31,
-                        second=(start, -0.26), state_scale=1.0,
-                        settings=OrbitSettings(ds=0.05, ds_max=0.05, max_points=20, mu_max=0.2))
-    )  # fmt: skip
-    branch_points = [p for p in points if p.label == BRANCH_POINT]
-    assert len(branch_points) == 1
-    assert branch_points[0].value == pytest.approx(0.0, abs=1e-5)
-    assert all(p.stable for p in points if p.value < -1e-3)
-    assert not any(p.stable for p in points if p.value > 1e-3)
