@@ -12,6 +12,7 @@ from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any
 
+from bogie.dynamics.branching import SWITCHES
 from bogie.dynamics.classify import ClassifyOptions
 from bogie.errors import BogieError, InputError, ParameterError
 from bogie.model import presets
@@ -19,7 +20,7 @@ from bogie.model.params import BogieParams
 from bogie.model.system import state
 from bogie.studies.analyze import analyze
 from bogie.studies.simulate import SimulationResult, simulate
-from bogie.studies.stationary import hopf_point, hopf_type, stationary_branch
+from bogie.studies.stationary import hopf_point
 from bogie.studies.sweep import SweepResult, speed_grid, sweep
 
 DEFAULT_INITIAL_STATE = "yw1=0.012"
@@ -255,99 +256,107 @@ def _analysis_summary(analysis: Any, wall: float) -> str:
 
 
 def _continue_command(args: argparse.Namespace) -> int:
+    from bogie.studies.branches import continuation_document
+    from bogie.studies.stationary import hopf_record, stationary_records
+
     params = load_params(args.preset, args.params)
     started = time.perf_counter()
     hopf = hopf_point(params, args.v_min, args.v_max)
     wall = time.perf_counter() - started
-    kind, l1 = hopf_type(params, hopf)
-    data: dict[str, Any] = {"format": "bogie.stationary", "version": 1,
-                            "params": params.model_dump(),
-                            "hopf": {**hopf.as_dict(), "type": kind, "l1": l1}}  # fmt: skip
+    first = hopf_record(params, hopf)
     print(
         f"Hopf point of the stationary solution: V = {hopf.value:.9f} m/s\n"
         f"  eigenvalue pair {hopf.eigenvalue.real:+.3e} +- {hopf.frequency:.6f}i 1/s "
         f"({hopf.frequency_hz:.6f} Hz)\n"
         f"  d Re(lambda) / dV = {hopf.crossing_speed:+.6f} 1/m: "
         f"{'stability lost' if hopf.crossing_speed > 0 else 'stability gained'} as V rises\n"
-        f"  type: {kind} (first Lyapunov coefficient l1 = {l1:+.4g})\n"
+        f"  type: {first['hopf_type']} (first Lyapunov coefficient l1 = {first['l1']:+.4g})\n"
         f"  located in {wall * 1e3:.1f} ms"
     )
-    if args.locus:
-        points = list(stationary_branch(params, args.v_min, args.v_max, args.step))
-        data["branch"] = [p.as_dict() for p in points]
-        if args.html and not args.from_hopf:
-            from bogie.studies.figures import root_locus_figure, to_html
-
-            Path(args.html).write_text(
-                to_html(root_locus_figure(points, hopf), "bogie-lab root locus"),
-                encoding="utf-8",
-            )
+    branch = args.from_hopf or args.from_speed is not None
+    records: list[dict[str, Any]] = [first]
+    if args.locus or (branch and args.html):
+        records += stationary_records(params, args.v_min, args.v_max, args.step)
     status = 0
-    if args.from_hopf or args.from_speed is not None:
-        orbits, status = _trace_branch(params, hopf, args)
-        data["branch_periodic"] = [p.as_dict() for p in orbits]
-        if args.html:
-            from bogie.studies.figures import branch_figure, root_locus_figure, to_html
+    if branch:
+        periodic, status = _trace_tree(params, hopf, args)
+        records += periodic
+    settings = {"v_min": args.v_min, "v_max": args.v_max, "max_points": args.max_points,
+                "switch": args.switch, "locus_step": args.step, "from_speed": args.from_speed,
+                "toward": args.toward}  # fmt: skip
+    document = continuation_document(settings, records, params)
+    if args.html:
+        from bogie.studies.figures import branch_figure, root_locus_figure, to_html
 
-            # View 1 (and 3) with the root locus (view 2) of the stationary solution below.
-            locus = list(stationary_branch(params, args.v_min, args.v_max, args.step))
-            Path(args.html).write_text(
-                to_html(branch_figure(orbits, hopf), "bogie-lab continuation",
-                        root_locus_figure(locus, hopf)),
-                encoding="utf-8",
-            )  # fmt: skip
+        locus = root_locus_figure(document)
+        page = (to_html(branch_figure(document), "bogie-lab continuation", locus) if branch
+                else to_html(locus, "bogie-lab root locus"))  # fmt: skip
+        Path(args.html).write_text(page, encoding="utf-8")
     if args.out:
-        Path(args.out).write_text(json.dumps(data) + "\n", encoding="utf-8")
+        Path(args.out).write_text(json.dumps(document) + "\n", encoding="utf-8")
     return status
 
 
-def _trace_branch(
+def _trace_tree(
     params: BogieParams, hopf: Any, args: argparse.Namespace
-) -> tuple[list[Any], int]:
+) -> tuple[list[dict[str, Any]], int]:
+    """The records of the tree of branches (from the Hopf point or a simulated attractor),
+    special points and branches reported as they come, and the exit status."""
     from bogie.errors import ConvergenceError
-    from bogie.studies.continuation import (
-        branch_settings,
-        periodic_branch_from_hopf,
-        periodic_branch_from_speed,
-    )
+    from bogie.studies.branches import tree_records
+    from bogie.studies.continuation import branch_settings, start_from_hopf, start_from_speed
 
     settings = branch_settings(args.v_min, args.v_max, args.max_points,
                                rtol=min(args.rtol, 1e-10), atol=min(args.atol, 1e-13))  # fmt: skip
-    points: list[Any] = []
+    records: list[dict[str, Any]] = []
     started = time.perf_counter()
     try:
         if args.from_speed is not None:  # through the attractor simulated there
-            branch = periodic_branch_from_speed(
-                params, args.from_speed, state(**parse_state(args.init)), toward=args.toward,
-                v_min=args.v_min, v_max=args.v_max, settings=settings,
-            )  # fmt: skip
+            start = start_from_speed(params, args.from_speed, state(**parse_state(args.init)),
+                                     toward=args.toward, settings=settings)  # fmt: skip
         else:
-            branch = periodic_branch_from_hopf(params, v_min=args.v_min, v_max=args.v_max,
-                                               hopf=hopf, settings=settings)  # fmt: skip
-        for point in branch:
-            points.append(point)
-            if point.label:
-                print(
-                    f"  {point.label} at V = {point.value:.6f} m/s: period {point.period:.5f} s, "
-                    f"max |yw1| {point.peaks[0] * 1e3:.4f} mm"
-                )
+            start = start_from_hopf(params, v_min=args.v_min, v_max=args.v_max, hopf=hopf,
+                                    settings=settings)  # fmt: skip
+    except ConvergenceError as exc:
+        print(f"no branch could be started: {exc}")
+        return records, 1
+    orbits = 0
+    # An explicit --switch D or PD that finds nothing to start raises InputError at the end.
+    for record in tree_records(params, start, settings, switch=args.switch):
+        records.append(record)
+        if record["type"] == "branch":
+            origin = record["origin"]
+            print(f"branch {record['branch']} ({record['kind']}"
+                  + (f" of branch {record['mirror_of']}" if record["mirror_of"] is not None else "")
+                  + (f", from {origin['value']:.6f} m/s" if origin else "") + ")")  # fmt: skip
+        elif record["type"] == "branch_end":
+            print(f"branch {record['branch']}: {record['points']} points, {record['reason']}")
+        else:
+            orbits += 1
+            if record["special"] is not None:
+                print(_special_line(record))
             if not args.quiet:
-                print(f"\rbranch: {len(points)} points, V = {point.value:.4f} m/s, "
-                      f"{'stable' if point.stable else 'unstable'}, "
+                print(f"\rbranch {record['branch']}: V = {record['value']:.4f} m/s, "
+                      f"{'stable' if record['stable'] else 'unstable'}, {orbits} points, "
                       f"{time.perf_counter() - started:.1f} s", end="", file=sys.stderr,
                       flush=True)  # fmt: skip
-    except ConvergenceError as exc:
-        if not args.quiet:
-            print(file=sys.stderr)
-        print(f"continuation stopped after {len(points)} points: {exc}")
-        return points, 1
     if not args.quiet:
         print(file=sys.stderr)
-    print(
-        f"branch: {len(points)} points in {time.perf_counter() - started:.1f} s, from "
-        f"{points[0].value:.4f} to {points[-1].value:.4f} m/s"
+    print(f"{orbits} points in {time.perf_counter() - started:.1f} s")
+    ended = [r for r in records if r["type"] == "branch_end"]
+    failed = any(not r["reason"].startswith(("left the parameter range", "budget", "the mirror"))
+                 for r in ended[:1])  # fmt: skip
+    return records, 1 if failed else 0
+
+
+def _special_line(record: dict[str, Any]) -> str:
+    special = record["special"]
+    precision = f"+-{special['precision']:.1e}" + ("" if special["refined"] else ", not refined")
+    return (
+        f"  {special['label']} ({special['kind']}) at V = {record['value']:.9f} m/s "
+        f"({precision}): period {record['period']:.6f} s, "
+        f"max |yw1| {record['max_abs_yw1'] * 1e3:.4f} mm"
     )
-    return points, 0
 
 
 def parse_unknown(text: str) -> Any:
@@ -628,7 +637,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-points",
         type=int,
         default=600,
-        help="most points of the periodic branch (default 600)",
+        help="most points of the periodic branches, in all (default 600)",
+    )
+    co.add_argument(
+        "--switch",
+        default="all",
+        choices=list(SWITCHES),
+        help="start new branches at symmetry-breaking points D (the two mirror-image asymmetric "
+        "branches), at period doublings PD (the doubled branch), at both (default), or none",
     )
     co.add_argument("--quiet", action="store_true", help="no progress on stderr")
     co.add_argument("--out", metavar="FILE.json", help="write the results as JSON")

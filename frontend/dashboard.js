@@ -131,6 +131,7 @@ async function runContinuation(event) {
   const spec = {
     kind: "continuation", params: params(), v_min: number("v_min"), v_max: number("v_max"),
     max_points: number("max_points"), locus_step: number("locus_step"),
+    switch: new FormData(event.target).get("switch"),
   };
   $("#continuation-errors").textContent = "";
   let job;
@@ -148,9 +149,11 @@ async function runContinuation(event) {
   state.continuation.stop = followJob(job.id, (records) => {
     for (const record of records) state.continuation.records.push(record);
     const orbits = state.continuation.records.filter((r) => r.type === "orbit");
+    const branches = state.continuation.records.filter((r) => r.type === "branch").length;
+    const last = orbits[orbits.length - 1];
     $("#continuation-status").textContent = `Continuation ${job.id.slice(0, 8)}: ` +
-      `${orbits.length} points on the periodic branch` +
-      (orbits.length ? `, V = ${orbits[orbits.length - 1].value.toFixed(3)} m/s` : "");
+      `${orbits.length} points on ${branches} branch${branches === 1 ? "" : "es"}` +
+      (last ? `, branch ${last.branch} at V = ${last.value.toFixed(3)} m/s` : "");
     drawContinuation();
   }, (end) => {
     $("#continuation-status").textContent = `Continuation ${job.id.slice(0, 8)}: ${end.status}` +

@@ -206,14 +206,32 @@ export function analysisFigures(analysis, component = "yt") {
   return figures;
 }
 
-// View 1: max |yw1| vs V of the zero solution (stable solid, unstable dashed) and of the
-// periodic branch (stable solid, unstable dashed), with A, C (the fold of cycles at the lowest
-// speed: the critical speed), other folds, D (end of the stable branch at a branch point), PD
-// and NS marked. Records: those of a continuation job.
+// Colours of the branches by how they were born (records of type "branch").
+const BRANCH_COLOURS = { first: "#1f77b4", asymmetric: "#ff7f0e", mirror: "#2ca02c",
+  doubled: "#9467bd" };
+
+// Consecutive points of equal stability, each run sharing its last point with the next.
+function stabilityRuns(points) {
+  const runs = [];
+  let start = 0;
+  for (let k = 1; k <= points.length; k++) {
+    if (k === points.length || points[k].stable !== points[start].stable) {
+      runs.push(points.slice(start, Math.min(k + 1, points.length)));
+      start = k;
+    }
+  }
+  return runs;
+}
+
+// View 1: max |yw1| vs V of the zero solution (stable solid, unstable dashed) and of every
+// periodic branch of the tree (stable solid, unstable dashed; colour: how the branch was
+// born), with A and the special points marked by the labels the records carry
+// (bogie.studies.branches: C, F, D, BP, PD, NS, G). Records: those of a continuation job.
 export function branchFigure(records) {
   const hopf = records.find((r) => r.type === "hopf");
   const orbits = records.filter((r) => r.type === "orbit");
   const stationary = records.filter((r) => r.type === "stationary");
+  const branches = records.filter((r) => r.type === "branch");
   const data = [];
   const speeds = [...orbits, ...stationary].map((r) => r.value);
   if (hopf && speeds.length) {
@@ -225,43 +243,32 @@ export function branchFigure(records) {
         line: { color: "#444", dash } });
     }
   }
-  let start = 0;
-  const named = new Set();
-  for (let k = 1; k <= orbits.length; k++) {
-    if (k === orbits.length || orbits[k].stable !== orbits[start].stable) {
-      const run = orbits.slice(start, Math.min(k + 1, orbits.length));
-      const stable = orbits[start].stable;
+  for (const branch of branches) {
+    const points = orbits.filter((p) => p.branch === branch.branch);
+    const colour = BRANCH_COLOURS[branch.kind] || "#8c564b";
+    const name = `branch ${branch.branch} (${branch.kind})`;
+    stabilityRuns(points).forEach((run, k) => {
+      const stable = run[0].stable;
       data.push({ type: "scatter", mode: "lines", x: run.map((p) => p.value),
-        y: run.map((p) => p.peaks[0] * MM),
-        name: stable ? "periodic, stable" : "periodic, unstable",
-        legendgroup: stable ? "stable" : "unstable",
-        showlegend: !named.has(stable),
-        line: { color: stable ? "#1f77b4" : "#d62728", dash: stable ? "solid" : "dash" },
+        y: run.map((p) => p.max_abs_yw1 * MM), name, legendgroup: name, showlegend: k === 0,
+        line: { color: colour, dash: stable ? "solid" : "dash" },
         customdata: run.map((p) => p.period),
-        hovertemplate: "V = %{x:.4f} m/s<br>max|yw1| = %{y:.4f} mm<br>T = %{customdata:.5f} s" +
-          "<extra></extra>" });
-      named.add(stable);
-      start = k;
-    }
+        hovertemplate: `${name}, ${stable ? "stable" : "unstable"}<br>V = %{x:.4f} m/s<br>` +
+          "max|yw1| = %{y:.4f} mm<br>T = %{customdata:.5f} s<extra></extra>" });
+    });
   }
   const marks = hopf ? [["A", hopf.value, 0, "Hopf point"]] : [];
-  const labelled = orbits.filter((p) => p.label);
-  const folds = labelled.filter((p) => p.label.includes("fold"));
-  const lowest = folds.reduce((a, p) => (a === null || p.value < a.value ? p : a), null);
-  let other = 0;
-  for (const p of folds) marks.push([p === lowest ? "C" : `F${++other}`, p.value, p.peaks[0] * MM, p.label]);
-  const last = orbits[orbits.length - 1];
-  for (const p of labelled) {
-    const at = [p.value, p.peaks[0] * MM, p.label];
-    if (p.label.includes("doubling")) marks.push(["PD", ...at]);
-    if (p.label.includes("branch point")) marks.push([p.stable !== last.stable ? "D" : "BP", ...at]);
-    if (p.label.includes("Neimark")) marks.push(["NS", ...at]);
+  for (const p of orbits) {
+    if (p.special) {
+      marks.push([p.special.label, p.value, p.max_abs_yw1 * MM,
+        `${p.special.kind} on branch ${p.branch}, ±${p.special.precision.toExponential(1)}`]);
+    }
   }
   if (marks.length) {
     data.push({ type: "scatter", mode: "markers+text", name: "special points",
       x: marks.map((m) => m[1]), y: marks.map((m) => m[2]), text: marks.map((m) => m[0]),
       textposition: "top left", marker: { size: 9, color: "#2ca02c" },
-      customdata: marks.map((m) => `${m[3]} at ${m[1].toFixed(5)} m/s`),
+      customdata: marks.map((m) => `${m[0]}: ${m[3]} at ${m[1].toFixed(6)} m/s`),
       hovertemplate: "%{customdata}<extra></extra>" });
   }
   return {
@@ -296,9 +303,9 @@ export function rootLocusFigure(records) {
   };
 }
 
-// View 3: limit cycles (yw1, dyw1) at up to `count` points spread along the branch.
+// View 3: limit cycles (yw1, dyw1) at up to `count` points spread along the first branch.
 export function cyclesFigure(records, count = 8) {
-  const orbits = records.filter((r) => r.type === "orbit" && r.orbit_yw1);
+  const orbits = records.filter((r) => r.type === "orbit" && r.orbit_yw1 && r.branch === 0);
   const chosen = [];
   const n = Math.min(count, orbits.length);
   for (let k = 0; k < n; k++) {

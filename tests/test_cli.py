@@ -183,8 +183,10 @@ def test_continue_hopf_and_root_locus(tmp_path: Path, capsys: pytest.CaptureFixt
     assert main(["continue", "--hopf", "--locus", "--v-min", "60", "--v-max", "100",
                  "--step", "5", "--out", str(out), "--html", str(html)]) == 0  # fmt: skip
     data = json.loads(out.read_text())
+    assert data["format"] == "bogie.continuation" and data["version"] == 2
     assert data["hopf"]["value"] == pytest.approx(84.929066, abs=1e-5)
-    assert [p["value"] for p in data["branch"]] == [60.0 + 5 * k for k in range(9)]
+    assert data["hopf"]["hopf_type"] == "supercritical"
+    assert [p["value"] for p in data["branch_stationary"]] == [60.0 + 5 * k for k in range(9)]
     assert "plotly" in html.read_text()
     assert main(["continue", "--v-min", "10", "--v-max", "50"]) == 2
 
@@ -195,7 +197,7 @@ def test_continue_from_hopf_writes_the_branch(
     out, html = tmp_path / "b.json", tmp_path / "b.html"
     assert main(["continue", "--from-hopf", "--max-points", "4", "--quiet", "--out", str(out),
                  "--html", str(html)]) == 0  # fmt: skip
-    assert "branch: 4 points" in capsys.readouterr().out
+    assert "4 points in" in capsys.readouterr().out
     branch = json.loads(out.read_text())["branch_periodic"]
     assert len(branch) == 4 and all(abs(p["value"] - 84.93) < 0.1 for p in branch)
     assert len(branch[0]["multipliers"]) == 14 and branch[0]["trivial_multiplier_error"] < 1e-6
@@ -235,3 +237,16 @@ def test_continue_from_a_simulated_attractor(
     assert speeds[0] == 95.0 and speeds == sorted(speeds, reverse=True) and branch[0]["stable"]
     assert main(["continue", "--from-speed", "125", "--max-points", "4", "--quiet"]) == 2
     assert "not periodic" in capsys.readouterr().err
+
+
+def test_continue_switch_is_validated(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(["continue", "--from-hopf", "--switch", "sideways"])
+    assert exit_info.value.code == 2
+    assert "invalid choice: 'sideways'" in capsys.readouterr().err
+    # Asked for the asymmetric branches where the symmetric one has no D: a clear error.
+    assert main(["continue", "--from-hopf", "--switch", "D", "--v-max", "86", "--max-points",
+                 "40", "--quiet"]) == 2  # fmt: skip
+    assert "switch D: no symmetry-breaking point D on the 40 points computed in [5, 86] m/s" in (
+        capsys.readouterr().err
+    )

@@ -57,10 +57,13 @@ class JobPublic(BaseModel):
     def of(cls, job: Job, now: float | None = None) -> JobPublic:
         end = job.finished if job.finished is not None else now
         base = f"/api/v1/jobs/{job.id}"
+        # A continuation's total counts the points its branches may have (its branch records
+        # come on top, and its branches may end sooner): an upper bound.
+        done = min(job.done, job.total)
         return cls(
             id=job.id, kind=job.kind, status=job.status, spec=job.spec,
-            progress=Progress(done=job.done, total=job.total,
-                              fraction=job.done / job.total if job.total else 0.0),
+            progress=Progress(done=done, total=job.total,
+                              fraction=done / job.total if job.total else 0.0),
             records=job.records, created=job.created, started=job.started,
             finished=job.finished,
             elapsed=(end - job.started) if job.started is not None and end else None,

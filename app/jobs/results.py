@@ -1,6 +1,6 @@
 """A job's full result, assembled from its stored records: the versioned JSON documents of the
-core (``bogie.sweep``, ``bogie.analysis``, ``bogie.lyapunov``, and ``bogie.continuation`` here)
-and CSV of the points. A running job's result holds the records so far."""
+core (``bogie.sweep``, ``bogie.analysis``, ``bogie.lyapunov``, ``bogie.continuation``) and CSV
+of the points. A running job's result holds the records so far."""
 
 from __future__ import annotations
 
@@ -8,8 +8,9 @@ import csv
 import io
 from typing import Any
 
-from app.jobs.specs import SweepJobCreate, parse_spec
+from app.jobs.specs import ContinuationJobCreate, SweepJobCreate, parse_spec
 from app.jobs.store import Job
+from bogie.studies.branches import continuation_document
 from bogie.studies.sweep import FORMAT_VERSION, SweepResult
 
 
@@ -33,12 +34,9 @@ def result_document(job: Job, records: list[dict[str, Any]]) -> dict[str, Any]:
     if job.kind == "sweep":
         document = _sweep(job, records).to_dict()
     elif job.kind == "continuation":
-        hopf = next((r for r in records if r.get("type") == "hopf"), None)
-        document = {
-            "format": "bogie.continuation", "version": 1, "settings": job.spec, "hopf": hopf,
-            "branch_stationary": [r for r in records if r.get("type") == "stationary"],
-            "branch_periodic": [r for r in records if r.get("type") == "orbit"],
-        }  # fmt: skip
+        spec = parse_spec(job.spec)
+        assert isinstance(spec, ContinuationJobCreate)
+        document = continuation_document(job.spec, records, spec.params.build())
     elif job.kind == "calibration":
         answer = records[-1] if records and records[-1].get("converged") else None
         document = {"format": "bogie.calibration", "version": 1, "settings": job.spec,
@@ -58,13 +56,15 @@ def result_csv(job: Job, records: list[dict[str, Any]]) -> str:
     out = io.StringIO()
     writer = csv.writer(out)
     if job.kind == "continuation":
-        writer.writerow(["speed", "period", "stable", "label", "max_abs_yw1", "max_abs_yt",
-                         "leading_multiplier_modulus"])  # fmt: skip
+        writer.writerow(["branch", "speed", "period", "symmetric", "stable", "label", "kind",
+                         "max_abs_yw1", "max_abs_yt", "leading_multiplier_modulus"])  # fmt: skip
         for r in records:
             if r.get("type") == "orbit":
                 leading = abs(complex(*r["multipliers"][0])) if r["multipliers"] else ""
-                writer.writerow([f"{r['value']:.10g}", f"{r['period']:.10g}", r["stable"],
-                                 r["label"] or "", f"{r['peaks'][0]:.10g}",
+                special = r["special"] or {}
+                writer.writerow([r["branch"], f"{r['value']:.10g}", f"{r['period']:.10g}",
+                                 r["symmetric"], r["stable"], special.get("label", ""),
+                                 special.get("kind", ""), f"{r['max_abs_yw1']:.10g}",
                                  f"{r['peaks'][4]:.10g}", leading])  # fmt: skip
     elif job.kind == "analysis" and records:
         sections = {1: records[0]["sigma1"], 2: records[0]["sigma2"]}

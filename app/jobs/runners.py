@@ -14,10 +14,9 @@ Records:
 - sweep: a ``bogie.sweep`` record (``bogie.studies.sweep`` module docstring);
 - continuation: ``{"type": "hopf", ...}`` first (the Hopf point, its type and l1), then
   ``{"type": "stationary", "value": V, "eigenvalues": [[re, im], ...], "critical": [re, im],
-  "rightmost": ..., "stable": ..., "state": [...]}`` per speed of the root locus, then
-  ``{"type": "orbit", "value": V, "period": T, "multipliers": ..., "stable": ...,
-  "peaks": [...], "label": ..., "state": [...], "orbit_yw1": [...] [m],
-  "orbit_dyw1": [...] [m/s]}`` per continuation step (the orbit over one period, by columns);
+  "rightmost": ..., "stable": ..., "state": [...]}`` per speed of the root locus, then the
+  tree of periodic branches: ``branch``, ``orbit`` (one per point, with its branch id and
+  special point) and ``branch_end`` records (``bogie.studies.branches``);
 - analysis: the ``bogie.analysis`` document; lyapunov: the ``bogie.lyapunov`` document;
 - calibration: ``{"values", "quantities", "residuals", "purpose", "converged"}`` per model
   evaluation (``bogie.studies.calibrate``), the last one converged; deterministic, so resumed
@@ -49,11 +48,11 @@ from app.jobs.specs import (
 from bogie.dynamics.executors import Executor, Task
 from bogie.dynamics.sweep import sweep_values
 from bogie.errors import IntegrationError
-from bogie.model.system import STATE_INDEX
 from bogie.studies.analyze import analyze, lyapunov_exponents
+from bogie.studies.branches import tree_records
 from bogie.studies.calibrate import Target, Unknown, calibrate
-from bogie.studies.continuation import branch_settings, periodic_branch_from_hopf
-from bogie.studies.stationary import hopf_point, hopf_type, stationary_branch
+from bogie.studies.continuation import branch_settings, start_from_hopf
+from bogie.studies.stationary import hopf_point, hopf_record, stationary_records
 from bogie.studies.sweep import bogie_sweep_spec, record_to_dict, speed_grid
 
 Record = dict[str, Any]
@@ -119,18 +118,12 @@ def _continuation_task(spec: ContinuationJobCreate, skip: int) -> Iterator[Recor
 def _continuation_records(spec: ContinuationJobCreate) -> Iterator[Record]:
     params = spec.params.build()
     hopf = hopf_point(params, spec.v_min, spec.v_max)
-    kind, l1 = hopf_type(params, hopf)
-    yield {"type": "hopf", **hopf.as_dict(), "hopf_type": kind, "l1": l1}
-    for equilibrium in stationary_branch(params, spec.v_min, spec.v_max, spec.locus_step):
-        yield {"type": "stationary", **equilibrium.as_dict()}
+    yield hopf_record(params, hopf)
+    yield from stationary_records(params, spec.v_min, spec.v_max, spec.locus_step)
     settings = branch_settings(spec.v_min, spec.v_max, spec.max_points)
-    for point in periodic_branch_from_hopf(params, v_min=spec.v_min, v_max=spec.v_max,
-                                           amplitude=spec.amplitude, hopf=hopf,
-                                           settings=settings):  # fmt: skip
-        data = point.as_dict()
-        del data["orbit"]  # all 14 components: the two of view 3 are enough to stream
-        yield {"type": "orbit", **data, "orbit_yw1": point.orbit[:, STATE_INDEX["yw1"]].tolist(),
-               "orbit_dyw1": point.orbit[:, STATE_INDEX["dyw1"]].tolist()}  # fmt: skip
+    start = start_from_hopf(params, v_min=spec.v_min, v_max=spec.v_max,
+                            amplitude=spec.amplitude, hopf=hopf, settings=settings)  # fmt: skip
+    yield from tree_records(params, start, settings, switch=spec.switch)
 
 
 def _analysis_task(spec: AnalysisJobCreate, skip: int) -> Iterator[Record]:

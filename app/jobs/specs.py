@@ -32,6 +32,8 @@ Tolerance = Annotated[float, Field(ge=1e-14, le=1e-3)]
 Method = Literal["DOP853", "DOP5"]
 # bogie.studies.calibrate.QUANTITIES (a test checks they agree)
 Quantity = Literal["hopf_speed", "hopf_frequency", "fold_speed"]
+# bogie.dynamics.branching.SWITCHES (a test checks they agree)
+Switch = Literal["none", "D", "PD", "all"]
 
 
 class _Strict(BaseModel):
@@ -138,15 +140,20 @@ class SweepJobCreate(_Integration):
 
 
 class ContinuationJobCreate(_Strict):
-    """The Hopf point and the branch of periodic orbits born there (``bogie continue
-    --from-hopf``)."""
+    """The Hopf point, the root locus, and the tree of periodic branches from the Hopf point
+    (``bogie continue --from-hopf``)."""
 
     kind: Literal["continuation"]
     params: ParamsSpec = Field(default_factory=ParamsSpec)
     v_min: Speed = 40.0
     v_max: Speed = 140.0
-    max_points: int = Field(600, ge=2, description="most points of the periodic branch")
+    max_points: int = Field(600, ge=2, description="most points of the periodic branches, in all")
     amplitude: float = Field(3e-4, gt=0, lt=5e-3, description="first cycle's size [m]")
+    switch: Switch = Field(
+        "all",
+        description="start new branches at symmetry-breaking points D (the two mirror-image "
+        "asymmetric branches), at period doublings PD (the doubled branch), at both, or none",
+    )
     locus_step: float = Field(
         1.0, gt=0, le=100, description="speed step of the root locus of the zero solution [m/s]"
     )
@@ -163,7 +170,8 @@ class ContinuationJobCreate(_Strict):
         return int(speed_grid(self.v_min, self.v_max, self.locus_step).size)
 
     def units(self) -> int:
-        return 1 + self.locus_points() + self.max_points  # Hopf point, root locus, branch
+        # The Hopf point, the root locus and the points of the branches (at most).
+        return 1 + self.locus_points() + self.max_points
 
     def simulated_seconds(self) -> float:
         return 0.0

@@ -83,6 +83,7 @@ class OrbitSettings:
     mu_max: float = math.inf
     special_tol: float = 1e-7
     samples_per_orbit: int = 200
+    locate_grazing: bool = True  # grazing points of the switching surfaces (an added cost)
 
     def __post_init__(self) -> None:
         if not (0 < self.ds_min <= self.ds <= self.ds_max):
@@ -384,7 +385,7 @@ def _events(context: _Context, a: _Node, b: _Node) -> list[_Event]:
     if _complex_outside(a) != _complex_outside(b) and changes(_neimark_sacker_test):
         found.append(_Event(NEIMARK_SACKER, _neimark_sacker_test,
                             "a complex pair of multipliers through the unit circle"))  # fmt: skip
-    for j in range(a.point.switching_extrema.shape[0]):
+    for j in range(a.point.switching_extrema.shape[0] if context.settings.locate_grazing else 0):
         for side, name in ((0, "max"), (1, "min")):
             test = _grazing_test(j, side)
             if changes(test):
@@ -488,7 +489,8 @@ def _special_point(context: _Context, a: _Node, b: _Node, event: _Event) -> tupl
     how = "Illinois on the chord" if refined else "not refined (bracket of the step)"
     special = SpecialPoint(
         kind=event.kind, precision=float(width), located_by=f"{event.description}: {how}",
-        refined=refined, stable_before=a.point.stable, stable_after=b.point.stable, turn=turn,
+        refined=bool(refined), stable_before=a.point.stable, stable_after=b.point.stable,
+        turn=turn,
         switching_function=event.switching_function, extremum=event.extremum,
     )  # fmt: skip
     position = float(np.linalg.norm(node.z - a.z)) / max(float(np.linalg.norm(b.z - a.z)), 1e-300)

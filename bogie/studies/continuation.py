@@ -12,7 +12,6 @@ from numpy.typing import ArrayLike, NDArray
 from bogie.dynamics.branching import BranchEnd, BranchStart, follow_tree
 from bogie.dynamics.equilibria import HopfPoint
 from bogie.dynamics.periodic import (
-    FOLD,
     OrbitPoint,
     OrbitSettings,
     Start,
@@ -24,6 +23,7 @@ from bogie.dynamics.system import System
 from bogie.errors import ConvergenceError, InputError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, BOGIE_COMPLEX_STEP, state
+from bogie.studies.branches import is_critical_fold
 from bogie.studies.simulate import SECTIONS, simulate
 from bogie.studies.stationary import hopf_point
 
@@ -44,10 +44,15 @@ def branch_settings(
 
     ``baseline``: the method before the half-period map (kept to measure against, see
     ``bench/bench_continuation.py``): full period always, a fresh Jacobian at every Newton
-    iteration, at most 8 iterations. It also wants :data:`BASELINE_SYSTEM`."""
+    iteration, at most 8 iterations, no grazing points. It also wants
+    :data:`BASELINE_SYSTEM`."""
     # Newton's tolerance well above the integration error: near a branch point the corrector's
     # matrix is ill-conditioned and amplifies that error.
-    method = {"corrector": "newton", "symmetry": "off", "max_newton": 8} if baseline else {}
+    method = (
+        {"corrector": "newton", "symmetry": "off", "max_newton": 8, "locate_grazing": False}
+        if baseline
+        else {}
+    )
     return OrbitSettings(
         rtol=rtol,
         atol=atol,
@@ -183,17 +188,32 @@ def periodic_branch_from_speed(
     ``V`` [m/s] from ``y0`` (see :func:`simulated_cycle`), continued first ``toward`` higher
     ("up") or lower ("down") speeds: a way onto branches that do not start at the Hopf point,
     such as the asymmetric cycles beyond the branch point D."""
+    settings = settings or branch_settings(v_min, v_max)
+    start = start_from_speed(params, V, y0, toward=toward, transient=transient,
+                             settings=settings)  # fmt: skip
+    yield from follow_branch(start, settings, stop=stop, section=SECTIONS)
+
+
+def start_from_speed(
+    params: BogieParams,
+    V: float,
+    y0: ArrayLike | None = None,
+    *,
+    toward: str = "up",
+    transient: float = 40.0,
+    settings: OrbitSettings,
+) -> Start:
+    """The first point of the branch through the attractor simulated at ``V`` (see
+    :func:`periodic_branch_from_speed`)."""
     if toward not in ("up", "down"):
         raise InputError(f"toward must be 'up' or 'down'; got {toward!r}")
     x0, period = simulated_cycle(params, V, y0, transient=transient)
-    settings = settings or branch_settings(v_min, v_max)
     # A second guess a little further on sets the direction: the two are corrected at their
     # speeds (the line between them is along the speed only).
     step = 0.1 if toward == "up" else -0.1
-    start = start_from_guess(BOGIE, params.to_vector(1.0), 0, x0, period, float(V),
-                             second=(x0, float(V) + step), state_scale=STATE_SCALE,
-                             mu_scale=1.0, settings=settings)  # fmt: skip
-    yield from follow_branch(start, settings, stop=stop, section=SECTIONS)
+    return start_from_guess(BOGIE, params.to_vector(1.0), 0, x0, period, float(V),
+                            second=(x0, float(V) + step), state_scale=STATE_SCALE,
+                            mu_scale=1.0, settings=settings)  # fmt: skip
 
 
 def fold_of_cycles(
@@ -204,19 +224,14 @@ def fold_of_cycles(
     hopf: HopfPoint | None = None,
     settings: OrbitSettings | None = None,
 ) -> OrbitPoint:
-    """The fold of cycles C: the first turning point of the branch from the Hopf point at a
-    minimum of the speed where the cycles change stability; above it hunting is possible (the
-    nonlinear critical speed). The continuation stops there. Raises ConvergenceError if the
-    branch leaves ``[v_min, v_max]`` or ends before such a fold."""
+    """The fold of cycles C (:func:`bogie.studies.branches.is_critical_fold`): the first turning
+    point of the branch from the Hopf point at a minimum of the speed where the cycles change
+    stability; above it hunting is possible (the nonlinear critical speed). The continuation
+    stops there. Raises ConvergenceError if the branch leaves ``[v_min, v_max]`` or ends before
+    such a fold."""
     for point in periodic_branch_from_hopf(params, v_min=v_min, v_max=v_max, hopf=hopf,
                                            settings=settings):  # fmt: skip
-        special = point.special
-        if (
-            special is not None
-            and special.kind == FOLD
-            and special.turn == "minimum"
-            and special.stable_before != special.stable_after
-        ):
+        if is_critical_fold(point):
             return point
     raise ConvergenceError(
         f"the branch from the Hopf point has no fold of cycles at a minimum of the speed in "

@@ -13,8 +13,6 @@ import numpy as np
 if TYPE_CHECKING:
     from plotly.graph_objects import Figure
 
-    from bogie.dynamics.equilibria import EquilibriumPoint, HopfPoint
-    from bogie.dynamics.periodic import OrbitPoint
     from bogie.studies.analyze import Analysis
     from bogie.studies.sweep import SweepResult
 
@@ -223,18 +221,21 @@ def analysis_figure(analysis: Analysis) -> Figure:
     return figure
 
 
-def root_locus_figure(points: list[EquilibriumPoint], hopf: HopfPoint | None = None) -> Figure:
-    """View 2: the critical eigenvalue pair of the Jacobian at the stationary solution, Re
-    against Im, as the speed varies (colour: speed); the Hopf point marked."""
+def root_locus_figure(document: dict[str, Any]) -> Figure:
+    """View 2 from a ``bogie.continuation`` document: the critical eigenvalue pair of the
+    Jacobian at the stationary solution, Re against Im, as the speed varies (colour: speed);
+    the Hopf point marked."""
     import plotly.graph_objects as go
 
-    speeds = [p.value for p in points]
+    points = document["branch_stationary"]
+    hopf = document["hopf"]
+    speeds = [p["value"] for p in points]
     figure = go.Figure()
     for sign, name in ((1, "critical pair (Im > 0)"), (-1, "its conjugate")):
         figure.add_trace(
             go.Scatter(
-                x=[p.critical.real for p in points],
-                y=[sign * p.critical.imag for p in points],
+                x=[p["critical"][0] for p in points],
+                y=[sign * p["critical"][1] for p in points],
                 mode="lines+markers",
                 name=name,
                 marker={"size": 5, "color": speeds, "colorscale": "Viridis",
@@ -248,10 +249,10 @@ def root_locus_figure(points: list[EquilibriumPoint], hopf: HopfPoint | None = N
     if hopf is not None:
         figure.add_trace(
             go.Scatter(
-                x=[0.0, 0.0], y=[hopf.frequency, -hopf.frequency], mode="markers+text",
-                name=f"Hopf point A: V = {hopf.value:.6f} m/s",
+                x=[0.0, 0.0], y=[hopf["frequency"], -hopf["frequency"]], mode="markers+text",
+                name=f"Hopf point A: V = {hopf['value']:.6f} m/s",
                 marker={"symbol": "x", "size": 12, "color": "#d62728"},
-                text=[f"A ({hopf.value:.3f} m/s)", ""], textposition="middle right",
+                text=[f"A ({hopf['value']:.3f} m/s)", ""], textposition="middle right",
             )
         )  # fmt: skip
     figure.add_vline(x=0.0, line={"color": "#444", "width": 1})
@@ -265,105 +266,111 @@ def root_locus_figure(points: list[EquilibriumPoint], hopf: HopfPoint | None = N
     return figure
 
 
-def branch_figure(points: list[OrbitPoint], hopf: HopfPoint | None = None) -> Figure:
-    """View 1: max |yw1| against the speed for the zero solution (stable solid, unstable dashed)
-    and the periodic branch (stable solid, unstable dashed), special points labelled; view 3
-    beside it: limit cycles yw1 vs dyw1 at several points of the branch."""
+_BRANCH_COLOURS = {"first": "#1f77b4", "asymmetric": "#ff7f0e", "mirror": "#2ca02c",
+                   "doubled": "#9467bd"}  # fmt: skip
+
+
+def _runs(points: list[dict[str, Any]]) -> list[list[dict[str, Any]]]:
+    """Consecutive points of equal stability, each run sharing its last point with the next."""
+    runs, start = [], 0
+    for k in range(1, len(points) + 1):
+        if k == len(points) or points[k]["stable"] != points[start]["stable"]:
+            runs.append(points[start : min(k + 1, len(points))])
+            start = k
+    return runs
+
+
+def branch_figure(document: dict[str, Any]) -> Figure:
+    """Views 1 and 3 of a ``bogie.continuation`` document, every branch of the tree: max |yw1|
+    against the speed for the zero solution and each periodic branch (stable solid, unstable
+    dashed; colour: how the branch was born), the special points with their labels; the limit
+    cycles yw1 vs dyw1 along the first branch; and below, the branches' own resultant diagram:
+    the cycles' Sigma1 points of yt and the R-images of their Sigma2 points against the speed
+    (where a branch is asymmetric the two differ, as in a sweep)."""
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
-    figure = make_subplots(rows=1, cols=2, column_widths=[0.62, 0.38],
-                           subplot_titles=("bifurcation diagram: max |yw1| vs V",
-                                           "limit cycles: yw1 vs dyw1"))  # fmt: skip
-    speeds = [p.value for p in points]
+    figure = make_subplots(
+        rows=2, cols=2, column_widths=[0.62, 0.38], row_heights=[0.58, 0.42],
+        specs=[[{}, {}], [{"colspan": 2}, None]], vertical_spacing=0.12,
+        subplot_titles=("bifurcation diagram: max |yw1| vs V", "limit cycles: yw1 vs dyw1",
+                        "the branches' Sigma1 points and R-images of their Sigma2 points"),
+    )  # fmt: skip
+    orbits = document["branch_periodic"]
+    hopf = document["hopf"]
+    speeds = [p["value"] for p in orbits]
     if hopf is not None and speeds:
-        low, high = min([*speeds, hopf.value]), max([*speeds, hopf.value])
+        low, high = min([*speeds, hopf["value"]]), max([*speeds, hopf["value"]])
         for a, b, dash, name in (
-            (low, hopf.value, "solid", "zero solution, stable"),
-            (hopf.value, high, "dash", "zero solution, unstable"),
+            (low, hopf["value"], "solid", "zero solution, stable"),
+            (hopf["value"], high, "dash", "zero solution, unstable"),
         ):
+            zero = go.Scatter(x=[a, b], y=[0, 0], mode="lines", name=name,
+                              line={"color": "#444", "dash": dash})  # fmt: skip
+            figure.add_trace(zero, row=1, col=1)
+    for branch in document["branches"]:
+        points = [p for p in orbits if p["branch"] == branch["branch"]]
+        if not points:
+            continue
+        colour = _BRANCH_COLOURS.get(branch["kind"], "#8c564b")
+        name = f"branch {branch['branch']} ({branch['kind']})"
+        for k, run in enumerate(_runs(points)):
+            stable = run[0]["stable"]
             figure.add_trace(
                 go.Scatter(
-                    x=[a, b],
-                    y=[0, 0],
-                    mode="lines",
-                    name=name,
-                    line={"color": "#444", "dash": dash},
-                ),
-                row=1,
-                col=1,
-            )
-    # Split the branch into runs of equal stability.
-    start = 0
-    for k in range(1, len(points) + 1):
-        if k == len(points) or points[k].stable != points[start].stable:
-            run = points[start : min(k + 1, len(points))]
-            stable = points[start].stable
-            figure.add_trace(
-                go.Scatter(
-                    x=[p.value for p in run], y=[p.peaks[0] * 1e3 for p in run], mode="lines",
-                    line={"color": "#1f77b4" if stable else "#d62728",
-                          "dash": "solid" if stable else "dash"},
-                    name="periodic, stable" if stable else "periodic, unstable",
-                    legendgroup="stable" if stable else "unstable",
-                    showlegend=start == 0 or stable != points[0].stable,
-                    customdata=[[p.period, abs(p.multipliers[0])] for p in run],
-                    hovertemplate="V = %{x:.4f} m/s<br>max|yw1| = %{y:.4f} mm<br>"
+                    x=[p["value"] for p in run], y=[p["max_abs_yw1"] * 1e3 for p in run],
+                    mode="lines", line={"color": colour, "dash": "solid" if stable else "dash"},
+                    name=name, legendgroup=name, showlegend=k == 0,
+                    customdata=[[p["period"], max(abs(complex(*m)) for m in p["multipliers"])]
+                                for p in run],
+                    hovertemplate=f"{name}<br>V = %{{x:.4f}} m/s<br>max|yw1| = %{{y:.4f}} mm<br>"
                     "T = %{customdata[0]:.5f} s<br>|multiplier| max = %{customdata[1]:.4f}"
-                    "<extra></extra>",
+                    f"<br>{'stable' if stable else 'unstable'}<extra></extra>",
                 ),
                 row=1, col=1,
             )  # fmt: skip
-            start = k
-    special = [p for p in points if p.label]
-    marks = [("A", hopf.value, 0.0, "Hopf point")] if hopf is not None else []
-    folds = [q for q in special if q.label and "fold" in q.label]
-    lowest = min(folds, key=lambda q: q.value) if folds else None  # C: the critical speed
-    others = iter(range(1, len(folds) + 1))
-    marks += [
-        ("C" if p is lowest else f"F{next(others)}", p.value, p.peaks[0] * 1e3, p.label or "")
-        for p in folds
-    ]
-    marks += [
-        ("PD", p.value, p.peaks[0] * 1e3, p.label or "")
-        for p in special
-        if p.label and "doubling" in p.label
-    ]
-    marks += [
-        ("D" if p.stable != points[-1].stable else "BP", p.value, p.peaks[0] * 1e3, p.label or "")
-        for p in special
-        if p.label and "branch point" in p.label
-    ]
-    marks += [
-        ("NS", p.value, p.peaks[0] * 1e3, p.label or "")
-        for p in special
-        if p.label and "Neimark" in p.label
-    ]
+        for section, symbol, sign in (("sigma1_yt", "circle", 1.0), ("sigma2_yt", "x", -1.0)):
+            xs = [p["value"] for p in points for _ in p[section]]
+            ys = [sign * v * 1e3 for p in points for v in p[section]]
+            label = "Sigma1" if sign > 0 else "R(Sigma2)"
+            figure.add_trace(
+                go.Scatter(x=xs, y=ys, mode="markers", name=f"{name}: {label}",
+                           legendgroup=name, showlegend=False,
+                           marker={"size": 4, "color": colour, "symbol": symbol},
+                           hovertemplate=f"{name}, {label}<br>V = %{{x:.4f}} m/s<br>"
+                           "yt = %{y:.5f} mm<extra></extra>"),
+                row=2, col=1,
+            )  # fmt: skip
+    marks = [("A", hopf["value"], 0.0, "Hopf point")] if hopf is not None else []
+    marks += [(p["special"]["label"], p["value"], p["max_abs_yw1"] * 1e3,
+               f"{p['special']['kind']} on branch {p['branch']}, +-{p['special']['precision']:.1e}")
+              for p in orbits if p["special"] is not None]  # fmt: skip
     if marks:
         figure.add_trace(
             go.Scatter(x=[m[1] for m in marks], y=[m[2] for m in marks], mode="markers+text",
                        text=[m[0] for m in marks], textposition="top left",
                        marker={"size": 9, "color": "#2ca02c"}, name="special points",
-                       customdata=[f"{m[3]} at {m[1]:.5f} m/s" for m in marks],
+                       customdata=[f"{m[0]}: {m[3]} at {m[1]:.6f} m/s" for m in marks],
                        hovertemplate="%{customdata}<extra></extra>"),
             row=1, col=1,
         )  # fmt: skip
-    if points:
-        for index in np.linspace(0, len(points) - 1, min(8, len(points))).round().astype(int):
-            p = points[int(index)]
+    first = [p for p in orbits if p["branch"] == 0]
+    if first:
+        for index in np.linspace(0, len(first) - 1, min(8, len(first))).round().astype(int):
+            p = first[int(index)]
+            stability = "stable" if p["stable"] else "unstable"
             figure.add_trace(
-                go.Scatter(x=p.orbit[:, 0] * 1e3, y=p.orbit[:, 7], mode="lines",
-                           name=f"V = {p.value:.2f} m/s ({'stable' if p.stable else 'unstable'})",
-                           line={"width": 1, "dash": "solid" if p.stable else "dash"}),
+                go.Scatter(x=np.asarray(p["orbit_yw1"]) * 1e3, y=p["orbit_dyw1"], mode="lines",
+                           name=f"V = {p['value']:.2f} m/s ({stability})",
+                           line={"width": 1, "dash": "solid" if p["stable"] else "dash"}),
                 row=1, col=2,
             )  # fmt: skip
     figure.update_xaxes(title_text="speed V [m/s]", row=1, col=1)
     figure.update_yaxes(title_text="max |yw1| [mm]", row=1, col=1)
     figure.update_xaxes(title_text="yw1 [mm]", row=1, col=2)
     figure.update_yaxes(title_text="dyw1 [m/s]", row=1, col=2)
-    figure.update_layout(
-        title="Continuation of the hunting cycles from the Hopf point",
-        template="plotly_white",
-        height=600,
-    )
+    figure.update_xaxes(title_text="speed V [m/s]", row=2, col=1)
+    figure.update_yaxes(title_text="yt [mm]", row=2, col=1)
+    figure.update_layout(title="Continuation of the hunting cycles from the Hopf point",
+                         template="plotly_white", height=900)  # fmt: skip
     return figure

@@ -4,6 +4,7 @@ linear critical speed); ``shared/spec/figures.md`` view 2 and point A of view 1.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -48,3 +49,19 @@ def hopf_type(params: BogieParams, hopf: HopfPoint) -> tuple[str, float]:
     """("supercritical" or "subcritical", first Lyapunov coefficient l1) of the Hopf point."""
     l1 = first_lyapunov_coefficient(BOGIE, params.to_vector(hopf.value), hopf.state)
     return ("supercritical" if l1 < 0 else "subcritical"), l1
+
+
+def hopf_record(params: BogieParams, hopf: HopfPoint) -> dict[str, Any]:
+    """The Hopf point A as the first record of a continuation: ``{"type": "hopf", ...,
+    "hopf_type", "l1"}``."""
+    kind, l1 = hopf_type(params, hopf)
+    return {"type": "hopf", **hopf.as_dict(), "hopf_type": kind, "l1": l1}
+
+
+def stationary_records(
+    params: BogieParams, v_start: float, v_end: float, dv: float, *,
+    stop: Callable[[], bool] | None = None,
+) -> Iterator[dict[str, Any]]:  # fmt: skip
+    """The root locus as continuation records: ``{"type": "stationary", ...}`` per speed."""
+    for point in stationary_branch(params, v_start, v_end, dv, stop=stop):
+        yield {"type": "stationary", **point.as_dict()}

@@ -139,7 +139,15 @@ def test_continuation_job_from_the_hopf_point(client: TestClient) -> None:
     assert result["format"] == "bogie.continuation" and len(result["branch_periodic"]) == 4
     assert result["branch_stationary"] == stationary
     csv = client.get(f"/api/v1/jobs/{job['id']}/result?format=csv").text.splitlines()
-    assert csv[0].startswith("speed,period,stable") and len(csv) == 5
+    assert csv[0].startswith("branch,speed,period,symmetric,stable") and len(csv) == 5
+    # The tree's records frame the branch; its points carry their branch id, and the exact
+    # max |yw1| (at the zeros of dyw1) is at least the samples' largest |yw1|.
+    branches = [e["data"] for e in events if e["data"].get("type") == "branch"]
+    assert [b["branch"] for b in branches] == [0] and branches[0]["symmetric"]
+    assert all(o["branch"] == 0 and o["symmetric"] for o in orbits)
+    assert all(o["max_abs_yw1"] >= max(abs(v) for v in o["orbit_yw1"]) * (1 - 1e-9)
+               for o in orbits)  # fmt: skip
+    assert result["branches"][0]["end"]["reason"] == "budget"
 
 
 def test_analysis_and_lyapunov_jobs(client: TestClient) -> None:

@@ -8,8 +8,9 @@ from typing import Any, get_args
 import pytest
 from fastapi.testclient import TestClient
 
-from app.jobs.specs import Quantity, StateName
+from app.jobs.specs import Quantity, StateName, Switch
 from bogie import STATE_NAMES
+from bogie.dynamics.branching import SWITCHES
 from bogie.studies.calibrate import QUANTITIES
 
 OK_SWEEP = {"kind": "sweep", "v_start": 90.0, "v_end": 91.0, "dv": 0.5}
@@ -85,6 +86,7 @@ BAD_REQUESTS: list[tuple[str, Any, str, str]] = [
     ),
     ("subnormal speed step", OK_SWEEP | {"dv": 5e-324}, "dv", "at most"),
     ("huge first cycle", {"kind": "continuation", "amplitude": 0.1}, "amplitude", "less than"),
+    ("unknown switch", {"kind": "continuation", "switch": "sideways"}, "switch", "'D'"),
     ("not an object", [1, 2, 3], "body", "valid dictionary"),
     (
         "calibration, unknown parameter",
@@ -191,3 +193,7 @@ def test_the_state_names_of_the_api_are_the_model_s() -> None:
 
 def test_the_calibration_quantities_of_the_api_are_the_core_s() -> None:
     assert get_args(Quantity) == tuple(QUANTITIES)
+
+
+def test_the_switches_of_the_api_are_the_core_s() -> None:
+    assert get_args(Switch) == tuple(SWITCHES)

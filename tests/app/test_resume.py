@@ -64,16 +64,20 @@ def test_a_sweep_resumed_on_request_continues_exactly(tmp_path: Path) -> None:
 def test_a_continuation_resumes_at_start_without_repeating_a_point(tmp_path: Path) -> None:
     spec = ContinuationJobCreate(kind="continuation", max_points=4, locus_step=25.0)
     full = [finite_json(r) for r in _continuation_records(spec)]
-    assert [r["type"] for r in full] == ["hopf"] + ["stationary"] * 5 + ["orbit"] * 4
+    assert [r["type"] for r in full] == (
+        ["hopf"] + ["stationary"] * 5 + ["branch"] + ["orbit"] * 4 + ["branch_end"]
+    )
     database = tmp_path / "jobs.sqlite"
-    job_id = _interrupted(database, "continuation", spec, full[:7])
+    job_id = _interrupted(database, "continuation", spec, full[:8])
     with TestClient(create_app(load_settings(database=database, workers=1),
                                executor=SerialExecutor())) as client:  # fmt: skip
-        end = read_events(client, job_id, last_event_id=7)
-        assert [int(e["id"]) for e in end[:-1]] == [8, 9, 10]
+        end = read_events(client, job_id, last_event_id=8)
+        assert [int(e["id"]) for e in end[:-1]] == [9, 10, 11, 12]
         assert end[-1]["data"]["status"] == "succeeded"
         result = client.get(f"/api/v1/jobs/{job_id}/result").json()
-    assert [result["hopf"], *result["branch_stationary"], *result["branch_periodic"]] == full
+    assert [result["hopf"], *result["branch_stationary"], *result["branch_periodic"]] == [
+        r for r in full if r["type"] not in ("branch", "branch_end")
+    ]
 
 
 def test_a_full_queue_answers_503(tmp_path: Path) -> None:
@@ -96,9 +100,12 @@ def test_a_full_queue_answers_503(tmp_path: Path) -> None:
 def test_a_numerical_failure_fails_an_analysis_with_its_reason(
     serial_client: TestClient,
 ) -> None:
-    wild = {"yw1": 1.0, "psw1": 1.0}  # 1 m and 1 rad at 1000 m/s: the solution is singular
+    # A roll-angle parameter of 1000 turns the contact angle through the poles of its tangent
+    # within a fraction of a millimetre: the normal force is unbounded, no step meets the
+    # error test.
     job = submit(serial_client, {"kind": "analysis", "speed": 1000.0, "transient": 1.0,
-                                 "record": 1.0, "disturbance": wild})  # fmt: skip
+                                 "record": 1.0, "params": {"overrides": {"sigma": 1e3}},
+                                 "disturbance": {"yw1": 1.0}})  # fmt: skip
     end = read_events(serial_client, job["id"])
     assert end[-1]["data"]["status"] == "failed"
     assert "IntegrationError" in end[-1]["data"]["error"]

@@ -178,7 +178,7 @@ def test_a_recent_sweep_opens_again(page: Any) -> None:
 def test_a_continuation_draws_the_branch_the_locus_and_the_cycles(
     page: Any, server: LiveServer
 ) -> None:
-    page.fill("input[name=max_points]", "30")
+    page.fill("input[name=max_points]", "40")
     page.fill("input[name=locus_step]", "5")
     page.click("#run-continuation")
     page.wait_for_function(
@@ -188,12 +188,15 @@ def test_a_continuation_draws_the_branch_the_locus_and_the_cycles(
     job_id = page.evaluate("window.bogieLab.continuation.job.id")
     result = httpx2.get(f"{server.url}/api/v1/jobs/{job_id}/result", timeout=30).json()
     hopf, orbits = result["hopf"], result["branch_periodic"]
-    assert len(orbits) == 30 and len(result["branch_stationary"]) == 21
+    assert len(orbits) == 40 and len(result["branch_stationary"]) == 21
     branch = page.evaluate("document.getElementById('branch').data")
     marks = next(t for t in branch if t["name"] == "special points")
     assert marks["text"][0] == "A" and marks["x"][0] == hopf["value"]
-    drawn = [y for t in branch if t["name"].startswith("periodic") for y in t["y"]]
-    expected = [1e3 * o["peaks"][0] for o in orbits]
+    specials = [o for o in orbits if o["special"]]
+    assert marks["text"][1:] == [o["special"]["label"] for o in specials]
+    assert "F" in marks["text"]  # the fold of the small cycles at 85.03 m/s
+    drawn = [y for t in branch if t["name"].startswith("branch 0") for y in t["y"]]
+    expected = [1e3 * o["max_abs_yw1"] for o in orbits]
     assert set(drawn) == set(expected)  # runs share their end points
     locus = page.evaluate("document.getElementById('locus').data")
     assert locus[0]["x"] == [p["critical"][0] for p in result["branch_stationary"]]
@@ -203,27 +206,36 @@ def test_a_continuation_draws_the_branch_the_locus_and_the_cycles(
 
 
 def test_the_branch_marks_its_special_points(page: Any) -> None:
-    # The labelling of view 1 on a made-up branch: A, two folds (C is the lower), a branch
-    # point ending the stable part (D).
-    def orbit(value: float, stable: bool, label: str | None = None) -> dict[str, Any]:
-        return {"type": "orbit", "value": value, "stable": stable, "label": label,
-                "peaks": [value / 1e4], "period": 0.3}  # fmt: skip
+    # View 1 on a made-up tree: A, then the labels and branches the records carry, each
+    # branch in runs of equal stability.
+    def orbit(value: float, stable: bool, branch: int = 0, label: str | None = None) -> dict:
+        special = None if label is None else {"label": label, "kind": "fold", "precision": 1e-9}
+        return {"type": "orbit", "value": value, "stable": stable, "branch": branch,
+                "special": special, "max_abs_yw1": value / 1e4, "period": 0.3}  # fmt: skip
 
     records = [{"type": "hopf", "value": 85.0, "frequency": 17.0},
-               orbit(85.0, True), orbit(86.0, True, "fold"), orbit(80.0, False),
-               orbit(77.0, False, "fold"), orbit(100.0, True),
-               orbit(125.0, True, "branch point"), orbit(130.0, False)]  # fmt: skip
+               {"type": "branch", "branch": 0, "kind": "first"},
+               orbit(85.0, True), orbit(86.0, True, label="F"), orbit(80.0, False),
+               orbit(77.0, False, label="C"), orbit(100.0, True),
+               orbit(125.0, True, label="D"), orbit(130.0, False),
+               {"type": "branch_end", "branch": 0},
+               {"type": "branch", "branch": 1, "kind": "asymmetric"},
+               orbit(125.0, True, 1), orbit(127.0, True, 1, "PD"),
+               orbit(128.0, False, 1)]  # fmt: skip
     figure = page.evaluate(
         "async (records) => (await import('/ui/views.js')).branchFigure(records)", records
     )
     marks = next(t for t in figure["data"] if t["name"] == "special points")
     assert list(zip(marks["text"], marks["x"], strict=True)) == [
-        ("A", 85.0), ("F1", 86.0), ("C", 77.0), ("D", 125.0)]  # fmt: skip
-    runs = [(t["name"], t["x"]) for t in figure["data"] if t["name"].startswith("periodic")]
-    assert runs == [("periodic, stable", [85.0, 86.0, 80.0]),
-                    ("periodic, unstable", [80.0, 77.0, 100.0]),
-                    ("periodic, stable", [100.0, 125.0, 130.0]),
-                    ("periodic, unstable", [130.0])]  # fmt: skip
+        ("A", 85.0), ("F", 86.0), ("C", 77.0), ("D", 125.0), ("PD", 127.0)]  # fmt: skip
+    runs = [(t["name"], t["x"], t["line"]["dash"]) for t in figure["data"]
+            if t["name"].startswith("branch")]  # fmt: skip
+    assert runs == [("branch 0 (first)", [85.0, 86.0, 80.0], "solid"),
+                    ("branch 0 (first)", [80.0, 77.0, 100.0], "dash"),
+                    ("branch 0 (first)", [100.0, 125.0, 130.0], "solid"),
+                    ("branch 0 (first)", [130.0], "dash"),
+                    ("branch 1 (asymmetric)", [125.0, 127.0, 128.0], "solid"),
+                    ("branch 1 (asymmetric)", [128.0], "dash")]  # fmt: skip
 
 
 def test_a_service_with_a_token_takes_it_from_the_page(
