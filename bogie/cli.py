@@ -160,6 +160,12 @@ class Progress:
             print(line, file=sys.stderr, flush=True)
             self._next_report += 0.1
 
+    def note(self, speed: float, label: str) -> None:
+        """Work beyond the counted speeds (a refinement point): one line each."""
+        if self.enabled:
+            print(f"{'' if not self.live else chr(13)}refine: {speed:.6f} m/s: {label:<60}",
+                  end="" if self.live else "\n", file=sys.stderr, flush=True)  # fmt: skip
+
 
 def _sweep_command(args: argparse.Namespace) -> int:
     params = load_params(args.preset, args.params)
@@ -173,7 +179,7 @@ def _sweep_command(args: argparse.Namespace) -> int:
         "direction": args.direction, "transient": args.transient, "record": args.record,
         "disturbance": disturbance.tolist(), "warm_start": not args.cold, "keep": list(keep),
         "workers": args.workers, "warmup": args.warmup, "method": args.method,
-        "rtol": args.rtol, "atol": args.atol,
+        "rtol": args.rtol, "atol": args.atol, "refine": args.refine,
     }  # fmt: skip
     result = SweepResult(params, components=keep, settings=settings)
     classify = parse_classify(args.classify)
@@ -183,10 +189,14 @@ def _sweep_command(args: argparse.Namespace) -> int:
         transient=args.transient, record=args.record, disturbance=disturbance,
         warm_start=not args.cold, keep=keep, workers=args.workers, warmup=args.warmup,
         method=args.method, rtol=args.rtol, atol=args.atol, classify=classify,
+        refine=args.refine,
     )  # fmt: skip
     for record in records:
         result.add(record)
-        progress.update(record.value, record.classification.label)
+        if record.refined:
+            progress.note(record.value, f"refining: {record.classification.label}")
+        else:
+            progress.update(record.value, record.classification.label)
     if args.out:
         Path(args.out).write_text(json.dumps(result.to_dict()) + "\n", encoding="utf-8")
     if args.csv:
@@ -436,7 +446,7 @@ def _sweep_summary(result: SweepResult) -> str:
         lines.append(f"{direction} sweep:")
         lines += [f"  {a:8.3f} .. {b:8.3f} m/s  {label}" for a, b, label in spans]
         for t in result.transitions().get(direction, []):
-            lines.append(f"  transition {t.before:g} -> {t.after:g} m/s: {t.label}")
+            lines.append(f"  transition {t.before:.10g} -> {t.after:.10g} m/s: {t.label}")
     failed = [r for r in result.records if not r.success]
     if failed:
         lines.append(
@@ -546,6 +556,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME=VALUE,...",
         help="classification thresholds (bogie.dynamics.classify.ClassifyOptions): "
         + ", ".join(f"{f.name} (default {f.default})" for f in fields(ClassifyOptions)),
+    )
+    sw.add_argument(
+        "--refine",
+        type=float,
+        metavar="WIDTH",
+        help="then bisect the speeds around every change of the classification until it is "
+        "located to WIDTH m/s (warm-started from the side the sweep comes from)",
     )
     sw.add_argument("--out", metavar="FILE.json", help="write the sweep (bogie.sweep JSON)")
     sw.add_argument("--html", metavar="FILE.html", help="write the interactive diagram")

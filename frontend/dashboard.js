@@ -107,6 +107,7 @@ async function runSweep(event) {
     params: params(),
     v_start: number("v_start"), v_end: number("v_end"), dv: number("dv"),
     direction: form.get("direction"), transient: number("transient"), record: number("record"),
+    refine: number("refine"),
   };
   $("#form-errors").textContent = "";
   try {
@@ -180,8 +181,8 @@ async function listJobs() {
 // (so the analysis sees the attractor the sweep followed).
 let analysisRequests = 0;
 
-async function analyse(direction, index) {
-  const record = state.records.find((r) => r.direction === direction && r.index === index);
+async function analyse(direction, speed) {
+  const record = state.records.find((r) => r.direction === direction && r.speed === speed);
   if (!record) return;
   const start = Object.fromEntries(STATE_NAMES.map((name, k) => [name, record.final_state[k]]));
   const spec = {

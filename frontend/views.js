@@ -9,13 +9,17 @@ export const COLOURS = {
 const MM = 1e3;
 const base = { template: "plotly_white", hovermode: "closest", margin: { t: 40, r: 20 } };
 
+// One direction's records in path order: by grid index, the refined ones (bisection points
+// with the index of the grid speed before them) in speed order along the path.
 export function byDirection(records, direction) {
-  return records.filter((r) => r.direction === direction).sort((a, b) => a.index - b.index);
+  const sign = direction === "up" ? 1 : -1;
+  return records.filter((r) => r.direction === direction)
+    .sort((a, b) => a.index - b.index || sign * (a.speed - b.speed));
 }
 
 // Speeds, values [mm] and labels of one section's points; mirrored: the R-image.
 export function sectionPoints(records, section, component, mirrored) {
-  const x = [], y = [], text = [], index = [];
+  const x = [], y = [], text = [], index = [];  // index: the record's speed (unique per path)
   for (const record of records) {
     const values = record[section === 1 ? "sigma1" : "sigma2"][component] || [];
     const sign = section === 2 && mirrored ? -MM : MM;
@@ -23,7 +27,7 @@ export function sectionPoints(records, section, component, mirrored) {
       x.push(record.speed);
       y.push(sign * value);
       text.push(record.classification.label);
-      index.push(record.index);
+      index.push(record.speed);
     }
   }
   return { x, y, text, index };

@@ -250,3 +250,15 @@ def test_continue_switch_is_validated(capsys: pytest.CaptureFixture[str]) -> Non
     assert "switch D: no symmetry-breaking point D on the 40 points computed in [5, 86] m/s" in (
         capsys.readouterr().err
     )
+
+
+def test_sweep_refinement(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "r.json"
+    assert main(["sweep", "--from", "84", "--to", "88", "--step", "2", "--transient", "1",
+                 "--record", "2", "--refine", "0.25", "--quiet", "--out", str(out)]) == 0  # fmt: skip
+    data = json.loads(out.read_text())
+    refined = [r for r in data["records"] if r["refined"]]
+    assert refined and all(84.0 < r["speed"] < 88.0 for r in refined)
+    assert all(t["after"] - t["before"] <= 0.25 for t in data["transitions"])
+    assert main(["sweep", "--from", "84", "--to", "88", "--step", "2", "--refine", "1e-16"]) == 2
+    assert "refine must be finite and at least" in capsys.readouterr().err

@@ -5,7 +5,8 @@ A sweep hands its chunks to the executor (they run in parallel); the other kinds
 each. Every kind can resume after the records already stored (``done``):
 
 - a sweep continues each direction after its last stored speed, warm-started from that
-  record's final state;
+  record's final state; its refinement (``refine``) is recomputed from the grid's records and
+  the stored refinement records are skipped;
 - a continuation is deterministic, so it is recomputed and the stored points are skipped;
 - an analysis or a Lyapunov job has a single record: done, or run again.
 
@@ -46,14 +47,14 @@ from app.jobs.specs import (
     initial_state,
 )
 from bogie.dynamics.executors import Executor, Task
-from bogie.dynamics.sweep import sweep_values
+from bogie.dynamics.sweep import SweepRecord, refine_transitions, sweep_values
 from bogie.errors import IntegrationError
 from bogie.studies.analyze import analyze, lyapunov_exponents
 from bogie.studies.branches import tree_records
 from bogie.studies.calibrate import Target, Unknown, calibrate
 from bogie.studies.continuation import branch_settings, start_from_hopf
 from bogie.studies.stationary import hopf_point, hopf_record, stationary_records
-from bogie.studies.sweep import bogie_sweep_spec, record_to_dict, speed_grid
+from bogie.studies.sweep import bogie_sweep_spec, record_from_dict, record_to_dict, speed_grid
 
 Record = dict[str, Any]
 
@@ -87,26 +88,35 @@ def _sweep_records(
     )  # fmt: skip
     grid = speed_grid(spec.v_start, spec.v_end, spec.dv).tolist()
     keep = tuple(spec.keep)
+    stored_grid = [r for r in done if not r.get("refined")]
+    computed: list[SweepRecord] = [record_from_dict(r, keep) for r in stored_grid]
+    # Resume each direction after its stored records, one direction after the other.
     if not done:
         for record in sweep_values(base, grid, spec.direction, executor=executor,
                                    warmup=spec.warmup):  # fmt: skip
+            computed.append(record)
             yield record_to_dict(record, keep)
-        return
-    # Resume each direction after its stored records, one direction after the other.
-    for name in ["up", "down"] if spec.direction == "both" else [spec.direction]:
-        stored = [r for r in done if r["direction"] == name]
-        path = sorted(grid, reverse=(name == "down"))
-        remaining = path[len(stored) :]
-        if not remaining:
-            continue
-        resumed = base
-        if stored and spec.warm_start and stored[-1]["status"] == "success":
-            resumed = replace(base, disturbance=np.array(stored[-1]["final_state"]))
-        for record in sweep_values(resumed, remaining, name, executor=executor,
-                                   warmup=spec.warmup):  # fmt: skip
-            data = record_to_dict(record, keep)
-            data["index"] += len(stored)
-            yield data
+    else:
+        for name in ["up", "down"] if spec.direction == "both" else [spec.direction]:
+            stored = [r for r in stored_grid if r["direction"] == name]
+            path = sorted(grid, reverse=(name == "down"))
+            remaining = path[len(stored) :]
+            if not remaining:
+                continue
+            resumed = base
+            if stored and spec.warm_start and stored[-1]["status"] == "success":
+                resumed = replace(base, disturbance=np.array(stored[-1]["final_state"]))
+            for record in sweep_values(resumed, remaining, name, executor=executor,
+                                       warmup=spec.warmup):  # fmt: skip
+                record = replace(record, index=record.index + len(stored))
+                computed.append(record)
+                yield record_to_dict(record, keep)
+    if spec.refine is not None:
+        # Deterministic given the grid's records: recomputed, the stored ones skipped.
+        skip = len(done) - len(stored_grid)
+        refined = refine_transitions(base, computed, spec.refine, executor=executor)
+        for record in itertools.islice(refined, skip, None):
+            yield record_to_dict(record, keep)
 
 
 def _continuation_task(spec: ContinuationJobCreate, skip: int) -> Iterator[Record]:

@@ -17,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validat
 from app.settings import Settings
 from bogie import BogieParams, presets
 from bogie.dynamics.classify import ClassifyOptions
+from bogie.dynamics.sweep import refinement_width
 from bogie.errors import BogieError
 from bogie.model.params import PARAMETER_NAMES
 from bogie.model.system import state
@@ -106,6 +107,11 @@ class SweepJobCreate(_Integration):
         description="classification thresholds: "
         + ", ".join(f"{f.name} (default {f.default})" for f in fields(ClassifyOptions)),
     )
+    refine: float | None = Field(
+        None,
+        description="then locate every change of the classification to this width [m/s] by "
+        "bisection (its records come after the grid's, marked refined)",
+    )
 
     @field_validator("dv")
     @classmethod
@@ -116,6 +122,17 @@ class SweepJobCreate(_Integration):
         if start is not None and end is not None and end != start and (end - start) * dv < 0:
             raise ValueError(f"dv must have the sign of v_end - v_start = {end - start:g}")
         return dv
+
+    @field_validator("refine")
+    @classmethod
+    def _refine(cls, width: float | None, info: ValidationInfo) -> float | None:
+        start, end = info.data.get("v_start"), info.data.get("v_end")
+        if width is not None and start is not None and end is not None:
+            try:
+                refinement_width([start, end], width)
+            except BogieError as exc:
+                raise ValueError(str(exc)) from None
+        return width
 
     @field_validator("classify")
     @classmethod

@@ -6,13 +6,13 @@ the crossings of a section pair, and classify them as a sweep does (:mod:`classi
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from bogie.dynamics.classify import Classification, ClassifyOptions, classify_sections
+from bogie.dynamics.classify import IRREGULAR, Classification, ClassifyOptions, classify_sections
 from bogie.dynamics.integration import Crossings, Section, StepStatistics, integrate
 from bogie.dynamics.system import System
 from bogie.errors import InputError
@@ -67,11 +67,15 @@ def record_attractor(
     keep: tuple[int, ...],
     sample_rate: float | None = 1000.0,
     classify: ClassifyOptions | None = None,
+    extend: bool = False,
     **options: Any,
 ) -> AttractorRecord:
     """Integrate ``transient`` seconds (discarded), then ``record`` seconds sampled at
     ``sample_rate`` [Hz] (None: no samples) with the crossings of ``section``; classify the
     section points (components ``keep``; section 2 through the system's symmetry map).
+    ``extend``: where the motion is not found periodic but the recording is too short to show
+    a period of ``classify.max_period`` points, record on, up to the length that would (from the
+    mean time between crossings; at most 16 times ``record``), and classify all of it.
     ``options`` go to :func:`bogie.dynamics.integrate`."""
     if transient < 0 or record <= 0:
         raise InputError(f"need transient >= 0 and record > 0; got {transient}, {record}")
@@ -94,27 +98,58 @@ def record_attractor(
         state = settled.y_final
     recorded = integrate(system, parameters, state, record, section=section,
                          sample_rate=sample_rate, **options)  # fmt: skip
-    crossings = recorded.crossings
-    on1 = crossings.section == 1
-    R = np.asarray(system.symmetry)
-    columns = list(keep)
-    classification = classify_sections(
-        crossings.y[on1][:, columns],
-        (crossings.y[~on1] @ R.T)[:, columns],
-        recorded.peaks[columns],
-        classify,
-        growth=amplitude_growth(crossings.t, crossings.y[:, columns], record),
-    )
+    crossings, peaks, duration = recorded.crossings, recorded.peaks, record
+    classification = _classify(system, crossings, peaks, keep, duration, classify)
+    settings = classify or ClassifyOptions()
+    if extend and recorded.success and classification.kind == IRREGULAR:
+        per_crossing = duration / max(int(np.sum(crossings.section == 1)), 1)
+        needed = min((settings.min_repeats + 1) * settings.max_period * per_crossing,
+                     16 * record)  # fmt: skip
+        if needed > duration:
+            more = integrate(system, parameters, recorded.y_final, needed - duration,
+                             section=section, sample_rate=None, **options)  # fmt: skip
+            if more.success:
+                crossings = Crossings(
+                    np.concatenate([crossings.t, more.crossings.t + duration]),
+                    np.concatenate([crossings.y, more.crossings.y]),
+                    np.concatenate([crossings.section, more.crossings.section]),
+                )
+                peaks = np.maximum(peaks, more.peaks)
+                duration = needed
+                classification = _classify(system, crossings, peaks, keep, duration, classify)
+                stats = _sum(recorded.stats, more.stats)
+                recorded = replace(recorded, y_final=more.y_final, stats=stats)
     return AttractorRecord(
         t=recorded.t,
         y=recorded.y,
         crossings=crossings,
         keep=keep,
         classification=classification,
-        peaks=recorded.peaks,
+        peaks=peaks,
         start_state=state,
         final_state=recorded.y_final,
         stats=recorded.stats,
         status=recorded.status,
         message=recorded.message,
     )
+
+
+def _classify(system: System, crossings: Crossings, peaks: NDArray[np.float64],
+              keep: tuple[int, ...], duration: float,
+              options: ClassifyOptions | None) -> Classification:  # fmt: skip
+    on1 = crossings.section == 1
+    R = np.asarray(system.symmetry)
+    columns = list(keep)
+    return classify_sections(
+        crossings.y[on1][:, columns],
+        (crossings.y[~on1] @ R.T)[:, columns],
+        peaks[columns],
+        options,
+        growth=amplitude_growth(crossings.t, crossings.y[:, columns], duration),
+        order=crossings.section,
+    )
+
+
+def _sum(a: StepStatistics, b: StepStatistics) -> StepStatistics:
+    return StepStatistics(*(x + y for x, y in zip(a.as_dict().values(), b.as_dict().values(),
+                                                   strict=True)))  # fmt: skip

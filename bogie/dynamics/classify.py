@@ -9,9 +9,14 @@ on section 2 (for the bogie: Sigma1 and R(Sigma2), ``R: y -> -y``), decide
 - **transient**: the motion has not settled: its amplitude grew by more than ``settle_ratio``
   over the recording (for example a small perturbation of an unstable equilibrium), and is
   above ``noise_floor`` (below it, at the integrator's absolute tolerance, growth is noise);
-- **periodic** with ``n1``/``n2`` points per section: the points fall into at most
-  ``max_period`` clusters of width ``cluster_tol`` (relative to the amplitude), each visited at
-  least ``min_repeats`` times;
+- **periodic** with ``n1``/``n2`` points per section: the sequence of crossings, in time order,
+  repeats after ``n1`` crossings of section 1 and ``n2`` of section 2 (one period of the
+  motion, so both counts belong to the same period), point by point within ``cluster_tol``
+  (relative to the amplitude), at most ``max_period`` points per section, over the last half of
+  the recording and at least ``min_repeats`` periods; or it is settling onto such an orbit (its
+  returns miss by a factor ``settle_ratio`` less in the second half of the recording than in
+  the first). Comparing each point with its own return, not with its neighbours, tells apart
+  the points of long periods however close they lie;
 - **irregular**: quasi-periodic or chaotic (no small ``n``);
 
 and whether the attractor is **symmetric** (it is its own mirror image): for periodic motion the
@@ -26,6 +31,7 @@ amplitude of the motion, floored at 1e-3 of the largest), so the tolerances are 
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
@@ -47,7 +53,7 @@ class ClassifyOptions:
     """Thresholds of :func:`classify_sections` (validated on construction)."""
 
     stationary_tol: float = 1e-6  # amplitude (units of the components) below which it is at rest
-    cluster_tol: float = 2e-3  # width of a point cluster of a periodic orbit / amplitude
+    cluster_tol: float = 2e-3  # distance of a point from its return after a period / amplitude
     max_period: int = 16  # largest number of points per section reported as periodic
     min_repeats: int = 2  # visits of each cluster needed to call the motion periodic
     symmetry_tol: float = 1e-2  # Hausdorff distance of the periodic point sets / amplitude
@@ -122,22 +128,6 @@ class Classification:
         return data
 
 
-def cluster_points(points: NDArray[np.float64], tol: float) -> list[NDArray[np.float64]]:
-    """Greedy clusters of ``points`` (k, d): a point joins the first cluster whose first point is
-    within ``tol`` (max norm), else opens a new one. Returns the clusters' members."""
-    representatives: list[NDArray[np.float64]] = []
-    members: list[list[NDArray[np.float64]]] = []
-    for point in points:
-        for index, representative in enumerate(representatives):
-            if np.max(np.abs(point - representative)) <= tol:
-                members[index].append(point)
-                break
-        else:
-            representatives.append(point)
-            members.append([point])
-    return [np.array(group) for group in members]
-
-
 def _hausdorff(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
     distances = np.max(np.abs(a[:, None, :] - b[None, :, :]), axis=2)
     return float(max(distances.min(axis=1).max(), distances.min(axis=0).max()))
@@ -149,11 +139,15 @@ def classify_sections(
     scale: ArrayLike,
     options: ClassifyOptions | None = None,
     growth: float = 1.0,
+    order: ArrayLike | None = None,
 ) -> Classification:
     """Classify from the points on section 1 (k1, d) and the R-images of those on section 2
-    (k2, d). ``scale`` (scalar or (d,)) is the amplitude of the motion per component; the
-    motion is stationary where it is below ``options.stationary_tol``. ``growth`` is the ratio
-    of the amplitude late in the recording to that early in it (1: settled)."""
+    (k2, d), each in time order. ``scale`` (scalar or (d,)) is the amplitude of the motion per
+    component; the motion is stationary where it is below ``options.stationary_tol``.
+    ``growth`` is the ratio of the amplitude late in the recording to that early in it (1:
+    settled). ``order`` (k1 + k2,): the section (1 or 2) of every crossing in time order, so
+    that a period counts the crossings of both sections in the same time; without it each
+    section's period is found on its own."""
     options = options or ClassifyOptions()
     first = np.asarray(section1, dtype=np.float64)
     second = np.asarray(mirrored_section2, dtype=np.float64)
@@ -171,27 +165,92 @@ def classify_sections(
         return Classification(STATIONARY, None, None, 0.0, amplitude)
 
     # A component far smaller than the others (a mode at rest) is measured at 1e-3 of the
-    # largest amplitude, so that its noise does not split clusters.
+    # largest amplitude, so that its noise does not split periods.
     safe = np.maximum(scales, 1e-3 * amplitude)
     first, second = first / safe, second / safe
-    clusters1 = cluster_points(first, options.cluster_tol)
-    clusters2 = cluster_points(second, options.cluster_tol)
-    periodic = (
-        0 < len(clusters1) <= options.max_period
-        and 0 < len(clusters2) <= options.max_period
-        and min(len(c) for c in clusters1 + clusters2) >= options.min_repeats
-    )
-    if periodic:
-        centres1 = np.array([c.mean(axis=0) for c in clusters1])
-        centres2 = np.array([c.mean(axis=0) for c in clusters2])
+    found: tuple[int, int] | None
+    if order is None:  # no interleaving given: each section's sequence on its own
+        n1, n2 = _period(first, options), _period(second, options)
+        found = None if n1 is None or n2 is None else (n1, n2)
+    else:
+        found = _joint_period(first, second, np.asarray(order), options)
+    if found is not None:
+        n1, n2 = found
+        centres1, centres2 = first[-n1:], second[-n2:]  # one period of each, its latest
         distance = _hausdorff(centres1, centres2)
-        symmetric = len(clusters1) == len(clusters2) and distance <= options.symmetry_tol
-        return Classification(
-            PERIODIC, (len(clusters1), len(clusters2)), symmetric, distance, amplitude
-        )
+        symmetric = n1 == n2 and distance <= options.symmetry_tol
+        return Classification(PERIODIC, (n1, n2), symmetric, distance, amplitude)
     if len(first) < 2 or len(second) < 2:
         return Classification(IRREGULAR, None, None, math.inf, amplitude)
     return _compare_clouds(first, second, amplitude, options)
+
+
+def _tail(count: int, period: int, options: ClassifyOptions) -> int:
+    """How many of the latest ``count`` points a period must repeat over: the last half, and
+    at least ``min_repeats`` periods; 0 where there are too few."""
+    needed = options.min_repeats * period
+    return 0 if count < max(needed, period + 1) else max(needed, count // 2)
+
+
+def _returns(points: NDArray[np.float64], period: int) -> NDArray[np.float64]:
+    """How far each point lies from its return after ``period`` points (max norm)."""
+    return np.max(np.abs(points[period:] - points[:-period]), axis=1)
+
+
+def _repeats(points: NDArray[np.float64], period: int, options: ClassifyOptions) -> bool:
+    """Whether the sequence returns to itself after ``period`` points over its tail, or is
+    settling onto such an orbit: its returns miss by more than the tolerance but shrink from
+    each third of the recording to the next by ``sqrt(settle_ratio)`` (a slowly attracting
+    cycle near a bifurcation; chaos and noise do not shrink so, nor does a wrong period)."""
+    length = _tail(len(points), period, options)
+    if not length:
+        return False
+    misses = _returns(points, period)
+    if np.all(misses[len(misses) - (length - period) :] <= options.cluster_tol):
+        return True
+    thirds = [part.max() for part in np.array_split(misses, 3) if part.size]
+    factor = math.sqrt(options.settle_ratio)
+    return len(thirds) == 3 and all(
+        later > 0 and earlier / later >= factor for earlier, later in itertools.pairwise(thirds)
+    )
+
+
+def _period(points: NDArray[np.float64], options: ClassifyOptions) -> int | None:
+    """The smallest period (in crossings, at most ``max_period``) of one section's sequence."""
+    for period in range(1, options.max_period + 1):
+        if _repeats(points, period, options):
+            return period
+    return None
+
+
+def _joint_period(
+    first: NDArray[np.float64],
+    second: NDArray[np.float64],
+    order: NDArray[Any],
+    options: ClassifyOptions,
+) -> tuple[int, int] | None:
+    """The smallest period of the interleaved sequence of crossings (``order``: section 1 or 2
+    of each crossing, in time order), as (crossings of section 1, of section 2) per period."""
+    if order.shape != (len(first) + len(second),):
+        raise InputError("order must give the section of every crossing, in time order")
+    labels = order.astype(np.int64)
+    points = np.empty((labels.size, first.shape[1]))
+    points[labels == 1] = first
+    points[labels != 1] = second
+    for period in range(1, 2 * options.max_period + 1):
+        length = _tail(labels.size, period, options)
+        if not length:
+            break
+        tail = labels[labels.size - length :]
+        if np.any(tail[period:] != tail[:-period]):
+            continue
+        n1 = int(np.sum(tail[-period:] == 1))
+        n2 = period - n1
+        if max(n1, n2) > options.max_period or 0 in (n1, n2):
+            continue
+        if _repeats(points, period, options):
+            return n1, n2
+    return None
 
 
 def _compare_clouds(

@@ -89,10 +89,38 @@ class SweepRecord:
     status: str
     message: str
     final_state: NDArray[np.float64]
+    refined: bool = False  # computed by refine_transitions, between two values of the grid
 
     @property
     def success(self) -> bool:
         return self.status == "success"
+
+
+def _record(spec: SweepSpec, value: float, state: NDArray[np.float64], direction: str,
+            index: int, refined: bool = False) -> SweepRecord:  # fmt: skip
+    """The motion at one value from ``state`` (warm) or the disturbance (cold)."""
+    start = state if spec.warm_start else spec.disturbance
+    recorded = record_attractor(
+        spec.system, spec.vector(float(value)), start, transient=spec.transient,
+        record=spec.record, section=spec.section, keep=spec.keep, sample_rate=None,
+        classify=spec.classify, extend=True, **spec.integrator,
+    )  # fmt: skip
+    on1 = recorded.crossings.section == 1
+    keep = list(spec.keep)
+    return SweepRecord(
+        value=float(value),
+        direction=direction,
+        index=index,
+        section1=recorded.crossings.y[on1][:, keep],
+        section2=recorded.crossings.y[~on1][:, keep],
+        peaks=recorded.peaks[keep],
+        classification=recorded.classification,
+        stats=recorded.stats,
+        status=recorded.status,
+        message=recorded.message,
+        final_state=recorded.final_state.copy(),
+        refined=refined,
+    )
 
 
 def follow(
@@ -105,32 +133,100 @@ def follow(
     """Sweep ``values`` in the given order; yield records from position ``record_from`` on
     (earlier values warm the attractor up), indexed from ``first_index``."""
     state = spec.disturbance.copy()
-    keep = list(spec.keep)
     for position, value in enumerate(values):
-        if not spec.warm_start:
-            state = spec.disturbance.copy()
-        recorded = record_attractor(
-            spec.system, spec.vector(float(value)), state, transient=spec.transient,
-            record=spec.record, section=spec.section, keep=spec.keep, sample_rate=None,
-            classify=spec.classify, **spec.integrator,
-        )  # fmt: skip
-        on1 = recorded.crossings.section == 1
+        record = _record(spec, value, state, direction, first_index + position - record_from)
         # A failed value restarts the next one from the disturbance.
-        state = recorded.final_state.copy() if recorded.success else spec.disturbance.copy()
+        state = record.final_state.copy() if record.success else spec.disturbance.copy()
         if position >= record_from:
-            yield SweepRecord(
-                value=float(value),
-                direction=direction,
-                index=first_index + position - record_from,
-                section1=recorded.crossings.y[on1][:, keep],
-                section2=recorded.crossings.y[~on1][:, keep],
-                peaks=recorded.peaks[keep],
-                classification=recorded.classification,
-                stats=recorded.stats,
-                status=recorded.status,
-                message=recorded.message,
-                final_state=recorded.final_state.copy(),
-            )
+            yield record
+
+
+def refinement_width(values: Sequence[float], width: float) -> float:
+    """``width`` validated for :func:`refine_transitions` on a grid of ``values``: finite,
+    positive and above the float resolution of the values (a bisection can go no finer)."""
+    largest = max((abs(float(v)) for v in values), default=1.0)
+    resolution = 16 * np.finfo(float).eps * max(largest, 1.0)
+    if not (math.isfinite(width) and width >= resolution):
+        raise InputError(
+            f"refine must be finite and at least {resolution:.3g} (the float resolution of "
+            f"values near {largest:g}); got refine={width!r}"
+        )
+    return float(width)
+
+
+def _changes(before: SweepRecord, after: SweepRecord) -> bool:
+    return before.classification.label != after.classification.label
+
+
+def refine_transition(
+    spec: SweepSpec, before: SweepRecord, after: SweepRecord, width: float, changes: int = 3
+) -> Iterator[SweepRecord]:
+    """Bisect the values between two consecutive records of one direction's path whose
+    classifications differ, until the change lies within ``width``: each midpoint is
+    warm-started from the attractor on the side the path comes from (``before``, as the sweep
+    followed it), and replaces the end of the bracket whose classification it has. Further
+    changes found between there and ``after`` (other kinds of motion in between) are located
+    the same way, ``changes`` of them in all (a chaotic range has windows without end)."""
+    low, high = before, after
+    while abs(high.value - low.value) > width:
+        middle = 0.5 * (low.value + high.value)
+        record = _record(spec, middle, low.final_state, low.direction, low.index, refined=True)
+        yield record
+        if _changes(low, record):
+            high = record
+        else:
+            low = record
+    if changes > 1 and high is not after and _changes(high, after):
+        yield from refine_transition(spec, high, after, width, changes - 1)
+
+
+_END = None  # the last item of a refinement task
+
+
+def _refine_task(
+    spec: SweepSpec, before: SweepRecord, after: SweepRecord, width: float
+) -> Iterator[SweepRecord | None]:
+    yield from refine_transition(spec, before, after, width)
+    yield _END
+
+
+def refine_transitions(
+    spec: SweepSpec,
+    records: Sequence[SweepRecord],
+    width: float,
+    *,
+    executor: Executor | None = None,
+) -> Iterator[SweepRecord]:
+    """The records that locate every classification change of a sweep to ``width`` (see
+    :func:`refine_transition`), for each direction; the changes are shared among the
+    executor's workers. Records come change by change, in path order (so the same ones in the
+    same order whatever the workers: a resumed job skips those it has)."""
+    width = refinement_width([r.value for r in records], width)
+    executor = executor or SerialExecutor()
+    pairs = []
+    for name in ("up", "down"):
+        path = sorted((r for r in records if r.direction == name and not r.refined),
+                      key=lambda r: r.index)  # fmt: skip
+        pairs += [(a, b) for a, b in itertools.pairwise(path) if _changes(a, b)]
+    if not pairs:
+        return
+    stream = executor.stream([Task(_refine_task, (spec, a, b, width)) for a, b in pairs])
+    waiting: dict[int, list[SweepRecord | None]] = {}
+    current = 0
+    try:
+        for index, item in stream:
+            waiting.setdefault(index, []).append(item)
+            while waiting.get(current):
+                record = waiting[current].pop(0)
+                if record is _END:
+                    del waiting[current]
+                    current += 1
+                else:
+                    yield record
+    finally:
+        close = getattr(stream, "close", None)
+        if close is not None:
+            close()
 
 
 def _follow_task(

@@ -11,6 +11,7 @@ JSON format ``bogie.sweep`` version 1::
      "records": [record, ...], "transitions": [transition, ...]}
 
     record = {"speed": 100.0 [m/s], "direction": "up" | "down", "index": 0,
+              "refined": false,   # true: a bisection point between grid speeds (--refine)
               "sigma1": {"yt": [...], "yw1": [...]},    # crossings with yt >= 0 [m]
               "sigma2": {"yt": [...], "yw1": [...]},    # crossings with yt < 0, not mirrored
               "amplitude": {"yt": 0.0, "yw1": 0.0},     # max |value| while recording [m]
@@ -40,7 +41,14 @@ from numpy.typing import ArrayLike, NDArray
 from bogie.dynamics.classify import Classification, ClassifyOptions, Transition, find_transitions
 from bogie.dynamics.executors import Executor, ProcessExecutor
 from bogie.dynamics.integration import StepStatistics
-from bogie.dynamics.sweep import DIRECTIONS, SweepRecord, SweepSpec, sweep_values
+from bogie.dynamics.sweep import (
+    DIRECTIONS,
+    SweepRecord,
+    SweepSpec,
+    refine_transitions,
+    refinement_width,
+    sweep_values,
+)
 from bogie.errors import InputError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, STATE_INDEX, state
@@ -130,6 +138,7 @@ def sweep(
     rtol: float = 1e-8,
     atol: float = 1e-12,
     classify: ClassifyOptions | None = None,
+    refine: float | None = None,
 ) -> Iterator[SweepRecord]:
     """Sweep the speeds ``v_start, v_start + dv, ... v_end`` [m/s] and yield one record per
     speed as soon as it is computed (in speed order within each direction).
@@ -140,11 +149,16 @@ def sweep(
     (components ``keep``) and classified. ``warm_start``: the end state at one speed starts the
     next; otherwise every speed starts from ``disturbance``. ``workers > 1`` (or an
     ``executor``) splits each direction into contiguous chunks run in parallel, each started
-    ``warmup`` speeds early. Closing the generator stops the work.
+    ``warmup`` speeds early. ``refine`` [m/s]: then every change of the classification along
+    each direction is located to that width by bisection (records with ``refined`` set, after
+    the grid's; see :func:`bogie.dynamics.sweep.refine_transitions`). Closing the generator
+    stops the work.
     """
     if direction not in DIRECTIONS:
         raise InputError(f"direction must be one of {DIRECTIONS}; got {direction!r}")
     speeds = speed_grid(v_start, v_end, dv)
+    if refine is not None:
+        refinement_width(speeds.tolist(), refine)
     spec = bogie_sweep_spec(
         params, transient=transient, record=record, disturbance=disturbance,
         warm_start=warm_start, keep=keep, method=method, rtol=rtol, atol=atol,
@@ -154,9 +168,13 @@ def sweep(
         raise InputError(f"workers must be >= 1; got {workers}")
     owned = ProcessExecutor(workers) if executor is None and workers > 1 else None
     try:
-        yield from sweep_values(
-            spec, speeds.tolist(), direction, executor=executor or owned, warmup=warmup
-        )
+        found: list[SweepRecord] = []
+        for item in sweep_values(spec, speeds.tolist(), direction, executor=executor or owned,
+                                 warmup=warmup):  # fmt: skip
+            found.append(item)
+            yield item
+        if refine is not None:
+            yield from refine_transitions(spec, found, refine, executor=executor or owned)
     finally:
         if owned is not None:
             owned.close()
@@ -172,6 +190,7 @@ def record_to_dict(record: SweepRecord, components: tuple[str, ...]) -> dict[str
         "speed": record.value,
         "direction": record.direction,
         "index": record.index,
+        "refined": record.refined,
         "sigma1": columns(record.section1),
         "sigma2": columns(record.section2),
         "amplitude": {
@@ -213,6 +232,7 @@ def record_from_dict(data: dict[str, Any], components: tuple[str, ...]) -> Sweep
         status=data["status"],
         message=data["message"],
         final_state=np.asarray(data["final_state"], dtype=np.float64),
+        refined=bool(data.get("refined", False)),
     )
 
 
@@ -229,8 +249,11 @@ class SweepResult:
         self.records.append(record)
 
     def direction(self, name: str) -> list[SweepRecord]:
-        """The records of one direction in path order."""
-        return sorted((r for r in self.records if r.direction == name), key=lambda r: r.index)
+        """The records of one direction in path order (refined ones between the grid speeds
+        they lie between)."""
+        sign = 1.0 if name == "up" else -1.0
+        return sorted((r for r in self.records if r.direction == name),
+                      key=lambda r: (r.index, sign * r.value))  # fmt: skip
 
     def transitions(self) -> dict[str, list[Transition]]:
         found = {}
@@ -278,14 +301,17 @@ class SweepResult:
         """One row per section point: direction, speed, section (1, 2), kept components."""
         out = io.StringIO()
         writer = csv.writer(out)
-        writer.writerow(["direction", "speed", "section", *self.components, "classification"])
-        for record in sorted(self.records, key=lambda r: (r.direction, r.index)):
-            for section, points in ((1, record.section1), (2, record.section2)):
-                for row in points:
-                    writer.writerow(
-                        [record.direction, f"{record.value:.10g}", section,
-                         *(f"{v:.12g}" for v in row), record.classification.label]
-                    )  # fmt: skip
+        writer.writerow(["direction", "speed", "section", *self.components, "classification",
+                         "refined"])  # fmt: skip
+        for name in ("up", "down"):
+            for record in self.direction(name):
+                for section, points in ((1, record.section1), (2, record.section2)):
+                    for row in points:
+                        writer.writerow(
+                            [record.direction, f"{record.value:.10g}", section,
+                             *(f"{v:.12g}" for v in row), record.classification.label,
+                             record.refined]
+                        )  # fmt: skip
         return out.getvalue()
 
     def ranges(self, name: str) -> list[tuple[float, float, str]]:

@@ -51,7 +51,8 @@ def test_sweep_streams_every_speed_as_the_core_computes_it(client: TestClient) -
     assert csv.headers["content-type"].startswith("text/csv")
     rows = csv.text.strip().splitlines()
     points = sum(len(r["sigma1"]["yt"]) + len(r["sigma2"]["yt"]) for r in expected)
-    assert rows[0] == "direction,speed,section,yt,yw1,classification" and len(rows) == points + 1
+    assert rows[0] == "direction,speed,section,yt,yw1,classification,refined"
+    assert len(rows) == points + 1
 
 
 def test_last_event_id_gives_exactly_the_records_after_it(client: TestClient) -> None:

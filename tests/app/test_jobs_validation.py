@@ -87,6 +87,8 @@ BAD_REQUESTS: list[tuple[str, Any, str, str]] = [
     ("subnormal speed step", OK_SWEEP | {"dv": 5e-324}, "dv", "at most"),
     ("huge first cycle", {"kind": "continuation", "amplitude": 0.1}, "amplitude", "less than"),
     ("unknown switch", {"kind": "continuation", "switch": "sideways"}, "switch", "'D'"),
+    ("refinement below resolution", OK_SWEEP | {"refine": 1e-16}, "refine", "float resolution"),
+    ("negative refinement", OK_SWEEP | {"refine": -1.0}, "refine", "at least"),
     ("not an object", [1, 2, 3], "body", "valid dictionary"),
     (
         "calibration, unknown parameter",

@@ -61,6 +61,29 @@ def test_a_sweep_resumed_on_request_continues_exactly(tmp_path: Path) -> None:
     assert records == full
 
 
+def test_a_refined_sweep_resumes_in_its_refinement(tmp_path: Path) -> None:
+    # The onset of hunting between 86 and 88 m/s located to 0.25 m/s; the job stopped after
+    # the grid and the first refinement point.
+    spec = SweepJobCreate(kind="sweep", v_start=84.0, v_end=88.0, dv=2.0, transient=1.0,
+                          record=2.0, refine=0.25)  # fmt: skip
+    full = [finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(
+        presets.get("reference"), 84.0, 88.0, 2.0, transient=1.0, record=2.0,
+        refine=0.25)]  # fmt: skip
+    grid = [r for r in full if not r["refined"]]
+    assert [r["speed"] for r in grid] == [84.0, 86.0, 88.0] and len(full) > len(grid) + 1
+    assert all(r["refined"] for r in full[3:])
+    database = tmp_path / "jobs.sqlite"
+    job_id = _interrupted(database, "sweep", spec, full[:4])
+    with TestClient(create_app(load_settings(database=database, workers=1),
+                               executor=SerialExecutor())) as client:  # fmt: skip
+        end = read_events(client, job_id, last_event_id=4)
+        assert end[-1]["data"]["status"] == "succeeded"
+        result = client.get(f"/api/v1/jobs/{job_id}/result").json()
+    assert result["records"] == full
+    assert result["transitions"]
+    assert all(t["after"] - t["before"] <= 0.25 for t in result["transitions"])
+
+
 def test_a_continuation_resumes_at_start_without_repeating_a_point(tmp_path: Path) -> None:
     spec = ContinuationJobCreate(kind="continuation", max_points=4, locus_step=25.0)
     full = [finite_json(r) for r in _continuation_records(spec)]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from bogie import presets
@@ -61,3 +62,68 @@ def test_the_reference_tree_records_and_document() -> None:
     assert grazing["max_abs_yw1"] == pytest.approx(REFERENCE.eta, abs=1e-9)
     assert all(row["refined"] and row["precision"] < 1e-6 for row in table[:3])
     assert document["branches"][0]["end"]["reason"] == "budget"
+
+
+@pytest.mark.slow
+def test_the_asymmetric_branch_from_d_is_what_a_simulation_settles_on() -> None:
+    from bogie.studies.simulate import simulate
+
+    settings = branch_settings(40.0, 127.4, max_points=600)
+    start = start_from_hopf(REFERENCE, settings=settings)
+    records = list(tree_records(REFERENCE, start, settings, switch="D"))
+    [d] = [r for r in records if r["type"] == "orbit" and r["special"]
+           and r["special"]["label"] == "D"]  # fmt: skip
+    # The end of the stable symmetric cycles, a regular point of the half-period map.
+    assert d["symmetric"] and d["special"]["kind"] == "symmetry_breaking"
+    assert d["special"]["refined"] and d["special"]["precision"] <= 1e-6
+    assert d["value"] == pytest.approx(125.420259, abs=1e-5)
+    asymmetric = [r for r in records if r["type"] == "orbit" and r["branch"] == 1]
+    mirror = [r for r in records if r["type"] == "orbit" and r["branch"] == 2]
+    assert len(asymmetric) == len(mirror) > 10
+    for speed in (125.8, 126.5, 127.2):
+        point = min(asymmetric, key=lambda r: abs(r["value"] - speed))
+        assert point["stable"] and not point["symmetric"]
+        assert abs(point["value"] - speed) < 0.1
+        # From the orbit, disturbed, a long simulation settles back on it.
+        disturbed = [x * (1 + 1e-4) for x in point["state"]]
+        settled = simulate(REFERENCE, point["value"], disturbed, 40.0, sample_rate=None,
+                           rtol=1e-11, atol=1e-14)  # fmt: skip
+        final = simulate(REFERENCE, point["value"], settled.y_final, 3.0, sample_rate=None,
+                         rtol=1e-11, atol=1e-14)  # fmt: skip
+        yt = final.crossings.y[:, 4]
+        sigma1, sigma2 = yt[final.crossings.section == 1], yt[final.crossings.section == 2]
+        assert sigma1[-3:] == pytest.approx([point["sigma1_yt"][0]] * 3, rel=1e-4)
+        assert sigma2[-3:] == pytest.approx([point["sigma2_yt"][0]] * 3, rel=1e-4)
+        assert sigma1[-1] != pytest.approx(-sigma2[-1], rel=1e-4)  # asymmetric: R(S2) != S1
+        times = final.crossings.t[final.crossings.section == 1]
+        assert float(np.mean(np.diff(times[-4:]))) == pytest.approx(point["period"], rel=1e-5)
+        # The mirror branch at the same speed: Sigma1 and R(Sigma2) swapped.
+        twin = next(r for r in mirror if r["value"] == point["value"])
+        assert twin["sigma1_yt"][0] == pytest.approx(-point["sigma2_yt"][0], rel=1e-6)
+
+
+@pytest.mark.slow
+def test_the_period_doubling_of_the_asymmetric_branch_is_where_a_refined_sweep_sees_it() -> None:
+    from bogie.dynamics.classify import ClassifyOptions
+    from bogie.studies.sweep import SweepResult, sweep
+
+    settings = branch_settings(40.0, 127.8, max_points=600)
+    start = start_from_hopf(REFERENCE, settings=settings)
+    records = list(tree_records(REFERENCE, start, settings, switch="D"))
+    asymmetric = [r for r in records if r["type"] == "orbit" and r["branch"] == 1]
+    [pd] = [r for r in asymmetric if r["special"] and r["special"]["kind"] == "period_doubling"]
+    assert pd["special"]["refined"] and pd["special"]["precision"] <= 1e-6
+    assert pd["special"]["stable_before"] and not pd["special"]["stable_after"]
+    # A sweep that follows the asymmetric cycle from 127.5 m/s, refined to 1 mm/s. The doubled
+    # cycle's two points differ by some 1e-5 of the amplitude near the doubling, so the sweep
+    # tells them apart at that tolerance, and waits 25 s for the slow divergence there.
+    first = min(asymmetric, key=lambda r: abs(r["value"] - 127.5))
+    result = SweepResult(REFERENCE)
+    for record in sweep(REFERENCE, 127.5, 128.0, 0.25, direction="up", transient=25.0,
+                        record=10.0, disturbance=first["state"], refine=1e-3,
+                        classify=ClassifyOptions(cluster_tol=1e-6)):  # fmt: skip
+        result.add(record)
+    doubling = result.transitions()["up"][0]
+    assert doubling.label == "period doubling 1 -> 2"
+    assert doubling.after - doubling.before <= 1e-3
+    assert abs(0.5 * (doubling.before + doubling.after) - pd["value"]) < 0.01

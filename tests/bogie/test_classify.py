@@ -13,7 +13,6 @@ from bogie.dynamics.classify import (
     Classification,
     ClassifyOptions,
     classify_sections,
-    cluster_points,
     find_transitions,
 )
 from bogie.errors import InputError
@@ -51,14 +50,71 @@ def test_different_point_counts_are_asymmetric() -> None:
     assert c.points == (2, 1) and c.symmetric is False
 
 
-@pytest.mark.parametrize(("noise_fraction", "clusters"), [(0.45, 1), (1.5, 2)])
-def test_noise_at_the_cluster_tolerance_edge(noise_fraction: float, clusters: int) -> None:
+@pytest.mark.parametrize(("noise_fraction", "period"), [(0.45, 1), (1.5, 2)])
+def test_noise_at_the_tolerance_edge(noise_fraction: float, period: int) -> None:
     tol = OPTIONS.cluster_tol
     # Points alternate between 1 and 1 + noise_fraction * tol.
     points = np.array([[1.0 + noise_fraction * tol * (k % 2), 0.0] for k in range(10)])
-    assert len(cluster_points(points, tol)) == clusters
     c = classify_sections(points, points, 1.0)
-    assert c.points == (clusters, clusters)
+    assert c.points == (period, period)
+
+
+LONG = ClassifyOptions(max_period=32)
+
+
+@pytest.mark.parametrize("period", range(1, 33))
+def test_periods_up_to_32_however_close_their_points(period: int) -> None:
+    # A period-n orbit whose points lie 2.5 tolerances apart, each with noise of 0.4 of it (a
+    # greedy clustering can open a cluster too many there), recorded over 3 periods, the
+    # sections interleaved in time as they are crossed.
+    tol = LONG.cluster_tol
+    values = [1.0 - 2.5 * tol * k for k in range(period)]
+    first = repeated(values, repeats=3, noise=0.2 * tol)
+    second = repeated(values[::-1], repeats=3, noise=0.2 * tol)
+    order = np.tile([1, 2], 3 * period)
+    c = classify_sections(first, second, 1.0, LONG, order=order)
+    assert (c.kind, c.points, c.symmetric) == (PERIODIC, (period, period), True), c
+    assert c.label == f"periodic {period}/{period}, symmetric"
+    # Without the interleaving each section's period is found alone: the same counts.
+    assert classify_sections(first, second, 1.0, LONG).points == (period, period)
+    # Too short a recording for this period is not called periodic with fewer points.
+    if period > 1:
+        short = classify_sections(first[: period + 1], second[: period + 1], 1.0, LONG,
+                                  order=order[: 2 * period + 2])  # fmt: skip
+        assert short.kind != PERIODIC or short.points == (period, period)
+
+
+def test_counts_belong_to_one_period_of_the_motion() -> None:
+    # Two crossings of section 1 and one of section 2 per period: 2/1, asymmetric.
+    first = repeated([1.0, 0.3], repeats=4)
+    second = repeated([0.8], repeats=4)
+    order = np.tile([1, 1, 2], 4)
+    c = classify_sections(first, second, 1.0, LONG, order=order)
+    assert c.points == (2, 1) and c.symmetric is False
+
+
+@pytest.mark.parametrize("period", [3, 7, 16, 32])
+def test_near_periodic_sets_get_no_odd_period(period: int) -> None:
+    values = list(np.linspace(1.0, 0.5, period))
+    order = np.tile([1, 2], 4 * period)
+    # Quasi-periodic: a rotation by an irrational angle never closes.
+    k = np.arange(4 * period)
+    rotation = np.stack([np.cos(2 * np.pi * np.sqrt(2) * k), np.sin(2 * np.pi * np.sqrt(2) * k)],
+                        axis=1)  # fmt: skip
+    assert classify_sections(rotation, rotation, 1.0, LONG, order=order).kind == IRREGULAR
+    # A period-n orbit with noise of five times the tolerance: no period, whatever n.
+    noisy = repeated(values, repeats=4, noise=5 * LONG.cluster_tol)
+    c = classify_sections(noisy, noisy, 1.0, LONG, order=order)
+    assert c.kind == IRREGULAR, c
+    # Settling onto the period-n orbit: the deviation decays by 0.7 per period; where it is
+    # below the tolerance over the last half of the recording, the orbit is what is reported.
+    decay = np.repeat(0.7 ** np.arange(40), period)[:, None] * 0.5
+    settling = np.tile(repeated(values, repeats=1), (40, 1)) + decay * rng.uniform(
+        -1, 1, (40 * period, 2)
+    )
+    order = np.tile([1, 2], 40 * period)
+    c = classify_sections(settling, settling, 1.0, LONG, order=order)
+    assert (c.kind, c.points) == (PERIODIC, (period, period)), c
 
 
 def test_scale_makes_tolerances_relative() -> None:

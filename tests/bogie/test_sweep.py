@@ -6,17 +6,25 @@ import json
 import math
 import multiprocessing
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 import bogie
 from bogie.dynamics import Section
+from bogie.dynamics.classify import ClassifyOptions
 from bogie.dynamics.executors import ProcessExecutor, SerialExecutor
-from bogie.dynamics.sweep import SweepSpec, plan_chunks, sweep_values
+from bogie.dynamics.sweep import (
+    SweepSpec,
+    plan_chunks,
+    refine_transitions,
+    refinement_width,
+    sweep_values,
+)
 from bogie.errors import InputError
 from bogie.studies.sweep import SweepResult, record_to_dict, speed_grid, sweep
-from tests.bogie.systems import SYMMETRY_BREAKER
+from tests.bogie.systems import SYMMETRY_BREAKER, linear_system
 
 REFERENCE = bogie.presets.get("reference")
 
@@ -202,7 +210,10 @@ def test_reference_low_speeds_are_stationary_and_the_json_is_the_documented_form
     assert again.to_dict() == data
     with pytest.raises(InputError, match=r"bogie\.sweep version 1"):
         SweepResult.from_dict({**data, "version": 99})
-    assert result.to_csv().splitlines()[0] == "direction,speed,section,yt,yw1,classification"
+    assert result.to_csv().splitlines()[0] == (
+        "direction,speed,section,yt,yw1,classification,refined"
+    )
+    assert record["refined"] is False
 
 
 @pytest.mark.parametrize(
@@ -267,3 +278,54 @@ def test_resultant_diagram_has_a_panel_per_direction_and_the_overlay() -> None:
     assert to_html(figure, "t").count("<title>t</title>") == 1
     with pytest.raises(ValueError, match="kept"):
         resultant_diagram(result, "pht")
+
+
+def test_refinement_locates_the_symmetry_breaking_to_the_width() -> None:
+    spec = breaker_spec(warm_start=False)
+    grid = list(sweep_values(spec, [-0.3, -0.1, 0.1, 0.3], "up"))
+    refined = list(refine_transitions(spec, grid, 1e-3))
+    assert refined and all(r.refined and r.direction == "up" for r in refined)
+    result = SweepResult(REFERENCE, components=("x", "z"))
+    for record in grid + refined:
+        result.add(record)
+    [transition] = result.transitions()["up"]
+    assert transition.label == "symmetry breaking"
+    assert transition.after - transition.before <= 1e-3
+    # A little below 0: near the pitchfork a cold start's z decays slowly, and the small z,
+    # measured at its own amplitude, shows its asymmetry.
+    assert -0.02 < transition.before < transition.after < 0.01
+    values = [r.value for r in result.direction("up")]
+    assert values == sorted(values)  # the refined points between the grid's, in path order
+    # The same records, in the same order, from two worker processes.
+    with ProcessExecutor(2) as executor:
+        parallel = list(refine_transitions(spec, grid, 1e-3, executor=executor))
+    assert [r.value for r in parallel] == [r.value for r in refined]
+    assert all(np.array_equal(a.section1, b.section1) for a, b in zip(parallel, refined,
+                                                                      strict=True))  # fmt: skip
+
+
+def test_refinement_width_is_validated() -> None:
+    with pytest.raises(InputError, match="float resolution of values near 130"):
+        refinement_width([60.0, 130.0], 1e-15)
+    with pytest.raises(InputError, match="refine must be finite"):
+        refinement_width([60.0, 130.0], float("nan"))
+    assert refinement_width([60.0, 130.0], 1e-6) == 1e-6
+
+
+def test_a_long_period_is_found_from_a_recording_extended_for_it() -> None:
+    # Two free oscillators with frequencies 1 and 1/24: on v = 0 the sequence of (x, u)
+    # repeats after 24 crossings. Recorded for 20 of them, it is not periodic within 16;
+    # asked for periods up to 32, the sweep records on until it can tell: 24/24.
+    M = np.zeros((4, 4))
+    M[0, 1], M[1, 0], M[2, 3], M[3, 2] = 1.0, -1.0, 1 / 24, -1 / 24
+    spec = SweepSpec(system=linear_system(4), base_vector=M.ravel(), parameter_index=0,
+                     disturbance=np.array([1.0, 0.0, 1.0, 0.0]), transient=0.0,
+                     record=20 * 2 * math.pi, section=Section.zero_of(4, 1, side_index=0),
+                     keep=(0, 2), integrator={"rtol": 1e-11, "atol": 1e-13})  # fmt: skip
+    [default] = sweep_values(spec, [0.0], "up")
+    assert default.classification.kind == "irregular"
+    [long] = sweep_values(replace(spec, classify=ClassifyOptions(max_period=32)), [0.0], "up")
+    # (Asymmetric: R(Sigma2) meets the slow oscillator half a fast period later, at odd
+    # multiples of pi/24 where Sigma1 meets it at even ones.)
+    assert long.classification.label == "periodic 24/24, asymmetric"
+    assert len(long.section1) >= 72  # three periods were recorded

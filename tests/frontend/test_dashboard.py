@@ -131,8 +131,9 @@ def test_a_click_on_a_point_analyses_that_speed(page: Any, server: LiveServer) -
     )
     analysis = page.evaluate("window.bogieLab.analysis")
     assert analysis["speed"] == point["speed"]
+    assert point["record"] == ["up", point["speed"]]  # a point names its record by speed
     record = page.evaluate(
-        f"window.bogieLab.records.find(r => r.direction === 'up' && r.index === "
+        f"window.bogieLab.records.find(r => r.direction === 'up' && r.speed === "
         f"{point['record'][1]})"
     )
     assert analysis["settings"]["initial_state"] == record["final_state"]  # the sweep's state
@@ -258,3 +259,20 @@ def test_a_service_with_a_token_takes_it_from_the_page(
     finally:
         page.close()
         server.stop()
+
+
+def test_refined_records_sit_between_the_grid_speeds_of_their_path(page: Any) -> None:
+    def record(speed: float, direction: str, index: int, refined: bool = False) -> dict:
+        return {"speed": speed, "direction": direction, "index": index, "refined": refined}
+
+    records = [record(1.0, "up", 0), record(2.0, "up", 1), record(1.75, "up", 0, True),
+               record(1.5, "up", 0, True), record(2.0, "down", 0), record(1.0, "down", 1),
+               record(1.5, "down", 0, True), record(1.25, "down", 0, True)]  # fmt: skip
+    order = page.evaluate(
+        """async (records) => {
+            const views = await import('/ui/views.js');
+            return ['up', 'down'].map((d) => views.byDirection(records, d).map((r) => r.speed));
+        }""",
+        records,
+    )
+    assert order == [[1.0, 1.5, 1.75, 2.0], [2.0, 1.5, 1.25, 1.0]]
