@@ -254,8 +254,9 @@ def test_continue_switch_is_validated(capsys: pytest.CaptureFixture[str]) -> Non
 
 def test_sweep_refinement(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "r.json"
-    assert main(["sweep", "--from", "84", "--to", "88", "--step", "2", "--transient", "1",
-                 "--record", "2", "--refine", "0.25", "--quiet", "--out", str(out)]) == 0  # fmt: skip
+    command = ["sweep", "--from", "84", "--to", "88", "--step", "2", "--transient", "1",
+               "--record", "2", "--refine", "0.25", "--quiet", "--out", str(out)]  # fmt: skip
+    assert main(command) == 0
     data = json.loads(out.read_text())
     refined = [r for r in data["records"] if r["refined"]]
     assert refined and all(84.0 < r["speed"] < 88.0 for r in refined)
