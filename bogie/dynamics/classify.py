@@ -199,20 +199,24 @@ def _returns(points: NDArray[np.float64], period: int) -> NDArray[np.float64]:
 
 def _repeats(points: NDArray[np.float64], period: int, options: ClassifyOptions) -> bool:
     """Whether the sequence returns to itself after ``period`` points over its tail, or is
-    settling onto such an orbit: its returns miss by more than the tolerance but shrink from
-    each third of the recording to the next by ``sqrt(settle_ratio)`` (a slowly attracting
-    cycle near a bifurcation; chaos and noise do not shrink so, nor does a wrong period)."""
+    settling onto such an orbit: its returns miss by more than the tolerance, by at most ten
+    tolerances in the last third of the recording, and by a factor ``settle_ratio`` less from
+    each third to the next, each third holding two periods at least (a slowly attracting cycle
+    near a bifurcation; chaos and noise do not shrink so, nor does a wrong period)."""
     length = _tail(len(points), period, options)
     if not length:
         return False
     misses = _returns(points, period)
     if np.all(misses[len(misses) - (length - period) :] <= options.cluster_tol):
         return True
-    thirds = [part.max() for part in np.array_split(misses, 3) if part.size]
-    factor = math.sqrt(options.settle_ratio)
-    return len(thirds) == 3 and all(
-        later > 0 and earlier / later >= factor for earlier, later in itertools.pairwise(thirds)
-    )
+    if len(misses) < max(6 * period, 18):  # two periods a third at least: no chance shrinking
+        return False
+    thirds = [part.max() for part in np.array_split(misses, 3)]
+    return (
+        thirds[-1] <= 10 * options.cluster_tol
+        and all(later > 0 and earlier / later >= options.settle_ratio
+                for earlier, later in itertools.pairwise(thirds))
+    )  # fmt: skip
 
 
 def _period(points: NDArray[np.float64], options: ClassifyOptions) -> int | None:

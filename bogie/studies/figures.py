@@ -314,13 +314,15 @@ def branch_figure(document: dict[str, Any]) -> Figure:
             continue
         colour = _BRANCH_COLOURS.get(branch["kind"], "#8c564b")
         name = f"branch {branch['branch']} ({branch['kind']})"
+        width = 1.5 if branch["kind"] == "mirror" else 3.5  # a mirror on top of its original
         for k, run in enumerate(_runs(points)):
             stable = run[0]["stable"]
             figure.add_trace(
                 go.Scatter(
                     x=[p["value"] for p in run], y=[p["max_abs_yw1"] * 1e3 for p in run],
-                    mode="lines", line={"color": colour, "dash": "solid" if stable else "dash"},
-                    name=name, legendgroup=name, showlegend=k == 0,
+                    mode="lines", name=name, legendgroup=name, showlegend=k == 0,
+                    line={"color": colour, "dash": "solid" if stable else "dash",
+                          "width": width},
                     customdata=[[p["period"], max(abs(complex(*m)) for m in p["multipliers"])]
                                 for p in run],
                     hovertemplate=f"{name}<br>V = %{{x:.4f}} m/s<br>max|yw1| = %{{y:.4f}} mm<br>"
@@ -329,14 +331,17 @@ def branch_figure(document: dict[str, Any]) -> Figure:
                 ),
                 row=1, col=1,
             )  # fmt: skip
-        for section, symbol, sign in (("sigma1_yt", "circle", 1.0), ("sigma2_yt", "x", -1.0)):
+        # The resultant diagram's two colours: Sigma1 and the R-images of Sigma2.
+        for section, sign, hue in (("sigma1_yt", 1.0, _COLOURS["up", 1]),
+                                   ("sigma2_yt", -1.0, _COLOURS["up", 2])):  # fmt: skip
             xs = [p["value"] for p in points for _ in p[section]]
             ys = [sign * v * 1e3 for p in points for v in p[section]]
             label = "Sigma1" if sign > 0 else "R(Sigma2)"
             figure.add_trace(
-                go.Scatter(x=xs, y=ys, mode="markers", name=f"{name}: {label}",
-                           legendgroup=name, showlegend=False,
-                           marker={"size": 4, "color": colour, "symbol": symbol},
+                go.Scatter(x=xs, y=ys, mode="markers", name=label, legendgroup=label,
+                           showlegend=branch["branch"] == 0,
+                           marker={"size": 4, "color": hue,
+                                   "symbol": "circle" if sign > 0 else "x"},
                            hovertemplate=f"{name}, {label}<br>V = %{{x:.4f}} m/s<br>"
                            "yt = %{y:.5f} mm<extra></extra>"),
                 row=2, col=1,
