@@ -200,24 +200,18 @@ def symmetry_breaker_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _complex_step_variational(kernel, n, y, p, out):  # type: ignore[no-untyped-def]
-    """The variational system of ``kernel`` (n states): ``[f(x), J v_1, ...]``, each
-    directional derivative by one complex-step evaluation (exact to rounding)."""
-    kernel(y[:n], p, out[:n])
+def _symmetry_breaker_variational(y, p, out):  # type: ignore[no-untyped-def]
+    n = 3
+    _symmetry_breaker(y[:n], p, out[:n])
     shifted = np.empty(n, dtype=np.complex128)
     value = np.empty(n, dtype=np.complex128)
     for j in range(y.size // n - 1):
         start = n * (j + 1)
         for i in range(n):
             shifted[i] = y[i] + 1e-30j * y[start + i]
-        kernel(shifted, p, value)
+        _symmetry_breaker(shifted, p, value)
         for i in range(n):
             out[start + i] = value[i].imag / 1e-30
-
-
-@njit(cache=True)
-def _symmetry_breaker_variational(y, p, out):  # type: ignore[no-untyped-def]
-    _complex_step_variational(_symmetry_breaker, 3, y, p, out)
 
 
 @cfunc(SYSTEM_FUNCTION, cache=True)
@@ -413,7 +407,17 @@ def _twisted(y, p, out):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def _twisted_variational(y, p, out):  # type: ignore[no-untyped-def]
-    _complex_step_variational(_twisted, 6, y, p, out)
+    n = 6
+    _twisted(y[:n], p, out[:n])
+    shifted = np.empty(n, dtype=np.complex128)
+    value = np.empty(n, dtype=np.complex128)
+    for j in range(y.size // n - 1):
+        start = n * (j + 1)
+        for i in range(n):
+            shifted[i] = y[i] + 1e-30j * y[start + i]
+        _twisted(shifted, p, value)
+        for i in range(n):
+            out[start + i] = value[i].imag / 1e-30
 
 
 @njit(cache=True)
@@ -496,7 +500,17 @@ def _cascade(y, p, out):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def _cascade_variational(y, p, out):  # type: ignore[no-untyped-def]
-    _complex_step_variational(_cascade, 8, y, p, out)
+    n = 8
+    _cascade(y[:n], p, out[:n])
+    shifted = np.empty(n, dtype=np.complex128)
+    value = np.empty(n, dtype=np.complex128)
+    for j in range(y.size // n - 1):
+        start = n * (j + 1)
+        for i in range(n):
+            shifted[i] = y[i] + 1e-30j * y[start + i]
+        _cascade(shifted, p, value)
+        for i in range(n):
+            out[start + i] = value[i].imag / 1e-30
 
 
 @cfunc(SYSTEM_FUNCTION, cache=True)
@@ -536,7 +550,17 @@ def _grazer(y, p, out):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def _grazer_variational(y, p, out):  # type: ignore[no-untyped-def]
-    _complex_step_variational(_grazer, 2, y, p, out)
+    n = 2
+    _grazer(y[:n], p, out[:n])
+    shifted = np.empty(n, dtype=np.complex128)
+    value = np.empty(n, dtype=np.complex128)
+    for j in range(y.size // n - 1):
+        start = n * (j + 1)
+        for i in range(n):
+            shifted[i] = y[i] + 1e-30j * y[start + i]
+        _grazer(shifted, p, value)
+        for i in range(n):
+            out[start + i] = value[i].imag / 1e-30
 
 
 @cfunc(SYSTEM_FUNCTION, cache=True)
