@@ -612,10 +612,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     co = commands.add_parser(
         "continue",
-        help="Hopf point, root locus, and the periodic branch from the Hopf point",
+        help="Hopf point, root locus, and the tree of periodic branches from the Hopf point",
         description="Locate the Hopf point of the stationary solution (the linear critical "
         "speed); with --locus, the eigenvalues along the speed (root locus); with --from-hopf, "
-        "the branch of periodic orbits born there, with Floquet multipliers and folds.",
+        "the branch of periodic orbits born there (symmetric cycles, on the half-period map) "
+        "with Floquet multipliers and its special points located (folds F and C, "
+        "symmetry-breaking points D, period doublings PD, Neimark-Sacker points NS, flange "
+        "grazings G), and the branches started at them (--switch). Exit status 0 on success, "
+        "1 if the first branch stopped short of the range and the budget, 2 on bad input.",
     )
     _add_model_options(co)
     co.add_argument(
@@ -668,7 +672,7 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument(
         "--html",
         metavar="FILE.html",
-        help="write the root locus (--locus) or the branch (--from-hopf)",
+        help="write the root locus (--locus) or the branches (--from-hopf, --from-speed)",
     )
     co.set_defaults(run=_continue_command)
 
