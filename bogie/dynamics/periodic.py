@@ -637,7 +637,7 @@ def follow_branch(
     ds = settings.ds
     z_previous = current.z - ds * current.tangent * scale
     visited: list[Vector] = []
-    grow, keep = (3, 5) if settings.corrector == "newton" else (5, 8)
+    grow, keep = (3, 5) if settings.corrector == "newton" else (6, 9)
     while produced < limit:
         if stop is not None and stop():
             return

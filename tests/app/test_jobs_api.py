@@ -151,6 +151,19 @@ def test_continuation_job_from_the_hopf_point(client: TestClient) -> None:
     assert result["branches"][0]["end"]["reason"] == "budget"
 
 
+def test_a_continuation_asked_for_a_branch_it_cannot_start_fails_saying_so(
+    client: TestClient,
+) -> None:
+    job = submit(client, {"kind": "continuation", "v_max": 86.0, "max_points": 40,
+                          "locus_step": 10.0, "switch": "D"})  # fmt: skip
+    failed = wait_for(client, job["id"], "failed")
+    assert "InputError" in failed["error"]
+    assert "switch D: no symmetry-breaking point D on the 40 points computed" in failed["error"]
+    # What it did compute is kept: the Hopf point, the locus and the branch to that point.
+    result = client.get(f"/api/v1/jobs/{job['id']}/result").json()
+    assert len(result["branch_periodic"]) == 40 and result["branches"][0]["branch"] == 0
+
+
 def test_analysis_and_lyapunov_jobs(client: TestClient) -> None:
     analysis = submit(client, {"kind": "analysis", "speed": 95.0, "transient": 5.0,
                                "record": 5.0})  # fmt: skip
