@@ -251,11 +251,12 @@ export function branchFigure(records) {
     const points = orbits.filter((p) => p.branch === branch.branch);
     const colour = BRANCH_COLOURS[branch.kind] || "#8c564b";
     const name = `branch ${branch.branch} (${branch.kind})`;
+    const width = branch.kind === "mirror" ? 1.5 : 3.5;  // a mirror drawn thin on its original
     stabilityRuns(points).forEach((run, k) => {
       const stable = run[0].stable;
       data.push({ type: "scatter", mode: "lines", x: run.map((p) => p.value),
         y: run.map((p) => p.max_abs_yw1 * MM), name, legendgroup: name, showlegend: k === 0,
-        line: { color: colour, dash: stable ? "solid" : "dash" },
+        line: { color: colour, dash: stable ? "solid" : "dash", width },
         customdata: run.map((p) => p.period),
         hovertemplate: `${name}, ${stable ? "stable" : "unstable"}<br>V = %{x:.4f} m/s<br>` +
           "max|yw1| = %{y:.4f} mm<br>T = %{customdata:.5f} s<extra></extra>" });
