@@ -280,7 +280,7 @@ def _continue_command(args: argparse.Namespace) -> int:
         f"({hopf.frequency_hz:.6f} Hz)\n"
         f"  d Re(lambda) / dV = {hopf.crossing_speed:+.6f} 1/m: "
         f"{'stability lost' if hopf.crossing_speed > 0 else 'stability gained'} as V rises\n"
-        f"  type: {first['hopf_type']} (first Lyapunov coefficient l1 = {first['l1']:+.4g})\n"
+        f"  type: {first['hopf_type']} ({_hopf_test(first)})\n"
         f"  located in {wall * 1e3:.1f} ms"
     )
     branch = args.from_hopf or args.from_speed is not None
@@ -357,6 +357,13 @@ def _trace_tree(
     failed = any(not r["reason"].startswith(("left the parameter range", "budget", "the mirror"))
                  for r in ended[:1])  # fmt: skip
     return records, 1 if failed else 0
+
+
+def _hopf_test(record: dict[str, Any]) -> str:
+    if record["l1"] is not None:
+        return f"first Lyapunov coefficient l1 = {record['l1']:+.4g}"
+    return (f"the cycles of 0.1 mm lie at {record['cycle_slope'] * 1e-4:+.4g} m/s from it; the "
+            "field is not smooth at the centre without the spin preload")  # fmt: skip
 
 
 def _special_line(record: dict[str, Any]) -> str:

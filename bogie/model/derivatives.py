@@ -21,7 +21,7 @@ import numpy as np
 from numba import carray, cfunc, njit
 
 from bogie.dynamics.system import SYSTEM_FUNCTION
-from bogie.model.equations import N_PARAMETERS, bogie_rhs_generic
+from bogie.model.equations import N_PARAMETERS, SPIN_PRELOAD, bogie_rhs_generic
 
 _N = 14
 
@@ -76,6 +76,7 @@ def _wheel_forces_and_gradients(s, yw, psw, dyw, dpsw, V, p):
     )
     spin = Omega - psw * dphw
     xi_sp = (-s * spin * sin_delta + dpsw * cos_delta) / V
+    xi_sp += (1.0 - p[SPIN_PRELOAD]) * s * np.sin(delta0) / r0  # a constant: no gradient
     g_xi_sp = (
         (-s * spin * cos_delta - dpsw * sin_delta) * d_delta / V,
         s * dphw * sin_delta / V,

@@ -29,11 +29,13 @@ VECTOR_LAYOUT = (
     "V", "lam", "delta0", "eps0", "sigma", "k0", "eta", "f11", "f22", "f23", "f33", "mu", "W",
     "a0", "r0", "mw", "iwz", "iwy", "mt", "itx", "itz", "kpx", "kpy", "kpz", "cpx", "cpy",
     "cpz", "ksx", "ksy", "ksz", "csx", "csy", "csz", "dw", "ds", "lt", "htw", "hbt",
+    "spin_preload",
 )  # fmt: skip
 
 COMPLEX_STEP = 1e-30
 # Length of the parameter vector; the integrator appends the two flange-contact piece flags.
 N_PARAMETERS = len(VECTOR_LAYOUT)
+SPIN_PRELOAD = VECTOR_LAYOUT.index("spin_preload")  # 1.0: the printed equations, 0.0: variant
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -75,6 +77,8 @@ def _wheel_forces(s, yw, psw, dyw, dpsw, phw, dphw, V, Omega, p):
     xi_x = (V + psw * dyw + r * (psw * dphw - Omega) - s * a0 * dpsw) / V
     xi_y = (-V * psw + dyw + r * dphw) / (V * cos_delta)
     xi_sp = (-s * (Omega - psw * dphw) * sin_delta + dpsw * cos_delta) / V
+    # The variant without spin preload takes away the constant part -s sin(delta0) / r0.
+    xi_sp += (1.0 - p[SPIN_PRELOAD]) * s * np.sin(delta0) / r0
     Fx = -f11 * xi_x
     Fy = -f22 * xi_y - f23 * xi_sp
     Mz = f23 * xi_y - f33 * xi_sp

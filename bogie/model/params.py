@@ -88,6 +88,13 @@ class BogieParams(BaseModel):
     lt: Finite = _field("m", "half wheelbase", **_POSITIVE)
     htw: Finite = _field("m", "height of the frame centre above the primary lateral force line")
     hbt: Finite = _field("m", "height of the secondary lateral force line above the frame centre")
+    spin_preload: bool = Field(
+        True,
+        description="model variant (spec section 7): true keeps the constant spin creepage "
+        "-+sin(delta0)/r0 of the centred contact, as the equations are printed; false removes "
+        "it, so that the centred contact carries no creep force [-]; allowed: true or false",
+        json_schema_extra={"unit": "-", "allowed": "true or false"},
+    )
 
     def __init__(self, **fields: Any) -> None:
         try:
@@ -105,7 +112,8 @@ class BogieParams(BaseModel):
         if not math.isfinite(speed) or speed <= 0.0:
             raise InputError(f"speed V must be finite and > 0 m/s; got V={speed!r}")
         values = self.model_dump()
-        return np.array([speed, *(values[name] for name in PARAMETER_NAMES)], dtype=np.float64)
+        return np.array([speed, *(float(values[name]) for name in PARAMETER_NAMES)],
+                        dtype=np.float64)  # fmt: skip
 
     @classmethod
     def units(cls) -> dict[str, str]:

@@ -49,6 +49,8 @@ def wheelset_contact(
     xi_x = (V + psw * dyw + r * (psw * dphw - omega) - s * q.a0 * dpsw) / V
     xi_y = (-V * psw + dyw + r * dphw) / (V * np.cos(delta))
     xi_sp = (-s * (omega - psw * dphw) * np.sin(delta) + dpsw * np.cos(delta)) / V
+    if not q.spin_preload:  # the variant of spec section 7
+        xi_sp = xi_sp + s * np.sin(q.delta0) / q.r0
     creep_x = -q.f11 * xi_x
     creep_y = -q.f22 * xi_y - q.f23 * xi_sp
     spin_moment = q.f23 * xi_y - q.f33 * xi_sp

@@ -4,6 +4,7 @@ linear critical speed); ``shared/spec/figures.md`` view 2 and point A of view 1.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -15,6 +16,7 @@ from bogie.dynamics.equilibria import (
     follow_equilibrium,
     locate_hopf,
 )
+from bogie.dynamics.periodic import OrbitSettings, cycle_from_hopf, start_from_guess
 from bogie.errors import InputError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE
@@ -45,17 +47,51 @@ def hopf_point(params: BogieParams, v_min: float = 5.0, v_max: float = 300.0) ->
                        np.zeros(BOGIE.dimension), scan_points=60)  # fmt: skip
 
 
-def hopf_type(params: BogieParams, hopf: HopfPoint) -> tuple[str, float]:
-    """("supercritical" or "subcritical", first Lyapunov coefficient l1) of the Hopf point."""
-    l1 = first_lyapunov_coefficient(BOGIE, params.to_vector(hopf.value), hopf.state)
-    return ("supercritical" if l1 < 0 else "subcritical"), l1
+@dataclass(frozen=True)
+class HopfType:
+    """Whether the cycles born at a Hopf point are stable (``"supercritical"``: they exist
+    above it) or unstable (``"subcritical"``: below it), and the test that says so.
+
+    ``l1``: the first Lyapunov coefficient, where the field is smooth at the centre (with the
+    spin preload); its sign decides. ``cycle_slope`` [m/s per m]: (V - V_A) / A of the cycle of
+    largest displacement A = 0.1 mm, corrected by shooting; it decides where the field is not
+    smooth at the centre (without the spin preload the creep forces there grow like |F| F, the
+    cycles' speed like their size, and l1 is undefined)."""
+
+    kind: str
+    l1: float | None
+    cycle_slope: float
+
+    @property
+    def test(self) -> str:
+        return "first Lyapunov coefficient" if self.l1 is not None else "cycle direction"
+
+
+def hopf_type(params: BogieParams, hopf: HopfPoint) -> HopfType:
+    """The type of the Hopf point (see :class:`HopfType`)."""
+    p = params.to_vector(hopf.value)
+    direction, period = cycle_from_hopf(BOGIE, p, hopf.state, 1.0)
+    unit = direction / np.abs(direction[:7]).max()  # largest displacement 1 m
+    size = 1e-4
+    settings = OrbitSettings(rtol=1e-10, atol=1e-13, newton_tol=1e-9)
+    start = start_from_guess(BOGIE, params.to_vector(1.0), 0, hopf.state + size * unit, period,
+                             hopf.value, second=(hopf.state + 1.5 * size * unit, hopf.value),
+                             state_scale=1e-3, settings=settings)  # fmt: skip
+    corrected = start.corrected.z
+    amplitude = float(np.abs(corrected[:7] - hopf.state[:7]).max())
+    slope = (float(corrected[-1]) - hopf.value) / amplitude
+    if params.spin_preload:
+        l1 = first_lyapunov_coefficient(BOGIE, p, hopf.state)
+        return HopfType("supercritical" if l1 < 0 else "subcritical", l1, slope)
+    return HopfType("supercritical" if slope > 0 else "subcritical", None, slope)
 
 
 def hopf_record(params: BogieParams, hopf: HopfPoint) -> dict[str, Any]:
     """The Hopf point A as the first record of a continuation: ``{"type": "hopf", ...,
-    "hopf_type", "l1"}``."""
-    kind, l1 = hopf_type(params, hopf)
-    return {"type": "hopf", **hopf.as_dict(), "hopf_type": kind, "l1": l1}
+    "hopf_type", "hopf_test", "l1", "cycle_slope"}`` (see :class:`HopfType`)."""
+    found = hopf_type(params, hopf)
+    return {"type": "hopf", **hopf.as_dict(), "hopf_type": found.kind, "hopf_test": found.test,
+            "l1": found.l1, "cycle_slope": found.cycle_slope}  # fmt: skip
 
 
 def stationary_records(

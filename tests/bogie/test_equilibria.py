@@ -98,8 +98,24 @@ def test_bogie_hopf_point_is_supercritical_with_a_step_independent_coefficient()
     from bogie.studies.stationary import hopf_type
 
     hopf = hopf_point(REFERENCE)
-    kind, l1 = hopf_type(REFERENCE, hopf)
-    assert kind == "supercritical" and l1 < 0
+    found = hopf_type(REFERENCE, hopf)
+    assert found.kind == "supercritical" and found.l1 is not None and found.l1 < 0
+    assert found.cycle_slope > 0  # the small cycles lie above the Hopf point, as l1 says
     other = first_lyapunov_coefficient(bogie.BOGIE, REFERENCE.to_vector(hopf.value),
                                        hopf.state, step=1e-3)  # fmt: skip
-    assert other == pytest.approx(l1, rel=0.01)
+    assert other == pytest.approx(found.l1, rel=0.01)
+
+
+def test_without_spin_preload_the_hopf_point_is_the_linear_one_and_subcritical() -> None:
+    # The centred contact carries no creep force, so the zero solution's Jacobian is the
+    # linear-Kalker one (spec section 7: 92.64 m/s, 18.92 rad/s); the field is not smooth there
+    # (creep forces ~ |F| F), so the type comes from where its small cycles lie: below.
+    from bogie.studies.stationary import hopf_type
+
+    params = REFERENCE.replace(spin_preload=False)
+    hopf = hopf_point(params)
+    assert hopf.value == pytest.approx(92.635, abs=1e-3)
+    assert hopf.frequency == pytest.approx(18.916, abs=1e-3)
+    found = hopf_type(params, hopf)
+    assert (found.kind, found.l1, found.test) == ("subcritical", None, "cycle direction")
+    assert found.cycle_slope < 0

@@ -20,32 +20,41 @@ def random_states(count: int, seed: int) -> np.ndarray:
     return np.random.default_rng(seed).normal(size=(count, 14)) * STATE_SCALE
 
 
-def random_params(rng: np.random.Generator) -> BogieParams:
-    """A valid parameter set: every reference value scaled by a factor in [0.5, 1.5]."""
-    values = {name: value * rng.uniform(0.5, 1.5) for name, value in REFERENCE.model_dump().items()}
+def random_params(rng: np.random.Generator, spin_preload: bool | None = None) -> BogieParams:
+    """A valid parameter set: every reference value scaled by a factor in [0.5, 1.5], the
+    model variant drawn too unless given."""
+    values = {name: value * rng.uniform(0.5, 1.5) for name, value in REFERENCE.model_dump().items()
+              if name != "spin_preload"}  # fmt: skip
     values["eps0"] = rng.uniform(0.0, 0.5)
     values["cpx"] = rng.uniform(0.0, 1e4)
+    values["spin_preload"] = bool(rng.integers(2)) if spin_preload is None else spin_preload
     return BogieParams(**values)
 
 
+VARIANTS = [REFERENCE, REFERENCE.replace(spin_preload=False)]
+
+
+@pytest.mark.parametrize("params", VARIANTS, ids=["spin preload", "no spin preload"])
 @pytest.mark.parametrize("V", SPEEDS)
-def test_zero_is_an_equilibrium(V: float) -> None:
-    assert np.array_equal(rhs(np.zeros(14), V, REFERENCE), np.zeros(14))
+def test_zero_is_an_equilibrium(V: float, params: BogieParams) -> None:
+    assert np.array_equal(rhs(np.zeros(14), V, params), np.zeros(14))
 
 
-def test_mirror_symmetry() -> None:
+@pytest.mark.parametrize("params", VARIANTS, ids=["spin preload", "no spin preload"])
+def test_mirror_symmetry(params: BogieParams) -> None:
     for V in SPEEDS:
         for y in random_states(50, seed=1):
-            a = rhs(-y, V, REFERENCE)
-            b = -rhs(y, V, REFERENCE)
+            a = rhs(-y, V, params)
+            b = -rhs(y, V, params)
             assert np.allclose(a, b, rtol=1e-13, atol=1e-13 * np.abs(b).max())
 
 
-def test_compiled_and_reference_agree_on_random_states_and_parameters() -> None:
+@pytest.mark.parametrize("spin_preload", [True, False])
+def test_compiled_and_reference_agree_on_random_states_and_parameters(spin_preload: bool) -> None:
     rng = np.random.default_rng(2)
     worst = 0.0
     for _ in range(40):
-        params = random_params(rng)
+        params = random_params(rng, spin_preload)
         V = rng.uniform(5.0, 200.0)
         for y in random_states(10, seed=int(rng.integers(1 << 30))):
             a = rhs(y, V, params)
@@ -77,12 +86,13 @@ def central_difference_jacobian(fun, y: np.ndarray, step: float = 1e-7) -> np.nd
     return np.array(columns).T
 
 
-def test_jacobian_matches_central_differences() -> None:
+@pytest.mark.parametrize("params", VARIANTS, ids=["spin preload", "no spin preload"])
+def test_jacobian_matches_central_differences(params: BogieParams) -> None:
     for V in (40.0, 100.0):
         for y in random_states(8, seed=4):
             y[:2] = np.clip(y[:2], -0.008, 0.008)  # keep away from the kink at |yw| = eta
-            exact = jacobian(y, V, REFERENCE)
-            approx = central_difference_jacobian(lambda z, V=V: rhs(z, V, REFERENCE), y)
+            exact = jacobian(y, V, params)
+            approx = central_difference_jacobian(lambda z, V=V: rhs(z, V, params), y)
             # Central differences are accurate to O(step^2) plus rounding / step.
             assert np.allclose(exact, approx, rtol=1e-5, atol=1e-5 * np.abs(exact).max())
 
@@ -98,8 +108,8 @@ def test_analytic_jacobian_equals_the_complex_step_one(state_scale: float) -> No
     rng = np.random.default_rng(21)
     worst = 0.0
     betas = []
-    for _ in range(25):
-        params = random_params(rng)
+    for k in range(25):
+        params = random_params(rng, spin_preload=k % 2 == 0)  # both variants of the model
         V = rng.uniform(5.0, 200.0)
         p = params.to_vector(V)
         for y in random_states(8, seed=int(rng.integers(1 << 30))) * state_scale:
@@ -160,6 +170,16 @@ def test_with_very_large_friction_the_jacobian_at_zero_is_linear_kalker(monkeypa
     for V in (50.0, 100.0):
         exact = jacobian(np.zeros(14), V, params)
         linear = linear_kalker_jacobian(V, params, monkeypatch)
+        assert np.allclose(exact, linear, rtol=1e-6, atol=1e-6 * np.abs(exact).max())
+
+
+def test_without_spin_preload_the_jacobian_at_zero_is_linear_kalker(monkeypatch) -> None:
+    # Spec section 7: without the constant spin creepage the centred contact carries no creep
+    # force, beta = 0 and e = 1 there; and the linear model is the same in both variants.
+    params = REFERENCE.replace(spin_preload=False)
+    for V in (50.0, 100.0):
+        exact = jacobian(np.zeros(14), V, params)
+        linear = linear_kalker_jacobian(V, REFERENCE.replace(mu=1e12), monkeypatch)
         assert np.allclose(exact, linear, rtol=1e-6, atol=1e-6 * np.abs(exact).max())
 
 

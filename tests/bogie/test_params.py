@@ -18,7 +18,7 @@ SPEC_REFERENCE = {
     "mt": 2500.0, "itx": 2200.0, "itz": 2600.0, "kpx": 9.0e6, "kpy": 3.0e6, "kpz": 5.0e5,
     "cpx": 0.0, "cpy": 0.0, "cpz": 1.0e4, "ksx": 1.6e5, "ksy": 1.6e5, "ksz": 2.5e5,
     "csx": 0.0, "csy": 3.0e4, "csz": 2.0e4, "dw": 1.0, "ds": 1.23, "lt": 1.25, "htw": 0.15,
-    "hbt": 0.45,
+    "hbt": 0.45, "spin_preload": True,
 }  # fmt: skip
 
 
@@ -49,7 +49,8 @@ def test_vector_layout_and_speed() -> None:
     params = presets.get("reference")
     vector = params.to_vector(100.0)
     assert vector[0] == 100.0
-    assert list(vector[1:]) == [SPEC_REFERENCE[name] for name in PARAMETER_NAMES]
+    assert list(vector[1:]) == [float(SPEC_REFERENCE[name]) for name in PARAMETER_NAMES]
+    assert params.replace(spin_preload=False).to_vector(100.0)[-1] == 0.0
     with pytest.raises(ValueError, match="V"):
         params.to_vector(0.0)
 
