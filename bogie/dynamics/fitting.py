@@ -1,0 +1,259 @@
+"""Bounded nonlinear least squares for expensive models: scipy's trust-region reflective
+method (``scipy.optimize.least_squares(method="trf")``) with a forward-difference Jacobian whose
+columns are evaluated in parallel by an executor, every evaluation streamed as it is made.
+
+``evaluate(u)`` returns the residual vector at the (scaled) unknowns ``u`` and a payload (what
+the caller wants to keep of the evaluation), or raises :class:`bogie.errors.BogieError` where the
+model cannot be evaluated there (then the residuals are taken as ``failure_residual`` each, so
+the trust region shrinks away from it). It must be a picklable module-level callable (with its
+arguments) to run in worker processes: ``evaluate`` is ``(function, args)`` and is called as
+``function(*args, u)``.
+
+The optimiser runs in a thread of its own; the generator hands out its evaluations (and, at
+the end, the :class:`FitResult`). Evaluations are deterministic, so a fit can resume from the
+ones it stored (``known``): the optimiser asks for the same points in the same order, and those
+come from the store instead of the model.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import least_squares
+
+from bogie.dynamics.executors import Executor, SerialExecutor, Task
+from bogie.errors import BogieError, InputError
+
+Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One evaluation of the model at the scaled unknowns ``u``."""
+
+    u: tuple[float, ...]
+    residuals: tuple[float, ...]
+    payload: Any
+    purpose: str  # "start", "step" or "jacobian"
+    failure: str | None = None  # why the model could not be evaluated there
+    stored: bool = False  # replayed from ``known``, not computed again
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """The end of a fit: the best point, the Jacobian there (rows: residuals, columns:
+    unknowns), the optimiser's status and message."""
+
+    u: tuple[float, ...]
+    residuals: tuple[float, ...]
+    payload: Any
+    jacobian: NDArray[np.float64]
+    status: int
+    message: str
+    evaluations: int
+    reached: bool  # the residuals fell below ``stop_below``
+
+
+class _Stop(Exception):
+    """Raised inside the optimiser's callbacks to end it (converged, cancelled, budget)."""
+
+
+def _call(evaluate: tuple[Callable[..., Any], tuple[Any, ...]], u: Vector) -> tuple[Any, ...]:
+    function, args = evaluate
+    try:
+        residuals, payload = function(*args, u)
+        return tuple(float(r) for r in residuals), payload, None
+    except BogieError as exc:
+        return (), None, f"{type(exc).__name__}: {exc}"
+
+
+def _evaluate_task(evaluate: tuple[Callable[..., Any], tuple[Any, ...]],
+                   u: tuple[float, ...]) -> Iterator[tuple[Any, ...]]:  # fmt: skip
+    yield _call(evaluate, np.asarray(u))
+
+
+def least_squares_fit(
+    evaluate: tuple[Callable[..., Any], tuple[Any, ...]],
+    u0: Sequence[float],
+    lower: Sequence[float],
+    upper: Sequence[float],
+    *,
+    executor: Executor | None = None,
+    max_evaluations: int = 200,
+    step: float = 1e-4,
+    stop_below: float | None = None,
+    tolerance: float = 1e-10,
+    failure_residual: float = 10.0,
+    known: Mapping[tuple[float, ...], Trial] | None = None,
+) -> Iterator[Trial | FitResult]:
+    """Minimise the sum of squared residuals over ``lower <= u <= upper`` from ``u0``.
+
+    Yields each :class:`Trial` as it is made, then the :class:`FitResult`. ``step``: the
+    forward-difference step in ``u`` (backward at an upper bound). ``stop_below``: end as soon as
+    every residual is at most this in size. ``tolerance``: scipy's ``ftol`` and ``xtol``.
+    ``max_evaluations``: evaluations in all (Jacobian columns included). Closing the generator
+    stops the fit at its next evaluation."""
+    start = np.asarray(u0, dtype=np.float64)
+    low = np.asarray(lower, dtype=np.float64)
+    high = np.asarray(upper, dtype=np.float64)
+    if not (start.ndim == 1 and start.shape == low.shape == high.shape and start.size):
+        raise InputError("u0, lower and upper must be 1-D of one length")
+    if not (np.all(low < high) and np.all(low <= start) and np.all(start <= high)):
+        raise InputError(f"need lower < upper and u0 within them; got {low}, {high}, {start}")
+    executor = executor or SerialExecutor()
+    stored = dict(known or {})
+    seen: dict[tuple[float, ...], Trial] = {}
+    out: queue.Queue[Trial | FitResult | BaseException | None] = queue.Queue()
+    cancelled = threading.Event()
+    best: list[Trial] = []
+    size = {"m": 0}
+    final = threading.Event()  # the sensitivities at the answer: past the budget
+
+    def budget() -> None:
+        if cancelled.is_set():
+            raise _Stop("cancelled")
+        if len(seen) >= max_evaluations and not final.is_set():
+            raise _Stop(f"{max_evaluations} evaluations used")
+
+    def record(u: tuple[float, ...], result: tuple[Any, ...], purpose: str) -> Trial:
+        residuals, payload, failure = result
+        if failure is not None:
+            m = size["m"] or 1
+            residuals = (failure_residual,) * m
+        size["m"] = size["m"] or len(residuals)
+        trial = Trial(u, residuals, payload, purpose, failure)
+        seen[u] = trial
+        if failure is None and (not best or _cost(trial) < _cost(best[0])):
+            best[:] = [trial]
+        out.put(trial)
+        return trial
+
+    def one(u: Vector, purpose: str) -> Trial:
+        key = tuple(float(v) for v in u)
+        if key in seen:
+            return seen[key]
+        budget()
+        if key in stored:
+            replay = stored[key]
+            trial = Trial(key, replay.residuals, replay.payload, replay.purpose, replay.failure,
+                          stored=True)  # fmt: skip
+            seen[key] = trial
+            if trial.failure is None and (not best or _cost(trial) < _cost(best[0])):
+                best[:] = [trial]
+            size["m"] = size["m"] or len(trial.residuals)
+            out.put(trial)
+            return trial
+        return record(key, _call(evaluate, u), purpose)
+
+    def many(points: list[Vector], purpose: str) -> list[Trial]:
+        keys = [tuple(float(v) for v in u) for u in points]
+        missing = [k for k in dict.fromkeys(keys) if k not in seen and k not in stored]
+        for key in keys:
+            if key in stored and key not in seen:
+                one(np.asarray(key), purpose)
+        if missing:
+            if len(seen) + len(missing) > max_evaluations and not final.is_set():
+                raise _Stop(f"{max_evaluations} evaluations used")
+            budget()
+            stream = executor.stream([Task(_evaluate_task, (evaluate, k)) for k in missing])
+            done: dict[int, tuple[Any, ...]] = {}
+            next_index = [0]
+            try:
+                for index, result in stream:
+                    if cancelled.is_set():
+                        raise _Stop("cancelled")
+                    done[index] = result
+                    # Recorded in the order asked, whatever the order of completion, so a
+                    # parallel fit streams (and stores) the trials a serial one would.
+                    while len(done) and (first := min(done)) == next_index[0]:
+                        record(missing[first], done.pop(first), purpose)
+                        next_index[0] += 1
+            finally:
+                getattr(stream, "close", lambda: None)()
+        return [seen[k] for k in keys]
+
+    def fun(u: Vector) -> Vector:
+        trial = one(u, "start" if not seen else "step")
+        if (
+            stop_below is not None
+            and trial.failure is None
+            and max((abs(r) for r in trial.residuals), default=0.0) <= stop_below
+        ):
+            raise _Stop("below")
+        return np.asarray(trial.residuals)
+
+    jacobians: list[tuple[tuple[float, ...], NDArray[np.float64]]] = []
+
+    def jac(u: Vector) -> NDArray[np.float64]:
+        here = one(u, "step")
+        shifted = []
+        for j in range(u.size):
+            h = step if u[j] + step <= high[j] else -step
+            e = u.copy()
+            e[j] += h
+            shifted.append((e, h))
+        trials = many([e for e, _ in shifted], "jacobian")
+        base = np.asarray(here.residuals)
+        columns = [
+            (np.asarray(trial.residuals) - base) / h
+            for trial, (_, h) in zip(trials, shifted, strict=True)
+        ]
+        matrix = np.stack(columns, axis=1)
+        jacobians[:] = [(tuple(float(v) for v in u), matrix)]
+        return matrix
+
+    def run() -> None:
+        status, message, reached = 0, "", False
+        try:
+            result = least_squares(fun, start, jac=jac, bounds=(low, high), method="trf",
+                                   ftol=tolerance, xtol=tolerance, gtol=tolerance,
+                                   max_nfev=max_evaluations)  # fmt: skip
+            status, message = int(result.status), str(result.message)
+        except _Stop as stop:
+            reached = str(stop) == "below"
+            status, message = (1, "the residuals are below the tolerance") if reached else (
+                0, f"stopped: {stop}")  # fmt: skip
+        except BaseException as exc:  # handed to the consumer
+            out.put(exc)
+            out.put(None)
+            return
+        if best and not cancelled.is_set():
+            answer = best[0]
+            try:
+                if not jacobians or jacobians[0][0] != answer.u:
+                    final.set()  # the sensitivities at the answer itself
+                    jac(np.asarray(answer.u))
+            except _Stop:
+                pass
+            except BaseException as exc:  # handed to the consumer
+                out.put(exc)
+                out.put(None)
+                return
+            matrix = jacobians[0][1] if jacobians else np.zeros((len(answer.residuals), start.size))
+            out.put(FitResult(answer.u, answer.residuals, answer.payload, matrix, status,
+                              message, len(seen), reached))  # fmt: skip
+        out.put(None)
+
+    worker = threading.Thread(target=run, name="least-squares", daemon=True)
+    worker.start()
+    try:
+        while True:
+            item = out.get()
+            if item is None:
+                break
+            if isinstance(item, BaseException):
+                raise item
+            yield item
+    finally:
+        cancelled.set()
+        worker.join()
+
+
+def _cost(trial: Trial) -> float:
+    return float(np.sum(np.square(trial.residuals)))
