@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import time
@@ -376,72 +377,187 @@ def _special_line(record: dict[str, Any]) -> str:
     )
 
 
-def parse_unknown(text: str) -> Any:
-    """``name=low:high`` as a calibration Unknown."""
-    from bogie.studies.calibrate import Unknown
-
+def parse_unknown(text: str) -> dict[str, Any]:
+    """``name=low:high[:scale]`` as a calibration unknown (the request's form)."""
     name, _, bounds = text.partition("=")
-    low, _, high = bounds.partition(":")
+    parts = bounds.split(":")
     try:
-        return Unknown(name.strip(), float(low), float(high))
-    except ValueError:
-        raise InputError(f"an unknown is name=low:high, e.g. kpy=1e6:1e7; got {text!r}") from None
-
-
-def parse_target(text: str) -> Any:
-    """``quantity=value`` as a calibration Target."""
-    from bogie.studies.calibrate import Target
-
-    quantity, _, value = text.partition("=")
-    try:
-        return Target(quantity.strip(), float(value))
+        if len(parts) not in (2, 3):
+            raise ValueError
+        entry: dict[str, Any] = {"name": name.strip(), "low": float(parts[0]),
+                                 "high": float(parts[1])}  # fmt: skip
     except ValueError:
         raise InputError(
-            f"a target is quantity=value, e.g. fold_speed=74.8; got {text!r}"
+            f"an unknown is name=low:high[:log|linear], e.g. kpy=1e6:1e7; got {text!r}"
         ) from None
+    if len(parts) == 3:
+        entry["scale"] = parts[2].strip()
+    return entry
+
+
+def parse_target(text: str) -> dict[str, Any]:
+    """``quantity[@speed]=value[:weight]`` as a calibration target (the request's form)."""
+    quantity, _, rest = text.partition("=")
+    quantity, _, speed = quantity.strip().partition("@")
+    value, _, weight = rest.partition(":")
+    entry: dict[str, Any] = {"quantity": quantity}
+    try:
+        entry["value"] = value.strip() if quantity == "hopf_type" else float(value)
+        if weight:
+            entry["weight"] = float(weight)
+        if speed:
+            entry["speed"] = float(speed)
+    except ValueError:
+        raise InputError(
+            "a target is quantity[@speed]=value[:weight], e.g. fold_speed=74.8, "
+            f"base_frequency@125=3.896:100 or hopf_type=subcritical; got {text!r}"
+        ) from None
+    return entry
+
+
+def _calibration_request(args: argparse.Namespace) -> Any:
+    """The request from --spec, completed (or overridden) by the other options."""
+    from bogie.studies.calibrate import Request
+
+    data: dict[str, Any] = {}
+    if args.spec:
+        data = _read_json(args.spec, "calibration spec")
+        if not isinstance(data, dict):
+            raise InputError(f"calibration spec {args.spec} must hold a JSON object")
+    params = dict(data.get("params", {})) if isinstance(data.get("params"), dict) else {}
+    if args.preset is not None:
+        params["preset"] = args.preset
+    if args.params is not None:
+        overrides = _read_json(args.params, "parameter file")
+        if not isinstance(overrides, dict):
+            raise ParameterError(f"parameter file {args.params} must hold a JSON object")
+        params["overrides"] = {**params.get("overrides", {}), **overrides}
+    data["params"] = params
+    data["unknowns"] = [*data.get("unknowns", []), *(parse_unknown(u) for u in args.unknown)]
+    data["targets"] = [*data.get("targets", []), *(parse_target(t) for t in args.target)]
+    for key in ("prior", "v_min", "v_max", "max_evaluations"):
+        if getattr(args, key) is not None:
+            data[key] = getattr(args, key)
+    return Request.from_dict(data)
+
+
+def _read_json(name: str, what: str) -> Any:
+    path = Path(name)
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InputError(f"cannot read {what} {path}: {exc.strerror}") from exc
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{what} {path} is not valid JSON: {exc}") from exc
+
+
+def _stored_evaluations(log: Path, request: dict[str, Any]) -> list[dict[str, Any]]:
+    """The evaluations stored in ``log`` by an earlier run of the same request (to resume)."""
+    if not log.exists() or log.stat().st_size == 0:
+        return []
+    lines = log.read_text(encoding="utf-8").splitlines()
+    try:
+        records = [json.loads(line) for line in lines if line.strip()]
+    except json.JSONDecodeError:
+        records = []
+    if not records or records[0] != {"type": "request", "request": request}:
+        raise InputError(f"{log} holds another calibration (or is not a calibration log); "
+                         "remove it or give another --log")  # fmt: skip
+    return [r for r in records if r.get("type") == "evaluation"]
 
 
 def _calibrate_command(args: argparse.Namespace) -> int:
-    from bogie.errors import ConvergenceError
-    from bogie.studies.calibrate import QUANTITIES, calibrate
+    from bogie.dynamics.executors import ProcessExecutor, SerialExecutor
+    from bogie.studies.calibrate import Calibration, calibration_document
 
-    params = load_params(args.preset, args.params)
-    unknowns = [parse_unknown(text) for text in args.unknown]
-    targets = [parse_target(text) for text in args.target]
-    evaluations = []
-    status, message = 0, "converged"
+    request = _calibration_request(args)
+    stored: list[dict[str, Any]] = []
+    log = Path(args.log) if args.log else None
+    if log is not None:
+        stored = _stored_evaluations(log, request.as_dict())
+    if args.workers < 1:
+        raise InputError(f"--workers must be >= 1; got {args.workers}")
+    print(f"calibrating {len(request.unknowns)} unknowns to {len(request.targets)} targets on "
+          f"{args.workers} worker{'s' if args.workers > 1 else ''}"
+          + (f", resuming after {len(stored)} stored evaluations" if stored else ""))  # fmt: skip
     started = time.perf_counter()
-    try:
-        for evaluation in calibrate(params, unknowns, targets, v_min=args.v_min,
-                                    v_max=args.v_max, rtol=args.tol,
-                                    max_evaluations=args.max_evaluations):  # fmt: skip
-            evaluations.append(evaluation)
-            values = ", ".join(f"{k} = {v:.9g}" for k, v in evaluation.values.items())
-            found = ", ".join(f"{k} = {v:.9g} {QUANTITIES[k]}"
-                              for k, v in evaluation.quantities.items())  # fmt: skip
-            print(
-                f"{len(evaluations):3d} {evaluation.purpose:8s} {values}: {found} "
-                f"(error {evaluation.error:.2e})"
-            )
-    except ConvergenceError as exc:
-        status, message = 1, str(exc)
-        print(f"calibration failed after {len(evaluations)} evaluations: {exc}")
-    if status == 0:
-        answer = evaluations[-1]
-        print(f"calibrated in {len(evaluations)} evaluations, "
-              f"{time.perf_counter() - started:.1f} s: "
-              + ", ".join(f"{k} = {v:.9g}" for k, v in answer.values.items()))  # fmt: skip
+    evaluations: list[dict[str, Any]] = []
+    result: Any = None
+    executor = ProcessExecutor(args.workers) if args.workers > 1 else SerialExecutor()
+    with (
+        contextlib.closing(executor),
+        _appending(log, request.as_dict(), fresh=not stored) as write,
+    ):
+        for item in request.run(executor, resume=stored):
+            if isinstance(item, Calibration):
+                result = item
+                break
+            record = item.as_dict()
+            evaluations.append(record)
+            if not item.stored:
+                write(record)
+            worst = max((abs(r) for r in (item.residuals or {}).values()), default=0.0)
+            state = f"failed: {item.failure}" if item.failure else f"largest residual {worst:.3g}"
+            print(f"{item.index:4d} {item.purpose:11s} cost {item.cost:.6g}, {state}"
+                  + (" (stored)" if item.stored else ""), flush=True)  # fmt: skip
+    elapsed = time.perf_counter() - started
+    print(_calibration_summary(result.as_dict(), elapsed))
     if args.out:
-        data = {
-            "format": "bogie.calibration", "version": 1, "params": params.model_dump(),
-            "unknowns": [asdict(u) for u in unknowns], "targets": [asdict(t) for t in targets],
-            "settings": {"v_min": args.v_min, "v_max": args.v_max, "tol": args.tol},
-            "status": "converged" if status == 0 else "failed", "message": message,
-            "result": evaluations[-1].values if status == 0 else None,
-            "evaluations": [e.as_dict() for e in evaluations],
-        }  # fmt: skip
-        Path(args.out).write_text(json.dumps(data) + "\n", encoding="utf-8")
-    return status
+        document = calibration_document(request.as_dict(), [*evaluations, result.as_dict()])
+        Path(args.out).write_text(json.dumps(document) + "\n", encoding="utf-8")
+    return 0 if result.converged else 1
+
+
+class _appending:
+    """A context whose value writes one JSON record per line to ``log`` (if any), the request
+    first in a fresh log."""
+
+    def __init__(self, log: Path | None, request: dict[str, Any], *, fresh: bool) -> None:
+        self.log, self.request, self.fresh = log, request, fresh
+
+    def __enter__(self) -> Any:
+        if self.log is None:
+            return lambda record: None
+        self.file = self.log.open("w" if self.fresh else "a", encoding="utf-8")
+        if self.fresh:
+            self._write({"type": "request", "request": self.request})
+        return self._write
+
+    def _write(self, record: dict[str, Any]) -> None:
+        self.file.write(json.dumps(record) + "\n")
+        self.file.flush()
+
+    def __exit__(self, *exc_info: object) -> None:
+        if self.log is not None:
+            self.file.close()
+
+
+def _calibration_summary(result: dict[str, Any], elapsed: float) -> str:
+    """The result as the tables a reader wants: targets, unknowns, what is not identified."""
+    verdict = "converged" if result["converged"] else "not converged"
+    lines = [f"{verdict} after {result['evaluations']} evaluations, {elapsed:.1f} s: "
+             f"{result['message']}; cost {result['cost']:.6g}", "",
+             f"  {'target':26s} {'computed':>14s} {'target':>14s} {'rel. error':>11s}"]  # fmt: skip
+    for t in result["targets"]:
+        if t["quantity"] == "hopf_type":
+            met = "met" if t["met"] else "NOT met"
+            lines.append(f"  {t['key']:26s} {t['computed']:>14s} {t['value']:>14s} {met:>11s}")
+        else:
+            lines.append(f"  {t['key'] + ' [' + t['unit'] + ']':26s} {t['computed']:14.8g} "
+                         f"{t['value']:14.8g} {t['relative_error']:11.2e}")  # fmt: skip
+    lines += ["", f"  {'unknown':8s} {'fitted':>14s} {'start':>14s} {'bounds':>24s}"]
+    for u in result["unknowns"]:
+        bound = f"  ON THE {u['at_bound'].upper()} BOUND" if u["at_bound"] else ""
+        lines.append(f"  {u['name']:8s} {u['fitted']:14.8g} {u['start']:14.8g} "
+                     f"{'[' + format(u['low'], 'g') + ', ' + format(u['high'], 'g') + ']':>24s}"
+                     f" {u['scale']}{bound}")  # fmt: skip
+    values = ", ".join(f"{v:.3g}" for v in result["singular_values"])
+    lines += ["", f"  singular values of the weighted sensitivities: {values}"]
+    for free in result["unidentified"]:
+        combination = " ".join(f"{c:+.3f} d ln {n}" for n, c in free["combination"].items())
+        lines.append(f"  not identified by the targets: {combination} "
+                     f"(singular value {free['singular_value']:.2g})")  # fmt: skip
+    return "\n".join(lines)
 
 
 def _sweep_summary(result: SweepResult) -> str:
@@ -683,25 +799,43 @@ def build_parser() -> argparse.ArgumentParser:
     )
     co.set_defaults(run=_continue_command)
 
+    from bogie.studies.calibrate import QUANTITIES
+
     ca = commands.add_parser(
         "calibrate",
-        help="find unknown parameters from bifurcation values (published or measured)",
-        description="Find the values of unknown parameters (as many as targets) for which the "
-        "model reproduces given bifurcation values: hopf_speed (the linear critical speed "
-        "[m/s]), hopf_frequency [Hz], fold_speed (the nonlinear critical speed C [m/s]). "
-        "Exit status 0 when converged, 1 when not, 2 on bad input.",
-    )
-    _add_model_options(ca)
-    ca.add_argument("--unknown", action="append", required=True, metavar="NAME=LOW:HIGH",
-                    help="a parameter to find and its bounds (repeat for several)")  # fmt: skip
-    ca.add_argument("--target", action="append", required=True, metavar="QUANTITY=VALUE",
-                    help="a value to reproduce (repeat for several)")  # fmt: skip
-    ca.add_argument("--v-min", type=float, default=40.0, help="lowest speed [m/s] (default 40)")
-    ca.add_argument("--v-max", type=float, default=140.0, help="highest speed [m/s] (140)")
-    ca.add_argument("--tol", type=float, default=1e-7,
-                    help="relative tolerance on the targets (default 1e-7)")  # fmt: skip
-    ca.add_argument("--max-evaluations", type=int, default=40, help="model runs (default 40)")
-    ca.add_argument("--out", metavar="FILE.json", help="write the evaluations and the result")
+        help="fit unknown parameters to bifurcation values (published or measured)",
+        description="Fit unknown parameters, within bounds, so that the model reproduces "
+        "given bifurcation values in the weighted least-squares sense (scipy's trust-region "
+        "reflective method; the Jacobian's columns in parallel on --workers processes). "
+        "Quantities: " + "; ".join(f"{n} [{q.unit}]: {q.meaning}" for n, q in QUANTITIES.items())
+        + ". The request comes from --spec (a JSON object, the body of the service's "
+        "calibration job) and/or the options. With --log every evaluation is stored as it is "
+        "made and a rerun resumes from them. Exit status 0 when converged, 1 when the "
+        "budget ran out first, 2 on bad input.",
+    )  # fmt: skip
+    ca.add_argument("--spec", metavar="CALIB.json", help="the calibration request as JSON")
+    ca.add_argument("--preset", default=None,
+                    help="base parameter preset (default: the spec's, else reference)")  # fmt: skip
+    ca.add_argument("--params", metavar="FILE.json",
+                    help="JSON object of parameters replacing the preset's values")  # fmt: skip
+    ca.add_argument("--unknown", action="append", default=[], metavar="NAME=LOW:HIGH[:SCALE]",
+                    help="a parameter to fit, its bounds and scale (log, linear; default: "
+                    "log where the bounds span a decade); repeat for several")  # fmt: skip
+    ca.add_argument("--target", action="append", default=[],
+                    metavar="QUANTITY[@SPEED]=VALUE[:WEIGHT]",
+                    help="a value to reproduce: e.g. fold_speed=74.811:200, "
+                    "base_frequency@125=3.896, hopf_type=subcritical; repeat")  # fmt: skip
+    ca.add_argument("--prior", type=float, default=None,
+                    help="weight of the pull toward the base values (default 0)")  # fmt: skip
+    ca.add_argument("--v-min", type=float, default=None, help="lowest speed [m/s] (40)")
+    ca.add_argument("--v-max", type=float, default=None, help="highest speed [m/s] (140)")
+    ca.add_argument("--max-evaluations", type=int, default=None,
+                    help="model evaluations the optimiser may make (200)")  # fmt: skip
+    ca.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    ca.add_argument("--log", metavar="FILE.jsonl",
+                    help="store every evaluation; resume from it when it exists")  # fmt: skip
+    ca.add_argument("--out", metavar="FILE.json",
+                    help="write the result (bogie.calibration) with the evaluations")  # fmt: skip
     ca.set_defaults(run=_calibrate_command)
     return parser
 

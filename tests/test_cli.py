@@ -205,25 +205,53 @@ def test_continue_from_hopf_writes_the_branch(
     assert "limit cycles" in page and "root locus" in page and page.count("<script") >= 2
 
 
-def test_calibrate_finds_a_parameter_from_a_critical_speed(
+def test_calibrate_fits_as_python_does_and_resumes_from_its_log(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from bogie.studies.calibrate import model_quantities
+    from bogie.studies.calibrate import Request
 
-    target = model_quantities(presets.get("reference").replace(kpy=4.2e6), ["hopf_speed"],
-                              40.0, 140.0)["hopf_speed"]  # fmt: skip
-    out = tmp_path / "cal.json"
-    assert main(["calibrate", "--unknown", "kpy=1e6:1e7", "--target", f"hopf_speed={target!r}",
-                 "--out", str(out)]) == 0  # fmt: skip
-    assert "calibrated in" in capsys.readouterr().out
-    data = json.loads(out.read_text())
-    assert data["format"] == "bogie.calibration" and data["status"] == "converged"
-    assert data["result"]["kpy"] == pytest.approx(4.2e6, rel=1e-6)
-    assert data["evaluations"][-1]["converged"] is True
-    # Out of reach: exit status 1 with the reason; malformed: 2.
-    assert main(["calibrate", "--unknown", "kpy=1e6:1e7", "--target", "hopf_speed=300"]) == 1
-    assert "does not bracket" in capsys.readouterr().out
-    assert main(["calibrate", "--unknown", "kpy", "--target", "hopf_speed=80"]) == 2
+    spec = {"unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
+            "targets": [{"quantity": "hopf_speed", "value": 82.6, "weight": 10}]}  # fmt: skip
+    (tmp_path / "calib.json").write_text(json.dumps(spec))
+    python = [item.as_dict() for item in Request.from_dict(spec).run()]
+    out, log = tmp_path / "cal.json", tmp_path / "cal.jsonl"
+    command = ["calibrate", "--spec", str(tmp_path / "calib.json"), "--target",
+               "hopf_frequency=2.68", "--unknown", "ksy=5e4:5e5"]  # fmt: skip
+    assert main([*command[:3], "--log", str(log), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "converged after" in text and "hopf_speed [m/s]" in text and "kpy" in text
+    document = json.loads(out.read_text())
+    assert document["format"] == "bogie.calibration" and document["finished"]
+    assert document["evaluations"] == python[:-1]
+    assert document["unknowns"] == python[-1]["unknowns"]  # the CLI answers as Python does
+    # Run again: every evaluation comes from the log.
+    assert main([*command[:3], "--log", str(log)]) == 0
+    again = capsys.readouterr().out
+    assert f"resuming after {len(python) - 1} stored evaluations" in again
+    assert again.count("(stored)") == len(python) - 1
+    # Options add to the spec (two unknowns, two targets); the log is of another request.
+    assert main([*command, "--log", str(log)]) == 2
+    assert "holds another calibration" in capsys.readouterr().err
+    assert main([*command, "--max-evaluations", "3"]) == 1  # the budget ran out first
+    assert "not converged after" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--unknown", "kpy", "--target", "hopf_speed=80"], "an unknown is name=low:high"),
+        (["--unknown", "kpy=1e6:1e7", "--target", "top_speed=80"], "unknown quantity 'top_speed'"),
+        (["--unknown", "kpy=4e6:1e7", "--target", "hopf_speed=80"], "outside its bounds"),
+        (["--unknown", "kpy=1e6:1e7", "--target", "fold_speed=75", "--v-max", "85"],
+         "the target fold_speed cannot be computed from the start"),
+        (["--spec", "missing.json"], "cannot read calibration spec missing.json"),
+    ],
+)  # fmt: skip
+def test_calibrate_bad_input_exits_2_naming_it(
+    arguments: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["calibrate", *arguments]) == 2
+    assert message in capsys.readouterr().err
 
 
 def test_continue_from_a_simulated_attractor(

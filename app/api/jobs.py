@@ -19,6 +19,7 @@ from app.jobs.lifecycle import JobStatus
 from app.jobs.service import JobService, end_event
 from app.jobs.specs import KINDS, JobCreate, limit_errors
 from app.jobs.store import Job, UnknownJob
+from bogie.errors import InputError
 
 router = APIRouter(prefix="/jobs", tags=["jobs"])
 JobId = Annotated[str, Path(pattern="^[0-9a-f]{32}$", description="the job's id")]
@@ -86,7 +87,12 @@ def submit(
     errors = limit_errors(spec, settings)
     if errors:
         raise RequestValidationError(errors)
-    return JobPublic.of(jobs.submit(spec))
+    try:
+        return JobPublic.of(jobs.submit(spec))
+    except InputError as exc:  # a calibration target the model cannot compute at the start
+        error = {"loc": ("body", "targets"), "msg": str(exc), "type": "value_error",
+                 "input": None}  # fmt: skip
+        raise RequestValidationError([error]) from None
 
 
 @router.get("", dependencies=[CanRead], summary="Jobs, newest first")

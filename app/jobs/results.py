@@ -8,9 +8,10 @@ import csv
 import io
 from typing import Any
 
-from app.jobs.specs import ContinuationJobCreate, SweepJobCreate, parse_spec
+from app.jobs.specs import CalibrationJobCreate, ContinuationJobCreate, SweepJobCreate, parse_spec
 from app.jobs.store import Job
 from bogie.studies.branches import continuation_document
+from bogie.studies.calibrate import calibration_document, evaluations_csv_rows
 from bogie.studies.sweep import FORMAT_VERSION, SweepResult
 
 
@@ -38,10 +39,9 @@ def result_document(job: Job, records: list[dict[str, Any]]) -> dict[str, Any]:
         assert isinstance(spec, ContinuationJobCreate)
         document = continuation_document(job.spec, records, spec.params.build())
     elif job.kind == "calibration":
-        answer = records[-1] if records and records[-1].get("converged") else None
-        document = {"format": "bogie.calibration", "version": 1, "settings": job.spec,
-                    "result": answer["values"] if answer else None,
-                    "evaluations": records}  # fmt: skip
+        spec = parse_spec(job.spec)
+        assert isinstance(spec, CalibrationJobCreate)
+        document = calibration_document(spec.request().as_dict(), records)
     else:  # analysis, lyapunov: one record, the core's document
         document = dict(records[0]) if records else {"format": f"bogie.{job.kind}"}
     document["job"] = _job_header(job)
@@ -73,15 +73,8 @@ def result_csv(job: Job, records: list[dict[str, Any]]) -> str:
         for number, points in sections.items():
             for row in zip(*(points[name] for name in names), strict=True):
                 writer.writerow([number, *(f"{v:.12g}" for v in row)])
-    elif job.kind == "calibration" and records:
-        names, quantities = list(records[0]["values"]), list(records[0]["quantities"])
-        writer.writerow(["evaluation", "purpose", "converged", *names, *quantities,
-                         *(f"residual_{q}" for q in quantities)])  # fmt: skip
-        for number, r in enumerate(records, start=1):
-            writer.writerow([number, r["purpose"], r["converged"],
-                             *(f"{r['values'][n]:.12g}" for n in names),
-                             *(f"{r['quantities'][q]:.12g}" for q in quantities),
-                             *(f"{r['residuals'][q]:.3e}" for q in quantities)])  # fmt: skip
+    elif job.kind == "calibration":
+        writer.writerows(evaluations_csv_rows(records))
     elif job.kind == "lyapunov" and records:
         estimates = records[0]["lyapunov"]
         writer.writerow(["time", *(f"lambda{k + 1}" for k in range(len(estimates["exponents"])))])

@@ -1,8 +1,9 @@
 """How each job kind runs: the core's study generators, turned into records (JSON-ready
 dictionaries, one per stream event) and run through an executor.
 
-A sweep hands its chunks to the executor (they run in parallel); the other kinds are one task
-each. Every kind can resume after the records already stored (``done``):
+A sweep hands its chunks to the executor (they run in parallel), a calibration its
+evaluations; the other kinds are one task each. Every kind can resume after the records
+already stored (``done``):
 
 - a sweep continues each direction after its last stored speed, warm-started from that
   record's final state; its refinement (``refine``) is recomputed from the grid's records and
@@ -19,9 +20,10 @@ Records:
   tree of periodic branches: ``branch``, ``orbit`` (one per point, with its branch id and
   special point) and ``branch_end`` records (``bogie.studies.branches``);
 - analysis: the ``bogie.analysis`` document; lyapunov: the ``bogie.lyapunov`` document;
-- calibration: ``{"values", "quantities", "residuals", "purpose", "converged"}`` per model
-  evaluation (``bogie.studies.calibrate``), the last one converged; deterministic, so resumed
-  like a continuation.
+- calibration: ``{"type": "evaluation", ...}`` per model evaluation, the first (at the base
+  values) made when the job is submitted, then ``{"type": "calibration", ...}``, the result
+  (``bogie.studies.calibrate``); the optimiser runs on the job thread, the evaluations on the
+  pool; deterministic, so resumed from the stored evaluations.
 
 A numerical failure fails an analysis, a Lyapunov or a continuation job (with the reason; an
 analysis keeps its record). In a sweep it is data: that speed's record says so, the next speed
@@ -51,7 +53,6 @@ from bogie.dynamics.sweep import SweepRecord, refine_transitions, sweep_values
 from bogie.errors import IntegrationError
 from bogie.studies.analyze import analyze, lyapunov_exponents
 from bogie.studies.branches import tree_records
-from bogie.studies.calibrate import Target, Unknown, calibrate
 from bogie.studies.continuation import branch_settings, start_from_hopf
 from bogie.studies.stationary import hopf_point, hopf_record, stationary_records
 from bogie.studies.sweep import bogie_sweep_spec, record_from_dict, record_to_dict, speed_grid
@@ -64,11 +65,13 @@ def run_job(spec: JobSpec, executor: Executor, done: Sequence[Record] = ()) -> I
     if isinstance(spec, SweepJobCreate):
         yield from _sweep_records(spec, executor, done)
         return
+    if isinstance(spec, CalibrationJobCreate):
+        yield from _calibration_records(spec, executor, done)
+        return
     task: Callable[[Any, int], Iterator[Record]] = {  # type: ignore[assignment]
         ContinuationJobCreate: _continuation_task,
         AnalysisJobCreate: _analysis_task,
         LyapunovJobCreate: _lyapunov_task,
-        CalibrationJobCreate: _calibration_task,
     }[type(spec)]
     stream = executor.stream([Task(task, (spec, len(done)))])
     try:
@@ -163,14 +166,12 @@ def _lyapunov_task(spec: LyapunovJobCreate, skip: int) -> Iterator[Record]:
     )  # fmt: skip
 
 
-def _calibration_task(spec: CalibrationJobCreate, skip: int) -> Iterator[Record]:
-    return itertools.islice(_calibration_records(spec), skip, None)
-
-
-def _calibration_records(spec: CalibrationJobCreate) -> Iterator[Record]:
-    unknowns = [Unknown(u.name, u.low, u.high) for u in spec.unknowns]
-    targets = [Target(t.quantity, t.value) for t in spec.targets]
-    for evaluation in calibrate(spec.params.build(), unknowns, targets, v_min=spec.v_min,
-                                v_max=spec.v_max, rtol=spec.tol,
-                                max_evaluations=spec.max_evaluations):  # fmt: skip
-        yield evaluation.as_dict()
+def _calibration_records(
+    spec: CalibrationJobCreate, executor: Executor, done: Sequence[Record]
+) -> Iterator[Record]:
+    """In the job thread: the optimiser, its evaluations on the executor (the Jacobian's
+    columns in parallel). Deterministic: the stored evaluations are taken, not made again,
+    and come first in the stream (they are skipped here)."""
+    stream = spec.request().run(executor, resume=done)
+    for item in itertools.islice(stream, len(done), None):
+        yield item.as_dict()

@@ -27,10 +27,11 @@ from typing import Any
 from app.jobs.hub import EventHub, Published
 from app.jobs.lifecycle import Action, Event, JobStatus, transition
 from app.jobs.runners import run_job
-from app.jobs.specs import JobSpec, parse_spec
+from app.jobs.specs import CalibrationJobCreate, JobSpec, parse_spec
 from app.jobs.store import Job, JobStore
 from app.settings import Settings
 from bogie.dynamics.executors import Cancelled, Executor
+from bogie.studies.calibrate import start_evaluation
 
 log = logging.getLogger("bogie-lab.jobs")
 
@@ -134,11 +135,23 @@ class JobService:
     # -- what the routes call -------------------------------------------------------------
 
     def submit(self, spec: JobSpec) -> Job:
+        """Store and queue the job. A calibration's first evaluation (at the base values) is
+        made here, on the pool, and stored as its first record: where a target cannot be
+        computed there this raises that InputError and stores nothing."""
         if self._queue.qsize() >= self.settings.max_queued_jobs:
             raise ServiceBusy(f"{self._queue.qsize()} jobs are waiting; try again later")
+        first: list[dict[str, Any]] = []
+        if isinstance(spec, CalibrationJobCreate):
+            request = spec.request()
+            first.append(start_evaluation(
+                request.params(), request.unknowns, request.targets, v_min=request.v_min,
+                v_max=request.v_max, prior=request.prior, executor=self.executor,
+            ).as_dict())  # fmt: skip
         job = self.store.create(spec.kind, spec.model_dump(mode="json"), total=spec.units())
+        for record in first:
+            self.store.append(job.id, finite_json(record), done=1)
         self._queue.put(job.id)
-        return job
+        return self.store.get(job.id)
 
     def get(self, job_id: str) -> Job:
         return self.store.get(job_id)

@@ -12,7 +12,14 @@ from collections.abc import Callable, Mapping
 from dataclasses import fields
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from app.settings import Settings
 from bogie import BogieParams, presets
@@ -21,6 +28,7 @@ from bogie.dynamics.sweep import refinement_width
 from bogie.errors import BogieError
 from bogie.model.params import PARAMETER_NAMES
 from bogie.model.system import state
+from bogie.studies.calibrate import Request, Target, Unknown
 from bogie.studies.sweep import speed_grid
 
 StateName = Literal[  # bogie.model.system.STATE_NAMES (a test checks they agree)
@@ -32,7 +40,11 @@ Seconds = Annotated[float, Field(ge=0, le=1e5, description="[s]")]
 Tolerance = Annotated[float, Field(ge=1e-14, le=1e-3)]
 Method = Literal["DOP853", "DOP5"]
 # bogie.studies.calibrate.QUANTITIES (a test checks they agree)
-Quantity = Literal["hopf_speed", "hopf_frequency", "fold_speed"]
+Quantity = Literal[
+    "hopf_speed", "hopf_frequency", "hopf_type", "fold_speed", "fold_period", "fold_amplitude",
+    "branch_point_speed", "branch_point_period", "branch_point_amplitude", "branch_point_kind",
+    "base_frequency",
+]  # fmt: skip
 # bogie.dynamics.branching.SWITCHES (a test checks they agree)
 Switch = Literal["none", "D", "PD", "all"]
 
@@ -246,68 +258,70 @@ class LyapunovJobCreate(_Integration):
 
 
 class UnknownSpec(_Strict):
-    """A parameter to find, within bounds (units of the spec)."""
+    """A parameter to fit, within bounds (units of the spec); ``scale``: log, linear or auto
+    (log where the bounds span a decade). Checked by the core (bogie.studies.calibrate)."""
 
     name: str
     low: float
     high: float
+    scale: Literal["auto", "log", "linear"] = "auto"
 
-    @field_validator("name")
-    @classmethod
-    def _known(cls, name: str) -> str:
-        if name not in PARAMETER_NAMES:
-            raise ValueError(f"unknown parameter {name!r}; known: {', '.join(PARAMETER_NAMES)}")
-        return name
-
-    @field_validator("high")
-    @classmethod
-    def _above_low(cls, high: float, info: ValidationInfo) -> float:
-        low = info.data.get("low")
-        if low is not None and not high > low:
-            raise ValueError(f"high must be > low = {low}")
-        return high
+    @model_validator(mode="after")
+    def _core_rules(self) -> UnknownSpec:
+        _core(Unknown, **self.model_dump())
+        return self
 
 
 class TargetSpec(_Strict):
-    """A bifurcation value to reproduce: hopf_speed [m/s], hopf_frequency [Hz], fold_speed
-    [m/s] (the nonlinear critical speed C)."""
+    """A bifurcation value to reproduce (bogie.studies.calibrate.QUANTITIES; hopf_type and
+    branch_point_kind take a name), its weight, and for base_frequency the speed [m/s]."""
 
     quantity: Quantity
-    value: float = Field(gt=0)
+    value: float | str
+    weight: float = Field(1.0, gt=0, le=1e9)
+    speed: Speed | None = None
+
+    @model_validator(mode="after")
+    def _core_rules(self) -> TargetSpec:
+        _core(Target, **self.model_dump())
+        return self
+
+
+def _core(build: Callable[..., Any], *args: Any, **fields: Any) -> Any:
+    """The core's object, its InputError as a validation error (the rules live there)."""
+    try:
+        return build(*args, **fields)
+    except BogieError as exc:
+        raise ValueError(str(exc)) from None
 
 
 class CalibrationJobCreate(_Strict):
-    """Unknown parameters from published or measured bifurcation values (``bogie
-    calibrate``): as many unknowns as targets."""
+    """Unknown parameters fitted to published or measured bifurcation values (``bogie
+    calibrate``; the body is its --spec file with ``"kind": "calibration"``)."""
 
     kind: Literal["calibration"]
     params: ParamsSpec = Field(default_factory=ParamsSpec)
-    unknowns: list[UnknownSpec] = Field(min_length=1, max_length=4)
-    targets: list[TargetSpec] = Field(min_length=1, max_length=4)
+    unknowns: list[UnknownSpec] = Field(min_length=1, max_length=40)
+    targets: list[TargetSpec] = Field(min_length=1, max_length=40)
+    prior: float = Field(0.0, ge=0, le=1e6, description="weight of the pull toward the base")
     v_min: Speed = 40.0
     v_max: Speed = 140.0
-    tol: float = Field(1e-7, ge=1e-12, lt=1, description="relative tolerance on the targets")
-    max_evaluations: int = Field(40, ge=2, le=200, description="most model runs")
+    max_evaluations: int = Field(200, ge=2, le=10_000, description="the optimiser's budget")
 
-    @field_validator("targets")
-    @classmethod
-    def _as_many(cls, targets: list[TargetSpec], info: ValidationInfo) -> list[TargetSpec]:
-        unknowns = info.data.get("unknowns")
-        if unknowns is not None and len(unknowns) != len(targets):
-            raise ValueError(f"there must be as many targets as unknowns ({len(unknowns)})")
-        if len({t.quantity for t in targets}) != len(targets):
-            raise ValueError("the targets must be different quantities")
-        return targets
+    @model_validator(mode="after")
+    def _core_rules(self) -> CalibrationJobCreate:
+        _core(Request.from_dict, self.request_data())
+        return self
 
-    @field_validator("unknowns")
-    @classmethod
-    def _different(cls, unknowns: list[UnknownSpec]) -> list[UnknownSpec]:
-        if len({u.name for u in unknowns}) != len(unknowns):
-            raise ValueError("the unknowns must be different parameters")
-        return unknowns
+    def request_data(self) -> dict[str, Any]:
+        return self.model_dump(mode="json", exclude={"kind"})
+
+    def request(self) -> Request:
+        return Request.from_dict(self.request_data())
 
     def units(self) -> int:
-        return self.max_evaluations
+        # The optimiser's evaluations, the central differences at the answer, the result.
+        return self.max_evaluations + 2 * len(self.unknowns) + 1
 
     def simulated_seconds(self) -> float:
         return 0.0

@@ -40,15 +40,16 @@ class Trial:
     u: tuple[float, ...]
     residuals: tuple[float, ...]
     payload: Any
-    purpose: str  # "start", "step" or "jacobian"
+    purpose: str  # "start", "step", "jacobian" or "sensitivity" (at the answer)
     failure: str | None = None  # why the model could not be evaluated there
     stored: bool = False  # replayed from ``known``, not computed again
 
 
 @dataclass(frozen=True)
 class FitResult:
-    """The end of a fit: the best point, the Jacobian there (rows: residuals, columns:
-    unknowns), the optimiser's status and message."""
+    """The end of a fit: the best point, the Jacobian there by central differences (rows:
+    residuals, columns: unknowns), the optimiser's status and message. ``evaluations``
+    counts them all, the Jacobian's at the answer included (they are made past the budget)."""
 
     u: tuple[float, ...]
     residuals: tuple[float, ...]
@@ -113,7 +114,7 @@ def least_squares_fit(
     cancelled = threading.Event()
     best: list[Trial] = []
     size = {"m": 0}
-    final = threading.Event()  # the sensitivities at the answer: past the budget
+    final = threading.Event()  # computing the sensitivities at the answer
 
     def budget() -> None:
         if cancelled.is_set():
@@ -188,8 +189,6 @@ def least_squares_fit(
             raise _Stop("below")
         return np.asarray(trial.residuals)
 
-    jacobians: list[tuple[tuple[float, ...], NDArray[np.float64]]] = []
-
     def jac(u: Vector) -> NDArray[np.float64]:
         here = one(u, "step")
         shifted = []
@@ -204,9 +203,24 @@ def least_squares_fit(
             (np.asarray(trial.residuals) - base) / h
             for trial, (_, h) in zip(trials, shifted, strict=True)
         ]
-        matrix = np.stack(columns, axis=1)
-        jacobians[:] = [(tuple(float(v) for v in u), matrix)]
-        return matrix
+        return np.stack(columns, axis=1)
+
+    def sensitivities(u: Vector) -> NDArray[np.float64]:
+        """Central differences (one-sided at a bound): second-order accurate, so that two
+        unknowns that enter only as a product give proportional columns to ~step**2."""
+        pairs = []
+        for j in range(u.size):
+            a, b = u.copy(), u.copy()
+            a[j] = max(low[j], u[j] - step)
+            b[j] = min(high[j], u[j] + step)
+            pairs.append((a, b))
+        trials = many([x for pair in pairs for x in pair], "sensitivity")
+        columns = [
+            (np.asarray(trials[2 * j + 1].residuals) - np.asarray(trials[2 * j].residuals))
+            / (b[j] - a[j])
+            for j, (a, b) in enumerate(pairs)
+        ]
+        return np.stack(columns, axis=1)
 
     def run() -> None:
         status, message, reached = 0, "", False
@@ -225,17 +239,16 @@ def least_squares_fit(
             return
         if best and not cancelled.is_set():
             answer = best[0]
+            final.set()  # the sensitivities at the answer: past the budget
             try:
-                if not jacobians or jacobians[0][0] != answer.u:
-                    final.set()  # the sensitivities at the answer itself
-                    jac(np.asarray(answer.u))
-            except _Stop:
-                pass
+                matrix = sensitivities(np.asarray(answer.u))
+            except _Stop:  # cancelled
+                out.put(None)
+                return
             except BaseException as exc:  # handed to the consumer
                 out.put(exc)
                 out.put(None)
                 return
-            matrix = jacobians[0][1] if jacobians else np.zeros((len(answer.residuals), start.size))
             out.put(FitResult(answer.u, answer.residuals, answer.payload, matrix, status,
                               message, len(seen), reached))  # fmt: skip
         out.put(None)

@@ -1,105 +1,621 @@
 """Calibration: the values of unknown parameters for which the model's bifurcation values match
-given ones (published for a vehicle, or measured on one).
+given ones (published for a vehicle, or measured on one), as bounded least squares.
 
-A target fixes one of these quantities:
+A target fixes one of the :data:`QUANTITIES` (the paper's letters: A the Hopf point of the
+stationary solution, C the fold of cycles, the nonlinear critical speed, D the end of the
+stable symmetric cycles) with a weight; ``base_frequency`` also takes the speed where it is
+measured. The residual of a target is ``weight * (computed - value) / value``, except for
+``hopf_type`` and ``branch_point_kind``: one-sided constraints, zero when the cycles born at A
+have the asked direction (see :class:`bogie.studies.stationary.HopfType`), or the stable
+symmetric cycles end at D by the asked bifurcation, with a margin; ``weight`` times the miss in
+units of the margin otherwise. A ``prior`` adds ``prior * (u - u_base)`` per unknown (``u``
+its scaled value, below), a pull toward the base values that also makes a fit with more
+unknowns than targets well posed.
 
-    hopf_speed      the linear critical speed V_A [m/s]: the Hopf point of the zero solution
-    hopf_frequency  the frequency of the oscillation born there [Hz]
-    fold_speed      the nonlinear critical speed V_C [m/s]: the fold of cycles
-
-There are as many unknowns as targets. With one, a bracketing search (the Illinois variant of
-regula falsi) runs inside its bounds, which must bracket the target. With several, Newton's
-method runs from the preset's values, with a forward-difference Jacobian and steps clipped to
-the bounds and halved until the residual shrinks. Every model evaluation is yielded as it is
-made (a fold costs a continuation, some 7 s); the last one, marked ``converged``, is the answer.
-Residuals are relative: (quantity - target) / target.
+Unknowns vary between bounds, scaled to ``u`` in [0, 1]: logarithmically where they span a
+decade or more, linearly otherwise (:class:`Unknown`). The optimiser is scipy's trust-region
+reflective least squares (:mod:`bogie.dynamics.fitting`); the Jacobian's columns are evaluated
+in parallel on the executor, every evaluation is yielded (and can be stored: a calibration
+resumes from its stored evaluations), and the result (:class:`Calibration`) says, per target,
+the computed value and relative error; per unknown, the fitted value and whether it sits on a
+bound; the sensitivities ``d ln(quantity) / d ln(parameter)`` at the answer, their singular
+values, and the parameter combinations the targets do not identify.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from bogie.errors import ConvergenceError, InputError
+from bogie.dynamics.executors import Executor, SerialExecutor, Task
+from bogie.dynamics.fitting import FitResult, Trial, least_squares_fit
+from bogie.dynamics.periodic import (
+    NEIMARK_SACKER,
+    PERIOD_DOUBLING,
+    SYMMETRY_BREAKING,
+    OrbitPoint,
+    OrbitSettings,
+    follow_branch,
+    start_from_guess,
+)
+from bogie.errors import BogieError, ConvergenceError, InputError
 from bogie.model.params import PARAMETER_NAMES, BogieParams
-from bogie.studies.continuation import fold_of_cycles
-from bogie.studies.stationary import hopf_point
+from bogie.model.system import BOGIE
+from bogie.studies.branches import is_critical_fold, max_abs_yw1
+from bogie.studies.continuation import STATE_SCALE, branch_settings, start_from_hopf
+from bogie.studies.simulate import SECTIONS
+from bogie.studies.stationary import hopf_point, hopf_type
 
-QUANTITIES = {
-    "hopf_speed": "m/s",
-    "hopf_frequency": "Hz",
-    "fold_speed": "m/s",
-}
+FORMAT = "bogie.calibration"
+FORMAT_VERSION = 2
+
+
+@dataclass(frozen=True)
+class Quantity:
+    """A bifurcation value a target can fix."""
+
+    unit: str
+    meaning: str
+
+
+QUANTITIES: dict[str, Quantity] = {
+    "hopf_speed": Quantity("m/s", "the linear critical speed V_A, the Hopf point of the "
+                           "stationary solution"),
+    "hopf_frequency": Quantity("Hz", "the frequency of the oscillation born at V_A"),
+    "hopf_type": Quantity("-", "subcritical (the cycles born at V_A are unstable and exist "
+                          "below it) or supercritical"),
+    "fold_speed": Quantity("m/s", "the nonlinear critical speed V_C, the fold of cycles"),
+    "fold_period": Quantity("s", "the period of the cycle at V_C"),
+    "fold_amplitude": Quantity("m", "max |yw1| on the cycle at V_C"),
+    "branch_point_speed": Quantity("m/s", "V_D, where the stable symmetric cycles end (the "
+                                   "paper's D, a symmetry-breaking point; or a period "
+                                   "doubling or Neimark-Sacker point)"),
+    "branch_point_period": Quantity("s", "the period of the cycle at V_D"),
+    "branch_point_amplitude": Quantity("m", "max |yw1| on the cycle at V_D"),
+    "branch_point_kind": Quantity("-", "how the stable symmetric cycles end at V_D: "
+                                  "symmetry_breaking (the paper's D), period_doubling or "
+                                  "neimark_sacker"),
+    "base_frequency": Quantity("Hz", "1 / period of the symmetric cycle at a given speed, on "
+                               "the branch from C (stable up to D)"),
+}  # fmt: skip
+HOPF_TYPES = ("subcritical", "supercritical")
+# The hopf_type constraint holds when the cycle of 0.1 mm lies this far (relative to V_A) on
+# the asked side of V_A: about 1 mm/s, far above the error of its correction.
+TYPE_MARGIN = 1e-5
+# An unknown within this (of its scaled range) of a bound sits on it: the trust-region
+# reflective method keeps its iterates strictly inside.
+AT_BOUND = 1e-6
+# The branch_point_kind constraint holds when the asked kind ends the stable symmetric
+# cycles this far (relative to V_D) ahead of any other kind: about 0.1 m/s.
+KIND_MARGIN = 1e-3
+# Singular values below this fraction of the largest mark combinations not identified.
+IDENTIFIED = 1e-3
+
+_FOLD = ("fold_speed", "fold_period", "fold_amplitude")
+_BRANCH_POINT = ("branch_point_speed", "branch_point_period", "branch_point_amplitude")
+_ENDS = (SYMMETRY_BREAKING, PERIOD_DOUBLING, NEIMARK_SACKER)
+_CONSTRAINTS = ("hopf_type", "branch_point_kind")
+
+
+def _number(value: Any) -> bool:
+    """A finite int or float (not a bool, not a string)."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
 @dataclass(frozen=True)
 class Unknown:
-    """A parameter to find, between ``low`` and ``high`` (its units: BogieParams.units())."""
+    """A parameter to find, between ``low`` and ``high`` (its units: BogieParams.units()).
+
+    ``scale``: "log", "linear" or "auto" (log where ``low > 0`` and ``high >= 10 * low``)."""
 
     name: str
     low: float
     high: float
+    scale: str = "auto"
 
     def __post_init__(self) -> None:
-        if self.name not in PARAMETER_NAMES:
+        if self.name not in PARAMETER_NAMES or self.name == "spin_preload":
             raise InputError(
-                f"unknown parameter {self.name!r}; known: {', '.join(PARAMETER_NAMES)}"
+                f"unknown parameter {self.name!r}; known: "
+                f"{', '.join(n for n in PARAMETER_NAMES if n != 'spin_preload')}"
             )
-        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
+        if not (_number(self.low) and _number(self.high) and self.low < self.high):
             raise InputError(
                 f"the bounds of {self.name} must be finite with low < high; got "
                 f"[{self.low}, {self.high}]"
             )
+        if self.scale not in ("auto", "log", "linear"):
+            raise InputError(f"the scale of {self.name} is auto, log or linear; got {self.scale!r}")
+        if self.scale == "log" and self.low <= 0:
+            raise InputError(f"a log-scaled {self.name} needs low > 0; got {self.low}")
+
+    @property
+    def log(self) -> bool:
+        return self.scale == "log" or (
+            self.scale == "auto" and self.low > 0 and self.high >= 10 * self.low
+        )
+
+    def to_u(self, x: float) -> float:
+        """The scaled value in [0, 1] of the parameter value ``x``."""
+        if self.log:
+            return math.log(x / self.low) / math.log(self.high / self.low)
+        return (x - self.low) / (self.high - self.low)
+
+    def from_u(self, u: float) -> float:
+        if self.log:
+            return float(self.low * (self.high / self.low) ** u)
+        return float(self.low + u * (self.high - self.low))
+
+    def d_u(self, x: float) -> float:
+        """d u / d ln(x) (d u / d(x / span) where x = 0)."""
+        if self.log:
+            return 1.0 / math.log(self.high / self.low)
+        return (abs(x) if x else self.high - self.low) / (self.high - self.low)
 
 
 @dataclass(frozen=True)
 class Target:
-    """A value the model must reproduce."""
+    """A value the model must reproduce: a number in the quantity's unit, or for
+    ``hopf_type`` "subcritical" or "supercritical". ``speed`` [m/s]: where
+    ``base_frequency`` is measured (that quantity only)."""
 
     quantity: str
-    value: float
+    value: float | str
+    weight: float = 1.0
+    speed: float | None = None
 
     def __post_init__(self) -> None:
         if self.quantity not in QUANTITIES:
             raise InputError(f"unknown quantity {self.quantity!r}; known: {', '.join(QUANTITIES)}")
-        if not (math.isfinite(self.value) and self.value > 0):
+        if self.quantity in _CONSTRAINTS:
+            allowed = HOPF_TYPES if self.quantity == "hopf_type" else _ENDS
+            if self.value not in allowed:
+                raise InputError(f"the target {self.quantity} is one of {allowed}; got "
+                                 f"{self.value!r}")  # fmt: skip
+        elif not (_number(self.value) and float(self.value) > 0):
             raise InputError(f"the target {self.quantity} must be finite and > 0; got {self.value}")
+        if not (_number(self.weight) and self.weight > 0):
+            raise InputError(f"the weight of {self.quantity} must be finite and > 0; got "
+                             f"{self.weight}")  # fmt: skip
+        if (self.speed is None) != (self.quantity != "base_frequency"):
+            raise InputError("base_frequency needs the speed where it is measured, and only it "
+                             f"takes one; got {self.quantity} at speed {self.speed}")  # fmt: skip
+        if self.speed is not None and not (_number(self.speed) and self.speed > 0):
+            raise InputError(f"the speed of {self.quantity} must be > 0 m/s; got {self.speed}")
+
+    @property
+    def key(self) -> str:
+        """The target's name in results: the quantity (and ``@speed`` for base_frequency)."""
+        return self.quantity if self.speed is None else f"{self.quantity}@{self.speed:g}"
+
+
+class UnreachableError(ConvergenceError):
+    """The model with these parameters has no such bifurcation value (in the speed range)."""
+
+    def __init__(self, quantity: str, reason: str) -> None:
+        super().__init__(f"{quantity}: {reason}")
+        self.quantity, self.reason = quantity, reason
+
+    def __reduce__(self) -> tuple[Any, ...]:  # to cross process boundaries
+        return type(self), (self.quantity, self.reason)
+
+
+def model_quantities(
+    params: BogieParams,
+    targets: Sequence[str | Target],
+    v_min: float = 40.0,
+    v_max: float = 140.0,
+) -> dict[str, Any]:
+    """The bifurcation values of the model with ``params`` that ``targets`` ask for (quantity
+    names, or :class:`Target` for base frequencies), keyed by :attr:`Target.key`, searching
+    the speeds ``[v_min, v_max]``. ``hopf_type`` adds ``hopf_cycle_offset`` [m/s]: V - V_A of
+    the cycle of 0.1 mm; the branch point's quantities add ``branch_point_kind``, and a
+    branch_point_kind target ``branch_point_kind_lead`` (see :func:`_kind_lead`). Raises
+    :class:`UnreachableError` naming a quantity the model does not have there; the
+    continuation stops as soon as it has them all."""
+    wanted = [t if isinstance(t, Target) else _named(t) for t in targets]
+    names = {t.quantity for t in wanted}
+    try:
+        hopf = hopf_point(params, v_min, v_max)
+    except BogieError as exc:
+        raise UnreachableError("hopf_speed", str(exc)) from None
+    found: dict[str, Any] = {"hopf_speed": hopf.value, "hopf_frequency": hopf.frequency_hz}
+    if "hopf_type" in names:
+        direction = hopf_type(params, hopf)
+        found["hopf_type"] = direction.kind
+        found["hopf_cycle_offset"] = direction.cycle_slope * 1e-4
+    speeds = sorted(t.speed for t in wanted if t.speed is not None)
+    kind = next((str(t.value) for t in wanted if t.quantity == "branch_point_kind"), None)
+    if names & {*_FOLD, *_BRANCH_POINT} or speeds or kind:
+        found.update(_branch_quantities(params, hopf, names, speeds, kind, v_min, v_max))
+    keys = [t.key for t in wanted]
+    if "hopf_type" in names:
+        keys.append("hopf_cycle_offset")
+    if names & {*_BRANCH_POINT, "branch_point_kind"}:
+        keys.append("branch_point_kind")
+    if kind:
+        keys.append("branch_point_kind_lead")
+    return {key: found[key] for key in dict.fromkeys(keys)}
+
+
+def _named(quantity: str) -> Target:
+    if quantity == "base_frequency":
+        raise InputError("base_frequency needs its speed: ask with a Target")
+    value = {"hopf_type": "subcritical", "branch_point_kind": SYMMETRY_BREAKING}
+    return Target(quantity, value.get(quantity, 1.0))
+
+
+def _branch_quantities(params: BogieParams, hopf: Any, names: set[str], speeds: list[float],
+                       kind: str | None, v_min: float, v_max: float) -> dict[str, Any]:  # fmt: skip
+    """C, D and the base frequencies from the branch from the Hopf point (branch 0); with
+    ``kind`` (a branch_point_kind target) the branch goes on past D as far as the test needs."""
+    settings = branch_settings(v_min, v_max)
+    need_d = bool(names & set(_BRANCH_POINT)) or kind is not None
+    fold: OrbitPoint | None = None
+    end: OrbitPoint | None = None  # where the stable symmetric cycles end: D
+    lead: float | None = None  # the kind test's signed distance (see _kind_lead)
+    previous: OrbitPoint | None = None
+    frequencies: dict[float, float] = {}
+    reason = "the branch leaves the speed range"
+    try:
+        start = start_from_hopf(params, v_min=v_min, v_max=v_max, hopf=hopf, settings=settings)
+        for point in follow_branch(start, settings, section=SECTIONS):
+            special = point.special
+            if fold is None:
+                fold = point if is_critical_fold(point) else None
+            elif previous is not None:
+                for speed in speeds:  # the symmetric cycles from C on (stable up to D)
+                    if speed not in frequencies and min(previous.value, point.value) <= speed \
+                            <= max(previous.value, point.value):  # fmt: skip
+                        frequencies[speed] = 1.0 / _cycle_at(params, previous, point, speed,
+                                                             settings)  # fmt: skip
+                if end is None and special is not None and special.kind in _ENDS \
+                        and special.stable_before and not special.stable_after:  # fmt: skip
+                    end = point
+                elif end is not None and kind is not None and lead is None:
+                    lead = _kind_lead(end, point, kind)
+            previous = point
+            if fold is not None and (end is not None or not need_d) and (
+                kind is None or lead is not None
+            ) and all(s in frequencies for s in speeds):  # fmt: skip
+                break
+    except BogieError as exc:
+        reason = f"the continuation from the Hopf point stopped: {exc}"
+    found: dict[str, Any] = {}
+    if fold is None:
+        raise UnreachableError(
+            "fold_speed", f"no fold of cycles C in [{v_min}, {v_max}] m/s ({reason})"
+        )
+    found.update(fold_speed=fold.value, fold_period=fold.period,
+                 fold_amplitude=max_abs_yw1(params, fold))  # fmt: skip
+    if need_d:
+        if end is None:
+            raise UnreachableError(
+                "branch_point_speed", f"the stable symmetric cycles from C = {fold.value:.4f} "
+                f"m/s do not end below {v_max} m/s ({reason})"
+            )  # fmt: skip
+        assert end.special is not None
+        found.update(branch_point_speed=end.value, branch_point_period=end.period,
+                     branch_point_amplitude=max_abs_yw1(params, end),
+                     branch_point_kind=end.special.kind)  # fmt: skip
+        if kind is not None:
+            if lead is None:  # the branch ended first: as if the asked kind came there
+                met = end.special.kind == kind
+                lead = KIND_MARGIN if met else -(v_max - end.value) / end.value
+            found["branch_point_kind_lead"] = lead
+    for speed in speeds:
+        if speed not in frequencies:
+            raise UnreachableError(
+                f"base_frequency@{speed:g}",
+                f"the branch from the Hopf point has no symmetric cycle at {speed} m/s after C "
+                f"({reason})",
+            )
+        found[f"base_frequency@{speed:g}"] = frequencies[speed]
+    return found
+
+
+def _kind_lead(end: OrbitPoint, point: OrbitPoint, kind: str) -> float | None:
+    """The branch_point_kind test at a point after D (None: go on): how far ahead of the
+    other kinds, relative to V_D, the asked ``kind`` ends the stable symmetric cycles.
+    Positive (at most KIND_MARGIN) when D is of that kind and no other of ``_ENDS`` follows
+    within KIND_MARGIN; negative when another kind ends them and the asked one follows."""
+    assert end.special is not None
+    special = point.special
+    distance = (point.value - end.value) / end.value
+    if end.special.kind == kind:
+        if special is not None and special.kind in _ENDS and special.kind != kind:
+            return min(abs(distance), KIND_MARGIN)
+        return KIND_MARGIN if abs(distance) > KIND_MARGIN else None
+    if special is not None and special.kind == kind:
+        return -abs(distance)
+    return None
+
+
+def _cycle_at(
+    params: BogieParams, a: OrbitPoint, b: OrbitPoint, speed: float, settings: OrbitSettings
+) -> float:
+    """The period [s] of the cycle at ``speed`` between the branch points ``a`` and ``b``,
+    corrected at that speed from their interpolation."""
+    s = (speed - a.value) / (b.value - a.value) if b.value != a.value else 0.0
+    guess = (1 - s) * a.state + s * b.state
+    period = (1 - s) * a.period + s * b.period
+    start = start_from_guess(
+        BOGIE,
+        params.to_vector(1.0),
+        0,
+        guess,
+        period,
+        speed,
+        state_scale=STATE_SCALE,
+        settings=settings,
+    )
+    return float(start.corrected.z[BOGIE.dimension])
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Everything an evaluation needs (it pickles, to run in worker processes)."""
+
+    params: BogieParams
+    unknowns: tuple[Unknown, ...]
+    targets: tuple[Target, ...]
+    v_min: float
+    v_max: float
+    prior: float
+    u_base: tuple[float, ...]
+
+    def values(self, u: Sequence[float] | NDArray[np.float64]) -> dict[str, float]:
+        return {k.name: k.from_u(float(v)) for k, v in zip(self.unknowns, u, strict=True)}
+
+    def residuals(
+        self, found: Mapping[str, Any], u: Sequence[float] | NDArray[np.float64]
+    ) -> list[float]:
+        """The targets' residuals, then the prior's."""
+        out = []
+        for target in self.targets:
+            if target.quantity == "hopf_type":
+                side = 1.0 if target.value == "supercritical" else -1.0
+                offset = found["hopf_cycle_offset"] / found["hopf_speed"]
+                out.append(target.weight * max(0.0, TYPE_MARGIN - side * offset) / TYPE_MARGIN)
+            elif target.quantity == "branch_point_kind":
+                lead = found["branch_point_kind_lead"]
+                out.append(target.weight * max(0.0, KIND_MARGIN - lead) / KIND_MARGIN)
+            else:
+                value = float(target.value)
+                out.append(target.weight * (found[target.key] - value) / value)
+        if self.prior:
+            out += [self.prior * (float(v) - b) for v, b in zip(u, self.u_base, strict=True)]
+        return out
+
+
+def evaluate(problem: Problem, u: NDArray[np.float64]) -> tuple[list[float], dict[str, Any]]:
+    """The residuals at the scaled unknowns ``u`` and the payload kept of the evaluation."""
+    values = problem.values(u)
+    found = model_quantities(problem.params.replace(**values), problem.targets, problem.v_min,
+                             problem.v_max)  # fmt: skip
+    return problem.residuals(found, u), {"values": values, "quantities": found}
 
 
 @dataclass(frozen=True)
 class Evaluation:
-    """One run of the model: the unknowns' values, the quantities there, the residuals."""
+    """One run of the model, as streamed: the unknowns' values, the quantities there, the
+    targets' residuals (None where the model could not be evaluated: ``failure`` says why)."""
 
+    index: int
+    purpose: str  # "start", "step", "jacobian" or "sensitivity"
+    u: tuple[float, ...]
     values: dict[str, float]
-    quantities: dict[str, float]
-    residuals: dict[str, float]
-    purpose: str  # "bracket", "step" or "jacobian"
-    converged: bool = False
+    quantities: dict[str, Any]
+    residuals: dict[str, float] | None
+    vector: tuple[float, ...]  # what the optimiser saw (targets, then the prior)
+    failure: str | None = None
+    stored: bool = False
 
     @property
-    def error(self) -> float:
-        """The largest relative residual."""
-        return max(abs(r) for r in self.residuals.values())
+    def cost(self) -> float:
+        return float(np.sum(np.square(self.vector)))
 
     def as_dict(self) -> dict[str, Any]:
-        return {"values": self.values, "quantities": self.quantities,
-                "residuals": self.residuals, "purpose": self.purpose,
-                "converged": self.converged}  # fmt: skip
+        return {"type": "evaluation", "index": self.index, "purpose": self.purpose,
+                "u": list(self.u), "values": self.values, "quantities": self.quantities,
+                "residuals": self.residuals, "vector": list(self.vector), "cost": self.cost,
+                "failure": self.failure}  # fmt: skip
 
 
-def model_quantities(
-    params: BogieParams, quantities: Sequence[str], v_min: float, v_max: float
-) -> dict[str, float]:
-    """The bifurcation values ``quantities`` of the model with ``params``."""
-    hopf = hopf_point(params, v_min, v_max)
-    found = {"hopf_speed": hopf.value, "hopf_frequency": hopf.frequency_hz}
-    if "fold_speed" in quantities:
-        found["fold_speed"] = fold_of_cycles(params, v_min=v_min, v_max=v_max, hopf=hopf).value
-    return {name: found[name] for name in quantities}
+@dataclass(frozen=True)
+class Calibration:
+    """The answer: the fitted parameters and what the fit says about them (module
+    docstring); ``converged``: the optimiser stopped on its tolerance, not on its budget."""
+
+    params: BogieParams
+    unknowns: list[dict[str, Any]]
+    targets: list[dict[str, Any]]
+    converged: bool
+    message: str
+    evaluations: int
+    cost: float
+    sensitivity: list[list[float]]
+    singular_values: list[float]
+    unidentified: list[dict[str, Any]]
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "type": "calibration", "format": FORMAT, "version": FORMAT_VERSION,
+            "converged": self.converged, "message": self.message,
+            "evaluations": self.evaluations, "cost": self.cost,
+            "params": self.params.model_dump(), "unknowns": self.unknowns,
+            "targets": self.targets,
+            "sensitivity": {"targets": [t["key"] for t in self.targets
+                                        if t["quantity"] not in _CONSTRAINTS],
+                            "unknowns": [u["name"] for u in self.unknowns],
+                            "matrix": self.sensitivity},
+            "singular_values": self.singular_values, "unidentified": self.unidentified,
+            "settings": self.settings,
+        }  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Request:
+    """A whole calibration as data: the JSON object of ``bogie calibrate --spec`` and the body
+    of the service's calibration job (there with ``"kind": "calibration"``)::
+
+        {"params": {"preset": "reference", "overrides": {"spin_preload": false}},
+         "unknowns": [{"name": "lt", "low": 1.0, "high": 1.5}],
+         "targets": [{"quantity": "fold_speed", "value": 74.811, "weight": 200}],
+         "prior": 0.0, "v_min": 40.0, "v_max": 140.0, "max_evaluations": 200}
+    """
+
+    unknowns: tuple[Unknown, ...]
+    targets: tuple[Target, ...]
+    preset: str = "reference"
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+    prior: float = 0.0
+    v_min: float = 40.0
+    v_max: float = 140.0
+    max_evaluations: int = 200
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Request:
+        """Parse and validate; raises :class:`InputError` naming what is wrong."""
+        if not isinstance(data, Mapping):
+            raise InputError("a calibration request is a JSON object")
+        allowed = {f.name for f in fields(cls)} - {"preset", "overrides"} | {"params", "kind"}
+        extra = sorted(set(data) - allowed)
+        if extra:
+            raise InputError(f"unknown keys {extra} in the calibration request; known: "
+                             f"{', '.join(sorted(allowed - {'kind'}))}")  # fmt: skip
+        params = data.get("params", {})
+        if not isinstance(params, Mapping) or set(params) - {"preset", "overrides"}:
+            raise InputError('params is {"preset": name, "overrides": {name: value}}')
+        settings = {k: data[k] for k in ("prior", "v_min", "v_max", "max_evaluations") if k in data}
+        for key, value in settings.items():
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise InputError(f"{key} must be a number; got {value!r}")
+        request = cls(
+            unknowns=tuple(_entry(Unknown, "unknowns", u) for u in _listed(data, "unknowns")),
+            targets=tuple(_entry(Target, "targets", t) for t in _listed(data, "targets")),
+            preset=str(params.get("preset", "reference")),
+            overrides=dict(params.get("overrides", {})),
+            **settings,
+        )
+        validate(request.params(), request.unknowns, request.targets, request.prior)
+        if not 0 < request.v_min < request.v_max:
+            raise InputError(f"need 0 < v_min < v_max; got {request.v_min}, {request.v_max}")
+        if not 2 <= request.max_evaluations <= 10_000:
+            raise InputError(
+                f"max_evaluations must be in [2, 10000]; got {request.max_evaluations}"
+            )
+        return request
+
+    def params(self) -> BogieParams:
+        from bogie.model import presets
+
+        return presets.get(self.preset).replace(**self.overrides)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "params": {"preset": self.preset, "overrides": dict(self.overrides)},
+            "unknowns": [asdict(u) for u in self.unknowns],
+            "targets": [asdict(t) for t in self.targets],
+            "prior": self.prior, "v_min": self.v_min, "v_max": self.v_max,
+            "max_evaluations": self.max_evaluations,
+        }  # fmt: skip
+
+    def run(
+        self, executor: Executor | None = None, resume: Sequence[Mapping[str, Any]] = ()
+    ) -> Iterator[Evaluation | Calibration]:
+        """:func:`calibrate` with this request."""
+        return calibrate(self.params(), self.unknowns, self.targets, v_min=self.v_min,
+                         v_max=self.v_max, prior=self.prior, executor=executor,
+                         max_evaluations=self.max_evaluations, resume=resume)  # fmt: skip
+
+
+def _listed(data: Mapping[str, Any], key: str) -> list[Any]:
+    items = data.get(key)
+    if not isinstance(items, list) or not items:
+        raise InputError(f"{key} must be a non-empty list")
+    return items
+
+
+def _entry(kind: type[Any], key: str, item: Any) -> Any:
+    if not isinstance(item, Mapping):
+        raise InputError(f"each of {key} is a JSON object; got {item!r}")
+    names = {f.name for f in fields(kind)}
+    extra = sorted(set(item) - names)
+    if extra:
+        raise InputError(f"unknown keys {extra} in {key}; known: {', '.join(sorted(names))}")
+    try:
+        return kind(**item)
+    except TypeError as exc:  # a missing key
+        raise InputError(f"{key}: {exc}") from None
+
+
+def calibration_document(
+    request: Mapping[str, Any], records: Sequence[Mapping[str, Any]]
+) -> dict[str, Any]:
+    """The ``bogie.calibration`` document (``bogie calibrate --out``, the service's result):
+    the result's fields (:meth:`Calibration.as_dict`) once the fit has ended (``finished``),
+    the request (:meth:`Request.as_dict`) and every evaluation record."""
+    result = next((r for r in records if r.get("type") == "calibration"), None)
+    head = dict(result) if result is not None else {
+        "type": "calibration", "format": FORMAT, "version": FORMAT_VERSION}  # fmt: skip
+    evaluations = [dict(r) for r in records if r.get("type") == "evaluation"]
+    return {**head, "finished": result is not None, "request": dict(request),
+            "evaluations": evaluations}  # fmt: skip
+
+
+def evaluations_csv_rows(records: Sequence[Mapping[str, Any]]) -> Iterator[list[Any]]:
+    """The evaluations as CSV rows, the header first: index, purpose, cost, failure, the
+    unknowns' values, the quantities, the targets' residuals."""
+    evaluations = [r for r in records if r.get("type") == "evaluation"]
+    if not evaluations:
+        return
+    names = list(evaluations[0]["values"])
+    quantities = list(next((e["quantities"] for e in evaluations if e["quantities"]), {}))
+    keys = list(next((e["residuals"] for e in evaluations if e["residuals"]), {}))
+    yield ["index", "purpose", "cost", "failure", *names, *quantities,
+           *(f"residual_{k}" for k in keys)]  # fmt: skip
+    for e in evaluations:
+        found, residuals = e["quantities"], e["residuals"] or {}
+        yield [e["index"], e["purpose"], f"{e['cost']:.10g}", e["failure"] or "",
+               *(f"{e['values'][n]:.12g}" for n in names),
+               *(_cell(found.get(q)) for q in quantities),
+               *(_cell(residuals.get(k)) for k in keys)]  # fmt: skip
+
+
+def _cell(value: Any) -> str:
+    return "" if value is None else f"{value:.12g}" if isinstance(value, float) else str(value)
+
+
+def validate(
+    params: BogieParams, unknowns: Sequence[Unknown], targets: Sequence[Target], prior: float
+) -> None:
+    """Raise :class:`InputError` naming what is wrong with a calibration request."""
+    if not isinstance(params, BogieParams):
+        raise InputError(f"params must be BogieParams; got {type(params).__name__}")
+    if not unknowns or not targets:
+        raise InputError(f"a calibration needs unknowns and targets; got {len(unknowns)} "
+                         f"unknowns and {len(targets)} targets")  # fmt: skip
+    for what, listed in (("unknowns", [u.name for u in unknowns]),
+                         ("targets", [t.key for t in targets])):  # fmt: skip
+        if len(set(listed)) != len(listed):
+            raise InputError(f"the {what} must differ; got {listed}")
+    for unknown in unknowns:
+        base = getattr(params, unknown.name)
+        if not unknown.low <= base <= unknown.high:
+            raise InputError(f"the base value of {unknown.name}, {base:g}, is outside its bounds "
+                             f"[{unknown.low:g}, {unknown.high:g}]")  # fmt: skip
+    if not (math.isfinite(prior) and prior >= 0):
+        raise InputError(f"prior must be finite and >= 0; got {prior}")
+    if all(t.quantity in _CONSTRAINTS for t in targets):
+        raise InputError(f"{' and '.join(_CONSTRAINTS)} are constraints: give at least one "
+                         "other target")  # fmt: skip
 
 
 def calibrate(
@@ -109,118 +625,178 @@ def calibrate(
     *,
     v_min: float = 40.0,
     v_max: float = 140.0,
-    rtol: float = 1e-7,
-    max_evaluations: int = 40,
-) -> Iterator[Evaluation]:
-    """Find the ``unknowns`` for which the model with ``params`` (the other parameters)
-    reproduces the ``targets`` to the relative tolerance ``rtol``, searching the speeds
-    ``[v_min, v_max]``. Yields every evaluation; the last is the answer (``converged``).
-    Raises ConvergenceError when the bounds do not bracket a single target or the search
-    stalls, after the evaluations it made."""
-    if not isinstance(params, BogieParams):
-        raise InputError(f"params must be BogieParams; got {type(params).__name__}")
-    if not unknowns or len(unknowns) != len(targets):
-        raise InputError(
-            f"there must be as many unknowns as targets, at least one; got {len(unknowns)} "
-            f"unknowns and {len(targets)} targets"
-        )
-    names = [u.name for u in unknowns]
-    quantities = [t.quantity for t in targets]
-    for what, listed in (("unknowns", names), ("targets", quantities)):
-        if len(set(listed)) != len(listed):
-            raise InputError(f"the {what} must differ; got {listed}")
-    if not 0 < rtol < 1:
-        raise InputError(f"rtol must be in (0, 1); got {rtol}")
+    prior: float = 0.0,
+    executor: Executor | None = None,
+    max_evaluations: int = 200,
+    tolerance: float = 1e-10,
+    step: float = 1e-4,
+    resume: Sequence[Mapping[str, Any]] = (),
+) -> Iterator[Evaluation | Calibration]:
+    """Fit the ``unknowns`` (starting from their values in ``params``) so that the model with
+    the other parameters of ``params`` reproduces the ``targets`` in the least-squares sense,
+    searching the speeds ``[v_min, v_max]``. Yields every :class:`Evaluation` as it is made,
+    then the :class:`Calibration`. ``resume``: evaluation records (``as_dict``) of an earlier
+    run of the same request, taken instead of computed again. ``max_evaluations`` bounds the
+    optimiser's; the central differences at the answer come on top (two per unknown).
 
-    def evaluate(x: Sequence[float], purpose: str) -> Evaluation:
-        values = {name: float(v) for name, v in zip(names, x, strict=True)}
-        found = model_quantities(params.replace(**values), quantities, v_min, v_max)
-        residuals = {t.quantity: (found[t.quantity] - t.value) / t.value for t in targets}
-        return Evaluation(values, found, residuals, purpose)
-
-    search = _bracket if len(unknowns) == 1 else _newton
-    yield from search(evaluate, unknowns, targets, params, rtol, max_evaluations)
-
-
-def _bracket(evaluate: Any, unknowns: Sequence[Unknown], targets: Sequence[Target],
-             params: BogieParams, rtol: float, budget: int) -> Iterator[Evaluation]:  # fmt: skip
-    """Illinois regula falsi on the one unknown's bounds."""
-    unknown, target = unknowns[0], targets[0]
-    a, b = unknown.low, unknown.high
-    first, second = evaluate([a], "bracket"), evaluate([b], "bracket")
-    for end in (first, second):
-        if end.error <= rtol:
-            yield replace(end, converged=True)
+    Raises :class:`InputError` on a bad request, including a target the model cannot reach
+    from the start (before anything is yielded)."""
+    problem = _problem(params, unknowns, targets, v_min, v_max, prior)
+    u_base = problem.u_base
+    known = {tuple(r["u"]): _trial(r) for r in resume if r.get("type") == "evaluation"}
+    index = 0
+    made_start = u_base not in known
+    if made_start:
+        known[u_base] = _start(problem, executor)
+        yield _evaluation(problem, known[u_base], index)
+        index += 1
+    failure_residual = 10.0 * max(1.0, *(abs(r) for r in known[u_base].residuals))
+    fit = least_squares_fit((evaluate, (problem,)), u_base, [0.0] * len(unknowns),
+                            [1.0] * len(unknowns), executor=executor,
+                            max_evaluations=max_evaluations, step=step, tolerance=tolerance,
+                            failure_residual=failure_residual, known=known)  # fmt: skip
+    settings = {"v_min": v_min, "v_max": v_max, "prior": prior, "step": step,
+                "max_evaluations": max_evaluations, "tolerance": tolerance}  # fmt: skip
+    for item in fit:
+        if isinstance(item, FitResult):
+            yield _calibration(problem, item, settings)
             return
-    yield first
-    yield second
-    fa, fb = first.residuals[target.quantity], second.residuals[target.quantity]
-    if fa * fb > 0:
-        raise ConvergenceError(
-            f"[{a}, {b}] does not bracket {target.quantity} = {target.value}: it is "
-            f"{first.quantities[target.quantity]:.6g} at {unknown.name} = {a} and "
-            f"{second.quantities[target.quantity]:.6g} at {b}"
-        )
-    for _ in range(budget - 2):
-        c = (a * fb - b * fa) / (fb - fa)
-        current = evaluate([c], "step")
-        fc = current.residuals[target.quantity]
-        if abs(fc) <= rtol or abs(b - a) <= 4 * np.finfo(float).eps * max(abs(a), abs(b)):
-            yield replace(current, converged=True)
-            return
-        yield current
-        if fc * fb < 0:
-            a, fa = b, fb  # the bracket is now [b, c]
-        else:
-            fa /= 2  # Illinois: the end kept twice loses half its weight
-        b, fb = c, fc
-    raise ConvergenceError(f"no convergence to rtol {rtol} in {budget} evaluations")
+        if made_start and item.u == u_base:
+            continue  # the start, made (and yielded) above
+        yield _evaluation(problem, item, index)
+        index += 1
 
 
-def _newton(evaluate: Any, unknowns: Sequence[Unknown], targets: Sequence[Target],
-            params: BogieParams, rtol: float, budget: int) -> Iterator[Evaluation]:  # fmt: skip
-    """Newton's method with a forward-difference Jacobian, steps clipped to the bounds."""
-    low = np.array([u.low for u in unknowns])
-    high = np.array([u.high for u in unknowns])
-    start = np.array([getattr(params, u.name) for u in unknowns], dtype=float)
-    x = np.where((start >= low) & (start <= high), start, 0.5 * (low + high))
-    keys = [t.quantity for t in targets]
-    residual = lambda e: np.array([e.residuals[k] for k in keys])  # noqa: E731
-    current = evaluate(x, "step")
-    used = 1
-    while True:
-        if current.error <= rtol:
-            yield replace(current, converged=True)
-            return
-        yield current
-        h = 1e-6 * (high - low)
-        columns = []
-        for j in range(x.size):
-            if used >= budget:
-                raise ConvergenceError(f"no convergence to rtol {rtol} in {budget} evaluations")
-            shifted = evaluate(x + h[j] * np.eye(x.size)[j], "jacobian")
-            used += 1
-            yield shifted
-            columns.append((residual(shifted) - residual(current)) / h[j])
-        jacobian = np.stack(columns, axis=1)
-        try:
-            step = np.linalg.solve(jacobian, -residual(current))
-        except np.linalg.LinAlgError:
-            raise ConvergenceError(
-                f"the targets do not determine the unknowns here (singular Jacobian at "
-                f"{current.values})"
-            ) from None
-        scale = 1.0
-        while True:
-            if used >= budget:
-                raise ConvergenceError(f"no convergence to rtol {rtol} in {budget} evaluations")
-            trial = evaluate(np.clip(x + scale * step, low, high), "step")
-            used += 1
-            if np.linalg.norm(residual(trial)) < np.linalg.norm(residual(current)):
-                break
-            yield trial
-            scale /= 2
-            if scale < 1e-3:
-                raise ConvergenceError(f"the search stalled at {current.values}")
-        x = np.array([trial.values[u.name] for u in unknowns])
-        current = trial
+def start_evaluation(
+    params: BogieParams,
+    unknowns: Sequence[Unknown],
+    targets: Sequence[Target],
+    *,
+    v_min: float = 40.0,
+    v_max: float = 140.0,
+    prior: float = 0.0,
+    executor: Executor | None = None,
+) -> Evaluation:
+    """The first evaluation of :func:`calibrate` (at the base values), made on ``executor``:
+    it raises the InputError of a target the model cannot reach there. The service makes it
+    when a calibration is submitted (to answer 422) and stores it as the job's first record."""
+    problem = _problem(params, unknowns, targets, v_min, v_max, prior)
+    return _evaluation(problem, _start(problem, executor), 0)
+
+
+def _problem(params: BogieParams, unknowns: Sequence[Unknown], targets: Sequence[Target],
+             v_min: float, v_max: float, prior: float) -> Problem:  # fmt: skip
+    validate(params, unknowns, targets, prior)
+    u_base = tuple(u.to_u(getattr(params, u.name)) for u in unknowns)
+    return Problem(params, tuple(unknowns), tuple(targets), v_min, v_max, prior, u_base)
+
+
+def _start(problem: Problem, executor: Executor | None) -> Trial:
+    """The evaluation at the base values, or the InputError saying why there is none."""
+    stream = (executor or SerialExecutor()).stream([Task(_start_task, (problem,))])
+    try:
+        (_, (outcome, *details)), *_ = list(stream)
+    finally:
+        getattr(stream, "close", lambda: None)()
+    if outcome == "unreachable":
+        quantity, reason = details
+        raise InputError(f"the target {quantity} cannot be computed from the start: {reason}")
+    if outcome == "failed":
+        raise InputError(f"the model cannot be evaluated at the start: {details[0]}")
+    residuals, payload = details
+    return Trial(problem.u_base, tuple(residuals), payload, "start")
+
+
+def _start_task(problem: Problem) -> Iterator[tuple[Any, ...]]:
+    """In a worker: the start's evaluation, or why there is none."""
+    try:
+        yield ("done", *evaluate(problem, np.asarray(problem.u_base)))
+    except UnreachableError as exc:
+        yield "unreachable", exc.quantity, exc.reason
+    except BogieError as exc:
+        yield "failed", str(exc)
+
+
+def _trial(record: Mapping[str, Any]) -> Trial:
+    payload = {"values": record["values"], "quantities": record["quantities"]}
+    return Trial(tuple(record["u"]), tuple(record["vector"]), payload, record["purpose"],
+                 record.get("failure"))  # fmt: skip
+
+
+def _evaluation(problem: Problem, trial: Trial, index: int) -> Evaluation:
+    payload = trial.payload or {"values": problem.values(trial.u), "quantities": {}}
+    residuals = None
+    if trial.failure is None:
+        keys = [t.key for t in problem.targets]
+        residuals = dict(zip(keys, trial.residuals[: len(keys)], strict=True))
+    return Evaluation(index, trial.purpose, trial.u, payload["values"], payload["quantities"],
+                      residuals, trial.residuals, trial.failure, trial.stored)  # fmt: skip
+
+
+def _calibration(problem: Problem, result: FitResult, settings: dict[str, Any]) -> Calibration:
+    values = problem.values(result.u)
+    found = result.payload["quantities"]
+    targets = []
+    for target, residual in zip(problem.targets, result.residuals, strict=False):
+        computed = found[target.key]
+        entry: dict[str, Any] = {
+            "key": target.key, "quantity": target.quantity, "speed": target.speed,
+            "unit": QUANTITIES[target.quantity].unit, "value": target.value,
+            "weight": target.weight, "computed": computed, "residual": residual,
+            "relative_error": None if target.quantity in _CONSTRAINTS
+            else (computed - float(target.value)) / float(target.value),
+        }  # fmt: skip
+        if target.quantity in _CONSTRAINTS:
+            entry["met"] = computed == target.value
+            entry["margin_met"] = residual == 0.0
+        if target.quantity == "hopf_type":
+            entry["cycle_offset"] = found["hopf_cycle_offset"]
+        if target.quantity == "branch_point_kind":
+            entry["lead"] = found["branch_point_kind_lead"]
+        targets.append(entry)
+    unknowns = []
+    for unknown, u, u0 in zip(problem.unknowns, result.u, problem.u_base, strict=True):
+        at = "low" if u <= AT_BOUND else "high" if u >= 1 - AT_BOUND else None
+        unknowns.append({"name": unknown.name, "low": unknown.low, "high": unknown.high,
+                         "scale": "log" if unknown.log else "linear",
+                         "start": unknown.from_u(u0), "fitted": values[unknown.name],
+                         "at_bound": at})  # fmt: skip
+    sensitivity, singular, unidentified = _identifiability(problem, result, found, values)
+    return Calibration(
+        problem.params.replace(**values), unknowns, targets,
+        converged=result.status > 0, message=result.message, evaluations=result.evaluations,
+        cost=float(np.sum(np.square(result.residuals))), sensitivity=sensitivity,
+        singular_values=singular, unidentified=unidentified, settings=settings,
+    )  # fmt: skip
+
+
+def _identifiability(
+    problem: Problem, result: FitResult, found: Mapping[str, Any], values: Mapping[str, float]
+) -> tuple[list[list[float]], list[float], list[dict[str, Any]]]:
+    """The sensitivities d ln(quantity) / d ln(parameter) at the answer (rows: the targets
+    but the constraints), the singular values of the weighted ones, and the
+    combinations (unit vectors in d ln(parameter)) they leave free."""
+    equal = [i for i, t in enumerate(problem.targets) if t.quantity not in _CONSTRAINTS]
+    d_u = np.array([k.d_u(values[k.name]) for k in problem.unknowns])
+    weights = np.array([problem.targets[i].weight for i in equal])
+    # residual = weight * (q - value) / value: d ln q / du = J * value / (weight * q).
+    scale = np.array([float(problem.targets[i].value) / (problem.targets[i].weight
+                                                         * found[problem.targets[i].key])
+                      for i in equal])  # fmt: skip
+    sensitivity = result.jacobian[equal] * scale[:, None] * d_u[None, :]
+    _, singular, vt = np.linalg.svd(sensitivity * weights[:, None], full_matrices=True)
+    top = float(singular[0]) if singular.size and singular[0] > 0 else 1.0
+    levels = np.zeros(vt.shape[0])
+    levels[: singular.size] = singular
+    unidentified = []
+    for k in range(vt.shape[0]):
+        if levels[k] <= IDENTIFIED * top:
+            vector = vt[k] / vt[k][np.argmax(np.abs(vt[k]))]
+            combination = {
+                u.name: float(c)
+                for u, c in zip(problem.unknowns, vector, strict=True)
+                if abs(c) > 1e-3
+            }
+            unidentified.append({"singular_value": float(levels[k]),
+                                 "combination": combination})  # fmt: skip
+    return sensitivity.tolist(), [float(s) for s in singular], unidentified

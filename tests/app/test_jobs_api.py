@@ -197,27 +197,41 @@ def test_list_filter_and_page(client: TestClient) -> None:
         if j["kind"] == "continuation"]  # fmt: skip
 
 
-def test_calibration_job_recovers_a_parameter(client: TestClient) -> None:
-    from bogie.studies.calibrate import model_quantities
+# The Hopf point of the reference bogie with kpy = 4e6 N/m and ksy = 2e5 N/m.
+CALIBRATION = {
+    "kind": "calibration",
+    "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7},
+                 {"name": "ksy", "low": 5e4, "high": 5e5}],
+    "targets": [{"quantity": "hopf_speed", "value": 82.60632740567506},
+                {"quantity": "hopf_frequency", "value": 2.681738100403957, "weight": 10}],
+}  # fmt: skip
 
-    target = model_quantities(presets.get("reference").replace(kpy=4.2e6), ["hopf_speed"],
-                              40.0, 140.0)["hopf_speed"]  # fmt: skip
-    job = submit(client, {"kind": "calibration",
-                          "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
-                          "targets": [{"quantity": "hopf_speed", "value": target}]})  # fmt: skip
+
+def test_calibration_job_fits_two_parameters_as_python_does(client: TestClient) -> None:
+    """On the pool (two workers): the evaluations stream as they are made, the first already
+    stored at submission; the answer is Python's (serial), evaluation for evaluation."""
+    from bogie.studies.calibrate import Calibration, Request
+
+    request = Request.from_dict({k: v for k, v in CALIBRATION.items() if k != "kind"})
+    python = [i.as_dict() for i in request.run()]
+    assert isinstance(python[-1], dict) and python[-1]["type"] == "calibration"
+    assert not isinstance(python[-1], Calibration)
+    response = client.post("/api/v1/jobs", json=CALIBRATION)
+    assert response.status_code == 201 and response.json()["records"] == 1
+    job = response.json()
     events = read_events(client, job["id"])
     assert events[-1]["data"]["status"] == "succeeded"
-    evaluations = [e["data"] for e in events[:-1]]
-    assert evaluations[-1]["converged"] and not any(e["converged"] for e in evaluations[:-1])
+    records = [e["data"] for e in events[:-1]]
+    assert [r["type"] for r in records] == ["evaluation"] * (len(records) - 1) + ["calibration"]
+    assert records == python
     result = client.get(f"/api/v1/jobs/{job['id']}/result").json()
-    assert result["format"] == "bogie.calibration"
-    assert result["result"]["kpy"] == pytest.approx(4.2e6, rel=1e-6)
+    assert result["format"] == "bogie.calibration" and result["finished"] is True
+    assert result["converged"] and result["unknowns"] == python[-1]["unknowns"]
+    assert result["request"] == request.as_dict() and len(result["evaluations"]) == len(records) - 1
+    assert all(abs(t["relative_error"]) < 1e-9 for t in result["targets"])
+    fitted = {u["name"]: u["fitted"] for u in result["unknowns"]}
+    assert fitted == {"kpy": pytest.approx(4e6, rel=1e-6), "ksy": pytest.approx(2e5, rel=1e-6)}
     rows = client.get(f"/api/v1/jobs/{job['id']}/result?format=csv").text.splitlines()
-    assert rows[0] == "evaluation,purpose,converged,kpy,hopf_speed,residual_hopf_speed"
-    assert len(rows) == len(evaluations) + 1
-    # Out of reach: the job fails with the reason, after its evaluations.
-    failing = submit(client, {"kind": "calibration",
-                              "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
-                              "targets": [{"quantity": "hopf_speed", "value": 300.0}]})  # fmt: skip
-    end = read_events(client, failing["id"])[-1]["data"]
-    assert end["status"] == "failed" and "does not bracket" in end["error"]
+    assert rows[0] == ("index,purpose,cost,failure,kpy,ksy,hopf_speed,hopf_frequency,"
+                       "residual_hopf_speed,residual_hopf_frequency")  # fmt: skip
+    assert len(rows) == len(records)  # the header and one row per evaluation

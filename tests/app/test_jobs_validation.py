@@ -14,6 +14,11 @@ from bogie.dynamics.branching import SWITCHES
 from bogie.studies.calibrate import QUANTITIES
 
 OK_SWEEP = {"kind": "sweep", "v_start": 90.0, "v_end": 91.0, "dv": 0.5}
+OK_CALIBRATION = {
+    "kind": "calibration",
+    "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
+    "targets": [{"quantity": "hopf_speed", "value": 80}],
+}
 OK_ANALYSIS = {"kind": "analysis", "speed": 100.0}
 
 # (what is wrong, body, a field the error must name, words the message must contain)
@@ -92,46 +97,39 @@ BAD_REQUESTS: list[tuple[str, Any, str, str]] = [
     ("not an object", [1, 2, 3], "body", "valid dictionary"),
     (
         "calibration, unknown parameter",
-        {
-            "kind": "calibration",
-            "unknowns": [{"name": "stiffness", "low": 1, "high": 2}],
-            "targets": [{"quantity": "hopf_speed", "value": 80}],
-        },
-        "name",
-        "unknown parameter",
+        OK_CALIBRATION | {"unknowns": [{"name": "stiffness", "low": 1, "high": 2}]},
+        "unknowns",
+        "unknown parameter 'stiffness'",
     ),
     (
         "calibration, empty bounds",
-        {
-            "kind": "calibration",
-            "unknowns": [{"name": "kpy", "low": 2e6, "high": 1e6}],
-            "targets": [{"quantity": "hopf_speed", "value": 80}],
-        },
-        "high",
-        "> low",
+        OK_CALIBRATION | {"unknowns": [{"name": "kpy", "low": 2e6, "high": 1e6}]},
+        "unknowns",
+        "low < high",
     ),
     (
-        "calibration, fewer targets",
-        {
-            "kind": "calibration",
-            "unknowns": [
-                {"name": "kpy", "low": 1e6, "high": 1e7},
-                {"name": "ksy", "low": 1, "high": 2},
-            ],
-            "targets": [{"quantity": "hopf_speed", "value": 80}],
-        },
-        "targets",
-        "as many",
+        "calibration, bounds without the base value",
+        OK_CALIBRATION | {"unknowns": [{"name": "kpy", "low": 4e6, "high": 1e7}]},
+        "calibration",
+        "base value of kpy, 3e+06, is outside its bounds",
     ),
     (
         "calibration, unknown quantity",
-        {
-            "kind": "calibration",
-            "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
-            "targets": [{"quantity": "top_speed", "value": 80}],
-        },
+        OK_CALIBRATION | {"targets": [{"quantity": "top_speed", "value": 80}]},
         "quantity",
         "fold_speed",
+    ),
+    (
+        "calibration, base frequency without its speed",
+        OK_CALIBRATION | {"targets": [{"quantity": "base_frequency", "value": 3.9}]},
+        "targets",
+        "needs the speed",
+    ),
+    (
+        "calibration, a target out of reach at the start",
+        OK_CALIBRATION | {"targets": [{"quantity": "fold_speed", "value": 75}], "v_max": 85},
+        "targets",
+        "the target fold_speed cannot be computed from the start",
     ),
 ]
 

@@ -12,7 +12,7 @@ from fastapi.testclient import TestClient
 
 from app.jobs.runners import _continuation_records
 from app.jobs.service import finite_json
-from app.jobs.specs import ContinuationJobCreate, SweepJobCreate
+from app.jobs.specs import CalibrationJobCreate, ContinuationJobCreate, SweepJobCreate
 from app.jobs.store import InMemoryJobStore, SQLiteJobStore
 from app.main import create_app
 from app.settings import load_settings
@@ -101,6 +101,24 @@ def test_a_continuation_resumes_at_start_without_repeating_a_point(tmp_path: Pat
     assert [result["hopf"], *result["branch_stationary"], *result["branch_periodic"]] == [
         r for r in full if r["type"] not in ("branch", "branch_end")
     ]
+
+
+def test_a_calibration_resumes_from_its_stored_evaluations(tmp_path: Path) -> None:
+    spec = CalibrationJobCreate(
+        kind="calibration", unknowns=[{"name": "kpy", "low": 1e6, "high": 1e7}],
+        targets=[{"quantity": "hopf_speed", "value": 86.0}],
+    )  # fmt: skip
+    full = [finite_json(item.as_dict()) for item in spec.request().run()]
+    assert len(full) > 6 and full[-1]["type"] == "calibration"
+    database = tmp_path / "jobs.sqlite"
+    job_id = _interrupted(database, "calibration", spec, full[:5])
+    with TestClient(create_app(load_settings(database=database, workers=1),
+                               executor=SerialExecutor())) as client:  # fmt: skip
+        end = read_events(client, job_id, last_event_id=5)
+        assert end[-1]["data"]["status"] == "succeeded"
+        assert [e["data"] for e in end[:-1]] == full[5:]
+        result = client.get(f"/api/v1/jobs/{job_id}/result").json()
+    assert result["unknowns"] == full[-1]["unknowns"] and result["finished"]
 
 
 def test_a_full_queue_answers_503(tmp_path: Path) -> None:

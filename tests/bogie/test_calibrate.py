@@ -1,59 +1,178 @@
 """Calibration recovers parameters from the bifurcation values they produce (known answers:
-the targets are computed from chosen parameter values, the search starts elsewhere)."""
+the targets are computed from chosen parameter values, the search starts elsewhere), reports
+what the targets cannot identify, resumes from its stored evaluations, and names bad input."""
 
 from __future__ import annotations
+
+import math
 
 import pytest
 
 from bogie import presets
-from bogie.errors import ConvergenceError, InputError
-from bogie.studies.calibrate import Target, Unknown, calibrate, model_quantities
-from bogie.studies.continuation import fold_of_cycles
+from bogie.errors import InputError
+from bogie.studies.calibrate import (
+    Calibration,
+    Evaluation,
+    Target,
+    Unknown,
+    calibrate,
+    model_quantities,
+)
+from bogie.studies.continuation import simulated_cycle
 
 REFERENCE = presets.get("reference")
+HOPF = ("hopf_speed", "hopf_frequency")
 
 
-def test_one_unknown_from_the_linear_critical_speed() -> None:
-    truth = model_quantities(REFERENCE.replace(kpy=4.2e6), ["hopf_speed"], 40.0, 140.0)
-    evaluations = list(calibrate(REFERENCE, [Unknown("kpy", 1e6, 1e7)],
-                                 [Target("hopf_speed", truth["hopf_speed"])]))  # fmt: skip
-    answer = evaluations[-1]
-    assert answer.converged and not any(e.converged for e in evaluations[:-1])
-    assert answer.values["kpy"] == pytest.approx(4.2e6, rel=1e-6)
-    assert abs(answer.residuals["hopf_speed"]) <= 1e-7
-    assert [e.purpose for e in evaluations[:2]] == ["bracket", "bracket"]
-    assert len(evaluations) <= 15
+def _run(*args, **kwargs) -> tuple[list[Evaluation], Calibration]:
+    items = list(calibrate(*args, **kwargs))
+    assert isinstance(items[-1], Calibration)
+    assert all(isinstance(i, Evaluation) for i in items[:-1])
+    return items[:-1], items[-1]
+
+
+def _targets(params, quantities, **weights) -> list[Target]:
+    found = model_quantities(params, quantities)
+    return [Target(q, found[q], weight=weights.get(q, 1.0)) for q in quantities]
+
+
+def test_two_unknowns_are_recovered_from_the_hopf_point() -> None:
+    truth = REFERENCE.replace(kpy=4.0e6, ksy=2.0e5)
+    evaluations, result = _run(REFERENCE, [Unknown("kpy", 1e6, 1e7), Unknown("ksy", 5e4, 5e5)],
+                               _targets(truth, HOPF))  # fmt: skip
+    fitted = {u["name"]: u["fitted"] for u in result.unknowns}
+    assert fitted["kpy"] == pytest.approx(4.0e6, rel=1e-6)
+    assert fitted["ksy"] == pytest.approx(2.0e5, rel=1e-6)
+    assert result.converged and result.params.kpy == fitted["kpy"]
+    assert all(abs(t["relative_error"]) < 1e-9 for t in result.targets)
+    assert [u["at_bound"] for u in result.unknowns] == [None, None]
+    assert [u["scale"] for u in result.unknowns] == ["log", "log"]  # they span a decade
+    assert evaluations[0].purpose == "start" and evaluations[0].values == {"kpy": 3e6, "ksy": 1.6e5}
+    assert [e.index for e in evaluations] == list(range(len(evaluations)))
+    assert result.evaluations == len(evaluations)
+    assert not result.unidentified and len(result.singular_values) == 2
     # What an evaluation reports is what the model gives there.
-    again = model_quantities(REFERENCE.replace(**answer.values), ["hopf_speed"], 40.0, 140.0)
-    assert again == answer.quantities
+    last = evaluations[-1]
+    assert model_quantities(REFERENCE.replace(**last.values), HOPF) == last.quantities
 
 
-def test_two_unknowns_from_the_hopf_speed_and_frequency() -> None:
-    truth = model_quantities(REFERENCE.replace(kpy=4.0e6, ksy=2.0e5),
-                             ["hopf_speed", "hopf_frequency"], 40.0, 140.0)  # fmt: skip
-    evaluations = list(calibrate(
-        REFERENCE, [Unknown("kpy", 1e6, 1e7), Unknown("ksy", 5e4, 5e5)],
-        [Target(name, value) for name, value in truth.items()], rtol=1e-8,
-    ))  # fmt: skip
-    answer = evaluations[-1]
-    assert answer.converged and answer.error <= 1e-8
-    assert answer.values["kpy"] == pytest.approx(4.0e6, rel=1e-5)
-    assert answer.values["ksy"] == pytest.approx(2.0e5, rel=1e-5)
-    assert evaluations[0].values == {"kpy": 3e6, "ksy": 1.6e5}  # from the preset's values
-    assert {e.purpose for e in evaluations} == {"step", "jacobian"}
+def test_an_unknown_on_its_bound_is_reported() -> None:
+    truth = REFERENCE.replace(kpy=4.0e6)
+    _, result = _run(REFERENCE, [Unknown("kpy", 1e6, 3.5e6)], _targets(truth, ["hopf_speed"]))
+    assert result.unknowns[0]["fitted"] == pytest.approx(3.5e6, rel=1e-8)
+    assert result.unknowns[0]["at_bound"] == "high"
+    assert result.targets[0]["relative_error"] != pytest.approx(0.0, abs=1e-6)
 
 
-def test_bounds_that_do_not_bracket_the_target_are_reported() -> None:
-    with pytest.raises(ConvergenceError, match=r"does not bracket hopf_speed = 200"):
-        list(calibrate(REFERENCE, [Unknown("kpy", 1e6, 1e7)], [Target("hopf_speed", 200.0)]))
+def test_a_product_is_identified_its_factors_are_not() -> None:
+    """Without primary vertical stiffness and damping, kpx and dw enter the equations only as
+    kpx * dw**2: the targets fix that product, and the report names the free direction
+    d ln kpx + 2 d ln dw = 0."""
+    base = REFERENCE.replace(kpz=0.0, cpz=0.0)
+    truth = base.replace(kpx=1.2e7, dw=1.0)
+    _, result = _run(base.replace(kpx=9e6, dw=1.05),
+                     [Unknown("kpx", 3e6, 3e7), Unknown("dw", 0.8, 1.2)],
+                     _targets(truth, HOPF))  # fmt: skip
+    fitted = {u["name"]: u["fitted"] for u in result.unknowns}
+    assert fitted["kpx"] * fitted["dw"] ** 2 == pytest.approx(1.2e7, rel=1e-6)
+    assert all(abs(t["relative_error"]) < 1e-8 for t in result.targets)
+    small, large = sorted(result.singular_values)
+    assert small < 1e-4 * large
+    (free,) = result.unidentified
+    assert free["combination"]["kpx"] == pytest.approx(1.0)
+    assert free["combination"]["dw"] == pytest.approx(-0.5, abs=1e-4)
+    # d ln(quantity) / d ln(parameter): the dw column is twice the kpx one.
+    for row in result.sensitivity:
+        assert row[1] == pytest.approx(2 * row[0], rel=1e-4, abs=1e-8)
+
+
+def test_more_unknowns_than_targets_with_a_prior() -> None:
+    truth = REFERENCE.replace(kpy=3.5e6, ksy=1.8e5)
+    unknowns = [Unknown("kpy", 1e6, 1e7), Unknown("ksy", 5e4, 5e5), Unknown("csy", 1e4, 6e4)]
+    _, result = _run(REFERENCE, unknowns, _targets(truth, HOPF, hopf_speed=100.0,
+                                                   hopf_frequency=100.0), prior=1e-3)  # fmt: skip
+    assert all(abs(t["relative_error"]) < 1e-6 for t in result.targets)
+    assert len(result.unidentified) == 1  # three unknowns, two targets
+    assert result.unknowns[2]["scale"] == "linear"
+
+
+def test_an_interrupted_calibration_resumes_from_its_evaluations() -> None:
+    truth = REFERENCE.replace(kpy=4.0e6, ksy=2.0e5)
+    unknowns = [Unknown("kpy", 1e6, 1e7), Unknown("ksy", 5e4, 5e5)]
+    targets = _targets(truth, HOPF)
+    whole, answer = _run(REFERENCE, unknowns, targets)
+    cut, stopped = _run(REFERENCE, unknowns, targets, max_evaluations=5)
+    assert not stopped.converged and "5 evaluations used" in stopped.message
+    records = [e.as_dict() for e in cut]
+    resumed, again = _run(REFERENCE, unknowns, targets, resume=records)
+    assert [e.stored for e in resumed[:5]] == [True] * 5
+    assert [e.u for e in resumed] == [e.u for e in whole]
+    assert again.as_dict() == answer.as_dict()
+
+
+def test_the_hopf_type_is_a_one_sided_constraint() -> None:
+    found = model_quantities(REFERENCE, ["hopf_speed", "hopf_type"])
+    assert found["hopf_type"] == "supercritical" and found["hopf_cycle_offset"] > 0
+    without = model_quantities(REFERENCE.replace(spin_preload=False), ["hopf_type"])
+    assert without["hopf_type"] == "subcritical" and without["hopf_cycle_offset"] < 0
+    targets = [Target("hopf_speed", found["hopf_speed"]), Target("hopf_type", "supercritical")]
+    evaluations, result = _run(REFERENCE, [Unknown("kpy", 1e6, 1e7)], targets)
+    assert evaluations[0].residuals == {"hopf_speed": 0.0, "hopf_type": 0.0}
+    assert result.targets[1]["met"] and result.targets[1]["relative_error"] is None
+    asked = [Target("hopf_speed", found["hopf_speed"]), Target("hopf_type", "subcritical")]
+    first = next(calibrate(REFERENCE, [Unknown("kpy", 1e6, 1e7)], asked))
+    miss = 1 + found["hopf_cycle_offset"] / found["hopf_speed"] / 1e-5
+    assert first.residuals["hopf_type"] == pytest.approx(miss)
+
+
+def test_the_branch_point_kind_is_a_one_sided_constraint() -> None:
+    """The stable symmetric cycles of the reference end at a symmetry-breaking point D; with a
+    longer, lighter bogie at a Neimark-Sacker point, 3.24 m/s before the symmetry breaking."""
+    kind = Target("branch_point_kind", "symmetry_breaking")
+    found = model_quantities(REFERENCE, ["branch_point_speed", kind])
+    assert found["branch_point_kind"] == "symmetry_breaking"
+    assert found["branch_point_speed"] == pytest.approx(125.420259, abs=1e-5)
+    assert found["branch_point_kind_lead"] == 1e-3  # no other kind follows within 0.1 %
+    other = model_quantities(REFERENCE.replace(lt=1.3, mw=1800.0), ["branch_point_speed", kind])
+    assert other["branch_point_kind"] == "neimark_sacker"
+    assert other["branch_point_speed"] == pytest.approx(129.9195, abs=1e-3)
+    assert other["branch_point_kind_lead"] == pytest.approx(-(133.1581 - 129.9195) / 129.9195,
+                                                            abs=1e-5)  # fmt: skip
+    with pytest.raises(InputError, match="branch_point_kind is one of"):
+        Target("branch_point_kind", "fold")
+
+
+@pytest.mark.slow
+def test_unknowns_are_recovered_from_the_fold_and_the_branch_point() -> None:
+    truth = REFERENCE.replace(lt=1.3, mw=1800.0)
+    quantities = ["fold_speed", "fold_period", "branch_point_speed"]
+    evaluations, result = _run(REFERENCE, [Unknown("lt", 1.0, 1.5), Unknown("mw", 1000, 2200)],
+                               _targets(truth, quantities))  # fmt: skip
+    fitted = {u["name"]: u["fitted"] for u in result.unknowns}
+    assert fitted["lt"] == pytest.approx(1.3, rel=1e-4)
+    assert fitted["mw"] == pytest.approx(1800.0, rel=1e-4)
+    assert not result.unidentified
+    base = next(e for e in evaluations if e.purpose == "start")
+    assert base.quantities["fold_speed"] == pytest.approx(76.913684, abs=1e-5)
+
+
+def test_the_base_frequency_is_the_cycle_corrected_at_its_speed() -> None:
+    """Against the stable cycle that a simulation settles on at that speed (between C, D)."""
+    found = model_quantities(REFERENCE, [Target("base_frequency", 3.1, speed=90.0)])
+    assert set(found) == {"base_frequency@90"}
+    _, period = simulated_cycle(REFERENCE, 90.0, transient=60.0, tol=1e-7)
+    assert 1 / found["base_frequency@90"] == pytest.approx(period, rel=1e-8)
 
 
 @pytest.mark.parametrize(
     ("unknowns", "targets", "message"),
     [
-        ([Unknown("kpy", 1e6, 1e7)], [], "as many unknowns as targets"),
+        ([Unknown("kpy", 1e6, 1e7)], [], "needs unknowns and targets"),
         ([Unknown("kpy", 1e6, 1e7), Unknown("kpy", 1e6, 2e7)],
-         [Target("hopf_speed", 80.0), Target("fold_speed", 70.0)], "unknowns must differ"),
+         [Target("hopf_speed", 80.0)], "unknowns must differ"),
+        ([Unknown("kpy", 4e6, 1e7)], [Target("hopf_speed", 80.0)],
+         r"base value of kpy, 3e\+06, is outside its bounds \[4e\+06, 1e\+07\]"),
+        ([Unknown("kpy", 1e6, 1e7)], [Target("hopf_type", "subcritical")], "are constraints"),
     ],
 )  # fmt: skip
 def test_misuse_is_an_input_error(unknowns: list, targets: list, message: str) -> None:
@@ -61,21 +180,32 @@ def test_misuse_is_an_input_error(unknowns: list, targets: list, message: str) -
         list(calibrate(REFERENCE, unknowns, targets))
 
 
+def test_a_target_the_model_cannot_reach_from_the_start_is_named() -> None:
+    # The supercritical branch from A (84.93 m/s) turns at 85.03: it leaves [40, 85] first.
+    message = r"the target fold_speed cannot be computed from the start: .*no fold of cycles C"
+    with pytest.raises(InputError, match=message + r" in \[40.0, 85.0\]"):
+        next(calibrate(REFERENCE, [Unknown("kpy", 1e6, 1e7)], [Target("fold_speed", 75.0)],
+                       v_max=85.0))  # fmt: skip
+
+
 def test_unknowns_and_targets_are_validated() -> None:
     with pytest.raises(InputError, match="unknown parameter 'k_py'"):
         Unknown("k_py", 1.0, 2.0)
+    with pytest.raises(InputError, match="unknown parameter 'spin_preload'"):
+        Unknown("spin_preload", 0.0, 1.0)
     with pytest.raises(InputError, match="low < high"):
         Unknown("kpy", 2.0, 1.0)
+    with pytest.raises(InputError, match="log-scaled kpz needs low > 0"):
+        Unknown("kpz", 0.0, 1.0, scale="log")
     with pytest.raises(InputError, match="unknown quantity 'speed'"):
         Target("speed", 80.0)
     with pytest.raises(InputError, match="finite and > 0"):
-        Target("hopf_speed", float("nan"))
-
-
-@pytest.mark.slow
-def test_one_unknown_from_the_nonlinear_critical_speed() -> None:
-    truth = fold_of_cycles(REFERENCE.replace(mu=0.16)).value
-    evaluations = list(calibrate(REFERENCE, [Unknown("mu", 0.14, 0.18)],
-                                 [Target("fold_speed", truth)], rtol=1e-6))  # fmt: skip
-    answer = evaluations[-1]
-    assert answer.converged and answer.values["mu"] == pytest.approx(0.16, rel=1e-4)
+        Target("hopf_speed", math.nan)
+    with pytest.raises(InputError, match="hopf_type is one of"):
+        Target("hopf_type", "sub")
+    with pytest.raises(InputError, match="base_frequency needs the speed"):
+        Target("base_frequency", 3.9)
+    with pytest.raises(InputError, match="weight of fold_speed must be finite and > 0"):
+        Target("fold_speed", 75.0, weight=0.0)
+    assert Unknown("kpy", 1e6, 1e7).log and not Unknown("lt", 1.0, 1.5).log
+    assert Unknown("kpy", 1e6, 1e7).from_u(Unknown("kpy", 1e6, 1e7).to_u(3e6)) == pytest.approx(3e6)

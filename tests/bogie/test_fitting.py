@@ -33,9 +33,10 @@ def test_the_minimum_is_found_within_bounds() -> None:
     assert result.u == pytest.approx((1.0, 1.0), abs=1e-7)
     assert max(abs(r) for r in result.residuals) < 1e-7
     assert result.evaluations == len(trials) and trials[0].purpose == "start"
-    assert {t.purpose for t in trials} == {"start", "step", "jacobian"}
-    # The Jacobian at the answer: d(residuals)/du = [[-20 x, 10], [-1, 0]].
-    assert result.jacobian == pytest.approx(np.array([[-20.0, 10.0], [-1.0, 0.0]]), abs=1e-3)
+    assert {t.purpose for t in trials} == {"start", "step", "jacobian", "sensitivity"}
+    # The Jacobian at the answer, d(residuals)/du = [[-20 x, 10], [-1, 0]], to the error of
+    # central differences (step 1e-4: 10 * step**2 in the first column).
+    assert result.jacobian == pytest.approx(np.array([[-20.0, 10.0], [-1.0, 0.0]]), abs=1e-6)
     # With the minimum outside the box, the answer sits on its bound.
     _, bounded = _run((rosenbrock, (10.0,)), [0.0, 0.0], [-2.0, -2.0], [0.5, 2.0])
     assert bounded.u[0] == pytest.approx(0.5, abs=1e-9)
@@ -50,9 +51,9 @@ def test_two_workers_give_the_same_evaluations_and_a_fit_resumes_from_its_store(
     # Stopped after 7 evaluations, then resumed from them: nothing computed twice.
     first, stopped = _run((rosenbrock, (10.0,)), [-1.2, 1.0], [-2.0, -2.0], [2.0, 2.0],
                           max_evaluations=7)  # fmt: skip
-    # The optimiser's 7, then the 2 Jacobian columns at its best point (its sensitivities).
-    assert len(first) == 9 and "7 evaluations used" in stopped.message
-    assert [t.purpose for t in first[7:]] == ["jacobian"] * 2
+    # The optimiser's 7, then the 2 x 2 of the central differences at its best point.
+    assert len(first) == 11 and "7 evaluations used" in stopped.message
+    assert [t.purpose for t in first[7:]] == ["sensitivity"] * 4
     resumed, again = _run((rosenbrock, (10.0,)), [-1.2, 1.0], [-2.0, -2.0], [2.0, 2.0],
                           known={t.u: t for t in first})  # fmt: skip
     assert [t.stored for t in resumed[:7]] == [True] * 7
