@@ -198,9 +198,20 @@ def least_squares_fit(
             e[j] += h
             shifted.append((e, h))
         trials = many([e for e, _ in shifted], "jacobian")
+        # Where the model fails on one side, the difference is taken on the other; where it
+        # fails on both, the column is left zero (a failure's residuals are no derivative).
+        failed = [j for j, trial in enumerate(trials) if trial.failure is not None]
+        other = []
+        for j in failed:
+            e = u.copy()
+            e[j] -= shifted[j][1]
+            if low[j] <= e[j] <= high[j]:
+                other.append((j, e))
+        for (j, e), trial in zip(other, many([e for _, e in other], "jacobian"), strict=True):
+            trials[j], shifted[j] = trial, (e, -shifted[j][1])
         base = np.asarray(here.residuals)
         columns = [
-            (np.asarray(trial.residuals) - base) / h
+            (np.asarray(trial.residuals) - base) / h if trial.failure is None else 0 * base
             for trial, (_, h) in zip(trials, shifted, strict=True)
         ]
         return np.stack(columns, axis=1)
@@ -215,11 +226,18 @@ def least_squares_fit(
             b[j] = min(high[j], u[j] + step)
             pairs.append((a, b))
         trials = many([x for pair in pairs for x in pair], "sensitivity")
-        columns = [
-            (np.asarray(trials[2 * j + 1].residuals) - np.asarray(trials[2 * j].residuals))
-            / (b[j] - a[j])
-            for j, (a, b) in enumerate(pairs)
-        ]
+        centre = one(u, "sensitivity")
+        columns = []
+        for j, pair in enumerate(pairs):
+            # The two points, or one of them and the centre where the model fails at the other.
+            ends = [(x, t) for x, t in zip(pair, trials[2 * j : 2 * j + 2], strict=True)
+                    if t.failure is None]  # fmt: skip
+            if len(ends) == 1:
+                ends = sorted([*ends, (u, centre)], key=lambda end: float(end[0][j]))
+            (a, below), (b, above) = ends[0], ends[-1]
+            width = float(b[j] - a[j])
+            columns.append((np.asarray(above.residuals) - np.asarray(below.residuals)) / width
+                           if width > 0 else 0 * np.asarray(centre.residuals))  # fmt: skip
         return np.stack(columns, axis=1)
 
     def run() -> None:

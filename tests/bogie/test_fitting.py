@@ -67,6 +67,10 @@ def test_a_point_the_model_cannot_evaluate_is_avoided() -> None:
     assert result.u == pytest.approx((0.5, 0.25), abs=1e-8)
     failed = [t for t in trials if t.failure]
     assert all("nothing beyond 0.7" in t.failure and t.residuals == (10.0, 10.0) for t in failed)
+    # At the edge of what the model can evaluate: its derivatives from the other side.
+    _, edge = _run((fragile, (0.5 + 0.5e-4,)), [0.1, 0.1], [0.0, 0.0], [1.0, 1.0])
+    assert edge.u == pytest.approx((0.5, 0.25), abs=1e-8)
+    assert edge.jacobian == pytest.approx(np.eye(2), abs=1e-9)
 
 
 def test_stop_below_ends_the_fit_early_and_closing_stops_it() -> None:
