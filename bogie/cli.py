@@ -435,7 +435,7 @@ def _calibration_request(args: argparse.Namespace) -> Any:
     data["params"] = params
     data["unknowns"] = [*data.get("unknowns", []), *(parse_unknown(u) for u in args.unknown)]
     data["targets"] = [*data.get("targets", []), *(parse_target(t) for t in args.target)]
-    for key in ("prior", "v_min", "v_max", "max_evaluations"):
+    for key in ("prior", "v_min", "v_max", "max_evaluations", "tolerance"):
         if getattr(args, key) is not None:
             data[key] = getattr(args, key)
     return Request.from_dict(data)
@@ -831,6 +831,8 @@ def build_parser() -> argparse.ArgumentParser:
     ca.add_argument("--v-max", type=float, default=None, help="highest speed [m/s] (140)")
     ca.add_argument("--max-evaluations", type=int, default=None,
                     help="model evaluations the optimiser may make (200)")  # fmt: skip
+    ca.add_argument("--tolerance", type=float, default=None,
+                    help="the optimiser's ftol, xtol and gtol (default 1e-10)")  # fmt: skip
     ca.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     ca.add_argument("--log", metavar="FILE.jsonl",
                     help="store every evaluation; resume from it when it exists")  # fmt: skip

@@ -229,6 +229,7 @@ async function start() {
   const [health, presets] = await Promise.all([getJson("/health"), getJson("/presets")]);
   $("#version").textContent = `v${health.version}`;
   $("#preset").replaceChildren(...presets.presets.map((name) => new Option(name, name)));
+  $("#preset").value = presets.default;
   $("#series-component").replaceChildren(...STATE_NAMES.map((n) => new Option(n, n)));
   $("#series-component").value = "yt";
   $("#series-component").addEventListener("change", drawAnalysis);

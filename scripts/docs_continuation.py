@@ -12,9 +12,7 @@ chromium), docs/continuation-tree-d.png (the same beyond D) and docs/special-poi
 
 from __future__ import annotations
 
-import shutil
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -22,7 +20,7 @@ from typing import Any
 from bogie import presets
 from bogie.studies.branches import continuation_document, tree_records
 from bogie.studies.continuation import branch_settings, start_from_hopf
-from bogie.studies.figures import branch_figure, root_locus_figure, to_html
+from bogie.studies.figures import branch_figure, root_locus_figure, save_png, to_html
 from bogie.studies.stationary import hopf_point, hopf_record, stationary_records
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
@@ -83,19 +81,6 @@ def zoomed(document: dict, low: float, high: float) -> Any:
     return figure
 
 
-def screenshot(page: Path, picture: Path) -> None:
-    from playwright.sync_api import sync_playwright
-
-    chromium = shutil.which("chromium") or "/usr/bin/chromium"
-    with sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
-        view = browser.new_page(viewport={"width": 1400, "height": 900})
-        view.goto(page.as_uri())
-        view.wait_for_function("document.querySelectorAll('.plotly-graph-div').length > 0")
-        view.locator(".plotly-graph-div").first.screenshot(path=str(picture))
-        browser.close()
-
-
 def main() -> int:
     params = presets.get("reference")
     started = time.perf_counter()
@@ -113,11 +98,9 @@ def main() -> int:
     page.write_text(to_html(branch_figure(document), "bogie-lab: the reference bogie's branches",
                             root_locus_figure(document)), encoding="utf-8")  # fmt: skip
     (DOCS / "special-points.md").write_text(table(document), encoding="utf-8")
-    screenshot(page, DOCS / "continuation-tree.png")
-    with tempfile.TemporaryDirectory() as folder:
-        zoom = Path(folder) / "zoom.html"
-        zoom.write_text(to_html(zoomed(document, 125.0, 128.0)), encoding="utf-8")
-        screenshot(zoom, DOCS / "continuation-tree-d.png")
+    save_png(branch_figure(document), DOCS / "continuation-tree.png", width=1360, height=900)
+    save_png(zoomed(document, 125.0, 128.0), DOCS / "continuation-tree-d.png", width=1360,
+             height=900)  # fmt: skip
     print(f"wrote {page}, docs/continuation-tree.png, docs/continuation-tree-d.png and "
           "docs/special-points.md")  # fmt: skip
     return 0

@@ -14,23 +14,31 @@ router = APIRouter(prefix="/presets", tags=["presets"])
 
 class PresetPublic(BaseModel):
     name: str
-    values: dict[str, float]
+    description: str
+    values: dict[str, float | bool]
     units: dict[str, str]
     descriptions: dict[str, str]
+    sources: dict[str, str]  # per value: "paper", "fitted" or "spec" (bogie.model.presets)
+    notes: dict[str, str]
+    fit: dict[str, Any] | None
 
 
-@router.get("", summary="Names of the shipped parameter presets")
-def list_presets() -> dict[str, list[str]]:
-    return {"presets": presets.names()}
+@router.get("", summary="Names of the shipped parameter presets, and the dashboard's default")
+def list_presets() -> dict[str, Any]:
+    return {"presets": presets.names(), "default": presets.DEFAULT}
 
 
 @router.get("/{name}", summary="One preset's values with units and meanings")
 def get_preset(name: str) -> PresetPublic:
-    params = presets.get(name)  # PresetNotFoundError -> 404 in app.main
+    preset = presets.describe(name)  # PresetNotFoundError -> 404 in app.main
     fields: dict[str, Any] = BogieParams.model_fields
     return PresetPublic(
         name=name,
-        values=params.model_dump(),
+        description=preset.description,
+        values=preset.params.model_dump(),
         units=BogieParams.units(),
         descriptions={key: info.description or "" for key, info in fields.items()},
+        sources=preset.sources,
+        notes=preset.notes,
+        fit=preset.fit,
     )

@@ -307,6 +307,7 @@ class CalibrationJobCreate(_Strict):
     v_min: Speed = 40.0
     v_max: Speed = 140.0
     max_evaluations: int = Field(200, ge=2, le=10_000, description="the optimiser's budget")
+    tolerance: float = Field(1e-10, gt=0, lt=1, description="the optimiser's ftol, xtol, gtol")
 
     @model_validator(mode="after")
     def _core_rules(self) -> CalibrationJobCreate:

@@ -468,7 +468,8 @@ class Request:
         {"params": {"preset": "reference", "overrides": {"spin_preload": false}},
          "unknowns": [{"name": "lt", "low": 1.0, "high": 1.5}],
          "targets": [{"quantity": "fold_speed", "value": 74.811, "weight": 200}],
-         "prior": 0.0, "v_min": 40.0, "v_max": 140.0, "max_evaluations": 200}
+         "prior": 0.0, "v_min": 40.0, "v_max": 140.0, "max_evaluations": 200,
+         "tolerance": 1e-10}
     """
 
     unknowns: tuple[Unknown, ...]
@@ -479,6 +480,7 @@ class Request:
     v_min: float = 40.0
     v_max: float = 140.0
     max_evaluations: int = 200
+    tolerance: float = 1e-10
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Request:
@@ -493,7 +495,8 @@ class Request:
         params = data.get("params", {})
         if not isinstance(params, Mapping) or set(params) - {"preset", "overrides"}:
             raise InputError('params is {"preset": name, "overrides": {name: value}}')
-        settings = {k: data[k] for k in ("prior", "v_min", "v_max", "max_evaluations") if k in data}
+        numbers = ("prior", "v_min", "v_max", "max_evaluations", "tolerance")
+        settings = {k: data[k] for k in numbers if k in data}
         for key, value in settings.items():
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise InputError(f"{key} must be a number; got {value!r}")
@@ -507,6 +510,8 @@ class Request:
         validate(request.params(), request.unknowns, request.targets, request.prior)
         if not 0 < request.v_min < request.v_max:
             raise InputError(f"need 0 < v_min < v_max; got {request.v_min}, {request.v_max}")
+        if not 0 < request.tolerance < 1:
+            raise InputError(f"tolerance must be in (0, 1); got {request.tolerance}")
         if not 2 <= request.max_evaluations <= 10_000:
             raise InputError(
                 f"max_evaluations must be in [2, 10000]; got {request.max_evaluations}"
@@ -524,7 +529,7 @@ class Request:
             "unknowns": [asdict(u) for u in self.unknowns],
             "targets": [asdict(t) for t in self.targets],
             "prior": self.prior, "v_min": self.v_min, "v_max": self.v_max,
-            "max_evaluations": self.max_evaluations,
+            "max_evaluations": self.max_evaluations, "tolerance": self.tolerance,
         }  # fmt: skip
 
     def run(
@@ -533,7 +538,8 @@ class Request:
         """:func:`calibrate` with this request."""
         return calibrate(self.params(), self.unknowns, self.targets, v_min=self.v_min,
                          v_max=self.v_max, prior=self.prior, executor=executor,
-                         max_evaluations=self.max_evaluations, resume=resume)  # fmt: skip
+                         max_evaluations=self.max_evaluations, tolerance=self.tolerance,
+                         resume=resume)  # fmt: skip
 
 
 def _listed(data: Mapping[str, Any], key: str) -> list[Any]:

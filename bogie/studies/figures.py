@@ -379,3 +379,55 @@ def branch_figure(document: dict[str, Any]) -> Figure:
     figure.update_layout(title="Continuation of the hunting cycles from the Hopf point",
                          template="plotly_white", height=900)  # fmt: skip
     return figure
+
+
+def cycles_figure(document: dict[str, Any], low: float, high: float, count: int = 8) -> Figure:
+    """The limit cycles yw1 vs dyw1 of the first branch (the symmetric cycles from the Hopf
+    point) with speeds in ``[low, high]``: up to ``count`` of them spread along the branch,
+    its special points (C, G, F) always among them; stable solid, unstable dashed."""
+    import plotly.graph_objects as go
+
+    points = [p for p in document["branch_periodic"]
+              if p["branch"] == 0 and low <= p["value"] <= high]  # fmt: skip
+    special = [k for k, p in enumerate(points) if p["special"] is not None]
+    spread = np.linspace(0, len(points) - 1, min(count, len(points))).round().astype(int)
+    chosen = sorted({*special, *(int(k) for k in spread)})
+    figure = go.Figure()
+    for k in chosen:
+        p = points[k]
+        label = f" {p['special']['label']}" if p["special"] is not None else ""
+        stability = "stable" if p["stable"] else "unstable"
+        figure.add_trace(
+            go.Scatter(x=np.asarray(p["orbit_yw1"]) * 1e3, y=p["orbit_dyw1"], mode="lines",
+                       name=f"{k}: V = {p['value']:.3f} m/s{label} ({stability}), "
+                       f"max|yw1| {p['max_abs_yw1'] * 1e3:.3f} mm",
+                       line={"width": 2 if label else 1,
+                             "dash": "solid" if p["stable"] else "dash"})
+        )  # fmt: skip
+    figure.update_layout(title=f"Limit cycles of the first branch, {low:g}-{high:g} m/s "
+                         "(in the order of the branch)", xaxis_title="yw1 [mm]",
+                         yaxis_title="dyw1 [m/s]", template="plotly_white")  # fmt: skip
+    return figure
+
+
+def save_png(figure: Figure, path: Any, width: int = 1100, height: int | None = None) -> None:
+    """``figure`` as a PNG picture, drawn by Debian's chromium through Playwright (both test
+    dependencies: this is for the documentation scripts)."""
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from playwright.sync_api import sync_playwright
+
+    height = height or int(figure.layout.height or 600)
+    figure.update_layout(width=width, height=height)
+    chromium = shutil.which("chromium") or "/usr/bin/chromium"
+    with tempfile.TemporaryDirectory() as folder, sync_playwright() as playwright:
+        page_file = Path(folder) / "figure.html"
+        page_file.write_text(to_html(figure), encoding="utf-8")
+        browser = playwright.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+        view = browser.new_page(viewport={"width": width + 40, "height": height + 40})
+        view.goto(page_file.as_uri())
+        view.wait_for_function("document.querySelectorAll('.plotly-graph-div').length > 0")
+        view.locator(".plotly-graph-div").first.screenshot(path=str(path))
+        browser.close()

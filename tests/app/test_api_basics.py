@@ -23,7 +23,9 @@ def test_health(client: TestClient) -> None:
 
 
 def test_presets_with_units(client: TestClient) -> None:
-    assert client.get("/api/v1/presets").json() == {"presets": presets.names()}
+    listed = client.get("/api/v1/presets").json()
+    assert listed == {"presets": presets.names(), "default": presets.DEFAULT}
+    assert presets.DEFAULT in presets.names()
     data = client.get("/api/v1/presets/reference").json()
     assert data["values"] == presets.get("reference").model_dump()
     assert data["units"]["mw"] == "kg" and "flange clearance" in data["descriptions"]["eta"]

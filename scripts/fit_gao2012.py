@@ -1,0 +1,169 @@
+"""Fit the ``gao2012`` preset: the paper's printed values as printed, the masses, inertias,
+suspension and geometry it does not print fitted to its published results (spec section 9)
+by the calibration of ``calibrations/gao2012.json``, for both forms of the spin creepage
+(``spin_preload`` true: the equations as printed; false: without the constant spin of the
+centred contact). The form with the lower cost (all section 9 targets, the Hopf type
+included) becomes the preset.
+
+    .venv/bin/python scripts/fit_gao2012.py --workers 2
+
+Every evaluation is stored in ``.cache/gao2012-<form>.jsonl`` as it is made: a rerun resumes
+(and a finished fit is replayed in seconds). Writes ``bogie/model/presets/gao2012.json`` with,
+for every value, "paper" or "fitted", the bounds' sources, and the fit's residuals and cost.
+The weights of ``calibrations/gao2012.json`` are 1 / the tolerance each value is asked to
+match within (issue 11: V_A 0.05 %, the Hopf frequency 0.2 %, V_C and V_D 0.5 %, the rest
+1 %): a residual at most 1 is a value reproduced.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from contextlib import closing
+from pathlib import Path
+from typing import Any
+
+from bogie.dynamics.executors import ProcessExecutor, SerialExecutor
+from bogie.model import presets
+from bogie.model.params import PARAMETER_NAMES
+from bogie.studies.calibrate import Calibration, Request
+
+ROOT = Path(__file__).resolve().parent.parent
+REQUEST = ROOT / "calibrations" / "gao2012.json"
+CACHE = ROOT / ".cache"
+PRESET = ROOT / "bogie" / "model" / "presets" / "gao2012.json"
+COMMAND = "python scripts/fit_gao2012.py --workers 2"
+
+# Where each bound comes from: the range of two-axle passenger bogies in published data sets
+# and handbooks; the bounds are engineering judgement spanning them, not measured values.
+HANDBOOK = ("Iwnicki (ed.), Handbook of Railway Vehicle Dynamics (2006); the Manchester "
+            "benchmark passenger vehicle (Iwnicki 1999); Cooperrider's bogie (1972)")  # fmt: skip
+BOUND_NOTES = {
+    "W": "axle load 10.2 to 17.3 t: passenger coaches to locomotives",
+    "a0": "standard gauge: contact points 1.48 to 1.52 m apart",
+    "r0": "wheel diameters 840 to 1000 mm (new to worn)",
+    "mw": "solid wheelsets with axle boxes, brake discs: 1.0 to 2.2 t",
+    "iwz": "wheelset yaw inertia 500 to 1400 kg m^2",
+    "iwy": "wheelset spin inertia 70 to 160 kg m^2",
+    "mt": "welded passenger bogie frames 1.5 to 4 t",
+    "itx": "frame roll inertia 1000 to 3500 kg m^2",
+    "itz": "frame yaw inertia 1200 to 4500 kg m^2",
+    "kpx": "primary longitudinal stiffness per axle box 5 to 50 MN/m (rubber to guided)",
+    "kpy": "primary lateral stiffness per axle box 1 to 20 MN/m",
+    "kpz": "primary vertical stiffness per axle box 0.3 to 2 MN/m",
+    "cpy": "primary lateral damping per axle box 0 to 20 kN s/m",
+    "cpz": "primary vertical dampers 0 to 30 kN s/m",
+    "ksx": "secondary longitudinal stiffness per side 0.1 to 0.5 MN/m (air springs)",
+    "ksy": "secondary lateral stiffness per side 0.1 to 0.5 MN/m (air springs)",
+    "ksz": "secondary vertical stiffness per side 0.15 to 0.6 MN/m (air springs)",
+    "csx": "yaw dampers per side 0 to 500 kN s/m (0: none)",
+    "csy": "secondary lateral dampers per side 10 to 60 kN s/m",
+    "csz": "secondary vertical dampers per side 0 to 60 kN s/m",
+    "dw": "primary springs 0.9 to 1.1 m from the centre line",
+    "ds": "secondary springs 0.9 to 1.3 m from the centre line",
+    "lt": "wheelbase 2.0 to 3.0 m",
+    "htw": "frame centre 0 to 0.3 m above the primary lateral force line",
+    "hbt": "secondary lateral force line 0.2 to 0.7 m above the frame centre",
+}
+PAPER = ("lam", "delta0", "eps0", "sigma", "k0", "eta", "f11", "f22", "f23", "f33", "mu")
+FORMS = {"without-preload": False, "with-preload": True}
+
+
+def fit(form: str, workers: int) -> tuple[Request, Calibration, float]:
+    """The calibration of one form, resumed from (and stored in) its cache file."""
+    data = json.loads(REQUEST.read_text(encoding="utf-8"))
+    data["params"]["overrides"]["spin_preload"] = FORMS[form]
+    request = Request.from_dict(data)
+    log = CACHE / f"gao2012-{form}.jsonl"
+    header = {"type": "request", "request": request.as_dict()}
+    stored: list[dict[str, Any]] = []
+    earlier = 0.0  # seconds spent by the runs that made the stored evaluations
+    if log.exists():
+        lines = [json.loads(line) for line in log.read_text(encoding="utf-8").splitlines()]
+        if lines and lines[0] == header:
+            stored = [r for r in lines[1:] if r.get("type") == "evaluation"]
+            earlier = sum(r["seconds"] for r in lines[1:] if r.get("type") == "timing")
+    CACHE.mkdir(exist_ok=True)
+    started = time.perf_counter()
+    executor = ProcessExecutor(workers) if workers > 1 else SerialExecutor()
+    with closing(executor), log.open("a" if stored else "w", encoding="utf-8") as out:
+        if not stored:
+            out.write(json.dumps(header) + "\n")
+        try:
+            for item in request.run(executor, resume=stored):
+                if isinstance(item, Calibration):
+                    return request, item, earlier + time.perf_counter() - started
+                if not item.stored:
+                    out.write(json.dumps(item.as_dict()) + "\n")
+                    out.flush()
+                print(f"{form}: {item.index:4d} {item.purpose:11s} cost {item.cost:.6g}"
+                      + (f" ({item.failure})" if item.failure else ""), flush=True)  # fmt: skip
+        finally:  # this run's time, also when interrupted: the fit's cost is their sum
+            out.write(json.dumps({"type": "timing", "seconds": time.perf_counter() - started})
+                      + "\n")  # fmt: skip
+    raise RuntimeError("the calibration ended without a result")
+
+
+def preset_document(request: Request, result: Calibration, form: str, costs: dict[str, Any],
+                    wall: float, workers: int) -> dict[str, Any]:  # fmt: skip
+    fitted = {u["name"] for u in result.unknowns}
+    sources = {n: "paper" if n in PAPER or n == "spin_preload" else "fitted" if n in fitted
+               else "spec" for n in PARAMETER_NAMES}  # fmt: skip
+    notes = {u["name"]: f"bounds [{u['low']:g}, {u['high']:g}]: {BOUND_NOTES[u['name']]}"
+             + (f"; ON THE {u['at_bound'].upper()} BOUND" if u["at_bound"] else "")
+             for u in result.unknowns}  # fmt: skip
+    notes["spin_preload"] = (
+        f"{'with' if FORMS[form] else 'without'} the constant spin creepage of the centred "
+        f"contact: the form with the lower cost (costs: {costs})"
+    )
+    notes["bounds"] = f"sources of the bounds: {HANDBOOK}"
+    notes["k0"] = "printed so (14.6e7 N/m); 1.46e7 N/m is the Cooperrider value"
+    for name in sources:
+        if sources[name] == "spec":
+            notes[name] = "not printed and not fitted: the spec's starting value"
+    summary = result.as_dict()
+    return {
+        "format": presets.FORMAT, "version": 1,
+        "description": "Gao, Li & Yue (2012): the printed contact parameters as printed, the "
+        "masses, inertias, suspension and geometry fitted to the paper's published results "
+        f"(spec section 9) within passenger-bogie bounds; spin_preload {FORMS[form]}.",
+        "values": result.params.model_dump(), "sources": sources, "notes": notes,
+        "fit": {
+            "command": COMMAND, "request": request.as_dict(), "form": form,
+            "forms": costs, "converged": summary["converged"], "message": summary["message"],
+            "evaluations": summary["evaluations"], "wall_time_s": round(wall, 1),
+            "workers": workers, "cost": summary["cost"], "targets": summary["targets"],
+            "unknowns_on_bounds": [u["name"] for u in result.unknowns if u["at_bound"]],
+            "singular_values": summary["singular_values"],
+            "unidentified": summary["unidentified"],
+        },
+    }  # fmt: skip
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--form", choices=[*FORMS, "both"], default="both")
+    args = parser.parse_args()
+    forms = list(FORMS) if args.form == "both" else [args.form]
+    results = {form: fit(form, args.workers) for form in forms}
+    for form, (_, result, wall) in results.items():
+        print(f"\n{form}: cost {result.cost:.6g}, {result.evaluations} evaluations, "
+              f"{wall:.0f} s on {args.workers} workers: {result.message}")  # fmt: skip
+        for t in result.targets:
+            error = t["relative_error"]
+            shown = f"{error:+.3%}" if error is not None else ("met" if t["met"] else "NOT met")
+            print(f"  {t['key']:24s} {t['computed']!s:>22s} {shown}")
+    costs = {form: round(r.cost, 6) for form, (_, r, _) in results.items()}
+    best = min(results, key=lambda form: results[form][1].cost)
+    request, result, wall = results[best]
+    document = preset_document(request, result, best, costs, wall, args.workers)
+    PRESET.write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
+    print(f"\nwrote {PRESET.relative_to(ROOT)} ({best})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
