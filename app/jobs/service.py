@@ -31,7 +31,6 @@ from app.jobs.specs import CalibrationJobCreate, JobSpec, parse_spec
 from app.jobs.store import Job, JobStore
 from app.settings import Settings
 from bogie.dynamics.executors import Cancelled, Executor
-from bogie.studies.calibrate import start_evaluation
 
 log = logging.getLogger("bogie-lab.jobs")
 
@@ -142,11 +141,7 @@ class JobService:
             raise ServiceBusy(f"{self._queue.qsize()} jobs are waiting; try again later")
         first: list[dict[str, Any]] = []
         if isinstance(spec, CalibrationJobCreate):
-            request = spec.request()
-            first.append(start_evaluation(
-                request.params(), request.unknowns, request.targets, v_min=request.v_min,
-                v_max=request.v_max, prior=request.prior, executor=self.executor,
-            ).as_dict())  # fmt: skip
+            first.append(spec.request().start(self.executor).as_dict())
         job = self.store.create(spec.kind, spec.model_dump(mode="json"), total=spec.units())
         for record in first:
             self.store.append(job.id, finite_json(record), done=1)

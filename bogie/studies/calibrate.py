@@ -532,6 +532,15 @@ class Request:
             "max_evaluations": self.max_evaluations, "tolerance": self.tolerance,
         }  # fmt: skip
 
+    def start(self, executor: Executor | None = None) -> Evaluation:
+        """The first evaluation of :meth:`run` (at the base values), made on ``executor``: it
+        raises the InputError of a target the model cannot reach there. The service makes it
+        when a calibration is submitted (to answer 422) and stores it as the job's first
+        record."""
+        problem = _problem(self.params(), self.unknowns, self.targets, self.v_min, self.v_max,
+                           self.prior)  # fmt: skip
+        return _evaluation(problem, _start(problem, executor), 0)
+
     def run(
         self, executor: Executor | None = None, resume: Sequence[Mapping[str, Any]] = ()
     ) -> Iterator[Evaluation | Calibration]:
@@ -671,23 +680,6 @@ def calibrate(
             continue  # the start, made (and yielded) above
         yield _evaluation(problem, item, index)
         index += 1
-
-
-def start_evaluation(
-    params: BogieParams,
-    unknowns: Sequence[Unknown],
-    targets: Sequence[Target],
-    *,
-    v_min: float = 40.0,
-    v_max: float = 140.0,
-    prior: float = 0.0,
-    executor: Executor | None = None,
-) -> Evaluation:
-    """The first evaluation of :func:`calibrate` (at the base values), made on ``executor``:
-    it raises the InputError of a target the model cannot reach there. The service makes it
-    when a calibration is submitted (to answer 422) and stores it as the job's first record."""
-    problem = _problem(params, unknowns, targets, v_min, v_max, prior)
-    return _evaluation(problem, _start(problem, executor), 0)
 
 
 def _problem(params: BogieParams, unknowns: Sequence[Unknown], targets: Sequence[Target],

@@ -32,6 +32,15 @@ def _interrupted(database: Path, kind: str, spec: Any, records: list[Any]) -> st
     return job.id
 
 
+def _resumed(database: Path, job_id: str, after: int) -> tuple[list[Any], dict[str, Any]]:
+    """A server started on ``database`` resumes the job: its events after record ``after``
+    and its result."""
+    with TestClient(create_app(load_settings(database=database, workers=1),
+                               executor=SerialExecutor())) as client:  # fmt: skip
+        end = read_events(client, job_id, last_event_id=after)
+        return end, client.get(f"/api/v1/jobs/{job_id}/result").json()
+
+
 def test_a_sweep_resumed_on_request_continues_exactly(tmp_path: Path) -> None:
     spec = SweepJobCreate(kind="sweep", v_start=90.0, v_end=92.0, dv=0.5, direction="both",
                           transient=1.0, record=1.0)  # fmt: skip
@@ -74,11 +83,8 @@ def test_a_refined_sweep_resumes_in_its_refinement(tmp_path: Path) -> None:
     assert all(r["refined"] for r in full[3:])
     database = tmp_path / "jobs.sqlite"
     job_id = _interrupted(database, "sweep", spec, full[:4])
-    with TestClient(create_app(load_settings(database=database, workers=1),
-                               executor=SerialExecutor())) as client:  # fmt: skip
-        end = read_events(client, job_id, last_event_id=4)
-        assert end[-1]["data"]["status"] == "succeeded"
-        result = client.get(f"/api/v1/jobs/{job_id}/result").json()
+    end, result = _resumed(database, job_id, after=4)
+    assert end[-1]["data"]["status"] == "succeeded"
     assert result["records"] == full
     assert result["transitions"]
     assert all(t["after"] - t["before"] <= 0.25 for t in result["transitions"])
@@ -92,12 +98,9 @@ def test_a_continuation_resumes_at_start_without_repeating_a_point(tmp_path: Pat
     )
     database = tmp_path / "jobs.sqlite"
     job_id = _interrupted(database, "continuation", spec, full[:8])
-    with TestClient(create_app(load_settings(database=database, workers=1),
-                               executor=SerialExecutor())) as client:  # fmt: skip
-        end = read_events(client, job_id, last_event_id=8)
-        assert [int(e["id"]) for e in end[:-1]] == [9, 10, 11, 12]
-        assert end[-1]["data"]["status"] == "succeeded"
-        result = client.get(f"/api/v1/jobs/{job_id}/result").json()
+    end, result = _resumed(database, job_id, after=8)
+    assert [int(e["id"]) for e in end[:-1]] == [9, 10, 11, 12]
+    assert end[-1]["data"]["status"] == "succeeded"
     assert [result["hopf"], *result["branch_stationary"], *result["branch_periodic"]] == [
         r for r in full if r["type"] not in ("branch", "branch_end")
     ]
@@ -112,12 +115,9 @@ def test_a_calibration_resumes_from_its_stored_evaluations(tmp_path: Path) -> No
     assert len(full) > 6 and full[-1]["type"] == "calibration"
     database = tmp_path / "jobs.sqlite"
     job_id = _interrupted(database, "calibration", spec, full[:5])
-    with TestClient(create_app(load_settings(database=database, workers=1),
-                               executor=SerialExecutor())) as client:  # fmt: skip
-        end = read_events(client, job_id, last_event_id=5)
-        assert end[-1]["data"]["status"] == "succeeded"
-        assert [e["data"] for e in end[:-1]] == full[5:]
-        result = client.get(f"/api/v1/jobs/{job_id}/result").json()
+    end, result = _resumed(database, job_id, after=5)
+    assert end[-1]["data"]["status"] == "succeeded"
+    assert [e["data"] for e in end[:-1]] == full[5:]
     assert result["unknowns"] == full[-1]["unknowns"] and result["finished"]
 
 
