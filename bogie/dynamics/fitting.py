@@ -234,10 +234,11 @@ def least_squares_fit(
                     if t.failure is None]  # fmt: skip
             if len(ends) == 1:
                 ends = sorted([*ends, (u, centre)], key=lambda end: float(end[0][j]))
-            (a, below), (b, above) = ends[0], ends[-1]
-            width = float(b[j] - a[j])
-            columns.append((np.asarray(above.residuals) - np.asarray(below.residuals)) / width
-                           if width > 0 else 0 * np.asarray(centre.residuals))  # fmt: skip
+            width = float(ends[-1][0][j] - ends[0][0][j]) if ends else 0.0
+            columns.append(
+                (np.asarray(ends[-1][1].residuals) - np.asarray(ends[0][1].residuals)) / width
+                if width > 0 else 0 * np.asarray(centre.residuals)  # fails on both sides
+            )  # fmt: skip
         return np.stack(columns, axis=1)
 
     def run() -> None:

@@ -22,6 +22,13 @@ def fragile(limit: float, u: np.ndarray) -> tuple[list[float], dict]:
     return [u[0] - 0.5, u[1] - 0.25], {}
 
 
+def narrow(half_width: float, u: np.ndarray) -> tuple[list[float], dict]:
+    """A model that can be evaluated only within ``half_width`` of u[1] = 0.25."""
+    if abs(u[1] - 0.25) > half_width:
+        raise ConvergenceError("outside the narrow band")
+    return [u[0] - 0.5, u[1] - 0.25], {}
+
+
 def _run(*args, **kwargs) -> tuple[list[Trial], FitResult]:
     items = list(least_squares_fit(*args, **kwargs))
     assert isinstance(items[-1], FitResult)
@@ -71,6 +78,10 @@ def test_a_point_the_model_cannot_evaluate_is_avoided() -> None:
     _, edge = _run((fragile, (0.5 + 0.5e-4,)), [0.1, 0.1], [0.0, 0.0], [1.0, 1.0])
     assert edge.u == pytest.approx((0.5, 0.25), abs=1e-8)
     assert edge.jacobian == pytest.approx(np.eye(2), abs=1e-9)
+    # Where it fails on both sides of the answer, that column is left zero.
+    _, band = _run((narrow, (1e-5,)), [0.1, 0.25], [0.0, 0.0], [1.0, 1.0])
+    assert band.u == pytest.approx((0.5, 0.25), abs=1e-8)
+    assert band.jacobian == pytest.approx(np.array([[1.0, 0.0], [0.0, 0.0]]), abs=1e-9)
 
 
 def test_stop_below_ends_the_fit_early_and_closing_stops_it() -> None:
