@@ -109,7 +109,8 @@ def fit(form: str, workers: int) -> tuple[Request, Calibration, float]:
 def preset_document(request: Request, result: Calibration, form: str, costs: dict[str, Any],
                     wall: float, workers: int) -> dict[str, Any]:  # fmt: skip
     fitted = {u["name"] for u in result.unknowns}
-    sources = {n: "paper" if n in PAPER or n == "spin_preload" else "fitted" if n in fitted
+    # spin_preload: the form the fit chose of the two (the printed one is true).
+    sources = {n: "paper" if n in PAPER else "fitted" if n in fitted | {"spin_preload"}
                else "spec" for n in PARAMETER_NAMES}  # fmt: skip
     notes = {u["name"]: f"bounds [{u['low']:g}, {u['high']:g}]: {BOUND_NOTES[u['name']]}"
              + (f"; ON THE {u['at_bound'].upper()} BOUND" if u["at_bound"] else "")

@@ -48,8 +48,8 @@ COMMAND = "python scripts/validation_report.py --workers 2"
 # The paper's speed ranges: the continuation, the sweeps (up to the top of its range above D),
 # the window around D.
 CONTINUATION = (40.0, 160.0, 1200)
-SWEEP = (60.0, 160.0, 0.5)
-AROUND_D = (120.0, 132.0, 0.1)
+SWEEP = (60.0, 160.0, 0.1)
+AROUND_D = (120.0, 132.0, 0.02)
 KEEP = ("yt", "yw1")
 
 
@@ -123,7 +123,7 @@ def sweep_records(params: BogieParams, span: tuple[float, float, float],
                   workers: int) -> list[dict[str, Any]]:  # fmt: skip
     low, high, step = span
     return [record_to_dict(r, KEEP) for r in sweep(
-        params, low, high, step, direction="both", transient=5.0, record=10.0, keep=KEEP,
+        params, low, high, step, direction="both", transient=10.0, record=20.0, keep=KEEP,
         workers=workers)]  # fmt: skip
 
 
@@ -261,7 +261,7 @@ def report(gao: presets.Preset, tables: dict[str, tuple[str, int, int]], tree: d
         "",
         "![sweeps](validation/fig07-10-sweeps.png)",
         "",
-        f"Step {SWEEP[2]:g} m/s, warm-started, 5 s transient and 10 s recorded per speed. "
+        f"Step {SWEEP[2]:g} m/s, warm-started, 10 s transient and 20 s recorded per speed. "
         "Where the classification changes:",
         "",
         transitions_text(wide),

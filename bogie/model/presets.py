@@ -31,7 +31,7 @@ FORMAT = "bogie.preset"
 SOURCES = ("paper", "fitted", "spec")
 # The preset the dashboard starts with: the one that reproduces the paper best
 # (docs/validation.md).
-DEFAULT = "reference"
+DEFAULT = "gao2012"
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ from typing import Any
 import httpx2
 import pytest
 
+from bogie import presets
 from bogie.studies.sweep import SweepResult
 from tests.app.live import LiveServer
 
@@ -67,9 +68,9 @@ def wait_status(page: Any, text: str, timeout: float = 120_000) -> None:
 
 def test_the_diagrams_show_what_the_api_computed(page: Any, server: LiveServer) -> None:
     assert page.title() == "bogie-lab"
-    assert page.eval_on_selector_all("#preset option", "os => os.map(o => o.value)") == [
-        "reference"
-    ]
+    options = page.eval_on_selector_all("#preset option", "os => os.map(o => o.value)")
+    assert options == presets.names()
+    assert page.eval_on_selector("#preset", "s => s.value") == presets.DEFAULT
     run_sweep(page)
     wait_status(page, "succeeded")
     job_id = page.evaluate("window.bogieLab.sweep.id")
