@@ -21,9 +21,11 @@ import math
 import sys
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+from bogie.errors import BogieError
 from bogie.model import presets
 from bogie.model.params import BogieParams
 from bogie.studies.analyze import analyze
@@ -51,6 +53,7 @@ CONTINUATION = (40.0, 160.0, 1200)
 SWEEP = (60.0, 160.0, 0.1)
 AROUND_D = (120.0, 132.0, 0.02)
 KEEP = ("yt", "yw1")
+ROBUST = 1e-3  # the relative change of each fitted parameter in the robustness check
 
 
 def cached(name: str, compute: Callable[[], Any]) -> Any:
@@ -143,35 +146,93 @@ def speeds_above_d(result: SweepResult, d: float, most: int = 6) -> list[float]:
     return found
 
 
-def analysis_at(params: BogieParams, speed: float, picture: Path) -> dict[str, Any]:
-    """The attractor at ``speed`` (from yw1 = 12 mm): its figure (phase portrait, time series,
-    sections, spectrum, Lyapunov exponents) drawn to ``picture``, and a summary (cached)."""
+def analysis_at(params: BogieParams, sweep_result: SweepResult, speed: float, picture: Path,
+                direction: str = "up") -> dict[str, Any]:  # fmt: skip
+    """The attractor the sweep in ``direction`` follows at ``speed``, from the state the sweep
+    left there:
+    its figure (phase portrait, time series, sections, spectrum, Lyapunov exponents) drawn to
+    ``picture``, and a summary (cached)."""
+    record = min(sweep_result.direction(direction), key=lambda r: abs(r.value - speed))
 
     def compute() -> dict[str, Any]:
-        analysis = analyze(params, speed, transient=40.0, record=40.0, lyapunov=3,
-                           lyapunov_check=True)  # fmt: skip
+        analysis = analyze(params, record.value, record.final_state, transient=20.0,
+                           record=100.0, lyapunov=3, lyapunov_check=True)  # fmt: skip
         save_png(analysis_figure(analysis), picture, height=1000)
-        spectrum = analysis.spectrum
+        spectrum, lyapunov = analysis.spectrum, analysis.lyapunov
+        check = analysis.lyapunov_check
         return {
-            "speed": speed, "label": analysis.record.classification.label,
+            "speed": record.value, "direction": direction,
+            "label": analysis.record.classification.label,
             "symmetric": analysis.record.classification.symmetric,
-            "amplitude_yt": float(analysis.to_dict()["amplitude"]["yt"]),
             "base_frequency": None if spectrum is None else spectrum.base_frequency,
             "harmonics": [] if spectrum is None else list(spectrum.harmonics),
             "broadband": None if spectrum is None else spectrum.broadband,
-            "lyapunov": None if analysis.lyapunov is None
-            else analysis.lyapunov.exponents.tolist(),
+            "lyapunov": None if lyapunov is None else lyapunov.exponents.tolist(),
+            "lyapunov_error": None if lyapunov is None else lyapunov.error.tolist(),
+            "lyapunov_check": None if check is None else check.exponents.tolist(),
             "picture": picture.name,
         }  # fmt: skip
 
+    name = f"gao2012-analysis-{direction}-{record.value:g}"
     if not picture.exists():
-        (CACHE / f"gao2012-analysis-{speed:g}.json").unlink(missing_ok=True)
-    return dict(cached(f"gao2012-analysis-{speed:g}", compute))
+        (CACHE / f"{name}.json").unlink(missing_ok=True)
+    return dict(cached(name, compute))
 
 
 def special(tree: dict[str, Any], label: str) -> dict[str, Any] | None:
     return next((p for p in tree["branch_periodic"]
                  if p["special"] and p["special"]["label"] == label), None)  # fmt: skip
+
+
+def _perturbed(params: BogieParams, name: str, factor: float) -> dict[str, Any]:
+    values = {name: getattr(params, name) * factor}
+    try:
+        found = model_quantities(params.replace(**values), ["fold_speed", "branch_point_speed"])
+    except BogieError as exc:
+        return {"name": name, "factor": factor, "failure": str(exc)}
+    return {"name": name, "factor": factor, **found}
+
+
+def robustness(params: BogieParams, names: list[str], workers: int) -> list[dict[str, Any]]:
+    """V_C, V_D and the kind of D with each fitted parameter changed by -0.1 % and +0.1 %."""
+    jobs = [(name, f) for name in names for f in (1 - ROBUST, 1 + ROBUST)]
+    with ProcessPoolExecutor(workers) as pool:
+        return list(pool.map(_perturbed, [params] * len(jobs), *zip(*jobs, strict=True)))
+
+
+def robustness_text(rows: list[dict[str, Any]], fold: float, d: float) -> str:
+    jumps = [r for r in rows if "failure" in r or abs(r["branch_point_speed"] - d) > 1.0
+             or r["branch_point_kind"] != "symmetry_breaking"]  # fmt: skip
+    smooth = [r for r in rows if r not in jumps]
+    dc = max(abs(r["fold_speed"] - fold) for r in smooth) if smooth else float("nan")
+    dd = max(abs(r["branch_point_speed"] - d) for r in smooth) if smooth else float("nan")
+    lines = [f"Each fitted parameter changed by ±{ROBUST:.1%}, one at a time ({len(rows)} "
+             f"cases): V_C moves by at most {dc:.3f} m/s and V_D by at most {dd:.3f} m/s "
+             f"where D stays the symmetry-breaking point near {d:.2f} m/s; in {len(jumps)} "
+             "cases the stable symmetric cycles end elsewhere:", ""]  # fmt: skip
+    for r in jumps:
+        change = f"{r['name']} x {r['factor']:g}"
+        if "failure" in r:
+            lines.append(f"- {change}: {r['failure']}")
+        else:
+            lines.append(f"- {change}: V_D = {r['branch_point_speed']:.3f} m/s "
+                         f"({r['branch_point_kind']}), V_C = {r['fold_speed']:.3f} "
+                         "m/s")  # fmt: skip
+    return "\n".join(lines if jumps else lines[:1]).rstrip(":") + "\n"
+
+
+def margin_text(tree: dict[str, Any], fold: float, d: float) -> str:
+    """How close the stable symmetric cycles between C and D come to breaking the symmetry:
+    their half-period multiplier nearest to -1 (1 m/s and more below D, where it reaches -1)."""
+    nearest, where = 0.0, None
+    for p in tree["branch_periodic"]:
+        if p["branch"] == 0 and p["stable"] and fold < p["value"] < d - 1.0:
+            for re, im in p["half_multipliers"] or []:
+                if abs(im) < 1e-9 and re < nearest:
+                    nearest, where = re, p["value"]
+    return (f"The half-period multiplier nearest to -1 of the stable symmetric cycles between "
+            f"C and D (up to 1 m/s below D) is {nearest:.4f}, at {where:.2f} m/s: there the "
+            "cycles are close to breaking their symmetry.") if where else ""  # fmt: skip
 
 
 def transitions_text(result: SweepResult) -> str:
@@ -184,7 +245,7 @@ def transitions_text(result: SweepResult) -> str:
 
 def report(gao: presets.Preset, tables: dict[str, tuple[str, int, int]], tree: dict[str, Any],
            wide: SweepResult, near_d: SweepResult, at_125: dict[str, Any],
-           above: list[dict[str, Any]], seconds: float) -> str:  # fmt: skip
+           above: list[dict[str, Any]], robust: str, seconds: float) -> str:  # fmt: skip
     fit = gao.fit or {}
     table, met, total = tables["gao2012"]
     ref_table, ref_met, _ = tables["reference"]
@@ -230,6 +291,10 @@ def report(gao: presets.Preset, tables: dict[str, tuple[str, int, int]], tree: d
         f"{len(free)} parameter combinations are not identified by the targets "
         "(more unknowns than targets): the prior holds them at the reference values.",
     ]
+    fold, branch_point = special(tree, "C"), special(tree, "D")
+    lines += ["", "## Robustness", "", robust,
+              margin_text(tree, fold["value"], branch_point["value"]) if fold and branch_point
+              else ""]  # fmt: skip
     hopf = tree["hopf"]
     specials = "\n".join(
         f"- {r['label']} ({r['kind']}, branch {r['branch']}): {r['speed']:.6f} m/s, period "
@@ -270,8 +335,9 @@ def report(gao: presets.Preset, tables: dict[str, tuple[str, int, int]], tree: d
         "",
         "![125 m/s](validation/fig11-analysis-125.png)",
         "",
-        f"{at_125['label']}; base frequency {at_125['base_frequency']} Hz (paper 3.896 Hz), "
-        f"harmonics {at_125['harmonics']}; Lyapunov exponents {at_125['lyapunov']}.",
+        f"On the up sweep: {at_125['label']}; base frequency {at_125['base_frequency']:.4f} "
+        f"Hz (paper 3.896 Hz), harmonics {at_125['harmonics']} (paper: 3 f0, 5 f0); Lyapunov "
+        f"exponents {', '.join(f'{x:+.3f}' for x in at_125['lyapunov'])} 1/s.",
         "",
         f"### Fig. 12: the hysteresis at D, {AROUND_D[0]:g}-{AROUND_D[1]:g} m/s",
         "",
@@ -281,26 +347,89 @@ def report(gao: presets.Preset, tables: dict[str, tuple[str, int, int]], tree: d
         "",
         "### Figs. 13-22: above D",
         "",
-        "| speed [m/s] | motion | symmetric | base frequency [Hz] | Lyapunov exponents | figure |",
-        "|---|---|---|---|---|---|",
+        "Each from the state the sweep left at that speed: 20 s transient, 100 s analysed; "
+        "the three largest Lyapunov exponents (Benettin, QR every 0.5 s) with their spread, "
+        "and the largest from two nearby trajectories as a check.",
+        "",
+        "| sweep | speed [m/s] | motion | base frequency [Hz] | Lyapunov exponents [1/s] | "
+        "check | figure |",
+        "|---|---|---|---|---|---|---|",
     ]
     for a in above:
-        exponents = ", ".join(f"{x:+.3f}" for x in a["lyapunov"] or [])
+        exponents = ", ".join(
+            f"{x:+.3f}±{e:.3f}"
+            for x, e in zip(a["lyapunov"] or [], a["lyapunov_error"] or [], strict=False)
+        )
+        check = f"{a['lyapunov_check'][0]:+.3f}" if a["lyapunov_check"] else ""
         base = f"{a['base_frequency']:.4g}" if a["base_frequency"] else ""
-        lines.append(f"| {a['speed']:g} | {a['label']} | {a['symmetric']} | {base} | "
-                     f"{exponents} | ![{a['speed']:g}](validation/{a['picture']}) |")  # fmt: skip
-    lines += ["", "## What is reproduced, what is not, and why", "", CONCLUSIONS.format(
-        met=met, total=total, missed=", ".join(
-            f"{t['key']} ({t['relative_error']:+.2%}, asked within {1 / t['weight']:.2%})"
-            for t in missed) or "none",
-        ref_met=ref_met)]  # fmt: skip
+        lines.append(f"| {a['direction']} | {a['speed']:g} | {a['label']} | {base} | "
+                     f"{exponents} | {check} | [figure](validation/{a['picture']}) |")  # fmt: skip
+    lines += ["", "## What is reproduced, what is not, and why", "",
+              conclusions(met, total, missed, ref_met, wide, near_d, above,
+                          branch_point["value"] if branch_point else 125.0)]  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
 CONCLUSIONS = """\
-- `gao2012` reproduces {met} of the {total} published values within their tolerances (the
-  reference bogie {ref_met}); not within them: {missed}.
+- **Section 9: reproduced.** `gao2012` matches {met} of the {total} published values within
+  their tolerances (`reference`: {ref_met}); not within them: {missed}. The bifurcation
+  structure the numbers describe is the paper's: a subcritical Hopf point A, unstable cycles
+  growing as the speed falls to the fold C where the wheelset just touches its flange, stable
+  symmetric hunting up to D, where a symmetry-breaking point ends it.
+- **The fit is one bogie among many.** Nine numbers fix 25 unknowns: the weighted sensitivities
+  have nine singular values, the rest of the parameter space is held by the prior (the pull
+  toward the reference values). The paper's own masses and stiffnesses cannot be recovered
+  from its results; the preset shows that a plausible passenger bogie under the paper's
+  equations has the paper's bifurcation values. With the spin creepage as printed
+  (spin_preload true) the Hopf point stays supercritical within the bounds, so the preset uses
+  the variant without the constant spin of the centred contact (spec section 7), as the
+  paper's subcritical A demands.
+- **Close to degenerate.** The robustness check shows how near the preset lies to bogies
+  whose stable symmetric cycles end elsewhere: between the folds F at 81.3-81.5 m/s and D the
+  trailing wheelset grazes its flange by micrometres, and a half-period multiplier close to -1
+  there means a small change of some parameters opens a symmetry-breaking window far below D.
+  The fit's sensitivities of the quantities of D straddle such a change at the answer (they
+  are no derivatives there): hence the singular values spread over six decades.
+- **D: no hysteresis.** Here D is a supercritical pitchfork: the up sweep breaks the symmetry
+  at {up} m/s, the down sweep restores it at {down} m/s ({width:.2f} m/s apart, with steps of
+  {step:g} m/s), and asymmetric periodic cycles follow, not the asymmetric chaos with
+  hysteresis the paper enters through a blue-sky catastrophe. Not reproduced: the nine
+  numbers, all at or below D, do not constrain the motion above D.
+- **Above D (up sweep):** {spans}. Chaos with a positive largest Lyapunov exponent (confirmed
+  by two nearby trajectories): {chaos}. Symmetric chaos and periodic windows occur, but in a
+  narrow band above D; near the top of the range the motion is a symmetric period-3 cycle,
+  where the paper reports symmetric chaos. Period doubling shows as period changes between
+  the sweep's speeds and as PD points of the unstable asymmetric branches, not as a resolved
+  cascade. Partly reproduced.
+- **Hysteresis above D: reproduced in kind.** Coming down from the top of the range the bogie
+  stays on the symmetric period-3 motion down to {lowest:g} m/s, below D, where the up sweep
+  is on the period-1 cycles: two attractors coexist over tens of m/s, and the up and down
+  sweeps differ, as in the paper.
 """
+
+
+def conclusions(met: int, total: int, missed: list[dict[str, Any]], ref_met: int,
+                wide: SweepResult, near_d: SweepResult, above: list[dict[str, Any]],
+                d: float) -> str:  # fmt: skip
+    """The verdict (:data:`CONCLUSIONS`) with the computed results filled in."""
+    changes = near_d.transitions()
+    up = next((t.after for t in changes.get("up", []) if t.label == "symmetry breaking"), None)
+    down = next((t.after for t in changes.get("down", [])
+                 if t.label == "symmetry restoring"), None)  # fmt: skip
+    chaotic = [a for a in above if a["lyapunov_check"] and a["lyapunov_check"][0] > 0.1]
+    return CONCLUSIONS.format(
+        met=met, total=total, ref_met=ref_met,
+        missed=", ".join(f"{t['key']} ({t['relative_error']:+.2%}, asked within "
+                         f"{1 / t['weight']:.2%})" for t in missed) or "none",
+        up=f"{up:g}" if up else "?", down=f"{down:g}" if down else "?",
+        width=abs(up - down) if up and down else math.nan, step=AROUND_D[2],
+        spans="; ".join(f"{a:g}-{b:g} m/s {label}" for a, b, label in wide.ranges("up")
+                        if a > d),
+        chaos=", ".join(f"{a['speed']:g} m/s ({a['label']}, λ1 = {a['lyapunov'][0]:+.2f}, "
+                        f"check {a['lyapunov_check'][0]:+.2f} 1/s)" for a in chaotic) or "none",
+        lowest=min((r.value for r in wide.direction("down")
+                    if r.classification.label.startswith("periodic 3/3")), default=math.nan),
+    )  # fmt: skip
 
 
 def main() -> int:
@@ -332,11 +461,18 @@ def main() -> int:
         params, cached("gao2012-sweep-d", lambda: sweep_records(params, AROUND_D, args.workers))
     )
     save_png(resultant_diagram(near_d), pictures / "fig12-hysteresis-d.png")
-    at_125 = analysis_at(params, 125.0, pictures / "fig11-analysis-125.png")
+    at_125 = analysis_at(params, wide, 125.0, pictures / "fig11-analysis-125.png")
     d_speed = branch_point["value"] if branch_point else 125.0
-    above = [analysis_at(params, v, pictures / f"fig13-22-analysis-{v:g}.png")
-             for v in speeds_above_d(wide, d_speed)]  # fmt: skip
-    text = report(gao, tables, tree, wide, near_d, at_125, above, time.perf_counter() - started)
+    above = [analysis_at(params, wide, v, pictures / f"fig13-22-analysis-up-{v:g}.png")
+             for v in [*speeds_above_d(wide, d_speed), SWEEP[1] - 1.0]]  # fmt: skip
+    # Hysteresis: what the down sweep follows where the up sweep is periodic above D.
+    above += [analysis_at(params, wide, v, pictures / f"fig13-22-analysis-down-{v:g}.png",
+                          "down") for v in (130.0, 125.0)]  # fmt: skip
+    fitted = [n for n, source in gao.sources.items() if source == "fitted" and n != "spin_preload"]
+    rows = cached("gao2012-robustness", lambda: robustness(params, fitted, args.workers))
+    robust = robustness_text(rows, fold["value"], branch_point["value"] if branch_point else 0.0)
+    text = report(gao, tables, tree, wide, near_d, at_125, above, robust,
+                  time.perf_counter() - started)  # fmt: skip
     (args.out / "validation.md").write_text(text, encoding="utf-8")
     print(f"wrote {args.out / 'validation.md'} and {pictures}/ in "
           f"{time.perf_counter() - started:.0f} s")  # fmt: skip

@@ -404,7 +404,7 @@ def cycles_figure(document: dict[str, Any], low: float, high: float, count: int 
                        line={"width": 2 if label else 1,
                              "dash": "solid" if p["stable"] else "dash"})
         )  # fmt: skip
-    figure.update_layout(title=f"Limit cycles of the first branch, {low:g}-{high:g} m/s "
+    figure.update_layout(title=f"Limit cycles of the first branch, {low:.1f}-{high:.1f} m/s "
                          "(in the order of the branch)", xaxis_title="yw1 [mm]",
                          yaxis_title="dyw1 [m/s]", template="plotly_white")  # fmt: skip
     return figure
