@@ -25,7 +25,7 @@ OK_ANALYSIS = {"kind": "analysis", "speed": 100.0}
 BAD_REQUESTS: list[tuple[str, Any, str, str]] = [
     ("no kind", {"v_start": 90}, "kind", "discriminator"),
     ("unknown kind", {"kind": "optimise"}, "kind", "sweep"),
-    ("unknown preset", OK_SWEEP | {"params": {"preset": "nope"}}, "preset", "known: reference"),
+    ("unknown preset", OK_SWEEP | {"params": {"preset": "nope"}}, "preset", "known: gao2012,"),
     ("unknown parameter", OK_SWEEP | {"params": {"overrides": {"m_w": 1}}}, "overrides", "m_w"),
     ("negative mass", OK_SWEEP | {"params": {"overrides": {"mw": -1.0}}}, "overrides", "mw"),
     ("zero friction", OK_SWEEP | {"params": {"overrides": {"mu": 0.0}}}, "overrides", "mu"),

@@ -180,6 +180,7 @@ def test_a_recent_sweep_opens_again(page: Any) -> None:
 def test_a_continuation_draws_the_branch_the_locus_and_the_cycles(
     page: Any, server: LiveServer
 ) -> None:
+    page.select_option("#preset", "reference")  # its small cycles fold at 85.03 m/s
     page.fill("input[name=max_points]", "40")
     page.fill("input[name=locus_step]", "5")
     page.click("#run-continuation")
@@ -196,7 +197,8 @@ def test_a_continuation_draws_the_branch_the_locus_and_the_cycles(
     assert marks["text"][0] == "A" and marks["x"][0] == hopf["value"]
     specials = [o for o in orbits if o["special"]]
     assert marks["text"][1:] == [o["special"]["label"] for o in specials]
-    assert "F" in marks["text"]  # the fold of the small cycles at 85.03 m/s
+    assert "F" in marks["text"]  # the fold of the small cycles
+    assert result["settings"]["params"]["preset"] == "reference"
     drawn = [y for t in branch if t["name"].startswith("branch 0") for y in t["y"]]
     expected = [1e3 * o["max_abs_yw1"] for o in orbits]
     assert set(drawn) == set(expected)  # runs share their end points
