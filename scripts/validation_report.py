@@ -39,6 +39,7 @@ from bogie.studies.figures import (
     resultant_diagram,
     root_locus_figure,
     save_png,
+    sections_figure,
 )
 from bogie.studies.stationary import hopf_point, hopf_record, stationary_records
 from bogie.studies.sweep import SweepResult, record_from_dict, record_to_dict, sweep
@@ -324,7 +325,9 @@ def report(gao: presets.Preset, tables: dict[str, tuple[str, int, int]], tree: d
         f"### Figs. 7-10: Σ1, R(Σ2) and the resultant diagram, up and down, "
         f"{SWEEP[0]:g}-{SWEEP[1]:g} m/s",
         "",
-        "![sweeps](validation/fig07-10-sweeps.png)",
+        "![Σ1 and Σ2](validation/fig07-08-sections.png)",
+        "",
+        "![resultant diagrams](validation/fig09-10-resultant.png)",
         "",
         f"Step {SWEEP[2]:g} m/s, warm-started, 10 s transient and 20 s recorded per speed. "
         "Where the classification changes:",
@@ -456,7 +459,8 @@ def main() -> int:
     wide = as_result(
         params, cached("gao2012-sweep", lambda: sweep_records(params, SWEEP, args.workers))
     )
-    save_png(resultant_diagram(wide), pictures / "fig07-10-sweeps.png")
+    save_png(sections_figure(wide), pictures / "fig07-08-sections.png")
+    save_png(resultant_diagram(wide), pictures / "fig09-10-resultant.png")
     near_d = as_result(
         params, cached("gao2012-sweep-d", lambda: sweep_records(params, AROUND_D, args.workers))
     )

@@ -431,3 +431,34 @@ def save_png(figure: Figure, path: Any, width: int = 1100, height: int | None = 
         view.wait_for_function("document.querySelectorAll('.plotly-graph-div').length > 0")
         view.locator(".plotly-graph-div").first.screenshot(path=str(path))
         browser.close()
+
+
+def sections_figure(result: SweepResult, component: str = "yt") -> Figure:
+    """View 4: the Σ1 diagram and the Σ2 diagram (its points as they are, not mirrored) of
+    ``component`` against the speed, one row per sweep direction."""
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+
+    column = result.components.index(component)
+    directions = [d for d in ("up", "down") if result.direction(d)]
+    figure = make_subplots(
+        rows=len(directions), cols=2, shared_xaxes=True, vertical_spacing=0.1,
+        subplot_titles=[f"{d} sweep: {s}" for d in directions for s in ("Σ1", "Σ2")],
+    )  # fmt: skip
+    for row, direction in enumerate(directions, start=1):
+        records = result.direction(direction)
+        for col, section in ((1, 1), (2, 2)):
+            points = [(r.value, v * 1e3) for r in records
+                      for v in (r.section1 if section == 1 else r.section2)[:, column]]  # fmt: skip
+            figure.add_trace(
+                go.Scattergl(x=[p[0] for p in points], y=[p[1] for p in points],
+                             mode="markers", name=f"{direction}: Σ{section}",
+                             marker={"size": 3, "color": _COLOURS[(direction, section)]}),
+                row=row, col=col,
+            )  # fmt: skip
+            figure.update_yaxes(title_text=f"{component} [mm]", row=row, col=col)
+    for col in (1, 2):
+        figure.update_xaxes(title_text="speed V [m/s]", row=len(directions), col=col)
+    figure.update_layout(title="Σ1 and Σ2 diagrams", template="plotly_white",
+                         height=330 * len(directions) + 120)  # fmt: skip
+    return figure
