@@ -145,8 +145,9 @@ class JobService:
         job = self.store.create(spec.kind, spec.model_dump(mode="json"), total=spec.units())
         for record in first:
             self.store.append(job.id, finite_json(record), done=1)
+        job = self.store.get(job.id) if first else job  # as queued, before a thread takes it
         self._queue.put(job.id)
-        return self.store.get(job.id)
+        return job
 
     def get(self, job_id: str) -> Job:
         return self.store.get(job_id)

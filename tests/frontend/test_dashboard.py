@@ -173,7 +173,8 @@ def test_a_recent_sweep_opens_again(page: Any) -> None:
     page.wait_for_function("document.body.dataset.ready === 'true'")
     page.click(f"#jobs li[data-id='{job_id}']")
     wait_status(page, "succeeded")
-    assert page.evaluate("window.bogieLab.records.length") == 22
+    # The status names the finished job at once; its records come with the events.
+    page.wait_for_function("window.bogieLab.records.length === 22", timeout=30_000)
     page.wait_for_selector(f"#jobs li.current[data-id='{job_id}']")  # marked in the list
 
 
