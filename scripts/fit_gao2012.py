@@ -119,7 +119,10 @@ def preset_document(request: Request, result: Calibration, form: str, costs: dic
         f"{'with' if FORMS[form] else 'without'} the constant spin creepage of the centred "
         f"contact: the form with the lower cost (costs: {costs})"
     )
-    notes["bounds"] = f"sources of the bounds: {HANDBOOK}"
+    notes["bounds"] = (
+        f"the bounds span typical two-axle passenger bogies as in {HANDBOOK}; "
+        "engineering judgement, not checked value by value against them"
+    )
     notes["k0"] = "printed so (14.6e7 N/m); 1.46e7 N/m is the Cooperrider value"
     for name in sources:
         if sources[name] == "spec":
