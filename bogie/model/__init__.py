@@ -1,7 +1,7 @@
 """The bogie model: parameters, presets, compiled vector field, Jacobian, the system object."""
 
 from bogie.model import presets
-from bogie.model.equations import STATE_NAMES, VECTOR_LAYOUT
+from bogie.model.layout import STATE_NAMES, VECTOR_LAYOUT
 from bogie.model.params import PARAMETER_NAMES, BogieParams
 from bogie.model.system import BOGIE, jacobian, rhs, state
 

@@ -21,7 +21,8 @@ import numpy as np
 from numba import carray, cfunc, njit
 
 from bogie.dynamics.system import SYSTEM_FUNCTION
-from bogie.model.equations import N_PARAMETERS, SPIN_PRELOAD, bogie_rhs_generic
+from bogie.model import parameter_index as param
+from bogie.model.equations import bogie_rhs_generic
 
 _N = 14
 
@@ -36,18 +37,18 @@ def _combine(a, x, b, y):
 def _wheel_forces_and_gradients(s, yw, psw, dyw, dpsw, V, p):
     """``(FX, FY, MZ, Ny)`` of one wheel (``s = +1`` left, ``-1`` right) as in
     ``equations._wheel_forces``, and their gradients over ``u = (yw, psw, dyw, dpsw)``."""
-    lam = p[1]
-    delta0 = p[2]
-    eps0 = p[3]
-    sigma = p[4]
-    f11 = p[7]
-    f22 = p[8]
-    f23 = p[9]
-    f33 = p[10]
-    mu = p[11]
-    W = p[12]
-    a0 = p[13]
-    r0 = p[14]
+    lam = p[param.lam]
+    delta0 = p[param.delta0]
+    eps0 = p[param.eps0]
+    sigma = p[param.sigma]
+    f11 = p[param.f11]
+    f22 = p[param.f22]
+    f23 = p[param.f23]
+    f33 = p[param.f33]
+    mu = p[param.mu]
+    W = p[param.W]
+    a0 = p[param.a0]
+    r0 = p[param.r0]
 
     roll = sigma / a0  # d phw / d yw = d dphw / d dyw
     dphw = roll * dyw
@@ -76,7 +77,7 @@ def _wheel_forces_and_gradients(s, yw, psw, dyw, dpsw, V, p):
     )
     spin = Omega - psw * dphw
     xi_sp = (-s * spin * sin_delta + dpsw * cos_delta) / V
-    xi_sp += (1.0 - p[SPIN_PRELOAD]) * s * np.sin(delta0) / r0  # a constant: no gradient
+    xi_sp += (1.0 - p[param.spin_preload]) * s * np.sin(delta0) / r0  # a constant: no gradient
     g_xi_sp = (
         (-s * spin * cos_delta - dpsw * sin_delta) * d_delta / V,
         s * dphw * sin_delta / V,
@@ -150,35 +151,35 @@ def _wheel_forces_and_gradients(s, yw, psw, dyw, dpsw, V, p):
 @njit(cache=True, error_model="numpy")
 def bogie_jacobian_analytic(y, p, out):
     """Write ``df/dy`` (14, 14) of the bogie into ``out``, by the chain rule."""
-    V = p[0]
-    sigma = p[4]
-    k0 = p[5]
-    eta = p[6]
-    a0 = p[13]
-    r0 = p[14]
-    mw = p[15]
-    iwz = p[16]
-    iwy = p[17]
-    mt = p[18]
-    itx = p[19]
-    itz = p[20]
-    kpx = p[21]
-    kpy = p[22]
-    kpz = p[23]
-    cpx = p[24]
-    cpy = p[25]
-    cpz = p[26]
-    ksx = p[27]
-    ksy = p[28]
-    ksz = p[29]
-    csx = p[30]
-    csy = p[31]
-    csz = p[32]
-    dw = p[33]
-    ds = p[34]
-    lt = p[35]
-    htw = p[36]
-    hbt = p[37]
+    V = p[param.V]
+    sigma = p[param.sigma]
+    k0 = p[param.k0]
+    eta = p[param.eta]
+    a0 = p[param.a0]
+    r0 = p[param.r0]
+    mw = p[param.mw]
+    iwz = p[param.iwz]
+    iwy = p[param.iwy]
+    mt = p[param.mt]
+    itx = p[param.itx]
+    itz = p[param.itz]
+    kpx = p[param.kpx]
+    kpy = p[param.kpy]
+    kpz = p[param.kpz]
+    cpx = p[param.cpx]
+    cpy = p[param.cpy]
+    cpz = p[param.cpz]
+    ksx = p[param.ksx]
+    ksy = p[param.ksy]
+    ksz = p[param.ksz]
+    csx = p[param.csx]
+    csy = p[param.csy]
+    csz = p[param.csz]
+    dw = p[param.dw]
+    ds = p[param.ds]
+    lt = p[param.lt]
+    htw = p[param.htw]
+    hbt = p[param.hbt]
     roll = sigma / a0
     Omega = V / r0
 
@@ -252,7 +253,7 @@ def bogie_jacobian_analytic(y, p, out):
             out[9 + i, columns[c]] += yaw / iwz
         out[9 + i, 2 + i] += a0 * (FY_r + Ny_r - FY_l - Ny_l) / iwz  # d(a0 psw (...))/d psw
         out[9 + i, 7 + i] -= iwy * roll * Omega / iwz  # gyroscopic term iwy dphw Omega
-        flag = p[N_PARAMETERS + i] if p.size > N_PARAMETERS else -1.0
+        flag = p[param.SIZE + i] if p.size > param.SIZE else -1.0
         contact = (yw * yw >= eta * eta) if flag < 0.0 else flag > 0.5
         if contact:
             out[7 + i, i] -= k0 / mw  # the flange spring

@@ -7,8 +7,8 @@ to rounding, with no subtraction and so no truncation-versus-cancellation trade-
 equivalent to forward-mode automatic differentiation). Branches compare real parts, so at the
 flange kink the derivative of the branch the real state lies in is taken.
 
-State layout: ``y = [yw1, yw2, psw1, psw2, yt, pst, pht, dyw1, dyw2, dpsw1, dpsw2, dyt, dpst,
-dpht]``; parameter vector layout: ``VECTOR_LAYOUT`` (speed first, then spec section 7 order),
+State and parameter layouts: :mod:`bogie.model.layout`; parameters are read by name through
+the generated :mod:`bogie.model.parameter_index` (``p[param.eta]``), the parameter vector
 optionally followed by the integrator's two piece flags (flange contact of wheelset 1 and 2; see
 :mod:`bogie.dynamics.rk`).
 """
@@ -19,23 +19,16 @@ import numpy as np
 from numba import carray, cfunc, njit
 
 from bogie.dynamics.system import SYSTEM_FUNCTION
-
-STATE_NAMES = (
-    "yw1", "yw2", "psw1", "psw2", "yt", "pst", "pht",
-    "dyw1", "dyw2", "dpsw1", "dpsw2", "dyt", "dpst", "dpht",
-)  # fmt: skip
-
-VECTOR_LAYOUT = (
-    "V", "lam", "delta0", "eps0", "sigma", "k0", "eta", "f11", "f22", "f23", "f33", "mu", "W",
-    "a0", "r0", "mw", "iwz", "iwy", "mt", "itx", "itz", "kpx", "kpy", "kpz", "cpx", "cpy",
-    "cpz", "ksx", "ksy", "ksz", "csx", "csy", "csz", "dw", "ds", "lt", "htw", "hbt",
-    "spin_preload",
-)  # fmt: skip
+from bogie.model import parameter_index as param
+from bogie.model.layout import STATE_NAMES as STATE_NAMES  # re-exported
+from bogie.model.layout import VECTOR_LAYOUT as VECTOR_LAYOUT
 
 COMPLEX_STEP = 1e-30
-# Length of the parameter vector; the integrator appends the two flange-contact piece flags.
-N_PARAMETERS = len(VECTOR_LAYOUT)
-SPIN_PRELOAD = VECTOR_LAYOUT.index("spin_preload")  # 1.0: the printed equations, 0.0: variant
+# Kept for importers: the length of the parameter vector (the integrator appends the two
+# flange-contact piece flags) and the index of the spin-preload switch (1.0: the printed
+# equations, 0.0: the variant).
+N_PARAMETERS = param.SIZE
+SPIN_PRELOAD = param.spin_preload
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -58,17 +51,17 @@ def _wheel_forces(s, yw, psw, dyw, dpsw, phw, dphw, V, Omega, p):
     Returns ``(FX, FY, MZ, Ny)``: longitudinal and lateral creep force [N], spin creep moment
     [N m] and lateral component of the normal force [N].
     """
-    lam = p[1]
-    delta0 = p[2]
-    eps0 = p[3]
-    f11 = p[7]
-    f22 = p[8]
-    f23 = p[9]
-    f33 = p[10]
-    mu = p[11]
-    W = p[12]
-    a0 = p[13]
-    r0 = p[14]
+    lam = p[param.lam]
+    delta0 = p[param.delta0]
+    eps0 = p[param.eps0]
+    f11 = p[param.f11]
+    f22 = p[param.f22]
+    f23 = p[param.f23]
+    f33 = p[param.f33]
+    mu = p[param.mu]
+    W = p[param.W]
+    a0 = p[param.a0]
+    r0 = p[param.r0]
 
     r = r0 + s * lam * yw
     delta = delta0 + s * eps0 * yw / a0
@@ -78,7 +71,7 @@ def _wheel_forces(s, yw, psw, dyw, dpsw, phw, dphw, V, Omega, p):
     xi_y = (-V * psw + dyw + r * dphw) / (V * cos_delta)
     xi_sp = (-s * (Omega - psw * dphw) * sin_delta + dpsw * cos_delta) / V
     # The variant without spin preload takes away the constant part -s sin(delta0) / r0.
-    xi_sp += (1.0 - p[SPIN_PRELOAD]) * s * np.sin(delta0) / r0
+    xi_sp += (1.0 - p[param.spin_preload]) * s * np.sin(delta0) / r0
     Fx = -f11 * xi_x
     Fy = -f22 * xi_y - f23 * xi_sp
     Mz = f23 * xi_y - f33 * xi_sp
@@ -108,35 +101,35 @@ def _wheel_forces(s, yw, psw, dyw, dpsw, phw, dphw, V, Omega, p):
 @njit(cache=True, error_model="numpy")
 def bogie_rhs_generic(y, p, out):
     """Write ``dy/dt`` of the bogie into ``out`` (spec section 6). ``y``, ``out``: (14,)."""
-    V = p[0]
-    sigma = p[4]
-    k0 = p[5]
-    eta = p[6]
-    a0 = p[13]
-    r0 = p[14]
-    mw = p[15]
-    iwz = p[16]
-    iwy = p[17]
-    mt = p[18]
-    itx = p[19]
-    itz = p[20]
-    kpx = p[21]
-    kpy = p[22]
-    kpz = p[23]
-    cpx = p[24]
-    cpy = p[25]
-    cpz = p[26]
-    ksx = p[27]
-    ksy = p[28]
-    ksz = p[29]
-    csx = p[30]
-    csy = p[31]
-    csz = p[32]
-    dw = p[33]
-    ds = p[34]
-    lt = p[35]
-    htw = p[36]
-    hbt = p[37]
+    V = p[param.V]
+    sigma = p[param.sigma]
+    k0 = p[param.k0]
+    eta = p[param.eta]
+    a0 = p[param.a0]
+    r0 = p[param.r0]
+    mw = p[param.mw]
+    iwz = p[param.iwz]
+    iwy = p[param.iwy]
+    mt = p[param.mt]
+    itx = p[param.itx]
+    itz = p[param.itz]
+    kpx = p[param.kpx]
+    kpy = p[param.kpy]
+    kpz = p[param.kpz]
+    cpx = p[param.cpx]
+    cpy = p[param.cpy]
+    cpz = p[param.cpz]
+    ksx = p[param.ksx]
+    ksy = p[param.ksy]
+    ksz = p[param.ksz]
+    csx = p[param.csx]
+    csy = p[param.csy]
+    csz = p[param.csz]
+    dw = p[param.dw]
+    ds = p[param.ds]
+    lt = p[param.lt]
+    htw = p[param.htw]
+    hbt = p[param.hbt]
 
     yt = y[4]
     pst = y[5]
@@ -175,7 +168,7 @@ def bogie_rhs_generic(y, p, out):
 
         out[i] = dyw
         out[2 + i] = dpsw
-        flag = p[N_PARAMETERS + i] if p.size > N_PARAMETERS else -1.0
+        flag = p[param.SIZE + i] if p.size > param.SIZE else -1.0
         Ft = _flange_force(yw, k0, eta, flag)
         out[7 + i] = (-Fyf + FY_l + FY_r + Ny_l + Ny_r - Ft) / mw
         out[9 + i] = (
@@ -237,7 +230,7 @@ def bogie_variational_complex_step_generic(y, p, out):
 @njit(cache=True, error_model="numpy")
 def bogie_switches_generic(y, p, out):
     """Switching functions ``yw_i^2 - eta^2``: zero exactly at the flange kinks ``|yw_i| = eta``."""
-    eta = p[6]
+    eta = p[param.eta]
     out[0] = y[0] * y[0] - eta * eta
     out[1] = y[1] * y[1] - eta * eta
 

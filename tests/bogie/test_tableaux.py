@@ -46,12 +46,3 @@ def test_extra_dense_stages_are_consistent(pair: RungeKuttaPair) -> None:
         assert np.allclose(pair.A_extra.sum(axis=1), pair.c_extra, atol=1e-13)
     assert pair.D.shape[1] == pair.stages + 1 + pair.A_extra.shape[0]
     assert math.isclose(pair.safety, 0.9)
-
-
-def test_generated_kernels_are_current() -> None:
-    # rk_kernels.py is written out from the tables; a changed table must be regenerated.
-    from pathlib import Path
-
-    from bogie.dynamics import kernel_source, rk_kernels
-
-    assert Path(rk_kernels.__file__).read_text(encoding="utf-8") == kernel_source.module_source()

@@ -1,0 +1,44 @@
+"""The bogie's flat layouts: the state vector and the parameter vector of the compiled kernels.
+
+State layout: ``y = [yw1, yw2, psw1, psw2, yt, pst, pht, dyw1, dyw2, dpsw1, dpsw2, dyt, dpst,
+dpht]`` (wheelset lateral displacements and yaw angles, frame lateral displacement, yaw and roll
+angles, then their rates; ``shared/spec/model.md`` section 6). Parameter layout:
+``VECTOR_LAYOUT``, speed first, then the spec's section 7 order; the integrator may append its
+two flange-contact piece flags (see :mod:`bogie.dynamics.rk`).
+
+The kernels read parameters by name through :mod:`bogie.model.parameter_index`, generated from
+``VECTOR_LAYOUT``; after changing the layout regenerate it (a test checks it is current):
+
+    .venv/bin/python -m bogie.model.layout > bogie/model/parameter_index.py
+"""
+
+from __future__ import annotations
+
+STATE_NAMES = (
+    "yw1", "yw2", "psw1", "psw2", "yt", "pst", "pht",
+    "dyw1", "dyw2", "dpsw1", "dpsw2", "dyt", "dpst", "dpht",
+)  # fmt: skip
+
+VECTOR_LAYOUT = (
+    "V", "lam", "delta0", "eps0", "sigma", "k0", "eta", "f11", "f22", "f23", "f33", "mu", "W",
+    "a0", "r0", "mw", "iwz", "iwy", "mt", "itx", "itz", "kpx", "kpy", "kpz", "cpx", "cpy",
+    "cpz", "ksx", "ksy", "ksz", "csx", "csy", "csz", "dw", "ds", "lt", "htw", "hbt",
+    "spin_preload",
+)  # fmt: skip
+
+
+def parameter_index_source() -> str:
+    """Source of :mod:`bogie.model.parameter_index`."""
+    from bogie.dynamics.kernel_source import index_source  # the generator: not needed to run
+
+    return index_source(
+        VECTOR_LAYOUT,
+        command="python -m bogie.model.layout",
+        description="Position of each parameter in the bogie's parameter vector\n"
+        "(:data:`bogie.model.layout.VECTOR_LAYOUT`), and its length ``SIZE``; the piece flags\n"
+        "of the integrator, where appended, follow at ``SIZE`` and ``SIZE + 1``.",
+    )
+
+
+if __name__ == "__main__":
+    print(parameter_index_source(), end="")
