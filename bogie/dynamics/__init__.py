@@ -5,13 +5,15 @@ Nothing here knows about the bogie; every algorithm is tested on systems with kn
 
 from bogie.dynamics.integration import Crossings, Section, StepStatistics, Trajectory, integrate
 from bogie.dynamics.system import SYSTEM_FUNCTION, System
-from bogie.dynamics.tableaux import DOP5, DOP853, PAIRS, RungeKuttaPair
+from bogie.dynamics.tableaux import DOP5, DOP853, METHODS, PAIRS, TABLEAUX, RungeKuttaPair
 
 __all__ = [
     "DOP5",
     "DOP853",
+    "METHODS",
     "PAIRS",
     "SYSTEM_FUNCTION",
+    "TABLEAUX",
     "Crossings",
     "RungeKuttaPair",
     "Section",

@@ -35,7 +35,7 @@ from numba import njit
 
 from bogie.dynamics import rk_kernels
 from bogie.dynamics.pointers import data_pointer, row_pointer
-from bogie.dynamics.tableaux import DOP5, DOP853
+from bogie.dynamics.tableaux import TABLEAUX
 
 STATUS_SUCCESS = 0
 STATUS_MAX_STEPS = 1
@@ -54,29 +54,13 @@ _EPS = 2.220446049250313e-16
 _ROOT_MAX_ITERATIONS = 200
 
 
-METHOD_IDS = {"DOP5": 0, "DOP853": 1}
+# Method id: the position of the pair in TABLEAUX, as in the generated dispatch
+# (rk_kernels.attempt and rk_kernels.build_dense).
+METHOD_IDS = {pair.name: method for method, pair in enumerate(TABLEAUX)}
 # Rows of K (stages, f(y_new), extra dense stages) and of F (interpolation coefficients).
-_K_ROWS = (DOP5.D.shape[1], DOP853.D.shape[1])
-_F_ROWS = (3 + DOP5.D.shape[0], 3 + DOP853.D.shape[0])
-_STAGES = (DOP5.stages, DOP853.stages)
-
-
-@njit(cache=True, error_model="numpy")
-def _attempt(method, f, p, y, h, K, y_stage, y_new, rtol, atol, n):
-    """One trial step of the pair ``method``; returns (error norm, f-evaluations)."""
-    if method == 0:
-        evaluations = rk_kernels.dop5_stages(f, p, y, h, K, y_stage, y_new, n)
-        return rk_kernels.dop5_error(K, h, y, y_new, rtol, atol, n), evaluations
-    evaluations = rk_kernels.dop853_stages(f, p, y, h, K, y_stage, y_new, n)
-    return rk_kernels.dop853_error(K, h, y, y_new, rtol, atol, n), evaluations
-
-
-@njit(cache=True, error_model="numpy")
-def _build_dense(method, f, p, F, K, y, y_new, h, y_stage, n):
-    """Dense output of the step just taken into ``F``; returns the f-evaluations it cost."""
-    if method == 0:
-        return rk_kernels.dop5_dense(f, p, F, K, y, y_new, h, y_stage, n)
-    return rk_kernels.dop853_dense(f, p, F, K, y, y_new, h, y_stage, n)
+_K_ROWS = tuple(int(pair.D.shape[1]) for pair in TABLEAUX)
+_F_ROWS = tuple(3 + int(pair.D.shape[0]) for pair in TABLEAUX)
+_STAGES = tuple(pair.stages for pair in TABLEAUX)
 
 
 @njit(cache=True, error_model="numpy")
@@ -358,7 +342,7 @@ def integrate_compiled(
         attempts += 1
 
         # Stages; the last one is f(y_new), the next step's first (FSAL).
-        err, evaluations = _attempt(method, f, q, y, h, K, y_stage, y_new, rtol, atol, n)
+        err, evaluations = rk_kernels.attempt(method, f, q, y, h, K, y_stage, y_new, rtol, atol, n)
         stats[STAT_RHS_EVALUATIONS] += evaluations
         if not math.isfinite(_dot(y_new, y_new, n)):
             err = math.inf
@@ -413,7 +397,7 @@ def integrate_compiled(
                     if frozen[j] >= 0.0 or (g_new[j] >= 0.0) == (q[n_p + j] > 0.5):
                         continue  # a frozen piece, or still on the flagged piece
                     if not dense_ready:
-                        stats[STAT_RHS_EVALUATIONS] += _build_dense(
+                        stats[STAT_RHS_EVALUATIONS] += rk_kernels.build_dense(
                             method, f, q, F, K, y, y_new, h, y_stage, n
                         )
                         dense_ready = True
@@ -449,7 +433,7 @@ def integrate_compiled(
                         if not (toward * d0 > 0.0 and toward * d1 < 0.0):
                             continue
                         if not dense_ready:
-                            stats[STAT_RHS_EVALUATIONS] += _build_dense(
+                            stats[STAT_RHS_EVALUATIONS] += rk_kernels.build_dense(
                                 method, f, q, F, K, y, y_new, h, y_stage, n
                             )
                             dense_ready = True
@@ -492,7 +476,7 @@ def integrate_compiled(
                 crossed = True
             if crossed:
                 if not dense_ready:
-                    stats[STAT_RHS_EVALUATIONS] += _build_dense(
+                    stats[STAT_RHS_EVALUATIONS] += rk_kernels.build_dense(
                         method, f, q, F, K, y, y_new, h, y_stage, n
                     )
                     dense_ready = True
@@ -525,7 +509,7 @@ def integrate_compiled(
             if t_sample > t_new and not last:
                 break
             if not dense_ready:
-                stats[STAT_RHS_EVALUATIONS] += _build_dense(
+                stats[STAT_RHS_EVALUATIONS] += rk_kernels.build_dense(
                     method, f, q, F, K, y, y_new, h, y_stage, n
                 )
                 dense_ready = True

@@ -9,6 +9,11 @@ and a 3rd-order estimate). Dense output adds ``A_extra``/``c_extra`` stages and 
 
 with ``F0 = y1 - y0``, ``F1 = h f0 - F0``, ``F2 = 2 F0 - h (f0 + f1)`` and
 ``F[3:] = h * D @ K`` (Hairer, Norsett & Wanner, Solving ODEs I, sections II.5 and II.6).
+
+``TABLEAUX`` is the one table of pairs: the integrator's methods (:data:`METHODS`, ``PAIRS``
+with the aliases) and the compiled kernels and their dispatch (generated from it by
+:mod:`bogie.dynamics.kernel_source`) all derive from it. Adding a pair is adding its tableau
+there and regenerating the kernels.
 """
 
 from __future__ import annotations
@@ -40,10 +45,19 @@ class RungeKuttaPair:
     fac_min: float  # the step shrinks by at most this factor
     fac_max: float  # and grows by at most this one
     safety: float = 0.9
+    aliases: tuple[str, ...] = ()  # further names that select the pair in ``integrate``
 
     @property
     def stages(self) -> int:
         return int(self.b.size)
+
+    @property
+    def kernel_prefix(self) -> str:
+        """Prefix of the pair's generated kernels: ``dop853`` -> ``dop853_stages``, ..."""
+        prefix = self.name.lower()
+        if not prefix.isidentifier():
+            raise ValueError(f"pair name {self.name!r} does not make a kernel name")
+        return prefix
 
 
 def _dopri5() -> RungeKuttaPair:
@@ -86,6 +100,7 @@ def _dopri5() -> RungeKuttaPair:
         beta=0.04,
         fac_min=0.2,
         fac_max=10.0,
+        aliases=("DOPRI5", "RK45"),
     )
 
 
@@ -112,4 +127,12 @@ def _dop853() -> RungeKuttaPair:
 DOP5 = _dopri5()
 DOP853 = _dop853()
 
-PAIRS: dict[str, RungeKuttaPair] = {"DOP5": DOP5, "DOPRI5": DOP5, "RK45": DOP5, "DOP853": DOP853}
+# The pairs, in the order of their method ids in the compiled dispatch.
+TABLEAUX: tuple[RungeKuttaPair, ...] = (DOP5, DOP853)
+
+METHODS: tuple[str, ...] = tuple(pair.name for pair in TABLEAUX)
+
+# Every name that selects a pair (upper case): its own and its aliases.
+PAIRS: dict[str, RungeKuttaPair] = {
+    name.upper(): pair for pair in TABLEAUX for name in (pair.name, *pair.aliases)
+}

@@ -8,11 +8,10 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from bogie.dynamics import DOP5, DOP853, Section, integrate
+from bogie.dynamics import DOP5, DOP853, METHODS, Section, integrate
 from bogie.errors import InputError, IntegrationError
 from tests.bogie.systems import BLOWUP, LORENZ, OSCILLATOR, SQRT, STOP, linear_system
 
-METHODS = ["DOP5", "DOP853"]
 W = np.array([2.0])  # oscillator angular frequency [rad/s]
 
 
