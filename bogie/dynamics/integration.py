@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -245,60 +244,28 @@ def integrate(
             raise InputError(f"no switching function {j} to freeze (located: {locate_switches})")
         frozen[j] = 1.0 if piece else 0.0
 
-    raw: Any = rk.integrate_compiled(
-        system.rhs,
-        switches,
-        n_switches,
-        parameters,
-        state,
-        t_end,
-        rk.METHOD_IDS[pair.name],
-        pair.error_order,
-        pair.beta,
-        pair.fac_min,
-        pair.fac_max,
-        pair.safety,
-        rtol,
-        atol_array,
-        h_first,
-        max_step,
-        int(max_steps),
-        sample_dt,
-        n_samples,
-        normal,
-        side,
-        direction,
-        use_section,
-        bool(locate_switches),
-        frozen,
+    control = rk.StepControl.of(pair, rtol=rtol, atol=atol_array, first_step=h_first,
+                                max_step=max_step, max_steps=int(max_steps))  # fmt: skip
+    recording = rk.Recording(sample_dt, n_samples, normal, side, direction, use_section)
+    switching = rk.Switching(n_switches, bool(locate_switches), frozen)
+    raw = rk.integrate_compiled(
+        system.rhs, switches, parameters, state, t_end, control, recording, switching
     )
-    (
-        code,
-        t_final,
-        y_final,
-        samples,
-        n_filled,
-        cross_t,
-        cross_y,
-        cross_section,
-        stats,
-        h,
-        peaks,
-    ) = raw
-    status = _STATUS_NAMES[int(code)]
-    message = _message(status, float(t_final), float(h), int(max_steps), system.name)
+    status = _STATUS_NAMES[int(raw.status)]
+    message = _message(status, float(raw.t_final), float(raw.last_step), int(max_steps),
+                       system.name)  # fmt: skip
     return Trajectory(
-        t=np.arange(n_filled) * sample_dt,
-        y=samples[:n_filled],
-        crossings=Crossings(cross_t, cross_y, cross_section),
-        stats=StepStatistics(*(int(value) for value in stats)),
+        t=np.arange(raw.n_filled) * sample_dt,
+        y=raw.samples[: raw.n_filled],
+        crossings=Crossings(raw.crossing_t, raw.crossing_y, raw.crossing_section),
+        stats=StepStatistics(*(int(value) for value in raw.stats)),
         status=status,
         message=message,
-        t_final=float(t_final),
-        y_final=y_final,
-        last_step=float(h),
+        t_final=float(raw.t_final),
+        y_final=raw.y_final,
+        last_step=float(raw.last_step),
         method=pair.name,
-        peaks=peaks,
+        peaks=raw.peaks,
     )
 
 

@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -394,10 +394,16 @@ def _events(context: _Context, a: _Node, b: _Node) -> list[_Event]:
     return found
 
 
-def _locate(context: _Context, a: _Node, b: _Node, event: _Event) -> tuple[_Node, float, bool]:
+class _Located(NamedTuple):
+    node: _Node
+    width: float  # of the final bracket in the parameter
+    refined: bool  # False: the bracket of the step, not narrowed
+
+
+def _locate(context: _Context, a: _Node, b: _Node, event: _Event) -> _Located:
     """The zero of ``event.test`` between ``a`` and ``b``: Illinois iterations on the chord
     fraction ``s``, trial points corrected orthogonally to the chord, until the bracket is at
-    most ``special_tol`` wide in the parameter. Returns (node, bracket width, refined)."""
+    most ``special_tol`` wide in the parameter."""
     shooting, settings = context.shooting, context.settings
     scale = shooting.scale
     n = shooting.n
@@ -431,7 +437,7 @@ def _locate(context: _Context, a: _Node, b: _Node, event: _Event) -> tuple[_Node
             break
         true_values[id(node)] = abs(f)
         if f == 0.0:
-            return node, 0.0, True
+            return _Located(node, 0.0, True)
         if (f > 0) == (f_high > 0):
             high, f_high, node_high = s, f, node
             if side == -1:
@@ -445,8 +451,8 @@ def _locate(context: _Context, a: _Node, b: _Node, event: _Event) -> tuple[_Node
     width = abs(node_high.z[n + 1] - node_low.z[n + 1])
     best = min(node_low, node_high, key=lambda node: true_values[id(node)])
     if best is a or best is b:  # no trial point converged: the bracket is the step itself
-        return best, width, False
-    return best, width, width <= settings.special_tol
+        return _Located(best, width, False)
+    return _Located(best, width, width <= settings.special_tol)
 
 
 def _trial(context: _Context, guess: Vector, w: Vector, nearer: _Node) -> _Node | None:
@@ -468,9 +474,14 @@ def _trial(context: _Context, guess: Vector, w: Vector, nearer: _Node) -> _Node 
     return None
 
 
-def _special_point(context: _Context, a: _Node, b: _Node, event: _Event) -> tuple[float, _Node]:
+class _SpecialNode(NamedTuple):
+    position: float  # fraction of the chord from a to b (orders several in one step)
+    node: _Node  # whose point carries its SpecialPoint
+
+
+def _special_point(context: _Context, a: _Node, b: _Node, event: _Event) -> _SpecialNode:
     """The located special point as a node whose point carries its :class:`SpecialPoint`, and
-    its position on the chord (for ordering several in one step)."""
+    its position on the chord."""
     where = context
     if event.kind == GRAZING:
         # Across a stiff contact the orbit map is barely smooth: locate the grazing orbit on
@@ -495,12 +506,19 @@ def _special_point(context: _Context, a: _Node, b: _Node, event: _Event) -> tupl
     )  # fmt: skip
     position = float(np.linalg.norm(node.z - a.z)) / max(float(np.linalg.norm(b.z - a.z)), 1e-300)
     located = _Node(node.corrected, replace(node.point, special=special), node.tangent)
-    return position, located
+    return _SpecialNode(position, located)
+
+
+class CycleGuess(NamedTuple):
+    """A first guess of a periodic orbit: a state on it and its period [s]."""
+
+    state: NDArray[np.float64]
+    period: float
 
 
 def cycle_from_hopf(
     system: System, p: ArrayLike, equilibrium: ArrayLike, amplitude: float
-) -> tuple[NDArray[np.float64], float]:
+) -> CycleGuess:
     """A first guess of the small cycle born at a Hopf point: ``x0 = x_eq + a Re(v)``, with
     ``v`` the critical eigenvector scaled to unit max norm, and ``T = 2 pi / omega``."""
     parameters = np.ascontiguousarray(p, dtype=np.float64)
@@ -510,7 +528,7 @@ def cycle_from_hopf(
     k = int(upper[np.argmax(eigenvalues.real[upper])])
     v = vectors[:, k]
     v = v / v[np.argmax(np.abs(v))]  # real, unit-size largest component: a clean phase
-    return x + amplitude * v.real, float(2 * math.pi / eigenvalues[k].imag)
+    return CycleGuess(x + amplitude * v.real, float(2 * math.pi / eigenvalues[k].imag))
 
 
 def is_symmetric_orbit(shooting: Shooting, z: Vector, tol: float = 1e-6) -> bool:
@@ -668,7 +686,7 @@ def follow_branch(
         located = sorted(
             (_special_point(context, current, candidate, event)
              for event in _events(context, current, candidate)),
-            key=lambda item: item[0],
+            key=lambda item: item.position,
         )  # fmt: skip
         for _, special in located:
             yield special.point

@@ -1,7 +1,9 @@
 """Compiled adaptive embedded Runge-Kutta integration with dense output, section crossings and
 located switching points.
 
-The one entry point, :func:`integrate_compiled`, is generic: the right-hand side ``f`` and the
+The one entry point, :func:`integrate_compiled`, is generic (its options and its result are the
+named tuples :class:`StepControl`, :class:`Recording`, :class:`Switching` and
+:class:`CompiledTrajectory`): the right-hand side ``f`` and the
 switching functions ``g`` arrive as numba first-class functions (``cfunc``s of
 :data:`bogie.dynamics.system.SYSTEM_FUNCTION`), the pair's coefficients as arrays
 (:mod:`bogie.dynamics.tableaux`). Being typed by signature, not by the function object, the
@@ -29,13 +31,15 @@ Algorithms (Hairer, Norsett & Wanner, Solving ODEs I, 2nd ed.):
 from __future__ import annotations
 
 import math
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from bogie.dynamics import rk_kernels
 from bogie.dynamics.pointers import data_pointer, row_pointer
-from bogie.dynamics.tableaux import TABLEAUX
+from bogie.dynamics.tableaux import TABLEAUX, RungeKuttaPair
 
 STATUS_SUCCESS = 0
 STATUS_MAX_STEPS = 1
@@ -222,46 +226,104 @@ def _initial_step(f, p, y, f0, order, rtol, atol, h_max, t_span, y_stage, f_stag
     return min(100.0 * h, h1, h_max, t_span)
 
 
-@njit(cache=True, error_model="numpy")
-def integrate_compiled(
-    f,
-    g,
-    n_switches,
-    p,
-    y0,
-    t_end,
-    method,
-    error_order,
-    beta,
-    fac_min,
-    fac_max,
-    safety,
-    rtol,
-    atol,
-    h_first,
-    h_max,
-    max_steps,
-    sample_dt,
-    n_samples,
-    normal,
-    side,
-    direction,
-    use_section,
-    locate_switches,
-    frozen,
-):
-    """Integrate the autonomous system ``dy/dt = f(y, p)`` from ``t = 0`` to ``t_end``.
+class StepControl(NamedTuple):
+    """How the steps are taken: the pair (its method id, the position in ``TABLEAUX``, and its
+    step-size control constants, see :class:`bogie.dynamics.tableaux.RungeKuttaPair`) and the
+    caller's tolerances and bounds."""
 
-    Returns ``(status, t, y, samples, n_filled, cross_t, cross_y, cross_section, stats, h,
-    peaks)``:
-    ``samples[k]`` is the state at ``k * sample_dt`` for ``k < n_filled``; crossings of the
-    section ``normal . y = 0`` (direction +1: increasing only, -1: decreasing only, 0: both)
-    carry their time, state and section label (1 where ``side . y >= 0``, else 2); ``peaks``
-    is the largest ``|y_i|`` over the accepted step ends and the crossings (steps resolve the
-    motion, and a crossing of ``dx/dt = 0`` is an extremum of ``x``). ``frozen[j]`` >= 0 holds
-    the piece of switching function ``j`` at that flag for the whole integration (the field is
-    then smooth across that surface: its piece continued past it); -1 lets it switch.
+    method: int
+    error_order: int
+    beta: float
+    fac_min: float
+    fac_max: float
+    safety: float
+    rtol: float
+    atol: NDArray[np.float64]  # (n,)
+    first_step: float  # [s]; 0: Hairer's initial step
+    max_step: float  # [s]
+    max_steps: int  # bound on step attempts
+
+    @classmethod
+    def of(cls, pair: RungeKuttaPair, **tolerances: Any) -> StepControl:
+        """The control of ``pair`` with the tolerances and bounds named in ``tolerances``."""
+        return cls(METHOD_IDS[pair.name], int(pair.error_order), float(pair.beta),
+                   float(pair.fac_min), float(pair.fac_max), float(pair.safety),
+                   **tolerances)  # fmt: skip
+
+
+class Recording(NamedTuple):
+    """What is kept besides the end: ``n_samples`` uniform samples ``sample_dt`` [s] apart, and
+    the crossings of the section ``normal . y = 0`` (``direction`` +1: increasing only, -1:
+    decreasing only, 0: both), labelled 1 where ``side . y >= 0``, else 2."""
+
+    sample_dt: float
+    n_samples: int
+    normal: NDArray[np.float64]  # (n,)
+    side: NDArray[np.float64]  # (n,)
+    direction: int
+    use_section: bool
+
+
+class Switching(NamedTuple):
+    """The system's ``n_switches`` switching functions: ``locate`` cuts steps to end on their
+    zeros; ``frozen[j]`` >= 0 holds the piece of function ``j`` at that flag for the whole
+    integration (the field is then smooth across that surface: its piece continued past it),
+    -1 lets it switch."""
+
+    n_switches: int
+    locate: bool
+    frozen: NDArray[np.float64]  # (max(n_switches, 1),)
+
+
+class CompiledTrajectory(NamedTuple):
+    """What :func:`integrate_compiled` returns: the status code (``STATUS_*``), the time and
+    state where it stopped, the samples (the first ``n_filled`` rows of ``samples`` filled:
+    ``samples[k]`` is the state at ``k * sample_dt``), the crossings' times, states and
+    section labels, the statistics (``STAT_*`` layout), the last step size, and ``peaks``, the
+    largest ``|y_i|`` over the accepted step ends and the crossings (steps resolve the motion,
+    and a crossing of ``dx/dt = 0`` is an extremum of ``x``)."""
+
+    status: int
+    t_final: float
+    y_final: NDArray[np.float64]  # (n,)
+    samples: NDArray[np.float64]  # (n_samples, n)
+    n_filled: int
+    crossing_t: NDArray[np.float64]  # (k,) [s]
+    crossing_y: NDArray[np.float64]  # (k, n)
+    crossing_section: NDArray[np.int8]  # (k,) in {1, 2}
+    stats: NDArray[np.int64]  # (N_STATS,)
+    last_step: float  # [s]
+    peaks: NDArray[np.float64]  # (n,)
+
+
+@njit(cache=True, error_model="numpy")
+def integrate_compiled(f, g, p, y0, t_end, control, recording, switching):
+    """Integrate the autonomous system ``dy/dt = f(y, p)`` from ``t = 0`` to ``t_end`` with
+    the steps of ``control`` (:class:`StepControl`), keeping what ``recording`` asks for
+    (:class:`Recording`), on the pieces of the switching functions ``g`` that ``switching``
+    describes (:class:`Switching`). Returns a :class:`CompiledTrajectory`.
     """
+    method = control.method
+    error_order = control.error_order
+    beta = control.beta
+    fac_min = control.fac_min
+    fac_max = control.fac_max
+    safety = control.safety
+    rtol = control.rtol
+    atol = control.atol
+    h_first = control.first_step
+    h_max = control.max_step
+    max_steps = control.max_steps
+    sample_dt = recording.sample_dt
+    n_samples = recording.n_samples
+    normal = recording.normal
+    side = recording.side
+    direction = recording.direction
+    use_section = recording.use_section
+    n_switches = switching.n_switches
+    locate_switches = switching.locate
+    frozen = switching.frozen
+
     n = y0.size
     n_stages = _STAGES[method]
     K = np.zeros((_K_ROWS[method], n))
@@ -538,7 +600,7 @@ def integrate_compiled(
         h = min(h_next, h_max)
 
     stats[STAT_CROSSINGS] = n_cross
-    return (
+    return CompiledTrajectory(
         status,
         t,
         y,

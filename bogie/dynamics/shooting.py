@@ -27,7 +27,7 @@ one integration of the state instead of the state and its n tangent vectors.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +42,13 @@ Matrix = NDArray[np.float64]
 CORRECTORS = ("chord", "newton")
 # Iterates of the chord corrector must shrink at least by this factor per iteration.
 _CONTRACTION = 0.5
+
+
+class MapImage(NamedTuple):
+    """The shooting map at ``x0``: its value (n,) and its derivative ``D_x`` (n, n)."""
+
+    end: Vector
+    derivative: Matrix
 
 
 @dataclass(frozen=True)
@@ -124,15 +131,16 @@ class Shooting:
         end = self.flow(x0, self._time(T), mu)
         return self._mirrored(end) if self.symmetric else end
 
-    def map_with_derivative(self, x0: Vector, T: float, mu: float) -> tuple[Vector, Matrix]:
+    def map_with_derivative(self, x0: Vector, T: float, mu: float) -> MapImage:
+        """:meth:`map` and its derivative ``R M_{T/2}`` (symmetric) or ``M``."""
         n = self.n
         start = np.concatenate([x0, np.eye(n).ravel()])
         result = self.trajectory(self.system.tangent_system(n), start, self._time(T), mu)
         # Row j of the tangent block is the image of e_j: column j of the derivative.
         end, derivative = result.y_final[:n], result.y_final[n:].reshape(n, n).T
         if self.symmetric:
-            return self._mirrored(end), self._mirrored(derivative)
-        return end, derivative
+            return MapImage(self._mirrored(end), self._mirrored(derivative))
+        return MapImage(end, derivative)
 
     def _mirrored(self, a: NDArray[np.float64]) -> NDArray[np.float64]:
         assert self.R is not None

@@ -17,7 +17,7 @@ import itertools
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -235,17 +235,23 @@ def _follow_task(
     return follow(spec, values, direction, first_index, record_from)
 
 
-def plan_chunks(
-    path: Sequence[float], chunks: int, warmup: int
-) -> list[tuple[tuple[float, ...], int, int]]:
-    """Split ``path`` into ``chunks`` contiguous pieces: (values with warm-up, first index,
-    number of warm-up values)."""
+class Chunk(NamedTuple):
+    """A contiguous piece of a sweep's path: its values preceded by ``warmup`` values before
+    its range (which warm the attractor up), and the path index of its first own value."""
+
+    values: tuple[float, ...]
+    first_index: int
+    warmup: int
+
+
+def plan_chunks(path: Sequence[float], chunks: int, warmup: int) -> list[Chunk]:
+    """Split ``path`` into ``chunks`` contiguous pieces."""
     chunks = max(1, min(chunks, len(path)))
     bounds = np.linspace(0, len(path), chunks + 1).round().astype(int)
     plan = []
     for start, stop in itertools.pairwise(bounds):
         lead = min(warmup, start)
-        plan.append((tuple(path[start - lead : stop]), int(start), int(lead)))
+        plan.append(Chunk(tuple(path[start - lead : stop]), int(start), int(lead)))
     return plan
 
 
@@ -278,8 +284,9 @@ def sweep_values(
     task_direction: list[str] = []
     for name in directions:
         path = grid if name == "up" else grid[::-1]
-        for chunk_values, first_index, lead in plan_chunks(path, per_direction, warmup):
-            tasks.append(Task(_follow_task, (spec, chunk_values, name, first_index, lead)))
+        for chunk in plan_chunks(path, per_direction, warmup):
+            tasks.append(Task(_follow_task, (spec, chunk.values, name, chunk.first_index,
+                                             chunk.warmup)))  # fmt: skip
             task_direction.append(name)
 
     pending: dict[str, dict[int, SweepRecord]] = {name: {} for name in directions}
