@@ -19,7 +19,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import JSONResponse
 
 import bogie
-from app.api import dashboard, jobs, presets
+from app.api import dashboard, jobs, presets, studies
 from app.api.limits import BodySizeLimit
 from app.jobs.lifecycle import InvalidTransition
 from app.jobs.pool import WorkerPool
@@ -118,6 +118,8 @@ def create_app(
         return {"status": "ok", "version": bogie.__version__}
 
     app.include_router(presets.router, prefix=API_PREFIX)
+    app.include_router(studies.router, prefix=API_PREFIX)
+    app.include_router(jobs.submission_router(), prefix=API_PREFIX)
     app.include_router(jobs.router, prefix=API_PREFIX)
     dashboard.mount(app)
     return app

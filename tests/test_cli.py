@@ -63,10 +63,10 @@ def test_human_summary(capsys: pytest.CaptureFixture[str]) -> None:
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--speed", "-1", "--t-end", "1"], "speed V must be finite and > 0"),
-        (["--speed", "100", "--t-end", "0"], "t_end must be finite and > 0"),
+        (["--speed", "-1", "--t-end", "1"], "--speed: Input should be greater than 0"),
+        (["--speed", "100", "--t-end", "0"], "--t-end: Input should be greater than 0"),
         (["--speed", "100", "--t-end", "1", "--preset", "nope"], "unknown preset 'nope'"),
-        (["--speed", "100", "--t-end", "1", "--init", "yaw=1"], "unknown state component"),
+        (["--speed", "100", "--t-end", "1", "--init", "yaw=1"], "--disturbance yaw"),
         (["--speed", "100", "--t-end", "1", "--init", "yw1"], "name=value"),
         (["--speed", "100", "--t-end", "1", "--params", "/nonexistent.json"], "cannot read"),
     ],
@@ -147,7 +147,7 @@ def test_sweep_writes_json_csv_html_and_reports_progress(
     ("argv", "message"),
     [
         (["--from", "100", "--to", "110", "--step", "0"], "dv must be non-zero"),
-        (["--from", "110", "--to", "100", "--step", "1"], "dv must be non-zero"),
+        (["--from", "110", "--to", "100", "--step", "1"], "dv must have the sign"),
         (["--from", "100", "--to", "101", "--step", "1", "--keep", "yt,zz"], "keep"),
         (["--from", "100", "--to", "101", "--step", "1", "--record", "0"], "record"),
         (["--from", "100", "--to", "101", "--step", "1", "--classify", "nope=1"], "--classify"),
@@ -178,9 +178,9 @@ def test_analyze_writes_json_and_html(tmp_path: Path, capsys: pytest.CaptureFixt
 
 def test_continue_hopf_and_root_locus(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out, html = tmp_path / "c.json", tmp_path / "c.html"
-    assert main(["continue", "--preset", "reference", "--hopf"]) == 0
+    assert main(["stationary", "--preset", "reference"]) == 0
     assert "Hopf point of the stationary solution: V = 84.929" in capsys.readouterr().out
-    assert main(["continue", "--hopf", "--locus", "--v-min", "60", "--v-max", "100",
+    assert main(["stationary", "--v-min", "60", "--v-max", "100",
                  "--step", "5", "--out", str(out), "--html", str(html)]) == 0  # fmt: skip
     data = json.loads(out.read_text())
     assert data["format"] == "bogie.continuation" and data["version"] == 2
@@ -188,7 +188,7 @@ def test_continue_hopf_and_root_locus(tmp_path: Path, capsys: pytest.CaptureFixt
     assert data["hopf"]["hopf_type"] == "supercritical"
     assert [p["value"] for p in data["branch_stationary"]] == [60.0 + 5 * k for k in range(9)]
     assert "plotly" in html.read_text()
-    assert main(["continue", "--v-min", "10", "--v-max", "50"]) == 2
+    assert main(["stationary", "--v-min", "10", "--v-max", "50"]) == 2
 
 
 def test_continue_from_hopf_writes_the_branch(
@@ -197,7 +197,7 @@ def test_continue_from_hopf_writes_the_branch(
     out, html = tmp_path / "b.json", tmp_path / "b.html"
     assert main(["continue", "--from-hopf", "--max-points", "4", "--quiet", "--out", str(out),
                  "--html", str(html)]) == 0  # fmt: skip
-    assert "4 points in" in capsys.readouterr().out
+    assert "4 points on 1 branch" in capsys.readouterr().out
     branch = json.loads(out.read_text())["branch_periodic"]
     assert len(branch) == 4 and all(abs(p["value"] - 84.93) < 0.1 for p in branch)
     assert len(branch[0]["multipliers"]) == 14 and branch[0]["trivial_multiplier_error"] < 1e-6
@@ -227,8 +227,8 @@ def test_calibrate_fits_as_python_does_and_resumes_from_its_log(
     # Run again: every evaluation comes from the log.
     assert main([*command[:3], "--log", str(log)]) == 0
     again = capsys.readouterr().out
-    assert f"resuming after {len(python) - 1} stored evaluations" in again
-    assert again.count("(stored)") == len(python) - 1
+    assert f"resuming after {len(python)} stored records" in again
+    assert "   0 start" not in again  # nothing is evaluated again
     # Options add to the spec (two unknowns, two targets); the log is of another request.
     assert main([*command, "--log", str(log)]) == 2
     assert "holds another calibration" in capsys.readouterr().err
@@ -240,7 +240,7 @@ def test_calibrate_fits_as_python_does_and_resumes_from_its_log(
     ("arguments", "message"),
     [
         (["--unknown", "kpy", "--target", "hopf_speed=80"], "an unknown is name=low:high"),
-        (["--unknown", "kpy=1e6:1e7", "--target", "top_speed=80"], "unknown quantity 'top_speed'"),
+        (["--unknown", "kpy=1e6:1e7", "--target", "top_speed=80"], "0.quantity: Input should be"),
         (["--unknown", "kpy=4e6:1e7", "--target", "hopf_speed=80"], "outside its bounds"),
         (["--unknown", "kpy=1e6:1e7", "--target", "fold_speed=75", "--v-max", "85"],
          "the target fold_speed cannot be computed from the start"),
@@ -275,7 +275,7 @@ def test_continue_switch_is_validated(capsys: pytest.CaptureFixture[str]) -> Non
     # Asked for the asymmetric branches where the symmetric one has no D: a clear error.
     assert main(["continue", "--from-hopf", "--switch", "D", "--v-max", "86", "--max-points",
                  "40", "--quiet"]) == 2  # fmt: skip
-    assert "switch D: no symmetry-breaking point D on the 40 points computed in [5, 86] m/s" in (
+    assert "switch D: no symmetry-breaking point D on the 40 points computed in [40, 86] m/s" in (
         capsys.readouterr().err
     )
 

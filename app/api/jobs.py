@@ -17,7 +17,7 @@ from pydantic import BaseModel
 from app.api.deps import CanRead, CanWrite, CurrentSettings, Jobs
 from app.jobs.lifecycle import JobStatus
 from app.jobs.service import JobService, end_event
-from app.jobs.specs import KINDS, JobCreate, limit_errors
+from app.jobs.specs import job_create, kinds, limit_errors
 from app.jobs.store import Job, UnknownJob
 from bogie.errors import InputError
 
@@ -80,33 +80,43 @@ class JobsPublic(BaseModel):
     next_offset: int | None  # the next page, if there may be one
 
 
-@router.post("", status_code=201, dependencies=[CanWrite], summary="Submit a job")
-def submit(
-    jobs: Jobs, settings: CurrentSettings, spec: Annotated[JobCreate, Body(discriminator="kind")]
-) -> JobPublic:
-    errors = limit_errors(spec, settings)
-    if errors:
-        raise RequestValidationError(errors)
-    try:
-        return JobPublic.of(jobs.submit(spec))
-    except InputError as exc:  # a calibration target the model cannot compute at the start
-        error = {"loc": ("body", "targets"), "msg": str(exc), "type": "value_error",
-                 "input": None}  # fmt: skip
-        raise RequestValidationError([error]) from None
+def submission_router() -> APIRouter:
+    """Submitting and listing jobs: their body and query derive from the registered studies,
+    so this router is made when the app is (a study registered before appears in it)."""
+    studies = APIRouter(prefix="/jobs", tags=["jobs"])
+    body = job_create()  # the union of the studies' request models
 
+    def submit(jobs: Jobs, settings: CurrentSettings, spec: Any) -> JobPublic:
+        errors = limit_errors(spec, settings)
+        if errors:
+            raise RequestValidationError(errors)
+        try:
+            return JobPublic.of(jobs.submit(spec))
+        except InputError as exc:  # a calibration target the model cannot compute at the start
+            error = {"loc": ("body", "targets"), "msg": str(exc), "type": "value_error",
+                     "input": None}  # fmt: skip
+            raise RequestValidationError([error]) from None
 
-@router.get("", dependencies=[CanRead], summary="Jobs, newest first")
-def list_jobs(
-    jobs: Jobs,
-    status: JobStatus | None = None,
-    kind: Annotated[Literal[KINDS] | None, Query()] = None,  # type: ignore[valid-type]
-    limit: Annotated[int, Query(ge=1, le=500)] = 50,
-    offset: Annotated[int, Query(ge=0, le=10**9)] = 0,
-) -> JobsPublic:
-    found = jobs.list_jobs(status, kind, limit, offset)
-    now = time.time()
-    return JobsPublic(jobs=[JobPublic.of(j, now) for j in found], limit=limit, offset=offset,
-                      next_offset=offset + limit if len(found) == limit else None)  # fmt: skip
+    # The body's type is made here, not in this module's namespace (where the string
+    # annotations are looked up).
+    submit.__annotations__["spec"] = Annotated[body, Body(discriminator="kind")]
+    studies.post("", status_code=201, dependencies=[CanWrite], summary="Submit a job")(submit)
+
+    @studies.get("", dependencies=[CanRead], summary="Jobs, newest first")
+    def list_jobs(
+        jobs: Jobs,
+        status: JobStatus | None = None,
+        kind: Annotated[Literal[kinds()] | None, Query()] = None,  # type: ignore[valid-type]
+        limit: Annotated[int, Query(ge=1, le=500)] = 50,
+        offset: Annotated[int, Query(ge=0, le=10**9)] = 0,
+    ) -> JobsPublic:
+        found = jobs.list_jobs(status, kind, limit, offset)
+        now = time.time()
+        return JobsPublic(jobs=[JobPublic.of(j, now) for j in found], limit=limit,
+                          offset=offset,
+                          next_offset=offset + limit if len(found) == limit else None)  # fmt: skip
+
+    return studies
 
 
 @router.get("/{job_id}", dependencies=[CanRead], summary="A job: status, progress, timings")

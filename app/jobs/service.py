@@ -27,7 +27,7 @@ from typing import Any
 from app.jobs.hub import EventHub, Published
 from app.jobs.lifecycle import Action, Event, JobStatus, transition
 from app.jobs.runners import run_job
-from app.jobs.specs import CalibrationJobCreate, JobSpec, parse_spec
+from app.jobs.specs import options_of, study_of
 from app.jobs.store import Job, JobStore
 from app.settings import Settings
 from bogie.dynamics.executors import Cancelled, Executor
@@ -133,16 +133,17 @@ class JobService:
 
     # -- what the routes call -------------------------------------------------------------
 
-    def submit(self, spec: JobSpec) -> Job:
-        """Store and queue the job. A calibration's first evaluation (at the base values) is
-        made here, on the pool, and stored as its first record: where a target cannot be
-        computed there this raises that InputError and stores nothing."""
+    def submit(self, spec: Any) -> Job:
+        """Store and queue the job (a request model of ``app.jobs.specs``). The records a
+        study makes at submission (a calibration's first evaluation, at the base values) are
+        made here, on the pool, and stored first: where they cannot be made this raises that
+        InputError and stores nothing."""
         if self._queue.qsize() >= self.settings.max_queued_jobs:
             raise ServiceBusy(f"{self._queue.qsize()} jobs are waiting; try again later")
-        first: list[dict[str, Any]] = []
-        if isinstance(spec, CalibrationJobCreate):
-            first.append(spec.request().start(self.executor).as_dict())
-        job = self.store.create(spec.kind, spec.model_dump(mode="json"), total=spec.units())
+        study = study_of(spec)
+        first = study.first(options_of(spec), self.executor) if study.first else []
+        job = self.store.create(spec.kind, spec.model_dump(mode="json"),
+                                total=study.cost(spec).units)  # fmt: skip
         for record in first:
             self.store.append(job.id, finite_json(record), done=1)
         job = self.store.get(job.id) if first else job  # as queued, before a thread takes it
@@ -240,8 +241,7 @@ class JobService:
     def _produce(self, job: Job, stop: threading.Event) -> None:
         stored = [record for _, record in self.store.records_after(job.id)]
         produced = len(stored)  # progress: one unit a record
-        spec = parse_spec(job.spec)
-        for record in run_job(spec, _StoppableExecutor(self.executor, stop), stored):
+        for record in run_job(job.spec, _StoppableExecutor(self.executor, stop), stored):
             try:
                 text = json.dumps(record, allow_nan=False)
             except ValueError:  # a NaN or an infinity somewhere: null in JSON

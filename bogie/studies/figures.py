@@ -121,28 +121,27 @@ def to_html(figure: Figure, title: str = "bogie-lab", *more: Figure) -> str:
     return html.replace("<head>", f"<head><title>{title}</title>", 1)
 
 
-def analysis_figure(analysis: Analysis) -> Figure:
+def analysis_figure(analysis: Analysis | dict[str, Any]) -> Figure:
     """Views 7 to 11 at one speed: phase trajectory (yt vs yw1), time series of yt, projected
     Poincaré maps (yt, yw1) on Sigma1 and on Sigma2 side by side, the power spectrum with its
-    peaks labelled, and the convergence of the Lyapunov exponents."""
+    peaks labelled, and the convergence of the Lyapunov exponents. From an :class:`Analysis`
+    or its ``bogie.analysis`` document."""
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
-    from bogie.model.system import STATE_INDEX
-
-    record = analysis.record
-    yt = record.y[:, STATE_INDEX["yt"]] * 1e3
-    yw1 = record.y[:, STATE_INDEX["yw1"]] * 1e3
-    label = record.classification.label
-    spectrum = analysis.spectrum
+    document = analysis if isinstance(analysis, dict) else analysis.to_dict()
+    trajectory = document["trajectory"]
+    yt, yw1 = np.array(trajectory["yt"]) * 1e3, np.array(trajectory["yw1"]) * 1e3
+    label = document["classification"]["label"]
+    spectrum = document["spectrum"]
     titles = (
         "phase trajectory: yt vs yw1",
         "time series: yt(t)",
         "Poincaré map on Σ1: (yt, yw1)",
         "Poincaré map on Σ2: (yt, yw1)",
-        f"power spectrum of {analysis.spectrum_component}"
-        + (f" (f0 = {spectrum.base_frequency:.3f} Hz)" if spectrum and spectrum.base_frequency
-           else ""),
+        f"power spectrum of {spectrum['component'] if spectrum else 'yt'}"
+        + (f" (f0 = {spectrum['base_frequency']:.3f} Hz)"
+           if spectrum and spectrum["base_frequency"] else ""),
         "Lyapunov exponents: running estimates",
     )  # fmt: skip
     figure = make_subplots(rows=3, cols=2, subplot_titles=titles, vertical_spacing=0.09,
@@ -156,31 +155,32 @@ def analysis_figure(analysis: Analysis) -> Figure:
     )
     figure.add_trace(
         go.Scattergl(
-            x=record.t, y=yt, mode="lines", name="yt(t)", line={"width": 1, "color": "#1f77b4"}
+            x=trajectory["t"], y=yt, mode="lines", name="yt(t)",
+            line={"width": 1, "color": "#1f77b4"},
         ),
         row=1,
         col=2,
-    )
+    )  # fmt: skip
     for col, section in ((1, 1), (2, 2)):
-        points = record.crossings.on(section).y
+        points = document[f"sigma{section}"]
         figure.add_trace(
             go.Scattergl(
-                x=points[:, STATE_INDEX["yt"]] * 1e3, y=points[:, STATE_INDEX["yw1"]] * 1e3,
+                x=np.array(points["yt"]) * 1e3, y=np.array(points["yw1"]) * 1e3,
                 mode="markers", name=f"Σ{section}",
                 marker={"size": 5, "color": _COLOURS[("up", section)]},
             ),
             row=2, col=col,
         )  # fmt: skip
     if spectrum is not None:
-        figure.add_trace(go.Scatter(x=spectrum.frequency, y=spectrum.power, mode="lines",
+        figure.add_trace(go.Scatter(x=spectrum["frequency"], y=spectrum["power"], mode="lines",
                                     name="PSD", line={"width": 1, "color": "#444"}),
                          row=3, col=1)  # fmt: skip
-        peaks = spectrum.peaks
+        peaks = spectrum["peaks"]
         figure.add_trace(
             go.Scatter(
-                x=[p.frequency for p in peaks], y=[p.power for p in peaks],
+                x=[p["frequency"] for p in peaks], y=[p["power"] for p in peaks],
                 mode="markers+text", name="peaks", marker={"color": "#d62728", "size": 7},
-                text=[f"{p.harmonic}f0" if p.harmonic else "" for p in peaks],
+                text=[f"{p['harmonic']}f0" if p["harmonic"] else "" for p in peaks],
                 textposition="top center",
                 hovertemplate="%{x:.4f} Hz<br>%{y:.3g}<extra></extra>",
             ),
@@ -188,20 +188,22 @@ def analysis_figure(analysis: Analysis) -> Figure:
         )  # fmt: skip
         figure.update_yaxes(type="log", title_text="PSD [m²/Hz]", row=3, col=1)
         figure.update_xaxes(title_text="frequency [Hz]", range=[0, 40], row=3, col=1)
-    if analysis.lyapunov is not None:
-        result = analysis.lyapunov
-        for k in range(result.running.shape[1]):
+    if document["lyapunov"] is not None:
+        result = document["lyapunov"]
+        running = np.array(result["running"])
+        for k in range(running.shape[1]):
             figure.add_trace(
-                go.Scatter(x=result.times, y=result.running[:, k], mode="lines",
-                           name=f"λ{k + 1} = {result.exponents[k]:+.4f} ± {result.error[k]:.4f}"),
+                go.Scatter(x=result["times"], y=running[:, k], mode="lines",
+                           name=f"λ{k + 1} = {result['exponents'][k]:+.4f} ± "
+                           f"{result['error'][k]:.4f}"),
                 row=3, col=2,
             )  # fmt: skip
-        if analysis.lyapunov_check is not None:
-            check = analysis.lyapunov_check
+        check = document["lyapunov_check"]
+        if check is not None:
             figure.add_trace(
-                go.Scatter(x=check.times, y=check.running[:, 0], mode="lines",
+                go.Scatter(x=check["times"], y=np.array(check["running"])[:, 0], mode="lines",
                            line={"dash": "dot"},
-                           name=f"λ1 (two trajectories) = {check.exponents[0]:+.4f}"),
+                           name=f"λ1 (two trajectories) = {check['exponents'][0]:+.4f}"),
                 row=3, col=2,
             )  # fmt: skip
         figure.update_yaxes(title_text="λ [1/s]", row=3, col=2)
@@ -213,7 +215,7 @@ def analysis_figure(analysis: Analysis) -> Figure:
         figure.update_xaxes(title_text="yt [mm]", row=2, col=col)
         figure.update_yaxes(title_text="yw1 [mm]", row=2, col=col)
     figure.update_layout(
-        title=f"V = {analysis.speed:g} m/s: {label}",
+        title=f"V = {document['speed']:g} m/s: {label}",
         template="plotly_white",
         height=1150,
         showlegend=True,

@@ -3,12 +3,11 @@
 
 from __future__ import annotations
 
-from typing import Any, get_args
+from typing import Any
 
 import pytest
 from fastapi.testclient import TestClient
 
-from app.jobs.specs import Quantity, StateName, Switch
 from bogie import STATE_NAMES
 from bogie.dynamics.branching import SWITCHES
 from bogie.studies.calibrate import QUANTITIES
@@ -187,13 +186,10 @@ def test_a_good_request_is_accepted(serial_client: TestClient) -> None:
     assert response.headers["content-type"] == "application/json"
 
 
-def test_the_state_names_of_the_api_are_the_model_s() -> None:
-    assert get_args(StateName) == STATE_NAMES
-
-
-def test_the_calibration_quantities_of_the_api_are_the_core_s() -> None:
-    assert get_args(Quantity) == tuple(QUANTITIES)
-
-
-def test_the_switches_of_the_api_are_the_core_s() -> None:
-    assert get_args(Switch) == tuple(SWITCHES)
+def test_the_api_schema_lists_the_core_s_names(serial_client: TestClient) -> None:
+    """The state names, the calibration quantities and the switches the API accepts are the
+    core's lists (the options models derive them; the schema is what clients read)."""
+    schema = serial_client.get("/openapi.json").json()["components"]["schemas"]
+    assert schema["SweepJobCreate"]["properties"]["keep"]["items"]["enum"] == list(STATE_NAMES)
+    assert schema["TargetSpec"]["properties"]["quantity"]["enum"] == list(QUANTITIES)
+    assert schema["ContinuationJobCreate"]["properties"]["switch"]["enum"] == list(SWITCHES)

@@ -10,14 +10,13 @@ from typing import Any
 
 from fastapi.testclient import TestClient
 
-from app.jobs.runners import _continuation_records
 from app.jobs.service import finite_json
-from app.jobs.specs import CalibrationJobCreate, ContinuationJobCreate, SweepJobCreate
 from app.jobs.store import InMemoryJobStore, SQLiteJobStore
 from app.main import create_app
 from app.settings import load_settings
 from bogie import presets
 from bogie.dynamics.executors import SerialExecutor
+from bogie.studies import registry
 from bogie.studies.sweep import record_to_dict, sweep
 from tests.app.conftest import read_events, submit, wait_for
 
@@ -25,7 +24,8 @@ from tests.app.conftest import read_events, submit, wait_for
 def _interrupted(database: Path, kind: str, spec: Any, records: list[Any]) -> str:
     """A job as a killed server leaves it: running, with its first records stored."""
     store = SQLiteJobStore(database)
-    job = store.create(kind, spec.model_dump(mode="json"), total=spec.units())
+    job = store.create(kind, {"kind": kind, **spec.model_dump(mode="json")},
+                       total=registry.get(kind).cost(spec).units)  # fmt: skip
     for record in records:
         store.append(job.id, record)
     store.update(job.id, status="running", started=time.time())
@@ -42,7 +42,7 @@ def _resumed(database: Path, job_id: str, after: int) -> tuple[list[Any], dict[s
 
 
 def test_a_sweep_resumed_on_request_continues_exactly(tmp_path: Path) -> None:
-    spec = SweepJobCreate(kind="sweep", v_start=90.0, v_end=92.0, dv=0.5, direction="both",
+    spec = registry.get("sweep").options(v_start=90.0, v_end=92.0, dv=0.5, direction="both",
                           transient=1.0, record=1.0)  # fmt: skip
     full = [finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(
         presets.get("reference"), 90.0, 92.0, 0.5, direction="both", transient=1.0,
@@ -73,7 +73,7 @@ def test_a_sweep_resumed_on_request_continues_exactly(tmp_path: Path) -> None:
 def test_a_refined_sweep_resumes_in_its_refinement(tmp_path: Path) -> None:
     # The onset of hunting between 86 and 88 m/s located to 0.25 m/s; the job stopped after
     # the grid and the first refinement point.
-    spec = SweepJobCreate(kind="sweep", v_start=84.0, v_end=88.0, dv=2.0, transient=1.0,
+    spec = registry.get("sweep").options(v_start=84.0, v_end=88.0, dv=2.0, transient=1.0,
                           record=2.0, refine=0.25)  # fmt: skip
     full = [finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(
         presets.get("reference"), 84.0, 88.0, 2.0, transient=1.0, record=2.0,
@@ -91,8 +91,8 @@ def test_a_refined_sweep_resumes_in_its_refinement(tmp_path: Path) -> None:
 
 
 def test_a_continuation_resumes_at_start_without_repeating_a_point(tmp_path: Path) -> None:
-    spec = ContinuationJobCreate(kind="continuation", max_points=4, locus_step=25.0)
-    full = [finite_json(r) for r in _continuation_records(spec)]
+    spec = registry.get("continuation").options(max_points=4, locus_step=25.0)
+    full = [finite_json(r) for r in registry.get("continuation").records(spec)]  # type: ignore[misc]
     assert [r["type"] for r in full] == (
         ["hopf"] + ["stationary"] * 5 + ["branch"] + ["orbit"] * 4 + ["branch_end"]
     )
@@ -107,8 +107,8 @@ def test_a_continuation_resumes_at_start_without_repeating_a_point(tmp_path: Pat
 
 
 def test_a_calibration_resumes_from_its_stored_evaluations(tmp_path: Path) -> None:
-    spec = CalibrationJobCreate(
-        kind="calibration", unknowns=[{"name": "kpy", "low": 1e6, "high": 1e7}],
+    spec = registry.get("calibration").options(
+        unknowns=[{"name": "kpy", "low": 1e6, "high": 1e7}],
         targets=[{"quantity": "hopf_speed", "value": 86.0}],
     )  # fmt: skip
     full = [finite_json(item.as_dict()) for item in spec.request().run()]

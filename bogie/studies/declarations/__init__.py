@@ -1,0 +1,1 @@
+"""The built-in studies' declarations, one module each (``bogie.studies.registry``)."""

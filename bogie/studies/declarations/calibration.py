@@ -1,0 +1,234 @@
+"""Calibration: unknown parameters fitted, within bounds, to published or measured bifurcation
+values (bounded least squares, ``bogie.studies.calibrate``)."""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterator, Sequence
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, model_validator
+
+from bogie.dynamics.executors import Executor
+from bogie.errors import InputError
+from bogie.studies.calibrate import (
+    QUANTITIES,
+    Request,
+    Target,
+    Unknown,
+    calibration_document,
+    evaluations_csv_rows,
+)
+from bogie.studies.options import Flags, Speed, Strict, StudyOptions, core_rule
+from bogie.studies.registry import Cost, Record, Study, register
+
+Quantity = Literal[tuple(QUANTITIES)]  # type: ignore[valid-type]
+
+
+def parse_unknown(text: str) -> dict[str, Any]:
+    """``name=low:high[:scale]`` as a calibration unknown (the request's form)."""
+    name, _, bounds = text.partition("=")
+    parts = bounds.split(":")
+    try:
+        if len(parts) not in (2, 3):
+            raise ValueError
+        entry: dict[str, Any] = {"name": name.strip(), "low": float(parts[0]),
+                                 "high": float(parts[1])}  # fmt: skip
+    except ValueError:
+        raise InputError(
+            f"an unknown is name=low:high[:log|linear], e.g. kpy=1e6:1e7; got {text!r}"
+        ) from None
+    if len(parts) == 3:
+        entry["scale"] = parts[2].strip()
+    return entry
+
+
+def parse_target(text: str) -> dict[str, Any]:
+    """``quantity[@speed]=value[:weight]`` as a calibration target (the request's form)."""
+    quantity, _, rest = text.partition("=")
+    quantity, _, speed = quantity.strip().partition("@")
+    value, _, weight = rest.partition(":")
+    entry: dict[str, Any] = {"quantity": quantity}
+    try:
+        named = QUANTITIES.get(quantity) is not None and QUANTITIES[quantity].unit == "-"
+        entry["value"] = value.strip() if named else float(value)
+        if weight:
+            entry["weight"] = float(weight)
+        if speed:
+            entry["speed"] = float(speed)
+    except ValueError:
+        raise InputError(
+            "a target is quantity[@speed]=value[:weight], e.g. fold_speed=74.8, "
+            f"base_frequency@125=3.896:100 or hopf_type=subcritical; got {text!r}"
+        ) from None
+    return entry
+
+
+class UnknownSpec(Strict):
+    """A parameter to fit, within bounds (units of the spec); ``scale``: log, linear or auto
+    (log where the bounds span a decade). Checked by the core (bogie.studies.calibrate)."""
+
+    name: str
+    low: float
+    high: float
+    scale: Literal["auto", "log", "linear"] = "auto"
+
+    @model_validator(mode="after")
+    def _core_rules(self) -> UnknownSpec:
+        core_rule(Unknown, **self.model_dump())
+        return self
+
+
+class TargetSpec(Strict):
+    """A bifurcation value to reproduce (bogie.studies.calibrate.QUANTITIES; hopf_type and
+    branch_point_kind take a name), its weight, and for base_frequency the speed [m/s]."""
+
+    quantity: Quantity  # type: ignore[valid-type]
+    value: float | str
+    weight: float = Field(1.0, gt=0, le=1e9)
+    speed: Speed | None = None
+
+    @model_validator(mode="after")
+    def _core_rules(self) -> TargetSpec:
+        core_rule(Target, **self.model_dump())
+        return self
+
+
+class CalibrationOptions(StudyOptions):
+    """Fit unknown parameters, within bounds, so that the model reproduces given bifurcation
+    values in the weighted least-squares sense (scipy's trust-region reflective method; the
+    Jacobian's columns in parallel on the workers). Quantities:"""
+
+    unknowns: Annotated[
+        list[UnknownSpec],
+        Flags(
+            aliases=("--unknown",),
+            parse=parse_unknown,
+            repeat=True,
+            metavar="NAME=LOW:HIGH[:SCALE]",
+        ),
+    ] = Field(
+        min_length=1,
+        max_length=40,
+        description="parameters to fit, their bounds and scale "
+        "(log, linear; default: log where the bounds span a decade); repeat for several",
+        json_schema_extra={"example": [{"name": "kpy", "low": 1e6, "high": 1e7}]},
+    )
+    targets: Annotated[
+        list[TargetSpec],
+        Flags(
+            aliases=("--target",),
+            parse=parse_target,
+            repeat=True,
+            metavar="QUANTITY[@SPEED]=VALUE[:WEIGHT]",
+        ),
+    ] = Field(
+        min_length=1,
+        max_length=40,
+        description="values to reproduce: e.g. "
+        "fold_speed=74.811:200, base_frequency@125=3.896, hopf_type=subcritical; repeat",
+        json_schema_extra={"example": [{"quantity": "hopf_speed", "value": 82.6}]},
+    )
+    prior: float = Field(0.0, ge=0, le=1e6, description="weight of the pull toward the base")
+    v_min: Speed = Field(40.0, description="lowest speed [m/s]")
+    v_max: Speed = Field(140.0, description="highest speed [m/s]")
+    max_evaluations: int = Field(200, ge=2, le=10_000, description="the optimiser's budget")
+    tolerance: float = Field(1e-10, gt=0, lt=1, description="the optimiser's ftol, xtol, gtol")
+
+    @model_validator(mode="after")
+    def _core_rules(self) -> CalibrationOptions:
+        core_rule(Request.from_dict, self.model_dump(mode="json"))
+        return self
+
+    def request(self) -> Request:
+        return Request.from_dict(self.model_dump(mode="json"))
+
+
+CalibrationOptions.__doc__ = (CalibrationOptions.__doc__ or "") + "; ".join(
+    f"{n} [{q.unit}]: {q.meaning}" for n, q in QUANTITIES.items()
+)
+
+
+def first(options: CalibrationOptions, executor: Executor) -> list[Record]:
+    """The evaluation at the base values, made when a job is submitted: it raises the
+    InputError of a target the model cannot reach there."""
+    return [options.request().start(executor).as_dict()]
+
+
+def run(options: CalibrationOptions, executor: Executor,
+        done: Sequence[Record]) -> Iterator[Record]:  # fmt: skip
+    """The optimiser here, its evaluations on the executor (the Jacobian's columns in
+    parallel). Deterministic: the stored evaluations are taken, not made again, and come
+    first in the stream (they are skipped here)."""
+    stream = options.request().run(executor, resume=done)
+    for item in itertools.islice(stream, len(done), None):
+        yield item.as_dict()
+
+
+def document(options: CalibrationOptions, records: Sequence[Record]) -> Record:
+    return calibration_document(options.request().as_dict(), records)
+
+
+def csv(options: CalibrationOptions, records: Sequence[Record]) -> str:
+    import csv as csv_module
+    import io
+
+    out = io.StringIO()
+    csv_module.writer(out).writerows(evaluations_csv_rows(records))
+    return out.getvalue()
+
+
+def cost(options: CalibrationOptions) -> Cost:
+    # The optimiser's evaluations, the central differences at the answer, the result.
+    return Cost(units=options.max_evaluations + 2 * len(options.unknowns) + 1)
+
+
+def note(record: Record) -> str | None:
+    if record.get("type") != "evaluation":
+        return None
+    worst = max((abs(r) for r in (record["residuals"] or {}).values()), default=0.0)
+    state = f"failed: {record['failure']}" if record["failure"] else f"largest residual {worst:.3g}"
+    return f"{record['index']:4d} {record['purpose']:11s} cost {record['cost']:.6g}, {state}"
+
+
+def summary(document: Record) -> str:
+    """The result as the tables a reader wants: targets, unknowns, what is not identified."""
+    if not document["finished"]:
+        return "not finished"
+    verdict = "converged" if document["converged"] else "not converged"
+    lines = [f"{verdict} after {len(document['evaluations'])} evaluations: "
+             f"{document['message']}; cost {document['cost']:.6g}", "",
+             f"  {'target':26s} {'computed':>14s} {'target':>14s} {'rel. error':>11s}"]  # fmt: skip
+    for t in document["targets"]:
+        if t["quantity"] in ("hopf_type", "branch_point_kind"):
+            met = "met" if t["met"] else "NOT met"
+            lines.append(f"  {t['key']:26s} {t['computed']!s:>14s} {t['value']:>14s} {met:>11s}")
+        else:
+            lines.append(f"  {t['key'] + ' [' + t['unit'] + ']':26s} {t['computed']:14.8g} "
+                         f"{t['value']:14.8g} {t['relative_error']:11.2e}")  # fmt: skip
+    lines += ["", f"  {'unknown':8s} {'fitted':>14s} {'start':>14s} {'bounds':>24s}"]
+    for u in document["unknowns"]:
+        bound = f"  ON THE {u['at_bound'].upper()} BOUND" if u["at_bound"] else ""
+        lines.append(f"  {u['name']:8s} {u['fitted']:14.8g} {u['start']:14.8g} "
+                     f"{'[' + format(u['low'], 'g') + ', ' + format(u['high'], 'g') + ']':>24s}"
+                     f" {u['scale']}{bound}")  # fmt: skip
+    values = ", ".join(f"{v:.3g}" for v in document["singular_values"])
+    lines += ["", f"  singular values of the weighted sensitivities: {values}"]
+    for free in document["unidentified"]:
+        combination = " ".join(f"{c:+.3f} d ln {n}" for n, c in free["combination"].items())
+        lines.append(f"  not identified by the targets: {combination} "
+                     f"(singular value {free['singular_value']:.2g})")  # fmt: skip
+    return "\n".join(lines)
+
+
+def failed(document: Record) -> bool:
+    return not (document["finished"] and document["converged"])
+
+
+STUDY = register(Study(
+    name="calibration", command="calibrate",
+    title="fit unknown parameters to bifurcation values (published or measured)",
+    description=CalibrationOptions.__doc__ or "", options=CalibrationOptions, custom_run=run,
+    first=first, document=document, csv=csv, cost=cost, summary=summary, note=note,
+    failed=failed, unit="evaluations",
+))  # fmt: skip

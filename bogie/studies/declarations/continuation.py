@@ -1,0 +1,140 @@
+"""Continuation: the tree of periodic branches, from the Hopf point or through the attractor
+simulated at a speed, with Floquet multipliers, special points and branch switching."""
+
+from __future__ import annotations
+
+import csv as csv_module
+import io
+from collections.abc import Iterator, Sequence
+from typing import Any, Literal
+
+from pydantic import Field
+
+from bogie.dynamics.branching import SWITCHES
+from bogie.studies.declarations.stationary import (
+    StationaryOptions,
+    document,
+    hopf_lines,
+    stationary_part,
+)
+from bogie.studies.options import Disturbance, Speed, initial_state
+from bogie.studies.registry import Cost, Record, Study, register
+
+
+class ContinuationOptions(StationaryOptions):
+    """The Hopf point, the root locus, and the tree of periodic branches: the symmetric cycles
+    born at the Hopf point (on the half-period map; or, with from_speed, the branch through
+    the attractor simulated there) with Floquet multipliers, their special points located
+    (folds F and C, symmetry-breaking points D, period doublings PD, Neimark-Sacker points
+    NS, flange grazings G), and the branches started at them."""
+
+    max_points: int = Field(600, ge=2, description="most points of the periodic branches, in all")
+    amplitude: float = Field(3e-4, gt=0, lt=5e-3, description="first cycle's size [m]")
+    switch: Literal[tuple(SWITCHES)] = Field(  # type: ignore[valid-type]
+        "all",
+        description="start new branches at symmetry-breaking points D (the two mirror-image "
+        "asymmetric branches), at period doublings PD (the doubled branch), at both, or none",
+    )
+    from_speed: Speed | None = Field(
+        None, description="continue instead the periodic orbits through the attractor "
+        "simulated at this speed from the disturbance (e.g. the asymmetric cycles beyond D) "
+        "[m/s]")  # fmt: skip
+    disturbance: Disturbance = Field(
+        {"yw1": 0.012}, description="initial state for from_speed, the rest zero [m, rad, m/s, "
+        "rad/s]")  # fmt: skip
+    toward: Literal["up", "down"] = Field(
+        "up", description="first direction along the speed for from_speed"
+    )
+
+
+def records(options: ContinuationOptions) -> Iterator[Record]:
+    from bogie.studies.branches import tree_records
+    from bogie.studies.continuation import branch_settings, start_from_hopf, start_from_speed
+    from bogie.studies.stationary import hopf_point
+
+    params = options.params.build()
+    hopf = hopf_point(params, options.v_min, options.v_max)
+    yield from stationary_part(options, hopf)
+    settings = branch_settings(options.v_min, options.v_max, options.max_points)
+    if options.from_speed is not None:
+        start = start_from_speed(params, options.from_speed,
+                                 initial_state(options.disturbance), toward=options.toward,
+                                 settings=settings)  # fmt: skip
+    else:
+        start = start_from_hopf(params, v_min=options.v_min, v_max=options.v_max,
+                                amplitude=options.amplitude, hopf=hopf,
+                                settings=settings)  # fmt: skip
+    yield from tree_records(params, start, settings, switch=options.switch)
+
+
+def csv(options: Any, records: Sequence[Record]) -> str:
+    out = io.StringIO()
+    writer = csv_module.writer(out)
+    writer.writerow(["branch", "speed", "period", "symmetric", "stable", "label", "kind",
+                     "max_abs_yw1", "max_abs_yt", "leading_multiplier_modulus"])  # fmt: skip
+    for r in records:
+        if r.get("type") == "orbit":
+            leading = abs(complex(*r["multipliers"][0])) if r["multipliers"] else ""
+            special = r["special"] or {}
+            writer.writerow([r["branch"], f"{r['value']:.10g}", f"{r['period']:.10g}",
+                             r["symmetric"], r["stable"], special.get("label", ""),
+                             special.get("kind", ""), f"{r['max_abs_yw1']:.10g}",
+                             f"{r['peaks'][4]:.10g}", leading])  # fmt: skip
+    return out.getvalue()
+
+
+def cost(options: ContinuationOptions) -> Cost:
+    points = options.locus_points()
+    # The Hopf point, the root locus and the points of the branches (at most).
+    return Cost(units=1 + points + options.max_points, points=options.max_points,
+                grids={"locus_step": ("the root locus", points)})  # fmt: skip
+
+
+def note(record: Record) -> str | None:
+    kind = record.get("type")
+    if kind == "hopf":
+        return hopf_lines(record)
+    if kind == "branch":
+        origin = record["origin"]
+        return (f"branch {record['branch']} ({record['kind']}"
+                + (f" of branch {record['mirror_of']}" if record["mirror_of"] is not None else "")
+                + (f", from {origin['value']:.6f} m/s" if origin else "") + ")")  # fmt: skip
+    if kind == "branch_end":
+        return f"branch {record['branch']}: {record['points']} points, {record['reason']}"
+    if kind == "orbit" and record["special"] is not None:
+        special = record["special"]
+        precision = f"+-{special['precision']:.1e}" + ("" if special["refined"] else
+                                                       ", not refined")  # fmt: skip
+        return (f"  {special['label']} ({special['kind']}) at V = {record['value']:.9f} m/s "
+                f"({precision}): period {record['period']:.6f} s, "
+                f"max |yw1| {record['max_abs_yw1'] * 1e3:.4f} mm")  # fmt: skip
+    return None
+
+
+def summary(document: Record) -> str:
+    branches = len(document["branches"])
+    return f"{len(document['branch_periodic'])} points on {branches} branch" + (
+        "es" if branches != 1 else ""
+    )
+
+
+def failed(document: Record) -> bool:
+    """The first branch stopped short of the range and the budget."""
+    first = document["branches"][:1]
+    return any(b["end"] is not None and not b["end"]["reason"].startswith(
+        ("left the parameter range", "budget", "the mirror")) for b in first)  # fmt: skip
+
+
+def figure(document: Record) -> Any:
+    from bogie.studies.figures import branch_figure, root_locus_figure
+
+    return [branch_figure(document), root_locus_figure(document)]
+
+
+STUDY = register(Study(
+    name="continuation", command="continue",
+    title="the tree of periodic branches from the Hopf point (or from a speed)",
+    description=ContinuationOptions.__doc__ or "", options=ContinuationOptions,
+    records=records, document=document, csv=csv, cost=cost, summary=summary, note=note,
+    failed=failed, figure=figure, unit="points",
+))  # fmt: skip

@@ -1,0 +1,87 @@
+"""Simulate: integrate the bogie at one speed and locate its Σ1/Σ2 crossings."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from typing import Annotated
+
+from pydantic import Field
+
+from bogie.model.equations import STATE_NAMES
+from bogie.studies.options import Disturbance, Flags, Integration, Speed, initial_state
+from bogie.studies.registry import Cost, Record, Study, register
+
+
+class SimulateOptions(Integration):
+    """Integrate the bogie at constant speed and locate its Sigma1/Sigma2 crossings."""
+
+    speed: Speed
+    t_end: float = Field(gt=0, le=1e5, description="simulated time [s]")
+    disturbance: Disturbance = Field(
+        {"yw1": 0.012}, description="initial state components, the rest zero [m, rad, m/s, rad/s]"
+    )
+    sample_rate: float = Field(
+        100.0, ge=0, le=1e5, description="samples per second in the output, 0 for none [Hz]"
+    )
+    max_steps: int = Field(10_000_000, ge=1, le=10**9, description="most integration steps")
+    locate_switches: Annotated[bool, Flags(negative="--no-switch-location")] = Field(
+        True, description="cut steps at the flange kinks (off only for comparisons)"
+    )
+
+
+def records(options: SimulateOptions) -> Iterator[Record]:
+    from bogie.studies.simulate import simulate
+
+    result = simulate(
+        options.params.build(), options.speed, initial_state(options.disturbance),
+        options.t_end, method=options.method, rtol=options.rtol, atol=options.atol,
+        sample_rate=options.sample_rate or None, locate_switches=options.locate_switches,
+        max_steps=options.max_steps,
+    )  # fmt: skip
+    yield result.to_dict()
+
+
+def document(options: SimulateOptions, records: Sequence[Record]) -> Record:
+    return dict(records[0]) if records else {"format": "bogie.simulation"}
+
+
+def csv(options: SimulateOptions, records: Sequence[Record]) -> str:
+    lines = [",".join(["t", *STATE_NAMES])]
+    if records:
+        data = records[0]
+        lines += [",".join(f"{v:.12g}" for v in (t, *y)) for t, y in zip(data["t"], data["y"],
+                                                                         strict=True)]  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+def cost(options: SimulateOptions) -> Cost:
+    return Cost(units=1, simulated_seconds=options.t_end, seconds_field="t_end",
+                samples=options.t_end * options.sample_rate * len(STATE_NAMES))  # fmt: skip
+
+
+def summary(document: Record) -> str:
+    crossings = document.get("crossings", {}).get("section", [])
+    stats = document["stats"]
+    final = ", ".join(f"{name}={value:.6g}"
+                      for name, value in zip(STATE_NAMES[:7], document["y_final"][:7],
+                                             strict=True))  # fmt: skip
+    return "\n".join([
+        f"status: {document['status']} ({document['message']})",
+        f"speed {document['speed']:g} m/s, {document['method']}, "
+        f"rtol={document['rtol']:g}, atol={document['atol']:g}",
+        f"final state at t = {document['t_final']:g} s: {final}",
+        f"crossings: {crossings.count(1)} on Sigma1, {crossings.count(2)} on Sigma2",
+        f"steps {stats['steps']}, rejected {stats['rejected_steps']}, rhs evaluations "
+        f"{stats['rhs_evaluations']}, switching points {stats['switches_located']}",
+    ])  # fmt: skip
+
+
+def _failed(document: Record) -> bool:
+    return document.get("status") != "success"
+
+
+STUDY = register(Study(
+    name="simulate", title="integrate the bogie at one speed",
+    description=SimulateOptions.__doc__ or "", options=SimulateOptions, records=records,
+    document=document, csv=csv, cost=cost, summary=summary, failed=_failed,
+))  # fmt: skip

@@ -1,0 +1,109 @@
+"""Stationary: the Hopf point of the stationary solution (the linear critical speed), its
+type, and the eigenvalues along the speed (the root locus)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from typing import Annotated, Any
+
+from pydantic import Field, ValidationInfo, field_validator
+
+from bogie.studies.options import Flags, Speed, StudyOptions, core_rule
+from bogie.studies.registry import Cost, Record, Study, register
+from bogie.studies.sweep import speed_grid
+
+
+class StationaryOptions(StudyOptions):
+    """Locate the Hopf point of the stationary solution (the linear critical speed) and its
+    type, and the eigenvalues of the stationary solution along the speed (root locus)."""
+
+    v_min: Speed = Field(40.0, description="lowest speed [m/s]")
+    v_max: Speed = Field(140.0, description="highest speed [m/s]")
+    locus_step: Annotated[float, Flags(aliases=("--step",))] = Field(
+        1.0, gt=0, le=100, description="speed step of the root locus of the zero solution [m/s]"
+    )
+
+    @field_validator("v_max")
+    @classmethod
+    def _range(cls, v_max: float, info: ValidationInfo) -> float:
+        v_min = info.data.get("v_min")
+        if v_min is not None and v_max <= v_min:
+            raise ValueError(f"v_max must be > v_min = {v_min}")
+        return v_max
+
+    @field_validator("locus_step")
+    @classmethod
+    def _grid(cls, step: float, info: ValidationInfo) -> float:
+        v_min, v_max = info.data.get("v_min"), info.data.get("v_max")
+        if v_min is not None and v_max is not None:
+            core_rule(speed_grid, v_min, v_max, step)
+        return step
+
+    def locus_points(self) -> int:
+        return int(speed_grid(self.v_min, self.v_max, self.locus_step).size)
+
+
+def stationary_part(options: Any, hopf: Any = None) -> Iterator[Record]:
+    """The Hopf record (of ``hopf`` if given), then one record per speed of the root locus."""
+    from bogie.studies.stationary import hopf_point, hopf_record, stationary_records
+
+    params = options.params.build()
+    yield hopf_record(params, hopf or hopf_point(params, options.v_min, options.v_max))
+    yield from stationary_records(params, options.v_min, options.v_max, options.locus_step)
+
+
+def document(options: Any, records: Sequence[Record]) -> Record:
+    from bogie.studies.branches import continuation_document
+
+    return continuation_document(options.model_dump(mode="json"), records,
+                                 options.params.build())  # fmt: skip
+
+
+def csv(options: Any, records: Sequence[Record]) -> str:
+    lines = ["speed,rightmost_real,critical_real,critical_imag,stable"]
+    for r in records:
+        if r.get("type") == "stationary":
+            lines.append(f"{r['value']:.10g},{r['rightmost'][0]:.10g},{r['critical'][0]:.10g},"
+                         f"{r['critical'][1]:.10g},{r['stable']}")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+def cost(options: StationaryOptions) -> Cost:
+    points = options.locus_points()
+    return Cost(units=1 + points, grids={"locus_step": ("the root locus", points)})
+
+
+def hopf_lines(record: Record) -> str:
+    """The Hopf point as the CLI prints it."""
+    if record["l1"] is not None:
+        test = f"first Lyapunov coefficient l1 = {record['l1']:+.4g}"
+    else:
+        test = (f"the cycles of 0.1 mm lie at {record['cycle_slope'] * 1e-4:+.4g} m/s from it; "
+                "the field is not smooth at the centre without the spin preload")  # fmt: skip
+    slope = record["crossing_speed"]
+    return (
+        f"Hopf point of the stationary solution: V = {record['value']:.9f} m/s\n"
+        f"  eigenvalue pair {record['eigenvalue'][0]:+.3e} +- {record['frequency']:.6f}i 1/s "
+        f"({record['frequency_hz']:.6f} Hz)\n"
+        f"  d Re(lambda) / dV = {slope:+.6f} 1/m: "
+        f"{'stability lost' if slope > 0 else 'stability gained'} as V rises\n"
+        f"  type: {record['hopf_type']} ({test})"
+    )
+
+
+def note(record: Record) -> str | None:
+    return hopf_lines(record) if record.get("type") == "hopf" else None
+
+
+def figure(document: Record) -> Any:
+    from bogie.studies.figures import root_locus_figure
+
+    return root_locus_figure(document)
+
+
+STUDY = register(Study(
+    name="stationary", title="the Hopf point and the root locus of the stationary solution",
+    description=StationaryOptions.__doc__ or "", options=StationaryOptions,
+    records=stationary_part, document=document, csv=csv, cost=cost, note=note, figure=figure,
+    unit="points",
+))  # fmt: skip

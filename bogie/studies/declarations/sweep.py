@@ -1,0 +1,217 @@
+"""Sweep: follow the attractor over a speed range, collect its Σ1/Σ2 points and classify the
+motion at each speed (the resultant bifurcation diagram)."""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterator, Sequence
+from dataclasses import asdict, fields, replace
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import Field, ValidationInfo, field_validator
+
+from bogie.dynamics.classify import ClassifyOptions
+from bogie.dynamics.executors import Executor
+from bogie.dynamics.sweep import SweepRecord, refine_transitions, refinement_width, sweep_values
+from bogie.studies.options import (
+    Components,
+    Disturbance,
+    Flags,
+    Integration,
+    Seconds,
+    Speed,
+    core_rule,
+    initial_state,
+    parse_assignments,
+)
+from bogie.studies.registry import Cost, Record, Study, register
+from bogie.studies.sweep import (
+    FORMAT_VERSION,
+    SweepResult,
+    bogie_sweep_spec,
+    record_from_dict,
+    record_to_dict,
+    speed_grid,
+)
+
+
+class SweepOptions(Integration):
+    """Follow the attractor over a speed range, collect its Sigma1/Sigma2 points and classify
+    the motion at each speed: the resultant bifurcation diagram."""
+
+    v_start: Annotated[Speed, Flags(aliases=("--from",))] = Field(
+        description="first speed [m/s]", json_schema_extra={"example": 60.0}
+    )
+    v_end: Annotated[Speed, Flags(aliases=("--to",))] = Field(
+        description="last speed [m/s]", json_schema_extra={"example": 130.0}
+    )
+    dv: Annotated[float, Flags(aliases=("--step",))] = Field(
+        description="speed step [m/s], with the sign of v_end - v_start",
+        json_schema_extra={"example": 0.5},
+    )
+    direction: Literal["up", "down", "both"] = Field("up", description="sweep direction")
+    transient: Seconds = Field(3.0, description="discarded time per speed [s]")
+    record: float = Field(5.0, gt=0, le=1e5, description="recorded time per speed [s]")
+    warm_start: Annotated[bool, Flags(negative="--cold")] = Field(
+        True, description="start each speed from the state the previous one left"
+    )
+    keep: Components = Field(
+        ["yt", "yw1"],
+        min_length=1,
+        max_length=14,
+        description="state components kept at each crossing",
+    )
+    disturbance: Disturbance = Field(
+        {"yw1": 1e-3}, description="initial disturbance, the rest zero [m, rad, m/s, rad/s]"
+    )
+    warmup: int = Field(3, ge=0, le=50, description="speeds a parallel chunk runs before its range")
+    classify: Annotated[
+        dict[str, float], Flags(parse=parse_assignments, metavar="NAME=VALUE,...")
+    ] = Field(
+        default_factory=dict,
+        description="classification thresholds: "
+        + ", ".join(f"{f.name} (default {f.default})" for f in fields(ClassifyOptions)),
+    )
+    refine: float | None = Field(
+        None,
+        description="then locate every change of the classification to this width [m/s] by "
+        "bisection (its records come after the grid's, marked refined)",
+    )  # fmt: skip
+
+    @field_validator("dv")
+    @classmethod
+    def _step(cls, dv: float, info: ValidationInfo) -> float:
+        start, end = info.data.get("v_start"), info.data.get("v_end")
+        if dv == 0:
+            raise ValueError("dv must be non-zero")
+        if start is not None and end is not None and end != start and (end - start) * dv < 0:
+            raise ValueError(f"dv must have the sign of v_end - v_start = {end - start:g}")
+        if start is not None and end is not None:
+            core_rule(speed_grid, start, end, dv)  # e.g. a step below the float resolution
+        return dv
+
+    @field_validator("refine")
+    @classmethod
+    def _refine(cls, width: float | None, info: ValidationInfo) -> float | None:
+        start, end = info.data.get("v_start"), info.data.get("v_end")
+        if width is not None and start is not None and end is not None:
+            core_rule(refinement_width, [start, end], width)
+        return width
+
+    @field_validator("classify")
+    @classmethod
+    def _classify(cls, values: dict[str, float]) -> dict[str, float]:
+        core_rule(ClassifyOptions.from_values, values)
+        return values
+
+    def grid(self) -> list[float]:
+        return speed_grid(self.v_start, self.v_end, self.dv).tolist()
+
+
+def run(options: SweepOptions, executor: Executor, done: Sequence[Record]) -> Iterator[Record]:
+    """The grid's records (in parallel chunks on the executor), then the refinement's. A
+    resumed sweep continues each direction after its stored records, warm-started from the
+    last one's final state; the refinement is recomputed from the grid's records (it is
+    deterministic given them) and its stored records are skipped."""
+    base = bogie_sweep_spec(
+        options.params.build(), transient=options.transient, record=options.record,
+        disturbance=initial_state(options.disturbance), warm_start=options.warm_start,
+        keep=options.keep, method=options.method, rtol=options.rtol, atol=options.atol,
+        classify=ClassifyOptions.from_values(options.classify),
+    )  # fmt: skip
+    grid, keep = options.grid(), tuple(options.keep)
+    stored_grid = [r for r in done if not r.get("refined")]
+    computed: list[SweepRecord] = [record_from_dict(r, keep) for r in stored_grid]
+    if not done:  # both directions at once (in parallel on a pool)
+        for record in sweep_values(base, grid, options.direction, executor=executor,
+                                   warmup=options.warmup):  # fmt: skip
+            computed.append(record)
+            yield record_to_dict(record, keep)
+    directions = ["up", "down"] if options.direction == "both" else [options.direction]
+    for name in directions if done else []:
+        stored = [r for r in stored_grid if r["direction"] == name]
+        remaining = sorted(grid, reverse=(name == "down"))[len(stored) :]
+        if not remaining:
+            continue
+        resumed = base
+        if stored and options.warm_start and stored[-1]["status"] == "success":
+            resumed = replace(base, disturbance=np.array(stored[-1]["final_state"]))
+        for record in sweep_values(resumed, remaining, name, executor=executor,
+                                   warmup=options.warmup):  # fmt: skip
+            record = replace(record, index=record.index + len(stored))
+            computed.append(record)
+            yield record_to_dict(record, keep)
+    if options.refine is not None:
+        skip = len(done) - len(stored_grid)
+        refined = refine_transitions(base, computed, options.refine, executor=executor)
+        for record in itertools.islice(refined, skip, None):
+            yield record_to_dict(record, keep)
+
+
+def result(options: SweepOptions, records: Sequence[Record]) -> SweepResult:
+    return SweepResult.from_dict({
+        "format": "bogie.sweep", "version": FORMAT_VERSION,
+        "params": options.params.build().model_dump(),
+        # The thresholds used, all of them (the request names only those it changes).
+        "settings": {**options.model_dump(mode="json"),
+                     "classify": asdict(ClassifyOptions.from_values(options.classify))},
+        "components": list(options.keep), "records": list(records),
+    })  # fmt: skip
+
+
+def document(options: SweepOptions, records: Sequence[Record]) -> Record:
+    return result(options, records).to_dict()
+
+
+def csv(options: SweepOptions, records: Sequence[Record]) -> str:
+    return result(options, records).to_csv()
+
+
+def cost(options: SweepOptions) -> Cost:
+    speeds = len(options.grid()) * (2 if options.direction == "both" else 1)
+    return Cost(units=speeds, simulated_seconds=speeds * (options.transient + options.record),
+                grids={"dv": ("the sweep", speeds)})  # fmt: skip
+
+
+def summary(document: Record) -> str:
+    result = SweepResult.from_dict(document)
+    lines = []
+    for direction in ("up", "down"):
+        spans = result.ranges(direction)
+        if not spans:
+            continue
+        lines.append(f"{direction} sweep:")
+        lines += [f"  {a:8.3f} .. {b:8.3f} m/s  {label}" for a, b, label in spans]
+        for t in result.transitions().get(direction, []):
+            lines.append(f"  transition {t.before:.10g} -> {t.after:.10g} m/s: {t.label}")
+    failed = [r for r in result.records if not r.success]
+    if failed:
+        lines.append(
+            f"{len(failed)} speeds failed, first at {failed[0].value:g} m/s: {failed[0].message}"
+        )
+    return "\n".join(lines)
+
+
+def note(record: Record) -> str | None:
+    if record.get("refined"):
+        return f"refine: {record['speed']:.6f} m/s: {record['classification']['label']}"
+    return None
+
+
+def failed(document: Record) -> bool:
+    return any(r["status"] != "success" for r in document["records"])
+
+
+def figure(document: Record) -> Any:
+    from bogie.studies.figures import resultant_diagram
+
+    return resultant_diagram(SweepResult.from_dict(document))
+
+
+STUDY = register(Study(
+    name="sweep", title="sweep the speed and build the resultant bifurcation diagram",
+    description=SweepOptions.__doc__ or "", options=SweepOptions, custom_run=run,
+    document=document, csv=csv, cost=cost, summary=summary, note=note, failed=failed,
+    figure=figure, unit="speeds", counts=lambda record: not record.get("refined"),
+))  # fmt: skip

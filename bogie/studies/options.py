@@ -1,0 +1,136 @@
+"""The building blocks of the studies' options models: one frozen pydantic model per study
+(``bogie.studies.registry``) holds its defaults, bounds, units and help text, and the CLI,
+the service and the page derive their forms from it.
+
+``Flags`` is metadata for the command line only (old flag names kept as aliases, a parser for
+a compact syntax); pydantic and the JSON schema ignore it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+
+from bogie.errors import BogieError, InputError
+from bogie.model import presets
+from bogie.model.equations import STATE_NAMES
+from bogie.model.params import PARAMETER_NAMES, BogieParams
+from bogie.model.system import state
+
+
+@dataclass(frozen=True)
+class Flags:
+    """How a field reads on the command line: extra (older) flag names; ``parse`` turns one
+    argument into the field's value (or, with ``repeat``, into one item of its list);
+    ``negative``: a flag that sets a boolean field to False."""
+
+    aliases: tuple[str, ...] = ()
+    parse: Callable[[str], Any] | None = None
+    metavar: str | None = None
+    repeat: bool = False
+    negative: str | None = None
+
+
+def parse_assignments(text: str, what: str = "item") -> dict[str, float]:
+    """``"yw1=0.012,yt=0.001"`` -> ``{"yw1": 0.012, "yt": 0.001}``."""
+    values: dict[str, float] = {}
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise InputError(f"{what} {item!r} must look like name=value")
+        try:
+            values[name.strip()] = float(value)
+        except ValueError as exc:
+            raise InputError(f"{what} value {value!r} of {name!r} is not a number") from exc
+    return values
+
+
+def parse_names(text: str) -> list[str]:
+    """``"yt,yw1"`` -> ``["yt", "yw1"]``."""
+    return [name.strip() for name in text.split(",") if name.strip()]
+
+
+# The state names of bogie.model.equations.STATE_NAMES, the one list.
+StateName = Literal[STATE_NAMES]  # type: ignore[valid-type]
+Speed = Annotated[float, Field(gt=0, le=1000, description="forward speed [m/s]")]
+Seconds = Annotated[float, Field(ge=0, le=1e5, description="[s]")]
+Tolerance = Annotated[float, Field(ge=1e-14, le=1e-3)]
+Method = Literal["DOP853", "DOP5"]
+
+
+def parse_state(text: str) -> dict[str, float]:
+    return parse_assignments(text, "initial state item")
+
+
+Disturbance = Annotated[
+    dict[StateName, Annotated[float, Field(ge=-1.0, le=1.0)]],
+    Flags(aliases=("--init",), parse=parse_state, metavar="NAME=VALUE,..."),
+]
+Components = Annotated[list[StateName], Flags(parse=parse_names, metavar="NAME,...")]
+
+
+def initial_state(disturbance: Mapping[str, float]) -> list[float]:
+    """The full state vector [m, rad, m/s, rad/s] of a disturbance given by components."""
+    return [float(v) for v in state(**{str(k): v for k, v in disturbance.items()})]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class ParamsSpec(Strict):
+    """The bogie's parameters: a preset plus overrides (names and units of the spec)."""
+
+    preset: str = Field("reference", description="preset name (GET /presets)")
+    overrides: dict[str, float] = Field(
+        default_factory=dict, description="parameter values replacing the preset's"
+    )
+
+    @field_validator("preset")
+    @classmethod
+    def _known_preset(cls, name: str) -> str:
+        if name not in presets.names():
+            raise ValueError(f"unknown preset {name!r}; known: {', '.join(presets.names())}")
+        return name
+
+    @field_validator("overrides")
+    @classmethod
+    def _valid_overrides(cls, overrides: dict[str, float], info: ValidationInfo) -> dict:
+        unknown = sorted(set(overrides) - set(PARAMETER_NAMES))
+        if unknown:
+            raise ValueError(f"unknown parameters {unknown}; known: {', '.join(PARAMETER_NAMES)}")
+        preset = info.data.get("preset")
+        if preset is not None:
+            try:
+                presets.get(preset).replace(**overrides)
+            except BogieError as exc:
+                raise ValueError(str(exc)) from None
+        return overrides
+
+    def build(self) -> BogieParams:
+        return presets.get(self.preset).replace(**self.overrides)
+
+
+class StudyOptions(Strict):
+    """The options every study takes: the bogie's parameters."""
+
+    params: ParamsSpec = Field(default_factory=ParamsSpec, description="the bogie")
+
+
+class Integration(StudyOptions):
+    """And the integrator's settings, for the studies that simulate."""
+
+    method: Method = Field("DOP853", description="Runge-Kutta pair")
+    rtol: Tolerance = Field(1e-8, description="relative tolerance")
+    atol: Tolerance = Field(1e-12, description="absolute tolerance")
+
+
+def core_rule(build: Callable[..., Any], *args: Any, **fields: Any) -> Any:
+    """The core's object, its BogieError as a validation error (the rules live there)."""
+    try:
+        return build(*args, **fields)
+    except BogieError as exc:
+        raise ValueError(str(exc)) from None
