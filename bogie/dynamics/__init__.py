@@ -3,7 +3,14 @@
 Nothing here knows about the bogie; every algorithm is tested on systems with known answers.
 """
 
-from bogie.dynamics.integration import Crossings, Section, StepStatistics, Trajectory, integrate
+from bogie.dynamics.integration import (
+    Crossings,
+    Outcome,
+    Section,
+    StepStatistics,
+    Trajectory,
+    integrate,
+)
 from bogie.dynamics.system import SYSTEM_FUNCTION, System
 from bogie.dynamics.tableaux import DOP5, DOP853, METHODS, PAIRS, TABLEAUX, RungeKuttaPair
 
@@ -15,6 +22,7 @@ __all__ = [
     "SYSTEM_FUNCTION",
     "TABLEAUX",
     "Crossings",
+    "Outcome",
     "RungeKuttaPair",
     "Section",
     "StepStatistics",

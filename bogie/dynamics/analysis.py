@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from bogie.dynamics.classify import IRREGULAR, Classification, ClassifyOptions, classify_sections
-from bogie.dynamics.integration import Crossings, Section, StepStatistics, integrate
+from bogie.dynamics.integration import Crossings, Outcome, Section, StepStatistics, integrate
 from bogie.dynamics.system import System
 from bogie.errors import InputError
 
@@ -34,10 +34,11 @@ def amplitude_growth(
 
 
 @dataclass(frozen=True)
-class AttractorRecord:
+class AttractorRecord(Outcome):
     """The recorded motion: samples ``t`` (m,) from the end of the transient, ``y`` (m, n) all
     components; the crossings with full states; the classification on the components
-    ``keep``; amplitudes ``peaks`` (n,)."""
+    ``keep``; amplitudes ``peaks`` (n,); ``status``, ``message`` and ``stats`` (of the
+    recording) as in :class:`bogie.dynamics.integration.Outcome`."""
 
     t: NDArray[np.float64]
     y: NDArray[np.float64]
@@ -47,13 +48,6 @@ class AttractorRecord:
     peaks: NDArray[np.float64]
     start_state: NDArray[np.float64]  # after the transient
     final_state: NDArray[np.float64]
-    stats: StepStatistics
-    status: str
-    message: str
-
-    @property
-    def success(self) -> bool:
-        return self.status == "success"
 
 
 def record_attractor(
@@ -90,10 +84,12 @@ def record_attractor(
             empty = Crossings(np.zeros(0), np.zeros((0, system.dimension)),
                               np.zeros(0, dtype=np.int8))  # fmt: skip
             return AttractorRecord(
-                np.zeros(0), np.zeros((0, system.dimension)), empty, keep,
-                classify_sections(np.zeros((0, width)), np.zeros((0, width)), 0.0, classify),
-                np.full(system.dimension, np.nan), state, settled.y_final, settled.stats,
-                settled.status, f"transient: {settled.message}",
+                t=np.zeros(0), y=np.zeros((0, system.dimension)), crossings=empty, keep=keep,
+                classification=classify_sections(np.zeros((0, width)), np.zeros((0, width)),
+                                                 0.0, classify),
+                peaks=np.full(system.dimension, np.nan), start_state=state,
+                final_state=settled.y_final, status=settled.status,
+                message=f"transient: {settled.message}", stats=settled.stats,
             )  # fmt: skip
         state = settled.y_final
     recorded = integrate(system, parameters, state, record, section=section,
@@ -128,9 +124,7 @@ def record_attractor(
         peaks=peaks,
         start_state=state,
         final_state=recorded.y_final,
-        stats=recorded.stats,
-        status=recorded.status,
-        message=recorded.message,
+        **recorded.outcome(),
     )
 
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from typing import Any, Self
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -89,38 +90,59 @@ class StepStatistics:
         }
 
 
+@dataclass(frozen=True, kw_only=True)
+class Outcome:
+    """How a computation ended, the part every result shares (as scipy's ``OdeResult`` has
+    ``status``, ``message`` and ``nfev``): ``status`` is ``"success"`` or the failure (for an
+    integration ``"max_steps"``, ``"step_size_underflow"`` or ``"non_finite"``), ``message``
+    says where and why, ``stats`` counts the work.
+
+    Results inherit it: its fields are keyword-only, so they follow a result's own fields and
+    take no place in its positional order. :meth:`outcome` passes them on to another result.
+    """
+
+    status: str
+    message: str
+    stats: StepStatistics
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    def raise_for_status(self) -> Self:
+        """Return self, or raise :class:`IntegrationError` with the message on failure."""
+        if not self.success:
+            raise IntegrationError(self.message)
+        return self
+
+    def outcome(self) -> dict[str, Any]:
+        """The fields of :class:`Outcome`, by name: ``Result(..., **other.outcome())``."""
+        return {"status": self.status, "message": self.message, "stats": self.stats}
+
+
 @dataclass(frozen=True)
-class Trajectory:
+class Trajectory(Outcome):
     """The result of :func:`integrate`.
 
     ``t`` (m,) and ``y`` (m, n) are the uniform samples (empty when none were asked for);
     ``t_final``/``y_final`` the state where integration stopped; ``peaks`` the largest
-    ``|y_i|`` reached (at the step ends and crossings); ``status`` is ``"success"`` or
-    the failure (``"max_steps"``, ``"step_size_underflow"``, ``"non_finite"``), ``message`` says
-    where and why.
+    ``|y_i|`` reached (at the step ends and crossings); ``status``, ``message`` and ``stats``
+    as in :class:`Outcome`.
     """
 
     t: NDArray[np.float64]
     y: NDArray[np.float64]
     crossings: Crossings
-    stats: StepStatistics
-    status: str
-    message: str
     t_final: float
     y_final: NDArray[np.float64]
     last_step: float
     method: str
     peaks: NDArray[np.float64]  # (n,) largest |y_i| at y0, the step ends and the crossings
 
-    @property
-    def success(self) -> bool:
-        return self.status == "success"
-
-    def raise_for_status(self) -> Trajectory:
-        """Return self, or raise :class:`IntegrationError` with the message on failure."""
-        if not self.success:
-            raise IntegrationError(self.message)
-        return self
+    @classmethod
+    def extended(cls, trajectory: Trajectory, **more: Any) -> Self:
+        """A result of a subclass: the fields of ``trajectory`` and the subclass's ``more``."""
+        return cls(**{f.name: getattr(trajectory, f.name) for f in fields(trajectory)}, **more)
 
 
 def _positive(name: str, value: float) -> float:

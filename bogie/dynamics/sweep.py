@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from bogie.dynamics.analysis import record_attractor
 from bogie.dynamics.classify import Classification, ClassifyOptions
 from bogie.dynamics.executors import Executor, SerialExecutor, Task
-from bogie.dynamics.integration import Section, StepStatistics
+from bogie.dynamics.integration import Outcome, Section
 from bogie.dynamics.system import System
 from bogie.errors import InputError
 
@@ -70,12 +70,13 @@ class SweepSpec:
 
 
 @dataclass(frozen=True)
-class SweepRecord:
+class SweepRecord(Outcome):
     """The motion at one parameter value of a sweep.
 
     ``section1``/``section2`` hold the kept components (columns in ``SweepSpec.keep`` order) of
     the crossings during the recording time; ``section2`` is raw, not mirrored. ``peaks`` is the
-    amplitude (largest |value|) of each kept component over the recording time.
+    amplitude (largest |value|) of each kept component over the recording time. ``status``,
+    ``message`` and ``stats`` as in :class:`bogie.dynamics.integration.Outcome`.
     """
 
     value: float
@@ -85,15 +86,8 @@ class SweepRecord:
     section2: NDArray[np.float64]
     peaks: NDArray[np.float64]
     classification: Classification
-    stats: StepStatistics
-    status: str
-    message: str
     final_state: NDArray[np.float64]
     refined: bool = False  # computed by refine_transitions, between two values of the grid
-
-    @property
-    def success(self) -> bool:
-        return self.status == "success"
 
 
 def _record(spec: SweepSpec, value: float, state: NDArray[np.float64], direction: str,
@@ -115,11 +109,9 @@ def _record(spec: SweepSpec, value: float, state: NDArray[np.float64], direction
         section2=recorded.crossings.y[~on1][:, keep],
         peaks=recorded.peaks[keep],
         classification=recorded.classification,
-        stats=recorded.stats,
-        status=recorded.status,
-        message=recorded.message,
         final_state=recorded.final_state.copy(),
         refined=refined,
+        **recorded.outcome(),
     )
 
 

@@ -6,10 +6,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from bogie.dynamics.integration import Crossings, Section, StepStatistics, integrate
+from bogie.dynamics.integration import Section, Trajectory, integrate
 from bogie.errors import InputError
 from bogie.model.equations import STATE_NAMES
 from bogie.model.params import BogieParams
@@ -22,28 +21,17 @@ FORMAT_VERSION = 1
 
 
 @dataclass(frozen=True)
-class SimulationResult:
-    """A bogie simulation: samples ``t`` (m,) [s] and ``y`` (m, 14), the Sigma1/Sigma2 crossings
-    (``crossings.section`` is 1 or 2), step statistics, and ``status``/``message``."""
+class SimulationResult(Trajectory):
+    """A bogie simulation: the :class:`bogie.dynamics.Trajectory` (samples ``t`` (m,) [s] and
+    ``y`` (m, 14), the Sigma1/Sigma2 crossings with ``crossings.section`` 1 or 2, the end state,
+    ``peaks`` (14,), the largest |y_i| at the step ends and crossings, ``status``, ``message``,
+    step statistics) at speed ``speed`` [m/s] with ``params``, integrated with ``method`` at
+    tolerances ``rtol`` and ``atol``."""
 
     speed: float
     params: BogieParams
-    t: NDArray[np.float64]
-    y: NDArray[np.float64]
-    crossings: Crossings
-    stats: StepStatistics
-    status: str
-    message: str
-    t_final: float
-    y_final: NDArray[np.float64]
-    method: str
     rtol: float
     atol: float
-    peaks: NDArray[np.float64]  # (14,) largest |y_i| at the step ends and crossings
-
-    @property
-    def success(self) -> bool:
-        return self.status == "success"
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (format ``bogie.simulation`` version ``FORMAT_VERSION``)."""
@@ -111,19 +99,6 @@ def simulate(
         locate_switches=locate_switches,
         max_steps=max_steps,
     )
-    return SimulationResult(
-        speed=V,
-        params=params,
-        t=trajectory.t,
-        y=trajectory.y,
-        crossings=trajectory.crossings,
-        stats=trajectory.stats,
-        status=trajectory.status,
-        message=trajectory.message,
-        t_final=trajectory.t_final,
-        y_final=trajectory.y_final,
-        method=trajectory.method,
-        rtol=float(rtol),
-        atol=float(atol),
-        peaks=trajectory.peaks,
+    return SimulationResult.extended(
+        trajectory, speed=V, params=params, rtol=float(rtol), atol=float(atol)
     )

@@ -114,3 +114,29 @@ def test_numerical_failure_is_a_status() -> None:
     result = simulate(REFERENCE, 100.0, Y0, 10.0, max_steps=100)
     assert result.status == "max_steps" and not result.success
     assert "max_steps = 100" in result.message
+
+
+def test_a_simulation_is_the_bogie_trajectory_with_its_settings() -> None:
+    from dataclasses import fields
+
+    from bogie.dynamics import Outcome, integrate
+    from bogie.dynamics.analysis import AttractorRecord
+    from bogie.dynamics.sweep import SweepRecord
+    from bogie.studies.simulate import SECTIONS
+
+    result = simulate(REFERENCE, 80.0, Y0, 0.5, sample_rate=100.0)
+    trajectory = integrate(bogie.BOGIE, REFERENCE.to_vector(80.0), Y0, 0.5, sample_rate=100.0,
+                           section=SECTIONS)  # fmt: skip
+    for field in fields(trajectory):
+        mine, theirs = getattr(result, field.name), getattr(trajectory, field.name)
+        if isinstance(mine, np.ndarray):
+            assert np.array_equal(mine, theirs), field.name
+        elif field.name != "crossings":
+            assert mine == theirs, field.name
+    assert np.array_equal(result.crossings.y, trajectory.crossings.y)
+    assert (result.speed, result.rtol, result.atol) == (80.0, 1e-8, 1e-12)
+    assert result.raise_for_status() is result
+    # One declaration of status, message and stats, shared by every result.
+    for kind in (bogie.dynamics.Trajectory, bogie.SimulationResult, AttractorRecord, SweepRecord):
+        assert issubclass(kind, Outcome)
+        assert [f.name for f in fields(kind)].count("status") == 1
