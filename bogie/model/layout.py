@@ -10,6 +10,9 @@ The kernels read parameters by name through :mod:`bogie.model.parameter_index`, 
 ``VECTOR_LAYOUT``; after changing the layout regenerate it (a test checks it is current):
 
     .venv/bin/python -m bogie.model.layout > bogie/model/parameter_index.py
+
+Numba freezes the indices into the compiled kernels and keys its on-disk cache on the kernel's
+own file only: after a change of the layout alone, delete ``bogie/model/__pycache__/*.nb?``.
 """
 
 from __future__ import annotations
