@@ -10,7 +10,7 @@ import json
 import sys
 import time
 import typing
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +20,7 @@ from pydantic.fields import FieldInfo
 from bogie.errors import BogieError, ConvergenceError, InputError, IntegrationError, ParameterError
 from bogie.studies import registry
 from bogie.studies.options import Flags
+from bogie.studies.record_log import RecordLog
 from bogie.studies.registry import Record, Study
 
 # Flags of the command line only: what the adapter does with the study's result.
@@ -192,38 +193,6 @@ class Progress:
             print(file=sys.stderr)
 
 
-def stored_records(path: Path, header: Record) -> list[Record]:
-    """The records an earlier run of the same request stored in ``path`` (to resume)."""
-    if not path.exists() or path.stat().st_size == 0:
-        return []
-    try:
-        lines = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()
-                 if line.strip()]  # fmt: skip
-    except json.JSONDecodeError:
-        lines = []
-    if not lines or lines[0] != header:
-        raise InputError(f"{path} holds another {header['study']} request (or is not a "
-                         "resume file); remove it or give another --resume")  # fmt: skip
-    return lines[1:]
-
-
-@contextlib.contextmanager
-def appending(path: Path | None, header: Record, fresh: bool) -> Iterator[Any]:
-    """A function that writes one record per line to ``path`` (if any), the header first."""
-    if path is None:
-        yield lambda record: None
-        return
-    with path.open("w" if fresh else "a", encoding="utf-8") as file:
-
-        def write(record: Record) -> None:
-            file.write(json.dumps(record) + "\n")
-            file.flush()  # what was computed survives a crash
-
-        if fresh:
-            write(header)
-        yield write
-
-
 def run_study(study: Study, args: argparse.Namespace) -> int:
     from bogie.dynamics.executors import ProcessExecutor, SerialExecutor
 
@@ -235,16 +204,17 @@ def run_study(study: Study, args: argparse.Namespace) -> int:
     options = request(study, args)
     if args.workers < 1:
         raise InputError(f"--workers must be >= 1; got {args.workers}")
-    header = {"type": "request", "study": study.name, "request": options.model_dump(mode="json")}
-    resume = Path(args.resume) if args.resume else None
-    records = stored_records(resume, header) if resume else []
+    log = RecordLog(Path(args.resume), study.name, options) if args.resume else None
+    records = log.stored() if log else []
     if records:
         print(f"resuming after {len(records)} stored records", flush=True)
     cost = study.cost(options)
-    progress = Progress(study, cost.units, enabled=not (args.quiet or args.json))
+    progress = Progress(
+        study, cost.progress, enabled=cost.progress > 1 and not (args.quiet or args.json)
+    )
     started, status = time.perf_counter(), 0
     executor = ProcessExecutor(args.workers) if args.workers > 1 else SerialExecutor()
-    with contextlib.closing(executor), appending(resume, header, not records) as write:
+    with contextlib.closing(executor), RecordLog.appending(log, fresh=not records) as write:
         try:
             for record in study.run(options, executor, list(records)):
                 records.append(record)

@@ -2,13 +2,13 @@
 // analyse the motion there. State lives here; figures come from views.js, I/O from api.js.
 
 import { ApiError, cancelJob, followJob, getJson, setToken, submitJob } from "./api.js";
+import { buildForm, fillDefaults, readForm } from "./forms.js";
 import {
   analysisFigures, branchFigure, classificationRanges, cyclesFigure, hysteresisFigure,
   resultantFigure, rootLocusFigure, sectionsFigure,
 } from "./views.js";
 
-const STATE_NAMES = ["yw1", "yw2", "psw1", "psw2", "yt", "pst", "pht",
-  "dyw1", "dyw2", "dpsw1", "dpsw2", "dyt", "dpst", "dpht"];
+let STATE_NAMES = [];  // the model's, from GET /studies
 const $ = (selector) => document.querySelector(selector);
 const plotConfig = { responsive: true, displaylogo: false };
 
@@ -18,6 +18,8 @@ const state = {
   stop: null,         // stops following it
   analysis: null,     // the last analysis document
   continuation: null, // {job, records, stop}
+  studies: {},        // the service's studies by name (GET /studies)
+  study: null,        // {job, records, stop} of the "any study" form
 };
 window.bogieLab = state;  // for the browser tests and for the curious
 
@@ -163,6 +165,48 @@ async function runContinuation(event) {
   });
 }
 
+function chooseStudy() {
+  const study = state.studies[$("#study-name").value];
+  $("#study-description").textContent = study.description;
+  buildForm($("#study-options"), study);
+}
+
+async function runStudy(event) {
+  event.preventDefault();
+  const name = $("#study-name").value;
+  $("#study-errors").textContent = "";
+  let job;
+  try {
+    job = await submitJob({ ...readForm($("#study-options"), name), params: params() });
+  } catch (error) {
+    $("#study-errors").textContent = error instanceof ApiError ? error.lines().join("\n")
+      : String(error);
+    return;
+  }
+  if (state.study) state.study.stop();
+  state.study = { job, records: [], stop: null, end: null };
+  const base = `/api/v1/jobs/${job.id}/result`;
+  $("#study-json").href = base;
+  $("#study-csv").href = `${base}?format=csv`;
+  $("#study-csv").hidden = !state.studies[name].csv;
+  $("#study-view").hidden = false;
+  $("#study-result").textContent = "";
+  const title = `${name} ${job.id.slice(0, 8)}`;
+  $("#study-status").textContent = `${title}: ${job.status}`;
+  state.study.stop = followJob(job.id, (records) => {
+    for (const record of records) state.study.records.push(record);
+    const total = job.progress.total;
+    $("#study-progress").value = total ? Math.min(state.study.records.length / total, 1) : 0;
+    $("#study-status").textContent = `${title}: ${state.study.records.length} records`;
+  }, async (end) => {
+    $("#study-status").textContent = `${title}: ${end.status}` + (end.error ? `: ${end.error}` : "");
+    $("#study-progress").value = 1;
+    const text = JSON.stringify(await getJson(`/jobs/${job.id}/result`), null, 1);
+    $("#study-result").textContent = text.length > 20000 ? `${text.slice(0, 20000)}\n…` : text;
+    state.study.end = end;
+  });
+}
+
 async function listJobs() {
   const { jobs } = await getJson("/jobs?kind=sweep&limit=15");
   $("#jobs").replaceChildren(...jobs.map((job) => {
@@ -226,7 +270,16 @@ function onClick(element) {
 }
 
 async function start() {
-  const [health, presets] = await Promise.all([getJson("/health"), getJson("/presets")]);
+  const [health, presets, studies] = await Promise.all([getJson("/health"),
+    getJson("/presets"), getJson("/studies")]);
+  STATE_NAMES = studies.state_names;
+  for (const study of studies.studies) state.studies[study.name] = study;
+  fillDefaults($("#sweep-form"), state.studies.sweep);
+  fillDefaults($("#continuation-form"), state.studies.continuation);
+  $("#study-name").replaceChildren(...studies.studies.map((s) => new Option(
+    `${s.name}: ${s.title}`, s.name)));
+  $("#study-name").addEventListener("change", chooseStudy);
+  chooseStudy();
   $("#version").textContent = `v${health.version}`;
   $("#preset").replaceChildren(...presets.presets.map((name) => new Option(name, name)));
   $("#preset").value = presets.default;
@@ -242,6 +295,7 @@ async function start() {
   });
   $("#sweep-form").addEventListener("submit", runSweep);
   $("#continuation-form").addEventListener("submit", runContinuation);
+  $("#study-form").addEventListener("submit", runStudy);
   $("#cancel-sweep").addEventListener("click", () => state.sweep && cancelJob(state.sweep.id));
   for (const input of document.querySelectorAll("input[name=shown-direction]")) {
     input.addEventListener("change", drawSweep);

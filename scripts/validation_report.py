@@ -163,8 +163,8 @@ def analysis_at(params: BogieParams, sweep_result: SweepResult, speed: float, pi
         check = analysis.lyapunov_check
         return {
             "speed": record.value, "direction": direction,
-            "label": analysis.record.classification.label,
-            "symmetric": analysis.record.classification.symmetric,
+            "label": analysis.attractor.classification.label,
+            "symmetric": analysis.attractor.classification.symmetric,
             "base_frequency": None if spectrum is None else spectrum.base_frequency,
             "harmonics": [] if spectrum is None else list(spectrum.harmonics),
             "broadband": None if spectrum is None else spectrum.broadband,

@@ -38,3 +38,32 @@ def test_layers_import_only_downwards(package: str) -> None:
                 assert not (name == forbidden or name.startswith(forbidden + ".")), (
                     f"{path.relative_to(ROOT)} imports {name}"
                 )
+
+
+# What the service may use of the core: the package's public names, its errors, the study
+# registry (and the options it declares), and the executors it feeds; never engine internals.
+APP_MAY_IMPORT = ("bogie", "bogie.errors", "bogie.studies.registry", "bogie.dynamics.executors",
+                  "bogie.dynamics.dask_executor")  # fmt: skip
+
+
+def imported_modules(path: Path) -> set[str]:
+    """Modules imported, ``from a import b`` counted as ``a.b`` where ``b`` is a module."""
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            for alias in node.names:
+                module = f"{node.module}.{alias.name}"
+                names.add(module if (ROOT / (module.replace(".", "/") + ".py")).exists()
+                          else node.module)  # fmt: skip
+    return names
+
+
+def test_the_service_uses_the_registry_not_the_engine() -> None:
+    files = sorted((ROOT / "app").rglob("*.py"))
+    assert files
+    for path in files:
+        for name in imported_modules(path):
+            if name == "bogie" or name.startswith("bogie."):
+                assert name in APP_MAY_IMPORT, f"{path.relative_to(ROOT)} imports {name}"

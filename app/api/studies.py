@@ -7,7 +7,7 @@ from typing import Any
 
 from fastapi import APIRouter
 
-from bogie.model.equations import STATE_NAMES
+from bogie import STATE_NAMES
 from bogie.studies import registry
 from bogie.studies.registry import Study
 
@@ -16,18 +16,22 @@ router = APIRouter(prefix="/studies", tags=["studies"])
 
 def describe(study: Study) -> dict[str, Any]:
     """A study as the page reads it: ``options`` in declaration order (without ``params``,
-    the page's parameter editor), each with its schema and default (None: required)."""
+    the page's parameter editor), each with its schema, its default (None: required) and the
+    value a form starts from (``example``: the default, or a suggestion for a required one)."""
     schema = study.options.model_json_schema()
     options = []
     for name, info in study.options.model_fields.items():
         if name == "params":
             continue
         default = None if info.is_required() else info.get_default(call_default_factory=True)
+        property_schema = schema["properties"][name]
         options.append({"name": name, "required": info.is_required(), "default": default,
+                        "example": property_schema.get("example", default),
                         "description": info.description or "",
-                        "schema": schema["properties"][name]})  # fmt: skip
+                        "schema": property_schema})  # fmt: skip
     return {"name": study.name, "command": study.cli_name, "title": study.title,
-            "description": study.description, "unit": study.unit, "options": options,
+            "description": study.description, "unit": study.unit, "csv": study.csv is not None,
+            "options": options,
             "schema": schema}  # fmt: skip
 
 

@@ -143,7 +143,7 @@ class JobService:
         study = study_of(spec)
         first = study.first(options_of(spec), self.executor) if study.first else []
         job = self.store.create(spec.kind, spec.model_dump(mode="json"),
-                                total=study.cost(spec).units)  # fmt: skip
+                                total=study.cost(spec).progress)  # fmt: skip
         for record in first:
             self.store.append(job.id, finite_json(record), done=1)
         job = self.store.get(job.id) if first else job  # as queued, before a thread takes it

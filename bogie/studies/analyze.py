@@ -20,6 +20,7 @@ JSON format ``bogie.analysis`` version 1::
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -52,7 +53,7 @@ class Analysis:
 
     speed: float
     params: BogieParams
-    record: AttractorRecord
+    attractor: AttractorRecord  # the recorded motion (``record`` is its duration elsewhere)
     spectrum: Spectrum | None
     spectrum_component: str
     lyapunov: LyapunovResult | None = None
@@ -60,17 +61,24 @@ class Analysis:
     components: tuple[str, ...] = DEFAULT_COMPONENTS
     settings: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def record(self) -> AttractorRecord:
+        """Deprecated name of :attr:`attractor` (``record`` means the recorded seconds)."""
+        warnings.warn("Analysis.record is deprecated: use Analysis.attractor",
+                      DeprecationWarning, stacklevel=2)  # fmt: skip
+        return self.attractor
+
     def section_points(self, section: int, names: Iterable[str] = DEFAULT_KEEP) -> dict[str, Any]:
-        crossings = self.record.crossings.on(section)
+        crossings = self.attractor.crossings.on(section)
         data: dict[str, Any] = {"t": crossings.t.tolist()}
         for name in names:
             data[name] = crossings.y[:, STATE_INDEX[name]].tolist()
         return data
 
     def to_dict(self) -> dict[str, Any]:
-        trajectory: dict[str, Any] = {"t": self.record.t.tolist()}
+        trajectory: dict[str, Any] = {"t": self.attractor.t.tolist()}
         for name in self.components:
-            trajectory[name] = self.record.y[:, STATE_INDEX[name]].tolist()
+            trajectory[name] = self.attractor.y[:, STATE_INDEX[name]].tolist()
         spectrum = None
         if self.spectrum is not None:
             spectrum = {"component": self.spectrum_component, **self.spectrum.as_dict()}
@@ -80,11 +88,11 @@ class Analysis:
             "speed": self.speed,
             "params": self.params.model_dump(),
             "settings": self.settings,
-            "status": self.record.status,
-            "message": self.record.message,
-            "classification": self.record.classification.as_dict(),
+            "status": self.attractor.status,
+            "message": self.attractor.message,
+            "classification": self.attractor.classification.as_dict(),
             "amplitude": {
-                name: float(self.record.peaks[STATE_INDEX[name]]) for name in DEFAULT_KEEP
+                name: float(self.attractor.peaks[STATE_INDEX[name]]) for name in DEFAULT_KEEP
             },
             "trajectory": trajectory,
             "sigma1": self.section_points(1),

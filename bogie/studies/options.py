@@ -14,6 +14,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
+from bogie.dynamics.tableaux import METHODS
 from bogie.errors import BogieError, InputError
 from bogie.model import presets
 from bogie.model.equations import STATE_NAMES
@@ -58,7 +59,7 @@ StateName = Literal[STATE_NAMES]  # type: ignore[valid-type]
 Speed = Annotated[float, Field(gt=0, le=1000, description="forward speed [m/s]")]
 Seconds = Annotated[float, Field(ge=0, le=1e5, description="[s]")]
 Tolerance = Annotated[float, Field(ge=1e-14, le=1e-3)]
-Method = Literal["DOP853", "DOP5"]
+Method = Literal[METHODS]  # type: ignore[valid-type]  # the Runge-Kutta pairs' table
 
 
 def parse_state(text: str) -> dict[str, float]:

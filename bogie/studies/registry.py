@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import importlib
 import itertools
+import os
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -26,16 +27,19 @@ Record = dict[str, Any]
 # The built-in studies, imported when the registry is first read (each registers itself).
 BUILTIN = ("simulate", "sweep", "analyze", "lyapunov", "stationary", "continuation",
            "calibration")  # fmt: skip
+# More studies: modules named in this variable (comma-separated) are imported after them, in
+# every process that reads the registry (the service's workers too).
+PLUGINS = "BOGIE_STUDIES"
 
 
 @dataclass(frozen=True)
 class Cost:
-    """What a request will cost, for the service's limits and its progress: ``units`` of
-    progress (one a record, about); integrated time [s] (reported on ``seconds_field``);
+    """What a request will cost, for the service's limits and its progress: ``progress``, the
+    steps it counts (about one a record); integrated time [s] (reported on ``seconds_field``);
     speed grids (field -> (what, number of speeds)); continuation ``points``; sampled
     ``samples`` (values kept in memory, reported on ``samples_field``)."""
 
-    units: int
+    progress: int
     simulated_seconds: float = 0.0
     seconds_field: str = "record"
     grids: Mapping[str, tuple[str, int]] = field(default_factory=dict)
@@ -76,6 +80,8 @@ class Study:
     def __post_init__(self) -> None:
         if (self.records is None) == (self.custom_run is None):
             raise TypeError(f"study {self.name}: give records or custom_run, not both")
+        # One paragraph (the description is often a docstring).
+        object.__setattr__(self, "description", " ".join(self.description.split()))
 
     @property
     def cli_name(self) -> str:
@@ -138,6 +144,11 @@ def studies() -> dict[str, Study]:
         _loaded = True
         for name in BUILTIN:
             importlib.import_module(f"bogie.studies.declarations.{name}")
+        for module in filter(None, os.environ.get(PLUGINS, "").split(",")):
+            try:
+                importlib.import_module(module.strip())
+            except ImportError as exc:
+                raise InputError(f"{PLUGINS}: cannot import {module!r}: {exc}") from exc
     return dict(_STUDIES)
 
 

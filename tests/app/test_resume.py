@@ -25,7 +25,7 @@ def _interrupted(database: Path, kind: str, spec: Any, records: list[Any]) -> st
     """A job as a killed server leaves it: running, with its first records stored."""
     store = SQLiteJobStore(database)
     job = store.create(kind, {"kind": kind, **spec.model_dump(mode="json")},
-                       total=registry.get(kind).cost(spec).units)  # fmt: skip
+                       total=registry.get(kind).cost(spec).progress)  # fmt: skip
     for record in records:
         store.append(job.id, record)
     store.update(job.id, status="running", started=time.time())

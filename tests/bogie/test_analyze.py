@@ -18,11 +18,13 @@ REFERENCE = bogie.presets.get("reference")
 def test_symmetric_cycle_has_odd_harmonics_and_a_zero_exponent() -> None:
     # 95 m/s from 12 mm: the symmetric hunting cycle (see the reference sweep).
     a = analyze(REFERENCE, 95.0, transient=20.0, record=40.0, lyapunov=2, lyapunov_check=True)
-    assert a.record.classification.label == "periodic 1/1, symmetric"
+    assert a.attractor.classification.label == "periodic 1/1, symmetric"
+    with pytest.warns(DeprecationWarning, match="Analysis.attractor"):
+        assert a.record is a.attractor  # the old name, for one release
     assert a.spectrum is not None and a.spectrum.odd_harmonics_only
     assert a.spectrum.harmonics[:3] == (1, 3, 5) and not a.spectrum.broadband
     # Base frequency: the inverse of the time between Sigma1 crossings.
-    period = np.diff(a.record.crossings.on(1).t).mean()
+    period = np.diff(a.attractor.crossings.on(1).t).mean()
     assert a.spectrum.base_frequency == pytest.approx(1.0 / period, rel=2e-3)
     assert a.lyapunov is not None and a.lyapunov_check is not None
     assert abs(a.lyapunov_check.exponents[0]) < 0.05
@@ -33,7 +35,7 @@ def test_symmetric_cycle_has_odd_harmonics_and_a_zero_exponent() -> None:
 def test_chaotic_motion_has_a_positive_exponent_and_a_broadband_spectrum() -> None:
     # 125 m/s from 12 mm: the irregular attractor that coexists with the cycle there.
     a = analyze(REFERENCE, 125.0, transient=20.0, record=40.0, lyapunov=1, lyapunov_check=True)
-    assert a.record.classification.kind == "irregular"
+    assert a.attractor.classification.kind == "irregular"
     assert a.spectrum is not None and a.spectrum.broadband
     assert a.lyapunov is not None and a.lyapunov.exponents[0] > 1.0
     assert a.lyapunov_check is not None
@@ -46,7 +48,7 @@ def test_analysis_serialises_and_draws() -> None:
     assert data["format"] == "bogie.analysis" and data["version"] == 1
     assert len(data["trajectory"]["t"]) == 5001 and set(data["trajectory"]) >= {"yt", "yw1"}
     assert data["spectrum"]["component"] == "yt" and data["lyapunov"]["method"] == "Benettin QR"
-    assert len(data["sigma1"]["t"]) == int((a.record.crossings.section == 1).sum())
+    assert len(data["sigma1"]["t"]) == int((a.attractor.crossings.section == 1).sum())
     names = {trace.name for trace in analysis_figure(a).data}
     assert {"trajectory", "yt(t)", "Σ1", "Σ2", "PSD", "peaks"} <= names
 

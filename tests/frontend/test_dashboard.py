@@ -23,7 +23,9 @@ SMALL = {"v_start": "90", "v_end": "95", "dv": "0.5", "transient": "1", "record"
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
-    live = LiveServer(tmp_path_factory.mktemp("dashboard") / "jobs.sqlite").start()
+    # With a study declared in one test module only: the page must offer it too.
+    live = LiveServer(tmp_path_factory.mktemp("dashboard") / "jobs.sqlite",
+                      BOGIE_STUDIES="tests.toy_study").start()  # fmt: skip
     yield live
     live.stop()
 
@@ -280,3 +282,37 @@ def test_refined_records_sit_between_the_grid_speeds_of_their_path(page: Any) ->
         records,
     )
     assert order == [[1.0, 1.5, 1.75, 2.0], [2.0, 1.5, 1.25, 1.0]]
+
+
+def test_the_forms_come_from_the_study_declarations(page: Any, server: LiveServer) -> None:
+    studies = httpx2.get(f"{server.url}/api/v1/studies", timeout=30).json()["studies"]
+    by_name = {s["name"]: s for s in studies}
+    # Every study is offered, the test-only one too.
+    offered = page.eval_on_selector_all("#study-name option", "os => os.map(o => o.value)")
+    assert offered == list(by_name) and "damping" in offered
+    # The hand-laid forms start from the declared values.
+    for form, name in (("#sweep-form", "sweep"), ("#continuation-form", "continuation")):
+        for option in by_name[name]["options"]:
+            value = page.evaluate(
+                f"(() => {{ const e = document.querySelector('{form}').elements"
+                f"['{option['name']}']; return e ? e.value : null; }})()"
+            )
+            if value is not None:
+                expected = option["example"]
+                if isinstance(expected, int | float):
+                    assert float(value) == expected, option["name"]
+                else:
+                    assert value == ("" if expected is None else str(expected)), option["name"]
+    # The generated form of a study: an input per option, and it runs.
+    page.select_option("#study-name", "damping")
+    pairs = "es => es.map(e => [e.dataset.option, e.value])"
+    inputs = page.eval_on_selector_all("#study-options [data-option]", pairs)
+    assert inputs == [["speed", "80"], ["count", "4"]]
+    page.fill("#study-options [data-option=speed]", "90")
+    page.select_option("#preset", "reference")
+    page.click("#run-study")
+    page.wait_for_function("window.bogieLab.study && window.bogieLab.study.end", timeout=60_000)
+    shown = page.evaluate("JSON.parse(document.querySelector('#study-result').textContent)")
+    assert shown["format"] == "test.damping" and shown["records"][0]["damping"][0] < 0
+    assert shown["settings"]["params"]["preset"] == "reference"
+    page.screenshot(path=str(Path(server.database).with_name("any-study.png")))

@@ -56,9 +56,9 @@ def records(options: AnalyzeOptions) -> Iterator[Record]:
         method=options.method, rtol=options.rtol, atol=options.atol,
     )  # fmt: skip
     yield analysis.to_dict()  # kept, with what was computed before a failure
-    if not analysis.record.success:
+    if not analysis.attractor.success:
         raise IntegrationError(f"the integration at {options.speed} m/s failed: "
-                               f"{analysis.record.message}")  # fmt: skip
+                               f"{analysis.attractor.message}")  # fmt: skip
 
 
 def document(options: Any, records: Sequence[Record]) -> Record:
@@ -80,7 +80,7 @@ def csv(options: Any, records: Sequence[Record]) -> str:
 def cost(options: AnalyzeOptions) -> Cost:
     # The Lyapunov exponents integrate the recording again with k tangent vectors.
     seconds = options.transient + options.record * (1 + options.lyapunov + 2 * options.check)
-    return Cost(units=1, simulated_seconds=seconds,
+    return Cost(progress=1, simulated_seconds=seconds,
                 samples=options.record * options.sample_rate * len(options.components))  # fmt: skip
 
 

@@ -97,7 +97,7 @@ class TargetSpec(Strict):
 class CalibrationOptions(StudyOptions):
     """Fit unknown parameters, within bounds, so that the model reproduces given bifurcation
     values in the weighted least-squares sense (scipy's trust-region reflective method; the
-    Jacobian's columns in parallel on the workers). Quantities:"""
+    Jacobian's columns in parallel on the workers)."""
 
     unknowns: Annotated[
         list[UnknownSpec],
@@ -144,8 +144,10 @@ class CalibrationOptions(StudyOptions):
         return Request.from_dict(self.model_dump(mode="json"))
 
 
-CalibrationOptions.__doc__ = (CalibrationOptions.__doc__ or "") + "; ".join(
-    f"{n} [{q.unit}]: {q.meaning}" for n, q in QUANTITIES.items()
+CalibrationOptions.__doc__ = (
+    (CalibrationOptions.__doc__ or "")
+    + " Quantities: "
+    + "; ".join(f"{n} [{q.unit}]: {q.meaning}" for n, q in QUANTITIES.items())
 )
 
 
@@ -180,7 +182,7 @@ def csv(options: CalibrationOptions, records: Sequence[Record]) -> str:
 
 def cost(options: CalibrationOptions) -> Cost:
     # The optimiser's evaluations, the central differences at the answer, the result.
-    return Cost(units=options.max_evaluations + 2 * len(options.unknowns) + 1)
+    return Cost(progress=options.max_evaluations + 2 * len(options.unknowns) + 1)
 
 
 def note(record: Record) -> str | None:

@@ -86,7 +86,7 @@ def csv(options: Any, records: Sequence[Record]) -> str:
 def cost(options: ContinuationOptions) -> Cost:
     points = options.locus_points()
     # The Hopf point, the root locus and the points of the branches (at most).
-    return Cost(units=1 + points + options.max_points, points=options.max_points,
+    return Cost(progress=1 + points + options.max_points, points=options.max_points,
                 grids={"locus_step": ("the root locus", points)})  # fmt: skip
 
 

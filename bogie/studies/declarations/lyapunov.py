@@ -53,7 +53,7 @@ def csv(options: LyapunovOptions, records: Sequence[Record]) -> str:
 
 def cost(options: LyapunovOptions) -> Cost:
     seconds = options.transient + options.duration * (1 + options.count + 2 * options.check)
-    return Cost(units=1, simulated_seconds=seconds, seconds_field="duration")
+    return Cost(progress=1, simulated_seconds=seconds, seconds_field="duration")
 
 
 def summary(document: Record) -> str:

@@ -55,7 +55,7 @@ def csv(options: SimulateOptions, records: Sequence[Record]) -> str:
 
 
 def cost(options: SimulateOptions) -> Cost:
-    return Cost(units=1, simulated_seconds=options.t_end, seconds_field="t_end",
+    return Cost(progress=1, simulated_seconds=options.t_end, seconds_field="t_end",
                 samples=options.t_end * options.sample_rate * len(STATE_NAMES))  # fmt: skip
 
 

@@ -70,7 +70,7 @@ def csv(options: Any, records: Sequence[Record]) -> str:
 
 def cost(options: StationaryOptions) -> Cost:
     points = options.locus_points()
-    return Cost(units=1 + points, grids={"locus_step": ("the root locus", points)})
+    return Cost(progress=1 + points, grids={"locus_step": ("the root locus", points)})
 
 
 def hopf_lines(record: Record) -> str:

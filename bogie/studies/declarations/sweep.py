@@ -50,7 +50,9 @@ class SweepOptions(Integration):
         description="speed step [m/s], with the sign of v_end - v_start",
         json_schema_extra={"example": 0.5},
     )
-    direction: Literal["up", "down", "both"] = Field("up", description="sweep direction")
+    direction: Literal["up", "down", "both"] = Field(
+        "up", description="sweep direction", json_schema_extra={"example": "both"}
+    )
     transient: Seconds = Field(3.0, description="discarded time per speed [s]")
     record: float = Field(5.0, gt=0, le=1e5, description="recorded time per speed [s]")
     warm_start: Annotated[bool, Flags(negative="--cold")] = Field(
@@ -69,7 +71,7 @@ class SweepOptions(Integration):
     classify: Annotated[
         dict[str, float], Flags(parse=parse_assignments, metavar="NAME=VALUE,...")
     ] = Field(
-        default_factory=dict,
+        default={},
         description="classification thresholds: "
         + ", ".join(f"{f.name} (default {f.default})" for f in fields(ClassifyOptions)),
     )
@@ -170,7 +172,7 @@ def csv(options: SweepOptions, records: Sequence[Record]) -> str:
 
 def cost(options: SweepOptions) -> Cost:
     speeds = len(options.grid()) * (2 if options.direction == "both" else 1)
-    return Cost(units=speeds, simulated_seconds=speeds * (options.transient + options.record),
+    return Cost(progress=speeds, simulated_seconds=speeds * (options.transient + options.record),
                 grids={"dv": ("the sweep", speeds)})  # fmt: skip
 
 

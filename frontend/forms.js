@@ -1,0 +1,93 @@
+// Forms derived from the service's study declarations (GET /api/v1/studies): an input per
+// option with the value a form starts from, read back as a request. The defaults, bounds and
+// help texts are the core's (the study's options model); nothing is repeated here.
+
+const numberTypes = ["number", "integer"];
+
+// The option's schema, without the null of an optional value.
+function core(schema) {
+  const choices = (schema.anyOf || []).filter((s) => s.type !== "null");
+  return choices.length === 1 ? { ...schema, ...choices[0] } : schema;
+}
+
+function kindOf(option) {
+  const schema = core(option.schema);
+  if (schema.enum) return "choice";
+  if (schema.type === "boolean") return "flag";
+  if (numberTypes.includes(schema.type)) return "number";
+  if (schema.type === "array" && schema.items && schema.items.enum) return "names";
+  if (schema.type === "object" && !schema.$ref) return "assignments";
+  if (schema.type === "string") return "text";
+  return "json";
+}
+
+// How a value is shown in its input, and read back.
+const shown = {
+  choice: (v) => String(v ?? ""),
+  flag: (v) => Boolean(v),
+  number: (v) => (v === null || v === undefined ? "" : String(v)),
+  names: (v) => (v || []).join(","),
+  assignments: (v) => Object.entries(v || {}).map(([k, x]) => `${k}=${x}`).join(","),
+  text: (v) => v ?? "",
+  json: (v) => (v === null || v === undefined ? "" : JSON.stringify(v)),
+};
+const read = {
+  choice: (text) => text,
+  number: (text) => Number(text),
+  names: (text) => text.split(",").map((s) => s.trim()).filter(Boolean),
+  assignments: (text) => Object.fromEntries(text.split(",").map((s) => s.trim()).filter(Boolean)
+    .map((item) => { const [k, x] = item.split("="); return [k.trim(), Number(x)]; })),
+  text: (text) => text,
+  json: (text) => JSON.parse(text),
+};
+
+// Set the inputs of a hand-laid form (named as the options) to the values forms start from.
+export function fillDefaults(form, study) {
+  for (const option of study.options) {
+    const input = form.elements[option.name];
+    if (!input) continue;
+    const kind = kindOf(option);
+    if (kind === "flag") input.checked = shown.flag(option.example);
+    else input.value = shown[kind](option.example);
+  }
+}
+
+// Build the inputs of every option of ``study`` into ``container``.
+export function buildForm(container, study) {
+  container.replaceChildren(...study.options.map((option) => {
+    const kind = kindOf(option);
+    const label = document.createElement("label");
+    label.title = option.description;
+    const schema = core(option.schema);
+    let input;
+    if (kind === "choice") {
+      input = document.createElement("select");
+      input.append(...schema.enum.map((value) => new Option(value, value)));
+    } else if (kind === "json") {
+      input = document.createElement("textarea");
+      input.rows = 2;
+    } else {
+      input = document.createElement("input");
+      input.type = kind === "flag" ? "checkbox" : kind === "number" ? "number" : "text";
+      if (kind === "number") input.step = "any";
+    }
+    input.dataset.option = option.name;
+    input.dataset.kind = kind;
+    if (kind === "flag") input.checked = shown.flag(option.example);
+    else input.value = shown[kind](option.example);
+    if (!option.required && kind !== "flag") input.placeholder = shown[kind](option.default);
+    label.append(`${option.name.replaceAll("_", " ")} `, input);
+    return label;
+  }));
+}
+
+// The request of a built form: every filled input (an empty one leaves the default).
+export function readForm(container, kind) {
+  const spec = { kind };
+  for (const input of container.querySelectorAll("[data-option]")) {
+    const type = input.dataset.kind;
+    if (type === "flag") spec[input.dataset.option] = input.checked;
+    else if (input.value.trim() !== "") spec[input.dataset.option] = read[type](input.value);
+  }
+  return spec;
+}

@@ -1,0 +1,160 @@
+"""One declaration per study: every registered study is offered by the CLI, the API and the
+page with the same options and defaults, and the CLI and the API write the same document and
+CSV for the same request (bit for bit: no timings are in them). A study declared in one test
+module (``tests.toy_study``) appears everywhere with nothing else touched."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+import tests.toy_study  # noqa: F401  (registers the study "damping")
+from app.jobs.store import InMemoryJobStore
+from app.main import create_app
+from app.settings import load_settings
+from bogie.cli import build_parser, main
+from bogie.dynamics.executors import SerialExecutor
+from bogie.studies import registry
+
+# A cheap request of every study (a study registered without one fails the test below).
+REQUESTS: dict[str, dict[str, Any]] = {
+    "simulate": {"speed": 100.0, "t_end": 0.5, "sample_rate": 20.0},
+    "sweep": {"v_start": 90.0, "v_end": 91.0, "dv": 0.5, "transient": 1.0, "record": 1.0,
+              "direction": "both"},
+    "analysis": {"speed": 95.0, "transient": 1.0, "record": 2.0, "sample_rate": 100.0},
+    "lyapunov": {"speed": 95.0, "count": 2, "transient": 1.0, "duration": 2.0},
+    "stationary": {"v_min": 60.0, "v_max": 100.0, "locus_step": 10.0},
+    "continuation": {"max_points": 4, "locus_step": 25.0, "switch": "none"},
+    "calibration": {"unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
+                    "targets": [{"quantity": "hopf_speed", "value": 82.6}]},
+    "damping": {"speed": 80.0},
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def api() -> Iterator[TestClient]:
+    app = create_app(load_settings(workers=1), store=InMemoryJobStore(),
+                     executor=SerialExecutor())  # fmt: skip
+    with TestClient(app) as client:
+        yield client
+
+
+def subcommand(name: str) -> argparse.ArgumentParser:
+    commands = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return commands.choices[name]  # type: ignore[no-any-return]
+
+
+def jsonable(value: Any) -> Any:
+    return json.loads(json.dumps(value))
+
+
+def test_every_study_has_a_request_here() -> None:
+    assert set(registry.studies()) == set(REQUESTS)
+
+
+@pytest.mark.parametrize("name", list(REQUESTS))
+def test_the_cli_the_api_and_the_page_offer_the_same_options(name: str, api: TestClient) -> None:
+    study = registry.get(name)
+    fields = {k: v for k, v in study.options.model_fields.items() if k != "params"}
+    defaults = {k: jsonable(v.get_default(call_default_factory=True))
+                for k, v in fields.items() if not v.is_required()}  # fmt: skip
+    # The CLI: a flag per option, and the model's defaults where none is given.
+    dests = {a.dest for a in subcommand(study.cli_name)._actions}
+    assert set(fields) <= dests
+    required = {k: REQUESTS[name][k] for k, v in fields.items() if v.is_required()}
+    path = Path(f"/tmp/bogie-request-{name}.json")
+    path.write_text(json.dumps(required))
+    args = build_parser().parse_args([study.cli_name, "--spec", str(path)])
+    from bogie.cli import request
+
+    parsed = request(study, args).model_dump(mode="json")
+    assert {k: parsed[k] for k in defaults} == defaults
+    # The API: the request model's fields and defaults in the OpenAPI schema.
+    schemas = api.get("/openapi.json").json()["components"]["schemas"]
+    title = "".join(part.title() for part in name.split("_"))
+    properties = schemas[f"{title}JobCreate"]["properties"]
+    assert set(properties) == {*fields, "kind", "params"}
+    assert {k: properties[k].get("default") for k in defaults} == defaults  # (None: left out)
+    # The page: the forms are built from GET /studies.
+    described = next(s for s in api.get("/api/v1/studies").json()["studies"] if s["name"] == name)
+    assert [o["name"] for o in described["options"]] == list(fields)
+    assert {o["name"]: o["default"] for o in described["options"] if not o["required"]} == (
+        defaults
+    )
+
+
+def finished(api: TestClient, body: dict[str, Any]) -> dict[str, Any]:
+    response = api.post("/api/v1/jobs", json=body)
+    assert response.status_code == 201, response.text
+    job_id = response.json()["id"]
+    deadline = time.monotonic() + 300
+    while api.get(f"/api/v1/jobs/{job_id}").json()["status"] in ("queued", "running"):
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    return {"id": job_id, "status": api.get(f"/api/v1/jobs/{job_id}").json()["status"]}
+
+
+@pytest.mark.parametrize("name", list(REQUESTS))
+def test_the_cli_and_the_api_write_the_same_document(
+    name: str, api: TestClient, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    study = registry.get(name)
+    spec, out, csv = tmp_path / "request.json", tmp_path / "out.json", tmp_path / "out.csv"
+    spec.write_text(json.dumps(REQUESTS[name]))
+    arguments = [study.cli_name, "--spec", str(spec), "--out", str(out), "--quiet"]
+    assert main([*arguments, "--csv", str(csv)] if study.csv else arguments) == 0
+    job = finished(api, {"kind": name, **REQUESTS[name]})
+    assert job["status"] == "succeeded"
+    result = api.get(f"/api/v1/jobs/{job['id']}/result").json()
+    assert result.pop("job")["complete"] is True
+    assert result == json.loads(out.read_text())
+    if study.csv:
+        text = api.get(f"/api/v1/jobs/{job['id']}/result", params={"format": "csv"}).text
+        assert text == csv.read_bytes().decode()
+    # And Python's one call.
+    assert jsonable(study.compute(study.parse(REQUESTS[name]))) == result
+
+
+def test_a_study_declared_in_one_module_is_everywhere(
+    api: TestClient, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert "damping" in subcommand("damping").prog
+    assert "DampingJobCreate" in api.get("/openapi.json").json()["components"]["schemas"]
+    assert "damping" in [s["name"] for s in api.get("/api/v1/studies").json()["studies"]]
+    # What it computes: the reference bogie is stable below its Hopf point (84.93 m/s) and
+    # unstable above, so the least damping changes sign between 80 and 90 m/s.
+    assert main(["damping", "--speed", "80"]) == 0
+    assert "least damping +" in capsys.readouterr().out
+    assert main(["damping", "--speed", "90"]) == 0
+    assert "least damping -" in capsys.readouterr().out
+    assert main(["damping", "--speed", "0"]) == 2
+    assert "--speed: Input should be greater than 0" in capsys.readouterr().err
+
+
+def test_a_cli_run_resumes_after_its_stored_records(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A sweep cut short (its resume file holds the first records) continues where it stopped
+    and writes the document of an uninterrupted run."""
+    request = ["sweep", "--from", "90", "--to", "92", "--step", "0.5", "--direction", "both",
+               "--transient", "1", "--record", "1", "--quiet"]  # fmt: skip
+    whole, log = tmp_path / "whole.json", tmp_path / "run.jsonl"
+    assert main([*request, "--out", str(whole), "--resume", str(log)]) == 0
+    lines = log.read_text().splitlines()
+    assert len(lines) == 1 + 10  # the request, then the records
+    log.write_text("\n".join(lines[:8]) + "\n")  # as a crash after 7 records leaves it
+    resumed = tmp_path / "resumed.json"
+    assert main([*request, "--out", str(resumed), "--resume", str(log)]) == 0
+    assert "resuming after 7 stored records" in capsys.readouterr().out
+    assert json.loads(resumed.read_text()) == json.loads(whole.read_text())
+    assert len(log.read_text().splitlines()) == 11
+    # Another request with the same file is refused.
+    assert main([*request[:-1], "--dv", "1", "--resume", str(log)]) == 2
+    assert "holds another sweep request" in capsys.readouterr().err
