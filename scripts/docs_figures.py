@@ -14,7 +14,7 @@ Playwright (``bogie.studies.figures.save_png``); the interactive HTML pages (plo
 several MB each) are written only on request, to a folder outside git. The computations are the
 README's: ``bogie sweep --preset reference --from 60 --to 130 --step 0.1 --direction both``,
 ``bogie analyze --preset reference --speed 95|125 --transient 20 --record 40 --lyapunov 3
---check`` and ``bogie continue --preset reference --from-hopf --v-min 40 --v-max 130
+--check`` and ``bogie continue --preset reference --v-min 40 --v-max 130
 --max-points 900``. About 2 minutes on two cores. tests/test_docs.py checks that every file
 of ``FIGURES`` exists and that every file under docs/ stays small.
 """

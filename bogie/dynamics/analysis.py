@@ -13,7 +13,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from bogie.dynamics.classify import IRREGULAR, Classification, ClassifyOptions, classify_sections
-from bogie.dynamics.integration import Crossings, Outcome, Section, StepStatistics, integrate
+from bogie.dynamics.integration import (
+    Crossings,
+    DeprecatedPeaks,
+    Outcome,
+    Section,
+    StepStatistics,
+    integrate,
+)
 from bogie.dynamics.system import System
 from bogie.errors import InputError
 
@@ -34,10 +41,10 @@ def amplitude_growth(
 
 
 @dataclass(frozen=True)
-class AttractorRecord(Outcome):
+class AttractorRecord(DeprecatedPeaks, Outcome):
     """The recorded motion: samples ``t`` (m,) from the end of the transient, ``y`` (m, n) all
     components; the crossings with full states; the classification on the components
-    ``keep``; amplitudes ``peaks`` (n,); ``status``, ``message`` and ``stats`` (of the
+    ``keep``; ``amplitudes`` (n,); ``status``, ``message`` and ``stats`` (of the
     recording) as in :class:`bogie.dynamics.integration.Outcome`."""
 
     t: NDArray[np.float64]
@@ -45,7 +52,7 @@ class AttractorRecord(Outcome):
     crossings: Crossings
     keep: tuple[int, ...]
     classification: Classification
-    peaks: NDArray[np.float64]
+    amplitudes: NDArray[np.float64]
     start_state: NDArray[np.float64]  # after the transient
     final_state: NDArray[np.float64]
 
@@ -87,14 +94,14 @@ def record_attractor(
                 t=np.zeros(0), y=np.zeros((0, system.dimension)), crossings=empty, keep=keep,
                 classification=classify_sections(np.zeros((0, width)), np.zeros((0, width)),
                                                  0.0, classify),
-                peaks=np.full(system.dimension, np.nan), start_state=state,
+                amplitudes=np.full(system.dimension, np.nan), start_state=state,
                 final_state=settled.y_final, status=settled.status,
                 message=f"transient: {settled.message}", stats=settled.stats,
             )  # fmt: skip
         state = settled.y_final
     recorded = integrate(system, parameters, state, record, section=section,
                          sample_rate=sample_rate, **options)  # fmt: skip
-    crossings, peaks, duration = recorded.crossings, recorded.peaks, record
+    crossings, peaks, duration = recorded.crossings, recorded.amplitudes, record
     classification = _classify(system, crossings, peaks, keep, duration, classify)
     settings = classify or ClassifyOptions()
     if extend and recorded.success and classification.kind == IRREGULAR:
@@ -110,7 +117,7 @@ def record_attractor(
                     np.concatenate([crossings.y, more.crossings.y]),
                     np.concatenate([crossings.section, more.crossings.section]),
                 )
-                peaks = np.maximum(peaks, more.peaks)
+                peaks = np.maximum(peaks, more.amplitudes)
                 duration = needed
                 classification = _classify(system, crossings, peaks, keep, duration, classify)
                 stats = _sum(recorded.stats, more.stats)
@@ -121,7 +128,7 @@ def record_attractor(
         crossings=crossings,
         keep=keep,
         classification=classification,
-        peaks=peaks,
+        amplitudes=peaks,
         start_state=state,
         final_state=recorded.y_final,
         **recorded.outcome(),

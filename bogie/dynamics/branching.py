@@ -182,7 +182,7 @@ def mirror_point(point: OrbitPoint, shooting: Shooting, section: Section | None,
         # Keep the refined values where the mirror of a switching surface is itself.
         extrema = np.where(np.isclose(extrema, point.switching_extrema, rtol=1e-6, atol=0),
                            point.switching_extrema, extrema)  # fmt: skip
-    return replace(point, state=state, peaks=trajectory.peaks, orbit=trajectory.y,
+    return replace(point, state=state, amplitudes=trajectory.amplitudes, orbit=trajectory.y,
                    crossings=Crossings(trajectory.crossings.t, trajectory.crossings.y,
                                        trajectory.crossings.section),
                    switching_extrema=extrema, branch=branch)  # fmt: skip

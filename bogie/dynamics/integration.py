@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import Any, Self
@@ -120,12 +121,24 @@ class Outcome:
         return {"status": self.status, "message": self.message, "stats": self.stats}
 
 
+class DeprecatedPeaks:
+    """The old name of ``amplitudes`` (``peaks`` are a spectrum's lines), for one release."""
+
+    amplitudes: NDArray[np.float64]
+
+    @property
+    def peaks(self) -> NDArray[np.float64]:
+        warnings.warn(f"{type(self).__name__}.peaks is deprecated: use .amplitudes",
+                      DeprecationWarning, stacklevel=2)  # fmt: skip
+        return self.amplitudes
+
+
 @dataclass(frozen=True)
-class Trajectory(Outcome):
+class Trajectory(DeprecatedPeaks, Outcome):
     """The result of :func:`integrate`.
 
     ``t`` (m,) and ``y`` (m, n) are the uniform samples (empty when none were asked for);
-    ``t_final``/``y_final`` the state where integration stopped; ``peaks`` the largest
+    ``t_final``/``y_final`` the state where integration stopped; ``amplitudes`` the largest
     ``|y_i|`` reached (at the step ends and crossings); ``status``, ``message`` and ``stats``
     as in :class:`Outcome`.
     """
@@ -137,7 +150,7 @@ class Trajectory(Outcome):
     y_final: NDArray[np.float64]
     last_step: float
     method: str
-    peaks: NDArray[np.float64]  # (n,) largest |y_i| at y0, the step ends and the crossings
+    amplitudes: NDArray[np.float64]  # (n,) largest |y_i| at y0, the step ends and crossings
 
     @classmethod
     def extended(cls, trajectory: Trajectory, **more: Any) -> Self:
@@ -287,7 +300,7 @@ def integrate(
         y_final=raw.y_final,
         last_step=float(raw.last_step),
         method=pair.name,
-        peaks=raw.peaks,
+        amplitudes=raw.peaks,
     )
 
 

@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize_scalar
 
-from bogie.dynamics.integration import Crossings, Section, Trajectory
+from bogie.dynamics.integration import Crossings, DeprecatedPeaks, Section, Trajectory
 from bogie.dynamics.shooting import (
     CORRECTORS,
     Corrected,
@@ -144,12 +144,12 @@ class SpecialPoint:
 
 
 @dataclass(frozen=True)
-class OrbitPoint:
+class OrbitPoint(DeprecatedPeaks):
     """A periodic orbit on a branch.
 
     ``multipliers`` are the full orbit's Floquet multipliers, by decreasing modulus; on the
     half-period map (``symmetric``) ``half_multipliers`` are those of H, and the full ones their
-    squares. ``peaks`` (n,): max ``|x_i|`` over the orbit; ``orbit`` (m, n): samples over one
+    squares. ``amplitudes`` (n,): max ``|x_i|`` over the orbit; ``orbit`` (m, n): samples over one
     period; ``crossings``: the orbit's crossings of the continuation's section over one period
     (empty without one); ``switching_extrema`` (n_switches, 2): the largest and smallest value
     of each switching function over the orbit. ``special`` marks a located special point.
@@ -162,7 +162,7 @@ class OrbitPoint:
     half_multipliers: NDArray[np.complex128] | None
     trivial_multiplier_error: float  # distance of the multiplier nearest 1 to 1
     stable: bool
-    peaks: NDArray[np.float64]
+    amplitudes: NDArray[np.float64]
     orbit: NDArray[np.float64]
     crossings: Crossings
     switching_extrema: NDArray[np.float64]
@@ -189,7 +189,7 @@ class OrbitPoint:
             else pairs(self.half_multipliers),
             "trivial_multiplier_error": self.trivial_multiplier_error,
             "stable": self.stable,
-            "peaks": self.peaks.tolist(),
+            "peaks": self.amplitudes.tolist(),  # (the format's name)
             "orbit": self.orbit.tolist(),
             "crossings": {"t": self.crossings.t.tolist(), "y": self.crossings.y.tolist(),
                           "section": self.crossings.section.tolist()},
@@ -285,7 +285,7 @@ def _build_point(context: _Context, corrected: Corrected, direction: float,
         half_multipliers=half,
         trivial_multiplier_error=trivial,
         stable=bool(np.all(np.abs(others) < 1.0)),
-        peaks=trajectory.peaks,
+        amplitudes=trajectory.amplitudes,
         orbit=trajectory.y,
         crossings=trajectory.crossings,
         switching_extrema=_switching_extrema(context, trajectory.y, T, mu),

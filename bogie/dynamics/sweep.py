@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from bogie.dynamics.analysis import record_attractor
 from bogie.dynamics.classify import Classification, ClassifyOptions
 from bogie.dynamics.executors import Executor, SerialExecutor, Task
-from bogie.dynamics.integration import Outcome, Section
+from bogie.dynamics.integration import DeprecatedPeaks, Outcome, Section
 from bogie.dynamics.system import System
 from bogie.errors import InputError
 
@@ -70,12 +70,12 @@ class SweepSpec:
 
 
 @dataclass(frozen=True)
-class SweepRecord(Outcome):
+class SweepRecord(DeprecatedPeaks, Outcome):
     """The motion at one parameter value of a sweep.
 
     ``section1``/``section2`` hold the kept components (columns in ``SweepSpec.keep`` order) of
-    the crossings during the recording time; ``section2`` is raw, not mirrored. ``peaks`` is the
-    amplitude (largest |value|) of each kept component over the recording time. ``status``,
+    the crossings during the recording time; ``section2`` is raw, not mirrored. ``amplitudes``:
+    the largest |value| of each kept component over the recording time. ``status``,
     ``message`` and ``stats`` as in :class:`bogie.dynamics.integration.Outcome`.
     """
 
@@ -84,7 +84,7 @@ class SweepRecord(Outcome):
     index: int  # position along this direction's path
     section1: NDArray[np.float64]
     section2: NDArray[np.float64]
-    peaks: NDArray[np.float64]
+    amplitudes: NDArray[np.float64]
     classification: Classification
     final_state: NDArray[np.float64]
     refined: bool = False  # computed by refine_transitions, between two values of the grid
@@ -107,7 +107,7 @@ def _record(spec: SweepSpec, value: float, state: NDArray[np.float64], direction
         index=index,
         section1=recorded.crossings.y[on1][:, keep],
         section2=recorded.crossings.y[~on1][:, keep],
-        peaks=recorded.peaks[keep],
+        amplitudes=recorded.amplitudes[keep],
         classification=recorded.classification,
         final_state=recorded.final_state.copy(),
         refined=refined,

@@ -92,7 +92,7 @@ class Analysis:
             "message": self.attractor.message,
             "classification": self.attractor.classification.as_dict(),
             "amplitude": {
-                name: float(self.attractor.peaks[STATE_INDEX[name]]) for name in DEFAULT_KEEP
+                name: float(self.attractor.amplitudes[STATE_INDEX[name]]) for name in DEFAULT_KEEP
             },
             "trajectory": trajectory,
             "sigma1": self.section_points(1),

@@ -61,8 +61,8 @@ def resultant_diagram(result: SweepResult, component: str = "yt") -> Figure:
         rows=len(titles), cols=1, shared_xaxes=True, subplot_titles=titles, vertical_spacing=0.06
     )
     transitions = result.transitions()
-    peak = max((float(r.peaks[column]) for r in result.records if np.isfinite(r.peaks[column])),
-               default=0.0) * 1e3  # fmt: skip
+    sizes = (float(r.amplitudes[column]) for r in result.records)
+    peak = max((size for size in sizes if np.isfinite(size)), default=0.0) * 1e3
     for row, direction in enumerate(directions, start=1):
         records = result.direction(direction)
         for section in (1, 2):

@@ -24,7 +24,7 @@ FORMAT_VERSION = 1
 class SimulationResult(Trajectory):
     """A bogie simulation: the :class:`bogie.dynamics.Trajectory` (samples ``t`` (m,) [s] and
     ``y`` (m, 14), the Sigma1/Sigma2 crossings with ``crossings.section`` 1 or 2, the end state,
-    ``peaks`` (14,), the largest |y_i| at the step ends and crossings, ``status``, ``message``,
+    ``amplitudes`` (14,), the largest |y_i| at the step ends and crossings, ``status``, ``message``,
     step statistics) at speed ``speed`` [m/s] with ``params``, integrated with ``method`` at
     tolerances ``rtol`` and ``atol``."""
 
@@ -49,7 +49,7 @@ class SimulationResult(Trajectory):
             "t_final": self.t_final,
             "y_final": self.y_final.tolist(),
             "stats": self.stats.as_dict(),
-            "peaks": self.peaks.tolist(),
+            "peaks": self.amplitudes.tolist(),  # (the format's name)
             "t": self.t.tolist(),
             "y": self.y.tolist(),
             "crossings": {

@@ -195,7 +195,7 @@ def record_to_dict(record: SweepRecord, components: tuple[str, ...]) -> dict[str
         "sigma2": columns(record.section2),
         "amplitude": {
             name: (None if math.isnan(v) else float(v))
-            for name, v in zip(components, record.peaks, strict=True)
+            for name, v in zip(components, record.amplitudes, strict=True)
         },
         "classification": record.classification.as_dict(),
         "stats": record.stats.as_dict(),
@@ -220,7 +220,7 @@ def record_from_dict(data: dict[str, Any], components: tuple[str, ...]) -> Sweep
         index=int(data["index"]),
         section1=points(data["sigma1"]),
         section2=points(data["sigma2"]),
-        peaks=np.array([np.nan if amplitude[n] is None else amplitude[n] for n in components]),
+        amplitudes=np.array([np.nan if amplitude[n] is None else amplitude[n] for n in components]),
         classification=Classification(
             kind=c["kind"],
             points=tuple(c["points"]) if c["points"] is not None else None,

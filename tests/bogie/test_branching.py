@@ -132,7 +132,7 @@ def test_grazing_is_located_on_the_smooth_side() -> None:
     assert abs(g.switching_extrema[0, 0]) < 1e-9  # max x^2 - eta^2 over the orbit: it touches
     # Beyond it the cycle presses on the stops and is smaller than sqrt(mu).
     beyond = [q for q in points if q.value > eta**2 + 0.02]
-    assert beyond and all(q.peaks[0] < math.sqrt(q.value) - 1e-4 for q in beyond)
+    assert beyond and all(q.amplitudes[0] < math.sqrt(q.value) - 1e-4 for q in beyond)
     assert all(q.switching_extrema[0, 0] > 0 for q in beyond)
 
 

@@ -73,7 +73,7 @@ def test_bogie_monodromy_matches_finite_differences_across_flange_contact() -> N
     settled = integrate(bogie.BOGIE, params.to_vector(V), bogie.state(yw1=0.012), 20.0,
                         rtol=1e-10)  # fmt: skip
     x0, T = settled.y_final, 0.3
-    assert settled.peaks[0] > params.eta  # the trajectory reaches the flange
+    assert settled.amplitudes[0] > params.eta  # the trajectory reaches the flange
     _, M = problem.map_with_derivative(x0, T, V)
     step = 1e-7
     columns = []
@@ -112,7 +112,7 @@ def test_bogie_branch_from_hopf_folds_at_the_nonlinear_critical_speed() -> None:
     fold = next(p for p in points if p.special and p.special.kind == FOLD and p.value < 80.0)
     # The lowest speed of hunting: the down sweep keeps the cycle to 76.9 m/s.
     assert 76.5 < fold.value < 77.3
-    assert fold.peaks[0] > params.eta  # in flange contact
+    assert fold.amplitudes[0] > params.eta  # in flange contact
     # (At a fold the trivial multiplier is half of a double one: rounding splits it by ~1e-5.)
     assert all(p.trivial_multiplier_error < 1e-5 for p in points)
     # Past the fold the cycles are stable; a brute-force simulation from a perturbed orbit
@@ -121,7 +121,7 @@ def test_bogie_branch_from_hopf_folds_at_the_nonlinear_critical_speed() -> None:
     assert stable.stable and stable.value > fold.value
     settled = bogie.simulate(params, stable.value, stable.state * 1.01, 40.0, sample_rate=None)
     final = bogie.simulate(params, stable.value, settled.y_final, 10.0, sample_rate=None)
-    assert final.peaks[0] == pytest.approx(stable.peaks[0], rel=2e-3)
+    assert final.amplitudes[0] == pytest.approx(stable.amplitudes[0], rel=2e-3)
     sigma1 = final.crossings.on(1).t
     assert np.diff(sigma1).mean() == pytest.approx(stable.period, rel=1e-3)
 

@@ -136,7 +136,7 @@ def test_two_chunks_match_the_sequential_sweep_where_the_attractor_is_unique(
         assert a.classification.label == b.classification.label == "periodic 1/1, symmetric"
         assert np.allclose(a.section1.mean(axis=0), b.section1.mean(axis=0), rtol=1e-6)
         # Amplitudes are maxima over the step ends (yt: exact, at the crossings; yw1: to ~1e-4).
-        assert np.allclose(a.peaks, b.peaks, rtol=1e-4)
+        assert np.allclose(a.amplitudes, b.amplitudes, rtol=1e-4)
 
 
 def test_closing_the_generator_stops_the_workers() -> None:
