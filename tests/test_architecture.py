@@ -18,34 +18,6 @@ FORBIDDEN = {
 }
 
 
-def imports_of(path: Path) -> set[str]:
-    names: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Import):
-            names.update(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names.add(node.module)
-    return names
-
-
-@pytest.mark.parametrize("package", sorted(FORBIDDEN))
-def test_layers_import_only_downwards(package: str) -> None:
-    files = sorted((ROOT / package).rglob("*.py"))
-    assert files
-    for path in files:
-        for name in imports_of(path):
-            for forbidden in FORBIDDEN[package]:
-                assert not (name == forbidden or name.startswith(forbidden + ".")), (
-                    f"{path.relative_to(ROOT)} imports {name}"
-                )
-
-
-# What the service may use of the core: the package's public names, its errors, the study
-# registry (and the options it declares), and the executors it feeds; never engine internals.
-APP_MAY_IMPORT = ("bogie", "bogie.errors", "bogie.studies.registry", "bogie.dynamics.executors",
-                  "bogie.dynamics.dask_executor")  # fmt: skip
-
-
 def imported_modules(path: Path) -> set[str]:
     """Modules imported, ``from a import b`` counted as ``a.b`` where ``b`` is a module."""
     names: set[str] = set()
@@ -58,6 +30,24 @@ def imported_modules(path: Path) -> set[str]:
                 names.add(module if (ROOT / (module.replace(".", "/") + ".py")).exists()
                           else node.module)  # fmt: skip
     return names
+
+
+@pytest.mark.parametrize("package", sorted(FORBIDDEN))
+def test_layers_import_only_downwards(package: str) -> None:
+    files = sorted((ROOT / package).rglob("*.py"))
+    assert files
+    for path in files:
+        for name in imported_modules(path):
+            for forbidden in FORBIDDEN[package]:
+                assert not (name == forbidden or name.startswith(forbidden + ".")), (
+                    f"{path.relative_to(ROOT)} imports {name}"
+                )
+
+
+# What the service may use of the core: the package's public names, its errors, the study
+# registry (and the options it declares), and the executors it feeds; never engine internals.
+APP_MAY_IMPORT = ("bogie", "bogie.errors", "bogie.studies.registry", "bogie.dynamics.executors",
+                  "bogie.dynamics.dask_executor")  # fmt: skip
 
 
 def test_the_service_uses_the_registry_not_the_engine() -> None:
