@@ -41,6 +41,9 @@ class Settings(BaseSettings):
     resume_interrupted: bool = Field(
         True, description="on start, resume jobs a stopped server left running"
     )
+    max_resume_attempts: int = Field(
+        3, ge=1, le=100, description="starts of a job a crashed server left running before it "
+        "is failed instead of resumed again (a job that kills its server would loop)")  # fmt: skip
 
     @field_validator("token", "dask_scheduler", mode="before")
     @classmethod
