@@ -1,29 +1,68 @@
 """``bogie-lab serve``: run the service with uvicorn (settings from ``BOGIE_*`` variables; the
-options here override them)."""
+options here override them).
+
+Without a token the service lets anyone who reaches it submit, read and delete jobs, so it
+listens beyond this machine (a ``--host`` other than a loopback address) only with a token
+(``BOGIE_TOKEN`` or ``BOGIE_TOKEN_FILE``) or an explicit ``--insecure``."""
 
 from __future__ import annotations
 
 import argparse
+import ipaddress
+import sys
 from collections.abc import Sequence
+
+
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` (a name or an address, IPv6 with or without brackets) reaches this
+    machine only: ``localhost`` or an address in 127.0.0.0/8 or ``::1``."""
+    name = host.strip().removeprefix("[").removesuffix("]").lower()
+    if name == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(name).is_loopback
+    except ValueError:
+        return False  # another name: it may resolve to anything
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="bogie-lab", description="Run the bogie-lab service.")
     parser.add_argument("command", choices=["serve"], help="what to do")
-    parser.add_argument("--host", default="127.0.0.1", help="address to listen on")
+    parser.add_argument("--host", default="127.0.0.1",
+                        help="address to listen on (default 127.0.0.1; another than a loopback "
+                             "address needs a token or --insecure)")  # fmt: skip
     parser.add_argument("--port", type=int, default=8000, help="port (default 8000)")
     parser.add_argument("--database", help="SQLite file (BOGIE_DATABASE)")
     parser.add_argument("--workers", type=int, help="worker processes (BOGIE_WORKERS)")
+    parser.add_argument("--published-host", metavar="ADDRESS",
+                        help="the host address a container's port is published on (compose "
+                             "passes it): the loopback rule then looks at it, not at --host, "
+                             "which a container sets to 0.0.0.0")  # fmt: skip
+    parser.add_argument("--insecure", action="store_true",
+                        help="listen beyond loopback without a token: anyone who reaches the "
+                             "port can submit, read and delete jobs")  # fmt: skip
     args = parser.parse_args(argv)
 
-    import uvicorn
-
-    from app.main import create_app
     from app.settings import load_settings
 
     overrides = {k: v for k, v in (("database", args.database), ("workers", args.workers))
                  if v is not None}  # fmt: skip
-    app = create_app(load_settings(**overrides))
+    settings = load_settings(**overrides)
+    reachable_on = args.published_host if args.published_host is not None else args.host
+    if not is_loopback(reachable_on) and settings.token is None:
+        if not args.insecure:
+            parser.error(f"refusing to serve on {reachable_on} without a token: anyone who "
+                         "reaches it could submit, read and delete jobs. Set BOGIE_TOKEN (or "
+                         "BOGIE_TOKEN_FILE), listen on 127.0.0.1, or pass --insecure to serve "
+                         "without one anyway.")  # fmt: skip
+        print(f"bogie-lab: warning: serving on {reachable_on} without a token (--insecure)",
+              file=sys.stderr)  # fmt: skip
+
+    import uvicorn
+
+    from app.main import create_app
+
+    app = create_app(settings)
     # Streams last as long as their jobs: on a stop, give them a few seconds, then close them
     # (clients reconnect with Last-Event-ID; the jobs are resumed on the next start).
     uvicorn.run(app, host=args.host, port=args.port, log_level="info",

@@ -1,13 +1,16 @@
 """The deployment files stay honest: the compose files validate (Debian's docker-compose, no
 engine needed), the image installs the way the README does and runs the service, and every
-variable the compose files set is a setting the service knows and accepts."""
+variable the compose files set is a setting the service knows and accepts; ``bogie-lab serve``
+listens beyond loopback only with a token (or ``--insecure``)."""
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
 import tomllib
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -17,15 +20,19 @@ import yaml
 from app.settings import Settings, load_settings
 
 ROOT = Path(__file__).resolve().parents[1]
+TOKEN = "a-token-of-sixteen-or-more-characters"
 
 
-def compose_config(*files: str) -> dict[str, Any]:
+def compose_config(*files: str, environment: dict[str, str] | None = None) -> dict[str, Any]:
     if shutil.which("docker-compose") is None:
         pytest.fail("the deployment test needs Debian's docker-compose: apt-get install -y "
                     "docker-compose")  # fmt: skip
     arguments = [arg for name in files for arg in ("-f", name)]
+    variables = {name: value for name, value in os.environ.items()
+                 if not name.startswith(("BOGIE_", "DASK_"))}  # fmt: skip
     done = subprocess.run(["docker-compose", *arguments, "config"], cwd=ROOT,
-                          capture_output=True, text=True, timeout=60)  # fmt: skip
+                          capture_output=True, text=True, timeout=60,
+                          env=variables | (environment or {}))  # fmt: skip
     assert done.returncode == 0, done.stderr
     return yaml.safe_load(done.stdout)  # type: ignore[no-any-return]
 
@@ -34,13 +41,28 @@ def test_the_compose_files_validate() -> None:
     single = compose_config("compose.yaml")
     service = single["services"]["bogie-lab"]
     assert service["build"]["context"] == str(ROOT)
-    assert service["ports"] == [{"published": 8000, "target": 8000}]
     assert service["volumes"] == ["bogie-data:/data:rw"] and "bogie-data" in single["volumes"]
     with_dask = compose_config("compose.yaml", "compose.dask.yaml")
     assert set(with_dask["services"]) == {"bogie-lab", "scheduler", "worker"}
     address = with_dask["services"]["bogie-lab"]["environment"]["BOGIE_DASK_SCHEDULER"]
     assert address == "tcp://scheduler:8786"
     assert "tcp://scheduler:8786" in with_dask["services"]["worker"]["command"]
+
+
+def test_compose_publishes_on_loopback_and_says_so_to_the_server() -> None:
+    """Finding 1: the port is published on 127.0.0.1 only, and the server is told, so that a
+    publication beyond it (BOGIE_PUBLISH_HOST) makes it refuse to start without a token."""
+    service = compose_config("compose.yaml")["services"]["bogie-lab"]
+    assert service["ports"] == ["127.0.0.1:8000:8000/tcp"]
+    command = service["command"]
+    assert command[command.index("--published-host") + 1] == "127.0.0.1"
+    assert "--insecure" not in command
+    public = compose_config("compose.yaml", environment={"BOGIE_PUBLISH_HOST": "0.0.0.0"})
+    service = public["services"]["bogie-lab"]
+    assert service["ports"] == ["0.0.0.0:8000:8000/tcp"]
+    command = service["command"]
+    assert command[command.index("--published-host") + 1] == "0.0.0.0"
+    assert service["environment"]["BOGIE_TOKEN"] == ""  # so the server refuses (tested below)
 
 
 def test_the_compose_environment_is_valid_settings(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -76,3 +98,88 @@ def test_the_image_installs_as_the_readme_does_and_serves() -> None:
     assert needed <= copied | {"README.md"}, needed - copied
     ignored = (ROOT / ".dockerignore").read_text().split()
     assert {".venv", "data", ".git"} <= set(ignored)
+
+
+# bogie-lab serve: a bind beyond loopback needs a token (finding 1).
+
+
+@pytest.fixture
+def served(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> Iterator[list[dict[str, Any]]]:
+    """The calls of uvicorn.run (none made for real), with no token in the environment."""
+    import uvicorn
+
+    calls: list[dict[str, Any]] = []
+    monkeypatch.setattr(uvicorn, "run", lambda app, **options: calls.append(options))
+    for name in ("BOGIE_TOKEN", "BOGIE_TOKEN_FILE"):
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("BOGIE_DATABASE", str(tmp_path / "jobs.sqlite"))
+    monkeypatch.setenv("BOGIE_WORKERS", "1")
+    yield calls
+
+
+def serve(*options: str) -> int:
+    from app.server import main
+
+    return main(["serve", *options])
+
+
+@pytest.mark.parametrize("host", ["0.0.0.0", "::", "192.0.2.7", "bogie.example"])
+def test_serve_refuses_a_public_bind_without_a_token(
+    served: list[dict[str, Any]], host: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as exited:
+        serve("--host", host)
+    assert exited.value.code == 2 and served == []
+    message = capsys.readouterr().err
+    assert f"refusing to serve on {host} without a token" in message
+    assert "BOGIE_TOKEN" in message and "--insecure" in message
+
+
+def test_serve_refuses_a_public_publication_without_a_token(
+    served: list[dict[str, Any]], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """What compose runs with BOGIE_PUBLISH_HOST=192.0.2.7 and no BOGIE_TOKEN."""
+    with pytest.raises(SystemExit) as exited:
+        serve("--host", "0.0.0.0", "--published-host", "192.0.2.7")
+    assert exited.value.code == 2 and served == []
+    assert "refusing to serve on 192.0.2.7 without a token" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("host", ["127.0.0.1", "127.0.0.2", "::1", "[::1]", "localhost"])
+def test_serve_listens_on_loopback_without_a_token(served: list[dict[str, Any]], host: str) -> None:
+    assert serve("--host", host) == 0
+    assert [call["host"] for call in served] == [host]
+
+
+def test_serve_listens_anywhere_with_a_token(
+    served: list[dict[str, Any]], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("BOGIE_TOKEN", TOKEN)
+    assert serve("--host", "0.0.0.0", "--port", "8001") == 0
+    assert [(call["host"], call["port"]) for call in served] == [("0.0.0.0", 8001)]
+
+
+def test_serve_listens_anywhere_with_a_token_file(
+    served: list[dict[str, Any]], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    token_file = tmp_path / "token"
+    token_file.write_text(TOKEN + "\n", encoding="utf-8")
+    monkeypatch.setenv("BOGIE_TOKEN_FILE", str(token_file))
+    assert serve("--host", "0.0.0.0") == 0
+    assert [call["host"] for call in served] == ["0.0.0.0"]
+
+
+def test_serve_listens_anywhere_with_insecure_and_says_so(
+    served: list[dict[str, Any]], capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert serve("--host", "0.0.0.0", "--insecure") == 0
+    assert [call["host"] for call in served] == ["0.0.0.0"]
+    assert "without a token (--insecure)" in capsys.readouterr().err
+
+
+def test_compose_on_loopback_serves_without_a_token(served: list[dict[str, Any]]) -> None:
+    """What compose runs by default: 0.0.0.0 in the container, published on 127.0.0.1."""
+    command = compose_config("compose.yaml")["services"]["bogie-lab"]["command"]
+    assert command[:2] == [".venv/bin/bogie-lab", "serve"]
+    assert serve(*command[2:]) == 0
+    assert [call["host"] for call in served] == ["0.0.0.0"]
