@@ -1,10 +1,15 @@
 """The deployment files stay honest: the compose files validate (Debian's docker-compose, no
-engine needed), the image installs the way the README does and runs the service, and every
-variable the compose files set is a setting the service knows and accepts; ``bogie-lab serve``
-listens beyond loopback only with a token (or ``--insecure``)."""
+engine needed), the image installs the way the README does, at the versions of
+requirements.lock, as an unprivileged user, and runs the service; every variable the compose
+files set is a setting the service knows and accepts; ``bogie-lab serve`` listens beyond
+loopback only with a token (or ``--insecure``).
+
+Run as a script, this file writes requirements.lock from the virtual environment:
+``.venv/bin/python tests/test_deployment.py > requirements.lock``."""
 
 from __future__ import annotations
 
+import importlib.metadata
 import os
 import re
 import shutil
@@ -16,10 +21,19 @@ from typing import Any
 
 import pytest
 import yaml
+from packaging.requirements import Requirement
+from packaging.utils import canonicalize_name
 
 from app.settings import Settings, load_settings
 
 ROOT = Path(__file__).resolve().parents[1]
+LOCK = ROOT / "requirements.lock"
+LOCK_HEADER = """\
+# The image's runtime dependencies (the closure of pyproject.toml's dependencies and its dask
+# extra), at the versions the tests ran with; the Dockerfile installs with -c requirements.lock.
+# Regenerate after a change of the virtual environment:
+#   .venv/bin/python tests/test_deployment.py > requirements.lock
+"""
 TOKEN = "a-token-of-sixteen-or-more-characters"
 
 
@@ -35,6 +49,46 @@ def compose_config(*files: str, environment: dict[str, str] | None = None) -> di
                           env=variables | (environment or {}))  # fmt: skip
     assert done.returncode == 0, done.stderr
     return yaml.safe_load(done.stdout)  # type: ignore[no-any-return]
+
+
+def runtime_requirements() -> list[Requirement]:
+    """pyproject.toml's dependencies and its dask extra (what the image installs)."""
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    lines = project["dependencies"] + project["optional-dependencies"]["dask"]
+    return [Requirement(line) for line in lines]
+
+
+def runtime_closure() -> dict[str, str]:
+    """Every distribution the runtime requirements pull in here (markers evaluated for this
+    interpreter, extras followed), by normalised name, with its installed version."""
+    pending = [(requirement, "") for requirement in runtime_requirements()]
+    seen: set[tuple[str, frozenset[str]]] = set()
+    while pending:
+        requirement, extra = pending.pop()
+        if requirement.marker is not None and not requirement.marker.evaluate({"extra": extra}):
+            continue
+        key = (canonicalize_name(requirement.name), frozenset(requirement.extras))
+        if key in seen:
+            continue
+        seen.add(key)
+        requires = importlib.metadata.distribution(requirement.name).requires or []
+        for extra_of_it in ("", *requirement.extras):
+            pending += [(Requirement(line), extra_of_it) for line in requires]
+    return {name: importlib.metadata.version(name) for name, _ in sorted(seen)}
+
+
+def lock_text() -> str:
+    return LOCK_HEADER + "".join(f"{name}=={version}\n"
+                                 for name, version in runtime_closure().items())  # fmt: skip
+
+
+def locked() -> dict[str, str]:
+    pins = {}
+    for line in LOCK.read_text(encoding="utf-8").splitlines():
+        if line and not line.startswith("#"):
+            name, version = line.split("==")
+            pins[canonicalize_name(name)] = version
+    return pins
 
 
 def test_the_compose_files_validate() -> None:
@@ -85,19 +139,53 @@ def test_the_image_installs_as_the_readme_does_and_serves() -> None:
     assert first_command is not None
     install = first_command.group(1).split(" && .venv/bin/bogie-lab")[0]
     assert install == "python3 -m venv .venv && .venv/bin/pip install -e ."
-    assert f"RUN {install.rstrip('.')}'.[dask]'" in dockerfile
+    assert f"RUN {install.rstrip('.')}'.[dask]' -c requirements.lock\n" in dockerfile
     assert 'CMD [".venv/bin/bogie-lab", "serve", "--host", "0.0.0.0", "--port", "8000"]' in (
         dockerfile
     )
     # Everything the package needs is copied in, and the build context leaves out the rest.
-    copied = set(re.findall(r"^COPY (\S+)", dockerfile, flags=re.MULTILINE))
+    copied = {name for line in re.findall(r"^COPY (.+) \S+$", dockerfile, flags=re.MULTILINE)
+              for name in line.split()}  # fmt: skip
     packages = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"][
         "packages"
     ]["find"]["include"]
-    needed = {name.rstrip("*").rstrip(".") for name in packages} | {"frontend", "pyproject.toml"}
-    assert needed <= copied | {"README.md"}, needed - copied
+    needed = {name.rstrip("*").rstrip(".") for name in packages}
+    needed |= {"frontend", "pyproject.toml", "README.md", "requirements.lock"}
+    assert needed <= copied, needed - copied
     ignored = (ROOT / ".dockerignore").read_text().split()
     assert {".venv", "data", ".git"} <= set(ignored)
+
+
+def test_the_image_runs_as_an_unprivileged_user_with_a_deep_health_check() -> None:
+    """Finding 17: not root; the health check asks the application, after a start period."""
+    dockerfile = (ROOT / "Dockerfile").read_text(encoding="utf-8")
+    users = re.findall(r"^USER (\S+)$", dockerfile, flags=re.MULTILINE)
+    assert users and users[-1] not in {"root", "0"}
+    assert f"chown {users[-1]}:{users[-1]} /data" in dockerfile
+    # numba writes its cache beside the sources unless told otherwise (root's, read-only).
+    assert "NUMBA_CACHE_DIR=" in dockerfile
+    # The kernels are compiled as that user, into that cache, before the image is done.
+    assert dockerfile.index(f"USER {users[-1]}") < dockerfile.index(".venv/bin/bogie simulate")
+    healthcheck = re.search(r"^HEALTHCHECK (.+?)\\\n\s+CMD (.+)$", dockerfile, flags=re.MULTILINE)
+    assert healthcheck is not None
+    assert re.search(r"--start-period=\d+s", healthcheck.group(1))
+    assert "/api/v1/health" in healthcheck.group(2) and "curl" not in healthcheck.group(2)
+
+
+def test_every_runtime_dependency_is_pinned_in_the_lock() -> None:
+    """Finding 17: the image installs these versions and no others."""
+    pins = locked()
+    for requirement in runtime_requirements():
+        name = canonicalize_name(requirement.name)
+        assert name in pins, f"{name} is not pinned in requirements.lock"
+        assert requirement.specifier.contains(pins[name]), (requirement, pins[name])
+    assert "bogie-lab" not in pins and "pytest" not in pins
+
+
+def test_the_lock_is_the_runtime_closure_of_this_environment() -> None:
+    assert LOCK.read_text(encoding="utf-8") == lock_text(), (
+        "requirements.lock is stale: .venv/bin/python tests/test_deployment.py > requirements.lock"
+    )
 
 
 # bogie-lab serve: a bind beyond loopback needs a token (finding 1).
@@ -183,3 +271,7 @@ def test_compose_on_loopback_serves_without_a_token(served: list[dict[str, Any]]
     assert command[:2] == [".venv/bin/bogie-lab", "serve"]
     assert serve(*command[2:]) == 0
     assert [call["host"] for call in served] == ["0.0.0.0"]
+
+
+if __name__ == "__main__":
+    print(lock_text(), end="")
