@@ -2,7 +2,8 @@
 engine needed), the image installs the way the README does, at the versions of
 requirements.lock, as an unprivileged user, and runs the service; every variable the compose
 files set is a setting the service knows and accepts; ``bogie-lab serve`` listens beyond
-loopback only with a token (or ``--insecure``).
+loopback only with a token (or ``--insecure``); the Dask services stay on an internal network,
+and the TLS settings of compose.dask-tls.yaml work on a real Dask cluster.
 
 Run as a script, this file writes requirements.lock from the virtual environment:
 ``.venv/bin/python tests/test_deployment.py > requirements.lock``."""
@@ -117,6 +118,18 @@ def test_compose_publishes_on_loopback_and_says_so_to_the_server() -> None:
     command = service["command"]
     assert command[command.index("--published-host") + 1] == "0.0.0.0"
     assert service["environment"]["BOGIE_TOKEN"] == ""  # so the server refuses (tested below)
+
+
+def test_the_dask_services_are_on_an_internal_network_only() -> None:
+    """Finding 17: the scheduler takes pickled tasks; nothing but the service reaches it."""
+    config = compose_config("compose.yaml", "compose.dask.yaml")
+    assert config["networks"]["dask"]["internal"] is True
+    for name in ("scheduler", "worker"):
+        service = config["services"][name]
+        assert set(service["networks"]) == {"dask"}, name
+        assert "ports" not in service and "expose" not in service, name
+    assert "--no-dashboard" in config["services"]["scheduler"]["command"]
+    assert set(config["services"]["bogie-lab"]["networks"]) == {"default", "dask"}
 
 
 def test_the_compose_environment_is_valid_settings(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -271,6 +284,78 @@ def test_compose_on_loopback_serves_without_a_token(served: list[dict[str, Any]]
     assert command[:2] == [".venv/bin/bogie-lab", "serve"]
     assert serve(*command[2:]) == 0
     assert [call["host"] for call in served] == ["0.0.0.0"]
+
+
+# Dask over TLS, as compose.dask-tls.yaml configures it (finding 17).
+
+
+def openssl(*arguments: str | Path) -> None:
+    if shutil.which("openssl") is None:
+        pytest.fail("the TLS test needs openssl: apt-get install -y openssl")
+    subprocess.run(["openssl", *map(str, arguments)], check=True, capture_output=True,
+                   timeout=60)  # fmt: skip
+
+
+def make_certificates(folder: Path) -> None:
+    """ca.pem, and dask.pem with dask.key signed by it (what compose.dask-tls.yaml mounts), and
+    stranger.pem with stranger.key signed by nobody's CA."""
+    days = ("-days", "2")
+    openssl("req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", folder / "ca.key",
+            "-out", folder / "ca.pem", *days, "-subj", "/CN=bogie-lab test CA")  # fmt: skip
+    openssl("req", "-newkey", "rsa:2048", "-nodes", "-keyout", folder / "dask.key",
+            "-out", folder / "dask.csr", "-subj", "/CN=bogie-lab dask")  # fmt: skip
+    openssl("x509", "-req", "-in", folder / "dask.csr", "-CA", folder / "ca.pem",
+            "-CAkey", folder / "ca.key", "-CAcreateserial", "-out", folder / "dask.pem",
+            *days)  # fmt: skip
+    openssl("req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", folder / "stranger.key",
+            "-out", folder / "stranger.pem", *days, "-subj", "/CN=stranger")  # fmt: skip
+
+
+def test_the_dask_tls_settings_work_on_a_real_cluster(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """The DASK_* variables of compose.dask-tls.yaml, pointed at certificates made here: the
+    cluster runs a task for a client of its CA; one of another CA, or without TLS, is refused."""
+    import dask.config
+    from distributed import Client, LocalCluster
+    from distributed.security import Security
+
+    config = compose_config("compose.yaml", "compose.dask.yaml", "compose.dask-tls.yaml",
+                            environment={"BOGIE_DASK_TLS_DIR": str(tmp_path)})  # fmt: skip
+    services = config["services"]
+    assert services["bogie-lab"]["environment"]["BOGIE_DASK_SCHEDULER"] == "tls://scheduler:8786"
+    assert "tls://scheduler:8786" in services["worker"]["command"]
+    assert services["scheduler"]["command"][2:4] == ["--protocol", "tls"]
+    variables = {name: value for name, value in services["bogie-lab"]["environment"].items()
+                 if name.startswith("DASK_")}  # fmt: skip
+    for name in ("scheduler", "worker"):
+        assert services[name]["environment"] == variables, name
+        assert f"{tmp_path}:/run/dask-tls:ro" in services[name]["volumes"], name
+    make_certificates(tmp_path)
+    for name, value in variables.items():
+        monkeypatch.setenv(name, value.replace("/run/dask-tls", str(tmp_path)))
+    dask.config.refresh()
+    try:
+        assert dask.config.get("distributed.comm.require-encryption") is True
+        assert dask.config.get("distributed.comm.tls.ca-file") == str(tmp_path / "ca.pem")
+        with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tls",
+                          dashboard_address=None) as cluster:  # fmt: skip
+            address = cluster.scheduler_address
+            assert address.startswith("tls://")
+            with Client(address, timeout=20) as client:
+                assert client.submit(sum, [1, 2]).result(timeout=20) == 3
+            stranger = Security(tls_ca_file=str(tmp_path / "ca.pem"),
+                                tls_client_cert=str(tmp_path / "stranger.pem"),
+                                tls_client_key=str(tmp_path / "stranger.key"),
+                                require_encryption=True)  # fmt: skip
+            with pytest.raises(OSError):
+                Client(address, security=stranger, timeout=3)
+            with pytest.raises(OSError):
+                plain = Security(require_encryption=False)
+                Client(address.replace("tls://", "tcp://"), security=plain, timeout=3)
+    finally:
+        monkeypatch.undo()
+        dask.config.refresh()
 
 
 if __name__ == "__main__":
