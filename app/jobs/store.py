@@ -4,15 +4,25 @@ implementation (SQLite, a file) and an in-memory one for tests.
 Each record gets the next sequence number of its job (1, 2, ...): the id of its stream event, so
 that a client reconnecting with ``Last-Event-ID: n`` gets exactly ``records_after(job, n)``.
 Every write is committed before the call returns: a process killed afterwards loses nothing.
+
+The SQLite store guards its file: one store (one server) at a time holds ``<database>.lock``
+(a second one refuses to start, :class:`StoreLocked`); a file that is not a database or fails
+``PRAGMA quick_check`` is moved aside at start (``<database>.corrupt-<time>``) and a fresh one
+made; a row that cannot be read is shown as a failed job, never an error of the listing; a
+full disk is :class:`StoreFull`.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
+import logging
+import os
 import sqlite3
 import threading
 import time
 import uuid
+import weakref
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
@@ -20,6 +30,8 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from app.jobs.lifecycle import JobStatus
+
+log = logging.getLogger("bogie-lab.store")
 
 
 @dataclass(frozen=True)
@@ -37,10 +49,24 @@ class Job:
     done: int = 0  # progress: units done (e.g. speeds) and in all
     total: int = 0
     records: int = 0  # records stored: the last event id
+    starts: int = 0  # how often a server started it (a job that kills its server is not
+    # resumed for ever: settings.max_resume_attempts)
 
 
 class UnknownJob(KeyError):
     """No job with that id."""
+
+
+class StoreError(RuntimeError):
+    """The store cannot do what was asked (its file is full, or held by another store)."""
+
+
+class StoreFull(StoreError):
+    """Nothing more can be written: the disk (or the database's size limit) is full."""
+
+
+class StoreLocked(StoreError):
+    """Another store, in this process or another, holds the database file."""
 
 
 class JobStore(Protocol):
@@ -54,6 +80,8 @@ class JobStore(Protocol):
     def records_after(self, job_id: str, after: int = 0) -> list[tuple[int, dict[str, Any]]]: ...
     def record_texts_after(self, job_id: str, after: int = 0) -> list[tuple[int, str]]: ...
     def delete(self, job_id: str) -> None: ...
+    def count_jobs(self, status: JobStatus | None = None) -> int: ...
+    def close(self) -> None: ...
 
 
 class InMemoryJobStore:
@@ -115,13 +143,19 @@ class InMemoryJobStore:
             del self._jobs[job_id]
             del self._records[job_id]
 
+    def count_jobs(self, status: JobStatus | None = None) -> int:
+        return sum(1 for job in list(self._jobs.values()) if status in (None, job.status))
+
+    def close(self) -> None:
+        return None
+
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS jobs (
     id TEXT PRIMARY KEY, kind TEXT NOT NULL, spec TEXT NOT NULL, status TEXT NOT NULL,
     created REAL NOT NULL, started REAL, finished REAL, error TEXT,
     done INTEGER NOT NULL DEFAULT 0, total INTEGER NOT NULL DEFAULT 0,
-    records INTEGER NOT NULL DEFAULT 0
+    records INTEGER NOT NULL DEFAULT 0, starts INTEGER NOT NULL DEFAULT 0
 );
 CREATE TABLE IF NOT EXISTS records (
     job_id TEXT NOT NULL REFERENCES jobs(id) ON DELETE CASCADE,
@@ -129,22 +163,139 @@ CREATE TABLE IF NOT EXISTS records (
 );
 CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs (status, created);
 """
+# Columns added since the first release, with their definitions: added to older files at start.
+_ADDED_COLUMNS = {"starts": "INTEGER NOT NULL DEFAULT 0"}
 _COLUMNS = ("id", "kind", "spec", "status", "created", "started", "finished", "error", "done",
-            "total", "records")  # fmt: skip
+            "total", "records", "starts")  # fmt: skip
+_FINISHED = tuple(s.value for s in JobStatus if s.finished)
+
+
+def _number(value: Any, name: str, optional: bool = False) -> Any:
+    if (value is None and optional) or (isinstance(value, int | float)
+                                        and not isinstance(value, bool)):  # fmt: skip
+        return value
+    raise ValueError(f"{name} is {value!r}, not a number")
+
+
+def _stored_job(data: dict[str, Any]) -> Job:
+    """The job of a row (``data``: by column); ValueError naming what is wrong with it."""
+    try:
+        spec = json.loads(data["spec"])
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"its spec is not JSON ({exc})") from None
+    if not isinstance(spec, dict):
+        raise ValueError(f"its spec is a JSON {type(spec).__name__}, not an object")
+    if not isinstance(data["kind"], str) or not isinstance(data["error"], str | None):
+        raise ValueError("its kind or error is not text")
+    for name in ("done", "total", "records", "starts"):
+        if not isinstance(data[name], int):
+            raise ValueError(f"{name} is {data[name]!r}, not an integer")
+    times = {name: _number(data[name], name, optional=name != "created")
+             for name in ("created", "started", "finished")}  # fmt: skip
+    return Job(**data | times | {"spec": spec, "status": JobStatus(data["status"])})
+
+
+def _unreadable_job(data: dict[str, Any], problem: str) -> Job:
+    """What a row that cannot be read is shown as: a failed job saying why."""
+    created = data["created"] if isinstance(data["created"], int | float) else 0.0
+    return Job(id=str(data["id"]), kind=str(data["kind"]), spec={}, status=JobStatus.FAILED,
+               created=float(created),
+               error=f"the stored job cannot be read: {problem}")  # fmt: skip
+
+
+def _lock_file(database: Path) -> int:
+    """An open descriptor of ``<database>.lock``, locked (flock) until it is closed; raises
+    StoreLocked naming the file when another holds it."""
+    path = database.with_name(database.name + ".lock")
+    descriptor = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        holder = os.pread(descriptor, 32, 0).decode(errors="replace").strip()
+        os.close(descriptor)
+        raise StoreLocked(
+            f"the job store {database} is in use by another server (process "
+            f"{holder or 'unknown'} holds {path}); stop it, or give this one another "
+            "database (BOGIE_DATABASE)"
+        ) from None
+    os.ftruncate(descriptor, 0)
+    os.pwrite(descriptor, f"{os.getpid()}\n".encode(), 0)
+    return descriptor
+
+
+def _check_database(path: Path) -> str | None:
+    """What is wrong with the SQLite file at ``path`` (None: nothing, or no file yet)."""
+    if not path.exists() or path.stat().st_size == 0:
+        return None
+    try:
+        db = sqlite3.connect(path, timeout=30.0)
+        try:
+            rows = db.execute("PRAGMA quick_check").fetchall()
+        finally:
+            db.close()
+    except sqlite3.DatabaseError as exc:  # "file is not a database", and the like
+        return str(exc)
+    problems = [str(row[0]) for row in rows if row[0] != "ok"]
+    return "; ".join(problems[:5]) or None
+
+
+def _move_aside(path: Path, problem: str) -> Path:
+    """Rename the database (and its WAL and shared-memory files) to ``<name>.corrupt-<time>``."""
+    stamp = time.strftime("%Y%m%dT%H%M%S")
+    target = path.with_name(f"{path.name}.corrupt-{stamp}")
+    number = 1
+    while target.exists():
+        number += 1
+        target = path.with_name(f"{path.name}.corrupt-{stamp}-{number}")
+    for suffix in ("-wal", "-shm", ""):
+        part = path.with_name(path.name + suffix)
+        if part.exists():
+            part.rename(target.with_name(target.name + suffix))
+    log.error("the job store %s is corrupt (%s): moved it to %s; starting with an empty store",
+              path, problem, target)  # fmt: skip
+    return target
 
 
 class SQLiteJobStore:
-    """The protocol on an SQLite file (WAL journal; one connection per thread)."""
+    """The protocol on an SQLite file (WAL journal; one connection per thread), held by this
+    store alone (``<database>.lock``) until :meth:`close`."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._local = threading.local()
+        self._guard = threading.Lock()
+        self._unlock = self._lock()
+        problem = _check_database(self.path)
+        if problem is not None:
+            _move_aside(self.path, problem)
         with self._connection() as db:
             db.executescript(_SCHEMA)
+            present = {row[1] for row in db.execute("PRAGMA table_info(jobs)")}
+            for column, definition in _ADDED_COLUMNS.items():
+                if column not in present:
+                    db.execute(f"ALTER TABLE jobs ADD COLUMN {column} {definition}")
+        self._fail_unreadable_jobs()
+
+    def _lock(self) -> weakref.finalize:
+        """Take the database's lock file; released by close(), or when the store is collected."""
+        return weakref.finalize(self, os.close, _lock_file(self.path))
+
+    def close(self) -> None:
+        """Release the file (its lock, this thread's connection); a later call takes it again."""
+        with self._guard:
+            self._unlock()
+        db = getattr(self._local, "db", None)
+        if db is not None:
+            db.close()
+            self._local.db = None
 
     @contextmanager
     def _connection(self) -> Iterator[sqlite3.Connection]:
+        if not self._unlock.alive:  # closed, and used again
+            with self._guard:
+                if not self._unlock.alive:
+                    self._unlock = self._lock()
         db = getattr(self._local, "db", None)
         if db is None:
             db = sqlite3.connect(self.path, timeout=30.0)
@@ -154,15 +305,41 @@ class SQLiteJobStore:
             db.execute("PRAGMA synchronous=NORMAL")
             db.execute("PRAGMA foreign_keys=ON")
             self._local.db = db
-        with db:  # one transaction, committed on leaving
-            yield db
+        try:
+            with db:  # one transaction, committed on leaving
+                yield db
+        except sqlite3.OperationalError as exc:
+            if exc.sqlite_errorcode == sqlite3.SQLITE_FULL:
+                raise StoreFull(f"the job store {self.path} is full ({exc}); free some disk "
+                                "space or delete finished jobs") from exc  # fmt: skip
+            raise
+
+    def _fail_unreadable_jobs(self) -> None:
+        """Mark the unfinished jobs whose rows cannot be read as failed (the service would
+        otherwise queue or resume them), logging each."""
+        with self._connection() as db:
+            marks = ", ".join("?" * len(_FINISHED))
+            rows = db.execute(f"SELECT {', '.join(_COLUMNS)} FROM jobs "
+                              f"WHERE status NOT IN ({marks})", _FINISHED).fetchall()  # fmt: skip
+            for row in rows:
+                data = dict(zip(_COLUMNS, row, strict=True))
+                try:
+                    _stored_job(data)
+                except ValueError as exc:
+                    job = _unreadable_job(data, str(exc))
+                    log.error("job %s in %s cannot be read (%s): marked failed", job.id,
+                              self.path, exc)  # fmt: skip
+                    db.execute("UPDATE jobs SET status = ?, error = ?, finished = ? WHERE id = ?",
+                               (job.status.value, job.error, time.time(), data["id"]))  # fmt: skip
 
     @staticmethod
     def _job(row: tuple[Any, ...]) -> Job:
         data = dict(zip(_COLUMNS, row, strict=True))
-        data["spec"] = json.loads(data["spec"])
-        data["status"] = JobStatus(data["status"])
-        return Job(**data)
+        try:
+            return _stored_job(data)
+        except ValueError as exc:  # shown as failed; a listing is never an error for one row
+            log.warning("job %s cannot be read: %s", data["id"], exc)
+            return _unreadable_job(data, str(exc))
 
     def create(self, kind: str, spec: dict[str, Any], total: int = 0) -> Job:
         job = Job(id=uuid.uuid4().hex, kind=kind, spec=spec, total=total)
@@ -199,6 +376,16 @@ class SQLiteJobStore:
             ).fetchall()
         return [self._job(row) for row in rows]
 
+    def count_jobs(self, status: JobStatus | None = None) -> int:
+        """How many jobs (with ``status``) there are (an index count: no row is read)."""
+        with self._connection() as db:
+            if status is None:
+                row = db.execute("SELECT count(*) FROM jobs").fetchone()
+            else:
+                row = db.execute("SELECT count(*) FROM jobs WHERE status = ?",
+                                 (status.value,)).fetchone()  # fmt: skip
+        return int(row[0])
+
     def update(self, job_id: str, **changes: Any) -> Job:
         unknown = set(changes) - set(_COLUMNS[3:])
         if unknown:
@@ -217,6 +404,9 @@ class SQLiteJobStore:
                text: str | None = None) -> int:  # fmt: skip
         """Store ``record`` (``text``: its JSON, when the caller has it) as the job's next."""
         with self._connection() as db:
+            # The write lock before the read: a deferred transaction that read the count
+            # while another connection appended could not write it (or would number twice).
+            db.execute("BEGIN IMMEDIATE")
             row = db.execute("SELECT records, done FROM jobs WHERE id = ?", (job_id,)).fetchone()
             if row is None:
                 raise UnknownJob(job_id)

@@ -75,6 +75,7 @@ def test_records_survive_a_killed_writer_process(tmp_path: Path) -> None:
     path = tmp_path / "jobs.sqlite"
     store = SQLiteJobStore(path)
     job = store.create("sweep", {})
+    store.close()  # the writer's now (one store holds a file at a time)
     context = multiprocessing.get_context("spawn")
     ready = context.Event()
     writer = context.Process(target=_write_forever, args=(str(path), job.id, ready))
