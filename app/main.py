@@ -24,7 +24,7 @@ from app.api.limits import BodySizeLimit
 from app.jobs.lifecycle import InvalidTransition
 from app.jobs.pool import WorkerPool
 from app.jobs.service import JobService, ServiceBusy, finite_json
-from app.jobs.store import JobStore, SQLiteJobStore, UnknownJob
+from app.jobs.store import JobStore, SQLiteJobStore, StoreFull, UnknownJob
 from app.settings import Settings, load_settings
 from bogie.dynamics.executors import Executor
 from bogie.errors import BogieError, ConvergenceError, PresetNotFoundError
@@ -112,6 +112,11 @@ def create_app(
     async def busy(request: Request, exc: ServiceBusy) -> JSONResponse:
         return JSONResponse(status_code=503, content={"detail": str(exc)},
                             headers={"Retry-After": "30"})  # fmt: skip
+
+    @app.exception_handler(StoreFull)
+    async def store_full(request: Request, exc: StoreFull) -> JSONResponse:
+        detail = "the server's job store is full; delete finished jobs or try again later"
+        return JSONResponse(status_code=507, content={"detail": detail})
 
     @app.get(f"{API_PREFIX}/health", tags=["service"], summary="Liveness and version")
     def health() -> dict[str, str]:

@@ -11,7 +11,12 @@ out its actions. Policy:
   deleted with its records.
 - On start, jobs a stopped or killed server left running are marked interrupted, and resumed
   after their last stored record when ``settings.resume_interrupted`` (the default); otherwise
-  ``resume`` does it on request. Queued jobs are queued again.
+  ``resume`` does it on request. Queued jobs are queued again. A job a killed server left
+  running after ``settings.max_resume_attempts`` starts is failed instead (a job that kills
+  its server would otherwise do it on every start).
+- The queue's limit counts the queued jobs in the store: a cancelled one frees its place at once.
+- A store that fails while a job runs (a full disk) fails the job: stored with the reason if
+  the store takes it, else kept here (and written at stop); its streams end either way.
 """
 
 from __future__ import annotations
@@ -22,13 +27,14 @@ import math
 import queue
 import threading
 import time
+from dataclasses import replace
 from typing import Any
 
 from app.jobs.hub import EventHub, Published
 from app.jobs.lifecycle import Action, Event, JobStatus, transition
 from app.jobs.runners import run_job
 from app.jobs.specs import options_of, study_of
-from app.jobs.store import Job, JobStore
+from app.jobs.store import Job, JobStore, UnknownJob
 from app.settings import Settings
 from bogie.dynamics.executors import Cancelled, Executor
 
@@ -96,6 +102,9 @@ class JobService:
         self._lock = threading.RLock()  # status changes and record appends
         self._threads: list[threading.Thread] = []
         self._closing = False
+        # Jobs that failed when the store could not record it (a full disk), as they ended:
+        # shown instead of the stored row, written when the store takes it.
+        self._unstored: dict[str, Job] = {}
 
     # -- lifecycle of the service ---------------------------------------------------------
 
@@ -103,6 +112,14 @@ class JobService:
         """Recover what a previous server left, then start the job threads."""
         everything = 1 << 62
         for job in self.store.list_jobs(JobStatus.RUNNING, limit=everything):
+            if job.status is not JobStatus.RUNNING:
+                continue  # a row the store could not read: shown as failed
+            if self.settings.resume_interrupted and job.starts >= self.settings.max_resume_attempts:
+                reason = (f"the server stopped {job.starts} times while running this job; it is "
+                          "not resumed again (BOGIE_MAX_RESUME_ATTEMPTS)")  # fmt: skip
+                self._apply(job, Event.FAIL, finished=time.time(), error=reason)
+                log.error("job %s failed: %s", job.id, reason)
+                continue
             self._apply(job, Event.INTERRUPT)
             log.warning("job %s was interrupted by a server stop", job.id)
         if self.settings.resume_interrupted:
@@ -120,16 +137,36 @@ class JobService:
         with self._lock:
             self._closing = True
             for job_id, stop in list(self._stops.items()):
-                job = self.store.get(job_id)
-                if job.status is JobStatus.RUNNING:  # not one just cancelled or failed
-                    self._apply(job, Event.INTERRUPT)
                 stop.set()
+                try:
+                    job = self.store.get(job_id)
+                    if job.status is JobStatus.RUNNING:  # not one just cancelled or failed
+                        self._apply(job, Event.INTERRUPT)
+                except Exception as exc:  # the store fails: the next start finds it running
+                    log.error("job %s: its interruption could not be stored: %s", job_id, exc)
         for _ in self._threads:
             self._queue.put(None)
         deadline = time.monotonic() + timeout
         for thread in self._threads:
             thread.join(max(0.0, deadline - time.monotonic()))
         self._threads.clear()
+        self._store_unstored()
+        self.store.close()
+
+    def _store_unstored(self) -> None:
+        """Write the failures the store could not take when they happened (if it takes them
+        now; else the next start finds the jobs running, and resumes them)."""
+        with self._lock:
+            for job_id, job in list(self._unstored.items()):
+                try:
+                    self.store.update(job_id, status=job.status, error=job.error,
+                                      finished=job.finished)  # fmt: skip
+                except UnknownJob:
+                    pass
+                except Exception as exc:
+                    log.error("job %s: its failure could not be stored: %s", job_id, exc)
+                    continue
+                del self._unstored[job_id]
 
     # -- what the routes call -------------------------------------------------------------
 
@@ -138,25 +175,44 @@ class JobService:
         study makes at submission (a calibration's first evaluation, at the base values) are
         made here, on the pool, and stored first: where they cannot be made this raises that
         InputError and stores nothing."""
-        if self._queue.qsize() >= self.settings.max_queued_jobs:
-            raise ServiceBusy(f"{self._queue.qsize()} jobs are waiting; try again later")
+        self._check_queue()  # before the first records are made
         study = study_of(spec)
         first = study.first(options_of(spec), self.executor) if study.first else []
-        job = self.store.create(spec.kind, spec.model_dump(mode="json"),
-                                total=study.cost(spec).progress)  # fmt: skip
-        for record in first:
-            self.store.append(job.id, finite_json(record), done=1)
-        job = self.store.get(job.id) if first else job  # as queued, before a thread takes it
+        with self._lock:  # the count and the new job together
+            self._check_queue()
+            job = self.store.create(spec.kind, spec.model_dump(mode="json"),
+                                    total=study.cost(spec).progress)  # fmt: skip
+            try:
+                for record in first:
+                    self.store.append(job.id, finite_json(record), done=1)
+                job = self.store.get(job.id) if first else job  # as queued
+            except BaseException:
+                self._forget(job.id)  # not half a job (the store failed: a full disk)
+                raise
         self._queue.put(job.id)
         return job
 
+    def _check_queue(self) -> None:
+        """ServiceBusy if ``settings.max_queued_jobs`` jobs are queued (counted in the store:
+        a cancelled or deleted job left in the queue holds no place)."""
+        waiting = self.store.count_jobs(JobStatus.QUEUED)
+        if waiting >= self.settings.max_queued_jobs:
+            raise ServiceBusy(f"{waiting} jobs are waiting; try again later")
+
+    def _forget(self, job_id: str) -> None:
+        try:
+            self.store.delete(job_id)
+        except Exception as exc:  # it stays queued, and runs at the next start
+            log.error("job %s could not be removed after its submission failed: %s", job_id, exc)
+
     def get(self, job_id: str) -> Job:
-        return self.store.get(job_id)
+        return self._unstored.get(job_id) or self.store.get(job_id)
 
     def list_jobs(
         self, status: JobStatus | None, kind: str | None, limit: int, offset: int
     ) -> list[Job]:
-        return self.store.list_jobs(status, kind, limit, offset)
+        found = self.store.list_jobs(status, kind, limit, offset)
+        return [self._unstored.get(job.id, job) for job in found]
 
     def records_after(self, job_id: str, after: int) -> list[tuple[int, dict[str, Any]]]:
         return self.store.records_after(job_id, after)
@@ -167,15 +223,16 @@ class JobService:
     def cancel(self, job_id: str) -> Job:
         """Cancel a queued, running or interrupted job (InvalidTransition otherwise)."""
         with self._lock:
-            return self._apply(self.store.get(job_id), Event.CANCEL, finished=time.time())
+            return self._apply(self.get(job_id), Event.CANCEL, finished=time.time())
 
     def delete(self, job_id: str) -> Job | None:
         """Cancel an unfinished job (returned), or delete a finished one (None)."""
         with self._lock:
-            job = self.store.get(job_id)
+            job = self.get(job_id)
             if not job.status.finished:
                 return self._apply(job, Event.CANCEL, finished=time.time())
             self.store.delete(job_id)
+            self._unstored.pop(job_id, None)
         self.hub.publish(job_id, Published(job.records, end_event(None), end=True))
         return None
 
@@ -191,6 +248,7 @@ class JobService:
         with self._lock:
             step = transition(job.status, event)
             job = self.store.update(job.id, status=step.status, **changes)
+            self._unstored.pop(job.id, None)
             for action in step.actions:
                 if action is Action.STOP_WORKER and job.id in self._stops:
                     self._stops[job.id].set()
@@ -217,8 +275,10 @@ class JobService:
             if job.status is not JobStatus.QUEUED or self._closing:
                 return  # cancelled while queued, or the server stops
             self._stops[job_id] = stop
-            job = self._apply(job, Event.START, started=job.started or time.time(), error=None)
         try:
+            with self._lock:
+                job = self._apply(job, Event.START, started=job.started or time.time(),
+                                  error=None, starts=job.starts + 1)  # fmt: skip
             self._produce(job, stop)
         except Cancelled:
             pass
@@ -226,30 +286,70 @@ class JobService:
             log.info("job %s failed: %s", job_id, exc)
             with self._lock:
                 if not stop.is_set():
-                    self._apply(self.store.get(job_id), Event.FAIL, finished=time.time(),
-                                error=f"{type(exc).__name__}: {exc}")  # fmt: skip
+                    self._fail(job_id, f"{type(exc).__name__}: {exc}")
         else:
             with self._lock:
-                job = self.store.get(job_id)
                 if not stop.is_set():
-                    self._apply(job, Event.FINISH, finished=time.time(), total=job.records,
-                                done=job.records)  # fmt: skip
+                    try:
+                        job = self.store.get(job_id)
+                        self._apply(job, Event.FINISH, finished=time.time(), total=job.records,
+                                    done=job.records)  # fmt: skip
+                    except Exception as exc:  # the store failed (a full disk)
+                        self._fail(job_id, f"{type(exc).__name__}: {exc}")
         finally:
             with self._lock:
                 self._stops.pop(job_id, None)
 
+    def _fail(self, job_id: str, error: str) -> None:
+        """Fail the job with ``error``: in the store if it takes it, else here (see
+        ``_unstored``); its streams end either way."""
+        with self._lock:
+            try:
+                job = self.store.get(job_id)
+            except UnknownJob:
+                return
+            except Exception as exc:
+                job = self._unstored.get(job_id) or Job(id=job_id, kind="", spec={})
+                log.error("job %s: the store cannot be read: %s", job_id, exc)
+            if job.status.finished:
+                return
+            finished = time.time()
+            try:
+                if job.status is JobStatus.RUNNING:
+                    self._apply(job, Event.FAIL, finished=finished, error=error)
+                    return
+                # It could not start (the store did not take its start): failed as it stands.
+                job = self.store.update(job_id, status=JobStatus.FAILED, finished=finished,
+                                        error=error)  # fmt: skip
+                self._unstored.pop(job_id, None)
+                self.hub.publish(job_id, Published(job.records, end_event(job), end=True))
+                return
+            except Exception as exc:
+                log.error("job %s failed (%s), and the store cannot record it: %s", job_id,
+                          error, exc)  # fmt: skip
+                error = f"{error} (not stored: {type(exc).__name__}: {exc})"
+            job = replace(job, status=JobStatus.FAILED, finished=finished, error=error)
+            self._unstored[job_id] = job
+            self.hub.publish(job_id, Published(job.records, end_event(job), end=True))
+
     def _produce(self, job: Job, stop: threading.Event) -> None:
         stored = [record for _, record in self.store.records_after(job.id)]
         produced = len(stored)  # progress: one unit a record
-        for record in run_job(job.spec, _StoppableExecutor(self.executor, stop), stored):
-            try:
-                text = json.dumps(record, allow_nan=False)
-            except ValueError:  # a NaN or an infinity somewhere: null in JSON
-                record = finite_json(record)
-                text = json.dumps(record)
-            with self._lock:
-                if stop.is_set():
-                    return
-                produced += 1
-                sequence = self.store.append(job.id, record, done=produced, text=text)
-            self.hub.publish(job.id, Published(sequence, text))
+        records = run_job(job.spec, _StoppableExecutor(self.executor, stop), stored)
+        try:
+            for record in records:
+                try:
+                    text = json.dumps(record, allow_nan=False)
+                except ValueError:  # a NaN or an infinity somewhere: null in JSON
+                    record = finite_json(record)
+                    text = json.dumps(record)
+                with self._lock:
+                    if stop.is_set():
+                        return
+                    produced += 1
+                    sequence = self.store.append(job.id, record, done=produced, text=text)
+                self.hub.publish(job.id, Published(sequence, text))
+        finally:
+            close = getattr(records, "close", None)
+            if close is not None:  # now, not when collected: the workers stop (a store error)
+                close()
