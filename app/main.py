@@ -16,11 +16,14 @@ from fastapi import FastAPI, Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.middleware.cors import CORSMiddleware
-from fastapi.responses import JSONResponse
+from fastapi.middleware.trustedhost import TrustedHostMiddleware
+from fastapi.openapi.docs import get_swagger_ui_html
+from fastapi.responses import HTMLResponse, JSONResponse
 
 import bogie
 from app.api import dashboard, jobs, presets, studies
-from app.api.limits import BodySizeLimit
+from app.api.deps import AuthFailures, StreamSlots
+from app.api.limits import BodySizeLimit, SecurityHeaders, printable
 from app.jobs.lifecycle import InvalidTransition
 from app.jobs.pool import WorkerPool
 from app.jobs.service import JobService, ServiceBusy, finite_json
@@ -81,24 +84,38 @@ def create_app(
         version=bogie.__version__,
         description="Nonlinear lateral dynamics of railway bogies: jobs and results.",
         lifespan=lifespan,
+        docs_url=None,  # served below from the installed swagger-ui, not a CDN
     )
     app.state.settings = settings
+    app.state.auth_failures = AuthFailures()
+    app.state.submissions = AuthFailures()  # (the same count: per client per minute)
+    app.state.streams = StreamSlots(settings.max_streams, settings.max_streams_per_job)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(SecurityHeaders)
+    app.add_middleware(TrustedHostMiddleware, allowed_hosts=settings.allowed_hosts)
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins,
                            allow_methods=["*"], allow_headers=["*"])  # fmt: skip
 
     @app.exception_handler(RequestValidationError)
     async def invalid_request(request: Request, exc: RequestValidationError) -> JSONResponse:
-        # FastAPI's own handler fails on a NaN among the inputs it echoes (JSON has no NaN).
-        detail = finite_json(jsonable_encoder(exc.errors()))
+        # FastAPI's own handler fails on a NaN among the inputs it echoes (JSON has no NaN),
+        # and on a lone surrogate (\udfff parses as JSON, does not encode as UTF-8).
+        detail = printable(finite_json(jsonable_encoder(exc.errors())))
         return JSONResponse(status_code=422, content={"detail": detail})
 
     @app.exception_handler(BogieError)
     async def bogie_error(request: Request, exc: BogieError) -> JSONResponse:
         status = 404 if isinstance(exc, PresetNotFoundError) else (
             500 if isinstance(exc, ConvergenceError) else 422)  # fmt: skip
-        return JSONResponse(status_code=status, content={"detail": str(exc)})
+        return JSONResponse(status_code=status, content={"detail": printable(str(exc))})
+
+    @app.get("/docs", include_in_schema=False)
+    def api_docs() -> HTMLResponse:
+        return get_swagger_ui_html(openapi_url="/openapi.json", title="bogie-lab API",
+                                   swagger_js_url="/vendor/swagger-ui/swagger-ui-bundle.js",
+                                   swagger_css_url="/vendor/swagger-ui/swagger-ui.css",
+                                   swagger_favicon_url="data:,")  # fmt: skip
 
     @app.exception_handler(UnknownJob)
     async def unknown_job(request: Request, exc: UnknownJob) -> JSONResponse:

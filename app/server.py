@@ -66,7 +66,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     # Streams last as long as their jobs: on a stop, give them a few seconds, then close them
     # (clients reconnect with Last-Event-ID; the jobs are resumed on the next start).
     uvicorn.run(app, host=args.host, port=args.port, log_level="info",
-                timeout_graceful_shutdown=3)  # fmt: skip
+                timeout_graceful_shutdown=3,
+                limit_concurrency=settings.max_connections)  # fmt: skip
     return 0
 
 

@@ -6,8 +6,10 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+MIN_TOKEN_LENGTH = 16
 
 
 class Settings(BaseSettings):
@@ -18,8 +20,31 @@ class Settings(BaseSettings):
     database: Path = Field(Path("data/bogie-lab.sqlite"), description="SQLite job store file")
     workers: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1, le=256,
                          description="worker processes")  # fmt: skip
-    token: str | None = Field(None, description="bearer token for mutating endpoints")
-    open_reads: bool = Field(True, description="reads need no token even when one is set")
+    token: str | None = Field(
+        None, description=f"bearer token (at least {MIN_TOKEN_LENGTH} characters) for every "
+        "endpoint but the health check, the presets and the page's files")  # fmt: skip
+    token_file: Path | None = Field(
+        None, description="a file holding the token (e.g. a secret mounted in a container)"
+    )
+    open_reads: bool | None = Field(
+        None, description="reads (jobs, results, streams) need no token; default: open "
+        "without a token, closed with one")  # fmt: skip
+    allowed_hosts: list[str] = Field(
+        ["localhost", "127.0.0.1", "::1"],
+        description="Host headers answered (against DNS rebinding); add the names the service "
+        'is reached by, or "*" for any',
+    )
+    max_connections: int = Field(
+        1000, ge=10, description="open connections (uvicorn's limit_concurrency; then 503)"
+    )
+    max_streams: int = Field(200, ge=1, description="event streams open at once (then 503)")
+    max_streams_per_job: int = Field(100, ge=1, description="event streams of one job (then 503)")
+    submissions_per_minute: int = Field(
+        60, ge=1, description="jobs one client may submit per minute (then 429)"
+    )
+    auth_failures_per_minute: int = Field(
+        10, ge=1, description="refused tokens per client per minute before it gets 429"
+    )
     cors_origins: list[str] = Field(default_factory=list, description="allowed CORS origins")
     max_body_bytes: int = Field(1_000_000, ge=1_000, description="largest request body")
     dask_scheduler: str | None = Field(
@@ -49,6 +74,25 @@ class Settings(BaseSettings):
     @classmethod
     def _empty_is_unset(cls, value: object) -> object:
         return None if value == "" else value  # BOGIE_TOKEN= (as compose passes it): no token
+
+    @model_validator(mode="after")
+    def _token(self) -> Settings:
+        token = self.token
+        if token is None and self.token_file is not None:
+            try:
+                token = self.token_file.read_text(encoding="utf-8").strip()
+            except OSError as exc:
+                raise ValueError(f"cannot read BOGIE_TOKEN_FILE {self.token_file}: "
+                                 f"{exc.strerror}") from None  # fmt: skip
+            object.__setattr__(self, "token", token)
+        if token is not None and len(token) < MIN_TOKEN_LENGTH:
+            raise ValueError(f"the token must have at least {MIN_TOKEN_LENGTH} characters "
+                             f"(a guessable one protects nothing); got {len(token)}")  # fmt: skip
+        return self
+
+    @property
+    def reads_open(self) -> bool:
+        return self.open_reads if self.open_reads is not None else self.token is None
 
 
 def load_settings(**overrides: object) -> Settings:

@@ -45,13 +45,17 @@ export const submitJob = (spec) => request("POST", "/jobs", spec);
 export const cancelJob = (id) => request("DELETE", `/jobs/${id}`);
 
 // Follow a job's records: onRecords(list) gets them in order (batched per animation frame),
-// onEnd(end) once. EventSource reconnects by itself with Last-Event-ID; closing the returned
-// function stops listening.
+// onEnd(end) once: the job's end, or {status: "error", error} when the stream cannot go on.
+// EventSource reconnects by itself with Last-Event-ID. It sends no header: with a token, each
+// connection carries a short-lived ticket (POST .../ticket), renewed when a connection fails.
+// Calling the returned function stops listening.
 export function followJob(id, onRecords, onEnd) {
-  const source = new EventSource(`${API}/jobs/${id}/events`);
+  let source = null;
   let waiting = [];
   let scheduled = false;
   let closed = false;
+  let last = 0;        // the last record's id: where a new connection resumes
+  let failures = 0;    // connections refused in a row
   const flush = () => {
     scheduled = false;
     if (closed) return;  // a batch that came before the caller stopped listening
@@ -59,20 +63,53 @@ export function followJob(id, onRecords, onEnd) {
     waiting = [];
     if (batch.length) onRecords(batch);
   };
-  source.addEventListener("record", (event) => {
-    waiting.push(JSON.parse(event.data));
-    if (!scheduled) {
-      scheduled = true;
-      requestAnimationFrame(flush);
-    }
-  });
-  source.addEventListener("end", (event) => {
-    source.close();  // or EventSource would reconnect
+  const fail = (message) => {
+    if (closed) return;
+    closed = true;
+    if (source) source.close();
     flush();
-    if (!closed) onEnd(JSON.parse(event.data));
-  });
+    onEnd({ status: "error", records: last, error: message });
+  };
+  const connect = async () => {
+    let query = `after=${last}`;
+    if (token) {
+      try {
+        const { ticket } = await request("POST", `/jobs/${id}/ticket`);
+        query += `&ticket=${encodeURIComponent(ticket)}`;
+      } catch (error) {
+        fail(error instanceof ApiError ? error.message : String(error));
+        return;
+      }
+    }
+    if (closed) return;
+    source = new EventSource(`${API}/jobs/${id}/events?${query}`);
+    source.addEventListener("record", (event) => {
+      failures = 0;
+      last = Number(event.lastEventId) || last + 1;
+      waiting.push(JSON.parse(event.data));
+      if (!scheduled) {
+        scheduled = true;
+        requestAnimationFrame(flush);
+      }
+    });
+    source.addEventListener("end", (event) => {
+      source.close();  // or EventSource would reconnect
+      flush();
+      if (!closed) onEnd(JSON.parse(event.data));
+      closed = true;
+    });
+    source.addEventListener("error", () => {
+      // A dropped connection is retried by EventSource itself (CONNECTING); a refused one
+      // (401, 403: no token, an expired ticket) closes it: try again with a new ticket.
+      if (closed || source.readyState !== EventSource.CLOSED) return;
+      failures += 1;
+      if (failures > 3) fail("the event stream was refused (is the token right?)");
+      else setTimeout(connect, 500 * failures);
+    });
+  };
+  connect();
   return () => {
     closed = true;
-    source.close();
+    if (source) source.close();
   };
 }

@@ -208,7 +208,16 @@ async function runStudy(event) {
 }
 
 async function listJobs() {
-  const { jobs } = await getJson("/jobs?kind=sweep&limit=15");
+  let jobs;
+  try {
+    ({ jobs } = await getJson("/jobs?kind=sweep&limit=15"));
+  } catch (error) {  // e.g. a service whose reads need the token: say so, do not stall
+    const item = document.createElement("li");
+    item.textContent = error instanceof ApiError ? `${error.message}: enter the token above`
+      : String(error);
+    $("#jobs").replaceChildren(item);
+    return;
+  }
   $("#jobs").replaceChildren(...jobs.map((job) => {
     const item = document.createElement("li");
     const spec = job.spec;
@@ -292,6 +301,7 @@ async function start() {
   token.addEventListener("change", () => {
     setToken(token.value);
     sessionStorage.setItem("bogie-token", token.value);
+    listJobs();
   });
   $("#sweep-form").addEventListener("submit", runSweep);
   $("#continuation-form").addEventListener("submit", runContinuation);

@@ -63,7 +63,7 @@ def test_human_summary(capsys: pytest.CaptureFixture[str]) -> None:
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--speed", "-1", "--t-end", "1"], "--speed: Input should be greater than 0"),
+        (["--speed", "-1", "--t-end", "1"], "--speed: Input should be greater than or equal to 1"),
         (["--speed", "100", "--t-end", "0"], "--t-end: Input should be greater than 0"),
         (["--speed", "100", "--t-end", "1", "--preset", "nope"], "unknown preset 'nope'"),
         (["--speed", "100", "--t-end", "1", "--init", "yaw=1"], "--disturbance yaw"),
@@ -82,7 +82,7 @@ def test_bad_parameter_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     path = tmp_path / "bad.json"
     path.write_text(json.dumps({"mw": -3}))
     assert main(["simulate", "--speed", "100", "--t-end", "1", "--params", str(path)]) == 2
-    assert "mw: Input should be greater than 0 (allowed: > 0 [kg]); got -3" in (
+    assert "mw: Input should be greater than 0 (allowed: > 0 and <= 100000 [kg]); got -3" in (
         capsys.readouterr().err
     )
     path.write_text("{not json")

@@ -22,6 +22,7 @@ from app.settings import load_settings
 from bogie.cli import build_parser, main
 from bogie.dynamics.executors import SerialExecutor
 from bogie.studies import registry
+from tests.app.conftest import BASE_URL
 
 # A cheap request of every study (a study registered without one fails the test below).
 REQUESTS: dict[str, dict[str, Any]] = {
@@ -42,7 +43,7 @@ REQUESTS: dict[str, dict[str, Any]] = {
 def api() -> Iterator[TestClient]:
     app = create_app(load_settings(workers=1), store=InMemoryJobStore(),
                      executor=SerialExecutor())  # fmt: skip
-    with TestClient(app) as client:
+    with TestClient(app, base_url=BASE_URL) as client:
         yield client
 
 
@@ -135,7 +136,7 @@ def test_a_study_declared_in_one_module_is_everywhere(
     assert main(["damping", "--speed", "90"]) == 0
     assert "least damping -" in capsys.readouterr().out
     assert main(["damping", "--speed", "0"]) == 2
-    assert "--speed: Input should be greater than 0" in capsys.readouterr().err
+    assert "--speed: Input should be greater than or equal to 1" in capsys.readouterr().err
 
 
 def test_a_cli_run_resumes_after_its_stored_records(

@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import plotly
+import swagger_ui_bundle
 from fastapi import APIRouter, FastAPI
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
@@ -31,3 +32,6 @@ def mount(app: FastAPI) -> None:
     """Serve the dashboard at ``/`` (its files under ``/ui``)."""
     app.include_router(router)
     app.mount("/ui", StaticFiles(directory=FRONTEND), name="ui")
+    # The API's page (/docs) from the installed swagger-ui, not a CDN.
+    app.mount("/vendor/swagger-ui", StaticFiles(directory=swagger_ui_bundle.swagger_ui_path),
+              name="swagger-ui")  # fmt: skip

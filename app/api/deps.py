@@ -1,21 +1,34 @@
 """Dependencies of the routes, as ``Annotated`` aliases: the jobs service and the token checks.
 
 With ``settings.token`` set, mutating endpoints need ``Authorization: Bearer <token>`` (401
-without it, 403 with a wrong one); reads need it too unless ``settings.open_reads``.
+without it, 403 with a wrong one); reads need it too unless ``settings.reads_open`` (by
+default they are closed when a token is set). A client whose tokens are refused
+``auth_failures_per_minute`` times in a minute gets 429 until the minute has passed.
+
+A browser's EventSource cannot send a header: ``POST /jobs/{id}/ticket`` (with the token)
+gives a ticket, an HMAC of the job id and an expiry signed with the token, good for
+``TICKET_SECONDS`` on that job's ``/events?ticket=...`` only.
 """
 
 from __future__ import annotations
 
+import hashlib
+import hmac
 import secrets
+import threading
+import time
+from collections import defaultdict, deque
+from collections.abc import Callable
 from typing import Annotated
 
-from fastapi import Depends, HTTPException, Request
+from fastapi import Depends, HTTPException, Query, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from app.jobs.service import JobService
 from app.settings import Settings
 
 _bearer = HTTPBearer(auto_error=False, description="the service token (BOGIE_TOKEN)")
+TICKET_SECONDS = 60.0
 
 
 def _service(request: Request) -> JobService:
@@ -26,31 +39,134 @@ def _settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
-def _check(settings: Settings, credentials: HTTPAuthorizationCredentials | None) -> None:
+class StreamSlots:
+    """Open event streams, in all and per job: a stream takes a slot or is refused (503)."""
+
+    def __init__(self, total: int, per_job: int) -> None:
+        self.total, self.per_job = total, per_job
+        self._open: dict[str, int] = defaultdict(int)
+        self._lock = threading.Lock()
+
+    def take(self, job_id: str) -> Callable[[], None]:
+        """A slot for a stream of ``job_id`` and the function that gives it back (once)."""
+        with self._lock:
+            if sum(self._open.values()) >= self.total or self._open[job_id] >= self.per_job:
+                raise HTTPException(503, "too many event streams are open; retry later",
+                                    headers={"Retry-After": "5"})  # fmt: skip
+            self._open[job_id] += 1
+        given_back = False
+
+        def give_back() -> None:
+            nonlocal given_back
+            with self._lock:
+                if not given_back:
+                    given_back = True
+                    self._open[job_id] -= 1
+                    if not self._open[job_id]:
+                        del self._open[job_id]
+
+        return give_back
+
+
+class AuthFailures:
+    """Refused tokens (or, reused, submissions) per client over the last minute."""
+
+    def __init__(self) -> None:
+        self._times: dict[str, deque[float]] = defaultdict(deque)
+
+    def recent(self, client: str, now: float) -> deque[float]:
+        times = self._times[client]
+        while times and times[0] <= now - 60.0:
+            times.popleft()
+        if not times:
+            del self._times[client]  # (no memory kept for well-behaved clients)
+            return deque()
+        return times
+
+    def add(self, client: str, now: float) -> None:
+        self._times[client].append(now)
+
+
+def _client(request: Request) -> str:
+    return request.client.host if request.client else "?"
+
+
+def _check(request: Request, credentials: HTTPAuthorizationCredentials | None) -> None:
+    settings = _settings(request)
     if settings.token is None:
         return
+    failures: AuthFailures = request.app.state.auth_failures
+    now, client = time.monotonic(), _client(request)
+    recent = failures.recent(client, now)
+    if len(recent) >= settings.auth_failures_per_minute:
+        wait = max(1, int(recent[0] + 60.0 - now) + 1)
+        raise HTTPException(429, "too many refused tokens from this client; wait and retry",
+                            headers={"Retry-After": str(wait)})  # fmt: skip
     if credentials is None:
         raise HTTPException(401, "this endpoint needs a bearer token",
                             headers={"WWW-Authenticate": "Bearer"})  # fmt: skip
     if not secrets.compare_digest(credentials.credentials.encode(), settings.token.encode()):
+        failures.add(client, now)
         raise HTTPException(403, "the bearer token is not valid")
 
 
 def _require_write(
     request: Request, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]
 ) -> None:
-    _check(_settings(request), credentials)
+    _check(request, credentials)
 
 
 def _require_read(
     request: Request, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]
 ) -> None:
-    settings = _settings(request)
-    if not settings.open_reads:
-        _check(settings, credentials)
+    if not _settings(request).reads_open:
+        _check(request, credentials)
+
+
+def count_submission(request: Request) -> None:
+    """429 for a client past ``submissions_per_minute``."""
+    limit = _settings(request).submissions_per_minute
+    recent: AuthFailures = request.app.state.submissions
+    now, client = time.monotonic(), _client(request)
+    times = recent.recent(client, now)
+    if len(times) >= limit:
+        wait = max(1, int(times[0] + 60.0 - now) + 1)
+        raise HTTPException(429, f"at most {limit} submissions a minute from one client",
+                            headers={"Retry-After": str(wait)})  # fmt: skip
+    recent.add(client, now)
+
+
+def make_ticket(settings: Settings, job_id: str, now: float | None = None) -> str:
+    expires = int((now if now is not None else time.time()) + TICKET_SECONDS)
+    return f"{expires}.{_signature(settings, job_id, expires)}"
+
+
+def _signature(settings: Settings, job_id: str, expires: int) -> str:
+    key = (settings.token or "").encode()
+    return hmac.new(key, f"{job_id}.{expires}".encode(), hashlib.sha256).hexdigest()
+
+
+def _require_stream_read(
+    request: Request,
+    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
+    ticket: Annotated[str | None, Query(max_length=100, description="from POST .../ticket")] = None,
+) -> None:
+    """A read, or a valid ticket for this job's stream."""
+    if ticket is not None and _settings(request).token is not None:
+        expires, _, signature = ticket.partition(".")
+        job_id = request.path_params.get("job_id", "")
+        if (
+            expires.isdigit()
+            and int(expires) >= time.time()
+            and hmac.compare_digest(signature, _signature(_settings(request), job_id, int(expires)))
+        ):
+            return
+        raise HTTPException(403, "the ticket is not valid for this stream (or has expired)")
+    _require_read(request, credentials)
 
 
 Jobs = Annotated[JobService, Depends(_service)]
 CurrentSettings = Annotated[Settings, Depends(_settings)]
 CanWrite = Depends(_require_write)
 CanRead = Depends(_require_read)
+CanStream = Depends(_require_stream_read)

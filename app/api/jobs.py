@@ -8,18 +8,29 @@ import time
 from collections.abc import AsyncIterator
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Body, Header, Path, Query, Response
+from fastapi import APIRouter, Body, Header, HTTPException, Path, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import PlainTextResponse, StreamingResponse
 from pydantic import BaseModel
+from starlette.background import BackgroundTask
 
-from app.api.deps import CanRead, CanWrite, CurrentSettings, Jobs
+from app.api.deps import (
+    TICKET_SECONDS,
+    CanRead,
+    CanStream,
+    CanWrite,
+    CurrentSettings,
+    Jobs,
+    StreamSlots,
+    count_submission,
+    make_ticket,
+)
 from app.jobs.lifecycle import JobStatus
 from app.jobs.service import JobService, end_event
-from app.jobs.specs import job_create, kinds, limit_errors
+from app.jobs.specs import job_create, kinds, limit_errors, parse_spec
 from app.jobs.store import Job, UnknownJob
-from bogie.errors import InputError
+from bogie.errors import BogieError, InputError
 
 router = APIRouter(prefix="/jobs", tags=["jobs"])
 JobId = Annotated[str, Path(pattern="^[0-9a-f]{32}$", description="the job's id")]
@@ -86,7 +97,8 @@ def submission_router() -> APIRouter:
     studies = APIRouter(prefix="/jobs", tags=["jobs"])
     body = job_create()  # the union of the studies' request models
 
-    def submit(jobs: Jobs, settings: CurrentSettings, spec: Any) -> JobPublic:
+    def submit(request: Request, jobs: Jobs, settings: CurrentSettings, spec: Any) -> JobPublic:
+        count_submission(request)
         errors = limit_errors(spec, settings)
         if errors:
             raise RequestValidationError(errors)
@@ -155,6 +167,11 @@ def get_result(jobs: Jobs, job_id: JobId, format: Literal["json", "csv"] = "json
 
     job = jobs.get(job_id)
     records = [record for _, record in jobs.records_after(job_id, 0)]
+    try:
+        parse_spec(job.spec)
+    except (KeyError, ValueError, BogieError) as exc:  # a row the store could not read
+        raise HTTPException(409, f"this job's stored request cannot be read ({job.error or exc})"
+                            ) from None  # fmt: skip
     if format == "csv":
         return PlainTextResponse(
             result_csv(job, records), media_type="text/csv",
@@ -163,14 +180,25 @@ def get_result(jobs: Jobs, job_id: JobId, format: Literal["json", "csv"] = "json
     return result_document(job, records)
 
 
+@router.post(
+    "/{job_id}/ticket",
+    dependencies=[CanRead],
+    summary="A short-lived ticket for this job's event stream (an EventSource sends no header)",
+)
+def stream_ticket(jobs: Jobs, settings: CurrentSettings, job_id: JobId) -> dict[str, Any]:
+    jobs.get(job_id)  # 404 for an unknown job
+    return {"ticket": make_ticket(settings, job_id), "expires_in": TICKET_SECONDS}
+
+
 @router.get(
     "/{job_id}/events",
-    dependencies=[CanRead],
+    dependencies=[CanStream],
     summary="Server-Sent Events: one per record (id = record number), then an end event",
     response_class=StreamingResponse,
     responses={200: {"content": {"text/event-stream": {}}}},
 )
 async def stream_events(
+    request: Request,
     jobs: Jobs,
     job_id: JobId,
     last_event_id: Annotated[int | None, Header(ge=0, le=2**62)] = None,
@@ -178,10 +206,22 @@ async def stream_events(
 ) -> StreamingResponse:
     jobs.get(job_id)  # 404 before the stream starts (a quick read: see get_job)
     start = last_event_id if last_event_id is not None else (after or 0)
+    slots: StreamSlots = request.app.state.streams
+    give_back = slots.take(job_id)  # 503 when too many are open
     return StreamingResponse(
-        _events(jobs, job_id, start), media_type="text/event-stream",
+        _giving_back(_events(jobs, job_id, start), give_back), media_type="text/event-stream",
         headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"},
+        background=BackgroundTask(give_back),  # (also if the stream never started)
     )  # fmt: skip
+
+
+async def _giving_back(events: AsyncIterator[str], give_back: Any) -> AsyncIterator[str]:
+    """The events; the stream's slot given back as soon as they end or the client leaves."""
+    try:
+        async for event in events:
+            yield event
+    finally:
+        give_back()
 
 
 def _record_event(sequence: int, data: str) -> str:

@@ -15,9 +15,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from bogie.errors import InputError, ParameterError
 
-# Constraint shorthands. Units and meaning go into each field's description.
-_POSITIVE = {"gt": 0.0}
-_NON_NEGATIVE = {"ge": 0.0}
+# Constraint shorthands. Units and meaning go into each field's description. The upper bounds
+# are physical ranges, wide enough for any rail vehicle (a scale model to a heavy locomotive)
+# and some 10 to 1000 times the spec's values: they refuse absurd input (mu = 1e308), not designs.
+_STIFFNESS = {"ge": 0.0, "le": 1e10}  # N/m
+_DAMPING = {"ge": 0.0, "le": 1e8}  # N s/m
+_LENGTH = {"gt": 0.0, "le": 10.0}  # m
+_INERTIA = {"gt": 0.0, "le": 1e6}  # kg m^2
 
 
 def _field(unit: str, meaning: str, **bounds: float) -> Any:
@@ -30,12 +34,15 @@ def _field(unit: str, meaning: str, **bounds: float) -> Any:
         allowed = "any finite value"
     if "lt" in bounds:
         allowed += f" and < {bounds['lt']:g}"
+    if "le" in bounds:
+        allowed += f" and <= {bounds['le']:g}"
     return Field(
         description=f"{meaning} [{unit}]; allowed: {allowed}",
         json_schema_extra={"unit": unit, "allowed": allowed},
         gt=bounds.get("gt"),
         ge=bounds.get("ge"),
         lt=bounds.get("lt"),
+        le=bounds.get("le"),
     )
 
 
@@ -51,43 +58,49 @@ class BogieParams(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    lam: Finite = _field("-", "equivalent conicity", **_NON_NEGATIVE)
+    lam: Finite = _field("-", "equivalent conicity", ge=0.0, le=1.0)
     delta0: Finite = _field("rad", "contact angle at the wheel centre", ge=0.0, lt=math.pi / 2)
-    eps0: Finite = _field("-", "contact-angle parameter")
-    sigma: Finite = _field("-", "wheelset roll-angle parameter")
-    k0: Finite = _field("N/m", "flange contact stiffness", **_NON_NEGATIVE)
-    eta: Finite = _field("m", "flange clearance", **_POSITIVE)
-    f11: Finite = _field("N", "longitudinal Kalker creep coefficient", **_POSITIVE)
-    f22: Finite = _field("N", "lateral Kalker creep coefficient", **_POSITIVE)
-    f23: Finite = _field("N m", "lateral/spin Kalker creep coefficient", **_NON_NEGATIVE)
-    f33: Finite = _field("N m^2", "spin Kalker creep coefficient", **_NON_NEGATIVE)
-    mu: Finite = _field("-", "wheel-rail friction coefficient", **_POSITIVE)
-    W: Finite = _field("N", "axle load", **_POSITIVE)
-    a0: Finite = _field("m", "half distance between the contact points", **_POSITIVE)
-    r0: Finite = _field("m", "nominal rolling radius", **_POSITIVE)
-    mw: Finite = _field("kg", "wheelset mass", **_POSITIVE)
-    iwz: Finite = _field("kg m^2", "wheelset yaw inertia", **_POSITIVE)
-    iwy: Finite = _field("kg m^2", "wheelset spin inertia", **_NON_NEGATIVE)
-    mt: Finite = _field("kg", "frame mass", **_POSITIVE)
-    itx: Finite = _field("kg m^2", "frame roll inertia", **_POSITIVE)
-    itz: Finite = _field("kg m^2", "frame yaw inertia", **_POSITIVE)
-    kpx: Finite = _field("N/m", "primary longitudinal stiffness per axle box", **_NON_NEGATIVE)
-    kpy: Finite = _field("N/m", "primary lateral stiffness per axle box", **_NON_NEGATIVE)
-    kpz: Finite = _field("N/m", "primary vertical stiffness per axle box", **_NON_NEGATIVE)
-    cpx: Finite = _field("N s/m", "primary longitudinal damping per axle box", **_NON_NEGATIVE)
-    cpy: Finite = _field("N s/m", "primary lateral damping per axle box", **_NON_NEGATIVE)
-    cpz: Finite = _field("N s/m", "primary vertical damping per axle box", **_NON_NEGATIVE)
-    ksx: Finite = _field("N/m", "secondary longitudinal stiffness per side", **_NON_NEGATIVE)
-    ksy: Finite = _field("N/m", "secondary lateral stiffness per side", **_NON_NEGATIVE)
-    ksz: Finite = _field("N/m", "secondary vertical stiffness per side", **_NON_NEGATIVE)
-    csx: Finite = _field("N s/m", "secondary longitudinal damping per side", **_NON_NEGATIVE)
-    csy: Finite = _field("N s/m", "secondary lateral damping per side", **_NON_NEGATIVE)
-    csz: Finite = _field("N s/m", "secondary vertical damping per side", **_NON_NEGATIVE)
-    dw: Finite = _field("m", "half lateral spacing of the primary springs", **_POSITIVE)
-    ds: Finite = _field("m", "half lateral spacing of the secondary springs", **_POSITIVE)
-    lt: Finite = _field("m", "half wheelbase", **_POSITIVE)
-    htw: Finite = _field("m", "height of the frame centre above the primary lateral force line")
-    hbt: Finite = _field("m", "height of the secondary lateral force line above the frame centre")
+    eps0: Finite = _field("-", "contact-angle parameter", ge=-1e3, le=1e3)
+    sigma: Finite = _field("-", "wheelset roll-angle parameter", ge=-1e4, le=1e4)
+    k0: Finite = _field("N/m", "flange contact stiffness", **_STIFFNESS)
+    eta: Finite = _field("m", "flange clearance", gt=0.0, le=0.1)
+    f11: Finite = _field("N", "longitudinal Kalker creep coefficient", gt=0.0, le=1e9)
+    f22: Finite = _field("N", "lateral Kalker creep coefficient", gt=0.0, le=1e9)
+    f23: Finite = _field("N m", "lateral/spin Kalker creep coefficient", ge=0.0, le=1e7)
+    f33: Finite = _field("N m^2", "spin Kalker creep coefficient", ge=0.0, le=1e5)
+    # Above 1 no wheel-rail pair has it, but mu -> infinity is the linear creep theory (no
+    # saturation), which the tests use to check the linear analysis: allowed up to 1e12.
+    mu: Finite = _field("-", "wheel-rail friction coefficient", gt=0.0, le=1e12)
+    W: Finite = _field("N", "axle load", gt=0.0, le=1e6)
+    a0: Finite = _field("m", "half distance between the contact points", gt=0.0, le=2.0)
+    r0: Finite = _field("m", "nominal rolling radius", gt=0.0, le=2.0)
+    mw: Finite = _field("kg", "wheelset mass", gt=0.0, le=1e5)
+    iwz: Finite = _field("kg m^2", "wheelset yaw inertia", **_INERTIA)
+    iwy: Finite = _field("kg m^2", "wheelset spin inertia", ge=0.0, le=1e6)
+    mt: Finite = _field("kg", "frame mass", gt=0.0, le=1e6)
+    itx: Finite = _field("kg m^2", "frame roll inertia", **_INERTIA)
+    itz: Finite = _field("kg m^2", "frame yaw inertia", **_INERTIA)
+    kpx: Finite = _field("N/m", "primary longitudinal stiffness per axle box", **_STIFFNESS)
+    kpy: Finite = _field("N/m", "primary lateral stiffness per axle box", **_STIFFNESS)
+    kpz: Finite = _field("N/m", "primary vertical stiffness per axle box", **_STIFFNESS)
+    cpx: Finite = _field("N s/m", "primary longitudinal damping per axle box", **_DAMPING)
+    cpy: Finite = _field("N s/m", "primary lateral damping per axle box", **_DAMPING)
+    cpz: Finite = _field("N s/m", "primary vertical damping per axle box", **_DAMPING)
+    ksx: Finite = _field("N/m", "secondary longitudinal stiffness per side", **_STIFFNESS)
+    ksy: Finite = _field("N/m", "secondary lateral stiffness per side", **_STIFFNESS)
+    ksz: Finite = _field("N/m", "secondary vertical stiffness per side", **_STIFFNESS)
+    csx: Finite = _field("N s/m", "secondary longitudinal damping per side", **_DAMPING)
+    csy: Finite = _field("N s/m", "secondary lateral damping per side", **_DAMPING)
+    csz: Finite = _field("N s/m", "secondary vertical damping per side", **_DAMPING)
+    dw: Finite = _field("m", "half lateral spacing of the primary springs", **_LENGTH)
+    ds: Finite = _field("m", "half lateral spacing of the secondary springs", **_LENGTH)
+    lt: Finite = _field("m", "half wheelbase", **_LENGTH)
+    htw: Finite = _field(
+        "m", "height of the frame centre above the primary lateral force line", ge=-10.0, le=10.0
+    )
+    hbt: Finite = _field(
+        "m", "height of the secondary lateral force line above the frame centre", ge=-10.0, le=10.0
+    )
     spin_preload: bool = Field(
         True,
         description="model variant (spec section 7): true keeps the constant spin creepage "

@@ -43,7 +43,7 @@ from bogie.dynamics.periodic import (
     follow_branch,
     start_from_guess,
 )
-from bogie.errors import BogieError, ConvergenceError, InputError
+from bogie.errors import BogieError, ConvergenceError, InputError, ParameterError
 from bogie.model.params import PARAMETER_NAMES, BogieParams
 from bogie.model.system import BOGIE
 from bogie.studies.branches import is_critical_fold, max_abs_yw1
@@ -626,6 +626,13 @@ def validate(
         if not unknown.low <= base <= unknown.high:
             raise InputError(f"the base value of {unknown.name}, {base:g}, is outside its bounds "
                              f"[{unknown.low:g}, {unknown.high:g}]")  # fmt: skip
+        for bound in (unknown.low, unknown.high):  # every trial a valid bogie
+            try:
+                params.replace(**{unknown.name: bound})
+            except ParameterError as exc:
+                raise InputError(
+                    f"the bounds of {unknown.name} must lie in its physical range: {exc}"
+                ) from None
     if not (math.isfinite(prior) and prior >= 0):
         raise InputError(f"prior must be finite and >= 0; got {prior}")
     if all(t.quantity in _CONSTRAINTS for t in targets):

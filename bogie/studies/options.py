@@ -56,7 +56,10 @@ def parse_names(text: str) -> list[str]:
 
 # The state names of bogie.model.equations.STATE_NAMES, the one list.
 StateName = Literal[STATE_NAMES]  # type: ignore[valid-type]
-Speed = Annotated[float, Field(gt=0, le=1000, description="forward speed [m/s]")]
+# The speed floor: below 1 m/s the creep forces (about 1/V) make the motion so stiff that a
+# simulated second costs seconds of CPU (1.7 s at 0.001 m/s, 2.4 ms at 100 m/s).
+SPEED_FLOOR = 1.0
+Speed = Annotated[float, Field(ge=SPEED_FLOOR, le=1000, description="forward speed [m/s]")]
 Seconds = Annotated[float, Field(ge=0, le=1e5, description="[s]")]
 Tolerance = Annotated[float, Field(ge=1e-14, le=1e-3)]
 Method = Literal[METHODS]  # type: ignore[valid-type]  # the Runge-Kutta pairs' table

@@ -17,13 +17,16 @@ from app.main import create_app
 from app.settings import load_settings
 from bogie.dynamics.executors import SerialExecutor
 
+# The service answers the loopback names only (BOGIE_ALLOWED_HOSTS), not "testserver".
+BASE_URL = "http://localhost"
+
 
 @pytest.fixture
 def serial_client(tmp_path: Path) -> Iterator[TestClient]:
     """In-memory store, jobs computed in the service's threads (validation, security)."""
     app = create_app(load_settings(database=tmp_path / "unused.sqlite", workers=1),
                      store=InMemoryJobStore(), executor=SerialExecutor())  # fmt: skip
-    with TestClient(app) as client:
+    with TestClient(app, base_url=BASE_URL) as client:
         yield client
 
 
@@ -41,7 +44,7 @@ def client(
     database = tmp_path_factory.mktemp("service") / "jobs.sqlite"
     app = create_app(load_settings(database=database, workers=2, max_running_jobs=2),
                      executor=worker_pool)  # fmt: skip
-    with TestClient(app) as client:
+    with TestClient(app, base_url=BASE_URL) as client:
         yield client
 
 
@@ -71,9 +74,12 @@ def parse_events(lines: Iterator[str], stop_after: int | None = None) -> list[di
 
 
 def read_events(client: TestClient, job_id: str, last_event_id: int | None = None,
-                stop_after: int | None = None) -> list[dict[str, Any]]:  # fmt: skip
+                stop_after: int | None = None,
+                ticket: str | None = None) -> list[dict[str, Any]]:  # fmt: skip
     headers = {} if last_event_id is None else {"Last-Event-ID": str(last_event_id)}
-    with client.stream("GET", f"/api/v1/jobs/{job_id}/events", headers=headers) as response:
+    params = {} if ticket is None else {"ticket": ticket}
+    with client.stream("GET", f"/api/v1/jobs/{job_id}/events", headers=headers,
+                       params=params) as response:  # fmt: skip
         assert response.status_code == 200, response.read()
         assert response.headers["content-type"].startswith("text/event-stream")
         return parse_events(response.iter_lines(), stop_after)

@@ -10,11 +10,14 @@ from fastapi.testclient import TestClient
 from app.main import create_app
 from app.settings import load_settings
 from bogie import presets
+from tests.app.conftest import BASE_URL
 
 
 @pytest.fixture
 def client(tmp_path: Path) -> TestClient:
-    return TestClient(create_app(load_settings(database=tmp_path / "jobs.sqlite", workers=1)))
+    return TestClient(
+        create_app(load_settings(database=tmp_path / "jobs.sqlite", workers=1)), base_url=BASE_URL
+    )
 
 
 def test_health(client: TestClient) -> None:
@@ -44,9 +47,9 @@ def test_openapi_schema_is_served(client: TestClient) -> None:
 
 def test_settings_from_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("BOGIE_WORKERS", "3")
-    monkeypatch.setenv("BOGIE_TOKEN", "secret")
+    monkeypatch.setenv("BOGIE_TOKEN", "secret-of-16-chars")
     settings = load_settings()
-    assert settings.workers == 3 and settings.token == "secret"
+    assert settings.workers == 3 and settings.token == "secret-of-16-chars"
     with pytest.raises(ValueError, match="workers"):
         load_settings(workers=0)
 

@@ -16,7 +16,7 @@ from app.main import create_app
 from app.settings import load_settings
 from bogie import presets
 from bogie.studies.sweep import record_to_dict, sweep
-from tests.app.conftest import read_events, submit
+from tests.app.conftest import BASE_URL, read_events, submit
 
 pytestmark = pytest.mark.slow
 
@@ -33,7 +33,7 @@ def cluster() -> Iterator[Any]:
 def test_jobs_run_on_the_cluster(cluster: Any, tmp_path: Path) -> None:
     settings = load_settings(database=tmp_path / "jobs.sqlite",
                              dask_scheduler=cluster.scheduler_address)  # fmt: skip
-    with TestClient(create_app(settings)) as client:
+    with TestClient(create_app(settings), base_url=BASE_URL) as client:
         assert client.app.state.jobs.executor.workers == 2  # type: ignore[attr-defined]
         job = submit(client, {"kind": "sweep", "v_start": 90.0, "v_end": 92.0, "dv": 0.5,
                               "direction": "both", "transient": 1.0, "record": 1.0})  # fmt: skip

@@ -351,6 +351,12 @@ def test_unreadable_rows_are_shown_failed_and_the_listing_works(tmp_path: Path) 
             assert shown["error"].startswith("the stored job cannot be read: ")
             assert by_id[job_id]["error"] == shown["error"]
             assert read_events(client, job_id)[-1]["data"]["status"] == "failed"
+            result = client.get(f"/api/v1/jobs/{job_id}/result")
+            # (a row whose request is lost says so; one with only another field broken
+            # may still give its result)
+            assert result.status_code in (200, 409), result.text
+            if bad[job_id].startswith("spec"):
+                assert result.status_code == 409 and "cannot be read" in result.text
         assert client.delete(f"/api/v1/jobs/{next(iter(bad))}").status_code == 204
     with sqlite3.connect(database) as db:  # marked failed in the file: never queued or resumed
         statuses = dict(db.execute("SELECT id, status FROM jobs").fetchall())

@@ -18,7 +18,7 @@ from bogie import presets
 from bogie.dynamics.executors import SerialExecutor
 from bogie.studies import registry
 from bogie.studies.sweep import record_to_dict, sweep
-from tests.app.conftest import read_events, submit, wait_for
+from tests.app.conftest import BASE_URL, read_events, submit, wait_for
 
 
 def _interrupted(database: Path, kind: str, spec: Any, records: list[Any]) -> str:
@@ -35,8 +35,8 @@ def _interrupted(database: Path, kind: str, spec: Any, records: list[Any]) -> st
 def _resumed(database: Path, job_id: str, after: int) -> tuple[list[Any], dict[str, Any]]:
     """A server started on ``database`` resumes the job: its events after record ``after``
     and its result."""
-    with TestClient(create_app(load_settings(database=database, workers=1),
-                               executor=SerialExecutor())) as client:  # fmt: skip
+    app = create_app(load_settings(database=database, workers=1), executor=SerialExecutor())
+    with TestClient(app, base_url=BASE_URL) as client:
         end = read_events(client, job_id, last_event_id=after)
         return end, client.get(f"/api/v1/jobs/{job_id}/result").json()
 
@@ -52,7 +52,7 @@ def test_a_sweep_resumed_on_request_continues_exactly(tmp_path: Path) -> None:
     job_id = _interrupted(database, "sweep", spec, full[:7])  # all "up", two "down"
 
     settings = load_settings(database=database, workers=1, resume_interrupted=False)
-    with TestClient(create_app(settings, executor=SerialExecutor())) as client:
+    with TestClient(create_app(settings, executor=SerialExecutor()), base_url=BASE_URL) as client:
         job = client.get(f"/api/v1/jobs/{job_id}").json()
         assert job["status"] == "interrupted" and job["records"] == 7
         assert read_events(client, job_id)[-1]["data"]["status"] == "interrupted"
@@ -126,8 +126,8 @@ def test_a_full_queue_answers_503(tmp_path: Path) -> None:
                              max_queued_jobs=1)  # fmt: skip
     # Hunting speeds (slow to integrate, unlike the stationary ones): some 7 s of work.
     long = {"kind": "sweep", "v_start": 100.0, "v_end": 120.0, "dv": 0.1, "record": 20.0}
-    with TestClient(create_app(settings, store=InMemoryJobStore(),
-                               executor=SerialExecutor())) as client:  # fmt: skip
+    app = create_app(settings, store=InMemoryJobStore(), executor=SerialExecutor())
+    with TestClient(app, base_url=BASE_URL) as client:
         running = submit(client, long)
         wait_for(client, running["id"], "running")
         waiting = submit(client, long)

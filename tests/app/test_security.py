@@ -1,4 +1,5 @@
-"""The bearer token on mutating endpoints (and on reads when they are closed), and CORS."""
+"""The bearer token on mutating endpoints (and on reads: closed by default with a token, open
+on request), and CORS."""
 
 from __future__ import annotations
 
@@ -12,27 +13,28 @@ from app.jobs.store import InMemoryJobStore
 from app.main import create_app
 from app.settings import load_settings
 from bogie.dynamics.executors import SerialExecutor
+from tests.app.conftest import BASE_URL
 
 SWEEP = {"kind": "sweep", "v_start": 90.0, "v_end": 90.0, "dv": 0.5, "transient": 0.5,
          "record": 0.5}  # fmt: skip
-GOOD = {"Authorization": "Bearer s3cret"}
+GOOD = {"Authorization": "Bearer s3cret-s3cret-s3cret"}
 
 
 def _client(tmp_path: Path, **settings: object) -> TestClient:
     app = create_app(load_settings(database=tmp_path / "x.sqlite", workers=1, **settings),
                      store=InMemoryJobStore(), executor=SerialExecutor())  # fmt: skip
-    return TestClient(app)
+    return TestClient(app, base_url=BASE_URL)
 
 
 @pytest.fixture
 def open_reads(tmp_path: Path) -> Iterator[TestClient]:
-    with _client(tmp_path, token="s3cret") as client:
+    with _client(tmp_path, token="s3cret-s3cret-s3cret", open_reads=True) as client:
         yield client
 
 
 @pytest.fixture
 def closed_reads(tmp_path: Path) -> Iterator[TestClient]:
-    with _client(tmp_path, token="s3cret", open_reads=False) as client:
+    with _client(tmp_path, token="s3cret-s3cret-s3cret") as client:
         yield client
 
 

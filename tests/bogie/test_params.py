@@ -73,7 +73,7 @@ def test_vector_layout_and_speed() -> None:
         ("k0", math.inf, ">= 0"),
         ("kpy", -1.0, ">= 0"),
         ("delta0", 2.0, "< 1.5708"),
-        ("htw", math.nan, "any finite"),
+        ("htw", math.nan, ">= -10 and <= 10"),
     ],
 )
 def test_bad_values_are_refused_naming_field_and_range(

@@ -44,7 +44,9 @@ def browser() -> Iterator[Any]:
 
 @pytest.fixture
 def page(browser: Any, server: LiveServer) -> Iterator[Any]:
-    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    # Playwright's wait_for_function evaluates strings, which the page's CSP forbids; the CSP
+    # itself is tested with a page that keeps it (test_the_page_runs_under_its_csp).
+    page = browser.new_page(viewport={"width": 1400, "height": 1000}, bypass_csp=True)
     errors: list[str] = []
     page.on("pageerror", lambda error: errors.append(str(error)))
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
@@ -249,19 +251,22 @@ def test_a_service_with_a_token_takes_it_from_the_page(
     browser: Any, tmp_path_factory: pytest.TempPathFactory
 ) -> None:
     server = LiveServer(tmp_path_factory.mktemp("token") / "jobs.sqlite", workers=1,
-                        BOGIE_TOKEN="s3cret").start()  # fmt: skip
-    page = browser.new_page()
+                        BOGIE_TOKEN="s3cret-s3cret-s3cret").start()  # fmt: skip
+    page = browser.new_page(bypass_csp=True)
     try:
         page.goto(server.url)
         page.wait_for_function("document.body.dataset.ready === 'true'", timeout=30_000)
         run_sweep(page)
         page.wait_for_function("document.querySelector('#form-errors').textContent !== ''")
         assert page.inner_text("#form-errors") == "this endpoint needs a bearer token"
-        page.fill("#token", "s3cret")
+        page.fill("#token", "s3cret-s3cret-s3cret")
         page.dispatch_event("#token", "change")
         run_sweep(page)
+        # Reads are closed with a token: the stream comes through a ticket, the list after
+        # the token was given.
         wait_status(page, "succeeded")
         assert page.evaluate("window.bogieLab.records.length") == 22
+        page.wait_for_selector("#jobs li[data-id]")
     finally:
         page.close()
         server.stop()
@@ -316,3 +321,31 @@ def test_the_forms_come_from_the_study_declarations(page: Any, server: LiveServe
     assert shown["format"] == "test.damping" and shown["records"][0]["damping"][0] < 0
     assert shown["settings"]["params"]["preset"] == "reference"
     page.screenshot(path=str(Path(server.database).with_name("any-study.png")))
+
+
+def test_the_page_runs_under_its_csp(browser: Any, server: LiveServer) -> None:
+    """Scripts from the service only, no eval, no framing: the page, its plots and a sweep
+    work with the Content-Security-Policy enforced (a violation is a console error)."""
+    import time
+
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    errors: list[str] = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    try:
+        response = page.goto(server.url)
+        assert "frame-ancestors 'none'" in response.headers["content-security-policy"]
+
+        def until(expression: str, timeout: float = 60.0) -> None:
+            deadline = time.monotonic() + timeout
+            while not page.evaluate(expression):  # (CDP evaluation: not subject to the CSP)
+                assert time.monotonic() < deadline, expression
+                time.sleep(0.1)
+
+        until("document.body.dataset.ready === 'true'")
+        run_sweep(page)
+        until("document.querySelector('#sweep-status').textContent.includes('succeeded')")
+        until("(document.getElementById('resultant').data || []).some((t) => t.x.length > 0)")
+        assert errors == []
+    finally:
+        page.close()

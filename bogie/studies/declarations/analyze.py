@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from typing import Annotated, Any, Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from bogie.errors import IntegrationError
 from bogie.studies.options import (
@@ -42,6 +42,13 @@ class AnalyzeOptions(Integration):
     lyapunov: int = Field(0, ge=0, le=14, description="number of Lyapunov exponents (0: none)")
     interval: float = Field(0.5, gt=0, le=100, description="re-orthonormalisation interval [s]")
     check: bool = Field(False, description="also the largest exponent from two trajectories")
+
+    @model_validator(mode="after")
+    def _interval_within_record(self) -> AnalyzeOptions:
+        if (self.lyapunov or self.check) and self.interval > self.record:
+            raise ValueError(f"interval ({self.interval} s) must not exceed record "
+                             f"({self.record} s) when Lyapunov exponents are computed")  # fmt: skip
+        return self
 
 
 def records(options: AnalyzeOptions) -> Iterator[Record]:
@@ -80,8 +87,14 @@ def csv(options: Any, records: Sequence[Record]) -> str:
 def cost(options: AnalyzeOptions) -> Cost:
     # The Lyapunov exponents integrate the recording again with k tangent vectors.
     seconds = options.transient + options.record * (1 + options.lyapunov + 2 * options.check)
-    return Cost(progress=1, simulated_seconds=seconds,
-                samples=options.record * options.sample_rate * len(options.components))  # fmt: skip
+    sampled = options.record * options.sample_rate * len(options.components)
+    if not options.lyapunov:
+        return Cost(progress=1, simulated_seconds=seconds, samples=sampled)
+    # The running estimates: one row of k values per re-orthonormalisation.
+    estimates = options.record / options.interval * (options.lyapunov + 1)
+    field = "interval" if estimates > sampled else "sample_rate"
+    return Cost(progress=1, simulated_seconds=seconds, samples=sampled + estimates,
+                samples_field=field)  # fmt: skip
 
 
 def summary(document: Record) -> str:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 
-from pydantic import Field
+from pydantic import Field, ValidationInfo, field_validator
 
 from bogie.studies.declarations.analyze import lyapunov_lines
 from bogie.studies.options import Disturbance, Integration, Seconds, Speed, initial_state
@@ -20,6 +20,15 @@ class LyapunovOptions(Integration):
     transient: Seconds = Field(20.0, description="discarded time [s]")
     duration: float = Field(100.0, gt=0, le=1e5, description="averaging time [s]")
     interval: float = Field(0.5, gt=0, le=100, description="re-orthonormalisation interval [s]")
+
+    @field_validator("interval")
+    @classmethod
+    def _within_duration(cls, interval: float, info: ValidationInfo) -> float:
+        duration = info.data.get("duration")
+        if duration is not None and interval > duration:
+            raise ValueError(f"interval ({interval} s) must not exceed duration ({duration} s)")
+        return interval
+
     disturbance: Disturbance = Field(
         {"yw1": 0.012}, description="initial state components, the rest zero [m, rad, m/s, "
         "rad/s]")  # fmt: skip
@@ -53,7 +62,10 @@ def csv(options: LyapunovOptions, records: Sequence[Record]) -> str:
 
 def cost(options: LyapunovOptions) -> Cost:
     seconds = options.transient + options.duration * (1 + options.count + 2 * options.check)
-    return Cost(progress=1, simulated_seconds=seconds, seconds_field="duration")
+    # The running estimates: one row of ``count`` values per re-orthonormalisation.
+    estimates = options.duration / options.interval * (options.count + 1) * (1 + options.check)
+    return Cost(progress=1, simulated_seconds=seconds, seconds_field="duration",
+                samples=estimates, samples_field="interval")  # fmt: skip
 
 
 def summary(document: Record) -> str:

@@ -1,0 +1,192 @@
+"""Issue 13, the findings of a hostile or careless client, one test each (the number is the
+finding's row): #5 lone surrogates, #6 closed reads and stream tickets, #13 physical ranges
+and cross-field checks, #14 security headers and no CDN, #15 the Host header, #16 tokens."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.jobs.store import InMemoryJobStore
+from app.main import create_app
+from app.settings import load_settings
+from bogie.dynamics.executors import SerialExecutor
+from bogie.studies import registry
+from tests.app.conftest import BASE_URL, read_events
+
+TOKEN = "a-token-of-20-chars!"
+GOOD = {"Authorization": f"Bearer {TOKEN}"}
+SWEEP = {"kind": "sweep", "v_start": 90.0, "v_end": 90.0, "dv": 0.5, "transient": 0.5,
+         "record": 0.5}  # fmt: skip
+
+
+def client(tmp_path: Path, **settings: Any) -> TestClient:
+    app = create_app(load_settings(database=tmp_path / "x.sqlite", workers=1, **settings),
+                     store=InMemoryJobStore(), executor=SerialExecutor())  # fmt: skip
+    return TestClient(app, base_url=BASE_URL)
+
+
+@pytest.fixture
+def guarded(tmp_path: Path) -> Iterator[TestClient]:
+    with client(tmp_path, token=TOKEN) as c:
+        yield c
+
+
+def post_raw(c: TestClient, body: Any) -> Any:
+    # json.dumps writes a lone surrogate as the escape \udfff: valid JSON, not valid UTF-8.
+    return c.post("/api/v1/jobs", content=json.dumps(body),
+                  headers={"content-type": "application/json"})  # fmt: skip
+
+
+SURROGATE = "\udfff"
+
+
+def hostile_bodies() -> Iterator[tuple[str, Any]]:
+    """Lone surrogates and huge numbers in every place a request has one."""
+    yield "kind", {"kind": SURROGATE}
+    for name, study in registry.studies().items():
+        yield f"{name} preset", {"kind": name, "params": {"preset": SURROGATE}}
+        yield f"{name} override key", {"kind": name, "params": {"overrides": {SURROGATE: 1}}}
+        yield f"{name} huge override", {"kind": name, "params": {"overrides": {"mu": 1e308}}}
+        yield f"{name} field name", {"kind": name, SURROGATE: 1}
+        for field in study.options.model_fields:
+            if field != "params":
+                yield f"{name}.{field} text", {"kind": name, field: SURROGATE}
+                yield f"{name}.{field} huge", {"kind": name, field: 1e308}
+                yield f"{name}.{field} -huge", {"kind": name, field: -1e308}
+
+
+def test_5_hostile_text_and_numbers_get_4xx_never_5xx(serial_client: TestClient) -> None:
+    cases = list(hostile_bodies())
+    assert len(cases) > 100
+    for what, body in cases:
+        response = post_raw(serial_client, body)
+        assert response.status_code in (201, 413, 422), (what, response.status_code)
+        response.json()  # a JSON answer (the surrogate escaped), not a traceback
+    first = post_raw(serial_client, {"kind": SURROGATE}).json()["detail"]
+    assert "\\udfff" in json.dumps(first)
+
+
+def test_6_reads_are_closed_with_a_token_and_streams_open_with_a_ticket(
+    guarded: TestClient,
+) -> None:
+    job = guarded.post("/api/v1/jobs", json=SWEEP, headers=GOOD).json()
+    events = f"/api/v1/jobs/{job['id']}/events"
+    for path in ("/api/v1/jobs", f"/api/v1/jobs/{job['id']}", events):
+        assert guarded.get(path).status_code == 401, path
+    assert guarded.post(f"/api/v1/jobs/{job['id']}/ticket").status_code == 401
+    ticket = guarded.post(f"/api/v1/jobs/{job['id']}/ticket", headers=GOOD).json()["ticket"]
+    end = read_events(guarded, job["id"], ticket=ticket)
+    assert end[-1]["event"] == "end" and end[-1]["data"]["status"] == "succeeded"
+    # A ticket opens its own job's stream only, and not once expired or altered.
+    other = guarded.post("/api/v1/jobs", json=SWEEP, headers=GOOD).json()
+    assert guarded.get(f"/api/v1/jobs/{other['id']}/events",
+                       params={"ticket": ticket}).status_code == 403  # fmt: skip
+    expires, _, signature = ticket.partition(".")
+    forged = f"{int(expires) + 3600}.{signature}"
+    assert guarded.get(events, params={"ticket": forged}).status_code == 403
+    from app.api.deps import make_ticket
+
+    stale = make_ticket(guarded.app.state.settings, job["id"], now=time.time() - 3600)
+    assert guarded.get(events, params={"ticket": stale}).status_code == 403
+    # The presets, the studies and the liveness check stay open.
+    for path in ("/api/v1/presets", "/api/v1/studies", "/api/v1/health"):
+        assert guarded.get(path).status_code == 200, path
+
+
+def test_13_physical_ranges_and_cross_field_checks(serial_client: TestClient) -> None:
+    cases = [
+        ({**SWEEP, "params": {"overrides": {"mu": 1e308}}}, "mu", "allowed: > 0 and <= 1e+12"),
+        ({**SWEEP, "v_start": 0.001, "v_end": 0.021, "dv": 1e-6}, "v_start", "greater than or"),
+        ({"kind": "lyapunov", "speed": 100, "duration": 1.0, "interval": 2.0}, "interval",
+         "must not exceed duration"),
+        ({"kind": "analysis", "speed": 100, "record": 1.0, "interval": 2.0, "lyapunov": 2},
+         "analysis", "must not exceed record"),
+        ({"kind": "calibration", "unknowns": [{"name": "kpy", "low": -1e308, "high": 1e308}],
+          "targets": [{"quantity": "hopf_speed", "value": 80}]}, "calibration",
+         "physical range"),
+    ]  # fmt: skip
+    for body, field, words in cases:
+        response = serial_client.post("/api/v1/jobs", json=body)
+        assert response.status_code == 422, (body, response.text)
+        text = json.dumps(response.json()["detail"])
+        assert field in text and words in text, (body, text)
+    # A body streamed in chunks past the limit is 413, as a declared one is.
+    chunks = (b"x" * 100_000 for _ in range(20))
+    response = serial_client.post("/api/v1/jobs", content=chunks,
+                                  headers={"content-type": "application/json"})  # fmt: skip
+    assert response.status_code == 413
+
+
+def test_14_security_headers_and_no_cdn(serial_client: TestClient) -> None:
+    for path in ("/", "/api/v1/health", "/docs"):
+        headers = serial_client.get(path).headers
+        assert "frame-ancestors 'none'" in headers["content-security-policy"], path
+        assert headers["x-content-type-options"] == "nosniff"
+        assert headers["referrer-policy"] == "same-origin"
+    page = serial_client.get("/docs").text
+    assert "cdn" not in page.lower() and "/vendor/swagger-ui/swagger-ui-bundle.js" in page
+    assert serial_client.get("/vendor/swagger-ui/swagger-ui-bundle.js").status_code == 200
+
+
+def test_15_the_host_header_is_checked(serial_client: TestClient, tmp_path: Path) -> None:
+    assert serial_client.get("/api/v1/health", headers={"Host": "attacker.example"}
+                             ).status_code == 400  # fmt: skip
+    assert serial_client.get("/api/v1/health", headers={"Host": "127.0.0.1:8000"}
+                             ).status_code == 200  # fmt: skip
+    with client(tmp_path, allowed_hosts=["bogie.example.org"]) as named:
+        assert named.get("/api/v1/health",
+                         headers={"Host": "bogie.example.org"}).status_code == 200  # fmt: skip
+
+
+def test_16_tokens_are_long_read_from_a_file_and_refusals_throttled(
+    guarded: TestClient, tmp_path: Path
+) -> None:
+    with pytest.raises(ValueError, match="at least 16 characters"):
+        load_settings(token="s3cret")
+    secret = tmp_path / "token"
+    secret.write_text(TOKEN + "\n")
+    assert load_settings(token_file=secret).token == TOKEN
+    for _ in range(10):
+        wrong = guarded.post("/api/v1/jobs", json=SWEEP, headers={"Authorization": "Bearer x"})
+        assert wrong.status_code == 403
+    throttled = guarded.post("/api/v1/jobs", json=SWEEP, headers=GOOD)
+    assert throttled.status_code == 429 and int(throttled.headers["retry-after"]) >= 1
+
+
+def test_3_output_size_is_bounded(serial_client: TestClient) -> None:
+    # 1e8 re-orthonormalisations: some 12 GB of running estimates.
+    body = {"kind": "lyapunov", "speed": 100, "count": 14, "duration": 1e4, "interval": 1e-4}
+    response = serial_client.post("/api/v1/jobs", json=body)
+    assert response.status_code == 422
+    (error,) = response.json()["detail"]
+    assert error["loc"] == ["body", "interval"] and "BOGIE_MAX_SAMPLES" in error["msg"]
+
+
+def test_7_streams_and_submissions_are_limited(tmp_path: Path) -> None:
+    with client(tmp_path, submissions_per_minute=3, max_streams=3,
+                max_streams_per_job=2) as c:  # fmt: skip
+        jobs = [c.post("/api/v1/jobs", json=SWEEP).json() for _ in range(3)]
+        refused = c.post("/api/v1/jobs", json=SWEEP)
+        assert refused.status_code == 429 and int(refused.headers["retry-after"]) >= 1
+        slots = c.app.state.streams  # type: ignore[attr-defined]
+        held = [slots.take(jobs[0]["id"]), slots.take(jobs[0]["id"])]  # the job's two streams
+        events = f"/api/v1/jobs/{jobs[0]['id']}/events"
+        busy = c.get(events)
+        assert busy.status_code == 503 and busy.headers["retry-after"] == "5"
+        held.append(slots.take(jobs[1]["id"]))  # and now three in all
+        assert c.get(f"/api/v1/jobs/{jobs[2]['id']}/events").status_code == 503
+        for give_back in held:
+            give_back()
+            give_back()  # (once is enough: the second does nothing)
+        assert read_events(c, jobs[0]["id"])[-1]["event"] == "end"
+        deadline = time.monotonic() + 5  # the stream's slot goes back when it has ended
+        while slots._open and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert not slots._open
