@@ -5,14 +5,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import fastapi_swagger
 import plotly
-import swagger_ui_bundle
 from fastapi import APIRouter, FastAPI
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
 FRONTEND = Path(__file__).resolve().parents[2] / "frontend"
 PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
+# Swagger UI 5 (it reads OpenAPI 3.1, as FastAPI writes it), shipped by fastapi-swagger.
+SWAGGER_UI = Path(fastapi_swagger.__file__).parent / "resources"
 
 router = APIRouter(include_in_schema=False)
 
@@ -33,5 +35,4 @@ def mount(app: FastAPI) -> None:
     app.include_router(router)
     app.mount("/ui", StaticFiles(directory=FRONTEND), name="ui")
     # The API's page (/docs) from the installed swagger-ui, not a CDN.
-    app.mount("/vendor/swagger-ui", StaticFiles(directory=swagger_ui_bundle.swagger_ui_path),
-              name="swagger-ui")  # fmt: skip
+    app.mount("/vendor/swagger-ui", StaticFiles(directory=SWAGGER_UI), name="swagger-ui")

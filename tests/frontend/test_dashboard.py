@@ -349,3 +349,25 @@ def test_the_page_runs_under_its_csp(browser: Any, server: LiveServer) -> None:
         assert errors == []
     finally:
         page.close()
+
+
+def test_the_api_page_renders_offline_under_its_csp(browser: Any, server: LiveServer) -> None:
+    """/docs: Swagger UI from the installed package (it must read OpenAPI 3.1) draws every
+    operation, with the CSP enforced and no request leaving the service."""
+    import time
+
+    page = browser.new_page()
+    errors: list[str] = []
+    outside: list[str] = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("request", lambda r: outside.append(r.url) if not r.url.startswith(
+        (server.url, "data:")) else None)  # fmt: skip
+    try:
+        page.goto(f"{server.url}/docs")
+        deadline = time.monotonic() + 30
+        while page.evaluate("document.querySelectorAll('.opblock').length") < 10:
+            assert time.monotonic() < deadline, page.content()[:2000]
+            time.sleep(0.1)
+        assert errors == [] and outside == []
+    finally:
+        page.close()
