@@ -30,6 +30,13 @@ def serial_client(tmp_path: Path) -> Iterator[TestClient]:
         yield client
 
 
+def settings_client(tmp_path: Path, **settings: Any) -> TestClient:
+    """A client of a service with these settings, in-memory store, jobs in its threads."""
+    app = create_app(load_settings(database=tmp_path / "x.sqlite", workers=1, **settings),
+                     store=InMemoryJobStore(), executor=SerialExecutor())  # fmt: skip
+    return TestClient(app, base_url=BASE_URL)
+
+
 @pytest.fixture(scope="module")
 def worker_pool() -> Iterator[WorkerPool]:
     with WorkerPool(2) as pool:

@@ -13,12 +13,9 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 
-from app.jobs.store import InMemoryJobStore
-from app.main import create_app
 from app.settings import load_settings
-from bogie.dynamics.executors import SerialExecutor
 from bogie.studies import registry
-from tests.app.conftest import BASE_URL, read_events
+from tests.app.conftest import read_events, settings_client
 
 TOKEN = "a-token-of-20-chars!"
 GOOD = {"Authorization": f"Bearer {TOKEN}"}
@@ -26,15 +23,9 @@ SWEEP = {"kind": "sweep", "v_start": 90.0, "v_end": 90.0, "dv": 0.5, "transient"
          "record": 0.5}  # fmt: skip
 
 
-def client(tmp_path: Path, **settings: Any) -> TestClient:
-    app = create_app(load_settings(database=tmp_path / "x.sqlite", workers=1, **settings),
-                     store=InMemoryJobStore(), executor=SerialExecutor())  # fmt: skip
-    return TestClient(app, base_url=BASE_URL)
-
-
 @pytest.fixture
 def guarded(tmp_path: Path) -> Iterator[TestClient]:
-    with client(tmp_path, token=TOKEN) as c:
+    with settings_client(tmp_path, token=TOKEN) as c:
         yield c
 
 
@@ -140,7 +131,7 @@ def test_15_the_host_header_is_checked(serial_client: TestClient, tmp_path: Path
                              ).status_code == 400  # fmt: skip
     assert serial_client.get("/api/v1/health", headers={"Host": "127.0.0.1:8000"}
                              ).status_code == 200  # fmt: skip
-    with client(tmp_path, allowed_hosts=["bogie.example.org"]) as named:
+    with settings_client(tmp_path, allowed_hosts=["bogie.example.org"]) as named:
         assert named.get("/api/v1/health",
                          headers={"Host": "bogie.example.org"}).status_code == 200  # fmt: skip
 
@@ -170,7 +161,7 @@ def test_3_output_size_is_bounded(serial_client: TestClient) -> None:
 
 
 def test_7_streams_and_submissions_are_limited(tmp_path: Path) -> None:
-    with client(tmp_path, submissions_per_minute=3, max_streams=3,
+    with settings_client(tmp_path, submissions_per_minute=3, max_streams=3,
                 max_streams_per_job=2) as c:  # fmt: skip
         jobs = [c.post("/api/v1/jobs", json=SWEEP).json() for _ in range(3)]
         refused = c.post("/api/v1/jobs", json=SWEEP)

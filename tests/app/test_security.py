@@ -9,32 +9,22 @@ from pathlib import Path
 import pytest
 from fastapi.testclient import TestClient
 
-from app.jobs.store import InMemoryJobStore
-from app.main import create_app
-from app.settings import load_settings
-from bogie.dynamics.executors import SerialExecutor
-from tests.app.conftest import BASE_URL
+from tests.app.conftest import settings_client
 
 SWEEP = {"kind": "sweep", "v_start": 90.0, "v_end": 90.0, "dv": 0.5, "transient": 0.5,
          "record": 0.5}  # fmt: skip
 GOOD = {"Authorization": "Bearer s3cret-s3cret-s3cret"}
 
 
-def _client(tmp_path: Path, **settings: object) -> TestClient:
-    app = create_app(load_settings(database=tmp_path / "x.sqlite", workers=1, **settings),
-                     store=InMemoryJobStore(), executor=SerialExecutor())  # fmt: skip
-    return TestClient(app, base_url=BASE_URL)
-
-
 @pytest.fixture
 def open_reads(tmp_path: Path) -> Iterator[TestClient]:
-    with _client(tmp_path, token="s3cret-s3cret-s3cret", open_reads=True) as client:
+    with settings_client(tmp_path, token="s3cret-s3cret-s3cret", open_reads=True) as client:
         yield client
 
 
 @pytest.fixture
 def closed_reads(tmp_path: Path) -> Iterator[TestClient]:
-    with _client(tmp_path, token="s3cret-s3cret-s3cret") as client:
+    with settings_client(tmp_path, token="s3cret-s3cret-s3cret") as client:
         yield client
 
 
@@ -72,7 +62,7 @@ def test_cors_is_off_by_default_and_configurable(tmp_path: Path,
         "access-control-allow-origin"
         not in serial_client.get("/api/v1/health", headers=origin).headers
     )
-    with _client(tmp_path, cors_origins=["https://example.org"]) as client:
+    with settings_client(tmp_path, cors_origins=["https://example.org"]) as client:
         allowed = client.get("/api/v1/health", headers=origin)
         assert allowed.headers["access-control-allow-origin"] == "https://example.org"
         other = client.get("/api/v1/health", headers={"Origin": "https://evil.example"})
