@@ -19,7 +19,7 @@ from pydantic.fields import FieldInfo
 
 from bogie.errors import BogieError, ConvergenceError, InputError, IntegrationError, ParameterError
 from bogie.studies import registry
-from bogie.studies.options import Flags
+from bogie.studies.options import Flags, ParamsSpec
 from bogie.studies.record_log import RecordLog
 from bogie.studies.registry import Record, Study
 
@@ -86,7 +86,8 @@ def _add_study(commands: Any, study: Study) -> None:
         description=f"{study.description} Exit status 0 on success, 1 on a numerical failure, "
         "2 on bad input.",
     )  # fmt: skip
-    command.add_argument("--preset", help="parameter preset (default: reference)")
+    default = ParamsSpec.model_fields["preset"].default
+    command.add_argument("--preset", help=f"parameter preset (default: {default})")
     command.add_argument(
         "--params", metavar="FILE.json", help="JSON object of parameters replacing the preset's"
     )
