@@ -135,8 +135,18 @@ def create_app(
         detail = "the server's job store is full; delete finished jobs or try again later"
         return JSONResponse(status_code=507, content={"detail": detail})
 
-    @app.get(f"{API_PREFIX}/health", tags=["service"], summary="Liveness and version")
-    def health() -> dict[str, str]:
+    unhealthy: dict[int | str, dict[str, Any]] = {
+        503: {"description": "the job store cannot be written"}
+    }
+
+    @app.get(f"{API_PREFIX}/health", tags=["service"], responses=unhealthy,
+             summary="Health: the job store takes a write")  # fmt: skip
+    def health(request: Request) -> Any:
+        jobs: JobService | None = getattr(request.app.state, "jobs", None)
+        problem = "the service is starting" if jobs is None else jobs.store_problem()
+        if problem is not None:
+            return JSONResponse(status_code=503, content={"status": "unavailable", "detail":
+                                printable(problem), "version": bogie.__version__})  # fmt: skip
         return {"status": "ok", "version": bogie.__version__}
 
     app.include_router(presets.router, prefix=API_PREFIX)

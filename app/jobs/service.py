@@ -34,7 +34,7 @@ from app.jobs.hub import EventHub, Published
 from app.jobs.lifecycle import Action, Event, JobStatus, transition
 from app.jobs.runners import run_job
 from app.jobs.specs import options_of, study_of
-from app.jobs.store import Job, JobStore, UnknownJob
+from app.jobs.store import Job, JobStore, StoreError, StoreFull, UnknownJob
 from app.settings import Settings
 from bogie.dynamics.executors import Cancelled, Executor
 
@@ -204,6 +204,19 @@ class JobService:
             self.store.delete(job_id)
         except Exception as exc:  # it stays queued, and runs at the next start
             log.error("job %s could not be removed after its submission failed: %s", job_id, exc)
+
+    def store_problem(self) -> str | None:
+        """What keeps the store from taking a write (a full disk, a read-only or corrupt
+        file), found by writing and reading a probe; None when it takes one. The answer is
+        public (the health check needs no token): it names no path; the log has the rest."""
+        try:
+            self.store.check_writable()
+        except StoreError as exc:
+            log.error("health check: %s", exc)
+            if isinstance(exc, StoreFull):
+                return "the job store is full: free some disk space or delete finished jobs"
+            return f"the job store cannot be written ({exc.__cause__ or type(exc).__name__})"
+        return None
 
     def get(self, job_id: str) -> Job:
         return self._unstored.get(job_id) or self.store.get(job_id)

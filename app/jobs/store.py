@@ -32,6 +32,7 @@ from typing import Any, Protocol
 from app.jobs.lifecycle import JobStatus
 
 log = logging.getLogger("bogie-lab.store")
+HEALTH_BUSY_S = 5.0  # how long the health check waits for another write to finish
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,7 @@ class JobStore(Protocol):
     def record_texts_after(self, job_id: str, after: int = 0) -> list[tuple[int, str]]: ...
     def delete(self, job_id: str) -> None: ...
     def count_jobs(self, status: JobStatus | None = None) -> int: ...
+    def check_writable(self) -> None: ...
     def close(self) -> None: ...
 
 
@@ -146,6 +148,9 @@ class InMemoryJobStore:
     def count_jobs(self, status: JobStatus | None = None) -> int:
         return sum(1 for job in list(self._jobs.values()) if status in (None, job.status))
 
+    def check_writable(self) -> None:
+        return None  # dictionaries always take a write
+
     def close(self) -> None:
         return None
 
@@ -162,6 +167,7 @@ CREATE TABLE IF NOT EXISTS records (
     sequence INTEGER NOT NULL, payload TEXT NOT NULL, PRIMARY KEY (job_id, sequence)
 );
 CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs (status, created);
+CREATE TABLE IF NOT EXISTS health (checked REAL NOT NULL, probe BLOB NOT NULL);
 """
 # Columns added since the first release, with their definitions: added to older files at start.
 _ADDED_COLUMNS = {"starts": "INTEGER NOT NULL DEFAULT 0"}
@@ -436,3 +442,28 @@ class SQLiteJobStore:
             cursor = db.execute("DELETE FROM jobs WHERE id = ?", (job_id,))
         if cursor.rowcount == 0:
             raise UnknownJob(job_id)
+
+    def check_writable(self) -> None:
+        """Write a probe row of one page (the room a record needs, so a file that cannot grow
+        fails), read it back and commit, dropping the previous probe; StoreFull when the
+        store is full, StoreError saying why for any other failure (a read-only or corrupt
+        file, a write lock held for over HEALTH_BUSY_S)."""
+        checked = time.time()
+        try:
+            with self._connection() as db:
+                db.execute(f"PRAGMA busy_timeout = {int(HEALTH_BUSY_S * 1000)}")
+                try:
+                    db.execute("BEGIN IMMEDIATE")
+                    page = int(db.execute("PRAGMA page_size").fetchone()[0])
+                    probe = db.execute("INSERT INTO health (checked, probe) VALUES (?, "
+                                       "zeroblob(?))", (checked, page)).lastrowid  # fmt: skip
+                    row = db.execute("SELECT checked, length(probe) FROM health WHERE rowid = ?",
+                                     (probe,)).fetchone()  # fmt: skip
+                    if row != (checked, page):
+                        raise StoreError(f"the job store {self.path} did not read back what "
+                                         f"was written: {row!r}")  # fmt: skip
+                    db.execute("DELETE FROM health WHERE rowid <> ?", (probe,))
+                finally:
+                    db.execute("PRAGMA busy_timeout = 30000")  # (sqlite3.connect's timeout)
+        except sqlite3.Error as exc:
+            raise StoreError(f"the job store {self.path} cannot be written ({exc})") from exc

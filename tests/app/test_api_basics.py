@@ -21,7 +21,8 @@ def client(tmp_path: Path) -> TestClient:
 
 
 def test_health(client: TestClient) -> None:
-    response = client.get("/api/v1/health")
+    with client:  # the service started (the check writes to its store)
+        response = client.get("/api/v1/health")
     assert response.status_code == 200 and response.json()["status"] == "ok"
 
 

@@ -24,6 +24,7 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 
+import bogie
 from app.jobs.lifecycle import JobStatus
 from app.jobs.store import SQLiteJobStore, StoreFull, StoreLocked
 from app.main import create_app
@@ -433,3 +434,49 @@ def test_a_second_server_process_refuses_to_start(tmp_path: Path) -> None:
             assert http.get("/api/v1/health").status_code == 200
     finally:
         first.stop()
+
+
+# -- health: the store takes a write ------------------------------------------------------
+
+
+def test_health_checks_a_database_write(tmp_path: Path) -> None:
+    # Before: the health check answered 200 from a static route while the store was full.
+    database = tmp_path / "jobs.sqlite"
+    store = FillingStore(database)
+    with _client(_settings(database), store=store) as client:
+        assert client.get("/api/v1/health").json() == {"status": "ok",
+                                                       "version": bogie.__version__}  # fmt: skip
+        store.fill()
+        full = client.get("/api/v1/health")
+        assert full.status_code == 503, full.text
+        assert full.json() == {"status": "unavailable", "version": bogie.__version__, "detail":
+                               "the job store is full: free some disk space or delete finished "
+                               "jobs"}  # fmt: skip
+        assert str(database) not in full.text  # public: no path
+        store.free()
+        assert client.get("/api/v1/health").status_code == 200
+        with sqlite3.connect(database) as db:  # one probe row kept, not one per check
+            assert db.execute("SELECT count(*) FROM health").fetchone() == (1,)
+
+
+def test_health_answers_503_when_the_store_cannot_be_written(tmp_path: Path) -> None:
+    class ReadOnlyStore(SQLiteJobStore):
+        read_only = False
+
+        @contextmanager
+        def _connection(self) -> Iterator[sqlite3.Connection]:
+            with super()._connection() as db:
+                db.execute(f"PRAGMA query_only = {int(self.read_only)}")  # as a read-only mount
+                yield db
+
+    database = tmp_path / "jobs.sqlite"
+    store = ReadOnlyStore(database)
+    with _client(_settings(database), store=store) as client:
+        assert client.get("/api/v1/health").status_code == 200
+        store.read_only = True
+        answer = client.get("/api/v1/health")
+        assert answer.status_code == 503, answer.text
+        assert answer.json()["detail"].startswith("the job store cannot be written (")
+        assert client.get("/api/v1/jobs").status_code == 200  # reads go on
+        store.read_only = False
+        assert client.get("/api/v1/health").status_code == 200
