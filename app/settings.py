@@ -63,6 +63,16 @@ class Settings(BaseSettings):
     max_simulated_seconds: float = Field(
         250_000.0, gt=0, description="integrated time of one job [s] (all speeds together)"
     )
+    job_ttl_days: float | None = Field(
+        30.0, gt=0, description="days a finished job is kept after it finished (then deleted "
+        "with its records); unset (empty): kept for ever")  # fmt: skip
+    max_database_bytes: int | None = Field(
+        2_000_000_000, gt=0, description="data the job store may hold [bytes]: above it the "
+        "longest finished jobs are deleted first (never unfinished ones); unset (empty): no "
+        "limit")  # fmt: skip
+    maintenance_interval_s: float = Field(
+        600.0, gt=0, description="how often retention (job_ttl_days, max_database_bytes) runs [s]"
+    )
     resume_interrupted: bool = Field(
         True, description="on start, resume jobs a stopped server left running"
     )
@@ -70,7 +80,8 @@ class Settings(BaseSettings):
         3, ge=1, le=100, description="starts of a job a crashed server left running before it "
         "is failed instead of resumed again (a job that kills its server would loop)")  # fmt: skip
 
-    @field_validator("token", "dask_scheduler", mode="before")
+    @field_validator("token", "dask_scheduler", "job_ttl_days", "max_database_bytes",
+                     mode="before")  # fmt: skip
     @classmethod
     def _empty_is_unset(cls, value: object) -> object:
         return None if value == "" else value  # BOGIE_TOKEN= (as compose passes it): no token

@@ -17,6 +17,10 @@ out its actions. Policy:
 - The queue's limit counts the queued jobs in the store: a cancelled one frees its place at once.
 - A store that fails while a job runs (a full disk) fails the job: stored with the reason if
   the store takes it, else kept here (and written at stop); its streams end either way.
+- Retention (``maintain``, every ``settings.maintenance_interval_s`` on a thread of its own):
+  finished jobs are deleted ``settings.job_ttl_days`` after they finished, and, while the
+  store holds more than ``settings.max_database_bytes``, the longest finished first; queued,
+  running and interrupted jobs never. Then the file is compacted (``VACUUM``).
 """
 
 from __future__ import annotations
@@ -105,6 +109,8 @@ class JobService:
         # Jobs that failed when the store could not record it (a full disk), as they ended:
         # shown instead of the stored row, written when the store takes it.
         self._unstored: dict[str, Job] = {}
+        self._halt = threading.Event()  # set: the maintenance thread stops
+        self._maintenance: threading.Thread | None = None
 
     # -- lifecycle of the service ---------------------------------------------------------
 
@@ -131,9 +137,17 @@ class JobService:
             thread = threading.Thread(target=self._work, name=f"job-{number}", daemon=True)
             thread.start()
             self._threads.append(thread)
+        self._halt.clear()
+        self._maintenance = threading.Thread(target=self._maintain_periodically,
+                                             name="maintenance", daemon=True)  # fmt: skip
+        self._maintenance.start()
 
     def stop(self, timeout: float = 10.0) -> None:
         """Stop the job threads; running jobs become interrupted (resumed on the next start)."""
+        self._halt.set()
+        if self._maintenance is not None:
+            self._maintenance.join(timeout)  # (a VACUUM under way finishes first)
+            self._maintenance = None
         with self._lock:
             self._closing = True
             for job_id, stop in list(self._stops.items()):
@@ -248,6 +262,62 @@ class JobService:
             self._unstored.pop(job_id, None)
         self.hub.publish(job_id, Published(job.records, end_event(None), end=True))
         return None
+
+    def maintain(self) -> list[str]:
+        """Retention, once: delete the finished jobs (with their records) that finished over
+        ``settings.job_ttl_days`` ago, then, while the store holds more than
+        ``settings.max_database_bytes``, the longest finished ones; ``VACUUM`` the store if
+        any went. Their listeners get the end event of a deleted job. Returns their ids."""
+        ttl, limit = self.settings.job_ttl_days, self.settings.max_database_bytes
+        removed: list[Job] = []
+        expired = 0
+        with self._lock:  # (the job threads' appends wait for the VACUUM, not time out)
+            if ttl is not None:
+                cutoff = time.time() - ttl * 86_400.0
+                while batch := self.store.finished_jobs(before=cutoff, limit=100):
+                    removed += [job for job in batch if self._remove(job)]
+                expired = len(removed)
+            if limit is not None:
+                while (size := self.store.size_bytes()) > limit:
+                    oldest = self.store.finished_jobs(limit=10)
+                    if not oldest:
+                        log.warning("retention: the job store holds %d bytes, over its limit of "
+                                    "%d (BOGIE_MAX_DATABASE_BYTES), in unfinished jobs only",
+                                    size, limit)  # fmt: skip
+                        break
+                    for job in oldest:
+                        if self._remove(job):
+                            removed.append(job)
+                        if self.store.size_bytes() <= limit:
+                            break
+            if removed:
+                self.store.vacuum()
+        for job in removed:
+            self.hub.publish(job.id, Published(job.records, end_event(None), end=True))
+        if removed:
+            log.info("retention: deleted %d finished jobs (%d past %s days, %d over %s bytes), "
+                     "the store now holds %d bytes: %s", len(removed), expired, ttl,
+                     len(removed) - expired, limit, self.store.size_bytes(),
+                     " ".join(job.id for job in removed))  # fmt: skip
+        return [job.id for job in removed]
+
+    def _remove(self, job: Job) -> bool:
+        """Delete a finished job from the store (False: it was gone already)."""
+        try:
+            self.store.delete(job.id)
+        except UnknownJob:
+            return False
+        self._unstored.pop(job.id, None)
+        return True
+
+    def _maintain_periodically(self) -> None:
+        while True:
+            try:
+                self.maintain()
+            except Exception:  # the store fails (a full disk): tried again next time
+                log.exception("retention failed")
+            if self._halt.wait(self.settings.maintenance_interval_s):
+                return
 
     def resume(self, job_id: str) -> Job:
         """Queue an interrupted job again; it continues after its last stored record."""

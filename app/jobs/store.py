@@ -82,6 +82,9 @@ class JobStore(Protocol):
     def record_texts_after(self, job_id: str, after: int = 0) -> list[tuple[int, str]]: ...
     def delete(self, job_id: str) -> None: ...
     def count_jobs(self, status: JobStatus | None = None) -> int: ...
+    def finished_jobs(self, before: float | None = None, limit: int = 100) -> list[Job]: ...
+    def size_bytes(self) -> int: ...
+    def vacuum(self) -> None: ...
     def check_writable(self) -> None: ...
     def close(self) -> None: ...
 
@@ -148,6 +151,19 @@ class InMemoryJobStore:
     def count_jobs(self, status: JobStatus | None = None) -> int:
         return sum(1 for job in list(self._jobs.values()) if status in (None, job.status))
 
+    def finished_jobs(self, before: float | None = None, limit: int = 100) -> list[Job]:
+        """Finished jobs (succeeded, failed, cancelled), the longest finished first; with
+        ``before``, only those finished before that Unix time [s]."""
+        jobs = sorted((j for j in list(self._jobs.values()) if j.status.finished),
+                      key=lambda j: (_finish_time(j), j.id))  # fmt: skip
+        return [j for j in jobs if before is None or _finish_time(j) < before][:limit]
+
+    def size_bytes(self) -> int:
+        return 0  # no file: the size limit never applies
+
+    def vacuum(self) -> None:
+        return None
+
     def check_writable(self) -> None:
         return None  # dictionaries always take a write
 
@@ -174,6 +190,11 @@ _ADDED_COLUMNS = {"starts": "INTEGER NOT NULL DEFAULT 0"}
 _COLUMNS = ("id", "kind", "spec", "status", "created", "started", "finished", "error", "done",
             "total", "records", "starts")  # fmt: skip
 _FINISHED = tuple(s.value for s in JobStatus if s.finished)
+
+
+def _finish_time(job: Job) -> float:
+    """When a finished job finished (its creation, for a row that lacks the time)."""
+    return job.finished if job.finished is not None else job.created
 
 
 def _number(value: Any, name: str, optional: bool = False) -> Any:
@@ -442,6 +463,38 @@ class SQLiteJobStore:
             cursor = db.execute("DELETE FROM jobs WHERE id = ?", (job_id,))
         if cursor.rowcount == 0:
             raise UnknownJob(job_id)
+
+    def finished_jobs(self, before: float | None = None, limit: int = 100) -> list[Job]:
+        """Finished jobs (succeeded, failed, cancelled), the longest finished first; with
+        ``before``, only those finished before that Unix time [s]."""
+        marks = ", ".join("?" * len(_FINISHED))
+        at = "coalesce(finished, created)"
+        where = f"status IN ({marks})" + ("" if before is None else f" AND {at} < ?")
+        values = (*_FINISHED, *(() if before is None else (before,)))
+        with self._connection() as db:
+            rows = db.execute(
+                f"SELECT {', '.join(_COLUMNS)} FROM jobs WHERE {where} ORDER BY {at}, id LIMIT ?",
+                (*values, limit),
+            ).fetchall()
+        return [self._job(row) for row in rows]
+
+    def size_bytes(self) -> int:
+        """The bytes the database's data takes: its pages less the free ones (the size of the
+        file after :meth:`vacuum`; a deletion lowers it at once)."""
+        with self._connection() as db:
+            pages = int(db.execute("PRAGMA page_count").fetchone()[0])
+            free = int(db.execute("PRAGMA freelist_count").fetchone()[0])
+            size = int(db.execute("PRAGMA page_size").fetchone()[0])
+        return (pages - free) * size
+
+    def vacuum(self) -> None:
+        """Rewrite the file without its free pages (``VACUUM``), and empty the WAL into it, so
+        that the file shrinks to :meth:`size_bytes`. Writers wait for it (it rewrites the
+        whole file: seconds per gigabyte)."""
+        with self._connection() as db:
+            db.execute("VACUUM")
+        with self._connection() as db:
+            db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
 
     def check_writable(self) -> None:
         """Write a probe row of one page (the room a record needs, so a file that cannot grow
