@@ -42,6 +42,9 @@ COALESCE_S = 0.05
 # bursts (a finished chunk of a sweep, a reconnect's backlog) go out in parts, with a turn for
 # the other tasks between them.
 EVENTS_PER_WRITE = 50
+# A reconnecting stream reads the records it missed from the store a page at a time: the
+# memory of a stream is one page, not the job's whole result (issue 13, finding 4).
+RECORDS_PER_READ = 500
 ENDED = (*(s for s in JobStatus if s.finished), JobStatus.INTERRUPTED)
 
 
@@ -238,16 +241,20 @@ async def _events(jobs: JobService, job_id: str, last: int) -> AsyncIterator[str
     with jobs.hub.subscribe(job_id) as inbox:
         while True:
             try:
-                job = jobs.get(job_id)
-                backlog = await run_in_threadpool(jobs.record_texts_after, job_id, last)
+                job = jobs.get(job_id)  # before the records: all it had stored are read below
+                while True:
+                    page = await run_in_threadpool(jobs.record_texts_after, job_id, last,
+                                                   RECORDS_PER_READ)  # fmt: skip
+                    for start in range(0, len(page), EVENTS_PER_WRITE):
+                        part = page[start : start + EVENTS_PER_WRITE]
+                        yield "".join(_record_event(sequence, text) for sequence, text in part)
+                        last = part[-1][0]
+                        await asyncio.sleep(0)  # the other streams and requests get their turn
+                    if len(page) < RECORDS_PER_READ:
+                        break
             except UnknownJob:
                 yield _end_event(end_event(None))
                 return
-            for start in range(0, len(backlog), EVENTS_PER_WRITE):
-                part = backlog[start : start + EVENTS_PER_WRITE]
-                yield "".join(_record_event(sequence, text) for sequence, text in part)
-                last = part[-1][0]
-                await asyncio.sleep(0)  # the other streams and requests get their turn
             if job.status in ENDED:
                 yield _end_event(end_event(job))
                 return

@@ -244,8 +244,9 @@ class JobService:
     def records_after(self, job_id: str, after: int) -> list[tuple[int, dict[str, Any]]]:
         return self.store.records_after(job_id, after)
 
-    def record_texts_after(self, job_id: str, after: int) -> list[tuple[int, str]]:
-        return self.store.record_texts_after(job_id, after)
+    def record_texts_after(self, job_id: str, after: int,
+                           limit: int | None = None) -> list[tuple[int, str]]:  # fmt: skip
+        return self.store.record_texts_after(job_id, after, limit)
 
     def cancel(self, job_id: str) -> Job:
         """Cancel a queued, running or interrupted job (InvalidTransition otherwise)."""

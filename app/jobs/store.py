@@ -79,7 +79,8 @@ class JobStore(Protocol):
     def append(self, job_id: str, record: dict[str, Any], done: int | None = None,
                text: str | None = None) -> int: ...  # fmt: skip
     def records_after(self, job_id: str, after: int = 0) -> list[tuple[int, dict[str, Any]]]: ...
-    def record_texts_after(self, job_id: str, after: int = 0) -> list[tuple[int, str]]: ...
+    def record_texts_after(self, job_id: str, after: int = 0,
+                           limit: int | None = None) -> list[tuple[int, str]]: ...  # fmt: skip
     def delete(self, job_id: str) -> None: ...
     def count_jobs(self, status: JobStatus | None = None) -> int: ...
     def finished_jobs(self, before: float | None = None, limit: int = 100) -> list[Job]: ...
@@ -139,8 +140,10 @@ class InMemoryJobStore:
         self.get(job_id)
         return [(k + 1, r) for k, r in enumerate(self._records[job_id]) if k + 1 > after]
 
-    def record_texts_after(self, job_id: str, after: int = 0) -> list[tuple[int, str]]:
-        return [(k, json.dumps(r)) for k, r in self.records_after(job_id, after)]
+    def record_texts_after(self, job_id: str, after: int = 0,
+                           limit: int | None = None) -> list[tuple[int, str]]:  # fmt: skip
+        texts = [(k, json.dumps(r)) for k, r in self.records_after(job_id, after)]
+        return texts if limit is None else texts[:limit]
 
     def delete(self, job_id: str) -> None:
         with self._lock:
@@ -447,14 +450,16 @@ class SQLiteJobStore:
     def records_after(self, job_id: str, after: int = 0) -> list[tuple[int, dict[str, Any]]]:
         return [(k, json.loads(text)) for k, text in self.record_texts_after(job_id, after)]
 
-    def record_texts_after(self, job_id: str, after: int = 0) -> list[tuple[int, str]]:
-        """The records after ``after`` as stored: their JSON text."""
+    def record_texts_after(self, job_id: str, after: int = 0,
+                           limit: int | None = None) -> list[tuple[int, str]]:  # fmt: skip
+        """The records after ``after`` as stored: their JSON text; the first ``limit`` of them
+        (a page: the next one is after the last's sequence) when given."""
         self.get(job_id)
         with self._connection() as db:
             rows = db.execute(
                 "SELECT sequence, payload FROM records WHERE job_id = ? AND sequence > ? "
-                "ORDER BY sequence",
-                (job_id, after),
+                "ORDER BY sequence LIMIT ?",
+                (job_id, after, -1 if limit is None else limit),
             ).fetchall()
         return [(int(sequence), str(payload)) for sequence, payload in rows]
 

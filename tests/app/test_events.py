@@ -55,3 +55,38 @@ def test_every_record_once_in_order(inbox_size: int, tmp_path: Path,
         range(3, 31))  # fmt: skip
     assert text.endswith('event: end\ndata: {"status": "succeeded", "records": 30, '
                          '"error": null}\n\n')  # fmt: skip
+
+
+class _PageCountingStore(InMemoryJobStore):
+    """The in-memory store, keeping the ``limit`` of every read of records."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.limits: list[int | None] = []
+
+    def record_texts_after(self, job_id: str, after: int = 0,
+                           limit: int | None = None) -> list[tuple[int, str]]:  # fmt: skip
+        self.limits.append(limit)
+        return super().record_texts_after(job_id, after, limit)
+
+
+def test_a_reconnecting_stream_reads_the_backlog_in_pages(tmp_path: Path) -> None:
+    # Issue 13, finding 4. Before: one read of all 1203 records (limit None).
+    from app.api.jobs import RECORDS_PER_READ
+    from app.jobs.lifecycle import JobStatus
+
+    store = _PageCountingStore()
+    job = store.create("sweep", {})
+    for k in range(1, 1204):
+        store.append(job.id, {"k": k})
+    store.update(job.id, status=JobStatus.SUCCEEDED)
+    service = JobService(store, SerialExecutor(), load_settings(database=tmp_path / "x"))
+
+    async def read(after: int) -> str:
+        return "".join([event async for event in _events(service, job.id, after)])
+
+    text = asyncio.run(read(2))
+    sequences = [int(k) for k in re.findall(r"^id: (\d+)$", text, re.MULTILINE)]
+    assert sequences == list(range(3, 1204)) and text.endswith(
+        f"event: end\ndata: {end_event(store.get(job.id))}\n\n")  # fmt: skip
+    assert RECORDS_PER_READ == 500 and store.limits == [500, 500, 500]  # 500 + 500 + 201
