@@ -60,6 +60,12 @@ class Settings(BaseSettings):
     max_speeds: int = Field(20_000, ge=1, le=100_000, description="speeds of one sweep")
     max_points: int = Field(2_000, ge=2, description="points of one continuation")
     max_samples: int = Field(5_000_000, ge=1_000, description="sampled values of one analysis")
+    max_cpu_seconds: float = Field(
+        36_000.0, gt=0, description="estimated CPU time of one job [s] (the study's cost model)"
+    )
+    job_deadline_s: float | None = Field(
+        86_400.0, gt=0, description="a running job is stopped and failed after this long [s] "
+        "(its records kept); empty: no deadline")  # fmt: skip
     max_simulated_seconds: float = Field(
         250_000.0, gt=0, description="integrated time of one job [s] (all speeds together)"
     )
@@ -81,7 +87,7 @@ class Settings(BaseSettings):
         "is failed instead of resumed again (a job that kills its server would loop)")  # fmt: skip
 
     @field_validator("token", "dask_scheduler", "job_ttl_days", "max_database_bytes",
-                     mode="before")  # fmt: skip
+                     "job_deadline_s", mode="before")  # fmt: skip
     @classmethod
     def _empty_is_unset(cls, value: object) -> object:
         return None if value == "" else value  # BOGIE_TOKEN= (as compose passes it): no token

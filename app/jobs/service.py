@@ -359,6 +359,7 @@ class JobService:
             if job.status is not JobStatus.QUEUED or self._closing:
                 return  # cancelled while queued, or the server stops
             self._stops[job_id] = stop
+        deadline = self._deadline(job_id, stop)
         try:
             with self._lock:
                 job = self._apply(job, Event.START, started=job.started or time.time(),
@@ -381,8 +382,30 @@ class JobService:
                     except Exception as exc:  # the store failed (a full disk)
                         self._fail(job_id, f"{type(exc).__name__}: {exc}")
         finally:
+            if deadline is not None:
+                deadline.cancel()
             with self._lock:
                 self._stops.pop(job_id, None)
+
+    def _deadline(self, job_id: str, stop: threading.Event) -> threading.Timer | None:
+        """A timer that stops and fails the job once it has run ``job_deadline_s`` (its
+        records are kept); None without a deadline."""
+        seconds = self.settings.job_deadline_s
+        if seconds is None:
+            return None
+
+        def expire() -> None:
+            with self._lock:
+                if not stop.is_set():
+                    log.warning("job %s ran past its deadline of %g s", job_id, seconds)
+                    self._fail(job_id, f"the job ran past its deadline of {seconds:g} s "
+                               "(BOGIE_JOB_DEADLINE_S); its records are kept")  # fmt: skip
+                    stop.set()
+
+        timer = threading.Timer(seconds, expire)
+        timer.daemon = True
+        timer.start()
+        return timer
 
     def _fail(self, job_id: str, error: str) -> None:
         """Fail the job with ``error``: in the store if it takes it, else here (see

@@ -74,6 +74,10 @@ def limit_errors(spec: BaseModel, settings: Settings) -> list[dict[str, Any]]:
     if cost.samples > settings.max_samples:
         error(cost.samples_field, f"the job keeps {cost.samples:.0f} sampled values; at most "
               f"{settings.max_samples} allowed (BOGIE_MAX_SAMPLES)")  # fmt: skip
+    if not errors and cost.cpu_seconds > settings.max_cpu_seconds:
+        error(cost.seconds_field, f"the job would take about {cost.cpu_seconds:.0f} s of CPU "
+              f"(the study's cost model); at most {settings.max_cpu_seconds:.0f} s allowed "
+              "(BOGIE_MAX_CPU_SECONDS)")  # fmt: skip
     if not errors and cost.simulated_seconds > settings.max_simulated_seconds:
         error(cost.seconds_field, f"the job integrates {cost.simulated_seconds:.0f} s of "
               f"motion; at most {settings.max_simulated_seconds:.0f} s allowed "

@@ -46,6 +46,17 @@ class Cost:
     points: int = 0
     samples: float = 0.0
     samples_field: str = "sample_rate"
+    cpu_seconds: float = 0.0  # estimated CPU time (reported on seconds_field); 0: not modelled
+
+
+def cpu_seconds_per_second(speed: float) -> float:
+    """Estimated CPU seconds one simulated second of the bogie costs at ``speed`` [m/s]: the
+    creep forces (about 1/V) make the motion stiff at low speed, the step shortens with the
+    speed at high speed. Fitted (minimax in the log) to measurements on this project's 2-core
+    machines from 1 to 300 m/s, both presets, stationary and hunting motion: bench/bench_cost.py
+    prints estimate against measured, 0.6 to 1.7 times it at the fit. Hunting costs about twice
+    what the stationary motion at the same speed does, so no formula in V alone comes closer."""
+    return 8.5e-3 / speed + 2e-4 + 1.2e-5 * speed
 
 
 @dataclass(frozen=True)

@@ -181,3 +181,29 @@ def test_7_streams_and_submissions_are_limited(tmp_path: Path) -> None:
         while slots._open and time.monotonic() < deadline:
             time.sleep(0.01)
         assert not slots._open
+
+
+def test_2_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None:
+    """The finding's request: a sweep at 0.001-0.021 m/s in steps of 1e-6 m/s (about 118
+    CPU-hours there). Below the speed floor now; at the floor, a long low-speed sweep is
+    refused by its estimated CPU time, named; and a job past its deadline fails with the
+    reason, its records kept."""
+    from bogie.studies.registry import cpu_seconds_per_second
+
+    assert cpu_seconds_per_second(1.0) > 5 * cpu_seconds_per_second(50.0)  # stiff when slow
+    with settings_client(tmp_path, max_cpu_seconds=100.0, job_deadline_s=1.0) as c:
+        slow = {"kind": "sweep", "v_start": 1.0, "v_end": 20.0, "dv": 0.01, "transient": 20.0,
+                "record": 40.0}  # fmt: skip
+        response = c.post("/api/v1/jobs", json=slow)
+        assert response.status_code == 422
+        (error,) = response.json()["detail"]
+        assert error["loc"] == ["body", "record"] and "s of CPU" in error["msg"]
+        assert "BOGIE_MAX_CPU_SECONDS" in error["msg"]
+        # Within the estimate, past the deadline: hunting speeds for a while.
+        long = {"kind": "sweep", "v_start": 100.0, "v_end": 110.0, "dv": 0.1, "record": 20.0}
+        job = c.post("/api/v1/jobs", json=long).json()
+        end = read_events(c, job["id"])
+        assert end[-1]["data"]["status"] == "failed"
+        assert "deadline of 1 s" in end[-1]["data"]["error"]
+        kept = c.get(f"/api/v1/jobs/{job['id']}").json()
+        assert kept["status"] == "failed" and kept["records"] == len(end) - 1

@@ -19,7 +19,7 @@ from bogie.studies.options import (
     StateName,
     initial_state,
 )
-from bogie.studies.registry import Cost, Record, Study, register
+from bogie.studies.registry import Cost, Record, Study, cpu_seconds_per_second, register
 
 
 class AnalyzeOptions(Integration):
@@ -88,13 +88,14 @@ def cost(options: AnalyzeOptions) -> Cost:
     # The Lyapunov exponents integrate the recording again with k tangent vectors.
     seconds = options.transient + options.record * (1 + options.lyapunov + 2 * options.check)
     sampled = options.record * options.sample_rate * len(options.components)
+    cpu = seconds * cpu_seconds_per_second(options.speed)
     if not options.lyapunov:
-        return Cost(progress=1, simulated_seconds=seconds, samples=sampled)
+        return Cost(progress=1, simulated_seconds=seconds, samples=sampled, cpu_seconds=cpu)
     # The running estimates: one row of k values per re-orthonormalisation.
     estimates = options.record / options.interval * (options.lyapunov + 1)
     field = "interval" if estimates > sampled else "sample_rate"
     return Cost(progress=1, simulated_seconds=seconds, samples=sampled + estimates,
-                samples_field=field)  # fmt: skip
+                samples_field=field, cpu_seconds=cpu)  # fmt: skip
 
 
 def summary(document: Record) -> str:

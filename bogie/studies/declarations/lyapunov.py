@@ -8,7 +8,7 @@ from pydantic import Field, ValidationInfo, field_validator
 
 from bogie.studies.declarations.analyze import lyapunov_lines
 from bogie.studies.options import Disturbance, Integration, Seconds, Speed, initial_state
-from bogie.studies.registry import Cost, Record, Study, register
+from bogie.studies.registry import Cost, Record, Study, cpu_seconds_per_second, register
 
 
 class LyapunovOptions(Integration):
@@ -65,7 +65,8 @@ def cost(options: LyapunovOptions) -> Cost:
     # The running estimates: one row of ``count`` values per re-orthonormalisation.
     estimates = options.duration / options.interval * (options.count + 1) * (1 + options.check)
     return Cost(progress=1, simulated_seconds=seconds, seconds_field="duration",
-                samples=estimates, samples_field="interval")  # fmt: skip
+                samples=estimates, samples_field="interval",
+                cpu_seconds=seconds * cpu_seconds_per_second(options.speed))  # fmt: skip
 
 
 def summary(document: Record) -> str:

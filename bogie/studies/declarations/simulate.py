@@ -9,7 +9,7 @@ from pydantic import Field
 
 from bogie.model.equations import STATE_NAMES
 from bogie.studies.options import Disturbance, Flags, Integration, Speed, initial_state
-from bogie.studies.registry import Cost, Record, Study, register
+from bogie.studies.registry import Cost, Record, Study, cpu_seconds_per_second, register
 
 
 class SimulateOptions(Integration):
@@ -56,6 +56,7 @@ def csv(options: SimulateOptions, records: Sequence[Record]) -> str:
 
 def cost(options: SimulateOptions) -> Cost:
     return Cost(progress=1, simulated_seconds=options.t_end, seconds_field="t_end",
+                cpu_seconds=options.t_end * cpu_seconds_per_second(options.speed),
                 samples=options.t_end * options.sample_rate * len(STATE_NAMES))  # fmt: skip
 
 

@@ -25,7 +25,7 @@ from bogie.studies.options import (
     initial_state,
     parse_assignments,
 )
-from bogie.studies.registry import Cost, Record, Study, register
+from bogie.studies.registry import Cost, Record, Study, cpu_seconds_per_second, register
 from bogie.studies.sweep import (
     FORMAT_VERSION,
     SweepResult,
@@ -171,9 +171,13 @@ def csv(options: SweepOptions, records: Sequence[Record]) -> str:
 
 
 def cost(options: SweepOptions) -> Cost:
-    speeds = len(options.grid()) * (2 if options.direction == "both" else 1)
-    return Cost(progress=speeds, simulated_seconds=speeds * (options.transient + options.record),
-                grids={"dv": ("the sweep", speeds)})  # fmt: skip
+    grid = options.grid()
+    directions = 2 if options.direction == "both" else 1
+    speeds = len(grid) * directions
+    per_speed = options.transient + options.record
+    cpu = directions * per_speed * sum(cpu_seconds_per_second(v) for v in grid)
+    return Cost(progress=speeds, simulated_seconds=speeds * per_speed,
+                grids={"dv": ("the sweep", speeds)}, cpu_seconds=cpu)  # fmt: skip
 
 
 def summary(document: Record) -> str:
