@@ -359,11 +359,18 @@ class JobService:
             if job.status is not JobStatus.QUEUED or self._closing:
                 return  # cancelled while queued, or the server stops
             self._stops[job_id] = stop
-        deadline = self._deadline(job_id, stop)
-        try:
-            with self._lock:
+            # Started under the same lock as the check above: a job queued twice (resumed
+            # and queued again at start) runs once.
+            try:
                 job = self._apply(job, Event.START, started=job.started or time.time(),
                                   error=None, starts=job.starts + 1)  # fmt: skip
+            except Exception as exc:  # the store did not take the start (a full disk)
+                self._stops.pop(job_id, None)
+                log.info("job %s could not start: %s", job_id, exc)
+                self._fail(job_id, f"{type(exc).__name__}: {exc}")
+                return
+        deadline = self._deadline(job_id, stop)
+        try:
             self._produce(job, stop)
         except Cancelled:
             pass
