@@ -3,6 +3,7 @@ loopback port, killed (or stopped) by the test."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -81,31 +82,35 @@ class LiveServer:
         return httpx2.Client(base_url=self.url, timeout=options.pop("timeout", 30.0), **options)
 
 
+async def read_stream(response: httpx2.Response) -> dict[str, Any]:
+    """An SSE stream read to its end event: the record ids received and the end's data."""
+    ids: list[int] = []
+    end = None
+    event: dict[str, str] = {}
+    async for line in response.aiter_lines():
+        if line == "":
+            if event.get("event") == "record":
+                ids.append(int(event["id"]))
+            elif event.get("event") == "end":
+                end = json.loads(event["data"])
+                break
+            event = {}
+        elif not line.startswith(":"):
+            name, _, value = line.partition(": ")
+            event[name] = value
+    return {"ids": ids, "end": end}
+
+
 def listen(url: str, job_id: str, clients: int, out: str, niceness: int = 0) -> None:
     """(In a process of its own) ``clients`` concurrent SSE streams of one job; writes the
     event ids each received, and its end event, to the JSON file ``out``."""
     import asyncio
-    import json
 
     os.nice(niceness)
 
     async def one(http: httpx2.AsyncClient) -> dict[str, Any]:
-        ids: list[int] = []
-        end = None
         async with http.stream("GET", f"/api/v1/jobs/{job_id}/events") as response:
-            event: dict[str, str] = {}
-            async for line in response.aiter_lines():
-                if line == "":
-                    if event.get("event") == "record":
-                        ids.append(int(event["id"]))
-                    elif event.get("event") == "end":
-                        end = json.loads(event["data"])
-                        break
-                    event = {}
-                elif not line.startswith(":"):
-                    name, _, value = line.partition(": ")
-                    event[name] = value
-        return {"ids": ids, "end": end}
+            return await read_stream(response)
 
     async def main() -> list[dict[str, Any]]:
         limits = httpx2.Limits(max_connections=clients + 10)

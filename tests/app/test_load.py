@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from tests.app.live import LiveServer, listen
+from tests.app.live import LiveServer, listen, read_stream
 
 pytestmark = pytest.mark.slow
 CLIENTS, MORE_JOBS = 50, 20
@@ -87,19 +87,7 @@ def attempt_streams(url: str, job_id: str, attempts: int, out: str, niceness: in
             if response.status_code != 200:
                 return {"status": response.status_code,
                         "retry_after": response.headers.get("retry-after")}  # fmt: skip
-            ids, end, event = [], None, {}
-            async for line in response.aiter_lines():
-                if line == "":
-                    if event.get("event") == "record":
-                        ids.append(int(event["id"]))
-                    elif event.get("event") == "end":
-                        end = json.loads(event["data"])
-                        break
-                    event = {}
-                elif not line.startswith(":"):
-                    name, _, value = line.partition(": ")
-                    event[name] = value
-            return {"status": 200, "ids": ids, "end": end}
+            return {"status": 200, **(await read_stream(response))}
 
     async def main() -> list[dict[str, Any]]:
         results: list[dict[str, Any]] = []
