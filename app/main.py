@@ -22,7 +22,7 @@ from fastapi.responses import HTMLResponse, JSONResponse
 
 import bogie
 from app.api import dashboard, jobs, presets, studies
-from app.api.deps import AuthFailures, StreamSlots
+from app.api.deps import PerMinute, StreamSlots
 from app.api.limits import BodySizeLimit, SecurityHeaders, printable
 from app.jobs.lifecycle import InvalidTransition
 from app.jobs.pool import WorkerPool
@@ -87,8 +87,8 @@ def create_app(
         docs_url=None,  # served below from the installed swagger-ui, not a CDN
     )
     app.state.settings = settings
-    app.state.auth_failures = AuthFailures()
-    app.state.submissions = AuthFailures()  # (the same count: per client per minute)
+    app.state.auth_failures = PerMinute()
+    app.state.submissions = PerMinute()
     app.state.streams = StreamSlots(settings.max_streams, settings.max_streams_per_job)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
     app.add_middleware(SecurityHeaders)

@@ -68,8 +68,9 @@ class StreamSlots:
         return give_back
 
 
-class AuthFailures:
-    """Refused tokens (or, reused, submissions) per client over the last minute."""
+class PerMinute:
+    """Events per client over the last minute (refused tokens, submissions), and the 429 for
+    a client that reached a limit."""
 
     def __init__(self) -> None:
         self._times: dict[str, deque[float]] = defaultdict(deque)
@@ -86,6 +87,13 @@ class AuthFailures:
     def add(self, client: str, now: float) -> None:
         self._times[client].append(now)
 
+    def refuse_past(self, client: str, now: float, limit: int, message: str) -> None:
+        """HTTPException 429 (with Retry-After) if ``client`` had ``limit`` events already."""
+        times = self.recent(client, now)
+        if len(times) >= limit:
+            wait = max(1, int(times[0] + 60.0 - now) + 1)
+            raise HTTPException(429, message, headers={"Retry-After": str(wait)})
+
 
 def _client(request: Request) -> str:
     return request.client.host if request.client else "?"
@@ -95,13 +103,10 @@ def _check(request: Request, credentials: HTTPAuthorizationCredentials | None) -
     settings = _settings(request)
     if settings.token is None:
         return
-    failures: AuthFailures = request.app.state.auth_failures
+    failures: PerMinute = request.app.state.auth_failures
     now, client = time.monotonic(), _client(request)
-    recent = failures.recent(client, now)
-    if len(recent) >= settings.auth_failures_per_minute:
-        wait = max(1, int(recent[0] + 60.0 - now) + 1)
-        raise HTTPException(429, "too many refused tokens from this client; wait and retry",
-                            headers={"Retry-After": str(wait)})  # fmt: skip
+    failures.refuse_past(client, now, settings.auth_failures_per_minute,
+                         "too many refused tokens from this client; wait and retry")  # fmt: skip
     if credentials is None:
         raise HTTPException(401, "this endpoint needs a bearer token",
                             headers={"WWW-Authenticate": "Bearer"})  # fmt: skip
@@ -126,14 +131,11 @@ def _require_read(
 def count_submission(request: Request) -> None:
     """429 for a client past ``submissions_per_minute``."""
     limit = _settings(request).submissions_per_minute
-    recent: AuthFailures = request.app.state.submissions
+    submissions: PerMinute = request.app.state.submissions
     now, client = time.monotonic(), _client(request)
-    times = recent.recent(client, now)
-    if len(times) >= limit:
-        wait = max(1, int(times[0] + 60.0 - now) + 1)
-        raise HTTPException(429, f"at most {limit} submissions a minute from one client",
-                            headers={"Retry-After": str(wait)})  # fmt: skip
-    recent.add(client, now)
+    submissions.refuse_past(client, now, limit,
+                            f"at most {limit} submissions a minute from one client")  # fmt: skip
+    submissions.add(client, now)
 
 
 def make_ticket(settings: Settings, job_id: str, now: float | None = None) -> str:

@@ -48,7 +48,7 @@ def study_of(spec: BaseModel) -> Study:
 
 def options_of(spec: BaseModel) -> Any:
     """The study's own options model of a request (it pickles: the job model is dynamic)."""
-    return study_of(spec).parse(spec.model_dump(exclude={"kind"}))
+    return parse_spec(spec.model_dump())
 
 
 def parse_spec(data: dict[str, Any]) -> Any:
