@@ -7,6 +7,7 @@ lifespan. Tests pass their own store or executor (an in-memory store, a serial e
 
 from __future__ import annotations
 
+import asyncio
 import gc
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -89,6 +90,7 @@ def create_app(
     app.state.settings = settings
     app.state.auth_failures = PerMinute()
     app.state.submissions = PerMinute()
+    app.state.store_reads = asyncio.Semaphore(jobs.CONCURRENT_READS)
     app.state.streams = StreamSlots(settings.max_streams, settings.max_streams_per_job)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
     app.add_middleware(SecurityHeaders)

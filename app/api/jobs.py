@@ -45,6 +45,10 @@ EVENTS_PER_WRITE = 50
 # A reconnecting stream reads the records it missed from the store a page at a time: the
 # memory of a stream is one page, not the job's whole result (issue 13, finding 4).
 RECORDS_PER_READ = 500
+# Pages are read in the thread pool, at most this many at once: each holds the GIL while it
+# builds its rows, and forty of them (the pool's size) would keep the event loop, which
+# answers every other request, waiting its turn for the GIL behind them.
+CONCURRENT_READS = 2
 ENDED = (*(s for s in JobStatus if s.finished), JobStatus.INTERRUPTED)
 
 
@@ -212,7 +216,8 @@ async def stream_events(
     slots: StreamSlots = request.app.state.streams
     give_back = slots.take(job_id)  # 503 when too many are open
     return StreamingResponse(
-        _giving_back(_events(jobs, job_id, start), give_back), media_type="text/event-stream",
+        _giving_back(_events(jobs, job_id, start, request.app.state.store_reads), give_back),
+        media_type="text/event-stream",
         headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"},
         background=BackgroundTask(give_back),  # (also if the stream never started)
     )  # fmt: skip
@@ -235,7 +240,9 @@ def _end_event(data: str) -> str:
     return f"event: end\ndata: {data}\n\n"
 
 
-async def _events(jobs: JobService, job_id: str, last: int) -> AsyncIterator[str]:
+async def _events(
+    jobs: JobService, job_id: str, last: int, reads: asyncio.Semaphore
+) -> AsyncIterator[str]:
     """Records after ``last`` from the store, then live ones from the hub (the store again
     after any gap), until the job ends. Events waiting together go out in one write."""
     with jobs.hub.subscribe(job_id) as inbox:
@@ -243,8 +250,9 @@ async def _events(jobs: JobService, job_id: str, last: int) -> AsyncIterator[str
             try:
                 job = jobs.get(job_id)  # before the records: all it had stored are read below
                 while True:
-                    page = await run_in_threadpool(jobs.record_texts_after, job_id, last,
-                                                   RECORDS_PER_READ)  # fmt: skip
+                    async with reads:
+                        page = await run_in_threadpool(jobs.record_texts_after, job_id, last,
+                                                       RECORDS_PER_READ)  # fmt: skip
                     for start in range(0, len(page), EVENTS_PER_WRITE):
                         part = page[start : start + EVENTS_PER_WRITE]
                         yield "".join(_record_event(sequence, text) for sequence, text in part)

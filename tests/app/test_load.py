@@ -155,5 +155,6 @@ def test_a_thousand_stream_attempts_and_a_burst_of_submissions(tmp_path: Path) -
         f"GET p99 {p99:.1f} ms"
     )
     # (The latency is printed, not asserted: a time on a shared machine is no test. Issue 13
-    # asks p99 < 100 ms here; measured 250 to 300 ms on 2 cores, the 1000 attempts' process
-    # and the server sharing them.)
+    # asks p99 < 100 ms here. Measured on 2 cores, the 1000 attempts' process and the server
+    # sharing them: 46 to 61 ms with at most two pages read at once (CONCURRENT_READS), 62 to
+    # 140 ms with the thread pool's forty.)
