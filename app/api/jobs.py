@@ -241,10 +241,12 @@ def _end_event(data: str) -> str:
 
 
 async def _events(
-    jobs: JobService, job_id: str, last: int, reads: asyncio.Semaphore
+    jobs: JobService, job_id: str, last: int, reads: asyncio.Semaphore | None = None
 ) -> AsyncIterator[str]:
     """Records after ``last`` from the store, then live ones from the hub (the store again
-    after any gap), until the job ends. Events waiting together go out in one write."""
+    after any gap), until the job ends. Events waiting together go out in one write. Pages
+    are read under ``reads``, the app's (one of this stream's own when not given)."""
+    reads = reads or asyncio.Semaphore(CONCURRENT_READS)
     with jobs.hub.subscribe(job_id) as inbox:
         while True:
             try:
