@@ -27,6 +27,7 @@ from app.api.deps import PerMinute, StreamSlots
 from app.api.limits import BodySizeLimit, SecurityHeaders, printable
 from app.jobs.lifecycle import InvalidTransition
 from app.jobs.pool import WorkerPool
+from app.jobs.results import RenderedResults
 from app.jobs.service import JobService, ServiceBusy, finite_json
 from app.jobs.store import JobStore, SQLiteJobStore, StoreFull, UnknownJob
 from app.settings import Settings, load_settings
@@ -91,6 +92,7 @@ def create_app(
     app.state.auth_failures = PerMinute()
     app.state.submissions = PerMinute()
     app.state.store_reads = asyncio.Semaphore(jobs.CONCURRENT_READS)
+    app.state.results = RenderedResults(settings.result_cache_bytes)
     app.state.streams = StreamSlots(settings.max_streams, settings.max_streams_per_job)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
     app.add_middleware(SecurityHeaders)

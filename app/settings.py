@@ -47,6 +47,9 @@ class Settings(BaseSettings):
     )
     cors_origins: list[str] = Field(default_factory=list, description="allowed CORS origins")
     max_body_bytes: int = Field(1_000_000, ge=1_000, description="largest request body")
+    result_cache_bytes: int = Field(
+        64 << 20, ge=0, description="finished jobs' rendered results kept in memory [bytes] "
+        "(many readers of one job cost one assembly); 0: none kept")  # fmt: skip
     dask_scheduler: str | None = Field(
         None,
         description="address of a Dask scheduler (tcp://host:8786): jobs run on that "

@@ -11,7 +11,7 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Body, Header, HTTPException, Path, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import PlainTextResponse, StreamingResponse
+from fastapi.responses import StreamingResponse
 from pydantic import BaseModel
 from starlette.background import BackgroundTask
 
@@ -27,6 +27,7 @@ from app.api.deps import (
     make_ticket,
 )
 from app.jobs.lifecycle import JobStatus
+from app.jobs.results import Format, RenderedResults, parts, render
 from app.jobs.service import JobService, end_event
 from app.jobs.specs import job_create, kinds, limit_errors, parse_spec
 from app.jobs.store import Job, UnknownJob
@@ -168,23 +169,43 @@ def resume_job(jobs: Jobs, job_id: JobId) -> JobPublic:
     "/{job_id}/result",
     dependencies=[CanRead],
     summary="The result so far: JSON (the core's document) or CSV of the points",
+    response_class=StreamingResponse,
+    responses={200: {"content": {"application/json": {}, "text/csv": {}}}},
 )
-def get_result(jobs: Jobs, job_id: JobId, format: Literal["json", "csv"] = "json") -> Any:
-    from app.jobs.results import result_csv, result_document
-
+async def get_result(
+    request: Request, jobs: Jobs, job_id: JobId, format: Literal["json", "csv"] = "json"
+) -> StreamingResponse:
     job = jobs.get(job_id)
-    records = [record for _, record in jobs.records_after(job_id, 0)]
     try:
         parse_spec(job.spec)
     except (KeyError, ValueError, BogieError) as exc:  # a row the store could not read
         raise HTTPException(409, f"this job's stored request cannot be read ({job.error or exc})"
                             ) from None  # fmt: skip
+    rendered: RenderedResults = request.app.state.results
+    key = rendered.key(job, format)
+    body = rendered.get(key)
+    if body is None:
+        # Assembled from all the job's records: at most CONCURRENT_READS at once (memory).
+        async with request.app.state.store_reads:
+            body = rendered.get(key)  # (a request before this one may have made it)
+            if body is None:
+                body = await run_in_threadpool(_render, jobs, job, format)
+                rendered.put(key, body)
+    headers = {"Content-Length": str(len(body))}
     if format == "csv":
-        return PlainTextResponse(
-            result_csv(job, records), media_type="text/csv",
-            headers={"Content-Disposition": f'attachment; filename="{job.kind}-{job.id}.csv"'},
-        )  # fmt: skip
-    return result_document(job, records)
+        headers["Content-Disposition"] = f'attachment; filename="{job.kind}-{job.id}.csv"'
+    media_type = "text/csv; charset=utf-8" if format == "csv" else "application/json"
+    return StreamingResponse(_parts(body), media_type=media_type, headers=headers)
+
+
+def _render(jobs: JobService, job: Job, format: Format) -> bytes:
+    return render(job, [record for _, record in jobs.records_after(job.id, 0)], format)
+
+
+async def _parts(body: bytes) -> AsyncIterator[bytes]:
+    for part in parts(body):  # a large result in parts, the other requests served between
+        yield part
+        await asyncio.sleep(0)
 
 
 @router.post(

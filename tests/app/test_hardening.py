@@ -1,6 +1,8 @@
 """Issue 13, the findings of a hostile or careless client, one test each (the number is the
-finding's row): #5 lone surrogates, #6 closed reads and stream tickets, #13 physical ranges
-and cross-field checks, #14 security headers and no CDN, #15 the Host header, #16 tokens."""
+finding's row): #2 CPU time, #3 output size, #4 results streamed and assembled once, #5 lone
+surrogates, #6 closed reads and stream tickets, #7 stream and submission limits, #13 physical
+ranges and cross-field checks, #14 security headers and no CDN, #15 the Host header, #16
+tokens."""
 
 from __future__ import annotations
 
@@ -207,3 +209,42 @@ def test_2_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None
         assert "deadline of 1 s" in end[-1]["data"]["error"]
         kept = c.get(f"/api/v1/jobs/{job['id']}").json()
         assert kept["status"] == "failed" and kept["records"] == len(end) - 1
+
+
+def test_4_a_result_is_streamed_in_parts_and_a_finished_one_assembled_once(
+    tmp_path: Path,
+) -> None:
+    """A finished job's /result goes out in parts of 64 KiB, with its length, equal to the
+    document assembled from its records; later requests reuse the rendering (the records are
+    not read again: removed behind the server's back, they still come), unless the cache is
+    off (BOGIE_RESULT_CACHE_BYTES=0)."""
+    import sqlite3
+
+    from app.jobs.results import PART_BYTES, result_document
+    from app.main import create_app
+    from bogie.dynamics.executors import SerialExecutor
+    from tests.app.conftest import BASE_URL
+
+    sweep = {**SWEEP, "v_end": 102.0, "dv": 0.2}  # 61 speeds: some 190 KB of JSON
+    for cache, database in ((64 << 20, tmp_path / "a.sqlite"), (0, tmp_path / "b.sqlite")):
+        settings = load_settings(database=database, workers=1, result_cache_bytes=cache)
+        app = create_app(settings, executor=SerialExecutor())  # its store: the SQLite file
+        with TestClient(app, base_url=BASE_URL) as c:
+            job = c.post("/api/v1/jobs", json=sweep).json()
+            assert read_events(c, job["id"])[-1]["data"]["status"] == "succeeded"
+            url = f"/api/v1/jobs/{job['id']}/result"
+            with c.stream("GET", url) as response:
+                chunks = list(response.iter_raw())
+            body = b"".join(chunks)
+            assert int(response.headers["content-length"]) == len(body) > 2 * PART_BYTES
+            assert [len(chunk) for chunk in chunks[:-1]] == [PART_BYTES] * (len(chunks) - 1)
+            stored = c.app.state.jobs  # type: ignore[attr-defined]
+            records = [r for _, r in stored.records_after(job["id"], 0)]
+            expected = result_document(stored.get(job["id"]), records)
+            assert json.loads(body) == json.loads(json.dumps(expected))
+            with sqlite3.connect(database) as db:
+                db.execute("DELETE FROM records WHERE job_id = ?", (job["id"],))
+            again = c.get(url).json()
+            assert (again == json.loads(body)) == (cache > 0)
+            csv = c.get(url, params={"format": "csv"})
+            assert csv.headers["content-type"].startswith("text/csv")
