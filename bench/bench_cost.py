@@ -3,17 +3,27 @@ measured CPU time, from the speed floor to 300 m/s (issue 13): the estimate shou
 factor 2 of the measurement. For each speed, both presets, from a small and a large
 disturbance (stationary and hunting motion), the CPU time of ``bogie simulate`` over a few
 simulated seconds, its estimate, and their ratio; the last line the range of the ratios.
+Then the continuation's model (its default request on both presets, and from 60 m/s) and the
+calibration's (one evaluation, for targets that need no branch, the fold C, and D), each
+against the CPU time of the same request.
 
     .venv/bin/python bench/bench_cost.py
 """
 
 from __future__ import annotations
 
+import json
 import time
+from pathlib import Path
+from typing import Any
 
 import bogie
+from bogie.dynamics.executors import SerialExecutor
+from bogie.studies import registry
 from bogie.studies.options import SPEED_FLOOR
 from bogie.studies.registry import cpu_seconds_per_second
+
+CALIBRATION = Path(__file__).resolve().parent.parent / "calibrations" / "gao2012.json"
 
 SPEEDS = (SPEED_FLOOR, 2.0, 5.0, 10.0, 20.0, 50.0, 80.0, 100.0, 150.0, 200.0, 300.0)
 
@@ -37,6 +47,41 @@ def main() -> None:
                       f"{estimate * 1e3:9.2f} ms {estimate / measured:6.2f}")  # fmt: skip
     print(f"estimate / measured over {len(ratios)} runs: {min(ratios):.2f} to {max(ratios):.2f}"
           " (goal: within 0.5 to 2)")  # fmt: skip
+    more = continuation_and_calibration()
+    print(f"continuation and calibration, estimate / measured: {min(more):.2f} to "
+          f"{max(more):.2f} (goal: within 0.5 to 2)")  # fmt: skip
+
+
+def continuation_and_calibration() -> list[float]:
+    """Estimate / measured of whole continuations and of one calibration evaluation."""
+    ratios = []
+    continuation = registry.get("continuation")
+    for preset, v_min in (("reference", 40.0), ("gao2012", 40.0), ("reference", 60.0)):
+        options = continuation.options.model_validate({"params": {"preset": preset},
+                                                       "v_min": v_min})  # fmt: skip
+        began = time.process_time()
+        orbits = sum(r["type"] == "orbit" for r in continuation.run(options, SerialExecutor(), []))
+        measured = time.process_time() - began
+        estimate = continuation.cost(options).cpu_seconds
+        ratios.append(estimate / measured)
+        print(f"continuation {preset:>9s} from {v_min:g} m/s ({orbits} cycles): measured "
+              f"{measured:7.2f} s, estimate {estimate:7.2f} s, ratio {ratios[-1]:.2f}")  # fmt: skip
+    calibration = registry.get("calibration")
+    request: dict[str, Any] = json.loads(CALIBRATION.read_text(encoding="utf-8"))
+    needs = {"no branch": ("hopf",), "to C": ("hopf", "fold"), "to D": ("",)}
+    for what, prefixes in needs.items():
+        targets = [t for t in request["targets"] if t["quantity"].startswith(prefixes)]
+        options = calibration.options.model_validate({**request, "targets": targets})
+        assert calibration.first is not None
+        began = time.process_time()
+        calibration.first(options, SerialExecutor())  # one evaluation, at the base values
+        measured = time.process_time() - began
+        cost = calibration.cost(options)
+        estimate = cost.cpu_seconds / cost.progress
+        ratios.append(estimate / measured)
+        print(f"calibration evaluation, targets {what:9s}: measured {measured:7.2f} s, "
+              f"estimate {estimate:7.2f} s, ratio {ratios[-1]:.2f}")  # fmt: skip
+    return ratios
 
 
 if __name__ == "__main__":

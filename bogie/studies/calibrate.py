@@ -61,27 +61,32 @@ class Quantity:
 
     unit: str
     meaning: str
+    # How many points of the branch from the Hopf point one evaluation follows to compute
+    # it, about (the cost model): none, to the fold C, on to the end of the stable cycles D.
+    branch_points: int = 0
 
 
+TO_FOLD, TO_END = 60, 200  # measured: 45 and 150-200 (bench/bench_cost.py)
 QUANTITIES: dict[str, Quantity] = {
     "hopf_speed": Quantity("m/s", "the linear critical speed V_A, the Hopf point of the "
                            "stationary solution"),
     "hopf_frequency": Quantity("Hz", "the frequency of the oscillation born at V_A"),
     "hopf_type": Quantity("-", "subcritical (the cycles born at V_A are unstable and exist "
                           "below it) or supercritical"),
-    "fold_speed": Quantity("m/s", "the nonlinear critical speed V_C, the fold of cycles"),
-    "fold_period": Quantity("s", "the period of the cycle at V_C"),
-    "fold_amplitude": Quantity("m", "max |yw1| on the cycle at V_C"),
+    "fold_speed": Quantity("m/s", "the nonlinear critical speed V_C, the fold of cycles",
+                           TO_FOLD),
+    "fold_period": Quantity("s", "the period of the cycle at V_C", TO_FOLD),
+    "fold_amplitude": Quantity("m", "max |yw1| on the cycle at V_C", TO_FOLD),
     "branch_point_speed": Quantity("m/s", "V_D, where the stable symmetric cycles end (the "
                                    "paper's D, a symmetry-breaking point; or a period "
-                                   "doubling or Neimark-Sacker point)"),
-    "branch_point_period": Quantity("s", "the period of the cycle at V_D"),
-    "branch_point_amplitude": Quantity("m", "max |yw1| on the cycle at V_D"),
+                                   "doubling or Neimark-Sacker point)", TO_END),
+    "branch_point_period": Quantity("s", "the period of the cycle at V_D", TO_END),
+    "branch_point_amplitude": Quantity("m", "max |yw1| on the cycle at V_D", TO_END),
     "branch_point_kind": Quantity("-", "how the stable symmetric cycles end at V_D: "
                                   "symmetry_breaking (the paper's D), period_doubling or "
-                                  "neimark_sacker"),
+                                  "neimark_sacker", TO_END),
     "base_frequency": Quantity("Hz", "1 / period of the symmetric cycle at a given speed, on "
-                               "the branch from C (stable up to D)"),
+                               "the branch from C (stable up to D)", TO_END),
 }  # fmt: skip
 HOPF_TYPES = ("subcritical", "supercritical")
 # The hopf_type constraint holds when the cycle of 0.1 mm lies this far (relative to V_A) on

@@ -59,6 +59,19 @@ def cpu_seconds_per_second(speed: float) -> float:
     return 8.5e-3 / speed + 2e-4 + 1.2e-5 * speed
 
 
+# The hunting wavelength of the bogie (its cycles' period is about this over the speed).
+HUNTING_WAVELENGTH = 30.0  # [m]: 0.36 s at 85 m/s (reference), 0.38 s at 89 m/s (gao2012)
+STATIONARY_POINT_CPU = 1.6e-3  # [s] a point of the root locus: equilibrium and eigenvalues
+
+
+def cpu_seconds_per_cycle_point(speed: float) -> float:
+    """Estimated CPU seconds of one point of a branch of cycles near ``speed`` [m/s]: some 34
+    periods' worth of integration (the Newton iterations on the half-period map, with the
+    sensitivities). Measured 20 to 29 ms a point over the default continuations of both
+    presets (bench/bench_cost.py)."""
+    return 34.0 * (HUNTING_WAVELENGTH / speed) * cpu_seconds_per_second(speed)
+
+
 @dataclass(frozen=True)
 class Study:
     """One study. ``records(options)`` is the deterministic record generator of a study run

@@ -201,6 +201,16 @@ def test_2_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None
         (error,) = response.json()["detail"]
         assert error["loc"] == ["body", "record"] and "s of CPU" in error["msg"]
         assert "BOGIE_MAX_CPU_SECONDS" in error["msg"]
+        # Continuation and calibration count too: cycles from the floor, 250 evaluations to D.
+        assert c.post("/api/v1/jobs", json={"kind": "continuation"}).status_code == 201
+        slow_cycles = {"kind": "continuation", "v_min": 1.0, "max_points": 2000}
+        many = {"kind": "calibration", "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
+                "targets": [{"quantity": "branch_point_speed", "value": 125.0}]}  # fmt: skip
+        for body, field in ((slow_cycles, "max_points"), (many, "max_evaluations")):
+            response = c.post("/api/v1/jobs", json=body)
+            assert response.status_code == 422, response.text
+            (error,) = response.json()["detail"]
+            assert error["loc"] == ["body", field] and "s of CPU" in error["msg"]
         # Within the estimate, past the deadline: hunting speeds for a while.
         long = {"kind": "sweep", "v_start": 100.0, "v_end": 110.0, "dv": 0.1, "record": 20.0}
         job = c.post("/api/v1/jobs", json=long).json()

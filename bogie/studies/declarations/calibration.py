@@ -20,7 +20,14 @@ from bogie.studies.calibrate import (
     evaluations_csv_rows,
 )
 from bogie.studies.options import Flags, Speed, Strict, StudyOptions, core_rule
-from bogie.studies.registry import Cost, Record, Study, register
+from bogie.studies.registry import (
+    STATIONARY_POINT_CPU,
+    Cost,
+    Record,
+    Study,
+    cpu_seconds_per_cycle_point,
+    register,
+)
 
 Quantity = Literal[tuple(QUANTITIES)]  # type: ignore[valid-type]
 
@@ -181,8 +188,13 @@ def csv(options: CalibrationOptions, records: Sequence[Record]) -> str:
 
 
 def cost(options: CalibrationOptions) -> Cost:
-    # The optimiser's evaluations, the central differences at the answer, the result.
-    return Cost(progress=options.max_evaluations + 2 * len(options.unknowns) + 1)
+    # The optimiser's evaluations, the central differences at the answer, the result; each
+    # the Hopf point and as much of the branch from it as its targets need.
+    evaluations = options.max_evaluations + 2 * len(options.unknowns) + 1
+    points = max(QUANTITIES[t.quantity].branch_points for t in options.targets)
+    one = 40 * STATIONARY_POINT_CPU + points * cpu_seconds_per_cycle_point(options.v_min)
+    return Cost(progress=evaluations, cpu_seconds=evaluations * one,
+                seconds_field="max_evaluations")  # fmt: skip
 
 
 def note(record: Record) -> str | None:

@@ -18,7 +18,14 @@ from bogie.studies.declarations.stationary import (
     stationary_part,
 )
 from bogie.studies.options import Disturbance, Speed, initial_state
-from bogie.studies.registry import Cost, Record, Study, register
+from bogie.studies.registry import (
+    STATIONARY_POINT_CPU,
+    Cost,
+    Record,
+    Study,
+    cpu_seconds_per_cycle_point,
+    register,
+)
 
 
 class ContinuationOptions(StationaryOptions):
@@ -86,8 +93,13 @@ def csv(options: Any, records: Sequence[Record]) -> str:
 def cost(options: ContinuationOptions) -> Cost:
     points = options.locus_points()
     # The Hopf point, the root locus and the points of the branches (at most).
+    # The costliest cycles are the slowest (the longest periods): an upper bound.
+    cpu = points * STATIONARY_POINT_CPU + options.max_points * cpu_seconds_per_cycle_point(
+        options.v_min
+    )
     return Cost(progress=1 + points + options.max_points, points=options.max_points,
-                grids={"locus_step": ("the root locus", points)})  # fmt: skip
+                grids={"locus_step": ("the root locus", points)}, cpu_seconds=cpu,
+                seconds_field="max_points")  # fmt: skip
 
 
 def note(record: Record) -> str | None:
