@@ -1,9 +1,12 @@
 """A property-based fuzz of the running service from its own OpenAPI schema (schemathesis's
 strategies, valid and invalid, driven by hypothesis): whatever a client sends, no response is a
-5xx and none hangs (each call has a timeout), also on the ids of jobs that exist."""
+5xx and none hangs (each call has a timeout), also on the ids of jobs that exist. Each body is
+also sent with one of its values (drawn) made hostile: a text with a lone surrogate (valid JSON
+as an escape, not valid UTF-8; schemathesis's strings are all UTF-8), a huge number."""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
 from typing import Any
 
@@ -11,6 +14,7 @@ import httpx2
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from hypothesis.errors import Unsatisfiable
 from schemathesis import GenerationMode
 
@@ -22,6 +26,33 @@ pytestmark = pytest.mark.slow
 LIMITS = {"BOGIE_MAX_SPEEDS": "4", "BOGIE_MAX_POINTS": "3", "BOGIE_MAX_SAMPLES": "20000",
           "BOGIE_MAX_SIMULATED_SECONDS": "10", "BOGIE_MAX_QUEUED_JOBS": "10000"}  # fmt: skip
 EXAMPLES = 40  # per operation and mode
+HOSTILE_SENT = 0  # (counted in the statuses under this key)
+HOSTILE = ("\udfff", "mu\ud800", "\udc00=1", 1e308, -1e308, 10**400, -(10**400), 5e-324)
+
+
+def _leaves(value: Any, path: tuple[Any, ...] = ()) -> Iterator[tuple[Any, ...]]:
+    """The paths to a JSON value's leaves (and to its keys: a key made hostile as well)."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            yield (*path, ("key", key))
+            yield from _leaves(item, (*path, key))
+    elif isinstance(value, list):
+        for index, item in enumerate(value):
+            yield from _leaves(item, (*path, index))
+    else:
+        yield path
+
+
+def _hostile(body: Any, path: tuple[Any, ...], value: Any) -> Any:
+    """``body`` with the leaf (or key) at ``path`` replaced by ``value``."""
+    if not path:
+        return value
+    head, rest = path[0], path[1:]
+    if isinstance(head, tuple):  # a key: renamed to str(value)
+        return {(str(value) if k == head[1] else k): v for k, v in body.items()}
+    copy = dict(body) if isinstance(body, dict) else list(body)
+    copy[head] = _hostile(body[head], rest, value)
+    return copy
 
 
 @pytest.fixture(scope="module")
@@ -33,16 +64,30 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
 
 
 def _fuzz(server: LiveServer, strategy: Any, statuses: dict[int, int]) -> None:
-    @given(case=strategy)
+    @given(case=strategy, data=st.data())
     @settings(max_examples=EXAMPLES, deadline=None, database=None,
               suppress_health_check=list(HealthCheck))  # fmt: skip
-    def check(case: Any) -> None:
+    def check(case: Any, data: st.DataObject) -> None:
         if case.path.endswith("/events"):  # a stream lasts as long as its job: read the backlog
             case.query = {**(case.query or {}), "after": 0}
         response = case.call(base_url=server.url, timeout=20)
         statuses[response.status_code] = statuses.get(response.status_code, 0) + 1
         label = f"{case.method} {case.path}"
         assert response.status_code < 500, (label, case.query, case.body, response.text)
+        if case.method == "POST" and isinstance(case.body, dict | list):
+            paths = list(_leaves(case.body))
+            if paths:
+                where, value = (
+                    data.draw(st.sampled_from(paths)),
+                    data.draw(st.sampled_from(HOSTILE)),
+                )
+                body = _hostile(case.body, where, value)
+                url = server.url + case.formatted_path
+                hostile = httpx2.post(url, content=json.dumps(body), timeout=20,
+                                      headers={"content-type": "application/json"})  # fmt: skip
+                statuses[hostile.status_code] = statuses.get(hostile.status_code, 0) + 1
+                statuses[HOSTILE_SENT] = statuses.get(HOSTILE_SENT, 0) + 1
+                assert hostile.status_code < 500, (label, body, hostile.text)
 
     check()
 
@@ -59,6 +104,7 @@ def test_no_input_makes_a_server_error_or_a_hang(server: LiveServer) -> None:
             except Unsatisfiable:  # no invalid input exists (no inputs, or any string fits)
                 assert mode is GenerationMode.NEGATIVE
     assert statuses.get(201, 0) > 0 and statuses.get(422, 0) > 0  # both sides were reached
+    assert statuses.get(HOSTILE_SENT, 0) >= EXAMPLES  # and the hostile bodies sent
 
     # The operations on one job, on the ids of jobs the fuzzer created.
     jobs = httpx2.get(f"{server.url}/api/v1/jobs", params={"limit": 5}, timeout=10).json()
