@@ -12,9 +12,9 @@ ROOT = Path(__file__).resolve().parents[1]
 # package -> prefixes it must never import
 FORBIDDEN = {
     "bogie": ("app", "fastapi", "starlette", "uvicorn", "sqlite3", "logging.config"),
-    "bogie/dynamics": ("bogie.model", "bogie.studies", "bogie.cli"),
-    "bogie/model": ("bogie.studies", "bogie.cli"),
-    "bogie/studies": ("bogie.cli",),
+    "bogie/dynamics": ("bogie.model", "bogie.studies", "bogie.cli", "bogie.client"),
+    "bogie/model": ("bogie.studies", "bogie.cli", "bogie.client"),
+    "bogie/studies": ("bogie.cli", "bogie.client"),
 }
 
 

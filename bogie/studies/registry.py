@@ -67,7 +67,8 @@ class Study:
     as CSV text; ``cost(options)``; ``summary(document)`` the lines the CLI prints at the
     end; ``note(record)`` a line printed as a record arrives (a special point), or None;
     ``failed(document)`` whether the CLI exits 1; ``figure(document)`` a Plotly figure (for
-    ``--html``), or None."""
+    ``--html``), or None; ``from_document(document)`` the core's result object read back from
+    the document (a sweep's :class:`SweepResult`; by default the document itself)."""
 
     name: str
     title: str
@@ -87,6 +88,7 @@ class Study:
     command: str | None = None  # the CLI's subcommand, when it is not the name
     unit: str = "records"  # what progress counts
     counts: Callable[[Record], bool] = lambda record: True  # whether a record is progress
+    from_document: Callable[[Record], Any] = lambda document: document
 
     def __post_init__(self) -> None:
         if (self.records is None) == (self.custom_run is None):

@@ -220,4 +220,5 @@ STUDY = register(Study(
     description=SweepOptions.__doc__ or "", options=SweepOptions, custom_run=run,
     document=document, csv=csv, cost=cost, summary=summary, note=note, failed=failed,
     figure=figure, unit="speeds", counts=lambda record: not record.get("refined"),
+    from_document=SweepResult.from_dict,
 ))  # fmt: skip

@@ -1,0 +1,218 @@
+"""The Python client against a real server (``bogie-lab serve`` in its own process): a sweep
+submitted, streamed through a proxy that drops the connection in the middle of the records
+(the client reconnects with Last-Event-ID), compared with the service's result and with the
+same request run in the core; a token-protected server; a bad request's 422; and a cancel."""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx2
+import pytest
+
+from bogie.client import Client, Job, ServiceError
+from bogie.studies import registry
+from bogie.studies.sweep import SweepResult
+from tests.app.live import LiveServer
+
+ROOT = Path(__file__).resolve().parents[1]
+TOKEN = "a-client-token-of-sixteen-or-more-characters"
+# Both directions on the server's 2 workers: one chunk a direction, as in the core's serial
+# run, so the records are the same to the bit (only the two directions interleave).
+SWEEP = {"kind": "sweep", "params": {"preset": "reference"}, "v_start": 82.0, "v_end": 92.0,
+         "dv": 1.0, "direction": "both", "transient": 1.0, "record": 4.0}  # fmt: skip
+
+
+class DroppingProxy:
+    """A TCP proxy to ``port`` that cuts its first ``drops`` connections after ``limit`` bytes
+    from the server (in the middle of an event, as a network would), both ways at once."""
+
+    def __init__(self, port: int, limit: int, drops: int) -> None:
+        self.upstream, self.limit, self.drops = port, limit, drops
+        self.connections = self.dropped = 0
+        self.drop_times: list[float] = []
+        self._listener = socket.create_server(("127.0.0.1", 0))
+        self.url = f"http://127.0.0.1:{self._listener.getsockname()[1]}"
+        self._lock = threading.Lock()
+        threading.Thread(target=self._accept, daemon=True).start()
+
+    def _accept(self) -> None:
+        while True:
+            try:
+                downstream, _ = self._listener.accept()
+            except OSError:
+                return  # closed
+            upstream = socket.create_connection(("127.0.0.1", self.upstream))
+            with self._lock:
+                self.connections += 1
+                cut = self.connections <= self.drops
+            pair = (downstream, upstream)
+            threading.Thread(target=self._pump, args=(downstream, upstream, None, pair),
+                             daemon=True).start()  # fmt: skip
+            threading.Thread(target=self._pump,
+                             args=(upstream, downstream, self.limit if cut else None, pair),
+                             daemon=True).start()  # fmt: skip
+
+    def _pump(self, source: socket.socket, target: socket.socket, limit: int | None,
+              pair: tuple[socket.socket, socket.socket]) -> None:  # fmt: skip
+        sent = 0
+        try:
+            while data := source.recv(65536):
+                if limit is not None and sent + len(data) >= limit:
+                    target.sendall(data[: limit - sent])
+                    with self._lock:
+                        self.dropped += 1
+                        self.drop_times.append(time.time())
+                    break
+                target.sendall(data)
+                sent += len(data)
+        except OSError:
+            pass
+        for end in pair:  # the other pump's recv returns too
+            try:
+                end.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            end.close()
+
+    def close(self) -> None:
+        self._listener.close()
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
+    live = LiveServer(tmp_path_factory.mktemp("client") / "jobs.sqlite").start()
+    yield live
+    live.stop()
+
+
+@pytest.fixture
+def client(server: LiveServer) -> Iterator[Client]:
+    with Client(server.url) as client:
+        yield client
+
+
+def stream_bytes(url: str, job_id: str) -> int:
+    """The size of the whole event stream of a finished job (headers included, roughly)."""
+    with httpx2.stream("GET", f"{url}/api/v1/jobs/{job_id}/events", timeout=60) as response:
+        return sum(len(chunk) for chunk in response.iter_raw()) + 300
+
+
+def by_path(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    return sorted(records, key=lambda r: (r["direction"], r["index"]))
+
+
+def test_a_stream_dropped_in_the_middle_yields_every_record_once_as_the_api_and_the_core(
+    server: LiveServer, client: Client
+) -> None:
+    job = client.submit(SWEEP)
+    assert isinstance(job, Job) and job.kind == "sweep"
+    first = list(client.stream(job))  # while it runs
+    finished = client.wait(job, timeout=120)
+    assert finished.status == "succeeded", finished.error
+    assert len(first) == finished.info["records"] == 22
+
+    # Again through a proxy that cuts three connections, each a quarter of the way through
+    # what it carries (after the headers and some records, inside an event).
+    limit = stream_bytes(server.url, job.id) // 4
+    proxy = DroppingProxy(server.port, limit=limit, drops=3)
+    try:
+        with Client(proxy.url) as through:
+            again = list(through.stream(job.id))
+    finally:
+        proxy.close()
+    assert proxy.dropped == 3 and proxy.connections == 4
+    assert again == first
+
+    document = client.document(job)
+    assert document["job"] == {"id": job.id, "kind": "sweep", "status": "succeeded",
+                               "complete": True, "records": 22}  # fmt: skip
+    assert first == document["records"]  # the service's result: the same records, same order
+
+    # The same request in the core, in this process.
+    study = registry.get("sweep")
+    options = study.parse({k: v for k, v in finished.info["spec"].items() if k != "kind"})
+    core = list(study.run(options))
+    assert by_path(first) == by_path(core)  # exactly: JSON keeps every float's bits
+
+    result = client.result(job)
+    assert isinstance(result, SweepResult)
+    expected = study.document(options, core)
+    assert by_path(result.to_dict()["records"]) == by_path(expected["records"])
+    assert result.ranges("up") == SweepResult.from_dict(expected).ranges("up")
+    assert result.ranges("down") == SweepResult.from_dict(expected).ranges("down")
+
+
+def test_a_stream_dropped_while_the_job_runs_resumes(server: LiveServer, client: Client) -> None:
+    job = client.submit({**SWEEP, "v_start": 80.0, "v_end": 100.0, "record": 10.0})
+    proxy = DroppingProxy(server.port, limit=6000, drops=2)  # after a record or two
+    try:
+        with Client(proxy.url) as through:
+            records = list(through.stream(job))
+    finally:
+        proxy.close()
+    finished = client.wait(job, timeout=120)
+    assert finished.status == "succeeded", finished.error
+    assert proxy.dropped == 2 and proxy.connections == 3
+    assert proxy.drop_times[0] < finished.info["finished"]  # the first while it ran
+    assert [r["index"] for r in records if r["direction"] == "up"] == list(range(21))
+    assert [r["index"] for r in records if r["direction"] == "down"] == list(range(21))
+    assert records == client.document(job)["records"]
+
+
+def test_a_token_protected_server_works_through_the_client(tmp_path: Path) -> None:
+    live = LiveServer(tmp_path / "jobs.sqlite", BOGIE_TOKEN=TOKEN).start()
+    try:
+        with Client(live.url) as anonymous:
+            with pytest.raises(ServiceError) as refused:
+                anonymous.submit(SWEEP)
+            assert refused.value.status == 401 and "bearer token" in refused.value.detail
+        with Client(live.url, token="not-the-token-but-long-enough") as wrong:
+            with pytest.raises(ServiceError) as refused:
+                wrong.jobs()
+            assert refused.value.status == 403
+        with Client(live.url, token=TOKEN) as client:
+            job = client.submit("sweep", **{k: v for k, v in SWEEP.items() if k != "kind"})
+            with Client(live.url) as anonymous:  # closed reads: the stream needs it too
+                with pytest.raises(ServiceError) as refused:
+                    next(iter(anonymous.stream(job)))
+                assert refused.value.status == 401
+            records = list(client.stream(job))
+            assert client.wait(job, timeout=120).status == "succeeded"
+            assert [j.id for j in client.jobs()] == [job.id]
+            assert client.job(job.id).info["records"] == len(records) == 22
+            assert records == client.document(job)["records"]
+            assert isinstance(client.result(job), SweepResult)
+    finally:
+        live.stop()
+
+
+def test_a_bad_request_raises_the_services_422_detail(client: Client) -> None:
+    with pytest.raises(ServiceError) as bad:
+        client.submit("sweep", v_start=90.0, v_end=80.0, dv=1.0)
+    error = bad.value
+    assert error.status == 422
+    assert [e["loc"][-1] for e in error.detail] == ["dv"]
+    assert "dv must have the sign of v_end - v_start" in str(error)
+    assert "dv: " in str(error) and "POST" in str(error)
+    with pytest.raises(ServiceError) as unknown:
+        client.job("0" * 32)
+    assert unknown.value.status == 404
+
+
+def test_cancel_stops_a_running_job_and_keeps_a_finished_one(client: Client) -> None:
+    long = {**SWEEP, "v_start": 60.0, "v_end": 130.0, "dv": 0.1, "record": 20.0}
+    job = client.submit(long)
+    cancelled = client.cancel(job)
+    assert cancelled.status == "cancelled"
+    records = list(client.stream(job))  # ends at the end event
+    assert len(records) < 2 * 701
+    done = client.wait(job, timeout=30)
+    assert done.status == "cancelled" and done.info["records"] == len(records)
+    assert client.cancel(job).status == "cancelled"  # again: nothing deleted
+    assert client.job(job).status == "cancelled"
