@@ -1,10 +1,12 @@
 """The Python client against a real server (``bogie-lab serve`` in its own process): a sweep
 submitted, streamed through a proxy that drops the connection in the middle of the records
 (the client reconnects with Last-Event-ID), compared with the service's result and with the
-same request run in the core; a token-protected server; a bad request's 422; and a cancel."""
+same request run in the core; a token-protected server; a bad request's 422; a cancel; and
+the example notebook's code, run against the server and with a server of its own."""
 
 from __future__ import annotations
 
+import json
 import socket
 import threading
 import time
@@ -21,6 +23,7 @@ from bogie.studies.sweep import SweepResult
 from tests.app.live import LiveServer
 
 ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOK = ROOT / "examples" / "client.ipynb"
 TOKEN = "a-client-token-of-sixteen-or-more-characters"
 # Both directions on the server's 2 workers: one chunk a direction, as in the core's serial
 # run, so the records are the same to the bit (only the two directions interleave).
@@ -206,13 +209,59 @@ def test_a_bad_request_raises_the_services_422_detail(client: Client) -> None:
 
 
 def test_cancel_stops_a_running_job_and_keeps_a_finished_one(client: Client) -> None:
-    long = {**SWEEP, "v_start": 60.0, "v_end": 130.0, "dv": 0.1, "record": 20.0}
-    job = client.submit(long)
+    job = client.submit({**SWEEP, "v_start": 60.0, "v_end": 130.0, "dv": 0.1, "record": 20.0})
+    stream = client.stream(job)
+    next(stream)  # it runs
+    stream.close()
     cancelled = client.cancel(job)
     assert cancelled.status == "cancelled"
-    records = list(client.stream(job))  # ends at the end event
-    assert len(records) < 2 * 701
+    records = list(client.stream(job))  # to the end event
+    assert 1 <= len(records) < 2 * 701
     done = client.wait(job, timeout=30)
     assert done.status == "cancelled" and done.info["records"] == len(records)
-    assert client.cancel(job).status == "cancelled"  # again: nothing deleted
+    time.sleep(0.5)
+    assert client.job(job).info["records"] == len(records)  # nothing more is computed
+    assert client.cancel(job).status == "cancelled"  # a finished job: kept, not deleted
     assert client.job(job).status == "cancelled"
+
+
+def run_notebook(path: Path) -> dict[str, Any]:
+    """The notebook's code cells run in order in one namespace (as a kernel would, without
+    the display of each cell's last value); that namespace."""
+    notebook = json.loads(path.read_text(encoding="utf-8"))
+    cells = [c for c in notebook["cells"] if c["cell_type"] == "code"]
+    assert cells and all(not c["outputs"] and c["execution_count"] is None for c in cells)
+    namespace: dict[str, Any] = {}
+    try:
+        for number, cell in enumerate(cells):
+            exec(compile("".join(cell["source"]), f"{path.name}, cell {number}", "exec"), namespace)
+    finally:
+        server = namespace.get("server")
+        if server is not None and server.poll() is None:  # (it failed before its last cell)
+            server.kill()
+            server.wait(10)
+    return namespace
+
+
+def test_the_example_notebook_runs_against_a_server(
+    server: LiveServer, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("BOGIE_URL", server.url)
+    monkeypatch.delenv("BOGIE_TOKEN", raising=False)
+    namespace = run_notebook(NOTEBOOK)
+    result, job = namespace["result"], namespace["job"]
+    assert isinstance(result, SweepResult) and len(result.records) == 62
+    assert namespace["server"] is None  # it used the one at BOGIE_URL
+    with Client(server.url) as client:
+        assert client.job(job).status == "succeeded"
+        assert result.to_dict()["records"] == client.document(job)["records"]
+    names = {trace.name for trace in namespace["figure"].data}
+    assert {"up: Σ1", "up: R(Σ2)", "down: Σ1", "down: R(Σ2)"} <= names, names
+
+
+def test_the_example_notebook_starts_a_server_of_its_own(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("BOGIE_URL", raising=False)
+    monkeypatch.delenv("BOGIE_TOKEN", raising=False)
+    namespace = run_notebook(NOTEBOOK)
+    assert namespace["server"].returncode is not None  # stopped by the last cell
+    assert len(namespace["result"].records) == 62
