@@ -171,8 +171,9 @@ class Client:
 
     def result(self, job: JobRef) -> Any:
         """The job's result as the core returns it: the study's ``from_document`` of its
-        document (a :class:`bogie.studies.sweep.SweepResult` for a sweep; for the other
-        studies the document ``study.compute`` returns), from the records so far."""
+        document (a :class:`bogie.studies.sweep.SweepResult` for a sweep, a
+        :class:`bogie.SimulationResult` for a simulation, None before its record; for the
+        other studies the document ``study.compute`` returns), from the records so far."""
         document = self.document(job)
         header = document.pop("job", {})
         study = registry.studies().get(header.get("kind", ""))

@@ -15,8 +15,10 @@ from pathlib import Path
 from typing import Any
 
 import httpx2
+import numpy as np
 import pytest
 
+from bogie import SimulationResult, presets, simulate, state
 from bogie.client import Client, Job, ServiceError
 from bogie.studies import registry
 from bogie.studies.sweep import SweepResult
@@ -149,6 +151,26 @@ def test_a_stream_dropped_in_the_middle_yields_every_record_once_as_the_api_and_
     assert by_path(result.to_dict()["records"]) == by_path(expected["records"])
     assert result.ranges("up") == SweepResult.from_dict(expected).ranges("up")
     assert result.ranges("down") == SweepResult.from_dict(expected).ranges("down")
+
+
+def test_a_simulation_comes_back_as_the_cores_simulation_result(client: Client) -> None:
+    job = client.submit("simulate", speed=100.0, t_end=1.0, sample_rate=50.0)
+    assert client.wait(job, timeout=120).status == "succeeded"
+    result = client.result(job)
+    assert isinstance(result, SimulationResult)
+    core = simulate(presets.get("reference"), 100.0, state(yw1=0.012), 1.0, sample_rate=50.0)
+    assert result.to_dict() == core.to_dict()
+    assert np.array_equal(result.y, core.y) and result.last_step == core.last_step
+
+
+def test_another_study_comes_back_as_the_document_the_core_computes(client: Client) -> None:
+    job = client.submit("stationary", v_min=70.0, v_max=100.0, locus_step=5.0)
+    finished = client.wait(job, timeout=120)
+    assert finished.status == "succeeded", finished.error
+    study = registry.get("stationary")
+    options = study.parse({k: v for k, v in finished.info["spec"].items() if k != "kind"})
+    assert client.result(job) == study.compute(options)  # without the document's job entry
+    assert client.document(job)["job"]["complete"] is True
 
 
 def test_a_stream_dropped_while_the_job_runs_resumes(server: LiveServer, client: Client) -> None:

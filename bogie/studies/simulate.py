@@ -6,9 +6,10 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from numpy.typing import ArrayLike
 
-from bogie.dynamics.integration import Section, Trajectory, integrate
+from bogie.dynamics.integration import Crossings, Section, StepStatistics, Trajectory, integrate
 from bogie.errors import InputError
 from bogie.model.equations import STATE_NAMES
 from bogie.model.params import BogieParams
@@ -48,6 +49,7 @@ class SimulationResult(Trajectory):
             "message": self.message,
             "t_final": self.t_final,
             "y_final": self.y_final.tolist(),
+            "last_step": self.last_step,
             "stats": self.stats.as_dict(),
             "peaks": self.amplitudes.tolist(),  # (the format's name)
             "t": self.t.tolist(),
@@ -58,6 +60,41 @@ class SimulationResult(Trajectory):
                 "y": self.crossings.y.tolist(),
             },
         }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> SimulationResult:
+        """A result read back from the ``bogie.simulation`` JSON format (the inverse of
+        :meth:`to_dict`; ``last_step`` is NaN in documents written before it was kept)."""
+        if data.get("format") != "bogie.simulation" or data.get("version") != FORMAT_VERSION:
+            raise InputError(
+                f"not a bogie.simulation version {FORMAT_VERSION} document: format "
+                f"{data.get('format')!r}, version {data.get('version')!r}"
+            )
+        n = len(data["state_names"])
+
+        def rows(values: list[list[float]]) -> np.ndarray:
+            return np.asarray(values, dtype=np.float64).reshape(-1, n)
+
+        crossings = data["crossings"]
+        return cls(
+            t=np.asarray(data["t"], dtype=np.float64),
+            y=rows(data["y"]),
+            crossings=Crossings(np.asarray(crossings["t"], dtype=np.float64),
+                                rows(crossings["y"]),
+                                np.asarray(crossings["section"], dtype=np.int8)),
+            t_final=float(data["t_final"]),
+            y_final=np.asarray(data["y_final"], dtype=np.float64),
+            last_step=float(data.get("last_step", math.nan)),
+            method=data["method"],
+            amplitudes=np.asarray(data["peaks"], dtype=np.float64),
+            status=data["status"],
+            message=data["message"],
+            stats=StepStatistics(**data["stats"]),
+            speed=float(data["speed"]),
+            params=BogieParams(**data["params"]),
+            rtol=float(data["rtol"]),
+            atol=float(data["atol"]),
+        )  # fmt: skip
 
 
 def simulate(

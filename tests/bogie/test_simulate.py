@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import bogie
-from bogie import InputError, ParameterError, presets, simulate, state
+from bogie import InputError, ParameterError, SimulationResult, presets, simulate, state
 from bogie.model.reference import reference_rhs
 
 REFERENCE = presets.get("reference")
@@ -140,3 +140,22 @@ def test_a_simulation_is_the_bogie_trajectory_with_its_settings() -> None:
     for kind in (bogie.dynamics.Trajectory, bogie.SimulationResult, AttractorRecord, SweepRecord):
         assert issubclass(kind, Outcome)
         assert [f.name for f in fields(kind)].count("status") == 1
+
+
+def test_result_reads_back_from_json() -> None:
+    result = simulate(REFERENCE, 100.0, Y0, 1.0, sample_rate=50.0)
+    read = SimulationResult.from_dict(json.loads(json.dumps(result.to_dict())))
+    for name in ("t", "y", "y_final", "amplitudes"):
+        assert np.array_equal(getattr(read, name), getattr(result, name)), name
+    for name in ("t", "y", "section"):
+        assert np.array_equal(getattr(read.crossings, name), getattr(result.crossings, name))
+    assert read.crossings.section.dtype == result.crossings.section.dtype
+    assert read.y.shape == result.y.shape and read.crossings.y.shape == result.crossings.y.shape
+    for name in ("t_final", "last_step", "method", "status", "message", "stats", "speed",
+                 "params", "rtol", "atol"):  # fmt: skip
+        assert getattr(read, name) == getattr(result, name), name
+    assert read.to_dict() == result.to_dict()
+    unsampled = simulate(REFERENCE, 100.0, Y0, 0.5, sample_rate=None)
+    assert SimulationResult.from_dict(unsampled.to_dict()).y.shape == unsampled.y.shape
+    with pytest.raises(InputError, match=r"not a bogie\.simulation"):
+        SimulationResult.from_dict({"format": "bogie.sweep", "version": 1})

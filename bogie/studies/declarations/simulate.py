@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
-from typing import Annotated
+from typing import Annotated, Any
 
 from pydantic import Field
 
@@ -43,6 +43,13 @@ def records(options: SimulateOptions) -> Iterator[Record]:
 
 def document(options: SimulateOptions, records: Sequence[Record]) -> Record:
     return dict(records[0]) if records else {"format": "bogie.simulation"}
+
+
+def from_document(document: Record) -> Any:
+    """The :class:`SimulationResult` of the document; None for a job's without its record."""
+    from bogie.studies.simulate import SimulationResult
+
+    return SimulationResult.from_dict(document) if "version" in document else None
 
 
 def csv(options: SimulateOptions, records: Sequence[Record]) -> str:
@@ -85,4 +92,5 @@ STUDY = register(Study(
     name="simulate", title="integrate the bogie at one speed",
     description=SimulateOptions.__doc__ or "", options=SimulateOptions, records=records,
     document=document, csv=csv, cost=cost, summary=summary, failed=_failed,
+    from_document=from_document,
 ))  # fmt: skip
