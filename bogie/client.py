@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import httpx2
@@ -27,7 +27,6 @@ from bogie.errors import BogieError
 from bogie.studies import registry
 
 FINISHED = ("succeeded", "failed", "cancelled")
-STREAM_ENDED = (*FINISHED, "interrupted")  # the statuses whose stream ends (as the service's)
 
 
 class ServiceError(BogieError):
@@ -40,14 +39,19 @@ class ServiceError(BogieError):
 
 
 def describe(detail: Any) -> str:
-    """A service error's ``detail`` as one line: a 422's errors as ``field: message; ...``."""
-    if isinstance(detail, list):
-        return "; ".join(
-            ".".join(str(part) for part in error.get("loc", ())[1:] or error.get("loc", ()))
-            + f": {error.get('msg', error)}" if isinstance(error, dict) else str(error)
-            for error in detail
-        )  # fmt: skip
-    return str(detail)
+    """A service error's ``detail`` as one line: a 422's errors as ``field: message; ...``
+    (the field's ``loc`` without its leading ``body``)."""
+    if not isinstance(detail, list):
+        return str(detail)
+
+    def one(error: Any) -> str:
+        if not isinstance(error, dict):
+            return str(error)
+        loc = list(error.get("loc", ()))
+        where = loc[1:] if loc[:1] == ["body"] and len(loc) > 1 else loc
+        return f"{'.'.join(str(part) for part in where)}: {error.get('msg', '')}"
+
+    return "; ".join(one(error) for error in detail)
 
 
 @dataclass(frozen=True)
@@ -58,7 +62,7 @@ class Job:
     id: str
     kind: str
     status: str
-    info: dict[str, Any]
+    info: dict[str, Any] = field(compare=False, repr=False)
 
     @classmethod
     def of(cls, info: dict[str, Any]) -> Job:
@@ -82,8 +86,10 @@ def _id(job: JobRef) -> str:
 
 class Client:
     """The jobs API of the service at ``url``, with ``token`` (its ``BOGIE_TOKEN``) sent as a
-    bearer token where one is set. ``timeout`` [s] bounds each request; a stream waits up to
-    ``stream_timeout`` [s] for a byte (the service sends a keepalive every 15 s)."""
+    bearer token where one is set, on the event streams too (the service takes it there: its
+    tickets are for a browser's EventSource, which sends no header). ``timeout`` [s] bounds
+    each request; a stream waits up to ``stream_timeout`` [s] for a byte (the service sends a
+    keepalive every 15 s) and reconnects up to ``retries`` times in a row without a record."""
 
     def __init__(
         self,
@@ -93,13 +99,12 @@ class Client:
         timeout: float = 30.0,
         stream_timeout: float = 60.0,
         retries: int = 5,
-        transport: httpx2.BaseTransport | None = None,
     ) -> None:
         headers = {"Authorization": f"Bearer {token}"} if token else {}
         self.url = url.rstrip("/")
         self.retries, self.stream_timeout = retries, stream_timeout
         self._http = httpx2.Client(base_url=f"{self.url}/api/v1", headers=headers,
-                                   timeout=timeout, transport=transport)  # fmt: skip
+                                   timeout=timeout)  # fmt: skip
 
     def close(self) -> None:
         self._http.close()

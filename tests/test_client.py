@@ -224,7 +224,11 @@ def test_a_bad_request_raises_the_services_422_detail(client: Client) -> None:
     assert error.status == 422
     assert [e["loc"][-1] for e in error.detail] == ["dv"]
     assert "dv must have the sign of v_end - v_start" in str(error)
-    assert "dv: " in str(error) and "POST" in str(error)
+    assert "422: sweep.dv: " in str(error) and str(error).startswith("POST ")
+    with pytest.raises(ServiceError) as unknown_kind:
+        client.submit("no-such-study", speed=100.0)
+    assert unknown_kind.value.status == 422
+    assert all(name in str(unknown_kind.value) for name in registry.studies())
     with pytest.raises(ServiceError) as unknown:
         client.job("0" * 32)
     assert unknown.value.status == 404
