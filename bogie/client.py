@@ -89,7 +89,8 @@ class Client:
     bearer token where one is set, on the event streams too (the service takes it there: its
     tickets are for a browser's EventSource, which sends no header). ``timeout`` [s] bounds
     each request; a stream waits up to ``stream_timeout`` [s] for a byte (the service sends a
-    keepalive every 15 s) and reconnects up to ``retries`` times in a row without a record."""
+    keepalive every 15 s) and reconnects up to ``retries`` times in a row without a record,
+    waiting 0.1 s, 0.2 s, ... up to 2 s between (10: about 13 s, a restart of the service)."""
 
     def __init__(
         self,
@@ -98,7 +99,7 @@ class Client:
         *,
         timeout: float = 30.0,
         stream_timeout: float = 60.0,
-        retries: int = 5,
+        retries: int = 10,
     ) -> None:
         headers = {"Authorization": f"Bearer {token}"} if token else {}
         self.url = url.rstrip("/")

@@ -190,6 +190,39 @@ def test_a_stream_dropped_while_the_job_runs_resumes(server: LiveServer, client:
     assert records == client.document(job)["records"]
 
 
+@pytest.mark.slow
+def test_a_stream_outlives_a_killed_server_and_its_restart(tmp_path: Path) -> None:
+    database = tmp_path / "jobs.sqlite"
+    first = LiveServer(database).start()
+    second = LiveServer(database)  # on the same port, started while the client reconnects
+    second.port, second.url = first.port, first.url
+    body = {**SWEEP, "v_start": 60.0, "v_end": 100.0, "dv": 0.25, "record": 10.0}
+    restart = threading.Thread(target=second.start)
+    try:
+        with Client(first.url, retries=100) as client:  # patience for a slow start
+            job = client.submit(body)
+            records = []
+            for record in client.stream(job):
+                records.append(record)
+                if len(records) == 20:
+                    assert client.job(job).status == "running"
+                    first.kill()  # mid-sweep: no end event, the connection reset
+                    restart.start()
+            restart.join()
+            finished = client.wait(job, timeout=120)
+            stored = client.document(job)["records"]
+    finally:
+        first.stop()
+        if restart.ident is not None:
+            restart.join()
+        second.stop()
+    assert finished.status == "succeeded", finished.error
+    assert records == stored  # each once, in the order stored
+    for direction in ("up", "down"):
+        indices = [r["index"] for r in records if r["direction"] == direction]
+        assert indices == list(range(161)), direction
+
+
 def test_a_token_protected_server_works_through_the_client(tmp_path: Path) -> None:
     live = LiveServer(tmp_path / "jobs.sqlite", BOGIE_TOKEN=TOKEN).start()
     try:
