@@ -201,7 +201,7 @@ class Client:
                         time.sleep(float(response.headers.get("Retry-After", 1)))
                         continue
                     _raise_for_status(response)
-                    for event in _events(response.iter_lines()):
+                    for event in server_sent_events(response.iter_lines()):
                         if event.get("event") == "end":
                             return
                         if event.get("event") == "record" and int(event["id"]) > last:
@@ -216,7 +216,7 @@ class Client:
             time.sleep(min(0.1 * 2 ** (failures - 1), 2.0))
 
 
-def _events(lines: Iterator[str]) -> Iterator[dict[str, str]]:
+def server_sent_events(lines: Iterator[str]) -> Iterator[dict[str, str]]:
     """Server-Sent Events (``{"id", "event", "data"}``) from a stream's lines."""
     event: dict[str, str] = {}
     for line in lines:

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from bogie import SimulationResult, presets, simulate, state
-from bogie.client import Client, Job, ServiceError
+from bogie.client import Client, Job, ServiceError, describe, server_sent_events
 from bogie.studies import registry
 from bogie.studies.sweep import SweepResult
 from tests.app.live import LiveServer
@@ -282,6 +282,17 @@ def test_cancel_stops_a_running_job_and_keeps_a_finished_one(client: Client) -> 
     assert client.job(job).info["records"] == len(records)  # nothing more is computed
     assert client.cancel(job).status == "cancelled"  # a finished job: kept, not deleted
     assert client.job(job).status == "cancelled"
+
+
+def test_events_are_read_as_the_sse_format_says() -> None:
+    lines = ["id: 1", "event: record", 'data: {"a":', "data: 1}", "", ": keepalive", "",
+             "event:end", "data:{}", "", "id: 2"]  # (an event cut off: not yielded)  # fmt: skip
+    assert list(server_sent_events(iter(lines))) == [
+        {"id": "1", "event": "record", "data": '{"a":\n1}'}, {"event": "end", "data": "{}"},
+    ]  # fmt: skip
+    assert describe([{"loc": ["body", "sweep", "dv"], "msg": "bad"},
+                     {"loc": ["query", "limit"], "msg": "too big"}]) == (
+        "sweep.dv: bad; query.limit: too big")  # fmt: skip
 
 
 def run_notebook(path: Path) -> dict[str, Any]:
