@@ -52,7 +52,11 @@ class DroppingProxy:
                 downstream, _ = self._listener.accept()
             except OSError:
                 return  # closed
-            upstream = socket.create_connection(("127.0.0.1", self.upstream))
+            try:
+                upstream = socket.create_connection(("127.0.0.1", self.upstream))
+            except OSError:
+                downstream.close()  # the server is down: as a refused connection
+                continue
             with self._lock:
                 self.connections += 1
                 cut = self.connections <= self.drops
