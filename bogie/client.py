@@ -158,12 +158,12 @@ class Client:
 
     def cancel(self, job: JobRef) -> Job:
         """Cancel an unfinished job; a finished one is returned as it is (and kept)."""
-        current = self.job(job)
-        if current.finished:
-            return current
-        response = self._request("DELETE", f"/jobs/{current.id}")
-        # 204: it finished meanwhile, and a finished job's DELETE deletes it.
-        return Job.of(response.json()) if response.status_code == 200 else current
+        try:
+            return Job.of(self._request("POST", f"/jobs/{_id(job)}/cancel").json())
+        except ServiceError as exc:
+            if exc.status != 409:  # 409: it has finished (and is kept)
+                raise
+            return self.job(job)
 
     def delete(self, job: JobRef) -> None:
         """Delete a finished job with its records (an unfinished one is cancelled instead)."""

@@ -160,6 +160,15 @@ def delete_job(jobs: Jobs, job_id: JobId) -> Any:
     return JobPublic.of(cancelled, time.time())
 
 
+@router.post(
+    "/{job_id}/cancel",
+    dependencies=[CanWrite],
+    summary="Cancel an unfinished job (409 for a finished one, which is kept)",
+)
+def cancel_job(jobs: Jobs, job_id: JobId) -> JobPublic:
+    return JobPublic.of(jobs.cancel(job_id), time.time())
+
+
 @router.post("/{job_id}/resume", dependencies=[CanWrite], summary="Resume an interrupted job")
 def resume_job(jobs: Jobs, job_id: JobId) -> JobPublic:
     return JobPublic.of(jobs.resume(job_id), time.time())

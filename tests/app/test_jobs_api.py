@@ -107,6 +107,19 @@ def test_delete_cancels_a_running_job_within_a_second_then_deletes_it(client: Te
     assert client.delete(f"/api/v1/jobs/{job['id']}").status_code == 404
 
 
+def test_cancel_stops_an_unfinished_job_and_never_deletes(client: TestClient) -> None:
+    """POST /cancel: no race with the job's end (a DELETE of a job that has just finished
+    deletes it): a finished job is kept and the answer is 409."""
+    job = submit(client, LONG_SWEEP)
+    read_events(client, job["id"], stop_after=2)
+    cancelled = client.post(f"/api/v1/jobs/{job['id']}/cancel")
+    assert cancelled.status_code == 200 and cancelled.json()["status"] == "cancelled"
+    again = client.post(f"/api/v1/jobs/{job['id']}/cancel")
+    assert again.status_code == 409 and "cancelled job cannot cancel" in again.json()["detail"]
+    assert client.get(f"/api/v1/jobs/{job['id']}").json()["status"] == "cancelled"
+    assert client.post(f"/api/v1/jobs/{'0' * 32}/cancel").status_code == 404
+
+
 def test_a_failing_job_fails_with_its_reason_and_disturbs_no_other(client: TestClient) -> None:
     failing = submit(client, {"kind": "continuation", "v_min": 10.0, "v_max": 20.0})
     other = submit(client, SWEEP)
