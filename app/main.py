@@ -26,8 +26,16 @@ from app.api.deps import PerMinute, StreamSlots
 from app.api.limits import BodySizeLimit, SecurityHeaders, printable
 from app.jobs.lifecycle import InvalidTransition
 from app.jobs.pool import WorkerPool
+from app.jobs.presets import PresetCatalog, ReadOnlyPreset
 from app.jobs.service import JobService, ServiceBusy, finite_json
-from app.jobs.store import JobStore, SQLiteJobStore, StoreFull, UnknownJob
+from app.jobs.store import (
+    JobStore,
+    PresetExists,
+    SQLiteJobStore,
+    StoreFull,
+    UnknownJob,
+    UnknownPreset,
+)
 from app.settings import Settings, load_settings
 from bogie.dynamics.executors import Executor
 from bogie.errors import BogieError, ConvergenceError, PresetNotFoundError
@@ -66,6 +74,7 @@ def create_app(
         service = JobService(store or SQLiteJobStore(settings.database), pool, settings)
         service.start()
         app.state.jobs = service
+        app.state.presets = PresetCatalog(service.store)
         # The imported science is hundreds of thousands of long-lived objects: keep them out
         # of the collector's full passes, each a pause of the event loop.
         gc.collect()
@@ -121,6 +130,19 @@ def create_app(
     async def unknown_job(request: Request, exc: UnknownJob) -> JSONResponse:
         return JSONResponse(status_code=404, content={"detail": f"no job {exc.args[0]}"})
 
+    @app.exception_handler(UnknownPreset)
+    async def unknown_preset(request: Request, exc: UnknownPreset) -> JSONResponse:
+        detail = f"no preset {exc.args[0]!r}; GET /api/v1/presets lists them"
+        return JSONResponse(status_code=404, content={"detail": printable(detail)})
+
+    @app.exception_handler(PresetExists)
+    async def preset_exists(request: Request, exc: PresetExists) -> JSONResponse:
+        return JSONResponse(status_code=409, content={"detail": printable(str(exc))})
+
+    @app.exception_handler(ReadOnlyPreset)
+    async def read_only_preset(request: Request, exc: ReadOnlyPreset) -> JSONResponse:
+        return JSONResponse(status_code=403, content={"detail": printable(str(exc))})
+
     @app.exception_handler(InvalidTransition)
     async def invalid_transition(request: Request, exc: InvalidTransition) -> JSONResponse:
         return JSONResponse(status_code=409, content={"detail": str(exc)})
@@ -151,7 +173,12 @@ def create_app(
 
     app.include_router(presets.router, prefix=API_PREFIX)
     app.include_router(studies.router, prefix=API_PREFIX)
-    app.include_router(jobs.submission_router(), prefix=API_PREFIX)
+
+    # A job may name a user preset: its values go into the request as it is read (app.jobs.presets).
+    def resolve_presets(params: Any) -> Any:
+        return app.state.presets.resolve(params)
+
+    app.include_router(jobs.submission_router(resolve_presets), prefix=API_PREFIX)
     app.include_router(jobs.router, prefix=API_PREFIX)
     dashboard.mount(app)
     return app

@@ -24,6 +24,7 @@ from typing import Annotated
 from fastapi import Depends, HTTPException, Query, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
+from app.jobs.presets import PresetCatalog
 from app.jobs.service import JobService
 from app.settings import Settings
 
@@ -33,6 +34,13 @@ TICKET_SECONDS = 60.0
 
 def _service(request: Request) -> JobService:
     return request.app.state.jobs
+
+
+def _presets(request: Request) -> PresetCatalog:
+    catalog: PresetCatalog | None = getattr(request.app.state, "presets", None)
+    if catalog is None:  # (the user presets are in the job store, opened at start)
+        raise HTTPException(503, "the service is starting", headers={"Retry-After": "1"})
+    return catalog
 
 
 def _settings(request: Request) -> Settings:
@@ -168,6 +176,7 @@ def _require_stream_read(
 
 
 Jobs = Annotated[JobService, Depends(_service)]
+Presets = Annotated[PresetCatalog, Depends(_presets)]
 CurrentSettings = Annotated[Settings, Depends(_settings)]
 CanWrite = Depends(_require_write)
 CanRead = Depends(_require_read)

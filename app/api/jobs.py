@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import time
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Body, Header, HTTPException, Path, Query, Request, Response
@@ -94,11 +94,12 @@ class JobsPublic(BaseModel):
     next_offset: int | None  # the next page, if there may be one
 
 
-def submission_router() -> APIRouter:
+def submission_router(resolve_presets: Callable[[Any], Any] | None = None) -> APIRouter:
     """Submitting and listing jobs: their body and query derive from the registered studies,
-    so this router is made when the app is (a study registered before appears in it)."""
+    so this router is made when the app is (a study registered before appears in it).
+    ``resolve_presets`` turns a job's ``params`` naming a user preset into its values."""
     studies = APIRouter(prefix="/jobs", tags=["jobs"])
-    body = job_create()  # the union of the studies' request models
+    body = job_create(resolve_presets)  # the union of the studies' request models
 
     def submit(request: Request, jobs: Jobs, settings: CurrentSettings, spec: Any) -> JobPublic:
         count_submission(request)

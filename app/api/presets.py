@@ -1,44 +1,149 @@
-"""``/presets``: the shipped parameter sets, with units."""
+"""``/presets``: the shipped parameter sets, with units, and the users' own (``app.jobs.presets``):
+saved (``POST``, validated by ``BogieParams``), read like the shipped ones, deleted."""
 
 from __future__ import annotations
 
-from typing import Any
+import re
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Annotated, Any
 
-from fastapi import APIRouter
-from pydantic import BaseModel
+from fastapi import APIRouter, Path, Response
+from fastapi.exceptions import RequestValidationError
+from pydantic import BaseModel, Field, ValidationError, field_validator
 
-from bogie import BogieParams, presets
+from app.api.deps import CanWrite, Presets
+from app.jobs.store import UnknownPreset
+from bogie import BogieParams, ParameterError, presets
 
 router = APIRouter(prefix="/presets", tags=["presets"])
+PresetName = Annotated[str, Path(max_length=64, description="a shipped or a user preset")]
+
+
+class ParameterPublic(BaseModel):
+    """One parameter as the editor lists it (``BogieParams.table``)."""
+
+    name: str
+    group: str  # contact, masses and inertias, primary/secondary suspension, geometry
+    unit: str
+    meaning: str
+    allowed: str
 
 
 class PresetPublic(BaseModel):
     name: str
     description: str
+    user: bool  # a user preset (saved through the API), not a shipped one
     values: dict[str, float | bool]
     units: dict[str, str]
     descriptions: dict[str, str]
-    sources: dict[str, str]  # per value: "paper", "fitted" or "spec" (bogie.model.presets)
+    sources: dict[str, str]  # per value: "paper", "fitted" or "spec" (shipped presets only)
     notes: dict[str, str]
     fit: dict[str, Any] | None
+    parameters: list[ParameterPublic]  # every parameter, grouped as the spec groups them
 
 
-@router.get("", summary="Names of the shipped parameter presets, and the dashboard's default")
-def list_presets() -> dict[str, Any]:
-    return {"presets": presets.names(), "default": presets.DEFAULT}
+class PresetsPublic(BaseModel):
+    presets: list[str]  # every name: the shipped ones, then the user presets
+    default: str  # the dashboard's default (a shipped preset)
+    user: list[str]  # which of them are user presets
 
 
-@router.get("/{name}", summary="One preset's values with units and meanings")
-def get_preset(name: str) -> PresetPublic:
-    preset = presets.describe(name)  # PresetNotFoundError -> 404 in app.main
-    fields: dict[str, Any] = BogieParams.model_fields
-    return PresetPublic(
-        name=name,
-        description=preset.description,
-        values=preset.params.model_dump(),
-        units=BogieParams.units(),
-        descriptions={key: info.description or "" for key, info in fields.items()},
-        sources=preset.sources,
-        notes=preset.notes,
-        fit=preset.fit,
+class ParameterSet(BaseModel):
+    """Every parameter's value (checked by ``BogieParams``, field by field)."""
+
+    values: dict[str, Any] = Field(
+        description="every parameter (BogieParams' fields; GET /presets/NAME lists them)"
     )
+
+
+class PresetCreate(ParameterSet):
+    """A user preset: a name that no preset has, and every parameter's value."""
+
+    name: str = Field(description="a letter or digit, then letters, digits, '_', '-', '.'; "
+                      "at most 64 characters; not a shipped preset's name")  # fmt: skip
+    description: str = Field("", max_length=2000)
+
+    @field_validator("name")
+    @classmethod
+    def _valid_name(cls, name: str) -> str:
+        if not name.strip():
+            raise ValueError("a preset needs a name")
+        if not re.fullmatch(presets.NAME_PATTERN, name):
+            raise ValueError("a preset's name is a letter or digit, then letters, digits, "
+                             f"'_', '-' or '.', at most 64 characters; got {name!r}")  # fmt: skip
+        return name
+
+
+def _describe(catalog: Any, name: str) -> PresetPublic:
+    fields: dict[str, Any] = BogieParams.model_fields
+    common = {"units": BogieParams.units(),
+              "descriptions": {key: info.description or "" for key, info in fields.items()},
+              "parameters": BogieParams.table()}  # fmt: skip
+    if name not in presets.names():
+        try:
+            stored = catalog.get_user(name)
+        except UnknownPreset:
+            pass
+        else:
+            return PresetPublic(name=name, description=stored.description, user=True,
+                                values=stored.values, sources={}, notes={}, fit=None,
+                                **common)  # fmt: skip
+    preset = presets.describe(name)  # PresetNotFoundError -> 404 in app.main
+    return PresetPublic(name=name, description=preset.description, user=False,
+                        values=preset.params.model_dump(), sources=preset.sources,
+                        notes=preset.notes, fit=preset.fit, **common)  # fmt: skip
+
+
+@router.get("", summary="Names of the parameter presets (shipped, then user ones), the default")
+def list_presets(catalog: Presets) -> PresetsPublic:
+    user = catalog.user()
+    return PresetsPublic(presets=[*presets.names(), *user], default=presets.DEFAULT, user=user)
+
+
+@router.get("/{name}", summary="One preset's values with units, meanings, ranges and groups")
+def get_preset(catalog: Presets, name: PresetName) -> PresetPublic:
+    return _describe(catalog, name)
+
+
+@router.post(
+    "",
+    status_code=201,
+    dependencies=[CanWrite],
+    summary="Save a user preset (409: the name is taken; 422: a value out of its range)",
+    responses={409: {"description": "a shipped or user preset has that name"}},
+)
+def save_preset(catalog: Presets, preset: PresetCreate) -> PresetPublic:
+    with _field_errors():
+        catalog.save(preset.name, preset.values, preset.description)
+    return _describe(catalog, preset.name)
+
+
+@router.post("/check", summary="Check a parameter set (422 per bad field); nothing is saved")
+def check_parameters(parameters: ParameterSet) -> ParameterSet:
+    with _field_errors():
+        return ParameterSet(values=BogieParams(**parameters.values).model_dump())
+
+
+@contextmanager
+def _field_errors() -> Iterator[None]:
+    """BogieParams' ParameterError as a 422 with one error per field, located in the body."""
+    try:
+        yield
+    except ParameterError as exc:
+        if not isinstance(exc.__cause__, ValidationError):
+            raise
+        raise RequestValidationError([{**error, "loc": ("body", "values", *error["loc"])}
+                                      for error in exc.__cause__.errors()]) from None  # fmt: skip
+
+
+@router.delete(
+    "/{name}",
+    status_code=204,
+    dependencies=[CanWrite],
+    summary="Delete a user preset (403: a shipped preset is read-only)",
+    responses={403: {"description": "a shipped preset"}, 404: {"description": "no such"}},
+)
+def delete_preset(catalog: Presets, name: PresetName) -> Response:
+    catalog.delete(name)
+    return Response(status_code=204)

@@ -9,36 +9,43 @@ in FastAPI's 422 format, with the field's location and the allowed range.
 
 from __future__ import annotations
 
-from functools import cache
+from collections.abc import Callable
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, Field, create_model
+from pydantic import BaseModel, Field, create_model, field_validator
 
 from app.settings import Settings
 from bogie.studies import registry
 from bogie.studies.registry import Study
 
+Resolve = Callable[[Any], Any]  # a request's ``params`` (as sent) -> as the core reads them
 
-@cache
-def _job_model(study: Study) -> type[BaseModel]:
+
+def _job_model(study: Study, resolve: Resolve | None = None) -> type[BaseModel]:
     title = "".join(part.title() for part in study.name.split("_"))
     kind: Any = Literal[study.name]
-    return create_model(f"{title}JobCreate", __base__=study.options,
-                        __doc__=study.description, kind=(kind, ...))  # fmt: skip
+    validators: dict[str, Any] = {}
+    if resolve is not None and "params" in study.options.model_fields:
+        # Before the core reads them: a user preset's name becomes its values.
+        validators["resolve_presets"] = field_validator("params", mode="before")(
+            lambda cls, params: resolve(params))  # fmt: skip
+    return create_model(f"{title}JobCreate", __base__=study.options, __doc__=study.description,
+                        __validators__=validators, kind=(kind, ...))  # fmt: skip
 
 
-def job_models() -> dict[str, type[BaseModel]]:
-    """The request model of every job kind, by kind."""
-    return {name: _job_model(study) for name, study in registry.studies().items()}
+def job_models(resolve: Resolve | None = None) -> dict[str, type[BaseModel]]:
+    """The request model of every job kind, by kind (``resolve``: see :func:`job_create`)."""
+    return {name: _job_model(study, resolve) for name, study in registry.studies().items()}
 
 
 def kinds() -> tuple[str, ...]:
     return tuple(registry.studies())
 
 
-def job_create() -> Any:
-    """The request body: the union of the job models, told apart by ``kind``."""
-    models = tuple(job_models().values())
+def job_create(resolve: Resolve | None = None) -> Any:
+    """The request body: the union of the job models, told apart by ``kind``; their
+    ``params`` go through ``resolve`` first (the service's user presets) when given."""
+    models = tuple(job_models(resolve).values())
     return Annotated[Union[models], Field(discriminator="kind")]  # noqa: UP007
 
 

@@ -1,4 +1,5 @@
-"""Durable storage of jobs and of every record they produce, behind a small protocol with a real
+"""Durable storage of jobs and of every record they produce, and of the users' parameter presets
+(named parameter sets saved from the page: ``StoredPreset``), behind a small protocol with a real
 implementation (SQLite, a file) and an in-memory one for tests.
 
 Each record gets the next sequence number of its job (1, 2, ...): the id of its stream event, so
@@ -54,8 +55,27 @@ class Job:
     # resumed for ever: settings.max_resume_attempts)
 
 
+@dataclass(frozen=True)
+class StoredPreset:
+    """A user's parameter preset as stored: every parameter's value (``BogieParams`` fields,
+    validated by the caller) under a name."""
+
+    name: str
+    values: dict[str, Any]
+    description: str = ""
+    created: float = field(default_factory=time.time)
+
+
 class UnknownJob(KeyError):
     """No job with that id."""
+
+
+class UnknownPreset(KeyError):
+    """No user preset with that name."""
+
+
+class PresetExists(ValueError):
+    """A user preset with that name is stored already."""
 
 
 class StoreError(RuntimeError):
@@ -88,6 +108,10 @@ class JobStore(Protocol):
     def vacuum(self) -> None: ...
     def check_writable(self) -> None: ...
     def close(self) -> None: ...
+    def add_preset(self, preset: StoredPreset) -> StoredPreset: ...
+    def get_preset(self, name: str) -> StoredPreset: ...
+    def list_presets(self) -> list[StoredPreset]: ...
+    def delete_preset(self, name: str) -> None: ...
 
 
 class InMemoryJobStore:
@@ -96,6 +120,7 @@ class InMemoryJobStore:
     def __init__(self) -> None:
         self._jobs: dict[str, Job] = {}
         self._records: dict[str, list[dict[str, Any]]] = {}
+        self._presets: dict[str, StoredPreset] = {}
         self._lock = threading.Lock()
 
     def create(self, kind: str, spec: dict[str, Any], total: int = 0) -> Job:
@@ -173,6 +198,30 @@ class InMemoryJobStore:
     def close(self) -> None:
         return None
 
+    def add_preset(self, preset: StoredPreset) -> StoredPreset:
+        """Store ``preset``; PresetExists if one has its name."""
+        with self._lock:
+            if preset.name in self._presets:
+                raise PresetExists(preset.name)
+            copy = json.loads(json.dumps(preset.values))  # (as a file gives it back)
+            self._presets[preset.name] = replace(preset, values=copy)
+        return self._presets[preset.name]
+
+    def get_preset(self, name: str) -> StoredPreset:
+        try:
+            return self._presets[name]
+        except KeyError:
+            raise UnknownPreset(name) from None
+
+    def list_presets(self) -> list[StoredPreset]:
+        """The user presets by name."""
+        return sorted(self._presets.values(), key=lambda preset: preset.name)
+
+    def delete_preset(self, name: str) -> None:
+        with self._lock:
+            self.get_preset(name)
+            del self._presets[name]
+
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS jobs (
@@ -187,8 +236,14 @@ CREATE TABLE IF NOT EXISTS records (
 );
 CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs (status, created);
 CREATE TABLE IF NOT EXISTS health (checked REAL NOT NULL, probe BLOB NOT NULL);
+CREATE TABLE IF NOT EXISTS presets (
+    name TEXT PRIMARY KEY, params TEXT NOT NULL, description TEXT NOT NULL DEFAULT '',
+    created REAL NOT NULL
+);
 """
-# Columns added since the first release, with their definitions: added to older files at start.
+# Tables added since the first release (health, presets) are made in older files at start by
+# the schema's CREATE TABLE IF NOT EXISTS; columns added to a table, with their definitions,
+# by ALTER TABLE:
 _ADDED_COLUMNS = {"starts": "INTEGER NOT NULL DEFAULT 0"}
 _COLUMNS = ("id", "kind", "spec", "status", "created", "started", "finished", "error", "done",
             "total", "records", "starts")  # fmt: skip
@@ -525,3 +580,42 @@ class SQLiteJobStore:
                     db.execute("PRAGMA busy_timeout = 30000")  # (sqlite3.connect's timeout)
         except sqlite3.Error as exc:
             raise StoreError(f"the job store {self.path} cannot be written ({exc})") from exc
+
+    def add_preset(self, preset: StoredPreset) -> StoredPreset:
+        """Store ``preset``; PresetExists if one has its name (the primary key decides, so
+        of two clients saving one name at once one gets it)."""
+        try:
+            with self._connection() as db:
+                db.execute("INSERT INTO presets (name, params, description, created) "
+                           "VALUES (?,?,?,?)", (preset.name, json.dumps(preset.values),
+                                                preset.description, preset.created))  # fmt: skip
+        except sqlite3.IntegrityError:
+            raise PresetExists(preset.name) from None
+        return self.get_preset(preset.name)
+
+    def get_preset(self, name: str) -> StoredPreset:
+        with self._connection() as db:
+            row = db.execute("SELECT name, params, description, created FROM presets "
+                             "WHERE name = ?", (name,)).fetchone()  # fmt: skip
+        if row is None:
+            raise UnknownPreset(name)
+        return _stored_preset(row)
+
+    def list_presets(self) -> list[StoredPreset]:
+        """The user presets by name."""
+        with self._connection() as db:
+            rows = db.execute("SELECT name, params, description, created FROM presets "
+                              "ORDER BY name").fetchall()  # fmt: skip
+        return [_stored_preset(row) for row in rows]
+
+    def delete_preset(self, name: str) -> None:
+        with self._connection() as db:
+            cursor = db.execute("DELETE FROM presets WHERE name = ?", (name,))
+        if cursor.rowcount == 0:
+            raise UnknownPreset(name)
+
+
+def _stored_preset(row: tuple[Any, ...]) -> StoredPreset:
+    name, params, description, created = row
+    return StoredPreset(name=str(name), values=json.loads(params), description=str(description),
+                        created=float(created))  # fmt: skip

@@ -23,9 +23,16 @@ _DAMPING = {"ge": 0.0, "le": 1e8}  # N s/m
 _LENGTH = {"gt": 0.0, "le": 10.0}  # m
 _INERTIA = {"gt": 0.0, "le": 1e6}  # kg m^2
 
+# The groups of the parameters, in the order the spec's table (section 7) lists them: the
+# editor on the page shows them so (the API serves each field's group: ``BogieParams.table``).
+GROUPS = ("contact", "masses and inertias", "primary suspension", "secondary suspension",
+          "geometry")  # fmt: skip
+_CONTACT, _MASSES, _PRIMARY, _SECONDARY, _GEOMETRY = GROUPS
 
-def _field(unit: str, meaning: str, **bounds: float) -> Any:
-    """A parameter field whose description says unit, meaning and allowed range."""
+
+def _field(unit: str, meaning: str, group: str, **bounds: float) -> Any:
+    """A parameter field of ``group`` whose description says unit, meaning and allowed range."""
+    assert group in GROUPS, group
     if "gt" in bounds:
         allowed = f"> {bounds['gt']:g}"
     elif "ge" in bounds:
@@ -38,7 +45,7 @@ def _field(unit: str, meaning: str, **bounds: float) -> Any:
         allowed += f" and <= {bounds['le']:g}"
     return Field(
         description=f"{meaning} [{unit}]; allowed: {allowed}",
-        json_schema_extra={"unit": unit, "allowed": allowed},
+        json_schema_extra={"unit": unit, "allowed": allowed, "meaning": meaning, "group": group},
         gt=bounds.get("gt"),
         ge=bounds.get("ge"),
         lt=bounds.get("lt"),
@@ -58,55 +65,74 @@ class BogieParams(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    lam: Finite = _field("-", "equivalent conicity", ge=0.0, le=1.0)
-    delta0: Finite = _field("rad", "contact angle at the wheel centre", ge=0.0, lt=math.pi / 2)
-    eps0: Finite = _field("-", "contact-angle parameter", ge=-1e3, le=1e3)
-    sigma: Finite = _field("-", "wheelset roll-angle parameter", ge=-1e4, le=1e4)
-    k0: Finite = _field("N/m", "flange contact stiffness", **_STIFFNESS)
-    eta: Finite = _field("m", "flange clearance", gt=0.0, le=0.1)
-    f11: Finite = _field("N", "longitudinal Kalker creep coefficient", gt=0.0, le=1e9)
-    f22: Finite = _field("N", "lateral Kalker creep coefficient", gt=0.0, le=1e9)
-    f23: Finite = _field("N m", "lateral/spin Kalker creep coefficient", ge=0.0, le=1e7)
-    f33: Finite = _field("N m^2", "spin Kalker creep coefficient", ge=0.0, le=1e5)
+    lam: Finite = _field("-", "equivalent conicity", _CONTACT, ge=0.0, le=1.0)
+    delta0: Finite = _field(
+        "rad", "contact angle at the wheel centre", _CONTACT, ge=0.0, lt=math.pi / 2
+    )
+    eps0: Finite = _field("-", "contact-angle parameter", _CONTACT, ge=-1e3, le=1e3)
+    sigma: Finite = _field("-", "wheelset roll-angle parameter", _CONTACT, ge=-1e4, le=1e4)
+    k0: Finite = _field("N/m", "flange contact stiffness", _CONTACT, **_STIFFNESS)
+    eta: Finite = _field("m", "flange clearance", _CONTACT, gt=0.0, le=0.1)
+    f11: Finite = _field("N", "longitudinal Kalker creep coefficient", _CONTACT, gt=0.0, le=1e9)
+    f22: Finite = _field("N", "lateral Kalker creep coefficient", _CONTACT, gt=0.0, le=1e9)
+    f23: Finite = _field("N m", "lateral/spin Kalker creep coefficient", _CONTACT, ge=0.0, le=1e7)
+    f33: Finite = _field("N m^2", "spin Kalker creep coefficient", _CONTACT, ge=0.0, le=1e5)
     # Above 1 no wheel-rail pair has it, but mu -> infinity is the linear creep theory (no
     # saturation), which the tests use to check the linear analysis: allowed up to 1e12.
-    mu: Finite = _field("-", "wheel-rail friction coefficient", gt=0.0, le=1e12)
-    W: Finite = _field("N", "axle load", gt=0.0, le=1e6)
-    a0: Finite = _field("m", "half distance between the contact points", gt=0.0, le=2.0)
-    r0: Finite = _field("m", "nominal rolling radius", gt=0.0, le=2.0)
-    mw: Finite = _field("kg", "wheelset mass", gt=0.0, le=1e5)
-    iwz: Finite = _field("kg m^2", "wheelset yaw inertia", **_INERTIA)
-    iwy: Finite = _field("kg m^2", "wheelset spin inertia", ge=0.0, le=1e6)
-    mt: Finite = _field("kg", "frame mass", gt=0.0, le=1e6)
-    itx: Finite = _field("kg m^2", "frame roll inertia", **_INERTIA)
-    itz: Finite = _field("kg m^2", "frame yaw inertia", **_INERTIA)
-    kpx: Finite = _field("N/m", "primary longitudinal stiffness per axle box", **_STIFFNESS)
-    kpy: Finite = _field("N/m", "primary lateral stiffness per axle box", **_STIFFNESS)
-    kpz: Finite = _field("N/m", "primary vertical stiffness per axle box", **_STIFFNESS)
-    cpx: Finite = _field("N s/m", "primary longitudinal damping per axle box", **_DAMPING)
-    cpy: Finite = _field("N s/m", "primary lateral damping per axle box", **_DAMPING)
-    cpz: Finite = _field("N s/m", "primary vertical damping per axle box", **_DAMPING)
-    ksx: Finite = _field("N/m", "secondary longitudinal stiffness per side", **_STIFFNESS)
-    ksy: Finite = _field("N/m", "secondary lateral stiffness per side", **_STIFFNESS)
-    ksz: Finite = _field("N/m", "secondary vertical stiffness per side", **_STIFFNESS)
-    csx: Finite = _field("N s/m", "secondary longitudinal damping per side", **_DAMPING)
-    csy: Finite = _field("N s/m", "secondary lateral damping per side", **_DAMPING)
-    csz: Finite = _field("N s/m", "secondary vertical damping per side", **_DAMPING)
-    dw: Finite = _field("m", "half lateral spacing of the primary springs", **_LENGTH)
-    ds: Finite = _field("m", "half lateral spacing of the secondary springs", **_LENGTH)
-    lt: Finite = _field("m", "half wheelbase", **_LENGTH)
+    mu: Finite = _field("-", "wheel-rail friction coefficient", _CONTACT, gt=0.0, le=1e12)
+    W: Finite = _field("N", "axle load", _CONTACT, gt=0.0, le=1e6)
+    a0: Finite = _field("m", "half distance between the contact points", _GEOMETRY, gt=0.0, le=2.0)
+    r0: Finite = _field("m", "nominal rolling radius", _GEOMETRY, gt=0.0, le=2.0)
+    mw: Finite = _field("kg", "wheelset mass", _MASSES, gt=0.0, le=1e5)
+    iwz: Finite = _field("kg m^2", "wheelset yaw inertia", _MASSES, **_INERTIA)
+    iwy: Finite = _field("kg m^2", "wheelset spin inertia", _MASSES, ge=0.0, le=1e6)
+    mt: Finite = _field("kg", "frame mass", _MASSES, gt=0.0, le=1e6)
+    itx: Finite = _field("kg m^2", "frame roll inertia", _MASSES, **_INERTIA)
+    itz: Finite = _field("kg m^2", "frame yaw inertia", _MASSES, **_INERTIA)
+    kpx: Finite = _field(
+        "N/m", "primary longitudinal stiffness per axle box", _PRIMARY, **_STIFFNESS
+    )
+    kpy: Finite = _field("N/m", "primary lateral stiffness per axle box", _PRIMARY, **_STIFFNESS)
+    kpz: Finite = _field("N/m", "primary vertical stiffness per axle box", _PRIMARY, **_STIFFNESS)
+    cpx: Finite = _field("N s/m", "primary longitudinal damping per axle box", _PRIMARY, **_DAMPING)
+    cpy: Finite = _field("N s/m", "primary lateral damping per axle box", _PRIMARY, **_DAMPING)
+    cpz: Finite = _field("N s/m", "primary vertical damping per axle box", _PRIMARY, **_DAMPING)
+    ksx: Finite = _field(
+        "N/m", "secondary longitudinal stiffness per side", _SECONDARY, **_STIFFNESS
+    )
+    ksy: Finite = _field("N/m", "secondary lateral stiffness per side", _SECONDARY, **_STIFFNESS)
+    ksz: Finite = _field("N/m", "secondary vertical stiffness per side", _SECONDARY, **_STIFFNESS)
+    csx: Finite = _field("N s/m", "secondary longitudinal damping per side", _SECONDARY, **_DAMPING)
+    csy: Finite = _field("N s/m", "secondary lateral damping per side", _SECONDARY, **_DAMPING)
+    csz: Finite = _field("N s/m", "secondary vertical damping per side", _SECONDARY, **_DAMPING)
+    dw: Finite = _field("m", "half lateral spacing of the primary springs", _GEOMETRY, **_LENGTH)
+    ds: Finite = _field("m", "half lateral spacing of the secondary springs", _GEOMETRY, **_LENGTH)
+    lt: Finite = _field("m", "half wheelbase", _GEOMETRY, **_LENGTH)
     htw: Finite = _field(
-        "m", "height of the frame centre above the primary lateral force line", ge=-10.0, le=10.0
+        "m",
+        "height of the frame centre above the primary lateral force line",
+        _GEOMETRY,
+        ge=-10.0,
+        le=10.0,
     )
     hbt: Finite = _field(
-        "m", "height of the secondary lateral force line above the frame centre", ge=-10.0, le=10.0
+        "m",
+        "height of the secondary lateral force line above the frame centre",
+        _GEOMETRY,
+        ge=-10.0,
+        le=10.0,
     )
     spin_preload: bool = Field(
         True,
         description="model variant (spec section 7): true keeps the constant spin creepage "
         "-+sin(delta0)/r0 of the centred contact, as the equations are printed; false removes "
         "it, so that the centred contact carries no creep force [-]; allowed: true or false",
-        json_schema_extra={"unit": "-", "allowed": "true or false"},
+        json_schema_extra={
+            "unit": "-",
+            "allowed": "true or false",
+            "group": _CONTACT,
+            "meaning": "constant spin creepage of the centred contact (model variant)",
+        },
     )
 
     def __init__(self, **fields: Any) -> None:
@@ -131,10 +157,24 @@ class BogieParams(BaseModel):
     @classmethod
     def units(cls) -> dict[str, str]:
         """Unit of each field, by name."""
-        return {
-            name: str((info.json_schema_extra or {}).get("unit", ""))  # type: ignore[union-attr]
-            for name, info in cls.model_fields.items()
-        }
+        return {name: row["unit"] for name, row in cls._metadata().items()}
+
+    @classmethod
+    def table(cls) -> list[dict[str, str]]:
+        """Every parameter as the editor on the page lists it, by group (in ``GROUPS`` order)
+        and within a group in the order of the fields: ``{"name", "group", "unit", "meaning",
+        "allowed"}``. The one place the grouping is read from (spec section 7)."""
+        rows = [{"name": name, "group": row["group"], "unit": row["unit"],
+                 "meaning": row["meaning"], "allowed": row["allowed"]}
+                for name, row in cls._metadata().items()]  # fmt: skip
+        return sorted(rows, key=lambda row: GROUPS.index(row["group"]))  # (a stable sort)
+
+    @classmethod
+    def _metadata(cls) -> dict[str, dict[str, str]]:
+        """Unit, allowed range, meaning and group of each field, by name."""
+        extras = {name: info.json_schema_extra for name, info in cls.model_fields.items()}
+        return {name: {key: str(value) for key, value in extra.items()}
+                for name, extra in extras.items() if isinstance(extra, dict)}  # fmt: skip
 
 
 PARAMETER_NAMES: tuple[str, ...] = tuple(BogieParams.model_fields)

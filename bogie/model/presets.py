@@ -32,6 +32,9 @@ SOURCES = ("paper", "fitted", "spec")
 # The preset the dashboard starts with: the one that reproduces the paper best
 # (docs/validation.md).
 DEFAULT = "gao2012"
+# What a preset may be called, shipped or a user's (the service's user presets): a letter or
+# digit, then letters, digits, "_", "-", "."; at most 64 characters (a file name, a URL part).
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
 
 
 @dataclass(frozen=True)

@@ -476,6 +476,7 @@ class Request:
     targets: tuple[Target, ...]
     preset: str = "reference"
     overrides: Mapping[str, Any] = field(default_factory=dict)
+    values: Mapping[str, Any] | None = None  # the preset's values in full (ParamsSpec.values)
     prior: float = 0.0
     v_min: float = 40.0
     v_max: float = 140.0
@@ -487,14 +488,19 @@ class Request:
         """Parse and validate; raises :class:`InputError` naming what is wrong."""
         if not isinstance(data, Mapping):
             raise InputError("a calibration request is a JSON object")
-        allowed = {f.name for f in fields(cls)} - {"preset", "overrides"} | {"params", "kind"}
+        in_params = {"preset", "overrides", "values"}
+        allowed = {f.name for f in fields(cls)} - in_params | {"params", "kind"}
         extra = sorted(set(data) - allowed)
         if extra:
             raise InputError(f"unknown keys {extra} in the calibration request; known: "
                              f"{', '.join(sorted(allowed - {'kind'}))}")  # fmt: skip
         params = data.get("params", {})
-        if not isinstance(params, Mapping) or set(params) - {"preset", "overrides"}:
-            raise InputError('params is {"preset": name, "overrides": {name: value}}')
+        if not isinstance(params, Mapping) or set(params) - in_params:
+            raise InputError('params is {"preset": name, "overrides": {name: value}} (and '
+                             'optionally "values": {name: value}, every parameter)')  # fmt: skip
+        values = params.get("values")
+        if values is not None and not isinstance(values, Mapping):
+            raise InputError("params.values is an object of every parameter's value")
         numbers = ("prior", "v_min", "v_max", "max_evaluations", "tolerance")
         settings = {k: data[k] for k in numbers if k in data}
         for key, value in settings.items():
@@ -505,6 +511,7 @@ class Request:
             targets=tuple(_entry(Target, "targets", t) for t in _listed(data, "targets")),
             preset=str(params.get("preset", "reference")),
             overrides=dict(params.get("overrides", {})),
+            values=None if values is None else dict(values),
             **settings,
         )
         validate(request.params(), request.unknowns, request.targets, request.prior)
@@ -521,11 +528,13 @@ class Request:
     def params(self) -> BogieParams:
         from bogie.model import presets
 
-        return presets.get(self.preset).replace(**self.overrides)
+        base = presets.get(self.preset) if self.values is None else BogieParams(**self.values)
+        return base.replace(**self.overrides)
 
     def as_dict(self) -> dict[str, Any]:
+        given = {} if self.values is None else {"values": dict(self.values)}
         return {
-            "params": {"preset": self.preset, "overrides": dict(self.overrides)},
+            "params": {"preset": self.preset, **given, "overrides": dict(self.overrides)},
             "unknowns": [asdict(u) for u in self.unknowns],
             "targets": [asdict(t) for t in self.targets],
             "prior": self.prior, "v_min": self.v_min, "v_max": self.v_max,

@@ -12,7 +12,16 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializerFunctionWrapHandler,
+    ValidationInfo,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 from bogie.dynamics.tableaux import METHODS
 from bogie.errors import BogieError, InputError
@@ -86,19 +95,23 @@ class Strict(BaseModel):
 
 
 class ParamsSpec(Strict):
-    """The bogie's parameters: a preset plus overrides (names and units of the spec)."""
+    """The bogie's parameters: a preset plus overrides (names and units of the spec).
 
-    preset: str = Field("reference", description="preset name (GET /presets)")
+    ``values``, when given, are the preset's values in full, so that the request does not
+    depend on a preset list: the service puts a user preset's values there at submission
+    (``preset`` then keeps its name), and the job stays what it was if the preset is deleted.
+    Without them ``preset`` names a shipped preset.
+    """
+
+    preset: str = Field(
+        "reference", pattern=presets.NAME_PATTERN, description="preset name (GET /presets)"
+    )
+    values: BogieParams | None = Field(
+        None, description="every parameter's value, in place of the shipped preset's"
+    )
     overrides: dict[str, float] = Field(
         default_factory=dict, description="parameter values replacing the preset's"
     )
-
-    @field_validator("preset")
-    @classmethod
-    def _known_preset(cls, name: str) -> str:
-        if name not in presets.names():
-            raise ValueError(f"unknown preset {name!r}; known: {', '.join(presets.names())}")
-        return name
 
     @field_validator("overrides")
     @classmethod
@@ -106,16 +119,34 @@ class ParamsSpec(Strict):
         unknown = sorted(set(overrides) - set(PARAMETER_NAMES))
         if unknown:
             raise ValueError(f"unknown parameters {unknown}; known: {', '.join(PARAMETER_NAMES)}")
-        preset = info.data.get("preset")
-        if preset is not None:
+        if "values" not in info.data:  # invalid values: their own errors say so
+            return overrides
+        base = info.data["values"]
+        if base is None and info.data.get("preset") in presets.names():
+            base = presets.get(info.data["preset"])
+        if base is not None:
             try:
-                presets.get(preset).replace(**overrides)
+                base.replace(**overrides)
             except BogieError as exc:
                 raise ValueError(str(exc)) from None
         return overrides
 
+    @model_validator(mode="after")
+    def _known_preset(self) -> ParamsSpec:
+        if self.values is None and self.preset not in presets.names():
+            raise ValueError(f"unknown preset {self.preset!r}; known: {', '.join(presets.names())}")
+        return self
+
+    @model_serializer(mode="wrap")
+    def _without_absent_values(self, serialize: SerializerFunctionWrapHandler) -> dict:
+        """As before ``values`` existed when they are not given (stored specs, documents)."""
+        data: dict = serialize(self)
+        if data.get("values") is None:
+            data.pop("values", None)
+        return data
+
     def build(self) -> BogieParams:
-        return presets.get(self.preset).replace(**self.overrides)
+        return (self.values or presets.get(self.preset)).replace(**self.overrides)
 
 
 class StudyOptions(Strict):

@@ -27,16 +27,18 @@ def test_health(client: TestClient) -> None:
 
 
 def test_presets_with_units(client: TestClient) -> None:
-    listed = client.get("/api/v1/presets").json()
-    assert listed == {"presets": presets.names(), "default": presets.DEFAULT}
+    with client:  # the service started (the user presets are in its store)
+        listed = client.get("/api/v1/presets").json()
+        data = client.get("/api/v1/presets/reference").json()
+    assert listed == {"presets": presets.names(), "default": presets.DEFAULT, "user": []}
     assert presets.DEFAULT in presets.names()
-    data = client.get("/api/v1/presets/reference").json()
-    assert data["values"] == presets.get("reference").model_dump()
+    assert data["values"] == presets.get("reference").model_dump() and data["user"] is False
     assert data["units"]["mw"] == "kg" and "flange clearance" in data["descriptions"]["eta"]
 
 
 def test_unknown_preset_is_404(client: TestClient) -> None:
-    response = client.get("/api/v1/presets/nope")
+    with client:
+        response = client.get("/api/v1/presets/nope")
     assert response.status_code == 404 and "unknown preset 'nope'" in response.json()["detail"]
 
 
