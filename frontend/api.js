@@ -43,6 +43,9 @@ async function request(method, path, body) {
 export const getJson = (path) => request("GET", path);
 export const submitJob = (spec) => request("POST", "/jobs", spec);
 export const cancelJob = (id) => request("DELETE", `/jobs/${id}`);
+export const savePreset = (preset) => request("POST", "/presets", preset);
+export const checkParameters = (parameters) => request("POST", "/presets/check", parameters);
+export const deletePreset = (name) => request("DELETE", `/presets/${encodeURIComponent(name)}`);
 
 // Follow a job's records: onRecords(list) gets them in order (batched per animation frame),
 // onEnd(end) once: the job's end, or {status: "error", error} when the stream cannot go on.

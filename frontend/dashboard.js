@@ -2,6 +2,7 @@
 // analyse the motion there. State lives here; figures come from views.js, I/O from api.js.
 
 import { ApiError, cancelJob, followJob, getJson, setToken, submitJob } from "./api.js";
+import { startEditor } from "./editor.js";
 import { buildForm, fillDefaults, readForm } from "./forms.js";
 import {
   analysisFigures, branchFigure, classificationRanges, cyclesFigure, hysteresisFigure,
@@ -312,6 +313,7 @@ async function start() {
   }
   drawSweep();
   for (const element of ["resultant", "hysteresis", "sections"]) onClick(element);
+  await startEditor(presets.default);  // the parameter editor (editor.js) feeds the overrides
   await listJobs();
   document.body.dataset.ready = "true";
 }
