@@ -12,6 +12,7 @@ deleted or saved again with other values. The core knows nothing of user presets
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -66,8 +67,9 @@ class PresetCatalog:
         if not isinstance(params, Mapping) or params.get("values") is not None:
             return params
         name = params.get("preset")
-        if not isinstance(name, str) or name in presets.names():
-            return params
+        if (not isinstance(name, str) or name in presets.names()
+                or not re.fullmatch(presets.NAME_PATTERN, name)):  # fmt: skip
+            return params  # (the core says what is wrong with it)
         try:
             preset = self.store.get_preset(name)
         except UnknownPreset:

@@ -240,8 +240,12 @@ def test_a_job_naming_an_unknown_preset_is_422_and_not_created(api: TestClient) 
         ({"preset": "yours"}, "unknown preset 'yours'; known: gao2012, reference; user "
          "presets: mine"),
         ({"preset": "mine", "overrides": {"mu": -1.0}}, "mu: Input should be greater than 0"),
+        ({"preset": "../mine"}, "String should match pattern"),
+        ({"preset": "mine\udfff"}, "Input should be a valid string"),
     ):  # fmt: skip
-        response = api.post("/api/v1/jobs", json=TINY_SWEEP | {"params": params})
+        body = json.dumps(TINY_SWEEP | {"params": params})  # (a lone surrogate escaped)
+        response = api.post("/api/v1/jobs", content=body,
+                            headers={"content-type": "application/json"})  # fmt: skip
         assert response.status_code == 422, response.text
         text = " ".join(f"{e['loc']} {e['msg']}" for e in response.json()["detail"])
         assert "params" in text and words in text, text
