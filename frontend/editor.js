@@ -281,6 +281,8 @@ function buildControls(container) {
   const importInput = element("input", { type: "file", id: "editor-import",
     accept: ".json,application/json" });
   importInput.addEventListener("change", importValues);
+  const nameInput = element("input", { id: "editor-name", size: 14, placeholder: "a new name" });
+  nameInput.addEventListener("input", () => { $("#editor-name-error").textContent = ""; });
   container.replaceChildren(
     element("div", { className: "editor-toolbar" },
       button("editor-reset", "Reset to the preset", () => {
@@ -291,8 +293,7 @@ function buildControls(container) {
         markEdited();
         check();
       }),
-      element("label", {}, "save as ", element("input", { id: "editor-name", size: 14,
-        placeholder: "a new name" })),
+      element("label", {}, "save as ", nameInput),
       button("editor-save", "Save", saveAs),
       element("span", { id: "editor-name-error", className: "field-error", role: "alert" }),
       button("editor-delete", "Delete this user preset", removePreset),
@@ -310,7 +311,8 @@ function buildControls(container) {
 export async function startEditor(defaultPreset) {
   editor.default = defaultPreset;
   buildControls($("#editor"));
-  presetSelect().addEventListener("change", () => loadPreset(presetSelect().value));
+  presetSelect().addEventListener("change", () => loadPreset(presetSelect().value)
+    .catch((error) => setStatus(messageOf(error))));  // (e.g. deleted by another client)
   overridesBox().addEventListener("input", () => {
     readOverrides();
     check();

@@ -234,6 +234,23 @@ def test_a_job_names_a_user_preset_and_computes_what_the_core_does(api: TestClie
     assert shipped["spec"]["params"] == {"preset": "reference", "overrides": {}}
 
 
+def test_every_study_reads_a_preset_s_values_in_place_of_a_shipped_one() -> None:
+    """``params.values`` (what the service puts in for a user preset) in the core's studies,
+    the calibration's own request too, and back out of its document."""
+    from bogie.studies import registry
+
+    params = {"preset": "mine", "values": MINE.model_dump(), "overrides": {"mu": 0.2}}
+    calibration = registry.get("calibration").parse({
+        "params": params, "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
+        "targets": [{"quantity": "hopf_speed", "value": 80.0}]})  # fmt: skip
+    assert calibration.request().params() == MINE.replace(mu=0.2)
+    assert calibration.request().as_dict()["params"] == params
+    sweep_options = registry.get("sweep").parse({"params": params, "v_start": 90, "v_end": 91,
+                                                 "dv": 0.5})  # fmt: skip
+    assert sweep_options.params.build() == MINE.replace(mu=0.2)
+    assert sweep_options.model_dump(mode="json")["params"] == params
+
+
 def test_a_job_naming_an_unknown_preset_is_422_and_not_created(api: TestClient) -> None:
     assert save(api, "mine", MINE).status_code == 201
     for params, words in (
