@@ -225,3 +225,32 @@ def test_a_parameter_set_is_exported_and_imported_as_json(
     response = httpx2.post(f"{server.url}/api/v1/presets",
                            json={**exported, "name": "from-file"}, timeout=10)  # fmt: skip
     assert response.status_code == 201 and response.json()["values"] == expected
+
+
+def test_saving_needs_the_token_of_a_service_that_has_one(
+    browser: Any,  # noqa: F811
+    tmp_path_factory: pytest.TempPathFactory,
+) -> None:
+    server = LiveServer(tmp_path_factory.mktemp("editor-token") / "jobs.sqlite", workers=1,
+                        BOGIE_TOKEN="s3cret-s3cret-s3cret").start()  # fmt: skip
+    page = browser.new_page(viewport={"width": 1400, "height": 1000}, bypass_csp=True)
+    try:
+        page.goto(server.url)
+        page.wait_for_function("document.body.dataset.ready === 'true'", timeout=30_000)
+        page.click("#editor-view summary")
+        edit(page, "mu", "0.3")
+        page.fill("#editor-name", "mine")
+        page.click("#editor-save")
+        page.wait_for_function(
+            "document.querySelector('#editor-name-error').textContent === "
+            "'this endpoint needs a bearer token'"
+        )
+        assert user_presets(server) == []
+        page.fill("#token", "s3cret-s3cret-s3cret")
+        page.dispatch_event("#token", "change")
+        page.click("#editor-save")
+        page.wait_for_function("document.querySelector('#preset').value === 'mine'")
+        assert user_presets(server) == ["mine"]
+    finally:
+        page.close()
+        server.stop()
