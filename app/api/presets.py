@@ -13,6 +13,7 @@ from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel, Field, ValidationError, field_validator
 
 from app.api.deps import CanWrite, Presets
+from app.jobs.presets import PresetCatalog
 from app.jobs.store import UnknownPreset
 from bogie import BogieParams, ParameterError, presets
 
@@ -75,7 +76,7 @@ class PresetCreate(ParameterSet):
         return name
 
 
-def _describe(catalog: Any, name: str) -> PresetPublic:
+def _describe(catalog: PresetCatalog, name: str) -> PresetPublic:
     fields: dict[str, Any] = BogieParams.model_fields
     common = {"units": BogieParams.units(),
               "descriptions": {key: info.description or "" for key, info in fields.items()},
@@ -122,7 +123,7 @@ def save_preset(catalog: Presets, preset: PresetCreate) -> PresetPublic:
 @router.post("/check", summary="Check a parameter set (422 per bad field); nothing is saved")
 def check_parameters(parameters: ParameterSet) -> ParameterSet:
     with _field_errors():
-        return ParameterSet(values=BogieParams(**parameters.values).model_dump())
+        return ParameterSet(values=PresetCatalog.check(parameters.values))
 
 
 @contextmanager

@@ -40,15 +40,21 @@ class PresetCatalog:
         """The user preset ``name`` (UnknownPreset: there is none; a shipped name is none)."""
         return self.store.get_preset(name)
 
+    @staticmethod
+    def check(values: Mapping[str, Any]) -> dict[str, Any]:
+        """``values`` as BogieParams reads them (ParameterError, its ValidationError as the
+        cause, naming each bad field)."""
+        return BogieParams(**values).model_dump()
+
     def save(self, name: str, values: Mapping[str, Any], description: str = "") -> StoredPreset:
         """Store a user preset: ``values`` validated by BogieParams (ParameterError, its
         ValidationError as the cause, naming each bad field); PresetExists when the name is a
         shipped preset's or another user preset's."""
-        params = BogieParams(**values)
+        checked = self.check(values)
         if name in presets.names():
             raise PresetExists(f"{name!r} is a shipped preset; save yours under another name")
         try:
-            return self.store.add_preset(StoredPreset(name, params.model_dump(), description))
+            return self.store.add_preset(StoredPreset(name, checked, description))
         except PresetExists:
             raise PresetExists(f"a user preset {name!r} exists; delete it first or choose "
                                "another name") from None  # fmt: skip
