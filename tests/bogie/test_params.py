@@ -104,3 +104,25 @@ def test_parameters_are_immutable() -> None:
 def test_unknown_preset() -> None:
     with pytest.raises(PresetNotFoundError, match="reference"):
         presets.get("gao2013")
+
+
+def test_the_parameter_table_groups_every_field_once_as_the_spec_does() -> None:
+    from bogie.model.params import GROUPS
+
+    table = BogieParams.table()
+    assert sorted(row["name"] for row in table) == sorted(BogieParams.model_fields)
+    order = [row["group"] for row in table]
+    assert sorted(set(order), key=order.index) == list(GROUPS)  # each group in one run
+    assert order == sorted(order, key=GROUPS.index)
+    members = {group: [row["name"] for row in table if row["group"] == group] for group in GROUPS}
+    # Spec section 1: the bodies' masses and inertias; section 5: the two suspensions.
+    assert members["masses and inertias"] == ["mw", "iwz", "iwy", "mt", "itx", "itz"]
+    assert members["primary suspension"] == ["kpx", "kpy", "kpz", "cpx", "cpy", "cpz"]
+    assert members["secondary suspension"] == ["ksx", "ksy", "ksz", "csx", "csy", "csz"]
+    assert {"lam", "mu", "f11", "W"} <= set(members["contact"])
+    assert {"a0", "r0", "lt", "hbt"} <= set(members["geometry"])
+    for row in table:  # what the description says, in parts (the variant's says more)
+        description = BogieParams.model_fields[row["name"]].description or ""
+        assert row["allowed"] in description and row["unit"] in description
+        if row["name"] != "spin_preload":
+            assert description.startswith(row["meaning"])
