@@ -100,7 +100,8 @@ class ParamsSpec(Strict):
     ``values``, when given, are the preset's values in full, so that the request does not
     depend on a preset list: the service puts a user preset's values there at submission
     (``preset`` then keeps its name), and the job stays what it was if the preset is deleted.
-    Without them ``preset`` names a shipped preset.
+    Without them ``preset`` names a shipped preset; with them it names none (or they are its
+    values): a name never stands for other values.
     """
 
     preset: str = Field(
@@ -133,8 +134,12 @@ class ParamsSpec(Strict):
 
     @model_validator(mode="after")
     def _known_preset(self) -> ParamsSpec:
-        if self.values is None and self.preset not in presets.names():
+        shipped = self.preset in presets.names()
+        if self.values is None and not shipped:
             raise ValueError(f"unknown preset {self.preset!r}; known: {', '.join(presets.names())}")
+        if self.values is not None and shipped and self.values != presets.get(self.preset):
+            raise ValueError(f"values are not those of the shipped preset {self.preset!r}: "
+                             "give them another name, or give overrides")  # fmt: skip
         return self
 
     @model_serializer(mode="wrap")

@@ -249,6 +249,10 @@ def test_every_study_reads_a_preset_s_values_in_place_of_a_shipped_one() -> None
                                                  "dv": 0.5})  # fmt: skip
     assert sweep_options.params.build() == MINE.replace(mu=0.2)
     assert sweep_options.model_dump(mode="json")["params"] == params
+    # A shipped preset's name goes with its own values only (see the 422 below).
+    shipped = {"preset": "reference", "values": presets.get("reference").model_dump()}
+    request = {"params": shipped, "v_start": 90, "v_end": 91, "dv": 0.5}
+    assert registry.get("sweep").parse(request).params.build() == presets.get("reference")
 
 
 def test_a_job_naming_an_unknown_preset_is_422_and_not_created(api: TestClient) -> None:
@@ -258,6 +262,8 @@ def test_a_job_naming_an_unknown_preset_is_422_and_not_created(api: TestClient) 
          "presets: mine"),
         ({"preset": "mine", "overrides": {"mu": -1.0}}, "mu: Input should be greater than 0"),
         ({"preset": "../mine"}, "String should match pattern"),
+        ({"preset": "reference", "values": MINE.model_dump()}, "values are not those of the "
+         "shipped preset 'reference'"),
         ({"preset": "mine\udfff"}, "Input should be a valid string"),
     ):  # fmt: skip
         body = json.dumps(TINY_SWEEP | {"params": params})  # (a lone surrogate escaped)
