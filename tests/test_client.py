@@ -265,7 +265,9 @@ def test_a_bad_request_raises_the_services_422_detail(client: Client) -> None:
     with pytest.raises(ServiceError) as unknown_kind:
         client.submit("no-such-study", speed=100.0)
     assert unknown_kind.value.status == 422
-    assert all(name in str(unknown_kind.value) for name in registry.studies())
+    # (The server's studies: this process may have registered a test's study besides them.)
+    served = httpx2.get(f"{client.url}/api/v1/studies", timeout=10).json()["studies"]
+    assert all(study["name"] in str(unknown_kind.value) for study in served)
     with pytest.raises(ServiceError) as unknown:
         client.job("0" * 32)
     assert unknown.value.status == 404
