@@ -279,7 +279,19 @@ function onClick(element) {
   });
 }
 
+// The preset list: the shipped ones, and the users' where the token lets this page read them
+// (a token given later adds those; none is taken away: the editor may have just saved one).
+function addPresets(presets) {
+  const listed = new Set([...$("#preset").options].map((option) => option.value));
+  for (const name of presets.presets) {
+    if (!listed.has(name)) $("#preset").add(new Option(name, name));
+  }
+}
+
 async function start() {
+  const token = $("#token");
+  token.value = sessionStorage.getItem("bogie-token") || "";
+  setToken(token.value);
   const [health, presets, studies] = await Promise.all([getJson("/health"),
     getJson("/presets"), getJson("/studies")]);
   STATE_NAMES = studies.state_names;
@@ -291,18 +303,16 @@ async function start() {
   $("#study-name").addEventListener("change", chooseStudy);
   chooseStudy();
   $("#version").textContent = `v${health.version}`;
-  $("#preset").replaceChildren(...presets.presets.map((name) => new Option(name, name)));
+  addPresets(presets);
   $("#preset").value = presets.default;
   $("#series-component").replaceChildren(...STATE_NAMES.map((n) => new Option(n, n)));
   $("#series-component").value = "yt";
   $("#series-component").addEventListener("change", drawAnalysis);
-  const token = $("#token");
-  token.value = sessionStorage.getItem("bogie-token") || "";
-  setToken(token.value);
   token.addEventListener("change", () => {
     setToken(token.value);
     sessionStorage.setItem("bogie-token", token.value);
     listJobs();
+    getJson("/presets").then(addPresets);
   });
   $("#sweep-form").addEventListener("submit", runSweep);
   $("#continuation-form").addEventListener("submit", runContinuation);

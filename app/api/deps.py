@@ -129,11 +129,27 @@ def _require_write(
     _check(request, credentials)
 
 
-def _require_read(
+def require_read(
     request: Request, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]
 ) -> None:
     if not _settings(request).reads_open:
         _check(request, credentials)
+
+
+Bearer = Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]
+
+
+def reads_allowed(request: Request, credentials: HTTPAuthorizationCredentials | None) -> bool:
+    """Whether this request may read the users' data (reads open, or the token): for a route
+    that answers everyone, with more for those. A refused token counts as on any route (and
+    past the limit it is 429, not False)."""
+    try:
+        require_read(request, credentials)
+    except HTTPException as exc:
+        if exc.status_code == 429:
+            raise
+        return False
+    return True
 
 
 def count_submission(request: Request) -> None:
@@ -172,12 +188,12 @@ def _require_stream_read(
         ):
             return
         raise HTTPException(403, "the ticket is not valid for this stream (or has expired)")
-    _require_read(request, credentials)
+    require_read(request, credentials)
 
 
 Jobs = Annotated[JobService, Depends(_service)]
 Presets = Annotated[PresetCatalog, Depends(_presets)]
 CurrentSettings = Annotated[Settings, Depends(_settings)]
 CanWrite = Depends(_require_write)
-CanRead = Depends(_require_read)
+CanRead = Depends(require_read)
 CanStream = Depends(_require_stream_read)

@@ -1,5 +1,7 @@
 """``/presets``: the shipped parameter sets, with units, and the users' own (``app.jobs.presets``):
-saved (``POST``, validated by ``BogieParams``), read like the shipped ones, deleted."""
+saved (``POST``, validated by ``BogieParams``), read like the shipped ones, deleted. The shipped
+ones are public; the users' are their data, read as jobs are (the token when reads are closed:
+the listing shows them to those who may read them)."""
 
 from __future__ import annotations
 
@@ -8,11 +10,11 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Path, Response
+from fastapi import APIRouter, Path, Request, Response
 from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel, Field, ValidationError, field_validator
 
-from app.api.deps import CanWrite, Presets
+from app.api.deps import Bearer, CanWrite, Presets, reads_allowed, require_read
 from app.jobs.presets import PresetCatalog
 from app.jobs.store import UnknownPreset
 from bogie import BogieParams, ParameterError, presets
@@ -97,13 +99,17 @@ def _describe(catalog: PresetCatalog, name: str) -> PresetPublic:
 
 
 @router.get("", summary="Names of the parameter presets (shipped, then user ones), the default")
-def list_presets(catalog: Presets) -> PresetsPublic:
-    user = catalog.user()
+def list_presets(request: Request, catalog: Presets, credentials: Bearer) -> PresetsPublic:
+    user = catalog.user() if reads_allowed(request, credentials) else []
     return PresetsPublic(presets=[*presets.names(), *user], default=presets.DEFAULT, user=user)
 
 
 @router.get("/{name}", summary="One preset's values with units, meanings, ranges and groups")
-def get_preset(catalog: Presets, name: PresetName) -> PresetPublic:
+def get_preset(
+    request: Request, catalog: Presets, name: PresetName, credentials: Bearer
+) -> PresetPublic:
+    if name not in presets.names():  # a user's (or none: not said to those who may not read)
+        require_read(request, credentials)
     return _describe(catalog, name)
 
 

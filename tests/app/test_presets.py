@@ -197,7 +197,9 @@ def test_a_shipped_preset_is_read_only(api: TestClient) -> None:
     assert api.get("/api/v1/presets/reference").status_code == 200
 
 
-def test_writes_need_the_token_reads_do_not(tmp_path: Path) -> None:
+def test_writes_need_the_token_and_user_presets_are_read_as_jobs_are(tmp_path: Path) -> None:
+    """With a token (reads closed): the shipped presets are public, a user's are read with
+    the token only (listed to those who may read them); with BOGIE_OPEN_READS, by anyone."""
     from bogie.dynamics.executors import SerialExecutor
 
     app = create_app(load_settings(database=tmp_path / "jobs.sqlite", workers=1, token=TOKEN),
@@ -209,9 +211,21 @@ def test_writes_need_the_token_reads_do_not(tmp_path: Path) -> None:
         assert client.get("/api/v1/presets").json()["user"] == []
         good = {"authorization": f"Bearer {TOKEN}"}
         assert save(client, "mine", MINE, **good).status_code == 201
-        assert client.get("/api/v1/presets/mine").status_code == 200  # reads stay open
+        assert client.get("/api/v1/presets/mine").status_code == 401
+        assert client.get("/api/v1/presets/nothing").status_code == 401  # (no name probing)
+        assert client.get("/api/v1/presets/mine", headers=good).json()["user"] is True
+        assert client.get("/api/v1/presets").json()["user"] == []
+        listed = client.get("/api/v1/presets", headers=good).json()
+        assert listed["user"] == ["mine"] and listed["presets"][-1] == "mine"
+        assert client.get("/api/v1/presets/reference").status_code == 200  # shipped: public
         assert client.delete("/api/v1/presets/mine").status_code == 401
         assert client.delete("/api/v1/presets/mine", headers=good).status_code == 204
+    open_reads = load_settings(database=tmp_path / "open.sqlite", workers=1, token=TOKEN,
+                               open_reads=True)  # fmt: skip
+    with TestClient(create_app(open_reads, executor=SerialExecutor()), base_url=BASE_URL) as c:
+        assert save(c, "mine", MINE, **good).status_code == 201
+        assert c.get("/api/v1/presets/mine").status_code == 200
+        assert c.get("/api/v1/presets").json()["user"] == ["mine"]
 
 
 def test_a_job_names_a_user_preset_and_computes_what_the_core_does(api: TestClient) -> None:

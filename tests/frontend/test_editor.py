@@ -62,8 +62,10 @@ def jobs(server: LiveServer) -> list[Any]:
     return list(response.json()["jobs"])
 
 
-def user_presets(server: LiveServer) -> list[str]:
-    return list(httpx2.get(f"{server.url}/api/v1/presets", timeout=10).json()["user"])
+def user_presets(server: LiveServer, token: str | None = None) -> list[str]:
+    headers = {"authorization": f"Bearer {token}"} if token else {}
+    answer = httpx2.get(f"{server.url}/api/v1/presets", headers=headers, timeout=10)
+    return list(answer.json()["user"])
 
 
 def test_every_parameter_is_listed_by_group_beside_the_preset(
@@ -245,12 +247,18 @@ def test_saving_needs_the_token_of_a_service_that_has_one(
             "document.querySelector('#editor-name-error').textContent === "
             "'this endpoint needs a bearer token'"
         )
-        assert user_presets(server) == []
+        assert user_presets(server, "s3cret-s3cret-s3cret") == []
         page.fill("#token", "s3cret-s3cret-s3cret")
         page.dispatch_event("#token", "change")
         page.click("#editor-save")
         page.wait_for_function("document.querySelector('#preset').value === 'mine'")
-        assert user_presets(server) == ["mine"]
+        assert user_presets(server, "s3cret-s3cret-s3cret") == ["mine"]
+        assert user_presets(server) == []  # a user's presets are read with the token
+        # A page opened anew lists it once it has the token (kept for the session).
+        page.reload()
+        page.wait_for_function("document.body.dataset.ready === 'true'", timeout=30_000)
+        options = page.eval_on_selector_all("#preset option", "os => os.map(o => o.value)")
+        assert "mine" in options
     finally:
         page.close()
         server.stop()
