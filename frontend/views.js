@@ -1,13 +1,57 @@
 // The dashboard's views as Plotly figures ({data, layout}), built from the service's records:
 // pure functions, no DOM. Units: the service gives metres; the views show millimetres.
-// Conventions as in bogie/studies/figures.py: Sigma1 points and the R-images (y -> -y) of
-// the Sigma2 points in two colours per direction; they coincide where the motion is symmetric.
+// Conventions as in bogie/studies/figures.py, from the same declaration (figure_style.js,
+// generated from bogie/studies/figure_style.py): Sigma1 points and the R-images (y -> -y) of
+// the Sigma2 points in two colours per direction (they coincide where the motion is
+// symmetric), one number format on every axis, a least span on the axes of section maps.
 
-export const COLOURS = {
-  "up-1": "#1f77b4", "up-2": "#ff7f0e", "down-1": "#2ca02c", "down-2": "#d62728",
-};
+import { AXIS_NUMBERS, COLOURS, MIN_SPAN_FLOOR, MIN_SPAN_FRACTION } from "./figure_style.js";
+
+export { COLOURS };
 const MM = 1e3;
-const base = { template: "plotly_white", hovermode: "closest", margin: { t: 40, r: 20 } };
+// (A template's xaxis and yaxis apply to every x and y axis of a figure.)
+const base = { template: { layout: { xaxis: AXIS_NUMBERS, yaxis: AXIS_NUMBERS } },
+  hovermode: "closest", margin: { t: 40, r: 20 } };
+
+// The least span [shown unit] of a section map's axis for a component whose attractor reaches
+// `amplitude` (largest |value|, same unit; null or NaN: unknown): figure_style.minimum_span.
+export function minimumSpan(amplitude) {
+  if (amplitude === null || amplitude === undefined || !Number.isFinite(amplitude)) {
+    return MIN_SPAN_FLOOR;
+  }
+  return Math.max(MIN_SPAN_FRACTION * Math.abs(amplitude), MIN_SPAN_FLOOR);
+}
+
+// [low, high] of a section map's axis showing `values`, centred on them and minimumSpan wide
+// where they spread less; null (autoscale) where they spread more or there are none:
+// figure_style.section_axis_range.
+export function sectionAxisRange(values, amplitude) {
+  let low = Infinity, high = -Infinity;
+  for (const v of values) {
+    if (Number.isFinite(v)) { low = Math.min(low, v); high = Math.max(high, v); }
+  }
+  if (low > high) return null;
+  const span = minimumSpan(amplitude);
+  if (high - low >= span) return null;
+  const centre = 0.5 * (low + high);
+  return [centre - 0.5 * span, centre + 0.5 * span];
+}
+
+// An axis of a section map: a fixed range where the values spread less than the least span.
+function leastSpan(axis, values, amplitude) {
+  const range = sectionAxisRange(values, amplitude);
+  return range ? { ...axis, range, autorange: false } : axis;
+}
+
+// The largest amplitude [mm] of `component` over sweep records (those that have one).
+export function peakAmplitude(records, component) {
+  return records.reduce((m, r) => {
+    const value = r.amplitude ? r.amplitude[component] : null;
+    return Number.isFinite(value) ? Math.max(m, Math.abs(value) * MM) : m;
+  }, 0);
+}
+
+const allValues = (traces) => traces.flatMap((t) => t.y);
 
 // One direction's records in path order: by grid index, the refined ones (bisection points
 // with the index of the grid speed before them) in speed order along the path.
@@ -70,10 +114,12 @@ export function resultantFigure(records, direction, component = "yt") {
     x: changes.map((c) => c.speed), y: changes.map(() => top), text: changes.map((c) => c.text),
     marker: { symbol: "triangle-down", size: 9, color: "#555" },
     hovertemplate: "%{text}<extra></extra>" });
+  const yaxis = leastSpan({ title: { text: `${component} [mm]` } }, allValues(data),
+    peakAmplitude(shown, component));
   return {
     data,
     layout: { ...base, title: { text: `Resultant bifurcation diagram, ${direction} sweep` },
-      xaxis: speedAxis, yaxis: { title: { text: `${component} [mm]` } }, height: 380 },
+      xaxis: speedAxis, yaxis, height: 380 },
   };
 }
 
@@ -88,10 +134,12 @@ export function hysteresisFigure(records, component = "yt") {
         direction));
     }
   }
+  const yaxis = leastSpan({ title: { text: `${component} [mm]` } }, allValues(data),
+    peakAmplitude(records, component));
   return {
     data,
     layout: { ...base, title: { text: "Hysteresis: up and down sweeps overlaid" },
-      xaxis: speedAxis, yaxis: { title: { text: `${component} [mm]` } }, height: 380 },
+      xaxis: speedAxis, yaxis, height: 380 },
   };
 }
 
@@ -107,13 +155,15 @@ export function sectionsFigure(records, component = "yt") {
       data.push(t);
     }
   }
+  const peak = peakAmplitude(records, component);
+  const onSection = (section) => allValues(data.filter((t) => (t.yaxis === "y2") === (section === 2)));
   return {
     data,
     layout: { ...base, title: { text: "Σ1 diagram and Σ2 diagram" }, height: 360,
       grid: { rows: 1, columns: 2, pattern: "independent" },
       xaxis: speedAxis, xaxis2: speedAxis,
-      yaxis: { title: { text: `${component} on Σ1 [mm]` } },
-      yaxis2: { title: { text: `${component} on Σ2 [mm]` } } },
+      yaxis: leastSpan({ title: { text: `${component} on Σ1 [mm]` } }, onSection(1), peak),
+      yaxis2: leastSpan({ title: { text: `${component} on Σ2 [mm]` } }, onSection(2), peak) },
   };
 }
 
@@ -147,6 +197,10 @@ export function unitOf(name) {
 export function analysisFigures(analysis, component = "yt") {
   const trajectory = analysis.trajectory;
   const title = (text) => ({ text });
+  const amplitude = (name) => (analysis.amplitude && Number.isFinite(analysis.amplitude[name])
+    ? analysis.amplitude[name] * MM : null);
+  const mapAxis = (text, section, name) => leastSpan({ title: title(text) },
+    scale(analysis[`sigma${section}`][name]), amplitude(name));
   const figures = {
     phase: {
       data: [{ type: "scattergl", mode: "lines", name: "trajectory", x: scale(trajectory.yw1),
@@ -162,10 +216,8 @@ export function analysisFigures(analysis, component = "yt") {
         xaxis: section === 1 ? "x" : "x2", yaxis: section === 1 ? "y" : "y2" })),
       layout: { ...base, title: title("Poincaré maps on Σ1 and Σ2: (yt, yw1)"), height: 340,
         grid: { rows: 1, columns: 2, pattern: "independent" },
-        xaxis: { title: title("yt [mm] on Σ1"), tickformat: ".3f" },
-        xaxis2: { title: title("yt [mm] on Σ2"), tickformat: ".3f" },
-        yaxis: { title: title("yw1 [mm]"), tickformat: ".3f" },
-        yaxis2: { title: title("yw1 [mm]"), tickformat: ".3f" } },
+        xaxis: mapAxis("yt [mm] on Σ1", 1, "yt"), xaxis2: mapAxis("yt [mm] on Σ2", 2, "yt"),
+        yaxis: mapAxis("yw1 [mm]", 1, "yw1"), yaxis2: mapAxis("yw1 [mm]", 2, "yw1") },
     },
     series: {
       data: [{ type: "scattergl", mode: "lines", name: component, x: trajectory.t,

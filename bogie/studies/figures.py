@@ -6,9 +6,12 @@ page as a string (plotly.js embedded: opens offline). Plotly is imported on firs
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from bogie.studies.figure_style import AXIS_NUMBERS, COLOURS, EXPORT, section_axis_range
 
 if TYPE_CHECKING:
     from plotly.graph_objects import Figure
@@ -17,12 +20,28 @@ if TYPE_CHECKING:
     from bogie.studies.sweep import SweepResult
 
 # Sigma1 and R(Sigma2) per direction: same hue family, two colours.
-_COLOURS = {
-    ("up", 1): "#1f77b4",
-    ("up", 2): "#ff7f0e",
-    ("down", 1): "#2ca02c",
-    ("down", 2): "#d62728",
-}
+_COLOURS = {(d, int(s)): colour for key, colour in COLOURS.items() for d, s in [key.split("-")]}
+
+
+def _finish(figure: Figure) -> Figure:
+    """The conventions of every figure (``bogie.studies.figure_style``): one number format on
+    every axis."""
+    figure.update_xaxes(**AXIS_NUMBERS)
+    figure.update_yaxes(**AXIS_NUMBERS)
+    return figure
+
+
+def _peak_mm(records: list[Any], column: int) -> float:
+    """The largest amplitude [mm] of component ``column`` over sweep records (NaN-free)."""
+    sizes = (float(r.amplitudes[column]) for r in records)
+    return max((size for size in sizes if np.isfinite(size)), default=0.0) * 1e3
+
+
+def _least_span(values: list[float], amplitude: float) -> dict[str, Any]:
+    """The axis settings of a section map showing ``values`` (figure_style.section_axis_range):
+    a fixed range where they spread less than the least span, else autoscale."""
+    shown = section_axis_range(values, amplitude)
+    return {} if shown is None else {"range": shown, "autorange": False}
 
 
 def _section_values(
@@ -61,12 +80,13 @@ def resultant_diagram(result: SweepResult, component: str = "yt") -> Figure:
         rows=len(titles), cols=1, shared_xaxes=True, subplot_titles=titles, vertical_spacing=0.06
     )
     transitions = result.transitions()
-    sizes = (float(r.amplitudes[column]) for r in result.records)
-    peak = max((size for size in sizes if np.isfinite(size)), default=0.0) * 1e3
+    peak = _peak_mm(result.records, column)
+    shown: list[float] = []  # every value drawn, for the least span of the value axes
     for row, direction in enumerate(directions, start=1):
         records = result.direction(direction)
         for section in (1, 2):
             speeds, values, labels = _section_values(records, column, section)
+            shown += values
             name = f"{direction}: {'Σ1' if section == 1 else 'R(Σ2)'}"
             figure.add_trace(
                 go.Scattergl(
@@ -87,6 +107,7 @@ def resultant_diagram(result: SweepResult, component: str = "yt") -> Figure:
                     row=len(titles), col=1,
                 )  # fmt: skip
         found = transitions.get(direction, [])
+        shown += [peak * 1.1] * len(found)  # (the marks stay in view)
         if found:
             figure.add_trace(
                 go.Scatter(
@@ -100,7 +121,8 @@ def resultant_diagram(result: SweepResult, component: str = "yt") -> Figure:
                 row=row, col=1,
             )  # fmt: skip
     for row in range(1, len(titles) + 1):
-        figure.update_yaxes(title_text=f"{component} [mm]", row=row, col=1)
+        figure.update_yaxes(title_text=f"{component} [mm]", row=row, col=1,
+                            **_least_span(shown, peak))  # fmt: skip
     figure.update_xaxes(title_text="speed V [m/s]", row=len(titles), col=1)
     figure.update_layout(
         title="Resultant bifurcation diagram (Σ1 and R(Σ2) coincide where the motion is symmetric)",
@@ -109,14 +131,17 @@ def resultant_diagram(result: SweepResult, component: str = "yt") -> Figure:
         hovermode="closest",
         height=330 * len(titles) + 120,
     )
-    return figure
+    return _finish(figure)
 
 
 def to_html(figure: Figure, title: str = "bogie-lab", *more: Figure) -> str:
     """A self-contained HTML page (plotly.js embedded once) showing ``figure`` and ``more``
     figures below it."""
-    html = str(figure.to_html(full_html=True, include_plotlyjs=True))
-    extra = "".join(str(f.to_html(full_html=False, include_plotlyjs=False)) for f in more)
+    config = {"displaylogo": False, "toImageButtonOptions": {
+        "format": "png", "width": EXPORT["width"], "height": EXPORT["height"]}}  # fmt: skip
+    html = str(figure.to_html(full_html=True, include_plotlyjs=True, config=config))
+    extra = "".join(str(f.to_html(full_html=False, include_plotlyjs=False, config=config))
+                    for f in more)  # fmt: skip
     html = html.replace("</body>", f"{extra}</body>", 1) if extra else html
     return html.replace("<head>", f"<head><title>{title}</title>", 1)
 
@@ -211,16 +236,22 @@ def analysis_figure(analysis: Analysis | dict[str, Any]) -> Figure:
     figure.update_xaxes(title_text="yw1 [mm]", row=1, col=1)
     figure.update_yaxes(title_text="yt [mm]", row=1, col=1)
     figure.update_xaxes(title_text="t [s] after the transient", row=1, col=2)
+    amplitude = {name: 1e3 * (document.get("amplitude") or {}).get(name, math.nan)
+                 for name in ("yt", "yw1")}  # fmt: skip
     for col in (1, 2):
-        figure.update_xaxes(title_text="yt [mm]", row=2, col=col)
-        figure.update_yaxes(title_text="yw1 [mm]", row=2, col=col)
+        points = document[f"sigma{col}"]
+        map_yt, map_yw1 = ([1e3 * v for v in points[name]] for name in ("yt", "yw1"))
+        figure.update_xaxes(title_text="yt [mm]", row=2, col=col,
+                            **_least_span(map_yt, amplitude["yt"]))  # fmt: skip
+        figure.update_yaxes(title_text="yw1 [mm]", row=2, col=col,
+                            **_least_span(map_yw1, amplitude["yw1"]))  # fmt: skip
     figure.update_layout(
         title=f"V = {document['speed']:g} m/s: {label}",
         template="plotly_white",
         height=1150,
         showlegend=True,
     )
-    return figure
+    return _finish(figure)
 
 
 def root_locus_figure(document: dict[str, Any]) -> Figure:
@@ -265,7 +296,7 @@ def root_locus_figure(document: dict[str, Any]) -> Figure:
         template="plotly_white",
         legend={"orientation": "h", "y": -0.18},
     )
-    return figure
+    return _finish(figure)
 
 
 _BRANCH_COLOURS = {"first": "#1f77b4", "asymmetric": "#ff7f0e", "mirror": "#2ca02c",
@@ -380,7 +411,7 @@ def branch_figure(document: dict[str, Any]) -> Figure:
     figure.update_yaxes(title_text="yt [mm]", row=2, col=1)
     figure.update_layout(title="Continuation of the hunting cycles from the Hopf point",
                          template="plotly_white", height=900)  # fmt: skip
-    return figure
+    return _finish(figure)
 
 
 def cycles_figure(document: dict[str, Any], low: float, high: float, count: int = 8) -> Figure:
@@ -409,7 +440,7 @@ def cycles_figure(document: dict[str, Any], low: float, high: float, count: int 
     figure.update_layout(title=f"Limit cycles of the first branch, {low:.1f}-{high:.1f} m/s "
                          "(in the order of the branch)", xaxis_title="yw1 [mm]",
                          yaxis_title="dyw1 [m/s]", template="plotly_white")  # fmt: skip
-    return figure
+    return _finish(figure)
 
 
 def save_png(figure: Figure, path: Any, width: int = 1100, height: int | None = None) -> None:
@@ -442,6 +473,7 @@ def sections_figure(result: SweepResult, component: str = "yt") -> Figure:
     from plotly.subplots import make_subplots
 
     column = result.components.index(component)
+    peak = _peak_mm(result.records, column)
     directions = [d for d in ("up", "down") if result.direction(d)]
     figure = make_subplots(
         rows=len(directions), cols=2, shared_xaxes=True, vertical_spacing=0.1,
@@ -458,9 +490,10 @@ def sections_figure(result: SweepResult, component: str = "yt") -> Figure:
                              marker={"size": 3, "color": _COLOURS[(direction, section)]}),
                 row=row, col=col,
             )  # fmt: skip
-            figure.update_yaxes(title_text=f"{component} [mm]", row=row, col=col)
+            figure.update_yaxes(title_text=f"{component} [mm]", row=row, col=col,
+                                **_least_span([p[1] for p in points], peak))  # fmt: skip
     for col in (1, 2):
         figure.update_xaxes(title_text="speed V [m/s]", row=len(directions), col=col)
     figure.update_layout(title="Σ1 and Σ2 diagrams", template="plotly_white",
                          height=330 * len(directions) + 120)  # fmt: skip
-    return figure
+    return _finish(figure)
