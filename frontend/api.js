@@ -41,6 +41,19 @@ async function request(method, path, body) {
 }
 
 export const getJson = (path) => request("GET", path);
+
+// A GET's body as the service sent it, and its media type (a result saved as a file).
+export async function getRaw(path) {
+  const response = await fetch(API + path, token ? { headers: { authorization: `Bearer ${token}` } }
+    : {});
+  const text = await response.text();
+  if (!response.ok) {
+    let detail = response.statusText;
+    try { detail = JSON.parse(text).detail; } catch { /* not JSON: the status says it */ }
+    throw new ApiError(response.status, detail);
+  }
+  return { text, type: (response.headers.get("content-type") || "text/plain").split(";")[0] };
+}
 export const submitJob = (spec) => request("POST", "/jobs", spec);
 export const cancelJob = (id) => request("DELETE", `/jobs/${id}`);
 

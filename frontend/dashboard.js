@@ -7,10 +7,14 @@ import {
   analysisFigures, branchFigure, classificationRanges, cyclesFigure, hysteresisFigure,
   resultantFigure, rootLocusFigure, sectionsFigure,
 } from "./views.js";
+import { nameFigure, plotConfig as exportConfig, resultButtons } from "./exports.js";
+import { readView, writeView } from "./viewstate.js";
+import { Comparison, compareFigure } from "./compare.js";
 
 let STATE_NAMES = [];  // the model's, from GET /studies
 const $ = (selector) => document.querySelector(selector);
-const plotConfig = { responsive: true, displaylogo: false };
+const plotConfig = exportConfig();  // PNG and SVG downloads at publication size
+const comparison = new Comparison();  // the sweeps overlaid on the shown one
 
 const state = {
   sweep: null,        // the job shown
@@ -20,6 +24,9 @@ const state = {
   continuation: null, // {job, records, stop}
   studies: {},        // the service's studies by name (GET /studies)
   study: null,        // {job, records, stop} of the "any study" form
+  point: null,        // the analysed point: {direction, speed}
+  pending: null,      // a point of a reopened view, analysed once its record has come
+  analysisJob: null,  // the job of the analysis shown
 };
 window.bogieLab = state;  // for the browser tests and for the curious
 
@@ -33,8 +40,18 @@ function shownDirection() {
 
 function drawSweep() {
   const records = state.records;
-  draw("resultant", resultantFigure(records, shownDirection()));
-  draw("hysteresis", hysteresisFigure(records));
+  const compared = state.sweep ? comparison.withShown(state.sweep, records) : null;
+  if (compared) {
+    draw("resultant", compareFigure(compared.sweeps, "resultant", shownDirection(), "yt",
+      compared.keys));
+    draw("hysteresis", compareFigure(compared.sweeps, "hysteresis", "up", "yt", compared.keys));
+  } else {
+    draw("resultant", resultantFigure(records, shownDirection()));
+    draw("hysteresis", hysteresisFigure(records));
+  }
+  $("#compare-status").textContent = compared ? `Compared with ${compared.sweeps.length - 1} ` +
+    `sweep${compared.sweeps.length > 2 ? "s" : ""} (${compared.keys.length
+      ? `what differs: ${compared.keys.join(", ")}` : "the same request"}).` : "";
   draw("sections", sectionsFigure(records));
   const body = $("#ranges tbody");
   body.replaceChildren(...classificationRanges(records).map((range) => {
@@ -55,32 +72,87 @@ function setStatus(text) {
   $("#sweep-status").textContent = text;
 }
 
-function showSweep(job) {
+// The view in the address (viewstate.js): a copied link opens the same view.
+function saveView() {
+  writeView({
+    sweep: state.sweep ? state.sweep.id : null, shown: state.sweep ? shownDirection() : null,
+    point: state.point || state.pending, component: $("#series-component").value || null,
+    compare: comparison.ids(), continuation: state.continuation ? state.continuation.job.id : null,
+  });
+}
+
+// Open the view of a link: the sweep from the store, its shown direction, the compared sweeps,
+// the continuation; the analysed point is clicked again once its record has come.
+async function openView(view) {
+  if (view.component && STATE_NAMES.includes(view.component)) {
+    $("#series-component").value = view.component;
+  }
+  try {
+    await Promise.all(view.compare.map((id) => comparison.set(id, true)));
+    if (view.sweep && !(state.sweep && state.sweep.id === view.sweep)) {
+      state.point = null;
+      state.pending = view.point;
+      showSweep(await getJson(`/jobs/${view.sweep}`), view.shown);
+    } else if (view.shown) {
+      document.querySelector(`input[name=shown-direction][value=${view.shown}]`).checked = true;
+      drawSweep();
+    }
+    if (view.continuation && !(state.continuation
+      && state.continuation.job.id === view.continuation)) {
+      showContinuation(await getJson(`/jobs/${view.continuation}`));
+    }
+  } catch (error) {
+    setStatus(`This link's view cannot be opened: ${error instanceof ApiError ? error.message
+      : String(error)}`);
+  }
+  markCompared();
+}
+
+// Analyse the pending point of a reopened view once its record is there.
+function analysePending() {
+  const point = state.pending;
+  if (point && state.records.some((r) => r.direction === point.direction
+    && r.speed === point.speed)) {
+    state.pending = null;
+    analyse(point.direction, point.speed);
+  }
+}
+
+function showSweep(job, shown = null) {
   if (state.stop) state.stop();
   state.sweep = job;
   state.records = [];
+  state.point = null;  // (the analysis shown was of the sweep before)
   const spec = job.spec;
+  for (const element of ["resultant", "hysteresis", "sections"]) {
+    nameFigure(element, `${element}-${job.id.slice(0, 8)}`);
+  }
   // Show a direction that the sweep has.
-  const direction = spec.direction === "down" ? "down" : "up";
+  const direction = shown || (spec.direction === "down" ? "down" : "up");
   document.querySelector(`input[name=shown-direction][value=${direction}]`).checked = true;
   setStatus(`Sweep ${job.id.slice(0, 8)}: ${spec.v_start}–${spec.v_end} m/s, step ${spec.dv}, ` +
     `${spec.direction}: ${job.status}`);
   $("#cancel-sweep").hidden = !["queued", "running"].includes(job.status);
   drawSweep();
+  if (comparison.ids().length) comparison.ensurePreset(spec.params.preset).then(drawSweep);
   state.stop = followJob(job.id, (records) => {
     for (const record of records) state.records.push(record);  // (a backlog can be long)
     setStatus(`Sweep ${job.id.slice(0, 8)}: ${state.records.length} of ` +
       `${job.progress.total} speeds`);
     drawSweep();
+    analysePending();
   }, (end) => {
     state.sweep = { ...state.sweep, status: end.status };
     setStatus(`Sweep ${job.id.slice(0, 8)}: ${end.status}, ${end.records} speeds` +
       (end.error ? `: ${end.error}` : ""));
     $("#cancel-sweep").hidden = true;
     drawSweep();
+    analysePending();
+    state.pending = null;
     listJobs();
   });
   listJobs();
+  saveView();
 }
 
 function parseOverrides(text) {
@@ -145,8 +217,16 @@ async function runContinuation(event) {
       ? error.lines().join("\n") : String(error);
     return;
   }
+  showContinuation(job);
+}
+
+function showContinuation(job) {
   if (state.continuation) state.continuation.stop();
   state.continuation = { job, records: [], stop: null };
+  for (const element of ["branch", "locus", "cycles"]) {
+    nameFigure(element, `${element}-${job.id.slice(0, 8)}`);
+  }
+  saveView();
   $("#continuation-view").hidden = false;
   $("#continuation-status").textContent = `Continuation ${job.id.slice(0, 8)}: ${job.status}`;
   state.continuation.stop = followJob(job.id, (records) => {
@@ -221,13 +301,43 @@ async function listJobs() {
   $("#jobs").replaceChildren(...jobs.map((job) => {
     const item = document.createElement("li");
     const spec = job.spec;
+    const overrides = Object.entries(spec.params.overrides || {}).map(([k, v]) => `${k}=${v}`);
     item.textContent = `${spec.v_start}–${spec.v_end} m/s (${spec.direction}, ` +
-      `step ${spec.dv}): ${job.status}`;
+      `step ${spec.dv}), ${[spec.params.preset, ...overrides].join(", ")}: ${job.status}`;
     item.dataset.id = job.id;
     item.classList.toggle("current", state.sweep !== null && state.sweep.id === job.id);
     item.addEventListener("click", () => showSweep(job));
+    item.prepend(compareBox(job));
     return item;
   }));
+}
+
+// A box per recent sweep: overlay it on the shown one (compare.js).
+function compareBox(job) {
+  const box = document.createElement("input");
+  box.type = "checkbox";
+  box.className = "compare";
+  box.title = "compare: overlay on the shown sweep";
+  box.checked = comparison.ids().includes(job.id);
+  box.addEventListener("click", (event) => event.stopPropagation());
+  box.addEventListener("change", async () => {
+    try {
+      await comparison.set(job.id, box.checked);
+      if (state.sweep) await comparison.ensurePreset(state.sweep.spec.params.preset);
+    } catch (error) {
+      box.checked = false;
+      $("#compare-status").textContent = String(error);
+    }
+    drawSweep();
+    saveView();
+  });
+  return box;
+}
+
+function markCompared() {
+  for (const box of document.querySelectorAll("#jobs li[data-id] input.compare")) {
+    box.checked = comparison.ids().includes(box.parentElement.dataset.id);
+  }
 }
 
 // Analyse the motion at the speed of a clicked point, from the state the sweep left there
@@ -245,6 +355,8 @@ async function analyse(direction, speed) {
   };
   $("#analysis-title").textContent = `Analysis at V = ${record.speed} m/s (${direction} sweep)`;
   $("#analysis-status").textContent = "computing…";
+  state.point = { direction, speed };
+  saveView();
   const request = ++analysisRequests;  // a later click wins over an earlier one
   try {
     const job = await submitJob(spec);
@@ -256,6 +368,10 @@ async function analyse(direction, speed) {
         return;
       }
       state.analysis = result;
+      state.analysisJob = job;
+      for (const element of ["phase", "poincare", "spectrum", "lyapunov", "series"]) {
+        nameFigure(element, `${element}-${direction}-${speed}`);
+      }
       $("#analysis-status").textContent = `${result.classification.label}`;
       drawAnalysis();
     });
@@ -266,6 +382,7 @@ async function analyse(direction, speed) {
 }
 
 function drawAnalysis() {
+  saveView();
   if (!state.analysis) return;
   const figures = analysisFigures(state.analysis, $("#series-component").value);
   for (const [name, figure] of Object.entries(figures)) draw(name, figure);
@@ -308,11 +425,16 @@ async function start() {
   $("#study-form").addEventListener("submit", runStudy);
   $("#cancel-sweep").addEventListener("click", () => state.sweep && cancelJob(state.sweep.id));
   for (const input of document.querySelectorAll("input[name=shown-direction]")) {
-    input.addEventListener("change", drawSweep);
+    input.addEventListener("change", () => { drawSweep(); saveView(); });
   }
+  resultButtons($("#sweep-view"), () => state.sweep);
+  resultButtons($("#analysis-view"), () => state.analysisJob);
+  resultButtons($("#continuation-view"), () => state.continuation && state.continuation.job);
   drawSweep();
   for (const element of ["resultant", "hysteresis", "sections"]) onClick(element);
   await listJobs();
+  await openView(readView());
+  window.addEventListener("hashchange", () => openView(readView()));
   document.body.dataset.ready = "true";
 }
 

@@ -1,0 +1,138 @@
+// Compare sweeps: the resultant and hysteresis diagrams of two or more sweeps overlaid, each
+// named in the legend by what differs between their requests (parameters as the bogie has
+// them: an override, or the preset's value where a sweep has none; options as submitted).
+
+import { getJson } from "./api.js";
+import { byDirection, peakAmplitude, sectionAxisRange } from "./views.js";
+import { AXIS_NUMBERS } from "./figure_style.js";
+
+const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+  "#bcbd22"];
+const MM = 1e3;
+
+const shown = (value) => (value === null || value === undefined ? "none"
+  : Array.isArray(value) ? value.join(",") : String(value));
+
+// A request's settings as "name" -> shown value: the preset, every parameter that any of the
+// compared requests overrides (`names`; its value from the preset where this one does not),
+// and the options (nested ones as "disturbance.yw1").
+export function flatSpec(spec, presetValues, names) {
+  const { kind: _kind, params, ...options } = spec;
+  const flat = { preset: params.preset };
+  for (const name of names) {
+    const override = (params.overrides || {})[name];
+    flat[name] = shown(override !== undefined ? override : (presetValues || {})[name]);
+  }
+  const walk = (prefix, value) => {
+    if (value && typeof value === "object" && !Array.isArray(value)) {
+      for (const [key, inner] of Object.entries(value)) walk(`${prefix}.${key}`, inner);
+    } else {
+      flat[prefix] = shown(value);
+    }
+  };
+  for (const [key, value] of Object.entries(options)) walk(key, value);
+  return flat;
+}
+
+// What differs between the requests `specs` (job specs), given the presets' values by name:
+// {keys: the differing settings, labels: per spec "name=value, ..." of those keys}.
+export function specDifferences(specs, presets) {
+  const names = [...new Set(specs.flatMap((s) => Object.keys(s.params.overrides || {})))].sort();
+  const flats = specs.map((s) => flatSpec(s, presets[s.params.preset], names));
+  const keys = [...new Set(flats.flatMap(Object.keys))].filter((key) =>
+    new Set(flats.map((f) => f[key] ?? "none")).size > 1);
+  const labels = flats.map((f) => keys.map((key) => `${key}=${f[key] ?? "none"}`).join(", "));
+  return { keys, labels };
+}
+
+// The legend's names of compared sweeps ({job, records}): what differs, or the job's id where
+// nothing does.
+export function sweepLabels(sweeps, presets) {
+  const { keys, labels } = specDifferences(sweeps.map((s) => s.job.spec), presets);
+  return { keys, labels: labels.map((label, k) => label || `job ${sweeps[k].job.id.slice(0, 8)}`) };
+}
+
+const SYMBOLS = { "up-1": "circle", "up-2": "x", "down-1": "circle-open", "down-2": "diamond-open" };
+
+// Views 5 and 6 of several sweeps ({job, records, label}; the first is the sweep shown, its
+// points clickable): mode "resultant" (one direction) or "hysteresis" (up and down). A colour
+// per sweep; Sigma1 and R(Sigma2), up and down, told apart by the marker.
+export function compareFigure(sweeps, mode, direction = "up", component = "yt", keys = []) {
+  const data = [];
+  const directions = mode === "resultant" ? [direction] : ["up", "down"];
+  sweeps.forEach((sweep, k) => {
+    const colour = PALETTE[k % PALETTE.length];
+    for (const d of directions) {
+      const records = byDirection(sweep.records, d);
+      for (const section of [1, 2]) {
+        const x = [], y = [], customdata = [];
+        for (const record of records) {
+          const values = record[section === 1 ? "sigma1" : "sigma2"][component] || [];
+          for (const value of values) {
+            x.push(record.speed);
+            y.push((section === 1 ? MM : -MM) * value);
+            customdata.push([d, record.speed]);
+          }
+        }
+        const name = `${sweep.label}: ${d} ${section === 1 ? "Σ1" : "R(Σ2)"}`;
+        data.push({ type: "scattergl", mode: "markers", name, x, y, legendgroup: sweep.label,
+          customdata: k === 0 ? customdata : undefined,
+          marker: { size: 5, color: colour, symbol: SYMBOLS[`${d}-${section}`] },
+          hovertemplate: `${name}<br>V = %{x:.3f} m/s<br>%{y:.4f} mm<extra></extra>` });
+      }
+    }
+  });
+  const peak = sweeps.reduce((m, s) => Math.max(m, peakAmplitude(s.records, component)), 0);
+  const range = sectionAxisRange(data.flatMap((t) => t.y), peak);
+  const what = keys.length ? `what differs: ${keys.join(", ")}` : "the same request";
+  const title = mode === "resultant" ? `Resultant bifurcation diagrams, ${direction} sweeps compared`
+    : "Hysteresis: up and down sweeps compared";
+  return {
+    data,
+    layout: { template: { layout: { xaxis: AXIS_NUMBERS, yaxis: AXIS_NUMBERS } },
+      hovermode: "closest", margin: { t: 40, r: 20 }, height: 420,
+      title: { text: title },
+      legend: { title: { text: what } },
+      xaxis: { title: { text: "speed V [m/s]" } },
+      yaxis: { title: { text: `${component} [mm]` },
+        ...(range ? { range, autorange: false } : {}) } },
+  };
+}
+
+// The compared sweeps of the page: loaded from the store (their job and result), with the
+// presets' values their labels need.
+export class Comparison {
+  constructor() {
+    this.sweeps = new Map(); // id -> {job, records}
+    this.presets = {};       // name -> values
+  }
+
+  ids() {
+    return [...this.sweeps.keys()];
+  }
+
+  async ensurePreset(name) {
+    if (!(name in this.presets)) this.presets[name] = (await getJson(`/presets/${name}`)).values;
+  }
+
+  // Add the sweep with this id (its result as stored now), or remove it.
+  async set(id, on) {
+    if (!on) {
+      this.sweeps.delete(id);
+      return;
+    }
+    const [job, result] = await Promise.all([getJson(`/jobs/${id}`),
+      getJson(`/jobs/${id}/result`)]);
+    await this.ensurePreset(job.spec.params.preset);
+    this.sweeps.set(id, { job, records: result.records });
+  }
+
+  // The sweeps to draw, the shown one first (null: nothing is compared), with their labels.
+  withShown(job, records) {
+    const others = [...this.sweeps.values()].filter((s) => s.job.id !== job.id);
+    if (!others.length || !(job.spec.params.preset in this.presets)) return null;
+    const sweeps = [{ job, records }, ...others];
+    const { keys, labels } = sweepLabels(sweeps, this.presets);
+    return { keys, sweeps: sweeps.map((s, k) => ({ ...s, label: labels[k] })) };
+  }
+}

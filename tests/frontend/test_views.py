@@ -1,0 +1,305 @@
+"""The dashboard's exports, links and comparisons in a real browser against a real server
+(the fixtures of test_dashboard.py): every plot saves as a PNG and an SVG of the stated size,
+a result downloads as the API serves it, a copied link reopens the same view, sweeps overlay
+with a legend saying what differs, and the section maps keep a least span."""
+
+from __future__ import annotations
+
+import json
+import re
+import struct
+import time
+import xml.etree.ElementTree as ElementTree
+from pathlib import Path
+from typing import Any
+
+import httpx2
+import pytest
+
+from bogie.studies.figure_style import EXPORT, section_axis_range
+from tests.app.live import LiveServer
+from tests.frontend.test_dashboard import browser, page, run_sweep, server, wait_status
+
+pytestmark = pytest.mark.slow
+__all__ = ["browser", "page", "server"]  # the fixtures, shared with test_dashboard.py
+SWEEP_PLOTS = ("resultant", "hysteresis", "sections")
+ANALYSIS_PLOTS = ("phase", "poincare", "spectrum", "lyapunov", "series")
+
+
+def download(page: Any, action: Any) -> bytes:
+    with page.expect_download(timeout=60_000) as info:
+        action()
+    path = info.value.path()
+    return Path(path).read_bytes()
+
+
+def modebar_download(page: Any, plot: str, format: str) -> tuple[bytes, str]:
+    page.hover(f"#{plot} .plot-container")
+    button = f"#{plot} .modebar-btn[data-title^='Download {format.upper()}']"
+    with page.expect_download(timeout=60_000) as info:
+        page.click(button)
+    return Path(info.value.path()).read_bytes(), info.value.suggested_filename
+
+
+def png_size(data: bytes) -> tuple[int, int]:
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", data[:8]
+    length, kind = struct.unpack(">I4s", data[8:16])
+    assert kind == b"IHDR" and length == 13
+    width, height = struct.unpack(">II", data[16:24])
+    return width, height
+
+
+def svg_root(data: bytes) -> ElementTree.Element:
+    root = ElementTree.fromstring(data)
+    assert root.tag == "{http://www.w3.org/2000/svg}svg"
+    return root
+
+
+def svg_text(root: ElementTree.Element) -> str:
+    return " ".join("".join(e.itertext()) for e in root.iter("{http://www.w3.org/2000/svg}text"))
+
+
+def click_last_point(page: Any, plot: str = "resultant", trace: int = 1) -> dict[str, Any]:
+    page.locator(f"#{plot}").scroll_into_view_if_needed()
+    point: dict[str, Any] = page.evaluate(
+        """([plot, k]) => {
+        const gd = document.getElementById(plot), layout = gd._fullLayout;
+        const trace = gd.data[k], i = trace.x.length - 1, box = gd.getBoundingClientRect();
+        return {x: box.left + layout._size.l + layout.xaxis.d2p(trace.x[i]),
+                y: box.top + layout._size.t + layout.yaxis.d2p(trace.y[i]),
+                speed: trace.x[i], record: trace.customdata[i]};
+    }""",
+        [plot, trace],
+    )
+    page.mouse.move(point["x"], point["y"])
+    page.mouse.click(point["x"], point["y"])
+    return point
+
+
+def wait_analysis(page: Any) -> None:
+    page.wait_for_function(
+        "window.bogieLab.analysis && document.getElementById('lyapunov').data !== undefined",
+        timeout=180_000,
+    )
+
+
+def test_every_plot_saves_as_png_and_svg_at_publication_size(page: Any, tmp_path: Path) -> None:
+    run_sweep(page)
+    wait_status(page, "succeeded")
+    job_id = page.evaluate("window.bogieLab.sweep.id")
+    assert (EXPORT["width"], EXPORT["height"]) == (1600, 1000)
+    for plot in SWEEP_PLOTS:
+        data, name = modebar_download(page, plot, "png")
+        assert png_size(data) == (1600, 1000), plot
+        assert name == f"bogie-lab-{plot}-{job_id[:8]}.png"
+        data, name = modebar_download(page, plot, "svg")
+        root = svg_root(data)
+        assert (root.get("width"), root.get("height")) == ("1600", "1000"), plot
+        assert name == f"bogie-lab-{plot}-{job_id[:8]}.svg"
+        text = svg_text(root)
+        assert "speed V [m/s]" in text and "[mm]" in text, plot  # axis labels with units
+        # Vector throughout: the WebGL points are drawn as SVG paths, no embedded picture.
+        assert root.find(".//{http://www.w3.org/2000/svg}image") is None, plot
+        assert len(root.findall(".//{http://www.w3.org/2000/svg}path")) > 22, plot
+    click_last_point(page)
+    wait_analysis(page)
+    for plot in ANALYSIS_PLOTS:
+        data, _ = modebar_download(page, plot, "png")
+        assert png_size(data) == (1600, 1000), plot
+        root = svg_root(modebar_download(page, plot, "svg")[0])
+        assert (root.get("width"), root.get("height")) == ("1600", "1000"), plot
+        assert re.search(r"\[(mm|s|Hz|1/s|mrad)\]", svg_text(root)), plot
+    page.screenshot(path=str(tmp_path / "views-analysis.png"), full_page=True)
+
+
+def test_a_result_downloads_as_the_api_serves_it(page: Any, server: LiveServer) -> None:
+    run_sweep(page)
+    wait_status(page, "succeeded")
+    job_id = page.evaluate("window.bogieLab.sweep.id")
+    base = f"{server.url}/api/v1/jobs/{job_id}/result"
+    for format, query in (("json", {}), ("csv", {"format": "csv"})):
+        data = download(page, lambda f=format: page.click(f"#sweep-view [data-result={f}]"))
+        served = httpx2.get(base, params=query, timeout=30)
+        assert data == served.content, format
+    document = json.loads(download(page, lambda: page.click("#sweep-view [data-result=json]")))
+    assert document["format"] == "bogie.sweep" and len(document["records"]) == 22
+    csv_text = httpx2.get(base, params={"format": "csv"}, timeout=30).text
+    assert csv_text.startswith("direction,speed,section,yt,yw1,classification,refined")
+    # The analysis of a clicked point, too.
+    click_last_point(page)
+    wait_analysis(page)
+    analysis = page.evaluate("window.bogieLab.analysisJob.id")
+    data = download(page, lambda: page.click("#analysis-view [data-result=json]"))
+    served = httpx2.get(f"{server.url}/api/v1/jobs/{analysis}/result", timeout=30)
+    assert data == served.content and json.loads(data)["format"] == "bogie.analysis"
+    data = download(page, lambda: page.click("#analysis-view [data-result=csv]"))
+    assert data == httpx2.get(f"{server.url}/api/v1/jobs/{analysis}/result",
+                              params={"format": "csv"}, timeout=30).content  # fmt: skip
+
+
+def test_a_copied_link_reopens_the_same_view(page: Any, browser: Any, server: LiveServer) -> None:
+    run_sweep(page)
+    wait_status(page, "succeeded")
+    job_id = page.evaluate("window.bogieLab.sweep.id")
+    point = click_last_point(page)
+    wait_analysis(page)
+    page.select_option("#series-component", "dpst")
+    page.check("input[name=shown-direction][value=down]")
+    link = page.url
+    assert f"sweep={job_id}" in link and f"point=up:{point['speed']}" in link
+    assert "component=dpst" in link and "shown=down" in link
+    first = page.evaluate("window.bogieLab.analysis")
+    again = browser.new_page(viewport={"width": 1400, "height": 1000}, bypass_csp=True)
+    errors: list[str] = []
+    again.on("pageerror", lambda error: errors.append(str(error)))
+    try:
+        again.goto(link)
+        again.wait_for_function("document.body.dataset.ready === 'true'", timeout=30_000)
+        wait_analysis(again)
+        assert again.evaluate("window.bogieLab.sweep.id") == job_id
+        assert again.evaluate("window.bogieLab.point") == {"direction": "up",
+                                                            "speed": point["speed"]}  # fmt: skip
+        assert again.eval_on_selector("#series-component", "s => s.value") == "dpst"
+        assert (
+            again.evaluate("document.querySelector('input[name=shown-direction]:checked').value")
+            == "down"
+        )
+        assert again.evaluate("document.getElementById('series').data[0].name") == "dpst"
+        title = again.evaluate("document.getElementById('resultant').layout.title.text")
+        assert title == "Resultant bifurcation diagram, down sweep"
+        analysis = again.evaluate("window.bogieLab.analysis")
+        assert analysis["speed"] == first["speed"] == point["speed"]
+        assert analysis["settings"]["initial_state"] == first["settings"]["initial_state"]
+        assert analysis["classification"] == first["classification"]
+        assert again.inner_text("#analysis-title") == (
+            f"Analysis at V = {point['speed']:g} m/s (up sweep)")  # fmt: skip
+        assert again.url == link  # the reopened view writes the same address
+        assert errors == []
+    finally:
+        again.close()
+
+
+def test_sweeps_overlay_with_a_legend_of_what_differs(
+    page: Any, server: LiveServer, tmp_path: Path
+) -> None:
+    run_sweep(page)
+    wait_status(page, "succeeded")
+    first = page.evaluate("window.bogieLab.sweep.id")
+    page.fill("textarea[name=overrides]", "mu=0.3")
+    run_sweep(page)
+    page.wait_for_function(f"window.bogieLab.sweep.id !== {first!r}")
+    wait_status(page, "succeeded")
+    second = page.evaluate("window.bogieLab.sweep.id")
+    page.wait_for_selector(f"#jobs li[data-id='{first}'] input.compare")
+    page.check(f"#jobs li[data-id='{first}'] input.compare")
+    page.wait_for_function("document.getElementById('resultant').data.length === 4", timeout=30_000)
+    preset = page.eval_on_selector("#preset", "s => s.value")
+    mu = httpx2.get(f"{server.url}/api/v1/presets/{preset}", timeout=10).json()["values"]["mu"]
+    resultant = page.evaluate(
+        "document.getElementById('resultant').data.map(t => [t.name, t.x, t.y])"
+    )
+    names = [name for name, _, _ in resultant]
+    assert names == ["mu=0.3: up Σ1", "mu=0.3: up R(Σ2)", f"mu={mu}: up Σ1", f"mu={mu}: up R(Σ2)"]
+    legend = page.evaluate("document.getElementById('resultant').layout.legend.title.text")
+    assert legend == "what differs: mu"
+    # The points are each sweep's own, as the API gives them.
+    for (_, x, y), job in ((resultant[0], second), (resultant[2], first)):
+        document = httpx2.get(f"{server.url}/api/v1/jobs/{job}/result", timeout=30).json()
+        up = sorted((r for r in document["records"] if r["direction"] == "up"),
+                    key=lambda r: r["index"])  # fmt: skip
+        assert x == [r["speed"] for r in up for _ in r["sigma1"]["yt"]]
+        assert y == pytest.approx([1e3 * v for r in up for v in r["sigma1"]["yt"]], rel=1e-12)
+    hysteresis = page.evaluate("document.getElementById('hysteresis').data.map(t => t.name)")
+    assert len(hysteresis) == 8 and hysteresis[2] == "mu=0.3: down Σ1"
+    assert "what differs: mu" in page.inner_text("#compare-status")
+    assert f"compare={first}" in page.url
+    # What differs, computed from the requests: the preset's value where one has no override.
+    specs = [httpx2.get(f"{server.url}/api/v1/jobs/{j}", timeout=10).json()["spec"]
+             for j in (first, second)]  # fmt: skip
+    specs[1]["dv"] = 0.25
+    diff = page.evaluate(
+        """async ([specs, presets]) => (await import('/ui/compare.js'))
+            .specDifferences(specs, presets)""",
+        [specs, {preset: {"mu": mu}}],
+    )
+    assert diff == {"keys": ["mu", "dv"], "labels": [f"mu={mu}, dv=0.5", "mu=0.3, dv=0.25"]}
+    page.screenshot(path=str(tmp_path / "views-compare.png"), full_page=True)
+    # A click on the shown sweep's points still analyses that speed.
+    page.uncheck(f"#jobs li[data-id='{first}'] input.compare")
+    page.wait_for_function("document.getElementById('resultant').data.length === 3")
+
+
+def test_the_section_maps_of_a_period_1_cycle_keep_a_least_span(
+    page: Any, server: LiveServer
+) -> None:
+    spec = {"kind": "analysis", "params": {"preset": "reference"}, "speed": 95.0,
+            "disturbance": {"yw1": 0.012}, "transient": 5.0, "record": 5.0,
+            "sample_rate": 200.0}  # fmt: skip
+    job = httpx2.post(f"{server.url}/api/v1/jobs", json=spec, timeout=30).json()
+    deadline = time.monotonic() + 120
+    while httpx2.get(f"{server.url}/api/v1/jobs/{job['id']}", timeout=10).json()["status"] != (
+        "succeeded"
+    ):
+        assert time.monotonic() < deadline
+        time.sleep(0.5)
+    analysis = httpx2.get(f"{server.url}/api/v1/jobs/{job['id']}/result", timeout=30).json()
+    assert analysis["classification"]["label"] == "periodic 1/1, symmetric"
+    shown = page.evaluate(
+        """async (analysis) => {
+            const views = await import('/ui/views.js');
+            const figure = views.analysisFigures(analysis).poincare;
+            const gd = document.getElementById('poincare');
+            await Plotly.newPlot(gd, figure.data, figure.layout);
+            const ticks = (axis) => [...gd.querySelectorAll(`.${axis}tick text`)]
+                .map((t) => t.textContent);
+            return {layout: figure.layout, xticks: ticks('x'), yticks: ticks('y'),
+                    x2ticks: ticks('x2'), y2ticks: ticks('y2'),
+                    full: ['xaxis', 'yaxis', 'xaxis2', 'yaxis2'].map(
+                        (a) => gd._fullLayout[a].exponentformat)};
+        }""",
+        analysis,
+    )
+    for section, suffix in ((1, ""), (2, "2")):
+        for letter, name in (("x", "yt"), ("y", "yw1")):
+            values = [1e3 * v for v in analysis[f"sigma{section}"][name]]
+            assert max(values) - min(values) < 1e-5  # the points coincide
+            low, high = shown["layout"][f"{letter}axis{suffix}"]["range"]
+            assert high - low >= 0.1 * 1e3 * analysis["amplitude"][name] * (1 - 1e-12)
+            assert low < min(values) and max(values) < high
+            expected = section_axis_range(values, 1e3 * analysis["amplitude"][name])
+            assert [low, high] == pytest.approx(expected, rel=1e-12)  # the core's rule
+            ticks = shown[f"{letter}{suffix}ticks"]
+            assert len(ticks) >= 3 and len(set(ticks)) == len(ticks), ticks  # distinct ticks
+    assert shown["full"] == ["power"] * 4  # the template reaches every axis
+    # The same rule in the page and in the core, case by case.
+    cases = [([8.44, 8.44 + 1e-9], 8.5), ([1.0, 3.0], 3.0), ([1.0, 1.2], 3.0), ([], 3.0),
+             ([2.0], None), ([0.0, 1e-9], 1e-7), ([-5.0, -4.99], -5.0)]  # fmt: skip
+    ranges = page.evaluate(
+        """async (cases) => { const views = await import('/ui/views.js');
+            return cases.map(([v, a]) => views.sectionAxisRange(v, a)); }""",
+        cases,
+    )
+    for (values, amplitude), got in zip(cases, ranges, strict=True):
+        expected = section_axis_range(values, amplitude)
+        assert got == (None if expected is None else pytest.approx(expected, rel=1e-12))
+
+
+def test_the_spectrum_writes_powers_of_ten_not_si_prefixes(page: Any) -> None:
+    run_sweep(page)
+    wait_status(page, "succeeded")
+    click_last_point(page)
+    wait_analysis(page)
+
+    def ticks() -> list[str]:
+        texts = page.evaluate(
+            "[...document.querySelectorAll('#spectrum .ytick text')].map(t => t.textContent)"
+        )
+        return [t.replace("\u200b", "") for t in texts]
+
+    shown = ticks()
+    assert shown, "no tick labels"
+    for tick in shown:
+        assert re.fullmatch(r"10[−-]?\d+|\d+(\.\d+)?", tick), shown  # 10⁻⁵, never 100µ or 1p
+    # Plotly's own default on the same axis writes SI prefixes: what the check would catch.
+    page.evaluate("Plotly.relayout('spectrum', {'yaxis.exponentformat': 'B'})")
+    assert any(re.search(r"[µnpfa]$", tick) for tick in ticks()), ticks()
