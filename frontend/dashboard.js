@@ -5,7 +5,7 @@ import { ApiError, cancelJob, followJob, getJson, setToken, submitJob } from "./
 import { buildForm, fillDefaults, readForm } from "./forms.js";
 import {
   analysisFigures, branchFigure, classificationRanges, cyclesFigure, hysteresisFigure,
-  resultantFigure, rootLocusFigure, sectionsFigure,
+  resultantFigure, rootLocusFigure, sectionsFigure, studyFigure,
 } from "./views.js";
 import { nameFigure, plotConfig as exportConfig, resultButtons } from "./exports.js";
 import { readView, writeView } from "./viewstate.js";
@@ -265,12 +265,17 @@ async function runStudy(event) {
   }
   if (state.study) state.study.stop();
   state.study = { job, records: [], stop: null, end: null };
-  const base = `/api/v1/jobs/${job.id}/result`;
-  $("#study-json").href = base;
-  $("#study-csv").href = `${base}?format=csv`;
   $("#study-csv").hidden = !state.studies[name].csv;
   $("#study-view").hidden = false;
   $("#study-result").textContent = "";
+  $("#study-plot").hidden = true;
+  nameFigure("study-plot", `${name}-${job.id.slice(0, 8)}`);
+  const drawStudy = () => {
+    const figure = studyFigure(name, state.study.records);
+    if (!figure) return;
+    $("#study-plot").hidden = false;
+    draw("study-plot", figure);
+  };
   const title = `${name} ${job.id.slice(0, 8)}`;
   $("#study-status").textContent = `${title}: ${job.status}`;
   state.study.stop = followJob(job.id, (records) => {
@@ -278,6 +283,7 @@ async function runStudy(event) {
     const total = job.progress.total;
     $("#study-progress").value = total ? Math.min(state.study.records.length / total, 1) : 0;
     $("#study-status").textContent = `${title}: ${state.study.records.length} records`;
+    drawStudy();
   }, async (end) => {
     $("#study-status").textContent = `${title}: ${end.status}` + (end.error ? `: ${end.error}` : "");
     $("#study-progress").value = 1;
@@ -430,6 +436,7 @@ async function start() {
   resultButtons($("#sweep-view"), () => state.sweep);
   resultButtons($("#analysis-view"), () => state.analysisJob);
   resultButtons($("#continuation-view"), () => state.continuation && state.continuation.job);
+  resultButtons($("#study-view"), () => state.study && state.study.job);
   drawSweep();
   for (const element of ["resultant", "hysteresis", "sections"]) onClick(element);
   await listJobs();

@@ -247,19 +247,63 @@ export function analysisFigures(analysis, component = "yt") {
         yaxis: { title: title("PSD [m²/Hz]"), type: "log" } },
     };
   }
-  const lyapunov = analysis.lyapunov;
-  if (lyapunov) {
-    figures.lyapunov = {
-      data: lyapunov.exponents.map((value, k) => ({
-        type: "scatter", mode: "lines", x: lyapunov.times,
-        y: lyapunov.running.map((row) => row[k]),
-        name: `λ${k + 1} = ${value >= 0 ? "+" : ""}${value.toFixed(4)} ± ${lyapunov.error[k].toFixed(4)}`,
-      })),
-      layout: { ...base, title: title("Lyapunov exponents: running estimates"), height: 340,
-        xaxis: { title: title("time [s]") }, yaxis: { title: title("λ [1/s]") } },
-    };
-  }
+  if (analysis.lyapunov) figures.lyapunov = lyapunovFigure(analysis.lyapunov, analysis.lyapunov_check);
   return figures;
+}
+
+// View 9: the running estimates of the Lyapunov exponents against the elapsed time, their
+// final values and errors in the legend; `check` (the largest from two trajectories) dotted.
+// From the "lyapunov" entry of a bogie.analysis or bogie.lyapunov document.
+export function lyapunovFigure(lyapunov, check = null) {
+  const signed = (value) => `${value >= 0 ? "+" : ""}${value.toFixed(4)}`;
+  const data = lyapunov.exponents.map((value, k) => ({
+    type: "scatter", mode: "lines", x: lyapunov.times, y: lyapunov.running.map((row) => row[k]),
+    name: `λ${k + 1} = ${signed(value)} ± ${lyapunov.error[k].toFixed(4)}`,
+  }));
+  if (check) {
+    data.push({ type: "scatter", mode: "lines", x: check.times,
+      y: check.running.map((row) => row[0]), line: { dash: "dot" },
+      name: `λ1 (two trajectories) = ${signed(check.exponents[0])}` });
+  }
+  return {
+    data,
+    layout: { ...base, title: { text: "Lyapunov exponents: running estimates" }, height: 340,
+      xaxis: { title: { text: "time [s]" } }, yaxis: { title: { text: "λ [1/s]" } } },
+  };
+}
+
+// A calibration's evaluations as they come (records of type "evaluation"): the cost (the sum
+// of the squared residuals, the prior's included; log axis) and each target's weighted
+// relative residual against the evaluation's number; failed evaluations (given a large
+// residual by the optimiser) marked by crosses at their cost.
+export function calibrationFigure(records) {
+  const evaluations = records.filter((r) => r.type === "evaluation");
+  const fine = evaluations.filter((e) => !e.failure);
+  const failed = evaluations.filter((e) => e.failure);
+  const keys = [...new Set(fine.flatMap((e) => Object.keys(e.residuals || {})))];
+  const data = [{ type: "scatter", mode: "lines+markers", name: "cost", x: fine.map((e) => e.index),
+    y: fine.map((e) => e.cost), text: fine.map((e) => e.purpose), marker: { size: 5 },
+    line: { color: "#444", width: 1 },
+    hovertemplate: "evaluation %{x} (%{text})<br>cost %{y:.6g}<extra></extra>" }];
+  if (failed.length) {
+    data.push({ type: "scatter", mode: "markers", name: "failed", x: failed.map((e) => e.index),
+      y: failed.map((e) => e.cost), text: failed.map((e) => e.failure),
+      marker: { symbol: "x", color: "#d62728", size: 8 },
+      hovertemplate: "evaluation %{x} failed: %{text}<extra></extra>" });
+  }
+  for (const key of keys) {
+    data.push({ type: "scatter", mode: "lines+markers", name: key, xaxis: "x2", yaxis: "y2",
+      x: fine.map((e) => e.index), y: fine.map((e) => (e.residuals || {})[key] ?? null),
+      marker: { size: 4 }, line: { width: 1 } });
+  }
+  return {
+    data,
+    layout: { ...base, title: { text: `Calibration: ${evaluations.length} evaluations` },
+      height: 520, grid: { rows: 2, columns: 1, pattern: "independent" },
+      xaxis: { title: { text: "evaluation" } }, xaxis2: { title: { text: "evaluation" } },
+      yaxis: { title: { text: "cost [1]" }, type: "log" },
+      yaxis2: { title: { text: "weighted residual [1]" }, zeroline: true } },
+  };
 }
 
 // Colours of the branches by how they were born (records of type "branch").
@@ -377,4 +421,16 @@ export function cyclesFigure(records, count = 8) {
     layout: { ...base, title: { text: "Limit cycles: yw1 vs dyw1" }, height: 420,
       xaxis: { title: { text: "yw1 [mm]" } }, yaxis: { title: { text: "dyw1 [m/s]" } } },
   };
+}
+
+// The figure of a study of the "any study" form, from its records so far (null: none has one
+// on the page): lyapunov (view 9), calibration (its evaluations).
+export function studyFigure(kind, records) {
+  if (kind === "lyapunov" && records.length && records[0].lyapunov) {
+    return lyapunovFigure(records[0].lyapunov, records[0].lyapunov_check);
+  }
+  if (kind === "calibration" && records.some((r) => r.type === "evaluation")) {
+    return calibrationFigure(records);
+  }
+  return null;
 }

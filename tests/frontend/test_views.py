@@ -303,3 +303,64 @@ def test_the_spectrum_writes_powers_of_ten_not_si_prefixes(page: Any) -> None:
     # Plotly's own default on the same axis writes SI prefixes: what the check would catch.
     page.evaluate("Plotly.relayout('spectrum', {'yaxis.exponentformat': 'B'})")
     assert any(re.search(r"[µnpfa]$", tick) for tick in ticks()), ticks()
+
+
+def run_study(page: Any, name: str, **options: str) -> str:
+    page.select_option("#study-name", name)
+    for option, value in options.items():
+        selector = f"#study-options [data-option={option}]"
+        if value in ("true", "false"):
+            page.set_checked(selector, value == "true")
+        else:
+            page.fill(selector, value)
+    before = page.evaluate("window.bogieLab.study && window.bogieLab.study.job.id")
+    page.click("#run-study")
+    page.wait_for_function(
+        f"window.bogieLab.study && window.bogieLab.study.job.id !== {json.dumps(before)} "
+        "&& window.bogieLab.study.end",
+        timeout=180_000,
+    )
+    return str(page.evaluate("window.bogieLab.study.job.id"))
+
+
+def test_a_lyapunov_job_shows_the_convergence_of_its_exponents(
+    page: Any, server: LiveServer
+) -> None:
+    job = run_study(page, "lyapunov", speed="95", count="2", transient="2", duration="10",
+                    check="true")  # fmt: skip
+    document = httpx2.get(f"{server.url}/api/v1/jobs/{job}/result", timeout=30).json()
+    result, check = document["lyapunov"], document["lyapunov_check"]
+    traces = page.evaluate("document.getElementById('study-plot').data")
+    assert [t["name"] for t in traces] == [
+        f"λ1 = {result['exponents'][0]:+.4f} ± {result['error'][0]:.4f}",
+        f"λ2 = {result['exponents'][1]:+.4f} ± {result['error'][1]:.4f}",
+        f"λ1 (two trajectories) = {check['exponents'][0]:+.4f}",
+    ]
+    assert traces[0]["x"] == result["times"] and len(result["times"]) == 20
+    assert traces[1]["y"] == [row[1] for row in result["running"]]
+    assert page.is_visible("#study-plot")
+    data = download(page, lambda: page.click("#study-view [data-result=csv]"))
+    served = httpx2.get(f"{server.url}/api/v1/jobs/{job}/result", params={"format": "csv"},
+                        timeout=30)  # fmt: skip
+    assert data == served.content and data.startswith(b"time,lambda1,lambda2")
+
+
+def test_a_calibration_draws_its_evaluations_as_they_come(
+    page: Any, server: LiveServer, tmp_path: Path
+) -> None:
+    page.select_option("#preset", "reference")
+    job = run_study(page, "calibration", max_evaluations="6")
+    document = httpx2.get(f"{server.url}/api/v1/jobs/{job}/result", timeout=30).json()
+    evaluations = document["evaluations"]
+    assert len(evaluations) >= 3
+    figure = page.evaluate("document.getElementById('study-plot').data")
+    cost = next(t for t in figure if t["name"] == "cost")
+    fine = [e for e in evaluations if not e["failure"]]
+    assert cost["x"] == [e["index"] for e in fine]
+    assert cost["y"] == pytest.approx([e["cost"] for e in fine], rel=1e-12)
+    residual = next(t for t in figure if t["name"] == "hopf_speed")
+    assert residual["y"] == pytest.approx([e["residuals"]["hopf_speed"] for e in fine])
+    layout = page.evaluate("document.getElementById('study-plot').layout")
+    assert layout["yaxis"]["type"] == "log"
+    assert layout["title"]["text"] == f"Calibration: {len(evaluations)} evaluations"
+    page.locator("#study-view").screenshot(path=str(tmp_path / "calibration.png"))
