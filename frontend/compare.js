@@ -1,9 +1,10 @@
 // Compare sweeps: the resultant and hysteresis diagrams of two or more sweeps overlaid, each
 // named in the legend by what differs between their requests (parameters as the bogie has
 // them: an override, or the preset's value where a sweep has none; options as submitted).
+// The same for continuations: their trees of branches overlaid on view 1.
 
-import { getJson } from "./api.js";
-import { byDirection, peakAmplitude, sectionAxisRange } from "./views.js";
+import { followJob, getJson } from "./api.js";
+import { byDirection, peakAmplitude, sectionAxisRange, stabilityRuns } from "./views.js";
 import { AXIS_NUMBERS } from "./figure_style.js";
 
 const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf",
@@ -99,32 +100,93 @@ export function compareFigure(sweeps, mode, direction = "up", component = "yt", 
   };
 }
 
-// The compared sweeps of the page: loaded from the store (their job and result), with the
-// presets' values their labels need.
+// View 1 of several continuations ({job, records, label}; records of a continuation job): each
+// tree's branches in its colour (stable solid, unstable dashed), its Hopf point A and special
+// points labelled.
+export function compareBranchFigure(trees, keys = []) {
+  const data = [];
+  trees.forEach((tree, k) => {
+    const colour = PALETTE[k % PALETTE.length];
+    const orbits = tree.records.filter((r) => r.type === "orbit");
+    const branches = tree.records.filter((r) => r.type === "branch");
+    let first = true;
+    for (const branch of branches) {
+      const points = orbits.filter((p) => p.branch === branch.branch);
+      for (const run of stabilityRuns(points)) {
+        const stable = run[0].stable;
+        data.push({ type: "scatter", mode: "lines", name: tree.label, legendgroup: tree.label,
+          showlegend: first, x: run.map((p) => p.value), y: run.map((p) => p.max_abs_yw1 * MM),
+          line: { color: colour, dash: stable ? "solid" : "dash", width: 2 },
+          hovertemplate: `${tree.label}, branch ${branch.branch} (${branch.kind}), ` +
+            `${stable ? "stable" : "unstable"}<br>V = %{x:.4f} m/s<br>max|yw1| = %{y:.4f} mm` +
+            "<extra></extra>" });
+        first = false;
+      }
+    }
+    const hopf = tree.records.find((r) => r.type === "hopf");
+    const marks = hopf ? [["A", hopf.value, 0]] : [];
+    for (const p of orbits) if (p.special) marks.push([p.special.label, p.value, p.max_abs_yw1 * MM]);
+    data.push({ type: "scatter", mode: "markers+text", name: `${tree.label}: special points`,
+      legendgroup: tree.label, x: marks.map((m) => m[1]), y: marks.map((m) => m[2]),
+      text: marks.map((m) => m[0]), textposition: "top left",
+      marker: { size: 8, color: colour, symbol: "diamond" },
+      hovertemplate: `${tree.label}: %{text} at %{x:.6f} m/s<extra></extra>` });
+  });
+  return {
+    data,
+    layout: { template: { layout: { xaxis: AXIS_NUMBERS, yaxis: AXIS_NUMBERS } },
+      hovermode: "closest", margin: { t: 40, r: 20 }, height: 420,
+      title: { text: "Continuations compared: max |yw1| vs V" },
+      legend: { title: { text: keys.length ? `what differs: ${keys.join(", ")}`
+        : "the same request" } },
+      xaxis: { title: { text: "speed V [m/s]" } }, yaxis: { title: { text: "max |yw1| [mm]" } } },
+  };
+}
+
+// Every record of a job, from its event stream (a finished job's come at once).
+export function jobRecords(id) {
+  return new Promise((resolve, reject) => {
+    const records = [];
+    followJob(id, (batch) => { for (const r of batch) records.push(r); }, (end) => {
+      if (end.status === "error") reject(new Error(end.error));
+      else resolve(records);
+    });
+  });
+}
+
+// The compared jobs of the page (sweeps, or continuations): loaded from the store (the job and
+// its records), with the presets' values their labels need.
 export class Comparison {
   constructor() {
+    this.wanted = new Set(); // the ids compared, at once (their data may still be loading)
     this.sweeps = new Map(); // id -> {job, records}
     this.presets = {};       // name -> values
   }
 
   ids() {
-    return [...this.sweeps.keys()];
+    return [...this.wanted];
   }
 
   async ensurePreset(name) {
     if (!(name in this.presets)) this.presets[name] = (await getJson(`/presets/${name}`)).values;
   }
 
-  // Add the sweep with this id (its result as stored now), or remove it.
+  // Add the job with this id (its records as stored now), or remove it.
   async set(id, on) {
     if (!on) {
+      this.wanted.delete(id);
       this.sweeps.delete(id);
       return;
     }
-    const [job, result] = await Promise.all([getJson(`/jobs/${id}`),
-      getJson(`/jobs/${id}/result`)]);
-    await this.ensurePreset(job.spec.params.preset);
-    this.sweeps.set(id, { job, records: result.records });
+    this.wanted.add(id);
+    try {
+      const [job, records] = await Promise.all([getJson(`/jobs/${id}`), jobRecords(id)]);
+      await this.ensurePreset(job.spec.params.preset);
+      if (this.wanted.has(id)) this.sweeps.set(id, { job, records });
+    } catch (error) {
+      this.wanted.delete(id);
+      throw error;
+    }
   }
 
   // The sweeps to draw, the shown one first (null: nothing is compared), with their labels.

@@ -9,12 +9,13 @@ import {
 } from "./views.js";
 import { nameFigure, plotConfig as exportConfig, resultButtons } from "./exports.js";
 import { readView, writeView } from "./viewstate.js";
-import { Comparison, compareFigure } from "./compare.js";
+import { Comparison, compareBranchFigure, compareFigure } from "./compare.js";
 
 let STATE_NAMES = [];  // the model's, from GET /studies
 const $ = (selector) => document.querySelector(selector);
 const plotConfig = exportConfig();  // PNG and SVG downloads at publication size
 const comparison = new Comparison();  // the sweeps overlaid on the shown one
+const branchComparison = new Comparison();  // the continuations overlaid on the shown one
 
 const state = {
   sweep: null,        // the job shown
@@ -78,6 +79,7 @@ function saveView() {
     sweep: state.sweep ? state.sweep.id : null, shown: state.sweep ? shownDirection() : null,
     point: state.point || state.pending, component: $("#series-component").value || null,
     compare: comparison.ids(), continuation: state.continuation ? state.continuation.job.id : null,
+    compareContinuations: branchComparison.ids(),
   });
 }
 
@@ -88,7 +90,8 @@ async function openView(view) {
     $("#series-component").value = view.component;
   }
   try {
-    await Promise.all(view.compare.map((id) => comparison.set(id, true)));
+    await Promise.all([...view.compare.map((id) => comparison.set(id, true)),
+      ...view.compareContinuations.map((id) => branchComparison.set(id, true))]);
     if (view.sweep && !(state.sweep && state.sweep.id === view.sweep)) {
       state.point = null;
       state.pending = view.point;
@@ -106,6 +109,7 @@ async function openView(view) {
       : String(error)}`);
   }
   markCompared();
+  listContinuations();
 }
 
 // Analyse the pending point of a reopened view once its record is there.
@@ -194,7 +198,9 @@ async function runSweep(event) {
 
 function drawContinuation() {
   const { job, records } = state.continuation;
-  draw("branch", branchFigure(records));
+  const compared = branchComparison.withShown(job, records);
+  draw("branch", compared ? compareBranchFigure(compared.sweeps, compared.keys)
+    : branchFigure(records));
   draw("locus", rootLocusFigure(records));
   draw("cycles", cyclesFigure(records));
   $("#continuation-progress").value = job.progress.total ? records.length / job.progress.total : 0;
@@ -227,6 +233,10 @@ function showContinuation(job) {
     nameFigure(element, `${element}-${job.id.slice(0, 8)}`);
   }
   saveView();
+  listContinuations();
+  if (branchComparison.ids().length) {
+    branchComparison.ensurePreset(job.spec.params.preset).then(drawContinuation);
+  }
   $("#continuation-view").hidden = false;
   $("#continuation-status").textContent = `Continuation ${job.id.slice(0, 8)}: ${job.status}`;
   state.continuation.stop = followJob(job.id, (records) => {
@@ -242,7 +252,50 @@ function showContinuation(job) {
     $("#continuation-status").textContent = `Continuation ${job.id.slice(0, 8)}: ${end.status}` +
       (end.error ? `: ${end.error}` : "");
     $("#continuation-progress").value = 1;
+    listContinuations();
   });
+}
+
+// The recent continuations: a click opens one, a box overlays it on the shown one.
+async function listContinuations() {
+  let jobs;
+  try {
+    ({ jobs } = await getJson("/jobs?kind=continuation&limit=15"));
+  } catch {
+    return;  // (the sweeps' list says why)
+  }
+  const shown = state.continuation ? state.continuation.job : null;
+  $("#continuation-jobs").replaceChildren(...jobs.map((job) => {
+    const item = document.createElement("li");
+    const spec = job.spec;
+    const overrides = Object.entries(spec.params.overrides || {}).map(([k, v]) => `${k}=${v}`);
+    item.textContent = `${spec.v_min}–${spec.v_max} m/s, ${spec.max_points} points, ` +
+      `${[spec.params.preset, ...overrides].join(", ")}: ${job.status}`;
+    item.dataset.id = job.id;
+    item.classList.toggle("current", shown !== null && shown.id === job.id);
+    item.addEventListener("click", () => showContinuation(job));
+    const box = document.createElement("input");
+    box.type = "checkbox";
+    box.className = "compare";
+    box.title = "compare: overlay on the shown continuation";
+    box.checked = branchComparison.ids().includes(job.id);
+    box.addEventListener("click", (event) => event.stopPropagation());
+    box.addEventListener("change", async () => {
+      try {
+        await branchComparison.set(job.id, box.checked);
+        if (state.continuation) {
+          await branchComparison.ensurePreset(state.continuation.job.spec.params.preset);
+        }
+      } catch (error) {
+        box.checked = false;
+        $("#continuation-status").textContent = String(error);
+      }
+      if (state.continuation) drawContinuation();
+      saveView();
+    });
+    item.prepend(box);
+    return item;
+  }));
 }
 
 function chooseStudy() {

@@ -311,7 +311,7 @@ const BRANCH_COLOURS = { first: "#1f77b4", asymmetric: "#ff7f0e", mirror: "#2ca0
   doubled: "#9467bd" };
 
 // Consecutive points of equal stability, each run sharing its last point with the next.
-function stabilityRuns(points) {
+export function stabilityRuns(points) {
   const runs = [];
   let start = 0;
   for (let k = 1; k <= points.length; k++) {

@@ -1,8 +1,10 @@
 // The view in the page's address (its hash), so that a copied link opens the same view: the
 // sweep shown, its shown direction, the analysed point (direction and speed), the time
-// series' component, the compared sweeps and the continuation. Pure but for read/write.
+// series' component, the compared sweeps, the continuation and the compared continuations.
+// Pure but for read/write.
 //
 //   #sweep=<id>&shown=up&point=up:92.5&component=dpst&compare=<id>,<id>&continuation=<id>
+//   &compare_continuations=<id>,<id>
 
 const JOB = /^[0-9a-f]{32}$/;
 
@@ -10,7 +12,7 @@ const JOB = /^[0-9a-f]{32}$/;
 export function decodeView(text) {
   const query = new URLSearchParams(text.replace(/^#/, ""));
   const view = { sweep: null, shown: null, point: null, component: null, compare: [],
-    continuation: null };
+    continuation: null, compareContinuations: [] };
   const job = (value) => (value && JOB.test(value) ? value : null);
   view.sweep = job(query.get("sweep"));
   view.continuation = job(query.get("continuation"));
@@ -20,7 +22,9 @@ export function decodeView(text) {
     view.point = { direction: point[1], speed: Number(point[2]) };
   }
   if (/^[a-z0-9_]+$/i.test(query.get("component") || "")) view.component = query.get("component");
-  view.compare = (query.get("compare") || "").split(",").filter((id) => JOB.test(id));
+  const jobs = (name) => (query.get(name) || "").split(",").filter((id) => JOB.test(id));
+  view.compare = jobs("compare");
+  view.compareContinuations = jobs("compare_continuations");
   return view;
 }
 
@@ -34,6 +38,9 @@ export function encodeView(view) {
   if (view.component) query.set("component", view.component);
   if (view.compare && view.compare.length) query.set("compare", view.compare.join(","));
   if (view.continuation) query.set("continuation", view.continuation);
+  if (view.compareContinuations && view.compareContinuations.length) {
+    query.set("compare_continuations", view.compareContinuations.join(","));
+  }
   const text = query.toString().replaceAll("%2C", ",").replaceAll("%3A", ":");
   return text ? `#${text}` : "";
 }

@@ -190,7 +190,7 @@ def test_sweeps_overlay_with_a_legend_of_what_differs(
     page.wait_for_function(f"window.bogieLab.sweep.id !== {first!r}")
     wait_status(page, "succeeded")
     second = page.evaluate("window.bogieLab.sweep.id")
-    page.wait_for_selector(f"#jobs li[data-id='{first}'] input.compare")
+    page.wait_for_selector(f"#jobs li.current[data-id='{second}']:has-text('succeeded')")
     page.check(f"#jobs li[data-id='{first}'] input.compare")
     page.wait_for_function("document.getElementById('resultant').data.length === 4", timeout=30_000)
     preset = page.eval_on_selector("#preset", "s => s.value")
@@ -364,3 +364,73 @@ def test_a_calibration_draws_its_evaluations_as_they_come(
     assert layout["yaxis"]["type"] == "log"
     assert layout["title"]["text"] == f"Calibration: {len(evaluations)} evaluations"
     page.locator("#study-view").screenshot(path=str(tmp_path / "calibration.png"))
+
+
+def run_continuation(page: Any, max_points: str) -> str:
+    before = page.evaluate("window.bogieLab.continuation && window.bogieLab.continuation.job.id")
+    page.fill("input[name=max_points]", max_points)
+    page.fill("input[name=locus_step]", "5")
+    page.click("#run-continuation")
+    page.wait_for_function(
+        f"window.bogieLab.continuation && window.bogieLab.continuation.job.id !== "
+        f"{json.dumps(before)} && document.querySelector('#continuation-status')"
+        ".textContent.includes('succeeded')",
+        timeout=120_000,
+    )
+    return str(page.evaluate("window.bogieLab.continuation.job.id"))
+
+
+def test_continuations_overlay_and_reopen_from_a_link(
+    page: Any, browser: Any, server: LiveServer, tmp_path: Path
+) -> None:
+    page.select_option("#preset", "reference")
+    first = run_continuation(page, "40")
+    second = run_continuation(page, "25")
+    # (The list is drawn again when a continuation ends: check a box of the last one.)
+    page.wait_for_selector(
+        f"#continuation-jobs li.current[data-id='{second}']:has-text('succeeded')"
+    )
+    page.check(f"#continuation-jobs li[data-id='{first}'] input.compare")
+    page.wait_for_function(
+        "document.getElementById('branch').data.some(t => t.name === 'max_points=40')",
+        timeout=30_000,
+    )
+
+    def drawn(view: Any) -> tuple[str, dict[str, list[float]]]:
+        figure = view.evaluate(
+            "(() => { const gd = document.getElementById('branch');"
+            " return {title: gd.layout.legend.title.text, data: gd.data}; })()"
+        )
+        speeds: dict[str, list[float]] = {}
+        for trace in figure["data"]:
+            if not trace["name"].endswith("special points"):
+                speeds.setdefault(trace["name"], []).extend(trace["x"])
+        return figure["title"], speeds
+
+    title, speeds = drawn(page)
+    assert title == "what differs: max_points"
+    assert set(speeds) == {"max_points=25", "max_points=40"}
+    for job, label in ((first, "max_points=40"), (second, "max_points=25")):
+        document = httpx2.get(f"{server.url}/api/v1/jobs/{job}/result", timeout=30).json()
+        assert set(speeds[label]) == {p["value"] for p in document["branch_periodic"]}
+    marks = page.evaluate(
+        "document.getElementById('branch').data.filter(t => t.name.endsWith('special points'))"
+        ".map(t => t.text[0])"
+    )
+    assert marks == ["A", "A"]  # each tree's Hopf point
+    link = page.url
+    assert f"continuation={second}" in link and f"compare_continuations={first}" in link
+    page.locator("#continuation-view").screenshot(path=str(tmp_path / "continuations.png"))
+    again = browser.new_page(viewport={"width": 1400, "height": 1000}, bypass_csp=True)
+    try:
+        again.goto(link)
+        again.wait_for_function("document.body.dataset.ready === 'true'", timeout=30_000)
+        again.wait_for_function(
+            "(document.getElementById('branch').data || []).some(t => t.name === 'max_points=40')"
+            " && document.querySelector('#continuation-status').textContent.includes('succeeded')",
+            timeout=60_000,
+        )
+        assert drawn(again) == (title, speeds)
+        assert again.evaluate("window.bogieLab.continuation.job.id") == second
+    finally:
+        again.close()
