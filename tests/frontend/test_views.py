@@ -434,3 +434,29 @@ def test_continuations_overlay_and_reopen_from_a_link(
         assert again.evaluate("window.bogieLab.continuation.job.id") == second
     finally:
         again.close()
+
+
+def test_downloads_carry_the_token_of_a_closed_service(
+    browser: Any, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    token = "s3cret-s3cret-s3cret"
+    closed = LiveServer(tmp_path_factory.mktemp("closed") / "jobs.sqlite", workers=1,
+                        BOGIE_TOKEN=token).start()  # fmt: skip
+    view = browser.new_page(bypass_csp=True)
+    try:
+        view.goto(closed.url)
+        view.wait_for_function("document.body.dataset.ready === 'true'", timeout=30_000)
+        view.fill("#token", token)
+        view.dispatch_event("#token", "change")
+        run_sweep(view)
+        wait_status(view, "succeeded")
+        job_id = view.evaluate("window.bogieLab.sweep.id")
+        base = f"{closed.url}/api/v1/jobs/{job_id}/result"
+        assert httpx2.get(base, timeout=10).status_code == 401  # reads need the token
+        headers = {"authorization": f"Bearer {token}"}
+        for format, query in (("json", {}), ("csv", {"format": "csv"})):
+            data = download(view, lambda f=format: view.click(f"#sweep-view [data-result={f}]"))
+            assert data == httpx2.get(base, params=query, headers=headers, timeout=30).content
+    finally:
+        view.close()
+        closed.stop()
