@@ -10,6 +10,7 @@ import {
 import { nameFigure, plotConfig as exportConfig, resultButtons } from "./exports.js";
 import { readView, writeView } from "./viewstate.js";
 import { Comparison, compareBranchFigure, compareFigure } from "./compare.js";
+import { drawable } from "./render.js";
 
 let STATE_NAMES = [];  // the model's, from GET /studies
 const $ = (selector) => document.querySelector(selector);
@@ -32,7 +33,7 @@ const state = {
 window.bogieLab = state;  // for the browser tests and for the curious
 
 function draw(element, figure) {
-  Plotly.react(element, figure.data, figure.layout, plotConfig);
+  Plotly.react(element, drawable(figure.data), figure.layout, plotConfig);
 }
 
 function shownDirection() {

@@ -460,3 +460,41 @@ def test_downloads_carry_the_token_of_a_closed_service(
     finally:
         view.close()
         closed.stop()
+
+
+def test_the_downloads_work_under_the_pages_csp(browser: Any, server: LiveServer) -> None:
+    """Pictures are drawn through data: and blob: images and saved through blob: links: with
+    the Content-Security-Policy enforced (a violation is a console error) they still come."""
+    view = browser.new_page(viewport={"width": 1400, "height": 1000})
+    errors: list[str] = []
+    view.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    view.on("pageerror", lambda error: errors.append(str(error)))
+
+    def until(expression: str, timeout: float = 120.0) -> None:
+        deadline = time.monotonic() + timeout
+        while not view.evaluate(expression):  # (CDP evaluation: not subject to the CSP)
+            assert time.monotonic() < deadline, expression
+            time.sleep(0.1)
+
+    try:
+        view.goto(server.url)
+        until("document.body.dataset.ready === 'true'")
+        run_sweep(view)
+        until("document.querySelector('#sweep-status').textContent.includes('succeeded')")
+        # The points are drawn: WebGL traces, refused by the CSP, come as SVG ones.
+        assert view.evaluate("window.bogieLab.records.length") == 22
+        assert view.evaluate("document.querySelectorAll('.no-webgl').length") == 0
+        points = view.evaluate("document.querySelectorAll('#resultant .scatterlayer path.point')"
+                               ".length")  # fmt: skip
+        drawn = view.evaluate("document.getElementById('resultant').data.slice(0, 2)"
+                              ".reduce((n, t) => n + t.x.length, 0)")  # fmt: skip
+        assert points >= drawn > 20
+        assert png_size(modebar_download(view, "resultant", "png")[0]) == (1600, 1000)
+        root = svg_root(modebar_download(view, "hysteresis", "svg")[0])
+        assert (root.get("width"), root.get("height")) == ("1600", "1000")
+        job_id = view.evaluate("window.bogieLab.sweep.id")
+        data = download(view, lambda: view.click("#sweep-view [data-result=json]"))
+        assert json.loads(data)["job"]["id"] == job_id
+        assert errors == []
+    finally:
+        view.close()
