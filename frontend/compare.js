@@ -198,3 +198,25 @@ export class Comparison {
     return { keys, sweeps: sweeps.map((s, k) => ({ ...s, label: labels[k] })) };
   }
 }
+
+// The box of a recent job in a list: ticked, the job is compared (`comparison`); `changed`
+// (with the error of a job that cannot be loaded, or null) is called once it is loaded or
+// removed. A click on the box does not open the job (its list item's click).
+export function compareBox(comparison, job, changed) {
+  const box = document.createElement("input");
+  box.type = "checkbox";
+  box.className = "compare";
+  box.title = "compare: overlay on the one shown";
+  box.checked = comparison.ids().includes(job.id);
+  box.addEventListener("click", (event) => event.stopPropagation());
+  box.addEventListener("change", async () => {
+    try {
+      await comparison.set(job.id, box.checked);
+      changed(null);
+    } catch (error) {
+      box.checked = false;
+      changed(error);
+    }
+  });
+  return box;
+}

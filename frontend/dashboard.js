@@ -9,7 +9,7 @@ import {
 } from "./views.js";
 import { nameFigure, plotConfig as exportConfig, resultButtons } from "./exports.js";
 import { readView, writeView } from "./viewstate.js";
-import { Comparison, compareBranchFigure, compareFigure } from "./compare.js";
+import { Comparison, compareBox, compareBranchFigure, compareFigure } from "./compare.js";
 import { drawable } from "./render.js";
 
 let STATE_NAMES = [];  // the model's, from GET /studies
@@ -97,9 +97,18 @@ async function openView(view) {
       state.point = null;
       state.pending = view.point;
       showSweep(await getJson(`/jobs/${view.sweep}`), view.shown);
-    } else if (view.shown) {
-      document.querySelector(`input[name=shown-direction][value=${view.shown}]`).checked = true;
-      drawSweep();
+    } else {
+      if (view.shown) {
+        document.querySelector(`input[name=shown-direction][value=${view.shown}]`).checked = true;
+        drawSweep();
+      }
+      const point = view.point;
+      if (point && !(state.point && state.point.direction === point.direction
+        && state.point.speed === point.speed)) {
+        state.pending = point;  // (now, or when its record comes)
+        analysePending();
+      }
+      if (view.component) drawAnalysis();
     }
     if (view.continuation && !(state.continuation
       && state.continuation.job.id === view.continuation)) {
@@ -275,26 +284,14 @@ async function listContinuations() {
     item.dataset.id = job.id;
     item.classList.toggle("current", shown !== null && shown.id === job.id);
     item.addEventListener("click", () => showContinuation(job));
-    const box = document.createElement("input");
-    box.type = "checkbox";
-    box.className = "compare";
-    box.title = "compare: overlay on the shown continuation";
-    box.checked = branchComparison.ids().includes(job.id);
-    box.addEventListener("click", (event) => event.stopPropagation());
-    box.addEventListener("change", async () => {
-      try {
-        await branchComparison.set(job.id, box.checked);
-        if (state.continuation) {
-          await branchComparison.ensurePreset(state.continuation.job.spec.params.preset);
-        }
-      } catch (error) {
-        box.checked = false;
-        $("#continuation-status").textContent = String(error);
+    item.prepend(compareBox(branchComparison, job, async (error) => {
+      if (error) $("#continuation-status").textContent = String(error);
+      if (state.continuation) {
+        await branchComparison.ensurePreset(state.continuation.job.spec.params.preset);
+        drawContinuation();
       }
-      if (state.continuation) drawContinuation();
       saveView();
-    });
-    item.prepend(box);
+    }));
     return item;
   }));
 }
@@ -367,31 +364,14 @@ async function listJobs() {
     item.dataset.id = job.id;
     item.classList.toggle("current", state.sweep !== null && state.sweep.id === job.id);
     item.addEventListener("click", () => showSweep(job));
-    item.prepend(compareBox(job));
+    item.prepend(compareBox(comparison, job, async (error) => {
+      if (state.sweep) await comparison.ensurePreset(state.sweep.spec.params.preset);
+      drawSweep();
+      if (error) $("#compare-status").textContent = String(error);
+      saveView();
+    }));
     return item;
   }));
-}
-
-// A box per recent sweep: overlay it on the shown one (compare.js).
-function compareBox(job) {
-  const box = document.createElement("input");
-  box.type = "checkbox";
-  box.className = "compare";
-  box.title = "compare: overlay on the shown sweep";
-  box.checked = comparison.ids().includes(job.id);
-  box.addEventListener("click", (event) => event.stopPropagation());
-  box.addEventListener("change", async () => {
-    try {
-      await comparison.set(job.id, box.checked);
-      if (state.sweep) await comparison.ensurePreset(state.sweep.spec.params.preset);
-    } catch (error) {
-      box.checked = false;
-      $("#compare-status").textContent = String(error);
-    }
-    drawSweep();
-    saveView();
-  });
-  return box;
 }
 
 function markCompared() {

@@ -174,6 +174,18 @@ def test_a_copied_link_reopens_the_same_view(page: Any, browser: Any, server: Li
         assert again.inner_text("#analysis-title") == (
             f"Analysis at V = {point['speed']:g} m/s (up sweep)")  # fmt: skip
         assert again.url == link  # the reopened view writes the same address
+        # A link to another point of the same sweep, followed in the same page.
+        speeds = again.evaluate("window.bogieLab.records.filter(r => r.direction === 'down')"
+                                ".map(r => r.speed)")  # fmt: skip
+        other = link.replace(f"point=up:{point['speed']}", f"point=down:{speeds[3]}")
+        again.evaluate(f"window.location.hash = {json.dumps(other.split('#', 1)[1])}")
+        again.wait_for_function(
+            f"window.bogieLab.analysis && window.bogieLab.analysis.speed === {speeds[3]}",
+            timeout=120_000,
+        )
+        assert again.inner_text("#analysis-title") == (
+            f"Analysis at V = {speeds[3]:g} m/s (down sweep)")  # fmt: skip
+        assert again.url == other
         assert errors == []
     finally:
         again.close()
@@ -425,9 +437,12 @@ def test_continuations_overlay_and_reopen_from_a_link(
     try:
         again.goto(link)
         again.wait_for_function("document.body.dataset.ready === 'true'", timeout=30_000)
+        # (A finished job's status is shown at once, its records come after: wait for them.)
+        count = httpx2.get(f"{server.url}/api/v1/jobs/{second}", timeout=10).json()["records"]
         again.wait_for_function(
-            "(document.getElementById('branch').data || []).some(t => t.name === 'max_points=40')"
-            " && document.querySelector('#continuation-status').textContent.includes('succeeded')",
+            "window.bogieLab.continuation && window.bogieLab.continuation.records.length === "
+            f"{count} && (document.getElementById('branch').data || [])"
+            ".some((t) => t.name === 'max_points=40')",
             timeout=60_000,
         )
         assert drawn(again) == (title, speeds)
