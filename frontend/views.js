@@ -238,7 +238,7 @@ export function analysisFigures(analysis, component = "yt") {
           y: peaks.map((p) => p.power), marker: { color: "#d62728", size: 7 },
           text: peaks.map((p) => (p.harmonic === 1 ? "f0" : p.harmonic ? `${p.harmonic}f0`
             : `${p.frequency.toFixed(2)} Hz`)),
-          textposition: "top center" },
+          textposition: "top center", cliponaxis: false },
       ],
       layout: { ...base, height: 340,
         title: title(`Power spectrum of ${spectrum.component}` +

@@ -206,7 +206,7 @@ def analysis_figure(analysis: Analysis | dict[str, Any]) -> Figure:
                 x=[p["frequency"] for p in peaks], y=[p["power"] for p in peaks],
                 mode="markers+text", name="peaks", marker={"color": "#d62728", "size": 7},
                 text=[f"{p['harmonic']}f0" if p["harmonic"] else "" for p in peaks],
-                textposition="top center",
+                textposition="top center", cliponaxis=False,
                 hovertemplate="%{x:.4f} Hz<br>%{y:.3g}<extra></extra>",
             ),
             row=3, col=1,
