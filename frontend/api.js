@@ -44,8 +44,8 @@ export const getJson = (path) => request("GET", path);
 
 // A GET's body as the service sent it, and its media type (a result saved as a file).
 export async function getRaw(path) {
-  const response = await fetch(API + path, token ? { headers: { authorization: `Bearer ${token}` } }
-    : {});
+  const headers = token ? { authorization: `Bearer ${token}` } : {};
+  const response = await fetch(API + path, { headers });
   const text = await response.text();
   if (!response.ok) {
     let detail = response.statusText;

@@ -53,7 +53,8 @@ export function sweepLabels(sweeps, presets) {
   return { keys, labels: labels.map((label, k) => label || `job ${sweeps[k].job.id.slice(0, 8)}`) };
 }
 
-const SYMBOLS = { "up-1": "circle", "up-2": "x", "down-1": "circle-open", "down-2": "diamond-open" };
+const SYMBOLS = { "up-1": "circle", "up-2": "x", "down-1": "circle-open",
+  "down-2": "diamond-open" };
 
 // Views 5 and 6 of several sweeps ({job, records, label}; the first is the sweep shown, its
 // points clickable): mode "resultant" (one direction) or "hysteresis" (up and down). A colour
@@ -86,7 +87,8 @@ export function compareFigure(sweeps, mode, direction = "up", component = "yt", 
   const peak = sweeps.reduce((m, s) => Math.max(m, peakAmplitude(s.records, component)), 0);
   const range = sectionAxisRange(data.flatMap((t) => t.y), peak);
   const what = keys.length ? `what differs: ${keys.join(", ")}` : "the same request";
-  const title = mode === "resultant" ? `Resultant bifurcation diagrams, ${direction} sweeps compared`
+  const title = mode === "resultant"
+    ? `Resultant bifurcation diagrams, ${direction} sweeps compared`
     : "Hysteresis: up and down sweeps compared";
   return {
     data,
@@ -125,7 +127,9 @@ export function compareBranchFigure(trees, keys = []) {
     }
     const hopf = tree.records.find((r) => r.type === "hopf");
     const marks = hopf ? [["A", hopf.value, 0]] : [];
-    for (const p of orbits) if (p.special) marks.push([p.special.label, p.value, p.max_abs_yw1 * MM]);
+    for (const p of orbits) {
+      if (p.special) marks.push([p.special.label, p.value, p.max_abs_yw1 * MM]);
+    }
     data.push({ type: "scatter", mode: "markers+text", name: `${tree.label}: special points`,
       legendgroup: tree.label, x: marks.map((m) => m[1]), y: marks.map((m) => m[2]),
       text: marks.map((m) => m[0]), textposition: "top left",

@@ -156,7 +156,8 @@ export function sectionsFigure(records, component = "yt") {
     }
   }
   const peak = peakAmplitude(records, component);
-  const onSection = (section) => allValues(data.filter((t) => (t.yaxis === "y2") === (section === 2)));
+  const onSection = (section) => allValues(data.filter((t) => (t.yaxis === "y2")
+    === (section === 2)));
   return {
     data,
     layout: { ...base, title: { text: "Σ1 diagram and Σ2 diagram" }, height: 360,
@@ -247,7 +248,9 @@ export function analysisFigures(analysis, component = "yt") {
         yaxis: { title: title("PSD [m²/Hz]"), type: "log" } },
     };
   }
-  if (analysis.lyapunov) figures.lyapunov = lyapunovFigure(analysis.lyapunov, analysis.lyapunov_check);
+  if (analysis.lyapunov) {
+    figures.lyapunov = lyapunovFigure(analysis.lyapunov, analysis.lyapunov_check);
+  }
   return figures;
 }
 

@@ -51,6 +51,7 @@ export const readView = () => decodeView(window.location.hash);
 export function writeView(view) {
   const hash = encodeView(view);
   if (hash !== window.location.hash) {
-    window.history.replaceState(null, "", `${window.location.pathname}${window.location.search}${hash}`);
+    const { pathname, search } = window.location;
+    window.history.replaceState(null, "", `${pathname}${search}${hash}`);
   }
 }
