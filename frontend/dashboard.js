@@ -6,12 +6,18 @@ import { startEditor } from "./editor.js";
 import { buildForm, fillDefaults, readForm } from "./forms.js";
 import {
   analysisFigures, branchFigure, classificationRanges, cyclesFigure, hysteresisFigure,
-  resultantFigure, rootLocusFigure, sectionsFigure,
+  resultantFigure, rootLocusFigure, sectionsFigure, studyFigure,
 } from "./views.js";
+import { nameFigure, plotConfig as exportConfig, resultButtons } from "./exports.js";
+import { readView, writeView } from "./viewstate.js";
+import { Comparison, compareBox, compareBranchFigure, compareFigure } from "./compare.js";
+import { drawable } from "./render.js";
 
 let STATE_NAMES = [];  // the model's, from GET /studies
 const $ = (selector) => document.querySelector(selector);
-const plotConfig = { responsive: true, displaylogo: false };
+const plotConfig = exportConfig();  // PNG and SVG downloads at publication size
+const comparison = new Comparison();  // the sweeps overlaid on the shown one
+const branchComparison = new Comparison();  // the continuations overlaid on the shown one
 
 const state = {
   sweep: null,        // the job shown
@@ -21,11 +27,14 @@ const state = {
   continuation: null, // {job, records, stop}
   studies: {},        // the service's studies by name (GET /studies)
   study: null,        // {job, records, stop} of the "any study" form
+  point: null,        // the analysed point: {direction, speed}
+  pending: null,      // a point of a reopened view, analysed once its record has come
+  analysisJob: null,  // the job of the analysis shown
 };
 window.bogieLab = state;  // for the browser tests and for the curious
 
 function draw(element, figure) {
-  Plotly.react(element, figure.data, figure.layout, plotConfig);
+  Plotly.react(element, drawable(figure.data), figure.layout, plotConfig);
 }
 
 function shownDirection() {
@@ -34,8 +43,18 @@ function shownDirection() {
 
 function drawSweep() {
   const records = state.records;
-  draw("resultant", resultantFigure(records, shownDirection()));
-  draw("hysteresis", hysteresisFigure(records));
+  const compared = state.sweep ? comparison.withShown(state.sweep, records) : null;
+  if (compared) {
+    draw("resultant", compareFigure(compared.sweeps, "resultant", shownDirection(), "yt",
+      compared.keys));
+    draw("hysteresis", compareFigure(compared.sweeps, "hysteresis", "up", "yt", compared.keys));
+  } else {
+    draw("resultant", resultantFigure(records, shownDirection()));
+    draw("hysteresis", hysteresisFigure(records));
+  }
+  $("#compare-status").textContent = compared ? `Compared with ${compared.sweeps.length - 1} ` +
+    `sweep${compared.sweeps.length > 2 ? "s" : ""} (${compared.keys.length
+      ? `what differs: ${compared.keys.join(", ")}` : "the same request"}).` : "";
   draw("sections", sectionsFigure(records));
   const body = $("#ranges tbody");
   body.replaceChildren(...classificationRanges(records).map((range) => {
@@ -56,32 +75,99 @@ function setStatus(text) {
   $("#sweep-status").textContent = text;
 }
 
-function showSweep(job) {
+// The view in the address (viewstate.js): a copied link opens the same view.
+function saveView() {
+  writeView({
+    sweep: state.sweep ? state.sweep.id : null, shown: state.sweep ? shownDirection() : null,
+    point: state.point || state.pending, component: $("#series-component").value || null,
+    compare: comparison.ids(), continuation: state.continuation ? state.continuation.job.id : null,
+    compareContinuations: branchComparison.ids(),
+  });
+}
+
+// Open the view of a link: the sweep from the store, its shown direction, the compared sweeps,
+// the continuation; the analysed point is clicked again once its record has come.
+async function openView(view) {
+  if (view.component && STATE_NAMES.includes(view.component)) {
+    $("#series-component").value = view.component;
+  }
+  try {
+    await Promise.all([...view.compare.map((id) => comparison.set(id, true)),
+      ...view.compareContinuations.map((id) => branchComparison.set(id, true))]);
+    if (view.sweep && !(state.sweep && state.sweep.id === view.sweep)) {
+      state.point = null;
+      state.pending = view.point;
+      showSweep(await getJson(`/jobs/${view.sweep}`), view.shown);
+    } else {
+      if (view.shown) {
+        document.querySelector(`input[name=shown-direction][value=${view.shown}]`).checked = true;
+        drawSweep();
+      }
+      const point = view.point;
+      if (point && !(state.point && state.point.direction === point.direction
+        && state.point.speed === point.speed)) {
+        state.pending = point;  // (now, or when its record comes)
+        analysePending();
+      }
+      if (view.component) drawAnalysis();
+    }
+    if (view.continuation && !(state.continuation
+      && state.continuation.job.id === view.continuation)) {
+      showContinuation(await getJson(`/jobs/${view.continuation}`));
+    }
+  } catch (error) {
+    setStatus(`This link's view cannot be opened: ${error instanceof ApiError ? error.message
+      : String(error)}`);
+  }
+  markCompared();
+  listContinuations();
+}
+
+// Analyse the pending point of a reopened view once its record is there.
+function analysePending() {
+  const point = state.pending;
+  if (point && state.records.some((r) => r.direction === point.direction
+    && r.speed === point.speed)) {
+    state.pending = null;
+    analyse(point.direction, point.speed);
+  }
+}
+
+function showSweep(job, shown = null) {
   if (state.stop) state.stop();
   state.sweep = job;
   state.records = [];
+  state.point = null;  // (the analysis shown was of the sweep before)
   const spec = job.spec;
+  for (const element of ["resultant", "hysteresis", "sections"]) {
+    nameFigure(element, `${element}-${job.id.slice(0, 8)}`);
+  }
   // Show a direction that the sweep has.
-  const direction = spec.direction === "down" ? "down" : "up";
+  const direction = shown || (spec.direction === "down" ? "down" : "up");
   document.querySelector(`input[name=shown-direction][value=${direction}]`).checked = true;
   setStatus(`Sweep ${job.id.slice(0, 8)}: ${spec.v_start}–${spec.v_end} m/s, step ${spec.dv}, ` +
     `${spec.direction}: ${job.status}`);
   $("#cancel-sweep").hidden = !["queued", "running"].includes(job.status);
   drawSweep();
+  if (comparison.ids().length) comparison.ensurePreset(spec.params.preset).then(drawSweep);
   state.stop = followJob(job.id, (records) => {
     for (const record of records) state.records.push(record);  // (a backlog can be long)
     setStatus(`Sweep ${job.id.slice(0, 8)}: ${state.records.length} of ` +
       `${job.progress.total} speeds`);
     drawSweep();
+    analysePending();
   }, (end) => {
     state.sweep = { ...state.sweep, status: end.status };
     setStatus(`Sweep ${job.id.slice(0, 8)}: ${end.status}, ${end.records} speeds` +
       (end.error ? `: ${end.error}` : ""));
     $("#cancel-sweep").hidden = true;
     drawSweep();
+    analysePending();
+    state.pending = null;
     listJobs();
   });
   listJobs();
+  saveView();
 }
 
 function parseOverrides(text) {
@@ -123,7 +209,9 @@ async function runSweep(event) {
 
 function drawContinuation() {
   const { job, records } = state.continuation;
-  draw("branch", branchFigure(records));
+  const compared = branchComparison.withShown(job, records);
+  draw("branch", compared ? compareBranchFigure(compared.sweeps, compared.keys)
+    : branchFigure(records));
   draw("locus", rootLocusFigure(records));
   draw("cycles", cyclesFigure(records));
   $("#continuation-progress").value = job.progress.total ? records.length / job.progress.total : 0;
@@ -146,8 +234,20 @@ async function runContinuation(event) {
       ? error.lines().join("\n") : String(error);
     return;
   }
+  showContinuation(job);
+}
+
+function showContinuation(job) {
   if (state.continuation) state.continuation.stop();
   state.continuation = { job, records: [], stop: null };
+  for (const element of ["branch", "locus", "cycles"]) {
+    nameFigure(element, `${element}-${job.id.slice(0, 8)}`);
+  }
+  saveView();
+  listContinuations();
+  if (branchComparison.ids().length) {
+    branchComparison.ensurePreset(job.spec.params.preset).then(drawContinuation);
+  }
   $("#continuation-view").hidden = false;
   $("#continuation-status").textContent = `Continuation ${job.id.slice(0, 8)}: ${job.status}`;
   state.continuation.stop = followJob(job.id, (records) => {
@@ -163,7 +263,38 @@ async function runContinuation(event) {
     $("#continuation-status").textContent = `Continuation ${job.id.slice(0, 8)}: ${end.status}` +
       (end.error ? `: ${end.error}` : "");
     $("#continuation-progress").value = 1;
+    listContinuations();
   });
+}
+
+// The recent continuations: a click opens one, a box overlays it on the shown one.
+async function listContinuations() {
+  let jobs;
+  try {
+    ({ jobs } = await getJson("/jobs?kind=continuation&limit=15"));
+  } catch {
+    return;  // (the sweeps' list says why)
+  }
+  const shown = state.continuation ? state.continuation.job : null;
+  $("#continuation-jobs").replaceChildren(...jobs.map((job) => {
+    const item = document.createElement("li");
+    const spec = job.spec;
+    const overrides = Object.entries(spec.params.overrides || {}).map(([k, v]) => `${k}=${v}`);
+    item.textContent = `${spec.v_min}–${spec.v_max} m/s, ${spec.max_points} points, ` +
+      `${[spec.params.preset, ...overrides].join(", ")}: ${job.status}`;
+    item.dataset.id = job.id;
+    item.classList.toggle("current", shown !== null && shown.id === job.id);
+    item.addEventListener("click", () => showContinuation(job));
+    item.prepend(compareBox(branchComparison, job, async (error) => {
+      if (error) $("#continuation-status").textContent = String(error);
+      if (state.continuation) {
+        await branchComparison.ensurePreset(state.continuation.job.spec.params.preset);
+        drawContinuation();
+      }
+      saveView();
+    }));
+    return item;
+  }));
 }
 
 function chooseStudy() {
@@ -186,12 +317,17 @@ async function runStudy(event) {
   }
   if (state.study) state.study.stop();
   state.study = { job, records: [], stop: null, end: null };
-  const base = `/api/v1/jobs/${job.id}/result`;
-  $("#study-json").href = base;
-  $("#study-csv").href = `${base}?format=csv`;
   $("#study-csv").hidden = !state.studies[name].csv;
   $("#study-view").hidden = false;
   $("#study-result").textContent = "";
+  $("#study-plot").hidden = true;
+  nameFigure("study-plot", `${name}-${job.id.slice(0, 8)}`);
+  const drawStudy = () => {
+    const figure = studyFigure(name, state.study.records);
+    if (!figure) return;
+    $("#study-plot").hidden = false;
+    draw("study-plot", figure);
+  };
   const title = `${name} ${job.id.slice(0, 8)}`;
   $("#study-status").textContent = `${title}: ${job.status}`;
   state.study.stop = followJob(job.id, (records) => {
@@ -199,6 +335,7 @@ async function runStudy(event) {
     const total = job.progress.total;
     $("#study-progress").value = total ? Math.min(state.study.records.length / total, 1) : 0;
     $("#study-status").textContent = `${title}: ${state.study.records.length} records`;
+    drawStudy();
   }, async (end) => {
     $("#study-status").textContent = `${title}: ${end.status}` + (end.error ? `: ${end.error}` : "");
     $("#study-progress").value = 1;
@@ -222,13 +359,26 @@ async function listJobs() {
   $("#jobs").replaceChildren(...jobs.map((job) => {
     const item = document.createElement("li");
     const spec = job.spec;
+    const overrides = Object.entries(spec.params.overrides || {}).map(([k, v]) => `${k}=${v}`);
     item.textContent = `${spec.v_start}–${spec.v_end} m/s (${spec.direction}, ` +
-      `step ${spec.dv}): ${job.status}`;
+      `step ${spec.dv}), ${[spec.params.preset, ...overrides].join(", ")}: ${job.status}`;
     item.dataset.id = job.id;
     item.classList.toggle("current", state.sweep !== null && state.sweep.id === job.id);
     item.addEventListener("click", () => showSweep(job));
+    item.prepend(compareBox(comparison, job, async (error) => {
+      if (state.sweep) await comparison.ensurePreset(state.sweep.spec.params.preset);
+      drawSweep();
+      if (error) $("#compare-status").textContent = String(error);
+      saveView();
+    }));
     return item;
   }));
+}
+
+function markCompared() {
+  for (const box of document.querySelectorAll("#jobs li[data-id] input.compare")) {
+    box.checked = comparison.ids().includes(box.parentElement.dataset.id);
+  }
 }
 
 // Analyse the motion at the speed of a clicked point, from the state the sweep left there
@@ -246,6 +396,8 @@ async function analyse(direction, speed) {
   };
   $("#analysis-title").textContent = `Analysis at V = ${record.speed} m/s (${direction} sweep)`;
   $("#analysis-status").textContent = "computing…";
+  state.point = { direction, speed };
+  saveView();
   const request = ++analysisRequests;  // a later click wins over an earlier one
   try {
     const job = await submitJob(spec);
@@ -257,6 +409,10 @@ async function analyse(direction, speed) {
         return;
       }
       state.analysis = result;
+      state.analysisJob = job;
+      for (const element of ["phase", "poincare", "spectrum", "lyapunov", "series"]) {
+        nameFigure(element, `${element}-${direction}-${speed}`);
+      }
       $("#analysis-status").textContent = `${result.classification.label}`;
       drawAnalysis();
     });
@@ -267,6 +423,7 @@ async function analyse(direction, speed) {
 }
 
 function drawAnalysis() {
+  saveView();
   if (!state.analysis) return;
   const figures = analysisFigures(state.analysis, $("#series-component").value);
   for (const [name, figure] of Object.entries(figures)) draw(name, figure);
@@ -319,12 +476,18 @@ async function start() {
   $("#study-form").addEventListener("submit", runStudy);
   $("#cancel-sweep").addEventListener("click", () => state.sweep && cancelJob(state.sweep.id));
   for (const input of document.querySelectorAll("input[name=shown-direction]")) {
-    input.addEventListener("change", drawSweep);
+    input.addEventListener("change", () => { drawSweep(); saveView(); });
   }
+  resultButtons($("#sweep-view"), () => state.sweep);
+  resultButtons($("#analysis-view"), () => state.analysisJob);
+  resultButtons($("#continuation-view"), () => state.continuation && state.continuation.job);
+  resultButtons($("#study-view"), () => state.study && state.study.job);
   drawSweep();
   for (const element of ["resultant", "hysteresis", "sections"]) onClick(element);
   await startEditor(presets.default);  // the parameter editor (editor.js) feeds the overrides
   await listJobs();
+  await openView(readView());
+  window.addEventListener("hashchange", () => openView(readView()));
   document.body.dataset.ready = "true";
 }
 

@@ -1,13 +1,57 @@
 // The dashboard's views as Plotly figures ({data, layout}), built from the service's records:
 // pure functions, no DOM. Units: the service gives metres; the views show millimetres.
-// Conventions as in bogie/studies/figures.py: Sigma1 points and the R-images (y -> -y) of
-// the Sigma2 points in two colours per direction; they coincide where the motion is symmetric.
+// Conventions as in bogie/studies/figures.py, from the same declaration (figure_style.js,
+// generated from bogie/studies/figure_style.py): Sigma1 points and the R-images (y -> -y) of
+// the Sigma2 points in two colours per direction (they coincide where the motion is
+// symmetric), one number format on every axis, a least span on the axes of section maps.
 
-export const COLOURS = {
-  "up-1": "#1f77b4", "up-2": "#ff7f0e", "down-1": "#2ca02c", "down-2": "#d62728",
-};
+import { AXIS_NUMBERS, COLOURS, MIN_SPAN_FLOOR, MIN_SPAN_FRACTION } from "./figure_style.js";
+
+export { COLOURS };
 const MM = 1e3;
-const base = { template: "plotly_white", hovermode: "closest", margin: { t: 40, r: 20 } };
+// (A template's xaxis and yaxis apply to every x and y axis of a figure.)
+const base = { template: { layout: { xaxis: AXIS_NUMBERS, yaxis: AXIS_NUMBERS } },
+  hovermode: "closest", margin: { t: 40, r: 20 } };
+
+// The least span [shown unit] of a section map's axis for a component whose attractor reaches
+// `amplitude` (largest |value|, same unit; null or NaN: unknown): figure_style.minimum_span.
+export function minimumSpan(amplitude) {
+  if (amplitude === null || amplitude === undefined || !Number.isFinite(amplitude)) {
+    return MIN_SPAN_FLOOR;
+  }
+  return Math.max(MIN_SPAN_FRACTION * Math.abs(amplitude), MIN_SPAN_FLOOR);
+}
+
+// [low, high] of a section map's axis showing `values`, centred on them and minimumSpan wide
+// where they spread less; null (autoscale) where they spread more or there are none:
+// figure_style.section_axis_range.
+export function sectionAxisRange(values, amplitude) {
+  let low = Infinity, high = -Infinity;
+  for (const v of values) {
+    if (Number.isFinite(v)) { low = Math.min(low, v); high = Math.max(high, v); }
+  }
+  if (low > high) return null;
+  const span = minimumSpan(amplitude);
+  if (high - low >= span) return null;
+  const centre = 0.5 * (low + high);
+  return [centre - 0.5 * span, centre + 0.5 * span];
+}
+
+// An axis of a section map: a fixed range where the values spread less than the least span.
+function leastSpan(axis, values, amplitude) {
+  const range = sectionAxisRange(values, amplitude);
+  return range ? { ...axis, range, autorange: false } : axis;
+}
+
+// The largest amplitude [mm] of `component` over sweep records (those that have one).
+export function peakAmplitude(records, component) {
+  return records.reduce((m, r) => {
+    const value = r.amplitude ? r.amplitude[component] : null;
+    return Number.isFinite(value) ? Math.max(m, Math.abs(value) * MM) : m;
+  }, 0);
+}
+
+const allValues = (traces) => traces.flatMap((t) => t.y);
 
 // One direction's records in path order: by grid index, the refined ones (bisection points
 // with the index of the grid speed before them) in speed order along the path.
@@ -70,10 +114,12 @@ export function resultantFigure(records, direction, component = "yt") {
     x: changes.map((c) => c.speed), y: changes.map(() => top), text: changes.map((c) => c.text),
     marker: { symbol: "triangle-down", size: 9, color: "#555" },
     hovertemplate: "%{text}<extra></extra>" });
+  const yaxis = leastSpan({ title: { text: `${component} [mm]` } }, allValues(data),
+    peakAmplitude(shown, component));
   return {
     data,
     layout: { ...base, title: { text: `Resultant bifurcation diagram, ${direction} sweep` },
-      xaxis: speedAxis, yaxis: { title: { text: `${component} [mm]` } }, height: 380 },
+      xaxis: speedAxis, yaxis, height: 380 },
   };
 }
 
@@ -88,10 +134,12 @@ export function hysteresisFigure(records, component = "yt") {
         direction));
     }
   }
+  const yaxis = leastSpan({ title: { text: `${component} [mm]` } }, allValues(data),
+    peakAmplitude(records, component));
   return {
     data,
     layout: { ...base, title: { text: "Hysteresis: up and down sweeps overlaid" },
-      xaxis: speedAxis, yaxis: { title: { text: `${component} [mm]` } }, height: 380 },
+      xaxis: speedAxis, yaxis, height: 380 },
   };
 }
 
@@ -107,13 +155,16 @@ export function sectionsFigure(records, component = "yt") {
       data.push(t);
     }
   }
+  const peak = peakAmplitude(records, component);
+  const onSection = (section) => allValues(data.filter((t) => (t.yaxis === "y2")
+    === (section === 2)));
   return {
     data,
     layout: { ...base, title: { text: "Σ1 diagram and Σ2 diagram" }, height: 360,
       grid: { rows: 1, columns: 2, pattern: "independent" },
       xaxis: speedAxis, xaxis2: speedAxis,
-      yaxis: { title: { text: `${component} on Σ1 [mm]` } },
-      yaxis2: { title: { text: `${component} on Σ2 [mm]` } } },
+      yaxis: leastSpan({ title: { text: `${component} on Σ1 [mm]` } }, onSection(1), peak),
+      yaxis2: leastSpan({ title: { text: `${component} on Σ2 [mm]` } }, onSection(2), peak) },
   };
 }
 
@@ -147,6 +198,10 @@ export function unitOf(name) {
 export function analysisFigures(analysis, component = "yt") {
   const trajectory = analysis.trajectory;
   const title = (text) => ({ text });
+  const amplitude = (name) => (analysis.amplitude && Number.isFinite(analysis.amplitude[name])
+    ? analysis.amplitude[name] * MM : null);
+  const mapAxis = (text, section, name) => leastSpan({ title: title(text) },
+    scale(analysis[`sigma${section}`][name]), amplitude(name));
   const figures = {
     phase: {
       data: [{ type: "scattergl", mode: "lines", name: "trajectory", x: scale(trajectory.yw1),
@@ -162,10 +217,8 @@ export function analysisFigures(analysis, component = "yt") {
         xaxis: section === 1 ? "x" : "x2", yaxis: section === 1 ? "y" : "y2" })),
       layout: { ...base, title: title("Poincaré maps on Σ1 and Σ2: (yt, yw1)"), height: 340,
         grid: { rows: 1, columns: 2, pattern: "independent" },
-        xaxis: { title: title("yt [mm] on Σ1"), tickformat: ".3f" },
-        xaxis2: { title: title("yt [mm] on Σ2"), tickformat: ".3f" },
-        yaxis: { title: title("yw1 [mm]"), tickformat: ".3f" },
-        yaxis2: { title: title("yw1 [mm]"), tickformat: ".3f" } },
+        xaxis: mapAxis("yt [mm] on Σ1", 1, "yt"), xaxis2: mapAxis("yt [mm] on Σ2", 2, "yt"),
+        yaxis: mapAxis("yw1 [mm]", 1, "yw1"), yaxis2: mapAxis("yw1 [mm]", 2, "yw1") },
     },
     series: {
       data: [{ type: "scattergl", mode: "lines", name: component, x: trajectory.t,
@@ -186,7 +239,7 @@ export function analysisFigures(analysis, component = "yt") {
           y: peaks.map((p) => p.power), marker: { color: "#d62728", size: 7 },
           text: peaks.map((p) => (p.harmonic === 1 ? "f0" : p.harmonic ? `${p.harmonic}f0`
             : `${p.frequency.toFixed(2)} Hz`)),
-          textposition: "top center" },
+          textposition: "top center", cliponaxis: false },
       ],
       layout: { ...base, height: 340,
         title: title(`Power spectrum of ${spectrum.component}` +
@@ -195,19 +248,65 @@ export function analysisFigures(analysis, component = "yt") {
         yaxis: { title: title("PSD [m²/Hz]"), type: "log" } },
     };
   }
-  const lyapunov = analysis.lyapunov;
-  if (lyapunov) {
-    figures.lyapunov = {
-      data: lyapunov.exponents.map((value, k) => ({
-        type: "scatter", mode: "lines", x: lyapunov.times,
-        y: lyapunov.running.map((row) => row[k]),
-        name: `λ${k + 1} = ${value >= 0 ? "+" : ""}${value.toFixed(4)} ± ${lyapunov.error[k].toFixed(4)}`,
-      })),
-      layout: { ...base, title: title("Lyapunov exponents: running estimates"), height: 340,
-        xaxis: { title: title("time [s]") }, yaxis: { title: title("λ [1/s]") } },
-    };
+  if (analysis.lyapunov) {
+    figures.lyapunov = lyapunovFigure(analysis.lyapunov, analysis.lyapunov_check);
   }
   return figures;
+}
+
+// View 9: the running estimates of the Lyapunov exponents against the elapsed time, their
+// final values and errors in the legend; `check` (the largest from two trajectories) dotted.
+// From the "lyapunov" entry of a bogie.analysis or bogie.lyapunov document.
+export function lyapunovFigure(lyapunov, check = null) {
+  const signed = (value) => `${value >= 0 ? "+" : ""}${value.toFixed(4)}`;
+  const data = lyapunov.exponents.map((value, k) => ({
+    type: "scatter", mode: "lines", x: lyapunov.times, y: lyapunov.running.map((row) => row[k]),
+    name: `λ${k + 1} = ${signed(value)} ± ${lyapunov.error[k].toFixed(4)}`,
+  }));
+  if (check) {
+    data.push({ type: "scatter", mode: "lines", x: check.times,
+      y: check.running.map((row) => row[0]), line: { dash: "dot" },
+      name: `λ1 (two trajectories) = ${signed(check.exponents[0])}` });
+  }
+  return {
+    data,
+    layout: { ...base, title: { text: "Lyapunov exponents: running estimates" }, height: 340,
+      xaxis: { title: { text: "time [s]" } }, yaxis: { title: { text: "λ [1/s]" } } },
+  };
+}
+
+// A calibration's evaluations as they come (records of type "evaluation"): the cost (the sum
+// of the squared residuals, the prior's included; log axis) and each target's weighted
+// relative residual against the evaluation's number; failed evaluations (given a large
+// residual by the optimiser) marked by crosses at their cost.
+export function calibrationFigure(records) {
+  const evaluations = records.filter((r) => r.type === "evaluation");
+  const fine = evaluations.filter((e) => !e.failure);
+  const failed = evaluations.filter((e) => e.failure);
+  const keys = [...new Set(fine.flatMap((e) => Object.keys(e.residuals || {})))];
+  const data = [{ type: "scatter", mode: "lines+markers", name: "cost", x: fine.map((e) => e.index),
+    y: fine.map((e) => e.cost), text: fine.map((e) => e.purpose), marker: { size: 5 },
+    line: { color: "#444", width: 1 },
+    hovertemplate: "evaluation %{x} (%{text})<br>cost %{y:.6g}<extra></extra>" }];
+  if (failed.length) {
+    data.push({ type: "scatter", mode: "markers", name: "failed", x: failed.map((e) => e.index),
+      y: failed.map((e) => e.cost), text: failed.map((e) => e.failure),
+      marker: { symbol: "x", color: "#d62728", size: 8 },
+      hovertemplate: "evaluation %{x} failed: %{text}<extra></extra>" });
+  }
+  for (const key of keys) {
+    data.push({ type: "scatter", mode: "lines+markers", name: key, xaxis: "x2", yaxis: "y2",
+      x: fine.map((e) => e.index), y: fine.map((e) => (e.residuals || {})[key] ?? null),
+      marker: { size: 4 }, line: { width: 1 } });
+  }
+  return {
+    data,
+    layout: { ...base, title: { text: `Calibration: ${evaluations.length} evaluations` },
+      height: 520, grid: { rows: 2, columns: 1, pattern: "independent" },
+      xaxis: { title: { text: "evaluation" } }, xaxis2: { title: { text: "evaluation" } },
+      yaxis: { title: { text: "cost [1]" }, type: "log" },
+      yaxis2: { title: { text: "weighted residual [1]" }, zeroline: true } },
+  };
 }
 
 // Colours of the branches by how they were born (records of type "branch").
@@ -215,7 +314,7 @@ const BRANCH_COLOURS = { first: "#1f77b4", asymmetric: "#ff7f0e", mirror: "#2ca0
   doubled: "#9467bd" };
 
 // Consecutive points of equal stability, each run sharing its last point with the next.
-function stabilityRuns(points) {
+export function stabilityRuns(points) {
   const runs = [];
   let start = 0;
   for (let k = 1; k <= points.length; k++) {
@@ -325,4 +424,16 @@ export function cyclesFigure(records, count = 8) {
     layout: { ...base, title: { text: "Limit cycles: yw1 vs dyw1" }, height: 420,
       xaxis: { title: { text: "yw1 [mm]" } }, yaxis: { title: { text: "dyw1 [m/s]" } } },
   };
+}
+
+// The figure of a study of the "any study" form, from its records so far (null: none has one
+// on the page): lyapunov (view 9), calibration (its evaluations).
+export function studyFigure(kind, records) {
+  if (kind === "lyapunov" && records.length && records[0].lyapunov) {
+    return lyapunovFigure(records[0].lyapunov, records[0].lyapunov_check);
+  }
+  if (kind === "calibration" && records.some((r) => r.type === "evaluation")) {
+    return calibrationFigure(records);
+  }
+  return null;
 }
