@@ -46,6 +46,10 @@ FIGURES: dict[str, dict[str, str]] = {
         "analysis-95.png": "analysis views at 95 m/s: a symmetric cycle",
         "analysis-125.png": "analysis views at 125 m/s: chaotic motion",
     },
+    "dashboard": {
+        "dashboard.png": "the dashboard: a sweep of the gao2012 bogie, 60-130 m/s both ways, "
+        "and the analysis of its point at 95 m/s",
+    },
     "continuation": {
         "continuation-tree.png": "the tree of periodic branches from the Hopf point",
         "continuation-tree-d.png": "the tree of periodic branches beyond D, 125-128 m/s",
@@ -185,11 +189,61 @@ def continuation_group(params: Any, html: Path | None, workers: int) -> None:
         (html / "continuation-tree.html").write_text(page, encoding="utf-8")
 
 
+def dashboard_group(params: Any, html: Path | None, workers: int) -> None:
+    """The dashboard as a user sees it: ``bogie-lab serve`` on a new store, a sweep of the
+    dashboard's default preset over 60-130 m/s submitted, then the page opened on the link that
+    shows it with the analysis of the up sweep's point at 95 m/s (the page's address holds
+    the view), in chromium."""
+    import shutil
+    import socket
+    import subprocess
+    import tempfile
+
+    import httpx2
+    from playwright.sync_api import sync_playwright
+
+    with socket.socket() as free:
+        free.bind(("127.0.0.1", 0))
+        port = free.getsockname()[1]
+    url = f"http://127.0.0.1:{port}"
+    with tempfile.TemporaryDirectory() as folder:
+        server = subprocess.Popen([sys.executable, "-m", "app.server", "serve", "--port",
+                                   str(port), "--database", f"{folder}/jobs.sqlite",
+                                   "--workers", str(workers)])  # fmt: skip
+        try:
+            for _ in range(600):
+                try:
+                    if httpx2.get(f"{url}/api/v1/health", timeout=1).status_code == 200:
+                        break
+                except httpx2.TransportError:
+                    time.sleep(0.1)
+            request = {"kind": "sweep", "params": {"preset": "gao2012"}, "v_start": 60.0,
+                       "v_end": 130.0, "dv": 0.25, "direction": "both"}  # fmt: skip
+            job = httpx2.post(f"{url}/api/v1/jobs", json=request, timeout=30).json()
+            while httpx2.get(f"{url}/api/v1/jobs/{job['id']}").json()["status"] != "succeeded":
+                time.sleep(0.5)
+            chromium = shutil.which("chromium") or "/usr/bin/chromium"
+            with sync_playwright() as playwright:
+                browser = playwright.chromium.launch(executable_path=chromium,
+                                                     args=["--no-sandbox"])  # fmt: skip
+                page = browser.new_page(viewport={"width": 1440, "height": 1500})
+                page.goto(f"{url}/#sweep={job['id']}&point=up:95")
+                # (Under the page's CSP, which refuses the evaluation wait_for_function uses.)
+                page.wait_for_selector("#lyapunov .scatterlayer .trace", timeout=300_000)
+                page.wait_for_timeout(1000)  # the last redraws
+                page.screenshot(path=str(DOCS / "dashboard.png"))
+                browser.close()
+        finally:
+            server.terminate()
+            server.wait(30)
+
+
 # Each group: (params, the folder for the HTML pages or None, worker processes).
 GROUPS: dict[str, Callable[[Any, Path | None, int], None]] = {
     "sweep": sweep_group,
     "analysis": analysis_group,
     "continuation": continuation_group,
+    "dashboard": dashboard_group,
 }
 
 
