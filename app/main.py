@@ -76,6 +76,9 @@ def create_app(
         service = JobService(store or SQLiteJobStore(settings.database), pool, settings)
         service.start()
         app.state.jobs = service
+        # (Made here, on the loop that serves: an asyncio semaphore belongs to one loop.)
+        app.state.store_reads = asyncio.Semaphore(jobs.CONCURRENT_READS)
+        app.state.result_builds = asyncio.Semaphore(jobs.CONCURRENT_BUILDS)
         app.state.presets = PresetCatalog(service.store)
         # The imported science is hundreds of thousands of long-lived objects: keep them out
         # of the collector's full passes, each a pause of the event loop.
@@ -100,7 +103,6 @@ def create_app(
     app.state.settings = settings
     app.state.auth_failures = PerMinute()
     app.state.submissions = PerMinute()
-    app.state.store_reads = asyncio.Semaphore(jobs.CONCURRENT_READS)
     app.state.results = RenderedResults(settings.result_cache_bytes)
     app.state.streams = StreamSlots(settings.max_streams, settings.max_streams_per_job)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)

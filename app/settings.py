@@ -47,6 +47,8 @@ class Settings(BaseSettings):
     )
     cors_origins: list[str] = Field(default_factory=list, description="allowed CORS origins")
     max_body_bytes: int = Field(1_000_000, ge=1_000, description="largest request body")
+    max_user_presets: int = Field(1_000, ge=0, description="user presets the service keeps "
+                                  "(then 507: delete one first)")  # fmt: skip
     result_cache_bytes: int = Field(
         64 << 20, ge=0, description="finished jobs' rendered results kept in memory [bytes] "
         "(many readers of one job cost one assembly); 0: none kept")  # fmt: skip

@@ -26,8 +26,6 @@ import httpx2
 from bogie.errors import BogieError
 from bogie.studies import registry
 
-FINISHED = ("succeeded", "failed", "cancelled")
-
 
 class ServiceError(BogieError):
     """The service answered with an error: ``status`` (HTTP) and the service's ``detail`` (a
@@ -70,7 +68,8 @@ class Job:
 
     @property
     def finished(self) -> bool:
-        return self.status in FINISHED
+        """Succeeded, failed or cancelled: the service gives a finished job its end time."""
+        return self.info.get("finished") is not None
 
     @property
     def error(self) -> str | None:
@@ -144,12 +143,13 @@ class Client:
         return Job.of(self._request("GET", f"/jobs/{_id(job)}").json())
 
     def wait(self, job: JobRef, timeout: float | None = None, poll: float = 0.2) -> Job:
-        """The job once it has finished (succeeded, failed or cancelled); TimeoutError after
-        ``timeout`` [s]."""
+        """The job once it has finished (succeeded, failed or cancelled), or is interrupted
+        (a server stopped while it ran, one that waits for ``POST /jobs/ID/resume``: it may
+        never go on by itself); TimeoutError after ``timeout`` [s]."""
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
             current = self.job(job)
-            if current.finished:
+            if current.finished or current.status == "interrupted":
                 return current
             if deadline is not None and time.monotonic() > deadline:
                 raise TimeoutError(f"job {current.id} is {current.status} after {timeout} s")

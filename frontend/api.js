@@ -19,8 +19,8 @@ export class ApiError extends Error {
   }
 }
 
-// The service's bearer token (BOGIE_TOKEN), if it has one: sent with every request. (Event
-// streams cannot carry it: with closed reads, BOGIE_OPEN_READS=false, they are refused.)
+// The service's bearer token (BOGIE_TOKEN), if it has one: sent with every request (an event
+// stream, which cannot carry it, gets a ticket: followJob).
 let token = "";
 export function setToken(value) {
   token = value.trim();
@@ -55,7 +55,10 @@ export async function getRaw(path) {
   return { text, type: (response.headers.get("content-type") || "text/plain").split(";")[0] };
 }
 export const submitJob = (spec) => request("POST", "/jobs", spec);
-export const cancelJob = (id) => request("DELETE", `/jobs/${id}`);
+// Cancel, never delete: a job that has just finished is kept (409, ignored).
+export const cancelJob = (id) => request("POST", `/jobs/${id}/cancel`).catch((error) => {
+  if (!(error instanceof ApiError && error.status === 409)) throw error;
+});
 export const savePreset = (preset) => request("POST", "/presets", preset);
 export const checkParameters = (parameters) => request("POST", "/presets/check", parameters);
 export const deletePreset = (name) => request("DELETE", `/presets/${encodeURIComponent(name)}`);

@@ -35,11 +35,14 @@ export function flatSpec(spec, presetValues, names) {
   return flat;
 }
 
-// What differs between the requests `specs` (job specs), given the presets' values by name:
+// What differs between the requests `specs` (job specs), given the presets' values by name
+// (a Map):
 // {keys: the differing settings, labels: per spec "name=value, ..." of those keys}.
 export function specDifferences(specs, presets) {
   const names = [...new Set(specs.flatMap((s) => Object.keys(s.params.overrides || {})))].sort();
-  const flats = specs.map((s) => flatSpec(s, presets[s.params.preset], names));
+  // (A job's own values where it has them: a user preset's, put in at submission.)
+  const flats = specs.map((s) => flatSpec(s, s.params.values || presets.get(s.params.preset),
+    names));
   const keys = [...new Set(flats.flatMap(Object.keys))].filter((key) =>
     new Set(flats.map((f) => f[key] ?? "none")).size > 1);
   const labels = flats.map((f) => keys.map((key) => `${key}=${f[key] ?? "none"}`).join(", "));
@@ -164,15 +167,23 @@ export class Comparison {
   constructor() {
     this.wanted = new Set(); // the ids compared, at once (their data may still be loading)
     this.sweeps = new Map(); // id -> {job, records}
-    this.presets = {};       // name -> values
+    this.presets = new Map(); // preset name -> values (a Map: a name may be "constructor")
   }
 
   ids() {
     return [...this.wanted];
   }
 
-  async ensurePreset(name) {
-    if (!(name in this.presets)) this.presets[name] = (await getJson(`/presets/${name}`)).values;
+  // The values of the preset a job's `params` name, unless they carry their own. A preset
+  // that cannot be read (a user's, deleted since) labels its parameters "none".
+  async ensurePreset(params) {
+    const name = params.preset;
+    if (params.values || this.presets.has(name)) return;
+    try {
+      this.presets.set(name, (await getJson(`/presets/${encodeURIComponent(name)}`)).values);
+    } catch {
+      this.presets.set(name, {});
+    }
   }
 
   // Add the job with this id (its records as stored now), or remove it.
@@ -185,7 +196,7 @@ export class Comparison {
     this.wanted.add(id);
     try {
       const [job, records] = await Promise.all([getJson(`/jobs/${id}`), jobRecords(id)]);
-      await this.ensurePreset(job.spec.params.preset);
+      await this.ensurePreset(job.spec.params);
       if (this.wanted.has(id)) this.sweeps.set(id, { job, records });
     } catch (error) {
       this.wanted.delete(id);
@@ -196,7 +207,8 @@ export class Comparison {
   // The sweeps to draw, the shown one first (null: nothing is compared), with their labels.
   withShown(job, records) {
     const others = [...this.sweeps.values()].filter((s) => s.job.id !== job.id);
-    if (!others.length || !(job.spec.params.preset in this.presets)) return null;
+    const { params } = job.spec;
+    if (!others.length || !(params.values || this.presets.has(params.preset))) return null;
     const sweeps = [{ job, records }, ...others];
     const { keys, labels } = sweepLabels(sweeps, this.presets);
     return { keys, sweeps: sweeps.map((s, k) => ({ ...s, label: labels[k] })) };

@@ -149,7 +149,7 @@ function showSweep(job, shown = null) {
     `${spec.direction}: ${job.status}`);
   $("#cancel-sweep").hidden = !["queued", "running"].includes(job.status);
   drawSweep();
-  if (comparison.ids().length) comparison.ensurePreset(spec.params.preset).then(drawSweep);
+  if (comparison.ids().length) comparison.ensurePreset(spec.params).then(drawSweep);
   state.stop = followJob(job.id, (records) => {
     for (const record of records) state.records.push(record);  // (a backlog can be long)
     setStatus(`Sweep ${job.id.slice(0, 8)}: ${state.records.length} of ` +
@@ -246,7 +246,7 @@ function showContinuation(job) {
   saveView();
   listContinuations();
   if (branchComparison.ids().length) {
-    branchComparison.ensurePreset(job.spec.params.preset).then(drawContinuation);
+    branchComparison.ensurePreset(job.spec.params).then(drawContinuation);
   }
   $("#continuation-view").hidden = false;
   $("#continuation-status").textContent = `Continuation ${job.id.slice(0, 8)}: ${job.status}`;
@@ -288,7 +288,7 @@ async function listContinuations() {
     item.prepend(compareBox(branchComparison, job, async (error) => {
       if (error) $("#continuation-status").textContent = String(error);
       if (state.continuation) {
-        await branchComparison.ensurePreset(state.continuation.job.spec.params.preset);
+        await branchComparison.ensurePreset(state.continuation.job.spec.params);
         drawContinuation();
       }
       saveView();
@@ -366,7 +366,7 @@ async function listJobs() {
     item.classList.toggle("current", state.sweep !== null && state.sweep.id === job.id);
     item.addEventListener("click", () => showSweep(job));
     item.prepend(compareBox(comparison, job, async (error) => {
-      if (state.sweep) await comparison.ensurePreset(state.sweep.spec.params.preset);
+      if (state.sweep) await comparison.ensurePreset(state.sweep.spec.params);
       drawSweep();
       if (error) $("#compare-status").textContent = String(error);
       saveView();

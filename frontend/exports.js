@@ -74,7 +74,12 @@ export function resultButtons(container, job) {
   for (const button of container.querySelectorAll("[data-result]")) {
     button.addEventListener("click", () => {
       const shown = job();
-      if (shown) downloadResult(shown, button.dataset.result);
+      if (!shown) return;
+      button.removeAttribute("title");
+      downloadResult(shown, button.dataset.result).catch((error) => {
+        button.title = `not saved: ${error.message}`;  // (e.g. the token, a deleted job)
+        alert(`The ${button.dataset.result.toUpperCase()} could not be saved: ${error.message}`);
+      });
     });
   }
 }

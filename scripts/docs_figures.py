@@ -211,17 +211,26 @@ def dashboard_group(params: Any, html: Path | None, workers: int) -> None:
                                    str(port), "--database", f"{folder}/jobs.sqlite",
                                    "--workers", str(workers)])  # fmt: skip
         try:
-            for _ in range(600):
+            from bogie import presets
+
+            deadline = time.monotonic() + 120
+            while True:
                 try:
                     if httpx2.get(f"{url}/api/v1/health", timeout=1).status_code == 200:
                         break
                 except httpx2.TransportError:
-                    time.sleep(0.1)
-            request = {"kind": "sweep", "params": {"preset": "gao2012"}, "v_start": 60.0,
+                    pass
+                if time.monotonic() > deadline or server.poll() is not None:
+                    raise RuntimeError("the server did not start")
+                time.sleep(0.1)
+            request = {"kind": "sweep", "params": {"preset": presets.DEFAULT}, "v_start": 60.0,
                        "v_end": 130.0, "dv": 0.25, "direction": "both"}  # fmt: skip
             job = httpx2.post(f"{url}/api/v1/jobs", json=request, timeout=30).json()
-            while httpx2.get(f"{url}/api/v1/jobs/{job['id']}").json()["status"] != "succeeded":
+            while (status := httpx2.get(f"{url}/api/v1/jobs/{job['id']}").json()["status"]) in (
+                "queued", "running"):  # fmt: skip
                 time.sleep(0.5)
+            if status != "succeeded":
+                raise RuntimeError(f"the sweep {job['id']} is {status}")
             chromium = shutil.which("chromium") or "/usr/bin/chromium"
             with sync_playwright() as playwright:
                 browser = playwright.chromium.launch(executable_path=chromium,

@@ -32,6 +32,20 @@ def imported_modules(path: Path) -> set[str]:
     return names
 
 
+# The one web module of the core: bogie.client, the service's client for notebooks (the issue
+# asks for it as bogie.client); nothing else of the core speaks HTTP, and nothing imports it.
+WEB = ("httpx", "httpx2")
+
+
+def test_only_the_client_speaks_http() -> None:
+    for path in sorted((ROOT / "bogie").rglob("*.py")):
+        if path == ROOT / "bogie" / "client.py":
+            continue
+        for name in imported_modules(path):
+            assert name.split(".")[0] not in WEB, f"{path.relative_to(ROOT)} imports {name}"
+            assert name != "bogie.client", f"{path.relative_to(ROOT)} imports bogie.client"
+
+
 @pytest.mark.parametrize("package", sorted(FORBIDDEN))
 def test_layers_import_only_downwards(package: str) -> None:
     files = sorted((ROOT / package).rglob("*.py"))

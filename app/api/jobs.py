@@ -50,6 +50,9 @@ RECORDS_PER_READ = 500
 # builds its rows, and forty of them (the pool's size) would keep the event loop, which
 # answers every other request, waiting its turn for the GIL behind them.
 CONCURRENT_READS = 2
+# A result is assembled from all its job's records at once: one at a time (the memory of one
+# job's records); a request for the same finished job waiting meanwhile then finds it made.
+CONCURRENT_BUILDS = 1
 ENDED = (*(s for s in JobStatus if s.finished), JobStatus.INTERRUPTED)
 
 
@@ -154,9 +157,10 @@ async def get_job(jobs: Jobs, job_id: JobId) -> JobPublic:
     summary="Cancel an unfinished job (200), or delete a finished one with its data (204)",
     responses={204: {"description": "deleted"}},
 )
-def delete_job(jobs: Jobs, job_id: JobId) -> Any:
+def delete_job(request: Request, jobs: Jobs, job_id: JobId) -> Any:
     cancelled = jobs.delete(job_id)
     if cancelled is None:
+        request.app.state.results.forget(job_id)
         return Response(status_code=204)
     return JobPublic.of(cancelled, time.time())
 
@@ -195,8 +199,7 @@ async def get_result(
     key = rendered.key(job, format)
     body = rendered.get(key)
     if body is None:
-        # Assembled from all the job's records: at most CONCURRENT_READS at once (memory).
-        async with request.app.state.store_reads:
+        async with request.app.state.result_builds:
             body = rendered.get(key)  # (a request before this one may have made it)
             if body is None:
                 body = await run_in_threadpool(_render, jobs, job, format)
@@ -272,12 +275,11 @@ def _end_event(data: str) -> str:
 
 
 async def _events(
-    jobs: JobService, job_id: str, last: int, reads: asyncio.Semaphore | None = None
+    jobs: JobService, job_id: str, last: int, reads: asyncio.Semaphore
 ) -> AsyncIterator[str]:
     """Records after ``last`` from the store, then live ones from the hub (the store again
     after any gap), until the job ends. Events waiting together go out in one write. Pages
-    are read under ``reads``, the app's (one of this stream's own when not given)."""
-    reads = reads or asyncio.Semaphore(CONCURRENT_READS)
+    are read under ``reads`` (the app's)."""
     with jobs.hub.subscribe(job_id) as inbox:
         while True:
             try:

@@ -10,11 +10,19 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Path, Request, Response
+from fastapi import APIRouter, HTTPException, Path, Request, Response
 from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel, Field, ValidationError, field_validator
 
-from app.api.deps import Bearer, CanWrite, Presets, reads_allowed, require_read
+from app.api.deps import (
+    Bearer,
+    CanWrite,
+    CurrentSettings,
+    Presets,
+    count_submission,
+    reads_allowed,
+    require_read,
+)
 from app.jobs.presets import PresetCatalog
 from app.jobs.store import UnknownPreset
 from bogie import BogieParams, ParameterError, presets
@@ -118,9 +126,18 @@ def get_preset(
     status_code=201,
     dependencies=[CanWrite],
     summary="Save a user preset (409: the name is taken; 422: a value out of its range)",
-    responses={409: {"description": "a shipped or user preset has that name"}},
+    responses={
+        409: {"description": "a shipped or user preset has that name"},
+        507: {"description": "the service holds BOGIE_MAX_USER_PRESETS user presets"},
+    },
 )
-def save_preset(catalog: Presets, preset: PresetCreate) -> PresetPublic:
+def save_preset(
+    request: Request, catalog: Presets, settings: CurrentSettings, preset: PresetCreate
+) -> PresetPublic:
+    count_submission(request)  # (a save counts as a submission toward the per-minute limit)
+    if len(catalog.user()) >= settings.max_user_presets:
+        raise HTTPException(507, f"the service keeps at most {settings.max_user_presets} user "
+                            "presets (BOGIE_MAX_USER_PRESETS); delete one first")  # fmt: skip
     with _field_errors():
         catalog.save(preset.name, preset.values, preset.description)
     return _describe(catalog, preset.name)

@@ -19,6 +19,8 @@ from typing import Any
 from app.jobs.store import JobStore, PresetExists, StoredPreset, UnknownPreset
 from bogie import BogieParams, presets
 
+SHOWN = 20  # user presets named in an error at most (GET /presets lists them all)
+
 
 class ReadOnlyPreset(Exception):
     """A shipped preset cannot be changed or deleted."""
@@ -70,7 +72,7 @@ class PresetCatalog:
         """A job's ``params`` with a user preset's values put in (``values``); anything else
         as given (the core's validation has the last word). ValueError for a name that is
         neither a shipped preset nor a user preset, listing both."""
-        if not isinstance(params, Mapping) or params.get("values") is not None:
+        if not isinstance(params, Mapping):
             return params
         name = params.get("preset")
         if (not isinstance(name, str) or name in presets.names()
@@ -79,9 +81,19 @@ class PresetCatalog:
         try:
             preset = self.store.get_preset(name)
         except UnknownPreset:
+            if params.get("values") is not None:
+                return params  # values under a name of none: the request is whole
             user = self.user()
+            shown = ", ".join(user[:SHOWN]) + (f" and {len(user) - SHOWN} more" if
+                                               len(user) > SHOWN else "")  # fmt: skip
             raise ValueError(
                 f"unknown preset {name!r}; known: {', '.join(presets.names())}"
-                + (f"; user presets: {', '.join(user)}" if user else "; no user presets")
+                + (f"; user presets: {shown}" if user else "; no user presets")
             ) from None
+        given = params.get("values")
+        if given is not None and given != preset.values:  # a name never stands for others
+            raise ValueError(
+                f"params.values are not those of the user preset {name!r}: give "
+                "the name or the values, or save these under another name"
+            )
         return {**params, "values": preset.values}

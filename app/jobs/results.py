@@ -77,6 +77,12 @@ class RenderedResults:
                 self._kept.move_to_end(key)
             return body
 
+    def forget(self, job_id: str) -> None:
+        """Drop a deleted job's renderings (deleted means gone, from memory too)."""
+        with self._lock:
+            for key in [k for k in self._kept if k[0] == job_id]:
+                self._bytes -= len(self._kept.pop(key))
+
     def put(self, key: tuple[str, int, str] | None, body: bytes) -> None:
         if key is None or len(body) > self.max_bytes:
             return

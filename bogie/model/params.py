@@ -135,7 +135,7 @@ class BogieParams(BaseModel):
         },
     )
 
-    def __init__(self, **fields: Any) -> None:
+    def __init__(self, /, **fields: Any) -> None:  # (positional-only: a field "self" is bad input)
         try:
             super().__init__(**fields)
         except ValidationError as exc:

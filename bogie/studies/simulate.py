@@ -84,7 +84,7 @@ class SimulationResult(Trajectory):
                                 np.asarray(crossings["section"], dtype=np.int8)),
             t_final=float(data["t_final"]),
             y_final=np.asarray(data["y_final"], dtype=np.float64),
-            last_step=float(data.get("last_step", math.nan)),
+            last_step=math.nan if data.get("last_step") is None else float(data["last_step"]),
             method=data["method"],
             amplitudes=np.asarray(data["peaks"], dtype=np.float64),
             status=data["status"],

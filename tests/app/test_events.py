@@ -35,7 +35,7 @@ def test_every_record_once_in_order(inbox_size: int, tmp_path: Path,
         store.append(job.id, {"k": k})
 
     async def main() -> str:
-        stream = _events(service, job.id, 2)  # the client saw records 1 and 2
+        stream = _events(service, job.id, 2, asyncio.Semaphore(2))  # the client saw records 1 and 2
         first = asyncio.ensure_future(stream.__anext__())
         await asyncio.sleep(0.05)
         for k in range(6, 31):  # live, in a burst (an inbox of 3 overflows)
@@ -83,7 +83,9 @@ def test_a_reconnecting_stream_reads_the_backlog_in_pages(tmp_path: Path) -> Non
     service = JobService(store, SerialExecutor(), load_settings(database=tmp_path / "x"))
 
     async def read(after: int) -> str:
-        return "".join([event async for event in _events(service, job.id, after)])
+        return "".join(
+            [event async for event in _events(service, job.id, after, asyncio.Semaphore(2))]
+        )
 
     text = asyncio.run(read(2))
     sequences = [int(k) for k in re.findall(r"^id: (\d+)$", text, re.MULTILINE)]

@@ -27,7 +27,8 @@ LIMITS = {"BOGIE_MAX_SPEEDS": "4", "BOGIE_MAX_POINTS": "3", "BOGIE_MAX_SAMPLES":
           "BOGIE_MAX_SIMULATED_SECONDS": "10", "BOGIE_MAX_QUEUED_JOBS": "10000"}  # fmt: skip
 EXAMPLES = 40  # per operation and mode
 HOSTILE_SENT = 0  # (counted in the statuses under this key)
-HOSTILE = ("\udfff", "mu\ud800", "\udc00=1", 1e308, -1e308, 10**400, -(10**400), 5e-324)
+# (and "self": a name Python itself may use, as a key)
+HOSTILE = ("\udfff", "mu\ud800", "\udc00=1", "self", 1e308, -1e308, 10**400, -(10**400), 5e-324)
 
 
 def _leaves(value: Any, path: tuple[Any, ...] = ()) -> Iterator[tuple[Any, ...]]:

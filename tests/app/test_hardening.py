@@ -47,6 +47,7 @@ def hostile_bodies() -> Iterator[tuple[str, Any]]:
         yield f"{name} preset", {"kind": name, "params": {"preset": SURROGATE}}
         yield f"{name} override key", {"kind": name, "params": {"overrides": {SURROGATE: 1}}}
         yield f"{name} huge override", {"kind": name, "params": {"overrides": {"mu": 1e308}}}
+        yield f"{name} reserved name", {"kind": name, "params": {"values": {"self": 1}}}
         yield f"{name} field name", {"kind": name, SURROGATE: 1}
         for field in study.options.model_fields:
             if field != "params":
@@ -64,6 +65,13 @@ def test_5_hostile_text_and_numbers_get_4xx_never_5xx(serial_client: TestClient)
         response.json()  # a JSON answer (the surrogate escaped), not a traceback
     first = post_raw(serial_client, {"kind": SURROGATE}).json()["detail"]
     assert "\\udfff" in json.dumps(first)
+    # The presets' routes take parameter sets too ("self" once made BogieParams a TypeError).
+    for values in ({"self": 1}, {SURROGATE: 1}, {"mu": 1e308}):
+        for path, body in (("/api/v1/presets/check", {"values": values}),
+                           ("/api/v1/presets", {"name": "x", "values": values})):  # fmt: skip
+            answer = serial_client.post(path, content=json.dumps(body),
+                                        headers={"content-type": "application/json"})  # fmt: skip
+            assert answer.status_code == 422, (path, values, answer.text)
 
 
 def test_6_reads_are_closed_with_a_token_and_streams_open_with_a_ticket(

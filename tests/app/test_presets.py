@@ -287,3 +287,27 @@ def test_a_job_naming_an_unknown_preset_is_422_and_not_created(api: TestClient) 
         text = " ".join(f"{e['loc']} {e['msg']}" for e in response.json()["detail"])
         assert "params" in text and words in text, text
     assert api.get("/api/v1/jobs").json()["jobs"] == []
+
+
+def test_a_user_presets_name_never_stands_for_other_values(api: TestClient) -> None:
+    assert save(api, "mine", MINE).status_code == 201
+    other = MINE.replace(mu=0.1).model_dump()
+    refused = api.post("/api/v1/jobs", json=TINY_SWEEP | {
+        "params": {"preset": "mine", "values": other}})  # fmt: skip
+    assert refused.status_code == 422
+    assert "not those of the user preset 'mine'" in json.dumps(refused.json())
+    same = {"preset": "mine", "values": MINE.model_dump()}  # a stored job's spec, submitted again
+    assert api.post("/api/v1/jobs", json=TINY_SWEEP | {"params": same}).status_code == 201
+    assert api.get("/api/v1/jobs").json()["jobs"][0]["spec"]["params"]["values"] == same["values"]
+
+
+def test_the_number_of_user_presets_is_bounded(tmp_path: Path) -> None:
+    from bogie.dynamics.executors import SerialExecutor
+
+    settings = load_settings(database=tmp_path / "jobs.sqlite", workers=1, max_user_presets=2)
+    with TestClient(create_app(settings, executor=SerialExecutor()), base_url=BASE_URL) as c:
+        assert [save(c, name, MINE).status_code for name in ("a", "b")] == [201, 201]
+        full = save(c, "c", MINE)
+        assert full.status_code == 507 and "BOGIE_MAX_USER_PRESETS" in full.json()["detail"]
+        assert c.delete("/api/v1/presets/a").status_code == 204
+        assert save(c, "c", MINE).status_code == 201

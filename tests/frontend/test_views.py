@@ -231,7 +231,7 @@ def test_sweeps_overlay_with_a_legend_of_what_differs(
     specs[1]["dv"] = 0.25
     diff = page.evaluate(
         """async ([specs, presets]) => (await import('/ui/compare.js'))
-            .specDifferences(specs, presets)""",
+            .specDifferences(specs, new Map(Object.entries(presets)))""",
         [specs, {preset: {"mu": mu}}],
     )
     assert diff == {"keys": ["mu", "dv"], "labels": [f"mu={mu}, dv=0.5", "mu=0.3, dv=0.25"]}

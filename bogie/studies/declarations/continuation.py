@@ -93,7 +93,9 @@ def csv(options: Any, records: Sequence[Record]) -> str:
 def cost(options: ContinuationOptions) -> Cost:
     points = options.locus_points()
     # The Hopf point, the root locus and the points of the branches (at most).
-    # The costliest cycles are the slowest (the longest periods): an upper bound.
+    # Every point at v_min, the costliest symmetric cycles (the longest periods). Branches of
+    # doubled cycles cost more: from 60 m/s a default request measured 3 times the estimate
+    # (bench/bench_cost.py); the job deadline bounds what the estimate misses.
     cpu = points * STATIONARY_POINT_CPU + options.max_points * cpu_seconds_per_cycle_point(
         options.v_min
     )
