@@ -28,7 +28,9 @@ from app.jobs.store import UnknownPreset
 from bogie import BogieParams, ParameterError, presets
 
 router = APIRouter(prefix="/presets", tags=["presets"])
-PresetName = Annotated[str, Path(max_length=64, description="a shipped or a user preset")]
+PresetName = Annotated[
+    str, Path(max_length=presets.NAME_MAX, description="a shipped or a user preset")
+]
 
 
 class ParameterPublic(BaseModel):
@@ -71,8 +73,7 @@ class ParameterSet(BaseModel):
 class PresetCreate(ParameterSet):
     """A user preset: a name that no preset has, and every parameter's value."""
 
-    name: str = Field(description="a letter or digit, then letters, digits, '_', '-', '.'; "
-                      "at most 64 characters; not a shipped preset's name")  # fmt: skip
+    name: str = Field(description=f"{presets.NAME_RULE}; not a shipped preset's name")
     description: str = Field("", max_length=2000)
 
     @field_validator("name")
@@ -81,8 +82,7 @@ class PresetCreate(ParameterSet):
         if not name.strip():
             raise ValueError("a preset needs a name")
         if not re.fullmatch(presets.NAME_PATTERN, name):
-            raise ValueError("a preset's name is a letter or digit, then letters, digits, "
-                             f"'_', '-' or '.', at most 64 characters; got {name!r}")  # fmt: skip
+            raise ValueError(f"a preset's name is {presets.NAME_RULE}; got {name!r}")
         return name
 
 

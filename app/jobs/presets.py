@@ -32,9 +32,6 @@ class PresetCatalog:
     def __init__(self, store: JobStore) -> None:
         self.store = store
 
-    def shipped(self) -> list[str]:
-        return presets.names()
-
     def user(self) -> list[str]:
         return [preset.name for preset in self.store.list_presets()]
 

@@ -34,7 +34,11 @@ SOURCES = ("paper", "fitted", "spec")
 DEFAULT = "gao2012"
 # What a preset may be called, shipped or a user's (the service's user presets): a letter or
 # digit, then letters, digits, "_", "-", "."; at most 64 characters (a file name, a URL part).
-NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$"
+NAME_MAX = 64
+NAME_PATTERN = rf"^[A-Za-z0-9][A-Za-z0-9_.-]{{0,{NAME_MAX - 1}}}$"
+NAME_RULE = (
+    f"a letter or digit, then letters, digits, '_', '-' or '.', at most {NAME_MAX} characters"
+)
 
 
 @dataclass(frozen=True)
