@@ -17,7 +17,10 @@ signature, not by function object) serves every system from one on-disk cache:
   switching points keep every step on one smooth piece.
 
 A system is written as a numba ``njit`` kernel on arrays plus a three-line ``cfunc`` that views
-the pointers as arrays (``numba.carray``); see ``bogie.model.equations`` for the bogie.
+the pointers as arrays (``numba.carray``); see ``bogie.model.equations`` for the bogie. Written
+``@system_function`` instead of ``@cfunc(SYSTEM_FUNCTION, cache=True)``, it is compiled (or
+loaded from numba's cache) on first use rather than at import: a process that only imports the
+model (the service's) compiles nothing.
 
 ``symmetry`` is the linear map R with ``f(R y) = R f(y)`` (for the bogie, ``R = -I``), used by
 section classification to compare a section with the mirror image of its twin.
@@ -26,9 +29,12 @@ section classification to compare a section with the mirror image of its twin.
 from __future__ import annotations
 
 import importlib
+import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+import numba.experimental.function_type  # noqa: F401  (types a WrapperAddressProtocol)
 import numpy as np
 from numba import cfunc, njit, types
 from numpy.typing import NDArray
@@ -42,7 +48,54 @@ SYSTEM_FUNCTION = types.void(
 )
 
 
-@cfunc(SYSTEM_FUNCTION, cache=True)
+class SystemFunction(types.WrapperAddressProtocol):
+    """A ``cfunc`` of ``SYSTEM_FUNCTION`` compiled (or loaded from numba's cache) when it is
+    first needed, not when its module is imported: a process that imports the model and never
+    integrates (the service's) compiles nothing. Numba types it by its signature, as a
+    ``cfunc`` (the engine's kernels and their cache are the same); its address compiles it.
+    Decorate with :func:`system_function`."""
+
+    def __init__(self, function: Callable[..., None]) -> None:
+        self.py_func = function
+        self.__name__ = function.__name__
+        self.__qualname__ = function.__qualname__
+        self.__doc__ = function.__doc__
+        self._compiled: Any = None
+        self._lock = threading.Lock()
+
+    @property
+    def compiled(self) -> Any:
+        """The numba ``CFunc`` (compiled or loaded from the cache on first use)."""
+        if self._compiled is None:
+            with self._lock:
+                if self._compiled is None:
+                    self._compiled = cfunc(SYSTEM_FUNCTION, cache=True)(self.py_func)
+        return self._compiled
+
+    @property
+    def is_compiled(self) -> bool:
+        return self._compiled is not None
+
+    def __wrapper_address__(self) -> int:
+        return int(self.compiled.address)
+
+    def signature(self) -> Any:
+        return SYSTEM_FUNCTION
+
+    def __call__(self, *args: Any) -> None:  # numba calls it from compiled code only
+        raise TypeError(f"{self.__name__} is a compiled system function: call it from numba")
+
+    def __repr__(self) -> str:
+        state = "compiled" if self.is_compiled else "not compiled yet"
+        return f"<system function {self.__qualname__} ({state})>"
+
+
+def system_function(function: Callable[..., None]) -> SystemFunction:
+    """``@system_function`` for ``@cfunc(SYSTEM_FUNCTION, cache=True)``, compiled on first use."""
+    return SystemFunction(function)
+
+
+@system_function
 def no_switches(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
     """Placeholder switching function for smooth systems (never called with n_switches = 0)."""
 

@@ -18,9 +18,9 @@ and parameter sets, inside and outside flange contact (``tests/bogie/test_model.
 from __future__ import annotations
 
 import numpy as np
-from numba import carray, cfunc, njit
+from numba import carray, njit
 
-from bogie.dynamics.system import SYSTEM_FUNCTION
+from bogie.dynamics.system import system_function
 from bogie.model import parameter_index as param
 from bogie.model.equations import bogie_rhs_generic
 
@@ -278,11 +278,11 @@ def bogie_variational_analytic(y, p, out):
             out[start + i] = acc
 
 
-@cfunc(SYSTEM_FUNCTION, cache=True)
+@system_function
 def bogie_jacobian(n, y, n_p, p, out):
     bogie_jacobian_analytic(carray(y, n), carray(p, n_p), carray(out, (n, n)))
 
 
-@cfunc(SYSTEM_FUNCTION, cache=True)
+@system_function
 def bogie_variational(n, y, n_p, p, out):
     bogie_variational_analytic(carray(y, n), carray(p, n_p), carray(out, n))

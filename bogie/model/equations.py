@@ -16,9 +16,9 @@ optionally followed by the integrator's two piece flags (flange contact of wheel
 from __future__ import annotations
 
 import numpy as np
-from numba import carray, cfunc, njit
+from numba import carray, njit
 
-from bogie.dynamics.system import SYSTEM_FUNCTION
+from bogie.dynamics.system import system_function
 from bogie.model import parameter_index as param
 from bogie.model.layout import STATE_NAMES as STATE_NAMES  # re-exported
 from bogie.model.layout import VECTOR_LAYOUT as VECTOR_LAYOUT
@@ -236,21 +236,21 @@ def bogie_switches_generic(y, p, out):
 
 
 # The engine's entry points: cfuncs typed by signature (see bogie.dynamics.system).
-@cfunc(SYSTEM_FUNCTION, cache=True)
+@system_function
 def bogie_rhs(n, y, n_p, p, out):
     bogie_rhs_generic(carray(y, n), carray(p, n_p), carray(out, n))
 
 
-@cfunc(SYSTEM_FUNCTION, cache=True)
+@system_function
 def bogie_jacobian_complex_step(n, y, n_p, p, out):
     bogie_jacobian_complex_step_generic(carray(y, n), carray(p, n_p), carray(out, (n, n)))
 
 
-@cfunc(SYSTEM_FUNCTION, cache=True)
+@system_function
 def bogie_variational_complex_step(n, y, n_p, p, out):
     bogie_variational_complex_step_generic(carray(y, n), carray(p, n_p), carray(out, n))
 
 
-@cfunc(SYSTEM_FUNCTION, cache=True)
+@system_function
 def bogie_switches(n, y, n_p, p, out):
     bogie_switches_generic(carray(y, n), carray(p, n_p), carray(out, 2))
