@@ -346,8 +346,12 @@ def integrate_compiled(f, g, p, y0, t_end, control, recording, switching):
     cross_section = np.empty(capacity, dtype=np.int8)
     n_cross = 0
 
+    # (Copies written as loops, here and below: an array assigned to a slice makes numba
+    # compile its shape-mismatch error message, string formatting, a quarter of this kernel's
+    # compile time.)
     if n_samples > 0:
-        samples[0, :] = y
+        for i in range(n):
+            samples[0, i] = y[i]
         n_filled = 1
 
     # Piece flags: q = [p, flag_1..flag_m], flag_j = 1 on the side g_j >= 0. The vector field
@@ -357,7 +361,8 @@ def integrate_compiled(f, g, p, y0, t_end, control, recording, switching):
     n_p = p.size
     use_flags = locate_switches and n_switches > 0
     q = np.empty(n_p + (n_switches if use_flags else 0))
-    q[:n_p] = p
+    for i in range(n_p):
+        q[i] = p[i]
     if n_switches > 0:
         g(n, data_pointer(y), n_p, data_pointer(p), data_pointer(g_old))
         if use_flags:
@@ -550,17 +555,18 @@ def integrate_compiled(f, g, p, y0, t_end, control, recording, switching):
                 if n_cross == capacity:
                     capacity *= 2
                     new_t = np.empty(capacity)
-                    new_t[:n_cross] = cross_t[:n_cross]
-                    cross_t = new_t
                     new_y = np.empty((capacity, n))
-                    new_y[:n_cross] = cross_y[:n_cross]
-                    cross_y = new_y
                     new_s = np.empty(capacity, dtype=np.int8)
-                    new_s[:n_cross] = cross_section[:n_cross]
-                    cross_section = new_s
+                    for k in range(n_cross):
+                        new_t[k] = cross_t[k]
+                        new_s[k] = cross_section[k]
+                        for i in range(n):
+                            new_y[k, i] = cross_y[k, i]
+                    cross_t, cross_y, cross_section = new_t, new_y, new_s
                 _dense_state(F, y, theta, buffer, n)
                 cross_t[n_cross] = t + theta * h
-                cross_y[n_cross, :] = buffer
+                for i in range(n):
+                    cross_y[n_cross, i] = buffer[i]
                 cross_section[n_cross] = 1 if _dot(side, buffer, n) >= 0.0 else 2
                 n_cross += 1
                 for i in range(n):  # a crossing of dx_i/dt = 0 is an extremum of x_i
