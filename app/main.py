@@ -29,7 +29,7 @@ from app.jobs.pool import WorkerPool
 from app.jobs.service import JobService, ServiceBusy, finite_json
 from app.jobs.store import JobStore, SQLiteJobStore, StoreFull, UnknownJob
 from app.settings import Settings, load_settings
-from bogie.dynamics.executors import Executor
+from bogie.dynamics.executors import Executor, Task
 from bogie.errors import BogieError, ConvergenceError, PresetNotFoundError
 
 API_PREFIX = "/api/v1"
@@ -46,7 +46,9 @@ def _executor(settings: Settings, given: Executor | None) -> tuple[Executor, Any
 
         client = Client(settings.dask_scheduler)
         return DaskExecutor(client), client
-    return WorkerPool(settings.workers, settings.worker_niceness), None
+    # The kernels are compiled (or loaded) on the workers first; the jobs wait for them.
+    warm_up = [Task(bogie.compile_kernels, (group,)) for group in bogie.KERNEL_GROUPS]
+    return WorkerPool(settings.workers, settings.worker_niceness, warm_up), None
 
 
 def create_app(
@@ -142,12 +144,18 @@ def create_app(
     @app.get(f"{API_PREFIX}/health", tags=["service"], responses=unhealthy,
              summary="Health: the job store takes a write")  # fmt: skip
     def health(request: Request) -> Any:
+        """200 ``{"status": "ok", ...}`` while the store takes a write, 503 when it does not.
+        ``kernels`` (with the worker pool): ``{"state": "warming" or "ready", "done",
+        "total", "seconds"}``, the numba kernels compiled or loaded on the workers at start;
+        while they warm up the service is healthy and takes jobs, which wait queued."""
         jobs: JobService | None = getattr(request.app.state, "jobs", None)
         problem = "the service is starting" if jobs is None else jobs.store_problem()
         if problem is not None:
             return JSONResponse(status_code=503, content={"status": "unavailable", "detail":
                                 printable(problem), "version": bogie.__version__})  # fmt: skip
-        return {"status": "ok", "version": bogie.__version__}
+        kernels = jobs.kernels() if jobs is not None else None
+        return {"status": "ok", "version": bogie.__version__,
+                **({"kernels": kernels} if kernels is not None else {})}  # fmt: skip
 
     app.include_router(presets.router, prefix=API_PREFIX)
     app.include_router(studies.router, prefix=API_PREFIX)

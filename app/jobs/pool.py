@@ -8,15 +8,21 @@ a cancelled job stops within a second even in the middle of a long analysis.
 
 Each worker has its own pipe (no shared queue a killed process could leave locked). A worker
 whose parent dies reads end-of-file and exits.
+
+Warm-up tasks (the numba kernels compiled or loaded, ``bogie.compile_kernels``) run first, on
+the workers as they start, each on one worker; the streams' tasks wait until all are done (a
+task that started earlier would compile the same kernels again, beside them).
 """
 
 from __future__ import annotations
 
 import itertools
+import logging
 import multiprocessing
 import os
 import queue
 import threading
+import time
 from collections import deque
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -25,6 +31,9 @@ from typing import Any
 
 from bogie.dynamics.executors import Cancelled, Task, task_items
 from bogie.errors import InputError
+
+log = logging.getLogger("bogie-lab.pool")
+_WARM_UP = 0  # the stream id of the warm-up tasks (the streams' ids start at 1)
 
 
 class WorkerDied(RuntimeError):
@@ -71,12 +80,12 @@ class WorkerPool:
     """``size`` worker processes (spawned: safe with numba and threads) shared by all streams.
 
     ``stream(tasks)`` may be called from several threads at once; tasks run first come, first
-    served as workers become free.
+    served as workers become free, after the ``warm_up`` tasks (see ``warm_up_progress``).
     """
 
     takes_stop = True  # stream(tasks, stop=event)
 
-    def __init__(self, size: int, niceness: int = 0) -> None:
+    def __init__(self, size: int, niceness: int = 0, warm_up: Sequence[Task] = ()) -> None:
         if size < 1:
             raise InputError(f"workers must be >= 1; got {size}")
         if not 0 <= niceness <= 19:
@@ -90,6 +99,13 @@ class WorkerPool:
         self._stream_ids = itertools.count(1)
         self._closed = False
         self._wake_reader, self._wake_writer = self._context.Pipe(duplex=False)
+        self._pending.extend((_WARM_UP, index, task) for index, task in enumerate(warm_up))
+        self._warm_up_total, self._warm_up_done = len(warm_up), 0
+        self._warm_up_started = time.monotonic()
+        self._warm_up_seconds = 0.0
+        self._warmed = threading.Event()
+        if not warm_up:
+            self._warmed.set()
         for _ in range(size):
             self._workers.append(self._spawn())
         self._router = threading.Thread(target=self._route, name="worker-pool", daemon=True)
@@ -98,6 +114,21 @@ class WorkerPool:
     @property
     def workers(self) -> int:
         return self._size
+
+    def warm_up_progress(self) -> dict[str, Any]:
+        """``{"state": "warming" or "ready", "done": n, "total": m, "seconds": s}``: the
+        warm-up tasks done (failed ones count: their kernels compile when first used) of
+        all, and the seconds since the pool started (until the warm-up was done)."""
+        with self._lock:
+            done, total = self._warm_up_done, self._warm_up_total
+            seconds = self._warm_up_seconds if self._warmed.is_set() else (
+                time.monotonic() - self._warm_up_started)  # fmt: skip
+        return {"state": "ready" if done == total else "warming", "done": done,
+                "total": total, "seconds": round(seconds, 3)}  # fmt: skip
+
+    def wait_warm(self, timeout: float | None = None) -> bool:
+        """Wait until the warm-up tasks are done (or ``timeout`` seconds); whether they are."""
+        return self._warmed.wait(timeout)
 
     def _spawn(self) -> _Worker:
         parent, child = self._context.Pipe()
@@ -166,6 +197,8 @@ class WorkerPool:
         for worker in self._workers:
             if not self._pending:
                 return
+            if self._pending[0][0] != _WARM_UP and not self._warmed.is_set():
+                return  # the streams' tasks start once the kernels are warm
             if worker.task is None:
                 stream_id, index, task = self._pending.popleft()
                 worker.task = (stream_id, index)
@@ -176,9 +209,25 @@ class WorkerPool:
                     self._deliver(stream_id, index, "error", exc)
 
     def _deliver(self, stream_id: int, index: int, kind: str, payload: Any) -> None:
+        if stream_id == _WARM_UP:
+            self._warm_up_delivered(index, kind, payload)
+            return
         output = self._outputs.get(stream_id)
         if output is not None:
             output.put((index, kind, payload))
+
+    def _warm_up_delivered(self, index: int, kind: str, payload: Any) -> None:
+        """A warm-up task's message (called with the lock held)."""
+        if kind == "item":
+            log.info("warm-up task %d of %d: %.2f s", index + 1, self._warm_up_total, payload)
+            return
+        if kind == "error":  # its kernels compile when first used, as without a warm-up
+            log.error("warm-up task %d of %d failed: %s", index + 1, self._warm_up_total, payload)
+        self._warm_up_done += 1
+        if self._warm_up_done == self._warm_up_total:
+            self._warm_up_seconds = time.monotonic() - self._warm_up_started
+            log.info("warm-up done in %.2f s", self._warm_up_seconds)
+            self._warmed.set()
 
     def _route(self) -> None:
         """The router thread: read every worker's pipe, hand items to their streams."""

@@ -232,6 +232,11 @@ class JobService:
             return f"the job store cannot be written ({exc.__cause__ or type(exc).__name__})"
         return None
 
+    def kernels(self) -> dict[str, Any] | None:
+        """The executor's warm-up (``WorkerPool.warm_up_progress``), None if it has none."""
+        progress = getattr(self.executor, "warm_up_progress", None)
+        return progress() if progress is not None else None
+
     def get(self, job_id: str) -> Job:
         return self._unstored.get(job_id) or self.store.get(job_id)
 
@@ -343,6 +348,10 @@ class JobService:
             return job
 
     def _work(self) -> None:
+        # Jobs stay queued until the executor's kernels are warm (they would compile them).
+        warm = getattr(self.executor, "wait_warm", None)
+        while warm is not None and not warm(0.2) and not self._closing:
+            pass
         while (job_id := self._queue.get()) is not None:
             try:
                 self._run(job_id)

@@ -28,3 +28,10 @@ def fail_after(n: int) -> Iterator[int]:
 def die() -> Iterator[int]:
     yield 1
     os._exit(3)
+
+
+def wait_for_file(path: str) -> Iterator[float]:
+    """(A warm-up task) done once ``path`` exists."""
+    while not os.path.exists(path):
+        time.sleep(0.01)
+    yield 0.0

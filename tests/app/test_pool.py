@@ -7,6 +7,7 @@ import os
 import threading
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 
@@ -86,3 +87,30 @@ def test_closing_a_stream_cancels_its_queued_tasks(pool: WorkerPool) -> None:
     started = time.perf_counter()
     assert _by_task(pool.stream([Task(tasks.count, (2,))])) == {0: [0, 1]}
     assert time.perf_counter() - started < 10.0  # the five long tasks were not run first
+
+
+def test_the_streams_tasks_wait_for_the_warm_up(tmp_path: Path) -> None:
+    """Warm-up tasks run first, one a worker; a stream's tasks start once all are done (a
+    failed one counts: its kernels compile when first used)."""
+    gate = tmp_path / "warm"
+    warm_up = [Task(tasks.wait_for_file, (str(gate),)), Task(tasks.fail_after, (0,))]
+    with WorkerPool(2, warm_up=warm_up) as pool:
+        assert pool.warm_up_progress()["state"] == "warming"
+        deadline = time.monotonic() + 60
+        while pool.warm_up_progress()["done"] < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        progress = pool.warm_up_progress()
+        assert (progress["state"], progress["done"], progress["total"]) == ("warming", 1, 2)
+        items: list[tuple[int, int]] = []
+        streaming = threading.Thread(target=lambda: items.extend(
+            pool.stream([Task(tasks.count, (3,))])))  # fmt: skip
+        streaming.start()
+        # A worker is free (the failed task's), yet the stream's task waits.
+        assert not pool.wait_warm(0.5) and items == []
+        gate.touch()
+        assert pool.wait_warm(60)
+        streaming.join(60)
+        assert items == [(0, 0), (0, 1), (0, 2)]
+        progress = pool.warm_up_progress()
+        assert (progress["state"], progress["done"], progress["total"]) == ("ready", 2, 2)
+        assert progress["seconds"] > 0

@@ -1,0 +1,50 @@
+// The first start after an install compiles the numba kernels (some 15 s) before any job can
+// run: while the health check says they are warming, a line under the header says so, with
+// their progress; it goes once they are ready. Jobs submitted meanwhile wait queued.
+
+const HEALTH = "/api/v1/health";
+const POLL_MS = 500;
+
+function banner() {
+  const element = document.createElement("div");
+  element.id = "kernels-warming";
+  element.className = "kernels-warming";
+  element.setAttribute("role", "status");
+  element.hidden = true;
+  const text = document.createElement("span");
+  const progress = document.createElement("progress");
+  progress.max = 1;
+  progress.value = 0;
+  element.append(text, progress);
+  document.querySelector("header").after(element);
+  return { element, text, progress };
+}
+
+// Poll the health check until the kernels are ready (or the service reports none: the
+// Dask backend compiles on its workers when first used).
+export function watchKernels() {
+  const { element, text, progress } = banner();
+  const poll = async () => {
+    let kernels = null;
+    try {
+      const response = await fetch(HEALTH, { cache: "no-store" });
+      kernels = (await response.json()).kernels;
+    } catch {
+      setTimeout(poll, 4 * POLL_MS);  // the server is not answering yet: ask again
+      return;
+    }
+    if (!kernels || kernels.state !== "warming") {
+      element.hidden = true;
+      return;
+    }
+    text.textContent = "Preparing the compiled kernels, first start only: " +
+      `${kernels.done} of ${kernels.total} groups done, ${Math.round(kernels.seconds)} s. ` +
+      "Jobs submitted now start when they are ready.";
+    progress.value = kernels.total ? kernels.done / kernels.total : 0;
+    element.hidden = false;
+    setTimeout(poll, POLL_MS);
+  };
+  poll();
+}
+
+watchKernels();
