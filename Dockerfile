@@ -24,9 +24,9 @@ RUN .venv/bin/python -m compileall -q bogie app
 ENV NUMBA_CACHE_DIR=/var/cache/bogie-lab/numba \
     BOGIE_DATABASE=/data/bogie-lab.sqlite
 USER bogie
-# Compile the numba kernels now (some 16 s), as the user that runs them, so a container starts
-# warm.
-RUN .venv/bin/bogie simulate --preset reference --speed 100 --t-end 1 > /dev/null
+# Compile the numba kernels now (some 15 s), as the user that runs them, so a container starts
+# warm (else its workers compile them at start: the health check says "warming", jobs wait).
+RUN .venv/bin/python -m bogie.studies.kernels
 
 VOLUME /data
 EXPOSE 8000

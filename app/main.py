@@ -31,6 +31,7 @@ from app.jobs.store import JobStore, SQLiteJobStore, StoreFull, UnknownJob
 from app.settings import Settings, load_settings
 from bogie.dynamics.executors import Executor, Task
 from bogie.errors import BogieError, ConvergenceError, PresetNotFoundError
+from bogie.studies.kernels import KERNEL_GROUPS, compile_kernels
 
 API_PREFIX = "/api/v1"
 
@@ -47,7 +48,7 @@ def _executor(settings: Settings, given: Executor | None) -> tuple[Executor, Any
         client = Client(settings.dask_scheduler)
         return DaskExecutor(client), client
     # The kernels are compiled (or loaded) on the workers first; the jobs wait for them.
-    warm_up = [Task(bogie.compile_kernels, (group,)) for group in bogie.KERNEL_GROUPS]
+    warm_up = [Task(compile_kernels, (group,)) for group in KERNEL_GROUPS]
     return WorkerPool(settings.workers, settings.worker_niceness, warm_up), None
 
 

@@ -18,13 +18,11 @@ from bogie.errors import (
 )
 from bogie.model import BOGIE, STATE_NAMES, BogieParams, jacobian, presets, rhs, state
 from bogie.studies import SimulationResult, simulate
-from bogie.studies.kernels import KERNEL_GROUPS, compile_kernels
 
 __version__ = "0.1.0"
 
 __all__ = [
     "BOGIE",
-    "KERNEL_GROUPS",
     "STATE_NAMES",
     "BogieError",
     "BogieParams",
@@ -34,7 +32,6 @@ __all__ = [
     "ParameterError",
     "PresetNotFoundError",
     "SimulationResult",
-    "compile_kernels",
     "jacobian",
     "presets",
     "rhs",

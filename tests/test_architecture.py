@@ -45,9 +45,10 @@ def test_layers_import_only_downwards(package: str) -> None:
 
 
 # What the service may use of the core: the package's public names, its errors, the study
-# registry (and the options it declares), and the executors it feeds; never engine internals.
+# registry (and the options it declares), the executors it feeds and the kernels it warms up
+# on them; never engine internals.
 APP_MAY_IMPORT = ("bogie", "bogie.errors", "bogie.studies.registry", "bogie.dynamics.executors",
-                  "bogie.dynamics.dask_executor")  # fmt: skip
+                  "bogie.dynamics.dask_executor", "bogie.studies.kernels")  # fmt: skip
 
 
 def test_the_service_uses_the_registry_not_the_engine() -> None:

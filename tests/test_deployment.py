@@ -178,7 +178,9 @@ def test_the_image_runs_as_an_unprivileged_user_with_a_deep_health_check() -> No
     # numba writes its cache beside the sources unless told otherwise (root's, read-only).
     assert "NUMBA_CACHE_DIR=" in dockerfile
     # The kernels are compiled as that user, into that cache, before the image is done.
-    assert dockerfile.index(f"USER {users[-1]}") < dockerfile.index(".venv/bin/bogie simulate")
+    assert dockerfile.index(f"USER {users[-1]}") < dockerfile.index(
+        ".venv/bin/python -m bogie.studies.kernels"
+    )
     healthcheck = re.search(r"^HEALTHCHECK (.+?)\\\n\s+CMD (.+)$", dockerfile, flags=re.MULTILINE)
     assert healthcheck is not None
     assert re.search(r"--start-period=\d+s", healthcheck.group(1))

@@ -9,7 +9,7 @@ a cancelled job stops within a second even in the middle of a long analysis.
 Each worker has its own pipe (no shared queue a killed process could leave locked). A worker
 whose parent dies reads end-of-file and exits.
 
-Warm-up tasks (the numba kernels compiled or loaded, ``bogie.compile_kernels``) run first, on
+Warm-up tasks (the numba kernels compiled or loaded, ``bogie.studies.kernels``) run first, on
 the workers as they start, each on one worker; the streams' tasks wait until all are done (a
 task that started earlier would compile the same kernels again, beside them).
 """

@@ -60,3 +60,14 @@ def compile_kernels(group: str) -> Iterator[float]:
     started = time.perf_counter()
     _GROUPS[group]()
     yield time.perf_counter() - started
+
+
+def main() -> None:
+    """``python -m bogie.studies.kernels``: compile (or load) every group, say how long each
+    took (the image's build does it, so that a container starts warm)."""
+    for group in KERNEL_GROUPS:
+        print(f"{group}: {sum(compile_kernels(group)):.2f} s")
+
+
+if __name__ == "__main__":
+    main()

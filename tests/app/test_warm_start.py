@@ -12,6 +12,7 @@ from typing import Any
 import pytest
 
 import bogie
+from bogie.studies.kernels import KERNEL_GROUPS
 from tests.app.conftest import parse_events
 from tests.app.live import LiveServer
 
@@ -29,7 +30,7 @@ def test_a_job_submitted_while_the_kernels_warm_up_waits_and_then_runs(tmp_path:
             assert health.status_code == 200
             first = health.json()
             assert first["status"] == "ok" and first["version"] == bogie.__version__
-            total = len(bogie.KERNEL_GROUPS)
+            total = len(KERNEL_GROUPS)
             assert first["kernels"]["state"] == "warming"
             assert first["kernels"]["total"] == total and 0 <= first["kernels"]["done"] < total
 
