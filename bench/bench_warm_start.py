@@ -2,7 +2,9 @@
 process started) to the first streamed record of a sweep submitted as soon as the server
 answers, on an empty numba cache (a fresh install) and then on the cache that start filled
 (every later start), beside the compile time measured in the same run: the kernel groups
-(``bogie.studies.kernels``) compiled one after the other in one process on an empty cache.
+(``bogie.studies.kernels``) compiled one after the other in one process on an empty cache, at
+the workers' niceness (``BOGIE_WORKER_NICENESS``, default 10: on a machine that runs other
+work the workers get less of the processor than a process at niceness 0 would).
 
 Every empty cache is a temporary directory given to the processes as ``NUMBA_CACHE_DIR`` (the
 repository's own cache, beside the sources, is not touched). The sweep is the dashboard's
@@ -25,6 +27,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests.app.live: the server
 
+from app.settings import load_settings
 from tests.app.live import LiveServer
 
 JOB = {"kind": "sweep", "v_start": 90, "v_end": 95, "dv": 0.5, "direction": "both",
@@ -38,11 +41,11 @@ print(json.dumps(seconds))
 """
 
 
-def compile_time(cache: Path) -> dict[str, float]:
+def compile_time(cache: Path, niceness: int) -> dict[str, float]:
     """Seconds of each kernel group, compiled in one fresh process on the empty ``cache``."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
     done = subprocess.run([sys.executable, "-c", COMPILE], env=env, capture_output=True,
-                          text=True, check=True)  # fmt: skip
+                          text=True, check=True, preexec_fn=lambda: os.nice(niceness))  # fmt: skip
     seconds: dict[str, float] = json.loads(done.stdout.splitlines()[-1])
     return seconds
 
@@ -85,18 +88,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeats", type=int, default=1, help="cold and warm starts (1)")
     args = parser.parse_args()
-    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    niceness = load_settings().worker_niceness
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; "
+          f"workers' niceness {niceness}")  # fmt: skip
     for repeat in range(args.repeats):
         with tempfile.TemporaryDirectory(prefix="bench-warm-") as folder:
             root = Path(folder)
-            groups = compile_time(root / "compile-cache")
+            groups = compile_time(root / "compile-cache", niceness)
             compiled = sum(groups.values())
             cold = first_point(root / "server-cache", root / "cold")
             warm = first_point(root / "server-cache", root / "warm")
         print(
-            f"run {repeat + 1}: compile time {compiled:.2f} s in one process ("
-            + ", ".join(f"{name} {seconds:.2f} s" for name, seconds in groups.items())
-            + ")"
+            f"run {repeat + 1}: compile time {compiled:.2f} s in one process, niceness {niceness} "
+            "(" + ", ".join(f"{name} {seconds:.2f} s" for name, seconds in groups.items()) + ")"
         )
         for name, start in (("empty cache", cold), ("warm cache ", warm)):
             print(

@@ -218,8 +218,10 @@ class WorkerPool:
 
     def _warm_up_delivered(self, index: int, kind: str, payload: Any) -> None:
         """A warm-up task's message (called with the lock held)."""
+        if index < 0:
+            return  # a worker that died as it started (stream 0, task -1: not a warm-up task)
         if kind == "item":
-            log.info("warm-up task %d of %d: %.2f s", index + 1, self._warm_up_total, payload)
+            log.info("warm-up task %d of %d: %s", index + 1, self._warm_up_total, payload)
             return
         if kind == "error":  # its kernels compile when first used, as without a warm-up
             log.error("warm-up task %d of %d failed: %s", index + 1, self._warm_up_total, payload)
