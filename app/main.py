@@ -29,9 +29,9 @@ from app.jobs.pool import WorkerPool
 from app.jobs.service import JobService, ServiceBusy, finite_json
 from app.jobs.store import JobStore, SQLiteJobStore, StoreFull, UnknownJob
 from app.settings import Settings, load_settings
-from bogie.dynamics.executors import Executor, Task
+from bogie.dynamics.executors import Executor
 from bogie.errors import BogieError, ConvergenceError, PresetNotFoundError
-from bogie.studies.kernels import KERNEL_GROUPS, compile_kernels
+from bogie.studies.kernels import warm_up_tasks
 
 API_PREFIX = "/api/v1"
 
@@ -48,8 +48,7 @@ def _executor(settings: Settings, given: Executor | None) -> tuple[Executor, Any
         client = Client(settings.dask_scheduler)
         return DaskExecutor(client), client
     # The kernels are compiled (or loaded) on the workers first; the jobs wait for them.
-    warm_up = [Task(compile_kernels, (group,)) for group in KERNEL_GROUPS]
-    return WorkerPool(settings.workers, settings.worker_niceness, warm_up), None
+    return WorkerPool(settings.workers, settings.worker_niceness, warm_up_tasks()), None
 
 
 def create_app(

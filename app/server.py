@@ -58,16 +58,29 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"bogie-lab: warning: serving on {reachable_on} without a token (--insecure)",
               file=sys.stderr)  # fmt: skip
 
+    pool = None
+    if not settings.dask_scheduler:
+        # The workers start now and compile (or load) the kernels while this process imports
+        # the service (bench/bench_warm_start.py: the first job's first point comes sooner).
+        from app.jobs.pool import WorkerPool
+        from bogie.studies.kernels import warm_up_tasks
+
+        pool = WorkerPool(settings.workers, settings.worker_niceness, warm_up_tasks())
+
     import uvicorn
 
     from app.main import create_app
 
-    app = create_app(settings)
+    app = create_app(settings, executor=pool)
     # Streams last as long as their jobs: on a stop, give them a few seconds, then close them
     # (clients reconnect with Last-Event-ID; the jobs are resumed on the next start).
-    uvicorn.run(app, host=args.host, port=args.port, log_level="info",
-                timeout_graceful_shutdown=3,
-                limit_concurrency=settings.max_connections)  # fmt: skip
+    try:
+        uvicorn.run(app, host=args.host, port=args.port, log_level="info",
+                    timeout_graceful_shutdown=3,
+                    limit_concurrency=settings.max_connections)  # fmt: skip
+    finally:
+        if pool is not None:
+            pool.close()
     return 0
 
 

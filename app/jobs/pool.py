@@ -289,6 +289,9 @@ class WorkerPool:
         self._wake()
         self._router.join(timeout=5.0)
         for worker in workers:
+            if worker.task == (_WARM_UP, -1):  # still starting (importing): nothing to finish
+                worker.process.kill()
+                continue
             try:
                 worker.connection.send(None)
             except OSError:

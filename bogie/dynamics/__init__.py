@@ -11,7 +11,7 @@ from bogie.dynamics.integration import (
     Trajectory,
     integrate,
 )
-from bogie.dynamics.system import SYSTEM_FUNCTION, System
+from bogie.dynamics.system import SYSTEM_FUNCTION, System, system_function
 from bogie.dynamics.tableaux import DOP5, DOP853, METHODS, PAIRS, TABLEAUX, RungeKuttaPair
 
 __all__ = [
@@ -29,4 +29,5 @@ __all__ = [
     "System",
     "Trajectory",
     "integrate",
+    "system_function",
 ]

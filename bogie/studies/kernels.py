@@ -18,6 +18,7 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
+from bogie.dynamics.executors import Task
 from bogie.errors import InputError
 from bogie.model import BOGIE, presets, state
 from bogie.studies.simulate import simulate
@@ -60,6 +61,11 @@ def compile_kernels(group: str) -> Iterator[float]:
     started = time.perf_counter()
     _GROUPS[group]()
     yield time.perf_counter() - started
+
+
+def warm_up_tasks() -> list[Task]:
+    """One task a group, for an executor's workers to run at start (``app.jobs.pool``)."""
+    return [Task(compile_kernels, (group,)) for group in KERNEL_GROUPS]
 
 
 def main() -> None:
