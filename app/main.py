@@ -48,7 +48,8 @@ def _executor(settings: Settings, given: Executor | None) -> tuple[Executor, Any
         client = Client(settings.dask_scheduler)
         return DaskExecutor(client), client
     # The kernels are compiled (or loaded) on the workers first; the jobs wait for them.
-    return WorkerPool(settings.workers, settings.worker_niceness, warm_up_tasks()), None
+    first, background = warm_up_tasks()
+    return WorkerPool(settings.workers, settings.worker_niceness, first, background), None
 
 
 def create_app(

@@ -65,7 +65,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         from app.jobs.pool import WorkerPool
         from bogie.studies.kernels import warm_up_tasks
 
-        pool = WorkerPool(settings.workers, settings.worker_niceness, warm_up_tasks())
+        first, background = warm_up_tasks()
+        pool = WorkerPool(settings.workers, settings.worker_niceness, first, background)
 
     import uvicorn
 

@@ -1,6 +1,8 @@
-// The first start after an install compiles the numba kernels (some 15 s) before any job can
-// run: while the health check says they are warming, a line under the header says so, with
-// their progress; it goes once they are ready. Jobs submitted meanwhile wait queued.
+// The first start after an install compiles the numba kernels (some 15 s of one core) before
+// any job can run: while the health check says they are warming, a line under the header says
+// so, with the seconds so far (the integrator's kernels, which the jobs wait for, are one
+// group: the bar cannot say how far it is); it goes once they are ready. Jobs submitted
+// meanwhile wait queued.
 
 const HEALTH = "/api/v1/health";
 const POLL_MS = 500;
@@ -12,9 +14,7 @@ function banner() {
   element.setAttribute("role", "status");
   element.hidden = true;
   const text = document.createElement("span");
-  const progress = document.createElement("progress");
-  progress.max = 1;
-  progress.value = 0;
+  const progress = document.createElement("progress");  // no value: it moves, how far unknown
   element.append(text, progress);
   document.querySelector("header").after(element);
   return { element, text, progress };
@@ -23,7 +23,7 @@ function banner() {
 // Poll the health check until the kernels are ready (or the service reports none: the
 // Dask backend compiles on its workers when first used).
 export function watchKernels() {
-  const { element, text, progress } = banner();
+  const { element, text } = banner();
   const poll = async () => {
     let kernels = null;
     try {
@@ -37,10 +37,9 @@ export function watchKernels() {
       element.hidden = true;
       return;
     }
-    text.textContent = "Preparing the compiled kernels, first start only: " +
-      `${kernels.done} of ${kernels.total} groups done, ${Math.round(kernels.seconds)} s. ` +
-      "Jobs submitted now start when they are ready.";
-    progress.value = kernels.total ? kernels.done / kernels.total : 0;
+    text.textContent = "Preparing the compiled kernels, first start only (some 15 s of one " +
+      `core): ${Math.round(kernels.seconds)} s so far. Jobs submitted now start when they ` +
+      "are ready.";
     element.hidden = false;
     setTimeout(poll, POLL_MS);
   };

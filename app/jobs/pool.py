@@ -11,7 +11,9 @@ whose parent dies reads end-of-file and exits.
 
 Warm-up tasks (the numba kernels compiled or loaded, ``bogie.studies.kernels``) run first, on
 the workers as they start, each on one worker; the streams' tasks wait until all are done (a
-task that started earlier would compile the same kernels again, beside them).
+task that started earlier would compile the same kernels again, beside them). Background
+warm-up tasks run after them while no stream's task waits, one at a time and never on the
+last idle worker (a stream's task that comes then starts at once).
 """
 
 from __future__ import annotations
@@ -85,7 +87,13 @@ class WorkerPool:
 
     takes_stop = True  # stream(tasks, stop=event)
 
-    def __init__(self, size: int, niceness: int = 0, warm_up: Sequence[Task] = ()) -> None:
+    def __init__(
+        self,
+        size: int,
+        niceness: int = 0,
+        warm_up: Sequence[Task] = (),
+        background: Sequence[Task] = (),
+    ) -> None:
         if size < 1:
             raise InputError(f"workers must be >= 1; got {size}")
         if not 0 <= niceness <= 19:
@@ -100,7 +108,10 @@ class WorkerPool:
         self._closed = False
         self._wake_reader, self._wake_writer = self._context.Pipe(duplex=False)
         self._pending.extend((_WARM_UP, index, task) for index, task in enumerate(warm_up))
-        self._warm_up_total, self._warm_up_done = len(warm_up), 0
+        self._background = deque((_WARM_UP, len(warm_up) + index, task)
+                                 for index, task in enumerate(background))  # fmt: skip
+        self._warm_up_blocking, self._warm_up_blocking_done = len(warm_up), 0
+        self._warm_up_total, self._warm_up_done = len(warm_up) + len(background), 0
         self._warm_up_started = time.monotonic()
         self._warm_up_seconds = 0.0
         self._warmed = threading.Event()
@@ -116,15 +127,16 @@ class WorkerPool:
         return self._size
 
     def warm_up_progress(self) -> dict[str, Any]:
-        """``{"state": "warming" or "ready", "done": n, "total": m, "seconds": s}``: the
-        warm-up tasks done (failed ones count: their kernels compile when first used) of
-        all, and the seconds since the pool started (until the warm-up was done)."""
+        """``{"state": "warming" or "ready", "done": n, "total": m, "seconds": s}``: "ready"
+        once the (blocking) warm-up tasks are done, the streams' tasks then run; the tasks
+        done (failed ones count: their kernels compile when first used), background ones
+        too, of all; the seconds since the pool started (until it was ready)."""
         with self._lock:
             done, total = self._warm_up_done, self._warm_up_total
-            seconds = self._warm_up_seconds if self._warmed.is_set() else (
-                time.monotonic() - self._warm_up_started)  # fmt: skip
-        return {"state": "ready" if done == total else "warming", "done": done,
-                "total": total, "seconds": round(seconds, 3)}  # fmt: skip
+            ready = self._warmed.is_set()
+            seconds = self._warm_up_seconds if ready else time.monotonic() - self._warm_up_started
+        return {"state": "ready" if ready else "warming", "done": done, "total": total,
+                "seconds": round(seconds, 3)}  # fmt: skip
 
     def wait_warm(self, timeout: float | None = None) -> bool:
         """Wait until the warm-up tasks are done (or ``timeout`` seconds); whether they are."""
@@ -195,18 +207,28 @@ class WorkerPool:
     def _dispatch(self) -> None:
         """Give queued tasks to idle workers (called with the lock held)."""
         for worker in self._workers:
-            if not self._pending:
-                return
-            if self._pending[0][0] != _WARM_UP and not self._warmed.is_set():
-                return  # the streams' tasks start once the kernels are warm
-            if worker.task is None:
+            if worker.task is not None:
+                continue
+            if self._pending and (self._pending[0][0] == _WARM_UP or self._warmed.is_set()):
                 stream_id, index, task = self._pending.popleft()
-                worker.task = (stream_id, index)
-                try:
-                    worker.connection.send((task.function, task.args))
-                except Exception as exc:  # the task does not pickle, or the worker is gone
-                    worker.task = None
-                    self._deliver(stream_id, index, "error", exc)
+            elif self._background and not self._pending and self._background_may_start():
+                stream_id, index, task = self._background.popleft()
+            else:
+                return  # nothing to run, or the streams' tasks wait for the warm-up
+            worker.task = (stream_id, index)
+            try:
+                worker.connection.send((task.function, task.args))
+            except Exception as exc:  # the task does not pickle, or the worker is gone
+                worker.task = None
+                self._deliver(stream_id, index, "error", exc)
+
+    def _background_may_start(self) -> bool:
+        """After the warm-up, with no background task running and two workers idle (called
+        with the lock held)."""
+        running = [w.task for w in self._workers if w.task is not None]
+        idle = len(self._workers) - len(running)
+        background = any(t[0] == _WARM_UP and t[1] >= self._warm_up_blocking for t in running)
+        return self._warmed.is_set() and not background and idle >= 2
 
     def _deliver(self, stream_id: int, index: int, kind: str, payload: Any) -> None:
         if stream_id == _WARM_UP:
@@ -226,7 +248,10 @@ class WorkerPool:
         if kind == "error":  # its kernels compile when first used, as without a warm-up
             log.error("warm-up task %d of %d failed: %s", index + 1, self._warm_up_total, payload)
         self._warm_up_done += 1
-        if self._warm_up_done == self._warm_up_total:
+        if index >= self._warm_up_blocking:
+            return  # a background one
+        self._warm_up_blocking_done += 1
+        if self._warm_up_blocking_done == self._warm_up_blocking:
             self._warm_up_seconds = time.monotonic() - self._warm_up_started
             log.info("warm-up done in %.2f s", self._warm_up_seconds)
             self._warmed.set()

@@ -3,9 +3,9 @@ the first study: a process that calls ``compile_kernels`` for every group of ``K
 then runs any study of the registry without compiling (``tests/bogie/test_kernels.py``).
 
 Numba compiles a kernel on its first call and keeps it in its on-disk cache (beside the
-sources, or in ``NUMBA_CACHE_DIR``); on an empty cache that is some 15 s of one core, later a
-load of a fraction of a second. The groups are independent: run in separate processes at the
-same time, each compiles its own kernels into the shared cache.
+sources, or in ``NUMBA_CACHE_DIR``); on an empty cache that is some 15-20 s of one core (the
+integrator four fifths of it), later a load of a fraction of a second. The groups are
+independent: run in separate processes, each compiles what it needs into the shared cache.
 
     >>> for group in KERNEL_GROUPS:
     ...     compile_kernels(group)
@@ -50,7 +50,7 @@ _GROUPS: dict[str, Callable[[], None]] = {
     "jacobian": _jacobian,
     "variational": _variational,
 }
-KERNEL_GROUPS: tuple[str, ...] = tuple(_GROUPS)  # the longest first (integrator: 3/4 of it)
+KERNEL_GROUPS: tuple[str, ...] = tuple(_GROUPS)  # the integrator first: every study needs it
 
 
 def compile_kernels(group: str) -> Iterator[float]:
@@ -63,9 +63,12 @@ def compile_kernels(group: str) -> Iterator[float]:
     yield time.perf_counter() - started
 
 
-def warm_up_tasks() -> list[Task]:
-    """One task a group, for an executor's workers to run at start (``app.jobs.pool``)."""
-    return [Task(compile_kernels, (group,)) for group in KERNEL_GROUPS]
+def warm_up_tasks() -> tuple[list[Task], list[Task]]:
+    """One task a group, for an executor's workers to run at start (``app.jobs.pool``): the
+    integrator's, which every study needs (jobs wait for it), and the others' (run while
+    workers are idle; a job that needs them sooner compiles them itself)."""
+    tasks = [Task(compile_kernels, (group,)) for group in KERNEL_GROUPS]
+    return tasks[:1], tasks[1:]
 
 
 def main() -> None:

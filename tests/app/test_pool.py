@@ -114,3 +114,25 @@ def test_the_streams_tasks_wait_for_the_warm_up(tmp_path: Path) -> None:
         progress = pool.warm_up_progress()
         assert (progress["state"], progress["done"], progress["total"]) == ("ready", 2, 2)
         assert progress["seconds"] > 0
+
+
+def test_background_warm_up_tasks_run_when_no_stream_waits(tmp_path: Path) -> None:
+    """Ready once the warm-up proper is done; a background warm-up task runs on an idle worker
+    while another stays free: a stream's task that comes then starts at once."""
+    gate = tmp_path / "background"
+    with WorkerPool(2, warm_up=[Task(tasks.count, (1,))],
+                    background=[Task(tasks.wait_for_file, (str(gate),)),
+                                Task(tasks.count, (1,))]) as pool:  # fmt: skip
+        assert pool.wait_warm(60)
+        progress = pool.warm_up_progress()
+        assert (progress["state"], progress["done"], progress["total"]) == ("ready", 1, 3)
+        # The held background task occupies one worker, the stream's tasks the other.
+        assert _by_task(pool.stream([Task(tasks.count, (3,)), Task(tasks.count, (2,))])) == {
+            0: [0, 1, 2], 1: [0, 1]}  # fmt: skip
+        assert pool.warm_up_progress()["done"] == 1  # (the second waits for the first)
+        gate.touch()
+        deadline = time.monotonic() + 60
+        while pool.warm_up_progress()["done"] < 3:
+            assert time.monotonic() < deadline
+            time.sleep(0.01)
+        assert pool.warm_up_progress()["state"] == "ready"

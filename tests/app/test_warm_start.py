@@ -82,7 +82,7 @@ def test_a_job_submitted_while_the_kernels_warm_up_waits_and_then_runs(tmp_path:
                     break
                 time.sleep(0.2)
             done = [progress["done"] for progress in seen]
-            assert done == sorted(done) and seen[-1]["done"] == total
+            assert done == sorted(done) and 1 <= seen[-1]["done"] <= total  # the integrator's
             assert {p["state"] for p in seen[:-1]} <= {"warming"} and seen[-1]["state"] == "ready"
 
             with http.stream("GET", f"/api/v1/jobs/{job['id']}/events") as response:
@@ -98,6 +98,10 @@ def test_a_job_submitted_while_the_kernels_warm_up_waits_and_then_runs(tmp_path:
                                             key=lambda r: (r["direction"], r["index"]))
                                      for found in (events, warm_events))  # fmt: skip
             assert len(records) == 6 and records == warm_records
+            # The other groups compile when the workers are idle.
+            while (kernels := http.get("/api/v1/health").json()["kernels"])["done"] < total:
+                assert time.monotonic() < deadline and kernels["state"] == "ready"
+                time.sleep(0.2)
             # The cache given was filled (the repository's own was not the one used).
             assert any((tmp_path / "cache").rglob("*integrate_compiled*.nbi"))
     finally:
