@@ -147,8 +147,9 @@ def create_app(
     def health(request: Request) -> Any:
         """200 ``{"status": "ok", ...}`` while the store takes a write, 503 when it does not.
         ``kernels`` (with the worker pool): ``{"state": "warming" or "ready", "done",
-        "total", "seconds"}``, the numba kernels compiled or loaded on the workers at start;
-        while they warm up the service is healthy and takes jobs, which wait queued."""
+        "total", "seconds"}``, the numba kernels compiled or loaded on the workers at start
+        (ready: the integrator's, which jobs wait for; done of total: every group); while
+        they warm up the service is healthy and takes jobs, which wait queued."""
         jobs: JobService | None = getattr(request.app.state, "jobs", None)
         problem = "the service is starting" if jobs is None else jobs.store_problem()
         if problem is not None:
