@@ -8,15 +8,23 @@ a cancelled job stops within a second even in the middle of a long analysis.
 
 Each worker has its own pipe (no shared queue a killed process could leave locked). A worker
 whose parent dies reads end-of-file and exits.
+
+Warm-up tasks (the numba kernels compiled or loaded, ``bogie.studies.kernels``) run first, on
+the workers as they start, each on one worker; the streams' tasks wait until all are done (a
+task that started earlier would compile the same kernels again, beside them). Background
+warm-up tasks run after them while no stream's task waits, one at a time and never on the
+last idle worker (a stream's task that comes then starts at once).
 """
 
 from __future__ import annotations
 
 import itertools
+import logging
 import multiprocessing
 import os
 import queue
 import threading
+import time
 from collections import deque
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -25,6 +33,9 @@ from typing import Any
 
 from bogie.dynamics.executors import Cancelled, Task, task_items
 from bogie.errors import InputError
+
+log = logging.getLogger("bogie-lab.pool")
+_WARM_UP = 0  # the stream id of the warm-up tasks (the streams' ids start at 1)
 
 
 class WorkerDied(RuntimeError):
@@ -71,12 +82,18 @@ class WorkerPool:
     """``size`` worker processes (spawned: safe with numba and threads) shared by all streams.
 
     ``stream(tasks)`` may be called from several threads at once; tasks run first come, first
-    served as workers become free.
+    served as workers become free, after the ``warm_up`` tasks (see ``warm_up_progress``).
     """
 
     takes_stop = True  # stream(tasks, stop=event)
 
-    def __init__(self, size: int, niceness: int = 0) -> None:
+    def __init__(
+        self,
+        size: int,
+        niceness: int = 0,
+        warm_up: Sequence[Task] = (),
+        background: Sequence[Task] = (),
+    ) -> None:
         if size < 1:
             raise InputError(f"workers must be >= 1; got {size}")
         if not 0 <= niceness <= 19:
@@ -90,6 +107,16 @@ class WorkerPool:
         self._stream_ids = itertools.count(1)
         self._closed = False
         self._wake_reader, self._wake_writer = self._context.Pipe(duplex=False)
+        self._pending.extend((_WARM_UP, index, task) for index, task in enumerate(warm_up))
+        self._background = deque((_WARM_UP, len(warm_up) + index, task)
+                                 for index, task in enumerate(background))  # fmt: skip
+        self._warm_up_blocking, self._warm_up_blocking_done = len(warm_up), 0
+        self._warm_up_total, self._warm_up_done = len(warm_up) + len(background), 0
+        self._warm_up_started = time.monotonic()
+        self._warm_up_seconds = 0.0
+        self._warmed = threading.Event()
+        if not warm_up:
+            self._warmed.set()
         for _ in range(size):
             self._workers.append(self._spawn())
         self._router = threading.Thread(target=self._route, name="worker-pool", daemon=True)
@@ -98,6 +125,22 @@ class WorkerPool:
     @property
     def workers(self) -> int:
         return self._size
+
+    def warm_up_progress(self) -> dict[str, Any]:
+        """``{"state": "warming" or "ready", "done": n, "total": m, "seconds": s}``: "ready"
+        once the (blocking) warm-up tasks are done, the streams' tasks then run; the tasks
+        done (failed ones count: their kernels compile when first used), background ones
+        too, of all; the seconds since the pool started (until it was ready)."""
+        with self._lock:
+            done, total = self._warm_up_done, self._warm_up_total
+            ready = self._warmed.is_set()
+            seconds = self._warm_up_seconds if ready else time.monotonic() - self._warm_up_started
+        return {"state": "ready" if ready else "warming", "done": done, "total": total,
+                "seconds": round(seconds, 3)}  # fmt: skip
+
+    def wait_warm(self, timeout: float | None = None) -> bool:
+        """Wait until the warm-up tasks are done (or ``timeout`` seconds); whether they are."""
+        return self._warmed.wait(timeout)
 
     def _spawn(self) -> _Worker:
         parent, child = self._context.Pipe()
@@ -164,21 +207,54 @@ class WorkerPool:
     def _dispatch(self) -> None:
         """Give queued tasks to idle workers (called with the lock held)."""
         for worker in self._workers:
-            if not self._pending:
-                return
-            if worker.task is None:
+            if worker.task is not None:
+                continue
+            if self._pending and (self._pending[0][0] == _WARM_UP or self._warmed.is_set()):
                 stream_id, index, task = self._pending.popleft()
-                worker.task = (stream_id, index)
-                try:
-                    worker.connection.send((task.function, task.args))
-                except Exception as exc:  # the task does not pickle, or the worker is gone
-                    worker.task = None
-                    self._deliver(stream_id, index, "error", exc)
+            elif self._background and not self._pending and self._background_may_start():
+                stream_id, index, task = self._background.popleft()
+            else:
+                return  # nothing to run, or the streams' tasks wait for the warm-up
+            worker.task = (stream_id, index)
+            try:
+                worker.connection.send((task.function, task.args))
+            except Exception as exc:  # the task does not pickle, or the worker is gone
+                worker.task = None
+                self._deliver(stream_id, index, "error", exc)
+
+    def _background_may_start(self) -> bool:
+        """After the warm-up, with no background task running and two workers idle (called
+        with the lock held)."""
+        running = [w.task for w in self._workers if w.task is not None]
+        idle = len(self._workers) - len(running)
+        background = any(t[0] == _WARM_UP and t[1] >= self._warm_up_blocking for t in running)
+        return self._warmed.is_set() and not background and idle >= 2
 
     def _deliver(self, stream_id: int, index: int, kind: str, payload: Any) -> None:
+        if stream_id == _WARM_UP:
+            self._warm_up_delivered(index, kind, payload)
+            return
         output = self._outputs.get(stream_id)
         if output is not None:
             output.put((index, kind, payload))
+
+    def _warm_up_delivered(self, index: int, kind: str, payload: Any) -> None:
+        """A warm-up task's message (called with the lock held)."""
+        if index < 0:
+            return  # a worker that died as it started (stream 0, task -1: not a warm-up task)
+        if kind == "item":
+            log.info("warm-up task %d of %d: %s", index + 1, self._warm_up_total, payload)
+            return
+        if kind == "error":  # its kernels compile when first used, as without a warm-up
+            log.error("warm-up task %d of %d failed: %s", index + 1, self._warm_up_total, payload)
+        self._warm_up_done += 1
+        if index >= self._warm_up_blocking:
+            return  # a background one
+        self._warm_up_blocking_done += 1
+        if self._warm_up_blocking_done == self._warm_up_blocking:
+            self._warm_up_seconds = time.monotonic() - self._warm_up_started
+            log.info("warm-up done in %.2f s", self._warm_up_seconds)
+            self._warmed.set()
 
     def _route(self) -> None:
         """The router thread: read every worker's pipe, hand items to their streams."""
@@ -238,6 +314,9 @@ class WorkerPool:
         self._wake()
         self._router.join(timeout=5.0)
         for worker in workers:
+            if worker.task == (_WARM_UP, -1):  # still starting (importing): nothing to finish
+                worker.process.kill()
+                continue
             try:
                 worker.connection.send(None)
             except OSError:
