@@ -68,6 +68,13 @@ class Settings(BaseSettings):
     max_cpu_seconds: float = Field(
         36_000.0, gt=0, description="estimated CPU time of one job [s] (the study's cost model)"
     )
+    cpu_budget_factor: float = Field(
+        10.0, ge=0, description="a task of a job is stopped (the job failed, its records kept) "
+        "once it has used this many times the job's estimated CPU time (the study's cost "
+        "model); 0: no budget. With the local worker pool only")  # fmt: skip
+    cpu_budget_floor_s: float = Field(
+        120.0, ge=1, description="the least CPU budget of a task [s] (a first run compiles "
+        "the kernels, some 25 s)")  # fmt: skip
     job_deadline_s: float | None = Field(
         86_400.0, gt=0, description="a running job is stopped and failed after this long [s] "
         "(its records kept); empty: no deadline")  # fmt: skip

@@ -20,9 +20,12 @@ from __future__ import annotations
 
 import itertools
 import logging
+import math
 import multiprocessing
 import os
 import queue
+import resource
+import signal
 import threading
 import time
 from collections import deque
@@ -42,6 +45,26 @@ class WorkerDied(RuntimeError):
     """A worker process ended while it ran a task (crash, out of memory, killed)."""
 
 
+class CpuBudgetSpent(RuntimeError):
+    """A task used the CPU time its stream allowed it (``stream(..., cpu_seconds=)``)."""
+
+
+def _limit_cpu(seconds: float | None) -> None:
+    """A task's CPU budget as this process's soft RLIMIT_CPU, set as the task starts: the
+    kernel ends the worker with SIGXCPU once the task has used it, also in the middle of a
+    compiled loop that no Python check would interrupt; None lifts it (the hard limit, never
+    lowered, stays: an unprivileged process could not raise it again)."""
+    _, hard = resource.getrlimit(resource.RLIMIT_CPU)
+    if seconds is None:
+        resource.setrlimit(resource.RLIMIT_CPU, (hard, hard))
+        return
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    soft = math.ceil(usage.ru_utime + usage.ru_stime + max(seconds, 1.0))
+    if hard != resource.RLIM_INFINITY:
+        soft = min(soft, hard)
+    resource.setrlimit(resource.RLIMIT_CPU, (soft, hard))
+
+
 def _worker_main(connection: Connection, niceness: int) -> None:
     """The loop of a worker process: run tasks, send their items, until end-of-file."""
     import bogie  # noqa: F401  (import the science once, before the first task)
@@ -57,7 +80,8 @@ def _worker_main(connection: Connection, niceness: int) -> None:
             return  # the server is gone
         if message is None:
             return
-        function, args = message
+        function, args, cpu_seconds = message
+        _limit_cpu(cpu_seconds)
         try:
             for item in function(*args):
                 connection.send(("item", item))
@@ -86,6 +110,7 @@ class WorkerPool:
     """
 
     takes_stop = True  # stream(tasks, stop=event)
+    takes_cpu_budget = True  # stream(tasks, cpu_seconds=budget)
 
     def __init__(
         self,
@@ -103,6 +128,7 @@ class WorkerPool:
         self._lock = threading.Lock()
         self._pending: deque[tuple[int, int, Task]] = deque()
         self._outputs: dict[int, queue.SimpleQueue[tuple[int, str, Any]]] = {}
+        self._budgets: dict[int, float | None] = {}  # CPU seconds a task of the stream may use
         self._workers: list[_Worker] = []
         self._stream_ids = itertools.count(1)
         self._closed = False
@@ -151,17 +177,22 @@ class WorkerPool:
         return _Worker(process, parent, task=(0, -1))  # busy until it says "ready"
 
     def stream(
-        self, tasks: Sequence[Task], stop: threading.Event | None = None
+        self,
+        tasks: Sequence[Task],
+        stop: threading.Event | None = None,
+        cpu_seconds: float | None = None,
     ) -> Iterator[tuple[int, Any]]:
         """The items of ``tasks`` as produced (see the Executor protocol). Setting ``stop``
         (from any thread) kills the stream's tasks and raises :class:`Cancelled` in it within
-        a tenth of a second."""
+        a tenth of a second. A task that uses ``cpu_seconds`` of CPU (at least 1 s) is ended
+        and raises :class:`CpuBudgetSpent` in the stream."""
         with self._lock:
             if self._closed:
                 raise RuntimeError("the worker pool is closed")
             stream_id = next(self._stream_ids)
             output: queue.SimpleQueue[tuple[int, str, Any]] = queue.SimpleQueue()
             self._outputs[stream_id] = output
+            self._budgets[stream_id] = cpu_seconds
             self._pending.extend((stream_id, index, task) for index, task in enumerate(tasks))
         self._wake()
         return self._items(stream_id, output, len(tasks), stop or threading.Event())
@@ -194,6 +225,7 @@ class WorkerPool:
         """Forget the stream's queued tasks and replace the workers that run its tasks."""
         with self._lock:
             self._outputs.pop(stream_id, None)
+            self._budgets.pop(stream_id, None)
             self._pending = deque(t for t in self._pending if t[0] != stream_id)
             for position, worker in enumerate(self._workers):
                 if worker.task is not None and worker.task[0] == stream_id:
@@ -217,7 +249,8 @@ class WorkerPool:
                 return  # nothing to run, or the streams' tasks wait for the warm-up
             worker.task = (stream_id, index)
             try:
-                worker.connection.send((task.function, task.args))
+                worker.connection.send((task.function, task.args,
+                                        self._budgets.get(stream_id)))  # fmt: skip
             except Exception as exc:  # the task does not pickle, or the worker is gone
                 worker.task = None
                 self._deliver(stream_id, index, "error", exc)
@@ -291,7 +324,10 @@ class WorkerPool:
         if kind == "died":
             worker.process.join(timeout=1.0)  # EOF comes first; the exit code just after
             code = worker.process.exitcode
-            self._deliver(stream_id, index, "error", WorkerDied(
+            budget = self._budgets.get(stream_id)
+            self._deliver(stream_id, index, "error", CpuBudgetSpent(
+                f"a task used its CPU budget of {budget:g} s and was stopped")
+                if code == -signal.SIGXCPU and budget is not None else WorkerDied(
                 f"the worker process ended while it ran the task (exit code {code})"))  # fmt: skip
             position = self._workers.index(worker)
             worker.connection.close()

@@ -36,11 +36,13 @@ from typing import Any
 
 from app.jobs.hub import EventHub, Published
 from app.jobs.lifecycle import Action, Event, JobStatus, transition
+from app.jobs.pool import CpuBudgetSpent
 from app.jobs.runners import run_job
-from app.jobs.specs import options_of, study_of
+from app.jobs.specs import options_of, parse_spec, study_of
 from app.jobs.store import Job, JobStore, StoreError, StoreFull, UnknownJob
 from app.settings import Settings
 from bogie.dynamics.executors import Cancelled, Executor
+from bogie.studies import registry
 
 log = logging.getLogger("bogie-lab.jobs")
 
@@ -71,8 +73,10 @@ class _StoppableExecutor:
     """The pool, with the job's stop event given to every stream (so a cancelled job's
     workers stop even while a task has no item to yield)."""
 
-    def __init__(self, executor: Executor, stop: threading.Event) -> None:
-        self._executor, self._stop = executor, stop
+    def __init__(
+        self, executor: Executor, stop: threading.Event, cpu_seconds: float | None = None
+    ) -> None:
+        self._executor, self._stop, self._cpu_seconds = executor, stop, cpu_seconds
 
     @property
     def workers(self) -> int:
@@ -80,7 +84,9 @@ class _StoppableExecutor:
 
     def stream(self, tasks: Any) -> Any:
         if getattr(self._executor, "takes_stop", False):  # the worker pool, Dask
-            return self._executor.stream(tasks, stop=self._stop)  # type: ignore[call-arg]
+            budget = ({"cpu_seconds": self._cpu_seconds}
+                      if getattr(self._executor, "takes_cpu_budget", False) else {})  # fmt: skip
+            return self._executor.stream(tasks, stop=self._stop, **budget)  # type: ignore[call-arg]
         return self._checked(self._executor.stream(tasks))  # checked between items
 
     def _checked(self, items: Any) -> Any:
@@ -383,6 +389,13 @@ class JobService:
             self._produce(job, stop)
         except Cancelled:
             pass
+        except CpuBudgetSpent as exc:
+            with self._lock:
+                if not stop.is_set():
+                    self._fail(job_id, f"{exc}: {self.settings.cpu_budget_factor:g} times the "
+                               "job's estimated CPU time, at least "
+                               f"{self.settings.cpu_budget_floor_s:g} s (BOGIE_CPU_BUDGET_FACTOR"
+                               ", BOGIE_CPU_BUDGET_FLOOR_S); its records are kept")  # fmt: skip
         except Exception as exc:  # a failed job is data; the server goes on
             log.info("job %s failed: %s", job_id, exc)
             with self._lock:
@@ -402,6 +415,16 @@ class JobService:
                 deadline.cancel()
             with self._lock:
                 self._stops.pop(job_id, None)
+
+    def cpu_budget(self, job: Job) -> float | None:
+        """The CPU seconds one task of ``job`` may use (the worker pool ends it past them):
+        ``cpu_budget_factor`` times the study's estimate for the whole job, at least
+        ``cpu_budget_floor_s``; None without a factor or an estimate."""
+        factor = self.settings.cpu_budget_factor
+        if not factor:
+            return None
+        estimate = registry.get(job.kind).cost(parse_spec(job.spec)).cpu_seconds
+        return max(factor * estimate, self.settings.cpu_budget_floor_s) if estimate else None
 
     def _deadline(self, job_id: str, stop: threading.Event) -> threading.Timer | None:
         """A timer that stops and fails the job once it has run ``job_deadline_s`` (its
@@ -458,7 +481,8 @@ class JobService:
     def _produce(self, job: Job, stop: threading.Event) -> None:
         stored = [record for _, record in self.store.records_after(job.id)]
         produced = len(stored)  # progress: one unit a record
-        records = run_job(job.spec, _StoppableExecutor(self.executor, stop), stored)
+        executor = _StoppableExecutor(self.executor, stop, self.cpu_budget(job))
+        records = run_job(job.spec, executor, stored)
         try:
             for record in records:
                 try:

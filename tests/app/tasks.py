@@ -35,3 +35,12 @@ def wait_for_file(path: str) -> Iterator[float]:
     while not os.path.exists(path):
         time.sleep(0.01)
     yield 0.0
+
+
+def spin(cpu_seconds: float) -> Iterator[float]:
+    """Busy for ``cpu_seconds`` of this process's CPU time, then its total CPU time."""
+    began = time.process_time()
+    yield began
+    while time.process_time() - began < cpu_seconds:
+        pass
+    yield time.process_time()

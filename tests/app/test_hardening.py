@@ -220,7 +220,7 @@ def test_2_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None
             (error,) = response.json()["detail"]
             assert error["loc"] == ["body", field] and "s of CPU" in error["msg"]
         # Within the estimate, past the deadline: hunting speeds for a while.
-        long = {"kind": "sweep", "v_start": 100.0, "v_end": 110.0, "dv": 0.1, "record": 20.0}
+        long = {"kind": "sweep", "v_start": 100.0, "v_end": 110.0, "dv": 0.1, "record": 60.0}
         job = c.post("/api/v1/jobs", json=long).json()
         end = read_events(c, job["id"])
         assert end[-1]["data"]["status"] == "failed"
@@ -266,3 +266,33 @@ def test_4_a_result_is_streamed_in_parts_and_a_finished_one_assembled_once(
             assert (again == json.loads(body)) == (cache > 0)
             csv = c.get(url, params={"format": "csv"})
             assert csv.headers["content-type"].startswith("text/csv")
+
+
+def test_2_a_task_past_its_cpu_budget_is_stopped_in_the_worker(
+    tmp_path: Path, worker_pool: Any
+) -> None:
+    """The budget of every task of a job: BOGIE_CPU_BUDGET_FACTOR times the job's estimated
+    CPU time, at least BOGIE_CPU_BUDGET_FLOOR_S; the worker pool's workers enforce it (the
+    kernel's RLIMIT_CPU). Here a factor that leaves the floor, 5 s, to a sweep of some 30 s
+    (two tasks, a direction each); a small sweep after it (its fresh worker loads the kernels
+    in its budget) succeeds."""
+    from app.jobs.store import InMemoryJobStore
+    from app.main import create_app
+    from bogie.dynamics.executors import Task
+    from bogie.studies.kernels import compile_kernels
+    from tests.app.conftest import BASE_URL
+
+    # The kernels on disk first (a fresh worker loads them in a second, compiles in 25).
+    list(worker_pool.stream([Task(compile_kernels, ("integrator",))]))
+    settings = load_settings(database=tmp_path / "x.sqlite", workers=2,
+                             cpu_budget_factor=1e-9, cpu_budget_floor_s=5.0)  # fmt: skip
+    app = create_app(settings, store=InMemoryJobStore(), executor=worker_pool)
+    with TestClient(app, base_url=BASE_URL) as c:
+        long = {"kind": "sweep", "v_start": 100.0, "v_end": 110.0, "dv": 0.1, "record": 60.0}
+        job = c.post("/api/v1/jobs", json=long).json()
+        end = read_events(c, job["id"])[-1]["data"]
+        assert end["status"] == "failed", end
+        assert "CPU budget of 5 s" in end["error"] and "BOGIE_CPU_BUDGET_FACTOR" in end["error"]
+        small = c.post("/api/v1/jobs", json=SWEEP).json()  # the pool goes on
+        done = read_events(c, small["id"])[-1]["data"]
+        assert done["status"] == "succeeded", done

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from app.jobs.pool import WorkerDied, WorkerPool
+from app.jobs.pool import CpuBudgetSpent, WorkerDied, WorkerPool
 from bogie.dynamics.executors import Cancelled, Task
 from tests.app import tasks
 
@@ -64,6 +64,20 @@ def test_a_dying_worker_fails_its_stream_and_is_replaced(pool: WorkerPool) -> No
         0: [0, 1],
         1: [0, 1],
     }
+
+
+def test_a_task_past_its_cpu_budget_is_ended_and_the_next_has_none(pool: WorkerPool) -> None:
+    """The kernel's RLIMIT_CPU ends the task (a pure loop here, which no check interrupts)
+    at its budget; the worker is replaced, and a budget lasts only as long as its task."""
+    started = time.perf_counter()
+    with pytest.raises(CpuBudgetSpent, match="CPU budget of 1 s"):
+        list(pool.stream([Task(tasks.spin, (30.0,))], cpu_seconds=1.0))
+    assert time.perf_counter() - started < 15.0  # (a second of CPU, on a loaded machine)
+    within = dict(pool.stream([Task(tasks.spin, (0.2,))], cpu_seconds=5.0))
+    assert within[0] > 0
+    # Both workers ran under a budget of 5 s or less by now: unbudgeted tasks use more.
+    free = list(pool.stream([Task(tasks.spin, (6.0,)), Task(tasks.spin, (6.0,))]))
+    assert len(free) == 4
 
 
 def test_stop_kills_a_busy_task_within_a_second(pool: WorkerPool) -> None:
