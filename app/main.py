@@ -26,7 +26,7 @@ from app.api import dashboard, jobs, presets, studies
 from app.api.deps import PerMinute, StreamSlots
 from app.api.limits import BodySizeLimit, SecurityHeaders, printable
 from app.jobs.lifecycle import InvalidTransition
-from app.jobs.pool import WorkerPool
+from app.jobs.pool import warmed_pool
 from app.jobs.presets import PresetCatalog, ReadOnlyPreset
 from app.jobs.results import RenderedResults
 from app.jobs.service import JobService, ServiceBusy, finite_json
@@ -41,7 +41,6 @@ from app.jobs.store import (
 from app.settings import Settings, load_settings
 from bogie.dynamics.executors import Executor
 from bogie.errors import BogieError, ConvergenceError, PresetNotFoundError
-from bogie.studies.kernels import warm_up_tasks
 
 API_PREFIX = "/api/v1"
 
@@ -57,9 +56,7 @@ def _executor(settings: Settings, given: Executor | None) -> tuple[Executor, Any
 
         client = Client(settings.dask_scheduler)
         return DaskExecutor(client), client
-    # The kernels are compiled (or loaded) on the workers first; the jobs wait for them.
-    first, background = warm_up_tasks()
-    return WorkerPool(settings.workers, settings.worker_niceness, first, background), None
+    return warmed_pool(settings.workers, settings.worker_niceness), None  # jobs wait for it
 
 
 def create_app(

@@ -62,11 +62,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not settings.dask_scheduler:
         # The workers start now and compile (or load) the kernels while this process imports
         # the service (bench/bench_warm_start.py: the first job's first point comes sooner).
-        from app.jobs.pool import WorkerPool
-        from bogie.studies.kernels import warm_up_tasks
+        from app.jobs.pool import warmed_pool
 
-        first, background = warm_up_tasks()
-        pool = WorkerPool(settings.workers, settings.worker_niceness, first, background)
+        pool = warmed_pool(settings.workers, settings.worker_niceness)
 
     import uvicorn
 

@@ -369,3 +369,12 @@ class WorkerPool:
 
     def __exit__(self, *exc_info: object) -> None:
         self.close()
+
+
+def warmed_pool(size: int, niceness: int = 0) -> WorkerPool:
+    """The service's pool: its workers compile (or load) the kernels first, the integrator's
+    before any job's task, the others after (``bogie.studies.kernels``)."""
+    from bogie.studies.kernels import warm_up_tasks
+
+    first, background = warm_up_tasks()
+    return WorkerPool(size, niceness, first, background)
