@@ -5,6 +5,7 @@
 
 import { getRaw } from "./api.js";
 import { EXPORT } from "./figure_style.js";
+import { asSvg } from "./render.js";
 
 // What a download is named after: the plot's id and the job it shows.
 const names = {};
@@ -15,8 +16,7 @@ export function nameFigure(element, name) {
 // The figure of a plot as it is shown (zoom included), at the export's size and text size.
 // WebGL traces are drawn as SVG ones, so that an SVG stays vector throughout.
 export function exportedFigure(gd) {
-  const data = gd.data.map((trace) => (trace.type === "scattergl" ? { ...trace, type: "scatter" }
-    : trace));
+  const data = asSvg(gd.data);
   const layout = { ...gd.layout, width: EXPORT.width, height: EXPORT.height,
     font: { ...(gd.layout.font || {}), size: EXPORT.font_size } };
   return { data, layout };

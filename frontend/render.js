@@ -13,8 +13,11 @@ export const CODE_GENERATION = (() => {
   }
 })();
 
+// WebGL traces as SVG ones (the same data).
+export const asSvg = (data) => data.map((trace) => (trace.type === "scattergl"
+  ? { ...trace, type: "scatter" } : trace));
+
 // The traces of a figure as this page can draw them.
 export function drawable(data) {
-  if (CODE_GENERATION) return data;
-  return data.map((trace) => (trace.type === "scattergl" ? { ...trace, type: "scatter" } : trace));
+  return CODE_GENERATION ? data : asSvg(data);
 }
