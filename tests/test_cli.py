@@ -39,6 +39,8 @@ def test_params_file_overrides_only_its_fields(
     data = run_json(
         capsys,
         "simulate",
+        "--preset",
+        "reference",
         "--speed",
         "100",
         "--t-end",
@@ -180,7 +182,7 @@ def test_continue_hopf_and_root_locus(tmp_path: Path, capsys: pytest.CaptureFixt
     out, html = tmp_path / "c.json", tmp_path / "c.html"
     assert main(["stationary", "--preset", "reference"]) == 0
     assert "Hopf point of the stationary solution: V = 84.929" in capsys.readouterr().out
-    assert main(["stationary", "--v-min", "60", "--v-max", "100",
+    assert main(["stationary", "--preset", "reference", "--v-min", "60", "--v-max", "100",
                  "--step", "5", "--out", str(out), "--html", str(html)]) == 0  # fmt: skip
     data = json.loads(out.read_text())
     assert data["format"] == "bogie.continuation" and data["version"] == 2
@@ -188,15 +190,15 @@ def test_continue_hopf_and_root_locus(tmp_path: Path, capsys: pytest.CaptureFixt
     assert data["hopf"]["hopf_type"] == "supercritical"
     assert [p["value"] for p in data["branch_stationary"]] == [60.0 + 5 * k for k in range(9)]
     assert "plotly" in html.read_text()
-    assert main(["stationary", "--v-min", "10", "--v-max", "50"]) == 2
+    assert main(["stationary", "--preset", "reference", "--v-min", "10", "--v-max", "50"]) == 2
 
 
 def test_continue_from_hopf_writes_the_branch(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out, html = tmp_path / "b.json", tmp_path / "b.html"
-    assert main(["continue", "--from-hopf", "--max-points", "4", "--quiet", "--out", str(out),
-                 "--html", str(html)]) == 0  # fmt: skip
+    assert main(["continue", "--preset", "reference", "--from-hopf", "--max-points", "4",
+                 "--quiet", "--out", str(out), "--html", str(html)]) == 0  # fmt: skip
     assert "4 points on 1 branch" in capsys.readouterr().out
     branch = json.loads(out.read_text())["branch_periodic"]
     assert len(branch) == 4 and all(abs(p["value"] - 84.93) < 0.1 for p in branch)
@@ -250,7 +252,7 @@ def test_calibrate_fits_as_python_does_and_resumes_from_its_log(
 def test_calibrate_bad_input_exits_2_naming_it(
     arguments: list[str], message: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    assert main(["calibrate", *arguments]) == 2
+    assert main(["calibrate", "--preset", "reference", *arguments]) == 2
     assert message in capsys.readouterr().err
 
 
@@ -269,12 +271,12 @@ def test_continue_from_a_simulated_attractor(
 
 def test_continue_switch_is_validated(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exit_info:
-        main(["continue", "--from-hopf", "--switch", "sideways"])
+        main(["continue", "--preset", "reference", "--from-hopf", "--switch", "sideways"])
     assert exit_info.value.code == 2
     assert "invalid choice: 'sideways'" in capsys.readouterr().err
     # Asked for the asymmetric branches where the symmetric one has no D: a clear error.
-    assert main(["continue", "--from-hopf", "--switch", "D", "--v-max", "86", "--max-points",
-                 "40", "--quiet"]) == 2  # fmt: skip
+    assert main(["continue", "--preset", "reference", "--from-hopf", "--switch", "D",
+                 "--v-max", "86", "--max-points", "40", "--quiet"]) == 2  # fmt: skip
     assert "switch D: no symmetry-breaking point D on the 40 points computed in [40, 86] m/s" in (
         capsys.readouterr().err
     )
@@ -282,12 +284,30 @@ def test_continue_switch_is_validated(capsys: pytest.CaptureFixture[str]) -> Non
 
 def test_sweep_refinement(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "r.json"
-    command = ["sweep", "--from", "84", "--to", "88", "--step", "2", "--transient", "1",
-               "--record", "2", "--refine", "0.25", "--quiet", "--out", str(out)]  # fmt: skip
+    command = ["sweep", "--preset", "reference", "--from", "84", "--to", "88", "--step", "2",
+               "--transient", "1", "--record", "2", "--refine", "0.25", "--quiet", "--out",
+               str(out)]  # fmt: skip
     assert main(command) == 0
     data = json.loads(out.read_text())
     refined = [r for r in data["records"] if r["refined"]]
     assert refined and all(84.0 < r["speed"] < 88.0 for r in refined)
     assert all(t["after"] - t["before"] <= 0.25 for t in data["transitions"])
-    assert main(["sweep", "--from", "84", "--to", "88", "--step", "2", "--refine", "1e-16"]) == 2
+    assert (
+        main(
+            [
+                "sweep",
+                "--preset",
+                "reference",
+                "--from",
+                "84",
+                "--to",
+                "88",
+                "--step",
+                "2",
+                "--refine",
+                "1e-16",
+            ]
+        )
+        == 2
+    )
     assert "refine must be finite and at least" in capsys.readouterr().err

@@ -162,7 +162,7 @@ def test_a_simulation_comes_back_as_the_cores_simulation_result(client: Client) 
     assert client.wait(job, timeout=120).status == "succeeded"
     result = client.result(job)
     assert isinstance(result, SimulationResult)
-    core = simulate(presets.get("reference"), 100.0, state(yw1=0.012), 1.0, sample_rate=50.0)
+    core = simulate(presets.get(presets.DEFAULT), 100.0, state(yw1=0.012), 1.0, sample_rate=50.0)
     assert result.to_dict() == core.to_dict()
     assert np.array_equal(result.y, core.y) and result.last_step == core.last_step
 

@@ -131,9 +131,9 @@ def test_a_study_declared_in_one_module_is_everywhere(
     assert "damping" in [s["name"] for s in api.get("/api/v1/studies").json()["studies"]]
     # What it computes: the reference bogie is stable below its Hopf point (84.93 m/s) and
     # unstable above, so the least damping changes sign between 80 and 90 m/s.
-    assert main(["damping", "--speed", "80"]) == 0
+    assert main(["damping", "--preset", "reference", "--speed", "80"]) == 0
     assert "least damping +" in capsys.readouterr().out
-    assert main(["damping", "--speed", "90"]) == 0
+    assert main(["damping", "--preset", "reference", "--speed", "90"]) == 0
     assert "least damping -" in capsys.readouterr().out
     assert main(["damping", "--speed", "0"]) == 2
     assert "--speed: Input should be greater than or equal to 1" in capsys.readouterr().err

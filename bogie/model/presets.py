@@ -29,8 +29,8 @@ from bogie.model.params import PARAMETER_NAMES, BogieParams
 _PACKAGE = "bogie.model"
 FORMAT = "bogie.preset"
 SOURCES = ("paper", "fitted", "spec")
-# The preset the dashboard starts with: the one that reproduces the paper best
-# (docs/validation.md).
+# The preset a request without one gets (the CLI's, the API's, the study options', the
+# dashboard's): the one that reproduces the paper best (docs/validation.md).
 DEFAULT = "gao2012"
 # What a preset may be called, shipped or a user's (the service's user presets): a letter or
 # digit, then letters, digits, "_", "-", "."; at most 64 characters (a file name, a URL part).

@@ -44,6 +44,7 @@ from bogie.dynamics.periodic import (
     start_from_guess,
 )
 from bogie.errors import BogieError, ConvergenceError, InputError, ParameterError
+from bogie.model import presets
 from bogie.model.params import PARAMETER_NAMES, BogieParams
 from bogie.model.system import BOGIE
 from bogie.studies.branches import is_critical_fold, max_abs_yw1
@@ -479,7 +480,7 @@ class Request:
 
     unknowns: tuple[Unknown, ...]
     targets: tuple[Target, ...]
-    preset: str = "reference"
+    preset: str = presets.DEFAULT
     overrides: Mapping[str, Any] = field(default_factory=dict)
     values: Mapping[str, Any] | None = None  # the preset's values in full (ParamsSpec.values)
     prior: float = 0.0
@@ -514,7 +515,7 @@ class Request:
         request = cls(
             unknowns=tuple(_entry(Unknown, "unknowns", u) for u in _listed(data, "unknowns")),
             targets=tuple(_entry(Target, "targets", t) for t in _listed(data, "targets")),
-            preset=str(params.get("preset", "reference")),
+            preset=str(params.get("preset", presets.DEFAULT)),
             overrides=dict(params.get("overrides", {})),
             values=None if values is None else dict(values),
             **settings,
@@ -531,8 +532,6 @@ class Request:
         return request
 
     def params(self) -> BogieParams:
-        from bogie.model import presets
-
         base = presets.get(self.preset) if self.values is None else BogieParams(**self.values)
         return base.replace(**self.overrides)
 

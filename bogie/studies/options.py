@@ -105,7 +105,7 @@ class ParamsSpec(Strict):
     """
 
     preset: str = Field(
-        "reference", pattern=presets.NAME_PATTERN, description="preset name (GET /presets)"
+        presets.DEFAULT, pattern=presets.NAME_PATTERN, description="preset name (GET /presets)"
     )
     values: BogieParams | None = Field(
         None, description="every parameter's value, in place of the shipped preset's"

@@ -40,7 +40,7 @@ def test_jobs_run_on_the_cluster(cluster: Any, tmp_path: Path) -> None:
         events = read_events(client, job["id"])
         assert events[-1]["data"]["status"] == "succeeded"
         expected = [finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(
-            presets.get("reference"), 90.0, 92.0, 0.5, direction="both", transient=1.0,
+            presets.get(presets.DEFAULT), 90.0, 92.0, 0.5, direction="both", transient=1.0,
             record=1.0)]  # fmt: skip
         key = lambda r: (r["direction"], r["index"])  # noqa: E731
         assert sorted((e["data"] for e in events[:-1]), key=key) == sorted(expected, key=key)

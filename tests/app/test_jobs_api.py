@@ -16,9 +16,13 @@ from bogie import presets
 from bogie.studies.sweep import record_to_dict, sweep
 from tests.app.conftest import read_events, submit, wait_for
 
-SWEEP = {"kind": "sweep", "v_start": 90.0, "v_end": 92.0, "dv": 0.5, "direction": "both",
+# The spec's stand-in bogie (the default preset is the paper's, gao2012).
+REFERENCE = {"preset": "reference"}
+SWEEP = {"kind": "sweep", "params": REFERENCE, "v_start": 90.0, "v_end": 92.0, "dv": 0.5,
+         "direction": "both",
          "transient": 1.0, "record": 1.0}  # fmt: skip
-LONG_SWEEP = {"kind": "sweep", "v_start": 80.0, "v_end": 120.0, "dv": 0.1, "transient": 3.0,
+LONG_SWEEP = {"kind": "sweep", "params": REFERENCE, "v_start": 80.0, "v_end": 120.0, "dv": 0.1,
+              "transient": 3.0,
               "record": 5.0}  # fmt: skip
 
 
@@ -121,7 +125,9 @@ def test_cancel_stops_an_unfinished_job_and_never_deletes(client: TestClient) ->
 
 
 def test_a_failing_job_fails_with_its_reason_and_disturbs_no_other(client: TestClient) -> None:
-    failing = submit(client, {"kind": "continuation", "v_min": 10.0, "v_max": 20.0})
+    failing = submit(
+        client, {"kind": "continuation", "params": REFERENCE, "v_min": 10.0, "v_max": 20.0}
+    )
     other = submit(client, SWEEP)
     failed = wait_for(client, failing["id"], "failed")
     assert "ConvergenceError" in failed["error"] and "between 10.0 and 20.0" in failed["error"]
@@ -133,7 +139,9 @@ def test_a_failing_job_fails_with_its_reason_and_disturbs_no_other(client: TestC
 
 
 def test_continuation_job_from_the_hopf_point(client: TestClient) -> None:
-    job = submit(client, {"kind": "continuation", "max_points": 4, "locus_step": 10.0})
+    job = submit(
+        client, {"kind": "continuation", "params": REFERENCE, "max_points": 4, "locus_step": 10.0}
+    )
     assert job["progress"]["total"] == 1 + 11 + 4
     events = read_events(client, job["id"])
     hopf = events[0]["data"]
@@ -167,7 +175,8 @@ def test_continuation_job_from_the_hopf_point(client: TestClient) -> None:
 def test_a_continuation_asked_for_a_branch_it_cannot_start_fails_saying_so(
     client: TestClient,
 ) -> None:
-    job = submit(client, {"kind": "continuation", "v_max": 86.0, "max_points": 40,
+    job = submit(client, {"kind": "continuation", "params": REFERENCE, "v_max": 86.0,
+                          "max_points": 40,
                           "locus_step": 10.0, "switch": "D"})  # fmt: skip
     failed = wait_for(client, job["id"], "failed")
     assert "InputError" in failed["error"]
@@ -178,9 +187,10 @@ def test_a_continuation_asked_for_a_branch_it_cannot_start_fails_saying_so(
 
 
 def test_analysis_and_lyapunov_jobs(client: TestClient) -> None:
-    analysis = submit(client, {"kind": "analysis", "speed": 95.0, "transient": 5.0,
+    analysis = submit(client, {"kind": "analysis", "params": REFERENCE, "speed": 95.0,
+                               "transient": 5.0,
                                "record": 5.0})  # fmt: skip
-    lyapunov = submit(client, {"kind": "lyapunov", "speed": 95.0, "count": 2,
+    lyapunov = submit(client, {"kind": "lyapunov", "params": REFERENCE, "speed": 95.0, "count": 2,
                                "transient": 5.0, "duration": 5.0})  # fmt: skip
     a = read_events(client, analysis["id"])
     assert a[0]["data"]["format"] == "bogie.analysis" and a[-1]["data"]["status"] == "succeeded"
@@ -213,6 +223,7 @@ def test_list_filter_and_page(client: TestClient) -> None:
 # The Hopf point of the reference bogie with kpy = 4e6 N/m and ksy = 2e5 N/m.
 CALIBRATION = {
     "kind": "calibration",
+    "params": REFERENCE,
     "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7},
                  {"name": "ksy", "low": 5e4, "high": 5e5}],
     "targets": [{"quantity": "hopf_speed", "value": 82.60632740567506},

@@ -20,6 +20,9 @@ from bogie.studies import registry
 from bogie.studies.sweep import record_to_dict, sweep
 from tests.app.conftest import BASE_URL, read_events, submit, wait_for
 
+# The spec's stand-in bogie (the default preset is the paper's, gao2012).
+REFERENCE = {"preset": "reference"}
+
 
 def _interrupted(database: Path, kind: str, spec: Any, records: list[Any]) -> str:
     """A job as a killed server leaves it: running, with its first records stored."""
@@ -42,7 +45,8 @@ def _resumed(database: Path, job_id: str, after: int) -> tuple[list[Any], dict[s
 
 
 def test_a_sweep_resumed_on_request_continues_exactly(tmp_path: Path) -> None:
-    spec = registry.get("sweep").options(v_start=90.0, v_end=92.0, dv=0.5, direction="both",
+    spec = registry.get("sweep").options(params=REFERENCE, v_start=90.0, v_end=92.0, dv=0.5,
+                          direction="both",
                           transient=1.0, record=1.0)  # fmt: skip
     full = [finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(
         presets.get("reference"), 90.0, 92.0, 0.5, direction="both", transient=1.0,
@@ -73,7 +77,8 @@ def test_a_sweep_resumed_on_request_continues_exactly(tmp_path: Path) -> None:
 def test_a_refined_sweep_resumes_in_its_refinement(tmp_path: Path) -> None:
     # The onset of hunting between 86 and 88 m/s located to 0.25 m/s; the job stopped after
     # the grid and the first refinement point.
-    spec = registry.get("sweep").options(v_start=84.0, v_end=88.0, dv=2.0, transient=1.0,
+    spec = registry.get("sweep").options(params=REFERENCE, v_start=84.0, v_end=88.0, dv=2.0,
+                          transient=1.0,
                           record=2.0, refine=0.25)  # fmt: skip
     full = [finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(
         presets.get("reference"), 84.0, 88.0, 2.0, transient=1.0, record=2.0,
@@ -91,7 +96,7 @@ def test_a_refined_sweep_resumes_in_its_refinement(tmp_path: Path) -> None:
 
 
 def test_a_continuation_resumes_at_start_without_repeating_a_point(tmp_path: Path) -> None:
-    spec = registry.get("continuation").options(max_points=4, locus_step=25.0)
+    spec = registry.get("continuation").options(params=REFERENCE, max_points=4, locus_step=25.0)
     full = [finite_json(r) for r in registry.get("continuation").records(spec)]  # type: ignore[misc]
     assert [r["type"] for r in full] == (
         ["hopf"] + ["stationary"] * 5 + ["branch"] + ["orbit"] * 4 + ["branch_end"]
@@ -108,6 +113,7 @@ def test_a_continuation_resumes_at_start_without_repeating_a_point(tmp_path: Pat
 
 def test_a_calibration_resumes_from_its_stored_evaluations(tmp_path: Path) -> None:
     spec = registry.get("calibration").options(
+        params=REFERENCE,
         unknowns=[{"name": "kpy", "low": 1e6, "high": 1e7}],
         targets=[{"quantity": "hopf_speed", "value": 86.0}],
     )  # fmt: skip
@@ -125,7 +131,14 @@ def test_a_full_queue_answers_503(tmp_path: Path) -> None:
     settings = load_settings(database=tmp_path / "x.sqlite", workers=1, max_running_jobs=1,
                              max_queued_jobs=1)  # fmt: skip
     # Hunting speeds (slow to integrate, unlike the stationary ones): some 7 s of work.
-    long = {"kind": "sweep", "v_start": 100.0, "v_end": 120.0, "dv": 0.1, "record": 20.0}
+    long = {
+        "kind": "sweep",
+        "params": REFERENCE,
+        "v_start": 100.0,
+        "v_end": 120.0,
+        "dv": 0.1,
+        "record": 20.0,
+    }
     app = create_app(settings, store=InMemoryJobStore(), executor=SerialExecutor())
     with TestClient(app, base_url=BASE_URL) as client:
         running = submit(client, long)

@@ -46,7 +46,7 @@ for kind, options in [
     ("sweep", {"v_start": 90, "v_end": 91, "dv": 0.5, "transient": 1, "record": 2}),
     ("analysis", {"speed": 95, "transient": 1, "record": 2, "lyapunov": 3, "interval": 0.5}),
     ("lyapunov", {"speed": 95, "transient": 1, "duration": 2}),
-    ("stationary", {"v_min": 80, "v_max": 90}),
+    ("stationary", {"v_min": 80, "v_max": 95}),
     ("continuation", {"v_min": 80, "v_max": 100, "max_points": 5}),
     ("simulate", {"speed": 100, "t_end": 0.5}),
 ]:

@@ -74,3 +74,19 @@ def test_gao2012_bifurcation_values_are_pinned() -> None:
 # Computed with the preset when it was fitted (scripts/fit_gao2012.py); the paper: 90.065,
 # 74.811, 125.03 m/s.
 V_A, V_C, V_D = 90.064764, 74.835884, 125.042727
+
+
+def test_a_request_without_a_preset_gets_the_one_default() -> None:
+    """presets.DEFAULT is the preset of every request that names none: the study options
+    (the CLI's and the API's), the calibration's own request, and the page's first choice
+    (tests/frontend/test_dashboard.py)."""
+    from bogie.studies.calibrate import Request
+    from bogie.studies.options import ParamsSpec
+
+    assert ParamsSpec().preset == presets.DEFAULT
+    assert ParamsSpec().build() == presets.get(presets.DEFAULT)
+    unknowns = [{"name": "kpy", "low": 1e6, "high": 1e7}]
+    request = Request.from_dict(
+        {"unknowns": unknowns, "targets": [{"quantity": "hopf_speed", "value": 90.0}]}
+    )
+    assert request.params() == presets.get(presets.DEFAULT)
