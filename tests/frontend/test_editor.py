@@ -18,7 +18,11 @@ from app.jobs.service import finite_json
 from bogie import BogieParams, presets
 from bogie.studies.sweep import record_to_dict, sweep
 from tests.app.live import LiveServer
-from tests.frontend.test_dashboard import browser  # noqa: F401  (the module's chromium)
+from tests.frontend.test_dashboard import (
+    browser,  # noqa: F401  (the module's chromium)
+    run_sweep,
+    wait_status,
+)
 
 pytestmark = pytest.mark.slow
 TINY = {"v_start": "90", "v_end": "91", "dv": "0.5", "transient": "1", "record": "1"}
@@ -115,13 +119,8 @@ def test_a_preset_saved_from_the_page_is_what_a_sweep_uses(page: Any, server: Li
     assert page.input_value("textarea[name=overrides]") == ""
     assert page.inner_text("#editor-summary") == "softer (user preset)"
     assert page.eval_on_selector_all("#editor-table tr.edited", "rs => rs.length") == 0
-    for name, value in TINY.items():
-        page.fill(f"input[name={name}]", value)
-    page.click("#run-sweep")
-    page.wait_for_function(
-        "document.querySelector('#sweep-status').textContent.includes('succeeded')",
-        timeout=120_000,
-    )
+    run_sweep(page, **TINY)
+    wait_status(page, "succeeded")
     job_id = page.evaluate("window.bogieLab.sweep.id")
     job = httpx2.get(f"{server.url}/api/v1/jobs/{job_id}", timeout=10).json()
     assert job["spec"]["params"] == {"preset": "softer", "values": expected.model_dump(),
@@ -156,9 +155,7 @@ def test_bad_input_shows_next_to_its_field_and_nothing_is_saved_or_run(
         "document.querySelector('#editor-status').textContent.includes('not saved')"
     )
     assert error_of(page, "mu") == "Input should be greater than 0"
-    for name, value in TINY.items():
-        page.fill(f"input[name={name}]", value)
-    page.click("#run-sweep")
+    run_sweep(page, **TINY)
     # The sweep form sends the edits as its overrides: refused with the field named.
     page.wait_for_function("document.querySelector('#form-errors').textContent.includes('mw')")
     assert "params.overrides" in page.inner_text("#form-errors")
