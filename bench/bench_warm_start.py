@@ -40,6 +40,10 @@ seconds = {group: sum(compile_kernels(group)) for group in KERNEL_GROUPS}
 print(json.dumps(seconds))
 """
 
+FIRST_KERNELS = (
+    "from bogie.studies.kernels import compile_kernels; sum(compile_kernels('integrator'))"
+)
+
 
 def compile_time(cache: Path, niceness: int) -> dict[str, float]:
     """Seconds of each kernel group, compiled in one fresh process on the empty ``cache``."""
@@ -48,6 +52,24 @@ def compile_time(cache: Path, niceness: int) -> dict[str, float]:
                           text=True, check=True, preexec_fn=lambda: os.nice(niceness))  # fmt: skip
     seconds: dict[str, float] = json.loads(done.stdout.splitlines()[-1])
     return seconds
+
+
+def floors(cache: Path) -> dict[str, float]:
+    """The least a start can take, each part in a fresh process on ``cache`` (best of three):
+    the interpreter alone, the server's imports (what it runs before it answers), and a
+    worker's (the engine imported and the integrator's kernels loaded from the cache)."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    parts = {"interpreter": "pass", "server imports": "import app.main",
+             "worker (engine + integrator loaded)": FIRST_KERNELS}  # fmt: skip
+    best = {}
+    for name, code in parts.items():
+        times = []
+        for _ in range(3):
+            started = time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], env=env, check=True)
+            times.append(time.perf_counter() - started)
+        best[name] = min(times)
+    return best
 
 
 def first_record(http: Any) -> float:
@@ -98,6 +120,7 @@ def main() -> None:
             compiled = sum(groups.values())
             cold = first_point(root / "server-cache", root / "cold")
             warm = first_point(root / "server-cache", root / "warm")
+            least = floors(root / "server-cache")
         print(
             f"run {repeat + 1}: compile time {compiled:.2f} s in one process, niceness {niceness} "
             "(" + ", ".join(f"{name} {seconds:.2f} s" for name, seconds in groups.items()) + ")"
@@ -112,6 +135,10 @@ def main() -> None:
                 f"{start['warm_up']:.2f} s; a job submitted then: first point "
                 f"{start['again']:.2f} s after"
             )
+        print(
+            "  the least each part of a warm start takes, in a fresh process (best of 3): "
+            + ", ".join(f"{name} {seconds:.2f} s" for name, seconds in least.items())
+        )
         print(f"  load average {os.getloadavg()[0]:.1f}")
 
 

@@ -8,33 +8,27 @@ Layers (each imports only those below it): ``bogie.studies`` (what a user runs),
 ``bogie.model`` (the bogie as one system), ``bogie.dynamics`` (the generic engine).
 """
 
-from bogie.errors import (
-    BogieError,
-    ConvergenceError,
-    InputError,
-    IntegrationError,
-    ParameterError,
-    PresetNotFoundError,
-)
-from bogie.model import BOGIE, STATE_NAMES, BogieParams, jacobian, presets, rhs, state
-from bogie.studies import SimulationResult, simulate
+from typing import TYPE_CHECKING
+
+from bogie.lazy import exports
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "BOGIE",
-    "STATE_NAMES",
-    "BogieError",
-    "BogieParams",
-    "ConvergenceError",
-    "InputError",
-    "IntegrationError",
-    "ParameterError",
-    "PresetNotFoundError",
-    "SimulationResult",
-    "jacobian",
-    "presets",
-    "rhs",
-    "simulate",
-    "state",
-]
+if TYPE_CHECKING:  # the exports, each imported on first use (bogie.lazy)
+    from bogie.errors import BogieError as BogieError
+    from bogie.errors import ConvergenceError as ConvergenceError
+    from bogie.errors import InputError as InputError
+    from bogie.errors import IntegrationError as IntegrationError
+    from bogie.errors import ParameterError as ParameterError
+    from bogie.errors import PresetNotFoundError as PresetNotFoundError
+    from bogie.model import presets as presets
+    from bogie.model.layout import STATE_NAMES as STATE_NAMES
+    from bogie.model.params import BogieParams as BogieParams
+    from bogie.model.system import BOGIE as BOGIE
+    from bogie.model.system import jacobian as jacobian
+    from bogie.model.system import rhs as rhs
+    from bogie.model.system import state as state
+    from bogie.studies.simulate import SimulationResult as SimulationResult
+    from bogie.studies.simulate import simulate as simulate
+else:
+    __getattr__, __dir__, __all__ = exports(__name__, __file__)

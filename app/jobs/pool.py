@@ -67,7 +67,7 @@ def _limit_cpu(seconds: float | None) -> None:
 
 def _worker_main(connection: Connection, niceness: int) -> None:
     """The loop of a worker process: run tasks, send their items, until end-of-file."""
-    import bogie  # noqa: F401  (import the science once, before the first task)
+    import bogie.studies.kernels  # noqa: F401  (the science and its engine, before the niceness)
 
     if niceness:
         os.nice(niceness)  # the science yields the processor to the service that serves it

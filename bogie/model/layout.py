@@ -17,6 +17,11 @@ own file only: after a change of the layout alone, delete ``bogie/model/__pycach
 
 from __future__ import annotations
 
+import numpy as np
+from numpy.typing import NDArray
+
+from bogie.errors import InputError
+
 STATE_NAMES = (
     "yw1", "yw2", "psw1", "psw2", "yt", "pst", "pht",
     "dyw1", "dyw2", "dpsw1", "dpsw2", "dyt", "dpst", "dpht",
@@ -28,6 +33,18 @@ VECTOR_LAYOUT = (
     "cpz", "ksx", "ksy", "ksz", "csx", "csy", "csz", "dw", "ds", "lt", "htw", "hbt",
     "spin_preload",
 )  # fmt: skip
+
+STATE_INDEX = {name: index for index, name in enumerate(STATE_NAMES)}
+
+
+def state(**components: float) -> NDArray[np.float64]:
+    """A state vector (14,) from named components, the rest zero: ``state(yw1=0.012)``."""
+    y = np.zeros(len(STATE_NAMES))
+    for name, value in components.items():
+        if name not in STATE_INDEX:
+            raise InputError(f"unknown state component {name!r}; known: {', '.join(STATE_NAMES)}")
+        y[STATE_INDEX[name]] = float(value)
+    return y
 
 
 def parameter_index_source() -> str:

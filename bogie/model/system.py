@@ -6,7 +6,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from bogie.dynamics.system import System
-from bogie.errors import InputError
 from bogie.model.derivatives import bogie_jacobian, bogie_variational
 from bogie.model.equations import (
     STATE_NAMES,
@@ -15,6 +14,8 @@ from bogie.model.equations import (
     bogie_switches,
     bogie_variational_complex_step,
 )
+from bogie.model.layout import STATE_INDEX as STATE_INDEX  # re-exported
+from bogie.model.layout import state as state  # re-exported
 from bogie.model.params import BogieParams
 
 BOGIE = System(
@@ -42,18 +43,6 @@ BOGIE_COMPLEX_STEP = System(
     variational=bogie_variational_complex_step,
     importable_as="bogie.model.system:BOGIE_COMPLEX_STEP",
 )
-
-STATE_INDEX = {name: index for index, name in enumerate(STATE_NAMES)}
-
-
-def state(**components: float) -> NDArray[np.float64]:
-    """A state vector (14,) from named components, the rest zero: ``state(yw1=0.012)``."""
-    y = np.zeros(len(STATE_NAMES))
-    for name, value in components.items():
-        if name not in STATE_INDEX:
-            raise InputError(f"unknown state component {name!r}; known: {', '.join(STATE_NAMES)}")
-        y[STATE_INDEX[name]] = float(value)
-    return y
 
 
 def rhs(y: ArrayLike, V: float, params: BogieParams) -> NDArray[np.float64]:

@@ -1,5 +1,12 @@
-"""What a user runs: simulations now; sweeps, analyses and continuation build on them."""
+"""What a user runs: simulations (``bogie.simulate``); sweeps, analyses, continuation and
+calibration build on them, each declared once in ``bogie.studies.declarations``."""
 
-from bogie.studies.simulate import SECTIONS, SimulationResult, simulate
+from typing import TYPE_CHECKING
 
-__all__ = ["SECTIONS", "SimulationResult", "simulate"]
+from bogie.lazy import exports
+
+if TYPE_CHECKING:  # the exports, each imported on first use (bogie.lazy)
+    from bogie.studies.simulate import SECTIONS as SECTIONS
+    from bogie.studies.simulate import SimulationResult as SimulationResult
+else:
+    __getattr__, __dir__, __all__ = exports(__name__, __file__)

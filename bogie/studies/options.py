@@ -26,9 +26,8 @@ from pydantic import (
 from bogie.dynamics.tableaux import METHODS
 from bogie.errors import BogieError, InputError
 from bogie.model import presets
-from bogie.model.equations import STATE_NAMES
+from bogie.model.layout import STATE_NAMES, state
 from bogie.model.params import PARAMETER_NAMES, BogieParams
-from bogie.model.system import state
 
 
 @dataclass(frozen=True)
@@ -63,7 +62,7 @@ def parse_names(text: str) -> list[str]:
     return [name.strip() for name in text.split(",") if name.strip()]
 
 
-# The state names of bogie.model.equations.STATE_NAMES, the one list.
+# The state names of bogie.model.layout.STATE_NAMES, the one list.
 StateName = Literal[STATE_NAMES]  # type: ignore[valid-type]
 # The speed floor: below 1 m/s the creep forces (about 1/V) make the motion so stiff that a
 # simulated second costs seconds of CPU (1.7 s at 0.001 m/s, 2.4 ms at 100 m/s).

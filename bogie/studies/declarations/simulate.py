@@ -7,7 +7,7 @@ from typing import Annotated, Any
 
 from pydantic import Field
 
-from bogie.model.equations import STATE_NAMES
+from bogie.model.layout import STATE_NAMES
 from bogie.studies.options import Disturbance, Flags, Integration, Speed, initial_state
 from bogie.studies.registry import Cost, Record, Study, cpu_seconds_per_second, register
 

@@ -1,0 +1,53 @@
+"""The packages' lazy exports (bogie.lazy): every declared name is its origin's object, and a
+light module of the core costs no compiled engine (the service's process starts sooner)."""
+
+from __future__ import annotations
+
+import importlib
+import subprocess
+import sys
+
+import pytest
+
+from bogie.lazy import _declared
+
+PACKAGES = ("bogie", "bogie.model", "bogie.dynamics", "bogie.studies")
+
+
+@pytest.mark.parametrize("name", PACKAGES)
+def test_every_export_is_the_object_its_import_names(name: str) -> None:
+    package = importlib.import_module(name)
+    assert package.__file__ is not None
+    with open(package.__file__, encoding="utf-8") as source:
+        origins = _declared(source.read())
+    assert origins and sorted(origins) == package.__all__
+    for export, (module, attribute) in origins.items():
+        origin = importlib.import_module(module)
+        expected = (
+            importlib.import_module(f"{module}.{attribute}")
+            if module == name
+            else getattr(origin, attribute)
+        )
+        assert getattr(package, export) is expected
+        assert export in dir(package)
+
+
+def test_an_unknown_name_is_an_attribute_error() -> None:
+    import bogie
+
+    with pytest.raises(AttributeError, match="module 'bogie' has no attribute 'simulat'"):
+        bogie.simulat  # noqa: B018
+    assert not hasattr(bogie, "simulat")
+
+
+def test_the_light_modules_import_no_compiled_engine() -> None:
+    # The errors, parameters, presets and study options, and the service's module: what the
+    # server imports before it answers, without numba or scipy (about a second on 2 cores).
+    light = "bogie.errors, bogie.model.params, bogie.model.presets, bogie.studies.options, app.main"
+    code = f"import sys, {light}; print(sorted({{'numba', 'scipy'}} & set(sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
+    # ...and the package's front still gives the engine, on first use.
+    code = "import bogie, sys; bogie.simulate; print('numba' in sys.modules)"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "True"
