@@ -84,7 +84,7 @@ class PresetCatalog:
             shown = ", ".join(user[:SHOWN]) + (f" and {len(user) - SHOWN} more" if
                                                len(user) > SHOWN else "")  # fmt: skip
             raise ValueError(
-                f"unknown preset {name!r}; known: {', '.join(presets.names())}"
+                presets.unknown_message(name)
                 + (f"; user presets: {shown}" if user else "; no user presets")
             ) from None
         given = params.get("values")

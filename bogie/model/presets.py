@@ -72,12 +72,18 @@ def names() -> list[str]:
     return sorted(_preset_files())
 
 
+def unknown_message(name: str) -> str:
+    """What every layer says of a preset name that is none of the shipped ones: this
+    module, the study options (``ParamsSpec``) and the service (which adds its user presets)."""
+    return f"unknown preset {name!r}; known: {', '.join(names())}"
+
+
 @cache
 def describe(name: str) -> Preset:
     """The preset called ``name`` with its sources and notes."""
     files = _preset_files()
     if name not in files:
-        raise PresetNotFoundError(f"unknown preset {name!r}; available: {', '.join(names())}")
+        raise PresetNotFoundError(unknown_message(name))
     return parse(name, json.loads(files[name].read_text(encoding="utf-8")))
 
 

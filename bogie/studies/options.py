@@ -136,7 +136,7 @@ class ParamsSpec(Strict):
     def _known_preset(self) -> ParamsSpec:
         shipped = self.preset in presets.names()
         if self.values is None and not shipped:
-            raise ValueError(f"unknown preset {self.preset!r}; known: {', '.join(presets.names())}")
+            raise ValueError(presets.unknown_message(self.preset))
         if self.values is not None and shipped and self.values != presets.get(self.preset):
             raise ValueError(f"values are not those of the shipped preset {self.preset!r}: "
                              "give them another name, or give overrides")  # fmt: skip

@@ -8,9 +8,10 @@ import json
 from pathlib import Path
 
 import pytest
+from pydantic import ValidationError
 
 from bogie import presets
-from bogie.errors import ParameterError
+from bogie.errors import ParameterError, PresetNotFoundError
 from bogie.model.params import PARAMETER_NAMES
 from bogie.studies.calibrate import Request, model_quantities
 
@@ -37,6 +38,22 @@ def test_a_malformed_preset_is_refused() -> None:
         presets.parse("x", {**document, "format": "other"})
     with pytest.raises(ParameterError, match="must give every parameter a source"):
         presets.parse("x", {**document, "sources": {"lam": "paper"}})
+
+
+def test_an_unknown_preset_is_said_in_one_way() -> None:
+    """presets.unknown_message is the one text of a name that is no shipped preset: the
+    look-up and the study options (the CLI's, the API's, a calibration's) say it word for
+    word (the service adds its user presets: tests/app/test_presets.py)."""
+    from bogie.studies.options import ParamsSpec
+
+    said = presets.unknown_message("nope")
+    assert said == f"unknown preset 'nope'; known: {', '.join(presets.names())}"
+    with pytest.raises(PresetNotFoundError) as lookup:
+        presets.get("nope")
+    assert str(lookup.value) == said
+    with pytest.raises(ValidationError) as options:
+        ParamsSpec(preset="nope")
+    assert [e["msg"] for e in options.value.errors()] == [f"Value error, {said}"]
 
 
 def test_gao2012_was_fitted_within_bounds_to_the_published_values() -> None:
