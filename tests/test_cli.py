@@ -256,6 +256,29 @@ def test_calibrate_bad_input_exits_2_naming_it(
     assert message in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(
+    "bogie",
+    [["--preset", "nope"], ["--preset", "no pe"], ["--params", "unknown.json"],
+     ["--params", "light.json"], ["--params", "heavy.json"]],
+)  # fmt: skip
+def test_calibrate_refuses_a_bad_bogie_as_a_sweep_does(
+    bogie: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:  # fmt: skip
+    """One reading of the bogie (ParamsSpec): a calibration exits 2 with a sweep's words."""
+    monkeypatch.chdir(tmp_path)
+    for name, overrides in (("unknown", {"m_w": 1}), ("light", {"mw": -1}),
+                            ("heavy", {"mw": "heavy"})):  # fmt: skip
+        (tmp_path / f"{name}.json").write_text(json.dumps(overrides))
+    sweep = ["sweep", "--v-start", "90", "--v-end", "91", "--dv", "0.5"]
+    calibration = ["calibrate", "--unknown", "kpy=1e6:1e7", "--target", "hopf_speed=80"]
+    said = []
+    for study in (sweep, calibration):
+        assert main([*study, *bogie]) == 2
+        said.append(capsys.readouterr().err)
+    assert said[0] == said[1] and said[0].startswith(f"bogie: error: {bogie[0]}"), said
+
+
 def test_continue_from_a_simulated_attractor(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from pydantic import ValidationError
 
 from bogie.dynamics.executors import Executor, SerialExecutor, Task
 from bogie.dynamics.fitting import FitResult, Trial, least_squares_fit
@@ -44,11 +45,11 @@ from bogie.dynamics.periodic import (
     start_from_guess,
 )
 from bogie.errors import BogieError, ConvergenceError, InputError, ParameterError
-from bogie.model import presets
 from bogie.model.params import PARAMETER_NAMES, BogieParams
 from bogie.model.system import BOGIE
 from bogie.studies.branches import is_critical_fold, max_abs_yw1
 from bogie.studies.continuation import STATE_SCALE, branch_settings, start_from_hopf
+from bogie.studies.options import ParamsSpec
 from bogie.studies.simulate import SECTIONS
 from bogie.studies.stationary import hopf_point, hopf_type
 
@@ -476,13 +477,14 @@ class Request:
          "targets": [{"quantity": "fold_speed", "value": 74.811, "weight": 200}],
          "prior": 0.0, "v_min": 40.0, "v_max": 140.0, "max_evaluations": 200,
          "tolerance": 1e-10}
+
+    ``params`` is the bogie as every study takes it (:class:`ParamsSpec`: a preset, or its
+    values in full, and overrides), read and checked by ParamsSpec's rules.
     """
 
     unknowns: tuple[Unknown, ...]
     targets: tuple[Target, ...]
-    preset: str = presets.DEFAULT
-    overrides: Mapping[str, Any] = field(default_factory=dict)
-    values: Mapping[str, Any] | None = None  # the preset's values in full (ParamsSpec.values)
+    params: ParamsSpec = field(default_factory=ParamsSpec)
     prior: float = 0.0
     v_min: float = 40.0
     v_max: float = 140.0
@@ -494,19 +496,11 @@ class Request:
         """Parse and validate; raises :class:`InputError` naming what is wrong."""
         if not isinstance(data, Mapping):
             raise InputError("a calibration request is a JSON object")
-        in_params = {"preset", "overrides", "values"}
-        allowed = {f.name for f in fields(cls)} - in_params | {"params", "kind"}
+        allowed = {f.name for f in fields(cls)} | {"kind"}
         extra = sorted(set(data) - allowed)
         if extra:
             raise InputError(f"unknown keys {extra} in the calibration request; known: "
                              f"{', '.join(sorted(allowed - {'kind'}))}")  # fmt: skip
-        params = data.get("params", {})
-        if not isinstance(params, Mapping) or set(params) - in_params:
-            raise InputError('params is {"preset": name, "overrides": {name: value}} (and '
-                             'optionally "values": {name: value}, every parameter)')  # fmt: skip
-        values = params.get("values")
-        if values is not None and not isinstance(values, Mapping):
-            raise InputError("params.values is an object of every parameter's value")
         numbers = ("prior", "v_min", "v_max", "max_evaluations", "tolerance")
         settings = {k: data[k] for k in numbers if k in data}
         for key, value in settings.items():
@@ -515,12 +509,10 @@ class Request:
         request = cls(
             unknowns=tuple(_entry(Unknown, "unknowns", u) for u in _listed(data, "unknowns")),
             targets=tuple(_entry(Target, "targets", t) for t in _listed(data, "targets")),
-            preset=str(params.get("preset", presets.DEFAULT)),
-            overrides=dict(params.get("overrides", {})),
-            values=None if values is None else dict(values),
+            params=_bogie(data.get("params", {})),
             **settings,
         )
-        validate(request.params(), request.unknowns, request.targets, request.prior)
+        validate(request.params.build(), request.unknowns, request.targets, request.prior)
         if not 0 < request.v_min < request.v_max:
             raise InputError(f"need 0 < v_min < v_max; got {request.v_min}, {request.v_max}")
         if not 0 < request.tolerance < 1:
@@ -531,14 +523,9 @@ class Request:
             )
         return request
 
-    def params(self) -> BogieParams:
-        base = presets.get(self.preset) if self.values is None else BogieParams(**self.values)
-        return base.replace(**self.overrides)
-
     def as_dict(self) -> dict[str, Any]:
-        given = {} if self.values is None else {"values": dict(self.values)}
         return {
-            "params": {"preset": self.preset, **given, "overrides": dict(self.overrides)},
+            "params": self.params.model_dump(mode="json"),
             "unknowns": [asdict(u) for u in self.unknowns],
             "targets": [asdict(t) for t in self.targets],
             "prior": self.prior, "v_min": self.v_min, "v_max": self.v_max,
@@ -550,7 +537,7 @@ class Request:
         raises the InputError of a target the model cannot reach there. The service makes it
         when a calibration is submitted (to answer 422) and stores it as the job's first
         record."""
-        problem = _problem(self.params(), self.unknowns, self.targets, self.v_min, self.v_max,
+        problem = _problem(self.params.build(), self.unknowns, self.targets, self.v_min, self.v_max,
                            self.prior)  # fmt: skip
         return _evaluation(problem, _start(problem, executor), 0)
 
@@ -558,10 +545,23 @@ class Request:
         self, executor: Executor | None = None, resume: Sequence[Mapping[str, Any]] = ()
     ) -> Iterator[Evaluation | Calibration]:
         """:func:`calibrate` with this request."""
-        return calibrate(self.params(), self.unknowns, self.targets, v_min=self.v_min,
+        return calibrate(self.params.build(), self.unknowns, self.targets, v_min=self.v_min,
                          v_max=self.v_max, prior=self.prior, executor=executor,
                          max_evaluations=self.max_evaluations, tolerance=self.tolerance,
                          resume=resume)  # fmt: skip
+
+
+def _bogie(params: Any) -> ParamsSpec:
+    """A request's ``params`` as every study reads them (ParamsSpec); InputError naming
+    what is wrong as the study options do (``params.overrides.mw: ...``)."""
+    try:
+        return ParamsSpec.model_validate(params)
+    except ValidationError as exc:
+        said = []
+        for error in exc.errors():
+            where = ".".join(["params", *map(str, error["loc"])])
+            said.append(f"{where}: {str(error['msg']).removeprefix('Value error, ')}")
+        raise InputError("; ".join(said)) from None
 
 
 def _listed(data: Mapping[str, Any], key: str) -> list[Any]:

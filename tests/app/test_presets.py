@@ -257,7 +257,7 @@ def test_every_study_reads_a_preset_s_values_in_place_of_a_shipped_one() -> None
     calibration = registry.get("calibration").parse({
         "params": params, "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
         "targets": [{"quantity": "hopf_speed", "value": 80.0}]})  # fmt: skip
-    assert calibration.request().params() == MINE.replace(mu=0.2)
+    assert calibration.request().params.build() == MINE.replace(mu=0.2)
     assert calibration.request().as_dict()["params"] == params
     sweep_options = registry.get("sweep").parse({"params": params, "v_start": 90, "v_end": 91,
                                                  "dv": 0.5})  # fmt: skip
@@ -287,6 +287,44 @@ def test_a_job_naming_an_unknown_preset_is_422_and_not_created(api: TestClient) 
         text = " ".join(f"{e['loc']} {e['msg']}" for e in response.json()["detail"])
         assert "params" in text and words in text, text
     assert api.get("/api/v1/jobs").json()["jobs"] == []
+
+
+CALIBRATION = {
+    "kind": "calibration",
+    "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
+    "targets": [{"quantity": "hopf_speed", "value": 80.0}],
+    "max_evaluations": 2,
+}
+
+
+def test_a_calibration_job_reads_its_bogie_as_a_sweep_job_does(api: TestClient) -> None:
+    """One reading of ``params`` (the catalog's user presets, then ParamsSpec): a bad bogie is
+    the same 422 for a calibration as for a sweep, an unknown name said in the core's words
+    (``presets.unknown_message``) with the user presets added, a user preset's values put in."""
+
+    def refused(params: dict[str, Any]) -> list[tuple[list[str], str]]:
+        answers = [api.post("/api/v1/jobs", json=body | {"params": params})
+                   for body in (TINY_SWEEP, CALIBRATION)]  # fmt: skip
+        assert [a.status_code for a in answers] == [422, 422], params
+        sweep, calibration = ([(e["loc"][2:], e["msg"]) for e in a.json()["detail"]]
+                              for a in answers)  # fmt: skip
+        assert sweep == calibration, params
+        return sweep
+
+    unknown = f"Value error, {presets.unknown_message('yours')}"
+    assert refused({"preset": "yours"}) == [(["params"], f"{unknown}; no user presets")]
+    assert save(api, "mine", MINE).status_code == 201
+    assert refused({"preset": "yours"}) == [(["params"], f"{unknown}; user presets: mine")]
+    for params in ({"preset": "mine", "overrides": {"mu": -1.0}},
+                   {"preset": "mine", "values": MINE.replace(mu=0.1).model_dump()},
+                   {"preset": "reference", "values": MINE.model_dump()},
+                   {"preset": "../mine"}, {"overrides": {"m_w": 1.0}}):  # fmt: skip
+        refused(params)
+    assert api.get("/api/v1/jobs").json()["jobs"] == []
+    for body in (TINY_SWEEP, CALIBRATION):
+        job = submit(api, body | {"params": {"preset": "mine", "overrides": {"mu": 0.25}}})
+        assert job["spec"]["params"] == {"preset": "mine", "values": MINE.model_dump(),
+                                         "overrides": {"mu": 0.25}}  # fmt: skip
 
 
 def test_a_user_presets_name_never_stands_for_other_values(api: TestClient) -> None:

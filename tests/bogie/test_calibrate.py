@@ -7,18 +7,22 @@ from __future__ import annotations
 import math
 
 import pytest
+from pydantic import ValidationError
 
 from bogie import presets
 from bogie.errors import InputError
+from bogie.studies import registry
 from bogie.studies.calibrate import (
     Calibration,
     Evaluation,
+    Request,
     Target,
     Unknown,
     calibrate,
     model_quantities,
 )
 from bogie.studies.continuation import simulated_cycle
+from bogie.studies.options import ParamsSpec
 
 REFERENCE = presets.get("reference")
 HOPF = ("hopf_speed", "hopf_frequency")
@@ -209,3 +213,47 @@ def test_unknowns_and_targets_are_validated() -> None:
         Target("fold_speed", 75.0, weight=0.0)
     assert Unknown("kpy", 1e6, 1e7).log and not Unknown("lt", 1.0, 1.5).log
     assert Unknown("kpy", 1e6, 1e7).from_u(Unknown("kpy", 1e6, 1e7).to_u(3e6)) == pytest.approx(3e6)
+
+
+ONE_UNKNOWN = {"unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
+               "targets": [{"quantity": "hopf_speed", "value": 80.0}]}  # fmt: skip
+SWEEP = {"v_start": 90.0, "v_end": 91.0, "dv": 0.5}
+# A request's "params" that every study refuses.
+BAD_PARAMS = [
+    pytest.param({"preset": "nope"}, id="unknown preset"),
+    pytest.param({"preset": "no pe"}, id="malformed name"),
+    pytest.param({"preset": "reference", "overrides": {"m_w": 1.0}}, id="unknown parameter"),
+    pytest.param({"preset": "reference", "overrides": {"mw": -1.0}}, id="out of range"),
+    pytest.param({"preset": "reference", "overrides": {"mw": "heavy"}}, id="not a number"),
+    pytest.param({"preset": "reference", "colour": "red"}, id="unknown key"),
+    pytest.param(
+        {"preset": "reference", "values": presets.get("gao2012").model_dump()},
+        id="a shipped name, other values",
+    ),
+    pytest.param({"preset": "mine", "values": {"mw": 1.0}}, id="values not in full"),
+    pytest.param(["reference"], id="not an object"),
+]
+
+
+@pytest.mark.parametrize("params", BAD_PARAMS)
+def test_a_calibration_refuses_a_bad_bogie_in_the_words_of_every_study(params: object) -> None:
+    """The request's ``params`` are read by ParamsSpec, the study options' (not by rules of
+    its own): what a sweep says of them, a calibration says, field by field."""
+    with pytest.raises(ValidationError) as sweep:
+        registry.get("sweep").parse({**SWEEP, "params": params})
+    said = "; ".join(".".join(map(str, e["loc"])) + ": " + e["msg"].removeprefix("Value error, ")
+                     for e in sweep.value.errors())  # fmt: skip
+    with pytest.raises(InputError) as calibration:
+        Request.from_dict({**ONE_UNKNOWN, "params": params})
+    assert str(calibration.value) == said
+
+
+def test_a_calibration_s_bogie_is_the_study_options_one() -> None:
+    params = {"preset": "reference", "overrides": {"kpy": 3.5e6, "spin_preload": False}}
+    request = Request.from_dict({**ONE_UNKNOWN, "params": params})
+    options = registry.get("sweep").parse({**SWEEP, "params": params}).params
+    assert isinstance(request.params, ParamsSpec) and request.params == options
+    truth = REFERENCE.replace(kpy=3.5e6, spin_preload=False)
+    assert request.params.build() == options.build() == truth
+    assert request.as_dict()["params"] == options.model_dump(mode="json")
+    assert Request.from_dict(ONE_UNKNOWN).params == ParamsSpec()  # the one default too

@@ -61,7 +61,7 @@ def test_gao2012_was_fitted_within_bounds_to_the_published_values() -> None:
     fit = preset.fit
     assert fit is not None
     request = Request.from_dict(fit["request"])
-    assert request.params().spin_preload is preset.params.spin_preload
+    assert request.params.build().spin_preload is preset.params.spin_preload
     for unknown in request.unknowns:
         assert preset.sources[unknown.name] == "fitted"
         assert unknown.low <= getattr(preset.params, unknown.name) <= unknown.high
@@ -106,4 +106,4 @@ def test_a_request_without_a_preset_gets_the_one_default() -> None:
     request = Request.from_dict(
         {"unknowns": unknowns, "targets": [{"quantity": "hopf_speed", "value": 90.0}]}
     )
-    assert request.params() == presets.get(presets.DEFAULT)
+    assert request.params.build() == presets.get(presets.DEFAULT)
