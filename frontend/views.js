@@ -14,11 +14,11 @@ const base = { template: { layout: { xaxis: AXIS_NUMBERS, yaxis: AXIS_NUMBERS } 
   hovermode: "closest", margin: { t: 40, r: 20 } };
 
 // The least span [shown unit] of a section map's axis for a component whose attractor reaches
-// `amplitude` (largest |value|, same unit; null or NaN: unknown): figure_style.minimum_span.
+// `amplitude` (largest |value|, same unit; null or NaN: unknown): figure_style.minimum_span,
+// line for line (Number.isFinite is false for null and undefined too); tests/frontend/
+// test_views.py checks the two agree exactly.
 export function minimumSpan(amplitude) {
-  if (amplitude === null || amplitude === undefined || !Number.isFinite(amplitude)) {
-    return MIN_SPAN_FLOOR;
-  }
+  if (!Number.isFinite(amplitude)) return MIN_SPAN_FLOOR;
   return Math.max(MIN_SPAN_FRACTION * Math.abs(amplitude), MIN_SPAN_FLOOR);
 }
 

@@ -6,6 +6,7 @@ with a legend saying what differs, and the section maps keep a least span."""
 from __future__ import annotations
 
 import json
+import math
 import re
 import struct
 import time
@@ -16,7 +17,7 @@ from typing import Any
 import httpx2
 import pytest
 
-from bogie.studies.figure_style import EXPORT, section_axis_range
+from bogie.studies.figure_style import EXPORT, minimum_span, section_axis_range
 from tests.app.live import LiveServer
 from tests.frontend.test_dashboard import browser, page, run_sweep, server, wait_status
 
@@ -283,17 +284,36 @@ def test_the_section_maps_of_a_period_1_cycle_keep_a_least_span(
             ticks = shown[f"{letter}{suffix}ticks"]
             assert len(ticks) >= 3 and len(set(ticks)) == len(ticks), ticks  # distinct ticks
     assert shown["full"] == ["power"] * 4  # the template reaches every axis
-    # The same rule in the page and in the core, case by case.
-    cases = [([8.44, 8.44 + 1e-9], 8.5), ([1.0, 3.0], 3.0), ([1.0, 1.2], 3.0), ([], 3.0),
-             ([2.0], None), ([0.0, 1e-9], 1e-7), ([-5.0, -4.99], -5.0)]  # fmt: skip
-    ranges = page.evaluate(
-        """async (cases) => { const views = await import('/ui/views.js');
-            return cases.map(([v, a]) => views.sectionAxisRange(v, a)); }""",
-        cases,
+
+
+# Amplitudes [mm]: unknown (None, NaN, infinite), zero and signed zero, below, at and above
+# the floor's amplitude (MIN_SPAN_FLOOR / MIN_SPAN_FRACTION = 0.01), ordinary, extreme.
+AMPLITUDES = [None, math.nan, math.inf, -math.inf, 0.0, -0.0, 5e-324, 1e-9, 0.0099999999,
+              0.01, 0.0100000001, 8.4, -8.4, 8.5, -5.0, 1e300, 1.7976931348623157e308]  # fmt: skip
+# Section points [mm]: none, none finite, one, coinciding to 1e-9, spread less, as much as and
+# more than the floor, symmetric about 0, huge.
+POINTS = [[], [math.nan, math.inf], [2.0], [8.44, 8.44 + 1e-9, 8.44 - 1e-9], [1.0, 1.2],
+          [1.0, 3.0], [0.0, 1e-3], [0.0, 9.99e-4], [math.nan, 2.0, -math.inf], [0.0, -0.0],
+          [-5.0, -4.99], [1e308, -1e308]]  # fmt: skip
+
+
+def test_the_page_draws_the_least_span_by_the_core_s_rule_exactly(page: Any) -> None:
+    """The page's minimumSpan and sectionAxisRange (views.js) are the core's minimum_span and
+    section_axis_range (figure_style.py), evaluated in the browser on a table of inputs: the
+    same numbers to the last bit (the constants come from the generated figure_style.js)."""
+    cases = [(points, amplitude) for points in POINTS for amplitude in AMPLITUDES]
+    spans, ranges, unset = page.evaluate(
+        """async ([amplitudes, cases]) => { const views = await import('/ui/views.js');
+            return [amplitudes.map((a) => views.minimumSpan(a)),
+                    cases.map(([v, a]) => views.sectionAxisRange(v, a)),
+                    [views.minimumSpan(undefined), views.sectionAxisRange([2.0], undefined)]];
+        }""",
+        [AMPLITUDES, cases],
     )
-    for (values, amplitude), got in zip(cases, ranges, strict=True):
-        expected = section_axis_range(values, amplitude)
-        assert got == (None if expected is None else pytest.approx(expected, rel=1e-12))
+    assert spans == [minimum_span(a) for a in AMPLITUDES]
+    assert ranges == [section_axis_range(v, a) for v, a in cases]
+    assert unset == [minimum_span(None), section_axis_range([2.0], None)]  # JS's undefined
+    assert ranges.count(None) not in (0, len(cases))  # both outcomes are compared
 
 
 def test_the_spectrum_writes_powers_of_ten_not_si_prefixes(page: Any) -> None:
