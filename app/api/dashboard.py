@@ -1,18 +1,19 @@
-"""The dashboard: the static page and its scripts (``frontend/``), and Plotly.js from the
-installed plotly package (no CDN: the dashboard works offline)."""
+"""The dashboard: the static page and its scripts (``frontend/``), and Plotly.js's strict bundle
+vendored in ``frontend/vendor/`` (no CDN: the dashboard works offline). The strict bundle's
+WebGL traces need no ``new Function``, which the page's Content-Security-Policy refuses;
+``scripts/vendor_plotly.py`` downloads it again and records its version and sha256."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import fastapi_swagger
-import plotly
 from fastapi import APIRouter, FastAPI
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
 FRONTEND = Path(__file__).resolve().parents[2] / "frontend"
-PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
+PLOTLY_JS = FRONTEND / "vendor" / "plotly-strict.min.js"
 # Swagger UI 5 (it reads OpenAPI 3.1, as FastAPI writes it), shipped by fastapi-swagger.
 SWAGGER_UI = Path(fastapi_swagger.__file__).parent / "resources"
 

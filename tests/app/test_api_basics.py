@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
+import re
 from pathlib import Path
 
+import plotly.offline
 import pytest
 from fastapi.testclient import TestClient
 
@@ -66,3 +70,23 @@ def test_the_dashboard_and_its_files_are_served(client: TestClient) -> None:
     plotly_js = client.get("/vendor/plotly.min.js")
     assert plotly_js.status_code == 200 and len(plotly_js.content) > 1_000_000
     assert client.get("/ui/../app/settings.py").status_code == 404
+
+
+def test_the_page_gets_the_vendored_strict_plotly(client: TestClient) -> None:
+    """The page's Plotly.js is the strict bundle that scripts/vendor_plotly.py recorded (its
+    WebGL traces draw under the page's CSP), of the same major version as the plotly.js of
+    the pip package (the CLI's pages), so that a figure means the same in both."""
+    vendor = Path(__file__).resolve().parents[2] / "frontend" / "vendor"
+    record = json.loads((vendor / "plotly-strict.json").read_text())
+    served = client.get("/vendor/plotly.min.js")
+    assert served.status_code == 200 and served.headers["content-type"].startswith(
+        "text/javascript")  # fmt: skip
+    assert hashlib.sha256(served.content).hexdigest() == record["sha256"]
+    banner = re.match(rb"/\*\*\n\* plotly\.js \(strict - minified\) v(\S+)\n", served.content)
+    assert banner is not None and banner[1].decode() == record["version"]
+    assert (vendor / "LICENSE").read_text().startswith("MIT License")
+    pip_major = plotly.offline.get_plotlyjs_version().split(".")[0]
+    assert record["version"].split(".")[0] == pip_major, (
+        f"the pip package's plotly.js is {plotly.offline.get_plotlyjs_version()}: "
+        "run scripts/vendor_plotly.py --version of that major"
+    )
