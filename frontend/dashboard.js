@@ -11,7 +11,6 @@ import {
 import { nameFigure, plotConfig as exportConfig, resultButtons } from "./exports.js";
 import { readView, writeView } from "./viewstate.js";
 import { Comparison, compareBox, compareBranchFigure, compareFigure } from "./compare.js";
-import { drawable } from "./render.js";
 
 let STATE_NAMES = [];  // the model's, from GET /studies
 const $ = (selector) => document.querySelector(selector);
@@ -34,7 +33,7 @@ const state = {
 window.bogieLab = state;  // for the browser tests and for the curious
 
 function draw(element, figure) {
-  Plotly.react(element, drawable(figure.data), figure.layout, plotConfig);
+  Plotly.react(element, figure.data, figure.layout, plotConfig);
 }
 
 function shownDirection() {

@@ -5,13 +5,16 @@
 
 import { getRaw } from "./api.js";
 import { EXPORT } from "./figure_style.js";
-import { asSvg } from "./render.js";
 
 // What a download is named after: the plot's id and the job it shows.
 const names = {};
 export function nameFigure(element, name) {
   names[element] = name;
 }
+
+// WebGL traces as SVG ones (the same data).
+const asSvg = (data) => data.map((trace) => (trace.type === "scattergl"
+  ? { ...trace, type: "scatter" } : trace));
 
 // The figure of a plot as it is shown (zoom included), at the export's size and text size.
 // WebGL traces are drawn as SVG ones, so that an SVG stays vector throughout.

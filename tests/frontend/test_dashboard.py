@@ -37,7 +37,10 @@ def browser() -> Iterator[Any]:
     if not Path(CHROMIUM).exists():
         pytest.fail("the browser tests need Debian's chromium: apt-get install -y chromium")
     with sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        # WebGL without a GPU: chromium's software renderer (SwiftShader), which it may
+        # otherwise refuse as unsafe for web content.
+        args = ["--no-sandbox", "--enable-unsafe-swiftshader"]
+        browser = playwright.chromium.launch(executable_path=CHROMIUM, args=args)
         yield browser
         browser.close()
 
@@ -56,6 +59,33 @@ def page(browser: Any, server: LiveServer) -> Iterator[Any]:
     page.close()
     # The only console errors allowed are the 422s the bad-input test provokes.
     assert [e for e in errors if "422" not in e] == []
+
+
+# Added to a page before its scripts run (by CDP, not subject to the CSP): every violation of
+# the page's CSP, which a console listener does not see (a refused eval is no console error).
+RECORD_CSP_VIOLATIONS = """window.cspViolations = [];
+document.addEventListener('securitypolicyviolation', (e) => window.cspViolations.push(
+  `${e.violatedDirective} refused ${e.blockedURI} at ${e.sourceFile}:${e.lineNumber}`));"""
+
+
+def webgl_pixels(page: Any, plot: str) -> int:
+    """How many pixels of the plot's WebGL canvas are drawn (not transparent)."""
+    count: int = page.evaluate(
+        """(plot) => {
+        const canvas = document.querySelector(`#${plot} canvas.gl-canvas-context`);
+        if (!canvas) return 0;
+        const copy = document.createElement('canvas');
+        [copy.width, copy.height] = [canvas.width, canvas.height];
+        const context = copy.getContext('2d');
+        context.drawImage(canvas, 0, 0);
+        const rgba = context.getImageData(0, 0, copy.width, copy.height).data;
+        let drawn = 0;
+        for (let i = 3; i < rgba.length; i += 4) drawn += rgba[i] > 0;
+        return drawn;
+    }""",
+        plot,
+    )
+    return count
 
 
 def run_sweep(page: Any, **fields: str) -> None:
@@ -325,10 +355,12 @@ def test_the_forms_come_from_the_study_declarations(page: Any, server: LiveServe
 
 def test_the_page_runs_under_its_csp(browser: Any, server: LiveServer) -> None:
     """Scripts from the service only, no eval, no framing: the page, its plots and a sweep
-    work with the Content-Security-Policy enforced (a violation is a console error)."""
+    work with the Content-Security-Policy enforced, none of it refused; the resultant diagram
+    draws its points with WebGL (Plotly's strict bundle: no code generation)."""
     import time
 
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    page.add_init_script(RECORD_CSP_VIOLATIONS)
     errors: list[str] = []
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda error: errors.append(str(error)))
@@ -346,7 +378,12 @@ def test_the_page_runs_under_its_csp(browser: Any, server: LiveServer) -> None:
         run_sweep(page)
         until("document.querySelector('#sweep-status').textContent.includes('succeeded')")
         until("(document.getElementById('resultant').data || []).some((t) => t.x.length > 0)")
-        assert errors == []
+        types = page.evaluate("document.getElementById('resultant')._fullData.map(t => t.type)")
+        assert types == ["scattergl", "scattergl", "scatter"]
+        assert page.evaluate("document.querySelectorAll('.no-webgl').length") == 0
+        until("document.querySelectorAll('#resultant canvas.gl-canvas-context').length === 1")
+        assert webgl_pixels(page, "resultant") > 100
+        assert page.evaluate("window.cspViolations") == [] and errors == []
     finally:
         page.close()
 

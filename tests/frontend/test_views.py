@@ -18,7 +18,15 @@ import pytest
 
 from bogie.studies.figure_style import EXPORT, section_axis_range
 from tests.app.live import LiveServer
-from tests.frontend.test_dashboard import browser, page, run_sweep, server, wait_status
+from tests.frontend.test_dashboard import (
+    RECORD_CSP_VIOLATIONS,
+    browser,
+    page,
+    run_sweep,
+    server,
+    wait_status,
+    webgl_pixels,
+)
 
 pytestmark = pytest.mark.slow
 __all__ = ["browser", "page", "server"]  # the fixtures, shared with test_dashboard.py
@@ -479,8 +487,10 @@ def test_downloads_carry_the_token_of_a_closed_service(
 
 def test_the_downloads_work_under_the_pages_csp(browser: Any, server: LiveServer) -> None:
     """Pictures are drawn through data: and blob: images and saved through blob: links: with
-    the Content-Security-Policy enforced (a violation is a console error) they still come."""
+    the Content-Security-Policy enforced (none of it refused) they still come, an SVG vector
+    throughout though the page draws the points with WebGL."""
     view = browser.new_page(viewport={"width": 1400, "height": 1000})
+    view.add_init_script(RECORD_CSP_VIOLATIONS)
     errors: list[str] = []
     view.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
     view.on("pageerror", lambda error: errors.append(str(error)))
@@ -496,20 +506,24 @@ def test_the_downloads_work_under_the_pages_csp(browser: Any, server: LiveServer
         until("document.body.dataset.ready === 'true'")
         run_sweep(view)
         until("document.querySelector('#sweep-status').textContent.includes('succeeded')")
-        # The points are drawn: WebGL traces, refused by the CSP, come as SVG ones.
         assert view.evaluate("window.bogieLab.records.length") == 22
         assert view.evaluate("document.querySelectorAll('.no-webgl').length") == 0
-        points = view.evaluate("document.querySelectorAll('#resultant .scatterlayer path.point')"
-                               ".length")  # fmt: skip
+        until("document.querySelectorAll('#resultant canvas.gl-canvas-context').length === 1")
+        assert webgl_pixels(view, "resultant") > 100  # the points, drawn with WebGL
         drawn = view.evaluate("document.getElementById('resultant').data.slice(0, 2)"
                               ".reduce((n, t) => n + t.x.length, 0)")  # fmt: skip
-        assert points >= drawn > 20
         assert png_size(modebar_download(view, "resultant", "png")[0]) == (1600, 1000)
+        # The SVG has them as SVG paths, one a point, no picture of the WebGL canvas.
+        root = svg_root(modebar_download(view, "resultant", "svg")[0])
+        assert root.find(".//{http://www.w3.org/2000/svg}image") is None
+        paths = root.iter("{http://www.w3.org/2000/svg}path")
+        points = [p for p in paths if "point" in p.get("class", "").split()]
+        assert len(points) >= drawn > 20
         root = svg_root(modebar_download(view, "hysteresis", "svg")[0])
         assert (root.get("width"), root.get("height")) == ("1600", "1000")
         job_id = view.evaluate("window.bogieLab.sweep.id")
         data = download(view, lambda: view.click("#sweep-view [data-result=json]"))
         assert json.loads(data)["job"]["id"] == job_id
-        assert errors == []
+        assert view.evaluate("window.cspViolations") == [] and errors == []
     finally:
         view.close()
