@@ -15,7 +15,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
 
 from bogie.dynamics.system import System
 from bogie.errors import ConvergenceError, InputError
@@ -192,6 +191,8 @@ def locate_hopf(
 
     grid = np.linspace(low, high, scan_points)
     values = [growth(v) for v in grid]
+    from scipy.optimize import brentq  # (here: scipy.optimize costs ~0.5 s)
+
     for k in range(scan_points - 1):
         if (
             (values[k] < 0) != (values[k + 1] < 0)

@@ -25,7 +25,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import least_squares
 
 from bogie.dynamics.executors import Executor, SerialExecutor, Task
 from bogie.errors import BogieError, InputError
@@ -242,6 +241,8 @@ def least_squares_fit(
         return np.stack(columns, axis=1)
 
     def run() -> None:
+        from scipy.optimize import least_squares  # (here: scipy.optimize costs ~0.5 s)
+
         status, message, reached = 0, "", False
         try:
             result = least_squares(fun, start, jac=jac, bounds=(low, high), method="trf",

@@ -34,7 +34,6 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import minimize_scalar
 
 from bogie.dynamics.integration import Crossings, DeprecatedPeaks, Section, Trajectory
 from bogie.dynamics.shooting import (
@@ -258,6 +257,8 @@ def _switching_extrema(context: _Context, samples: NDArray[np.float64], T: float
             def value(tau: float, start: Vector = start, j: int = j, sign: float = sign) -> float:
                 end = start if tau <= 0 else context.shooting.flow(start, tau, mu)
                 return -sign * float(system.evaluate_switches(end, p)[j])
+
+            from scipy.optimize import minimize_scalar  # (here: scipy.optimize costs ~0.5 s)
 
             best = minimize_scalar(value, bounds=(0.0, 2 * dt), method="bounded",
                                    options={"xatol": 1e-9 * dt})  # fmt: skip

@@ -47,6 +47,14 @@ def test_the_light_modules_import_no_compiled_engine() -> None:
     code = f"import sys, {light}; print(sorted({{'numba', 'scipy'}} & set(sys.modules)))"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]"
+    # The app built (its routes need every study's options): the engine, not scipy's
+    # optimisers, which only the continuation, the calibration and the Hopf search call.
+    code = (
+        "import sys, app.main, app.settings; app.main.create_app(app.settings.load_settings()); "
+        "print(sorted({'scipy.optimize', 'scipy.signal'} & set(sys.modules)))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
     # ...and the package's front still gives the engine, on first use.
     code = "import bogie, sys; bogie.simulate; print('numba' in sys.modules)"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
