@@ -19,7 +19,7 @@ from pydantic.fields import FieldInfo
 
 from bogie.errors import BogieError, ConvergenceError, InputError, IntegrationError, ParameterError
 from bogie.studies import registry
-from bogie.studies.options import Flags, ParamsSpec
+from bogie.studies.options import Flags, ParamsSpec, error_text
 from bogie.studies.record_log import RecordLog
 from bogie.studies.registry import Record, Study
 
@@ -161,8 +161,7 @@ def _message(error: Any) -> str:
     if where[:1] == ["params"]:
         name = "--params" if "overrides" in where else "--preset"
     detail = ".".join(where[1:]) if where[:1] != ["params"] else ""
-    message = str(error["msg"]).removeprefix("Value error, ")
-    return f"{name}{' ' + detail if detail else ''}: {message}"
+    return f"{name}{' ' + detail if detail else ''}: {error_text(error)}"
 
 
 class Progress:

@@ -49,7 +49,7 @@ from bogie.model.params import PARAMETER_NAMES, BogieParams
 from bogie.model.system import BOGIE
 from bogie.studies.branches import is_critical_fold, max_abs_yw1
 from bogie.studies.continuation import STATE_SCALE, branch_settings, start_from_hopf
-from bogie.studies.options import ParamsSpec
+from bogie.studies.options import ParamsSpec, error_text
 from bogie.studies.simulate import SECTIONS
 from bogie.studies.stationary import hopf_point, hopf_type
 
@@ -560,7 +560,7 @@ def _bogie(params: Any) -> ParamsSpec:
         said = []
         for error in exc.errors():
             where = ".".join(["params", *map(str, error["loc"])])
-            said.append(f"{where}: {str(error['msg']).removeprefix('Value error, ')}")
+            said.append(f"{where}: {error_text(error)}")
         raise InputError("; ".join(said)) from None
 
 

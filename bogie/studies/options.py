@@ -167,6 +167,12 @@ class Integration(StudyOptions):
     atol: Tolerance = Field(1e-12, description="absolute tolerance")
 
 
+def error_text(error: Mapping[str, Any]) -> str:
+    """One error of a pydantic ValidationError in the words of the rule that raised it
+    (without pydantic's "Value error, " before a validator's own message)."""
+    return str(error["msg"]).removeprefix("Value error, ")
+
+
 def core_rule(build: Callable[..., Any], *args: Any, **fields: Any) -> Any:
     """The core's object, its BogieError as a validation error (the rules live there)."""
     try:
