@@ -30,7 +30,7 @@ SPEEDS, CROSSINGS = 700, 14
 # Runs in the page (by CDP, not subject to its CSP; the modules it imports are the page's).
 REDRAWS = """async ([speeds, crossings, repeats, svg]) => {
   const views = await import('/ui/views.js');
-  const { plotConfig } = await import('/ui/exports.js');
+  const { asSvg, plotConfig } = await import('/ui/exports.js');
   const records = [];
   for (let k = 0; k < speeds; k++) {
     const values = Array.from({ length: crossings }, (_, j) => 0.004 * Math.sin(k + j));
@@ -41,8 +41,7 @@ REDRAWS = """async ([speeds, crossings, repeats, svg]) => {
   }
   const figure = (n) => {
     const { data, layout } = views.resultantFigure(records.slice(0, n), 'up');
-    return { data: svg ? data.map((t) => (t.type === 'scattergl'
-      ? { ...t, type: 'scatter' } : t)) : data, layout };
+    return { data: svg ? asSvg(data) : data, layout };
   };
   const plot = document.createElement('div');
   plot.style.width = '1000px';

@@ -40,6 +40,7 @@ seconds = {group: sum(compile_kernels(group)) for group in KERNEL_GROUPS}
 print(json.dumps(seconds))
 """
 
+SERVER = "import app.main, app.settings; app.main.create_app(app.settings.load_settings())"
 FIRST_KERNELS = (
     "from bogie.studies.kernels import compile_kernels; sum(compile_kernels('integrator'))"
 )
@@ -56,10 +57,11 @@ def compile_time(cache: Path, niceness: int) -> dict[str, float]:
 
 def floors(cache: Path) -> dict[str, float]:
     """The least a start can take, each part in a fresh process on ``cache`` (best of three):
-    the interpreter alone, the server's imports (what it runs before it answers), and a
-    worker's (the engine imported and the integrator's kernels loaded from the cache)."""
+    the interpreter alone, the server's imports and its app built (what it does before it
+    answers), and a worker's (the engine imported, the integrator's kernels loaded from the
+    cache)."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
-    parts = {"interpreter": "pass", "server imports": "import app.main",
+    parts = {"interpreter": "pass", "server (imports, the app built)": SERVER,
              "worker (engine + integrator loaded)": FIRST_KERNELS}  # fmt: skip
     best = {}
     for name, code in parts.items():

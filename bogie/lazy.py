@@ -1,17 +1,22 @@
 """Lazy package exports: a package's ``__init__`` writes what it exports as imports under
 ``if TYPE_CHECKING:`` (what readers and type checkers see), and ``exports`` reads those
-statements from its source, so that each name is imported on its first use.
+statements from its source, so that each name is imported on its first use; a submodule is
+imported on its first use as an attribute too (``import bogie; bogie.model.presets``).
 
 Why: importing one light module of a package (``bogie.errors``, ``bogie.studies.options``)
 runs the ``__init__`` of every package above it, and eager re-exports there would import the
-compiled engine (numba, scipy: about a second). The service's own process needs the API and
-the studies' declarations, never the engine, which its workers import
-(``bench/bench_warm_start.py``; ``tests/test_architecture.py`` checks the server stays light).
+compiled engine (numba, scipy: about a second). The service's process then imports only what
+it uses: the API, the studies' declarations and, through them, numba and the integrator's
+front, but not scipy's optimisers (``tests/bogie/test_lazy.py``; ``bench/bench_warm_start.py``
+times a start). The sources must be installed (``exports`` reads the ``__init__``'s source).
 
     if TYPE_CHECKING:
         from bogie.model.system import BOGIE as BOGIE
     else:
         __getattr__, __dir__, __all__ = exports(__name__, __file__)
+
+A name exported so cannot be a submodule's too: importing the submodule would set the
+package's attribute to the module (``exports`` refuses it).
 """
 
 from __future__ import annotations
@@ -32,8 +37,12 @@ def _declared(source: str) -> dict[str, tuple[str, str]]:
     for node in ast.parse(source).body:
         if isinstance(node, ast.If) and ast.unparse(node.test) == "TYPE_CHECKING":
             for statement in node.body:
-                if not isinstance(statement, ast.ImportFrom) or statement.module is None:
-                    raise TypeError("only `from module import name` under TYPE_CHECKING")
+                if (
+                    not isinstance(statement, ast.ImportFrom)
+                    or statement.level
+                    or not (statement.module)
+                ):
+                    raise TypeError("only `from package.module import name` under TYPE_CHECKING")
                 for alias in statement.names:
                     origins[alias.asname or alias.name] = (statement.module, alias.name)
     return origins
@@ -52,9 +61,12 @@ def exports(
             raise TypeError(f"{package}.{name} is a submodule: no other export may take its name")
 
     def __getattr__(name: str) -> Any:
-        if name not in origins:
+        if name in origins:
+            module_name, attribute = origins[name]
+        elif not name.startswith("__") and importlib.util.find_spec(f"{package}.{name}"):
+            module_name, attribute = package, name  # a submodule, not exported
+        else:
             raise AttributeError(f"module {package!r} has no attribute {name!r}")
-        module_name, attribute = origins[name]
         if module_name == package:  # one of its own submodules
             value = importlib.import_module(f"{package}.{attribute}")
         else:

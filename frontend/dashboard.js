@@ -8,7 +8,7 @@ import {
   analysisFigures, branchFigure, classificationRanges, cyclesFigure, hysteresisFigure,
   resultantFigure, rootLocusFigure, sectionsFigure, studyFigure,
 } from "./views.js";
-import { nameFigure, plotConfig as exportConfig, resultButtons } from "./exports.js";
+import { asSvg, nameFigure, plotConfig as exportConfig, resultButtons } from "./exports.js";
 import { readView, writeView } from "./viewstate.js";
 import { Comparison, compareBox, compareBranchFigure, compareFigure } from "./compare.js";
 
@@ -32,8 +32,17 @@ const state = {
 };
 window.bogieLab = state;  // for the browser tests and for the curious
 
+// A browser without WebGL (no GPU, no software renderer) draws no scattergl point: SVG then.
+const WEBGL = (() => {
+  try {
+    return Boolean(document.createElement("canvas").getContext("webgl"));
+  } catch {
+    return false;
+  }
+})();
+
 function draw(element, figure) {
-  Plotly.react(element, figure.data, figure.layout, plotConfig);
+  Plotly.react(element, WEBGL ? figure.data : asSvg(figure.data), figure.layout, plotConfig);
 }
 
 function shownDirection() {

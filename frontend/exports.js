@@ -12,8 +12,9 @@ export function nameFigure(element, name) {
   names[element] = name;
 }
 
-// WebGL traces as SVG ones (the same data).
-const asSvg = (data) => data.map((trace) => (trace.type === "scattergl"
+// WebGL traces as SVG ones (the same data): for an SVG export, and for drawing in a browser
+// without WebGL.
+export const asSvg = (data) => data.map((trace) => (trace.type === "scattergl"
   ? { ...trace, type: "scatter" } : trace));
 
 // The figure of a plot as it is shown (zoom included), at the export's size and text size.

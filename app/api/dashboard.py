@@ -5,15 +5,20 @@ WebGL traces need no ``new Function``, which the page's Content-Security-Policy 
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import fastapi_swagger
-from fastapi import APIRouter, FastAPI
+from fastapi import APIRouter, FastAPI, Request, Response
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
 FRONTEND = Path(__file__).resolve().parents[2] / "frontend"
 PLOTLY_JS = FRONTEND / "vendor" / "plotly-strict.min.js"
+# Its validator: the sha256 that scripts/vendor_plotly.py recorded (a test checks the file's).
+PLOTLY_ETAG = '"{}"'.format(
+    json.loads((FRONTEND / "vendor" / "plotly-strict.json").read_text())["sha256"]
+)
 # Swagger UI 5 (it reads OpenAPI 3.1, as FastAPI writes it), shipped by fastapi-swagger.
 SWAGGER_UI = Path(fastapi_swagger.__file__).parent / "resources"
 
@@ -26,9 +31,13 @@ def dashboard() -> FileResponse:
 
 
 @router.get("/vendor/plotly.min.js")
-def plotly_js() -> FileResponse:
-    return FileResponse(PLOTLY_JS, media_type="text/javascript",
-                        headers={"Cache-Control": "public, max-age=86400"})  # fmt: skip
+def plotly_js(request: Request) -> Response:
+    # Revalidated at every load, sent again only when it changed: a browser never keeps an
+    # older bundle than the service's (an older one's WebGL traces were refused by the CSP).
+    headers = {"Cache-Control": "no-cache", "ETag": PLOTLY_ETAG}
+    if request.headers.get("if-none-match") == PLOTLY_ETAG:
+        return Response(status_code=304, headers=headers)
+    return FileResponse(PLOTLY_JS, media_type="text/javascript", headers=headers)
 
 
 def mount(app: FastAPI) -> None:

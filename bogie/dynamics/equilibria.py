@@ -191,7 +191,7 @@ def locate_hopf(
 
     grid = np.linspace(low, high, scan_points)
     values = [growth(v) for v in grid]
-    from scipy.optimize import brentq  # (here: scipy.optimize costs ~0.5 s)
+    from scipy.optimize import brentq  # (here: its import takes most of a second)
 
     for k in range(scan_points - 1):
         if (

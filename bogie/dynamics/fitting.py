@@ -241,7 +241,7 @@ def least_squares_fit(
         return np.stack(columns, axis=1)
 
     def run() -> None:
-        from scipy.optimize import least_squares  # (here: scipy.optimize costs ~0.5 s)
+        from scipy.optimize import least_squares  # (here: its import takes most of a second)
 
         status, message, reached = 0, "", False
         try:

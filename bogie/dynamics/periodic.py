@@ -258,7 +258,7 @@ def _switching_extrema(context: _Context, samples: NDArray[np.float64], T: float
                 end = start if tau <= 0 else context.shooting.flow(start, tau, mu)
                 return -sign * float(system.evaluate_switches(end, p)[j])
 
-            from scipy.optimize import minimize_scalar  # (here: scipy.optimize costs ~0.5 s)
+            from scipy.optimize import minimize_scalar  # (here: its import takes most of a second)
 
             best = minimize_scalar(value, bounds=(0.0, 2 * dt), method="bounded",
                                    options={"xatol": 1e-9 * dt})  # fmt: skip

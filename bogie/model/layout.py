@@ -17,6 +17,8 @@ own file only: after a change of the layout alone, delete ``bogie/model/__pycach
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -37,12 +39,18 @@ VECTOR_LAYOUT = (
 STATE_INDEX = {name: index for index, name in enumerate(STATE_NAMES)}
 
 
-def state(**components: float) -> NDArray[np.float64]:
-    """A state vector (14,) from named components, the rest zero: ``state(yw1=0.012)``."""
-    y = np.zeros(len(STATE_NAMES))
-    for name, value in components.items():
+def check_state_names(names: Iterable[str]) -> None:
+    """Raise InputError naming the first of ``names`` that is no state component."""
+    for name in names:
         if name not in STATE_INDEX:
             raise InputError(f"unknown state component {name!r}; known: {', '.join(STATE_NAMES)}")
+
+
+def state(**components: float) -> NDArray[np.float64]:
+    """A state vector (14,) from named components, the rest zero: ``state(yw1=0.012)``."""
+    check_state_names(components)
+    y = np.zeros(len(STATE_NAMES))
+    for name, value in components.items():
         y[STATE_INDEX[name]] = float(value)
     return y
 

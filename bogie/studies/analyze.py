@@ -37,7 +37,7 @@ from bogie.dynamics.lyapunov import (
 )
 from bogie.dynamics.spectra import Spectrum, power_spectrum
 from bogie.errors import InputError
-from bogie.model.equations import STATE_NAMES
+from bogie.model.layout import check_state_names
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, STATE_INDEX, state
 from bogie.studies.simulate import SECTIONS
@@ -139,9 +139,7 @@ def analyze(
     nearby trajectories)."""
     speed = _checked_speed(params, V)
     names = tuple(components)
-    for name in (*names, spectrum_component):
-        if name not in STATE_INDEX:
-            raise InputError(f"unknown state component {name!r}; known: {', '.join(STATE_NAMES)}")
+    check_state_names((*names, spectrum_component))
     if not 0 <= lyapunov <= BOGIE.dimension:
         raise InputError(f"lyapunov must be in [0, {BOGIE.dimension}]; got {lyapunov}")
     options: dict[str, Any] = {"method": method, "rtol": rtol, "atol": atol}

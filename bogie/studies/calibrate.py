@@ -509,7 +509,7 @@ class Request:
         request = cls(
             unknowns=tuple(_entry(Unknown, "unknowns", u) for u in _listed(data, "unknowns")),
             targets=tuple(_entry(Target, "targets", t) for t in _listed(data, "targets")),
-            params=_bogie(data.get("params", {})),
+            params=_read_params(data.get("params", {})),
             **settings,
         )
         validate(request.params.build(), request.unknowns, request.targets, request.prior)
@@ -551,7 +551,7 @@ class Request:
                          resume=resume)  # fmt: skip
 
 
-def _bogie(params: Any) -> ParamsSpec:
+def _read_params(params: Any) -> ParamsSpec:
     """A request's ``params`` as every study reads them (ParamsSpec); InputError naming
     what is wrong as the study options do (``params.overrides.mw: ...``)."""
     try:

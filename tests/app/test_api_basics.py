@@ -82,6 +82,13 @@ def test_the_page_gets_the_vendored_strict_plotly(client: TestClient) -> None:
     assert served.status_code == 200 and served.headers["content-type"].startswith(
         "text/javascript")  # fmt: skip
     assert hashlib.sha256(served.content).hexdigest() == record["sha256"]
+    # Revalidated at every load (a new bundle reaches every browser), not sent twice.
+    assert served.headers["cache-control"] == "no-cache"
+    assert served.headers["etag"] == f'"{record["sha256"]}"'
+    again = client.get("/vendor/plotly.min.js", headers={"If-None-Match": served.headers["etag"]})
+    assert again.status_code == 304 and again.content == b""
+    other = client.get("/vendor/plotly.min.js", headers={"If-None-Match": '"an older one"'})
+    assert other.status_code == 200 and other.content == served.content
     banner = re.match(rb"/\*\*\n\* plotly\.js \(strict - minified\) v(\S+)\n", served.content)
     assert banner is not None and banner[1].decode() == record["version"]
     assert (vendor / "LICENSE").read_text().startswith("MIT License")

@@ -6,6 +6,8 @@ from __future__ import annotations
 import importlib
 import subprocess
 import sys
+import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -30,6 +32,45 @@ def test_every_export_is_the_object_its_import_names(name: str) -> None:
         )
         assert getattr(package, export) is expected
         assert export in dir(package)
+
+
+def test_a_submodule_is_imported_on_its_first_use_as_an_attribute() -> None:
+    code = "import bogie; print(bogie.model.presets.DEFAULT, bogie.dynamics.integrate.__name__)"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.split() == ["gao2012", "integrate"]
+
+
+def _package(root: Path, init: str, **modules: str) -> None:
+    (root / "lazy_probe").mkdir()
+    (root / "lazy_probe" / "__init__.py").write_text(textwrap.dedent(init))
+    for name, source in modules.items():
+        (root / "lazy_probe" / f"{name}.py").write_text(source)
+
+
+INIT = """
+    from typing import TYPE_CHECKING
+    from bogie.lazy import exports
+    if TYPE_CHECKING:
+        {imports}
+    else:
+        __getattr__, __dir__, __all__ = exports(__name__, __file__)
+"""
+
+
+@pytest.mark.parametrize(
+    ("imports", "refused"),
+    [
+        ("from .tools import run as run", "only `from package.module import name`"),
+        ("import lazy_probe.tools as tools", "only `from package.module import name`"),
+        ("from lazy_probe.tools import tools as tools", "lazy_probe.tools is a submodule"),
+    ],
+)
+def test_what_a_lazy_package_cannot_declare(tmp_path: Path, imports: str, refused: str) -> None:
+    _package(tmp_path, INIT.format(imports=imports), tools="def run(): pass\ntools = run\n")
+    code = "import lazy_probe"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=tmp_path)  # fmt: skip
+    assert done.returncode == 1 and refused in done.stderr
 
 
 def test_an_unknown_name_is_an_attribute_error() -> None:

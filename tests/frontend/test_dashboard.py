@@ -353,13 +353,18 @@ def test_the_forms_come_from_the_study_declarations(page: Any, server: LiveServe
     page.screenshot(path=str(Path(server.database).with_name("any-study.png")))
 
 
-def test_the_page_runs_under_its_csp(browser: Any, server: LiveServer) -> None:
+@pytest.mark.parametrize("webgl", [True, False], ids=["webgl", "no-webgl"])
+def test_the_page_runs_under_its_csp(browser: Any, server: LiveServer, webgl: bool) -> None:
     """Scripts from the service only, no eval, no framing: the page, its plots and a sweep
     work with the Content-Security-Policy enforced, none of it refused; the resultant diagram
-    draws its points with WebGL (Plotly's strict bundle: no code generation)."""
+    draws its points with WebGL (Plotly's strict bundle: no code generation), and in a browser
+    without WebGL (no GPU, no software renderer) as SVG."""
     import time
 
-    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    own = None if webgl else browser.browser_type.launch(
+        executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu",
+                                        "--disable-software-rasterizer"])  # fmt: skip
+    page = (own or browser).new_page(viewport={"width": 1400, "height": 1000})
     page.add_init_script(RECORD_CSP_VIOLATIONS)
     errors: list[str] = []
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
@@ -379,13 +384,19 @@ def test_the_page_runs_under_its_csp(browser: Any, server: LiveServer) -> None:
         until("document.querySelector('#sweep-status').textContent.includes('succeeded')")
         until("(document.getElementById('resultant').data || []).some((t) => t.x.length > 0)")
         types = page.evaluate("document.getElementById('resultant')._fullData.map(t => t.type)")
-        assert types == ["scattergl", "scattergl", "scatter"]
         assert page.evaluate("document.querySelectorAll('.no-webgl').length") == 0
-        until("document.querySelectorAll('#resultant canvas.gl-canvas-context').length === 1")
-        assert webgl_pixels(page, "resultant") > 100
+        if webgl:
+            assert types == ["scattergl", "scattergl", "scatter"]
+            until("document.querySelectorAll('#resultant canvas.gl-canvas-context').length === 1")
+            assert webgl_pixels(page, "resultant") > 100
+        else:
+            assert types == ["scatter", "scatter", "scatter"]
+            assert page.evaluate("document.querySelectorAll('#resultant .point').length") > 100
         assert page.evaluate("window.cspViolations") == [] and errors == []
     finally:
         page.close()
+        if own is not None:
+            own.close()
 
 
 def test_the_api_page_renders_offline_under_its_csp(browser: Any, server: LiveServer) -> None:
