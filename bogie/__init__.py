@@ -23,11 +23,11 @@ if TYPE_CHECKING:  # the exports, each imported on first use (bogie.lazy)
     from bogie.errors import PresetNotFoundError as PresetNotFoundError
     from bogie.model import presets as presets
     from bogie.model.layout import STATE_NAMES as STATE_NAMES
+    from bogie.model.layout import state as state
     from bogie.model.params import BogieParams as BogieParams
     from bogie.model.system import BOGIE as BOGIE
     from bogie.model.system import jacobian as jacobian
     from bogie.model.system import rhs as rhs
-    from bogie.model.system import state as state
     from bogie.studies.simulate import SimulationResult as SimulationResult
     from bogie.studies.simulate import simulate as simulate
 else:

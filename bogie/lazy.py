@@ -39,8 +39,8 @@ def _declared(source: str) -> dict[str, tuple[str, str]]:
             for statement in node.body:
                 if (
                     not isinstance(statement, ast.ImportFrom)
-                    or statement.level
-                    or not (statement.module)
+                    or statement.level > 0  # relative
+                    or statement.module is None
                 ):
                     raise TypeError("only `from package.module import name` under TYPE_CHECKING")
                 for alias in statement.names:
