@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import shutil
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -45,18 +46,27 @@ def browser() -> Iterator[Any]:
         browser.close()
 
 
-@pytest.fixture
-def page(browser: Any, server: LiveServer) -> Iterator[Any]:
+@contextmanager
+def opened(browser: Any, server: LiveServer) -> Iterator[tuple[Any, list[str]]]:
+    """The dashboard in a new page, ready, with the errors its console and scripts report."""
     # Playwright's wait_for_function evaluates strings, which the page's CSP forbids; the CSP
     # itself is tested with a page that keeps it (test_the_page_runs_under_its_csp).
     page = browser.new_page(viewport={"width": 1400, "height": 1000}, bypass_csp=True)
     errors: list[str] = []
     page.on("pageerror", lambda error: errors.append(str(error)))
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-    page.goto(server.url)
-    page.wait_for_function("document.body.dataset.ready === 'true'", timeout=30_000)
-    yield page
-    page.close()
+    try:
+        page.goto(server.url)
+        page.wait_for_function("document.body.dataset.ready === 'true'", timeout=30_000)
+        yield page, errors
+    finally:
+        page.close()
+
+
+@pytest.fixture
+def page(browser: Any, server: LiveServer) -> Iterator[Any]:
+    with opened(browser, server) as (page, errors):
+        yield page
     # The only console errors allowed are the 422s the bad-input test provokes.
     assert [e for e in errors if "422" not in e] == []
 

@@ -20,6 +20,7 @@ from bogie.studies.sweep import record_to_dict, sweep
 from tests.app.live import LiveServer
 from tests.frontend.test_dashboard import (
     browser,  # noqa: F401  (the module's chromium)
+    opened,
     run_sweep,
     wait_status,
 )
@@ -37,15 +38,9 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
 
 @pytest.fixture
 def page(browser: Any, server: LiveServer) -> Iterator[Any]:  # noqa: F811
-    page = browser.new_page(viewport={"width": 1400, "height": 1000}, bypass_csp=True)
-    errors: list[str] = []
-    page.on("pageerror", lambda error: errors.append(str(error)))
-    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-    page.goto(server.url)
-    page.wait_for_function("document.body.dataset.ready === 'true'", timeout=30_000)
-    page.click("#editor-view summary")
-    yield page
-    page.close()
+    with opened(browser, server) as (page, errors):
+        page.click("#editor-view summary")
+        yield page
     for name in httpx2.get(f"{server.url}/api/v1/presets", timeout=10).json()["user"]:
         httpx2.delete(f"{server.url}/api/v1/presets/{name}", timeout=10)
     # The only console errors allowed: the refusals (422, 409) the bad-input tests provoke.
