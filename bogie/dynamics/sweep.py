@@ -7,8 +7,10 @@ next (the attractor is followed, as the resultant-bifurcation-diagram method pre
 cold start every value starts from the same disturbance (to find coexisting attractors).
 
 :func:`sweep_values` splits each direction's path into contiguous chunks run by an executor; a
-chunk after the first starts ``warmup`` values before its range, so that where the attractor is
-unique its records match the sequential sweep. With one chunk it is the sequential sweep.
+chunk after the first starts speculatively ``warmup`` values before its range, and its seam is
+then checked against the true path and recomputed where the two differ, so that the records are
+those of the sequential sweep whatever the number of workers. With one chunk it is the
+sequential sweep.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -88,6 +90,14 @@ class SweepRecord(DeprecatedPeaks, Outcome):
     classification: Classification
     final_state: NDArray[np.float64]
     refined: bool = False  # computed by refine_transitions, between two values of the grid
+    # The state the path hands to the next value: at the last Sigma1 crossing, so that where
+    # the previous value's integration happened to stop on the orbit (its phase) does not
+    # decide what the next value does (measured on gao2012: a start 0.05 s further along the
+    # cycle at 99.5 m/s changed the motion at 125.5 and 132-137 m/s); the final state where the
+    # motion does not cross Sigma1.
+    carried_state: NDArray[np.float64] | None = None
+    chunk: int = 0  # which of its direction's parallel chunks computed it (0: the first)
+    recomputed: bool = False  # on the true path after its chunk's speculative start (a seam)
 
 
 def _record(spec: SweepSpec, value: float, state: NDArray[np.float64], direction: str,
@@ -110,27 +120,10 @@ def _record(spec: SweepSpec, value: float, state: NDArray[np.float64], direction
         amplitudes=recorded.amplitudes[keep],
         classification=recorded.classification,
         final_state=recorded.final_state.copy(),
+        carried_state=(recorded.crossings.y[on1][-1] if on1.any() else recorded.final_state).copy(),
         refined=refined,
         **recorded.outcome(),
     )
-
-
-def follow(
-    spec: SweepSpec,
-    values: Sequence[float],
-    direction: str,
-    first_index: int = 0,
-    record_from: int = 0,
-) -> Iterator[SweepRecord]:
-    """Sweep ``values`` in the given order; yield records from position ``record_from`` on
-    (earlier values warm the attractor up), indexed from ``first_index``."""
-    state = spec.disturbance.copy()
-    for position, value in enumerate(values):
-        record = _record(spec, value, state, direction, first_index + position - record_from)
-        # A failed value restarts the next one from the disturbance.
-        state = record.final_state.copy() if record.success else spec.disturbance.copy()
-        if position >= record_from:
-            yield record
 
 
 def refinement_width(values: Sequence[float], width: float) -> float:
@@ -162,7 +155,8 @@ def refine_transition(
     low, high = before, after
     while abs(high.value - low.value) > width:
         middle = 0.5 * (low.value + high.value)
-        record = _record(spec, middle, low.final_state, low.direction, low.index, refined=True)
+        record = _record(spec, middle, carried_state(low), low.direction, low.index,
+                         refined=True)  # fmt: skip
         yield record
         if _changes(low, record):
             high = record
@@ -221,10 +215,107 @@ def refine_transitions(
             close()
 
 
-def _follow_task(
-    spec: SweepSpec, values: tuple[float, ...], direction: str, first_index: int, record_from: int
+# How far apart two records' section points may lie, relative to the motion's amplitude, for a
+# speculative chunk to be taken as on the true path (see seam_distance). Measured on both
+# presets at the default tolerances (DOP853, rtol 1e-8, atol 1e-12), 60 -> 140 m/s up and
+# 140 -> 110 down in steps of 0.5, 2, 4 and 8 chunks: a seam on one periodic attractor matched
+# at 2.8e-14 to 3.3e-11; the closest miss (the true path still converging onto the speculative
+# one's cycle, or on another) was 4.2e-5. A looser integration only costs recomputed values.
+SEAM_TOLERANCE = 1e-9
+
+
+def _next_start(spec: SweepSpec, record: SweepRecord) -> NDArray[np.float64]:
+    """The state the path carries from ``record`` to the next value (a failed value restarts
+    the next one from the disturbance)."""
+    if not record.success:
+        return spec.disturbance.copy()
+    return carried_state(record)
+
+
+def carried_state(record: SweepRecord) -> NDArray[np.float64]:
+    """The state ``record`` hands to the next value of its path (see ``carried_state``)."""
+    carried = record.final_state if record.carried_state is None else record.carried_state
+    return carried.copy()
+
+
+def follow(
+    spec: SweepSpec,
+    values: Sequence[float],
+    direction: str,
+    first_index: int = 0,
+    record_from: int = 0,
+    start: NDArray[np.float64] | None = None,
+    chunk: int = 0,
 ) -> Iterator[SweepRecord]:
-    return follow(spec, values, direction, first_index, record_from)
+    """Sweep ``values`` in the given order from ``start`` (default: the disturbance); yield
+    records from position ``record_from`` on (earlier values warm the attractor up), indexed
+    from ``first_index`` and marked as computed by ``chunk``."""
+    state = spec.disturbance.copy() if start is None else start.copy()
+    for position, value in enumerate(values):
+        record = _record(spec, value, state, direction, first_index + position - record_from)
+        state = _next_start(spec, record)
+        if position >= record_from:
+            yield replace(record, chunk=chunk)
+
+
+def _hausdorff(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    if len(a) == 0 or len(b) == 0:
+        return 0.0 if len(a) == len(b) else math.inf
+    distances = np.max(np.abs(a[:, None, :] - b[None, :, :]), axis=2)
+    return float(max(distances.min(axis=1).max(), distances.min(axis=0).max()))
+
+
+def seam_distance(a: SweepRecord, b: SweepRecord) -> float:
+    """How far two records of one value lie from showing the same motion: the Hausdorff
+    distance of their Sigma1 point sets and of their Sigma2 point sets (both: the two differ
+    where the motion is asymmetric), each component relative to its larger amplitude in the two
+    (a component nearly at rest in one and larger in the other differs by its whole size: that
+    residual is what a path carries over a symmetry breaking), or, with no crossings, of their
+    final states. Infinite unless both succeeded with one classification that can be compared
+    point by point: periodic or stationary. Irregular and transient motion never matches (two
+    samples of a chaotic set are never close point by point; an unsettled motion is not yet
+    the attractor), so a seam there is always recomputed. A stationary motion matches only
+    where its residual oscillations match: their size sets how soon the path hunts where the
+    zero solution loses its stability."""
+    if not (a.success and b.success) or a.classification.label != b.classification.label:
+        return math.inf
+    if a.classification.kind not in ("periodic", "stationary"):
+        return math.inf
+    if len(a.section1) + len(a.section2) + len(b.section1) + len(b.section2) == 0:
+        scale = np.maximum(np.abs(a.final_state), np.abs(b.final_state))
+        difference = np.abs(a.final_state - b.final_state)
+        return float(np.max(np.divide(difference, scale, out=np.zeros_like(scale),
+                                      where=scale > 0)))  # fmt: skip
+    scale = np.maximum(a.amplitudes, b.amplitudes)
+    if not np.all(np.isfinite(scale)):
+        return math.inf
+    scale = np.where(scale > 0, scale, 1.0)  # (a component at rest in both: its points are 0)
+    return max(_hausdorff(a.section1 / scale, b.section1 / scale),
+               _hausdorff(a.section2 / scale, b.section2 / scale))  # fmt: skip
+
+
+def _speculative_task(spec: SweepSpec, chunk: Chunk, direction: str, number: int
+                      ) -> Iterator[SweepRecord]:  # fmt: skip
+    return follow(spec, chunk.values, direction, chunk.first_index, chunk.warmup, chunk=number)
+
+
+def _rejoin_task(
+    spec: SweepSpec,
+    start: NDArray[np.float64],
+    speculative: Sequence[SweepRecord],
+    tolerance: float,
+) -> Iterator[tuple[SweepRecord, bool]]:
+    """Follow the true path from ``start`` over the values of a speculative chunk's records,
+    yielding each true record and whether it shows the motion the speculative one showed;
+    stop at the first that does (from there on the two paths are one)."""
+    state = start.copy()
+    for guess in speculative:
+        record = _record(spec, guess.value, state, guess.direction, guess.index)
+        rejoined = seam_distance(record, guess) <= tolerance
+        yield replace(record, chunk=guess.chunk, recomputed=True), rejoined
+        if rejoined:
+            return
+        state = _next_start(spec, record)
 
 
 class Chunk(NamedTuple):
@@ -247,6 +338,32 @@ def plan_chunks(path: Sequence[float], chunks: int, warmup: int) -> list[Chunk]:
     return plan
 
 
+def _streamed(executor: Executor, tasks: Sequence[Task]) -> Iterator[tuple[int, Any]]:
+    """The executor's stream of ``tasks``, closed (its work cancelled) when left early."""
+    stream = executor.stream(tasks)
+    try:
+        yield from stream
+    finally:
+        close = getattr(stream, "close", None)
+        if close is not None:
+            close()
+
+
+class _PathOrder:
+    """Releases final records of each direction in path order."""
+
+    def __init__(self, directions: Sequence[str]) -> None:
+        self._waiting: dict[str, dict[int, SweepRecord]] = {name: {} for name in directions}
+        self._next = dict.fromkeys(directions, 0)
+
+    def add(self, record: SweepRecord) -> Iterator[SweepRecord]:
+        waiting = self._waiting[record.direction]
+        waiting[record.index] = record
+        while self._next[record.direction] in waiting:
+            yield waiting.pop(self._next[record.direction])
+            self._next[record.direction] += 1
+
+
 def sweep_values(
     spec: SweepSpec,
     values: Sequence[float],
@@ -255,10 +372,22 @@ def sweep_values(
     executor: Executor | None = None,
     chunks_per_direction: int | None = None,
     warmup: int = 3,
+    tolerance: float = SEAM_TOLERANCE,
 ) -> Iterator[SweepRecord]:
     """Sweep the grid ``values`` (any order; "up" runs it increasing, "down" decreasing, "both"
-    both, in parallel where the executor has the workers). Records come in path order within
-    each direction; the two directions interleave."""
+    both, side by side where the executor has the workers). Records come in path order within
+    each direction; the two directions interleave.
+
+    Parallelism never changes the path: each direction's path is split into contiguous chunks
+    run at once, the first from the disturbance, the others speculatively, from the disturbance
+    ``warmup`` values before their range. Then, seam by seam in path order, the true path is
+    followed from the end of the chunk before over the speculative chunk's values until a record
+    shows the motion the speculative one showed (:func:`seam_distance` within ``tolerance``):
+    the true records up to there replace the speculative ones (marked ``recomputed``), the
+    speculative ones after it stand. A chaotic seam never matches, so its chunk is recomputed
+    whole. A speculative record is yielded only once its seam is settled (held back, never
+    replaced after it was yielded). Cold sweeps (no warm start) have no path: their chunks are
+    final as they are."""
     if direction not in DIRECTIONS:
         raise InputError(f"direction must be one of {DIRECTIONS}; got {direction!r}")
     if warmup < 0:
@@ -268,30 +397,47 @@ def sweep_values(
         raise InputError("the sweep has no values")
     executor = executor or SerialExecutor()
     directions = ["up", "down"] if direction == "both" else [direction]
-    # One chunk per worker: each further chunk costs ``warmup`` extra values and a cold start,
-    # whose transient may even settle on another attractor where several coexist (measured on
-    # the bogie: 2 chunks on 2 workers 1.74 s, 4 chunks 1.90 s, 6 chunks 2.28 s).
+    # One chunk per worker: each further chunk costs ``warmup`` extra values and at least one
+    # value recomputed on the true path (measured on the bogie: 2 chunks on 2 workers 1.74 s,
+    # 4 chunks 1.90 s, 6 chunks 2.28 s, before the seams were checked).
     per_direction = chunks_per_direction or max(1, executor.workers // len(directions))
-    tasks: list[Task] = []
-    task_direction: list[str] = []
-    for name in directions:
-        path = grid if name == "up" else grid[::-1]
-        for chunk in plan_chunks(path, per_direction, warmup):
-            tasks.append(Task(_follow_task, (spec, chunk.values, name, chunk.first_index,
-                                             chunk.warmup)))  # fmt: skip
-            task_direction.append(name)
+    plans = {name: plan_chunks(grid if name == "up" else grid[::-1], per_direction, warmup)
+             for name in directions}  # fmt: skip
+    tasks = [(name, number, chunk) for name in directions
+             for number, chunk in enumerate(plans[name])]  # fmt: skip
 
-    pending: dict[str, dict[int, SweepRecord]] = {name: {} for name in directions}
-    next_index = dict.fromkeys(directions, 0)
-    stream = executor.stream(tasks)
-    try:
-        for _, record in stream:
-            waiting = pending[record.direction]
-            waiting[record.index] = record
-            while next_index[record.direction] in waiting:
-                yield waiting.pop(next_index[record.direction])
-                next_index[record.direction] += 1
-    finally:
-        close = getattr(stream, "close", None)
-        if close is not None:
-            close()
+    order = _PathOrder(directions)
+    held: dict[tuple[str, int], list[SweepRecord]] = {}
+    path_end: dict[str, SweepRecord] = {}  # the last record of each path that is final
+    speculative = [Task(_speculative_task, (spec, chunk, name, number))
+                   for name, number, chunk in tasks]  # fmt: skip
+    for index, record in _streamed(executor, speculative):
+        name, number, _ = tasks[index]
+        if number == 0 or not spec.warm_start:
+            path_end[name] = record  # (a task's records come in order)
+            yield from order.add(record)
+        else:
+            held.setdefault((name, number), []).append(record)
+    if not spec.warm_start:
+        return
+
+    seams = {name: 1 for name in directions}
+    while any(seams[name] < len(plans[name]) for name in directions):
+        rejoining = [name for name in directions if seams[name] < len(plans[name])]
+        rejoins = [Task(_rejoin_task, (spec, _next_start(spec, path_end[name]),
+                                       held[(name, seams[name])], tolerance))
+                   for name in rejoining]  # fmt: skip
+        rejoined_at: dict[str, int] = {}
+        for index, (record, rejoined) in _streamed(executor, rejoins):
+            name = rejoining[index]
+            path_end[name] = record
+            yield from order.add(record)
+            if rejoined:
+                rejoined_at[name] = record.index
+        for name in rejoining:
+            rest = [r for r in held.pop((name, seams[name]))
+                    if r.index > rejoined_at.get(name, math.inf)]  # fmt: skip
+            for record in rest:
+                path_end[name] = record
+                yield from order.add(record)
+            seams[name] += 1

@@ -8,7 +8,7 @@ JSON format ``bogie.sweep`` version 1::
 
     {"format": "bogie.sweep", "version": 1,
      "params": {...}, "settings": {...}, "components": ["yt", "yw1"],
-     "records": [record, ...], "transitions": [transition, ...]}
+     "records": [record, ...], "transitions": [transition, ...], "chunks": [chunk, ...]}
 
     record = {"speed": 100.0 [m/s], "direction": "up" | "down", "index": 0,
               "refined": false,   # true: a bisection point between grid speeds (--refine)
@@ -20,7 +20,13 @@ JSON format ``bogie.sweep`` version 1::
                                  "asymmetry": 0.0 | null (incomparable),
                                  "amplitude": 0.0, "label": "..."},
               "stats": {"steps": ..., ...}, "status": "success", "message": "...",
-              "final_state": [14 numbers]}
+              "final_state": [14 numbers],     # at the end of the recording
+              "carried_state": [14 numbers],   # handed to the next speed (last Σ1 crossing)
+              "chunk": 0,          # which parallel chunk of its direction computed it
+              "recomputed": false} # on the true path after a speculative chunk's start
+
+    chunk = {"direction": "up", "chunk": 1, "first_index": 40, "first_speed": 80.0,
+             "speeds": 40, "recomputed": 1}   # per run of records of one chunk, path order
 
     transition = {"direction": "up", "before": 84.9, "after": 85.0, "label": "...",
                   "kind_before": "...", "kind_after": "..."}
@@ -45,6 +51,7 @@ from bogie.dynamics.sweep import (
     DIRECTIONS,
     SweepRecord,
     SweepSpec,
+    carried_state,
     refine_transitions,
     refinement_width,
     sweep_values,
@@ -202,6 +209,9 @@ def record_to_dict(record: SweepRecord, components: tuple[str, ...]) -> dict[str
         "status": record.status,
         "message": record.message,
         "final_state": record.final_state.tolist(),
+        "carried_state": carried_state(record).tolist(),
+        "chunk": record.chunk,
+        "recomputed": record.recomputed,
     }
 
 
@@ -232,7 +242,10 @@ def record_from_dict(data: dict[str, Any], components: tuple[str, ...]) -> Sweep
         status=data["status"],
         message=data["message"],
         final_state=np.asarray(data["final_state"], dtype=np.float64),
+        carried_state=np.asarray(data.get("carried_state", data["final_state"]), dtype=np.float64),
         refined=bool(data.get("refined", False)),
+        chunk=int(data.get("chunk", 0)),
+        recomputed=bool(data.get("recomputed", False)),
     )
 
 
@@ -279,6 +292,7 @@ class SweepResult:
             "components": list(self.components),
             "records": [record_to_dict(r, self.components) for r in self.records],
             "transitions": transitions,
+            "chunks": self.chunks(),
         }
 
     @classmethod
@@ -313,6 +327,24 @@ class SweepResult:
                              record.refined]
                         )  # fmt: skip
         return out.getvalue()
+
+    def chunks(self) -> list[dict[str, Any]]:
+        """Where the parallel chunks of each direction began, how many grid speeds each
+        gave and how many of those were recomputed on the true path (see
+        :func:`bogie.dynamics.sweep.sweep_values`): one entry per run of consecutive records
+        of one chunk (a resumed sweep's chunks count again from 0)."""
+        runs: list[dict[str, Any]] = []
+        for name in ("up", "down"):
+            previous = None
+            for record in (r for r in self.direction(name) if not r.refined):
+                if record.chunk != previous:
+                    runs.append({"direction": name, "chunk": record.chunk,
+                                 "first_index": record.index, "first_speed": record.value,
+                                 "speeds": 0, "recomputed": 0})  # fmt: skip
+                    previous = record.chunk
+                runs[-1]["speeds"] += 1
+                runs[-1]["recomputed"] += int(record.recomputed)
+        return runs
 
     def ranges(self, name: str) -> list[tuple[float, float, str]]:
         """Contiguous speed ranges of one direction with the same classification label."""

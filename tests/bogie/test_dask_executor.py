@@ -76,10 +76,10 @@ def test_a_stop_event_cancels_the_stream(client: Any) -> None:
     stop = threading.Event()
     spec = breaker_spec(transient=20.0, record=10.0)
     from bogie.dynamics.executors import Task
-    from bogie.dynamics.sweep import _follow_task
+    from bogie.dynamics.sweep import follow
 
     stream = DaskExecutor(client).stream(
-        [Task(_follow_task, (spec, tuple(np.linspace(-0.4, -0.1, 40)), "up", 0, 0))], stop=stop
+        [Task(follow, (spec, tuple(np.linspace(-0.4, -0.1, 40)), "up"))], stop=stop
     )
     next(stream)
     stop.set()

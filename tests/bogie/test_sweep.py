@@ -16,10 +16,12 @@ from bogie.dynamics import Section
 from bogie.dynamics.classify import ClassifyOptions
 from bogie.dynamics.executors import ProcessExecutor, SerialExecutor
 from bogie.dynamics.sweep import (
+    SEAM_TOLERANCE,
     SweepSpec,
     plan_chunks,
     refine_transitions,
     refinement_width,
+    seam_distance,
     sweep_values,
 )
 from bogie.errors import InputError
@@ -329,3 +331,103 @@ def test_a_long_period_is_found_from_a_recording_extended_for_it() -> None:
     # multiples of pi/24 where Sigma1 meets it at even ones.)
     assert long.classification.label == "periodic 24/24, asymmetric"
     assert len(long.section1) >= 72  # three periods were recorded
+
+
+def test_a_seam_on_another_attractor_is_recomputed_from_the_true_path() -> None:
+    # Warm from z = 0.01 on the symmetric side, the true path carries z ~ 1e-34 over the
+    # pitchfork and stays symmetric for hundreds of time units; the second chunk starts cold
+    # at -0.1 from z = 0.01, keeps z ~ 1e-11 and leaves the symmetric cycle at 0.2. Its
+    # residual z is no match for the true one, so its every record is recomputed: the records
+    # are the sequential ones, bit for bit.
+    spec = breaker_spec(transient=200.0, record=40.0)
+    mus = [-0.3, -0.2, -0.1, 0.1, 0.2]
+    sequential = list(sweep_values(spec, mus, "up"))
+    chunked = list(sweep_values(spec, mus, "up", chunks_per_direction=2, warmup=1))
+    assert [r.classification.symmetric for r in sequential] == [True] * 5
+    assert _same(sequential, chunked)
+    assert [(r.chunk, r.recomputed) for r in chunked] == [(0, False)] * 2 + [(1, True)] * 3
+    # The speculative chunk alone did reach the asymmetric cycles.
+    from bogie.dynamics.sweep import follow
+
+    guessed = list(follow(spec, [-0.2, -0.1, 0.1, 0.2], "up", record_from=1))
+    assert guessed[-1].classification.symmetric is False
+
+
+def test_a_seam_on_the_same_attractor_rejoins_at_its_first_value() -> None:
+    # From z = 0 the motion stays on the symmetric subspace (z exactly 0): one cycle per value.
+    spec = breaker_spec(transient=100.0, record=30.0, disturbance=np.array([1.0, 0.0, 0.0]))
+    mus = [-0.4, -0.35, -0.3, -0.25, -0.2, -0.15]
+    sequential = list(sweep_values(spec, mus, "up"))
+    chunked = list(sweep_values(spec, mus, "up", chunks_per_direction=3, warmup=1))
+    assert [(r.chunk, r.recomputed) for r in chunked] == [
+        (0, False), (0, False), (1, True), (1, False), (2, True), (2, False)
+    ]  # fmt: skip
+    for a, b in zip(sequential, chunked, strict=True):
+        assert a.classification.label == b.classification.label
+        assert seam_distance(a, b) <= SEAM_TOLERANCE
+    # The first seam's record is the true path's own: computed from its state, bit for bit.
+    assert np.array_equal(sequential[2].section1, chunked[2].section1)
+
+
+def test_seam_distance_tells_motions_apart() -> None:
+    spec = breaker_spec(transient=100.0, record=30.0, disturbance=np.array([1.0, 0.0, 0.0]))
+    [symmetric] = sweep_values(spec, [-0.2], "up")
+    [again] = sweep_values(replace(spec, disturbance=symmetric.carried_state), [-0.2], "up")
+    assert seam_distance(symmetric, again) <= SEAM_TOLERANCE
+    assert seam_distance(symmetric, symmetric) == 0.0
+    [asymmetric] = sweep_values(breaker_spec(transient=100.0, record=30.0), [0.2], "up")
+    assert asymmetric.classification.symmetric is False
+    mirror = replace(asymmetric, section1=asymmetric.section2, section2=asymmetric.section1)
+    assert seam_distance(asymmetric, mirror) > 0.1  # the other branch of the pitchfork
+    residual = replace(again, section1=np.add(again.section1, [0.0, 1e-6]))  # z moves in one
+    assert seam_distance(again, residual) >= 1.0
+    failed = replace(again, status="step_too_small")
+    assert seam_distance(symmetric, failed) == math.inf
+    irregular = replace(again, classification=replace(again.classification, kind="irregular"))
+    assert seam_distance(irregular, irregular) == math.inf  # chaos never matches
+
+
+def test_the_carried_state_is_the_last_sigma1_crossing() -> None:
+    [record] = sweep_values(breaker_spec(transient=50.0, record=20.0), [-0.3], "up")
+    assert record.carried_state is not None
+    assert record.carried_state[1] == pytest.approx(0.0, abs=1e-12)  # on the section y = 0
+    assert np.array_equal(record.carried_state[[0, 2]], record.section1[-1])
+    assert not np.array_equal(record.carried_state, record.final_state)
+
+
+def test_where_the_previous_value_stopped_on_the_cycle_does_not_change_the_next() -> None:
+    # Started from two points of one hunting cycle (a tenth of a second apart), the sweep
+    # hands both on at the same phase: the next speeds' records agree to the integration error.
+    from bogie.dynamics import integrate
+    from bogie.dynamics.sweep import follow
+    from bogie.studies.sweep import bogie_sweep_spec
+
+    spec = bogie_sweep_spec(REFERENCE, disturbance=bogie.state(yw1=0.012))
+    [settled] = follow(spec, [95.0], "up")
+    later = integrate(spec.system, spec.vector(95.0), settled.final_state, 0.1,
+                      **spec.integrator).y_final  # fmt: skip
+    one = list(follow(spec, [95.0, 95.5, 96.0], "up", start=settled.final_state))
+    two = list(follow(spec, [95.0, 95.5, 96.0], "up", start=later))
+    for a, b in zip(one[1:], two[1:], strict=True):
+        assert a.classification.label == b.classification.label == "periodic 1/1, symmetric"
+        assert seam_distance(a, b) < 1e-9
+        assert np.allclose(a.carried_state, b.carried_state, rtol=1e-7, atol=1e-12)
+
+
+def test_the_document_says_where_the_chunks_began_and_what_was_recomputed() -> None:
+    spec = breaker_spec(transient=200.0, record=40.0)
+    records = list(sweep_values(spec, [-0.3, -0.2, -0.1, 0.1, 0.2], "up",
+                                chunks_per_direction=2, warmup=1))  # fmt: skip
+    result = SweepResult(REFERENCE, components=("x", "z"), records=records)
+    data = json.loads(json.dumps(result.to_dict()))
+    assert data["chunks"] == [
+        {"direction": "up", "chunk": 0, "first_index": 0, "first_speed": -0.3, "speeds": 2,
+         "recomputed": 0},
+        {"direction": "up", "chunk": 1, "first_index": 2, "first_speed": -0.1, "speeds": 3,
+         "recomputed": 3},
+    ]  # fmt: skip
+    again = SweepResult.from_dict(data)
+    assert [(r.chunk, r.recomputed) for r in again.records] == [(r.chunk, r.recomputed)
+                                                                for r in records]  # fmt: skip
+    assert np.array_equal(again.records[-1].carried_state, records[-1].carried_state)
+    assert again.to_dict() == data

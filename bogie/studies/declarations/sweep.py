@@ -138,7 +138,8 @@ def run(options: SweepOptions, executor: Executor, done: Sequence[Record]) -> It
             continue
         resumed = base
         if stored and options.warm_start and stored[-1]["status"] == "success":
-            resumed = replace(base, disturbance=np.array(stored[-1]["final_state"]))
+            carried = stored[-1].get("carried_state", stored[-1]["final_state"])
+            resumed = replace(base, disturbance=np.array(carried))
         for record in sweep_values(resumed, remaining, name, executor=executor,
                                    warmup=options.warmup):  # fmt: skip
             record = replace(record, index=record.index + len(stored))
@@ -191,6 +192,11 @@ def summary(document: Record) -> str:
         lines += [f"  {a:8.3f} .. {b:8.3f} m/s  {label}" for a, b, label in spans]
         for t in result.transitions().get(direction, []):
             lines.append(f"  transition {t.before:.10g} -> {t.after:.10g} m/s: {t.label}")
+        chunks = [c for c in result.chunks() if c["direction"] == direction]
+        if len(chunks) > 1:
+            lines.append("  parallel chunks from " + ", ".join(
+                f"{c['first_speed']:g} m/s ({c['recomputed']} of {c['speeds']} recomputed)"
+                for c in chunks))  # fmt: skip
     failed = [r for r in result.records if not r.success]
     if failed:
         lines.append(
