@@ -379,7 +379,11 @@ def test_seam_distance_tells_motions_apart() -> None:
     assert asymmetric.classification.symmetric is False
     mirror = replace(asymmetric, section1=asymmetric.section2, section2=asymmetric.section1)
     assert seam_distance(asymmetric, mirror) > 0.1  # the other branch of the pitchfork
-    residual = replace(again, section1=np.add(again.section1, [0.0, 1e-6]))  # z moves in one
+    residual = replace(
+        again,
+        section1=np.add(again.section1, [0.0, 1e-6]),
+        amplitudes=np.add(again.amplitudes, [0.0, 1e-6]),
+    )  # z moves in one
     assert seam_distance(again, residual) >= 1.0
     failed = replace(again, status="step_too_small")
     assert seam_distance(symmetric, failed) == math.inf
