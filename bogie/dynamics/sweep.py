@@ -219,8 +219,9 @@ def refine_transitions(
 # speculative chunk to be taken as on the true path (see seam_distance). Measured on both
 # presets at the default tolerances (DOP853, rtol 1e-8, atol 1e-12), 60 -> 140 m/s up and
 # 140 -> 110 down in steps of 0.5, 2, 4 and 8 chunks: a seam on one periodic attractor matched
-# at 2.8e-14 to 3.3e-11; the closest miss (the true path still converging onto the speculative
-# one's cycle, or on another) was 4.2e-5. A looser integration only costs recomputed values.
+# at 2.8e-14 to 3.3e-11; a true path still converging onto the speculative one's cycle missed
+# by 6e-9 and 1.6e-9, then matched at 4.9e-10; on other attractors the misses were 4e-5 and
+# more. A looser integration only costs recomputed values.
 SEAM_TOLERANCE = 1e-9
 
 
