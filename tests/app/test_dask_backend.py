@@ -55,3 +55,19 @@ def test_jobs_run_on_the_cluster(cluster: Any, tmp_path: Path) -> None:
             while any(dask.processing().values()) and time.monotonic() < deadline:
                 time.sleep(0.05)
             assert not any(dask.processing().values())  # its tasks stopped
+
+
+def test_a_sweep_on_the_cluster_follows_the_sequential_path(cluster: Any, tmp_path: Path) -> None:
+    from bogie.studies.sweep import SweepResult
+    from tests.bogie.test_path_true_sweeps import motion_differences, sequential
+
+    settings = load_settings(database=tmp_path / "jobs.sqlite",
+                             dask_scheduler=cluster.scheduler_address)  # fmt: skip
+    with TestClient(create_app(settings), base_url=BASE_URL) as client:
+        job = submit(client, {"kind": "sweep", "params": {"preset": "gao2012"}, "v_start": 140.0,
+                              "v_end": 110.0, "dv": -0.5, "direction": "down"})  # fmt: skip
+        assert read_events(client, job["id"])[-1]["data"]["status"] == "succeeded"
+        document = client.get(f"/api/v1/jobs/{job['id']}/result").json()
+    assert not motion_differences(sequential("gao2012", "down"),
+                                  SweepResult.from_dict(document).records)  # fmt: skip
+    assert [c["first_speed"] for c in document["chunks"]] == [140.0, 125.0]
