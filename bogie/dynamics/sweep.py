@@ -18,6 +18,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from typing import Any, NamedTuple
 
@@ -339,11 +340,12 @@ def plan_chunks(path: Sequence[float], chunks: int, warmup: int) -> list[Chunk]:
     return plan
 
 
-def _streamed(executor: Executor, tasks: Sequence[Task]) -> Iterator[tuple[int, Any]]:
+@contextmanager
+def _streamed(executor: Executor, tasks: Sequence[Task]) -> Iterator[Iterator[tuple[int, Any]]]:
     """The executor's stream of ``tasks``, closed (its work cancelled) when left early."""
     stream = executor.stream(tasks)
     try:
-        yield from stream
+        yield stream
     finally:
         close = getattr(stream, "close", None)
         if close is not None:
@@ -412,29 +414,31 @@ def sweep_values(
     path_end: dict[str, SweepRecord] = {}  # the last record of each path that is final
     speculative = [Task(_speculative_task, (spec, chunk, name, number))
                    for name, number, chunk in tasks]  # fmt: skip
-    for index, record in _streamed(executor, speculative):
-        name, number, _ = tasks[index]
-        if number == 0 or not spec.warm_start:
-            path_end[name] = record  # (a task's records come in order)
-            yield from order.add(record)
-        else:
-            held.setdefault((name, number), []).append(record)
+    with _streamed(executor, speculative) as stream:
+        for index, record in stream:
+            name, number, _ = tasks[index]
+            if number == 0 or not spec.warm_start:
+                path_end[name] = record  # (a task's records come in order)
+                yield from order.add(record)
+            else:
+                held.setdefault((name, number), []).append(record)
     if not spec.warm_start:
         return
 
-    seams = {name: 1 for name in directions}
+    seams = dict.fromkeys(directions, 1)
     while any(seams[name] < len(plans[name]) for name in directions):
         rejoining = [name for name in directions if seams[name] < len(plans[name])]
         rejoins = [Task(_rejoin_task, (spec, _next_start(spec, path_end[name]),
                                        held[(name, seams[name])], tolerance))
                    for name in rejoining]  # fmt: skip
         rejoined_at: dict[str, int] = {}
-        for index, (record, rejoined) in _streamed(executor, rejoins):
-            name = rejoining[index]
-            path_end[name] = record
-            yield from order.add(record)
-            if rejoined:
-                rejoined_at[name] = record.index
+        with _streamed(executor, rejoins) as stream:
+            for index, (record, rejoined) in stream:
+                name = rejoining[index]
+                path_end[name] = record
+                yield from order.add(record)
+                if rejoined:
+                    rejoined_at[name] = record.index
         for name in rejoining:
             rest = [r for r in held.pop((name, seams[name]))
                     if r.index > rejoined_at.get(name, math.inf)]  # fmt: skip
