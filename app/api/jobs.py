@@ -31,7 +31,7 @@ from app.jobs.results import Format, RenderedResults, parts, render
 from app.jobs.service import JobService, end_event
 from app.jobs.specs import job_create, kinds, limit_errors, parse_spec
 from app.jobs.store import Job, UnknownJob
-from bogie.errors import BogieError, InputError
+from bogie.errors import BogieError
 
 router = APIRouter(prefix="/jobs", tags=["jobs"])
 JobId = Annotated[str, Path(pattern="^[0-9a-f]{32}$", description="the job's id")]
@@ -53,6 +53,10 @@ CONCURRENT_READS = 2
 # A result is assembled from all its job's records at once: one at a time (the memory of one
 # job's records); a request for the same finished job waiting meanwhile then finds it made.
 CONCURRENT_BUILDS = 1
+SEEN_STATUS = (
+    "the status the caller saw: the delete is done only while the job has it (409 "
+    "otherwise, and nothing is done)"
+)
 ENDED = (*(s for s in JobStatus if s.finished), JobStatus.INTERRUPTED)
 
 
@@ -114,12 +118,7 @@ def submission_router(resolve_presets: Callable[[Any], Any] | None = None) -> AP
         errors = limit_errors(spec, settings)
         if errors:
             raise RequestValidationError(errors)
-        try:
-            return JobPublic.of(jobs.submit(spec))
-        except InputError as exc:  # a calibration target the model cannot compute at the start
-            error = {"loc": ("body", "targets"), "msg": str(exc), "type": "value_error",
-                     "input": None}  # fmt: skip
-            raise RequestValidationError([error]) from None
+        return JobPublic.of(jobs.submit(spec))
 
     # The body's type is made here, not in this module's namespace (where the string
     # annotations are looked up).
@@ -157,8 +156,13 @@ async def get_job(jobs: Jobs, job_id: JobId) -> JobPublic:
     summary="Cancel an unfinished job (200), or delete a finished one with its data (204)",
     responses={204: {"description": "deleted"}},
 )
-def delete_job(request: Request, jobs: Jobs, job_id: JobId) -> Any:
-    cancelled = jobs.delete(job_id)
+def delete_job(
+    request: Request,
+    jobs: Jobs,
+    job_id: JobId,
+    status: Annotated[JobStatus | None, Query(description=SEEN_STATUS)] = None,
+) -> Any:
+    cancelled = jobs.delete(job_id, status)
     if cancelled is None:
         request.app.state.results.forget(job_id)
         return Response(status_code=204)

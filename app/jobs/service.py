@@ -8,7 +8,8 @@ out its actions. Policy:
 - Every submission is a new job (identical submissions are computed again: a result is cheap
   next to the confusion of jobs that share records).
 - ``DELETE`` cancels a queued, running or interrupted job (its records stay); a finished job is
-  deleted with its records.
+  deleted with its records. A delete that names the status its caller saw is done only in it
+  (409 otherwise): a cancel that comes after its job finished deletes nothing.
 - On start, jobs a stopped or killed server left running are marked interrupted, and resumed
   after their last stored record when ``settings.resume_interrupted`` (the default); otherwise
   ``resume`` does it on request. Queued jobs are queued again. A job a killed server left
@@ -35,10 +36,10 @@ from dataclasses import replace
 from typing import Any
 
 from app.jobs.hub import EventHub, Published
-from app.jobs.lifecycle import Action, Event, JobStatus, transition
+from app.jobs.lifecycle import Action, Event, InvalidTransition, JobStatus, transition
 from app.jobs.pool import CpuBudgetSpent
 from app.jobs.runners import run_job
-from app.jobs.specs import options_of, parse_spec, study_of
+from app.jobs.specs import parse_spec, study_of
 from app.jobs.store import Job, JobStore, StoreError, StoreFull, UnknownJob
 from app.settings import Settings
 from bogie.dynamics.executors import Cancelled, Executor
@@ -191,24 +192,13 @@ class JobService:
     # -- what the routes call -------------------------------------------------------------
 
     def submit(self, spec: Any) -> Job:
-        """Store and queue the job (a request model of ``app.jobs.specs``). The records a
-        study makes at submission (a calibration's first evaluation, at the base values) are
-        made here, on the pool, and stored first: where they cannot be made this raises that
-        InputError and stores nothing."""
-        self._check_queue()  # before the first records are made
-        study = study_of(spec)
-        first = study.first(options_of(spec), self.executor) if study.first else []
+        """Store and queue the job (a request model of ``app.jobs.specs``): one row, written
+        at once, and no study code (a calibration's first evaluation is the job's first
+        record, made on the pool as the job runs). ServiceBusy when the queue is full."""
         with self._lock:  # the count and the new job together
             self._check_queue()
             job = self.store.create(spec.kind, spec.model_dump(mode="json"),
-                                    total=study.cost(spec).progress)  # fmt: skip
-            try:
-                for record in first:
-                    self.store.append(job.id, finite_json(record), done=1)
-                job = self.store.get(job.id) if first else job  # as queued
-            except BaseException:
-                self._forget(job.id)  # not half a job (the store failed: a full disk)
-                raise
+                                    total=study_of(spec).cost(spec).progress)  # fmt: skip
         self._queue.put(job.id)
         return job
 
@@ -218,12 +208,6 @@ class JobService:
         waiting = self.store.count_jobs(JobStatus.QUEUED)
         if waiting >= self.settings.max_queued_jobs:
             raise ServiceBusy(f"{waiting} jobs are waiting; try again later")
-
-    def _forget(self, job_id: str) -> None:
-        try:
-            self.store.delete(job_id)
-        except Exception as exc:  # it stays queued, and runs at the next start
-            log.error("job %s could not be removed after its submission failed: %s", job_id, exc)
 
     def store_problem(self) -> str | None:
         """What keeps the store from taking a write (a full disk, a read-only or corrupt
@@ -264,10 +248,16 @@ class JobService:
         with self._lock:
             return self._apply(self.get(job_id), Event.CANCEL, finished=time.time())
 
-    def delete(self, job_id: str) -> Job | None:
-        """Cancel an unfinished job (returned), or delete a finished one (None)."""
+    def delete(self, job_id: str, seen: JobStatus | None = None) -> Job | None:
+        """Cancel an unfinished job (returned), or delete a finished one (None). With
+        ``seen`` (the status the caller saw) only a job still in it: InvalidTransition
+        otherwise, and nothing is done (a cancel that comes after the job finished must not
+        delete its records)."""
         with self._lock:
             job = self.get(job_id)
+            if seen is not None and job.status is not seen:
+                raise InvalidTransition(f"the job is {job.status.value}, not {seen.value}: "
+                                        "nothing was done")  # fmt: skip
             if not job.status.finished:
                 return self._apply(job, Event.CANCEL, finished=time.time())
             self.store.delete(job_id)

@@ -53,11 +53,6 @@ def study_of(spec: BaseModel) -> Study:
     return registry.get(spec.kind)  # type: ignore[attr-defined]
 
 
-def options_of(spec: BaseModel) -> Any:
-    """The study's own options model of a request (it pickles: the job model is dynamic)."""
-    return parse_spec(spec.model_dump())
-
-
 def parse_spec(data: dict[str, Any]) -> Any:
     """A stored spec (``model_dump(mode="json")``) back as the study's options."""
     return registry.get(data["kind"]).parse({k: v for k, v in data.items() if k != "kind"})

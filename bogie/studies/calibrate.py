@@ -532,15 +532,6 @@ class Request:
             "max_evaluations": self.max_evaluations, "tolerance": self.tolerance,
         }  # fmt: skip
 
-    def start(self, executor: Executor | None = None) -> Evaluation:
-        """The first evaluation of :meth:`run` (at the base values), made on ``executor``: it
-        raises the InputError of a target the model cannot reach there. The service makes it
-        when a calibration is submitted (to answer 422) and stores it as the job's first
-        record."""
-        problem = _problem(self.params.build(), self.unknowns, self.targets, self.v_min, self.v_max,
-                           self.prior)  # fmt: skip
-        return _evaluation(problem, _start(problem, executor), 0)
-
     def run(
         self, executor: Executor | None = None, resume: Sequence[Mapping[str, Any]] = ()
     ) -> Iterator[Evaluation | Calibration]:

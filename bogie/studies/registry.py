@@ -96,8 +96,6 @@ class Study:
     note: Callable[[Record], str | None] = lambda record: None
     failed: Callable[[Record], bool] = lambda document: False
     figure: Callable[[Record], Any] | None = None
-    # Records made when a job is submitted (their InputError answers the request), or None.
-    first: Callable[[Any, Executor], list[Record]] | None = None
     command: str | None = None  # the CLI's subcommand, when it is not the name
     unit: str = "records"  # what progress counts
     counts: Callable[[Record], bool] = lambda record: True  # whether a record is progress

@@ -111,6 +111,42 @@ def test_delete_cancels_a_running_job_within_a_second_then_deletes_it(client: Te
     assert client.delete(f"/api/v1/jobs/{job['id']}").status_code == 404
 
 
+def test_a_delete_naming_the_status_it_saw_does_nothing_once_the_job_changed(
+    client: TestClient,
+) -> None:
+    """A DELETE meant to cancel a running job that comes after the job finished (it waited
+    behind other requests) must not delete the job's records: with ``status`` it is done only
+    in that status, 409 otherwise."""
+    running = submit(client, LONG_SWEEP)
+    read_events(client, running["id"], stop_after=1)
+    refused = client.delete(f"/api/v1/jobs/{running['id']}", params={"status": "queued"})
+    assert refused.status_code == 409 and "running, not queued" in refused.json()["detail"]
+    cancelled = client.delete(f"/api/v1/jobs/{running['id']}", params={"status": "running"})
+    assert cancelled.status_code == 200 and cancelled.json()["status"] == "cancelled"
+    done = submit(client, SWEEP | {"direction": "up", "v_end": 90.0})
+    finished = wait_for(client, done["id"], "succeeded")
+    late = client.delete(f"/api/v1/jobs/{done['id']}", params={"status": "running"})
+    assert late.status_code == 409 and "succeeded, not running" in late.json()["detail"]
+    kept = client.get(f"/api/v1/jobs/{done['id']}/result").json()
+    assert kept["job"]["status"] == "succeeded" and len(kept["records"]) == finished["records"]
+    named = client.delete(f"/api/v1/jobs/{done['id']}", params={"status": "succeeded"})
+    assert named.status_code == 204
+    assert client.get(f"/api/v1/jobs/{done['id']}").status_code == 404
+
+
+def test_a_submission_runs_no_study_code_while_the_workers_are_busy(client: TestClient) -> None:
+    """A calibration's first evaluation is its job's first record, made on a worker as the
+    job runs: a submission while the workers are busy is stored and answered at once (no
+    records yet), and the service goes on answering."""
+    busy = submit(client, LONG_SWEEP)
+    read_events(client, busy["id"], stop_after=1)
+    waiting = [submit(client, CALIBRATION) for _ in range(3)]
+    assert [(job["status"], job["records"]) for job in waiting] == [("queued", 0)] * 3
+    assert client.get("/api/v1/health").status_code == 200
+    for job in [busy, *waiting]:
+        assert client.delete(f"/api/v1/jobs/{job['id']}").json()["status"] == "cancelled"
+
+
 def test_cancel_stops_an_unfinished_job_and_never_deletes(client: TestClient) -> None:
     """POST /cancel: no race with the job's end (a DELETE of a job that has just finished
     deletes it): a finished job is kept and the answer is 409."""
@@ -220,6 +256,20 @@ def test_list_filter_and_page(client: TestClient) -> None:
         if j["kind"] == "continuation"]  # fmt: skip
 
 
+def test_a_calibration_out_of_reach_at_its_start_fails_as_a_job_saying_why(
+    serial_client: TestClient,
+) -> None:
+    """Where the model cannot compute a target at the base values the job fails with the
+    core's reason (the evaluation runs in the job, not in the request)."""
+    body = {"kind": "calibration", "params": REFERENCE, "v_max": 85,
+            "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
+            "targets": [{"quantity": "fold_speed", "value": 75}]}  # fmt: skip
+    job = submit(serial_client, body)
+    failed = wait_for(serial_client, job["id"], "failed")
+    assert "InputError" in failed["error"]
+    assert "the target fold_speed cannot be computed from the start" in failed["error"]
+
+
 # The Hopf point of the reference bogie with kpy = 4e6 N/m and ksy = 2e5 N/m.
 CALIBRATION = {
     "kind": "calibration",
@@ -232,8 +282,9 @@ CALIBRATION = {
 
 
 def test_calibration_job_fits_two_parameters_as_python_does(client: TestClient) -> None:
-    """On the pool (two workers): the evaluations stream as they are made, the first already
-    stored at submission; the answer is Python's (serial), evaluation for evaluation."""
+    """On the pool (two workers): the evaluations stream as they are made, the first one too
+    (made as the job runs, not at submission); the answer is Python's (serial), evaluation
+    for evaluation."""
     from bogie.studies.calibrate import Calibration, Request
 
     request = Request.from_dict({k: v for k, v in CALIBRATION.items() if k != "kind"})
@@ -241,7 +292,7 @@ def test_calibration_job_fits_two_parameters_as_python_does(client: TestClient) 
     assert isinstance(python[-1], dict) and python[-1]["type"] == "calibration"
     assert not isinstance(python[-1], Calibration)
     response = client.post("/api/v1/jobs", json=CALIBRATION)
-    assert response.status_code == 201 and response.json()["records"] == 1
+    assert response.status_code == 201 and response.json()["records"] == 0
     job = response.json()
     events = read_events(client, job["id"])
     assert events[-1]["data"]["status"] == "succeeded"

@@ -125,12 +125,6 @@ BAD_REQUESTS: list[tuple[str, Any, str, str]] = [
         "targets",
         "needs the speed",
     ),
-    (
-        "calibration, a target out of reach at the start",
-        OK_CALIBRATION | {"targets": [{"quantity": "fold_speed", "value": 75}], "v_max": 85},
-        "targets",
-        "the target fold_speed cannot be computed from the start",
-    ),
 ]
 
 

@@ -158,12 +158,6 @@ CalibrationOptions.__doc__ = (
 )
 
 
-def first(options: CalibrationOptions, executor: Executor) -> list[Record]:
-    """The evaluation at the base values, made when a job is submitted: it raises the
-    InputError of a target the model cannot reach there."""
-    return [options.request().start(executor).as_dict()]
-
-
 def run(options: CalibrationOptions, executor: Executor,
         done: Sequence[Record]) -> Iterator[Record]:  # fmt: skip
     """The optimiser here, its evaluations on the executor (the Jacobian's columns in
@@ -243,6 +237,6 @@ STUDY = register(Study(
     name="calibration", command="calibrate",
     title="fit unknown parameters to bifurcation values (published or measured)",
     description=CalibrationOptions.__doc__ or "", options=CalibrationOptions, custom_run=run,
-    first=first, document=document, csv=csv, cost=cost, summary=summary, note=note,
+    document=document, csv=csv, cost=cost, summary=summary, note=note,
     failed=failed, unit="evaluations",
 ))  # fmt: skip
