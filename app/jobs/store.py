@@ -7,7 +7,8 @@ that a client reconnecting with ``Last-Event-ID: n`` gets exactly ``records_afte
 Every write is committed before the call returns: a process killed afterwards loses nothing.
 
 The SQLite store guards its file: one store (one server) at a time holds ``<database>.lock``
-(a second one refuses to start, :class:`StoreLocked`); a file that is not a database or fails
+beside the file the path resolves to (a second one refuses to start, :class:`StoreLocked`, also
+when given a symlink to the file or to its folder); a file that is not a database or fails
 ``PRAGMA quick_check`` is moved aside at start (``<database>.corrupt-<time>``) and a fresh one
 made; a row that cannot be read is shown as a failed job, never an error of the listing; a
 full disk is :class:`StoreFull`.
@@ -346,7 +347,9 @@ class SQLiteJobStore:
     store alone (``<database>.lock``) until :meth:`close`."""
 
     def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
+        # The file itself, not a way to it: a second server given a symlink to the same file
+        # (or to its folder) finds its lock taken; a corrupt file, not a link, is moved aside.
+        self.path = Path(path).resolve()
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._local = threading.local()
         self._guard = threading.Lock()

@@ -436,6 +436,36 @@ def test_a_second_server_process_refuses_to_start(tmp_path: Path) -> None:
         first.stop()
 
 
+@pytest.mark.slow
+def test_a_second_server_on_a_symlink_to_the_file_refuses_to_start(tmp_path: Path) -> None:
+    """Given a symlink to a database another server holds, a server refuses to start; the
+    first one's running job goes on, neither interrupted nor computed twice."""
+    database = tmp_path / "jobs.sqlite"
+    link = tmp_path / "link.sqlite"
+    link.symlink_to(database)
+    first = LiveServer(database, workers=1).start()
+    try:
+        with first.client() as http:
+            job = http.post("/api/v1/jobs", json=SMALL).json()
+            second = LiveServer(link, workers=1)
+            try:
+                with pytest.raises(RuntimeError, match="the server exited") as refused:
+                    second.start()
+            finally:
+                second.stop()
+            assert "is in use by another server" in str(refused.value)
+            while http.get(f"/api/v1/jobs/{job['id']}").json()["status"] in ("queued", "running"):
+                time.sleep(0.1)
+    finally:
+        first.stop()
+    with sqlite3.connect(database) as db:
+        status, starts, total = db.execute("SELECT status, starts, total FROM jobs WHERE id = ?",
+                                           (job["id"],)).fetchone()  # fmt: skip
+        (stored,) = db.execute("SELECT count(*) FROM records WHERE job_id = ?",
+                               (job["id"],)).fetchone()  # fmt: skip
+    assert (status, starts, stored) == ("succeeded", 1, total)
+
+
 # -- health: the store takes a write ------------------------------------------------------
 
 

@@ -10,7 +10,13 @@ from pathlib import Path
 import pytest
 
 from app.jobs.lifecycle import JobStatus
-from app.jobs.store import InMemoryJobStore, JobStore, SQLiteJobStore, UnknownJob
+from app.jobs.store import (
+    InMemoryJobStore,
+    JobStore,
+    SQLiteJobStore,
+    StoreLocked,
+    UnknownJob,
+)
 
 
 @pytest.fixture(params=["sqlite", "memory"])
@@ -90,3 +96,20 @@ def test_records_survive_a_killed_writer_process(tmp_path: Path) -> None:
     assert [r["k"] for _, r in records] == list(range(1, len(records) + 1))
     assert reopened.get(job.id).records == len(records)
     assert reopened.append(job.id, {"k": -1}) == len(records) + 1
+
+
+def test_a_store_on_a_symlink_to_a_held_file_refuses(tmp_path: Path) -> None:
+    """The lock is the file's, not the path's: a link to the file, or to its folder, is the
+    same file (a second server there would resume the first's running jobs as interrupted)."""
+    database = tmp_path / "data" / "jobs.sqlite"
+    first = SQLiteJobStore(database)
+    job = first.create("sweep", {"v_start": 60.0})
+    (tmp_path / "link.sqlite").symlink_to(database)
+    (tmp_path / "folder").symlink_to(database.parent, target_is_directory=True)
+    for other in (tmp_path / "link.sqlite", tmp_path / "folder" / "jobs.sqlite"):
+        with pytest.raises(StoreLocked, match="in use by another server"):
+            SQLiteJobStore(other)
+    first.close()
+    second = SQLiteJobStore(tmp_path / "link.sqlite")  # given back: the link opens the file
+    assert second.get(job.id) == job
+    second.close()
