@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import argparse
 import ipaddress
+import signal
 import sys
 from collections.abc import Sequence
+from types import FrameType
 
 
 def is_loopback(host: str) -> bool:
@@ -23,6 +25,11 @@ def is_loopback(host: str) -> bool:
         return ipaddress.ip_address(name).is_loopback
     except ValueError:
         return False  # another name: it may resolve to anything
+
+
+def _exit_cleanly(signum: int, frame: FrameType | None) -> None:
+    """SIGTERM (docker stop) as SystemExit: the stop unwinds, and the pool is closed."""
+    raise SystemExit(0)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -58,6 +65,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"bogie-lab: warning: serving on {reachable_on} without a token (--insecure)",
               file=sys.stderr)  # fmt: skip
 
+    # uvicorn stops on SIGTERM, then raises it again once its own handler is gone: with the
+    # default action that would end this process before the pool is closed below. (Before
+    # the try, SystemExit still ends the workers: multiprocessing terminates daemons at exit.)
+    signal.signal(signal.SIGTERM, _exit_cleanly)
     pool = None
     if not settings.dask_scheduler:
         # The workers start now and compile (or load) the kernels while this process imports

@@ -5,7 +5,10 @@ record and completes, finished jobs are served as before."""
 from __future__ import annotations
 
 import json
+import os
+import signal
 import sqlite3
+import time
 from pathlib import Path
 
 import numpy as np
@@ -100,3 +103,56 @@ def test_a_stopped_server_interrupts_its_jobs_and_resumes_them(tmp_path: Path) -
         second.stop()
     ids = [int(e["id"]) for e in seen + rest[:-1]]
     assert ids == list(range(1, 802)) and rest[-1]["data"]["status"] == "succeeded"
+
+
+def _processes_with(marker: str) -> list[int]:
+    """The processes whose environment holds ``marker`` (a server's, and its children's)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            if entry.name.isdigit() and marker.encode() in (entry / "environ").read_bytes():
+                found.append(int(entry.name))
+        except (FileNotFoundError, ProcessLookupError, PermissionError):  # ended, or not ours
+            continue
+    return found
+
+
+def _is_worker(pid: int) -> bool:
+    try:
+        return b"multiprocessing.spawn" in Path(f"/proc/{pid}/cmdline").read_bytes()
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+
+
+def _alive(pid: int) -> bool:
+    """Whether ``pid`` is a process that has not ended (a zombie has)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return state != "Z"
+
+
+# One task of some 30 s that sends nothing until it ends.
+LONG_TASK = {"kind": "analysis", "speed": 100.0, "transient": 5.0, "record": 1000.0,
+             "lyapunov": 14}  # fmt: skip
+
+
+def test_sigterm_closes_the_pool_and_leaves_no_process(tmp_path: Path) -> None:
+    """SIGTERM (docker stop) with a job running: the server closes its worker pool before it
+    exits (0); no worker outlives it (none started again for the cancelled task either)."""
+    marker = f"BOGIE_TEST_SERVER={tmp_path.name}"
+    server = LiveServer(tmp_path / "jobs.sqlite", BOGIE_TEST_SERVER=tmp_path.name).start()
+    try:
+        with server.client() as http:
+            job = http.post("/api/v1/jobs", json=LONG_TASK).json()
+            while http.get(f"/api/v1/jobs/{job['id']}").json()["status"] != "running":
+                time.sleep(0.1)
+        assert sum(map(_is_worker, _processes_with(marker))) == 2
+        server.terminate(timeout=30)
+        assert server.process is not None and server.process.returncode == 0
+        assert [pid for pid in _processes_with(marker) if _is_worker(pid) and _alive(pid)] == []
+    finally:
+        server.stop()
+        for pid in _processes_with(marker):  # (left by a server that did not close them)
+            os.kill(pid, signal.SIGKILL)
