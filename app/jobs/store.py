@@ -10,8 +10,9 @@ The SQLite store guards its file: one store (one server) at a time holds ``<data
 beside the file the path resolves to (a second one refuses to start, :class:`StoreLocked`, also
 when given a symlink to the file or to its folder); a file that is not a database or fails
 ``PRAGMA quick_check`` is moved aside at start (``<database>.corrupt-<time>``) and a fresh one
-made; a row that cannot be read is shown as a failed job, never an error of the listing; a
-full disk is :class:`StoreFull`.
+made, but one it cannot open (its permissions) is left alone and the store does not start
+(:class:`StoreUnreadable`); a row that cannot be read is shown as a failed job, never an error
+of the listing; a full disk is :class:`StoreFull`.
 """
 
 from __future__ import annotations
@@ -85,6 +86,18 @@ class StoreError(RuntimeError):
 
 class StoreFull(StoreError):
     """Nothing more can be written: the disk (or the database's size limit) is full."""
+
+
+class StoreUnreadable(StoreError):
+    """The database file cannot be opened (its permissions): the store does not start."""
+
+    def __init__(self, path: Path, problem: str) -> None:
+        access = " or ".join(what for what, mode in (("read", os.R_OK), ("write", os.W_OK))
+                           if path.exists() and not os.access(path, mode))  # fmt: skip
+        denied = f"; this process (uid {os.getuid()}) may not {access} it" if access else ""
+        super().__init__(f"the job store {path} cannot be opened ({problem}{denied}); it is "
+                         "left as it is: give this process access to it and its folder, or "
+                         "another database (BOGIE_DATABASE)")  # fmt: skip
 
 
 class StoreLocked(StoreError):
@@ -309,18 +322,28 @@ def _lock_file(database: Path) -> int:
     return descriptor
 
 
+# What SQLite says of a damaged file (a page, or the header): the only errors that move it aside.
+_CORRUPT = (sqlite3.SQLITE_CORRUPT, sqlite3.SQLITE_NOTADB)
+
+
 def _check_database(path: Path) -> str | None:
-    """What is wrong with the SQLite file at ``path`` (None: nothing, or no file yet)."""
-    if not path.exists() or path.stat().st_size == 0:
-        return None
+    """What is wrong with the SQLite file at ``path`` (None: nothing, or no file yet).
+    StoreUnreadable when it cannot be read at all (its permissions): that is no damage, and
+    moving it aside would hide every job."""
     try:
+        if not path.exists() or path.stat().st_size == 0:
+            return None
         db = sqlite3.connect(path, timeout=30.0)
         try:
             rows = db.execute("PRAGMA quick_check").fetchall()
         finally:
             db.close()
-    except sqlite3.DatabaseError as exc:  # "file is not a database", and the like
-        return str(exc)
+    except sqlite3.DatabaseError as exc:
+        if exc.sqlite_errorcode in _CORRUPT:  # "file is not a database", and the like
+            return str(exc)
+        raise StoreUnreadable(path, str(exc)) from exc
+    except OSError as exc:
+        raise StoreUnreadable(path, exc.strerror or str(exc)) from exc
     problems = [str(row[0]) for row in rows if row[0] != "ok"]
     return "; ".join(problems[:5]) or None
 

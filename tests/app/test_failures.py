@@ -11,8 +11,12 @@ from __future__ import annotations
 
 import itertools
 import logging
+import os
 import re
+import shutil
 import sqlite3
+import subprocess
+import sys
 import threading
 import time
 import uuid
@@ -31,7 +35,7 @@ from app.main import create_app
 from app.settings import Settings, load_settings
 from bogie.dynamics.executors import SerialExecutor, Task
 from tests.app.conftest import read_events, submit, wait_for
-from tests.app.live import LiveServer
+from tests.app.live import LiveServer, free_port
 
 BASE_URL = "http://localhost"  # a Host the service answers (BOGIE_ALLOWED_HOSTS)
 # Two or three speeds, a fraction of a second of work; each record some 3 kB.
@@ -325,6 +329,44 @@ def test_a_damaged_database_is_moved_aside(
     assert fresh.list_jobs() == []
     assert len(list(tmp_path.glob("jobs.sqlite.corrupt-*"))) == 1
     assert f"the job store {database} is corrupt" in caplog.text
+
+
+def _as_file_permissions_allow() -> list[str]:
+    """A command's prefix under which file permissions apply to it: none for a user; for root,
+    setpriv without the capabilities that override them (skipped without setpriv)."""
+    if os.geteuid() != 0:
+        return []
+    setpriv = shutil.which("setpriv")
+    if setpriv is None:
+        pytest.skip("root, and no setpriv to give up the override of file permissions")
+    capabilities = "-dac_override,-dac_read_search"
+    return [setpriv, f"--inh-caps={capabilities}", f"--bounding-set={capabilities}"]
+
+
+@pytest.mark.slow
+def test_a_database_the_server_may_not_open_is_left_alone_and_it_refuses_to_start(
+    tmp_path: Path,
+) -> None:
+    """A permission error is no damage: the file stays where it is, with its jobs, and the
+    server does not start (serving an empty store would hide them), saying why."""
+    database = tmp_path / "jobs.sqlite"
+    store = SQLiteJobStore(database)
+    job = store.create("sweep", SMALL)
+    store.close()
+    database.chmod(0)
+    try:
+        server = subprocess.run(
+            [*_as_file_permissions_allow(), sys.executable, "-m", "app.server", "serve",
+             "--port", str(free_port()), "--database", str(database), "--workers", "1"],
+            capture_output=True, text=True, timeout=120,
+        )  # fmt: skip
+    finally:
+        database.chmod(0o644)
+    assert server.returncode != 0
+    assert f"the job store {database} cannot be opened" in server.stderr
+    assert "may not read or write it" in server.stderr
+    assert list(tmp_path.glob("jobs.sqlite.corrupt-*")) == []
+    assert SQLiteJobStore(database).get(job.id) == job
 
 
 def test_unreadable_rows_are_shown_failed_and_the_listing_works(tmp_path: Path) -> None:
