@@ -10,7 +10,8 @@ The SQLite store guards its file: one store (one server) at a time holds ``<data
 beside the file the path resolves to (a second one refuses to start, :class:`StoreLocked`, also
 when given a symlink to the file or to its folder); a file that is not a database or fails
 ``PRAGMA quick_check`` is moved aside at start (``<database>.corrupt-<time>``) and a fresh one
-made, but one it cannot open (its permissions) is left alone and the store does not start
+made with what can still be read from it (a bad page loses the records on it, not the jobs), but
+one it cannot open (its permissions) is left alone and the store does not start
 (:class:`StoreUnreadable`); a row that cannot be read is shown as a failed job, never an error
 of the listing; a full disk is :class:`StoreFull`.
 """
@@ -360,9 +361,106 @@ def _move_aside(path: Path, problem: str) -> Path:
         part = path.with_name(path.name + suffix)
         if part.exists():
             part.rename(target.with_name(target.name + suffix))
-    log.error("the job store %s is corrupt (%s): moved it to %s; starting with an empty store",
-              path, problem, target)  # fmt: skip
+    log.error("the job store %s is corrupt (%s): moved it to %s; starting a fresh store with "
+              "what can still be read from it", path, problem, target)  # fmt: skip
     return target
+
+
+DAMAGED = "the damaged database was moved aside at start"  # (a job's error: no path in it)
+
+
+def _rows_until_damage(source: sqlite3.Connection, sql: str, args: tuple[Any, ...],
+                       problems: list[str]) -> Iterator[tuple[Any, ...]]:  # fmt: skip
+    """The rows of a query on a damaged file up to the first that cannot be read (its error
+    appended to ``problems``)."""
+    try:
+        yield from source.execute(sql, args)
+    except sqlite3.DatabaseError as exc:
+        problems.append(str(exc))
+
+
+def _salvage(damaged: Path, db: sqlite3.Connection) -> None:
+    """Copy what can still be read from the damaged file into the fresh store ``db``: every
+    job whose row reads, with its records up to the first that does not (an unfinished job
+    resumes after them; a finished one that lost some is failed, saying so); a job whose row
+    does not read (its id does, in the key's index) as a failed job saying that; the presets
+    that read. One bad page hides nothing else."""
+    # Read only (the damaged file stays as it was moved); the WAL and shared-memory files a
+    # reader makes beside it are removed after.
+    beside = [damaged.with_name(damaged.name + suffix) for suffix in ("-wal", "-shm")]
+    made = [part for part in beside if not part.exists()]
+    try:
+        source = sqlite3.connect(f"{damaged.as_uri()}?mode=ro", uri=True)
+    except sqlite3.Error as exc:
+        log.error("nothing can be read from the damaged job store %s: %s", damaged, exc)
+        return
+    try:
+        _salvage_from(source, damaged, db)
+    finally:
+        source.close()
+        for part in made:
+            part.unlink(missing_ok=True)
+
+
+def _salvage_from(source: sqlite3.Connection, damaged: Path, db: sqlite3.Connection) -> None:
+    try:
+        columns = [row[1] for row in source.execute("PRAGMA table_info(jobs)")]
+    except sqlite3.Error as exc:
+        log.error("nothing can be read from the damaged job store %s: %s", damaged, exc)
+        return
+    columns = [name for name in _COLUMNS if name in columns]
+    problems: list[str] = []
+    ids = [row[0] for row in _rows_until_damage(source, "SELECT id FROM jobs ORDER BY id", (),
+                                                problems)]  # fmt: skip
+    for job_id in ids:
+        _salvage_job(source, db, job_id, columns)
+    for row in _rows_until_damage(source, "SELECT name, params, description, created "
+                                  "FROM presets", (), problems):  # fmt: skip
+        db.execute("INSERT OR IGNORE INTO presets (name, params, description, created) "
+                   "VALUES (?,?,?,?)", row)  # fmt: skip
+    log.error("salvaged %d jobs from the damaged job store %s%s", len(ids), damaged,
+              f" (not all: {'; '.join(problems)})" if problems else "")  # fmt: skip
+
+
+def _salvage_job(source: sqlite3.Connection, db: sqlite3.Connection, job_id: str,
+                 columns: list[str]) -> None:  # fmt: skip
+    problems: list[str] = []
+    rows = list(_rows_until_damage(source, f"SELECT {', '.join(columns)} FROM jobs WHERE id = ?",
+                                   (job_id,), problems))  # fmt: skip
+    if rows:
+        data = dict(zip(columns, rows[0], strict=True))
+        try:
+            db.execute(f"INSERT INTO jobs ({', '.join(data)}) VALUES "
+                       f"({', '.join('?' * len(data))})", tuple(data.values()))  # fmt: skip
+        except sqlite3.IntegrityError as exc:  # (a NULL where the schema wants a value)
+            problems.append(str(exc))
+            rows = []
+    if not rows:
+        error = f"the stored job cannot be read: its row was damaged ({'; '.join(problems)}); "
+        db.execute("INSERT INTO jobs (id, kind, spec, status, created, finished, error) VALUES "
+                   "(?, '', '{}', ?, 0, ?, ?)", (job_id, JobStatus.FAILED.value, time.time(),
+                                                 error + DAMAGED))  # fmt: skip
+        log.error("job %s: its row is damaged (%s)", job_id, "; ".join(problems))
+        return
+    kept = 0
+    for sequence, payload in _rows_until_damage(source, "SELECT sequence, payload FROM records "
+                                                "WHERE job_id = ? ORDER BY sequence",
+                                                (job_id,), problems):  # fmt: skip
+        if sequence != kept + 1:
+            break  # a gap: the records after it are no stream of this job's
+        db.execute("INSERT INTO records (job_id, sequence, payload) VALUES (?,?,?)",
+                   (job_id, sequence, payload))  # fmt: skip
+        kept += 1
+    stored = data.get("records")
+    status, error = data["status"], data.get("error")
+    if isinstance(stored, int) and kept < stored:
+        log.error("job %s: %d of its %d records read (%s)", job_id, kept, stored,
+                  "; ".join(problems) or "the rest are missing")  # fmt: skip
+        if status in _FINISHED:  # (an unfinished one resumes after those kept)
+            status, error = JobStatus.FAILED.value, (f"its records after {kept} of {stored} "
+                                                     f"could not be read: {DAMAGED}")  # fmt: skip
+    db.execute("UPDATE jobs SET records = ?, status = ?, error = ? WHERE id = ?",
+               (kept, status, error, job_id))  # fmt: skip
 
 
 class SQLiteJobStore:
@@ -378,14 +476,16 @@ class SQLiteJobStore:
         self._guard = threading.Lock()
         self._unlock = self._lock()
         problem = _check_database(self.path)
-        if problem is not None:
-            _move_aside(self.path, problem)
+        damaged = _move_aside(self.path, problem) if problem is not None else None
         with self._connection() as db:
             db.executescript(_SCHEMA)
             present = {row[1] for row in db.execute("PRAGMA table_info(jobs)")}
             for column, definition in _ADDED_COLUMNS.items():
                 if column not in present:
                     db.execute(f"ALTER TABLE jobs ADD COLUMN {column} {definition}")
+        if damaged is not None:
+            with self._connection() as db:
+                _salvage(damaged, db)
         self._fail_unreadable_jobs()
 
     def _lock(self) -> weakref.finalize:

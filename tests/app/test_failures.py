@@ -331,6 +331,42 @@ def test_a_damaged_database_is_moved_aside(
     assert f"the job store {database} is corrupt" in caplog.text
 
 
+def test_a_bad_page_loses_the_records_on_it_not_the_other_jobs(tmp_path: Path) -> None:
+    """A damaged page of one job's records: the file is moved aside, and the fresh store
+    holds every job; the other jobs whole, the damaged one up to its first lost record and
+    failed, saying so (no path in what a client reads)."""
+    database = tmp_path / "jobs.sqlite"
+    store = SQLiteJobStore(database)
+    jobs = {name: store.create("sweep", {"name": name}) for name in "ABC"}
+    for name, job in jobs.items():
+        for k in range(60):
+            store.append(job.id, {"mark": f"{name}-{k:03d}-mark", "points": "x" * 400})
+        store.update(job.id, status=JobStatus.SUCCEEDED)
+    store.close()  # the last connection: its WAL is checkpointed into the file
+    with sqlite3.connect(database) as db:
+        page_size = db.execute("PRAGMA page_size").fetchone()[0]
+    db.close()
+    content = bytearray(database.read_bytes())
+    page = content.index(b"B-030-mark") // page_size
+    content[page * page_size : (page + 1) * page_size] = b"\xff" * page_size
+    database.write_bytes(bytes(content))
+
+    fresh = SQLiteJobStore(database)
+    assert len(list(tmp_path.glob("jobs.sqlite.corrupt-*"))) == 1
+    listed = {str(job.spec.get("name")): job for job in fresh.list_jobs()}
+    assert sorted(listed) == ["A", "B", "C"]
+    for name in "AC":
+        assert listed[name].status is JobStatus.SUCCEEDED and listed[name].records == 60
+        marks = [r["mark"] for _, r in fresh.records_after(listed[name].id)]
+        assert marks == [f"{name}-{k:03d}-mark" for k in range(60)]
+    damaged = listed["B"]
+    assert damaged.status is JobStatus.FAILED and 0 < damaged.records < 31
+    assert f"its records after {damaged.records} of 60 could not be read" in (damaged.error or "")
+    assert str(tmp_path) not in (damaged.error or "")
+    kept = [r["mark"] for _, r in fresh.records_after(damaged.id)]
+    assert kept == [f"B-{k:03d}-mark" for k in range(damaged.records)]
+
+
 def _as_file_permissions_allow() -> list[str]:
     """A command's prefix under which file permissions apply to it: none for a user; for root,
     setpriv without the capabilities that override them (skipped without setpriv)."""
