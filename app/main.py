@@ -29,11 +29,18 @@ from app.jobs.lifecycle import InvalidTransition
 from app.jobs.pool import warmed_pool
 from app.jobs.presets import PresetCatalog, ReadOnlyPreset
 from app.jobs.results import RenderedResults
-from app.jobs.service import JobService, ServiceBusy, finite_json
+from app.jobs.service import (
+    STORE_RETRY_AFTER_S,
+    JobService,
+    ServiceBusy,
+    finite_json,
+    store_trouble,
+)
 from app.jobs.store import (
     JobStore,
     PresetExists,
     SQLiteJobStore,
+    StoreError,
     StoreFull,
     UnknownJob,
     UnknownPreset,
@@ -162,6 +169,12 @@ def create_app(
     async def store_full(request: Request, exc: StoreFull) -> JSONResponse:
         detail = "the server's job store is full; delete finished jobs or try again later"
         return JSONResponse(status_code=507, content={"detail": detail})
+
+    @app.exception_handler(StoreError)
+    async def store_unavailable(request: Request, exc: StoreError) -> JSONResponse:
+        # (A full store keeps its 507 above.) As the health check says it, with no path.
+        return JSONResponse(status_code=503, content={"detail": printable(store_trouble(exc))},
+                            headers={"Retry-After": str(STORE_RETRY_AFTER_S)})  # fmt: skip
 
     unhealthy: dict[int | str, dict[str, Any]] = {
         503: {"description": "the job store cannot be written"}

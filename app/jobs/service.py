@@ -30,6 +30,7 @@ import json
 import logging
 import math
 import queue
+import sqlite3
 import threading
 import time
 from dataclasses import replace
@@ -50,6 +51,18 @@ log = logging.getLogger("bogie-lab.jobs")
 
 class ServiceBusy(RuntimeError):
     """The queue is full."""
+
+
+STORE_RETRY_AFTER_S = 30  # a client refused for a store that takes no write may try again then
+
+
+def store_trouble(exc: StoreError) -> str:
+    """What a client is told of a store that takes no write (the health check, a refused
+    request): the reason, without a path (the log has it)."""
+    if isinstance(exc, StoreFull):
+        return "the job store is full: free some disk space or delete finished jobs"
+    cause = exc.__cause__ if isinstance(exc.__cause__, sqlite3.Error) else type(exc).__name__
+    return f"the job store cannot be written ({cause})"
 
 
 def finite_json(value: Any) -> Any:
@@ -216,10 +229,8 @@ class JobService:
         try:
             self.store.check_writable()
         except StoreError as exc:
-            log.error("health check: %s", exc)
-            if isinstance(exc, StoreFull):
-                return "the job store is full: free some disk space or delete finished jobs"
-            return f"the job store cannot be written ({exc.__cause__ or type(exc).__name__})"
+            log.error("health check of the job store %s: %s", self.settings.database, exc)
+            return store_trouble(exc)
         return None
 
     def kernels(self) -> dict[str, Any] | None:

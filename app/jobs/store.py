@@ -325,6 +325,24 @@ def _lock_file(database: Path) -> int:
 
 # What SQLite says of a damaged file (a page, or the header): the only errors that move it aside.
 _CORRUPT = (sqlite3.SQLITE_CORRUPT, sqlite3.SQLITE_NOTADB)
+# The errors of a store that cannot take a write now (a read-only file or mount, a failing
+# disk, a lock held too long), besides a full one: StoreError, not a bug.
+_UNAVAILABLE = (
+    sqlite3.SQLITE_READONLY,
+    sqlite3.SQLITE_IOERR,
+    sqlite3.SQLITE_CANTOPEN,
+    sqlite3.SQLITE_PERM,
+    sqlite3.SQLITE_BUSY,
+    sqlite3.SQLITE_LOCKED,
+    *_CORRUPT,
+)
+
+
+def _primary_code(exc: sqlite3.Error) -> int | None:
+    """SQLite's primary result code of ``exc`` (of an extended one too); None for an error of
+    Python's module (a closed connection, and the like)."""
+    code = getattr(exc, "sqlite_errorcode", None)
+    return None if code is None else code & 0xFF
 
 
 def _check_database(path: Path) -> str | None:
@@ -340,7 +358,7 @@ def _check_database(path: Path) -> str | None:
         finally:
             db.close()
     except sqlite3.DatabaseError as exc:
-        if exc.sqlite_errorcode in _CORRUPT:  # "file is not a database", and the like
+        if _primary_code(exc) in _CORRUPT:  # "file is not a database", and the like
             return str(exc)
         raise StoreUnreadable(path, str(exc)) from exc
     except OSError as exc:
@@ -436,10 +454,10 @@ def _salvage_job(source: sqlite3.Connection, db: sqlite3.Connection, job_id: str
             problems.append(str(exc))
             rows = []
     if not rows:
-        error = f"the stored job cannot be read: its row was damaged ({'; '.join(problems)}); "
+        lost = f"the stored job cannot be read: its row was damaged ({'; '.join(problems)}); "
         db.execute("INSERT INTO jobs (id, kind, spec, status, created, finished, error) VALUES "
                    "(?, '', '{}', ?, 0, ?, ?)", (job_id, JobStatus.FAILED.value, time.time(),
-                                                 error + DAMAGED))  # fmt: skip
+                                                 lost + DAMAGED))  # fmt: skip
         log.error("job %s: its row is damaged (%s)", job_id, "; ".join(problems))
         return
     kept = 0
@@ -519,10 +537,14 @@ class SQLiteJobStore:
         try:
             with db:  # one transaction, committed on leaving
                 yield db
-        except sqlite3.OperationalError as exc:
-            if exc.sqlite_errorcode == sqlite3.SQLITE_FULL:
-                raise StoreFull(f"the job store {self.path} is full ({exc}); free some disk "
-                                "space or delete finished jobs") from exc  # fmt: skip
+        except sqlite3.DatabaseError as exc:
+            # (The messages reach clients, in a failed job's error: they name no path.)
+            code = _primary_code(exc)
+            if code == sqlite3.SQLITE_FULL:
+                raise StoreFull(f"the job store is full ({exc}); free some disk space or "
+                                "delete finished jobs") from exc  # fmt: skip
+            if code in _UNAVAILABLE:
+                raise StoreError(f"the job store cannot be written ({exc})") from exc
             raise
 
     def _fail_unreadable_jobs(self) -> None:
@@ -699,13 +721,13 @@ class SQLiteJobStore:
                     row = db.execute("SELECT checked, length(probe) FROM health WHERE rowid = ?",
                                      (probe,)).fetchone()  # fmt: skip
                     if row != (checked, page):
-                        raise StoreError(f"the job store {self.path} did not read back what "
-                                         f"was written: {row!r}")  # fmt: skip
+                        raise StoreError(f"the job store did not read back what was "
+                                         f"written: {row!r}")  # fmt: skip
                     db.execute("DELETE FROM health WHERE rowid <> ?", (probe,))
                 finally:
                     db.execute("PRAGMA busy_timeout = 30000")  # (sqlite3.connect's timeout)
         except sqlite3.Error as exc:
-            raise StoreError(f"the job store {self.path} cannot be written ({exc})") from exc
+            raise StoreError(f"the job store cannot be written ({exc})") from exc
 
     def add_preset(self, preset: StoredPreset) -> StoredPreset:
         """Store ``preset``; PresetExists if one has its name (the primary key decides, so

@@ -148,7 +148,7 @@ class FailingStore(SQLiteJobStore):
 
     def _refuse(self) -> None:
         if self.broken:
-            raise StoreFull(f"the job store {self.path} is full (database or disk is full)")
+            raise StoreFull("the job store is full (database or disk is full)")
 
     def append(self, job_id: str, record: dict[str, Any], done: int | None = None,
                text: str | None = None) -> int:  # fmt: skip
@@ -170,7 +170,7 @@ def test_a_full_store_raises_store_full(tmp_path: Path) -> None:
     store = FillingStore(tmp_path / "jobs.sqlite")
     job = store.create("sweep", {})
     store.fill()
-    with pytest.raises(StoreFull, match=r"jobs\.sqlite is full \(database or disk is full\)"):
+    with pytest.raises(StoreFull, match=r"the job store is full \(database or disk is full\)"):
         store.append(job.id, {"points": "x" * 5_000})  # more than a page
     with pytest.raises(StoreFull):
         store.create("sweep", {"v_start": 80.0} | {f"k{n}": n for n in range(50)})
@@ -567,16 +567,20 @@ def test_health_checks_a_database_write(tmp_path: Path) -> None:
             assert db.execute("SELECT count(*) FROM health").fetchone() == (1,)
 
 
+class ReadOnlyStore(SQLiteJobStore):
+    """The SQLite store on a file that turns read-only (``PRAGMA query_only`` on every
+    connection while ``read_only``: SQLite's own "attempt to write a readonly database")."""
+
+    read_only = False
+
+    @contextmanager
+    def _connection(self) -> Iterator[sqlite3.Connection]:
+        with super()._connection() as db:
+            db.execute(f"PRAGMA query_only = {int(self.read_only)}")  # as a read-only mount
+            yield db
+
+
 def test_health_answers_503_when_the_store_cannot_be_written(tmp_path: Path) -> None:
-    class ReadOnlyStore(SQLiteJobStore):
-        read_only = False
-
-        @contextmanager
-        def _connection(self) -> Iterator[sqlite3.Connection]:
-            with super()._connection() as db:
-                db.execute(f"PRAGMA query_only = {int(self.read_only)}")  # as a read-only mount
-                yield db
-
     database = tmp_path / "jobs.sqlite"
     store = ReadOnlyStore(database)
     with _client(_settings(database), store=store) as client:
@@ -588,3 +592,24 @@ def test_health_answers_503_when_the_store_cannot_be_written(tmp_path: Path) -> 
         assert client.get("/api/v1/jobs").status_code == 200  # reads go on
         store.read_only = False
         assert client.get("/api/v1/health").status_code == 200
+
+
+def test_a_write_to_a_read_only_store_is_503_saying_why_as_health_does(tmp_path: Path) -> None:
+    """A submission (or a cancel, a delete) the store cannot take is 503 with Retry-After and
+    the reason the health check gives, not a 500."""
+    database = tmp_path / "jobs.sqlite"
+    store = ReadOnlyStore(database)
+    with _client(_settings(database), store=store) as client:
+        finished = submit(client, SMALL)
+        wait_for(client, finished["id"], "succeeded")
+        store.read_only = True
+        health = client.get("/api/v1/health").json()["detail"]
+        assert "readonly database" in health
+        for answer in (client.post("/api/v1/jobs", json=SMALL),
+                       client.delete(f"/api/v1/jobs/{finished['id']}")):  # fmt: skip
+            assert answer.status_code == 503, answer.text
+            assert answer.json()["detail"] == health
+            assert int(answer.headers["Retry-After"]) > 0
+        store.read_only = False
+        assert client.get("/api/v1/jobs").json()["jobs"][0]["id"] == finished["id"]
+        assert submit(client, SMALL)["status"] == "queued"
