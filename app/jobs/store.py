@@ -706,9 +706,10 @@ class SQLiteJobStore:
 
     def check_writable(self) -> None:
         """Write a probe row of one page (the room a record needs, so a file that cannot grow
-        fails), read it back and commit, dropping the previous probe; StoreFull when the
-        store is full, StoreError saying why for any other failure (a read-only or corrupt
-        file, a write lock held for over HEALTH_BUSY_S)."""
+        fails), read it back and commit, dropping the previous probe, and look at the room
+        left on the disk; StoreFull when the store or its disk is full, StoreError saying why
+        for any other failure (a read-only or corrupt file, a write lock held for over
+        HEALTH_BUSY_S)."""
         checked = time.time()
         try:
             with self._connection() as db:
@@ -726,8 +727,17 @@ class SQLiteJobStore:
                     db.execute("DELETE FROM health WHERE rowid <> ?", (probe,))
                 finally:
                     db.execute("PRAGMA busy_timeout = 30000")  # (sqlite3.connect's timeout)
+                log_pages = int(db.execute("PRAGMA wal_autocheckpoint").fetchone()[0])
         except sqlite3.Error as exc:
             raise StoreError(f"the job store cannot be written ({exc})") from exc
+        # The probe fits in the room the write-ahead log has already (and so do the next few
+        # records), not the checkpoint that moves the log into the file: a full disk takes
+        # a probe. A disk without room for one log's worth of pages is full.
+        room = os.statvfs(self.path.parent)
+        free, needed = room.f_bavail * room.f_frsize, log_pages * page
+        if free < needed:
+            raise StoreFull(f"the job store's disk is full ({free} bytes free, less than the "
+                            f"{needed} of one write-ahead log)")  # fmt: skip
 
     def add_preset(self, preset: StoredPreset) -> StoredPreset:
         """Store ``preset``; PresetExists if one has its name (the primary key decides, so

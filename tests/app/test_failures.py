@@ -10,6 +10,7 @@ The stores here are the real SQLite store on a file; a full disk is SQLite's own
 from __future__ import annotations
 
 import itertools
+import json
 import logging
 import os
 import re
@@ -613,3 +614,86 @@ def test_a_write_to_a_read_only_store_is_503_saying_why_as_health_does(tmp_path:
         store.read_only = False
         assert client.get("/api/v1/jobs").json()["jobs"][0]["id"] == finished["id"]
         assert submit(client, SMALL)["status"] == "queued"
+
+
+# -- a real disk that fills: a tmpfs of a few megabytes -----------------------------------
+
+
+@contextmanager
+def _tiny_disk(folder: Path, size: str = "16m") -> Iterator[Path]:
+    """A tmpfs of ``size`` mounted at ``folder`` for the test (root only: skipped where it
+    cannot be mounted)."""
+    if os.geteuid() != 0:
+        pytest.skip("mounting a tmpfs needs root")
+    folder.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)],
+                             capture_output=True, text=True)  # fmt: skip
+    if mounted.returncode != 0:
+        pytest.skip(f"no tmpfs here: {mounted.stderr.strip()}")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", "--lazy", str(folder)], check=False)
+
+
+def _fill(disk: Path) -> Path:
+    """A file taking every byte left on ``disk``."""
+    filler = disk / "filler"
+    with filler.open("wb") as file:
+        try:
+            while True:
+                file.write(b"\0" * (1 << 16))
+                file.flush()
+        except OSError:  # ENOSPC: full
+            pass
+    return filler
+
+
+def test_health_reports_a_disk_too_full_for_the_store(tmp_path: Path) -> None:
+    """A full disk is 503 (it stayed 200: the probe fits in the room the write-ahead log
+    already has, and so do the next few records; the checkpoint that must grow the file
+    cannot)."""
+    with _tiny_disk(tmp_path / "disk") as disk:
+        store = SQLiteJobStore(disk / "jobs.sqlite")
+        job = store.create("sweep", {})
+        for _ in range(300):  # a write-ahead log of some 4 MB, checkpointed
+            store.append(job.id, {"points": "x" * 1000})
+        with _client(_settings(store.path), store=store) as client:
+            assert client.get("/api/v1/health").status_code == 200
+            filler = _fill(disk)
+            full = client.get("/api/v1/health")
+            assert full.status_code == 503, full.text
+            assert full.json()["detail"].startswith("the job store is full")
+            filler.unlink()
+            assert client.get("/api/v1/health").status_code == 200
+
+
+class DiskFillingStore(SQLiteJobStore):
+    """The SQLite store on a tiny disk that another file fills after the first record."""
+
+    def append(self, job_id: str, record: dict[str, Any], done: int | None = None,
+               text: str | None = None) -> int:  # fmt: skip
+        sequence = super().append(job_id, record, done, text)
+        if sequence == 1:
+            self.filler = _fill(self.path.parent)
+        return sequence
+
+
+def test_no_response_names_the_database_folder(tmp_path: Path) -> None:
+    """A job failed by a full disk, its end event, the listing, its result, a refused
+    submission, the health check: none shows where the database lives."""
+    with _tiny_disk(tmp_path / "disk") as disk:
+        store = DiskFillingStore(disk / "jobs.sqlite")
+        with _client(_settings(store.path), store=store) as client:
+            job = submit(client, THREE)
+            events = read_events(client, job["id"])
+            assert events[-1]["data"]["status"] == "failed"
+            answers = [json.dumps(events),
+                       *(client.get(url).text for url in (
+                           f"/api/v1/jobs/{job['id']}", "/api/v1/jobs",
+                           f"/api/v1/jobs/{job['id']}/result", "/api/v1/health")),
+                       client.post("/api/v1/jobs", json=SMALL).text]  # fmt: skip
+            store.filler.unlink()
+        assert "StoreFull" in answers[1]
+        for answer in answers:
+            assert str(disk) not in answer and str(tmp_path) not in answer, answer
