@@ -12,8 +12,8 @@ when given a symlink to the file or to its folder); a file that is not a databas
 ``PRAGMA quick_check`` is moved aside at start (``<database>.corrupt-<time>``) and a fresh one
 made with what can still be read from it (a bad page loses the records on it, not the jobs), but
 one it cannot open (its permissions) is left alone and the store does not start
-(:class:`StoreUnreadable`); a row that cannot be read is shown as a failed job, never an error
-of the listing; a full disk is :class:`StoreFull`.
+(:class:`StoreUnreadable`); a row that cannot be read (or sits on a page damaged while the store
+runs) is shown as a failed job, never an error of the listing; a full disk is :class:`StoreFull`.
 """
 
 from __future__ import annotations
@@ -87,6 +87,10 @@ class StoreError(RuntimeError):
 
 class StoreFull(StoreError):
     """Nothing more can be written: the disk (or the database's size limit) is full."""
+
+
+class StoreDamaged(StoreError):
+    """A page of the database file is damaged (SQLite's "database disk image is malformed")."""
 
 
 class StoreUnreadable(StoreError):
@@ -543,6 +547,8 @@ class SQLiteJobStore:
             if code == sqlite3.SQLITE_FULL:
                 raise StoreFull(f"the job store is full ({exc}); free some disk space or "
                                 "delete finished jobs") from exc  # fmt: skip
+            if code in _CORRUPT:
+                raise StoreDamaged(f"the job store is damaged ({exc})") from exc
             if code in _UNAVAILABLE:
                 raise StoreError(f"the job store cannot be written ({exc})") from exc
             raise
@@ -584,9 +590,14 @@ class SQLiteJobStore:
         return job
 
     def get(self, job_id: str) -> Job:
-        with self._connection() as db:
-            row = db.execute(f"SELECT {', '.join(_COLUMNS)} FROM jobs WHERE id = ?",
-                             (job_id,)).fetchone()  # fmt: skip
+        try:
+            with self._connection() as db:
+                row = db.execute(f"SELECT {', '.join(_COLUMNS)} FROM jobs WHERE id = ?",
+                                 (job_id,)).fetchone()  # fmt: skip
+        except StoreDamaged as exc:  # shown as failed, as a row that cannot be read
+            log.error("job %s cannot be read: %s", job_id, exc)
+            return Job(id=job_id, kind="", spec={}, status=JobStatus.FAILED, created=0.0,
+                       error=f"the stored job cannot be read: {exc}")  # fmt: skip
         if row is None:
             raise UnknownJob(job_id)
         return self._job(row)
@@ -601,13 +612,33 @@ class SQLiteJobStore:
             clauses.append("kind = ?")
             values.append(kind)
         where = f"WHERE {' AND '.join(clauses)}" if clauses else ""
-        with self._connection() as db:
-            rows = db.execute(
-                f"SELECT {', '.join(_COLUMNS)} FROM jobs {where} "
-                "ORDER BY created DESC, id LIMIT ? OFFSET ?",
-                (*values, limit, offset),
-            ).fetchall()
+        try:
+            with self._connection() as db:
+                rows = db.execute(
+                    f"SELECT {', '.join(_COLUMNS)} FROM jobs {where} "
+                    "ORDER BY created DESC, id LIMIT ? OFFSET ?",
+                    (*values, limit, offset),
+                ).fetchall()
+        except StoreDamaged:
+            return self._list_around_damage(status, kind)[offset : offset + limit]
         return [self._job(row) for row in rows]
+
+    def _list_around_damage(self, status: JobStatus | None, kind: str | None) -> list[Job]:
+        """Every job (newest first, with ``status`` and ``kind``) of a file with a damaged
+        page, each read by its id (the ids from the key's index): one damaged page hides no
+        other job, and its own are shown failed, saying why."""
+        with self._connection() as db:
+            ids = [row[0] for row in _rows_until_damage(db, "SELECT id FROM jobs ORDER BY id",
+                                                        (), [])]  # fmt: skip
+        jobs = []
+        for job_id in ids:
+            try:
+                job = self.get(job_id)
+            except UnknownJob:  # deleted meanwhile
+                continue
+            if status in (None, job.status) and kind in (None, job.kind):
+                jobs.append(job)
+        return sorted(jobs, key=lambda job: (-job.created, job.id))
 
     def count_jobs(self, status: JobStatus | None = None) -> int:
         """How many jobs (with ``status``) there are (an index count: no row is read)."""

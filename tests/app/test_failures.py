@@ -368,6 +368,35 @@ def test_a_bad_page_loses_the_records_on_it_not_the_other_jobs(tmp_path: Path) -
     assert kept == [f"B-{k:03d}-mark" for k in range(damaged.records)]
 
 
+def test_a_page_damaged_while_serving_hides_no_other_job(tmp_path: Path) -> None:
+    """A page of the jobs' rows damaged under a running store: the listing shows every job,
+    those on that page failed, saying why (it answered 500 for all)."""
+    database = tmp_path / "jobs.sqlite"
+    store = SQLiteJobStore(database)
+    padding = "x" * 1500  # two rows a page
+    jobs = [store.create("sweep", {"mark": f"job-{k}-mark", "padding": padding}) for k in range(8)]
+    store.close()
+    store = SQLiteJobStore(database)  # (its WAL checkpointed: the rows are in the file)
+    with sqlite3.connect(database) as db:
+        page_size = db.execute("PRAGMA page_size").fetchone()[0]
+    db.close()
+    with database.open("r+b") as file:
+        content = file.read()
+        page = content.index(b"job-3-mark") // page_size
+        file.seek(page * page_size)
+        file.write(b"\xff" * page_size)
+    listed: list[Any] = []
+    reader = threading.Thread(target=lambda: listed.extend(store.list_jobs(limit=100)))
+    reader.start()  # (a new connection: it reads the file, not a cache)
+    reader.join(30)
+    assert sorted(job.id for job in listed) == sorted(job.id for job in jobs)
+    damaged = [job for job in listed if job.status is JobStatus.FAILED]
+    assert jobs[3].id in {job.id for job in damaged} and len(damaged) < len(jobs)
+    assert all("malformed" in (job.error or "") for job in damaged)
+    created = {job.id: job for job in jobs}
+    assert all(job == created[job.id] for job in listed if job not in damaged)
+
+
 def _as_file_permissions_allow() -> list[str]:
     """A command's prefix under which file permissions apply to it: none for a user; for root,
     setpriv without the capabilities that override them (skipped without setpriv)."""
