@@ -72,9 +72,9 @@ def continuation_and_calibration() -> list[float]:
     for what, prefixes in needs.items():
         targets = [t for t in request["targets"] if t["quantity"].startswith(prefixes)]
         options = calibration.options.model_validate({**request, "targets": targets})
-        assert calibration.first is not None
         began = time.process_time()
-        calibration.first(options, SerialExecutor())  # one evaluation, at the base values
+        # The first record: one evaluation, at the base values.
+        next(calibration.run(options, SerialExecutor(), []))
         measured = time.process_time() - began
         cost = calibration.cost(options)
         estimate = cost.cpu_seconds / cost.progress
