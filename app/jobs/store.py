@@ -7,10 +7,13 @@ that a client reconnecting with ``Last-Event-ID: n`` gets exactly ``records_afte
 Every write is committed before the call returns: a process killed afterwards loses nothing.
 
 The SQLite store guards its file: one store (one server) at a time holds ``<database>.lock``
-(a second one refuses to start, :class:`StoreLocked`); a file that is not a database or fails
+beside the file the path resolves to (a second one refuses to start, :class:`StoreLocked`, also
+when given a symlink to the file or to its folder); a file that is not a database or fails
 ``PRAGMA quick_check`` is moved aside at start (``<database>.corrupt-<time>``) and a fresh one
-made; a row that cannot be read is shown as a failed job, never an error of the listing; a
-full disk is :class:`StoreFull`.
+made with what can still be read from it (a bad page loses the records on it, not the jobs), but
+one it cannot open (its permissions) is left alone and the store does not start
+(:class:`StoreUnreadable`); a row that cannot be read (or sits on a page damaged while the store
+runs) is shown as a failed job, never an error of the listing; a full disk is :class:`StoreFull`.
 """
 
 from __future__ import annotations
@@ -84,6 +87,22 @@ class StoreError(RuntimeError):
 
 class StoreFull(StoreError):
     """Nothing more can be written: the disk (or the database's size limit) is full."""
+
+
+class StoreDamaged(StoreError):
+    """A page of the database file is damaged (SQLite's "database disk image is malformed")."""
+
+
+class StoreUnreadable(StoreError):
+    """The database file cannot be opened (its permissions): the store does not start."""
+
+    def __init__(self, path: Path, problem: str) -> None:
+        access = " or ".join(what for what, mode in (("read", os.R_OK), ("write", os.W_OK))
+                           if path.exists() and not os.access(path, mode))  # fmt: skip
+        denied = f"; this process (uid {os.getuid()}) may not {access} it" if access else ""
+        super().__init__(f"the job store {path} cannot be opened ({problem}{denied}); it is "
+                         "left as it is: give this process access to it and its folder, or "
+                         "another database (BOGIE_DATABASE)")  # fmt: skip
 
 
 class StoreLocked(StoreError):
@@ -308,18 +327,46 @@ def _lock_file(database: Path) -> int:
     return descriptor
 
 
+# What SQLite says of a damaged file (a page, or the header): the only errors that move it aside.
+_CORRUPT = (sqlite3.SQLITE_CORRUPT, sqlite3.SQLITE_NOTADB)
+# The errors of a store that cannot take a write now (a read-only file or mount, a failing
+# disk, a lock held too long), besides a full one: StoreError, not a bug.
+_UNAVAILABLE = (
+    sqlite3.SQLITE_READONLY,
+    sqlite3.SQLITE_IOERR,
+    sqlite3.SQLITE_CANTOPEN,
+    sqlite3.SQLITE_PERM,
+    sqlite3.SQLITE_BUSY,
+    sqlite3.SQLITE_LOCKED,
+    *_CORRUPT,
+)
+
+
+def _primary_code(exc: sqlite3.Error) -> int | None:
+    """SQLite's primary result code of ``exc`` (of an extended one too); None for an error of
+    Python's module (a closed connection, and the like)."""
+    code = getattr(exc, "sqlite_errorcode", None)
+    return None if code is None else code & 0xFF
+
+
 def _check_database(path: Path) -> str | None:
-    """What is wrong with the SQLite file at ``path`` (None: nothing, or no file yet)."""
-    if not path.exists() or path.stat().st_size == 0:
-        return None
+    """What is wrong with the SQLite file at ``path`` (None: nothing, or no file yet).
+    StoreUnreadable when it cannot be read at all (its permissions): that is no damage, and
+    moving it aside would hide every job."""
     try:
+        if not path.exists() or path.stat().st_size == 0:
+            return None
         db = sqlite3.connect(path, timeout=30.0)
         try:
             rows = db.execute("PRAGMA quick_check").fetchall()
         finally:
             db.close()
-    except sqlite3.DatabaseError as exc:  # "file is not a database", and the like
-        return str(exc)
+    except sqlite3.DatabaseError as exc:
+        if _primary_code(exc) in _CORRUPT:  # "file is not a database", and the like
+            return str(exc)
+        raise StoreUnreadable(path, str(exc)) from exc
+    except OSError as exc:
+        raise StoreUnreadable(path, exc.strerror or str(exc)) from exc
     problems = [str(row[0]) for row in rows if row[0] != "ok"]
     return "; ".join(problems[:5]) or None
 
@@ -336,9 +383,106 @@ def _move_aside(path: Path, problem: str) -> Path:
         part = path.with_name(path.name + suffix)
         if part.exists():
             part.rename(target.with_name(target.name + suffix))
-    log.error("the job store %s is corrupt (%s): moved it to %s; starting with an empty store",
-              path, problem, target)  # fmt: skip
+    log.error("the job store %s is corrupt (%s): moved it to %s; starting a fresh store with "
+              "what can still be read from it", path, problem, target)  # fmt: skip
     return target
+
+
+DAMAGED = "the damaged database was moved aside at start"  # (a job's error: no path in it)
+
+
+def _rows_until_damage(source: sqlite3.Connection, sql: str, args: tuple[Any, ...],
+                       problems: list[str]) -> Iterator[tuple[Any, ...]]:  # fmt: skip
+    """The rows of a query on a damaged file up to the first that cannot be read (its error
+    appended to ``problems``)."""
+    try:
+        yield from source.execute(sql, args)
+    except sqlite3.DatabaseError as exc:
+        problems.append(str(exc))
+
+
+def _salvage(damaged: Path, db: sqlite3.Connection) -> None:
+    """Copy what can still be read from the damaged file into the fresh store ``db``: every
+    job whose row reads, with its records up to the first that does not (an unfinished job
+    resumes after them; a finished one that lost some is failed, saying so); a job whose row
+    does not read (its id does, in the key's index) as a failed job saying that; the presets
+    that read. One bad page hides nothing else."""
+    # Read only (the damaged file stays as it was moved); the WAL and shared-memory files a
+    # reader makes beside it are removed after.
+    beside = [damaged.with_name(damaged.name + suffix) for suffix in ("-wal", "-shm")]
+    made = [part for part in beside if not part.exists()]
+    try:
+        source = sqlite3.connect(f"{damaged.as_uri()}?mode=ro", uri=True)
+    except sqlite3.Error as exc:
+        log.error("nothing can be read from the damaged job store %s: %s", damaged, exc)
+        return
+    try:
+        _salvage_from(source, damaged, db)
+    finally:
+        source.close()
+        for part in made:
+            part.unlink(missing_ok=True)
+
+
+def _salvage_from(source: sqlite3.Connection, damaged: Path, db: sqlite3.Connection) -> None:
+    try:
+        columns = [row[1] for row in source.execute("PRAGMA table_info(jobs)")]
+    except sqlite3.Error as exc:
+        log.error("nothing can be read from the damaged job store %s: %s", damaged, exc)
+        return
+    columns = [name for name in _COLUMNS if name in columns]
+    problems: list[str] = []
+    ids = [row[0] for row in _rows_until_damage(source, "SELECT id FROM jobs ORDER BY id", (),
+                                                problems)]  # fmt: skip
+    for job_id in ids:
+        _salvage_job(source, db, job_id, columns)
+    for row in _rows_until_damage(source, "SELECT name, params, description, created "
+                                  "FROM presets", (), problems):  # fmt: skip
+        db.execute("INSERT OR IGNORE INTO presets (name, params, description, created) "
+                   "VALUES (?,?,?,?)", row)  # fmt: skip
+    log.error("salvaged %d jobs from the damaged job store %s%s", len(ids), damaged,
+              f" (not all: {'; '.join(problems)})" if problems else "")  # fmt: skip
+
+
+def _salvage_job(source: sqlite3.Connection, db: sqlite3.Connection, job_id: str,
+                 columns: list[str]) -> None:  # fmt: skip
+    problems: list[str] = []
+    rows = list(_rows_until_damage(source, f"SELECT {', '.join(columns)} FROM jobs WHERE id = ?",
+                                   (job_id,), problems))  # fmt: skip
+    if rows:
+        data = dict(zip(columns, rows[0], strict=True))
+        try:
+            db.execute(f"INSERT INTO jobs ({', '.join(data)}) VALUES "
+                       f"({', '.join('?' * len(data))})", tuple(data.values()))  # fmt: skip
+        except sqlite3.IntegrityError as exc:  # (a NULL where the schema wants a value)
+            problems.append(str(exc))
+            rows = []
+    if not rows:
+        lost = f"the stored job cannot be read: its row was damaged ({'; '.join(problems)}); "
+        db.execute("INSERT INTO jobs (id, kind, spec, status, created, finished, error) VALUES "
+                   "(?, '', '{}', ?, 0, ?, ?)", (job_id, JobStatus.FAILED.value, time.time(),
+                                                 lost + DAMAGED))  # fmt: skip
+        log.error("job %s: its row is damaged (%s)", job_id, "; ".join(problems))
+        return
+    kept = 0
+    for sequence, payload in _rows_until_damage(source, "SELECT sequence, payload FROM records "
+                                                "WHERE job_id = ? ORDER BY sequence",
+                                                (job_id,), problems):  # fmt: skip
+        if sequence != kept + 1:
+            break  # a gap: the records after it are no stream of this job's
+        db.execute("INSERT INTO records (job_id, sequence, payload) VALUES (?,?,?)",
+                   (job_id, sequence, payload))  # fmt: skip
+        kept += 1
+    stored = data.get("records")
+    status, error = data["status"], data.get("error")
+    if isinstance(stored, int) and kept < stored:
+        log.error("job %s: %d of its %d records read (%s)", job_id, kept, stored,
+                  "; ".join(problems) or "the rest are missing")  # fmt: skip
+        if status in _FINISHED:  # (an unfinished one resumes after those kept)
+            status, error = JobStatus.FAILED.value, (f"its records after {kept} of {stored} "
+                                                     f"could not be read: {DAMAGED}")  # fmt: skip
+    db.execute("UPDATE jobs SET records = ?, status = ?, error = ? WHERE id = ?",
+               (kept, status, error, job_id))  # fmt: skip
 
 
 class SQLiteJobStore:
@@ -346,20 +490,24 @@ class SQLiteJobStore:
     store alone (``<database>.lock``) until :meth:`close`."""
 
     def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
+        # The file itself, not a way to it: a second server given a symlink to the same file
+        # (or to its folder) finds its lock taken; a corrupt file, not a link, is moved aside.
+        self.path = Path(path).resolve()
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._local = threading.local()
         self._guard = threading.Lock()
         self._unlock = self._lock()
         problem = _check_database(self.path)
-        if problem is not None:
-            _move_aside(self.path, problem)
+        damaged = _move_aside(self.path, problem) if problem is not None else None
         with self._connection() as db:
             db.executescript(_SCHEMA)
             present = {row[1] for row in db.execute("PRAGMA table_info(jobs)")}
             for column, definition in _ADDED_COLUMNS.items():
                 if column not in present:
                     db.execute(f"ALTER TABLE jobs ADD COLUMN {column} {definition}")
+        if damaged is not None:
+            with self._connection() as db:
+                _salvage(damaged, db)
         self._fail_unreadable_jobs()
 
     def _lock(self) -> weakref.finalize:
@@ -393,10 +541,16 @@ class SQLiteJobStore:
         try:
             with db:  # one transaction, committed on leaving
                 yield db
-        except sqlite3.OperationalError as exc:
-            if exc.sqlite_errorcode == sqlite3.SQLITE_FULL:
-                raise StoreFull(f"the job store {self.path} is full ({exc}); free some disk "
-                                "space or delete finished jobs") from exc  # fmt: skip
+        except sqlite3.DatabaseError as exc:
+            # (The messages reach clients, in a failed job's error: they name no path.)
+            code = _primary_code(exc)
+            if code == sqlite3.SQLITE_FULL:
+                raise StoreFull(f"the job store is full ({exc}); free some disk space or "
+                                "delete finished jobs") from exc  # fmt: skip
+            if code in _CORRUPT:
+                raise StoreDamaged(f"the job store is damaged ({exc})") from exc
+            if code in _UNAVAILABLE:
+                raise StoreError(f"the job store cannot be written ({exc})") from exc
             raise
 
     def _fail_unreadable_jobs(self) -> None:
@@ -436,9 +590,14 @@ class SQLiteJobStore:
         return job
 
     def get(self, job_id: str) -> Job:
-        with self._connection() as db:
-            row = db.execute(f"SELECT {', '.join(_COLUMNS)} FROM jobs WHERE id = ?",
-                             (job_id,)).fetchone()  # fmt: skip
+        try:
+            with self._connection() as db:
+                row = db.execute(f"SELECT {', '.join(_COLUMNS)} FROM jobs WHERE id = ?",
+                                 (job_id,)).fetchone()  # fmt: skip
+        except StoreDamaged as exc:  # shown as failed, as a row that cannot be read
+            log.error("job %s cannot be read: %s", job_id, exc)
+            return Job(id=job_id, kind="", spec={}, status=JobStatus.FAILED, created=0.0,
+                       error=f"the stored job cannot be read: {exc}")  # fmt: skip
         if row is None:
             raise UnknownJob(job_id)
         return self._job(row)
@@ -453,13 +612,33 @@ class SQLiteJobStore:
             clauses.append("kind = ?")
             values.append(kind)
         where = f"WHERE {' AND '.join(clauses)}" if clauses else ""
-        with self._connection() as db:
-            rows = db.execute(
-                f"SELECT {', '.join(_COLUMNS)} FROM jobs {where} "
-                "ORDER BY created DESC, id LIMIT ? OFFSET ?",
-                (*values, limit, offset),
-            ).fetchall()
+        try:
+            with self._connection() as db:
+                rows = db.execute(
+                    f"SELECT {', '.join(_COLUMNS)} FROM jobs {where} "
+                    "ORDER BY created DESC, id LIMIT ? OFFSET ?",
+                    (*values, limit, offset),
+                ).fetchall()
+        except StoreDamaged:
+            return self._list_around_damage(status, kind)[offset : offset + limit]
         return [self._job(row) for row in rows]
+
+    def _list_around_damage(self, status: JobStatus | None, kind: str | None) -> list[Job]:
+        """Every job (newest first, with ``status`` and ``kind``) of a file with a damaged
+        page, each read by its id (the ids from the key's index): one damaged page hides no
+        other job, and its own are shown failed, saying why."""
+        with self._connection() as db:
+            ids = [row[0] for row in _rows_until_damage(db, "SELECT id FROM jobs ORDER BY id",
+                                                        (), [])]  # fmt: skip
+        jobs = []
+        for job_id in ids:
+            try:
+                job = self.get(job_id)
+            except UnknownJob:  # deleted meanwhile
+                continue
+            if status in (None, job.status) and kind in (None, job.kind):
+                jobs.append(job)
+        return sorted(jobs, key=lambda job: (-job.created, job.id))
 
     def count_jobs(self, status: JobStatus | None = None) -> int:
         """How many jobs (with ``status``) there are (an index count: no row is read)."""
@@ -558,9 +737,10 @@ class SQLiteJobStore:
 
     def check_writable(self) -> None:
         """Write a probe row of one page (the room a record needs, so a file that cannot grow
-        fails), read it back and commit, dropping the previous probe; StoreFull when the
-        store is full, StoreError saying why for any other failure (a read-only or corrupt
-        file, a write lock held for over HEALTH_BUSY_S)."""
+        fails), read it back and commit, dropping the previous probe, and look at the room
+        left on the disk; StoreFull when the store or its disk is full, StoreError saying why
+        for any other failure (a read-only or corrupt file, a write lock held for over
+        HEALTH_BUSY_S)."""
         checked = time.time()
         try:
             with self._connection() as db:
@@ -573,13 +753,22 @@ class SQLiteJobStore:
                     row = db.execute("SELECT checked, length(probe) FROM health WHERE rowid = ?",
                                      (probe,)).fetchone()  # fmt: skip
                     if row != (checked, page):
-                        raise StoreError(f"the job store {self.path} did not read back what "
-                                         f"was written: {row!r}")  # fmt: skip
+                        raise StoreError(f"the job store did not read back what was "
+                                         f"written: {row!r}")  # fmt: skip
                     db.execute("DELETE FROM health WHERE rowid <> ?", (probe,))
                 finally:
                     db.execute("PRAGMA busy_timeout = 30000")  # (sqlite3.connect's timeout)
+                log_pages = int(db.execute("PRAGMA wal_autocheckpoint").fetchone()[0])
         except sqlite3.Error as exc:
-            raise StoreError(f"the job store {self.path} cannot be written ({exc})") from exc
+            raise StoreError(f"the job store cannot be written ({exc})") from exc
+        # The probe fits in the room the write-ahead log has already (and so do the next few
+        # records), not the checkpoint that moves the log into the file: a full disk takes
+        # a probe. A disk without room for one log's worth of pages is full.
+        room = os.statvfs(self.path.parent)
+        free, needed = room.f_bavail * room.f_frsize, log_pages * page
+        if free < needed:
+            raise StoreFull(f"the job store's disk is full ({free} bytes free, less than the "
+                            f"{needed} of one write-ahead log)")  # fmt: skip
 
     def add_preset(self, preset: StoredPreset) -> StoredPreset:
         """Store ``preset``; PresetExists if one has its name (the primary key decides, so

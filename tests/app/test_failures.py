@@ -10,9 +10,14 @@ The stores here are the real SQLite store on a file; a full disk is SQLite's own
 from __future__ import annotations
 
 import itertools
+import json
 import logging
+import os
 import re
+import shutil
 import sqlite3
+import subprocess
+import sys
 import threading
 import time
 import uuid
@@ -31,7 +36,7 @@ from app.main import create_app
 from app.settings import Settings, load_settings
 from bogie.dynamics.executors import SerialExecutor, Task
 from tests.app.conftest import read_events, submit, wait_for
-from tests.app.live import LiveServer
+from tests.app.live import LiveServer, free_port
 
 BASE_URL = "http://localhost"  # a Host the service answers (BOGIE_ALLOWED_HOSTS)
 # Two or three speeds, a fraction of a second of work; each record some 3 kB.
@@ -144,7 +149,7 @@ class FailingStore(SQLiteJobStore):
 
     def _refuse(self) -> None:
         if self.broken:
-            raise StoreFull(f"the job store {self.path} is full (database or disk is full)")
+            raise StoreFull("the job store is full (database or disk is full)")
 
     def append(self, job_id: str, record: dict[str, Any], done: int | None = None,
                text: str | None = None) -> int:  # fmt: skip
@@ -166,7 +171,7 @@ def test_a_full_store_raises_store_full(tmp_path: Path) -> None:
     store = FillingStore(tmp_path / "jobs.sqlite")
     job = store.create("sweep", {})
     store.fill()
-    with pytest.raises(StoreFull, match=r"jobs\.sqlite is full \(database or disk is full\)"):
+    with pytest.raises(StoreFull, match=r"the job store is full \(database or disk is full\)"):
         store.append(job.id, {"points": "x" * 5_000})  # more than a page
     with pytest.raises(StoreFull):
         store.create("sweep", {"v_start": 80.0} | {f"k{n}": n for n in range(50)})
@@ -327,6 +332,109 @@ def test_a_damaged_database_is_moved_aside(
     assert f"the job store {database} is corrupt" in caplog.text
 
 
+def test_a_bad_page_loses_the_records_on_it_not_the_other_jobs(tmp_path: Path) -> None:
+    """A damaged page of one job's records: the file is moved aside, and the fresh store
+    holds every job; the other jobs whole, the damaged one up to its first lost record and
+    failed, saying so (no path in what a client reads)."""
+    database = tmp_path / "jobs.sqlite"
+    store = SQLiteJobStore(database)
+    jobs = {name: store.create("sweep", {"name": name}) for name in "ABC"}
+    for name, job in jobs.items():
+        for k in range(60):
+            store.append(job.id, {"mark": f"{name}-{k:03d}-mark", "points": "x" * 400})
+        store.update(job.id, status=JobStatus.SUCCEEDED)
+    store.close()  # the last connection: its WAL is checkpointed into the file
+    with sqlite3.connect(database) as db:
+        page_size = db.execute("PRAGMA page_size").fetchone()[0]
+    db.close()
+    content = bytearray(database.read_bytes())
+    page = content.index(b"B-030-mark") // page_size
+    content[page * page_size : (page + 1) * page_size] = b"\xff" * page_size
+    database.write_bytes(bytes(content))
+
+    fresh = SQLiteJobStore(database)
+    assert len(list(tmp_path.glob("jobs.sqlite.corrupt-*"))) == 1
+    listed = {str(job.spec.get("name")): job for job in fresh.list_jobs()}
+    assert sorted(listed) == ["A", "B", "C"]
+    for name in "AC":
+        assert listed[name].status is JobStatus.SUCCEEDED and listed[name].records == 60
+        marks = [r["mark"] for _, r in fresh.records_after(listed[name].id)]
+        assert marks == [f"{name}-{k:03d}-mark" for k in range(60)]
+    damaged = listed["B"]
+    assert damaged.status is JobStatus.FAILED and 0 < damaged.records < 31
+    assert f"its records after {damaged.records} of 60 could not be read" in (damaged.error or "")
+    assert str(tmp_path) not in (damaged.error or "")
+    kept = [r["mark"] for _, r in fresh.records_after(damaged.id)]
+    assert kept == [f"B-{k:03d}-mark" for k in range(damaged.records)]
+
+
+def test_a_page_damaged_while_serving_hides_no_other_job(tmp_path: Path) -> None:
+    """A page of the jobs' rows damaged under a running store: the listing shows every job,
+    those on that page failed, saying why (it answered 500 for all)."""
+    database = tmp_path / "jobs.sqlite"
+    store = SQLiteJobStore(database)
+    padding = "x" * 1500  # two rows a page
+    jobs = [store.create("sweep", {"mark": f"job-{k}-mark", "padding": padding}) for k in range(8)]
+    store.close()
+    store = SQLiteJobStore(database)  # (its WAL checkpointed: the rows are in the file)
+    with sqlite3.connect(database) as db:
+        page_size = db.execute("PRAGMA page_size").fetchone()[0]
+    db.close()
+    with database.open("r+b") as file:
+        content = file.read()
+        page = content.index(b"job-3-mark") // page_size
+        file.seek(page * page_size)
+        file.write(b"\xff" * page_size)
+    listed: list[Any] = []
+    reader = threading.Thread(target=lambda: listed.extend(store.list_jobs(limit=100)))
+    reader.start()  # (a new connection: it reads the file, not a cache)
+    reader.join(30)
+    assert sorted(job.id for job in listed) == sorted(job.id for job in jobs)
+    damaged = [job for job in listed if job.status is JobStatus.FAILED]
+    assert jobs[3].id in {job.id for job in damaged} and len(damaged) < len(jobs)
+    assert all("malformed" in (job.error or "") for job in damaged)
+    created = {job.id: job for job in jobs}
+    assert all(job == created[job.id] for job in listed if job not in damaged)
+
+
+def _as_file_permissions_allow() -> list[str]:
+    """A command's prefix under which file permissions apply to it: none for a user; for root,
+    setpriv without the capabilities that override them (skipped without setpriv)."""
+    if os.geteuid() != 0:
+        return []
+    setpriv = shutil.which("setpriv")
+    if setpriv is None:
+        pytest.skip("root, and no setpriv to give up the override of file permissions")
+    capabilities = "-dac_override,-dac_read_search"
+    return [setpriv, f"--inh-caps={capabilities}", f"--bounding-set={capabilities}"]
+
+
+@pytest.mark.slow
+def test_a_database_the_server_may_not_open_is_left_alone_and_it_refuses_to_start(
+    tmp_path: Path,
+) -> None:
+    """A permission error is no damage: the file stays where it is, with its jobs, and the
+    server does not start (serving an empty store would hide them), saying why."""
+    database = tmp_path / "jobs.sqlite"
+    store = SQLiteJobStore(database)
+    job = store.create("sweep", SMALL)
+    store.close()
+    database.chmod(0)
+    try:
+        server = subprocess.run(
+            [*_as_file_permissions_allow(), sys.executable, "-m", "app.server", "serve",
+             "--port", str(free_port()), "--database", str(database), "--workers", "1"],
+            capture_output=True, text=True, timeout=120,
+        )  # fmt: skip
+    finally:
+        database.chmod(0o644)
+    assert server.returncode != 0
+    assert f"the job store {database} cannot be opened" in server.stderr
+    assert "may not read or write it" in server.stderr
+    assert list(tmp_path.glob("jobs.sqlite.corrupt-*")) == []
+    assert SQLiteJobStore(database).get(job.id) == job
+
+
 def test_unreadable_rows_are_shown_failed_and_the_listing_works(tmp_path: Path) -> None:
     # Before: GET /jobs answered 500 (json.loads of the bad spec, JobStatus of the status).
     database = tmp_path / "jobs.sqlite"
@@ -436,6 +544,36 @@ def test_a_second_server_process_refuses_to_start(tmp_path: Path) -> None:
         first.stop()
 
 
+@pytest.mark.slow
+def test_a_second_server_on_a_symlink_to_the_file_refuses_to_start(tmp_path: Path) -> None:
+    """Given a symlink to a database another server holds, a server refuses to start; the
+    first one's running job goes on, neither interrupted nor computed twice."""
+    database = tmp_path / "jobs.sqlite"
+    link = tmp_path / "link.sqlite"
+    link.symlink_to(database)
+    first = LiveServer(database, workers=1).start()
+    try:
+        with first.client() as http:
+            job = http.post("/api/v1/jobs", json=SMALL).json()
+            second = LiveServer(link, workers=1)
+            try:
+                with pytest.raises(RuntimeError, match="the server exited") as refused:
+                    second.start()
+            finally:
+                second.stop()
+            assert "is in use by another server" in str(refused.value)
+            while http.get(f"/api/v1/jobs/{job['id']}").json()["status"] in ("queued", "running"):
+                time.sleep(0.1)
+    finally:
+        first.stop()
+    with sqlite3.connect(database) as db:
+        status, starts, total = db.execute("SELECT status, starts, total FROM jobs WHERE id = ?",
+                                           (job["id"],)).fetchone()  # fmt: skip
+        (stored,) = db.execute("SELECT count(*) FROM records WHERE job_id = ?",
+                               (job["id"],)).fetchone()  # fmt: skip
+    assert (status, starts, stored) == ("succeeded", 1, total)
+
+
 # -- health: the store takes a write ------------------------------------------------------
 
 
@@ -459,16 +597,20 @@ def test_health_checks_a_database_write(tmp_path: Path) -> None:
             assert db.execute("SELECT count(*) FROM health").fetchone() == (1,)
 
 
+class ReadOnlyStore(SQLiteJobStore):
+    """The SQLite store on a file that turns read-only (``PRAGMA query_only`` on every
+    connection while ``read_only``: SQLite's own "attempt to write a readonly database")."""
+
+    read_only = False
+
+    @contextmanager
+    def _connection(self) -> Iterator[sqlite3.Connection]:
+        with super()._connection() as db:
+            db.execute(f"PRAGMA query_only = {int(self.read_only)}")  # as a read-only mount
+            yield db
+
+
 def test_health_answers_503_when_the_store_cannot_be_written(tmp_path: Path) -> None:
-    class ReadOnlyStore(SQLiteJobStore):
-        read_only = False
-
-        @contextmanager
-        def _connection(self) -> Iterator[sqlite3.Connection]:
-            with super()._connection() as db:
-                db.execute(f"PRAGMA query_only = {int(self.read_only)}")  # as a read-only mount
-                yield db
-
     database = tmp_path / "jobs.sqlite"
     store = ReadOnlyStore(database)
     with _client(_settings(database), store=store) as client:
@@ -480,3 +622,107 @@ def test_health_answers_503_when_the_store_cannot_be_written(tmp_path: Path) -> 
         assert client.get("/api/v1/jobs").status_code == 200  # reads go on
         store.read_only = False
         assert client.get("/api/v1/health").status_code == 200
+
+
+def test_a_write_to_a_read_only_store_is_503_saying_why_as_health_does(tmp_path: Path) -> None:
+    """A submission (or a cancel, a delete) the store cannot take is 503 with Retry-After and
+    the reason the health check gives, not a 500."""
+    database = tmp_path / "jobs.sqlite"
+    store = ReadOnlyStore(database)
+    with _client(_settings(database), store=store) as client:
+        finished = submit(client, SMALL)
+        wait_for(client, finished["id"], "succeeded")
+        store.read_only = True
+        health = client.get("/api/v1/health").json()["detail"]
+        assert "readonly database" in health
+        for answer in (client.post("/api/v1/jobs", json=SMALL),
+                       client.delete(f"/api/v1/jobs/{finished['id']}")):  # fmt: skip
+            assert answer.status_code == 503, answer.text
+            assert answer.json()["detail"] == health
+            assert int(answer.headers["Retry-After"]) > 0
+        store.read_only = False
+        assert client.get("/api/v1/jobs").json()["jobs"][0]["id"] == finished["id"]
+        assert submit(client, SMALL)["status"] == "queued"
+
+
+# -- a real disk that fills: a tmpfs of a few megabytes -----------------------------------
+
+
+@contextmanager
+def _tiny_disk(folder: Path, size: str = "16m") -> Iterator[Path]:
+    """A tmpfs of ``size`` mounted at ``folder`` for the test (root only: skipped where it
+    cannot be mounted)."""
+    if os.geteuid() != 0:
+        pytest.skip("mounting a tmpfs needs root")
+    folder.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)],
+                             capture_output=True, text=True)  # fmt: skip
+    if mounted.returncode != 0:
+        pytest.skip(f"no tmpfs here: {mounted.stderr.strip()}")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", "--lazy", str(folder)], check=False)
+
+
+def _fill(disk: Path) -> Path:
+    """A file taking every byte left on ``disk``."""
+    filler = disk / "filler"
+    with filler.open("wb") as file:
+        try:
+            while True:
+                file.write(b"\0" * (1 << 16))
+                file.flush()
+        except OSError:  # ENOSPC: full
+            pass
+    return filler
+
+
+def test_health_reports_a_disk_too_full_for_the_store(tmp_path: Path) -> None:
+    """A full disk is 503 (it stayed 200: the probe fits in the room the write-ahead log
+    already has, and so do the next few records; the checkpoint that must grow the file
+    cannot)."""
+    with _tiny_disk(tmp_path / "disk") as disk:
+        store = SQLiteJobStore(disk / "jobs.sqlite")
+        job = store.create("sweep", {})
+        for _ in range(300):  # a write-ahead log of some 4 MB, checkpointed
+            store.append(job.id, {"points": "x" * 1000})
+        with _client(_settings(store.path), store=store) as client:
+            assert client.get("/api/v1/health").status_code == 200
+            filler = _fill(disk)
+            full = client.get("/api/v1/health")
+            assert full.status_code == 503, full.text
+            assert full.json()["detail"].startswith("the job store is full")
+            filler.unlink()
+            assert client.get("/api/v1/health").status_code == 200
+
+
+class DiskFillingStore(SQLiteJobStore):
+    """The SQLite store on a tiny disk that another file fills after the first record."""
+
+    def append(self, job_id: str, record: dict[str, Any], done: int | None = None,
+               text: str | None = None) -> int:  # fmt: skip
+        sequence = super().append(job_id, record, done, text)
+        if sequence == 1:
+            self.filler = _fill(self.path.parent)
+        return sequence
+
+
+def test_no_response_names_the_database_folder(tmp_path: Path) -> None:
+    """A job failed by a full disk, its end event, the listing, its result, a refused
+    submission, the health check: none shows where the database lives."""
+    with _tiny_disk(tmp_path / "disk") as disk:
+        store = DiskFillingStore(disk / "jobs.sqlite")
+        with _client(_settings(store.path), store=store) as client:
+            job = submit(client, THREE)
+            events = read_events(client, job["id"])
+            assert events[-1]["data"]["status"] == "failed"
+            answers = [json.dumps(events),
+                       *(client.get(url).text for url in (
+                           f"/api/v1/jobs/{job['id']}", "/api/v1/jobs",
+                           f"/api/v1/jobs/{job['id']}/result", "/api/v1/health")),
+                       client.post("/api/v1/jobs", json=SMALL).text]  # fmt: skip
+            store.filler.unlink()
+        assert "StoreFull" in answers[1]
+        for answer in answers:
+            assert str(disk) not in answer and str(tmp_path) not in answer, answer
