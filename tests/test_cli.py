@@ -314,7 +314,11 @@ def test_sweep_refinement(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     data = json.loads(out.read_text())
     refined = [r for r in data["records"] if r["refined"]]
     assert refined and all(84.0 < r["speed"] < 88.0 for r in refined)
-    assert all(t["after"] - t["before"] <= 0.25 for t in data["transitions"])
+    # Every change of the classification is located to the width (amplitude jumps within one
+    # label are transitions too, but the refinement does not bisect them).
+    label = {r["speed"]: r["classification"]["label"] for r in data["records"]}
+    changes = [t for t in data["transitions"] if label[t["before"]] != label[t["after"]]]
+    assert changes and all(t["after"] - t["before"] <= 0.25 for t in changes)
     assert (
         main(
             [
