@@ -64,14 +64,18 @@ class Settings(BaseSettings):
     max_queued_jobs: int = Field(200, ge=1, description="jobs waiting before submissions get 503")
     max_speeds: int = Field(20_000, ge=1, le=100_000, description="speeds of one sweep")
     max_points: int = Field(2_000, ge=2, description="points of one continuation")
-    max_samples: int = Field(5_000_000, ge=1_000, description="sampled values of one analysis")
+    max_samples: int = Field(
+        2_000_000, ge=1_000, description="values one job stores (sampled series, a sweep's "
+        "section points, running estimates; some 27 bytes each in JSON, and some ten times "
+        "that in the memory of the service that reads them back)")  # fmt: skip
     max_cpu_seconds: float = Field(
         36_000.0, gt=0, description="estimated CPU time of one job [s] (the study's cost model)"
     )
     cpu_budget_factor: float = Field(
         10.0, ge=0, description="a task of a job is stopped (the job failed, its records kept) "
         "once it has used this many times the job's estimated CPU time (the study's cost "
-        "model); 0: no budget. With the local worker pool only")  # fmt: skip
+        "model), at most job_deadline_s; 0: no budget. With the local worker pool "
+        "only")  # fmt: skip
     cpu_budget_floor_s: float = Field(
         120.0, ge=1, description="the least CPU budget of a task [s] (a first run compiles "
         "the kernels, some 25 s)")  # fmt: skip

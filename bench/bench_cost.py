@@ -1,71 +1,161 @@
-"""The service's CPU cost model (``bogie.studies.registry.cpu_seconds_per_second``) against
-measured CPU time, from the speed floor to 300 m/s (issue 13): the estimate should be within a
-factor 2 of the measurement. For each speed, both presets, from a small and a large
-disturbance (stationary and hunting motion), the CPU time of ``bogie simulate`` over a few
-simulated seconds, its estimate, and their ratio; the last line the range of the ratios.
-Then the continuation's model (its default request on both presets, and from 60 m/s) and the
-calibration's (one evaluation, for targets that need no branch, the fold C, and D), each
-against the CPU time of the same request.
+"""The studies' cost models (``cost(options, workers)`` in ``bogie/studies/declarations``, the
+constants in ``bogie.studies.registry``) against measured CPU time: for each study, each
+request below is run in this process (its CPU time, ``time.process_time``, so that the load of
+other processes does not count) and compared with its estimate; each should lie within a
+factor 2 of it. The grid is the speed grid from the speed floor to 300 m/s, both presets, from a
+small and a large disturbance (stationary and hunting motion), with the options the models
+count: the method, the tolerances, the sample rate, the Lyapunov vectors and interval, a
+sweep's parallel chunks (their warm-up speeds, run here one after the other). Then a sweep's
+refinement (over speeds where the motion changes, both presets), the stationary solution, the continuation (its default request on both
+presets, from 60 m/s, and one whose budget goes on to the doubled cycles) and the calibration
+(one evaluation, for targets that need no branch, the fold C, and D).
 
-    .venv/bin/python bench/bench_cost.py
+Each line: the study, the request, measured CPU seconds, the estimate, measured / estimate,
+and "ok" within a factor 2 ("OVER": the estimate is less than half the measurement, "under":
+more than twice it); the summary gives each group's range and the geometric mean of its
+ratios (the factor its constants would need to be centred).
+
+    nice .venv/bin/python bench/bench_cost.py [--quick]
 """
 
 from __future__ import annotations
 
 import json
+import math
+import sys
 import time
+from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
-import bogie
 from bogie.dynamics.executors import SerialExecutor
 from bogie.studies import registry
 from bogie.studies.options import SPEED_FLOOR
-from bogie.studies.registry import cpu_seconds_per_second
 
 CALIBRATION = Path(__file__).resolve().parent.parent / "calibrations" / "gao2012.json"
 
 SPEEDS = (SPEED_FLOOR, 2.0, 5.0, 10.0, 20.0, 50.0, 80.0, 100.0, 150.0, 200.0, 300.0)
+PRESETS = ("reference", "gao2012")
+STARTS = (0.001, 0.012)  # yw1(0) [m]: stationary motion, and hunting above the critical speed
+WITHIN = 2.0
+
+# Per speed: the options each study is measured with (beside speed, preset and disturbance).
+INTEGRATORS = {
+    "default": {},
+    "rtol 1e-6 atol 1e-10": {"rtol": 1e-6, "atol": 1e-10},
+    "rtol 1e-10 atol 1e-14": {"rtol": 1e-10, "atol": 1e-14},
+    "DOP5": {"method": "DOP5"},
+    "DOP5 rtol 1e-6 atol 1e-10": {"method": "DOP5", "rtol": 1e-6, "atol": 1e-10},
+    "10 kHz samples": {"sample_rate": 1e4},
+}
+ANALYSES = {
+    "1 kHz": {},
+    "20 kHz": {"sample_rate": 2e4},
+    "2 exponents every 0.1 s": {"lyapunov": 2, "interval": 0.1},
+}
+LYAPUNOV = {
+    "1 vector, 0.5 s": {"count": 1, "interval": 0.5},
+    "6 vectors, 0.05 s": {"count": 6, "interval": 0.05},
+    "3 vectors, check": {"count": 3, "check": True},
+}
+SWEEPS: dict[str, tuple[int, dict[str, Any]]] = {  # workers, options
+    "1 chunk": (1, {}),
+    "4 chunks, warmup 3": (4, {"warmup": 3}),
+}
+# A refinement locates the changes of the motion: over the speeds where it changes.
+REFINED = {"v_start": 60.0, "v_end": 130.0, "dv": 2.0, "transient": 1.0, "record": 2.0,
+           "direction": "both"}  # fmt: skip
 
 
-def main() -> None:
-    bogie.simulate(bogie.presets.get("reference"), 100.0, bogie.state(yw1=0.012), 0.5)  # compile
-    ratios = []
-    print(f"{'preset':>9s} {'V [m/s]':>8s} {'yw1(0)':>7s} {'measured':>12s} {'estimate':>12s} "
-          f"{'ratio':>6s}")  # fmt: skip
-    for preset in ("reference", "gao2012"):
-        params = bogie.presets.get(preset)
-        for speed in SPEEDS:
-            for start in (0.001, 0.012):
-                seconds = 2.0 if speed >= 5.0 else 0.5
-                began = time.process_time()
-                bogie.simulate(params, speed, bogie.state(yw1=start), seconds, sample_rate=None)
-                measured = (time.process_time() - began) / seconds
-                estimate = cpu_seconds_per_second(speed)
-                ratios.append(estimate / measured)
-                print(f"{preset:>9s} {speed:8g} {start:7.3f} {measured * 1e3:9.2f} ms "
-                      f"{estimate * 1e3:9.2f} ms {estimate / measured:6.2f}")  # fmt: skip
-    print(f"estimate / measured over {len(ratios)} runs: {min(ratios):.2f} to {max(ratios):.2f}"
-          " (goal: within 0.5 to 2)")  # fmt: skip
-    more = continuation_and_calibration()
-    print(f"continuation and calibration, estimate / measured: {min(more):.2f} to "
-          f"{max(more):.2f} (goal: within 0.5 to 2)")  # fmt: skip
+class ChunkedSerial(SerialExecutor):
+    """Runs a sweep's chunks for ``workers`` one after the other in this process (so their
+    CPU time, warm-up included, is this process's)."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
 
 
-def continuation_and_calibration() -> list[float]:
-    """Estimate / measured of whole continuations and of one calibration evaluation."""
-    ratios = []
-    continuation = registry.get("continuation")
-    for preset, v_min in (("reference", 40.0), ("gao2012", 40.0), ("reference", 60.0)):
-        options = continuation.options.model_validate({"params": {"preset": preset},
-                                                       "v_min": v_min})  # fmt: skip
-        began = time.process_time()
-        orbits = sum(r["type"] == "orbit" for r in continuation.run(options, SerialExecutor(), []))
-        measured = time.process_time() - began
-        estimate = continuation.cost(options).cpu_seconds
-        ratios.append(estimate / measured)
-        print(f"continuation {preset:>9s} from {v_min:g} m/s ({orbits} cycles): measured "
-              f"{measured:7.2f} s, estimate {estimate:7.2f} s, ratio {ratios[-1]:.2f}")  # fmt: skip
+def measure(kind: str, request: dict[str, Any], workers: int = 1) -> tuple[float, float]:
+    """Measured CPU seconds and the estimate of one request."""
+    study = registry.get(kind)
+    options = study.options.model_validate(request)
+    began = time.process_time()
+    for _ in study.run(options, ChunkedSerial(workers), []):
+        pass
+    return time.process_time() - began, study.cost(options, workers).cpu_seconds
+
+
+class Table:
+    def __init__(self) -> None:
+        self.ratios: dict[str, list[float]] = defaultdict(list)
+
+    def row(self, group: str, what: str, measured: float, estimate: float) -> None:
+        ratio = measured / estimate
+        self.ratios[group].append(ratio)
+        verdict = "ok" if 1 / WITHIN <= ratio <= WITHIN else ("OVER" if ratio > 1 else "under")
+        print(f"{group:34s} {what:34s} {measured:9.3f} s {estimate:9.3f} s {ratio:6.2f} "
+              f"{verdict}", flush=True)  # fmt: skip
+
+    def summary(self) -> None:
+        print(f"\n{'group':34s} {'runs':>5s} {'measured / estimate':>20s} {'geo. mean':>9s} "
+              f"{'within 2':>9s}")  # fmt: skip
+        for group, ratios in self.ratios.items():
+            within = sum(1 / WITHIN <= r <= WITHIN for r in ratios)
+            mean = math.exp(sum(map(math.log, ratios)) / len(ratios))
+            print(f"{group:34s} {len(ratios):5d} {min(ratios):9.2f} to {max(ratios):6.2f} "
+                  f"{mean:9.2f} {within:5d}/{len(ratios)}")  # fmt: skip
+        everything = [r for ratios in self.ratios.values() for r in ratios]
+        within = sum(1 / WITHIN <= r <= WITHIN for r in everything)
+        print(f"{'all':34s} {len(everything):5d} {min(everything):9.2f} to "
+              f"{max(everything):6.2f} {'':9s} {within:5d}/{len(everything)}")  # fmt: skip
+
+
+def speed_grid(table: Table, speeds: tuple[float, ...]) -> None:
+    for preset in PRESETS:
+        for speed in speeds:
+            for start in STARTS:
+                seconds = 20.0 if speed >= 5.0 else 4.0
+                base = {"params": {"preset": preset}, "speed": speed,
+                        "disturbance": {"yw1": start}}  # fmt: skip
+                what = f"{preset} {speed:g} m/s yw1 {start:g}"
+                for name, extra in INTEGRATORS.items():
+                    request = {"sample_rate": 0.0, **base, "t_end": seconds, **extra}
+                    table.row(f"simulate {name}", what, *measure("simulate", request))
+                for name, extra in ANALYSES.items():
+                    request = {**base, "transient": seconds / 4, "record": seconds, **extra}
+                    table.row(f"analysis {name}", what, *measure("analysis", request))
+                for name, extra in LYAPUNOV.items():
+                    request = {**base, "transient": seconds / 4, "duration": seconds, **extra}
+                    table.row(f"lyapunov {name}", what, *measure("lyapunov", request))
+                for name, (workers, extra) in SWEEPS.items():
+                    dv = 0.02 * speed
+                    request = {"params": {"preset": preset}, "v_start": speed,
+                               "v_end": speed + 11 * dv, "dv": dv, "transient": seconds / 8,
+                               "record": seconds / 4, "disturbance": {"yw1": start},
+                               **extra}  # fmt: skip
+                    table.row(f"sweep {name}", what, *measure("sweep", request, workers))
+
+
+def refinements(table: Table) -> None:
+    for preset in PRESETS:
+        for width in (0.1, 0.01):
+            request = {"params": {"preset": preset}, **REFINED, "refine": width}
+            table.row("sweep 60 to 130 m/s, refined", f"{preset} to {width:g} m/s",
+                      *measure("sweep", request))  # fmt: skip
+
+
+def branches(table: Table) -> None:
+    for preset in PRESETS:
+        for v_min, v_max, step in ((40.0, 140.0, 1.0), (SPEED_FLOOR, 300.0, 3.0)):
+            request = {"params": {"preset": preset}, "v_min": v_min, "v_max": v_max,
+                       "locus_step": step}  # fmt: skip
+            table.row("stationary", f"{preset} {v_min:g} to {v_max:g} m/s",
+                      *measure("stationary", request))  # fmt: skip
+    for preset, v_min, points in (("reference", 40.0, 600), ("gao2012", 40.0, 600),
+                                  ("reference", 60.0, 600), ("reference", 40.0, 700)):  # fmt: skip
+        request = {"params": {"preset": preset}, "v_min": v_min, "max_points": points}
+        table.row("continuation", f"{preset} from {v_min:g} m/s, {points} points",
+                  *measure("continuation", request))  # fmt: skip
     calibration = registry.get("calibration")
     request: dict[str, Any] = json.loads(CALIBRATION.read_text(encoding="utf-8"))
     needs = {"no branch": ("hopf",), "to C": ("hopf", "fold"), "to D": ("",)}
@@ -77,11 +167,20 @@ def continuation_and_calibration() -> list[float]:
         next(calibration.run(options, SerialExecutor(), []))
         measured = time.process_time() - began
         cost = calibration.cost(options)
-        estimate = cost.cpu_seconds / cost.progress
-        ratios.append(estimate / measured)
-        print(f"calibration evaluation, targets {what:9s}: measured {measured:7.2f} s, "
-              f"estimate {estimate:7.2f} s, ratio {ratios[-1]:.2f}")  # fmt: skip
-    return ratios
+        table.row("calibration evaluation", f"targets {what}", measured,
+                  cost.cpu_seconds / cost.progress)  # fmt: skip
+
+
+def main() -> None:
+    quick = "--quick" in sys.argv[1:]
+    measure("simulate", {"speed": 100.0, "t_end": 0.5})  # the kernels loaded (or compiled)
+    measure("lyapunov", {"speed": 100.0, "duration": 0.5, "transient": 0.0})
+    table = Table()
+    speed_grid(table, SPEEDS[::3] if quick else SPEEDS)
+    if not quick:
+        refinements(table)
+        branches(table)
+    table.summary()
 
 
 if __name__ == "__main__":

@@ -37,6 +37,6 @@ def document(options: DampingOptions, records: Sequence[Record]) -> Record:
 STUDY = register(Study(
     name="damping", title="damping ratios of the stationary solution (a test study)",
     description=DampingOptions.__doc__ or "", options=DampingOptions, records=records,
-    document=document, cost=lambda options: Cost(progress=1),
+    document=document, cost=lambda options, workers=1: Cost(progress=1),
     summary=lambda document: f"least damping {document['records'][0]['damping'][0]:+.4f}",
 ))  # fmt: skip

@@ -83,6 +83,18 @@ def end_event(job: Job | None) -> str:
                        "error": job.error if job else None})  # fmt: skip
 
 
+def cpu_budget(estimate: float, settings: Settings) -> float | None:
+    """The CPU seconds one task of a job estimated at ``estimate`` CPU seconds (the study's
+    cost model) may use, the worker pool ending it past them: ``cpu_budget_factor`` times the
+    estimate, at least ``cpu_budget_floor_s``, at most ``job_deadline_s`` (one task's CPU time
+    cannot outrun the job's wall time: a budget above the deadline would never act); None
+    without a factor or an estimate."""
+    if not settings.cpu_budget_factor or not estimate:
+        return None
+    budget = max(settings.cpu_budget_factor * estimate, settings.cpu_budget_floor_s)
+    return budget if settings.job_deadline_s is None else min(budget, settings.job_deadline_s)
+
+
 class _StoppableExecutor:
     """The pool, with the job's stop event given to every stream (so a cancelled job's
     workers stop even while a task has no item to yield)."""
@@ -395,8 +407,9 @@ class JobService:
                 if not stop.is_set():
                     self._fail(job_id, f"{exc}: {self.settings.cpu_budget_factor:g} times the "
                                "job's estimated CPU time, at least "
-                               f"{self.settings.cpu_budget_floor_s:g} s (BOGIE_CPU_BUDGET_FACTOR"
-                               ", BOGIE_CPU_BUDGET_FLOOR_S); its records are kept")  # fmt: skip
+                               f"{self.settings.cpu_budget_floor_s:g} s, at most the deadline "
+                               "(BOGIE_CPU_BUDGET_FACTOR, BOGIE_CPU_BUDGET_FLOOR_S, "
+                               "BOGIE_JOB_DEADLINE_S); its records are kept")  # fmt: skip
         except Exception as exc:  # a failed job is data; the server goes on
             log.info("job %s failed: %s", job_id, exc)
             with self._lock:
@@ -418,14 +431,9 @@ class JobService:
                 self._stops.pop(job_id, None)
 
     def cpu_budget(self, job: Job) -> float | None:
-        """The CPU seconds one task of ``job`` may use (the worker pool ends it past them):
-        ``cpu_budget_factor`` times the study's estimate for the whole job, at least
-        ``cpu_budget_floor_s``; None without a factor or an estimate."""
-        factor = self.settings.cpu_budget_factor
-        if not factor:
-            return None
-        estimate = registry.get(job.kind).cost(parse_spec(job.spec)).cpu_seconds
-        return max(factor * estimate, self.settings.cpu_budget_floor_s) if estimate else None
+        """The CPU seconds one task of ``job`` may use (see :func:`cpu_budget`)."""
+        cost = registry.get(job.kind).cost(parse_spec(job.spec), self.executor.workers)
+        return cpu_budget(cost.cpu_seconds, self.settings)
 
     def _deadline(self, job_id: str, stop: threading.Event) -> threading.Timer | None:
         """A timer that stops and fails the job once it has run ``job_deadline_s`` (its

@@ -16,7 +16,7 @@ from pydantic import BaseModel, Field, create_model, field_validator
 
 from app.settings import Settings
 from bogie.studies import registry
-from bogie.studies.registry import Study
+from bogie.studies.registry import VALUE_BYTES, Study
 
 Resolve = Callable[[Any], Any]  # a request's ``params`` (as sent) -> as the core reads them
 
@@ -60,7 +60,7 @@ def parse_spec(data: dict[str, Any]) -> Any:
 
 def limit_errors(spec: BaseModel, settings: Settings) -> list[dict[str, Any]]:
     """Errors (FastAPI's format) for a spec exceeding the server's limits; empty when within."""
-    cost = study_of(spec).cost(spec)
+    cost = study_of(spec).cost(spec, settings.workers)
     errors: list[dict[str, Any]] = []
 
     def error(field: str, message: str) -> None:
@@ -74,8 +74,9 @@ def limit_errors(spec: BaseModel, settings: Settings) -> list[dict[str, Any]]:
     if cost.points > settings.max_points:
         error("max_points", f"at most {settings.max_points} points allowed (BOGIE_MAX_POINTS)")
     if cost.samples > settings.max_samples:
-        error(cost.samples_field, f"the job keeps {cost.samples:.0f} sampled values; at most "
-              f"{settings.max_samples} allowed (BOGIE_MAX_SAMPLES)")  # fmt: skip
+        error(cost.samples_field, f"the job would store about {cost.samples:.0f} values "
+              f"({cost.samples * VALUE_BYTES / 1e6:.0f} MB); at most {settings.max_samples} "
+              f"allowed (BOGIE_MAX_SAMPLES): change {cost.samples_options}")  # fmt: skip
     if not errors and cost.cpu_seconds > settings.max_cpu_seconds:
         error(cost.seconds_field, f"the job would take about {cost.cpu_seconds:.0f} s of CPU "
               f"(the study's cost model); at most {settings.max_cpu_seconds:.0f} s allowed "

@@ -367,6 +367,14 @@ class _PathOrder:
             self._next[record.direction] += 1
 
 
+def chunk_count(workers: int, directions: int) -> int:
+    """The chunks of each direction's path on ``workers``: one chunk per worker, since each
+    further chunk costs ``warmup`` extra values and at least one value recomputed on the true
+    path (measured on the bogie: 2 chunks on 2 workers 1.74 s, 4 chunks 1.90 s, 6 chunks
+    2.28 s, before the seams were checked)."""
+    return max(1, workers // directions)
+
+
 def sweep_values(
     spec: SweepSpec,
     values: Sequence[float],
@@ -400,10 +408,7 @@ def sweep_values(
         raise InputError("the sweep has no values")
     executor = executor or SerialExecutor()
     directions = ["up", "down"] if direction == "both" else [direction]
-    # One chunk per worker: each further chunk costs ``warmup`` extra values and at least one
-    # value recomputed on the true path (measured on the bogie: 2 chunks on 2 workers 1.74 s,
-    # 4 chunks 1.90 s, 6 chunks 2.28 s, before the seams were checked).
-    per_direction = chunks_per_direction or max(1, executor.workers // len(directions))
+    per_direction = chunks_per_direction or chunk_count(executor.workers, len(directions))
     plans = {name: plan_chunks(grid if name == "up" else grid[::-1], per_direction, warmup)
              for name in directions}  # fmt: skip
     tasks = [(name, number, chunk) for name in directions

@@ -40,6 +40,7 @@ from bogie.errors import InputError
 from bogie.model.layout import check_state_names
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, STATE_INDEX, state
+from bogie.studies.options import CHECK_ATOL, CHECK_RTOL
 from bogie.studies.simulate import SECTIONS
 from bogie.studies.sweep import DEFAULT_KEEP
 
@@ -168,7 +169,7 @@ def analyze(
         if lyapunov_check:
             check = maximal_exponent_two_trajectories(
                 BOGIE, p, recorded.start_state, duration=record, interval=lyapunov_interval,
-                method=method, rtol=min(rtol, 1e-11), atol=min(atol, 1e-13),
+                method=method, rtol=min(rtol, CHECK_RTOL), atol=min(atol, CHECK_ATOL),
             )  # fmt: skip
     settings = {
         "transient": transient, "record": record, "sample_rate": sample_rate,
@@ -209,7 +210,7 @@ def lyapunov_exponents(
     if check:
         second = maximal_exponent_two_trajectories(
             BOGIE, p, start, duration=duration, interval=interval, transient=transient,
-            method=method, rtol=min(rtol, 1e-11), atol=min(atol, 1e-13),
+            method=method, rtol=min(rtol, CHECK_RTOL), atol=min(atol, CHECK_ATOL),
         )  # fmt: skip
     settings = {"count": count, "transient": transient, "duration": duration,
                 "interval": interval, "check": check, "initial_state": start.tolist(),

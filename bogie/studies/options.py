@@ -71,6 +71,9 @@ Speed = Annotated[float, Field(ge=SPEED_FLOOR, le=1000, description="forward spe
 Seconds = Annotated[float, Field(ge=0, le=1e5, description="[s]")]
 Tolerance = Annotated[float, Field(ge=1e-14, le=1e-3)]
 Method = Literal[METHODS]  # type: ignore[valid-type]  # the Runge-Kutta pairs' table
+# The Lyapunov check's two trajectories are integrated at least this tightly: their
+# separation (some 1e-6 of the state) must stay well above the integration error.
+CHECK_RTOL, CHECK_ATOL = 1e-11, 1e-13
 
 
 def parse_state(text: str) -> dict[str, float]:

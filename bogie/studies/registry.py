@@ -17,11 +17,12 @@ import itertools
 import os
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 from bogie.dynamics.executors import Executor, Task
+from bogie.dynamics.tableaux import PAIRS
 from bogie.errors import InputError
-from bogie.studies.options import StudyOptions
+from bogie.studies.options import CHECK_ATOL, CHECK_RTOL, Integration, StudyOptions
 
 Record = dict[str, Any]
 # The built-in studies, imported when the registry is first read (each registers itself).
@@ -36,8 +37,9 @@ PLUGINS = "BOGIE_STUDIES"
 class Cost:
     """What a request will cost, for the service's limits and its progress: ``progress``, the
     steps it counts (about one a record); integrated time [s] (reported on ``seconds_field``);
-    speed grids (field -> (what, number of speeds)); continuation ``points``; sampled
-    ``samples`` (values kept in memory, reported on ``samples_field``)."""
+    speed grids (field -> (what, number of speeds)); continuation ``points``; ``samples``, the
+    values the job stores (sampled series, section points, running estimates; reported on
+    ``samples_field``, and ``samples_options`` the options that make them fewer)."""
 
     progress: int
     simulated_seconds: float = 0.0
@@ -46,30 +48,119 @@ class Cost:
     points: int = 0
     samples: float = 0.0
     samples_field: str = "sample_rate"
+    samples_options: str = "sample_rate"
     cpu_seconds: float = 0.0  # estimated CPU time (reported on seconds_field); 0: not modelled
 
 
-def cpu_seconds_per_second(speed: float) -> float:
-    """Estimated CPU seconds one simulated second of the bogie costs at ``speed`` [m/s]: the
-    creep forces (about 1/V) make the motion stiff at low speed, the step shortens with the
-    speed at high speed. Fitted (minimax in the log) to measurements on this project's 2-core
-    machines from 1 to 300 m/s, both presets, stationary and hunting motion: bench/bench_cost.py
-    prints estimate against measured, 0.6 to 1.7 times it at the fit. Hunting costs about twice
-    what the stationary motion at the same speed does, so no formula in V alone comes closer."""
-    return 8.5e-3 / speed + 2e-4 + 1.2e-5 * speed
+class CostModel(Protocol):
+    """A study's ``cost(options, workers)``: what it costs on an executor of ``workers``."""
+
+    def __call__(self, options: Any, workers: int = 1) -> Cost: ...
 
 
+# What the work costs. Every constant here was measured with bench/bench_cost.py (the CPU
+# time of the process, on this project's 2-core machines shared with other builds, December
+# 2026, both presets, stationary and hunting motion), which prints each study's measured CPU
+# time over its estimate.
+
+# The integrator's defaults, at which cpu_seconds_per_second was fitted.
+_DEFAULT = Integration.model_fields
+STATE_SCALE = 1e-2  # [m] the wheelsets' lateral motion, against which atol weighs beside rtol
+# CPU time of a pair against DOP853's at the default tolerances: DOPRI5's steps are cheaper
+# (7 stages to 12) but more: 1.0 times DOP853's up to 20 m/s (the steps are stability-bound
+# there), 1.9 above (the geometric means of 16 and 28 runs).
+METHOD_COST = {"DOP853": 1.0, "DOP5": 1.45}
+# The share of an integration's CPU time that does not scale with the tolerance (the located
+# flange kinks, the steps stability bounds at low speed): from rtol 1e-8 to 1e-6 DOP853 took
+# 0.75 times the time (0.56 for the steps alone), to 1e-10 1.64 times (1.78), DOPRI5 to 1e-6
+# 0.56 times (0.40).
+FIXED_SHARE = 0.3
+# The hunting motion costs more than the stationary one: some 1.6 ms a simulated second from
+# about the presets' critical speeds (85 and 89 m/s) on, 0.2 to 0.4 ms below.
+HUNTING_SPEED = 90.0  # [m/s]
+VALUE_CPU = 1.3e-7  # [s] one value of sampled output: 0.12 us (14 components), 0.15 us (4)
+RENORMALISATION_CPU = 3.5e-4  # [s] one Lyapunov interval's restart and QR: 0.28 to 0.51 ms
+# A tangent vector's share: a Lyapunov run with k vectors costs (TANGENT_BASE + k *
+# TANGENT_PER_VECTOR) times the trajectory alone (3.4 for one vector, 4.7 for six).
+TANGENT_BASE, TANGENT_PER_VECTOR = 3.2, 0.25
+VALUE_BYTES = 27  # JSON of one stored value: 23 (a simulation's samples) to 28 (an analysis')
 # The hunting wavelength of the bogie (its cycles' period is about this over the speed).
 HUNTING_WAVELENGTH = 30.0  # [m]: 0.36 s at 85 m/s (reference), 0.38 s at 89 m/s (gao2012)
-STATIONARY_POINT_CPU = 1.6e-3  # [s] a point of the root locus: equilibrium and eigenvalues
+STATIONARY_POINT_CPU = 1.4e-4  # [s] a point of the root locus: 0.13 to 0.15 ms
+HOPF_CPU = 0.05  # [s] the Hopf point and its type: 0.04 to 0.06 s
+# A point of a branch of cycles (the Newton iterations on the half-period map, with the
+# sensitivities): the geometric mean of the default continuation's 9 ms a point on gao2012
+# (490 points, no period doubling) and 33 ms on the reference preset (its switch to the
+# doubled cycles at a period doubling takes some 12 to 15 s of its 600 points' 20 s).
+CYCLE_POINT_CPU = 17.5e-3  # [s]
+# A sweep's refinement: the changes of classification it locates per direction (4.2 to 4.6
+# on the reference preset, 2.5 on gao2012 from 60 to 130 m/s), each a bisection; a refined
+# speed costs REFINED_SPEED_COST times a grid speed's (where the motion changes it is often
+# irregular, its recording extended: 2.1 to 4.3).
+REFINED_CHANGES, REFINED_SPEED_COST = 3.5, 3.0
+# The values of a sweep record besides its section points (the final state, the amplitudes,
+# the classification, the statistics): some 1.2 kB of JSON.
+SWEEP_RECORD_VALUES = 45
 
 
-def cpu_seconds_per_cycle_point(speed: float) -> float:
-    """Estimated CPU seconds of one point of a branch of cycles near ``speed`` [m/s]: some 34
-    periods' worth of integration (the Newton iterations on the half-period map, with the
-    sensitivities). Measured 20 to 29 ms a point over the default continuations of both
-    presets (bench/bench_cost.py)."""
-    return 34.0 * (HUNTING_WAVELENGTH / speed) * cpu_seconds_per_second(speed)
+def integrator_factor(integrator: Integration) -> float:
+    """The CPU time of an integration with the ``integrator``'s method and tolerances over its
+    time at the defaults (DOP853, rtol 1e-8, atol 1e-12): the pair's cost (METHOD_COST) times
+    the steps, which grow like tol^(-1/(q+1)) for an error estimate of order q (the step-size
+    controller's rule), tol = rtol + atol / STATE_SCALE, but for a FIXED_SHARE."""
+    pair = PAIRS[integrator.method.upper()]
+    tolerance = integrator.rtol + integrator.atol / STATE_SCALE
+    default = _DEFAULT["rtol"].default + _DEFAULT["atol"].default / STATE_SCALE
+    steps = (tolerance / default) ** (-1.0 / (pair.error_order + 1))
+    return METHOD_COST[pair.name] * (FIXED_SHARE + (1 - FIXED_SHARE) * steps)
+
+
+def cpu_seconds_per_second(speed: float, integrator: Integration | None = None) -> float:
+    """Estimated CPU seconds one simulated second of the bogie costs at ``speed`` [m/s], with
+    the ``integrator``'s method and tolerances (None: the defaults): the creep forces (about
+    1/V) make the motion stiff at low speed, the hunting motion from about HUNTING_SPEED on
+    costs a plateau. Fitted (minimax in the log) at the defaults to measurements from 1 to
+    300 m/s, both presets, stationary and hunting motion: 0.45 to 2.2 times it, 0.5 to 1.8
+    but at 80 m/s, where one preset is stationary from a small disturbance and hunts from a
+    large one (0.3 and 1.4 ms a second): no formula in V alone comes closer."""
+    factor = 1.0 if integrator is None else integrator_factor(integrator)
+    hunting = 1.6e-3 / (1 + (HUNTING_SPEED / speed) ** 6)
+    return factor * (6.5e-3 / speed + 5e-5 + hunting)
+
+
+def integration_cpu_seconds(
+    speed: float, seconds: float, integrator: Integration | None = None, values: float = 0.0
+) -> float:
+    """Estimated CPU seconds of ``seconds`` simulated at ``speed`` [m/s], with ``values`` of
+    sampled output."""
+    return seconds * cpu_seconds_per_second(speed, integrator) + values * VALUE_CPU
+
+
+def lyapunov_cpu_seconds(
+    speed: float, integrator: Integration, count: int, duration: float, interval: float,
+    check: bool,
+) -> float:  # fmt: skip
+    """Estimated CPU seconds of ``count`` Lyapunov exponents over ``duration`` seconds,
+    re-orthonormalised every ``interval`` (each a restart of the integration), and with
+    ``check`` the two trajectories as well (at their tighter tolerances, both restarted at
+    every interval)."""
+    tangent = TANGENT_BASE + TANGENT_PER_VECTOR * count
+    cpu = integration_cpu_seconds(speed, tangent * duration, integrator)
+    cpu += duration / interval * RENORMALISATION_CPU
+    if check:
+        tolerances = {"rtol": min(integrator.rtol, CHECK_RTOL),
+                      "atol": min(integrator.atol, CHECK_ATOL)}  # fmt: skip
+        cpu += 2 * integration_cpu_seconds(speed, duration, integrator.model_copy(
+            update=tolerances))  # fmt: skip
+        cpu += 2 * duration / interval * RENORMALISATION_CPU
+    return cpu
+
+
+def crossings_per_second(speed: float) -> float:
+    """The section crossings (Sigma1 and Sigma2 together) one simulated second has at ``speed``
+    [m/s]: two a hunting period, stationary motion too (its decaying oscillation); measured 3.5
+    to 7 a second from 60 to 130 m/s."""
+    return 2.0 * speed / HUNTING_WAVELENGTH
 
 
 @dataclass(frozen=True)
@@ -77,18 +168,19 @@ class Study:
     """One study. ``records(options)`` is the deterministic record generator of a study run
     as one task (``run`` is derived from it), or ``run`` is given; ``document(options,
     records)`` the study's one versioned JSON document; ``csv(options, records)`` its points
-    as CSV text; ``cost(options)``; ``summary(document)`` the lines the CLI prints at the
-    end; ``note(record)`` a line printed as a record arrives (a special point), or None;
-    ``failed(document)`` whether the CLI exits 1; ``figure(document)`` a Plotly figure (for
-    ``--html``), or None; ``from_document(document)`` the core's result object read back from
-    the document (a sweep's :class:`SweepResult`; by default the document itself)."""
+    as CSV text; ``cost(options, workers)`` (:class:`CostModel`); ``summary(document)`` the
+    lines the CLI prints at the end; ``note(record)`` a line printed as a record arrives (a
+    special point), or None; ``failed(document)`` whether the CLI exits 1;
+    ``figure(document)`` a Plotly figure (for ``--html``), or None; ``from_document(document)``
+    the core's result object read back from the document (a sweep's :class:`SweepResult`; by
+    default the document itself)."""
 
     name: str
     title: str
     description: str
     options: type[StudyOptions]
     document: Callable[[Any, Sequence[Record]], Record]
-    cost: Callable[[Any], Cost]
+    cost: CostModel
     records: Callable[[Any], Iterable[Record]] | None = None
     custom_run: Callable[[Any, Executor, Sequence[Record]], Iterator[Record]] | None = None
     csv: Callable[[Any, Sequence[Record]], str] | None = None

@@ -19,7 +19,14 @@ from bogie.studies.options import (
     StateName,
     initial_state,
 )
-from bogie.studies.registry import Cost, Record, Study, cpu_seconds_per_second, register
+from bogie.studies.registry import (
+    Cost,
+    Record,
+    Study,
+    integration_cpu_seconds,
+    lyapunov_cpu_seconds,
+    register,
+)
 
 
 class AnalyzeOptions(Integration):
@@ -84,18 +91,24 @@ def csv(options: Any, records: Sequence[Record]) -> str:
     return "\r\n".join(lines) + "\r\n"
 
 
-def cost(options: AnalyzeOptions) -> Cost:
+def cost(options: AnalyzeOptions, workers: int = 1) -> Cost:
     # The Lyapunov exponents integrate the recording again with k tangent vectors.
-    seconds = options.transient + options.record * (1 + options.lyapunov + 2 * options.check)
+    check = options.check and options.lyapunov > 0
+    seconds = options.transient + options.record * (1 + options.lyapunov + 2 * check)
     sampled = options.record * options.sample_rate * len(options.components)
-    cpu = seconds * cpu_seconds_per_second(options.speed)
+    cpu = integration_cpu_seconds(options.speed, options.transient + options.record, options,
+                                  sampled)  # fmt: skip
     if not options.lyapunov:
-        return Cost(progress=1, simulated_seconds=seconds, samples=sampled, cpu_seconds=cpu)
+        return Cost(progress=1, simulated_seconds=seconds, samples=sampled, cpu_seconds=cpu,
+                    samples_options="sample_rate, record or components")  # fmt: skip
+    cpu += lyapunov_cpu_seconds(options.speed, options, options.lyapunov, options.record,
+                                options.interval, check)  # fmt: skip
     # The running estimates: one row of k values per re-orthonormalisation.
     estimates = options.record / options.interval * (options.lyapunov + 1)
     field = "interval" if estimates > sampled else "sample_rate"
     return Cost(progress=1, simulated_seconds=seconds, samples=sampled + estimates,
-                samples_field=field, cpu_seconds=cpu)  # fmt: skip
+                samples_field=field, cpu_seconds=cpu,
+                samples_options="sample_rate, interval (longer), record or components")  # fmt: skip
 
 
 def summary(document: Record) -> str:

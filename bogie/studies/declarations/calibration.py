@@ -20,14 +20,7 @@ from bogie.studies.calibrate import (
     evaluations_csv_rows,
 )
 from bogie.studies.options import Flags, Speed, Strict, StudyOptions, core_rule
-from bogie.studies.registry import (
-    STATIONARY_POINT_CPU,
-    Cost,
-    Record,
-    Study,
-    cpu_seconds_per_cycle_point,
-    register,
-)
+from bogie.studies.registry import CYCLE_POINT_CPU, HOPF_CPU, Cost, Record, Study, register
 
 Quantity = Literal[tuple(QUANTITIES)]  # type: ignore[valid-type]
 
@@ -181,12 +174,12 @@ def csv(options: CalibrationOptions, records: Sequence[Record]) -> str:
     return out.getvalue()
 
 
-def cost(options: CalibrationOptions) -> Cost:
+def cost(options: CalibrationOptions, workers: int = 1) -> Cost:
     # The optimiser's evaluations, the central differences at the answer, the result; each
-    # the Hopf point and as much of the branch from it as its targets need.
+    # the Hopf point and as much of the first branch as its targets need.
     evaluations = options.max_evaluations + 2 * len(options.unknowns) + 1
     points = max(QUANTITIES[t.quantity].branch_points for t in options.targets)
-    one = 40 * STATIONARY_POINT_CPU + points * cpu_seconds_per_cycle_point(options.v_min)
+    one = HOPF_CPU + points * CYCLE_POINT_CPU
     return Cost(progress=evaluations, cpu_seconds=evaluations * one,
                 seconds_field="max_evaluations")  # fmt: skip
 

@@ -19,11 +19,12 @@ from bogie.studies.declarations.stationary import (
 )
 from bogie.studies.options import Disturbance, Speed, initial_state
 from bogie.studies.registry import (
+    CYCLE_POINT_CPU,
+    HOPF_CPU,
     STATIONARY_POINT_CPU,
     Cost,
     Record,
     Study,
-    cpu_seconds_per_cycle_point,
     register,
 )
 
@@ -90,15 +91,10 @@ def csv(options: Any, records: Sequence[Record]) -> str:
     return out.getvalue()
 
 
-def cost(options: ContinuationOptions) -> Cost:
+def cost(options: ContinuationOptions, workers: int = 1) -> Cost:
     points = options.locus_points()
     # The Hopf point, the root locus and the points of the branches (at most).
-    # Every point at v_min, the costliest symmetric cycles (the longest periods). Branches of
-    # doubled cycles cost more: from 60 m/s a default request measured 3 times the estimate
-    # (bench/bench_cost.py); the job deadline bounds what the estimate misses.
-    cpu = points * STATIONARY_POINT_CPU + options.max_points * cpu_seconds_per_cycle_point(
-        options.v_min
-    )
+    cpu = HOPF_CPU + points * STATIONARY_POINT_CPU + options.max_points * CYCLE_POINT_CPU
     return Cost(progress=1 + points + options.max_points, points=options.max_points,
                 grids={"locus_step": ("the root locus", points)}, cpu_seconds=cpu,
                 seconds_field="max_points")  # fmt: skip

@@ -8,7 +8,14 @@ from pydantic import Field, ValidationInfo, field_validator
 
 from bogie.studies.declarations.analyze import lyapunov_lines
 from bogie.studies.options import Disturbance, Integration, Seconds, Speed, initial_state
-from bogie.studies.registry import Cost, Record, Study, cpu_seconds_per_second, register
+from bogie.studies.registry import (
+    Cost,
+    Record,
+    Study,
+    integration_cpu_seconds,
+    lyapunov_cpu_seconds,
+    register,
+)
 
 
 class LyapunovOptions(Integration):
@@ -60,13 +67,18 @@ def csv(options: LyapunovOptions, records: Sequence[Record]) -> str:
     return "\r\n".join(lines) + "\r\n"
 
 
-def cost(options: LyapunovOptions) -> Cost:
-    seconds = options.transient + options.duration * (1 + options.count + 2 * options.check)
+def cost(options: LyapunovOptions, workers: int = 1) -> Cost:
+    # The transient (again for the check's trajectories), then the tangent vectors.
+    transient = options.transient * (1 + options.check)
+    seconds = transient + options.duration * (1 + options.count + 2 * options.check)
+    cpu = integration_cpu_seconds(options.speed, transient, options) + lyapunov_cpu_seconds(
+        options.speed, options, options.count, options.duration, options.interval,
+        options.check)  # fmt: skip
     # The running estimates: one row of ``count`` values per re-orthonormalisation.
     estimates = options.duration / options.interval * (options.count + 1) * (1 + options.check)
     return Cost(progress=1, simulated_seconds=seconds, seconds_field="duration",
                 samples=estimates, samples_field="interval",
-                cpu_seconds=seconds * cpu_seconds_per_second(options.speed))  # fmt: skip
+                samples_options="interval (longer) or duration", cpu_seconds=cpu)  # fmt: skip
 
 
 def summary(document: Record) -> str:

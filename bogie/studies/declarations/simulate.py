@@ -9,7 +9,7 @@ from pydantic import Field
 
 from bogie.model.layout import STATE_NAMES
 from bogie.studies.options import Disturbance, Flags, Integration, Speed, initial_state
-from bogie.studies.registry import Cost, Record, Study, cpu_seconds_per_second, register
+from bogie.studies.registry import Cost, Record, Study, integration_cpu_seconds, register
 
 
 class SimulateOptions(Integration):
@@ -61,10 +61,12 @@ def csv(options: SimulateOptions, records: Sequence[Record]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def cost(options: SimulateOptions) -> Cost:
+def cost(options: SimulateOptions, workers: int = 1) -> Cost:
+    sampled = options.t_end * options.sample_rate * len(STATE_NAMES)
+    cpu = integration_cpu_seconds(options.speed, options.t_end, options, sampled)
     return Cost(progress=1, simulated_seconds=options.t_end, seconds_field="t_end",
-                cpu_seconds=options.t_end * cpu_seconds_per_second(options.speed),
-                samples=options.t_end * options.sample_rate * len(STATE_NAMES))  # fmt: skip
+                cpu_seconds=cpu, samples=sampled,
+                samples_options="sample_rate or t_end")  # fmt: skip
 
 
 def summary(document: Record) -> str:

@@ -9,7 +9,7 @@ from typing import Annotated, Any
 from pydantic import Field, ValidationInfo, field_validator
 
 from bogie.studies.options import Flags, Speed, StudyOptions, core_rule
-from bogie.studies.registry import Cost, Record, Study, register
+from bogie.studies.registry import HOPF_CPU, STATIONARY_POINT_CPU, Cost, Record, Study, register
 from bogie.studies.sweep import speed_grid
 
 
@@ -68,9 +68,11 @@ def csv(options: Any, records: Sequence[Record]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def cost(options: StationaryOptions) -> Cost:
+def cost(options: StationaryOptions, workers: int = 1) -> Cost:
     points = options.locus_points()
-    return Cost(progress=1 + points, grids={"locus_step": ("the root locus", points)})
+    return Cost(progress=1 + points, grids={"locus_step": ("the root locus", points)},
+                cpu_seconds=HOPF_CPU + points * STATIONARY_POINT_CPU,
+                seconds_field="locus_step")  # fmt: skip
 
 
 def hopf_lines(record: Record) -> str:

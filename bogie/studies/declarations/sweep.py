@@ -4,6 +4,7 @@ motion at each speed (the resultant bifurcation diagram)."""
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Iterator, Sequence
 from dataclasses import asdict, fields, replace
 from typing import Annotated, Any, Literal
@@ -13,7 +14,14 @@ from pydantic import Field, ValidationInfo, field_validator
 
 from bogie.dynamics.classify import ClassifyOptions
 from bogie.dynamics.executors import Executor
-from bogie.dynamics.sweep import SweepRecord, refine_transitions, refinement_width, sweep_values
+from bogie.dynamics.sweep import (
+    SweepRecord,
+    chunk_count,
+    plan_chunks,
+    refine_transitions,
+    refinement_width,
+    sweep_values,
+)
 from bogie.studies.options import (
     Components,
     Disturbance,
@@ -25,7 +33,17 @@ from bogie.studies.options import (
     initial_state,
     parse_assignments,
 )
-from bogie.studies.registry import Cost, Record, Study, cpu_seconds_per_second, register
+from bogie.studies.registry import (
+    REFINED_CHANGES,
+    REFINED_SPEED_COST,
+    SWEEP_RECORD_VALUES,
+    Cost,
+    Record,
+    Study,
+    cpu_seconds_per_second,
+    crossings_per_second,
+    register,
+)
 from bogie.studies.sweep import (
     FORMAT_VERSION,
     SweepResult,
@@ -171,14 +189,29 @@ def csv(options: SweepOptions, records: Sequence[Record]) -> str:
     return result(options, records).to_csv()
 
 
-def cost(options: SweepOptions) -> Cost:
+def cost(options: SweepOptions, workers: int = 1) -> Cost:
     grid = options.grid()
     directions = 2 if options.direction == "both" else 1
     speeds = len(grid) * directions
     per_speed = options.transient + options.record
-    cpu = directions * per_speed * sum(cpu_seconds_per_second(v) for v in grid)
-    return Cost(progress=speeds, simulated_seconds=speeds * per_speed,
-                grids={"dv": ("the sweep", speeds)}, cpu_seconds=cpu)  # fmt: skip
+    # Each chunk after a path's first runs ``warmup`` speeds before its own (as many down).
+    chunks = plan_chunks(grid, chunk_count(workers, directions), options.warmup)
+    warmup = [v for chunk in chunks for v in chunk.values[: chunk.warmup]]
+    # Each change of classification located by bisection to the width ``refine``.
+    halvings = math.ceil(math.log2(abs(options.dv) / options.refine)) if options.refine else 0
+    refined = min(REFINED_CHANGES, len(grid) - 1) * max(halvings, 0)  # per direction
+    one = [per_speed * cpu_seconds_per_second(v, options) for v in grid]
+    cpu = directions * (sum(one) + per_speed * sum(cpu_seconds_per_second(v, options)
+                                                  for v in warmup)
+                        + refined * REFINED_SPEED_COST * sum(one) / len(grid))  # fmt: skip
+    # Stored: each record's section points (of the kept components) and its other values.
+    points = [options.record * crossings_per_second(v) * len(options.keep) for v in grid]
+    samples = directions * (sum(points) + refined * sum(points) / len(grid)
+                            + (len(grid) + refined) * SWEEP_RECORD_VALUES)  # fmt: skip
+    return Cost(progress=speeds + math.ceil(directions * refined),
+                simulated_seconds=speeds * per_speed, grids={"dv": ("the sweep", speeds)},
+                cpu_seconds=cpu, samples=samples, samples_field="record",
+                samples_options="record, keep, dv or refine")  # fmt: skip
 
 
 def summary(document: Record) -> str:
