@@ -201,7 +201,7 @@ def test_2_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None
     from bogie.studies.registry import cpu_seconds_per_second
 
     assert cpu_seconds_per_second(1.0) > 5 * cpu_seconds_per_second(50.0)  # stiff when slow
-    with settings_client(tmp_path, max_cpu_seconds=100.0, job_deadline_s=1.0) as c:
+    with settings_client(tmp_path, max_cpu_seconds=30.0, job_deadline_s=1.0) as c:
         slow = {"kind": "sweep", "v_start": 1.0, "v_end": 20.0, "dv": 0.01, "transient": 20.0,
                 "record": 40.0}  # fmt: skip
         response = c.post("/api/v1/jobs", json=slow)
@@ -209,9 +209,9 @@ def test_2_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None
         (error,) = response.json()["detail"]
         assert error["loc"] == ["body", "record"] and "s of CPU" in error["msg"]
         assert "BOGIE_MAX_CPU_SECONDS" in error["msg"]
-        # Continuation and calibration count too: cycles from the floor, 250 evaluations to D.
+        # Continuation and calibration count too: 2000 points of cycles, 250 evaluations to D.
         assert c.post("/api/v1/jobs", json={"kind": "continuation"}).status_code == 201
-        slow_cycles = {"kind": "continuation", "v_min": 1.0, "max_points": 2000}
+        slow_cycles = {"kind": "continuation", "max_points": 2000}
         many = {"kind": "calibration", "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
                 "targets": [{"quantity": "branch_point_speed", "value": 125.0}]}  # fmt: skip
         for body, field in ((slow_cycles, "max_points"), (many, "max_evaluations")):

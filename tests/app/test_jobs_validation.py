@@ -38,7 +38,7 @@ BAD_REQUESTS: list[tuple[str, Any, str, str]] = [
     ("too many speeds", OK_SWEEP | {"v_end": 900.0, "dv": 0.01}, "dv", "at most 20000"),
     (
         "too long a sweep",
-        OK_SWEEP | {"v_end": 190.0, "dv": 0.01, "record": 90.0},
+        OK_SWEEP | {"v_end": 190.0, "transient": 1300.0},
         "record",
         "at most 250000 s",
     ),
