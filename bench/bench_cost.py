@@ -1,19 +1,21 @@
 """The studies' cost models (``cost(options, workers)`` in ``bogie/studies/declarations``, the
 constants in ``bogie.studies.registry``) against measured CPU time: for each study, each
-request below is run in this process (its CPU time, ``time.process_time``, so that the load of
-other processes does not count) and compared with its estimate; each should lie within a
+request below is run in this process (its CPU time, ``time.process_time``: the load of other
+processes makes the wall time meaningless) and compared with its estimate; each should lie within a
 factor 2 of it. The grid is the speed grid from the speed floor to 300 m/s, both presets, from a
 small and a large disturbance (stationary and hunting motion), with the options the models
 count: the method, the tolerances, the sample rate, the Lyapunov vectors and interval, a
 sweep's parallel chunks (their warm-up speeds, run here one after the other). Then a sweep's
-refinement (over speeds where the motion changes, both presets), the stationary solution, the continuation (its default request on both
-presets, from 60 m/s, and one whose budget goes on to the doubled cycles) and the calibration
-(one evaluation, for targets that need no branch, the fold C, and D).
+refinement (over speeds where the motion changes, both presets), the stationary solution, the
+continuation (its default request on both presets, from 60 m/s, and one of 700 points) and
+the calibration (one evaluation, for targets that need no branch, the fold C, and D).
 
 Each line: the study, the request, measured CPU seconds, the estimate, measured / estimate,
 and "ok" within a factor 2 ("OVER": the estimate is less than half the measurement, "under":
 more than twice it); the summary gives each group's range and the geometric mean of its
-ratios (the factor its constants would need to be centred).
+ratios (the factor its constants would need to be centred). The baseline, one request
+measured before each speed, shows the load the run had: its ratio is about 1 on a machine as
+quiet as the constants' (it rises with the load, and every ratio with it).
 
     nice .venv/bin/python bench/bench_cost.py [--quick]
 """
@@ -38,9 +40,12 @@ SPEEDS = (SPEED_FLOOR, 2.0, 5.0, 10.0, 20.0, 50.0, 80.0, 100.0, 150.0, 200.0, 30
 PRESETS = ("reference", "gao2012")
 STARTS = (0.001, 0.012)  # yw1(0) [m]: stationary motion, and hunting above the critical speed
 WITHIN = 2.0
+# The same request measured again and again, for the load: CPU time is not wall time, but a
+# crowded machine (other processes on the cores, their caches) slows it too.
+BASELINE = "baseline (the load), 20 s simulated"
 
 # Per speed: the options each study is measured with (beside speed, preset and disturbance).
-INTEGRATORS = {
+INTEGRATORS: dict[str, dict[str, Any]] = {
     "default": {},
     "rtol 1e-6 atol 1e-10": {"rtol": 1e-6, "atol": 1e-10},
     "rtol 1e-10 atol 1e-14": {"rtol": 1e-10, "atol": 1e-14},
@@ -48,12 +53,12 @@ INTEGRATORS = {
     "DOP5 rtol 1e-6 atol 1e-10": {"method": "DOP5", "rtol": 1e-6, "atol": 1e-10},
     "10 kHz samples": {"sample_rate": 1e4},
 }
-ANALYSES = {
+ANALYSES: dict[str, dict[str, Any]] = {
     "1 kHz": {},
     "20 kHz": {"sample_rate": 2e4},
     "2 exponents every 0.1 s": {"lyapunov": 2, "interval": 0.1},
 }
-LYAPUNOV = {
+LYAPUNOV: dict[str, dict[str, Any]] = {
     "1 vector, 0.5 s": {"count": 1, "interval": 0.5},
     "6 vectors, 0.05 s": {"count": 6, "interval": 0.05},
     "3 vectors, check": {"count": 3, "check": True},
@@ -113,9 +118,12 @@ class Table:
 def speed_grid(table: Table, speeds: tuple[float, ...]) -> None:
     for preset in PRESETS:
         for speed in speeds:
+            table.row(BASELINE, "reference 100 m/s yw1 0.012", *measure("simulate", {
+                "params": {"preset": "reference"}, "speed": 100.0, "t_end": 20.0,
+                "sample_rate": 0.0}))  # fmt: skip
             for start in STARTS:
                 seconds = 20.0 if speed >= 5.0 else 4.0
-                base = {"params": {"preset": preset}, "speed": speed,
+                base: dict[str, Any] = {"params": {"preset": preset}, "speed": speed,
                         "disturbance": {"yw1": start}}  # fmt: skip
                 what = f"{preset} {speed:g} m/s yw1 {start:g}"
                 for name, extra in INTEGRATORS.items():
@@ -157,11 +165,11 @@ def branches(table: Table) -> None:
         table.row("continuation", f"{preset} from {v_min:g} m/s, {points} points",
                   *measure("continuation", request))  # fmt: skip
     calibration = registry.get("calibration")
-    request: dict[str, Any] = json.loads(CALIBRATION.read_text(encoding="utf-8"))
+    fit: dict[str, Any] = json.loads(CALIBRATION.read_text(encoding="utf-8"))
     needs = {"no branch": ("hopf",), "to C": ("hopf", "fold"), "to D": ("",)}
     for what, prefixes in needs.items():
-        targets = [t for t in request["targets"] if t["quantity"].startswith(prefixes)]
-        options = calibration.options.model_validate({**request, "targets": targets})
+        targets = [t for t in fit["targets"] if t["quantity"].startswith(prefixes)]
+        options = calibration.options.model_validate({**fit, "targets": targets})
         began = time.process_time()
         # The first record: one evaluation, at the base values.
         next(calibration.run(options, SerialExecutor(), []))

@@ -66,10 +66,11 @@ class CostModel(Protocol):
 # The integrator's defaults, at which cpu_seconds_per_second was fitted.
 _DEFAULT = Integration.model_fields
 STATE_SCALE = 1e-2  # [m] the wheelsets' lateral motion, against which atol weighs beside rtol
-# CPU time of a pair against DOP853's at the default tolerances: DOPRI5's steps are cheaper
-# (7 stages to 12) but more: 1.0 times DOP853's up to 20 m/s (the steps are stability-bound
-# there), 1.9 above (the geometric means of 16 and 28 runs).
-METHOD_COST = {"DOP853": 1.0, "DOP5": 1.45}
+# CPU time of a pair against DOP853's at the default tolerances where the error bounds the
+# steps (from 50 m/s on): DOPRI5's steps are cheaper (7 stages to 12) but more, 1.7 to 2.1
+# times DOP853's time there; in the stiff part (about 1/V), whose steps stability bounds,
+# both take the same time (1.0 to 1.1 times, 1 to 20 m/s).
+METHOD_COST = {"DOP853": 1.0, "DOP5": 1.85}
 # The share of an integration's CPU time that does not scale with the tolerance (the located
 # flange kinks, the steps stability bounds at low speed): from rtol 1e-8 to 1e-6 DOP853 took
 # 0.75 times the time (0.56 for the steps alone), to 1e-10 1.64 times (1.78), DOPRI5 to 1e-6
@@ -103,16 +104,16 @@ REFINED_CHANGES, REFINED_SPEED_COST = 3.5, 3.0
 SWEEP_RECORD_VALUES = 45
 
 
-def integrator_factor(integrator: Integration) -> float:
-    """The CPU time of an integration with the ``integrator``'s method and tolerances over its
-    time at the defaults (DOP853, rtol 1e-8, atol 1e-12): the pair's cost (METHOD_COST) times
-    the steps, which grow like tol^(-1/(q+1)) for an error estimate of order q (the step-size
-    controller's rule), tol = rtol + atol / STATE_SCALE, but for a FIXED_SHARE."""
-    pair = PAIRS[integrator.method.upper()]
+def tolerance_factor(integrator: Integration) -> float:
+    """The CPU time of an integration at the ``integrator``'s tolerances over its time at the
+    defaults (rtol 1e-8, atol 1e-12): the steps grow like tol^(-1/(q+1)) for the method's
+    error estimate of order q (the step-size controller's rule), tol = rtol + atol /
+    STATE_SCALE, but for a FIXED_SHARE."""
+    order = PAIRS[integrator.method.upper()].error_order
     tolerance = integrator.rtol + integrator.atol / STATE_SCALE
     default = _DEFAULT["rtol"].default + _DEFAULT["atol"].default / STATE_SCALE
-    steps = (tolerance / default) ** (-1.0 / (pair.error_order + 1))
-    return METHOD_COST[pair.name] * (FIXED_SHARE + (1 - FIXED_SHARE) * steps)
+    steps = (tolerance / default) ** (-1.0 / (order + 1))
+    return FIXED_SHARE + (1 - FIXED_SHARE) * steps
 
 
 def cpu_seconds_per_second(speed: float, integrator: Integration | None = None) -> float:
@@ -123,9 +124,12 @@ def cpu_seconds_per_second(speed: float, integrator: Integration | None = None) 
     300 m/s, both presets, stationary and hunting motion: 0.45 to 2.2 times it, 0.5 to 1.8
     but at 80 m/s, where one preset is stationary from a small disturbance and hunts from a
     large one (0.3 and 1.4 ms a second): no formula in V alone comes closer."""
-    factor = 1.0 if integrator is None else integrator_factor(integrator)
+    method, tolerance = 1.0, 1.0
+    if integrator is not None:
+        method = METHOD_COST[PAIRS[integrator.method.upper()].name]
+        tolerance = tolerance_factor(integrator)
     hunting = 1.6e-3 / (1 + (HUNTING_SPEED / speed) ** 6)
-    return factor * (6.5e-3 / speed + 5e-5 + hunting)
+    return tolerance * (6.5e-3 / speed + method * (5e-5 + hunting))
 
 
 def integration_cpu_seconds(

@@ -91,7 +91,7 @@ def test_the_pool_is_given_a_budget_within_the_deadline(
     pool = BudgetsSeen(worker_pool)
     settings = load_settings(database=tmp_path / "x.sqlite", workers=2, job_deadline_s=60.0,
                              cpu_budget_floor_s=120.0)  # fmt: skip
-    app = create_app(settings, store=InMemoryJobStore(), executor=pool)  # type: ignore[arg-type]
+    app = create_app(settings, store=InMemoryJobStore(), executor=pool)
     body = {"kind": "sweep", "v_start": 90.0, "v_end": 91.0, "dv": 0.5, "transient": 0.5,
             "record": 1.0, "direction": "both"}  # fmt: skip
     with TestClient(app, base_url=BASE_URL) as c:

@@ -12,8 +12,8 @@ from bogie.dynamics.tableaux import METHODS
 from bogie.studies import registry
 from bogie.studies.registry import METHOD_COST, Cost
 
-SWEEP = {"v_start": 60.0, "v_end": 130.0, "dv": 0.5}
-INTEGRATING = {  # the studies that integrate, each with a valid request
+SWEEP: dict[str, Any] = {"v_start": 60.0, "v_end": 130.0, "dv": 0.5}
+INTEGRATING: dict[str, dict[str, Any]] = {  # the studies that integrate, each with a valid request
     "simulate": {"speed": 100.0, "t_end": 10.0},
     "sweep": SWEEP,
     "analysis": {"speed": 100.0, "lyapunov": 2},
@@ -47,7 +47,7 @@ def test_the_estimate_counts_the_method(kind: str) -> None:
     request = INTEGRATING[kind]
     dop5, dop853 = (cost(kind, **request, method=m).cpu_seconds for m in ("DOP5", "DOP853"))
     assert dop5 > 1.2 * dop853
-    loose = {"rtol": 1e-5, "atol": 1e-9}
+    loose: dict[str, Any] = {"rtol": 1e-5, "atol": 1e-9}
     gain = {m: cost(kind, **request, method=m).cpu_seconds
             / cost(kind, **request, method=m, **loose).cpu_seconds for m in METHODS}  # fmt: skip
     assert gain["DOP5"] > gain["DOP853"] > 1
@@ -65,7 +65,7 @@ def test_a_refined_sweep_costs_more_the_finer_its_width_and_stores_its_records()
     # Bisection halves the step: a width of the step or more refines nothing.
     assert cost("sweep", **SWEEP, refine=0.5).cpu_seconds == plain.cpu_seconds
     # Its changes are bounded by the grid's intervals: two speeds hold one change at most.
-    two = {"v_start": 100.0, "v_end": 101.0, "dv": 1.0}
+    two: dict[str, Any] = {"v_start": 100.0, "v_end": 101.0, "dv": 1.0}
     halvings = 10  # 1 m/s to 1/1024 m/s
     assert cost("sweep", **two, refine=2.0**-halvings).progress <= 2 + halvings
 
