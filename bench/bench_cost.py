@@ -12,10 +12,11 @@ the calibration (one evaluation, for targets that need no branch, the fold C, an
 
 Each line: the study, the request, measured CPU seconds, the estimate, measured / estimate,
 and "ok" within a factor 2 ("OVER": the estimate is less than half the measurement, "under":
-more than twice it); the summary gives each group's range and the geometric mean of its
-ratios (the factor its constants would need to be centred). The baseline, one request
-measured before each speed, shows the load the run had: its ratio is about 1 on a machine as
-quiet as the constants' (it rises with the load, and every ratio with it).
+more than twice it), then the same corrected for the load. The load is the baseline's: one
+request measured before each speed, its CPU time over its time in the run the constants were
+calibrated from (CPU time rises with the load too, if far less than wall time). The summary
+gives each group's range and the geometric mean of its ratios (the factor its constants would
+need to be centred).
 
     nice .venv/bin/python bench/bench_cost.py [--quick]
 """
@@ -40,9 +41,14 @@ SPEEDS = (SPEED_FLOOR, 2.0, 5.0, 10.0, 20.0, 50.0, 80.0, 100.0, 150.0, 200.0, 30
 PRESETS = ("reference", "gao2012")
 STARTS = (0.001, 0.012)  # yw1(0) [m]: stationary motion, and hunting above the critical speed
 WITHIN = 2.0
-# The same request measured again and again, for the load: CPU time is not wall time, but a
-# crowded machine (other processes on the cores, their caches) slows it too.
-BASELINE = "baseline (the load), 20 s simulated"
+# The same request measured before each speed, for the load: CPU time is not wall time, but
+# a crowded machine (other processes on the cores and their caches) slows it too. Its CPU time
+# in the run the constants were calibrated from (22 December 2026, 01:47 UTC, a load of 3 on
+# the 2 cores), against which each ratio is also given corrected for the load.
+BASELINE = "baseline"
+BASELINE_REQUEST = {"params": {"preset": "reference"}, "speed": 150.0, "t_end": 20.0,
+                    "disturbance": {"yw1": 0.012}, "sample_rate": 0.0}  # fmt: skip
+BASELINE_CALIBRATED = 0.042  # [s]
 
 # Per speed: the options each study is measured with (beside speed, preset and disturbance).
 INTEGRATORS: dict[str, dict[str, Any]] = {
@@ -90,37 +96,48 @@ def measure(kind: str, request: dict[str, Any], workers: int = 1) -> tuple[float
     return time.process_time() - began, study.cost(options, workers).cpu_seconds
 
 
+def verdict(ratio: float) -> str:
+    return "ok" if 1 / WITHIN <= ratio <= WITHIN else ("OVER" if ratio > 1 else "under")
+
+
 class Table:
+    """The rows, their ratios as measured and corrected for the load (the baseline's)."""
+
     def __init__(self) -> None:
-        self.ratios: dict[str, list[float]] = defaultdict(list)
+        self.ratios: dict[str, list[tuple[float, float]]] = defaultdict(list)
+        self.load = 1.0
+
+    def baseline(self) -> None:
+        measured, _ = measure("simulate", BASELINE_REQUEST)
+        self.load = measured / BASELINE_CALIBRATED
+        print(f"{BASELINE:34s} {'(reference 150 m/s, 20 s)':34s} {measured:9.3f} s "
+              f"{BASELINE_CALIBRATED:9.3f} s {self.load:6.2f} (the load)", flush=True)  # fmt: skip
 
     def row(self, group: str, what: str, measured: float, estimate: float) -> None:
-        ratio = measured / estimate
-        self.ratios[group].append(ratio)
-        verdict = "ok" if 1 / WITHIN <= ratio <= WITHIN else ("OVER" if ratio > 1 else "under")
+        ratio, corrected = measured / estimate, measured / estimate / self.load
+        self.ratios[group].append((ratio, corrected))
         print(f"{group:34s} {what:34s} {measured:9.3f} s {estimate:9.3f} s {ratio:6.2f} "
-              f"{verdict}", flush=True)  # fmt: skip
+              f"{verdict(ratio):5s} {corrected:6.2f} {verdict(corrected)}", flush=True)  # fmt: skip
 
     def summary(self) -> None:
-        print(f"\n{'group':34s} {'runs':>5s} {'measured / estimate':>20s} {'geo. mean':>9s} "
-              f"{'within 2':>9s}")  # fmt: skip
-        for group, ratios in self.ratios.items():
-            within = sum(1 / WITHIN <= r <= WITHIN for r in ratios)
-            mean = math.exp(sum(map(math.log, ratios)) / len(ratios))
-            print(f"{group:34s} {len(ratios):5d} {min(ratios):9.2f} to {max(ratios):6.2f} "
-                  f"{mean:9.2f} {within:5d}/{len(ratios)}")  # fmt: skip
-        everything = [r for ratios in self.ratios.values() for r in ratios]
-        within = sum(1 / WITHIN <= r <= WITHIN for r in everything)
-        print(f"{'all':34s} {len(everything):5d} {min(everything):9.2f} to "
-              f"{max(everything):6.2f} {'':9s} {within:5d}/{len(everything)}")  # fmt: skip
+        print(f"\n{'':40s} {'measured / estimate':>27s}   {'corrected for the load':>27s}")
+        print(f"{'group':34s} {'runs':>5s} {'range':>14s} {'mean':>5s} {'within 2':>8s}   "
+              f"{'range':>14s} {'mean':>5s} {'within 2':>8s}")  # fmt: skip
+        groups = {**self.ratios, "all": [r for rows in self.ratios.values() for r in rows]}
+        for group, rows in groups.items():
+            line = f"{group:34s} {len(rows):5d}"
+            for ratios in zip(*rows, strict=True):
+                within = sum(1 / WITHIN <= r <= WITHIN for r in ratios)
+                mean = math.exp(sum(map(math.log, ratios)) / len(ratios))
+                line += (f" {min(ratios):6.2f} to {max(ratios):4.2f} {mean:5.2f} "
+                         f"{within:4d}/{len(ratios):<3d}  ")  # fmt: skip
+            print(line.rstrip())
 
 
 def speed_grid(table: Table, speeds: tuple[float, ...]) -> None:
     for preset in PRESETS:
         for speed in speeds:
-            table.row(BASELINE, "reference 100 m/s yw1 0.012", *measure("simulate", {
-                "params": {"preset": "reference"}, "speed": 100.0, "t_end": 20.0,
-                "sample_rate": 0.0}))  # fmt: skip
+            table.baseline()
             for start in STARTS:
                 seconds = 20.0 if speed >= 5.0 else 4.0
                 base: dict[str, Any] = {"params": {"preset": preset}, "speed": speed,
@@ -145,6 +162,7 @@ def speed_grid(table: Table, speeds: tuple[float, ...]) -> None:
 
 
 def refinements(table: Table) -> None:
+    table.baseline()
     for preset in PRESETS:
         for width in (0.1, 0.01):
             request = {"params": {"preset": preset}, **REFINED, "refine": width}
@@ -153,6 +171,7 @@ def refinements(table: Table) -> None:
 
 
 def branches(table: Table) -> None:
+    table.baseline()
     for preset in PRESETS:
         for v_min, v_max, step in ((40.0, 140.0, 1.0), (SPEED_FLOOR, 300.0, 3.0)):
             request = {"params": {"preset": preset}, "v_min": v_min, "v_max": v_max,
@@ -164,6 +183,7 @@ def branches(table: Table) -> None:
         request = {"params": {"preset": preset}, "v_min": v_min, "max_points": points}
         table.row("continuation", f"{preset} from {v_min:g} m/s, {points} points",
                   *measure("continuation", request))  # fmt: skip
+        table.baseline()
     calibration = registry.get("calibration")
     fit: dict[str, Any] = json.loads(CALIBRATION.read_text(encoding="utf-8"))
     needs = {"no branch": ("hopf",), "to C": ("hopf", "fold"), "to D": ("",)}
