@@ -72,15 +72,15 @@ def test_a_refined_sweep_costs_more_the_finer_its_width_and_stores_its_records()
 
 def test_the_warmup_of_parallel_chunks_is_counted() -> None:
     """A sweep on more workers runs in more chunks, each after the first ``warmup`` speeds
-    before its own: the estimate grows with the workers and with the warm-up, and on one
-    worker (one chunk) the warm-up costs nothing."""
+    before its own and its first speed again on the true path: the estimate grows with the
+    workers and with the warm-up, and on one worker (one chunk) the warm-up costs nothing."""
     one = cost("sweep", 1, **SWEEP, warmup=3).cpu_seconds
     assert cost("sweep", 1, **SWEEP, warmup=20).cpu_seconds == one
     by_workers = [cost("sweep", workers, **SWEEP, warmup=3).cpu_seconds for workers in (1, 2, 8)]
     assert by_workers == sorted(by_workers) and len(set(by_workers)) == 3, by_workers
     by_warmup = [cost("sweep", 8, **SWEEP, warmup=w).cpu_seconds for w in (0, 3, 10, 50)]
     assert by_warmup == sorted(by_warmup) and len(set(by_warmup)) == 4, by_warmup
-    assert by_warmup[0] == one  # no warm-up: the chunks cost what the whole path does
+    assert by_warmup[0] > one  # no warm-up: the seams still cost
     # Both directions share the workers: half as many chunks each.
     both = {**SWEEP, "direction": "both"}
     assert cost("sweep", 2, **both).cpu_seconds == 2 * cost("sweep", 1, **SWEEP).cpu_seconds
