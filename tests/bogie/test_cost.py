@@ -81,6 +81,8 @@ def test_the_warmup_of_parallel_chunks_is_counted() -> None:
     by_warmup = [cost("sweep", 8, **SWEEP, warmup=w).cpu_seconds for w in (0, 3, 10, 50)]
     assert by_warmup == sorted(by_warmup) and len(set(by_warmup)) == 4, by_warmup
     assert by_warmup[0] > one  # no warm-up: the seams still cost
+    cold = {**SWEEP, "warm_start": False}  # no path, no seams
+    assert cost("sweep", 8, **cold, warmup=0).cpu_seconds == cost("sweep", 1, **cold).cpu_seconds
     # Both directions share the workers: half as many chunks each.
     both = {**SWEEP, "direction": "both"}
     assert cost("sweep", 2, **both).cpu_seconds == 2 * cost("sweep", 1, **SWEEP).cpu_seconds

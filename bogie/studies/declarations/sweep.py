@@ -194,10 +194,11 @@ def cost(options: SweepOptions, workers: int = 1) -> Cost:
     directions = 2 if options.direction == "both" else 1
     speeds = len(grid) * directions
     per_speed = options.transient + options.record
-    # Each chunk after a path's first runs ``warmup`` speeds before its own, then its first
-    # speed again on the true path (its seam; a chaotic seam all of them); as many down.
+    # Each chunk after a path's first runs ``warmup`` speeds before its own, then, on a warm
+    # path, its first speed again (its seam; a chaotic seam all of them); as many down.
     chunks = plan_chunks(grid, chunk_count(workers, directions), options.warmup)
-    warmup = [v for chunk in chunks[1:] for v in chunk.values[: chunk.warmup + 1]]
+    seam = 1 if options.warm_start else 0
+    warmup = [v for chunk in chunks[1:] for v in chunk.values[: chunk.warmup + seam]]
     # Each change of classification located by bisection to the width ``refine``.
     halvings = math.ceil(math.log2(abs(options.dv) / options.refine)) if options.refine else 0
     refined = min(REFINED_CHANGES, len(grid) - 1) * max(halvings, 0)  # per direction
