@@ -58,10 +58,11 @@ class CostModel(Protocol):
     def __call__(self, options: Any, workers: int = 1) -> Cost: ...
 
 
-# What the work costs. Every constant here was measured with bench/bench_cost.py (the CPU
-# time of the process, on this project's 2-core machines shared with other builds, December
-# 2026, both presets, stationary and hunting motion), which prints each study's measured CPU
-# time over its estimate.
+# What the work costs. Every constant here was measured with bench/bench_cost.py and probes of
+# the same requests (the CPU time of the process, on this project's 2-core machines shared
+# with other builds, 22 December 2026 from 01:40 UTC, both presets, stationary and hunting
+# motion), and checked in its run at 02:25 UTC (its baseline 0.92 to 1.06: as quiet as the
+# calibration's), where 593 of its 631 requests took 0.5 to 2 times their estimate.
 
 # The integrator's defaults, at which cpu_seconds_per_second was fitted.
 _DEFAULT = Integration.model_fields
@@ -121,7 +122,7 @@ def cpu_seconds_per_second(speed: float, integrator: Integration | None = None) 
     the ``integrator``'s method and tolerances (None: the defaults): the creep forces (about
     1/V) make the motion stiff at low speed, the hunting motion from about HUNTING_SPEED on
     costs a plateau. Fitted (minimax in the log) at the defaults to measurements from 1 to
-    300 m/s, both presets, stationary and hunting motion: 0.45 to 2.2 times it, 0.5 to 1.8
+    300 m/s, both presets, stationary and hunting motion: 0.45 to 2.3 times it, 0.5 to 1.8
     but at 80 m/s, where one preset is stationary from a small disturbance and hunts from a
     large one (0.3 and 1.4 ms a second): no formula in V alone comes closer."""
     method, tolerance = 1.0, 1.0
