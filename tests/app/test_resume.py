@@ -92,7 +92,10 @@ def test_a_refined_sweep_resumes_in_its_refinement(tmp_path: Path) -> None:
     assert end[-1]["data"]["status"] == "succeeded"
     assert result["records"] == full
     assert result["transitions"]
-    assert all(t["after"] - t["before"] <= 0.25 for t in result["transitions"])
+    # Each change of classification located (amplitude jumps within a label are not bisected).
+    label = {r["speed"]: r["classification"]["label"] for r in full}
+    changes = [t for t in result["transitions"] if label[t["before"]] != label[t["after"]]]
+    assert changes and all(t["after"] - t["before"] <= 0.25 for t in changes)
 
 
 def test_a_continuation_resumes_at_start_without_repeating_a_point(tmp_path: Path) -> None:
