@@ -73,9 +73,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     app = create_app(settings, executor=pool)
     # Streams last as long as their jobs: on a stop, give them a few seconds, then close them
     # (clients reconnect with Last-Event-ID; the jobs are resumed on the next start).
+    # X-Forwarded-For is the app's to read, from BOGIE_TRUSTED_PROXIES only (uvicorn's default
+    # believes it from any loopback peer).
     try:
         uvicorn.run(app, host=args.host, port=args.port, log_level="info",
-                    timeout_graceful_shutdown=3,
+                    timeout_graceful_shutdown=3, proxy_headers=False,
                     limit_concurrency=settings.max_connections)  # fmt: skip
     finally:
         if pool is not None:

@@ -3,6 +3,7 @@ a function (not at import), so that tests build their own."""
 
 from __future__ import annotations
 
+import ipaddress
 import os
 from pathlib import Path
 
@@ -34,6 +35,10 @@ class Settings(BaseSettings):
         description="Host headers answered (against DNS rebinding); add the names the service "
         'is reached by, or "*" for any',
     )
+    trusted_proxies: list[str] = Field(
+        default_factory=list, description="addresses (or networks, 10.0.0.0/8) of reverse "
+        "proxies whose X-Forwarded-For names the client (its limits and log lines); from any "
+        "other peer the header is ignored. None by default")  # fmt: skip
     max_connections: int = Field(
         1000, ge=10, description="open connections (uvicorn's limit_concurrency; then 503)"
     )
@@ -103,6 +108,17 @@ class Settings(BaseSettings):
     @classmethod
     def _empty_is_unset(cls, value: object) -> object:
         return None if value == "" else value  # BOGIE_TOKEN= (as compose passes it): no token
+
+    @field_validator("trusted_proxies")
+    @classmethod
+    def _networks(cls, proxies: list[str]) -> list[str]:
+        for proxy in proxies:
+            try:
+                ipaddress.ip_network(proxy, strict=False)
+            except ValueError:
+                raise ValueError(f"a trusted proxy is an address or a network; got {proxy!r}"
+                                 ) from None  # fmt: skip
+        return proxies
 
     @model_validator(mode="after")
     def _token(self) -> Settings:

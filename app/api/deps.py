@@ -3,7 +3,9 @@
 With ``settings.token`` set, mutating endpoints need ``Authorization: Bearer <token>`` (401
 without it, 403 with a wrong one); reads need it too unless ``settings.reads_open`` (by
 default they are closed when a token is set). A client whose tokens are refused
-``auth_failures_per_minute`` times in a minute gets 429 until the minute has passed.
+``auth_failures_per_minute`` times in a minute gets 429 for its wrong tokens until the minute
+has passed; the right token is checked first, and never refused for them. A client is its
+address (behind a proxy of ``settings.trusted_proxies``, the one it forwards).
 
 A browser's EventSource cannot send a header: ``POST /jobs/{id}/ticket`` (with the token)
 gives a ticket, an HMAC of the job id and an expiry signed with the token, good for
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import hmac
+import re
 import secrets
 import threading
 import time
@@ -30,6 +33,9 @@ from app.settings import Settings
 
 _bearer = HTTPBearer(auto_error=False, description="the service token (BOGIE_TOKEN)")
 TICKET_SECONDS = 60.0
+# What make_ticket writes: an expiry in Unix seconds, a dot, a SHA-256 HMAC in hex (ASCII only:
+# "²" is a digit to str.isdigit, and compare_digest refuses text that is not ASCII).
+TICKET = re.compile(r"([0-9]{1,12})\.([0-9a-f]{64})")
 
 
 def _service(request: Request) -> JobService:
@@ -111,16 +117,17 @@ def _check(request: Request, credentials: HTTPAuthorizationCredentials | None) -
     settings = _settings(request)
     if settings.token is None:
         return
+    if credentials is None:
+        raise HTTPException(401, "this endpoint needs a bearer token",
+                            headers={"WWW-Authenticate": "Bearer"})  # fmt: skip
+    if secrets.compare_digest(credentials.credentials.encode(), settings.token.encode()):
+        return  # (never refused for the wrong tokens others sent from the same address)
     failures: PerMinute = request.app.state.auth_failures
     now, client = time.monotonic(), _client(request)
     failures.refuse_past(client, now, settings.auth_failures_per_minute,
                          "too many refused tokens from this client; wait and retry")  # fmt: skip
-    if credentials is None:
-        raise HTTPException(401, "this endpoint needs a bearer token",
-                            headers={"WWW-Authenticate": "Bearer"})  # fmt: skip
-    if not secrets.compare_digest(credentials.credentials.encode(), settings.token.encode()):
-        failures.add(client, now)
-        raise HTTPException(403, "the bearer token is not valid")
+    failures.add(client, now)
+    raise HTTPException(403, "the bearer token is not valid")
 
 
 def _require_write(
@@ -172,6 +179,12 @@ def _signature(settings: Settings, job_id: str, expires: int) -> str:
     return hmac.new(key, f"{job_id}.{expires}".encode(), hashlib.sha256).hexdigest()
 
 
+def _ticket_expiry(ticket: str) -> tuple[int, str] | None:
+    """A ticket's expiry and signature, or None for text that is not one."""
+    match = TICKET.fullmatch(ticket)
+    return (int(match[1]), match[2]) if match else None
+
+
 def _require_stream_read(
     request: Request,
     credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
@@ -179,14 +192,13 @@ def _require_stream_read(
 ) -> None:
     """A read, or a valid ticket for this job's stream."""
     if ticket is not None and _settings(request).token is not None:
-        expires, _, signature = ticket.partition(".")
+        parsed = _ticket_expiry(ticket)
         job_id = request.path_params.get("job_id", "")
-        if (
-            expires.isdigit()
-            and int(expires) >= time.time()
-            and hmac.compare_digest(signature, _signature(_settings(request), job_id, int(expires)))
-        ):
-            return
+        if parsed is not None:
+            expires, signature = parsed
+            expected = _signature(_settings(request), job_id, expires)
+            if expires >= time.time() and hmac.compare_digest(signature, expected):
+                return
         raise HTTPException(403, "the ticket is not valid for this stream (or has expired)")
     require_read(request, credentials)
 

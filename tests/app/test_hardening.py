@@ -154,10 +154,10 @@ def test_16_tokens_are_long_read_from_a_file_and_refusals_throttled(
     secret = tmp_path / "token"
     secret.write_text(TOKEN + "\n")
     assert load_settings(token_file=secret).token == TOKEN
+    wrong = {"Authorization": "Bearer x"}
     for _ in range(10):
-        wrong = guarded.post("/api/v1/jobs", json=SWEEP, headers={"Authorization": "Bearer x"})
-        assert wrong.status_code == 403
-    throttled = guarded.post("/api/v1/jobs", json=SWEEP, headers=GOOD)
+        assert guarded.post("/api/v1/jobs", json=SWEEP, headers=wrong).status_code == 403
+    throttled = guarded.post("/api/v1/jobs", json=SWEEP, headers=wrong)
     assert throttled.status_code == 429 and int(throttled.headers["retry-after"]) >= 1
 
 
