@@ -17,7 +17,6 @@ from fastapi import FastAPI, Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.middleware.cors import CORSMiddleware
-from fastapi.middleware.trustedhost import TrustedHostMiddleware
 from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import HTMLResponse, JSONResponse
 from uvicorn.middleware.proxy_headers import ProxyHeadersMiddleware
@@ -25,7 +24,7 @@ from uvicorn.middleware.proxy_headers import ProxyHeadersMiddleware
 import bogie
 from app.api import dashboard, jobs, presets, studies
 from app.api.deps import PerMinute, StreamSlots
-from app.api.limits import BodySizeLimit, SecurityHeaders, printable
+from app.api.limits import BodySizeLimit, HostCheck, SecurityHeaders, printable
 from app.jobs.lifecycle import InvalidTransition
 from app.jobs.pool import warmed_pool
 from app.jobs.presets import PresetCatalog, ReadOnlyPreset
@@ -108,7 +107,7 @@ def create_app(
     app.state.streams = StreamSlots(settings.max_streams, settings.max_streams_per_job)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
     app.add_middleware(SecurityHeaders)
-    app.add_middleware(TrustedHostMiddleware, allowed_hosts=settings.allowed_hosts)
+    app.add_middleware(HostCheck, allowed=settings.allowed_hosts)
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins,
                            allow_methods=["*"], allow_headers=["*"])  # fmt: skip

@@ -1,6 +1,7 @@
-"""Pure ASGI middlewares: one refuses request bodies above a size (413), whether the client
-declares the length or streams the body; one adds the security headers to every response.
-And ``printable``: text made safe to encode (a lone surrogate parses as JSON, not as UTF-8)."""
+"""Pure ASGI middlewares: one answers only the Host names allowed (400; against DNS rebinding),
+one refuses request bodies above a size (413), whether the client declares the length or
+streams the body; one adds the security headers to every response. And ``printable``: text made
+safe to encode (a lone surrogate parses as JSON, not as UTF-8)."""
 
 from __future__ import annotations
 
@@ -51,13 +52,51 @@ class BodySizeLimit:
         await self.app(scope, replay, send)
 
     async def _refuse(self, send: Send) -> None:
-        body: Any = json.dumps(
-            {"detail": f"request body larger than {self.max_bytes} bytes"}
-        ).encode()
-        await send({"type": "http.response.start", "status": 413,
-                    "headers": [(b"content-type", b"application/json"),
-                                (b"content-length", str(len(body)).encode())]})  # fmt: skip
-        await send({"type": "http.response.body", "body": body})
+        await send_error(send, 413, f"request body larger than {self.max_bytes} bytes")
+
+
+async def send_error(send: Send, status: int, detail: str) -> None:
+    """An error answer from a middleware, in the body every error has: ``{"detail": ...}``."""
+    body = json.dumps({"detail": detail}).encode()
+    await send({"type": "http.response.start", "status": status,
+                "headers": [(b"content-type", b"application/json"),
+                            (b"content-length", str(len(body)).encode())]})  # fmt: skip
+    await send({"type": "http.response.body", "body": body})
+
+
+def host_name(header: str) -> str:
+    """The name in a Host header, lower case, without its port: ``[::1]:8000`` is ``::1``,
+    ``Example.org:80`` is ``example.org``; "" for a bracket left open."""
+    header = header.strip().lower()
+    if header.startswith("["):  # an IPv6 address, whose colons are not the port's
+        name, closed, _ = header[1:].partition("]")
+        return name if closed else ""
+    name, colon, port = header.rpartition(":")
+    return name if colon and port.isdecimal() and ":" not in name else header
+
+
+class HostCheck:
+    """Requests whose Host header names none of ``allowed`` are refused (400): a page of
+    another site that rebinds its name to this address cannot read this service. ``"*"``
+    allows any name, ``"*.example.org"`` the names under that one."""
+
+    def __init__(self, app: ASGIApp, allowed: list[str]) -> None:
+        self.app = app
+        self.names = {name.lower().strip("[]") for name in allowed if not name.startswith("*")}
+        self.suffixes = tuple(name[1:].lower() for name in allowed if name.startswith("*."))
+        self.any = "*" in allowed
+
+    def allows(self, header: str) -> bool:
+        name = host_name(header)
+        return self.any or name in self.names or (bool(name) and name.endswith(self.suffixes))
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] == "http":
+            header = dict(scope.get("headers") or []).get(b"host", b"").decode("latin-1")
+            if not self.allows(header):
+                await send_error(send, 400, "this service does not answer to that Host header")
+                return
+        await self.app(scope, receive, send)
 
 
 # The page loads its scripts and styles from this origin only; plotly sets inline styles.

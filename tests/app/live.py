@@ -23,10 +23,11 @@ def free_port() -> int:
 
 
 class LiveServer:
-    def __init__(self, database: Path, workers: int = 2, **env: str) -> None:
-        self.database, self.workers, self.env = database, workers, env
+    def __init__(self, database: Path, workers: int = 2, host: str = "127.0.0.1",
+                 **env: str) -> None:  # fmt: skip
+        self.database, self.workers, self.env, self.host = database, workers, env, host
         self.port = free_port()
-        self.url = f"http://127.0.0.1:{self.port}"
+        self.url = f"http://{f'[{host}]' if ':' in host else host}:{self.port}"
         self.process: subprocess.Popen[bytes] | None = None
         self.log = database.with_suffix(f".{self.port}.log")
 
@@ -34,7 +35,8 @@ class LiveServer:
         env = {**os.environ, **self.env}
         with self.log.open("ab") as log:
             self.process = subprocess.Popen(
-                [sys.executable, "-m", "app.server", "serve", "--port", str(self.port),
+                [sys.executable, "-m", "app.server", "serve", "--host", self.host,
+                 "--port", str(self.port),
                  "--database", str(self.database), "--workers", str(self.workers)],
                 stdout=log, stderr=subprocess.STDOUT, env=env,
             )  # fmt: skip

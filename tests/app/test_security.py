@@ -11,6 +11,7 @@ from fastapi.testclient import TestClient
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from app.api.limits import host_name
 from tests.app.conftest import settings_client
 from tests.app.live import LiveServer
 
@@ -146,3 +147,25 @@ def test_x_forwarded_for_is_believed_from_a_trusted_proxy_only(tmp_path: Path) -
     finally:
         proxied.stop()
     assert "203.0.113.6" in proxied.log.read_text()
+
+
+@pytest.mark.parametrize(("header", "name"), [
+    ("[::1]:8000", "::1"), ("[::1]", "::1"), ("[2001:DB8::7]:80", "2001:db8::7"),
+    ("Example.org:8000", "example.org"), ("localhost", "localhost"), ("[::1", ""),
+    ("127.0.0.1:80", "127.0.0.1"), ("host:port", "host:port"),
+])  # fmt: skip
+def test_a_host_header_is_read_with_ipv6_brackets(header: str, name: str) -> None:
+    assert host_name(header) == name
+
+
+def test_a_server_on_ipv6_loopback_answers_its_host_header(tmp_path: Path) -> None:
+    """(This machine has ::1: ``ip -6 addr show lo``.) Browsers send ``Host: [::1]:PORT``."""
+    server = LiveServer(tmp_path / "jobs.sqlite", workers=1, host="::1").start()
+    try:
+        with server.client() as http:
+            assert http.get("/api/v1/health").status_code == 200
+            assert http.get("/api/v1/jobs").status_code == 200
+            other = http.get("/api/v1/health", headers={"Host": f"[::2]:{server.port}"})
+            assert other.status_code == 400 and other.json()["detail"]
+    finally:
+        server.stop()
