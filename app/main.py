@@ -14,7 +14,6 @@ from contextlib import asynccontextmanager
 from typing import Any
 
 from fastapi import FastAPI, Request
-from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.openapi.docs import get_swagger_ui_html
@@ -23,13 +22,21 @@ from uvicorn.middleware.proxy_headers import ProxyHeadersMiddleware
 
 import bogie
 from app.api import dashboard, jobs, presets, studies
-from app.api.deps import PerMinute, StreamSlots
-from app.api.limits import BodySizeLimit, HostCheck, SecurityHeaders, printable
+from app.api.deps import StreamSlots
+from app.api.errors import field_errors
+from app.api.limits import (
+    AnonymousLimit,
+    BodySizeLimit,
+    HostCheck,
+    PerMinute,
+    SecurityHeaders,
+    printable,
+)
 from app.jobs.lifecycle import InvalidTransition
 from app.jobs.pool import warmed_pool
 from app.jobs.presets import PresetCatalog, ReadOnlyPreset
 from app.jobs.results import RenderedResults
-from app.jobs.service import JobService, ServiceBusy, finite_json
+from app.jobs.service import JobService, ServiceBusy
 from app.jobs.store import (
     JobStore,
     PresetExists,
@@ -106,6 +113,8 @@ def create_app(
     app.state.results = RenderedResults(settings.result_cache_bytes)
     app.state.streams = StreamSlots(settings.max_streams, settings.max_streams_per_job)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(AnonymousLimit, token=settings.token,
+                       per_minute=settings.anonymous_requests_per_minute)  # fmt: skip
     app.add_middleware(SecurityHeaders)
     app.add_middleware(HostCheck, allowed=settings.allowed_hosts)
     if settings.cors_origins:
@@ -116,10 +125,9 @@ def create_app(
 
     @app.exception_handler(RequestValidationError)
     async def invalid_request(request: Request, exc: RequestValidationError) -> JSONResponse:
-        # FastAPI's own handler fails on a NaN among the inputs it echoes (JSON has no NaN),
-        # and on a lone surrogate (\udfff parses as JSON, does not encode as UTF-8).
-        detail = printable(finite_json(jsonable_encoder(exc.errors())))
-        return JSONResponse(status_code=422, content={"detail": detail})
+        # (Not FastAPI's own handler: it echoes each error's input, the whole body for a
+        # missing field, and fails on a NaN or a lone surrogate among them.)
+        return JSONResponse(status_code=422, content={"detail": field_errors(exc.errors())})
 
     @app.exception_handler(BogieError)
     async def bogie_error(request: Request, exc: BogieError) -> JSONResponse:

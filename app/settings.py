@@ -50,6 +50,9 @@ class Settings(BaseSettings):
     auth_failures_per_minute: int = Field(
         10, ge=1, description="refused tokens per client per minute before it gets 429"
     )
+    anonymous_requests_per_minute: int = Field(
+        600, ge=1, description="with a token set: requests one client may send per minute "
+        "without it, to any route (then 429)")  # fmt: skip
     cors_origins: list[str] = Field(default_factory=list, description="allowed CORS origins")
     max_body_bytes: int = Field(1_000_000, ge=1_000, description="largest request body")
     max_user_presets: int = Field(1_000, ge=0, description="user presets the service keeps "

@@ -20,13 +20,14 @@ import re
 import secrets
 import threading
 import time
-from collections import defaultdict, deque
+from collections import defaultdict
 from collections.abc import Callable
 from typing import Annotated
 
 from fastapi import Depends, HTTPException, Query, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
+from app.api.limits import PerMinute, client_of
 from app.jobs.presets import PresetCatalog
 from app.jobs.service import JobService
 from app.settings import Settings
@@ -82,35 +83,15 @@ class StreamSlots:
         return give_back
 
 
-class PerMinute:
-    """Events per client over the last minute (refused tokens, submissions), and the 429 for
-    a client that reached a limit."""
-
-    def __init__(self) -> None:
-        self._times: dict[str, deque[float]] = defaultdict(deque)
-
-    def recent(self, client: str, now: float) -> deque[float]:
-        times = self._times[client]
-        while times and times[0] <= now - 60.0:
-            times.popleft()
-        if not times:
-            del self._times[client]  # (no memory kept for well-behaved clients)
-            return deque()
-        return times
-
-    def add(self, client: str, now: float) -> None:
-        self._times[client].append(now)
-
-    def refuse_past(self, client: str, now: float, limit: int, message: str) -> None:
-        """HTTPException 429 (with Retry-After) if ``client`` had ``limit`` events already."""
-        times = self.recent(client, now)
-        if len(times) >= limit:
-            wait = max(1, int(times[0] + 60.0 - now) + 1)
-            raise HTTPException(429, message, headers={"Retry-After": str(wait)})
-
-
 def _client(request: Request) -> str:
-    return request.client.host if request.client else "?"
+    return client_of(request.scope)
+
+
+def _refuse_past(limiter: PerMinute, client: str, now: float, limit: int, message: str) -> None:
+    """HTTPException 429 (with Retry-After) if ``client`` had ``limit`` events already."""
+    wait = limiter.wait(client, now, limit)
+    if wait is not None:
+        raise HTTPException(429, message, headers={"Retry-After": str(wait)})
 
 
 def _check(request: Request, credentials: HTTPAuthorizationCredentials | None) -> None:
@@ -124,8 +105,8 @@ def _check(request: Request, credentials: HTTPAuthorizationCredentials | None) -
         return  # (never refused for the wrong tokens others sent from the same address)
     failures: PerMinute = request.app.state.auth_failures
     now, client = time.monotonic(), _client(request)
-    failures.refuse_past(client, now, settings.auth_failures_per_minute,
-                         "too many refused tokens from this client; wait and retry")  # fmt: skip
+    _refuse_past(failures, client, now, settings.auth_failures_per_minute,
+                 "too many refused tokens from this client; wait and retry")  # fmt: skip
     failures.add(client, now)
     raise HTTPException(403, "the bearer token is not valid")
 
@@ -164,8 +145,8 @@ def count_submission(request: Request) -> None:
     limit = _settings(request).submissions_per_minute
     submissions: PerMinute = request.app.state.submissions
     now, client = time.monotonic(), _client(request)
-    submissions.refuse_past(client, now, limit,
-                            f"at most {limit} submissions a minute from one client")  # fmt: skip
+    _refuse_past(submissions, client, now, limit,
+                 f"at most {limit} submissions a minute from one client")  # fmt: skip
     submissions.add(client, now)
 
 

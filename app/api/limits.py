@@ -1,14 +1,98 @@
 """Pure ASGI middlewares: one answers only the Host names allowed (400; against DNS rebinding),
-one refuses request bodies above a size (413), whether the client declares the length or
-streams the body; one adds the security headers to every response. And ``printable``: text made
-safe to encode (a lone surrogate parses as JSON, not as UTF-8)."""
+one limits the requests a client sends without the token (429), one refuses request bodies
+above a size (413), whether the client declares the length or streams the body; one adds the
+security headers to every response. ``PerMinute``, the per-client counter behind each limit
+(refused tokens, submissions). And ``printable``: text made safe to encode (a lone surrogate
+parses as JSON, not as UTF-8)."""
 
 from __future__ import annotations
 
 import json
+import secrets
+import threading
+import time
+from collections import defaultdict, deque
 from typing import Any
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+
+def client_of(scope: Scope) -> str:
+    """The client a limit counts: its address (behind a trusted proxy, the forwarded one)."""
+    client = scope.get("client")
+    return str(client[0]) if client else "?"
+
+
+class PerMinute:
+    """Events per client over the last minute (refused tokens, submissions, requests), and how
+    long a client that reached a limit waits."""
+
+    MINUTE = 60.0
+    TRACKED = 10_000  # clients kept before those quiet for a minute are forgotten
+
+    def __init__(self) -> None:
+        self._times: dict[str, deque[float]] = defaultdict(deque)
+        self._lock = threading.Lock()  # (routes count in the thread pool, middlewares on the loop)
+
+    def recent(self, client: str, now: float) -> int:
+        """The events of ``client`` in the minute before ``now``."""
+        with self._lock:
+            return len(self._recent(client, now))
+
+    def _recent(self, client: str, now: float) -> deque[float]:
+        times = self._times.get(client)
+        while times and times[0] <= now - self.MINUTE:
+            times.popleft()
+        if not times:
+            self._times.pop(client, None)  # (no memory kept for well-behaved clients)
+            return deque()
+        return times
+
+    def add(self, client: str, now: float) -> None:
+        with self._lock:
+            if len(self._times) >= self.TRACKED:  # (a client per address: many addresses)
+                for quiet in [c for c, t in self._times.items() if t[-1] <= now - self.MINUTE]:
+                    del self._times[quiet]
+            self._times[client].append(now)
+
+    def wait(self, client: str, now: float, limit: int) -> int | None:
+        """Seconds until ``client`` is under ``limit`` again, or None if it is now."""
+        with self._lock:
+            times = self._recent(client, now)
+            if len(times) < limit:
+                return None
+            return max(1, int(times[-limit] + self.MINUTE - now) + 1)
+
+
+class AnonymousLimit:
+    """With a token set, the requests of one client without it (to the open routes: health,
+    presets, studies, the page; and those refused for want of it), at most ``per_minute``: then
+    429 until the minute has passed. Requests with the token are not counted."""
+
+    def __init__(self, app: ASGIApp, token: str | None, per_minute: int) -> None:
+        self.app, self.per_minute = app, per_minute
+        self.expected = f"bearer {token}".encode() if token is not None else None
+        self.counts = PerMinute()
+
+    def _has_token(self, scope: Scope) -> bool:
+        assert self.expected is not None
+        given = dict(scope.get("headers") or []).get(b"authorization", b"")
+        scheme, _, token = given.partition(b" ")  # (the scheme in any case, as HTTPBearer)
+        return secrets.compare_digest(scheme.lower() + b" " + token.strip(), self.expected)
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http" or self.expected is None or self._has_token(scope):
+            await self.app(scope, receive, send)
+            return
+        client, now = client_of(scope), time.monotonic()
+        wait = self.counts.wait(client, now, self.per_minute)
+        if wait is not None:
+            await send_error(send, 429, f"at most {self.per_minute} requests a minute from one "
+                             "client without the token; wait and retry",
+                             headers={"Retry-After": str(wait)})  # fmt: skip
+            return
+        self.counts.add(client, now)
+        await self.app(scope, receive, send)
 
 
 class BodySizeLimit:
@@ -55,12 +139,15 @@ class BodySizeLimit:
         await send_error(send, 413, f"request body larger than {self.max_bytes} bytes")
 
 
-async def send_error(send: Send, status: int, detail: str) -> None:
+async def send_error(
+    send: Send, status: int, detail: str, headers: dict[str, str] | None = None
+) -> None:
     """An error answer from a middleware, in the body every error has: ``{"detail": ...}``."""
     body = json.dumps({"detail": detail}).encode()
+    extra = [(name.lower().encode(), value.encode()) for name, value in (headers or {}).items()]
     await send({"type": "http.response.start", "status": status,
                 "headers": [(b"content-type", b"application/json"),
-                            (b"content-length", str(len(body)).encode())]})  # fmt: skip
+                            (b"content-length", str(len(body)).encode()), *extra]})  # fmt: skip
     await send({"type": "http.response.body", "body": body})
 
 

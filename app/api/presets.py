@@ -23,6 +23,7 @@ from app.api.deps import (
     reads_allowed,
     require_read,
 )
+from app.api.errors import MAX_ERRORS
 from app.jobs.presets import PresetCatalog
 from app.jobs.store import UnknownPreset
 from bogie import BogieParams, ParameterError, presets
@@ -62,11 +63,16 @@ class PresetsPublic(BaseModel):
     user: list[str]  # which of them are user presets
 
 
+# Every parameter, and room for a few misspelt ones (each named in an error of its own).
+MAX_KEYS = len(BogieParams.model_fields) + MAX_ERRORS
+
+
 class ParameterSet(BaseModel):
     """Every parameter's value (checked by ``BogieParams``, field by field)."""
 
     values: dict[str, Any] = Field(
-        description="every parameter (BogieParams' fields; GET /presets/NAME lists them)"
+        max_length=MAX_KEYS,  # (beyond it one error, the keys not validated)
+        description="every parameter (BogieParams' fields; GET /presets/NAME lists them)",
     )
 
 
@@ -157,8 +163,10 @@ def _field_errors() -> Iterator[None]:
     except ParameterError as exc:
         if not isinstance(exc.__cause__, ValidationError):
             raise
+        errors = exc.__cause__.errors(include_url=False, include_context=False,
+                                      include_input=False)  # fmt: skip
         raise RequestValidationError([{**error, "loc": ("body", "values", *error["loc"])}
-                                      for error in exc.__cause__.errors()]) from None  # fmt: skip
+                                      for error in errors]) from None  # fmt: skip
 
 
 @router.delete(

@@ -63,8 +63,8 @@ def test_5_hostile_text_and_numbers_get_4xx_never_5xx(serial_client: TestClient)
         response = post_raw(serial_client, body)
         assert response.status_code in (201, 413, 422), (what, response.status_code)
         response.json()  # a JSON answer (the surrogate escaped), not a traceback
-    first = post_raw(serial_client, {"kind": SURROGATE}).json()["detail"]
-    assert "\\udfff" in json.dumps(first)
+    (first,) = post_raw(serial_client, {"kind": SURROGATE}).json()["detail"]
+    assert first["loc"] == ["body"] and "input" not in first  # (the input is not repeated)
     # The presets' routes take parameter sets too ("self" once made BogieParams a TypeError).
     for values in ({"self": 1}, {SURROGATE: 1}, {"mu": 1e308}):
         for path, body in (("/api/v1/presets/check", {"values": values}),
@@ -296,3 +296,48 @@ def test_2_a_task_past_its_cpu_budget_is_stopped_in_the_worker(
         small = c.post("/api/v1/jobs", json=SWEEP).json()  # the pool goes on
         done = read_events(c, small["id"])[-1]["data"]
         assert done["status"] == "succeeded", done
+
+
+UNKNOWN_KEYS = {f"k{n:06d}": 1 for n in range(60_000)}  # some 840 kB of JSON
+
+
+def test_a_body_of_many_bad_keys_gets_a_short_answer(guarded: TestClient) -> None:
+    """A 422 lists at most MAX_ERRORS fields and never repeats the input (a missing field's
+    input is the whole body): tens of thousands of unknown keys are answered in a few lines."""
+    from app.api.errors import MAX_ERRORS
+
+    bodies = (("/api/v1/presets/check", {"values": UNKNOWN_KEYS}),
+              ("/api/v1/presets", {"name": "many", "values": UNKNOWN_KEYS}),
+              ("/api/v1/jobs", {"kind": "sweep", **UNKNOWN_KEYS}),
+              ("/api/v1/jobs", {**SWEEP, "params": {"overrides": UNKNOWN_KEYS}}),
+              ("/api/v1/jobs", {**SWEEP, "params": {"values": UNKNOWN_KEYS}}))  # fmt: skip
+    for path, body in bodies:
+        response = guarded.post(path, json=body, headers=GOOD)
+        assert response.status_code == 422, (path, response.text[:200])
+        assert len(response.content) < 20_000, (path, len(response.content))
+        errors = response.json()["detail"]
+        assert 1 <= len(errors) <= MAX_ERRORS + 1
+        assert all(set(error) == {"loc", "msg", "type"} for error in errors), errors[0]
+    # The extra keys of a job: the first MAX_ERRORS, then how many more.
+    *listed, more = guarded.post("/api/v1/jobs", json={**SWEEP, **UNKNOWN_KEYS},
+                                 headers=GOOD).json()["detail"]  # fmt: skip
+    assert len(listed) == MAX_ERRORS and more["type"] == "too_many_errors"
+    assert f"and {60_000 - MAX_ERRORS} more errors" in more["msg"]
+
+
+def test_requests_without_the_token_are_limited_on_every_route(tmp_path: Path) -> None:
+    """The open routes (health, presets, studies, the page) and the refusals for want of the
+    token count toward BOGIE_ANONYMOUS_REQUESTS_PER_MINUTE per client; the token's do not."""
+    with settings_client(tmp_path, token=TOKEN, anonymous_requests_per_minute=5) as c:
+        paths = ("/api/v1/health", "/api/v1/studies", "/", "/api/v1/jobs", "/openapi.json")
+        assert [c.get(path).status_code for path in paths] == [200, 200, 200, 401, 200]
+        for path in (*paths, "/api/v1/presets", "/ui/dashboard.js"):
+            refused = c.get(path)
+            assert refused.status_code == 429, path
+            assert int(refused.headers["retry-after"]) >= 1 and refused.json()["detail"]
+        check = c.post("/api/v1/presets/check", json={"values": UNKNOWN_KEYS})
+        assert check.status_code == 429
+        # With the token: served, and not counted.
+        for _ in range(10):
+            assert c.get("/api/v1/health", headers=GOOD).status_code == 200
+        assert c.get("/api/v1/jobs", headers=GOOD).status_code == 200

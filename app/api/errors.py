@@ -1,0 +1,60 @@
+"""Every error answer's body, in one place: ``{"detail": "what went wrong"}``, or for a 422
+``{"detail": [{"loc": [...], "msg": "...", "type": "..."}, ...]}``, one item per bad field.
+
+A 422 never repeats the input (a missing field's "input" is the whole body, once per missing
+field: 60,000 unknown keys were a 33 MB answer) and lists at most ``MAX_ERRORS`` fields, then
+how many more there were: its size and the work of writing it are bounded, whatever was sent.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from pydantic import BaseModel
+
+from app.api.limits import printable
+
+MAX_ERRORS = 20  # fields listed in one 422
+MAX_MESSAGE = 500  # characters of one message (a validator may quote what it was given)
+
+
+class ErrorPublic(BaseModel):
+    """An error: what went wrong, in a sentence."""
+
+    detail: str
+
+
+class FieldError(BaseModel):
+    """One bad field: where it is in the request (``["body", "v_start"]``), what is wrong with
+    it, and pydantic's name for the kind of error."""
+
+    loc: list[str | int]
+    msg: str
+    type: str
+
+
+class InvalidPublic(BaseModel):
+    """A request that does not validate (422): its bad fields, at most ``MAX_ERRORS`` (then one
+    item of type ``too_many_errors`` saying how many more)."""
+
+    detail: list[FieldError]
+
+
+def field_errors(errors: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """pydantic's (or FastAPI's) errors as a 422 lists them: location, message and type only,
+    the first ``MAX_ERRORS`` of them."""
+    shown: list[dict[str, Any]] = [
+        {"loc": [part if isinstance(part, int) else str(part) for part in error.get("loc", ())],
+         "msg": _shortened(str(error.get("msg", ""))), "type": str(error.get("type", ""))}
+        for error in errors[:MAX_ERRORS]
+    ]  # fmt: skip
+    if len(errors) > MAX_ERRORS:
+        shown.append({"loc": [], "type": "too_many_errors",
+                      "msg": f"and {len(errors) - MAX_ERRORS} more errors (at most "
+                             f"{MAX_ERRORS} are listed)"})  # fmt: skip
+    return printable(shown)
+
+
+def _shortened(message: str) -> str:
+    return message if len(message) <= MAX_MESSAGE else message[: MAX_MESSAGE - 1] + "…"
