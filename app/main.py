@@ -189,7 +189,8 @@ def create_app(
         problem = "the service is starting" if jobs is None else jobs.store_problem()
         if problem is not None:
             return JSONResponse(status_code=503, content={"status": "unavailable", "detail":
-                                printable(problem), "version": bogie.__version__})  # fmt: skip
+                                printable(problem), "version": bogie.__version__},
+                                headers={"Retry-After": "30"})  # fmt: skip
         kernels = jobs.kernels() if jobs is not None else None
         return {"status": "ok", "version": bogie.__version__,
                 **({"kernels": kernels} if kernels is not None else {})}  # fmt: skip

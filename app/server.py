@@ -68,6 +68,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     import uvicorn
 
+    from app.api.connections import guarded_protocol
     from app.main import create_app
 
     app = create_app(settings, executor=pool)
@@ -78,7 +79,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         uvicorn.run(app, host=args.host, port=args.port, log_level="info",
                     timeout_graceful_shutdown=3, proxy_headers=False,
-                    limit_concurrency=settings.max_connections)  # fmt: skip
+                    limit_concurrency=settings.max_connections,
+                    http=guarded_protocol(settings.header_timeout_s))  # fmt: skip
     finally:
         if pool is not None:
             pool.close()

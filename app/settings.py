@@ -40,8 +40,12 @@ class Settings(BaseSettings):
         "proxies whose X-Forwarded-For names the client (its limits and log lines); from any "
         "other peer the header is ignored. None by default")  # fmt: skip
     max_connections: int = Field(
-        1000, ge=10, description="open connections (uvicorn's limit_concurrency; then 503)"
-    )
+        1000, ge=10, description="requests answered at once, and kept-alive connections "
+        "(uvicorn's limit_concurrency; then 503 with Retry-After); connections still sending "
+        "their headers are not counted")  # fmt: skip
+    header_timeout_s: float = Field(
+        10.0, gt=0, description="seconds a connection has to send a request's headers (from "
+        "its start, or a later request's first byte): then 408 and closed")  # fmt: skip
     max_streams: int = Field(200, ge=1, description="event streams open at once (then 503)")
     max_streams_per_job: int = Field(100, ge=1, description="event streams of one job (then 503)")
     submissions_per_minute: int = Field(

@@ -7,6 +7,7 @@ tokens."""
 from __future__ import annotations
 
 import json
+import socket
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -18,6 +19,7 @@ from fastapi.testclient import TestClient
 from app.settings import load_settings
 from bogie.studies import registry
 from tests.app.conftest import read_events, settings_client
+from tests.app.live import LiveServer
 
 TOKEN = "a-token-of-20-chars!"
 GOOD = {"Authorization": f"Bearer {TOKEN}"}
@@ -341,3 +343,101 @@ def test_requests_without_the_token_are_limited_on_every_route(tmp_path: Path) -
         for _ in range(10):
             assert c.get("/api/v1/health", headers=GOOD).status_code == 200
         assert c.get("/api/v1/jobs", headers=GOOD).status_code == 200
+
+
+def open_slowly(server: LiveServer, count: int) -> list[socket.socket]:
+    """``count`` connections that have sent a request line and one header, and no more."""
+    connections = []
+    for _ in range(count):
+        connection = socket.create_connection(("127.0.0.1", server.port), timeout=30)
+        connection.sendall(b"GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: 1\r\n")
+        connections.append(connection)
+    return connections
+
+
+def answer_of(connection: socket.socket) -> bytes:
+    """What the server sent on ``connection`` until it closed it (within its timeout)."""
+    received = b""
+    while chunk := connection.recv(4096):
+        received += chunk
+    return received
+
+
+def test_clients_slow_to_send_their_headers_are_cut_off_and_take_no_capacity(
+    tmp_path: Path,
+) -> None:
+    """Three times BOGIE_MAX_CONNECTIONS connections that never finish their headers: the
+    other clients are served meanwhile, and each slow one gets 408 and is closed."""
+    server = LiveServer(tmp_path / "jobs.sqlite", workers=1, BOGIE_MAX_CONNECTIONS="10",
+                        BOGIE_HEADER_TIMEOUT_S="2").start()  # fmt: skip
+    slow: list[socket.socket] = []
+    try:
+        slow = open_slowly(server, 30)
+        with server.client() as http:
+            assert [http.get("/api/v1/health").status_code for _ in range(5)] == [200] * 5
+        answers = [answer_of(connection) for connection in slow]
+    finally:
+        for connection in slow:
+            connection.close()
+        server.stop()
+    assert all(answer.startswith(b"HTTP/1.1 408 ") for answer in answers), answers[0]
+    assert b'"detail"' in answers[0]
+
+
+def test_a_server_at_its_limit_says_when_to_retry(tmp_path: Path) -> None:
+    """Event streams of a running job take the server's capacity (BOGIE_MAX_CONNECTIONS: the
+    streams and the client's kept-alive connection): the request past it is 503, in the
+    service's error body, with Retry-After."""
+    server = LiveServer(tmp_path / "jobs.sqlite", workers=1, BOGIE_MAX_CONNECTIONS="10").start()
+    long = {"kind": "sweep", "v_start": 80.0, "v_end": 120.0, "dv": 0.05, "record": 5.0}
+    streams: list[socket.socket] = []
+    try:
+        with server.client() as http:
+            job = http.post("/api/v1/jobs", json=long).json()
+            for _ in range(11):
+                stream = socket.create_connection(("127.0.0.1", server.port), timeout=30)
+                streams.append(stream)
+                stream.sendall(f"GET /api/v1/jobs/{job['id']}/events HTTP/1.1\r\n"
+                               "Host: 127.0.0.1\r\n\r\n".encode())  # fmt: skip
+                head = stream.recv(4096)
+                if not head.startswith(b"HTTP/1.1 200 "):
+                    head += answer_of(stream)  # (the server closes it)
+                    break
+            http.post(f"/api/v1/jobs/{job['id']}/cancel")
+    finally:
+        for stream in streams:
+            stream.close()
+        server.stop()
+    assert len(streams) <= 10  # (with the client's kept-alive connection: at the limit)
+    status, _, rest = head.partition(b"\r\n")
+    assert status == b"HTTP/1.1 503 Service Unavailable"
+    headers, _, body = rest.partition(b"\r\n\r\n")
+    assert b"\r\nretry-after: 5" in b"\r\n" + headers
+    assert json.loads(body)["detail"]
+
+
+def test_an_unhealthy_store_says_when_to_retry(tmp_path: Path) -> None:
+    import sqlite3
+    from contextlib import contextmanager
+
+    from app.jobs.store import SQLiteJobStore
+    from app.main import create_app
+    from bogie.dynamics.executors import SerialExecutor
+    from tests.app.conftest import BASE_URL
+
+    class ReadOnlyStore(SQLiteJobStore):
+        read_only = False
+
+        @contextmanager
+        def _connection(self) -> Iterator[sqlite3.Connection]:
+            with super()._connection() as db:
+                db.execute(f"PRAGMA query_only = {int(self.read_only)}")  # as a read-only mount
+                yield db
+
+    settings = load_settings(database=tmp_path / "jobs.sqlite", workers=1)
+    store = ReadOnlyStore(settings.database)
+    with TestClient(create_app(settings, store=store, executor=SerialExecutor()),
+                    base_url=BASE_URL) as c:  # fmt: skip
+        store.read_only = True
+        answer = c.get("/api/v1/health")
+    assert answer.status_code == 503 and int(answer.headers["retry-after"]) >= 1
