@@ -25,8 +25,8 @@ class Settings(BaseSettings):
         None, description=f"bearer token (at least {MIN_TOKEN_LENGTH} characters) for every "
         "endpoint but the health check, the presets and the page's files")  # fmt: skip
     token_file: Path | None = Field(
-        None, description="a file holding the token (e.g. a secret mounted in a container)"
-    )
+        None, description="a file holding the token (e.g. a secret mounted in a container); "
+        "empty: no token")  # fmt: skip
     open_reads: bool | None = Field(
         None, description="reads (jobs, results, streams) need no token; default: open "
         "without a token, closed with one")  # fmt: skip
@@ -132,7 +132,8 @@ class Settings(BaseSettings):
         token = self.token
         if token is None and self.token_file is not None:
             try:
-                token = self.token_file.read_text(encoding="utf-8").strip()
+                # An empty file is no token, as BOGIE_TOKEN= is (compose's secret when unset).
+                token = self.token_file.read_text(encoding="utf-8").strip() or None
             except OSError as exc:
                 raise ValueError(f"cannot read BOGIE_TOKEN_FILE {self.token_file}: "
                                  f"{exc.strerror}") from None  # fmt: skip

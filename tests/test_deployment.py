@@ -11,6 +11,7 @@ Run as a script, this file writes requirements.lock from the virtual environment
 from __future__ import annotations
 
 import importlib.metadata
+import json
 import os
 import re
 import shutil
@@ -117,7 +118,8 @@ def test_compose_publishes_on_loopback_and_says_so_to_the_server() -> None:
     assert service["ports"] == ["0.0.0.0:8000:8000/tcp"]
     command = service["command"]
     assert command[command.index("--published-host") + 1] == "0.0.0.0"
-    assert service["environment"]["BOGIE_TOKEN"] == ""  # so the server refuses (tested below)
+    # No token given: the secret is empty, so the server refuses (tested below).
+    assert public["secrets"]["bogie-token"]["file"] == "/dev/null"
 
 
 def test_the_dask_services_are_on_an_internal_network_only() -> None:
@@ -132,17 +134,65 @@ def test_the_dask_services_are_on_an_internal_network_only() -> None:
     assert set(config["services"]["bogie-lab"]["networks"]) == {"default", "dask"}
 
 
+def container_environment(config: dict[str, Any], name: str = "bogie-lab") -> dict[str, str]:
+    """The variables a service's container gets (those compose leaves unset left out), with
+    the paths of its secrets (/run/secrets/NAME) made the files on this machine they mount."""
+    secrets = {f"/run/secrets/{key}": value["file"]
+               for key, value in config.get("secrets", {}).items()}  # fmt: skip
+    environment = config["services"][name]["environment"]
+    return {key: secrets.get(str(value), str(value)) for key, value in environment.items()
+            if value is not None}  # fmt: skip
+
+
 def test_the_compose_environment_is_valid_settings(monkeypatch: pytest.MonkeyPatch) -> None:
-    environment = compose_config("compose.yaml", "compose.dask.yaml")["services"]["bogie-lab"][
-        "environment"
-    ]
+    config = compose_config("compose.yaml", "compose.dask.yaml")
+    environment = container_environment(config)
     known = {f"BOGIE_{name.upper()}" for name in Settings.model_fields}
-    assert set(environment) <= known
+    assert set(config["services"]["bogie-lab"]["environment"]) <= known
     for name, value in environment.items():
-        monkeypatch.setenv(name, str(value))
+        monkeypatch.setenv(name, value)
     settings = load_settings()
-    assert settings.token is None  # BOGIE_TOKEN= means no token, not an empty one
+    assert settings.token is None  # an empty secret means no token, not an empty one
     assert settings.workers == 2 and settings.dask_scheduler == "tcp://scheduler:8786"
+    assert settings.allowed_hosts == Settings.model_fields["allowed_hosts"].default
+
+
+def test_the_token_is_a_compose_secret_not_an_environment_variable(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """``docker inspect`` shows a container's environment: the token is a file it mounts."""
+    token_file = tmp_path / "bogie-token"
+    token_file.write_text(TOKEN + "\n", encoding="utf-8")
+    config = compose_config("compose.yaml", environment={"BOGIE_TOKEN_FILE": str(token_file),
+                                                         "BOGIE_TOKEN": TOKEN})  # fmt: skip
+    service = config["services"]["bogie-lab"]
+    assert TOKEN not in json.dumps(service)  # (BOGIE_TOKEN of the shell is not passed either)
+    assert service["secrets"] == [{"source": "bogie-token"}]
+    assert config["secrets"]["bogie-token"]["file"] == str(token_file)
+    for name, value in container_environment(config).items():
+        monkeypatch.setenv(name, value)
+    assert load_settings().token == TOKEN
+
+
+def test_compose_passes_the_allowed_hosts_and_limits_the_memory(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """Published beyond loopback, the service is reached by another name: BOGIE_ALLOWED_HOSTS
+    is passed to it (unset, the service's default), and that name is answered."""
+    from fastapi.testclient import TestClient
+
+    from app.main import create_app
+
+    config = compose_config("compose.yaml", environment={
+        "BOGIE_ALLOWED_HOSTS": '["bogie.example.org"]', "BOGIE_MEMORY_LIMIT": "6g"})  # fmt: skip
+    assert config["services"]["bogie-lab"]["mem_limit"] == "6g"
+    assert compose_config("compose.yaml")["services"]["bogie-lab"]["mem_limit"] == "4g"
+    for name, value in container_environment(config).items():
+        monkeypatch.setenv(name, value)
+    settings = load_settings(database=tmp_path / "jobs.sqlite", workers=1)
+    assert settings.allowed_hosts == ["bogie.example.org"]
+    with TestClient(create_app(settings), base_url="http://bogie.example.org") as client:
+        assert client.get("/api/v1/health").status_code == 200
 
 
 def test_the_image_installs_as_the_readme_does_and_serves() -> None:
@@ -288,7 +338,7 @@ def test_compose_on_loopback_serves_without_a_token(served: list[dict[str, Any]]
     assert [call["host"] for call in served] == ["0.0.0.0"]
 
 
-# Dask over TLS, as compose.dask-tls.yaml configures it (finding 17).
+# Dask over TLS, as compose.dask-tls.yaml configures it.
 
 
 def openssl(*arguments: str | Path) -> None:
@@ -298,17 +348,21 @@ def openssl(*arguments: str | Path) -> None:
                    timeout=60)  # fmt: skip
 
 
+ROLES = ("scheduler", "worker", "client")  # each with its own key (compose.dask-tls.yaml)
+
+
 def make_certificates(folder: Path) -> None:
-    """ca.pem, and dask.pem with dask.key signed by it (what compose.dask-tls.yaml mounts), and
-    stranger.pem with stranger.key signed by nobody's CA."""
+    """ca.pem, and for each role ROLE.pem with ROLE.key, signed by it (what
+    compose.dask-tls.yaml mounts), and stranger.pem with stranger.key signed by nobody's CA."""
     days = ("-days", "2")
     openssl("req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", folder / "ca.key",
             "-out", folder / "ca.pem", *days, "-subj", "/CN=bogie-lab test CA")  # fmt: skip
-    openssl("req", "-newkey", "rsa:2048", "-nodes", "-keyout", folder / "dask.key",
-            "-out", folder / "dask.csr", "-subj", "/CN=bogie-lab dask")  # fmt: skip
-    openssl("x509", "-req", "-in", folder / "dask.csr", "-CA", folder / "ca.pem",
-            "-CAkey", folder / "ca.key", "-CAcreateserial", "-out", folder / "dask.pem",
-            *days)  # fmt: skip
+    for role in ROLES:
+        openssl("req", "-newkey", "rsa:2048", "-nodes", "-keyout", folder / f"{role}.key",
+                "-out", folder / f"{role}.csr", "-subj", f"/CN=bogie-lab dask {role}")  # fmt: skip
+        openssl("x509", "-req", "-in", folder / f"{role}.csr", "-CA", folder / "ca.pem",
+                "-CAkey", folder / "ca.key", "-CAcreateserial", "-out", folder / f"{role}.pem",
+                *days)  # fmt: skip
     openssl("req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", folder / "stranger.key",
             "-out", folder / "stranger.pem", *days, "-subj", "/CN=stranger")  # fmt: skip
 
@@ -328,12 +382,22 @@ def test_the_dask_tls_settings_work_on_a_real_cluster(
     assert services["bogie-lab"]["environment"]["BOGIE_DASK_SCHEDULER"] == "tls://scheduler:8786"
     assert "tls://scheduler:8786" in services["worker"]["command"]
     assert services["scheduler"]["command"][2:4] == ["--protocol", "tls"]
-    variables = {name: value for name, value in services["bogie-lab"]["environment"].items()
-                 if name.startswith("DASK_")}  # fmt: skip
-    for name in ("scheduler", "worker"):
-        assert services[name]["environment"] == variables, name
-        assert f"{tmp_path}:/run/dask-tls:ro" in services[name]["volumes"], name
+    # Each container: the CA, and its own role's certificate and key, no other.
+    variables: dict[str, str] = {}
+    for name, role in (("bogie-lab", "client"), ("scheduler", "scheduler"),
+                       ("worker", "worker")):  # fmt: skip
+        mounted = {volume.split(":")[0] for volume in services[name]["volumes"]
+                   if "/run/dask-tls/" in volume}  # fmt: skip
+        assert mounted == {f"{tmp_path}/{file}" for file in ("ca.pem", f"{role}.pem",
+                                                             f"{role}.key")}, name  # fmt: skip
+        own = {key: value for key, value in services[name]["environment"].items()
+               if key.startswith("DASK_")}  # fmt: skip
+        assert {key for key in own if key.endswith(("__CERT", "__KEY"))} == {
+            f"DASK_DISTRIBUTED__COMM__TLS__{role.upper()}__{part}" for part in ("CERT", "KEY")
+        }, name
+        variables |= own
     make_certificates(tmp_path)
+    assert len({(tmp_path / f"{role}.key").read_bytes() for role in ROLES}) == len(ROLES)
     for name, value in variables.items():
         monkeypatch.setenv(name, value.replace("/run/dask-tls", str(tmp_path)))
     dask.config.refresh()
