@@ -11,7 +11,7 @@ import asyncio
 import gc
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
-from typing import Any
+from typing import Any, Literal
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -23,7 +23,7 @@ from uvicorn.middleware.proxy_headers import ProxyHeadersMiddleware
 import bogie
 from app.api import dashboard, jobs, presets, studies
 from app.api.deps import StreamSlots
-from app.api.errors import field_errors
+from app.api.errors import EVERY_ROUTE, ErrorPublic, error_responses, field_errors
 from app.api.limits import (
     AnonymousLimit,
     BodySizeLimit,
@@ -50,6 +50,14 @@ from bogie.dynamics.executors import Executor
 from bogie.errors import BogieError, ConvergenceError, PresetNotFoundError
 
 API_PREFIX = "/api/v1"
+
+
+class Unhealthy(ErrorPublic):
+    """The health check's 503: why, and the version (neither when the connection limit, not
+    the check, answered)."""
+
+    status: Literal["unavailable"] | None = None
+    version: str | None = None
 
 
 def _executor(settings: Settings, given: Executor | None) -> tuple[Executor, Any]:
@@ -106,6 +114,7 @@ def create_app(
         description="Nonlinear lateral dynamics of railway bogies: jobs and results.",
         lifespan=lifespan,
         docs_url=None,  # served below from the installed swagger-ui, not a CDN
+        responses=error_responses(*EVERY_ROUTE),
     )
     app.state.settings = settings
     app.state.auth_failures = PerMinute()
@@ -131,9 +140,12 @@ def create_app(
 
     @app.exception_handler(BogieError)
     async def bogie_error(request: Request, exc: BogieError) -> JSONResponse:
-        status = 404 if isinstance(exc, PresetNotFoundError) else (
-            500 if isinstance(exc, ConvergenceError) else 422)  # fmt: skip
-        return JSONResponse(status_code=status, content={"detail": printable(str(exc))})
+        if isinstance(exc, PresetNotFoundError | ConvergenceError):
+            status = 404 if isinstance(exc, PresetNotFoundError) else 500
+            return JSONResponse(status_code=status, content={"detail": printable(str(exc))})
+        # The core's input errors are a 422 like the others: the request, as one bad field.
+        error = {"loc": ["body"], "msg": str(exc), "type": "value_error"}
+        return JSONResponse(status_code=422, content={"detail": field_errors([error])})
 
     @app.get("/docs", include_in_schema=False)
     def api_docs() -> HTMLResponse:
@@ -174,7 +186,7 @@ def create_app(
         return JSONResponse(status_code=507, content={"detail": detail})
 
     unhealthy: dict[int | str, dict[str, Any]] = {
-        503: {"description": "the job store cannot be written"}
+        503: {"model": Unhealthy, "description": "the job store cannot be written"}
     }
 
     @app.get(f"{API_PREFIX}/health", tags=["service"], responses=unhealthy,

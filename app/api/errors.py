@@ -1,5 +1,6 @@
 """Every error answer's body, in one place: ``{"detail": "what went wrong"}``, or for a 422
-``{"detail": [{"loc": [...], "msg": "...", "type": "..."}, ...]}``, one item per bad field.
+``{"detail": [{"loc": [...], "msg": "...", "type": "..."}, ...]}``, one item per bad field; and
+what each error status means, declared in the schema by ``error_responses`` for each route.
 
 A 422 never repeats the input (a missing field's "input" is the whole body, once per missing
 field: 60,000 unknown keys were a 33 MB answer) and lists at most ``MAX_ERRORS`` fields, then
@@ -39,6 +40,35 @@ class InvalidPublic(BaseModel):
     item of type ``too_many_errors`` saying how many more)."""
 
     detail: list[FieldError]
+
+
+# Each error status the service gives, and what it means (a route's own words are its summary).
+MEANINGS = {
+    400: "the Host header names none of BOGIE_ALLOWED_HOSTS",
+    401: "this needs the token (Authorization: Bearer ...)",
+    403: "the token or the ticket is not valid (or the preset is a shipped one: read-only)",
+    404: "no such job or preset",
+    409: "the job's state does not allow it, or the name is taken",
+    413: "the body is larger than BOGIE_MAX_BODY_BYTES",
+    422: "the request does not validate: its bad fields",
+    429: "too many requests of this kind from this client; Retry-After says when to retry",
+    503: "too busy, or starting; Retry-After says when to retry",
+    507: "the job store is full, or holds BOGIE_MAX_USER_PRESETS user presets",
+}
+EVERY_ROUTE = (400, 413, 429, 503)  # the Host check, the body limit, the per-client and
+# connection limits, which answer before any route
+READ = (401, 403)  # behind the token (CanRead)
+WRITE = (401, 403, 507)  # behind the token, and written to the store (CanWrite)
+ONE_JOB = (404, 422)  # a route of /jobs/{job_id}: no such job, or not an id
+
+
+def error_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
+    """``responses=`` of a route that can answer these statuses (each in its error body)."""
+    return {
+        status: {"model": InvalidPublic if status == 422 else ErrorPublic,
+                 "description": MEANINGS[status]}
+        for status in sorted(set(statuses))
+    }  # fmt: skip
 
 
 def field_errors(errors: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:

@@ -26,6 +26,7 @@ from app.api.deps import (
     count_submission,
     make_ticket,
 )
+from app.api.errors import ONE_JOB, READ, WRITE, error_responses
 from app.jobs.lifecycle import JobStatus
 from app.jobs.results import Format, RenderedResults, parts, render
 from app.jobs.service import JobService, end_event
@@ -44,7 +45,7 @@ COALESCE_S = 0.05
 # the other tasks between them.
 EVENTS_PER_WRITE = 50
 # A reconnecting stream reads the records it missed from the store a page at a time: the
-# memory of a stream is one page, not the job's whole result (issue 13, finding 4).
+# memory of a stream is one page, not the job's whole result.
 RECORDS_PER_READ = 500
 # Pages are read in the thread pool, at most this many at once: each holds the GIL while it
 # builds its rows, and forty of them (the pool's size) would keep the event loop, which
@@ -124,9 +125,11 @@ def submission_router(resolve_presets: Callable[[Any], Any] | None = None) -> AP
     # The body's type is made here, not in this module's namespace (where the string
     # annotations are looked up).
     submit.__annotations__["spec"] = Annotated[body, Body(discriminator="kind")]
-    studies.post("", status_code=201, dependencies=[CanWrite], summary="Submit a job")(submit)
+    studies.post("", status_code=201, dependencies=[CanWrite], summary="Submit a job",
+                 responses=error_responses(*WRITE, 422))(submit)  # fmt: skip
 
-    @studies.get("", dependencies=[CanRead], summary="Jobs, newest first")
+    @studies.get("", dependencies=[CanRead], summary="Jobs, newest first",
+                 responses=error_responses(*READ, 422))  # fmt: skip
     def list_jobs(
         jobs: Jobs,
         status: JobStatus | None = None,
@@ -143,7 +146,8 @@ def submission_router(resolve_presets: Callable[[Any], Any] | None = None) -> AP
     return studies
 
 
-@router.get("/{job_id}", dependencies=[CanRead], summary="A job: status, progress, timings")
+@router.get("/{job_id}", dependencies=[CanRead], summary="A job: status, progress, timings",
+            responses=error_responses(*READ, *ONE_JOB))  # fmt: skip
 async def get_job(jobs: Jobs, job_id: JobId) -> JobPublic:
     # One primary-key read (WAL: never waits for the writers), done on the event loop: a trip
     # through the thread pool costs more than the read (tests/app/test_load.py: p99 15 ms
@@ -155,7 +159,7 @@ async def get_job(jobs: Jobs, job_id: JobId) -> JobPublic:
     "/{job_id}",
     dependencies=[CanWrite],
     summary="Cancel an unfinished job (200), or delete a finished one with its data (204)",
-    responses={204: {"description": "deleted"}},
+    responses={204: {"description": "deleted"}, **error_responses(*WRITE, *ONE_JOB, 409)},
 )
 def delete_job(request: Request, jobs: Jobs, job_id: JobId) -> Any:
     cancelled = jobs.delete(job_id)
@@ -169,12 +173,14 @@ def delete_job(request: Request, jobs: Jobs, job_id: JobId) -> Any:
     "/{job_id}/cancel",
     dependencies=[CanWrite],
     summary="Cancel an unfinished job (409 for a finished one, which is kept)",
+    responses=error_responses(*WRITE, *ONE_JOB, 409),
 )
 def cancel_job(jobs: Jobs, job_id: JobId) -> JobPublic:
     return JobPublic.of(jobs.cancel(job_id), time.time())
 
 
-@router.post("/{job_id}/resume", dependencies=[CanWrite], summary="Resume an interrupted job")
+@router.post("/{job_id}/resume", dependencies=[CanWrite], summary="Resume an interrupted job",
+             responses=error_responses(*WRITE, *ONE_JOB, 409))  # fmt: skip
 def resume_job(jobs: Jobs, job_id: JobId) -> JobPublic:
     return JobPublic.of(jobs.resume(job_id), time.time())
 
@@ -184,7 +190,10 @@ def resume_job(jobs: Jobs, job_id: JobId) -> JobPublic:
     dependencies=[CanRead],
     summary="The result so far: JSON (the core's document) or CSV of the points",
     response_class=StreamingResponse,
-    responses={200: {"content": {"application/json": {}, "text/csv": {}}}},
+    responses={
+        200: {"content": {"application/json": {}, "text/csv": {}}},
+        **error_responses(*READ, *ONE_JOB, 409),
+    },
 )
 async def get_result(
     request: Request, jobs: Jobs, job_id: JobId, format: Literal["json", "csv"] = "json"
@@ -225,6 +234,7 @@ async def _parts(body: bytes) -> AsyncIterator[bytes]:
     "/{job_id}/ticket",
     dependencies=[CanRead],
     summary="A short-lived ticket for this job's event stream (an EventSource sends no header)",
+    responses=error_responses(*READ, *ONE_JOB),
 )
 def stream_ticket(jobs: Jobs, settings: CurrentSettings, job_id: JobId) -> dict[str, Any]:
     jobs.get(job_id)  # 404 for an unknown job
@@ -236,7 +246,7 @@ def stream_ticket(jobs: Jobs, settings: CurrentSettings, job_id: JobId) -> dict[
     dependencies=[CanStream],
     summary="Server-Sent Events: one per record (id = record number), then an end event",
     response_class=StreamingResponse,
-    responses={200: {"content": {"text/event-stream": {}}}},
+    responses={200: {"content": {"text/event-stream": {}}}, **error_responses(*READ, *ONE_JOB)},
 )
 async def stream_events(
     request: Request,

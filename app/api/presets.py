@@ -23,7 +23,7 @@ from app.api.deps import (
     reads_allowed,
     require_read,
 )
-from app.api.errors import MAX_ERRORS
+from app.api.errors import MAX_ERRORS, READ, WRITE, error_responses
 from app.jobs.presets import PresetCatalog
 from app.jobs.store import UnknownPreset
 from bogie import BogieParams, ParameterError, presets
@@ -118,7 +118,8 @@ def list_presets(request: Request, catalog: Presets, credentials: Bearer) -> Pre
     return PresetsPublic(presets=[*presets.names(), *user], default=presets.DEFAULT, user=user)
 
 
-@router.get("/{name}", summary="One preset's values with units, meanings, ranges and groups")
+@router.get("/{name}", summary="One preset's values with units, meanings, ranges and groups",
+            responses=error_responses(*READ, 404, 422))  # fmt: skip
 def get_preset(
     request: Request, catalog: Presets, name: PresetName, credentials: Bearer
 ) -> PresetPublic:
@@ -132,10 +133,7 @@ def get_preset(
     status_code=201,
     dependencies=[CanWrite],
     summary="Save a user preset (409: the name is taken; 422: a value out of its range)",
-    responses={
-        409: {"description": "a shipped or user preset has that name"},
-        507: {"description": "the service holds BOGIE_MAX_USER_PRESETS user presets"},
-    },
+    responses=error_responses(*WRITE, 409, 422),
 )
 def save_preset(
     request: Request, catalog: Presets, settings: CurrentSettings, preset: PresetCreate
@@ -149,7 +147,8 @@ def save_preset(
     return _describe(catalog, preset.name)
 
 
-@router.post("/check", summary="Check a parameter set (422 per bad field); nothing is saved")
+@router.post("/check", summary="Check a parameter set (422 per bad field); nothing is saved",
+             responses=error_responses(422))  # fmt: skip
 def check_parameters(parameters: ParameterSet) -> ParameterSet:
     with _field_errors():
         return ParameterSet(values=PresetCatalog.check(parameters.values))
@@ -174,7 +173,7 @@ def _field_errors() -> Iterator[None]:
     status_code=204,
     dependencies=[CanWrite],
     summary="Delete a user preset (403: a shipped preset is read-only)",
-    responses={403: {"description": "a shipped preset"}, 404: {"description": "no such"}},
+    responses=error_responses(*WRITE, 404, 422),
 )
 def delete_preset(catalog: Presets, name: PresetName) -> Response:
     catalog.delete(name)

@@ -5,15 +5,21 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
+import jsonschema_rs  # (schemathesis's validator)
 import plotly.offline
 import pytest
 from fastapi.testclient import TestClient
 
+from app.api.errors import InvalidPublic
+from app.jobs.store import InMemoryJobStore
 from app.main import create_app
 from app.settings import load_settings
-from bogie import presets
+from bogie import ParameterError, presets
+from bogie.dynamics.executors import SerialExecutor
 from tests.app.conftest import BASE_URL
 
 
@@ -97,3 +103,62 @@ def test_the_page_gets_the_vendored_strict_plotly(client: TestClient) -> None:
         f"the pip package's plotly.js is {plotly.offline.get_plotlyjs_version()}: "
         "run scripts/vendor_plotly.py --version of that major"
     )
+
+
+TOKEN = "a-token-of-20-chars!"
+
+
+def error_answers(client: TestClient, method: str, path: str) -> Iterator[Any]:
+    """Answers of one operation to requests that go wrong: no token, a wrong one, and with the
+    token an unknown or malformed id or name, a body that is no request, a bad query."""
+    good = {"Authorization": f"Bearer {TOKEN}"}
+    unknown = path.replace("{job_id}", "0" * 32).replace("{name}", "nope")
+    malformed = path.replace("{job_id}", "not-an-id").replace("{name}", "x" * 100)
+    yield client.request(method, unknown)
+    yield client.request(method, unknown, headers={"Authorization": "Bearer wrong"})
+    yield client.request(method, unknown, headers=good)
+    yield client.request(method, malformed, headers=good)
+    yield client.request(method, unknown, headers=good, json=[1, "two"])
+    yield client.request(method, unknown, headers=good, params={"limit": "-1", "after": "x"})
+    yield client.request(method, unknown, headers={**good, "Host": "elsewhere.example"})
+
+
+def test_every_error_answer_is_declared_and_matches_its_schema(tmp_path: Path) -> None:
+    """Each operation of the schema, sent requests that go wrong: each answer's status is one
+    the operation declares, and its body is the error model declared for that status."""
+    app = create_app(load_settings(database=tmp_path / "jobs.sqlite", workers=1, token=TOKEN,
+                                   auth_failures_per_minute=1000),
+                     store=InMemoryJobStore(), executor=SerialExecutor())  # fmt: skip
+    seen: set[int] = set()
+    with TestClient(app, base_url=BASE_URL) as client:
+        schema = client.get("/openapi.json").json()
+        for path, operations in schema["paths"].items():
+            for method, operation in operations.items():
+                for answer in error_answers(client, method.upper(), path):
+                    if answer.status_code < 400:
+                        continue
+                    seen.add(answer.status_code)
+                    declared = operation["responses"].get(str(answer.status_code))
+                    assert declared is not None, (method, path, answer.status_code, answer.text)
+                    body = declared["content"]["application/json"]["schema"]
+                    body = {**body, "components": schema["components"]}  # (for its $ref)
+                    jsonschema_rs.validate(body, answer.json())
+    assert seen >= {400, 401, 403, 404, 422}
+
+
+def test_a_core_input_error_is_a_422_of_fields(
+    serial_client: TestClient, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An input error the core finds past the request's validation (a ParameterError) is a 422
+    in the same body as the others: the request, as one bad field."""
+    from app.jobs.service import JobService
+
+    def refuse(self: JobService, spec: Any) -> Any:
+        raise ParameterError("kpy: a spring of this stiffness cannot hold the bogie")
+
+    monkeypatch.setattr(JobService, "submit", refuse)
+    sweep = {"kind": "sweep", "v_start": 90.0, "v_end": 90.0, "dv": 0.5}
+    answer = serial_client.post("/api/v1/jobs", json=sweep)
+    assert answer.status_code == 422
+    (error,) = InvalidPublic.model_validate(answer.json()).detail
+    assert error.loc == ["body"] and "cannot hold the bogie" in error.msg

@@ -1,6 +1,7 @@
 """A property-based fuzz of the running service from its own OpenAPI schema (schemathesis's
 strategies, valid and invalid, driven by hypothesis): whatever a client sends, no response is a
-5xx and none hangs (each call has a timeout), also on the ids of jobs that exist. Each body is
+5xx and none hangs (each call has a timeout), also on the ids of jobs that exist; each answer's
+status, content type and body are those its operation declares. Each body is
 also sent with one of its values (drawn) made hostile: a text with a lone surrogate (valid JSON
 as an escape, not valid UTF-8; schemathesis's strings are all UTF-8), a huge number."""
 
@@ -17,6 +18,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.errors import Unsatisfiable
 from schemathesis import GenerationMode
+from schemathesis.specs.openapi.checks import (
+    content_type_conformance,
+    response_schema_conformance,
+    status_code_conformance,
+)
 
 from tests.app.live import LiveServer
 
@@ -26,6 +32,8 @@ pytestmark = pytest.mark.slow
 LIMITS = {"BOGIE_MAX_SPEEDS": "4", "BOGIE_MAX_POINTS": "3", "BOGIE_MAX_SAMPLES": "20000",
           "BOGIE_MAX_SIMULATED_SECONDS": "10", "BOGIE_MAX_QUEUED_JOBS": "10000"}  # fmt: skip
 EXAMPLES = 40  # per operation and mode
+# Every answer, errors included, has a status its operation declares, in the declared body.
+AS_DECLARED = [status_code_conformance, content_type_conformance, response_schema_conformance]
 HOSTILE_SENT = 0  # (counted in the statuses under this key)
 # (and "self": a name Python itself may use, as a key)
 HOSTILE = ("\udfff", "mu\ud800", "\udc00=1", "self", 1e308, -1e308, 10**400, -(10**400), 5e-324)
@@ -75,6 +83,7 @@ def _fuzz(server: LiveServer, strategy: Any, statuses: dict[int, int]) -> None:
         statuses[response.status_code] = statuses.get(response.status_code, 0) + 1
         label = f"{case.method} {case.path}"
         assert response.status_code < 500, (label, case.query, case.body, response.text)
+        case.validate_response(response, checks=AS_DECLARED)
         if case.method == "POST" and isinstance(case.body, dict | list):
             paths = list(_leaves(case.body))
             if paths:
