@@ -1,4 +1,4 @@
-"""What the service costs over the core (issue 6): the same sweep computed by the core on a
+"""What the service costs over the core: the same sweep computed by the core on a
 pool of 2 worker processes (the baseline, measured in the same run), and submitted to a real
 ``bogie-lab serve`` on loopback with 2 workers, streamed to 1 and to 50 listening clients,
 from the job's creation to its end as the server records them (every record stored in SQLite

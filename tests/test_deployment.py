@@ -106,7 +106,7 @@ def test_the_compose_files_validate() -> None:
 
 
 def test_compose_publishes_on_loopback_and_says_so_to_the_server() -> None:
-    """Finding 1: the port is published on 127.0.0.1 only, and the server is told, so that a
+    """The port is published on 127.0.0.1 only, and the server is told, so that a
     publication beyond it (BOGIE_PUBLISH_HOST) makes it refuse to start without a token."""
     service = compose_config("compose.yaml")["services"]["bogie-lab"]
     assert service["ports"] == ["127.0.0.1:8000:8000/tcp"]
@@ -123,7 +123,7 @@ def test_compose_publishes_on_loopback_and_says_so_to_the_server() -> None:
 
 
 def test_the_dask_services_are_on_an_internal_network_only() -> None:
-    """Finding 17: the scheduler takes pickled tasks; nothing but the service reaches it."""
+    """The scheduler takes pickled tasks; nothing but the service reaches it."""
     config = compose_config("compose.yaml", "compose.dask.yaml")
     assert config["networks"]["dask"]["internal"] is True
     for name in ("scheduler", "worker"):

@@ -1,8 +1,8 @@
-"""Issue 13, the findings of a hostile or careless client, one test each (the number is the
-finding's row): #2 CPU time, #3 output size, #4 results streamed and assembled once, #5 lone
-surrogates, #6 closed reads and stream tickets, #7 stream and submission limits, #13 physical
-ranges and cross-field checks, #14 security headers and no CDN, #15 the Host header, #16
-tokens."""
+"""What a hostile or careless client may try, one test each: CPU time, output size, results
+streamed and assembled once, lone surrogates, closed reads and stream tickets, stream and
+submission limits, physical ranges and cross-field checks, security headers and no CDN, the
+Host header, tokens; bodies of many bad keys, requests without the token, clients slow to send
+their headers, a server at its connection limit."""
 
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ def hostile_bodies() -> Iterator[tuple[str, Any]]:
                 yield f"{name}.{field} -huge", {"kind": name, field: -1e308}
 
 
-def test_5_hostile_text_and_numbers_get_4xx_never_5xx(serial_client: TestClient) -> None:
+def test_hostile_text_and_numbers_get_4xx_never_5xx(serial_client: TestClient) -> None:
     cases = list(hostile_bodies())
     assert len(cases) > 100
     for what, body in cases:
@@ -76,7 +76,7 @@ def test_5_hostile_text_and_numbers_get_4xx_never_5xx(serial_client: TestClient)
             assert answer.status_code == 422, (path, values, answer.text)
 
 
-def test_6_reads_are_closed_with_a_token_and_streams_open_with_a_ticket(
+def test_reads_are_closed_with_a_token_and_streams_open_with_a_ticket(
     guarded: TestClient,
 ) -> None:
     job = guarded.post("/api/v1/jobs", json=SWEEP, headers=GOOD).json()
@@ -103,7 +103,7 @@ def test_6_reads_are_closed_with_a_token_and_streams_open_with_a_ticket(
         assert guarded.get(path).status_code == 200, path
 
 
-def test_13_physical_ranges_and_cross_field_checks(serial_client: TestClient) -> None:
+def test_physical_ranges_and_cross_field_checks(serial_client: TestClient) -> None:
     cases = [
         ({**SWEEP, "params": {"overrides": {"mu": 1e308}}}, "mu", "allowed: > 0 and <= 1e+12"),
         ({**SWEEP, "v_start": 0.001, "v_end": 0.021, "dv": 1e-6}, "v_start", "greater than or"),
@@ -127,7 +127,7 @@ def test_13_physical_ranges_and_cross_field_checks(serial_client: TestClient) ->
     assert response.status_code == 413
 
 
-def test_14_security_headers_and_no_cdn(serial_client: TestClient) -> None:
+def test_security_headers_and_no_cdn(serial_client: TestClient) -> None:
     for path in ("/", "/api/v1/health", "/docs"):
         headers = serial_client.get(path).headers
         assert "frame-ancestors 'none'" in headers["content-security-policy"], path
@@ -138,7 +138,7 @@ def test_14_security_headers_and_no_cdn(serial_client: TestClient) -> None:
     assert serial_client.get("/vendor/swagger-ui/swagger-ui-bundle.js").status_code == 200
 
 
-def test_15_the_host_header_is_checked(serial_client: TestClient, tmp_path: Path) -> None:
+def test_the_host_header_is_checked(serial_client: TestClient, tmp_path: Path) -> None:
     assert serial_client.get("/api/v1/health", headers={"Host": "attacker.example"}
                              ).status_code == 400  # fmt: skip
     assert serial_client.get("/api/v1/health", headers={"Host": "127.0.0.1:8000"}
@@ -148,7 +148,7 @@ def test_15_the_host_header_is_checked(serial_client: TestClient, tmp_path: Path
                          headers={"Host": "bogie.example.org"}).status_code == 200  # fmt: skip
 
 
-def test_16_tokens_are_long_read_from_a_file_and_refusals_throttled(
+def test_tokens_are_long_read_from_a_file_and_refusals_throttled(
     guarded: TestClient, tmp_path: Path
 ) -> None:
     with pytest.raises(ValueError, match="at least 16 characters"):
@@ -163,7 +163,7 @@ def test_16_tokens_are_long_read_from_a_file_and_refusals_throttled(
     assert throttled.status_code == 429 and int(throttled.headers["retry-after"]) >= 1
 
 
-def test_3_output_size_is_bounded(serial_client: TestClient) -> None:
+def test_output_size_is_bounded(serial_client: TestClient) -> None:
     # 1e8 re-orthonormalisations: some 12 GB of running estimates.
     body = {"kind": "lyapunov", "speed": 100, "count": 14, "duration": 1e4, "interval": 1e-4}
     response = serial_client.post("/api/v1/jobs", json=body)
@@ -172,7 +172,7 @@ def test_3_output_size_is_bounded(serial_client: TestClient) -> None:
     assert error["loc"] == ["body", "interval"] and "BOGIE_MAX_SAMPLES" in error["msg"]
 
 
-def test_7_streams_and_submissions_are_limited(tmp_path: Path) -> None:
+def test_streams_and_submissions_are_limited(tmp_path: Path) -> None:
     with settings_client(tmp_path, submissions_per_minute=3, max_streams=3,
                 max_streams_per_job=2) as c:  # fmt: skip
         jobs = [c.post("/api/v1/jobs", json=SWEEP).json() for _ in range(3)]
@@ -195,8 +195,8 @@ def test_7_streams_and_submissions_are_limited(tmp_path: Path) -> None:
         assert not slots._open
 
 
-def test_2_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None:
-    """The finding's request: a sweep at 0.001-0.021 m/s in steps of 1e-6 m/s (about 118
+def test_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None:
+    """The reported request: a sweep at 0.001-0.021 m/s in steps of 1e-6 m/s (about 118
     CPU-hours there). Below the speed floor now; at the floor, a long low-speed sweep is
     refused by its estimated CPU time, named; and a job past its deadline fails with the
     reason, its records kept."""
@@ -231,7 +231,7 @@ def test_2_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None
         assert kept["status"] == "failed" and kept["records"] == len(end) - 1
 
 
-def test_4_a_result_is_streamed_in_parts_and_a_finished_one_assembled_once(
+def test_a_result_is_streamed_in_parts_and_a_finished_one_assembled_once(
     tmp_path: Path,
 ) -> None:
     """A finished job's /result goes out in parts of 64 KiB, with its length, equal to the
@@ -270,7 +270,7 @@ def test_4_a_result_is_streamed_in_parts_and_a_finished_one_assembled_once(
             assert csv.headers["content-type"].startswith("text/csv")
 
 
-def test_2_a_task_past_its_cpu_budget_is_stopped_in_the_worker(
+def test_a_task_past_its_cpu_budget_is_stopped_in_the_worker(
     tmp_path: Path, worker_pool: Any
 ) -> None:
     """The budget of every task of a job: BOGIE_CPU_BUDGET_FACTOR times the job's estimated
