@@ -64,15 +64,22 @@ class PerMinute:
             return max(1, int(times[-limit] + self.MINUTE - now) + 1)
 
 
+# The largest body of a request without the token: the open routes take a parameter set at
+# most (a few kB). A larger one is refused before it is read, let alone parsed on the loop.
+ANONYMOUS_MAX_BODY_BYTES = 64 * 1024
+
+
 class AnonymousLimit:
     """With a token set, the requests of one client without it (to the open routes: health,
     presets, studies, the page; and those refused for want of it), at most ``per_minute``: then
-    429 until the minute has passed. Requests with the token are not counted."""
+    429 until the minute has passed; and their bodies at most ANONYMOUS_MAX_BODY_BYTES (413).
+    Requests with the token are not counted."""
 
     def __init__(self, app: ASGIApp, token: str | None, per_minute: int) -> None:
         self.app, self.per_minute = app, per_minute
         self.expected = f"bearer {token}".encode() if token is not None else None
         self.counts = PerMinute()
+        self.small_bodies = BodySizeLimit(app, ANONYMOUS_MAX_BODY_BYTES)
 
     def _has_token(self, scope: Scope) -> bool:
         assert self.expected is not None
@@ -92,7 +99,7 @@ class AnonymousLimit:
                              headers={"Retry-After": str(wait)})  # fmt: skip
             return
         self.counts.add(client, now)
-        await self.app(scope, receive, send)
+        await self.small_bodies(scope, receive, send)
 
 
 class BodySizeLimit:

@@ -339,6 +339,12 @@ def test_requests_without_the_token_are_limited_on_every_route(tmp_path: Path) -
             assert int(refused.headers["retry-after"]) >= 1 and refused.json()["detail"]
         check = c.post("/api/v1/presets/check", json={"values": UNKNOWN_KEYS})
         assert check.status_code == 429
+    # Their bodies are small (a parameter set at most): a larger one is not even read.
+    with settings_client(tmp_path, token=TOKEN) as c:
+        large = c.post("/api/v1/presets/check", json={"values": UNKNOWN_KEYS})
+        assert large.status_code == 413 and "bytes" in large.json()["detail"]
+        assert c.post("/api/v1/presets/check", json={"values": UNKNOWN_KEYS},
+                      headers=GOOD).status_code == 422  # (read, with the token)  # fmt: skip
         # With the token: served, and not counted.
         for _ in range(10):
             assert c.get("/api/v1/health", headers=GOOD).status_code == 200
