@@ -33,13 +33,10 @@ class PerMinute:
     def __init__(self) -> None:
         self._times: dict[str, deque[float]] = defaultdict(deque)
         self._lock = threading.Lock()  # (routes count in the thread pool, middlewares on the loop)
-
-    def recent(self, client: str, now: float) -> int:
-        """The events of ``client`` in the minute before ``now``."""
-        with self._lock:
-            return len(self._recent(client, now))
+        self._forget_at = self.TRACKED
 
     def _recent(self, client: str, now: float) -> deque[float]:
+        """The times of ``client``'s events in the minute before ``now`` (under the lock)."""
         times = self._times.get(client)
         while times and times[0] <= now - self.MINUTE:
             times.popleft()
@@ -50,9 +47,10 @@ class PerMinute:
 
     def add(self, client: str, now: float) -> None:
         with self._lock:
-            if len(self._times) >= self.TRACKED:  # (a client per address: many addresses)
+            if len(self._times) >= self._forget_at:  # (a client per address: many addresses)
                 for quiet in [c for c, t in self._times.items() if t[-1] <= now - self.MINUTE]:
                     del self._times[quiet]
+                self._forget_at = max(self.TRACKED, 2 * len(self._times))  # (amortised)
             self._times[client].append(now)
 
     def wait(self, client: str, now: float, limit: int) -> int | None:

@@ -169,3 +169,16 @@ def test_a_server_on_ipv6_loopback_answers_its_host_header(tmp_path: Path) -> No
             assert other.status_code == 400 and other.json()["detail"]
     finally:
         server.stop()
+
+
+def test_the_refusal_counter_forgets_quiet_clients() -> None:
+    """A client per address: one that guessed once from each of many addresses does not make
+    the counter grow without end."""
+    from app.api.limits import PerMinute
+
+    counter = PerMinute()
+    for n in range(3 * PerMinute.TRACKED):
+        counter.add(f"2001:db8::{n:x}", now=float(n // 100))  # 100 new addresses a second
+    assert len(counter._times) <= PerMinute.TRACKED and "2001:db8::0" not in counter._times
+    # The recent ones are still counted.
+    assert counter.wait(f"2001:db8::{3 * PerMinute.TRACKED - 1:x}", now=300.0, limit=1) == 60
