@@ -81,15 +81,19 @@ TOKEN = "a-token-for-the-benchmark"
 QUIET_S = 5.0
 
 
-def health_latencies(server: LiveServer, load: Any | None) -> tuple[list[float], list[int]]:
-    """/health's latencies [s] and statuses, polled every 10 ms while ``load`` (a started
-    process) runs, or for QUIET_S without one."""
-    latencies, statuses = [], []
+def health_latencies(server: LiveServer, load: Any | None) -> tuple[list[float], list[int | str]]:
+    """/health's latencies [s] and statuses (or the transport error's name: a timeout after
+    30 s), polled every 10 ms while ``load`` (a started process) runs, or for QUIET_S."""
+    latencies: list[float] = []
+    statuses: list[int | str] = []
     started = time.monotonic()
     with server.client(headers={"Authorization": f"Bearer {TOKEN}"}) as http:
         while load.is_alive() if load is not None else time.monotonic() - started < QUIET_S:
             tick = time.perf_counter()
-            statuses.append(http.get("/api/v1/health").status_code)
+            try:
+                statuses.append(http.get("/api/v1/health").status_code)
+            except httpx2.TransportError as exc:
+                statuses.append(type(exc).__name__)
             latencies.append(time.perf_counter() - tick)
             time.sleep(0.01)
     return latencies, statuses
@@ -124,7 +128,7 @@ def hostile(folder: Path) -> None:
             answered = f"; the hostile ones {hostile_statuses}"
         print(f"  {label:31s} {len(latencies):5d} requests, p50 {p50 * 1e3:6.1f} ms, p99 "
               f"{p99 * 1e3:6.1f} ms ({p99 / baseline:4.1f} x), max {max(latencies) * 1e3:6.1f} "
-              f"ms, statuses {sorted(set(statuses))}{answered}")  # fmt: skip
+              f"ms, statuses {sorted(set(statuses), key=str)}{answered}")  # fmt: skip
 
 
 def main() -> None:
