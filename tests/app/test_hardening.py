@@ -390,6 +390,26 @@ def test_clients_slow_to_send_their_headers_are_cut_off_and_take_no_capacity(
     assert b'"detail"' in answers[0]
 
 
+def test_headers_beyond_their_limit_are_refused_unread(tmp_path: Path) -> None:
+    from app.api.connections import MAX_HEADER_BYTES
+
+    server = LiveServer(tmp_path / "jobs.sqlite", workers=1).start()
+    answers = []
+    try:
+        for size in (MAX_HEADER_BYTES // 2, 2_000_000):
+            with socket.create_connection(("127.0.0.1", server.port), timeout=30) as connection:
+                request = b"GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close"
+                try:
+                    connection.sendall(request + b"\r\nX-Large: " + b"a" * size + b"\r\n\r\n")
+                except ConnectionError:  # (closed before it had all: the answer is waiting)
+                    pass
+                answers.append(answer_of(connection))
+    finally:
+        server.stop()
+    assert answers[0].startswith(b"HTTP/1.1 200 ")
+    assert answers[1].startswith(b"HTTP/1.1 431 ") and b'"detail"' in answers[1]
+
+
 def test_a_server_at_its_limit_says_when_to_retry(tmp_path: Path) -> None:
     """Event streams of a running job take the server's capacity (BOGIE_MAX_CONNECTIONS: the
     streams and the client's kept-alive connection): the request past it is 503, in the
