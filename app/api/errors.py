@@ -48,15 +48,18 @@ MEANINGS = {
     401: "this needs the token (Authorization: Bearer ...)",
     403: "the token or the ticket is not valid (or the preset is a shipped one: read-only)",
     404: "no such job or preset",
+    408: "the request's headers did not come within BOGIE_HEADER_TIMEOUT_S",
     409: "the job's state does not allow it, or the name is taken",
     413: "the body is larger than BOGIE_MAX_BODY_BYTES",
     422: "the request does not validate: its bad fields",
     429: "too many requests of this kind from this client; Retry-After says when to retry",
+    431: "the request's headers are larger than the service reads",
     503: "too busy, or starting; Retry-After says when to retry",
     507: "the job store is full, or holds BOGIE_MAX_USER_PRESETS user presets",
 }
-EVERY_ROUTE = (400, 413, 429, 503)  # the Host check, the body limit, the per-client and
-# connection limits, which answer before any route
+# Those of the connections, the Host check, the body limit, the per-client and connection
+# limits, which answer before any route.
+EVERY_ROUTE = (400, 408, 413, 429, 431, 503)
 READ = (401, 403)  # behind the token (CanRead)
 WRITE = (401, 403, 507)  # behind the token, and written to the store (CanWrite)
 ONE_JOB = (404, 422)  # a route of /jobs/{job_id}: no such job, or not an id
