@@ -111,6 +111,9 @@ class GuardedProtocol(HttpToolsProtocol):
 
     def _stop_header_clock(self) -> None:
         self.waiting.discard(self)
+        self._cancel_header_clock()
+
+    def _cancel_header_clock(self) -> None:
         if self.header_clock is not None:
             self.header_clock.cancel()
             self.header_clock = None
@@ -123,8 +126,8 @@ class GuardedProtocol(HttpToolsProtocol):
         """Write ``answer`` (unless an answer is being sent) and close the connection: first
         this side, then, LINGER_S later, the rest. What the client still sends meanwhile is
         read and dropped (closed with it unread, the socket would reset, and the client lose
-        the answer)."""
-        self._stop_header_clock()
+        the answer). It stays among the waiting connections: it is not being answered."""
+        self._cancel_header_clock()
         if self.transport.is_closing() or self.refused:
             return
         self.refused = True

@@ -373,7 +373,7 @@ def test_clients_slow_to_send_their_headers_are_cut_off_and_take_no_capacity(
     tmp_path: Path,
 ) -> None:
     """Three times BOGIE_MAX_CONNECTIONS connections that never finish their headers: the
-    other clients are served meanwhile, and each slow one gets 408 and is closed."""
+    other clients are served meanwhile and after, and each slow one gets 408 and is closed."""
     server = LiveServer(tmp_path / "jobs.sqlite", workers=1, BOGIE_MAX_CONNECTIONS="10",
                         BOGIE_HEADER_TIMEOUT_S="2").start()  # fmt: skip
     slow: list[socket.socket] = []
@@ -382,6 +382,9 @@ def test_clients_slow_to_send_their_headers_are_cut_off_and_take_no_capacity(
         with server.client() as http:
             assert [http.get("/api/v1/health").status_code for _ in range(5)] == [200] * 5
         answers = [answer_of(connection) for connection in slow]
+        # (Closed on the server's side, drained for a while: they take no capacity either.)
+        with server.client() as http:
+            assert http.get("/api/v1/health").status_code == 200
     finally:
         for connection in slow:
             connection.close()
