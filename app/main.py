@@ -11,20 +11,27 @@ import asyncio
 import gc
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
-from typing import Any
+from typing import Any, Literal
 
 from fastapi import FastAPI, Request
-from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.middleware.cors import CORSMiddleware
-from fastapi.middleware.trustedhost import TrustedHostMiddleware
 from fastapi.openapi.docs import get_swagger_ui_html
 from fastapi.responses import HTMLResponse, JSONResponse
+from uvicorn.middleware.proxy_headers import ProxyHeadersMiddleware
 
 import bogie
 from app.api import dashboard, jobs, presets, studies
-from app.api.deps import PerMinute, StreamSlots
-from app.api.limits import BodySizeLimit, SecurityHeaders, printable
+from app.api.deps import StreamSlots
+from app.api.errors import EVERY_ROUTE, ErrorPublic, error_responses, field_errors
+from app.api.limits import (
+    AnonymousLimit,
+    BodySizeLimit,
+    HostCheck,
+    PerMinute,
+    SecurityHeaders,
+    printable,
+)
 from app.jobs.lifecycle import InvalidTransition
 from app.jobs.pool import warmed_pool
 from app.jobs.presets import PresetCatalog, ReadOnlyPreset
@@ -33,7 +40,6 @@ from app.jobs.service import (
     STORE_RETRY_AFTER_S,
     JobService,
     ServiceBusy,
-    finite_json,
     store_trouble,
 )
 from app.jobs.store import (
@@ -50,6 +56,14 @@ from bogie.dynamics.executors import Executor
 from bogie.errors import BogieError, ConvergenceError, PresetNotFoundError
 
 API_PREFIX = "/api/v1"
+
+
+class Unhealthy(ErrorPublic):
+    """The health check's 503: why, and the version (neither when the connection limit, not
+    the check, answered)."""
+
+    status: Literal["unavailable"] | None = None
+    version: str | None = None
 
 
 def _executor(settings: Settings, given: Executor | None) -> tuple[Executor, Any]:
@@ -106,6 +120,7 @@ def create_app(
         description="Nonlinear lateral dynamics of railway bogies: jobs and results.",
         lifespan=lifespan,
         docs_url=None,  # served below from the installed swagger-ui, not a CDN
+        responses=error_responses(*EVERY_ROUTE),
     )
     app.state.settings = settings
     app.state.auth_failures = PerMinute()
@@ -113,24 +128,30 @@ def create_app(
     app.state.results = RenderedResults(settings.result_cache_bytes)
     app.state.streams = StreamSlots(settings.max_streams, settings.max_streams_per_job)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(AnonymousLimit, token=settings.token,
+                       per_minute=settings.anonymous_requests_per_minute)  # fmt: skip
     app.add_middleware(SecurityHeaders)
-    app.add_middleware(TrustedHostMiddleware, allowed_hosts=settings.allowed_hosts)
+    app.add_middleware(HostCheck, allowed=settings.allowed_hosts)
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=settings.cors_origins,
                            allow_methods=["*"], allow_headers=["*"])  # fmt: skip
+    if settings.trusted_proxies:  # (outermost: every limit and log line sees the client)
+        app.add_middleware(ProxyHeadersMiddleware, trusted_hosts=settings.trusted_proxies)
 
     @app.exception_handler(RequestValidationError)
     async def invalid_request(request: Request, exc: RequestValidationError) -> JSONResponse:
-        # FastAPI's own handler fails on a NaN among the inputs it echoes (JSON has no NaN),
-        # and on a lone surrogate (\udfff parses as JSON, does not encode as UTF-8).
-        detail = printable(finite_json(jsonable_encoder(exc.errors())))
-        return JSONResponse(status_code=422, content={"detail": detail})
+        # (Not FastAPI's own handler: it echoes each error's input, the whole body for a
+        # missing field, and fails on a NaN or a lone surrogate among them.)
+        return JSONResponse(status_code=422, content={"detail": field_errors(exc.errors())})
 
     @app.exception_handler(BogieError)
     async def bogie_error(request: Request, exc: BogieError) -> JSONResponse:
-        status = 404 if isinstance(exc, PresetNotFoundError) else (
-            500 if isinstance(exc, ConvergenceError) else 422)  # fmt: skip
-        return JSONResponse(status_code=status, content={"detail": printable(str(exc))})
+        if isinstance(exc, PresetNotFoundError | ConvergenceError):
+            status = 404 if isinstance(exc, PresetNotFoundError) else 500
+            return JSONResponse(status_code=status, content={"detail": printable(str(exc))})
+        # The core's input errors are a 422 like the others: the request, as one bad field.
+        error = {"loc": ["body"], "msg": str(exc), "type": "value_error"}
+        return JSONResponse(status_code=422, content={"detail": field_errors([error])})
 
     @app.get("/docs", include_in_schema=False)
     def api_docs() -> HTMLResponse:
@@ -177,7 +198,7 @@ def create_app(
                             headers={"Retry-After": str(STORE_RETRY_AFTER_S)})  # fmt: skip
 
     unhealthy: dict[int | str, dict[str, Any]] = {
-        503: {"description": "the job store cannot be written"}
+        503: {"model": Unhealthy, "description": "the job store cannot be written"}
     }
 
     @app.get(f"{API_PREFIX}/health", tags=["service"], responses=unhealthy,
@@ -192,7 +213,8 @@ def create_app(
         problem = "the service is starting" if jobs is None else jobs.store_problem()
         if problem is not None:
             return JSONResponse(status_code=503, content={"status": "unavailable", "detail":
-                                printable(problem), "version": bogie.__version__})  # fmt: skip
+                                printable(problem), "version": bogie.__version__},
+                                headers={"Retry-After": "30"})  # fmt: skip
         kernels = jobs.kernels() if jobs is not None else None
         return {"status": "ok", "version": bogie.__version__,
                 **({"kernels": kernels} if kernels is not None else {})}  # fmt: skip

@@ -3,6 +3,7 @@ a function (not at import), so that tests build their own."""
 
 from __future__ import annotations
 
+import ipaddress
 import os
 from pathlib import Path
 
@@ -24,8 +25,8 @@ class Settings(BaseSettings):
         None, description=f"bearer token (at least {MIN_TOKEN_LENGTH} characters) for every "
         "endpoint but the health check, the presets and the page's files")  # fmt: skip
     token_file: Path | None = Field(
-        None, description="a file holding the token (e.g. a secret mounted in a container)"
-    )
+        None, description="a file holding the token (e.g. a secret mounted in a container); "
+        "empty: no token")  # fmt: skip
     open_reads: bool | None = Field(
         None, description="reads (jobs, results, streams) need no token; default: open "
         "without a token, closed with one")  # fmt: skip
@@ -34,9 +35,17 @@ class Settings(BaseSettings):
         description="Host headers answered (against DNS rebinding); add the names the service "
         'is reached by, or "*" for any',
     )
+    trusted_proxies: list[str] = Field(
+        default_factory=list, description="addresses (or networks, 10.0.0.0/8) of reverse "
+        "proxies whose X-Forwarded-For names the client (its limits and log lines); from any "
+        "other peer the header is ignored. None by default")  # fmt: skip
     max_connections: int = Field(
-        1000, ge=10, description="open connections (uvicorn's limit_concurrency; then 503)"
-    )
+        1000, ge=10, description="requests answered at once, and kept-alive connections "
+        "(uvicorn's limit_concurrency; then 503 with Retry-After); connections still sending "
+        "their headers are not counted")  # fmt: skip
+    header_timeout_s: float = Field(
+        10.0, gt=0, description="seconds a connection has to send a request's headers (from "
+        "its start, or a later request's first byte): then 408 and closed")  # fmt: skip
     max_streams: int = Field(200, ge=1, description="event streams open at once (then 503)")
     max_streams_per_job: int = Field(100, ge=1, description="event streams of one job (then 503)")
     submissions_per_minute: int = Field(
@@ -45,6 +54,9 @@ class Settings(BaseSettings):
     auth_failures_per_minute: int = Field(
         10, ge=1, description="refused tokens per client per minute before it gets 429"
     )
+    anonymous_requests_per_minute: int = Field(
+        600, ge=1, description="with a token set: requests one client may send per minute "
+        "without it, to any route (then 429)")  # fmt: skip
     cors_origins: list[str] = Field(default_factory=list, description="allowed CORS origins")
     max_body_bytes: int = Field(1_000_000, ge=1_000, description="largest request body")
     max_user_presets: int = Field(1_000, ge=0, description="user presets the service keeps "
@@ -108,12 +120,24 @@ class Settings(BaseSettings):
     def _empty_is_unset(cls, value: object) -> object:
         return None if value == "" else value  # BOGIE_TOKEN= (as compose passes it): no token
 
+    @field_validator("trusted_proxies")
+    @classmethod
+    def _networks(cls, proxies: list[str]) -> list[str]:
+        for proxy in proxies:
+            try:
+                ipaddress.ip_network(proxy, strict=False)
+            except ValueError:
+                raise ValueError(f"a trusted proxy is an address or a network; got {proxy!r}"
+                                 ) from None  # fmt: skip
+        return proxies
+
     @model_validator(mode="after")
     def _token(self) -> Settings:
         token = self.token
         if token is None and self.token_file is not None:
             try:
-                token = self.token_file.read_text(encoding="utf-8").strip()
+                # An empty file is no token, as BOGIE_TOKEN= is (compose's secret when unset).
+                token = self.token_file.read_text(encoding="utf-8").strip() or None
             except OSError as exc:
                 raise ValueError(f"cannot read BOGIE_TOKEN_FILE {self.token_file}: "
                                  f"{exc.strerror}") from None  # fmt: skip

@@ -3,7 +3,9 @@
 With ``settings.token`` set, mutating endpoints need ``Authorization: Bearer <token>`` (401
 without it, 403 with a wrong one); reads need it too unless ``settings.reads_open`` (by
 default they are closed when a token is set). A client whose tokens are refused
-``auth_failures_per_minute`` times in a minute gets 429 until the minute has passed.
+``auth_failures_per_minute`` times in a minute gets 429 for its wrong tokens until the minute
+has passed; the right token is checked first, and never refused for them. A client is its
+address (behind a proxy of ``settings.trusted_proxies``, the one it forwards).
 
 A browser's EventSource cannot send a header: ``POST /jobs/{id}/ticket`` (with the token)
 gives a ticket, an HMAC of the job id and an expiry signed with the token, good for
@@ -14,22 +16,27 @@ from __future__ import annotations
 
 import hashlib
 import hmac
+import re
 import secrets
 import threading
 import time
-from collections import defaultdict, deque
+from collections import defaultdict
 from collections.abc import Callable
 from typing import Annotated
 
 from fastapi import Depends, HTTPException, Query, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
+from app.api.limits import PerMinute, client_of
 from app.jobs.presets import PresetCatalog
 from app.jobs.service import JobService
 from app.settings import Settings
 
 _bearer = HTTPBearer(auto_error=False, description="the service token (BOGIE_TOKEN)")
 TICKET_SECONDS = 60.0
+# What make_ticket writes: an expiry in Unix seconds, a dot, a SHA-256 HMAC in hex (ASCII only:
+# "²" is a digit to str.isdigit, and compare_digest refuses text that is not ASCII).
+TICKET = re.compile(r"([0-9]{1,12})\.([0-9a-f]{64})")
 
 
 def _service(request: Request) -> JobService:
@@ -76,51 +83,32 @@ class StreamSlots:
         return give_back
 
 
-class PerMinute:
-    """Events per client over the last minute (refused tokens, submissions), and the 429 for
-    a client that reached a limit."""
-
-    def __init__(self) -> None:
-        self._times: dict[str, deque[float]] = defaultdict(deque)
-
-    def recent(self, client: str, now: float) -> deque[float]:
-        times = self._times[client]
-        while times and times[0] <= now - 60.0:
-            times.popleft()
-        if not times:
-            del self._times[client]  # (no memory kept for well-behaved clients)
-            return deque()
-        return times
-
-    def add(self, client: str, now: float) -> None:
-        self._times[client].append(now)
-
-    def refuse_past(self, client: str, now: float, limit: int, message: str) -> None:
-        """HTTPException 429 (with Retry-After) if ``client`` had ``limit`` events already."""
-        times = self.recent(client, now)
-        if len(times) >= limit:
-            wait = max(1, int(times[0] + 60.0 - now) + 1)
-            raise HTTPException(429, message, headers={"Retry-After": str(wait)})
-
-
 def _client(request: Request) -> str:
-    return request.client.host if request.client else "?"
+    return client_of(request.scope)
+
+
+def _refuse_past(limiter: PerMinute, client: str, now: float, limit: int, message: str) -> None:
+    """HTTPException 429 (with Retry-After) if ``client`` had ``limit`` events already."""
+    wait = limiter.wait(client, now, limit)
+    if wait is not None:
+        raise HTTPException(429, message, headers={"Retry-After": str(wait)})
 
 
 def _check(request: Request, credentials: HTTPAuthorizationCredentials | None) -> None:
     settings = _settings(request)
     if settings.token is None:
         return
-    failures: PerMinute = request.app.state.auth_failures
-    now, client = time.monotonic(), _client(request)
-    failures.refuse_past(client, now, settings.auth_failures_per_minute,
-                         "too many refused tokens from this client; wait and retry")  # fmt: skip
     if credentials is None:
         raise HTTPException(401, "this endpoint needs a bearer token",
                             headers={"WWW-Authenticate": "Bearer"})  # fmt: skip
-    if not secrets.compare_digest(credentials.credentials.encode(), settings.token.encode()):
-        failures.add(client, now)
-        raise HTTPException(403, "the bearer token is not valid")
+    if secrets.compare_digest(credentials.credentials.encode(), settings.token.encode()):
+        return  # (never refused for the wrong tokens others sent from the same address)
+    failures: PerMinute = request.app.state.auth_failures
+    now, client = time.monotonic(), _client(request)
+    _refuse_past(failures, client, now, settings.auth_failures_per_minute,
+                 "too many refused tokens from this client; wait and retry")  # fmt: skip
+    failures.add(client, now)
+    raise HTTPException(403, "the bearer token is not valid")
 
 
 def _require_write(
@@ -157,8 +145,8 @@ def count_submission(request: Request) -> None:
     limit = _settings(request).submissions_per_minute
     submissions: PerMinute = request.app.state.submissions
     now, client = time.monotonic(), _client(request)
-    submissions.refuse_past(client, now, limit,
-                            f"at most {limit} submissions a minute from one client")  # fmt: skip
+    _refuse_past(submissions, client, now, limit,
+                 f"at most {limit} submissions a minute from one client")  # fmt: skip
     submissions.add(client, now)
 
 
@@ -172,6 +160,12 @@ def _signature(settings: Settings, job_id: str, expires: int) -> str:
     return hmac.new(key, f"{job_id}.{expires}".encode(), hashlib.sha256).hexdigest()
 
 
+def _ticket_expiry(ticket: str) -> tuple[int, str] | None:
+    """A ticket's expiry and signature, or None for text that is not one."""
+    match = TICKET.fullmatch(ticket)
+    return (int(match[1]), match[2]) if match else None
+
+
 def _require_stream_read(
     request: Request,
     credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
@@ -179,14 +173,13 @@ def _require_stream_read(
 ) -> None:
     """A read, or a valid ticket for this job's stream."""
     if ticket is not None and _settings(request).token is not None:
-        expires, _, signature = ticket.partition(".")
+        parsed = _ticket_expiry(ticket)
         job_id = request.path_params.get("job_id", "")
-        if (
-            expires.isdigit()
-            and int(expires) >= time.time()
-            and hmac.compare_digest(signature, _signature(_settings(request), job_id, int(expires)))
-        ):
-            return
+        if parsed is not None:
+            expires, signature = parsed
+            expected = _signature(_settings(request), job_id, expires)
+            if expires >= time.time() and hmac.compare_digest(signature, expected):
+                return
         raise HTTPException(403, "the ticket is not valid for this stream (or has expired)")
     require_read(request, credentials)
 

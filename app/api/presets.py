@@ -23,6 +23,7 @@ from app.api.deps import (
     reads_allowed,
     require_read,
 )
+from app.api.errors import MAX_ERRORS, READ, WRITE, error_responses
 from app.jobs.presets import PresetCatalog
 from app.jobs.store import UnknownPreset
 from bogie import BogieParams, ParameterError, presets
@@ -62,11 +63,16 @@ class PresetsPublic(BaseModel):
     user: list[str]  # which of them are user presets
 
 
+# Every parameter, and room for a few misspelt ones (each named in an error of its own).
+MAX_KEYS = len(BogieParams.model_fields) + MAX_ERRORS
+
+
 class ParameterSet(BaseModel):
     """Every parameter's value (checked by ``BogieParams``, field by field)."""
 
     values: dict[str, Any] = Field(
-        description="every parameter (BogieParams' fields; GET /presets/NAME lists them)"
+        max_length=MAX_KEYS,  # (beyond it one error, the keys not validated)
+        description="every parameter (BogieParams' fields; GET /presets/NAME lists them)",
     )
 
 
@@ -112,7 +118,8 @@ def list_presets(request: Request, catalog: Presets, credentials: Bearer) -> Pre
     return PresetsPublic(presets=[*presets.names(), *user], default=presets.DEFAULT, user=user)
 
 
-@router.get("/{name}", summary="One preset's values with units, meanings, ranges and groups")
+@router.get("/{name}", summary="One preset's values with units, meanings, ranges and groups",
+            responses=error_responses(*READ, 404, 422))  # fmt: skip
 def get_preset(
     request: Request, catalog: Presets, name: PresetName, credentials: Bearer
 ) -> PresetPublic:
@@ -126,10 +133,7 @@ def get_preset(
     status_code=201,
     dependencies=[CanWrite],
     summary="Save a user preset (409: the name is taken; 422: a value out of its range)",
-    responses={
-        409: {"description": "a shipped or user preset has that name"},
-        507: {"description": "the service holds BOGIE_MAX_USER_PRESETS user presets"},
-    },
+    responses=error_responses(*WRITE, 409, 422),
 )
 def save_preset(
     request: Request, catalog: Presets, settings: CurrentSettings, preset: PresetCreate
@@ -143,7 +147,8 @@ def save_preset(
     return _describe(catalog, preset.name)
 
 
-@router.post("/check", summary="Check a parameter set (422 per bad field); nothing is saved")
+@router.post("/check", summary="Check a parameter set (422 per bad field); nothing is saved",
+             responses=error_responses(422))  # fmt: skip
 def check_parameters(parameters: ParameterSet) -> ParameterSet:
     with _field_errors():
         return ParameterSet(values=PresetCatalog.check(parameters.values))
@@ -157,8 +162,10 @@ def _field_errors() -> Iterator[None]:
     except ParameterError as exc:
         if not isinstance(exc.__cause__, ValidationError):
             raise
+        errors = exc.__cause__.errors(include_url=False, include_context=False,
+                                      include_input=False)  # fmt: skip
         raise RequestValidationError([{**error, "loc": ("body", "values", *error["loc"])}
-                                      for error in exc.__cause__.errors()]) from None  # fmt: skip
+                                      for error in errors]) from None  # fmt: skip
 
 
 @router.delete(
@@ -166,7 +173,7 @@ def _field_errors() -> Iterator[None]:
     status_code=204,
     dependencies=[CanWrite],
     summary="Delete a user preset (403: a shipped preset is read-only)",
-    responses={403: {"description": "a shipped preset"}, 404: {"description": "no such"}},
+    responses=error_responses(*WRITE, 404, 422),
 )
 def delete_preset(catalog: Presets, name: PresetName) -> Response:
     catalog.delete(name)

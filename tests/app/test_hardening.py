@@ -1,12 +1,13 @@
-"""Issue 13, the findings of a hostile or careless client, one test each (the number is the
-finding's row): #2 CPU time, #3 output size, #4 results streamed and assembled once, #5 lone
-surrogates, #6 closed reads and stream tickets, #7 stream and submission limits, #13 physical
-ranges and cross-field checks, #14 security headers and no CDN, #15 the Host header, #16
-tokens."""
+"""What a hostile or careless client may try, one test each: CPU time, output size, results
+streamed and assembled once, lone surrogates, closed reads and stream tickets, stream and
+submission limits, physical ranges and cross-field checks, security headers and no CDN, the
+Host header, tokens; bodies of many bad keys, requests without the token, clients slow to send
+their headers, a server at its connection limit."""
 
 from __future__ import annotations
 
 import json
+import socket
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -18,6 +19,7 @@ from fastapi.testclient import TestClient
 from app.settings import load_settings
 from bogie.studies import registry
 from tests.app.conftest import read_events, settings_client
+from tests.app.live import LiveServer
 
 TOKEN = "a-token-of-20-chars!"
 GOOD = {"Authorization": f"Bearer {TOKEN}"}
@@ -56,15 +58,15 @@ def hostile_bodies() -> Iterator[tuple[str, Any]]:
                 yield f"{name}.{field} -huge", {"kind": name, field: -1e308}
 
 
-def test_5_hostile_text_and_numbers_get_4xx_never_5xx(serial_client: TestClient) -> None:
+def test_hostile_text_and_numbers_get_4xx_never_5xx(serial_client: TestClient) -> None:
     cases = list(hostile_bodies())
     assert len(cases) > 100
     for what, body in cases:
         response = post_raw(serial_client, body)
         assert response.status_code in (201, 413, 422), (what, response.status_code)
         response.json()  # a JSON answer (the surrogate escaped), not a traceback
-    first = post_raw(serial_client, {"kind": SURROGATE}).json()["detail"]
-    assert "\\udfff" in json.dumps(first)
+    (first,) = post_raw(serial_client, {"kind": SURROGATE}).json()["detail"]
+    assert first["loc"] == ["body"] and "input" not in first  # (the input is not repeated)
     # The presets' routes take parameter sets too ("self" once made BogieParams a TypeError).
     for values in ({"self": 1}, {SURROGATE: 1}, {"mu": 1e308}):
         for path, body in (("/api/v1/presets/check", {"values": values}),
@@ -74,7 +76,7 @@ def test_5_hostile_text_and_numbers_get_4xx_never_5xx(serial_client: TestClient)
             assert answer.status_code == 422, (path, values, answer.text)
 
 
-def test_6_reads_are_closed_with_a_token_and_streams_open_with_a_ticket(
+def test_reads_are_closed_with_a_token_and_streams_open_with_a_ticket(
     guarded: TestClient,
 ) -> None:
     job = guarded.post("/api/v1/jobs", json=SWEEP, headers=GOOD).json()
@@ -101,7 +103,7 @@ def test_6_reads_are_closed_with_a_token_and_streams_open_with_a_ticket(
         assert guarded.get(path).status_code == 200, path
 
 
-def test_13_physical_ranges_and_cross_field_checks(serial_client: TestClient) -> None:
+def test_physical_ranges_and_cross_field_checks(serial_client: TestClient) -> None:
     cases = [
         ({**SWEEP, "params": {"overrides": {"mu": 1e308}}}, "mu", "allowed: > 0 and <= 1e+12"),
         ({**SWEEP, "v_start": 0.001, "v_end": 0.021, "dv": 1e-6}, "v_start", "greater than or"),
@@ -125,7 +127,7 @@ def test_13_physical_ranges_and_cross_field_checks(serial_client: TestClient) ->
     assert response.status_code == 413
 
 
-def test_14_security_headers_and_no_cdn(serial_client: TestClient) -> None:
+def test_security_headers_and_no_cdn(serial_client: TestClient) -> None:
     for path in ("/", "/api/v1/health", "/docs"):
         headers = serial_client.get(path).headers
         assert "frame-ancestors 'none'" in headers["content-security-policy"], path
@@ -136,7 +138,7 @@ def test_14_security_headers_and_no_cdn(serial_client: TestClient) -> None:
     assert serial_client.get("/vendor/swagger-ui/swagger-ui-bundle.js").status_code == 200
 
 
-def test_15_the_host_header_is_checked(serial_client: TestClient, tmp_path: Path) -> None:
+def test_the_host_header_is_checked(serial_client: TestClient, tmp_path: Path) -> None:
     assert serial_client.get("/api/v1/health", headers={"Host": "attacker.example"}
                              ).status_code == 400  # fmt: skip
     assert serial_client.get("/api/v1/health", headers={"Host": "127.0.0.1:8000"}
@@ -146,7 +148,7 @@ def test_15_the_host_header_is_checked(serial_client: TestClient, tmp_path: Path
                          headers={"Host": "bogie.example.org"}).status_code == 200  # fmt: skip
 
 
-def test_16_tokens_are_long_read_from_a_file_and_refusals_throttled(
+def test_tokens_are_long_read_from_a_file_and_refusals_throttled(
     guarded: TestClient, tmp_path: Path
 ) -> None:
     with pytest.raises(ValueError, match="at least 16 characters"):
@@ -154,14 +156,14 @@ def test_16_tokens_are_long_read_from_a_file_and_refusals_throttled(
     secret = tmp_path / "token"
     secret.write_text(TOKEN + "\n")
     assert load_settings(token_file=secret).token == TOKEN
+    wrong = {"Authorization": "Bearer x"}
     for _ in range(10):
-        wrong = guarded.post("/api/v1/jobs", json=SWEEP, headers={"Authorization": "Bearer x"})
-        assert wrong.status_code == 403
-    throttled = guarded.post("/api/v1/jobs", json=SWEEP, headers=GOOD)
+        assert guarded.post("/api/v1/jobs", json=SWEEP, headers=wrong).status_code == 403
+    throttled = guarded.post("/api/v1/jobs", json=SWEEP, headers=wrong)
     assert throttled.status_code == 429 and int(throttled.headers["retry-after"]) >= 1
 
 
-def test_3_output_size_is_bounded(serial_client: TestClient) -> None:
+def test_output_size_is_bounded(serial_client: TestClient) -> None:
     # 1e8 re-orthonormalisations: some 12 GB of running estimates.
     body = {"kind": "lyapunov", "speed": 100, "count": 14, "duration": 1e4, "interval": 1e-4}
     response = serial_client.post("/api/v1/jobs", json=body)
@@ -170,7 +172,7 @@ def test_3_output_size_is_bounded(serial_client: TestClient) -> None:
     assert error["loc"] == ["body", "interval"] and "BOGIE_MAX_SAMPLES" in error["msg"]
 
 
-def test_7_streams_and_submissions_are_limited(tmp_path: Path) -> None:
+def test_streams_and_submissions_are_limited(tmp_path: Path) -> None:
     with settings_client(tmp_path, submissions_per_minute=3, max_streams=3,
                 max_streams_per_job=2) as c:  # fmt: skip
         jobs = [c.post("/api/v1/jobs", json=SWEEP).json() for _ in range(3)]
@@ -193,8 +195,8 @@ def test_7_streams_and_submissions_are_limited(tmp_path: Path) -> None:
         assert not slots._open
 
 
-def test_2_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None:
-    """The finding's request: a sweep at 0.001-0.021 m/s in steps of 1e-6 m/s (about 118
+def test_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None:
+    """The reported request: a sweep at 0.001-0.021 m/s in steps of 1e-6 m/s (about 118
     CPU-hours there). Below the speed floor now; at the floor, a long low-speed sweep is
     refused by its estimated CPU time, named; and a job past its deadline fails with the
     reason, its records kept."""
@@ -229,7 +231,7 @@ def test_2_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None
         assert kept["status"] == "failed" and kept["records"] == len(end) - 1
 
 
-def test_4_a_result_is_streamed_in_parts_and_a_finished_one_assembled_once(
+def test_a_result_is_streamed_in_parts_and_a_finished_one_assembled_once(
     tmp_path: Path,
 ) -> None:
     """A finished job's /result goes out in parts of 64 KiB, with its length, equal to the
@@ -268,7 +270,7 @@ def test_4_a_result_is_streamed_in_parts_and_a_finished_one_assembled_once(
             assert csv.headers["content-type"].startswith("text/csv")
 
 
-def test_2_a_task_past_its_cpu_budget_is_stopped_in_the_worker(
+def test_a_task_past_its_cpu_budget_is_stopped_in_the_worker(
     tmp_path: Path, worker_pool: Any
 ) -> None:
     """The budget of every task of a job: BOGIE_CPU_BUDGET_FACTOR times the job's estimated
@@ -296,3 +298,175 @@ def test_2_a_task_past_its_cpu_budget_is_stopped_in_the_worker(
         small = c.post("/api/v1/jobs", json=SWEEP).json()  # the pool goes on
         done = read_events(c, small["id"])[-1]["data"]
         assert done["status"] == "succeeded", done
+
+
+UNKNOWN_KEYS = {f"k{n:06d}": 1 for n in range(60_000)}  # some 840 kB of JSON
+
+
+def test_a_body_of_many_bad_keys_gets_a_short_answer(guarded: TestClient) -> None:
+    """A 422 lists at most MAX_ERRORS fields and never repeats the input (a missing field's
+    input is the whole body): tens of thousands of unknown keys are answered in a few lines."""
+    from app.api.errors import MAX_ERRORS
+
+    bodies = (("/api/v1/presets/check", {"values": UNKNOWN_KEYS}),
+              ("/api/v1/presets", {"name": "many", "values": UNKNOWN_KEYS}),
+              ("/api/v1/jobs", {"kind": "sweep", **UNKNOWN_KEYS}),
+              ("/api/v1/jobs", {**SWEEP, "params": {"overrides": UNKNOWN_KEYS}}),
+              ("/api/v1/jobs", {**SWEEP, "params": {"values": UNKNOWN_KEYS}}))  # fmt: skip
+    for path, body in bodies:
+        response = guarded.post(path, json=body, headers=GOOD)
+        assert response.status_code == 422, (path, response.text[:200])
+        assert len(response.content) < 20_000, (path, len(response.content))
+        errors = response.json()["detail"]
+        assert 1 <= len(errors) <= MAX_ERRORS + 1
+        assert all(set(error) == {"loc", "msg", "type"} for error in errors), errors[0]
+    # The extra keys of a job: the first MAX_ERRORS, then how many more.
+    *listed, more = guarded.post("/api/v1/jobs", json={**SWEEP, **UNKNOWN_KEYS},
+                                 headers=GOOD).json()["detail"]  # fmt: skip
+    assert len(listed) == MAX_ERRORS and more["type"] == "too_many_errors"
+    assert f"and {60_000 - MAX_ERRORS} more errors" in more["msg"]
+
+
+def test_requests_without_the_token_are_limited_on_every_route(tmp_path: Path) -> None:
+    """The open routes (health, presets, studies, the page) and the refusals for want of the
+    token count toward BOGIE_ANONYMOUS_REQUESTS_PER_MINUTE per client; the token's do not."""
+    with settings_client(tmp_path, token=TOKEN, anonymous_requests_per_minute=5) as c:
+        paths = ("/api/v1/health", "/api/v1/studies", "/", "/api/v1/jobs", "/openapi.json")
+        assert [c.get(path).status_code for path in paths] == [200, 200, 200, 401, 200]
+        for path in (*paths, "/api/v1/presets", "/ui/dashboard.js"):
+            refused = c.get(path)
+            assert refused.status_code == 429, path
+            assert int(refused.headers["retry-after"]) >= 1 and refused.json()["detail"]
+        check = c.post("/api/v1/presets/check", json={"values": UNKNOWN_KEYS})
+        assert check.status_code == 429
+    # Their bodies are small (a parameter set at most): a larger one is not even read.
+    with settings_client(tmp_path, token=TOKEN) as c:
+        large = c.post("/api/v1/presets/check", json={"values": UNKNOWN_KEYS})
+        assert large.status_code == 413 and "bytes" in large.json()["detail"]
+        assert c.post("/api/v1/presets/check", json={"values": UNKNOWN_KEYS},
+                      headers=GOOD).status_code == 422  # (read, with the token)  # fmt: skip
+        # With the token: served, and not counted.
+        for _ in range(10):
+            assert c.get("/api/v1/health", headers=GOOD).status_code == 200
+        assert c.get("/api/v1/jobs", headers=GOOD).status_code == 200
+
+
+def open_slowly(server: LiveServer, count: int) -> list[socket.socket]:
+    """``count`` connections that have sent a request line and one header, and no more."""
+    connections = []
+    for _ in range(count):
+        connection = socket.create_connection(("127.0.0.1", server.port), timeout=30)
+        connection.sendall(b"GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: 1\r\n")
+        connections.append(connection)
+    return connections
+
+
+def answer_of(connection: socket.socket) -> bytes:
+    """What the server sent on ``connection`` until it closed it (within its timeout)."""
+    received = b""
+    while chunk := connection.recv(4096):
+        received += chunk
+    return received
+
+
+def test_clients_slow_to_send_their_headers_are_cut_off_and_take_no_capacity(
+    tmp_path: Path,
+) -> None:
+    """Three times BOGIE_MAX_CONNECTIONS connections that never finish their headers: the
+    other clients are served meanwhile and after, and each slow one gets 408 and is closed."""
+    server = LiveServer(tmp_path / "jobs.sqlite", workers=1, BOGIE_MAX_CONNECTIONS="10",
+                        BOGIE_HEADER_TIMEOUT_S="2").start()  # fmt: skip
+    slow: list[socket.socket] = []
+    try:
+        slow = open_slowly(server, 30)
+        with server.client() as http:
+            assert [http.get("/api/v1/health").status_code for _ in range(5)] == [200] * 5
+        answers = [answer_of(connection) for connection in slow]
+        # (Closed on the server's side, drained for a while: they take no capacity either.)
+        with server.client() as http:
+            assert http.get("/api/v1/health").status_code == 200
+    finally:
+        for connection in slow:
+            connection.close()
+        server.stop()
+    assert all(answer.startswith(b"HTTP/1.1 408 ") for answer in answers), answers[0]
+    assert b'"detail"' in answers[0]
+
+
+def test_headers_beyond_their_limit_are_refused_unread(tmp_path: Path) -> None:
+    from app.api.connections import MAX_HEADER_BYTES
+
+    server = LiveServer(tmp_path / "jobs.sqlite", workers=1).start()
+    answers = []
+    try:
+        for size in (MAX_HEADER_BYTES // 2, 2_000_000):
+            with socket.create_connection(("127.0.0.1", server.port), timeout=30) as connection:
+                request = b"GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close"
+                try:
+                    connection.sendall(request + b"\r\nX-Large: " + b"a" * size + b"\r\n\r\n")
+                except ConnectionError:  # (closed before it had all: the answer is waiting)
+                    pass
+                answers.append(answer_of(connection))
+    finally:
+        server.stop()
+    assert answers[0].startswith(b"HTTP/1.1 200 ")
+    assert answers[1].startswith(b"HTTP/1.1 431 ") and b'"detail"' in answers[1]
+
+
+def test_a_server_at_its_limit_says_when_to_retry(tmp_path: Path) -> None:
+    """Event streams of a running job take the server's capacity (BOGIE_MAX_CONNECTIONS: the
+    streams and the client's kept-alive connection): the request past it is 503, in the
+    service's error body, with Retry-After."""
+    server = LiveServer(tmp_path / "jobs.sqlite", workers=1, BOGIE_MAX_CONNECTIONS="10").start()
+    long = {"kind": "sweep", "v_start": 80.0, "v_end": 120.0, "dv": 0.05, "record": 5.0}
+    streams: list[socket.socket] = []
+    try:
+        with server.client() as http:
+            job = http.post("/api/v1/jobs", json=long).json()
+            for _ in range(11):
+                stream = socket.create_connection(("127.0.0.1", server.port), timeout=30)
+                streams.append(stream)
+                stream.sendall(f"GET /api/v1/jobs/{job['id']}/events HTTP/1.1\r\n"
+                               "Host: 127.0.0.1\r\n\r\n".encode())  # fmt: skip
+                head = stream.recv(4096)
+                if not head.startswith(b"HTTP/1.1 200 "):
+                    head += answer_of(stream)  # (the server closes it)
+                    break
+            http.post(f"/api/v1/jobs/{job['id']}/cancel")
+    finally:
+        for stream in streams:
+            stream.close()
+        server.stop()
+    assert len(streams) <= 10  # (with the client's kept-alive connection: at the limit)
+    status, _, rest = head.partition(b"\r\n")
+    assert status == b"HTTP/1.1 503 Service Unavailable"
+    headers, _, body = rest.partition(b"\r\n\r\n")
+    assert b"\r\nretry-after: 5" in b"\r\n" + headers
+    assert json.loads(body)["detail"]
+
+
+def test_an_unhealthy_store_says_when_to_retry(tmp_path: Path) -> None:
+    import sqlite3
+    from contextlib import contextmanager
+
+    from app.jobs.store import SQLiteJobStore
+    from app.main import create_app
+    from bogie.dynamics.executors import SerialExecutor
+    from tests.app.conftest import BASE_URL
+
+    class ReadOnlyStore(SQLiteJobStore):
+        read_only = False
+
+        @contextmanager
+        def _connection(self) -> Iterator[sqlite3.Connection]:
+            with super()._connection() as db:
+                db.execute(f"PRAGMA query_only = {int(self.read_only)}")  # as a read-only mount
+                yield db
+
+    settings = load_settings(database=tmp_path / "jobs.sqlite", workers=1)
+    store = ReadOnlyStore(settings.database)
+    with TestClient(create_app(settings, store=store, executor=SerialExecutor()),
+                    base_url=BASE_URL) as c:  # fmt: skip
+        store.read_only = True
+        answer = c.get("/api/v1/health")
+    assert answer.status_code == 503 and int(answer.headers["retry-after"]) >= 1
