@@ -2,7 +2,7 @@
 method (half-period map for the symmetric cycles, analytic variational equations, chord
 corrector) against the baseline it replaced (full period, complex-step variational equations,
 a fresh Jacobian at every Newton iteration: ``branch_settings(baseline=True)``), measured in the
-same run (issue 10: a 200-point branch in at most 1/5 of the baseline's time).
+same run (the aim: a 200-point branch in at most 1/5 of the baseline's time).
 
 Printed: the Hopf point's location time; per method the time for 200 points, the speed they
 reach and the time per point; the time to follow the whole symmetric branch to 130 m/s (A, the

@@ -1,4 +1,4 @@
-"""Time for the 3 largest Lyapunov exponents of the bogie over 200 s of simulated time (issue 4).
+"""Time for the 3 largest Lyapunov exponents of the bogie over 200 s of simulated time.
 
 Reference preset at 100 m/s (a hunting cycle) and 129 m/s (irregular motion), from a 12 mm
 disturbance settled for 20 s; Benettin QR every 0.5 s, DOP853 at rtol 1e-8. The baseline in the

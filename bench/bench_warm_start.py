@@ -1,4 +1,4 @@
-"""The first point of the first job after a start (issue 14): from ``bogie-lab serve`` (its
+"""The first point of the first job after a start: from ``bogie-lab serve`` (its
 process started) to the first streamed record of a sweep submitted as soon as the server
 answers, on an empty numba cache (a fresh install) and then on the cache that start filled
 (every later start), beside the compile time measured in the same run: the kernel groups

@@ -11,7 +11,7 @@ Every evaluation is stored in ``.cache/gao2012-<form>.jsonl`` as it is made: a r
 (and a finished fit is replayed in seconds). Writes ``bogie/model/presets/gao2012.json`` with,
 for every value, "paper" or "fitted", the bounds' sources, and the fit's residuals and cost.
 The weights of ``calibrations/gao2012.json`` are 1 / the tolerance each value is asked to
-match within (issue 11: V_A 0.05 %, the Hopf frequency 0.2 %, V_C and V_D 0.5 %, the rest
+match within (V_A 0.05 %, the Hopf frequency 0.2 %, V_C and V_D 0.5 %, the rest
 1 %): a residual at most 1 is a value reproduced.
 """
 

@@ -71,7 +71,7 @@ class _PageCountingStore(InMemoryJobStore):
 
 
 def test_a_reconnecting_stream_reads_the_backlog_in_pages(tmp_path: Path) -> None:
-    # Issue 13, finding 4. Before: one read of all 1203 records (limit None).
+    # Before the paged reads: one read of all 1203 records (limit None).
     from app.api.jobs import RECORDS_PER_READ
     from app.jobs.lifecycle import JobStatus
 

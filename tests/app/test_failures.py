@@ -1,4 +1,4 @@
-"""Failure paths of the jobs service and its store (issue 13, findings 8 to 12): a cancelled
+"""Failure paths of the jobs service and its store: a cancelled
 job frees its queue place at once; a full disk fails the running job and ends its streams, and
 a submission gets 507; a job that kills its server is failed, not resumed for ever; a corrupt
 database or an unreadable row does not stop the service; two servers cannot share one file.
@@ -67,7 +67,7 @@ class GatedExecutor(SerialExecutor):
         yield from super().stream(tasks)
 
 
-# -- 8: queue places ----------------------------------------------------------------------
+# -- queue places ----------------------------------------------------------------------
 
 
 def test_cancelled_jobs_free_their_queue_places(tmp_path: Path) -> None:
@@ -90,7 +90,7 @@ def test_cancelled_jobs_free_their_queue_places(tmp_path: Path) -> None:
         wait_for(client, last["id"], "succeeded")
 
 
-# -- 9: a full disk -----------------------------------------------------------------------
+# -- a full disk -----------------------------------------------------------------------
 
 
 class FillingStore(SQLiteJobStore):
@@ -224,7 +224,7 @@ def test_a_failure_the_store_cannot_record_still_ends_the_job(tmp_path: Path) ->
     assert stored.status is JobStatus.FAILED and "StoreFull" in (stored.error or "")
 
 
-# -- 10: a job that kills its server -------------------------------------------------------
+# -- a job that kills its server -------------------------------------------------------
 
 
 def _left_running(database: Path, starts: int) -> str:
@@ -286,7 +286,7 @@ def test_a_file_of_the_first_schema_gains_the_starts_column(tmp_path: Path) -> N
     assert store.update("a", starts=1).starts == 1
 
 
-# -- 11: a corrupt database ----------------------------------------------------------------
+# -- a corrupt database ----------------------------------------------------------------
 
 
 def test_a_file_that_is_not_a_database_is_moved_aside(
@@ -473,7 +473,7 @@ def test_unreadable_rows_are_shown_failed_and_the_listing_works(tmp_path: Path) 
     assert statuses.pop(good.id) == "succeeded" and set(statuses.values()) == {"failed"}
 
 
-# -- 12: two servers on one file ------------------------------------------------------------
+# -- two servers on one file ------------------------------------------------------------
 
 
 def test_appends_from_many_threads_are_numbered_once(tmp_path: Path) -> None:

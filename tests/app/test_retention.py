@@ -1,4 +1,4 @@
-"""Retention (issue 13, finding 3: nothing ever deleted old jobs): finished jobs are deleted a
+"""Retention (before it, nothing ever deleted old jobs): finished jobs are deleted a
 TTL after they finished and, while the store holds more than its limit, the longest finished
 first; unfinished jobs never; then the file is compacted. On a real SQLite file."""
 
