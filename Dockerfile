@@ -13,10 +13,9 @@ COPY pyproject.toml README.md requirements.lock ./
 COPY bogie ./bogie
 COPY app ./app
 COPY frontend ./frontend
-# The README's first command installs this way (here with the dask extra, for compose.dask.yaml),
-# with every dependency at the version of requirements.lock (constraints: the same command
-# still resolves, it cannot pick another version).
-RUN python3 -m venv .venv && .venv/bin/pip install -e '.[dask]' -c requirements.lock
+# The README's first command: every dependency at the version of requirements.lock (the dask
+# extra's too, for compose.dask.yaml), then the project itself.
+RUN python3 -m venv .venv && .venv/bin/pip install -r requirements.lock -e .
 RUN .venv/bin/python -m compileall -q bogie app
 
 # numba keeps its compiled kernels beside the sources unless told otherwise; those are not the

@@ -1,12 +1,10 @@
 """The deployment files stay honest: the compose files validate (Debian's docker-compose, no
-engine needed), the image installs the way the README does, at the versions of
-requirements.lock, as an unprivileged user, and runs the service; every variable the compose
-files set is a setting the service knows and accepts; ``bogie-lab serve`` listens beyond
-loopback only with a token (or ``--insecure``); the Dask services stay on an internal network,
-and the TLS settings of compose.dask-tls.yaml work on a real Dask cluster.
-
-Run as a script, this file writes requirements.lock from the virtual environment:
-``.venv/bin/python tests/test_deployment.py > requirements.lock``."""
+engine needed), the image installs the way the README does, from requirements.lock, as an
+unprivileged user, and runs the service; the locks (``scripts/lock``) pin the closure of
+pyproject.toml's requirements, and the tests run in exactly requirements-dev.lock; every variable
+the compose files set is a setting the service knows and accepts; ``bogie-lab serve`` listens
+beyond loopback only with a token (or ``--insecure``); the Dask services stay on an internal
+network, and the TLS settings of compose.dask-tls.yaml work on a real Dask cluster."""
 
 from __future__ import annotations
 
@@ -15,6 +13,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 import tomllib
 from collections.abc import Iterator
 from pathlib import Path
@@ -28,13 +27,8 @@ from packaging.utils import canonicalize_name
 from app.settings import Settings, load_settings
 
 ROOT = Path(__file__).resolve().parents[1]
-LOCK = ROOT / "requirements.lock"
-LOCK_HEADER = """\
-# The image's runtime dependencies (the closure of pyproject.toml's dependencies and its dask
-# extra), at the versions the tests ran with; the Dockerfile installs with -c requirements.lock.
-# Regenerate after a change of the virtual environment:
-#   .venv/bin/python tests/test_deployment.py > requirements.lock
-"""
+# Each lock and the extras of pyproject.toml it holds, beside the dependencies (scripts/lock).
+LOCKS = {"requirements.lock": ("dask",), "requirements-dev.lock": ("dask", "test")}
 TOKEN = "a-token-of-sixteen-or-more-characters"
 
 
@@ -52,22 +46,26 @@ def compose_config(*files: str, environment: dict[str, str] | None = None) -> di
     return yaml.safe_load(done.stdout)  # type: ignore[no-any-return]
 
 
-def runtime_requirements() -> list[Requirement]:
-    """pyproject.toml's dependencies and its dask extra (what the image installs)."""
+def project_requirements(extras: tuple[str, ...]) -> list[Requirement]:
+    """pyproject.toml's dependencies and those of ``extras``."""
     project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
-    lines = project["dependencies"] + project["optional-dependencies"]["dask"]
+    optional = project["optional-dependencies"]
+    lines = project["dependencies"] + [line for extra in extras for line in optional[extra]]
     return [Requirement(line) for line in lines]
 
 
-def runtime_closure() -> dict[str, str]:
-    """Every distribution the runtime requirements pull in here (markers evaluated for this
-    interpreter, extras followed), by normalised name, with its installed version."""
-    pending = [(requirement, "") for requirement in runtime_requirements()]
+def installed_closure(requirements: list[Requirement]) -> dict[str, str]:
+    """Every distribution ``requirements`` pull in here (markers evaluated for this interpreter,
+    extras followed), by normalised name, with its installed version; AssertionError where an
+    installed version does not satisfy what requires it."""
+    pending = [(requirement, "") for requirement in requirements]
     seen: set[tuple[str, frozenset[str]]] = set()
     while pending:
         requirement, extra = pending.pop()
         if requirement.marker is not None and not requirement.marker.evaluate({"extra": extra}):
             continue
+        version = importlib.metadata.version(requirement.name)
+        assert requirement.specifier.contains(version, prereleases=True), (requirement, version)
         key = (canonicalize_name(requirement.name), frozenset(requirement.extras))
         if key in seen:
             continue
@@ -78,18 +76,16 @@ def runtime_closure() -> dict[str, str]:
     return {name: importlib.metadata.version(name) for name, _ in sorted(seen)}
 
 
-def lock_text() -> str:
-    return LOCK_HEADER + "".join(f"{name}=={version}\n"
-                                 for name, version in runtime_closure().items())  # fmt: skip
+def lock_entries(name: str) -> list[Requirement]:
+    """The pins of the lock file ``name``, on every platform (a marker says where one applies)."""
+    lines = (ROOT / name).read_text(encoding="utf-8").splitlines()
+    return [Requirement(text) for line in lines if (text := line.split("#")[0].strip())]
 
 
-def locked() -> dict[str, str]:
-    pins = {}
-    for line in LOCK.read_text(encoding="utf-8").splitlines():
-        if line and not line.startswith("#"):
-            name, version = line.split("==")
-            pins[canonicalize_name(name)] = version
-    return pins
+def pinned_here(entries: list[Requirement]) -> dict[str, str]:
+    """The versions of the pins that apply to this interpreter, by normalised name."""
+    return {canonicalize_name(entry.name): next(iter(entry.specifier)).version
+            for entry in entries if entry.marker is None or entry.marker.evaluate()}  # fmt: skip
 
 
 def test_the_compose_files_validate() -> None:
@@ -151,8 +147,8 @@ def test_the_image_installs_as_the_readme_does_and_serves() -> None:
     first_command = re.search(r"```sh\n(.+)\n", readme)
     assert first_command is not None
     install = first_command.group(1).split(" && .venv/bin/bogie-lab")[0]
-    assert install == "python3 -m venv .venv && .venv/bin/pip install -e ."
-    assert f"RUN {install.rstrip('.')}'.[dask]' -c requirements.lock\n" in dockerfile
+    assert install == "python3 -m venv .venv && .venv/bin/pip install -r requirements.lock -e ."
+    assert f"RUN {install}\n" in dockerfile
     assert 'CMD [".venv/bin/bogie-lab", "serve", "--host", "0.0.0.0", "--port", "8000"]' in (
         dockerfile
     )
@@ -187,20 +183,37 @@ def test_the_image_runs_as_an_unprivileged_user_with_a_deep_health_check() -> No
     assert "/api/v1/health" in healthcheck.group(2) and "curl" not in healthcheck.group(2)
 
 
-def test_every_runtime_dependency_is_pinned_in_the_lock() -> None:
-    """Finding 17: the image installs these versions and no others."""
-    pins = locked()
-    for requirement in runtime_requirements():
-        name = canonicalize_name(requirement.name)
-        assert name in pins, f"{name} is not pinned in requirements.lock"
-        assert requirement.specifier.contains(pins[name]), (requirement, pins[name])
-    assert "bogie-lab" not in pins and "pytest" not in pins
+@pytest.mark.parametrize("name", LOCKS)
+def test_every_pin_of_the_lock_satisfies_pyproject(name: str) -> None:
+    """Every requirement of pyproject.toml that the lock holds is pinned to one version (a
+    version per Python where they differ) that the requirement allows."""
+    entries = lock_entries(name)
+    for entry in entries:
+        assert [spec.operator for spec in entry.specifier] == ["=="], f"{name}: {entry} is no pin"
+    for requirement in project_requirements(LOCKS[name]):
+        named = canonicalize_name(requirement.name)
+        pins = [entry for entry in entries if canonicalize_name(entry.name) == named]
+        assert pins, f"{requirement} is not pinned in {name}: scripts/lock"
+        for pin in pins:
+            version = next(iter(pin.specifier)).version
+            assert requirement.specifier.contains(version), f"{name} pins {pin}: scripts/lock"
 
 
-def test_the_lock_is_the_runtime_closure_of_this_environment() -> None:
-    assert LOCK.read_text(encoding="utf-8") == lock_text(), (
-        "requirements.lock is stale: .venv/bin/python tests/test_deployment.py > requirements.lock"
-    )
+@pytest.mark.parametrize("name", LOCKS)
+def test_the_lock_is_the_closure_of_its_requirements_in_this_environment(name: str) -> None:
+    """What the lock pins for this interpreter is exactly what its requirements pull in, at the
+    installed versions (the tests' environment is the development lock: the next test)."""
+    assert pinned_here(lock_entries(name)) == installed_closure(project_requirements(LOCKS[name]))
+
+
+def test_the_tests_run_in_exactly_the_development_lock() -> None:
+    """pip freeze, but for the project itself, is requirements-dev.lock (./scripts/test makes
+    .venv from it)."""
+    frozen = subprocess.run([sys.executable, "-m", "pip", "freeze", "--exclude-editable",
+                             "--exclude", "bogie-lab"],
+                            capture_output=True, text=True, check=True, timeout=60)  # fmt: skip
+    installed = pinned_here([Requirement(line) for line in frozen.stdout.splitlines()])
+    assert installed == pinned_here(lock_entries("requirements-dev.lock"))
 
 
 # bogie-lab serve: a bind beyond loopback needs a token (finding 1).
@@ -358,7 +371,3 @@ def test_the_dask_tls_settings_work_on_a_real_cluster(
     finally:
         monkeypatch.undo()
         dask.config.refresh()
-
-
-if __name__ == "__main__":
-    print(lock_text(), end="")

@@ -277,7 +277,8 @@ def _stored_job(data: dict[str, Any]) -> Job:
             raise ValueError(f"{name} is {data[name]!r}, not an integer")
     times = {name: _number(data[name], name, optional=name != "created")
              for name in ("created", "started", "finished")}  # fmt: skip
-    return Job(**data | times | {"spec": spec, "status": JobStatus(data["status"])})
+    fields: dict[str, Any] = data | times | {"spec": spec, "status": JobStatus(data["status"])}
+    return Job(**fields)
 
 
 def _unreadable_job(data: dict[str, Any], problem: str) -> Job:
