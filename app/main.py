@@ -144,6 +144,16 @@ def create_app(
         # missing field, and fails on a NaN or a lone surrogate among them.)
         return JSONResponse(status_code=422, content={"detail": field_errors(exc.errors())})
 
+    @app.exception_handler(UnicodeEncodeError)
+    async def not_unicode(request: Request, exc: UnicodeEncodeError) -> JSONResponse:
+        # pydantic raises this, not a validation error, where a field that parses text (a
+        # number given as a string) meets a lone surrogate: only a request can bring one.
+        if exc.reason != "surrogates not allowed":
+            raise exc
+        error = {"loc": ["body"], "type": "string_unicode",
+                 "msg": "text with a lone surrogate (\\ud800-\\udfff) is not Unicode"}  # fmt: skip
+        return JSONResponse(status_code=422, content={"detail": field_errors([error])})
+
     @app.exception_handler(BogieError)
     async def bogie_error(request: Request, exc: BogieError) -> JSONResponse:
         if isinstance(exc, PresetNotFoundError | ConvergenceError):

@@ -470,3 +470,20 @@ def test_an_unhealthy_store_says_when_to_retry(tmp_path: Path) -> None:
         store.read_only = True
         answer = c.get("/api/v1/health")
     assert answer.status_code == 503 and int(answer.headers["retry-after"]) >= 1
+
+
+def test_a_lone_surrogate_in_a_body_is_a_422_never_a_server_error(
+    serial_client: TestClient,
+) -> None:
+    # JSON may escape half of a surrogate pair (\udfff), which is no Unicode text; pydantic
+    # raises UnicodeEncodeError where a field parses such text (a number given as a string).
+    bodies = (
+        '{"kind": "calibration", "targets": [{"quantity": "hopf_speed", "value": "\\udfff"}]}',
+        '{"kind": "sweep", "v_start": "\\udfff", "v_end": 100, "dv": 1}',
+        '{"kind": "sweep", "v_start": 90, "v_end": 100, "dv": 1, "keep": ["\\ud800"]}',
+    )
+    for body in bodies:
+        response = serial_client.post("/api/v1/jobs", content=body,
+                                      headers={"content-type": "application/json"})  # fmt: skip
+        assert response.status_code == 422, (body, response.text)
+        assert response.json()["detail"][0]["loc"][0] == "body"
