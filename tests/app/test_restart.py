@@ -134,8 +134,9 @@ def _alive(pid: int) -> bool:
 
 
 # One task of some 30 s that sends nothing until it ends.
+# (Sampled at 10 Hz: at the default rate it would store more than the service allows.)
 LONG_TASK = {"kind": "analysis", "speed": 100.0, "transient": 5.0, "record": 1000.0,
-             "lyapunov": 14}  # fmt: skip
+             "lyapunov": 14, "sample_rate": 10.0}  # fmt: skip
 
 
 def test_sigterm_closes_the_pool_and_leaves_no_process(tmp_path: Path) -> None:
