@@ -290,6 +290,20 @@ def test_cancel_stops_a_running_job_and_keeps_a_finished_one(client: Client) -> 
     assert client.job(job).status == "cancelled"
 
 
+def test_a_delete_acts_only_on_the_job_as_the_caller_saw_it(client: Client) -> None:
+    job = client.submit(SWEEP)
+    seen = client.job(job)  # queued or running
+    client.wait(job, timeout=60)
+    with pytest.raises(ServiceError) as moved_on:
+        client.delete(seen)  # it finished since: nothing is done
+    assert moved_on.value.status == 409
+    assert client.job(job).status == "succeeded" and client.document(job)["records"]
+    client.delete(client.job(job))
+    with pytest.raises(ServiceError) as gone:
+        client.job(job)
+    assert gone.value.status == 404
+
+
 def test_events_are_read_as_the_sse_format_says() -> None:
     lines = ["id: 1", "event: record", 'data: {"a":', "data: 1}", "", ": keepalive", "",
              "event:end", "data:{}", "", "id: 2"]  # (an event cut off: not yielded)  # fmt: skip
