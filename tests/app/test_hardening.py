@@ -446,22 +446,10 @@ def test_a_server_at_its_limit_says_when_to_retry(tmp_path: Path) -> None:
 
 
 def test_an_unhealthy_store_says_when_to_retry(tmp_path: Path) -> None:
-    import sqlite3
-    from contextlib import contextmanager
-
-    from app.jobs.store import SQLiteJobStore
     from app.main import create_app
     from bogie.dynamics.executors import SerialExecutor
     from tests.app.conftest import BASE_URL
-
-    class ReadOnlyStore(SQLiteJobStore):
-        read_only = False
-
-        @contextmanager
-        def _connection(self) -> Iterator[sqlite3.Connection]:
-            with super()._connection() as db:
-                db.execute(f"PRAGMA query_only = {int(self.read_only)}")  # as a read-only mount
-                yield db
+    from tests.app.test_failures import ReadOnlyStore
 
     settings = load_settings(database=tmp_path / "jobs.sqlite", workers=1)
     store = ReadOnlyStore(settings.database)
