@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bogie.dynamics.analysis import record_attractor
-from bogie.dynamics.classify import Classification, ClassifyOptions
+from bogie.dynamics.classify import PERIODIC, STATIONARY, Classification, ClassifyOptions
 from bogie.dynamics.executors import Executor, SerialExecutor, Task
 from bogie.dynamics.integration import DeprecatedPeaks, Outcome, Section
 from bogie.dynamics.system import System
@@ -197,10 +197,10 @@ def refine_transitions(
         pairs += [(a, b) for a, b in itertools.pairwise(path) if _changes(a, b)]
     if not pairs:
         return
-    stream = executor.stream([Task(_refine_task, (spec, a, b, width)) for a, b in pairs])
+    tasks = [Task(_refine_task, (spec, a, b, width)) for a, b in pairs]
     waiting: dict[int, list[SweepRecord | None]] = {}
     current = 0
-    try:
+    with _streamed(executor, tasks) as stream:
         for index, item in stream:
             waiting.setdefault(index, []).append(item)
             while waiting.get(current):
@@ -210,10 +210,6 @@ def refine_transitions(
                     current += 1
                 else:
                     yield record
-    finally:
-        close = getattr(stream, "close", None)
-        if close is not None:
-            close()
 
 
 # How far apart two records' section points may lie, relative to the motion's amplitude, for a
@@ -281,7 +277,7 @@ def seam_distance(a: SweepRecord, b: SweepRecord) -> float:
     zero solution loses its stability."""
     if not (a.success and b.success) or a.classification.label != b.classification.label:
         return math.inf
-    if a.classification.kind not in ("periodic", "stationary"):
+    if a.classification.kind not in (PERIODIC, STATIONARY):
         return math.inf
     if len(a.section1) + len(a.section2) + len(b.section1) + len(b.section2) == 0:
         scale = np.maximum(np.abs(a.final_state), np.abs(b.final_state))
