@@ -82,8 +82,9 @@ def table(document: dict) -> str:
         re, im = row["leading_multiplier"]
         stability = (f"{'stable' if row['stable_before'] else 'unstable'} -> "
                      f"{'stable' if row['stable_after'] else 'unstable'}")  # fmt: skip
+        strike = f" ({row['strike']})" if row.get("strike") else ""
         lines.append(
-            f"| {row['label']} | {row['kind']} | {row['branch']} | {row['speed']:.6f} | "
+            f"| {row['label']} | {row['kind']}{strike} | {row['branch']} | {row['speed']:.6f} | "
             f"{row['precision']:.1e}{'' if row['refined'] else ' (not refined)'} | "
             f"{row['period']:.6f} | {row['max_abs_yw1'] * 1e3:.4f} | {stability} | "
             f"{abs(complex(re, im)):.4f} |"

@@ -31,6 +31,7 @@ from bogie.dynamics.periodic import (
     Start,
     follow_branch,
     is_symmetric_orbit,
+    switching_strikes,
 )
 from bogie.dynamics.shooting import Shooting, Vector, null_tangent
 from bogie.errors import ConvergenceError, InputError
@@ -174,18 +175,12 @@ def mirror_point(point: OrbitPoint, shooting: Shooting, section: Section | None,
     samples = len(point.orbit) - 1
     trajectory = shooting.trajectory(shooting.system, state, T, mu, sample_rate=samples / T,
                                      section=section)  # fmt: skip
-    # The switching functions over the mirrored orbit, as over the orbit's R-image.
-    switching = shooting.system.evaluate_switches_along(trajectory.y, shooting.vector(mu))
-    extrema = point.switching_extrema.copy()
-    if switching.size:
-        extrema = np.stack([switching.max(axis=0), switching.min(axis=0)], axis=1)
-        # Keep the refined values where the mirror of a switching surface is itself.
-        extrema = np.where(np.isclose(extrema, point.switching_extrema, rtol=1e-6, atol=0),
-                           point.switching_extrema, extrema)  # fmt: skip
+    strikes, extrema = switching_strikes(shooting, trajectory.y, T, mu)
     return replace(point, state=state, amplitudes=trajectory.amplitudes, orbit=trajectory.y,
                    crossings=Crossings(trajectory.crossings.t, trajectory.crossings.y,
                                        trajectory.crossings.section),
-                   switching_extrema=extrema, branch=branch)  # fmt: skip
+                   switching_extrema=extrema, switching_strikes=strikes,
+                   branch=branch)  # fmt: skip
 
 
 @dataclass

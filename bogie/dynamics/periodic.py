@@ -19,10 +19,16 @@ search stays on the branch. Test functions, continuous along a branch:
   branch does not fold (a fold passes a multiplier through +1 too);
 - Neimark-Sacker: ``|m| - 1`` of the complex pair nearest the unit circle, where the number of
   complex multipliers outside it changes;
-- grazing: the largest and the smallest value of each switching function over the orbit (the
-  orbit starts or stops touching that surface where one of them is zero). A second touch
-  within one period (a local extremum reaching the surface while another is beyond it) is not
-  located: the branch shows it as a corner.
+- grazing: the value of each local extremum of each switching function over the orbit, every
+  strike (:class:`Strike`), not only the largest: the orbit starts or stops touching that
+  surface there where one is zero. A strike is followed from one point of the branch to the
+  next by phase (each the other's nearest local extremum of its kind); one born or dying in a
+  step (with a neighbouring extremum of the other kind) has no partner and no test there, and
+  where the global extremum changes sign without a matched strike doing so, the global
+  extremum is the test. Strikes of equal values (mirror images on a symmetric orbit) graze
+  together and are located once. Where no other strike of that switching function is beyond
+  the surface the search runs on the smooth system held on the piece where the orbit does not
+  touch it; otherwise (a second strike grazing while another is deep) on the piecewise system.
 """
 
 from __future__ import annotations
@@ -115,7 +121,9 @@ class SpecialPoint:
     the bracket). ``stable_before``/``stable_after``: stability of the branch on either side,
     in branch order. ``turn``: for folds, whether the parameter has a ``"minimum"`` or a
     ``"maximum"`` there. ``switching_function``/``extremum``: for grazing, which switching
-    function reaches zero and whether at its ``"max"`` or ``"min"`` over the orbit.
+    function reaches zero and whether at a ``"max"`` or a ``"min"`` over the orbit;
+    ``switching_name``, ``strike``, ``phase`` and ``side``: that local extremum's
+    :class:`Strike` (its function's name, its ordinal, phase and side) on the located orbit.
     """
 
     kind: str
@@ -127,6 +135,10 @@ class SpecialPoint:
     turn: str | None = None
     switching_function: int | None = None
     extremum: str | None = None
+    switching_name: str | None = None
+    strike: int | None = None
+    phase: float | None = None
+    side: int | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -139,7 +151,36 @@ class SpecialPoint:
             "turn": self.turn,
             "switching_function": self.switching_function,
             "extremum": self.extremum,
+            "switching_name": self.switching_name,
+            "strike": self.strike,
+            "phase": self.phase,
+            "side": self.side,
         }
+
+
+@dataclass(frozen=True)
+class Strike:
+    """One local extremum of a switching function over an orbit: a ``"max"`` (the orbit
+    approaches the surface from below: a strike where it is positive) or a ``"min"``.
+
+    ``phase``: its time after the orbit's state ``x0`` over the period, in [0, 1); ``value``:
+    the switching function there (refined where near zero). ``ordinal``: 1 for the deepest of
+    its kind (the largest max, the smallest min; of equal ones the earliest), then 2, 3, ... in
+    time order after it. ``side``: the sign (+1, -1) at it of the state component the system
+    names for that switching function (:attr:`System.switch_sides`), 0 where it names none.
+    """
+
+    switching_function: int
+    extremum: str
+    phase: float
+    value: float
+    ordinal: int
+    side: int
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"switching_function": self.switching_function, "extremum": self.extremum,
+                "phase": self.phase, "value": self.value, "ordinal": self.ordinal,
+                "side": self.side}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -151,7 +192,9 @@ class OrbitPoint(DeprecatedPeaks):
     squares. ``amplitudes`` (n,): max ``|x_i|`` over the orbit; ``orbit`` (m, n): samples over one
     period; ``crossings``: the orbit's crossings of the continuation's section over one period
     (empty without one); ``switching_extrema`` (n_switches, 2): the largest and smallest value
-    of each switching function over the orbit. ``special`` marks a located special point.
+    of each switching function over the orbit; ``switching_strikes``: every local extremum of
+    each (:class:`Strike`, by function, kind and phase). ``special`` marks a located special
+    point.
     """
 
     value: float  # the parameter
@@ -169,6 +212,7 @@ class OrbitPoint(DeprecatedPeaks):
     branch: int = 0
     newton_iterations: int = 0
     tangent_direction: float = 0.0  # d mu / ds along the branch
+    switching_strikes: tuple[Strike, ...] = ()
 
     @property
     def symmetric(self) -> bool:
@@ -193,6 +237,7 @@ class OrbitPoint(DeprecatedPeaks):
             "crossings": {"t": self.crossings.t.tolist(), "y": self.crossings.y.tolist(),
                           "section": self.crossings.section.tolist()},
             "switching_extrema": self.switching_extrema.tolist(),
+            "switching_strikes": [strike.as_dict() for strike in self.switching_strikes],
             "special": None if self.special is None else self.special.as_dict(),
             "branch": self.branch,
             "newton_iterations": self.newton_iterations,
@@ -232,38 +277,69 @@ def _orbit_samples(context: _Context, x0: Vector, T: float, mu: float) -> Trajec
                                sample_rate=context.settings.samples_per_orbit / T)  # fmt: skip
 
 
-def _switching_extrema(context: _Context, samples: NDArray[np.float64], T: float,
-                       mu: float) -> NDArray[np.float64]:  # fmt: skip
-    """(n_switches, 2): max and min of each switching function over the orbit, refined where
-    one of them is near zero (its sign decides whether the orbit touches the surface)."""
-    system = context.shooting.system
+# A local extremum within this fraction of its switching function's spread over the orbit
+# from zero is refined between the samples (its sign decides whether the orbit touches there).
+_NEAR_SURFACE = 0.05
+
+
+def switching_strikes(shooting: Shooting, samples: NDArray[np.float64], T: float,
+                      mu: float) -> tuple[tuple[Strike, ...], NDArray[np.float64]]:  # fmt: skip
+    """Every local extremum of each switching function over the orbit sampled by ``samples``
+    (m + 1, n: equal steps over the period ``T``, the last closing it), as :class:`Strike` s,
+    and ``switching_extrema`` (n_switches, 2): the largest and smallest value of each. Those
+    near zero are refined between the samples on the flow."""
+    system = shooting.system
     if not system.n_switches or system.switches is None:
-        return np.zeros((0, 2))
-    p = context.shooting.vector(mu)
-    cyclic = samples[:-1]  # the last sample closes the period
+        return (), np.zeros((0, 2))
+    p = shooting.vector(mu)
+    cyclic = samples[:-1]
+    m = len(cyclic)
     values = system.evaluate_switches_along(cyclic, p)
-    dt = T / context.settings.samples_per_orbit
-    extrema = np.zeros((system.n_switches, 2))
+    dt = T / m
+    strikes: list[Strike] = []
+    extrema = np.stack([values.max(axis=0), values.min(axis=0)], axis=1)
     for j in range(system.n_switches):
         column = values[:, j]
         spread = float(column.max() - column.min())
-        for side, sign in ((0, 1.0), (1, -1.0)):
-            k = int(np.argmax(sign * column))
-            extrema[j, side] = column[k]
-            if abs(column[k]) > 0.05 * spread or spread == 0.0:
-                continue  # far from zero: the samples decide the sign
-            start = cyclic[k - 1]
+        if spread == 0.0:
+            continue
+        component = system.switch_sides[j] if j < len(system.switch_sides) else None
+        for side, (name, sign) in enumerate((("max", 1.0), ("min", -1.0))):
+            signed = sign * column
+            peaks = np.flatnonzero((signed >= np.roll(signed, 1)) & (signed > np.roll(signed, -1)))
+            found = []
+            for k in peaks:
+                time, value = float(k * dt), float(column[k])
+                if abs(value) <= _NEAR_SURFACE * spread:
+                    time, value = _refined(shooting, cyclic[k - 1], (k - 1) * dt, dt, mu, j, sign)
+                    value = sign * max(sign * float(column[k]), sign * value)
+                found.append((float(time / T % 1.0), value, k))
+            deepest = max(range(len(found)), key=lambda i: (sign * found[i][1], -found[i][0]))
+            order = sorted(range(len(found)), key=lambda i: (found[i][0] - found[deepest][0]) % 1)
+            for ordinal, i in enumerate(order, start=1):
+                phase, value, k = found[i]
+                there = 0 if component is None else int(np.sign(cyclic[k][component]))
+                strikes.append(Strike(j, name, phase, value, ordinal, there))
+            extrema[j, side] = sign * max(sign * value for _, value, _ in found)
+    strikes.sort(key=lambda s: (s.switching_function, s.extremum != "max", s.phase))
+    return tuple(strikes), extrema
 
-            def value(tau: float, start: Vector = start, j: int = j, sign: float = sign) -> float:
-                end = start if tau <= 0 else context.shooting.flow(start, tau, mu)
-                return -sign * float(system.evaluate_switches(end, p)[j])
 
-            from scipy.optimize import minimize_scalar  # (here: its import takes most of a second)
+def _refined(shooting: Shooting, start: Vector, t_start: float, dt: float, mu: float, j: int,
+             sign: float) -> tuple[float, float]:  # fmt: skip
+    """The time and value of the extremum of switching function ``j`` (a max for ``sign`` 1,
+    a min for -1) within two sample steps ``dt`` after the state ``start`` at ``t_start``."""
+    from scipy.optimize import minimize_scalar  # (here: its import takes most of a second)
 
-            best = minimize_scalar(value, bounds=(0.0, 2 * dt), method="bounded",
-                                   options={"xatol": 1e-9 * dt})  # fmt: skip
-            extrema[j, side] = sign * max(sign * column[k], -float(best.fun))
-    return extrema
+    p = shooting.vector(mu)
+
+    def value(tau: float) -> float:
+        end = start if tau <= 0 else shooting.flow(start, tau, mu)
+        return -sign * float(shooting.system.evaluate_switches(end, p)[j])
+
+    best = minimize_scalar(value, bounds=(0.0, 2 * dt), method="bounded",
+                           options={"xatol": 1e-9 * dt})  # fmt: skip
+    return t_start + float(best.x), -sign * float(best.fun)
 
 
 def _build_point(context: _Context, corrected: Corrected, direction: float,
@@ -278,6 +354,7 @@ def _build_point(context: _Context, corrected: Corrected, direction: float,
     trivial = float(np.min(np.abs(eigenvalues - 1.0)))
     others = nontrivial(eigenvalues)
     trajectory = _orbit_samples(context, x0, T, mu)
+    strikes, extrema = switching_strikes(shooting, trajectory.y, T, mu)
     return OrbitPoint(
         value=mu,
         state=x0.copy(),
@@ -289,7 +366,8 @@ def _build_point(context: _Context, corrected: Corrected, direction: float,
         amplitudes=trajectory.amplitudes,
         orbit=trajectory.y,
         crossings=trajectory.crossings,
-        switching_extrema=_switching_extrema(context, trajectory.y, T, mu),
+        switching_extrema=extrema,
+        switching_strikes=strikes,
         special=special,
         branch=context.branch,
         newton_iterations=corrected.iterations,
@@ -352,6 +430,51 @@ def _grazing_test(j: int, side: int) -> Callable[[_Node], float]:
     return test
 
 
+def _phase_gap(a: float, b: float) -> float:
+    """The distance of two phases on the circle [0, 1)."""
+    d = abs(a - b) % 1.0
+    return min(d, 1.0 - d)
+
+
+def _of_kind(point: OrbitPoint, j: int, extremum: str) -> list[Strike]:
+    return [s for s in point.switching_strikes
+            if s.switching_function == j and s.extremum == extremum]  # fmt: skip
+
+
+def _matched(before: list[Strike], after: list[Strike]) -> list[tuple[Strike, Strike]]:
+    """The strikes of one function and kind at consecutive points that are the same strike:
+    each the other's nearest in phase. A strike with no partner was born or died between
+    them (a local extremum born with a neighbour of the other kind)."""
+
+    def nearest(s: Strike, among: list[Strike]) -> Strike:
+        return min(among, key=lambda o: _phase_gap(s.phase, o.phase))
+
+    if not before or not after:
+        return []
+    return [(s, o) for s in before if nearest(nearest(s, after), before) is s
+            for o in [nearest(s, after)]]  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _Track:
+    """Follows one strike along trial points: the strike of its function and kind nearest in
+    phase to ``phase``; its value is the test function of that grazing."""
+
+    switching_function: int
+    extremum: str
+    phase: float
+
+    def find(self, node: _Node) -> Strike | None:
+        strikes = _of_kind(node.point, self.switching_function, self.extremum)
+        if not strikes:
+            return None
+        return min(strikes, key=lambda s: _phase_gap(s.phase, self.phase))
+
+    def __call__(self, node: _Node) -> float:
+        strike = self.find(node)
+        return math.nan if strike is None else strike.value
+
+
 @dataclass(frozen=True)
 class _Event:
     kind: str
@@ -359,6 +482,45 @@ class _Event:
     description: str
     switching_function: int | None = None
     extremum: str | None = None
+    alone: bool = True  # grazing: no other strike of its kind beyond the surface at either end
+
+
+def _same(u: float, v: float) -> bool:
+    """Whether two strikes' values are equal but for rounding: mirror images of each other."""
+    return math.isclose(u, v, rel_tol=1e-6)
+
+
+def _grazing_events(a: _Node, b: _Node, j: int) -> list[_Event]:
+    """The grazings of switching function ``j`` between ``a`` and ``b``: each strike (local
+    extremum) matched between them whose value changes sign; strikes of equal values at both
+    ends (mirror images on a symmetric orbit) count once, the lowest ordinal. Where the global
+    extremum changes sign but no matched strike does (a strike born in the step), the global
+    extremum is the test, as over the whole orbit."""
+    found: list[_Event] = []
+    for side, (name, sign) in enumerate((("max", 1.0), ("min", -1.0))):
+        before, after = _of_kind(a.point, j, name), _of_kind(b.point, j, name)
+        seen: list[tuple[float, float]] = []
+        pairs = sorted(_matched(before, after), key=lambda pair: pair[0].ordinal)
+        for s, o in pairs:
+            if not s.value * o.value < 0:
+                continue
+            if any(_same(s.value, u) and _same(o.value, v) for u, v in seen):
+                continue
+            seen.append((s.value, o.value))
+            # Apart from the surface elsewhere (but for its mirror image, grazing with it)?
+            others = [*(x for x in before if not _same(x.value, s.value)),
+                      *(x for x in after if not _same(x.value, o.value))]  # fmt: skip
+            alone = all(sign * x.value < 0 for x in others)
+            middle = (s.phase + 0.5 * ((o.phase - s.phase + 0.5) % 1.0 - 0.5)) % 1.0
+            description = (f"strike {s.ordinal} (the {name} at phase {s.phase:.4f}) of "
+                           f"switching function {j} over the orbit")  # fmt: skip
+            found.append(_Event(GRAZING, _Track(j, name, middle), description, j, name, alone))
+        test = _grazing_test(j, side)
+        fa, fb = test(a), test(b)
+        if not seen and fa * fb < 0:
+            found.append(_Event(GRAZING, test, f"the {name} of switching function {j} over the "
+                                "orbit", j, name))  # fmt: skip
+    return found
 
 
 def _events(context: _Context, a: _Node, b: _Node) -> list[_Event]:
@@ -387,11 +549,7 @@ def _events(context: _Context, a: _Node, b: _Node) -> list[_Event]:
         found.append(_Event(NEIMARK_SACKER, _neimark_sacker_test,
                             "a complex pair of multipliers through the unit circle"))  # fmt: skip
     for j in range(a.point.switching_extrema.shape[0] if context.settings.locate_grazing else 0):
-        for side, name in ((0, "max"), (1, "min")):
-            test = _grazing_test(j, side)
-            if changes(test):
-                found.append(_Event(GRAZING, test, f"the {name} of switching function {j} "
-                                    "over the orbit", j, name))  # fmt: skip
+        found.extend(_grazing_events(a, b, j))
     return found
 
 
@@ -484,10 +642,12 @@ def _special_point(context: _Context, a: _Node, b: _Node, event: _Event) -> _Spe
     """The located special point as a node whose point carries its :class:`SpecialPoint`, and
     its position on the chord."""
     where = context
-    if event.kind == GRAZING:
+    if event.kind == GRAZING and event.alone:
         # Across a stiff contact the orbit map is barely smooth: locate the grazing orbit on
         # the smooth system whose piece is held as on the side where the orbit does not touch
-        # that surface (it is an orbit of both: it touches with zero penetration).
+        # that surface (it is an orbit of both: it touches with zero penetration). Not where
+        # another strike is beyond the surface: the orbit needs both pieces, and the search
+        # runs on the piecewise system (continuous in the parameter, smooth on either side).
         assert event.switching_function is not None
         f_a = event.test(a)
         apart = f_a < 0 if event.extremum == "max" else f_a > 0  # a does not touch
@@ -499,15 +659,35 @@ def _special_point(context: _Context, a: _Node, b: _Node, event: _Event) -> _Spe
     if event.kind == FOLD:
         turn = "maximum" if a.tangent[-1] > 0 else "minimum"
     how = "Illinois on the chord" if refined else "not refined (bracket of the step)"
+    strike = _located_strike(node, event)
+    names = context.shooting.system.switch_names
     special = SpecialPoint(
         kind=event.kind, precision=float(width), located_by=f"{event.description}: {how}",
         refined=bool(refined), stable_before=a.point.stable, stable_after=b.point.stable,
         turn=turn,
         switching_function=event.switching_function, extremum=event.extremum,
+        switching_name=None if strike is None or strike.switching_function >= len(names)
+        else names[strike.switching_function],
+        strike=None if strike is None else strike.ordinal,
+        phase=None if strike is None else strike.phase,
+        side=None if strike is None else strike.side,
     )  # fmt: skip
     position = float(np.linalg.norm(node.z - a.z)) / max(float(np.linalg.norm(b.z - a.z)), 1e-300)
     located = _Node(node.corrected, replace(node.point, special=special), node.tangent)
     return _SpecialNode(position, located)
+
+
+def _located_strike(node: _Node, event: _Event) -> Strike | None:
+    """The strike that grazes at the located orbit ``node``: the one followed, or for the
+    global extremum its deepest (ordinal 1)."""
+    if event.kind != GRAZING:
+        return None
+    if isinstance(event.test, _Track):
+        return event.test.find(node)
+    assert event.switching_function is not None and event.extremum is not None
+    deepest = [s for s in _of_kind(node.point, event.switching_function, event.extremum)
+               if s.ordinal == 1]  # fmt: skip
+    return deepest[0] if deepest else None
 
 
 class CycleGuess(NamedTuple):

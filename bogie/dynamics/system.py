@@ -123,6 +123,10 @@ class System:
     jacobian: Any = None  # numba CFunc of SYSTEM_FUNCTION writing n * n values, or None
     switches: Any = None  # numba CFunc of SYSTEM_FUNCTION writing n_switches values, or None
     n_switches: int = 0
+    # Per switching function (optional): a name, and the index of the state component whose
+    # sign at a strike names the side of the surface struck (a flange: left or right).
+    switch_names: tuple[str, ...] = ()
+    switch_sides: tuple[int, ...] = ()
     symmetry: NDArray[np.float64] | None = field(default=None, repr=False)
     variational: Any = None  # numba CFunc of SYSTEM_FUNCTION on [x, v_1..v_k], or None
     # "package.module:NAME" of this object, so that it pickles by reference (compiled functions

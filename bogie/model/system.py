@@ -18,6 +18,10 @@ from bogie.model.layout import STATE_INDEX as STATE_INDEX  # re-exported
 from bogie.model.layout import state as state  # re-exported
 from bogie.model.params import BogieParams
 
+# The switching functions yw_i^2 - eta^2: the flanges of wheelset i, the side by the sign of yw_i.
+SWITCH_NAMES = ("flange of wheelset 1 (yw1^2 - eta^2)", "flange of wheelset 2 (yw2^2 - eta^2)")
+SWITCH_SIDES = (STATE_INDEX["yw1"], STATE_INDEX["yw2"])
+
 BOGIE = System(
     name="bogie",
     state_names=STATE_NAMES,
@@ -25,6 +29,8 @@ BOGIE = System(
     jacobian=bogie_jacobian,
     switches=bogie_switches,
     n_switches=2,
+    switch_names=SWITCH_NAMES,
+    switch_sides=SWITCH_SIDES,
     symmetry=-np.eye(len(STATE_NAMES)),
     variational=bogie_variational,
     importable_as="bogie.model.system:BOGIE",
@@ -39,6 +45,8 @@ BOGIE_COMPLEX_STEP = System(
     jacobian=bogie_jacobian_complex_step,
     switches=bogie_switches,
     n_switches=2,
+    switch_names=SWITCH_NAMES,
+    switch_sides=SWITCH_SIDES,
     symmetry=-np.eye(len(STATE_NAMES)),
     variational=bogie_variational_complex_step,
     importable_as="bogie.model.system:BOGIE_COMPLEX_STEP",

@@ -17,8 +17,11 @@ Records:
   "multipliers", "half_multipliers", "trivial_multiplier_error", "max_abs_yw1" [m] (exact:
   at the zeros of dyw1), "peaks" (max |x_i| at the samples), "state", "sigma1_yt",
   "sigma2_yt" [m] (the orbit's Sigma1 and Sigma2 points, as in a sweep), "switching_extrema",
-  "special": null or {"kind", "label", "precision" [m/s], "located_by", "refined",
-  "stable_before", "stable_after", "turn", "switching_function", "extremum"},
+  "switching_strikes" (every local extremum of each switching function: [{"switching_function",
+  "extremum", "phase", "value" [m^2], "ordinal", "side"}], see
+  :class:`bogie.dynamics.periodic.Strike`), "special": null or {"kind", "label", "precision"
+  [m/s], "located_by", "refined", "stable_before", "stable_after", "turn", "switching_function",
+  "extremum", "switching_name", "strike", "phase", "side"},
   "newton_iterations", "orbit_yw1" [m], "orbit_dyw1" [m/s]}`` per point, special points
   included as points of their own;
 - ``{"type": "branch_end", "branch", "points", "reason"}`` when it ends.
@@ -193,9 +196,20 @@ def continuation_document(
     }
 
 
+def _strike_name(special: Record) -> str | None:
+    """Which strike grazes, in words (None for the other kinds, and in documents written before
+    strikes were named)."""
+    if special.get("strike") is None:
+        return None
+    side = {1: "+", -1: "-"}.get(special.get("side") or 0, "?")
+    name = special.get("switching_name") or f"switching function {special['switching_function']}"
+    return f"{name}, strike {special['strike']}, side {side}"
+
+
 def special_points_table(orbits: Iterable[Record]) -> list[Record]:
     """One row per special point of the orbit records: label, kind, branch, speed and its
-    precision, period, max |yw1|, the multiplier of largest modulus and how it was located."""
+    precision, period, max |yw1|, the multiplier of largest modulus, how it was located and,
+    for a grazing, which strike of which flange."""
     rows = []
     for r in orbits:
         special = r.get("special")
@@ -209,5 +223,6 @@ def special_points_table(orbits: Iterable[Record]) -> list[Record]:
             "stable_after": special["stable_after"], "refined": special["refined"],
             "leading_multiplier": [leading.real, leading.imag],
             "located_by": special["located_by"],
+            "strike": _strike_name(special),
         })  # fmt: skip
     return rows

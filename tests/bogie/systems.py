@@ -587,3 +587,87 @@ GRAZER = System(
     symmetry=-np.eye(2),
     variational=grazer_variational,
 )
+
+
+@njit(cache=True)
+def _striker(y, p, out):  # type: ignore[no-untyped-def]
+    """A damped oscillator between stiff stops at |x| = 1, driven by a stable unit cycle
+    (c, s) = (cos t, sin t): state (c, s, x, v), p = [mu, K, gamma, b] (+ the integrator's piece
+    flag). x'' + gamma x' + x = F - K (x -+ 1) beyond the stops, with F chosen so that the free
+    response is x = mu (cos t + b cos 2t): for 0 < b < 1/4 it strikes the upper stop at t = 0
+    (x = mu (1 + b)) and the lower one at t = pi (x = -mu (1 - b)), so the first contact
+    begins at mu = 1 / (1 + b) exactly; the second grazes where the first is deep."""
+    c, s, x, v = y[0], y[1], y[2], y[3]
+    mu, gamma, b = p[0], p[2], p[3]
+    r2 = c * c + s * s
+    touching = p[4] > 0.5 if p.size > 4 else x * x >= 1.0
+    stop = 0.0
+    if touching:
+        stop = p[1] * (x - 1.0) if x >= 0.0 else p[1] * (x + 1.0)
+    force = mu * (-3.0 * b * (c * c - s * s) - gamma * s * (1.0 + 4.0 * b * c))
+    out[0] = c * (1.0 - r2) - s
+    out[1] = s * (1.0 - r2) + c
+    out[2] = v
+    out[3] = -x - gamma * v + force - stop
+
+
+@njit(cache=True)
+def _striker_jacobian(y, p, out):  # type: ignore[no-untyped-def]
+    c, s, x = y[0], y[1], y[2]
+    mu, gamma, b = p[0], p[2], p[3]
+    r2 = c * c + s * s
+    touching = p[4] > 0.5 if p.size > 4 else x * x >= 1.0
+    out[:, :] = 0.0
+    out[0, 0] = 1.0 - r2 - 2.0 * c * c
+    out[0, 1] = -2.0 * c * s - 1.0
+    out[1, 0] = -2.0 * c * s + 1.0
+    out[1, 1] = 1.0 - r2 - 2.0 * s * s
+    out[2, 3] = 1.0
+    out[3, 0] = mu * (-6.0 * b * c - 4.0 * b * gamma * s)
+    out[3, 1] = mu * (6.0 * b * s - gamma * (1.0 + 4.0 * b * c))
+    out[3, 2] = -1.0 - (p[1] if touching else 0.0)
+    out[3, 3] = -gamma
+
+
+@njit(cache=True)
+def _striker_variational(y, p, out):  # type: ignore[no-untyped-def]
+    n = 4
+    _striker(y[:n], p, out[:n])
+    J = np.empty((n, n))
+    _striker_jacobian(y[:n], p, J)
+    for j in range(y.size // n - 1):
+        start = n * (j + 1)
+        out[start : start + n] = J @ y[start : start + n]
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def striker_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _striker(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def striker_jacobian(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _striker_jacobian(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def striker_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _striker_variational(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def striker_switches(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    out[0] = y[2] * y[2] - 1.0
+
+
+STRIKER = System(
+    name="striker",
+    state_names=("c", "s", "x", "v"),
+    rhs=striker_rhs,
+    jacobian=striker_jacobian,
+    switches=striker_switches,
+    n_switches=1,
+    switch_names=("stops (x^2 - 1)",),
+    switch_sides=(2,),  # x: +1 the upper stop, -1 the lower
+    variational=striker_variational,
+)

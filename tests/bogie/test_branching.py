@@ -1,6 +1,7 @@
 """Special points located as regular points of the right problem, and the branches started
 there, on systems whose answers are known exactly: a symmetry-breaking pitchfork of cycles, a
-period-doubling cascade, a grazing of a switching surface."""
+period-doubling cascade, a grazing of a switching surface, a grazing at the second strike of
+an orbit that is deep in contact at its first."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 from bogie.dynamics.branching import BranchEnd, BranchStart, follow_tree
 from bogie.dynamics.periodic import (
@@ -20,7 +23,7 @@ from bogie.dynamics.periodic import (
     start_from_guess,
 )
 from bogie.errors import InputError
-from tests.bogie.systems import CASCADE, GRAZER, SYMMETRY_BREAKER
+from tests.bogie.systems import CASCADE, GRAZER, STRIKER, SYMMETRY_BREAKER
 
 
 def _tree(records: list[OrbitPoint | BranchStart | BranchEnd]) -> tuple[
@@ -134,6 +137,99 @@ def test_grazing_is_located_on_the_smooth_side() -> None:
     beyond = [q for q in points if q.value > eta**2 + 0.02]
     assert beyond and all(q.amplitudes[0] < math.sqrt(q.value) - 1e-4 for q in beyond)
     assert all(q.switching_extrema[0, 0] > 0 for q in beyond)
+
+
+# STRIKER: stops of stiffness K, damping GAMMA, the driven response mu (cos t + B cos 2t).
+K, GAMMA, B = 20.0, 1.0, 0.2
+
+
+def _striker_field(mu: float, piece: int):  # type: ignore[no-untyped-def]
+    """STRIKER's oscillator driven by (cos t, sin t), on one piece: 0 free, +1 / -1 on the
+    upper / lower stop (a smooth field: solve_ivp's steps never cross a kink)."""
+
+    def f(t: float, y: np.ndarray) -> list[float]:
+        x, v = y
+        c, s = math.cos(t), math.sin(t)
+        force = mu * (-3 * B * (c * c - s * s) - GAMMA * s * (1 + 4 * B * c))
+        return [v, -x - GAMMA * v + force - K * abs(piece) * (x - piece)]
+
+    return f
+
+
+def _deepest_lower_strike(mu: float) -> float:
+    """x^2 - 1 at the orbit's smallest x, by a slow reference independent of the engine: the
+    forcing period's map by solve_ivp piece by piece (each ended on its boundary, an event),
+    iterated onto the stable cycle; the turning points (v = 0) are events too."""
+
+    def boundary(level: float, direction: float):  # type: ignore[no-untyped-def]
+        def event(t: float, y: np.ndarray) -> float:
+            return float(y[0] - level)
+
+        event.terminal, event.direction = True, direction  # type: ignore[attr-defined]
+        return event
+
+    def turning(t: float, y: np.ndarray) -> float:
+        return float(y[1])
+
+    exits = {0: [boundary(1.0, 1.0), boundary(-1.0, -1.0)], 1: [boundary(1.0, -1.0)],
+             -1: [boundary(-1.0, 1.0)]}  # fmt: skip
+    y = np.array([mu * (1 + B), 0.0])
+    turns: list[float] = []
+    for _ in range(60):
+        t, start, piece, turns = 0.0, y, 1 if y[0] > 1 else 0, []
+        while t < 2 * math.pi:
+            r = solve_ivp(_striker_field(mu, piece), (t, 2 * math.pi), start, method="DOP853",
+                          rtol=1e-13, atol=1e-14, events=[*exits[piece], turning])  # fmt: skip
+            turns.extend(float(state[0]) for state in r.y_events[-1])
+            if r.status == 1:
+                k = next(i for i, e in enumerate(r.t_events[:-1]) if len(e))
+                t, start = float(r.t_events[k][0]), r.y_events[k][0]
+                piece = 0 if piece else (1 if start[0] > 0 else -1)
+            else:
+                t, start = 2 * math.pi, r.y[:, -1]
+        converged = float(np.max(np.abs(start - y))) < 1e-14
+        y = start
+        if converged:
+            break
+    return min(turns) ** 2 - 1.0
+
+
+def test_a_grazing_second_strike_is_located_while_the_first_is_deep() -> None:
+    # Free, the orbit strikes the upper stop (x = mu (1 + B)) and half a period later the lower
+    # one (x = -mu (1 - B)): the first grazes at mu = 1 / (1 + B) exactly; beyond, it presses
+    # on the upper stop, and the second strike grazes (found by the slow reference) while the
+    # first is deep.
+    p = [0.7, K, GAMMA, B]
+    guess = np.array([1.0, 0.0, 0.7 * (1 + B), 0.0])
+    settings = OrbitSettings(ds=0.02, ds_max=0.05, max_points=60, mu_max=1.6,
+                             special_tol=1e-9)  # fmt: skip
+    points = list(continue_orbits(STRIKER, p, 0, guess, 2 * math.pi, 0.7,
+                                  second=(guess * [1, 1, 0.71 / 0.7, 1], 0.71), state_scale=1.0,
+                                  settings=settings))  # fmt: skip
+    grazing = [q for q in points if q.special is not None and q.special.kind == GRAZING]
+    assert [q.special.strike for q in grazing if q.special] == [1, 2]
+    first, second = grazing
+    assert first.value == pytest.approx(1 / (1 + B), abs=1e-9)
+    expected = brentq(_deepest_lower_strike, 1.0, 1.06, xtol=1e-13)
+    assert second.value == pytest.approx(expected, abs=1e-8)
+    for g, side in ((first, 1), (second, -1)):
+        assert g.special is not None and g.special.refined and g.special.precision <= 1e-8
+        assert g.special.switching_function == 0 and g.special.extremum == "max"
+        assert g.special.side == side and g.special.switching_name == "stops (x^2 - 1)"
+        assert g.as_dict()["special"]["strike"] == g.special.strike
+    # At the second grazing the first strike is deep in the upper stop; the grazing one
+    # touches the lower one with zero penetration.
+    strikes = {s.ordinal: s for s in second.switching_strikes if s.extremum == "max"}
+    assert strikes[1].value > 0.3 and strikes[1].side == 1
+    assert abs(strikes[2].value) < 1e-9 and strikes[2].side == -1
+    assert second.special is not None and strikes[2].phase == second.special.phase
+    # The branch goes on past it, pressing on both stops; a third local max born further on
+    # (below the surface, with a neighbouring min) is no grazing.
+    assert max(q.value for q in points) > 1.5
+    assert any(len([s for s in q.switching_strikes if s.extremum == "max"]) == 3
+               for q in points)  # fmt: skip
+    assert all(s.value > 0 for q in points if q.value > second.value + 0.01
+               for s in q.switching_strikes if s.extremum == "max" and s.ordinal < 3)  # fmt: skip
 
 
 def test_unknown_switch_is_refused() -> None:
