@@ -165,9 +165,10 @@ class Strike:
 
     ``phase``: its time after the orbit's state ``x0`` over the period, in [0, 1); ``value``:
     the switching function there (refined where near zero). ``ordinal``: 1 for the deepest of
-    its kind (the largest max, the smallest min; of equal ones the earliest), then 2, 3, ... in
-    time order after it. ``side``: the sign (+1, -1) at it of the state component the system
-    names for that switching function (:attr:`System.switch_sides`), 0 where it names none.
+    its kind (the largest max, the smallest min; of equal ones, mirror images on a symmetric
+    orbit, the earliest), then 2, 3, ... in time order after it. ``side``: the sign (+1, -1)
+    at it of the state component the system names for that switching function
+    (:attr:`System.switch_sides`), 0 where it names none.
     """
 
     switching_function: int
@@ -282,6 +283,11 @@ def _orbit_samples(context: _Context, x0: Vector, T: float, mu: float) -> Trajec
 _NEAR_SURFACE = 0.05
 
 
+def _same(u: float, v: float) -> bool:
+    """Whether two strikes' values are equal but for rounding: mirror images of each other."""
+    return math.isclose(u, v, rel_tol=1e-6)
+
+
 def switching_strikes(shooting: Shooting, samples: NDArray[np.float64], T: float,
                       mu: float) -> tuple[tuple[Strike, ...], NDArray[np.float64]]:  # fmt: skip
     """Every local extremum of each switching function over the orbit sampled by ``samples``
@@ -314,7 +320,9 @@ def switching_strikes(shooting: Shooting, samples: NDArray[np.float64], T: float
                     time, value = _refined(shooting, cyclic[k - 1], (k - 1) * dt, dt, mu, j, sign)
                     value = sign * max(sign * float(column[k]), sign * value)
                 found.append((float(time / T % 1.0), value, k))
-            deepest = max(range(len(found)), key=lambda i: (sign * found[i][1], -found[i][0]))
+            best = max(sign * value for _, value, _ in found)
+            deepest = min((i for i in range(len(found)) if _same(sign * found[i][1], best)),
+                          key=lambda i: found[i][0])  # fmt: skip
             order = sorted(range(len(found)), key=lambda i: (found[i][0] - found[deepest][0]) % 1)
             for ordinal, i in enumerate(order, start=1):
                 phase, value, k = found[i]
@@ -483,11 +491,6 @@ class _Event:
     switching_function: int | None = None
     extremum: str | None = None
     alone: bool = True  # grazing: no other strike of its kind beyond the surface at either end
-
-
-def _same(u: float, v: float) -> bool:
-    """Whether two strikes' values are equal but for rounding: mirror images of each other."""
-    return math.isclose(u, v, rel_tol=1e-6)
 
 
 def _grazing_events(a: _Node, b: _Node, j: int) -> list[_Event]:
