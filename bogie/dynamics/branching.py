@@ -31,6 +31,7 @@ from bogie.dynamics.periodic import (
     Start,
     follow_branch,
     is_symmetric_orbit,
+    nearest_strike,
     switching_strikes,
 )
 from bogie.dynamics.shooting import Shooting, Vector, null_tangent
@@ -176,11 +177,22 @@ def mirror_point(point: OrbitPoint, shooting: Shooting, section: Section | None,
     trajectory = shooting.trajectory(shooting.system, state, T, mu, sample_rate=samples / T,
                                      section=section)  # fmt: skip
     strikes, extrema = switching_strikes(shooting, trajectory.y, T, mu)
-    return replace(point, state=state, amplitudes=trajectory.amplitudes, orbit=trajectory.y,
-                   crossings=Crossings(trajectory.crossings.t, trajectory.crossings.y,
-                                       trajectory.crossings.section),
-                   switching_extrema=extrema, switching_strikes=strikes,
-                   branch=branch)  # fmt: skip
+    mirrored = replace(point, state=state, amplitudes=trajectory.amplitudes, orbit=trajectory.y,
+                       crossings=Crossings(trajectory.crossings.t, trajectory.crossings.y,
+                                           trajectory.crossings.section),
+                       switching_extrema=extrema, switching_strikes=strikes,
+                       branch=branch)  # fmt: skip
+    special = point.special
+    if special is None or special.phase is None:
+        return mirrored
+    # A grazing strike: on the image it comes half a period earlier (on the mirror surface).
+    assert special.switching_function is not None and special.extremum is not None
+    strike = nearest_strike(mirrored, special.switching_function, special.extremum,
+                            (special.phase - 0.5) % 1.0)  # fmt: skip
+    if strike is None:
+        return mirrored
+    return replace(mirrored, special=replace(special, strike=strike.ordinal, phase=strike.phase,
+                                             side=strike.side))  # fmt: skip
 
 
 @dataclass

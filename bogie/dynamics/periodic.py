@@ -166,7 +166,9 @@ class Strike:
     ``phase``: its time after the orbit's state ``x0`` over the period, in [0, 1); ``value``:
     the switching function there (refined where near zero). ``ordinal``: 1 for the deepest of
     its kind (the largest max, the smallest min; of equal ones, mirror images on a symmetric
-    orbit, the earliest), then 2, 3, ... in time order after it. ``side``: the sign (+1, -1)
+    orbit, the earliest), then 2, 3, ... in time order after it; on a symmetric orbit (the
+    half-period map) a strike's mirror image half a period later has its ordinal (and the
+    other side). ``side``: the sign (+1, -1)
     at it of the state component the system names for that switching function
     (:attr:`System.switch_sides`), 0 where it names none.
     """
@@ -323,8 +325,14 @@ def switching_strikes(shooting: Shooting, samples: NDArray[np.float64], T: float
             best = max(sign * value for _, value, _ in found)
             deepest = min((i for i in range(len(found)) if _same(sign * found[i][1], best)),
                           key=lambda i: found[i][0])  # fmt: skip
-            order = sorted(range(len(found)), key=lambda i: (found[i][0] - found[deepest][0]) % 1)
-            for ordinal, i in enumerate(order, start=1):
+            after = {i: (found[i][0] - found[deepest][0]) % 1.0 for i in range(len(found))}
+            ordinals: dict[int, int] = {}
+            for i in sorted(after, key=after.__getitem__):
+                # On a symmetric orbit a strike half a period after another is its mirror image.
+                mirror = [o for o in ordinals if shooting.symmetric
+                          and abs(after[i] - after[o] - 0.5) <= 1.0 / m]  # fmt: skip
+                ordinals[i] = ordinals[mirror[0]] if mirror else len(set(ordinals.values())) + 1
+            for i, ordinal in ordinals.items():
                 phase, value, k = found[i]
                 there = 0 if component is None else int(np.sign(cyclic[k][component]))
                 strikes.append(Strike(j, name, phase, value, ordinal, there))
@@ -449,6 +457,13 @@ def _of_kind(point: OrbitPoint, j: int, extremum: str) -> list[Strike]:
             if s.switching_function == j and s.extremum == extremum]  # fmt: skip
 
 
+def nearest_strike(point: OrbitPoint, switching_function: int, extremum: str,
+                   phase: float) -> Strike | None:  # fmt: skip
+    """The strike of that switching function and kind on the orbit nearest to ``phase``."""
+    strikes = _of_kind(point, switching_function, extremum)
+    return min(strikes, key=lambda s: _phase_gap(s.phase, phase)) if strikes else None
+
+
 def _matched(before: list[Strike], after: list[Strike]) -> list[tuple[Strike, Strike]]:
     """The strikes of one function and kind at consecutive points that are the same strike:
     each the other's nearest in phase. A strike with no partner was born or died between
@@ -473,10 +488,7 @@ class _Track:
     phase: float
 
     def find(self, node: _Node) -> Strike | None:
-        strikes = _of_kind(node.point, self.switching_function, self.extremum)
-        if not strikes:
-            return None
-        return min(strikes, key=lambda s: _phase_gap(s.phase, self.phase))
+        return nearest_strike(node.point, self.switching_function, self.extremum, self.phase)
 
     def __call__(self, node: _Node) -> float:
         strike = self.find(node)

@@ -12,7 +12,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from bogie.dynamics.branching import BranchEnd, BranchStart, follow_tree
+from bogie.dynamics.branching import BranchEnd, BranchStart, follow_tree, mirror_point
 from bogie.dynamics.periodic import (
     GRAZING,
     PERIOD_DOUBLING,
@@ -133,6 +133,17 @@ def test_grazing_is_located_on_the_smooth_side() -> None:
     assert g.value == pytest.approx(eta**2, abs=1e-9)
     assert g.special.switching_function == 0 and g.special.extremum == "max"
     assert abs(g.switching_extrema[0, 0]) < 1e-9  # max x^2 - eta^2 over the orbit: it touches
+    # Both stops at once: the strike and its mirror image half a period later share ordinal 1.
+    maxima = [s for s in g.switching_strikes if s.extremum == "max"]
+    assert g.special.strike == 1 and [s.ordinal for s in maxima] == [1, 1]
+    assert abs(abs(maxima[0].phase - maxima[1].phase) - 0.5) < 1e-3
+    # Its R-image names the same strike, there half a period earlier (the other stop).
+    shooting = start_from_guess(GRAZER, p, 0, guess, 2 * math.pi, 0.16, state_scale=1.0,
+                                settings=settings).shooting  # fmt: skip
+    image = mirror_point(g, shooting, None, 1)
+    assert image.special is not None and image.special.strike == 1
+    assert image.special.phase == pytest.approx((g.special.phase - 0.5) % 1.0, abs=1e-3)
+    assert image.switching_extrema[0, 0] == pytest.approx(0.0, abs=1e-9)
     # Beyond it the cycle presses on the stops and is smaller than sqrt(mu).
     beyond = [q for q in points if q.value > eta**2 + 0.02]
     assert beyond and all(q.amplitudes[0] < math.sqrt(q.value) - 1e-4 for q in beyond)

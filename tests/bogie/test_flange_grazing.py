@@ -44,6 +44,11 @@ def test_the_leading_wheelsets_second_strike_grazes_near_84_6_m_s() -> None:
     assert special.switching_name is not None and "wheelset 1" in special.switching_name
     assert special.strike == 2 and special.side in (1, -1)
     assert g.symmetric
+    second = [s for s in g.switching_strikes
+              if s.switching_function == 0 and s.extremum == "max" and s.ordinal == 2]  # fmt: skip
+    assert sorted(s.side for s in second) == [-1, 1]  # one on each flange, half a period apart
+    assert abs(abs(second[0].phase - second[1].phase) - 0.5) < 1e-3
+    assert all(abs(s.value) < 1e-12 for s in second)  # [m^2]: eta^2 is 8.3e-5
     assert g.value == pytest.approx(84.59659, abs=1e-4)
     # The located orbit touches there with zero penetration (exact turning points of yw1, to
     # the integration's accuracy), while its first strike is deep in the flange (0.41 mm).
