@@ -142,6 +142,7 @@ def test_grazing_is_located_on_the_smooth_side() -> None:
                                 settings=settings).shooting  # fmt: skip
     image = mirror_point(g, shooting, None, 1)
     assert image.special is not None and image.special.strike == 1
+    assert g.special.phase is not None
     assert image.special.phase == pytest.approx((g.special.phase - 0.5) % 1.0, abs=1e-3)
     assert image.switching_extrema[0, 0] == pytest.approx(0.0, abs=1e-9)
     # Beyond it the cycle presses on the stops and is smaller than sqrt(mu).
