@@ -69,7 +69,11 @@ def table(document: dict) -> str:
         "m/s, located to the precision given (the width of the last bracket of the search); "
         "max |yw1| exact (at the zeros of dyw1); the multiplier of largest modulus of the full "
         "orbit. Branches: 0 the symmetric cycles from A (on the half-period map), 1 and its "
-        "mirror the asymmetric cycles born at D, then the doubled ones.",
+        "mirror the asymmetric cycles born at D, then the doubled ones. A grazing (G) names its "
+        "strike: the flange (the wheelset's switching function), the local maximum of it over "
+        "the period that reaches the flange (1 the deepest, 2, 3, ... in time order after it; "
+        "on a symmetric cycle the mirror image half a period later grazes with it) and the "
+        "side (the sign of the wheelset's yw there).",
         "",
         f"A (Hopf point of the zero solution): {hopf['value']:.9f} m/s, "
         f"{hopf['frequency_hz']:.6f} Hz, {hopf['hopf_type']} (l1 = {hopf['l1']:+.4g}).",
