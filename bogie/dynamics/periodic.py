@@ -507,24 +507,22 @@ class _Event:
 
 def _grazing_events(a: _Node, b: _Node, j: int) -> list[_Event]:
     """The grazings of switching function ``j`` between ``a`` and ``b``: each strike (local
-    extremum) matched between them whose value changes sign; strikes of equal values at both
-    ends (mirror images on a symmetric orbit) count once, the lowest ordinal. Where the global
+    extremum) matched between them whose value changes sign; a strike and its mirror image on
+    a symmetric orbit (one ordinal) count once, the earlier in phase. Where the global
     extremum changes sign but no matched strike does (a strike born in the step), the global
     extremum is the test, as over the whole orbit."""
     found: list[_Event] = []
     for side, (name, sign) in enumerate((("max", 1.0), ("min", -1.0))):
         before, after = _of_kind(a.point, j, name), _of_kind(b.point, j, name)
-        seen: list[tuple[float, float]] = []
-        pairs = sorted(_matched(before, after), key=lambda pair: pair[0].ordinal)
+        seen: set[int] = set()  # ordinals: a strike and its mirror image share one
+        pairs = sorted(_matched(before, after), key=lambda pair: pair[0].phase)
         for s, o in pairs:
-            if not s.value * o.value < 0:
+            if not s.value * o.value < 0 or s.ordinal in seen:
                 continue
-            if any(_same(s.value, u) and _same(o.value, v) for u, v in seen):
-                continue
-            seen.append((s.value, o.value))
+            seen.add(s.ordinal)
             # Apart from the surface elsewhere (but for its mirror image, grazing with it)?
-            others = [*(x for x in before if not _same(x.value, s.value)),
-                      *(x for x in after if not _same(x.value, o.value))]  # fmt: skip
+            others = [*(x for x in before if x.ordinal != s.ordinal),
+                      *(x for x in after if x.ordinal != o.ordinal)]  # fmt: skip
             alone = all(sign * x.value < 0 for x in others)
             middle = (s.phase + 0.5 * ((o.phase - s.phase + 0.5) % 1.0 - 0.5)) % 1.0
             description = (f"strike {s.ordinal} (the {name} at phase {s.phase:.4f}) of "
