@@ -14,7 +14,7 @@ import pytest
 
 from bogie import presets
 from bogie.dynamics.executors import ProcessExecutor
-from bogie.dynamics.sweep import SweepRecord, seam_distance, sweep_values
+from bogie.dynamics.sweep import SweepRecord, chunk_count, seam_distance, sweep_values
 from bogie.studies.sweep import bogie_sweep_spec, speed_grid
 
 pytestmark = pytest.mark.slow
@@ -71,9 +71,8 @@ def test_parallel_sweeps_follow_the_sequential_path(
     differences = {}
     for workers, pool in pools.items():
         records = list(sweep_values(spec, grid, direction, executor=pool))
-        assert {r.chunk for r in records} == set(
-            range(max(1, workers // (2 if direction == "both" else 1)))
-        )
+        chunks = chunk_count(workers, 2 if direction == "both" else 1)
+        assert {r.chunk for r in records} == set(range(chunks))
         differences[workers] = motion_differences(path, records)
     if any(differences.values()):
         decided = rounding_decided(preset, direction, path)
