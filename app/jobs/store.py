@@ -7,8 +7,9 @@ that a client reconnecting with ``Last-Event-ID: n`` gets exactly ``records_afte
 Every write is committed before the call returns: a process killed afterwards loses nothing.
 
 The SQLite store guards its file: one store (one server) at a time holds ``<database>.lock``
-beside the file the path resolves to (a second one refuses to start, :class:`StoreLocked`, also
-when given a symlink to the file or to its folder); a file that is not a database or fails
+beside the file the path resolves to, and a lock named by the file's device and inode in the
+temporary folder (a second one refuses to start, :class:`StoreLocked`, also when given a
+symlink to the file or to its folder, or a hard link to it); a file that is not a database or fails
 ``PRAGMA quick_check`` is moved aside at start (``<database>.corrupt-<time>``) and a fresh one
 made with what can still be read from it (a bad page loses the records on it, not the jobs), but
 one it cannot open (its permissions) is left alone and the store does not start
@@ -23,6 +24,7 @@ import json
 import logging
 import os
 import sqlite3
+import tempfile
 import threading
 import time
 import uuid
@@ -308,10 +310,9 @@ def _unreadable_job(data: dict[str, Any], problem: str) -> Job:
                error=f"the stored job cannot be read: {problem}")  # fmt: skip
 
 
-def _lock_file(database: Path) -> int:
-    """An open descriptor of ``<database>.lock``, locked (flock) until it is closed; raises
-    StoreLocked naming the file when another holds it."""
-    path = database.with_name(database.name + ".lock")
+def _flocked(path: Path, database: Path) -> int:
+    """An open descriptor of the lock file ``path``, locked (flock) until it is closed; raises
+    StoreLocked naming ``database`` when another holds it."""
     descriptor = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
     try:
         fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -326,6 +327,27 @@ def _lock_file(database: Path) -> int:
     os.ftruncate(descriptor, 0)
     os.pwrite(descriptor, f"{os.getpid()}\n".encode(), 0)
     return descriptor
+
+
+def _lock_files(database: Path) -> list[int]:
+    """The store's locks, held until their descriptors are closed: ``<database>.lock`` beside
+    the file, and one named by the file's identity (device and inode) in the machine's
+    temporary folder, which a hard link to the file, in any folder, shares. (Lock files stay
+    when released: removing one would race with a store that is opening it.)"""
+    held = [_flocked(database.with_name(database.name + ".lock"), database)]
+    try:
+        identity = database.stat()
+        name = f"bogie-lab-store-{identity.st_dev}-{identity.st_ino}.lock"
+        held.append(_flocked(Path(tempfile.gettempdir()) / name, database))
+    except BaseException:
+        os.close(held[0])
+        raise
+    return held
+
+
+def _close_all(descriptors: list[int]) -> None:
+    for descriptor in descriptors:
+        os.close(descriptor)
 
 
 # What SQLite says of a damaged file (a page, or the header): the only errors that move it aside.
@@ -497,6 +519,8 @@ class SQLiteJobStore:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._local = threading.local()
         self._guard = threading.Lock()
+        if not self.path.exists():
+            self.path.touch()  # (an empty file is an empty database) so that it has an identity
         self._unlock = self._lock()
         problem = _check_database(self.path)
         damaged = _move_aside(self.path, problem) if problem is not None else None
@@ -513,7 +537,7 @@ class SQLiteJobStore:
 
     def _lock(self) -> weakref.finalize:
         """Take the database's lock file; released by close(), or when the store is collected."""
-        return weakref.finalize(self, os.close, _lock_file(self.path))
+        return weakref.finalize(self, _close_all, _lock_files(self.path))
 
     def close(self) -> None:
         """Release the file (its lock, this thread's connection); a later call takes it again."""

@@ -113,3 +113,20 @@ def test_a_store_on_a_symlink_to_a_held_file_refuses(tmp_path: Path) -> None:
     second = SQLiteJobStore(tmp_path / "link.sqlite")  # given back: the link opens the file
     assert second.get(job.id) == job
     second.close()
+
+
+def test_a_store_on_a_hard_link_to_a_held_file_refuses(tmp_path: Path) -> None:
+    """A hard link is the same file under another name, in another folder too: the lock
+    named by the file's identity refuses it while the first store holds the file."""
+    database = tmp_path / "data" / "jobs.sqlite"
+    first = SQLiteJobStore(database)
+    job = first.create("sweep", {"v_start": 60.0})
+    (tmp_path / "elsewhere").mkdir()
+    link = tmp_path / "elsewhere" / "same.sqlite"
+    os.link(database, link)
+    with pytest.raises(StoreLocked, match="in use by another server"):
+        SQLiteJobStore(link)
+    first.close()
+    second = SQLiteJobStore(link)
+    assert second.get(job.id) == job
+    second.close()
