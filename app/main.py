@@ -66,6 +66,12 @@ class Unhealthy(ErrorPublic):
     version: str | None = None
 
 
+def _invalid_body(message: str, kind: str) -> JSONResponse:
+    """A 422 of the request body as a whole, in the form of the others (one field error)."""
+    error = {"loc": ["body"], "msg": message, "type": kind}
+    return JSONResponse(status_code=422, content={"detail": field_errors([error])})
+
+
 def _executor(settings: Settings, given: Executor | None) -> tuple[Executor, Any]:
     """The executor jobs run on, and the Dask client to close (if any)."""
     if given is not None:
@@ -150,9 +156,9 @@ def create_app(
         # number given as a string) meets a lone surrogate: only a request can bring one.
         if exc.reason != "surrogates not allowed":
             raise exc
-        error = {"loc": ["body"], "type": "string_unicode",
-                 "msg": "text with a lone surrogate (\\ud800-\\udfff) is not Unicode"}  # fmt: skip
-        return JSONResponse(status_code=422, content={"detail": field_errors([error])})
+        return _invalid_body(
+            "text with a lone surrogate (\\ud800-\\udfff) is not Unicode", "string_unicode"
+        )
 
     @app.exception_handler(BogieError)
     async def bogie_error(request: Request, exc: BogieError) -> JSONResponse:
@@ -160,8 +166,7 @@ def create_app(
             status = 404 if isinstance(exc, PresetNotFoundError) else 500
             return JSONResponse(status_code=status, content={"detail": printable(str(exc))})
         # The core's input errors are a 422 like the others: the request, as one bad field.
-        error = {"loc": ["body"], "msg": str(exc), "type": "value_error"}
-        return JSONResponse(status_code=422, content={"detail": field_errors([error])})
+        return _invalid_body(str(exc), "value_error")
 
     @app.get("/docs", include_in_schema=False)
     def api_docs() -> HTMLResponse:
@@ -224,7 +229,7 @@ def create_app(
         if problem is not None:
             return JSONResponse(status_code=503, content={"status": "unavailable", "detail":
                                 printable(problem), "version": bogie.__version__},
-                                headers={"Retry-After": "30"})  # fmt: skip
+                                headers={"Retry-After": str(STORE_RETRY_AFTER_S)})  # fmt: skip
         kernels = jobs.kernels() if jobs is not None else None
         return {"status": "ok", "version": bogie.__version__,
                 **({"kernels": kernels} if kernels is not None else {})}  # fmt: skip

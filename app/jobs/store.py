@@ -621,8 +621,7 @@ class SQLiteJobStore:
                                  (job_id,)).fetchone()  # fmt: skip
         except StoreDamaged as exc:  # shown as failed, as a row that cannot be read
             log.error("job %s cannot be read: %s", job_id, exc)
-            return Job(id=job_id, kind="", spec={}, status=JobStatus.FAILED, created=0.0,
-                       error=f"the stored job cannot be read: {exc}")  # fmt: skip
+            return _unreadable_job({"id": job_id, "kind": "", "created": 0.0}, str(exc))
         if row is None:
             raise UnknownJob(job_id)
         return self._job(row)
