@@ -457,11 +457,16 @@ def _of_kind(point: OrbitPoint, j: int, extremum: str) -> list[Strike]:
             if s.switching_function == j and s.extremum == extremum]  # fmt: skip
 
 
+def _nearest(phase: float, among: list[Strike]) -> Strike:
+    """The strike of ``among`` (not empty) nearest in phase to ``phase``."""
+    return min(among, key=lambda s: _phase_gap(s.phase, phase))
+
+
 def nearest_strike(point: OrbitPoint, switching_function: int, extremum: str,
                    phase: float) -> Strike | None:  # fmt: skip
     """The strike of that switching function and kind on the orbit nearest to ``phase``."""
     strikes = _of_kind(point, switching_function, extremum)
-    return min(strikes, key=lambda s: _phase_gap(s.phase, phase)) if strikes else None
+    return _nearest(phase, strikes) if strikes else None
 
 
 def _matched(before: list[Strike], after: list[Strike]) -> list[tuple[Strike, Strike]]:
@@ -469,13 +474,10 @@ def _matched(before: list[Strike], after: list[Strike]) -> list[tuple[Strike, St
     each the other's nearest in phase. A strike with no partner was born or died between
     them (a local extremum born with a neighbour of the other kind)."""
 
-    def nearest(s: Strike, among: list[Strike]) -> Strike:
-        return min(among, key=lambda o: _phase_gap(s.phase, o.phase))
-
     if not before or not after:
         return []
-    return [(s, o) for s in before if nearest(nearest(s, after), before) is s
-            for o in [nearest(s, after)]]  # fmt: skip
+    pairs = [(s, _nearest(s.phase, after)) for s in before]
+    return [(s, o) for s, o in pairs if _nearest(o.phase, before) is s]
 
 
 @dataclass(frozen=True)
