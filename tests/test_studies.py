@@ -16,6 +16,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 import tests.toy_study  # noqa: F401  (registers the study "damping")
+from app.jobs.results import render
 from app.jobs.store import InMemoryJobStore
 from app.main import create_app
 from app.settings import load_settings
@@ -113,7 +114,12 @@ def test_the_cli_and_the_api_write_the_same_document(
     assert main([*arguments, "--csv", str(csv)] if study.csv else arguments) == 0
     job = finished(api, {"kind": name, **REQUESTS[name]})
     assert job["status"] == "succeeded"
-    result = api.get(f"/api/v1/jobs/{job['id']}/result").json()
+    body = api.get(f"/api/v1/jobs/{job['id']}/result").content
+    # Written record by record or assembled whole, byte for byte the document of its records.
+    stored = api.app.state.jobs  # type: ignore[attr-defined]
+    records = [r for _, r in stored.records_after(job["id"], 0)]
+    assert body == render(stored.get(job["id"]), records, "json")
+    result = json.loads(body)
     assert result.pop("job")["complete"] is True
     assert result == json.loads(out.read_text())
     if study.csv:

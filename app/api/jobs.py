@@ -28,7 +28,18 @@ from app.api.deps import (
 )
 from app.api.errors import ONE_JOB, READ, WRITE, error_responses
 from app.jobs.lifecycle import JobStatus
-from app.jobs.results import Format, RenderedResults, parts, render
+from app.jobs.results import (
+    Format,
+    Page,
+    Parts,
+    RenderedResults,
+    frame,
+    listed_entries,
+    page_reader,
+    parts,
+    render,
+    written_by_record,
+)
 from app.jobs.service import JobService, end_event
 from app.jobs.specs import job_create, kinds, limit_errors, parse_spec
 from app.jobs.store import Job, UnknownJob
@@ -51,9 +62,12 @@ RECORDS_PER_READ = 500
 # builds its rows, and forty of them (the pool's size) would keep the event loop, which
 # answers every other request, waiting its turn for the GIL behind them.
 CONCURRENT_READS = 2
-# A result is assembled from all its job's records at once: one at a time (the memory of one
-# job's records); a request for the same finished job waiting meanwhile then finds it made.
+# A result is assembled from all its job's records at once, or its frame built from all of
+# them (written by record): one at a time (the memory of one job's records); a request for
+# the same finished job waiting meanwhile then finds it made.
 CONCURRENT_BUILDS = 1
+# A result written by record reads this many records a page (a sweep's record can be 50 kB).
+RESULT_RECORDS_PER_READ = 50
 SEEN_STATUS = (
     "the status the caller saw: the delete is done only while the job has it (409 "
     "otherwise, and nothing is done)"
@@ -211,16 +225,26 @@ async def get_result(
     rendered: RenderedResults = request.app.state.results
     key = rendered.key(job, format)
     body = rendered.get(key)
+    headers = {}
+    if format == "csv":
+        headers["Content-Disposition"] = f'attachment; filename="{job.kind}-{job.id}.csv"'
+    media_type = "text/csv; charset=utf-8" if format == "csv" else "application/json"
+    if body is None and written_by_record(job, format):
+        read = page_reader(jobs.record_texts_after, job, RESULT_RECORDS_PER_READ)
+        async with request.app.state.result_builds:  # (the frame reads every record)
+            head, tail = await run_in_threadpool(frame, job, read)
+        # Written as it is read, the build's turn given back: a slow reader holds no one up.
+        keep = (lambda body: rendered.put(key, body)) if key is not None else None
+        written = _by_record(job, read, head, tail, request.app.state.store_reads)
+        return StreamingResponse(_in_parts(written, keep, rendered.max_bytes),
+                                 media_type=media_type, headers=headers)  # fmt: skip
     if body is None:
         async with request.app.state.result_builds:
             body = rendered.get(key)  # (a request before this one may have made it)
             if body is None:
                 body = await run_in_threadpool(_render, jobs, job, format)
                 rendered.put(key, body)
-    headers = {"Content-Length": str(len(body))}
-    if format == "csv":
-        headers["Content-Disposition"] = f'attachment; filename="{job.kind}-{job.id}.csv"'
-    media_type = "text/csv; charset=utf-8" if format == "csv" else "application/json"
+    headers["Content-Length"] = str(len(body))
     return StreamingResponse(_parts(body), media_type=media_type, headers=headers)
 
 
@@ -232,6 +256,44 @@ async def _parts(body: bytes) -> AsyncIterator[bytes]:
     for part in parts(body):  # a large result in parts, the other requests served between
         yield part
         await asyncio.sleep(0)
+
+
+async def _by_record(
+    job: Job, read: Page, head: bytes, tail: bytes, reads: asyncio.Semaphore
+) -> AsyncIterator[bytes]:
+    """The document: its frame's head, its listed records a page at a time (read under
+    ``reads``, the app's), its frame's tail."""
+    yield head
+    after, first = 0, True
+    while after < job.records:
+        async with reads:
+            after, records = await run_in_threadpool(read, after)
+        entries = await run_in_threadpool(listed_entries, job, records)
+        if entries:
+            yield (b"" if first else b",") + b",".join(entries)
+            first = False
+    yield tail
+
+
+async def _in_parts(
+    written: AsyncIterator[bytes], keep: Callable[[bytes], None] | None, max_bytes: int
+) -> AsyncIterator[bytes]:
+    """What is written, in parts of PART_BYTES, the other requests served between; the whole
+    body given to ``keep`` at its end if it is at most ``max_bytes``. A result whose records
+    went meanwhile ends the response unfinished (never a document that claims to be whole)."""
+    buffer, kept = Parts(), bytearray() if keep is not None else None
+    async for data in written:
+        for part in buffer.add(data):
+            yield part
+            await asyncio.sleep(0)
+        if kept is not None:
+            kept += data
+            if len(kept) > max_bytes:
+                kept = None
+    for part in buffer.rest():
+        yield part
+    if keep is not None and kept is not None:
+        keep(bytes(kept))
 
 
 @router.post(

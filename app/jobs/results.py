@@ -1,13 +1,18 @@
-"""A job's full result, assembled from its stored records by its study: the study's versioned
+"""A job's full result, built from its stored records by its study: the study's versioned
 JSON document (the same the CLI writes) with a ``job`` entry, and its CSV. A running job's
-result holds the records so far."""
+result holds the records so far.
+
+A study whose document lists its records (:class:`bogie.studies.registry.ListedRecords`: a
+sweep's, a continuation's, a calibration's) is written record by record: its frame (every
+other entry) from light records first, then the listed records a page at a time between the
+frame's two halves, byte for byte the document assembled whole; the others are assembled."""
 
 from __future__ import annotations
 
 import json
 import threading
 from collections import OrderedDict
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any, Literal
 
 from app.jobs.specs import parse_spec
@@ -37,20 +42,95 @@ Format = Literal["json", "csv"]
 PART_BYTES = 1 << 16  # a result goes out in parts of 64 KiB
 
 
+def _json(value: Any) -> bytes:
+    # As Starlette's JSONResponse writes it.
+    return json.dumps(value, ensure_ascii=False, allow_nan=False, indent=None,
+                      separators=(",", ":")).encode()  # fmt: skip
+
+
 def render(job: Job, records: list[dict[str, Any]], format: Format) -> bytes:
-    """The body of ``/result``: the document as JSON (as Starlette's JSONResponse writes it),
-    or the CSV."""
+    """The body of ``/result`` assembled whole: the document as JSON, or the CSV."""
     if format == "csv":
         return result_csv(job, records).encode()
-    document = result_document(job, records)
-    return json.dumps(document, ensure_ascii=False, allow_nan=False, indent=None,
-                      separators=(",", ":")).encode()  # fmt: skip
+    return _json(result_document(job, records))
 
 
 def parts(body: bytes) -> Iterator[bytes]:
     view = memoryview(body)
     for start in range(0, len(body), PART_BYTES):
         yield bytes(view[start : start + PART_BYTES])
+
+
+def written_by_record(job: Job, format: Format) -> bool:
+    """Whether this result is written record by record (else assembled whole)."""
+    return format == "json" and registry.get(job.kind).listed is not None
+
+
+class ResultChanged(RuntimeError):
+    """The job's records went (it was deleted) while its result was being written."""
+
+
+Page = Callable[[int], tuple[int, list[dict[str, Any]]]]
+
+
+def page_reader(read_texts: Callable[[str, int, int], list[tuple[int, str]]], job: Job,
+                size: int) -> Page:  # fmt: skip
+    """``read(after)``: the last sequence and the records of the next page of at most
+    ``size`` of the job's first ``job.records`` (those its ``job`` entry counts), read with
+    ``read_texts(job_id, after, limit)``; :class:`ResultChanged` if the store has fewer."""
+
+    def read(after: int) -> tuple[int, list[dict[str, Any]]]:
+        texts = read_texts(job.id, after, min(size, job.records - after))
+        if not texts:
+            raise ResultChanged(f"the records of job {job.id} went while its result was written")
+        return texts[-1][0], [json.loads(text) for _, text in texts]
+
+    return read
+
+
+def frame(job: Job, read: Page) -> tuple[bytes, bytes]:
+    """The document before its listed records (to its ``[``) and after them (from its
+    ``]``), built from the light records, read page by page."""
+    listed = registry.get(job.kind).listed
+    assert listed is not None
+    light: list[dict[str, Any]] = []
+    after = 0
+    while after < job.records:
+        after, records = read(after)
+        light += [listed.light(r) for r in records]
+    document = result_document(job, light)
+    document[listed.key] = _SLOT
+    head, slot, tail = _json(document).partition(_json(_SLOT))
+    assert slot and _json(_SLOT) not in tail
+    return head + b"[", b"]" + tail
+
+
+_SLOT = "\x00the listed records\x00"  # (a text no document holds)
+
+
+def listed_entries(job: Job, records: list[dict[str, Any]]) -> list[bytes]:
+    """The held ones of these records, each as the document lists it."""
+    listed = registry.get(job.kind).listed
+    assert listed is not None
+    options = parse_spec(job.spec)
+    return [_json(listed.entry(options, r)) for r in records if listed.holds(r)]
+
+
+class Parts:
+    """Bytes added in any sizes, given back in parts of PART_BYTES (the last one shorter)."""
+
+    def __init__(self) -> None:
+        self._buffer = bytearray()
+
+    def add(self, data: bytes) -> Iterator[bytes]:
+        self._buffer += data
+        while len(self._buffer) >= PART_BYTES:
+            yield bytes(self._buffer[:PART_BYTES])
+            del self._buffer[:PART_BYTES]
+
+    def rest(self) -> Iterator[bytes]:
+        if self._buffer:
+            yield bytes(self._buffer)
 
 
 class RenderedResults:

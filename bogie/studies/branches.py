@@ -196,6 +196,16 @@ def continuation_document(
     }
 
 
+# What the table of special points reads of an orbit record (see light_orbit).
+_TABLE_KEYS = ("type", "branch", "value", "period", "max_abs_yw1", "multipliers", "special")
+
+
+def light_orbit(record: Record) -> Record:
+    """A record as the rest of a continuation document reads it: an orbit cut to what its
+    table of special points needs (its samples and strikes are written one by one)."""
+    return {k: record[k] for k in _TABLE_KEYS} if record.get("type") == "orbit" else record
+
+
 def _strike_name(special: Record) -> str | None:
     """Which strike grazes, in words (None for the other kinds, and in documents written before
     strikes were named)."""

@@ -584,9 +584,19 @@ def calibration_document(
     result = next((r for r in records if r.get("type") == "calibration"), None)
     head = dict(result) if result is not None else {
         "type": "calibration", "format": FORMAT, "version": FORMAT_VERSION}  # fmt: skip
-    evaluations = [dict(r) for r in records if r.get("type") == "evaluation"]
+    evaluations = [dict(r) for r in records if is_evaluation(r)]
     return {**head, "finished": result is not None, "request": dict(request),
             "evaluations": evaluations}  # fmt: skip
+
+
+def is_evaluation(record: Mapping[str, Any]) -> bool:
+    return record.get("type") == "evaluation"
+
+
+def light_evaluation(record: dict[str, Any]) -> dict[str, Any]:
+    """A record as the rest of a calibration document reads it: an evaluation only as one
+    (the evaluations are written one by one)."""
+    return {"type": "evaluation"} if is_evaluation(record) else record
 
 
 def evaluations_csv_rows(records: Sequence[Mapping[str, Any]]) -> Iterator[list[Any]]:

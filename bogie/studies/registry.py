@@ -169,6 +169,22 @@ def crossings_per_second(speed: float) -> float:
 
 
 @dataclass(frozen=True)
+class ListedRecords:
+    """How a study's document is written record by record, never held whole: its entry
+    ``key`` is the list of the records that ``holds`` selects, each as stored, in their
+    order; every other entry is what the study's ``document`` makes of the records with
+    ``light`` applied (each cut to what those entries read). The two give the same document
+    as ``document`` of the whole records (tests/test_studies.py checks it for each study)."""
+
+    key: str
+    holds: Callable[[Record], bool] = lambda record: True
+    light: Callable[[Record], Record] = lambda record: record
+    # A held record as the document lists it (``entry(options, record)``): a stored record of
+    # an older form is written in the document's.
+    entry: Callable[[Any, Record], Record] = lambda options, record: record
+
+
+@dataclass(frozen=True)
 class Study:
     """One study. ``records(options)`` is the deterministic record generator of a study run
     as one task (``run`` is derived from it), or ``run`` is given; ``document(options,
@@ -178,7 +194,8 @@ class Study:
     special point), or None; ``failed(document)`` whether the CLI exits 1;
     ``figure(document)`` a Plotly figure (for ``--html``), or None; ``from_document(document)``
     the core's result object read back from the document (a sweep's :class:`SweepResult`; by
-    default the document itself)."""
+    default the document itself); ``listed`` (:class:`ListedRecords`) how its document is
+    written record by record, where it lists its records (None: it is assembled whole)."""
 
     name: str
     title: str
@@ -197,6 +214,7 @@ class Study:
     unit: str = "records"  # what progress counts
     counts: Callable[[Record], bool] = lambda record: True  # whether a record is progress
     from_document: Callable[[Record], Any] = lambda document: document
+    listed: ListedRecords | None = None
 
     def __post_init__(self) -> None:
         if (self.records is None) == (self.custom_run is None):

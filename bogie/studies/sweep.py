@@ -215,6 +215,15 @@ def record_to_dict(record: SweepRecord, components: tuple[str, ...]) -> dict[str
     }
 
 
+def light_record(data: dict[str, Any]) -> dict[str, Any]:
+    """A stored record without its section points and states: what a document's transitions
+    and chunks read of it (a long sweep's document is written from these and its records
+    one by one, never all held)."""
+    return {**data, "sigma1": {name: [] for name in data["sigma1"]},
+            "sigma2": {name: [] for name in data["sigma2"]}, "final_state": [],
+            "carried_state": []}  # fmt: skip
+
+
 def record_from_dict(data: dict[str, Any], components: tuple[str, ...]) -> SweepRecord:
     """The inverse of :func:`record_to_dict`."""
 

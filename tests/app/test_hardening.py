@@ -1,5 +1,5 @@
 """What a hostile or careless client may try, one test each: CPU time, output size, results
-streamed and assembled once, lone surrogates, closed reads and stream tickets, stream and
+written by record and kept, lone surrogates, closed reads and stream tickets, stream and
 submission limits, physical ranges and cross-field checks, security headers and no CDN, the
 Host header, tokens; bodies of many bad keys, requests without the token, clients slow to send
 their headers, a server at its connection limit."""
@@ -231,16 +231,17 @@ def test_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None:
         assert kept["status"] == "failed" and kept["records"] == len(end) - 1
 
 
-def test_a_result_is_streamed_in_parts_and_a_finished_one_assembled_once(
+def test_a_result_is_written_by_record_in_parts_and_a_finished_one_kept(
     tmp_path: Path,
 ) -> None:
-    """A finished job's /result goes out in parts of 64 KiB, with its length, equal to the
-    document assembled from its records; later requests reuse the rendering (the records are
-    not read again: removed behind the server's back, they still come), unless the cache is
-    off (BOGIE_RESULT_CACHE_BYTES=0)."""
+    """A finished sweep's /result is written record by record in parts of 64 KiB, byte for
+    byte the document assembled from its records; later requests get the kept body, with
+    its length (the records are not read again: removed behind the server's back, it still
+    comes), unless nothing is kept (BOGIE_RESULT_CACHE_BYTES=0): then a result whose records
+    went while it was written ends unfinished, never as a document that claims to be whole."""
     import sqlite3
 
-    from app.jobs.results import PART_BYTES, result_document
+    from app.jobs.results import PART_BYTES, ResultChanged, render
     from app.main import create_app
     from bogie.dynamics.executors import SerialExecutor
     from tests.app.conftest import BASE_URL
@@ -256,16 +257,19 @@ def test_a_result_is_streamed_in_parts_and_a_finished_one_assembled_once(
             with c.stream("GET", url) as response:
                 chunks = list(response.iter_raw())
             body = b"".join(chunks)
-            assert int(response.headers["content-length"]) == len(body) > 2 * PART_BYTES
+            assert "content-length" not in response.headers and len(body) > 2 * PART_BYTES
             assert [len(chunk) for chunk in chunks[:-1]] == [PART_BYTES] * (len(chunks) - 1)
             stored = c.app.state.jobs  # type: ignore[attr-defined]
             records = [r for _, r in stored.records_after(job["id"], 0)]
-            expected = result_document(stored.get(job["id"]), records)
-            assert json.loads(body) == json.loads(json.dumps(expected))
+            assert body == render(stored.get(job["id"]), records, "json")
             with sqlite3.connect(database) as db:
                 db.execute("DELETE FROM records WHERE job_id = ?", (job["id"],))
-            again = c.get(url).json()
-            assert (again == json.loads(body)) == (cache > 0)
+            if cache:
+                again = c.get(url)
+                assert again.content == body and again.headers["content-length"] == str(len(body))
+            else:
+                with pytest.raises(ResultChanged):
+                    c.get(url)
             csv = c.get(url, params={"format": "csv"})
             assert csv.headers["content-type"].startswith("text/csv")
 

@@ -3,6 +3,7 @@ resume with Last-Event-ID, several listeners, cancel, delete, failures, every jo
 
 from __future__ import annotations
 
+import json
 import threading
 import time
 from typing import Any
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
+from app.jobs.results import render
 from app.jobs.service import finite_json
 from bogie import presets
 from bogie.studies.sweep import record_to_dict, sweep
@@ -218,8 +220,15 @@ def test_a_continuation_asked_for_a_branch_it_cannot_start_fails_saying_so(
     assert "InputError" in failed["error"]
     assert "switch D: no symmetry-breaking point D on the 40 points computed" in failed["error"]
     # What it did compute is kept: the Hopf point, the locus and the branch to that point.
-    result = client.get(f"/api/v1/jobs/{job['id']}/result").json()
+    body = client.get(f"/api/v1/jobs/{job['id']}/result").content
+    result = json.loads(body)
     assert len(result["branch_periodic"]) == 40 and result["branches"][0]["branch"] == 0
+    # Written record by record (the table of special points from light records: a fold
+    # here), byte for byte the document assembled from the whole records.
+    assert [p["kind"] for p in result["special_points"]] == ["fold"]
+    stored = client.app.state.jobs  # type: ignore[attr-defined]
+    records = [r for _, r in stored.records_after(job["id"], 0)]
+    assert body == render(stored.get(job["id"]), records, "json")
 
 
 def test_analysis_and_lyapunov_jobs(client: TestClient) -> None:

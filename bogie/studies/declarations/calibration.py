@@ -18,9 +18,19 @@ from bogie.studies.calibrate import (
     Unknown,
     calibration_document,
     evaluations_csv_rows,
+    is_evaluation,
+    light_evaluation,
 )
 from bogie.studies.options import Flags, Speed, Strict, StudyOptions, core_rule
-from bogie.studies.registry import CYCLE_POINT_CPU, HOPF_CPU, Cost, Record, Study, register
+from bogie.studies.registry import (
+    CYCLE_POINT_CPU,
+    HOPF_CPU,
+    Cost,
+    ListedRecords,
+    Record,
+    Study,
+    register,
+)
 
 Quantity = Literal[tuple(QUANTITIES)]  # type: ignore[valid-type]
 
@@ -232,4 +242,5 @@ STUDY = register(Study(
     description=CalibrationOptions.__doc__ or "", options=CalibrationOptions, custom_run=run,
     document=document, csv=csv, cost=cost, summary=summary, note=note,
     failed=failed, unit="evaluations",
+    listed=ListedRecords("evaluations", holds=is_evaluation, light=light_evaluation),
 ))  # fmt: skip

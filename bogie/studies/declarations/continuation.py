@@ -12,6 +12,7 @@ from pydantic import Field
 
 from bogie.dynamics.branching import SWITCHES
 from bogie.studies.declarations.stationary import (
+    ORBITS,
     StationaryOptions,
     document,
     hopf_lines,
@@ -146,5 +147,5 @@ STUDY = register(Study(
     title="the tree of periodic branches from the Hopf point (or from a speed)",
     description=ContinuationOptions.__doc__ or "", options=ContinuationOptions,
     records=records, document=document, csv=csv, cost=cost, summary=summary, note=note,
-    failed=failed, figure=figure, unit="points",
+    failed=failed, figure=figure, unit="points", listed=ORBITS,
 ))  # fmt: skip

@@ -9,7 +9,15 @@ from typing import Annotated, Any
 from pydantic import Field, ValidationInfo, field_validator
 
 from bogie.studies.options import Flags, Speed, StudyOptions, core_rule
-from bogie.studies.registry import HOPF_CPU, STATIONARY_POINT_CPU, Cost, Record, Study, register
+from bogie.studies.registry import (
+    HOPF_CPU,
+    STATIONARY_POINT_CPU,
+    Cost,
+    ListedRecords,
+    Record,
+    Study,
+    register,
+)
 from bogie.studies.sweep import speed_grid
 
 
@@ -57,6 +65,20 @@ def document(options: Any, records: Sequence[Record]) -> Record:
 
     return continuation_document(options.model_dump(mode="json"), records,
                                  options.params.build())  # fmt: skip
+
+
+def _is_orbit(record: Record) -> bool:
+    return record.get("type") == "orbit"
+
+
+def _light(record: Record) -> Record:
+    from bogie.studies.branches import light_orbit  # (the branches' module loads numba)
+
+    return light_orbit(record)
+
+
+# A continuation document lists its orbits (the stationary study's has none).
+ORBITS = ListedRecords("branch_periodic", holds=_is_orbit, light=_light)
 
 
 def csv(options: Any, records: Sequence[Record]) -> str:
@@ -107,5 +129,5 @@ STUDY = register(Study(
     name="stationary", title="the Hopf point and the root locus of the stationary solution",
     description=StationaryOptions.__doc__ or "", options=StationaryOptions,
     records=stationary_part, document=document, csv=csv, cost=cost, note=note, figure=figure,
-    unit="points",
+    unit="points", listed=ORBITS,
 ))  # fmt: skip

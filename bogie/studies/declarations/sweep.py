@@ -38,6 +38,7 @@ from bogie.studies.registry import (
     REFINED_SPEED_COST,
     SWEEP_RECORD_VALUES,
     Cost,
+    ListedRecords,
     Record,
     Study,
     cpu_seconds_per_second,
@@ -48,6 +49,7 @@ from bogie.studies.sweep import (
     FORMAT_VERSION,
     SweepResult,
     bogie_sweep_spec,
+    light_record,
     record_from_dict,
     record_to_dict,
     speed_grid,
@@ -185,6 +187,12 @@ def document(options: SweepOptions, records: Sequence[Record]) -> Record:
     return result(options, records).to_dict()
 
 
+def entry(options: SweepOptions, record: Record) -> Record:
+    """A stored record as the document lists it."""
+    components = tuple(options.keep)
+    return record_to_dict(record_from_dict(record, components), components)
+
+
 def csv(options: SweepOptions, records: Sequence[Record]) -> str:
     return result(options, records).to_csv()
 
@@ -262,4 +270,5 @@ STUDY = register(Study(
     document=document, csv=csv, cost=cost, summary=summary, note=note, failed=failed,
     figure=figure, unit="speeds", counts=lambda record: not record.get("refined"),
     from_document=SweepResult.from_dict,
+    listed=ListedRecords("records", light=light_record, entry=entry),
 ))  # fmt: skip
