@@ -166,12 +166,12 @@ class Client:
             return self.job(job)
 
     def delete(self, job: JobRef) -> None:
-        """Delete a finished job with its records (an unfinished one is cancelled instead).
-        Given a :class:`Job`, only in the status it had then: if the job has moved on since
-        (it finished while the caller decided), nothing is done and a ServiceError (409) says
-        so; given an id, whatever its status."""
-        status = {"status": job.status} if isinstance(job, Job) else {}
-        self._request("DELETE", f"/jobs/{_id(job)}", params=status)
+        """Delete a finished job with its records (an unfinished one is cancelled instead),
+        only in the status it has in ``job`` (given an id: its status read now): if the job
+        has moved on since (it finished while the caller decided), nothing is done and a
+        ServiceError (409) says so."""
+        seen = job if isinstance(job, Job) else self.job(job)
+        self._request("DELETE", f"/jobs/{seen.id}", params={"status": seen.status})
 
     def document(self, job: JobRef) -> dict[str, Any]:
         """The job's result document as the service builds it (the records so far while it

@@ -298,7 +298,7 @@ def test_a_delete_acts_only_on_the_job_as_the_caller_saw_it(client: Client) -> N
         client.delete(seen)  # it finished since: nothing is done
     assert moved_on.value.status == 409
     assert client.job(job).status == "succeeded" and client.document(job)["records"]
-    client.delete(client.job(job))
+    client.delete(job.id)  # given an id: in the status it has now
     with pytest.raises(ServiceError) as gone:
         client.job(job)
     assert gone.value.status == 404

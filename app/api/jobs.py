@@ -171,7 +171,8 @@ async def get_job(jobs: Jobs, job_id: JobId) -> JobPublic:
 @router.delete(
     "/{job_id}",
     dependencies=[CanWrite],
-    summary="Cancel an unfinished job (200), or delete a finished one with its data (204)",
+    summary="Cancel an unfinished job (200), or delete a finished one with its data (204: "
+    "only with ?status=, the status the caller saw; 409 without it)",
     responses={204: {"description": "deleted"}, **error_responses(*WRITE, *ONE_JOB, 409)},
 )
 def delete_job(

@@ -275,12 +275,17 @@ class JobService:
         """Cancel an unfinished job (returned), or delete a finished one (None). With
         ``seen`` (the status the caller saw) only a job still in it: InvalidTransition
         otherwise, and nothing is done (a cancel that comes after the job finished must not
-        delete its records)."""
+        delete its records). Without it, only a cancel: a finished job's records are deleted
+        only when the caller names the status it saw them in."""
         with self._lock:
             job = self.get(job_id)
             if seen is not None and job.status is not seen:
                 raise InvalidTransition(f"the job is {job.status.value}, not {seen.value}: "
                                         "nothing was done")  # fmt: skip
+            if seen is None and job.status.finished:
+                raise InvalidTransition(
+                    f"the job is {job.status.value}: to delete it with its records, name the "
+                    f"status you saw (?status={job.status.value}); nothing was done")
             if not job.status.finished:
                 return self._apply(job, Event.CANCEL, finished=time.time())
             self.store.delete(job_id)

@@ -466,7 +466,8 @@ def test_unreadable_rows_are_shown_failed_and_the_listing_works(tmp_path: Path) 
             assert result.status_code in (200, 409), result.text
             if bad[job_id].startswith("spec"):
                 assert result.status_code == 409 and "cannot be read" in result.text
-        assert client.delete(f"/api/v1/jobs/{next(iter(bad))}").status_code == 204
+        deleted = client.delete(f"/api/v1/jobs/{next(iter(bad))}", params={"status": "failed"})
+        assert deleted.status_code == 204
     with sqlite3.connect(database) as db:  # marked failed in the file: never queued or resumed
         statuses = dict(db.execute("SELECT id, status FROM jobs").fetchall())
     db.close()
@@ -636,7 +637,8 @@ def test_a_write_to_a_read_only_store_is_503_saying_why_as_health_does(tmp_path:
         health = client.get("/api/v1/health").json()["detail"]
         assert "readonly database" in health
         for answer in (client.post("/api/v1/jobs", json=SMALL),
-                       client.delete(f"/api/v1/jobs/{finished['id']}")):  # fmt: skip
+                       client.delete(f"/api/v1/jobs/{finished['id']}",
+                                     params={"status": "succeeded"})):  # fmt: skip
             assert answer.status_code == 503, answer.text
             assert answer.json()["detail"] == health
             assert int(answer.headers["Retry-After"]) > 0

@@ -106,11 +106,14 @@ def test_delete_cancels_a_running_job_within_a_second_then_deletes_it(client: Te
     # The workers are free: a new job runs at once.
     quick = submit(client, SWEEP | {"direction": "up", "v_end": 90.0})
     wait_for(client, quick["id"], "succeeded", timeout=30)
-    assert client.delete(f"/api/v1/jobs/{job['id']}").status_code == 204
+    assert client.delete(f"/api/v1/jobs/{job['id']}", params=CANCELLED).status_code == 204
     assert client.get(f"/api/v1/jobs/{job['id']}").status_code == 404
     assert client.get(f"/api/v1/jobs/{job['id']}/events").status_code == 404
     assert client.get(f"/api/v1/jobs/{job['id']}/result").status_code == 404
-    assert client.delete(f"/api/v1/jobs/{job['id']}").status_code == 404
+    assert client.delete(f"/api/v1/jobs/{job['id']}", params=CANCELLED).status_code == 404
+
+
+CANCELLED = {"status": "cancelled"}
 
 
 def test_a_delete_naming_the_status_it_saw_does_nothing_once_the_job_changed(
@@ -118,7 +121,7 @@ def test_a_delete_naming_the_status_it_saw_does_nothing_once_the_job_changed(
 ) -> None:
     """A DELETE meant to cancel a running job that comes after the job finished (it waited
     behind other requests) must not delete the job's records: with ``status`` it is done only
-    in that status, 409 otherwise."""
+    in that status, 409 otherwise; without one it never deletes records."""
     running = submit(client, LONG_SWEEP)
     read_events(client, running["id"], stop_after=1)
     refused = client.delete(f"/api/v1/jobs/{running['id']}", params={"status": "queued"})
@@ -131,6 +134,10 @@ def test_a_delete_naming_the_status_it_saw_does_nothing_once_the_job_changed(
     assert late.status_code == 409 and "succeeded, not running" in late.json()["detail"]
     kept = client.get(f"/api/v1/jobs/{done['id']}/result").json()
     assert kept["job"]["status"] == "succeeded" and len(kept["records"]) == finished["records"]
+    # Without a status, a DELETE only cancels: a finished job's records stay.
+    plain = client.delete(f"/api/v1/jobs/{done['id']}")
+    assert plain.status_code == 409 and "?status=succeeded" in plain.json()["detail"]
+    assert client.get(f"/api/v1/jobs/{done['id']}").json()["status"] == "succeeded"
     named = client.delete(f"/api/v1/jobs/{done['id']}", params={"status": "succeeded"})
     assert named.status_code == 204
     assert client.get(f"/api/v1/jobs/{done['id']}").status_code == 404
