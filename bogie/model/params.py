@@ -6,6 +6,7 @@ vector built by :meth:`BogieParams.to_vector` (layout: ``VECTOR_LAYOUT``, speed 
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Annotated, Any
 
@@ -136,6 +137,10 @@ class BogieParams(BaseModel):
     )
 
     def __init__(self, /, **fields: Any) -> None:  # (positional-only: a field "self" is bad input)
+        unknown = [name for name in fields if name not in type(self).model_fields]
+        if len(unknown) > DESCRIBED_ERRORS:  # (refused before pydantic makes an error of each)
+            raise ParameterError(f"invalid {type(self).__name__}: {len(unknown)} unknown "
+                                 f"parameters, e.g. {', '.join(unknown[:5])}")  # fmt: skip
         try:
             super().__init__(**fields)
         except ValidationError as exc:
@@ -180,10 +185,14 @@ class BogieParams(BaseModel):
 PARAMETER_NAMES: tuple[str, ...] = tuple(BogieParams.model_fields)
 
 
+DESCRIBED_ERRORS = 20  # at most this many bad fields are described, the rest counted
+
+
 def describe_validation_error(exc: ValidationError, model: type[BaseModel]) -> str:
-    """One line per bad field: name, what is allowed, what was given."""
+    """One line per bad field: name, what is allowed, what was given (the first
+    DESCRIBED_ERRORS, then how many more)."""
     lines = []
-    for error in exc.errors():
+    for error in itertools.islice(exc.errors(), DESCRIBED_ERRORS):
         name = ".".join(str(part) for part in error["loc"]) or "<input>"
         info = model.model_fields.get(str(error["loc"][0])) if error["loc"] else None
         allowed = ""
@@ -192,4 +201,5 @@ def describe_validation_error(exc: ValidationError, model: type[BaseModel]) -> s
             allowed = f" (allowed: {info.json_schema_extra.get('allowed')} [{unit}])"
         given = f"; got {error['input']!r}" if error["type"] != "missing" else ""
         lines.append(f"{name}: {error['msg']}{allowed}{given}")
-    return f"invalid {model.__name__}: " + "; ".join(lines)
+    more = exc.error_count() - len(lines)
+    return f"invalid {model.__name__}: " + "; ".join(lines) + (f"; and {more} more" if more else "")

@@ -121,7 +121,8 @@ class ParamsSpec(Strict):
     def _valid_overrides(cls, overrides: dict[str, float], info: ValidationInfo) -> dict:
         unknown = sorted(set(overrides) - set(PARAMETER_NAMES))
         if unknown:
-            raise ValueError(f"unknown parameters {unknown}; known: {', '.join(PARAMETER_NAMES)}")
+            named = unknown if len(unknown) <= 5 else [*unknown[:5], f"and {len(unknown) - 5} more"]
+            raise ValueError(f"unknown parameters {named}; known: {', '.join(PARAMETER_NAMES)}")
         if "values" not in info.data:  # invalid values: their own errors say so
             return overrides
         base = info.data["values"]

@@ -324,6 +324,13 @@ def test_a_body_of_many_bad_keys_gets_a_short_answer(guarded: TestClient) -> Non
         errors = response.json()["detail"]
         assert 1 <= len(errors) <= MAX_ERRORS + 1
         assert all(set(error) == {"loc", "msg", "type"} for error in errors), errors[0]
+        assert all(len(error["msg"]) < 1_000 for error in errors), (path, errors[0]["msg"][:200])
+    # A bogie's parameters: the count of unknown names and a few of them, found before each
+    # becomes an error of its own.
+    for params, said in (({"values": UNKNOWN_KEYS}, "60000 unknown parameters, e.g. k000000"),
+                         ({"overrides": UNKNOWN_KEYS}, "'k000004', 'and 59995 more'")):  # fmt: skip
+        detail = guarded.post("/api/v1/jobs", json={**SWEEP, "params": params}, headers=GOOD)
+        assert said in detail.json()["detail"][0]["msg"], detail.text[:300]
     # The extra keys of a job: the first MAX_ERRORS, then how many more.
     *listed, more = guarded.post("/api/v1/jobs", json={**SWEEP, **UNKNOWN_KEYS},
                                  headers=GOOD).json()["detail"]  # fmt: skip
