@@ -285,7 +285,8 @@ class JobService:
             if seen is None and job.status.finished:
                 raise InvalidTransition(
                     f"the job is {job.status.value}: to delete it with its records, name the "
-                    f"status you saw (?status={job.status.value}); nothing was done")
+                    f"status you saw (?status={job.status.value}); nothing was done"
+                )
             if not job.status.finished:
                 return self._apply(job, Event.CANCEL, finished=time.time())
             self.store.delete(job_id)
