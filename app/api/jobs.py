@@ -130,10 +130,11 @@ def submission_router(resolve_presets: Callable[[Any], Any] | None = None) -> AP
 
     def submit(request: Request, jobs: Jobs, settings: CurrentSettings, spec: Any) -> JobPublic:
         count_submission(request)
-        errors = limit_errors(spec, settings)
+        cost = jobs.cost(spec.kind, spec)
+        errors = limit_errors(spec, cost, settings)
         if errors:
             raise RequestValidationError(errors)
-        return JobPublic.of(jobs.submit(spec))
+        return JobPublic.of(jobs.submit(spec, cost))
 
     # The body's type is made here, not in this module's namespace (where the string
     # annotations are looked up).

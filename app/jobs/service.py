@@ -40,11 +40,12 @@ from app.jobs.hub import EventHub, Published
 from app.jobs.lifecycle import Action, Event, InvalidTransition, JobStatus, transition
 from app.jobs.pool import CpuBudgetSpent
 from app.jobs.runners import run_job
-from app.jobs.specs import parse_spec, study_of
+from app.jobs.specs import parse_spec
 from app.jobs.store import Job, JobStore, StoreError, StoreFull, UnknownJob
 from app.settings import Settings
 from bogie.dynamics.executors import Cancelled, Executor
 from bogie.studies import registry
+from bogie.studies.registry import Cost
 
 log = logging.getLogger("bogie-lab.jobs")
 
@@ -216,14 +217,20 @@ class JobService:
 
     # -- what the routes call -------------------------------------------------------------
 
-    def submit(self, spec: Any) -> Job:
-        """Store and queue the job (a request model of ``app.jobs.specs``): one row, written
-        at once, and no study code (a calibration's first evaluation is the job's first
-        record, made on the pool as the job runs). ServiceBusy when the queue is full."""
+    def cost(self, kind: str, options: Any) -> Cost:
+        """The study's estimate of what a job of ``kind`` costs on this service's workers
+        (its limits and its tasks' CPU budget are read from it)."""
+        return registry.get(kind).cost(options, self.executor.workers)
+
+    def submit(self, spec: Any, cost: Cost | None = None) -> Job:
+        """Store and queue the job (a request model of ``app.jobs.specs``; ``cost``: its
+        :meth:`cost`, when the caller has it): one row, written at once, and no study code
+        (a calibration's first evaluation is the job's first record, made on the pool as the
+        job runs). ServiceBusy when the queue is full."""
+        total = (cost or self.cost(spec.kind, spec)).progress
         with self._lock:  # the count and the new job together
             self._check_queue()
-            job = self.store.create(spec.kind, spec.model_dump(mode="json"),
-                                    total=study_of(spec).cost(spec).progress)  # fmt: skip
+            job = self.store.create(spec.kind, spec.model_dump(mode="json"), total=total)
         self._queue.put(job.id)
         return job
 
@@ -438,8 +445,7 @@ class JobService:
 
     def cpu_budget(self, job: Job) -> float | None:
         """The CPU seconds one task of ``job`` may use (see :func:`cpu_budget`)."""
-        cost = registry.get(job.kind).cost(parse_spec(job.spec), self.executor.workers)
-        return cpu_budget(cost.cpu_seconds, self.settings)
+        return cpu_budget(self.cost(job.kind, parse_spec(job.spec)).cpu_seconds, self.settings)
 
     def _deadline(self, job_id: str, stop: threading.Event) -> threading.Timer | None:
         """A timer that stops and fails the job once it has run ``job_deadline_s`` (its

@@ -16,7 +16,7 @@ from pydantic import BaseModel, Field, create_model, field_validator
 
 from app.settings import Settings
 from bogie.studies import registry
-from bogie.studies.registry import VALUE_BYTES, Study
+from bogie.studies.registry import VALUE_BYTES, Cost, Study
 
 Resolve = Callable[[Any], Any]  # a request's ``params`` (as sent) -> as the core reads them
 
@@ -58,9 +58,9 @@ def parse_spec(data: dict[str, Any]) -> Any:
     return registry.get(data["kind"]).parse({k: v for k, v in data.items() if k != "kind"})
 
 
-def limit_errors(spec: BaseModel, settings: Settings) -> list[dict[str, Any]]:
-    """Errors (FastAPI's format) for a spec exceeding the server's limits; empty when within."""
-    cost = study_of(spec).cost(spec, settings.workers)
+def limit_errors(spec: BaseModel, cost: Cost, settings: Settings) -> list[dict[str, Any]]:
+    """Errors (FastAPI's format) for a spec whose ``cost`` (its study's estimate) exceeds the
+    server's limits; empty when within."""
     errors: list[dict[str, Any]] = []
 
     def error(field: str, message: str) -> None:

@@ -486,3 +486,36 @@ def test_a_lone_surrogate_in_a_body_is_a_422_never_a_server_error(
                                       headers={"content-type": "application/json"})  # fmt: skip
         assert response.status_code == 422, (body, response.text)
         assert response.json()["detail"][0]["loc"][0] == "body"
+
+
+def test_the_limits_and_the_budget_read_the_cost_on_the_executor_s_workers(
+    tmp_path: Path,
+) -> None:
+    """A sweep's cost depends on its workers (each chunk after the first warms up): the limit
+    at submission and the tasks' CPU budget both read it on the executor's workers, not on
+    BOGIE_WORKERS (which a Dask cluster, or an executor given to the app, does not have)."""
+    from app.jobs.service import cpu_budget
+    from app.jobs.store import InMemoryJobStore
+    from app.main import create_app
+    from bogie.dynamics.executors import SerialExecutor
+    from tests.app.conftest import BASE_URL
+
+    sweep = {**SWEEP, "v_start": 60.0, "v_end": 100.0, "transient": 5.0, "record": 5.0}
+    study = registry.get("sweep")
+    options = study.parse({k: v for k, v in sweep.items() if k != "kind"})
+    one, four = (study.cost(options, workers).cpu_seconds for workers in (1, 4))
+    assert four > 1.05 * one
+    settings = load_settings(workers=4, max_cpu_seconds=(one + four) / 2)
+    app = create_app(settings, store=InMemoryJobStore(), executor=SerialExecutor())
+    with TestClient(app, base_url=BASE_URL) as c:
+        submitted = c.post("/api/v1/jobs", json={**sweep, "v_end": 60.0})  # a quick one
+        assert submitted.status_code == 201, submitted.text
+        jobs = c.app.state.jobs  # type: ignore[attr-defined]
+        assert jobs.cost("sweep", options).cpu_seconds == one
+        budget = jobs.cpu_budget(jobs.get(submitted.json()["id"]))
+        quick = study.cost(study.parse({**{k: v for k, v in sweep.items() if k != "kind"},
+                                        "v_end": 60.0}), 1)  # fmt: skip
+        assert budget == cpu_budget(quick.cpu_seconds, settings)
+        accepted = c.post("/api/v1/jobs", json=sweep)  # within the limit on one worker
+        assert accepted.status_code == 201, accepted.text
+        c.delete(f"/api/v1/jobs/{accepted.json()['id']}")
