@@ -188,8 +188,8 @@ class InMemoryJobStore:
 
     def record_texts_after(self, job_id: str, after: int = 0,
                            limit: int | None = None) -> list[tuple[int, str]]:  # fmt: skip
-        texts = [(k, json.dumps(r)) for k, r in self.records_after(job_id, after)]
-        return texts if limit is None else texts[:limit]
+        records = self.records_after(job_id, after)
+        return [(k, json.dumps(r)) for k, r in (records if limit is None else records[:limit])]
 
     def delete(self, job_id: str) -> None:
         with self._lock:
