@@ -26,6 +26,7 @@ UNIT_MODULES = frozenset({
     "bogie/test_branching.py", "bogie/test_classify.py", "bogie/test_equilibria.py",
     "bogie/test_figures.py", "bogie/test_generated_sources.py",
     "bogie/test_integrator.py", "bogie/test_lyapunov.py", "bogie/test_model.py",
+    "bogie/test_motion_targets.py",
     "bogie/test_params.py", "bogie/test_periodic.py", "bogie/test_presets.py",
     "bogie/test_simulate.py", "bogie/test_spectra.py", "bogie/test_system_conformance.py",
     "bogie/test_tableaux.py", "test_docs.py",

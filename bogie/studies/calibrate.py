@@ -24,6 +24,7 @@ values, and the parameter combinations the targets do not identify.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, fields
@@ -49,6 +50,25 @@ from bogie.model.params import PARAMETER_NAMES, BogieParams
 from bogie.model.system import BOGIE
 from bogie.studies.branches import is_critical_fold, max_abs_yw1
 from bogie.studies.continuation import STATE_SCALE, branch_settings, start_from_hopf
+from bogie.studies.motion_targets import (
+    ATTRACTOR,
+    CLASSES,
+    HYSTERESIS_END,
+    LYAPUNOV,
+    LYAPUNOV_FLOOR,
+    MOTION_QUANTITIES,
+    AttractorClass,
+    Protocol,
+    attractor_classes,
+    group,
+    hysteresis_end,
+    lyapunov_exponents,
+    mean_and_spread,
+    path_key,
+    side_name,
+    spectrum_key,
+)
+from bogie.studies.motion_targets import protocol as motion_protocol
 from bogie.studies.options import ParamsSpec, error_text
 from bogie.studies.simulate import SECTIONS
 from bogie.studies.stationary import hopf_point, hopf_type
@@ -89,6 +109,14 @@ QUANTITIES: dict[str, Quantity] = {
                                   "neimark_sacker", TO_END),
     "base_frequency": Quantity("Hz", "1 / period of the symmetric cycle at a given speed, on "
                                "the branch from C (stable up to D)", TO_END),
+    ATTRACTOR: Quantity("-", "the motion a path reaches at a speed (from protocol.start, up "
+                        "or down): " + ", ".join(CLASSES) + "; periodic ones may add their "
+                        "number of Sigma1 points"),
+    HYSTERESIS_END: Quantity("m/s", "where a down path started at a speed above D turns "
+                             "symmetric again, located by bisection"),
+    LYAPUNOV: Quantity("1/s", "a Lyapunov exponent at a speed (protocol.exponent, 1: the "
+                       "largest), the mean over two or more initial states, their spread "
+                       "its tolerance"),
 }  # fmt: skip
 HOPF_TYPES = ("subcritical", "supercritical")
 # The hopf_type constraint holds when the cycle of 0.1 mm lies this far (relative to V_A) on
@@ -107,6 +135,10 @@ _FOLD = ("fold_speed", "fold_period", "fold_amplitude")
 _BRANCH_POINT = ("branch_point_speed", "branch_point_period", "branch_point_amplitude")
 _ENDS = (SYMMETRY_BREAKING, PERIOD_DOUBLING, NEIMARK_SACKER)
 _CONSTRAINTS = ("hopf_type", "branch_point_kind")
+# Targets whose residual is no relative error (no sensitivity d ln q / d ln p is read of them).
+_NOT_RELATIVE = (*_CONSTRAINTS, ATTRACTOR, LYAPUNOV)
+# The quantities measured at a speed (``Target.speed``).
+_AT_SPEED = ("base_frequency", *MOTION_QUANTITIES)
 
 
 def _number(value: Any) -> bool:
@@ -168,13 +200,17 @@ class Unknown:
 @dataclass(frozen=True)
 class Target:
     """A value the model must reproduce: a number in the quantity's unit, or for
-    ``hopf_type`` "subcritical" or "supercritical". ``speed`` [m/s]: where
-    ``base_frequency`` is measured (that quantity only)."""
+    ``hopf_type`` "subcritical" or "supercritical", for ``branch_point_kind`` a kind, for
+    ``attractor`` a class (:mod:`bogie.studies.motion_targets`). ``speed`` [m/s]: where
+    ``base_frequency``, ``attractor`` and ``lyapunov`` are measured, where the down path of
+    ``hysteresis_end`` starts (those quantities only). ``protocol``: how a motion target is
+    computed (:func:`bogie.studies.motion_targets.protocol`; those quantities only)."""
 
     quantity: str
     value: float | str
     weight: float = 1.0
     speed: float | None = None
+    protocol: Mapping[str, Any] | None = field(default=None, hash=False)
 
     def __post_init__(self) -> None:
         if self.quantity not in QUANTITIES:
@@ -184,21 +220,62 @@ class Target:
             if self.value not in allowed:
                 raise InputError(f"the target {self.quantity} is one of {allowed}; got "
                                  f"{self.value!r}")  # fmt: skip
+        elif self.quantity == ATTRACTOR:
+            AttractorClass.parse(self.value)
+        elif self.quantity == LYAPUNOV:
+            if not _number(self.value):
+                raise InputError(f"the target lyapunov must be a finite number [1/s]; got "
+                                 f"{self.value!r}")  # fmt: skip
         elif not (_number(self.value) and float(self.value) > 0):
             raise InputError(f"the target {self.quantity} must be finite and > 0; got {self.value}")
         if not (_number(self.weight) and self.weight > 0):
             raise InputError(f"the weight of {self.quantity} must be finite and > 0; got "
                              f"{self.weight}")  # fmt: skip
-        if (self.speed is None) != (self.quantity != "base_frequency"):
-            raise InputError("base_frequency needs the speed where it is measured, and only it "
-                             f"takes one; got {self.quantity} at speed {self.speed}")  # fmt: skip
+        if self.speed is None and self.quantity in _AT_SPEED:
+            where = "its down path starts" if self.quantity == HYSTERESIS_END else "it is measured"
+            raise InputError(f"{self.quantity} needs the speed where {where}")
+        if self.speed is not None and self.quantity not in _AT_SPEED:
+            raise InputError(f"{self.quantity} takes no speed (only {', '.join(_AT_SPEED)} do); "
+                             f"got {self.quantity} at speed {self.speed}")  # fmt: skip
         if self.speed is not None and not (_number(self.speed) and self.speed > 0):
             raise InputError(f"the speed of {self.quantity} must be > 0 m/s; got {self.speed}")
+        if self.quantity in MOTION_QUANTITIES:
+            if self.protocol is not None and not isinstance(self.protocol, Mapping):
+                raise InputError(f"the protocol of {self.quantity} is a JSON object; got "
+                                 f"{self.protocol!r}")  # fmt: skip
+            motion_protocol(self.quantity, self.protocol)
+        elif self.protocol is not None:
+            raise InputError(f"only {', '.join(MOTION_QUANTITIES)} take a protocol; got one for "
+                             f"{self.quantity}")  # fmt: skip
+
+    @property
+    def motion(self) -> Protocol:
+        """The protocol of a motion target (:class:`bogie.studies.motion_targets.Protocol`)."""
+        return motion_protocol(self.quantity, self.protocol)
 
     @property
     def key(self) -> str:
-        """The target's name in results: the quantity (and ``@speed`` for base_frequency)."""
-        return self.quantity if self.speed is None else f"{self.quantity}@{self.speed:g}"
+        """The target's name in results: the quantity, ``@speed`` for those at a speed; an
+        attractor's the side of its path (``attractor@125.5_up``), a Lyapunov exponent's its
+        number (``lyapunov1@125.5``)."""
+        if self.speed is None:
+            return self.quantity
+        if self.quantity == ATTRACTOR:
+            start = self.motion.start
+            assert start is not None
+            return f"{self.quantity}@{self.speed:g}_{side_name(self.speed, start)}"
+        if self.quantity == LYAPUNOV:
+            return f"{self.quantity}{self.motion.exponent}@{self.speed:g}"
+        return f"{self.quantity}@{self.speed:g}"
+
+    def as_dict(self) -> dict[str, Any]:
+        """The request's form (``protocol`` only where given)."""
+        data = asdict(self)
+        if self.protocol is None:
+            del data["protocol"]
+        else:
+            data["protocol"] = json.loads(json.dumps(self.protocol))
+        return data
 
 
 class UnreachableError(ConvergenceError):
@@ -248,6 +325,40 @@ def model_quantities(
     if kind:
         keys.append("branch_point_kind_lead")
     return {key: found[key] for key in dict.fromkeys(keys)}
+
+
+def motion_quantities(
+    params: BogieParams, targets: Sequence[Target], v_min: float = 40.0
+) -> dict[str, Any]:
+    """The motion targets' quantities of the model with ``params`` (see
+    :mod:`bogie.studies.motion_targets`), keyed by :attr:`Target.key`: an attractor's class,
+    a hysteresis end with ``<key>_precision`` [m/s], a Lyapunov exponent's mean with
+    ``<key>_spread`` [1/s]. Targets sharing a path or trajectories share their computation.
+    Raises :class:`UnreachableError` where a down path never turns symmetric."""
+    found: dict[str, Any] = {}
+    attractors = [t for t in targets if t.quantity == ATTRACTOR]
+    for _, on_path in group(attractors, lambda t: path_key(_speed(t), t.motion)):
+        classes = attractor_classes(params, [_speed(t) for t in on_path], on_path[0].motion)
+        found.update({t.key: classes[_speed(t)] for t in on_path})
+    for target in (t for t in targets if t.quantity == HYSTERESIS_END):
+        try:
+            end, precision = hysteresis_end(params, _speed(target), target.motion, v_min)
+        except LookupError as exc:
+            raise UnreachableError(target.key, str(exc)) from None
+        found.update({target.key: end, f"{target.key}_precision": precision})
+    spectra = [t for t in targets if t.quantity == LYAPUNOV]
+    for _, sharing in group(spectra, lambda t: spectrum_key(_speed(t), t.motion)):
+        count = max(t.motion.exponent for t in sharing)
+        exponents = lyapunov_exponents(params, _speed(sharing[0]), sharing[0].motion, count)
+        for target in sharing:
+            mean, spread = mean_and_spread([e[target.motion.exponent - 1] for e in exponents])
+            found.update({target.key: mean, f"{target.key}_spread": spread})
+    return found
+
+
+def _speed(target: Target) -> float:
+    assert target.speed is not None
+    return float(target.speed)
 
 
 def _named(quantity: str) -> Target:
@@ -392,6 +503,12 @@ class Problem:
             elif target.quantity == "branch_point_kind":
                 lead = found["branch_point_kind_lead"]
                 out.append(target.weight * max(0.0, KIND_MARGIN - lead) / KIND_MARGIN)
+            elif target.quantity == ATTRACTOR:
+                asked = AttractorClass.parse(target.value)
+                out.append(target.weight * asked.mismatch(AttractorClass.parse(found[target.key])))
+            elif target.quantity == LYAPUNOV:
+                tolerance = max(found[f"{target.key}_spread"], LYAPUNOV_FLOOR)
+                out.append(target.weight * (found[target.key] - float(target.value)) / tolerance)
             else:
                 value = float(target.value)
                 out.append(target.weight * (found[target.key] - value) / value)
@@ -403,8 +520,11 @@ class Problem:
 def evaluate(problem: Problem, u: NDArray[np.float64]) -> tuple[list[float], dict[str, Any]]:
     """The residuals at the scaled unknowns ``u`` and the payload kept of the evaluation."""
     values = problem.values(u)
-    found = model_quantities(problem.params.replace(**values), problem.targets, problem.v_min,
-                             problem.v_max)  # fmt: skip
+    params = problem.params.replace(**values)
+    motion = [t for t in problem.targets if t.quantity in MOTION_QUANTITIES]
+    others = [t for t in problem.targets if t.quantity not in MOTION_QUANTITIES]
+    found = model_quantities(params, others, problem.v_min, problem.v_max) if others else {}
+    found.update(motion_quantities(params, motion, problem.v_min))
     return problem.residuals(found, u), {"values": values, "quantities": found}
 
 
@@ -459,7 +579,7 @@ class Calibration:
             "params": self.params.model_dump(), "unknowns": self.unknowns,
             "targets": self.targets,
             "sensitivity": {"targets": [t["key"] for t in self.targets
-                                        if t["quantity"] not in _CONSTRAINTS],
+                                        if t["quantity"] not in _NOT_RELATIVE],
                             "unknowns": [u["name"] for u in self.unknowns],
                             "matrix": self.sensitivity},
             "singular_values": self.singular_values, "unidentified": self.unidentified,
@@ -512,7 +632,8 @@ class Request:
             params=_read_params(data.get("params", {})),
             **settings,
         )
-        validate(request.params.build(), request.unknowns, request.targets, request.prior)
+        validate(request.params.build(), request.unknowns, request.targets, request.prior,
+                 request.v_min, request.v_max)  # fmt: skip
         if not 0 < request.v_min < request.v_max:
             raise InputError(f"need 0 < v_min < v_max; got {request.v_min}, {request.v_max}")
         if not 0 < request.tolerance < 1:
@@ -527,7 +648,7 @@ class Request:
         return {
             "params": self.params.model_dump(mode="json"),
             "unknowns": [asdict(u) for u in self.unknowns],
-            "targets": [asdict(t) for t in self.targets],
+            "targets": [t.as_dict() for t in self.targets],
             "prior": self.prior, "v_min": self.v_min, "v_max": self.v_max,
             "max_evaluations": self.max_evaluations, "tolerance": self.tolerance,
         }  # fmt: skip
@@ -623,9 +744,22 @@ def _cell(value: Any) -> str:
 
 
 def validate(
-    params: BogieParams, unknowns: Sequence[Unknown], targets: Sequence[Target], prior: float
+    params: BogieParams,
+    unknowns: Sequence[Unknown],
+    targets: Sequence[Target],
+    prior: float,
+    v_min: float = 40.0,
+    v_max: float = 140.0,
 ) -> None:
     """Raise :class:`InputError` naming what is wrong with a calibration request."""
+    for target in (t for t in targets if t.quantity in MOTION_QUANTITIES):
+        start = target.motion.start
+        for what, speed in (("speed", target.speed), ("protocol.start", start)):
+            if speed is not None and not v_min <= speed <= v_max:
+                raise InputError(
+                    f"the {what} of the target {target.key}, {speed:g} m/s, is outside the "
+                    f"calibration's speeds [{v_min:g}, {v_max:g}]"
+                )
     if not isinstance(params, BogieParams):
         raise InputError(f"params must be BogieParams; got {type(params).__name__}")
     if not unknowns or not targets:
@@ -705,7 +839,7 @@ def calibrate(
 
 def _problem(params: BogieParams, unknowns: Sequence[Unknown], targets: Sequence[Target],
              v_min: float, v_max: float, prior: float) -> Problem:  # fmt: skip
-    validate(params, unknowns, targets, prior)
+    validate(params, unknowns, targets, prior, v_min, v_max)
     u_base = tuple(u.to_u(getattr(params, u.name)) for u in unknowns)
     return Problem(params, tuple(unknowns), tuple(targets), v_min, v_max, prior, u_base)
 
@@ -762,12 +896,18 @@ def _calibration(problem: Problem, result: FitResult, settings: dict[str, Any]) 
             "key": target.key, "quantity": target.quantity, "speed": target.speed,
             "unit": QUANTITIES[target.quantity].unit, "value": target.value,
             "weight": target.weight, "computed": computed, "residual": residual,
-            "relative_error": None if target.quantity in _CONSTRAINTS
+            "relative_error": None if target.quantity in _NOT_RELATIVE
             else (computed - float(target.value)) / float(target.value),
         }  # fmt: skip
-        if target.quantity in _CONSTRAINTS:
-            entry["met"] = computed == target.value
+        if target.protocol is not None:
+            entry["protocol"] = target.as_dict()["protocol"]
+        if target.quantity in (*_CONSTRAINTS, ATTRACTOR):
+            entry["met"] = residual == 0.0 if target.quantity == ATTRACTOR else (
+                computed == target.value)  # fmt: skip
             entry["margin_met"] = residual == 0.0
+        if target.quantity in (HYSTERESIS_END, LYAPUNOV):
+            extra = "precision" if target.quantity == HYSTERESIS_END else "spread"
+            entry[extra] = found[f"{target.key}_{extra}"]
         if target.quantity == "hopf_type":
             entry["cycle_offset"] = found["hopf_cycle_offset"]
         if target.quantity == "branch_point_kind":
@@ -795,7 +935,7 @@ def _identifiability(
     """The sensitivities d ln(quantity) / d ln(parameter) at the answer (rows: the targets
     but the constraints), the singular values of the weighted ones, and the
     combinations (unit vectors in d ln(parameter)) they leave free."""
-    equal = [i for i, t in enumerate(problem.targets) if t.quantity not in _CONSTRAINTS]
+    equal = [i for i, t in enumerate(problem.targets) if t.quantity not in _NOT_RELATIVE]
     d_u = np.array([k.d_u(values[k.name]) for k in problem.unknowns])
     weights = np.array([problem.targets[i].weight for i in equal])
     # residual = weight * (q - value) / value: d ln q / du = J * value / (weight * q).

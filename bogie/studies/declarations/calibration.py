@@ -4,6 +4,7 @@ values (bounded least squares, ``bogie.studies.calibrate``)."""
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Iterator, Sequence
 from typing import Annotated, Any, Literal
 
@@ -21,7 +22,8 @@ from bogie.studies.calibrate import (
     is_evaluation,
     light_evaluation,
 )
-from bogie.studies.options import Flags, Speed, Strict, StudyOptions, core_rule
+from bogie.studies.motion_targets import ATTRACTOR, LYAPUNOV, MOTION_QUANTITIES, speed_path
+from bogie.studies.options import Flags, Integration, Speed, Strict, StudyOptions, core_rule
 from bogie.studies.registry import (
     CYCLE_POINT_CPU,
     HOPF_CPU,
@@ -29,6 +31,8 @@ from bogie.studies.registry import (
     ListedRecords,
     Record,
     Study,
+    integration_cpu_seconds,
+    lyapunov_cpu_seconds,
     register,
 )
 
@@ -90,17 +94,26 @@ class UnknownSpec(Strict):
 
 
 class TargetSpec(Strict):
-    """A bifurcation value to reproduce (bogie.studies.calibrate.QUANTITIES; hopf_type and
-    branch_point_kind take a name), its weight, and for base_frequency the speed [m/s]."""
+    """A bifurcation value or a property of the motion to reproduce
+    (bogie.studies.calibrate.QUANTITIES; hopf_type, branch_point_kind and attractor take a
+    name), its weight; for base_frequency, attractor and lyapunov the speed where it is
+    measured, for hysteresis_end the speed its down path starts at [m/s]; for the motion
+    quantities how they are computed (protocol: bogie.studies.motion_targets)."""
 
     quantity: Quantity  # type: ignore[valid-type]
     value: float | str
     weight: float = Field(1.0, gt=0, le=1e9)
     speed: Speed | None = None
+    protocol: dict[str, Any] | None = Field(
+        None,
+        description="attractor: start (the path's first speed [m/s]), dv, transient, record, "
+        "disturbance; hysteresis_end: dv, width, transient, record, disturbance; lyapunov: "
+        "exponent, starts (two or more initial states), transient, duration, interval",
+    )
 
     @model_validator(mode="after")
     def _core_rules(self) -> TargetSpec:
-        core_rule(Target, **self.model_dump())
+        core_rule(Target, **self.model_dump(exclude_none=True))
         return self
 
 
@@ -186,12 +199,40 @@ def csv(options: CalibrationOptions, records: Sequence[Record]) -> str:
 
 def cost(options: CalibrationOptions, workers: int = 1) -> Cost:
     # The optimiser's evaluations, the central differences at the answer, the result; each
-    # the Hopf point and as much of the first branch as its targets need.
+    # the Hopf point and as much of the first branch as its targets need, and the motion
+    # its motion targets simulate.
     evaluations = options.max_evaluations + 2 * len(options.unknowns) + 1
-    points = max(QUANTITIES[t.quantity].branch_points for t in options.targets)
-    one = HOPF_CPU + points * CYCLE_POINT_CPU
+    targets = options.request().targets
+    static = [t for t in targets if t.quantity not in MOTION_QUANTITIES]
+    points = max((QUANTITIES[t.quantity].branch_points for t in static), default=0)
+    one = (HOPF_CPU + points * CYCLE_POINT_CPU) if static else 0.0
+    one += sum(motion_cpu_seconds(t) for t in targets if t.quantity in MOTION_QUANTITIES)
     return Cost(progress=evaluations, cpu_seconds=evaluations * one,
                 seconds_field="max_evaluations")  # fmt: skip
+
+
+def motion_cpu_seconds(target: Target) -> float:
+    """One evaluation's CPU seconds for a motion target, alone (targets sharing a path are
+    each counted; irregular motion, whose recording is extended, costs more)."""
+    protocol, speed = target.motion, float(target.speed or 0.0)
+    per_speed = protocol.transient + protocol.record
+    if target.quantity == LYAPUNOV:
+        one = integration_cpu_seconds(speed, protocol.transient) + lyapunov_cpu_seconds(
+            speed,
+            Integration(),
+            protocol.exponent,
+            protocol.duration,
+            protocol.interval,
+            check=False,
+        )
+        return len(protocol.starts) * one
+    if target.quantity == ATTRACTOR:
+        assert protocol.start is not None
+        path = speed_path(protocol.start, [speed], protocol.dv)
+    else:  # the down path to the asked end, then the bisection
+        path = speed_path(speed, [min(float(target.value), speed)], protocol.dv)
+        path += [path[-1]] * math.ceil(math.log2(protocol.dv / protocol.width))
+    return sum(integration_cpu_seconds(v, per_speed) for v in path)
 
 
 def note(record: Record) -> str | None:

@@ -1,0 +1,150 @@
+"""Calibration targets from the motion (bogie.studies.motion_targets): the attractor a path
+reaches, the end of a hysteresis, Lyapunov exponents; each against a known answer, and bad
+input named in the request, the CLI (exit 2) and the API (422)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from bogie.errors import InputError
+from bogie.model import presets
+from bogie.studies.calibrate import Request, Target, motion_quantities
+from bogie.studies.motion_targets import AttractorClass
+from bogie.studies.stationary import stationary_branch
+
+QUICK = {"dv": 0.5, "transient": 5.0, "record": 5.0}
+TWO_STARTS = [{"yw1": 0.001}, {"yw1": -0.0005, "yt": 0.001}]
+
+
+def request(*targets: dict[str, Any], **settings: Any) -> dict[str, Any]:
+    return {"params": {"preset": "reference"}, "unknowns": [{"name": "kpy", "low": 1e6,
+            "high": 1e7}], "targets": list(targets), **settings}  # fmt: skip
+
+
+BAD = [
+    ({"quantity": "attractor", "value": "quasi-periodic", "speed": 95.0,
+      "protocol": {"start": 94.0}}, "unknown attractor class 'quasi-periodic'"),
+    ({"quantity": "attractor", "value": "stationary", "speed": 95.0},
+     "an attractor target needs protocol.start"),
+    ({"quantity": "lyapunov", "value": 0.25, "speed": 95.0,
+      "protocol": {"starts": [{"yw1": 0.012}]}},
+     "a lyapunov target needs at least two initial states in protocol.starts"),
+    ({"quantity": "lyapunov", "value": 0.25, "speed": 150.0,
+      "protocol": {"starts": TWO_STARTS}},
+     "the speed of the target lyapunov1@150, 150 m/s, is outside the calibration's speeds "
+     "[40, 140]"),
+    ({"quantity": "attractor", "value": "stationary", "speed": 95.0,
+      "protocol": {"start": 30.0}},
+     "the protocol.start of the target attractor@95_up, 30 m/s, is outside"),
+    ({"quantity": "hysteresis_end", "value": 124.4, "speed": 126.0,
+      "protocol": {"start": 126.0}},
+     "the protocol of a hysteresis_end target takes dv, width"),
+    ({"quantity": "hopf_speed", "value": 84.9, "protocol": {"start": 80.0}},
+     "only attractor, hysteresis_end, lyapunov take a protocol"),
+    ({"quantity": "lyapunov", "value": 0.25, "speed": 95.0,
+      "protocol": {"starts": TWO_STARTS, "exponent": 0}},
+     "lyapunov protocol: exponent must be an integer in [1, 14]"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("target", "message"), BAD)
+def test_a_bad_motion_target_is_named(target: dict[str, Any], message: str) -> None:
+    with pytest.raises(InputError) as raised:
+        Request.from_dict(request(target))
+    assert message in str(raised.value)
+
+
+def test_a_bad_motion_target_is_exit_2_in_the_cli_and_422_in_the_api(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from fastapi.testclient import TestClient
+
+    from app.jobs.store import InMemoryJobStore
+    from app.main import create_app
+    from app.settings import load_settings
+    from bogie.cli import main
+    from bogie.dynamics.executors import SerialExecutor
+    from tests.app.conftest import BASE_URL
+
+    target, message = BAD[2]
+    spec = tmp_path / "calibration.json"
+    spec.write_text(json.dumps(request(target)))
+    assert main(["calibrate", "--spec", str(spec)]) == 2
+    assert message in capsys.readouterr().err
+    app = create_app(load_settings(workers=1), store=InMemoryJobStore(),
+                     executor=SerialExecutor())  # fmt: skip
+    with TestClient(app, base_url=BASE_URL) as client:
+        answer = client.post("/api/v1/jobs", json={"kind": "calibration", **request(target)})
+        assert answer.status_code == 422
+        assert message in json.dumps(answer.json())
+        assert client.get("/api/v1/jobs").json()["jobs"] == []  # nothing stored
+
+
+def test_an_attractor_class_names_kind_symmetry_and_period() -> None:
+    asked = AttractorClass.parse("symmetric periodic 3")
+    assert (asked.kind, asked.symmetric, asked.period) == ("periodic", True, 3)
+    assert asked.mismatch(AttractorClass.parse("symmetric periodic 3")) == 0.0
+    assert asked.mismatch(AttractorClass.parse("symmetric periodic 1")) == pytest.approx(1 / 3)
+    assert asked.mismatch(AttractorClass.parse("asymmetric irregular")) == 1.0
+    assert AttractorClass.parse("stationary").mismatch(AttractorClass.parse("stationary")) == 0
+
+
+def test_the_attractor_target_is_the_motion_the_path_reaches() -> None:
+    """Below the Hopf point (84.93 m/s) the reference bogie's stationary solution is stable:
+    a path from a small disturbance reaches it. A path from 12 mm reaches the hunting cycle,
+    the motion the sweep study classifies on the same path."""
+    from bogie.studies.sweep import sweep
+
+    params = presets.get("reference")
+    small = Target("attractor", "stationary", speed=80.0,
+                   protocol={"start": 79.0, **QUICK, "disturbance": {"yw1": 0.0005}})  # fmt: skip
+    hunting = Target("attractor", "symmetric periodic 1", speed=95.0,
+                     protocol={"start": 94.0, **QUICK})  # fmt: skip
+    found = motion_quantities(params, [small, hunting])
+    assert found == {"attractor@80_up": "stationary", "attractor@95_up": "symmetric periodic 1"}
+    records = list(sweep(params, 94.0, 95.0, 0.5, transient=5.0, record=5.0,
+                         disturbance=[0.012 if k == 0 else 0.0 for k in range(14)]))  # fmt: skip
+    assert AttractorClass.of(records[-1].classification).name == found["attractor@95_up"]
+
+
+def test_the_lyapunov_exponents_at_a_stable_focus_are_its_rightmost_eigenvalues() -> None:
+    """At a stable equilibrium the two largest exponents are the real part of its rightmost
+    eigenvalue pair (a focus: both), from any small start: the known answer of linear
+    theory, here the stationary solution of the reference bogie at 80 m/s."""
+    params = presets.get("reference")
+    (point,) = stationary_branch(params, 80.0, 80.0, 1.0)
+    rightmost = float(np.max(point.eigenvalues.real))
+    protocol = {"starts": TWO_STARTS, "transient": 20.0, "duration": 200.0}
+    targets = [Target("lyapunov", -0.4, speed=80.0, protocol={**protocol, "exponent": k})
+               for k in (1, 2)]  # fmt: skip
+    found = motion_quantities(params, targets)
+    for key in ("lyapunov1@80", "lyapunov2@80"):
+        assert found[key] == pytest.approx(rightmost, abs=0.01)
+        assert 0 <= found[f"{key}_spread"] < 1e-6  # (one linear flow: the starts agree)
+
+
+@pytest.mark.slow
+def test_a_supercritical_d_has_no_hysteresis() -> None:
+    """The default preset's D is a supercritical pitchfork (asymmetric cycles from 125.04 m/s
+    up): the down path from 126 m/s turns symmetric where the up path turned asymmetric
+    (both located by bisection, the up one by the sweep's refinement, to 5 mm/s), just above
+    the continuation's D (by the classifier's symmetry tolerance)."""
+    from bogie.studies.sweep import sweep
+
+    params = presets.get("gao2012")
+    target = Target("hysteresis_end", 124.4, speed=126.0, protocol={})
+    found = motion_quantities(params, [target])
+    end, precision = found["hysteresis_end@126"], found["hysteresis_end@126_precision"]
+    assert precision <= 0.005 / 2
+    up = list(sweep(params, 124.5, 126.0, 0.1, transient=30.0, record=30.0, refine=0.005,
+                    disturbance=[0.012 if k == 0 else 0.0 for k in range(14)]))  # fmt: skip
+    path = sorted(up, key=lambda r: r.value)
+    turned = next(r.value for r in path if r.classification.symmetric is False)
+    before = max(r.value for r in path if r.value < turned)
+    assert before - 0.005 <= end <= turned + 0.005
+    assert 125.04 <= end <= 125.15
