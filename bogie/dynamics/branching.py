@@ -296,3 +296,38 @@ def follow_tree(
             mirrored_parent = None if parent is None else mirrors.get(parent, parent)
             queue.appendleft(_Pending(mirror, mirrored_parent, origin, "mirror", None, True,
                                       pending.branch))  # fmt: skip
+
+
+def asymmetry(point: OrbitPoint, shooting: Shooting) -> float:
+    """How far an orbit is from its mirror image: ``|(m - R m) / 2|`` in scaled units, ``m``
+    the orbit's mean state (its samples over one period, the closing one left out). Zero on a
+    symmetric orbit (``R x(t + T/2) = x(t)``); near a symmetry-breaking point it grows in
+    proportion to the distance from the symmetric branch, so that ``mu - mu_D`` is about
+    ``curvature * asymmetry**2``."""
+    samples = point.orbit
+    size = float(np.max(np.abs(samples))) if samples.size else 0.0
+    if len(samples) > 1 and np.max(np.abs(samples[-1] - samples[0])) <= 1e-6 * size:
+        samples = samples[:-1]  # (the closing sample repeats the first)
+    mean = samples.mean(axis=0)
+    mirrored = mean if shooting.R is None else shooting.R @ mean
+    return float(np.linalg.norm(0.5 * (mean - mirrored) / shooting.scale[: shooting.n]))
+
+
+def pitchfork_curvature(
+    d: OrbitPoint, branch: list[OrbitPoint], shooting: Shooting, points: int = 4
+) -> float:
+    """``d mu / d(a**2)`` at the symmetry-breaking point ``d``: the coefficient of the
+    pitchfork's normal form ``mu - mu_D = k a**2 + c a**4``, ``a`` the :func:`asymmetry`,
+    fitted by least squares over the first ``points`` points of the asymmetric branch born
+    there (``branch``, ``shooting`` its problem). Positive: the asymmetric cycles exist above
+    ``mu_D`` (supercritical where the symmetric ones lose stability going up); negative: below
+    it (subcritical: the motion jumps at D, with hysteresis)."""
+    near = branch[:points]
+    if len(near) < 2:
+        raise ConvergenceError(f"the asymmetric branch has {len(near)} points; the curvature "
+                               "needs two")  # fmt: skip
+    squares = np.array([asymmetry(p, shooting) ** 2 for p in near])
+    rise = np.array([p.value - d.value for p in near])
+    design = np.column_stack([squares, squares**2])
+    (k, _), *_ = np.linalg.lstsq(design, rise, rcond=None)
+    return float(k)

@@ -24,6 +24,7 @@ values, and the parameter combinations the targets do not identify.
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from collections.abc import Iterator, Mapping, Sequence
@@ -34,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import ValidationError
 
+from bogie.dynamics.branching import pitchfork_curvature, switch_at
 from bogie.dynamics.executors import Executor, SerialExecutor, Task
 from bogie.dynamics.fitting import FitResult, Trial, least_squares_fit
 from bogie.dynamics.periodic import (
@@ -42,6 +44,7 @@ from bogie.dynamics.periodic import (
     SYMMETRY_BREAKING,
     OrbitPoint,
     OrbitSettings,
+    Start,
     follow_branch,
     start_from_guess,
 )
@@ -107,6 +110,14 @@ QUANTITIES: dict[str, Quantity] = {
     "branch_point_kind": Quantity("-", "how the stable symmetric cycles end at V_D: "
                                   "symmetry_breaking (the paper's D), period_doubling or "
                                   "neimark_sacker", TO_END),
+    "branch_point_curvature": Quantity("1/mm^2", "the normal-form coefficient of the "
+                                       "pitchfork D: (V - V_D) / V_D over a^2 on the "
+                                       "asymmetric cycles born there, a their asymmetry [mm] "
+                                       "(the mean state's distance from its mirror image); "
+                                       "> 0: they lie above D, < 0: below it (the motion "
+                                       "jumps at D, with hysteresis)", TO_END),
+    "branch_point_criticality": Quantity("-", "subcritical or supercritical: the sign of "
+                                         "branch_point_curvature, with a margin", TO_END),
     "base_frequency": Quantity("Hz", "1 / period of the symmetric cycle at a given speed, on "
                                "the branch from C (stable up to D)", TO_END),
     ATTRACTOR: Quantity("-", "the motion a path reaches at a speed (from protocol.start, up "
@@ -134,7 +145,14 @@ IDENTIFIED = 1e-3
 _FOLD = ("fold_speed", "fold_period", "fold_amplitude")
 _BRANCH_POINT = ("branch_point_speed", "branch_point_period", "branch_point_amplitude")
 _ENDS = (SYMMETRY_BREAKING, PERIOD_DOUBLING, NEIMARK_SACKER)
-_CONSTRAINTS = ("hopf_type", "branch_point_kind")
+_CONSTRAINTS = ("hopf_type", "branch_point_kind", "branch_point_criticality")
+_CURVATURE = {"branch_point_curvature", "branch_point_criticality"}
+# The branch_point_criticality constraint holds when the curvature has the asked sign by this
+# much [1/mm^2]: the asymmetric cycles of 1 mm of asymmetry lie 1.25 cm/s from V_D = 125 m/s
+# (gao2012's: 0.3, supercritical).
+CRITICALITY_MARGIN = 0.01
+# The points of the asymmetric branch the curvature is fitted over (see pitchfork_curvature).
+CURVATURE_POINTS = 4
 # Targets whose residual is no relative error (no sensitivity d ln q / d ln p is read of them).
 _NOT_RELATIVE = (*_CONSTRAINTS, ATTRACTOR, LYAPUNOV)
 # The quantities measured at a speed (``Target.speed``).
@@ -216,7 +234,8 @@ class Target:
         if self.quantity not in QUANTITIES:
             raise InputError(f"unknown quantity {self.quantity!r}; known: {', '.join(QUANTITIES)}")
         if self.quantity in _CONSTRAINTS:
-            allowed = HOPF_TYPES if self.quantity == "hopf_type" else _ENDS
+            allowed = {"hopf_type": HOPF_TYPES, "branch_point_kind": _ENDS,
+                       "branch_point_criticality": HOPF_TYPES}[self.quantity]  # fmt: skip
             if self.value not in allowed:
                 raise InputError(f"the target {self.quantity} is one of {allowed}; got "
                                  f"{self.value!r}")  # fmt: skip
@@ -315,13 +334,15 @@ def model_quantities(
         found["hopf_cycle_offset"] = direction.cycle_slope * 1e-4
     speeds = sorted(t.speed for t in wanted if t.speed is not None)
     kind = next((str(t.value) for t in wanted if t.quantity == "branch_point_kind"), None)
-    if names & {*_FOLD, *_BRANCH_POINT} or speeds or kind:
+    if names & {*_FOLD, *_BRANCH_POINT, *_CURVATURE} or speeds or kind:
         found.update(_branch_quantities(params, hopf, names, speeds, kind, v_min, v_max))
     keys = [t.key for t in wanted]
     if "hopf_type" in names:
         keys.append("hopf_cycle_offset")
-    if names & {*_BRANCH_POINT, "branch_point_kind"}:
+    if names & {*_BRANCH_POINT, "branch_point_kind", *_CURVATURE}:
         keys.append("branch_point_kind")
+    if names & _CURVATURE:
+        keys += sorted(_CURVATURE)
     if kind:
         keys.append("branch_point_kind_lead")
     return {key: found[key] for key in dict.fromkeys(keys)}
@@ -364,7 +385,8 @@ def _speed(target: Target) -> float:
 def _named(quantity: str) -> Target:
     if quantity == "base_frequency":
         raise InputError("base_frequency needs its speed: ask with a Target")
-    value = {"hopf_type": "subcritical", "branch_point_kind": SYMMETRY_BREAKING}
+    value = {"hopf_type": "subcritical", "branch_point_kind": SYMMETRY_BREAKING,
+             "branch_point_criticality": "subcritical"}  # fmt: skip
     return Target(quantity, value.get(quantity, 1.0))
 
 
@@ -373,7 +395,8 @@ def _branch_quantities(params: BogieParams, hopf: Any, names: set[str], speeds: 
     """C, D and the base frequencies from the branch from the Hopf point (branch 0); with
     ``kind`` (a branch_point_kind target) the branch goes on past D as far as the test needs."""
     settings = branch_settings(v_min, v_max)
-    need_d = bool(names & set(_BRANCH_POINT)) or kind is not None
+    need_d = bool(names & {*_BRANCH_POINT, *_CURVATURE}) or kind is not None
+    start: Start | None = None
     fold: OrbitPoint | None = None
     end: OrbitPoint | None = None  # where the stable symmetric cycles end: D
     lead: float | None = None  # the kind test's signed distance (see _kind_lead)
@@ -426,6 +449,12 @@ def _branch_quantities(params: BogieParams, hopf: Any, names: set[str], speeds: 
                 met = end.special.kind == kind
                 lead = KIND_MARGIN if met else -(v_max - end.value) / end.value
             found["branch_point_kind_lead"] = lead
+        if names & _CURVATURE:
+            assert start is not None
+            curvature = _curvature(start, end, settings)
+            found["branch_point_curvature"] = curvature
+            found["branch_point_criticality"] = "supercritical" if curvature > 0 else (
+                "subcritical")  # fmt: skip
     for speed in speeds:
         if speed not in frequencies:
             raise UnreachableError(
@@ -435,6 +464,30 @@ def _branch_quantities(params: BogieParams, hopf: Any, names: set[str], speeds: 
             )
         found[f"base_frequency@{speed:g}"] = frequencies[speed]
     return found
+
+
+def _curvature(first: Start, end: OrbitPoint, settings: OrbitSettings) -> float:
+    """The branch_point_curvature at D (``end``, on the branch ``first`` starts): the
+    pitchfork's normal-form coefficient over the first CURVATURE_POINTS asymmetric cycles,
+    relative to V_D, per mm^2 of asymmetry (its components in mm, mrad, mm/s, mrad/s)."""
+    assert end.special is not None
+    if end.special.kind != SYMMETRY_BREAKING:
+        raise UnreachableError("branch_point_curvature", f"the stable symmetric cycles end at "
+                               f"{end.value:.4f} m/s by {end.special.kind}, not by a "
+                               "symmetry-breaking point")  # fmt: skip
+    try:
+        _, child = switch_at(end, first.shooting, settings)
+        branch = list(itertools.islice(follow_branch(child, settings, section=SECTIONS),
+                                       CURVATURE_POINTS))  # fmt: skip
+        k = pitchfork_curvature(end, branch, child.shooting, CURVATURE_POINTS)
+    except (BogieError, np.linalg.LinAlgError) as exc:
+        raise UnreachableError(
+            "branch_point_curvature",
+            f"the asymmetric cycles born at {end.value:.4f} m/s could not be followed: {exc}",
+        ) from None
+    scale = first.shooting.scale[: first.shooting.n]
+    assert np.all(scale == scale[0])  # (one scale for all components: the asymmetry in it)
+    return k * (1e-3 / float(scale[0])) ** 2 / end.value  # per mm^2 of asymmetry
 
 
 def _kind_lead(end: OrbitPoint, point: OrbitPoint, kind: str) -> float | None:
@@ -503,6 +556,11 @@ class Problem:
             elif target.quantity == "branch_point_kind":
                 lead = found["branch_point_kind_lead"]
                 out.append(target.weight * max(0.0, KIND_MARGIN - lead) / KIND_MARGIN)
+            elif target.quantity == "branch_point_criticality":
+                side = 1.0 if target.value == "supercritical" else -1.0
+                lead = side * found["branch_point_curvature"]
+                out.append(target.weight * max(0.0, CRITICALITY_MARGIN - lead)
+                           / CRITICALITY_MARGIN)  # fmt: skip
             elif target.quantity == ATTRACTOR:
                 asked = AttractorClass.parse(target.value)
                 out.append(target.weight * asked.mismatch(AttractorClass.parse(found[target.key])))

@@ -5,6 +5,7 @@ an orbit that is deep in contact at its first."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -12,7 +13,15 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from bogie.dynamics.branching import BranchEnd, BranchStart, follow_tree, mirror_point
+from bogie.dynamics.branching import (
+    BranchEnd,
+    BranchStart,
+    asymmetry,
+    follow_tree,
+    mirror_point,
+    pitchfork_curvature,
+    switch_at,
+)
 from bogie.dynamics.periodic import (
     GRAZING,
     PERIOD_DOUBLING,
@@ -20,6 +29,7 @@ from bogie.dynamics.periodic import (
     OrbitPoint,
     OrbitSettings,
     continue_orbits,
+    follow_branch,
     start_from_guess,
 )
 from bogie.errors import InputError
@@ -77,6 +87,25 @@ def test_symmetry_breaking_is_a_regular_point_of_the_half_period_map() -> None:
         signs.append(np.sign(branch[-1].orbit[0, 2]))
         assert branch[-1].value > 0.15
     assert sorted(signs) == [-1.0, 1.0]  # the two mirror images
+
+
+def test_the_pitchfork_s_curvature_is_its_normal_form_coefficient() -> None:
+    """On SYMMETRY_BREAKER's asymmetric cycles z = sqrt(mu): their mean state is (z, 0, z), so
+    the asymmetry a = sqrt(2) z and mu = a**2 / 2 exactly, a curvature of 1/2 (supercritical:
+    the asymmetric cycles lie above the pitchfork)."""
+    start = np.array([1.0, 0.0, 0.0])
+    settings = OrbitSettings(ds=0.05, ds_max=0.05, max_points=30, mu_max=0.2)
+    first = start_from_guess(SYMMETRY_BREAKER, [-0.31], 0, start, 2 * math.pi, -0.31,
+                             second=(start, -0.26), state_scale=1.0, settings=settings)  # fmt: skip
+    [d] = [p for p in follow_branch(first, settings) if p.special is not None]
+    kind, child = switch_at(d, first.shooting, settings)
+    branch = list(itertools.islice(follow_branch(child, settings), 4))
+    assert kind == "asymmetric" and all(p.value > d.value for p in branch)
+    for p in branch:
+        assert asymmetry(p, child.shooting) == pytest.approx(math.sqrt(2 * p.value), rel=1e-6)
+    assert pitchfork_curvature(d, branch, child.shooting) == pytest.approx(0.5, rel=1e-5)
+    # A symmetric orbit has none.
+    assert asymmetry(d, first.shooting) < 1e-9
 
 
 MU2, MU3 = 0.2, 0.3

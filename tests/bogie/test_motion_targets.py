@@ -1,10 +1,12 @@
-"""Calibration targets from the motion (bogie.studies.motion_targets): the attractor a path
-reaches, the end of a hysteresis, Lyapunov exponents; each against a known answer, and bad
-input named in the request, the CLI (exit 2) and the API (422)."""
+"""Calibration targets of the motion above D: from the motion (bogie.studies.motion_targets:
+the attractor a path reaches, the end of a hysteresis, Lyapunov exponents) and from the
+continuation (the curvature of the pitchfork D and its criticality); each against a known
+answer, and bad input named in the request, the CLI (exit 2) and the API (422)."""
 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +15,15 @@ import pytest
 
 from bogie.errors import InputError
 from bogie.model import presets
-from bogie.studies.calibrate import Request, Target, motion_quantities
+from bogie.studies.calibrate import (
+    CRITICALITY_MARGIN,
+    Problem,
+    Request,
+    Target,
+    Unknown,
+    model_quantities,
+    motion_quantities,
+)
 from bogie.studies.motion_targets import AttractorClass
 from bogie.studies.stationary import stationary_branch
 
@@ -148,3 +158,43 @@ def test_a_supercritical_d_has_no_hysteresis() -> None:
     before = max(r.value for r in path if r.value < turned)
     assert before - 0.005 <= end <= turned + 0.005
     assert 125.04 <= end <= 125.15
+
+
+def test_the_criticality_of_d_is_a_one_sided_constraint_on_its_curvature() -> None:
+    params = presets.get("gao2012")
+    targets = (Target("branch_point_criticality", "subcritical", weight=2.0),
+               Target("branch_point_criticality", "supercritical"))  # fmt: skip
+    with pytest.raises(InputError, match="branch_point_criticality is one of"):
+        Target("branch_point_criticality", "pitchfork")
+    for curvature, residuals in ((0.3, [2.0 * (CRITICALITY_MARGIN + 0.3) / CRITICALITY_MARGIN,
+                                        0.0]),
+                                 (-0.005, [2.0 * 0.5, 1.5])):  # fmt: skip
+        for target, expected in zip(targets, residuals, strict=True):
+            problem = Problem(params, (Unknown("kpy", 1e6, 2e7),), (target,), 40.0, 140.0,
+                              0.0, (0.5,))  # fmt: skip
+            found = {"branch_point_curvature": curvature}
+            assert problem.residuals(found, [0.5]) == [pytest.approx(expected)]
+
+
+@pytest.mark.slow
+def test_the_curvature_of_d_predicts_the_asymmetric_cycle_a_simulation_reaches() -> None:
+    """The pitchfork's normal form from the continuation's first asymmetric cycles,
+    V - V_D = V_D k a**2, against a long simulation 0.46 m/s above D: the mean state over
+    whole periods of the attractor reached from 12 mm is as far from its mirror image as
+    the normal form says (within 5 %: the next term of the form)."""
+    from bogie.model.layout import state
+    from bogie.studies.simulate import simulate
+
+    params = presets.get("gao2012")
+    found = model_quantities(params, ["branch_point_speed", "branch_point_criticality"])
+    assert found["branch_point_criticality"] == "supercritical"
+    v_d, k = found["branch_point_speed"], found["branch_point_curvature"]
+    assert 0.1 < k < 1.0  # [1/mm^2]
+    speed = 125.5
+    run = simulate(params, speed, state(yw1=0.012), 400.0, sample_rate=2000.0)
+    crossings = run.crossings.t[(run.crossings.section == 1) & (run.crossings.t > 300.0)]
+    whole = (run.t >= crossings[0]) & (run.t <= crossings[-1])
+    times, states = run.t[whole], run.y[whole]
+    mean = np.trapezoid(states, times, axis=0) / (times[-1] - times[0])
+    simulated = float(np.linalg.norm(mean)) * 1e3  # [mm] (R = -I: the distance is |mean|)
+    assert simulated == pytest.approx(math.sqrt((speed - v_d) / (v_d * k)), rel=0.05)
