@@ -290,3 +290,122 @@ def least_squares_fit(
 
 def _cost(trial: Trial) -> float:
     return float(np.sum(np.square(trial.residuals)))
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """The end of a global search: the best point found, its residuals and payload, and how
+    many evaluations were made (stored ones included)."""
+
+    u: tuple[float, ...]
+    residuals: tuple[float, ...]
+    payload: Any
+    evaluations: int
+
+
+def global_search(
+    evaluate: tuple[Callable[..., Any], tuple[Any, ...]],
+    u0: Sequence[float],
+    lower: Sequence[float],
+    upper: Sequence[float],
+    *,
+    executor: Executor | None = None,
+    population: int = 20,
+    generations: int = 10,
+    seed: int = 0,
+    failure_residual: float = 10.0,
+    known: Mapping[tuple[float, ...], Trial] | None = None,
+) -> Iterator[Trial | SearchResult]:
+    """Search ``lower <= u <= upper`` widely for the least sum of squared residuals: scipy's
+    differential evolution (``best1bin``, a Latin hypercube of ``population`` points, ``u0``
+    among them, ``generations`` generations, each evaluated in parallel on the executor, no
+    polish: the least squares does that). Yields each :class:`Trial` (purpose ``"search"``)
+    in the order the points are asked (so the same on any executor), then the
+    :class:`SearchResult`. Deterministic for a ``seed``: a search resumes from its stored
+    trials (``known``). A point where the model fails costs ``failure_residual`` per
+    residual."""
+    start = np.asarray(u0, dtype=np.float64)
+    low = np.asarray(lower, dtype=np.float64)
+    high = np.asarray(upper, dtype=np.float64)
+    if not (start.shape == low.shape == high.shape and np.all(low < high)):
+        raise InputError("u0, lower and upper must be 1-D of one length, lower < upper")
+    if population < 5 or generations < 0:
+        raise InputError(f"a search needs a population of at least 5 and generations >= 0; "
+                         f"got {population}, {generations}")  # fmt: skip
+    executor = executor or SerialExecutor()
+    stored = dict(known or {})
+    seen: dict[tuple[float, ...], Trial] = {}
+    out: queue.Queue[Trial | SearchResult | BaseException | None] = queue.Queue()
+    cancelled = threading.Event()
+    size = {"m": 0}
+
+    def trial_of(key: tuple[float, ...], result: tuple[Any, ...]) -> Trial:
+        residuals, payload, failure = result
+        if failure is not None:
+            residuals = (failure_residual,) * (size["m"] or 1)
+        size["m"] = size["m"] or len(residuals)
+        return Trial(key, tuple(residuals), payload, "search", failure)
+
+    def mapper(_: Any, points: Any) -> list[float]:
+        keys = [tuple(float(v) for v in u) for u in points]
+        missing = [k for k in dict.fromkeys(keys) if k not in seen and k not in stored]
+        done: dict[int, tuple[Any, ...]] = {}
+        if missing:
+            stream = executor.stream([Task(_evaluate_task, (evaluate, k)) for k in missing])
+            try:
+                for index, result in stream:
+                    if cancelled.is_set():
+                        raise _Stop("cancelled")
+                    done[index] = result
+            finally:
+                getattr(stream, "close", lambda: None)()
+        made = dict(zip(missing, (done[i] for i in range(len(missing))), strict=True))
+        for key in dict.fromkeys(keys):  # in the order asked
+            if key in seen:
+                continue
+            if key in stored:
+                replay = stored[key]
+                seen[key] = Trial(key, replay.residuals, replay.payload, "search",
+                                  replay.failure, stored=True)  # fmt: skip
+                size["m"] = size["m"] or len(replay.residuals)
+            else:
+                seen[key] = trial_of(key, made[key])
+            out.put(seen[key])
+        return [_cost(seen[k]) if seen[k].failure is None else
+                failure_residual**2 * max(size["m"], 1) for k in keys]  # fmt: skip
+
+    def run() -> None:
+        from scipy.optimize import differential_evolution
+
+        try:
+            differential_evolution(
+                lambda u: 0.0, list(zip(low, high, strict=True)), maxiter=generations,
+                popsize=max(1, round(population / start.size)), init="latinhypercube",
+                x0=start, rng=np.random.default_rng(seed), polish=False, workers=mapper,
+                updating="deferred", tol=0.0)  # fmt: skip
+        except _Stop:
+            out.put(None)
+            return
+        except BaseException as exc:  # handed to the consumer
+            out.put(exc)
+            out.put(None)
+            return
+        good = [t for t in seen.values() if t.failure is None]
+        if good:
+            best = min(good, key=_cost)
+            out.put(SearchResult(best.u, best.residuals, best.payload, len(seen)))
+        out.put(None)
+
+    worker = threading.Thread(target=run, name="global-search", daemon=True)
+    worker.start()
+    try:
+        while True:
+            item = out.get()
+            if item is None:
+                break
+            if isinstance(item, BaseException):
+                raise item
+            yield item
+    finally:
+        cancelled.set()
+        worker.join()

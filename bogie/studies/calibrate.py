@@ -37,7 +37,13 @@ from pydantic import ValidationError
 
 from bogie.dynamics.branching import pitchfork_curvature, switch_at
 from bogie.dynamics.executors import Executor, SerialExecutor, Task
-from bogie.dynamics.fitting import FitResult, Trial, least_squares_fit
+from bogie.dynamics.fitting import (
+    FitResult,
+    SearchResult,
+    Trial,
+    global_search,
+    least_squares_fit,
+)
 from bogie.dynamics.periodic import (
     NEIMARK_SACKER,
     PERIOD_DOUBLING,
@@ -153,6 +159,9 @@ _CURVATURE = {"branch_point_curvature", "branch_point_criticality"}
 CRITICALITY_MARGIN = 0.01
 # The points of the asymmetric branch the curvature is fitted over (see pitchfork_curvature).
 CURVATURE_POINTS = 4
+# A motion target a search did not compute (its candidate too far from the other targets)
+# counts this times its weight: more than any computed attractor target's miss (at most 1).
+SKIPPED_RESIDUAL = 2.0
 # Targets whose residual is no relative error (no sensitivity d ln q / d ln p is read of them).
 _NOT_RELATIVE = (*_CONSTRAINTS, ATTRACTOR, LYAPUNOV)
 # The quantities measured at a speed (``Target.speed``).
@@ -547,42 +556,58 @@ class Problem:
         self, found: Mapping[str, Any], u: Sequence[float] | NDArray[np.float64]
     ) -> list[float]:
         """The targets' residuals, then the prior's."""
-        out = []
-        for target in self.targets:
-            if target.quantity == "hopf_type":
-                side = 1.0 if target.value == "supercritical" else -1.0
-                offset = found["hopf_cycle_offset"] / found["hopf_speed"]
-                out.append(target.weight * max(0.0, TYPE_MARGIN - side * offset) / TYPE_MARGIN)
-            elif target.quantity == "branch_point_kind":
-                lead = found["branch_point_kind_lead"]
-                out.append(target.weight * max(0.0, KIND_MARGIN - lead) / KIND_MARGIN)
-            elif target.quantity == "branch_point_criticality":
-                side = 1.0 if target.value == "supercritical" else -1.0
-                lead = side * found["branch_point_curvature"]
-                out.append(target.weight * max(0.0, CRITICALITY_MARGIN - lead)
-                           / CRITICALITY_MARGIN)  # fmt: skip
-            elif target.quantity == ATTRACTOR:
-                asked = AttractorClass.parse(target.value)
-                out.append(target.weight * asked.mismatch(AttractorClass.parse(found[target.key])))
-            elif target.quantity == LYAPUNOV:
-                tolerance = max(found[f"{target.key}_spread"], LYAPUNOV_FLOOR)
-                out.append(target.weight * (found[target.key] - float(target.value)) / tolerance)
-            else:
-                value = float(target.value)
-                out.append(target.weight * (found[target.key] - value) / value)
+        out = [self.residual(target, found) for target in self.targets]
         if self.prior:
             out += [self.prior * (float(v) - b) for v, b in zip(u, self.u_base, strict=True)]
         return out
 
+    def residual(self, target: Target, found: Mapping[str, Any]) -> float:
+        """One target's residual (the module docstring)."""
+        weight = target.weight
+        if found.get(f"{target.key}_skipped"):  # (a search's candidate far from the rest)
+            return weight * SKIPPED_RESIDUAL
+        if target.quantity in ("hopf_type", "branch_point_criticality"):
+            side = 1.0 if target.value == "supercritical" else -1.0
+            if target.quantity == "hopf_type":
+                lead, margin = side * found["hopf_cycle_offset"] / found["hopf_speed"], TYPE_MARGIN
+            else:
+                lead, margin = side * found["branch_point_curvature"], CRITICALITY_MARGIN
+            return weight * max(0.0, margin - lead) / margin
+        if target.quantity == "branch_point_kind":
+            lead = found["branch_point_kind_lead"]
+            return weight * max(0.0, KIND_MARGIN - lead) / KIND_MARGIN
+        if target.quantity == ATTRACTOR:
+            asked = AttractorClass.parse(target.value)
+            return weight * asked.mismatch(AttractorClass.parse(found[target.key]))
+        if target.quantity == LYAPUNOV:
+            tolerance = max(found[f"{target.key}_spread"], LYAPUNOV_FLOOR)
+            return weight * (found[target.key] - float(target.value)) / tolerance
+        value = float(target.value)
+        return weight * (found[target.key] - value) / value
+
 
 def evaluate(problem: Problem, u: NDArray[np.float64]) -> tuple[list[float], dict[str, Any]]:
     """The residuals at the scaled unknowns ``u`` and the payload kept of the evaluation."""
+    return evaluate_staged(problem, None, u)
+
+
+def evaluate_staged(
+    problem: Problem, stage: float | None, u: NDArray[np.float64]
+) -> tuple[list[float], dict[str, Any]]:
+    """As :func:`evaluate`, but the motion targets (the costly ones) are computed only where
+    the other targets' cost (their squared residuals summed) is at most ``stage`` (None:
+    always); elsewhere each is ``<key>_skipped`` and its residual SKIPPED_RESIDUAL times its
+    weight, so that a search ranks the candidates near the rest first."""
     values = problem.values(u)
     params = problem.params.replace(**values)
     motion = [t for t in problem.targets if t.quantity in MOTION_QUANTITIES]
     others = [t for t in problem.targets if t.quantity not in MOTION_QUANTITIES]
     found = model_quantities(params, others, problem.v_min, problem.v_max) if others else {}
-    found.update(motion_quantities(params, motion, problem.v_min))
+    if motion and stage is not None and sum(problem.residual(t, found) ** 2
+                                            for t in others) > stage:  # fmt: skip
+        found.update({f"{t.key}_skipped": True for t in motion})
+    else:
+        found.update(motion_quantities(params, motion, problem.v_min))
     return problem.residuals(found, u), {"values": values, "quantities": found}
 
 
@@ -646,6 +671,35 @@ class Calibration:
 
 
 @dataclass(frozen=True)
+class Search:
+    """A global stage before the least squares (:func:`bogie.dynamics.fitting.global_search`,
+    differential evolution over the scaled unknowns): ``population`` candidates a generation
+    (the start among the first), ``generations`` after the first, the random ``seed``; the
+    least squares then starts from the best candidate. ``stage``: a candidate's motion
+    targets are computed only where its other targets cost at most this (their squared
+    residuals summed; None: always), so that a search spends its time near them."""
+
+    population: int = 40
+    generations: int = 10
+    seed: int = 0
+    stage: float | None = None
+
+    def __post_init__(self) -> None:
+        for name, low, high in (("population", 5, 10_000), ("generations", 0, 1_000),
+                                ("seed", 0, 2**32 - 1)):  # fmt: skip
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise InputError(f"search.{name} must be an integer in [{low}, {high}]; got "
+                                 f"{value!r}")  # fmt: skip
+        if self.stage is not None and not (_number(self.stage) and self.stage > 0):
+            raise InputError(f"search.stage must be finite and > 0 (or null); got {self.stage!r}")
+
+    @property
+    def evaluations(self) -> int:
+        return self.population * (self.generations + 1)
+
+
+@dataclass(frozen=True)
 class Request:
     """A whole calibration as data: the JSON object of ``bogie calibrate --spec`` and the body
     of the service's calibration job (there with ``"kind": "calibration"``)::
@@ -668,6 +722,7 @@ class Request:
     v_max: float = 140.0
     max_evaluations: int = 200
     tolerance: float = 1e-10
+    search: Search | None = None
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Request:
@@ -684,10 +739,12 @@ class Request:
         for key, value in settings.items():
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise InputError(f"{key} must be a number; got {value!r}")
+        search = data.get("search")
         request = cls(
             unknowns=tuple(_entry(Unknown, "unknowns", u) for u in _listed(data, "unknowns")),
             targets=tuple(_entry(Target, "targets", t) for t in _listed(data, "targets")),
             params=_read_params(data.get("params", {})),
+            search=None if search is None else _entry(Search, "search", search),
             **settings,
         )
         validate(request.params.build(), request.unknowns, request.targets, request.prior,
@@ -709,6 +766,7 @@ class Request:
             "targets": [t.as_dict() for t in self.targets],
             "prior": self.prior, "v_min": self.v_min, "v_max": self.v_max,
             "max_evaluations": self.max_evaluations, "tolerance": self.tolerance,
+            **({} if self.search is None else {"search": asdict(self.search)}),
         }  # fmt: skip
 
     def run(
@@ -718,7 +776,7 @@ class Request:
         return calibrate(self.params.build(), self.unknowns, self.targets, v_min=self.v_min,
                          v_max=self.v_max, prior=self.prior, executor=executor,
                          max_evaluations=self.max_evaluations, tolerance=self.tolerance,
-                         resume=resume)  # fmt: skip
+                         search=self.search, resume=resume)  # fmt: skip
 
 
 def _read_params(params: Any) -> ParamsSpec:
@@ -858,6 +916,7 @@ def calibrate(
     max_evaluations: int = 200,
     tolerance: float = 1e-10,
     step: float = 1e-4,
+    search: Search | None = None,
     resume: Sequence[Mapping[str, Any]] = (),
 ) -> Iterator[Evaluation | Calibration]:
     """Fit the ``unknowns`` (starting from their values in ``params``) so that the model with
@@ -866,12 +925,15 @@ def calibrate(
     then the :class:`Calibration`. ``resume``: evaluation records (``as_dict``) of an earlier
     run of the same request, taken instead of computed again. ``max_evaluations`` bounds the
     optimiser's; the central differences at the answer come on top (two per unknown).
+    ``search``: a global stage first (:class:`Search`; its evaluations' purpose "search"),
+    the least squares starting from its best candidate.
 
     Raises :class:`InputError` on a bad request, including a target the model cannot reach
     from the start (before anything is yielded)."""
     problem = _problem(params, unknowns, targets, v_min, v_max, prior)
     u_base = problem.u_base
-    known = {tuple(r["u"]): _trial(r) for r in resume if r.get("type") == "evaluation"}
+    stored = [r for r in resume if r.get("type") == "evaluation"]
+    known = {tuple(r["u"]): _trial(r) for r in stored if r["purpose"] != "search"}
     index = 0
     made_start = u_base not in known
     if made_start:
@@ -879,17 +941,32 @@ def calibrate(
         yield _evaluation(problem, known[u_base], index)
         index += 1
     failure_residual = 10.0 * max(1.0, *(abs(r) for r in known[u_base].residuals))
-    fit = least_squares_fit((evaluate, (problem,)), u_base, [0.0] * len(unknowns),
+    u_first = u_base
+    if search is not None:
+        searched = {tuple(r["u"]): _trial(r) for r in stored if r["purpose"] == "search"}
+        candidates = global_search(
+            (evaluate_staged, (problem, search.stage)), u_base, [0.0] * len(unknowns),
+            [1.0] * len(unknowns), executor=executor, population=search.population,
+            generations=search.generations, seed=search.seed,
+            failure_residual=failure_residual, known=searched)  # fmt: skip
+        for candidate in candidates:
+            if isinstance(candidate, SearchResult):
+                u_first = candidate.u
+                break
+            yield _evaluation(problem, candidate, index)
+            index += 1
+    fit = least_squares_fit((evaluate, (problem,)), u_first, [0.0] * len(unknowns),
                             [1.0] * len(unknowns), executor=executor,
                             max_evaluations=max_evaluations, step=step, tolerance=tolerance,
                             failure_residual=failure_residual, known=known)  # fmt: skip
     settings = {"v_min": v_min, "v_max": v_max, "prior": prior, "step": step,
-                "max_evaluations": max_evaluations, "tolerance": tolerance}  # fmt: skip
+                "max_evaluations": max_evaluations, "tolerance": tolerance,
+                **({} if search is None else {"search": asdict(search)})}  # fmt: skip
     for item in fit:
         if isinstance(item, FitResult):
             yield _calibration(problem, item, settings)
             return
-        if made_start and item.u == u_base:
+        if made_start and item.u == u_base and u_first == u_base:
             continue  # the start, made (and yielded) above
         yield _evaluation(problem, item, index)
         index += 1

@@ -16,6 +16,7 @@ from bogie.studies.calibrate import (
     Calibration,
     Evaluation,
     Request,
+    Search,
     Target,
     Unknown,
     calibrate,
@@ -257,3 +258,31 @@ def test_a_calibration_s_bogie_is_the_study_options_one() -> None:
     assert request.params.build() == options.build() == truth
     assert request.as_dict()["params"] == options.model_dump(mode="json")
     assert Request.from_dict(ONE_UNKNOWN).params == ParamsSpec()  # the one default too
+
+
+def test_a_search_first_then_the_least_squares_recover_two_unknowns() -> None:
+    """With a global stage (differential evolution from the start and a Latin hypercube) the
+    least squares starts from the best candidate and recovers the truth; staged, the costly
+    motion target is computed only for candidates whose other targets are near."""
+    truth = REFERENCE.replace(kpy=4.0e6, ksy=2.0e5)
+    attractor = Target("attractor", "stationary", speed=80.0,
+                       protocol={"start": 79.0, "dv": 0.5, "transient": 3.0, "record": 3.0,
+                                 "disturbance": {"yw1": 0.0005}})  # fmt: skip
+    targets = [*_targets(truth, HOPF), attractor]
+    items = list(calibrate(REFERENCE, [Unknown("kpy", 1e6, 1e7), Unknown("ksy", 5e4, 5e5)],
+                           targets, search=Search(population=10, generations=2, seed=1,
+                                                  stage=1e-2)))  # fmt: skip
+    *evaluations, result = items
+    assert isinstance(result, Calibration)
+    searched = [e for e in evaluations if e.purpose == "search"]
+    assert len(searched) <= 30 and evaluations[0].purpose == "start"
+    assert [e.purpose for e in evaluations[1 : 1 + len(searched)]] == ["search"] * len(searched)
+    skipped = [e for e in searched if e.quantities.get("attractor@80_up_skipped")]
+    computed = [e for e in searched if "attractor@80_up" in e.quantities]
+    assert skipped and len(skipped) + len(computed) == len(searched)
+    for e in skipped:  # (their Hopf targets miss by more than the stage)
+        assert sum(r**2 for k, r in e.residuals.items() if k != "attractor@80_up") > 1e-2
+    fitted = {u["name"]: u["fitted"] for u in result.unknowns}
+    assert fitted == pytest.approx({"kpy": 4.0e6, "ksy": 2.0e5}, rel=1e-6)
+    assert result.settings["search"] == {"population": 10, "generations": 2, "seed": 1,
+                                         "stage": 1e-2}  # fmt: skip

@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from bogie.dynamics.executors import ProcessExecutor
-from bogie.dynamics.fitting import FitResult, Trial, least_squares_fit
+from bogie.dynamics.fitting import (
+    FitResult,
+    SearchResult,
+    Trial,
+    global_search,
+    least_squares_fit,
+)
 from bogie.errors import ConvergenceError, InputError
 
 
@@ -96,3 +102,41 @@ def test_stop_below_ends_the_fit_early_and_closing_stops_it() -> None:
 def test_bad_input() -> None:
     with pytest.raises(InputError, match="within them"):
         list(least_squares_fit((rosenbrock, (1.0,)), [3.0, 0.0], [-2.0, -2.0], [2.0, 2.0]))
+
+
+def double_well(u: np.ndarray) -> tuple[list[float], dict]:
+    """Per unknown the broad well of the global minimum at 0.7 (cost 0) and a narrow dip near
+    0.15 (a local minimum, cost about 0.015)."""
+    return [(x - 0.7) * np.sqrt(1 - 0.95 * np.exp(-(((x - 0.15) / 0.04) ** 2))) for x in u], {}
+
+
+def _search(*args, **kwargs) -> tuple[list[Trial], SearchResult]:
+    items = list(global_search(*args, **kwargs))
+    assert isinstance(items[-1], SearchResult)
+    return [i for i in items if isinstance(i, Trial)], items[-1]
+
+
+def test_a_global_search_finds_the_well_the_least_squares_misses() -> None:
+    """From 0.1 the least squares falls into the dips near 0.15; the search finds the global
+    minimum's well (the least squares then polishes it), the same on two workers, and
+    resumes from its stored trials without computing any again."""
+    _, local = _run((double_well, ()), [0.1, 0.1], [0.0, 0.0], [1.0, 1.0])
+    assert local.u == pytest.approx((0.15, 0.15), abs=0.02)
+    trials, found = _search((double_well, ()), [0.1, 0.1], [0.0, 0.0], [1.0, 1.0],
+                            population=10, generations=8, seed=3)  # fmt: skip
+    assert found.u == pytest.approx((0.7, 0.7), abs=0.1)
+    assert found.evaluations == len(trials) <= 10 * 9
+    assert trials[0].u == pytest.approx((0.1, 0.1), abs=1e-12)  # (the start among the first)
+    assert {t.purpose for t in trials} == {"search"}
+    _, polished = _run((double_well, ()), list(found.u), [0.0, 0.0], [1.0, 1.0])
+    assert polished.u == pytest.approx((0.7, 0.7), abs=1e-6)
+    with ProcessExecutor(2) as executor:
+        parallel, same = _search((double_well, ()), [0.1, 0.1], [0.0, 0.0], [1.0, 1.0],
+                                 population=10, generations=8, seed=3,
+                                 executor=executor)  # fmt: skip
+    assert [t.u for t in parallel] == [t.u for t in trials] and same.u == found.u
+    known = {t.u: t for t in trials[:25]}
+    resumed, again = _search((double_well, ()), [0.1, 0.1], [0.0, 0.0], [1.0, 1.0],
+                             population=10, generations=8, seed=3, known=known)  # fmt: skip
+    assert [t.u for t in resumed] == [t.u for t in trials] and again.u == found.u
+    assert [t.stored for t in resumed] == [True] * 25 + [False] * (len(trials) - 25)

@@ -117,6 +117,17 @@ class TargetSpec(Strict):
         return self
 
 
+class SearchSpec(Strict):
+    """A global stage (bogie.studies.calibrate.Search): differential evolution over the
+    scaled unknowns, the least squares then from its best candidate."""
+
+    population: int = Field(40, ge=5, le=10_000, description="candidates a generation")
+    generations: int = Field(10, ge=0, le=1_000, description="generations after the first")
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="the random seed (a rerun: the same)")
+    stage: float | None = Field(None, gt=0, description="compute the motion targets only "
+                                "where the other targets cost at most this")  # fmt: skip
+
+
 class CalibrationOptions(StudyOptions):
     """Fit unknown parameters, within bounds, so that the model reproduces given bifurcation
     values in the weighted least-squares sense (scipy's trust-region reflective method; the
@@ -157,6 +168,10 @@ class CalibrationOptions(StudyOptions):
     v_max: Speed = Field(140.0, description="highest speed [m/s]")
     max_evaluations: int = Field(200, ge=2, le=10_000, description="the optimiser's budget")
     tolerance: float = Field(1e-10, gt=0, lt=1, description="the optimiser's ftol, xtol, gtol")
+    search: SearchSpec | None = Field(
+        None, description="a global stage before the least squares: differential evolution "
+        "(population, generations, seed; stage: the other targets' cost above which a "
+        "candidate's motion targets are not computed)")  # fmt: skip
 
     @model_validator(mode="after")
     def _core_rules(self) -> CalibrationOptions:
@@ -201,8 +216,10 @@ def cost(options: CalibrationOptions, workers: int = 1) -> Cost:
     # The optimiser's evaluations, the central differences at the answer, the result; each
     # the Hopf point and as much of the first branch as its targets need, and the motion
     # its motion targets simulate.
+    request = options.request()
     evaluations = options.max_evaluations + 2 * len(options.unknowns) + 1
-    targets = options.request().targets
+    evaluations += request.search.evaluations if request.search is not None else 0
+    targets = request.targets
     static = [t for t in targets if t.quantity not in MOTION_QUANTITIES]
     points = max((QUANTITIES[t.quantity].branch_points for t in static), default=0)
     one = (HOPF_CPU + points * CYCLE_POINT_CPU) if static else 0.0
