@@ -1,6 +1,8 @@
 """docs/ stays small and whole: a size budget for every file, no generated HTML pages in git,
 every docs/ file that README.md or a docs/ page points to exists, and so does every file that
-scripts/docs_figures.py writes (cheap: nothing is recomputed; the script regenerates them)."""
+scripts/docs_figures.py writes (cheap: nothing is recomputed; the script regenerates them). The
+parameter table of docs/model.md is the one scripts/docs_model_table.py writes, and the model's
+sections and the views keep their numbers."""
 
 from __future__ import annotations
 
@@ -18,6 +20,8 @@ MOST_PER_FILE = 400_000  # bytes
 MOST_IN_ALL = 4_000_000  # bytes
 # Written by scripts/validation_report.py, not by scripts/docs_figures.py.
 VALIDATION = {"validation.md", "validation"}
+# Written by hand (the parameter table of model.md by scripts/docs_model_table.py).
+WRITTEN = {"model.md", "figures.md"}
 
 LINK = re.compile(r"\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")  # [text](target "title")
 CODE_PATH = re.compile(r"`(docs/[^`\s*]+)`")  # `docs/file` in prose
@@ -27,14 +31,18 @@ def docs_files() -> list[Path]:
     return sorted(p for p in DOCS.rglob("*") if p.is_file())
 
 
-def figures_script() -> ModuleType:
-    """scripts/docs_figures.py, imported without running it (its heavy imports are lazy)."""
-    path = ROOT / "scripts" / "docs_figures.py"
-    spec = importlib.util.spec_from_file_location("docs_figures", path)
+def script(name: str) -> ModuleType:
+    """scripts/NAME.py, imported without running it (its heavy imports are lazy)."""
+    path = ROOT / "scripts" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def figures_script() -> ModuleType:
+    return script("docs_figures")
 
 
 def generated() -> list[str]:
@@ -90,7 +98,8 @@ def test_the_script_writes_what_docs_holds() -> None:
     assert len(names) == len(set(names))
     missing = [name for name in names if not (DOCS / name).is_file()]
     assert not missing, f"run scripts/docs_figures.py: missing {missing}"
-    stray = sorted(p.name for p in DOCS.iterdir() if p.name not in {*names, *VALIDATION})
+    stray = sorted(p.name for p in DOCS.iterdir()
+                   if p.name not in {*names, *VALIDATION, *WRITTEN})  # fmt: skip
     assert not stray, f"docs/ holds files no script writes: {stray}"
 
 
@@ -100,3 +109,23 @@ def test_generated_pictures_are_png(name: str) -> None:
     assert head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR", name
     width, height = struct.unpack(">II", head[16:24])
     assert 400 <= width <= 2000 and 300 <= height <= 2000, (name, width, height)
+
+
+def test_the_parameter_table_of_the_model_is_the_generated_one() -> None:
+    page = (DOCS / "model.md").read_text(encoding="utf-8")
+    tables = script("docs_model_table")
+    assert page.count(tables.BEGIN) == 1 and page.count(tables.END) == 1
+    assert tables.rewritten(page) == page, (
+        "docs/model.md's parameter table is not BogieParams.table(): run "
+        "python scripts/docs_model_table.py"
+    )
+
+
+def test_the_model_and_the_views_keep_their_numbers() -> None:
+    # Code, docs and tests cite "docs/model.md section N" and "view N of docs/figures.md".
+    model = (DOCS / "model.md").read_text(encoding="utf-8")
+    headings = re.findall(r"^## (\d+)\. ", model, flags=re.MULTILINE)
+    assert headings == [str(n) for n in range(1, 10)]
+    figures = (DOCS / "figures.md").read_text(encoding="utf-8")
+    rows = re.findall(r"^\| (\d+) \| ", figures, flags=re.MULTILINE)
+    assert rows == [str(n) for n in range(1, 12)]
