@@ -1,6 +1,6 @@
-"""Integrator throughput on the spec case, against baselines measured in the same run.
+"""Integrator throughput on a reference case, against baselines measured in the same run.
 
-Case (the spec's): preset ``reference``, V = 100 m/s, from yw1 = 12 mm (all else zero), 10 s,
+The case: preset ``reference``, V = 100 m/s, from yw1 = 12 mm (all else zero), 10 s,
 rtol = 1e-8, atol = 1e-12. Prints simulated seconds per wall-clock second for
 
 - bogie-lab DOP5 and DOP853 (Sigma1/Sigma2 crossings located, no sampled output; and with

@@ -145,7 +145,7 @@ def request(study: Study, args: argparse.Namespace) -> BaseModel:
     for name, info in study.options.model_fields.items():
         if name != "params" and name in vars(args):
             value, flags = vars(args)[name], _flags(info)
-            if flags.repeat:  # added to the spec's items
+            if flags.repeat:  # added to the --spec file's items
                 data[name] = [*data.get(name, []), *(flags.parse(v) for v in value)]  # type: ignore[misc]
             else:
                 data[name] = flags.parse(value) if flags.parse else value

@@ -1,7 +1,7 @@
 // Compare sweeps: the resultant and hysteresis diagrams of two or more sweeps overlaid, each
 // named in the legend by what differs between their requests (parameters as the bogie has
 // them: an override, or the preset's value where a sweep has none; options as submitted).
-// The same for continuations: their trees of branches overlaid on view 1.
+// The same for continuations: their trees of branches overlaid on view 1 of docs/figures.md.
 
 import { followJob, getJson } from "./api.js";
 import { byDirection, peakAmplitude, sectionAxisRange, stabilityRuns } from "./views.js";

@@ -1,5 +1,6 @@
 // The dashboard's views as Plotly figures ({data, layout}), built from the service's records:
-// pure functions, no DOM. Units: the service gives metres; the views show millimetres.
+// pure functions, no DOM. Units: the service gives metres; the views show millimetres. The
+// views are numbered ("View N") as in docs/figures.md.
 // Conventions as in bogie/studies/figures.py, from the same declaration (figure_style.js,
 // generated from bogie/studies/figure_style.py): Sigma1 points and the R-images (y -> -y) of
 // the Sigma2 points in two colours per direction (they coincide where the motion is
@@ -427,7 +428,7 @@ export function cyclesFigure(records, count = 8) {
 }
 
 // The figure of a study of the "any study" form, from its records so far (null: none has one
-// on the page): lyapunov (view 9), calibration (its evaluations).
+// on the page): lyapunov (view 9 of docs/figures.md), calibration (its evaluations).
 export function studyFigure(kind, records) {
   if (kind === "lyapunov" && records.length && records[0].lyapunov) {
     return lyapunovFigure(records[0].lyapunov, records[0].lyapunov_check);

@@ -1,5 +1,5 @@
 """Fit the ``gao2012`` preset: the paper's printed values as printed, the masses, inertias,
-suspension and geometry it does not print fitted to its published results (spec section 9)
+suspension and geometry it does not print fitted to its published results (docs/model.md section 9)
 by the calibration of ``calibrations/gao2012.json``, for both forms of the spin creepage
 (``spin_preload`` true: the equations as printed; false: without the constant spin of the
 centred contact). The form with the lower cost (all section 9 targets, the Hopf type
@@ -126,13 +126,15 @@ def preset_document(request: Request, result: Calibration, form: str, costs: dic
     notes["k0"] = "printed so (14.6e7 N/m); 1.46e7 N/m is the Cooperrider value"
     for name in sources:
         if sources[name] == "spec":
-            notes[name] = "not printed and not fitted: the spec's starting value"
+            notes[name] = (
+                "not printed and not fitted: the starting value of docs/model.md section 7"
+            )
     summary = result.as_dict()
     return {
         "format": presets.FORMAT, "version": 1,
         "description": "Gao, Li & Yue (2012): the printed contact parameters as printed, the "
         "masses, inertias, suspension and geometry fitted to the paper's published results "
-        f"(spec section 9) within passenger-bogie bounds; spin_preload {FORMS[form]}.",
+        f"(docs/model.md section 9) within passenger-bogie bounds; spin_preload {FORMS[form]}.",
         "values": result.params.model_dump(), "sources": sources, "notes": notes,
         "fit": {
             "command": COMMAND, "request": request.as_dict(), "form": form,

@@ -1,4 +1,20 @@
-"""The layering of STYLE.md, machine-checked: each floor imports only the floors below it."""
+"""The layering of the code, machine-checked: each floor imports only the floors below it.
+
+The floors, from the bottom (README.md's "Layout" says what each holds):
+
+1. ``bogie.dynamics``: the generic engine (integrator, sections, sweeps, continuation); it
+   knows no bogie, so it imports neither ``bogie.model`` nor anything above it;
+2. ``bogie.model``: the bogie's parameters, presets and equations (docs/model.md);
+3. ``bogie.studies``: what a user runs (options, studies, figures, the registry);
+4. ``bogie.cli`` and ``bogie.client``: the command line and the service's Python client; no
+   floor below imports them, and only ``bogie.client`` speaks HTTP;
+5. ``app``: the service, which uses the core only through ``APP_MAY_IMPORT`` (the package's
+   public names, its errors, the study registry, the executors and the kernels), never the
+   engine's internals.
+
+The core (``bogie``, every floor but the service) imports no web framework, server, database or
+logging configuration: ``FORBIDDEN`` lists, per package, the prefixes it must never import.
+"""
 
 from __future__ import annotations
 

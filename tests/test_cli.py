@@ -231,7 +231,7 @@ def test_calibrate_fits_as_python_does_and_resumes_from_its_log(
     again = capsys.readouterr().out
     assert f"resuming after {len(python)} stored records" in again
     assert "   0 start" not in again  # nothing is evaluated again
-    # Options add to the spec (two unknowns, two targets); the log is of another request.
+    # Options add to the --spec file's (two unknowns, two targets); the log is of another request.
     assert main([*command, "--log", str(log)]) == 2
     assert "holds another calibration" in capsys.readouterr().err
     assert main([*command, "--max-evaluations", "3"]) == 1  # the budget ran out first

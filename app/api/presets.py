@@ -54,7 +54,7 @@ class PresetPublic(BaseModel):
     sources: dict[str, str]  # per value: "paper", "fitted" or "spec" (shipped presets only)
     notes: dict[str, str]
     fit: dict[str, Any] | None
-    parameters: list[ParameterPublic]  # every parameter, grouped as the spec groups them
+    parameters: list[ParameterPublic]  # every parameter, grouped as in docs/model.md section 7
 
 
 class PresetsPublic(BaseModel):

@@ -1,6 +1,6 @@
 """Power spectra of sampled signals, their peaks, harmonics and broadband content.
 
-Used on a state component sampled uniformly after the transient (view 8 of the study): a
+Used on a state component sampled uniformly after the transient (view 8 of docs/figures.md): a
 periodic attractor has a line spectrum (a base frequency and harmonics; odd harmonics only is a
 sign of a symmetric cycle, since ``R: y -> -y`` maps the cycle onto itself shifted by half a
 period), a chaotic one a broadband spectrum. Generic: any real signal and sample rate.

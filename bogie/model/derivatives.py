@@ -5,8 +5,8 @@ every stage; by complex step that is 14 complex evaluations of the whole field, 
 real evaluation of the contact forces with their gradients and one 7 x 14 by 14 x 14 product.
 
 The derivatives are written out by the chain rule from the same formulas as
-:mod:`bogie.model.equations` (``shared/spec/model.md`` sections 2 to 6). Only the wheel-rail
-forces are nonlinear, and each depends on four states of its own wheelset, ``u = (yw, psw, dyw,
+:mod:`bogie.model.equations` (``docs/model.md`` sections 2 to 6). Only the wheel-rail forces
+are nonlinear, and each depends on four states of its own wheelset, ``u = (yw, psw, dyw,
 dpsw)``: their gradients are 4-tuples. The suspension is linear: its forces' gradients are
 constant rows. The pieces follow the same rules as the field: the flange piece from the
 integrator's flag when given (else from the state), the saturation branch from ``beta``.
@@ -59,7 +59,7 @@ def _wheel_forces_and_gradients(s, yw, psw, dyw, dpsw, V, p):
     cos_delta = np.cos(delta)
     sin_delta = np.sin(delta)
 
-    # Creepages (spec section 3) and their gradients.
+    # Creepages (docs/model.md section 3) and their gradients.
     xi_x = (V + psw * dyw + r * (psw * dphw - Omega) - s * a0 * dpsw) / V
     g_xi_x = (
         s * lam * (psw * dphw - Omega) / V,
@@ -121,7 +121,7 @@ def _wheel_forces_and_gradients(s, yw, psw, dyw, dpsw, V, p):
     Mz_s = e * Mz
     g_Mz_s = _combine(e, g_Mz, Mz, g_e)
 
-    # Track axes (spec section 3) and the normal force (section 4).
+    # Track axes (docs/model.md section 3) and the normal force (section 4).
     cos_psw = np.cos(psw)
     sin_psw = np.sin(psw)
     FX = Fx_s * cos_psw - Fy_s * cos_gamma * sin_psw
@@ -189,7 +189,7 @@ def bogie_jacobian_analytic(y, p, out):
     for j in range(7):
         out[j, 7 + j] = 1.0  # d(position)/dt = velocity
 
-    # Gradients (rows over the 14 states) of the linear suspension forces (spec section 5):
+    # Gradients (rows over the 14 states) of the linear suspension forces (docs/model.md section 5):
     # 0, 1: Fyf_1, Fyf_2; 2, 3: Fxf_1, Fxf_2; 4, 5: Fzf_1, Fzf_2; 6: Fyt; 7: Fxt; 8: Fzt.
     g = np.zeros((9, _N))
     for i in range(2):

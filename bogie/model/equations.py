@@ -1,4 +1,4 @@
-"""The compiled right-hand side of the 7-DOF bogie (``shared/spec/model.md`` sections 2 to 6).
+"""The compiled right-hand side of the 7-DOF bogie (``docs/model.md`` sections 2 to 6).
 
 ``bogie_rhs_generic`` is written once for real and complex states: the real specialisation is
 the vector field, the complex one serves complex-step differentiation (Squire & Trapp 1998,
@@ -33,7 +33,7 @@ SPIN_PRELOAD = param.spin_preload
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _flange_force(yw, k0, eta, flag):
-    """Ft(yw): stiff spring beyond the clearance ``eta`` (spec section 4) [N].
+    """Ft(yw): stiff spring beyond the clearance ``eta`` (docs/model.md section 4) [N].
 
     ``flag`` < 0: the piece follows the state; 0 or 1: the integrator's piece flag (1: in
     contact, ``yw^2 >= eta^2``), whose piece is continued smoothly a little past the kink.
@@ -46,7 +46,8 @@ def _flange_force(yw, k0, eta, flag):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _wheel_forces(s, yw, psw, dyw, dpsw, phw, dphw, V, Omega, p):
-    """Track-axis forces of one wheel, ``s = +1`` left, ``-1`` right (spec sections 2 to 4).
+    """Track-axis forces of one wheel, ``s = +1`` left, ``-1`` right (docs/model.md sections 2
+    to 4).
 
     Returns ``(FX, FY, MZ, Ny)``: longitudinal and lateral creep force [N], spin creep moment
     [N m] and lateral component of the normal force [N].
@@ -100,7 +101,8 @@ def _wheel_forces(s, yw, psw, dyw, dpsw, phw, dphw, V, Omega, p):
 
 @njit(cache=True, error_model="numpy")
 def bogie_rhs_generic(y, p, out):
-    """Write ``dy/dt`` of the bogie into ``out`` (spec section 6). ``y``, ``out``: (14,)."""
+    """Write ``dy/dt`` of the bogie into ``out`` (docs/model.md section 6). ``y``, ``out``:
+    (14,)."""
     V = p[param.V]
     sigma = p[param.sigma]
     k0 = p[param.k0]
@@ -139,7 +141,7 @@ def bogie_rhs_generic(y, p, out):
     dpht = y[13]
     Omega = V / r0
 
-    # Secondary suspension (spec section 5).
+    # Secondary suspension (docs/model.md section 5).
     Fxt = 2.0 * ksx * ds * pst + 2.0 * csx * ds * dpst
     Fyt = 2.0 * ksy * (yt - hbt * pht) + 2.0 * csy * (dyt - hbt * dpht)
     Fzt = 2.0 * ksz * ds * pht + 2.0 * csz * ds * dpht

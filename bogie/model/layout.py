@@ -2,8 +2,8 @@
 
 State layout: ``y = [yw1, yw2, psw1, psw2, yt, pst, pht, dyw1, dyw2, dpsw1, dpsw2, dyt, dpst,
 dpht]`` (wheelset lateral displacements and yaw angles, frame lateral displacement, yaw and roll
-angles, then their rates; ``shared/spec/model.md`` section 6). Parameter layout:
-``VECTOR_LAYOUT``, speed first, then the spec's section 7 order; the integrator may append its
+angles, then their rates; ``docs/model.md`` section 1). Parameter layout: ``VECTOR_LAYOUT``,
+speed first, then the parameters of ``docs/model.md`` section 7; the integrator may append its
 two flange-contact piece flags (see :mod:`bogie.dynamics.rk`).
 
 The kernels read parameters by name through :mod:`bogie.model.parameter_index`, generated from

@@ -1,4 +1,4 @@
-"""Bogie parameters: names, units and allowed ranges of ``shared/spec/model.md`` section 7.
+"""Bogie parameters: names, units and allowed ranges of ``docs/model.md`` section 7.
 
 ``BogieParams`` is immutable and validated once; the compiled right-hand side reads a flat float64
 vector built by :meth:`BogieParams.to_vector` (layout: ``VECTOR_LAYOUT``, speed first).
@@ -18,13 +18,13 @@ from bogie.errors import InputError, ParameterError
 
 # Constraint shorthands. Units and meaning go into each field's description. The upper bounds
 # are physical ranges, wide enough for any rail vehicle (a scale model to a heavy locomotive)
-# and some 10 to 1000 times the spec's values: they refuse absurd input (mu = 1e308), not designs.
+# and some 10 to 1000 times the paper's values: they refuse absurd input (mu = 1e308), not designs.
 _STIFFNESS = {"ge": 0.0, "le": 1e10}  # N/m
 _DAMPING = {"ge": 0.0, "le": 1e8}  # N s/m
 _LENGTH = {"gt": 0.0, "le": 10.0}  # m
 _INERTIA = {"gt": 0.0, "le": 1e6}  # kg m^2
 
-# The groups of the parameters, in the order the spec's table (section 7) lists them: the
+# The groups of the parameters, in the order of the table of docs/model.md section 7: the
 # editor on the page shows them so (the API serves each field's group: ``BogieParams.table``).
 GROUPS = ("contact", "masses and inertias", "primary suspension", "secondary suspension",
           "geometry")  # fmt: skip
@@ -58,9 +58,9 @@ Finite = Annotated[float, Field(allow_inf_nan=False)]
 
 
 class BogieParams(BaseModel):
-    """Parameters of the 7-DOF symmetric bogie (spec section 7); SI units throughout.
+    """Parameters of the 7-DOF symmetric bogie (docs/model.md section 7); SI units throughout.
 
-    Construct with keyword arguments named as in the spec; ``.model_dump()`` returns them.
+    Construct with keyword arguments named as in docs/model.md; ``.model_dump()`` returns them.
     Invalid values raise :class:`bogie.errors.ParameterError` naming the field and its range.
     """
 
@@ -125,9 +125,10 @@ class BogieParams(BaseModel):
     )
     spin_preload: bool = Field(
         True,
-        description="model variant (spec section 7): true keeps the constant spin creepage "
-        "-+sin(delta0)/r0 of the centred contact, as the equations are printed; false removes "
-        "it, so that the centred contact carries no creep force [-]; allowed: true or false",
+        description="model variant (docs/model.md section 7): true keeps the constant spin "
+        "creepage -+sin(delta0)/r0 of the centred contact, as the equations are printed; false "
+        "removes it, so that the centred contact carries no creep force [-]; allowed: true or "
+        "false",
         json_schema_extra={
             "unit": "-",
             "allowed": "true or false",
@@ -168,7 +169,7 @@ class BogieParams(BaseModel):
     def table(cls) -> list[dict[str, str]]:
         """Every parameter as the editor on the page lists it, by group (in ``GROUPS`` order)
         and within a group in the order of the fields: ``{"name", "group", "unit", "meaning",
-        "allowed"}``. The one place the grouping is read from (spec section 7)."""
+        "allowed"}``. The one place the grouping is read from (docs/model.md section 7)."""
         rows = [{"name": name, "group": row["group"], "unit": row["unit"],
                  "meaning": row["meaning"], "allowed": row["allowed"]}
                 for name, row in cls._metadata().items()]  # fmt: skip

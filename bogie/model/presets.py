@@ -10,8 +10,8 @@ Each file is a ``bogie.preset`` document::
 
 ``sources`` says where each value comes from: "paper" (printed in Gao, Li & Yue 2012),
 "fitted" (by a calibration to the paper's results, see ``fit``), "spec" (the starting value of
-``shared/spec/model.md`` section 7, a plausible passenger bogie). ``reference`` holds the
-paper's printed values and the spec's starting values; ``gao2012`` the paper's printed values
+``docs/model.md`` section 7, a plausible passenger bogie). ``reference`` holds the paper's
+printed values and the starting values of that section; ``gao2012`` the paper's printed values
 and the others fitted to its section 9 results (``scripts/fit_gao2012.py``).
 """
 

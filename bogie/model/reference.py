@@ -1,8 +1,8 @@
 """A plain NumPy implementation of the bogie vector field, written independently of
 :mod:`bogie.model.equations` to check it (tests, the scipy comparison of the benchmarks).
 
-It follows ``shared/spec/model.md`` literally, term by term, with both wheels of a wheelset handled
-at once as arrays over the side index (left, right) and both wheelsets as arrays over the axle
+It follows ``docs/model.md`` literally, term by term, with both wheels of a wheelset handled at
+once as arrays over the side index (left, right) and both wheelsets as arrays over the axle
 index; it favours readability over speed.
 """
 
@@ -18,7 +18,7 @@ AXLES = np.array([1.0, -1.0])  # wheelset 1 takes the upper sign, wheelset 2 the
 
 
 def saturation(beta: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Shen-Hedrick-Elkins reduction factor e(beta) (spec section 3)."""
+    """Shen-Hedrick-Elkins reduction factor e(beta) (docs/model.md section 3)."""
     beta = np.asarray(beta, dtype=float)
     small = 1.0 - beta / 3.0 + beta**2 / 27.0
     with np.errstate(divide="ignore"):
@@ -27,7 +27,7 @@ def saturation(beta: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def flange_force(yw: NDArray[np.float64], k0: float, eta: float) -> NDArray[np.float64]:
-    """Ft(yw) of spec section 4 [N]."""
+    """Ft(yw) of docs/model.md section 4 [N]."""
     return k0 * (np.maximum(yw - eta, 0.0) + np.minimum(yw + eta, 0.0))
 
 
@@ -49,7 +49,7 @@ def wheelset_contact(
     xi_x = (V + psw * dyw + r * (psw * dphw - omega) - s * q.a0 * dpsw) / V
     xi_y = (-V * psw + dyw + r * dphw) / (V * np.cos(delta))
     xi_sp = (-s * (omega - psw * dphw) * np.sin(delta) + dpsw * np.cos(delta)) / V
-    if not q.spin_preload:  # the variant of spec section 7
+    if not q.spin_preload:  # the variant of docs/model.md section 7
         xi_sp = xi_sp + s * np.sin(q.delta0) / q.r0
     creep_x = -q.f11 * xi_x
     creep_y = -q.f22 * xi_y - q.f23 * xi_sp
@@ -72,7 +72,7 @@ def wheelset_contact(
 
 
 def reference_rhs(y: NDArray[np.float64], V: float, q: BogieParams) -> NDArray[np.float64]:
-    """dy/dt of the bogie, shape (14,), from the spec's equations (sections 2 to 6)."""
+    """dy/dt of the bogie, shape (14,), from the equations of docs/model.md (sections 2 to 6)."""
     y = np.asarray(y, dtype=float)
     yw, psw, (yt, pst, pht) = y[0:2], y[2:4], y[4:7]
     dyw, dpsw, (dyt, dpst, dpht) = y[7:9], y[9:11], y[11:14]

@@ -1,5 +1,5 @@
 """Analysis of the bogie's motion at one speed: the evidence that tells periodic from chaotic
-motion (``shared/spec/figures.md`` views 7 to 11).
+motion (views 7 to 11 of ``docs/figures.md``).
 
 JSON format ``bogie.analysis`` version 1::
 

@@ -120,7 +120,8 @@ def orbit_record(params: BogieParams, point: OrbitPoint, label: str | None) -> R
     data = point.as_dict()
     orbit, crossings = point.orbit, point.crossings
     yt = crossings.y[:, STATE_INDEX["yt"]] if len(crossings) else np.zeros(0)
-    del data["orbit"], data["crossings"]  # all 14 components: views 1, 3 and 5 need these
+    # (all 14 components: views 1, 3 and 5 of docs/figures.md need these)
+    del data["orbit"], data["crossings"]
     if data["special"] is not None:
         data["special"]["label"] = label
     return {

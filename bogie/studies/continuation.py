@@ -1,6 +1,7 @@
 """Continuation of the bogie's hunting cycles from the Hopf point of the stationary solution:
 the branch of periodic orbits with Floquet multipliers, its folds (the fold of cycles C is the
-nonlinear critical speed), period doublings and Neimark-Sacker points (views 1 and 3)."""
+nonlinear critical speed), period doublings and Neimark-Sacker points (views 1 and 3 of
+docs/figures.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Interactive figures of the study's views (``shared/spec/figures.md``), built with Plotly.
+"""Interactive figures of the study's views (``docs/figures.md``), built with Plotly.
 
 Functions return ``plotly.graph_objects.Figure`` objects (for notebooks) or a self-contained HTML
 page as a string (plotly.js embedded: opens offline). Plotly is imported on first use.

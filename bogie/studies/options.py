@@ -97,7 +97,7 @@ class Strict(BaseModel):
 
 
 class ParamsSpec(Strict):
-    """The bogie's parameters: a preset plus overrides (names and units of the spec).
+    """The bogie's parameters: a preset plus overrides (names and units of docs/model.md).
 
     ``values``, when given, are the preset's values in full, so that the request does not
     depend on a preset list: the service puts a user preset's values there at submission

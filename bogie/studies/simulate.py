@@ -15,7 +15,7 @@ from bogie.model.equations import STATE_NAMES
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, STATE_INDEX
 
-# Sigma1 / Sigma2 of spec section 8: dyt = 0, labelled by the sign of yt.
+# Sigma1 / Sigma2 of docs/model.md section 8: dyt = 0, labelled by the sign of yt.
 SECTIONS = Section.zero_of(BOGIE.dimension, STATE_INDEX["dyt"], side_index=STATE_INDEX["yt"])
 
 FORMAT_VERSION = 1

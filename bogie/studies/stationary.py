@@ -1,5 +1,5 @@
 """The bogie's stationary solution along the speed: eigenvalues, root locus, Hopf point (the
-linear critical speed); ``shared/spec/figures.md`` view 2 and point A of view 1."""
+linear critical speed); view 2 and point A of view 1 of ``docs/figures.md``."""
 
 from __future__ import annotations
 

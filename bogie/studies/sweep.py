@@ -1,4 +1,4 @@
-"""Speed sweeps of the bogie: the resultant bifurcation diagram (spec section 8).
+"""Speed sweeps of the bogie: the resultant bifurcation diagram (docs/model.md section 8).
 
 ``sweep`` yields one :class:`~bogie.dynamics.sweep.SweepRecord` per speed as soon as it is
 computed; ``SweepResult`` collects them, finds the transitions, and writes the versioned JSON

@@ -18,7 +18,7 @@ from bogie import presets
 from bogie.studies.sweep import record_to_dict, sweep
 from tests.app.conftest import read_events, submit, wait_for
 
-# The spec's stand-in bogie (the default preset is the paper's, gao2012).
+# The stand-in bogie of docs/model.md section 7 (the default preset is the paper's, gao2012).
 REFERENCE = {"preset": "reference"}
 SWEEP = {"kind": "sweep", "params": REFERENCE, "v_start": 90.0, "v_end": 92.0, "dv": 0.5,
          "direction": "both",
@@ -198,7 +198,8 @@ def test_continuation_job_from_the_hopf_point(client: TestClient) -> None:
     assert [p["value"] for p in stationary] == [40.0 + 10 * k for k in range(11)]
     assert [p["stable"] for p in stationary] == [p["value"] < hopf["value"] for p in stationary]
     assert len(orbits) == 4 and all(abs(o["value"] - hopf["value"]) < 1.0 for o in orbits)
-    for orbit in orbits:  # the samples of view 3 reach the orbit's peak (to their spacing)
+    # The samples of view 3 (docs/figures.md) reach the orbit's peak (to their spacing).
+    for orbit in orbits:
         assert max(abs(v) for v in orbit["orbit_yw1"]) == pytest.approx(orbit["peaks"][0],
                                                                         rel=5e-3)  # fmt: skip
         assert len(orbit["orbit_yw1"]) == len(orbit["orbit_dyw1"]) > 50

@@ -15,7 +15,7 @@ from bogie.studies.calibrate import QUANTITIES
 OK_SWEEP = {"kind": "sweep", "v_start": 90.0, "v_end": 91.0, "dv": 0.5}
 OK_CALIBRATION = {
     "kind": "calibration",
-    "params": {"preset": "reference"},  # (the spec's stand-in bogie: its kpy is 3e6 N/m)
+    "params": {"preset": "reference"},  # (docs/model.md's stand-in bogie: kpy 3e6 N/m)
     "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
     "targets": [{"quantity": "hopf_speed", "value": 80}],
 }

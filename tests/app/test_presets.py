@@ -110,7 +110,8 @@ def test_a_user_preset_is_saved_listed_read_and_deleted(api: TestClient) -> None
                       "user": ["mine"]}  # fmt: skip
     read = api.get("/api/v1/presets/mine").json()
     assert read == created and read["units"]["mu"] == "-"
-    # The parameters with the spec's groups, from the core's table, in its order.
+    # The parameters with the groups of docs/model.md section 7, from the core's table, in its
+    # order.
     assert read["parameters"] == BogieParams.table()
     assert {p["group"] for p in read["parameters"]} == {
         "contact", "masses and inertias", "primary suspension", "secondary suspension",

@@ -20,7 +20,7 @@ from bogie.studies import registry
 from bogie.studies.sweep import record_to_dict, sweep
 from tests.app.conftest import BASE_URL, read_events, submit, wait_for
 
-# The spec's stand-in bogie (the default preset is the paper's, gao2012).
+# The stand-in bogie of docs/model.md section 7 (the default preset is the paper's, gao2012).
 REFERENCE = {"preset": "reference"}
 
 

@@ -108,8 +108,9 @@ def test_bogie_hopf_point_is_supercritical_with_a_step_independent_coefficient()
 
 def test_without_spin_preload_the_hopf_point_is_the_linear_one_and_subcritical() -> None:
     # The centred contact carries no creep force, so the zero solution's Jacobian is the
-    # linear-Kalker one (spec section 7: 92.64 m/s, 18.92 rad/s); the field is not smooth there
-    # (creep forces ~ |F| F), so the type comes from where its small cycles lie: below.
+    # linear-Kalker one (docs/model.md section 7: 92.64 m/s, 18.92 rad/s); the field is not
+    # smooth there (creep forces ~ |F| F), so the type comes from where its small cycles lie:
+    # below.
     from bogie.studies.stationary import hopf_type
 
     params = REFERENCE.replace(spin_preload=False)

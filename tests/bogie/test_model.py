@@ -1,4 +1,4 @@
-"""The bogie vector field against its specification (shared/spec/model.md sections 2 to 6)."""
+"""The bogie vector field against its equations (docs/model.md sections 2 to 6)."""
 
 from __future__ import annotations
 
@@ -174,8 +174,8 @@ def test_with_very_large_friction_the_jacobian_at_zero_is_linear_kalker(monkeypa
 
 
 def test_without_spin_preload_the_jacobian_at_zero_is_linear_kalker(monkeypatch) -> None:
-    # Spec section 7: without the constant spin creepage the centred contact carries no creep
-    # force, beta = 0 and e = 1 there; and the linear model is the same in both variants.
+    # docs/model.md section 7: without the constant spin creepage the centred contact carries no
+    # creep force, beta = 0 and e = 1 there; and the linear model is the same in both variants.
     params = REFERENCE.replace(spin_preload=False)
     for V in (50.0, 100.0):
         exact = jacobian(np.zeros(14), V, params)
@@ -184,7 +184,8 @@ def test_without_spin_preload_the_jacobian_at_zero_is_linear_kalker(monkeypatch)
 
 
 def test_linear_kalker_hopf_point_of_the_reference_preset_matches_the_spec() -> None:
-    # Spec section 7: "the zero solution loses stability near 92.6 m/s at about 18.9 rad/s".
+    # docs/model.md section 7: with linear creep the zero solution loses stability at 92.64 m/s,
+    # 18.92 rad/s.
     # That figure is for unsaturated (linear Kalker) creep; see the next test.
     params = REFERENCE.replace(mu=1e12)
 
@@ -200,7 +201,7 @@ def test_linear_kalker_hopf_point_of_the_reference_preset_matches_the_spec() -> 
 
 def test_static_spin_creep_saturates_the_centred_contact() -> None:
     # At y = 0 the spin creepage -+sin(delta0)/r0 gives lateral creep forces +-f23 sin/r0 that
-    # cancel between the wheels but reduce e(beta) below 1 (spec section 3).
+    # cancel between the wheels but reduce e(beta) below 1 (docs/model.md section 3).
     V = 100.0
     contact = reference.wheelset_contact(REFERENCE, V, 0.0, 0.0, 0.0, 0.0)
     spin = np.sin(REFERENCE.delta0) / REFERENCE.r0

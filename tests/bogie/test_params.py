@@ -1,4 +1,4 @@
-"""Parameters and presets against the specification's table (shared/spec/model.md section 7)."""
+"""Parameters and presets against the table of docs/model.md section 7."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 from bogie import BogieParams, ParameterError, PresetNotFoundError, presets
 from bogie.model import PARAMETER_NAMES, VECTOR_LAYOUT
 
-# Spec section 7, in order: paper values where printed, starting values elsewhere.
+# docs/model.md section 7, in order: paper values where printed, starting values elsewhere.
 SPEC_REFERENCE = {
     "lam": 0.056, "delta0": 0.056, "eps0": 0.0, "sigma": 0.056, "k0": 14.6e7, "eta": 9.1e-3,
     "f11": 6325.463e3, "f22": 5707.858e3, "f23": 14.420e3, "f33": 25.338, "mu": 0.15,
@@ -115,7 +115,7 @@ def test_the_parameter_table_groups_every_field_once_as_the_spec_does() -> None:
     assert sorted(set(order), key=order.index) == list(GROUPS)  # each group in one run
     assert order == sorted(order, key=GROUPS.index)
     members = {group: [row["name"] for row in table if row["group"] == group] for group in GROUPS}
-    # Spec section 1: the bodies' masses and inertias; section 5: the two suspensions.
+    # docs/model.md section 1: the bodies' masses and inertias; section 5: the two suspensions.
     assert members["masses and inertias"] == ["mw", "iwz", "iwy", "mt", "itx", "itz"]
     assert members["primary suspension"] == ["kpx", "kpy", "kpz", "cpx", "cpy", "cpz"]
     assert members["secondary suspension"] == ["ksx", "ksy", "ksz", "csx", "csy", "csz"]

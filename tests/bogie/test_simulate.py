@@ -1,4 +1,4 @@
-"""Bogie simulations: the spec's V = 100 m/s case, sections, results, misuse."""
+"""Bogie simulations: the reference case (V = 100 m/s), sections, results, misuse."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ Y0 = state(yw1=0.012)
 
 @pytest.mark.slow
 def test_spec_case_agrees_with_scipy_dop853_on_the_reference_rhs() -> None:
-    # The spec's case: V = 100 m/s from yw1 = 12 mm, 10 s; scipy at rtol 1e-12, atol 1e-15 on the
+    # The reference case: V = 100 m/s from yw1 = 12 mm, 10 s; scipy at rtol 1e-12, atol 1e-15 on the
     # independent NumPy right-hand side. The motion is a periodic hunting cycle there.
     scipy_result = solve_ivp(
         lambda t, y: reference_rhs(y, 100.0, REFERENCE),

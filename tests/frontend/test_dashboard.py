@@ -255,8 +255,8 @@ def test_a_continuation_draws_the_branch_the_locus_and_the_cycles(
 
 
 def test_the_branch_marks_its_special_points(page: Any) -> None:
-    # View 1 on a made-up tree: A, then the labels and branches the records carry, each
-    # branch in runs of equal stability.
+    # View 1 (docs/figures.md) on a made-up tree: A, then the labels and branches the records
+    # carry, each branch in runs of equal stability.
     def orbit(value: float, stable: bool, branch: int = 0, label: str | None = None) -> dict:
         special = None if label is None else {"label": label, "kind": "fold", "precision": 1e-9}
         return {"type": "orbit", "value": value, "stable": stable, "branch": branch,

@@ -75,7 +75,7 @@ def parse_target(text: str) -> dict[str, Any]:
 
 
 class UnknownSpec(Strict):
-    """A parameter to fit, within bounds (units of the spec); ``scale``: log, linear or auto
+    """A parameter to fit, within bounds (units of docs/model.md); ``scale``: log, linear or auto
     (log where the bounds span a decade). Checked by the core (bogie.studies.calibrate)."""
 
     name: str
