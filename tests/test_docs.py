@@ -1,14 +1,16 @@
 """docs/ stays small and whole: a size budget for every file, no generated HTML pages in git,
 every docs/ file that README.md or a docs/ page points to exists, and so does every file that
 scripts/docs_figures.py writes (cheap: nothing is recomputed; the script regenerates them). The
-parameter table of docs/model.md is the one scripts/docs_model_table.py writes, and the model's
-sections and the views keep their numbers."""
+parameter table of docs/model.md is the one scripts/docs_model_table.py writes, the model's
+sections and the views keep their numbers, and the licence and the citation agree with the
+package and with docs/model.md."""
 
 from __future__ import annotations
 
 import importlib.util
 import re
 import struct
+import tomllib
 from pathlib import Path
 from types import ModuleType
 
@@ -129,3 +131,17 @@ def test_the_model_and_the_views_keep_their_numbers() -> None:
     figures = (DOCS / "figures.md").read_text(encoding="utf-8")
     rows = re.findall(r"^\| (\d+) \| ", figures, flags=re.MULTILINE)
     assert rows == [str(n) for n in range(1, 12)]
+
+
+def test_the_licence_and_the_citation_agree_with_the_package_and_the_model() -> None:
+    import yaml
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    citation = yaml.safe_load((ROOT / "CITATION.cff").read_text(encoding="utf-8"))
+    assert (ROOT / "LICENSE").read_text(encoding="utf-8").startswith("BSD 3-Clause License")
+    assert project["license"] == citation["license"] == "BSD-3-Clause"
+    assert citation["cff-version"] == "1.2.0" and citation["version"] == project["version"]
+    [paper] = citation["references"]
+    model = (DOCS / "model.md").read_text(encoding="utf-8")
+    words = " ".join(re.sub(r"^> ", "", model, flags=re.MULTILINE).split())  # (a quotation)
+    assert paper["doi"] in model and " ".join(paper["title"].split()) in words
