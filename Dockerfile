@@ -9,7 +9,7 @@ RUN useradd --system --user-group --home-dir /nonexistent --no-create-home \
     && chown bogie:bogie /data /var/cache/bogie-lab/numba
 
 WORKDIR /srv/bogie-lab
-COPY pyproject.toml README.md requirements.lock ./
+COPY pyproject.toml README.md LICENSE requirements.lock ./
 COPY bogie ./bogie
 COPY app ./app
 COPY frontend ./frontend
