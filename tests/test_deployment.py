@@ -216,7 +216,7 @@ def test_the_image_installs_as_the_readme_does_and_serves() -> None:
 
 
 def test_the_image_runs_as_an_unprivileged_user_with_a_deep_health_check() -> None:
-    """Finding 17: not root; the health check asks the application, after a start period."""
+    """Not root; the health check asks the application, after a start period."""
     dockerfile = (ROOT / "Dockerfile").read_text(encoding="utf-8")
     users = re.findall(r"^USER (\S+)$", dockerfile, flags=re.MULTILINE)
     assert users and users[-1] not in {"root", "0"}
@@ -266,7 +266,7 @@ def test_the_tests_run_in_exactly_the_development_lock() -> None:
     assert installed == pinned_here(lock_entries("requirements-dev.lock"))
 
 
-# bogie-lab serve: a bind beyond loopback needs a token (finding 1).
+# bogie-lab serve: a bind beyond loopback needs a token.
 
 
 @pytest.fixture
