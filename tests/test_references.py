@@ -1,6 +1,6 @@
 """What the repository refers to, a reader of the repository can open: no tracked file names a
-path outside the repository (a sibling checkout, an absolute home or work folder) or a document
-that is not in it (a "spec" or style file kept elsewhere), every Markdown file it names and
+path outside the repository (a sibling checkout, an absolute home or work folder), a document
+that is not in it (a "spec" or style file kept elsewhere) or an issue by number, every Markdown file it names and
 every relative link of its Markdown pages exists, and every section of docs/model.md and every
 view of docs/figures.md it cites by number is there. Citations of the paper and of published
 data (authors, title, DOI, URL) are welcome; the model's own document is docs/model.md.
@@ -28,6 +28,8 @@ OUTSIDE = {
     "a path outside the repository": re.compile(
         r"\.\./shared\b|\bshared/spec\b|/work/|/home/\w|/Users/\w|/root/\w"
     ),
+    "an issue or finding by number (a reader has no issues: say what the code does)":
+        re.compile(r"\b(?:issue|finding)s?\s+#?\d+\b|\btest_\d+_\w+", re.IGNORECASE),
     "a specification kept outside the repository (cite docs/model.md or docs/figures.md)":
         re.compile(r"\bspec(?:'s)?\s+(?:section|§)|§\s*\d|\bthe\s+spec\b|\bspec's\b",
                    re.IGNORECASE),
