@@ -30,7 +30,13 @@ from bogie.model import presets
 from bogie.model.params import BogieParams
 from bogie.studies.analyze import analyze
 from bogie.studies.branches import continuation_document, tree_records
-from bogie.studies.calibrate import QUANTITIES, Request, Target, model_quantities
+from bogie.studies.calibrate import (
+    QUANTITIES,
+    Request,
+    Target,
+    model_quantities,
+    motion_quantities,
+)
 from bogie.studies.continuation import branch_settings, start_from_hopf
 from bogie.studies.figures import (
     analysis_figure,
@@ -41,6 +47,7 @@ from bogie.studies.figures import (
     save_png,
     sections_figure,
 )
+from bogie.studies.motion_targets import AttractorClass
 from bogie.studies.stationary import hopf_point, hopf_record, stationary_records
 from bogie.studies.sweep import SweepResult, record_from_dict, record_to_dict, sweep
 
@@ -110,6 +117,64 @@ def value_table(name: str, params: BogieParams, targets: list[Target]) -> tuple[
     lines.append(f"\nThe Hopf pair is ±{hopf:.4f}i 1/s (paper: ±16.5807i); D is a "
                  f"{found['branch_point_kind'].replace('_', '-')} point.")  # fmt: skip
     return "\n".join(lines), met, len(targets)
+
+
+# The paper's motion above D (docs/model.md section 9) as motion targets: what the fit was not
+# fitted to. From 12 mm: a path up from 124 m/s and one down from 126 m/s, 30 s transient and
+# 30 s recorded per speed in steps of 0.1 m/s; the exponents at 125.5 m/s from two states,
+# 50 s transient, 300 s averaged.
+CHECK_PATH = {"dv": 0.1, "transient": 30.0, "record": 30.0}
+CHECK_STARTS = [{"yw1": 0.012}, {"yw1": 0.011, "yt": 0.001}]
+CHECKS = (
+    *(("the motion at {v:g} m/s going up from 124 m/s", Target(
+        "attractor", paper, speed=v, protocol={"start": 124.0, **CHECK_PATH}))
+      for v, paper in ((124.5, "symmetric periodic"), (124.9, "symmetric periodic"),
+                       (125.5, "asymmetric irregular"), (125.8, "asymmetric irregular"))),
+    *(("the motion at {v:g} m/s coming down from 126 m/s", Target(
+        "attractor", paper, speed=v, protocol={"start": 126.0, **CHECK_PATH}))
+      for v, paper in ((124.5, "asymmetric irregular"), (124.2, "symmetric periodic"))),
+    ("where the down path from 126 m/s turns symmetric [m/s]",
+     Target("hysteresis_end", 124.373, speed=126.0, protocol=CHECK_PATH)),
+    *((f"Lyapunov exponent {k} at 125.5 m/s [1/s]", Target(
+        "lyapunov", value, speed=125.5, protocol={"exponent": k, "starts": CHECK_STARTS,
+                                                  "transient": 50.0, "duration": 300.0}))
+      for k, value in ((1, 0.2544), (2, -0.0011), (3, -0.2729))),
+)  # fmt: skip
+
+
+def motion_checks(params: BogieParams) -> dict[str, Any]:
+    """The criticality of D and the motion targets of CHECKS, as the model has them."""
+    found = model_quantities(params, ["branch_point_speed", "branch_point_criticality"])
+    found.update(motion_quantities(params, [t for _, t in CHECKS], v_min=110.0))
+    return found
+
+
+def checks_text(found: dict[str, Any]) -> str:
+    """The table of the checks the fit was not fitted to: the paper's motion above D."""
+    lines = [
+        "| check | paper | `gao2012` | agrees |",
+        "|---|---|---|---|",
+        f"| how D breaks the symmetry (the curvature of the asymmetric cycles born there, "
+        f"[1/mm^2]) | subcritical: the symmetric attractor vanishes at D, asymmetric chaos "
+        f"at once | {found['branch_point_criticality']} "
+        f"({found['branch_point_curvature']:+.3g}) | "
+        f"{'yes' if found['branch_point_criticality'] == 'subcritical' else '**no**'} |",
+    ]
+    for words, target in CHECKS:
+        computed = found[target.key]
+        if target.quantity == "attractor":
+            agrees = AttractorClass.parse(target.value).mismatch(AttractorClass.parse(computed))
+            shown, ok = computed, agrees == 0.0
+        elif target.quantity == "lyapunov":
+            spread = max(found[f"{target.key}_spread"], 0.01)
+            shown = f"{computed:+.4f} (spread {found[f'{target.key}_spread']:.2g})"
+            ok = abs(computed - float(target.value)) <= max(spread, 0.3 * abs(float(target.value)))
+        else:
+            shown = f"{computed:.3f}"
+            ok = abs(computed - float(target.value)) <= 0.05
+        lines.append(f"| {words.format(v=target.speed)} | {target.value} | {shown} | "
+                     f"{'yes' if ok else '**no**'} |")  # fmt: skip
+    return "\n".join(lines)
 
 
 def continuation(params: BogieParams) -> dict[str, Any]:
@@ -246,27 +311,31 @@ def transitions_text(result: SweepResult) -> str:
 
 def report(gao: presets.Preset, tables: dict[str, tuple[str, int, int]], tree: dict[str, Any],
            wide: SweepResult, near_d: SweepResult, at_125: dict[str, Any],
-           above: list[dict[str, Any]], robust: str) -> str:  # fmt: skip
+           above: list[dict[str, Any]], robust: str, checks: str) -> str:  # fmt: skip
     fit = gao.fit or {}
     table, met, total = tables["gao2012"]
     ref_table, ref_met, _ = tables["reference"]
     missed = [t for t in fit.get("targets", []) if t["quantity"] not in ("hopf_type",
               "branch_point_kind") and abs(t["residual"]) > 1]  # fmt: skip
     lines = [
-        "# Validation: the paper's bogie reproduced",
+        "# Validation: the paper's bogie, fitted and checked",
         "",
         f"Regenerated by `{COMMAND}` from computed results (about 5 minutes on two cores; "
         "they are kept in `.cache/validation/`, delete it to recompute everything). The "
         "published numbers are "
         "those of Gao, Li & Yue (2012) in `docs/model.md` section 9, as the targets of "
         "`calibrations/gao2012.json`; each is asked to match within a tolerance (the inverse "
-        "of its weight in the calibration).",
+        "of its weight in the calibration). They are the fit's own targets: matching them "
+        "shows the fit worked, not that the model predicts the paper. What the fit was not "
+        "fitted to, the motion above D, is checked apart.",
         "",
-        f"## Section 9 with `gao2012`: {met} of {total} reproduced",
+        f"## Section 9 with `gao2012` (the fit's targets): {met} of {total} within tolerance",
         "",
         table,
         "",
-        f"## Section 9 with `reference`: {ref_met} of {total} reproduced",
+        f"## Section 9 with `reference` (not fitted): {ref_met} of {total} within tolerance",
+        "",
+        "The column 'reproduced' says within the tolerance.",
         "",
         ref_table,
         "",
@@ -292,6 +361,22 @@ def report(gao: presets.Preset, tables: dict[str, tuple[str, int, int]], tree: d
         f"{', '.join(f'{v:.3g}' for v in fit.get('singular_values', []))}. "
         f"{len(free)} parameter combinations are not identified by the targets "
         "(more unknowns than targets): the prior holds them at the reference values.",
+    ]
+    lines += [
+        "",
+        "## Checks it was not fitted to: the motion above D",
+        "",
+        "The paper's narrative of section 9 as calibration targets of the motion "
+        "(`bogie/studies/motion_targets.py`), computed for `gao2012` (12 mm start; paths in "
+        "steps of 0.1 m/s, 30 s transient and 30 s recorded per speed; the exponents from two "
+        "initial states, 50 s transient, 300 s averaged). An exponent agrees within 30 % or "
+        "its spread, a speed within 0.05 m/s.",
+        "",
+        checks,
+        "",
+        "Along the 23 parameter combinations the nine numbers leave unidentified the motion "
+        "above D stays periodic and D supercritical wherever D stays near 125 m/s: "
+        "[validation/unidentified-map.md](validation/unidentified-map.md).",
     ]
     fold, branch_point = special(tree, "C"), special(tree, "D")
     lines += ["", "## Robustness", "", robust,
@@ -375,8 +460,9 @@ def report(gao: presets.Preset, tables: dict[str, tuple[str, int, int]], tree: d
 
 
 CONCLUSIONS = """\
-- **Section 9: reproduced.** `gao2012` matches {met} of the {total} published values within
-  their tolerances (`reference`: {ref_met}); not within them: {missed}. The bifurcation
+- **Section 9: fitted.** `gao2012` matches {met} of the {total} published values within
+  their tolerances (`reference`: {ref_met}); not within them: {missed}. They were the fit's
+  targets: this says the fit worked. The bifurcation
   structure the numbers describe is the paper's: a subcritical Hopf point A, unstable cycles
   growing as the speed falls to the fold C where the wheelset just touches its flange, stable
   symmetric hunting up to D, where a symmetry-breaking point ends it.
@@ -476,7 +562,8 @@ def main() -> int:
     fitted = [n for n, source in gao.sources.items() if source == "fitted" and n != "spin_preload"]
     rows = cached("gao2012-robustness", lambda: robustness(params, fitted, args.workers))
     robust = robustness_text(rows, fold["value"], branch_point["value"] if branch_point else 0.0)
-    text = report(gao, tables, tree, wide, near_d, at_125, above, robust)
+    checks = checks_text(cached("gao2012-motion-checks", lambda: motion_checks(params)))
+    text = report(gao, tables, tree, wide, near_d, at_125, above, robust, checks)
     (args.out / "validation.md").write_text(text, encoding="utf-8")
     print(f"wrote {args.out / 'validation.md'} and {pictures}/ in "
           f"{time.perf_counter() - started:.0f} s")  # fmt: skip
