@@ -348,29 +348,36 @@ def global_search(
 
     def mapper(_: Any, points: Any) -> list[float]:
         keys = [tuple(float(v) for v in u) for u in points]
-        missing = [k for k in dict.fromkeys(keys) if k not in seen and k not in stored]
-        done: dict[int, tuple[Any, ...]] = {}
+        order = [k for k in dict.fromkeys(keys) if k not in seen]
+        missing = [k for k in order if k not in stored]
+        made: dict[tuple[float, ...], tuple[Any, ...]] = {}
+        given = [0]  # how many of ``order`` are out
+
+        def give() -> None:  # the trials in the order asked, as soon as those before are made
+            while given[0] < len(order) and (order[given[0]] in stored
+                                             or order[given[0]] in made):  # fmt: skip
+                key = order[given[0]]
+                if key in stored:
+                    replay = stored[key]
+                    seen[key] = Trial(key, replay.residuals, replay.payload, "search",
+                                      replay.failure, stored=True)  # fmt: skip
+                    size["m"] = size["m"] or len(replay.residuals)
+                else:
+                    seen[key] = trial_of(key, made[key])
+                out.put(seen[key])
+                given[0] += 1
+
+        give()
         if missing:
             stream = executor.stream([Task(_evaluate_task, (evaluate, k)) for k in missing])
             try:
                 for index, result in stream:
                     if cancelled.is_set():
                         raise _Stop("cancelled")
-                    done[index] = result
+                    made[missing[index]] = result
+                    give()
             finally:
                 getattr(stream, "close", lambda: None)()
-        made = dict(zip(missing, (done[i] for i in range(len(missing))), strict=True))
-        for key in dict.fromkeys(keys):  # in the order asked
-            if key in seen:
-                continue
-            if key in stored:
-                replay = stored[key]
-                seen[key] = Trial(key, replay.residuals, replay.payload, "search",
-                                  replay.failure, stored=True)  # fmt: skip
-                size["m"] = size["m"] or len(replay.residuals)
-            else:
-                seen[key] = trial_of(key, made[key])
-            out.put(seen[key])
         return [_cost(seen[k]) if seen[k].failure is None else
                 failure_residual**2 * max(size["m"], 1) for k in keys]  # fmt: skip
 
