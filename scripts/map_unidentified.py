@@ -31,7 +31,7 @@ from bogie.studies.calibrate import Target, model_quantities, motion_quantities
 
 ROOT = Path(__file__).resolve().parent.parent
 CACHE = ROOT / ".cache" / "unidentified-map.jsonl"
-REPORT = ROOT / "docs" / "validation" / "unidentified-map.md"
+REPORT = ROOT / "docs/validation/unidentified-map.md"
 COMMAND = "python scripts/map_unidentified.py --workers 2"
 STATIC = ("hopf_speed", "hopf_frequency", "fold_speed", "branch_point_speed",
           "branch_point_criticality")  # fmt: skip
