@@ -266,11 +266,11 @@ async def _by_record(
     """The document: its frame's head, its listed records a page at a time (read under
     ``reads``, the app's), its frame's tail."""
     yield head
-    after, first = 0, True
+    after, first, options = 0, True, parse_spec(job.spec)
     while after < job.records:
         async with reads:
             after, records = await run_in_threadpool(read, after)
-        entries = await run_in_threadpool(listed_entries, job, records)
+        entries = await run_in_threadpool(listed_entries, job, options, records)
         if entries:
             yield (b"" if first else b",") + b",".join(entries)
             first = False

@@ -108,11 +108,11 @@ def frame(job: Job, read: Page) -> tuple[bytes, bytes]:
 _SLOT = "\x00the listed records\x00"  # (a text no document holds)
 
 
-def listed_entries(job: Job, records: list[dict[str, Any]]) -> list[bytes]:
-    """The held ones of these records, each as the document lists it."""
+def listed_entries(job: Job, options: Any, records: list[dict[str, Any]]) -> list[bytes]:
+    """The held ones of these records, each as the document of ``options`` (the job's
+    parsed spec) lists it."""
     listed = registry.get(job.kind).listed
     assert listed is not None
-    options = parse_spec(job.spec)
     return [_json(listed.entry(options, r)) for r in records if listed.holds(r)]
 
 
