@@ -35,5 +35,5 @@ HEALTHCHECK --start-period=60s --interval=30s --timeout=5s --retries=3 \
     CMD [".venv/bin/python", "-c", "import json, urllib.request; answer = urllib.request.urlopen('http://127.0.0.1:8000/api/v1/health', timeout=4); assert json.load(answer)['status'] == 'ok'"]
 # A container listens on 0.0.0.0 to be reachable through a published port, so without a token
 # (BOGIE_TOKEN or BOGIE_TOKEN_FILE) this refuses to start; compose.yaml publishes on 127.0.0.1
-# and says so with --published-host 127.0.0.1 (see the README's Deployment section).
+# and says so with --published-host 127.0.0.1 (see docs/service.md, "Deployment with compose").
 CMD [".venv/bin/bogie-lab", "serve", "--host", "0.0.0.0", "--port", "8000"]

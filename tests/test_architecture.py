@@ -1,6 +1,6 @@
 """The layering of the code, machine-checked: each floor imports only the floors below it.
 
-The floors, from the bottom (README.md's "Layout" says what each holds):
+The floors, from the bottom (docs/development.md's "Layout" says what each holds):
 
 1. ``bogie.dynamics``: the generic engine (integrator, sections, sweeps, continuation); it
    knows no bogie, so it imports neither ``bogie.model`` nor anything above it;

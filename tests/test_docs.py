@@ -1,9 +1,12 @@
 """docs/ stays small and whole: a size budget for every file, no generated HTML pages in git,
 every docs/ file that README.md or a docs/ page points to exists, and so does every file that
-scripts/docs_figures.py writes (cheap: nothing is recomputed; the script regenerates them). The
-parameter table of docs/model.md is the one scripts/docs_model_table.py writes, the model's
-sections and the views keep their numbers, and the licence and the citation agree with the
-package and with docs/model.md."""
+scripts/docs_figures.py writes (cheap: nothing is recomputed; the script regenerates them), each
+shown by the site's tutorial (docs/getting-started.md). The parameter table of docs/model.md is
+the one scripts/docs_model_table.py writes, and the pages of studies and settings are those
+scripts/docs_reference.py writes; the site (mkdocs.yml) lists every page; README.md stays a
+short front door. The model's sections and the views keep their numbers, and the licence and
+the citation agree with the package and with docs/model.md. (The site's build itself:
+tests/test_docs_site.py, a subprocess.)"""
 
 from __future__ import annotations
 
@@ -22,8 +25,13 @@ MOST_PER_FILE = 400_000  # bytes
 MOST_IN_ALL = 4_000_000  # bytes
 # Written by scripts/validation_report.py, not by scripts/docs_figures.py.
 VALIDATION = {"validation.md", "validation"}
-# Written by hand (the parameter table of model.md by scripts/docs_model_table.py).
-WRITTEN = {"model.md", "figures.md"}
+# Written by hand (the parameter table of model.md by scripts/docs_model_table.py), with the
+# pages of the site (mkdocs.yml) and its API reference (api/: mkdocstrings reads the docstrings).
+WRITTEN = {"model.md", "figures.md", "index.md", "getting-started.md", "cli.md", "python.md",
+           "service.md", "performance.md", "development.md", "api"}  # fmt: skip
+# The site's tutorial, which shows every picture of scripts/docs_figures.py.
+TUTORIAL = DOCS / "getting-started.md"
+README_MOST_LINES = 150  # the README is the front door; the rest is the site's
 
 LINK = re.compile(r"\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")  # [text](target "title")
 CODE_PATH = re.compile(r"`(docs/[^`\s*]+)`")  # `docs/file` in prose
@@ -49,6 +57,11 @@ def figures_script() -> ModuleType:
 
 def generated() -> list[str]:
     return [name for group in figures_script().FIGURES.values() for name in group]
+
+
+def reference_pages() -> list[str]:
+    """The pages scripts/docs_reference.py writes (studies, settings)."""
+    return list(script("docs_reference").PAGES)
 
 
 def references(page: Path) -> list[tuple[str, Path]]:
@@ -89,10 +102,55 @@ def test_referenced_docs_files_exist(page: Path) -> None:
     assert not missing, f"{page.relative_to(ROOT)} points to missing files: {missing}"
 
 
-def test_readme_shows_the_generated_figures() -> None:
-    shown = {path for _, path in references(ROOT / "README.md")}
+def test_the_tutorial_shows_the_generated_figures() -> None:
+    shown = {path for _, path in references(TUTORIAL)}
     absent = [name for name in generated() if (DOCS / name).resolve() not in shown]
-    assert not absent, f"README.md does not point to {absent}"
+    assert not absent, f"{TUTORIAL.relative_to(ROOT)} does not point to {absent}"
+
+
+def test_the_readme_is_a_short_front_door() -> None:
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    lines = readme.count("\n")
+    assert lines < README_MOST_LINES, (
+        f"README.md has {lines} lines, at most {README_MOST_LINES - 1}: move the detail to a "
+        "page under docs/ (the site, mkdocs.yml) and link it"
+    )
+    assert "](docs/dashboard.png)" in readme  # its one picture
+
+
+def nav_pages(nav: object) -> list[str]:
+    """The pages of mkdocs.yml's ``nav``, as paths under docs/."""
+    if isinstance(nav, str):
+        return [nav]
+    if isinstance(nav, list):
+        return [page for item in nav for page in nav_pages(item)]
+    if isinstance(nav, dict):
+        return [page for item in nav.values() for page in nav_pages(item)]
+    return []
+
+
+def test_the_site_lists_every_page() -> None:
+    import yaml
+
+    config = yaml.safe_load((ROOT / "mkdocs.yml").read_text(encoding="utf-8"))
+    assert config["docs_dir"] == "docs"
+    listed = nav_pages(config["nav"])
+    assert len(listed) == len(set(listed)), listed
+    missing = [page for page in listed if not (DOCS / page).is_file()]
+    assert not missing, f"mkdocs.yml lists pages docs/ does not hold: {missing}"
+    # Every page but the validation report's own (docs/validation/, linked from it).
+    pages = {p.relative_to(DOCS).as_posix() for p in DOCS.rglob("*.md")
+             if not p.relative_to(DOCS).as_posix().startswith("validation/")}  # fmt: skip
+    unlisted = sorted(pages - set(listed))
+    assert not unlisted, f"pages under docs/ that mkdocs.yml's nav does not list: {unlisted}"
+
+
+def test_the_reference_pages_are_current() -> None:
+    stale = script("docs_reference").stale()
+    assert not stale, (
+        f"docs/{', docs/'.join(stale)}: not what the code declares; run "
+        "python scripts/docs_reference.py"
+    )
 
 
 def test_the_script_writes_what_docs_holds() -> None:
@@ -100,8 +158,8 @@ def test_the_script_writes_what_docs_holds() -> None:
     assert len(names) == len(set(names))
     missing = [name for name in names if not (DOCS / name).is_file()]
     assert not missing, f"run scripts/docs_figures.py: missing {missing}"
-    stray = sorted(p.name for p in DOCS.iterdir()
-                   if p.name not in {*names, *VALIDATION, *WRITTEN})  # fmt: skip
+    known = {*names, *VALIDATION, *WRITTEN, *reference_pages()}
+    stray = sorted(p.name for p in DOCS.iterdir() if p.name not in known)
     assert not stray, f"docs/ holds files no script writes: {stray}"
 
 

@@ -1,9 +1,10 @@
 """What the repository refers to, a reader of the repository can open: no tracked file names a
 path outside the repository (a sibling checkout, an absolute home or work folder), a document
-that is not in it (a "spec" or style file kept elsewhere) or an issue by number, every Markdown file it names and
-every relative link of its Markdown pages exists, and every section of docs/model.md and every
-view of docs/figures.md it cites by number is there. Citations of the paper and of published
-data (authors, title, DOI, URL) are welcome; the model's own document is docs/model.md.
+that is not in it (a "spec" or style file kept elsewhere) or an issue by number, every Markdown
+file it names and every relative link of its Markdown pages exists, and every section of
+docs/model.md and every view of docs/figures.md it cites by number is there. Citations of the
+paper and of published data (authors, title, DOI, URL) are welcome; the model's own document is
+docs/model.md.
 
 Not in the unit tier (tests/conftest.py): it asks git for the tracked files (``git ls-files``),
 a subprocess; it is skipped where the tree is no git checkout."""

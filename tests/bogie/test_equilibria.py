@@ -57,7 +57,7 @@ def test_bogie_hopf_point_agrees_with_a_direct_eigenvalue_computation() -> None:
     at = np.linalg.eigvals(bogie.jacobian(np.zeros(14), hopf.value, REFERENCE))
     assert abs(at.real.max()) < 1e-6
     assert hopf.frequency == pytest.approx(abs(at[np.argmax(at.real)].imag), rel=1e-9)
-    # The value of this implementation (saturated creep at the centred contact, README).
+    # The value of this implementation (saturated creep at the centred contact, docs/index.md).
     assert hopf.value == pytest.approx(84.93, abs=0.01)
     assert hopf.crossing_speed > 0
 
