@@ -374,8 +374,11 @@ def report(gao: presets.Preset, tables: dict[str, tuple[str, int, int]], tree: d
         "",
         checks,
         "",
-        "Along the 23 parameter combinations the nine numbers leave unidentified the motion "
-        "above D stays periodic and D supercritical wherever D stays near 125 m/s: "
+        "Along the 23 parameter combinations the nine numbers leave unidentified (93 points, "
+        "steps of ±0.1 and ±0.2 in ln p), wherever D stays within 5 m/s of 125 m/s (46 "
+        "points) it is supercritical (curvature +0.16 to +10 per mm^2) and the motion above "
+        "it periodic (symmetric irregular at one point, asymmetric irregular nowhere); "
+        "elsewhere D moves below 100 m/s (the symmetry-breaking window near 84.6 m/s opens): "
         "[validation/unidentified-map.md](validation/unidentified-map.md).",
     ]
     fold, branch_point = special(tree, "C"), special(tree, "D")
