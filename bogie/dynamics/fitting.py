@@ -317,10 +317,11 @@ def global_search(
     known: Mapping[tuple[float, ...], Trial] | None = None,
 ) -> Iterator[Trial | SearchResult]:
     """Search ``lower <= u <= upper`` widely for the least sum of squared residuals: scipy's
-    differential evolution (``best1bin``, a Latin hypercube of ``population`` points, ``u0``
-    among them, ``generations`` generations, each evaluated in parallel on the executor, no
-    polish: the least squares does that). Yields each :class:`Trial` (purpose ``"search"``)
-    in the order the points are asked (so the same on any executor), then the
+    differential evolution (``best1bin``, ``population`` candidates a generation, the first a
+    Latin hypercube with ``u0`` in it, then ``generations`` more, each evaluated in parallel
+    on the executor, no polish: the least squares does that). Yields each :class:`Trial`
+    (purpose ``"search"``) in the order the points are asked (so the same on any executor),
+    then the
     :class:`SearchResult`. Deterministic for a ``seed``: a search resumes from its stored
     trials (``known``). A point where the model fails costs ``failure_residual`` per
     residual."""
@@ -383,12 +384,16 @@ def global_search(
 
     def run() -> None:
         from scipy.optimize import differential_evolution
+        from scipy.stats import qmc
 
+        rng = np.random.default_rng(seed)
+        # The first generation: a Latin hypercube of ``population`` points (scipy's own is
+        # popsize times the unknowns), the start in place of its first.
+        first = low + (high - low) * qmc.LatinHypercube(d=start.size, rng=rng).random(population)
         try:
             differential_evolution(
                 lambda u: 0.0, list(zip(low, high, strict=True)), maxiter=generations,
-                popsize=max(1, round(population / start.size)), init="latinhypercube",
-                x0=start, rng=np.random.default_rng(seed), polish=False, workers=mapper,
+                init=first, x0=start, rng=rng, polish=False, workers=mapper,
                 updating="deferred", tol=0.0)  # fmt: skip
         except _Stop:
             out.put(None)
