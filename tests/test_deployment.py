@@ -418,7 +418,7 @@ def test_the_dask_tls_settings_work_on_a_real_cluster(
         assert dask.config.get("distributed.comm.require-encryption") is True
         assert dask.config.get("distributed.comm.tls.ca-file") == str(tmp_path / "ca.pem")
         with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tls",
-                          dashboard_address=None) as cluster:  # fmt: skip
+                          dashboard_address=":0") as cluster:  # fmt: skip
             address = cluster.scheduler_address
             assert address.startswith("tls://")
             with Client(address, timeout=20) as client:

@@ -26,8 +26,10 @@ pytestmark = pytest.mark.slow
 def client() -> Iterator[Any]:
     from distributed import Client, LocalCluster
 
+    # A free port for the scheduler's HTTP server (None still takes 8787: two clusters at
+    # once, as under pytest-xdist, would warn, and warnings are errors here).
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:  # fmt: skip
+                      dashboard_address=":0") as cluster, Client(cluster) as client:  # fmt: skip
         yield client
 
 
