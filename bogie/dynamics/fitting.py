@@ -273,7 +273,14 @@ def least_squares_fit(
                               message, len(seen), reached))  # fmt: skip
         out.put(None)
 
-    worker = threading.Thread(target=run, name="least-squares", daemon=True)
+    yield from _handed_out(run, "least-squares", out, cancelled)
+
+
+def _handed_out(run: Callable[[], None], name: str, out: queue.Queue[Any],
+                cancelled: threading.Event) -> Iterator[Any]:  # fmt: skip
+    """What ``run``, in a thread of its own, puts in ``out`` until None: an exception is
+    raised here; closing the generator sets ``cancelled`` and waits for the thread."""
+    worker = threading.Thread(target=run, name=name, daemon=True)
     worker.start()
     try:
         while True:
@@ -408,16 +415,4 @@ def global_search(
             out.put(SearchResult(best.u, best.residuals, best.payload, len(seen)))
         out.put(None)
 
-    worker = threading.Thread(target=run, name="global-search", daemon=True)
-    worker.start()
-    try:
-        while True:
-            item = out.get()
-            if item is None:
-                break
-            if isinstance(item, BaseException):
-                raise item
-            yield item
-    finally:
-        cancelled.set()
-        worker.join()
+    yield from _handed_out(run, "global-search", out, cancelled)
