@@ -124,9 +124,12 @@ class Parts:
 
     def add(self, data: bytes) -> Iterator[bytes]:
         self._buffer += data
-        while len(self._buffer) >= PART_BYTES:
-            yield bytes(self._buffer[:PART_BYTES])
-            del self._buffer[:PART_BYTES]
+        whole = len(self._buffer) // PART_BYTES * PART_BYTES
+        view = memoryview(self._buffer)
+        parts = [bytes(view[k : k + PART_BYTES]) for k in range(0, whole, PART_BYTES)]
+        view.release()
+        del self._buffer[:whole]  # (once: the rest moves to the front once)
+        yield from parts
 
     def rest(self) -> Iterator[bytes]:
         if self._buffer:
