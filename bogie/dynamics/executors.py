@@ -11,6 +11,8 @@ from __future__ import annotations
 import multiprocessing
 import os
 import queue
+import threading
+import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -82,9 +84,21 @@ _RESULTS: Any = None
 _CANCELLED: Any = None
 
 
+# How often a worker looks whether the process that started it is still there [s].
+PARENT_CHECK_S = 1.0
+
+
 def _initialise_worker(results: Any, cancelled: Any) -> None:
     global _RESULTS, _CANCELLED
     _RESULTS, _CANCELLED = results, cancelled
+    parent = os.getppid()
+
+    def watch() -> None:  # a task of a killed CLI or script must not run on without it
+        while os.getppid() == parent:
+            time.sleep(PARENT_CHECK_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
 
 
 def _run_in_worker(
