@@ -29,6 +29,7 @@ import json
 import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, fields
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -71,6 +72,7 @@ from bogie.studies.motion_targets import (
     attractor_classes,
     group,
     hysteresis_end,
+    is_number,
     lyapunov_exponents,
     mean_and_spread,
     path_key,
@@ -168,11 +170,6 @@ _NOT_RELATIVE = (*_CONSTRAINTS, ATTRACTOR, LYAPUNOV)
 _AT_SPEED = ("base_frequency", *MOTION_QUANTITIES)
 
 
-def _number(value: Any) -> bool:
-    """A finite int or float (not a bool, not a string)."""
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
 @dataclass(frozen=True)
 class Unknown:
     """A parameter to find, between ``low`` and ``high`` (its units: BogieParams.units()).
@@ -190,7 +187,7 @@ class Unknown:
                 f"unknown parameter {self.name!r}; known: "
                 f"{', '.join(n for n in PARAMETER_NAMES if n != 'spin_preload')}"
             )
-        if not (_number(self.low) and _number(self.high) and self.low < self.high):
+        if not (is_number(self.low) and is_number(self.high) and self.low < self.high):
             raise InputError(
                 f"the bounds of {self.name} must be finite with low < high; got "
                 f"[{self.low}, {self.high}]"
@@ -251,12 +248,12 @@ class Target:
         elif self.quantity == ATTRACTOR:
             AttractorClass.parse(self.value)
         elif self.quantity == LYAPUNOV:
-            if not _number(self.value):
+            if not is_number(self.value):
                 raise InputError(f"the target lyapunov must be a finite number [1/s]; got "
                                  f"{self.value!r}")  # fmt: skip
-        elif not (_number(self.value) and float(self.value) > 0):
+        elif not (is_number(self.value) and float(self.value) > 0):
             raise InputError(f"the target {self.quantity} must be finite and > 0; got {self.value}")
-        if not (_number(self.weight) and self.weight > 0):
+        if not (is_number(self.weight) and self.weight > 0):
             raise InputError(f"the weight of {self.quantity} must be finite and > 0; got "
                              f"{self.weight}")  # fmt: skip
         if self.speed is None and self.quantity in _AT_SPEED:
@@ -265,20 +262,21 @@ class Target:
         if self.speed is not None and self.quantity not in _AT_SPEED:
             raise InputError(f"{self.quantity} takes no speed (only {', '.join(_AT_SPEED)} do); "
                              f"got {self.quantity} at speed {self.speed}")  # fmt: skip
-        if self.speed is not None and not (_number(self.speed) and self.speed > 0):
+        if self.speed is not None and not (is_number(self.speed) and self.speed > 0):
             raise InputError(f"the speed of {self.quantity} must be > 0 m/s; got {self.speed}")
         if self.quantity in MOTION_QUANTITIES:
             if self.protocol is not None and not isinstance(self.protocol, Mapping):
                 raise InputError(f"the protocol of {self.quantity} is a JSON object; got "
                                  f"{self.protocol!r}")  # fmt: skip
-            motion_protocol(self.quantity, self.protocol)
+            self.motion  # noqa: B018  (read, and so checked, at construction)
         elif self.protocol is not None:
             raise InputError(f"only {', '.join(MOTION_QUANTITIES)} take a protocol; got one for "
                              f"{self.quantity}")  # fmt: skip
 
-    @property
+    @cached_property
     def motion(self) -> Protocol:
-        """The protocol of a motion target (:class:`bogie.studies.motion_targets.Protocol`)."""
+        """The protocol of a motion target (:class:`bogie.studies.motion_targets.Protocol`),
+        read once (its key and its grouping read it at every evaluation)."""
         return motion_protocol(self.quantity, self.protocol)
 
     @property
@@ -691,7 +689,7 @@ class Search:
             if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
                 raise InputError(f"search.{name} must be an integer in [{low}, {high}]; got "
                                  f"{value!r}")  # fmt: skip
-        if self.stage is not None and not (_number(self.stage) and self.stage > 0):
+        if self.stage is not None and not (is_number(self.stage) and self.stage > 0):
             raise InputError(f"search.stage must be finite and > 0 (or null); got {self.stage!r}")
 
     @property
@@ -839,7 +837,7 @@ def light_evaluation(record: dict[str, Any]) -> dict[str, Any]:
 def evaluations_csv_rows(records: Sequence[Mapping[str, Any]]) -> Iterator[list[Any]]:
     """The evaluations as CSV rows, the header first: index, purpose, cost, failure, the
     unknowns' values, the quantities, the targets' residuals."""
-    evaluations = [r for r in records if r.get("type") == "evaluation"]
+    evaluations = [r for r in records if is_evaluation(r)]
     if not evaluations:
         return
     names = list(evaluations[0]["values"])

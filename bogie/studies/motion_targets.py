@@ -91,7 +91,7 @@ def protocol(quantity: str, given: Mapping[str, Any] | None) -> Protocol:
     for name in ("start", "dv", "width", "transient", "record", "duration", "interval"):
         value = given.get(name)
         zero = name == "transient"  # (no transient: recorded from the start)
-        if value is not None and not (_finite(value) and (value > 0 or (zero and value == 0))):
+        if value is not None and not (is_number(value) and (value > 0 or (zero and value == 0))):
             least = ">= 0" if zero else "> 0"
             raise InputError(
                 f"{quantity} protocol: {name} must be a finite number {least}; got {value!r}"
@@ -129,7 +129,8 @@ def protocol(quantity: str, given: Mapping[str, Any] | None) -> Protocol:
     return made
 
 
-def _finite(value: Any) -> bool:
+def is_number(value: Any) -> bool:
+    """A finite int or float (not a bool, not a string)."""
     return not isinstance(value, bool) and isinstance(value, int | float) and math.isfinite(value)
 
 
@@ -145,7 +146,7 @@ def _disturbance(quantity: str, value: Any) -> dict[str, float]:
         raise InputError(
             f"{quantity} protocol: initial state values are numbers; got {value!r}"
         ) from None
-    if not all(_finite(v) for v in value.values()):
+    if not all(is_number(v) for v in value.values()):
         raise InputError(f"{quantity} protocol: initial state values must be finite; got {value!r}")
     return {str(k): float(v) for k, v in value.items()}
 
