@@ -210,14 +210,14 @@ def is_symmetric(classification: Classification) -> bool:
     return classification.kind == STATIONARY or classification.symmetric is True
 
 
-def _spec(params: BogieParams, protocol: Protocol, disturbance: Mapping[str, float]) -> SweepSpec:
+def _spec(params: BogieParams, protocol: Protocol) -> SweepSpec:
     from bogie.studies.sweep import bogie_sweep_spec
 
     return bogie_sweep_spec(
         params,
         transient=protocol.transient,
         record=protocol.record,
-        disturbance=state(**disturbance),
+        disturbance=state(**protocol.disturbance),
     )
 
 
@@ -241,7 +241,7 @@ def attractor_classes(
     assert protocol.start is not None
     path = speed_path(protocol.start, speeds, protocol.dv)
     direction = "up" if path[-1] >= path[0] else "down"
-    spec = _spec(params, protocol, protocol.disturbance)
+    spec = _spec(params, protocol)
     found = {}
     for record in follow(spec, path, direction):
         if record.value in speeds:
@@ -254,7 +254,7 @@ def hysteresis_end(
 ) -> tuple[float, float]:
     """Where the down path from ``start`` turns symmetric [m/s], and its precision [m/s]
     (0: symmetric at the start); LookupError if it stays asymmetric down to ``v_min``."""
-    spec = _spec(params, protocol, protocol.disturbance)
+    spec = _spec(params, protocol)
     path = speed_path(start, [v_min], protocol.dv)
     last: SweepRecord | None = None
     for record in follow(spec, path, "down"):
@@ -313,10 +313,9 @@ def group(items: Sequence[Any], key: Any) -> Iterator[tuple[Any, list[Any]]]:
 def path_key(speed: float, protocol: Protocol) -> tuple[Any, ...]:
     """Attractor targets sharing a path: same start, side, step, times and disturbance."""
     assert protocol.start is not None
-    side = (speed > protocol.start) - (speed < protocol.start)
     return (
         protocol.start,
-        side,
+        side_name(speed, protocol.start),
         protocol.dv,
         protocol.transient,
         protocol.record,
