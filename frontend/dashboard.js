@@ -3,10 +3,11 @@
 
 import { ApiError, cancelJob, followJob, getJson, setToken, submitJob } from "./api.js";
 import { startEditor } from "./editor.js";
-import { buildForm, fillDefaults, readForm } from "./forms.js";
+import { buildForm, fillDefaults, readForm, readInput } from "./forms.js";
 import {
-  analysisFigures, branchFigure, classificationRanges, cyclesFigure, hysteresisFigure,
-  resultantFigure, rootLocusFigure, sectionsFigure, studyFigure,
+  OVERLAY_MEASURES, analysisFigures, branchFigure, classificationRanges, cyclesFigure,
+  hysteresisFigure, overlayFigure, resultantFigure, rootLocusFigure, sectionsFigure,
+  studyFigure,
 } from "./views.js";
 import { asSvg, nameFigure, plotConfig as exportConfig, resultButtons } from "./exports.js";
 import { readView, writeView } from "./viewstate.js";
@@ -77,6 +78,29 @@ function drawSweep() {
   }));
   const total = state.sweep ? state.sweep.progress.total : 0;
   $("#sweep-progress").value = total ? records.length / total : 0;
+  drawOverlay();
+}
+
+// View 12: the shown sweep under the shown continuation's branches, saying whether the two
+// were computed with the same parameters (else they need not agree). A click on a sweep's
+// point analyses it, as on the sweep's own diagrams (once drawn, the plot takes the handler).
+let overlayClicks = false;
+
+function drawOverlay() {
+  if (!state.continuation) return;
+  const { job, records } = state.continuation;
+  const sweep = state.sweep;
+  const direction = sweep ? shownDirection() : "up";
+  draw("overlay", overlayFigure(sweep ? state.records : [], records,
+    $("#overlay-measure").value, direction));
+  if (!overlayClicks) {
+    onClick("overlay");
+    overlayClicks = true;
+  }
+  const same = sweep && JSON.stringify(sweep.spec.params) === JSON.stringify(job.spec.params);
+  $("#overlay-status").textContent = sweep ? `the ${direction} sweep ${sweep.id.slice(0, 8)}` +
+    ` under continuation ${job.id.slice(0, 8)}` + (same ? ", the same parameters"
+    : ": other parameters, they need not agree") : "no sweep shown: run or open one";
 }
 
 function setStatus(text) {
@@ -205,6 +229,7 @@ async function runSweep(event) {
     v_start: number("v_start"), v_end: number("v_end"), dv: number("dv"),
     direction: form.get("direction"), transient: number("transient"), record: number("record"),
     refine: number("refine"),
+    disturbance: readInput(event.target, state.studies.sweep, "disturbance"),
   };
   $("#form-errors").textContent = "";
   try {
@@ -222,6 +247,7 @@ function drawContinuation() {
     : branchFigure(records));
   draw("locus", rootLocusFigure(records));
   draw("cycles", cyclesFigure(records));
+  drawOverlay();
   $("#continuation-progress").value = job.progress.total ? records.length / job.progress.total : 0;
 }
 
@@ -248,7 +274,7 @@ async function runContinuation(event) {
 function showContinuation(job) {
   if (state.continuation) state.continuation.stop();
   state.continuation = { job, records: [], stop: null };
-  for (const element of ["branch", "locus", "cycles"]) {
+  for (const element of ["branch", "locus", "cycles", "overlay"]) {
     nameFigure(element, `${element}-${job.id.slice(0, 8)}`);
   }
   saveView();
@@ -470,6 +496,9 @@ async function start() {
   $("#version").textContent = `v${health.version}`;
   addPresets(presets);
   $("#preset").value = presets.default;
+  $("#overlay-measure").replaceChildren(...Object.entries(OVERLAY_MEASURES).map(
+    ([value, text]) => new Option(text, value)));
+  $("#overlay-measure").addEventListener("change", drawOverlay);
   $("#series-component").replaceChildren(...STATE_NAMES.map((n) => new Option(n, n)));
   $("#series-component").value = "yt";
   $("#series-component").addEventListener("change", drawAnalysis);

@@ -52,6 +52,14 @@ export function fillDefaults(form, study) {
   }
 }
 
+// The value of one option's input in a hand-laid form, read as buildForm's are (undefined
+// where it is empty: the option's default).
+export function readInput(form, study, name) {
+  const option = study.options.find((o) => o.name === name);
+  const text = form.elements[name].value;
+  return text.trim() === "" ? undefined : read[kindOf(option)](text);
+}
+
 // Build the inputs of every option of ``study`` into ``container``.
 export function buildForm(container, study) {
   container.replaceChildren(...study.options.map((option) => {

@@ -425,6 +425,66 @@ export function branchFigure(records) {
   };
 }
 
+// View 12: a sweep and a continuation in one picture, in one measure: the sweep's points of
+// the shown direction (in the resultant diagram's colours) under the continuation's branches
+// (dark lines: stable solid, unstable dashed). Where a branch is stable the sweep should lie
+// on it. Measures: a component on Sigma1 (the sweep's Sigma1 points and R-images of its
+// Sigma2 points; a branch's orbit at its Sigma1 crossing of largest yt, the frame's turn),
+// max |yw1| (the sweep's over its recording, a branch's over its orbit) or the period.
+export const OVERLAY_MEASURES = {
+  yt: "yt on Σ1 [mm]", yw1: "yw1 on Σ1 [mm]", max_abs_yw1: "max |yw1| [mm]",
+  period: "period [s]",
+};
+
+function sweepMeasure(shown, measure, direction) {
+  const colour = (section) => COLOURS[`${direction}-${section}`];
+  if (measure === "yt" || measure === "yw1") {
+    return [1, 2].map((section) => trace(sectionPoints(shown, section, measure, true),
+      `sweep ${direction}: ${section === 1 ? "Σ1" : "R(Σ2)"}`, colour(section), direction));
+  }
+  const kept = shown.filter((r) => Number.isFinite(measure === "period" ? r.period
+    : r.amplitude && r.amplitude.yw1));
+  const points = { x: kept.map((r) => r.speed), index: kept.map((r) => r.speed),
+    y: kept.map((r) => (measure === "period" ? r.period : Math.abs(r.amplitude.yw1) * MM)),
+    text: kept.map((r) => r.classification.label) };
+  return [trace(points, `sweep ${direction}`, colour(1), direction)];
+}
+
+// A continuation point's value of a measure (null: it has none, e.g. no Sigma1 crossing).
+export function orbitMeasure(point, measure) {
+  if (measure === "period") return point.period;
+  if (measure === "max_abs_yw1") return point.max_abs_yw1 * MM;
+  const turns = point.sigma1_yt || [];
+  if (!turns.length) return null;
+  const k = turns.indexOf(turns.reduce((a, v) => Math.max(a, v), -Infinity));
+  const values = point[`sigma1_${measure}`];
+  return values && Number.isFinite(values[k]) ? values[k] * MM : null;
+}
+
+export function overlayFigure(sweepRecords, continuationRecords, measure = "yt",
+  direction = "up") {
+  const data = sweepMeasure(byDirection(sweepRecords, direction), measure, direction);
+  const orbits = continuationRecords.filter((r) => r.type === "orbit");
+  for (const branch of continuationRecords.filter((r) => r.type === "branch")) {
+    const name = `branch ${branch.branch} (${branch.kind})`;
+    const runs = stabilityRuns(orbits.filter((p) => p.branch === branch.branch));
+    runs.forEach((run, k) => {
+      const stable = run[0].stable;
+      data.push({ type: "scatter", mode: "lines", name, legendgroup: name, showlegend: k === 0,
+        x: run.map((p) => p.value), y: run.map((p) => orbitMeasure(p, measure)),
+        line: { color: "#222", dash: stable ? "solid" : "dash",
+          width: branch.kind === "mirror" ? 1.5 : 2.5 },
+        hovertemplate: `${name}, ${stable ? "stable" : "unstable"}<br>V = %{x:.4f} m/s<br>` +
+          `%{y:.5g}<extra></extra>` });
+    });
+  }
+  return {
+    data,
+    layout: { ...base, title: { text: "Sweep and continuation" }, height: 420,
+      xaxis: speedAxis, yaxis: { title: { text: OVERLAY_MEASURES[measure] } } },
+  };
+}
+
 // View 2: the critical eigenvalue pair of the zero solution as the speed varies.
 export function rootLocusFigure(records) {
   const points = records.filter((r) => r.type === "stationary");

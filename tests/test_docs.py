@@ -205,9 +205,9 @@ def test_the_model_and_the_views_keep_their_numbers() -> None:
     model = (DOCS / "model.md").read_text(encoding="utf-8")
     headings = re.findall(r"^## (\d+)\. ", model, flags=re.MULTILINE)
     assert headings == [str(n) for n in range(1, 10)]
-    figures = (DOCS / "figures.md").read_text(encoding="utf-8")
+    figures = (DOCS / "figures.md").read_text(encoding="utf-8").split("## Where each view")[0]
     rows = re.findall(r"^\| (\d+) \| ", figures, flags=re.MULTILINE)
-    assert rows == [str(n) for n in range(1, 12)]
+    assert rows == [str(n) for n in range(1, 13)]
 
 
 def test_the_licence_and_the_citation_agree_with_the_package_and_the_model() -> None:

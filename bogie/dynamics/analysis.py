@@ -12,7 +12,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from bogie.dynamics.classify import IRREGULAR, Classification, ClassifyOptions, classify_sections
+from bogie.dynamics.classify import (
+    IRREGULAR,
+    PERIODIC,
+    Classification,
+    ClassifyOptions,
+    classify_sections,
+)
 from bogie.dynamics.integration import (
     Crossings,
     DeprecatedPeaks,
@@ -55,6 +61,28 @@ class AttractorRecord(DeprecatedPeaks, Outcome):
     amplitudes: NDArray[np.float64]
     start_state: NDArray[np.float64]  # after the transient
     final_state: NDArray[np.float64]
+
+    @property
+    def period(self) -> float | None:
+        """The period [s] of a periodic motion (see :func:`cycle_period`)."""
+        return cycle_period(self.crossings, self.classification)
+
+
+def cycle_period(crossings: Crossings, classification: Classification) -> float | None:
+    """The period [s] of a motion classified periodic, from its crossing times: on the section
+    crossed more often, with n distinct points per period, the mean time from each crossing to
+    the n-th after it. None where the motion is not periodic or no section was crossed more
+    than n times."""
+    if classification.kind != PERIODIC or classification.points is None:
+        return None
+    spans: list[NDArray[np.float64]] = []
+    for section, n in zip((1, 2), classification.points, strict=True):
+        times = crossings.t[crossings.section == section]
+        if n > 0 and len(times) > n:
+            spans.append(times[n:] - times[:-n])
+    if not spans:
+        return None
+    return float(np.mean(max(spans, key=len)))
 
 
 def record_attractor(

@@ -99,6 +99,7 @@ class SweepRecord(DeprecatedPeaks, Outcome):
     carried_state: NDArray[np.float64] | None = None
     chunk: int = 0  # which of its direction's parallel chunks computed it (0: the first)
     recomputed: bool = False  # on the true path after its chunk's speculative start (a seam)
+    period: float | None = None  # [s] of a periodic motion (analysis.cycle_period)
 
 
 def _record(
@@ -137,6 +138,7 @@ def _record(
         final_state=recorded.final_state.copy(),
         carried_state=(recorded.crossings.y[on1][-1] if on1.any() else recorded.final_state).copy(),
         refined=refined,
+        period=recorded.period,
         **recorded.outcome(),
     )
 

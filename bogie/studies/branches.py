@@ -16,7 +16,8 @@ Records:
 - ``{"type": "orbit", "branch", "value" [m/s], "period" [s], "symmetric", "stable",
   "multipliers", "half_multipliers", "trivial_multiplier_error", "max_abs_yw1" [m] (exact:
   at the zeros of dyw1), "peaks" (max |x_i| at the samples), "state", "sigma1_yt",
-  "sigma2_yt" [m] (the orbit's Sigma1 and Sigma2 points, as in a sweep), "switching_extrema",
+  "sigma2_yt", "sigma1_yw1", "sigma2_yw1" [m] (the orbit's Sigma1 and Sigma2 points, not
+  mirrored, as in a sweep), "switching_extrema",
   "switching_strikes" (every local extremum of each switching function: [{"switching_function",
   "extremum", "phase", "value" [m^2], "ordinal", "side"}], see
   :class:`bogie.dynamics.orbits.Strike`), "special": null or {"kind", "label", "precision"
@@ -43,7 +44,7 @@ from bogie.dynamics.events import (
     PERIOD_DOUBLING,
     SYMMETRY_BREAKING,
 )
-from bogie.dynamics.integration import Section, integrate
+from bogie.dynamics.integration import Crossings, Section, integrate
 from bogie.dynamics.orbits import OrbitPoint, OrbitSettings
 from bogie.dynamics.periodic import Start
 from bogie.errors import InputError
@@ -121,11 +122,15 @@ def max_abs_yw1(params: BogieParams, point: OrbitPoint) -> float:
     return float(max(extrema.max(initial=0.0), abs(point.state[STATE_INDEX["yw1"]])))
 
 
+def _on_section(crossings: Crossings, section: int, name: str) -> list[float]:
+    """One component's values at an orbit's crossings of one section [m]."""
+    return crossings.on(section).y[:, STATE_INDEX[name]].tolist() if len(crossings) else []
+
+
 def orbit_record(params: BogieParams, point: OrbitPoint, label: str | None) -> Record:
     """The JSON record of one point of a branch (module docstring)."""
     data = point.as_dict()
     orbit, crossings = point.orbit, point.crossings
-    yt = crossings.y[:, STATE_INDEX["yt"]] if len(crossings) else np.zeros(0)
     # (all 14 components: views 1, 3 and 5 of docs/figures.md need these)
     del data["orbit"], data["crossings"]
     if data["special"] is not None:
@@ -134,8 +139,11 @@ def orbit_record(params: BogieParams, point: OrbitPoint, label: str | None) -> R
         "type": "orbit",
         **data,
         "max_abs_yw1": max_abs_yw1(params, point),
-        "sigma1_yt": yt[crossings.section == 1].tolist(),
-        "sigma2_yt": yt[crossings.section == 2].tolist(),
+        **{
+            f"sigma{k}_{name}": _on_section(crossings, k, name)
+            for k in (1, 2)
+            for name in ("yt", "yw1")
+        },
         "orbit_yw1": orbit[:, STATE_INDEX["yw1"]].tolist(),
         "orbit_dyw1": orbit[:, STATE_INDEX["dyw1"]].tolist(),
     }

@@ -19,6 +19,7 @@ JSON format ``bogie.sweep`` version 1::
                                  "points": [n1, n2] | null, "symmetric": true | false | null,
                                  "asymmetry": 0.0 | null (incomparable),
                                  "amplitude": 0.0, "label": "..."},
+              "period": 0.25 | null,  # [s] of periodic motion (n1 Sigma1 crossings' time)
               "stats": {"steps": ..., ...}, "status": "success", "message": "...",
               "final_state": [14 numbers],     # at the end of the recording
               "carried_state": [14 numbers],   # handed to the next speed (last Σ1 crossing)
@@ -215,6 +216,7 @@ def record_to_dict(record: SweepRecord, components: tuple[str, ...]) -> dict[str
             for name, v in zip(components, record.amplitudes, strict=True)
         },
         "classification": record.classification.as_dict(),
+        "period": record.period,
         "stats": record.stats.as_dict(),
         "status": record.status,
         "message": record.message,
@@ -269,6 +271,7 @@ def record_from_dict(data: dict[str, Any], components: tuple[str, ...]) -> Sweep
         refined=bool(data.get("refined", False)),
         chunk=int(data.get("chunk", 0)),
         recomputed=bool(data.get("recomputed", False)),
+        period=data.get("period"),
     )
 
 

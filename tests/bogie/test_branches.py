@@ -111,12 +111,15 @@ def test_the_asymmetric_branch_from_d_is_what_a_simulation_settles_on() -> None:
         sigma1, sigma2 = yt[final.crossings.section == 1], yt[final.crossings.section == 2]
         assert sigma1[-3:] == pytest.approx([point["sigma1_yt"][0]] * 3, rel=1e-4)
         assert sigma2[-3:] == pytest.approx([point["sigma2_yt"][0]] * 3, rel=1e-4)
+        yw1 = final.crossings.y[final.crossings.section == 1, 0]
+        assert yw1[-3:] == pytest.approx([point["sigma1_yw1"][0]] * 3, rel=1e-4)
         assert sigma1[-1] != pytest.approx(-sigma2[-1], rel=1e-4)  # asymmetric: R(S2) != S1
         times = final.crossings.t[final.crossings.section == 1]
         assert float(np.mean(np.diff(times[-4:]))) == pytest.approx(point["period"], rel=1e-5)
         # The mirror branch at the same speed: Sigma1 and R(Sigma2) swapped.
         twin = next(r for r in mirror if r["value"] == point["value"])
         assert twin["sigma1_yt"][0] == pytest.approx(-point["sigma2_yt"][0], rel=1e-6)
+        assert twin["sigma1_yw1"][0] == pytest.approx(-point["sigma2_yw1"][0], rel=1e-6)
 
 
 @pytest.mark.slow

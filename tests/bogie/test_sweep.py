@@ -57,6 +57,8 @@ def test_sweep_finds_the_symmetry_breaking_at_the_pitchfork() -> None:
         c = record.classification
         assert c.kind == "periodic" and c.points == (1, 1), (record.value, c)
         assert c.symmetric == (record.value < 0), (record.value, c)
+        # On its circle of radius 1 the cycle turns at unit angular speed: T = 2 pi.
+        assert record.period == pytest.approx(2.0 * math.pi, rel=1e-8)
         if record.value > 0:
             # Sigma1 sits at x = z + 1 with z = +-sqrt(mu) (either branch of the pitchfork).
             z = record.section1[:, 1].mean()
@@ -205,6 +207,7 @@ def test_reference_low_speeds_are_stationary_and_the_json_is_the_documented_form
     assert record["speed"] == 40.0 and record["direction"] == "up"
     assert set(record["sigma1"]) == {"yt", "yw1"}
     assert record["classification"]["kind"] == "stationary"
+    assert record["period"] is None  # (a period only of periodic motion)
     assert len(record["final_state"]) == 14
     assert record == record_to_dict(result.records[0], ("yt", "yw1"))
     assert result.ranges("up") == [(40.0, 50.0, "stationary")]

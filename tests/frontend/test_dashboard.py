@@ -286,6 +286,50 @@ def test_a_continuation_draws_the_branch_the_locus_and_the_cycles(
     assert len(cycles) == 8 and cycles[0]["y"] == orbits[0]["orbit_dyw1"]
 
 
+def test_a_sweep_from_a_large_disturbance_lies_on_the_stable_branch_in_every_measure(
+    page: Any,
+) -> None:
+    # View 12: reference's stable symmetric cycles at 79.5-82.5 m/s (below its Hopf point,
+    # reached from 12 mm), under the continuation's branch, which is stable there.
+    page.select_option("#preset", "reference")
+    page.select_option("select[name=direction]", "up")
+    page.fill("input[name=disturbance]", "yw1=0.012")
+    run_sweep(page, v_start="79.5", v_end="82.5", dv="1", transient="5", record="3")
+    wait_status(page, "succeeded")
+    page.fill("input[name=max_points]", "150")
+    page.fill("input[name=locus_step]", "5")
+    page.click("#run-continuation")
+    page.wait_for_function(
+        "document.querySelector('#continuation-status').textContent.includes('succeeded')",
+        timeout=120_000,
+    )
+    assert "the same parameters" in page.text_content("#overlay-status")
+    measures = page.eval_on_selector_all("#overlay-measure option", "os => os.map(o => o.value)")
+    assert measures == ["yt", "yw1", "max_abs_yw1", "period"]
+    for measure in measures:
+        page.select_option("#overlay-measure", measure)
+        data = page.evaluate("document.getElementById('overlay').data")
+        swept = [
+            (x, y)
+            for t in data
+            if t["name"].startswith("sweep")
+            for x, y in zip(t["x"], t["y"], strict=True)
+        ]
+        assert len(swept) >= 4, measure  # every speed periodic (yt, yw1: one point per cycle)
+        stable = [
+            t for t in data if t["name"].startswith("branch 0") and t["line"]["dash"] == "solid"
+        ]
+        for x, y in swept:
+            # The stable branch through this speed: its segment around x, interpolated.
+            near = [
+                ya + (yb - ya) * (x - xa) / (xb - xa)
+                for t in stable
+                for xa, xb, ya, yb in zip(t["x"], t["x"][1:], t["y"], t["y"][1:], strict=False)
+                if min(xa, xb) <= x <= max(xa, xb) and xa != xb
+            ]
+            assert near and min(abs(v - y) for v in near) < 0.01 * abs(y), (measure, x, y, near)
+
+
 def test_the_branch_marks_its_special_points(page: Any) -> None:
     # View 1 (docs/figures.md) on a made-up tree: A, then the labels and branches the records
     # carry, each branch in runs of equal stability.
