@@ -10,6 +10,7 @@ import { AXIS_NUMBERS } from "./figure_style.js";
 const PALETTE = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf",
   "#bcbd22"];
 const MM = 1e3;
+const NAMED_PRESET_DIFFERENCES = 3;  // at most this many of the presets' own differences named
 
 const shown = (value) => (value === null || value === undefined ? "none"
   : Array.isArray(value) ? value.join(",") : String(value));
@@ -39,10 +40,17 @@ export function flatSpec(spec, presetValues, names) {
 // (a Map):
 // {keys: the differing settings, labels: per spec "name=value, ..." of those keys}.
 export function specDifferences(specs, presets) {
-  const names = [...new Set(specs.flatMap((s) => Object.keys(s.params.overrides || {})))].sort();
   // (A job's own values where it has them: a user preset's, put in at submission.)
-  const flats = specs.map((s) => flatSpec(s, s.params.values || presets.get(s.params.preset),
-    names));
+  const values = specs.map((s) => s.params.values || presets.get(s.params.preset) || {});
+  // The parameters any request overrides, and those in which the presets differ where they
+  // are few (a user preset of mu = 0.3 against the one it was saved from; two unrelated
+  // presets differ in most values, and their names say so).
+  const overridden = specs.flatMap((s) => Object.keys(s.params.overrides || {}));
+  const presetNames = [...new Set(values.flatMap(Object.keys))].filter((name) =>
+    new Set(values.map((v) => shown(v[name]))).size > 1);
+  const names = [...new Set([...overridden,
+    ...(presetNames.length <= NAMED_PRESET_DIFFERENCES ? presetNames : [])])].sort();
+  const flats = specs.map((s, k) => flatSpec(s, values[k], names));
   const keys = [...new Set(flats.flatMap(Object.keys))].filter((key) =>
     new Set(flats.map((f) => f[key] ?? "none")).size > 1);
   const labels = flats.map((f) => keys.map((key) => `${key}=${f[key] ?? "none"}`).join(", "));

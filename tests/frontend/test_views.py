@@ -266,6 +266,32 @@ def test_sweeps_overlay_with_a_legend_of_what_differs(
         [specs, {preset: {"mu": mu}}],
     )
     assert diff == {"keys": ["mu", "dv"], "labels": [f"mu={mu}, dv=0.5", "mu=0.3, dv=0.25"]}
+    # A user preset saved from another with one value changed: that value is named, beside
+    # the presets' names; presets that differ in many values are named by their names only.
+    mine = {**specs[0], "params": {"preset": "mine", "overrides": {}}}
+    many = {**specs[0], "params": {"preset": "other", "overrides": {}}}
+    base = {"mu": mu, "W": 1.0, "a0": 0.75, "r0": 0.45, "mw": 1500.0}
+    values = {
+        preset: base,
+        "mine": {**base, "mu": 0.3},
+        "other": {k: 2 * v for k, v in base.items()},
+    }
+    for pair, expected in (
+        (
+            [specs[0], mine],
+            {
+                "keys": ["preset", "mu"],
+                "labels": [f"preset={preset}, mu={mu}", "preset=mine, mu=0.3"],
+            },
+        ),
+        ([specs[0], many], {"keys": ["preset"], "labels": [f"preset={preset}", "preset=other"]}),
+    ):
+        diff = page.evaluate(
+            """async ([specs, presets]) => (await import('/ui/compare.js'))
+                .specDifferences(specs, new Map(Object.entries(presets)))""",
+            [pair, values],
+        )
+        assert diff == expected
     page.screenshot(path=str(tmp_path / "views-compare.png"), full_page=True)
     # A click on the shown sweep's points still analyses that speed.
     page.uncheck(f"#jobs li[data-id='{first}'] input.compare")
