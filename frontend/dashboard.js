@@ -423,13 +423,17 @@ async function analyse(direction, speed) {
   const record = state.records.find((r) => r.direction === direction && r.speed === speed);
   if (!record) return;
   const start = Object.fromEntries(STATE_NAMES.map((name, k) => [name, record.final_state[k]]));
+  const settings = numbers(new FormData($("#analysis-form")));
   const spec = {
     kind: "analysis", params: state.sweep.spec.params, speed: record.speed,
-    disturbance: start, transient: 5, record: 20, sample_rate: 200, lyapunov: 3,
+    disturbance: start, transient: settings("transient"), record: settings("record"),
+    sample_rate: settings("sample_rate"), lyapunov: settings("lyapunov"),
     components: STATE_NAMES,
   };
   $("#analysis-title").textContent = `Analysis at V = ${record.speed} m/s (${direction} sweep)`;
   $("#analysis-status").textContent = "computing…";
+  $("#analysis-errors").textContent = "";
+  $("#run-analysis").disabled = false;
   state.point = { direction, speed };
   saveView();
   const request = ++analysisRequests;  // a later click wins over an earlier one
@@ -451,7 +455,8 @@ async function analyse(direction, speed) {
       drawAnalysis();
     });
   } catch (error) {
-    $("#analysis-status").textContent = error instanceof ApiError ? error.lines().join("; ")
+    $("#analysis-status").textContent = "not computed";
+    $("#analysis-errors").textContent = error instanceof ApiError ? error.lines().join("\n")
       : String(error);
   }
 }
@@ -509,6 +514,10 @@ async function start() {
     getJson("/presets").then(addPresets);
   });
   $("#sweep-form").addEventListener("submit", runSweep);
+  $("#analysis-form").addEventListener("submit", (event) => {
+    event.preventDefault();
+    if (state.point) analyse(state.point.direction, state.point.speed);
+  });
   $("#continuation-form").addEventListener("submit", runContinuation);
   $("#study-form").addEventListener("submit", runStudy);
   $("#cancel-sweep").addEventListener("click", () => state.sweep && cancelJob(state.sweep.id));

@@ -200,6 +200,26 @@ def test_a_click_on_a_point_analyses_that_speed(page: Any, server: LiveServer) -
     assert series["name"] == "dpst" and series["y"][5] == pytest.approx(
         1e3 * analysis["trajectory"]["dpst"][5]
     )
+    # The settings beside the analysis: a bad one is refused naming its field, nothing runs;
+    # good ones analyse the same point again with them.
+    jobs = httpx2.get(f"{server.url}/api/v1/jobs", params={"limit": 500}, timeout=10).json()
+    page.fill("#analysis-form input[name=record]", "0")
+    page.click("#run-analysis")
+    page.wait_for_function("document.querySelector('#analysis-errors').textContent !== ''")
+    assert page.inner_text("#analysis-errors").startswith("record: ")
+    again = httpx2.get(f"{server.url}/api/v1/jobs", params={"limit": 500}, timeout=10).json()
+    assert len(again["jobs"]) == len(jobs["jobs"])
+    page.fill("#analysis-form input[name=record]", "10")
+    page.fill("#analysis-form input[name=lyapunov]", "2")
+    page.click("#run-analysis")
+    page.wait_for_function(
+        "window.bogieLab.analysis.settings.record === 10 && "
+        "document.getElementById('lyapunov').data.length === 2",
+        timeout=120_000,
+    )
+    analysis = page.evaluate("window.bogieLab.analysis")
+    assert analysis["speed"] == point["speed"] and len(analysis["lyapunov"]["exponents"]) == 2
+    assert page.inner_text("#analysis-errors") == ""
 
 
 def test_bad_input_is_shown_with_the_field_and_nothing_runs(page: Any, server: LiveServer) -> None:
