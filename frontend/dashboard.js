@@ -3,7 +3,7 @@
 
 import { ApiError, cancelJob, followJob, getJson, setToken, submitJob } from "./api.js";
 import { startEditor } from "./editor.js";
-import { buildForm, fillDefaults, readForm, readInput } from "./forms.js";
+import { buildForm, fillDefaults, fillValues, readForm, readInput } from "./forms.js";
 import {
   OVERLAY_MEASURES, analysisFigures, branchFigure, classificationRanges, cyclesFigure,
   hysteresisFigure, overlayFigure, resultantFigure, rootLocusFigure, sectionsFigure,
@@ -165,12 +165,27 @@ function analysePending() {
   }
 }
 
+// The forms follow the job shown: its parameters (preset and overrides, which the editor
+// reads) and its options, so that "Run sweep" or "Continue" goes on with the bogie and the
+// range on screen.
+function followInForms(job, form) {
+  const { preset, overrides } = job.spec.params;
+  const select = $("#preset");
+  if (![...select.options].some((o) => o.value === preset)) select.add(new Option(preset, preset));
+  select.value = preset;
+  $("#sweep-form textarea[name=overrides]").value = Object.entries(overrides || {})
+    .map(([name, value]) => `${name}=${value}`).join("\n");
+  select.dispatchEvent(new Event("change"));
+  fillValues(form, state.studies[job.kind], job.spec);
+}
+
 function showSweep(job, shown = null) {
   if (state.stop) state.stop();
   state.sweep = job;
   state.records = [];
   state.point = null;  // (the analysis shown was of the sweep before)
   const spec = job.spec;
+  followInForms(job, $("#sweep-form"));
   for (const element of ["resultant", "hysteresis", "sections"]) {
     nameFigure(element, `${element}-${job.id.slice(0, 8)}`);
   }
@@ -274,6 +289,7 @@ async function runContinuation(event) {
 function showContinuation(job) {
   if (state.continuation) state.continuation.stop();
   state.continuation = { job, records: [], stop: null };
+  followInForms(job, $("#continuation-form"));
   for (const element of ["branch", "locus", "cycles", "overlay"]) {
     nameFigure(element, `${element}-${job.id.slice(0, 8)}`);
   }

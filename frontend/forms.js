@@ -43,12 +43,17 @@ const read = {
 
 // Set the inputs of a hand-laid form (named as the options) to the values forms start from.
 export function fillDefaults(form, study) {
+  fillValues(form, study, Object.fromEntries(study.options.map((o) => [o.name, o.example])));
+}
+
+// Set the inputs of a hand-laid form to the options of a request (those it has).
+export function fillValues(form, study, values) {
   for (const option of study.options) {
     const input = form.elements[option.name];
-    if (!input) continue;
+    if (!input || !(option.name in values)) continue;
     const kind = kindOf(option);
-    if (kind === "flag") input.checked = shown.flag(option.example);
-    else input.value = shown[kind](option.example);
+    if (kind === "flag") input.checked = shown.flag(values[option.name]);
+    else input.value = shown[kind](values[option.name]);
   }
 }
 

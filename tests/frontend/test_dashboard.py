@@ -274,6 +274,51 @@ def test_a_recent_sweep_opens_again(page: Any) -> None:
     page.wait_for_selector(f"#jobs li.current[data-id='{job_id}']")  # marked in the list
 
 
+def test_the_forms_follow_the_job_shown(page: Any, server: LiveServer) -> None:
+    # Jobs of another bogie and range than the form's, opened by a link: "Run sweep" and
+    # "Continue" must go on with what is on screen.
+    sweep = {
+        "kind": "sweep",
+        "params": {"preset": "reference", "overrides": {"mu": 0.3}},
+        **{"v_start": 80.0, "v_end": 81.0, "dv": 0.5, "direction": "down"},
+        **{"transient": 1.0, "record": 1.0, "disturbance": {"yw1": 0.012}},
+    }
+    continuation = {
+        "kind": "continuation",
+        "params": {"preset": "reference", "overrides": {"mu": 0.3}},
+        **{"v_min": 50.0, "v_max": 120.0, "max_points": 12, "locus_step": 10.0},
+    }
+    ids = [
+        httpx2.post(f"{server.url}/api/v1/jobs", json=body, timeout=30).json()["id"]
+        for body in (sweep, continuation)
+    ]
+    page.goto(f"{server.url}/#sweep={ids[0]}&continuation={ids[1]}")
+    page.reload()
+    page.wait_for_function("document.body.dataset.ready === 'true'")
+    wait_status(page, "succeeded")
+    form = page.evaluate("""() => Object.fromEntries(
+        [...document.querySelectorAll('#sweep-form [name], #continuation-form [name]')]
+            .map((e) => [e.name, e.value]))""")
+    assert form["preset"] == "reference" and form["overrides"] == "mu=0.3"
+    assert (form["v_start"], form["v_end"], form["dv"], form["direction"]) == (
+        "80",
+        "81",
+        "0.5",
+        "down",
+    )
+    assert form["disturbance"] == "yw1=0.012"
+    assert (form["v_min"], form["v_max"], form["max_points"], form["locus_step"]) == (
+        "50",
+        "120",
+        "12",
+        "10",
+    )
+    # The editor reads the same parameters: mu edited.
+    page.wait_for_function(
+        "document.querySelector('#editor-table tr[data-name=mu] input').value === '0.3'"
+    )
+
+
 def test_a_continuation_draws_the_branch_the_locus_and_the_cycles(
     page: Any, server: LiveServer
 ) -> None:
