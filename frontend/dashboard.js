@@ -7,7 +7,7 @@ import { buildForm, fillDefaults, fillValues, readForm, readInput } from "./form
 import {
   OVERLAY_MEASURES, analysisFigures, branchFigure, classificationRanges, cyclesFigure,
   hysteresisFigure, overlayFigure, resultantFigure, rootLocusFigure, sectionsFigure,
-  studyFigure,
+  studyFigure, withoutFakeAxes,
 } from "./views.js";
 import { asSvg, nameFigure, plotConfig as exportConfig, resultButtons } from "./exports.js";
 import { readView, writeView } from "./viewstate.js";
@@ -42,7 +42,8 @@ const WEBGL = (() => {
   }
 })();
 
-function draw(element, figure) {
+function draw(element, shown) {
+  const figure = withoutFakeAxes(shown);
   Plotly.react(element, WEBGL ? figure.data : asSvg(figure.data), figure.layout, plotConfig);
 }
 
@@ -289,6 +290,8 @@ async function runContinuation(event) {
 function showContinuation(job) {
   if (state.continuation) state.continuation.stop();
   state.continuation = { job, records: [], stop: null };
+  $("#special-points tbody").replaceChildren();
+  $("#special-points-status").textContent = "listed when the continuation has ended";
   followInForms(job, $("#continuation-form"));
   for (const element of ["branch", "locus", "cycles", "overlay"]) {
     nameFigure(element, `${element}-${job.id.slice(0, 8)}`);
@@ -314,7 +317,40 @@ function showContinuation(job) {
       (end.error ? `: ${end.error}` : "");
     $("#continuation-progress").value = 1;
     listContinuations();
+    showSpecialPoints(job);
   });
+}
+
+// The table of special points of a continuation that has ended: the document's own
+// (bogie.studies.branches.special_points_table), as the API serves it.
+async function showSpecialPoints(job) {
+  let result;
+  try {
+    result = await getJson(`/jobs/${job.id}/result`);
+  } catch (error) {
+    $("#special-points-status").textContent = error instanceof ApiError ? error.message
+      : String(error);
+    return;
+  }
+  if (!state.continuation || state.continuation.job.id !== job.id) return;
+  const rows = result.special_points || [];
+  $("#special-points-status").textContent = `${rows.length} special point` +
+    `${rows.length === 1 ? "" : "s"} of continuation ${job.id.slice(0, 8)}`;
+  const cells = (row) => [row.label, row.kind, String(row.branch), row.speed.toFixed(6),
+    row.precision.toExponential(1), row.period.toFixed(5), (row.max_abs_yw1 * 1e3).toFixed(4),
+    Math.hypot(...row.leading_multiplier).toFixed(4),
+    `${row.stable_before ? "stable" : "unstable"} → ${row.stable_after ? "stable" : "unstable"}`,
+    row.strike || ""];
+  $("#special-points tbody").replaceChildren(...rows.map((row) => {
+    const line = document.createElement("tr");
+    line.title = row.located_by;
+    for (const text of cells(row)) {
+      const cell = document.createElement("td");
+      cell.textContent = text;
+      line.append(cell);
+    }
+    return line;
+  }));
 }
 
 // The recent continuations: a click opens one, a box overlays it on the shown one.

@@ -47,6 +47,18 @@ function leastSpan(axis, values, amplitude) {
   return range ? { ...axis, range, autorange: false } : axis;
 }
 
+// A figure with nothing to draw yet shows no axes (Plotly's would read -1 to 6) but says so,
+// keeping its title; a figure with points is returned as it is.
+export function withoutFakeAxes(figure, text = "nothing to show yet") {
+  const empty = figure.data.every((t) => !(t.x || []).some((v) => v !== null && v !== undefined));
+  if (!empty) return figure;
+  const hidden = { visible: false };
+  return { data: figure.data, layout: { ...figure.layout, xaxis: hidden, yaxis: hidden,
+    xaxis2: hidden, yaxis2: hidden, showlegend: false,
+    annotations: [{ text, showarrow: false, xref: "paper", yref: "paper", x: 0.5, y: 0.5,
+      font: { size: 14, color: "#777" } }] } };
+}
+
 // The largest amplitude [mm] of `component` over sweep records (those that have one).
 export function peakAmplitude(records, component) {
   return records.reduce((m, r) => {
@@ -412,18 +424,59 @@ export function branchFigure(records) {
     }
   }
   if (marks.length) {
-    data.push({ type: "scatter", mode: "markers+text", name: "special points",
+    data.push({ type: "scatter", mode: "markers", name: "special points",
       x: marks.map((m) => m[1]), y: marks.map((m) => m[2]), text: marks.map((m) => m[0]),
-      textposition: "top left", marker: { size: 9, color: "#2ca02c" },
+      marker: { size: 9, color: "#2ca02c" },
       customdata: marks.map((m) => `${m[0]}: ${m[3]} at ${m[1].toFixed(6)} m/s`),
       hovertemplate: "%{customdata}<extra></extra>" });
   }
+  const height = 420;
   return {
     data,
-    layout: { ...base, title: { text: "Continuation: max |yw1| vs V" }, height: 420,
-      xaxis: speedAxis, yaxis: { title: { text: "max |yw1| [mm]" } } },
+    layout: { ...base, title: { text: "Continuation: max |yw1| vs V" }, height,
+      xaxis: speedAxis, yaxis: { title: { text: "max |yw1| [mm]" } },
+      annotations: labelPlacement(marks.map((m) => ({ text: m[0], x: m[1], y: m[2] })),
+        allPoints(data), { width: 900, height: height - 120 }) },
   };
 }
+
+// Every drawn (x, y) of a figure's traces.
+function allPoints(data) {
+  return data.flatMap((t) => (t.x || []).map((x, k) => [x, (t.y || [])[k]]))
+    .filter(([x, y]) => Number.isFinite(x) && Number.isFinite(y));
+}
+
+const LABEL = { width: 30, height: 20, rise: 20 };  // a label's box (its frame too), its step up [px]
+
+// The special points' labels as annotations above their points, none over another: in a plot
+// area of `size` pixels spanning the `points` drawn (the axes' autorange, so the default
+// view), each label takes the lowest place above its point whose box overlaps no label
+// placed before it (left to right); a line joins a raised label to its point.
+export function labelPlacement(marks, points, size) {
+  if (!marks.length) return [];
+  const xs = [...points.map((p) => p[0]), ...marks.map((m) => m.x)];
+  const ys = [...points.map((p) => p[1]), ...marks.map((m) => m.y)];
+  const span = (values) => {
+    const low = values.reduce((a, v) => Math.min(a, v), Infinity);
+    const high = values.reduce((a, v) => Math.max(a, v), -Infinity);
+    return [low, high > low ? high - low : 1];
+  };
+  const [x0, dx] = span(xs), [y0, dy] = span(ys);
+  const placed = [];
+  const overlaps = (box) => placed.some((o) => Math.abs(o.px - box.px) < LABEL.width
+    && Math.abs(o.py - box.py) < LABEL.height);
+  return [...marks].sort((a, b) => a.x - b.x).map((mark) => {
+    const px = ((mark.x - x0) / dx) * size.width;
+    const base = ((mark.y - y0) / dy) * size.height;  // (pixels up from the bottom)
+    let level = 0;
+    while (overlaps({ px, py: base + LABEL.rise * (level + 1) })) level += 1;
+    placed.push({ px, py: base + LABEL.rise * (level + 1) });
+    return { x: mark.x, y: mark.y, text: mark.text, showarrow: true, arrowhead: 0,
+      arrowwidth: 1, arrowcolor: "#2ca02c", ax: 0, ay: -LABEL.rise * (level + 1),
+      font: { size: 12 }, bgcolor: "rgba(255,255,255,0.8)" };
+  });
+}
+
 
 // View 12: a sweep and a continuation in one picture, in one measure: the sweep's points of
 // the shown direction (in the resultant diagram's colours) under the continuation's branches

@@ -4,6 +4,7 @@ point analyses that speed from the state the sweep left there, bad input is show
 
 from __future__ import annotations
 
+import itertools
 import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -349,6 +350,16 @@ def test_a_continuation_draws_the_branch_the_locus_and_the_cycles(
     assert locus[2]["y"] == [hopf["frequency"]]
     cycles = page.evaluate("document.getElementById('cycles').data")
     assert len(cycles) == 8 and cycles[0]["y"] == orbits[0]["orbit_dyw1"]
+    # The table of special points: the document's, row for row.
+    page.wait_for_function(
+        "document.querySelectorAll('#special-points tbody tr').length > 0", timeout=30_000
+    )
+    table = page.eval_on_selector_all(
+        "#special-points tbody tr", "rows => rows.map(r => [...r.cells].map(c => c.textContent))"
+    )
+    assert [(row[0], float(row[3])) for row in table] == [
+        (p["label"], pytest.approx(p["speed"], abs=1e-6)) for p in result["special_points"]
+    ]
 
 
 def test_a_sweep_from_a_large_disturbance_lies_on_the_stable_branch_in_every_measure(
@@ -450,6 +461,30 @@ def test_the_branch_marks_its_special_points(page: Any) -> None:
         ("branch 1 (asymmetric)", [125.0, 127.0, 128.0], "solid"),
         ("branch 1 (asymmetric)", [128.0], "dash"),
     ]
+    # Drawn, no label covers another, even where points lie closer than a label's width
+    # (on gao2012, C and G are 3.2 mm/s apart at one amplitude; F sits over C elsewhere).
+    records[5:5] = [orbit(77.0032, False, label="G"), orbit(77.0061, False, label="F")]
+    boxes = page.evaluate(
+        """async (records) => {
+            const { branchFigure } = await import('/ui/views.js');
+            const figure = branchFigure(records);
+            const div = document.createElement('div');
+            div.style.width = '1000px';
+            document.body.prepend(div);
+            await Plotly.newPlot(div, figure.data, figure.layout);
+            const boxes = [...div.querySelectorAll('.annotation-text-g')].map((g) => {
+                const r = g.getBoundingClientRect();
+                return [g.textContent, r.left, r.top, r.right, r.bottom];
+            });
+            div.remove();
+            return boxes;
+        }""",
+        records,
+    )
+    assert sorted(b[0] for b in boxes) == sorted(["A", "F", "G", "F", "C", "D", "PD"])
+    for one, other in itertools.combinations(boxes, 2):
+        apart = one[3] <= other[1] or other[3] <= one[1] or one[4] <= other[2] or other[4] <= one[2]
+        assert apart, (one, other)
 
 
 def test_a_service_with_a_token_takes_it_from_the_page(
