@@ -9,7 +9,10 @@ down path from 127 m/s turns symmetric (the end of a hysteresis, if any).
     .venv/bin/python scripts/map_unidentified.py --workers 2
 
 Every point is stored in ``.cache/unidentified-map.jsonl`` as it is made (a rerun takes them);
-writes ``docs/validation/unidentified-map.md``.
+writes ``docs/validation/unidentified-map.md``. ``--base FILE``: from a calibration
+document instead (``bogie calibrate --out``, or the record log of ``--resume``, which ends
+with it: its fitted parameters and its unidentified combinations), stored and written under
+the file's name (``unidentified-map-NAME``).
 """
 
 from __future__ import annotations
@@ -30,8 +33,6 @@ from bogie.model.params import BogieParams
 from bogie.studies.calibrate import Target, model_quantities, motion_quantities
 
 ROOT = Path(__file__).resolve().parent.parent
-CACHE = ROOT / ".cache" / "unidentified-map.jsonl"
-REPORT = ROOT / "docs/validation/unidentified-map.md"
 COMMAND = "python scripts/map_unidentified.py --workers 2"
 STATIC = (
     "hopf_speed",
@@ -47,10 +48,17 @@ MOTION = (
 )
 
 
-def unidentified() -> list[dict[str, Any]]:
-    fit = presets.describe("gao2012").fit
-    assert fit is not None
-    return list(fit["unidentified"])
+def base_of(document: Path | None) -> tuple[str, BogieParams, list[dict[str, Any]]]:
+    """The map's name, its base parameters and the combinations its fit leaves unidentified:
+    the gao2012 preset's, or a calibration document's."""
+    if document is None:
+        fit = presets.describe("gao2012").fit
+        assert fit is not None
+        return "gao2012", presets.get("gao2012"), list(fit["unidentified"])
+    text = document.read_text()
+    # (a record log of bogie calibrate --resume ends with the calibration document)
+    data = json.loads(text.splitlines()[-1] if document.suffix == ".jsonl" else text)
+    return document.stem, BogieParams.model_validate(data["params"]), list(data["unidentified"])
 
 
 def stepped(base: BogieParams, combination: dict[str, float], step: float) -> BogieParams:
@@ -75,20 +83,22 @@ def _point(direction: int, step: float, params: BogieParams) -> Iterator[dict[st
     yield found
 
 
-def points(steps: list[float]) -> list[tuple[int, float, BogieParams]]:
-    base = presets.get("gao2012")
-    combos = unidentified()
+def points(
+    base: BogieParams, combos: list[dict[str, Any]], steps: list[float]
+) -> list[tuple[int, float, BogieParams]]:
     made = [(-1, 0.0, base)]
     for k, entry in enumerate(combos):
         made += [(k, s, stepped(base, entry["combination"], s)) for s in steps]
     return made
 
 
-def report(rows: list[dict[str, Any]], combos: list[dict[str, Any]]) -> str:
+def report(
+    rows: list[dict[str, Any]], combos: list[dict[str, Any]], name: str, command: str
+) -> str:
     lines = [
         "# The motion above D along the unidentified directions",
         "",
-        f"Made by `{COMMAND}` from the `gao2012` preset: each combination its fit leaves",
+        f"Made by `{command}` from `{name}`: each combination its fit leaves",
         "unidentified (singular value, largest components in d ln p) stepped in ln p. Columns:",
         "V_A, V_C, V_D [m/s]; the curvature of D [1/mm^2] (< 0: subcritical); the class a path",
         "from 124 m/s reaches at 125.5 and 127 m/s; where the down path from 127 m/s turns",
@@ -129,13 +139,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--steps", type=float, nargs="+", default=[-0.2, -0.1, 0.1, 0.2])
+    parser.add_argument("--base", type=Path, help="a calibration document or record log")
     args = parser.parse_args()
-    stored = [json.loads(line) for line in CACHE.read_text().splitlines()] if CACHE.exists() else []
+    name, base, combos = base_of(args.base)
+    suffix = "" if args.base is None else f"-{name}"
+    cache = ROOT / ".cache" / f"unidentified-map{suffix}.jsonl"
+    written = ROOT / f"docs/validation/unidentified-map{suffix}.md"
+    command = COMMAND if args.base is None else f"{COMMAND} --base {args.base.name}"
+    stored = [json.loads(line) for line in cache.read_text().splitlines()] if cache.exists() else []
     done = {(r["direction"], r["step"]) for r in stored}
-    todo = [p for p in points(args.steps) if (p[0], p[1]) not in done]
-    CACHE.parent.mkdir(exist_ok=True)
+    todo = [p for p in points(base, combos, args.steps) if (p[0], p[1]) not in done]
+    cache.parent.mkdir(exist_ok=True)
     executor = ProcessExecutor(args.workers) if args.workers > 1 else SerialExecutor()
-    with closing(executor), CACHE.open("a") as out:
+    with closing(executor), cache.open("a") as out:
         for _, row in executor.stream([Task(_point, p) for p in todo]):
             stored.append(row)
             out.write(json.dumps(row) + "\n")
@@ -147,8 +163,7 @@ def main() -> None:
                 row.get("attractor@125.5_up"),
                 flush=True,
             )
-    combos = unidentified()
-    REPORT.write_text(report(stored, combos))
+    written.write_text(report(stored, combos, name, command))
 
 
 if __name__ == "__main__":
