@@ -23,10 +23,11 @@ import math
 import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from bogie.dynamics.analysis import AttractorRecord, record_attractor
 from bogie.dynamics.classify import ClassifyOptions
@@ -35,17 +36,88 @@ from bogie.dynamics.lyapunov import (
     lyapunov_spectrum,
     maximal_exponent_two_trajectories,
 )
-from bogie.dynamics.spectra import Spectrum, power_spectrum
 from bogie.errors import InputError
 from bogie.model.layout import check_state_names
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, STATE_INDEX, state
-from bogie.studies.options import CHECK_ATOL, CHECK_RTOL
+from bogie.studies.options import (
+    CHECK_ATOL,
+    CHECK_RTOL,
+    Components,
+    Disturbance,
+    Flags,
+    Integration,
+    Seconds,
+    Speed,
+    StateName,
+)
 from bogie.studies.simulate import SECTIONS
 from bogie.studies.sweep import DEFAULT_KEEP
 
+if TYPE_CHECKING:  # (scipy.signal, imported on first use: the registry reads the options here)
+    from bogie.dynamics.spectra import Spectrum
+
 FORMAT_VERSION = 1
 DEFAULT_COMPONENTS = ("yt", "yw1", "dyw1", "pst")
+
+
+class AnalyzeOptions(Integration):
+    """Analyse the attractor at one speed after a transient: phase portrait, Poincaré maps,
+    power spectrum and Lyapunov exponents."""
+
+    speed: Speed = Field(json_schema_extra={"example": 100.0})
+    transient: Seconds = Field(20.0, description="discarded time [s]")
+    record: float = Field(20.0, gt=0, le=1e5, description="analysed time [s]")
+    disturbance: Disturbance = Field(
+        {"yw1": 0.012}, description="initial state components, the rest zero [m, rad, m/s, rad/s]"
+    )
+    sample_rate: float = Field(1000.0, ge=1.0, le=1e5, description="samples per second [Hz]")
+    components: Components = Field(
+        ["yt", "yw1", "dyw1", "pst"],
+        min_length=1,
+        max_length=14,
+        description="sampled state components",
+    )
+    spectrum_component: Annotated[StateName, Flags(aliases=("--component",))] = Field(
+        "yt", description="component whose power spectrum is taken"
+    )
+    spectrum_method: Literal["welch", "periodogram"] = Field("welch", description="estimator")
+    lyapunov: int = Field(0, ge=0, le=14, description="number of Lyapunov exponents (0: none)")
+    interval: float = Field(0.5, gt=0, le=100, description="re-orthonormalisation interval [s]")
+    check: bool = Field(False, description="also the largest exponent from two trajectories")
+
+    @model_validator(mode="after")
+    def _interval_within_record(self) -> AnalyzeOptions:
+        if (self.lyapunov or self.check) and self.interval > self.record:
+            raise ValueError(
+                f"interval ({self.interval} s) must not exceed record "
+                f"({self.record} s) when Lyapunov exponents are computed"
+            )
+        return self
+
+
+class LyapunovOptions(Integration):
+    """The k largest Lyapunov exponents at one speed (Benettin's method with QR
+    re-orthonormalisation), with their running estimates."""
+
+    speed: Speed = Field(json_schema_extra={"example": 125.0})
+    count: int = Field(3, ge=1, le=14, description="number of exponents")
+    transient: Seconds = Field(20.0, description="discarded time [s]")
+    duration: float = Field(100.0, gt=0, le=1e5, description="averaging time [s]")
+    interval: float = Field(0.5, gt=0, le=100, description="re-orthonormalisation interval [s]")
+
+    @field_validator("interval")
+    @classmethod
+    def _within_duration(cls, interval: float, info: ValidationInfo) -> float:
+        duration = info.data.get("duration")
+        if duration is not None and interval > duration:
+            raise ValueError(f"interval ({interval} s) must not exceed duration ({duration} s)")
+        return interval
+
+    disturbance: Disturbance = Field(
+        {"yw1": 0.012}, description="initial state components, the rest zero [m, rad, m/s, rad/s]"
+    )
+    check: bool = Field(False, description="also the largest exponent from two trajectories")
 
 
 @dataclass
@@ -164,6 +236,8 @@ def analyze(
     )
     spectrum = None
     if recorded.success and recorded.t.size >= 16:
+        from bogie.dynamics.spectra import power_spectrum
+
         signal = recorded.y[:, STATE_INDEX[spectrum_component]]
         spectrum = power_spectrum(signal, sample_rate, method=spectrum_method)
     exponents = check = None

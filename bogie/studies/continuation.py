@@ -6,11 +6,13 @@ docs/figures.md)."""
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from pydantic import Field
 
-from bogie.dynamics.branching import BranchEnd, BranchStart, follow_tree
+from bogie.dynamics.branching import SWITCHES, BranchEnd, BranchStart, follow_tree
 from bogie.dynamics.equilibria import HopfPoint
 from bogie.dynamics.orbits import OrbitPoint, OrbitSettings
 from bogie.dynamics.periodic import Start, cycle_from_hopf, follow_branch, start_from_guess
@@ -19,11 +21,41 @@ from bogie.errors import ConvergenceError, InputError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, BOGIE_COMPLEX_STEP, state
 from bogie.studies.branches import is_critical_fold
+from bogie.studies.options import Disturbance, Speed
 from bogie.studies.simulate import SECTIONS, simulate
-from bogie.studies.stationary import hopf_point
+from bogie.studies.stationary import StationaryOptions, hopf_point
 
 # The scale of the unknowns: 1 mm of a state component weighs like 1 m/s of speed.
 STATE_SCALE = 1e-3
+
+
+class ContinuationOptions(StationaryOptions):
+    """The Hopf point, the root locus, and the tree of periodic branches: the symmetric cycles
+    born at the Hopf point (on the half-period map; or, with from_speed, the branch through
+    the attractor simulated there) with Floquet multipliers, their special points located
+    (folds F and C, symmetry-breaking points D, period doublings PD, Neimark-Sacker points
+    NS, flange grazings G), and the branches started at them."""
+
+    max_points: int = Field(600, ge=2, description="most points of the periodic branches, in all")
+    amplitude: float = Field(3e-4, gt=0, lt=5e-3, description="first cycle's size [m]")
+    switch: Literal[tuple(SWITCHES)] = Field(  # type: ignore[valid-type]
+        "all",
+        description="start new branches at symmetry-breaking points D (the two mirror-image "
+        "asymmetric branches), at period doublings PD (the doubled branch), at both, or none",
+    )
+    from_speed: Speed | None = Field(
+        None,
+        description="continue instead the periodic orbits through the attractor "
+        "simulated at this speed from the disturbance (e.g. the asymmetric cycles beyond D) "
+        "[m/s]",
+    )
+    disturbance: Disturbance = Field(
+        {"yw1": 0.012},
+        description="initial state for from_speed, the rest zero [m, rad, m/s, rad/s]",
+    )
+    toward: Literal["up", "down"] = Field(
+        "up", description="first direction along the speed for from_speed"
+    )
 
 
 def branch_settings(

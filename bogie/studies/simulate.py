@@ -4,21 +4,40 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
+from pydantic import Field
 
 from bogie.dynamics.integration import Crossings, Section, StepStatistics, Trajectory, integrate
 from bogie.errors import InputError
 from bogie.model.equations import STATE_NAMES
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, STATE_INDEX
+from bogie.studies.options import Disturbance, Flags, Integration, Speed
 
 # Sigma1 / Sigma2 of docs/model.md section 8: dyt = 0, labelled by the sign of yt.
 SECTIONS = Section.zero_of(BOGIE.dimension, STATE_INDEX["dyt"], side_index=STATE_INDEX["yt"])
 
 FORMAT_VERSION = 1
+
+
+class SimulateOptions(Integration):
+    """Integrate the bogie at constant speed and locate its Sigma1/Sigma2 crossings."""
+
+    speed: Speed
+    t_end: float = Field(gt=0, le=1e5, description="simulated time [s]")
+    disturbance: Disturbance = Field(
+        {"yw1": 0.012}, description="initial state components, the rest zero [m, rad, m/s, rad/s]"
+    )
+    sample_rate: float = Field(
+        100.0, ge=0, le=1e5, description="samples per second in the output, 0 for none [Hz]"
+    )
+    max_steps: int = Field(10_000_000, ge=1, le=10**9, description="most integration steps")
+    locate_switches: Annotated[bool, Flags(negative="--no-switch-location")] = Field(
+        True, description="cut steps at the flange kinks (off only for comparisons)"
+    )
 
 
 @dataclass(frozen=True)

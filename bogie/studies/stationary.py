@@ -5,9 +5,10 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import Field, ValidationInfo, field_validator
 
 from bogie.dynamics.equilibria import (
     EquilibriumPoint,
@@ -21,7 +22,38 @@ from bogie.dynamics.periodic import cycle_from_hopf, start_from_guess
 from bogie.errors import InputError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE
+from bogie.studies.options import Flags, Speed, StudyOptions, core_rule
 from bogie.studies.sweep import speed_grid
+
+
+class StationaryOptions(StudyOptions):
+    """Locate the Hopf point of the stationary solution (the linear critical speed) and its
+    type, and the eigenvalues of the stationary solution along the speed (root locus)."""
+
+    v_min: Speed = Field(40.0, description="lowest speed [m/s]")
+    v_max: Speed = Field(140.0, description="highest speed [m/s]")
+    locus_step: Annotated[float, Flags(aliases=("--step",))] = Field(
+        1.0, gt=0, le=100, description="speed step of the root locus of the zero solution [m/s]"
+    )
+
+    @field_validator("v_max")
+    @classmethod
+    def _range(cls, v_max: float, info: ValidationInfo) -> float:
+        v_min = info.data.get("v_min")
+        if v_min is not None and v_max <= v_min:
+            raise ValueError(f"v_max must be > v_min = {v_min}")
+        return v_max
+
+    @field_validator("locus_step")
+    @classmethod
+    def _grid(cls, step: float, info: ValidationInfo) -> float:
+        v_min, v_max = info.data.get("v_min"), info.data.get("v_max")
+        if v_min is not None and v_max is not None:
+            core_rule(speed_grid, v_min, v_max, step)
+        return step
+
+    def locus_points(self) -> int:
+        return int(speed_grid(self.v_min, self.v_max, self.locus_step).size)
 
 
 def stationary_branch(

@@ -38,11 +38,12 @@ import csv
 import io
 import math
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass, field, fields
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from pydantic import Field, ValidationInfo, field_validator
 
 from bogie.dynamics.classify import Classification, ClassifyOptions, Transition, find_transitions
 from bogie.dynamics.executors import Executor, ProcessExecutor
@@ -59,11 +60,96 @@ from bogie.dynamics.sweep import (
 from bogie.errors import InputError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, STATE_INDEX, state
+from bogie.studies.options import (
+    Components,
+    Disturbance,
+    Flags,
+    Integration,
+    Seconds,
+    Speed,
+    core_rule,
+    parse_assignments,
+)
 from bogie.studies.simulate import SECTIONS
 
 FORMAT_VERSION = 1
 DEFAULT_KEEP = ("yt", "yw1")
 MAX_SPEEDS = 100_000
+
+
+class SweepOptions(Integration):
+    """Follow the attractor over a speed range, collect its Sigma1/Sigma2 points and classify
+    the motion at each speed: the resultant bifurcation diagram."""
+
+    v_start: Annotated[Speed, Flags(aliases=("--from",))] = Field(
+        description="first speed [m/s]", json_schema_extra={"example": 60.0}
+    )
+    v_end: Annotated[Speed, Flags(aliases=("--to",))] = Field(
+        description="last speed [m/s]", json_schema_extra={"example": 130.0}
+    )
+    dv: Annotated[float, Flags(aliases=("--step",))] = Field(
+        description="speed step [m/s], with the sign of v_end - v_start",
+        json_schema_extra={"example": 0.5},
+    )
+    direction: Literal["up", "down", "both"] = Field(
+        "up", description="sweep direction", json_schema_extra={"example": "both"}
+    )
+    transient: Seconds = Field(3.0, description="discarded time per speed [s]")
+    record: float = Field(5.0, gt=0, le=1e5, description="recorded time per speed [s]")
+    warm_start: Annotated[bool, Flags(negative="--cold")] = Field(
+        True, description="start each speed from the state the previous one left"
+    )
+    keep: Components = Field(
+        ["yt", "yw1"],
+        min_length=1,
+        max_length=14,
+        description="state components kept at each crossing",
+    )
+    disturbance: Disturbance = Field(
+        {"yw1": 1e-3}, description="initial disturbance, the rest zero [m, rad, m/s, rad/s]"
+    )
+    warmup: int = Field(3, ge=0, le=50, description="speeds a parallel chunk runs before its range")
+    classify: Annotated[
+        dict[str, float], Flags(parse=parse_assignments, metavar="NAME=VALUE,...")
+    ] = Field(
+        default={},
+        description="classification thresholds: "
+        + ", ".join(f"{f.name} (default {f.default})" for f in fields(ClassifyOptions)),
+    )
+    refine: float | None = Field(
+        None,
+        description="then locate every change of the classification to this width [m/s] by "
+        "bisection (its records come after the grid's, marked refined)",
+    )
+
+    @field_validator("dv")
+    @classmethod
+    def _step(cls, dv: float, info: ValidationInfo) -> float:
+        start, end = info.data.get("v_start"), info.data.get("v_end")
+        if dv == 0:
+            raise ValueError("dv must be non-zero")
+        if start is not None and end is not None and end != start and (end - start) * dv < 0:
+            raise ValueError(f"dv must have the sign of v_end - v_start = {end - start:g}")
+        if start is not None and end is not None:
+            core_rule(speed_grid, start, end, dv)  # e.g. a step below the float resolution
+        return dv
+
+    @field_validator("refine")
+    @classmethod
+    def _refine(cls, width: float | None, info: ValidationInfo) -> float | None:
+        start, end = info.data.get("v_start"), info.data.get("v_end")
+        if width is not None and start is not None and end is not None:
+            core_rule(refinement_width, [start, end], width)
+        return width
+
+    @field_validator("classify")
+    @classmethod
+    def _classify(cls, values: dict[str, float]) -> dict[str, float]:
+        core_rule(ClassifyOptions.from_values, values)
+        return values
+
+    def grid(self) -> list[float]:
+        return speed_grid(self.v_start, self.v_end, self.dv).tolist()
 
 
 def speed_grid(v_start: float, v_end: float, dv: float) -> NDArray[np.float64]:

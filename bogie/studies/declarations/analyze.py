@@ -4,22 +4,12 @@
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
-from typing import Annotated, Any, Literal
-
-from pydantic import Field, model_validator
+from typing import Any
 
 from bogie.errors import IntegrationError
+from bogie.studies.analyze import AnalyzeOptions
 from bogie.studies.figure_style import dominant_frequency
-from bogie.studies.options import (
-    Components,
-    Disturbance,
-    Flags,
-    Integration,
-    Seconds,
-    Speed,
-    StateName,
-    initial_state,
-)
+from bogie.studies.options import initial_state
 from bogie.studies.registry import (
     Cost,
     Record,
@@ -28,41 +18,6 @@ from bogie.studies.registry import (
     lyapunov_cpu_seconds,
     register,
 )
-
-
-class AnalyzeOptions(Integration):
-    """Analyse the attractor at one speed after a transient: phase portrait, Poincaré maps,
-    power spectrum and Lyapunov exponents."""
-
-    speed: Speed = Field(json_schema_extra={"example": 100.0})
-    transient: Seconds = Field(20.0, description="discarded time [s]")
-    record: float = Field(20.0, gt=0, le=1e5, description="analysed time [s]")
-    disturbance: Disturbance = Field(
-        {"yw1": 0.012}, description="initial state components, the rest zero [m, rad, m/s, rad/s]"
-    )
-    sample_rate: float = Field(1000.0, ge=1.0, le=1e5, description="samples per second [Hz]")
-    components: Components = Field(
-        ["yt", "yw1", "dyw1", "pst"],
-        min_length=1,
-        max_length=14,
-        description="sampled state components",
-    )
-    spectrum_component: Annotated[StateName, Flags(aliases=("--component",))] = Field(
-        "yt", description="component whose power spectrum is taken"
-    )
-    spectrum_method: Literal["welch", "periodogram"] = Field("welch", description="estimator")
-    lyapunov: int = Field(0, ge=0, le=14, description="number of Lyapunov exponents (0: none)")
-    interval: float = Field(0.5, gt=0, le=100, description="re-orthonormalisation interval [s]")
-    check: bool = Field(False, description="also the largest exponent from two trajectories")
-
-    @model_validator(mode="after")
-    def _interval_within_record(self) -> AnalyzeOptions:
-        if (self.lyapunov or self.check) and self.interval > self.record:
-            raise ValueError(
-                f"interval ({self.interval} s) must not exceed record "
-                f"({self.record} s) when Lyapunov exponents are computed"
-            )
-        return self
 
 
 def records(options: AnalyzeOptions) -> Iterator[Record]:

@@ -6,24 +6,20 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Iterator, Sequence
-from typing import Annotated, Any, Literal
-
-from pydantic import Field, model_validator
+from typing import Any
 
 from bogie.dynamics.executors import Executor
-from bogie.errors import InputError
 from bogie.studies.calibrate import (
     QUANTITIES,
-    Request,
+    CalibrationOptions,
     Target,
-    Unknown,
     calibration_document,
     evaluations_csv_rows,
     is_evaluation,
     light_evaluation,
 )
 from bogie.studies.motion_targets import ATTRACTOR, LYAPUNOV, MOTION_QUANTITIES, speed_path
-from bogie.studies.options import Flags, Integration, Speed, Strict, StudyOptions, core_rule
+from bogie.studies.options import Integration
 from bogie.studies.registry import (
     CYCLE_POINT_CPU,
     HOPF_CPU,
@@ -34,166 +30,6 @@ from bogie.studies.registry import (
     integration_cpu_seconds,
     lyapunov_cpu_seconds,
     register,
-)
-
-Quantity = Literal[tuple(QUANTITIES)]  # type: ignore[valid-type]
-
-
-def parse_unknown(text: str) -> dict[str, Any]:
-    """``name=low:high[:scale]`` as a calibration unknown (the request's form)."""
-    name, _, bounds = text.partition("=")
-    parts = bounds.split(":")
-    try:
-        if len(parts) not in (2, 3):
-            raise ValueError
-        entry: dict[str, Any] = {
-            "name": name.strip(),
-            "low": float(parts[0]),
-            "high": float(parts[1]),
-        }
-    except ValueError:
-        raise InputError(
-            f"an unknown is name=low:high[:log|linear], e.g. kpy=1e6:1e7; got {text!r}"
-        ) from None
-    if len(parts) == 3:
-        entry["scale"] = parts[2].strip()
-    return entry
-
-
-def parse_target(text: str) -> dict[str, Any]:
-    """``quantity[@speed]=value[:weight]`` as a calibration target (the request's form)."""
-    quantity, _, rest = text.partition("=")
-    quantity, _, speed = quantity.strip().partition("@")
-    value, _, weight = rest.partition(":")
-    entry: dict[str, Any] = {"quantity": quantity}
-    try:
-        named = QUANTITIES.get(quantity) is not None and QUANTITIES[quantity].unit == "-"
-        entry["value"] = value.strip() if named else float(value)
-        if weight:
-            entry["weight"] = float(weight)
-        if speed:
-            entry["speed"] = float(speed)
-    except ValueError:
-        raise InputError(
-            "a target is quantity[@speed]=value[:weight], e.g. fold_speed=74.8, "
-            f"base_frequency@125=3.896:100 or hopf_type=subcritical; got {text!r}"
-        ) from None
-    return entry
-
-
-class UnknownSpec(Strict):
-    """A parameter to fit, within bounds (units of docs/model.md); ``scale``: log, linear or auto
-    (log where the bounds span a decade). Checked by the core (bogie.studies.calibrate)."""
-
-    name: str
-    low: float
-    high: float
-    scale: Literal["auto", "log", "linear"] = "auto"
-
-    @model_validator(mode="after")
-    def _core_rules(self) -> UnknownSpec:
-        core_rule(Unknown, **self.model_dump())
-        return self
-
-
-class TargetSpec(Strict):
-    """A bifurcation value or a property of the motion to reproduce
-    (bogie.studies.calibrate.QUANTITIES; hopf_type, branch_point_kind and attractor take a
-    name), its weight; for base_frequency, attractor and lyapunov the speed where it is
-    measured, for hysteresis_end the speed its down path starts at [m/s]; for the motion
-    quantities how they are computed (protocol: bogie.studies.motion_targets)."""
-
-    quantity: Quantity  # type: ignore[valid-type]
-    value: float | str
-    weight: float = Field(1.0, gt=0, le=1e9)
-    speed: Speed | None = None
-    protocol: dict[str, Any] | None = Field(
-        None,
-        description="attractor: start (the path's first speed [m/s]), dv, transient, record, "
-        "disturbance; hysteresis_end: dv, width, transient, record, disturbance; lyapunov: "
-        "exponent, starts (two or more initial states), transient, duration, interval",
-    )
-
-    @model_validator(mode="after")
-    def _core_rules(self) -> TargetSpec:
-        core_rule(Target, **self.model_dump(exclude_none=True))
-        return self
-
-
-class SearchSpec(Strict):
-    """A global stage (bogie.studies.calibrate.Search): differential evolution over the
-    scaled unknowns, the least squares then from its best candidate."""
-
-    population: int = Field(40, ge=5, le=10_000, description="candidates a generation")
-    generations: int = Field(10, ge=0, le=1_000, description="generations after the first")
-    seed: int = Field(0, ge=0, le=2**32 - 1, description="the random seed (a rerun: the same)")
-    stage: float | None = Field(
-        None,
-        gt=0,
-        description="compute the motion targets only where the other targets cost at most this",
-    )
-
-
-class CalibrationOptions(StudyOptions):
-    """Fit unknown parameters, within bounds, so that the model reproduces given bifurcation
-    values in the weighted least-squares sense (scipy's trust-region reflective method; the
-    Jacobian's columns in parallel on the workers)."""
-
-    unknowns: Annotated[
-        list[UnknownSpec],
-        Flags(
-            aliases=("--unknown",),
-            parse=parse_unknown,
-            repeat=True,
-            metavar="NAME=LOW:HIGH[:SCALE]",
-        ),
-    ] = Field(
-        min_length=1,
-        max_length=40,
-        description="parameters to fit, their bounds and scale "
-        "(log, linear; default: log where the bounds span a decade); repeat for several",
-        json_schema_extra={"example": [{"name": "kpy", "low": 1e6, "high": 1e7}]},
-    )
-    targets: Annotated[
-        list[TargetSpec],
-        Flags(
-            aliases=("--target",),
-            parse=parse_target,
-            repeat=True,
-            metavar="QUANTITY[@SPEED]=VALUE[:WEIGHT]",
-        ),
-    ] = Field(
-        min_length=1,
-        max_length=40,
-        description="values to reproduce: e.g. "
-        "fold_speed=74.811:200, base_frequency@125=3.896, hopf_type=subcritical; repeat",
-        json_schema_extra={"example": [{"quantity": "hopf_speed", "value": 82.6}]},
-    )
-    prior: float = Field(0.0, ge=0, le=1e6, description="weight of the pull toward the base")
-    v_min: Speed = Field(40.0, description="lowest speed [m/s]")
-    v_max: Speed = Field(140.0, description="highest speed [m/s]")
-    max_evaluations: int = Field(200, ge=2, le=10_000, description="the optimiser's budget")
-    tolerance: float = Field(1e-10, gt=0, lt=1, description="the optimiser's ftol, xtol, gtol")
-    search: SearchSpec | None = Field(
-        None,
-        description="a global stage before the least squares: differential evolution "
-        "(population, generations, seed; stage: the other targets' cost above which a "
-        "candidate's motion targets are not computed)",
-    )
-
-    @model_validator(mode="after")
-    def _core_rules(self) -> CalibrationOptions:
-        core_rule(Request.from_dict, self.model_dump(mode="json"))
-        return self
-
-    def request(self) -> Request:
-        return Request.from_dict(self.model_dump(mode="json"))
-
-
-CalibrationOptions.__doc__ = (
-    (CalibrationOptions.__doc__ or "")
-    + " Quantities: "
-    + "; ".join(f"{n} [{q.unit}]: {q.meaning}" for n, q in QUANTITIES.items())
 )
 
 

@@ -6,19 +6,11 @@ from __future__ import annotations
 import csv as csv_module
 import io
 from collections.abc import Iterator, Sequence
-from typing import Any, Literal
+from typing import Any
 
-from pydantic import Field
-
-from bogie.dynamics.branching import SWITCHES
-from bogie.studies.declarations.stationary import (
-    ORBITS,
-    StationaryOptions,
-    document,
-    hopf_lines,
-    stationary_part,
-)
-from bogie.studies.options import Disturbance, Speed, initial_state
+from bogie.studies.continuation import ContinuationOptions
+from bogie.studies.declarations.stationary import ORBITS, document, hopf_lines, stationary_part
+from bogie.studies.options import initial_state
 from bogie.studies.registry import (
     CYCLE_POINT_CPU,
     HOPF_CPU,
@@ -28,35 +20,6 @@ from bogie.studies.registry import (
     Study,
     register,
 )
-
-
-class ContinuationOptions(StationaryOptions):
-    """The Hopf point, the root locus, and the tree of periodic branches: the symmetric cycles
-    born at the Hopf point (on the half-period map; or, with from_speed, the branch through
-    the attractor simulated there) with Floquet multipliers, their special points located
-    (folds F and C, symmetry-breaking points D, period doublings PD, Neimark-Sacker points
-    NS, flange grazings G), and the branches started at them."""
-
-    max_points: int = Field(600, ge=2, description="most points of the periodic branches, in all")
-    amplitude: float = Field(3e-4, gt=0, lt=5e-3, description="first cycle's size [m]")
-    switch: Literal[tuple(SWITCHES)] = Field(  # type: ignore[valid-type]
-        "all",
-        description="start new branches at symmetry-breaking points D (the two mirror-image "
-        "asymmetric branches), at period doublings PD (the doubled branch), at both, or none",
-    )
-    from_speed: Speed | None = Field(
-        None,
-        description="continue instead the periodic orbits through the attractor "
-        "simulated at this speed from the disturbance (e.g. the asymmetric cycles beyond D) "
-        "[m/s]",
-    )
-    disturbance: Disturbance = Field(
-        {"yw1": 0.012},
-        description="initial state for from_speed, the rest zero [m, rad, m/s, rad/s]",
-    )
-    toward: Literal["up", "down"] = Field(
-        "up", description="first direction along the speed for from_speed"
-    )
 
 
 def records(options: ContinuationOptions) -> Iterator[Record]:

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 
-from pydantic import Field, ValidationInfo, field_validator
-
+from bogie.studies.analyze import LyapunovOptions
 from bogie.studies.declarations.analyze import lyapunov_lines
-from bogie.studies.options import Disturbance, Integration, Seconds, Speed, initial_state
+from bogie.studies.options import initial_state
 from bogie.studies.registry import (
     Cost,
     Record,
@@ -16,30 +15,6 @@ from bogie.studies.registry import (
     lyapunov_cpu_seconds,
     register,
 )
-
-
-class LyapunovOptions(Integration):
-    """The k largest Lyapunov exponents at one speed (Benettin's method with QR
-    re-orthonormalisation), with their running estimates."""
-
-    speed: Speed = Field(json_schema_extra={"example": 125.0})
-    count: int = Field(3, ge=1, le=14, description="number of exponents")
-    transient: Seconds = Field(20.0, description="discarded time [s]")
-    duration: float = Field(100.0, gt=0, le=1e5, description="averaging time [s]")
-    interval: float = Field(0.5, gt=0, le=100, description="re-orthonormalisation interval [s]")
-
-    @field_validator("interval")
-    @classmethod
-    def _within_duration(cls, interval: float, info: ValidationInfo) -> float:
-        duration = info.data.get("duration")
-        if duration is not None and interval > duration:
-            raise ValueError(f"interval ({interval} s) must not exceed duration ({duration} s)")
-        return interval
-
-    disturbance: Disturbance = Field(
-        {"yw1": 0.012}, description="initial state components, the rest zero [m, rad, m/s, rad/s]"
-    )
-    check: bool = Field(False, description="also the largest exponent from two trajectories")
 
 
 def records(options: LyapunovOptions) -> Iterator[Record]:

@@ -3,30 +3,12 @@
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
-from typing import Annotated, Any
-
-from pydantic import Field
+from typing import Any
 
 from bogie.model.layout import STATE_NAMES
-from bogie.studies.options import Disturbance, Flags, Integration, Speed, initial_state
+from bogie.studies.options import initial_state
 from bogie.studies.registry import Cost, Record, Study, integration_cpu_seconds, register
-
-
-class SimulateOptions(Integration):
-    """Integrate the bogie at constant speed and locate its Sigma1/Sigma2 crossings."""
-
-    speed: Speed
-    t_end: float = Field(gt=0, le=1e5, description="simulated time [s]")
-    disturbance: Disturbance = Field(
-        {"yw1": 0.012}, description="initial state components, the rest zero [m, rad, m/s, rad/s]"
-    )
-    sample_rate: float = Field(
-        100.0, ge=0, le=1e5, description="samples per second in the output, 0 for none [Hz]"
-    )
-    max_steps: int = Field(10_000_000, ge=1, le=10**9, description="most integration steps")
-    locate_switches: Annotated[bool, Flags(negative="--no-switch-location")] = Field(
-        True, description="cut steps at the flange kinks (off only for comparisons)"
-    )
+from bogie.studies.simulate import SimulateOptions
 
 
 def records(options: SimulateOptions) -> Iterator[Record]:
