@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 import bogie
 from bogie.model.reference import reference_rhs
+from bogie.studies.simulate import SECTIONS
 
 V = 100.0
 T_END = 10.0
@@ -130,8 +131,8 @@ def main() -> None:
         f"rtol = {RTOL:g}, atol = {ATOL:g}; best of {args.repeats}"
     )
     runs: dict[str, Callable[[], object]] = {
-        "bogie-lab DOP5": ours("DOP5", sample_rate=None),
-        "bogie-lab DOP853": ours("DOP853", sample_rate=None),
+        "bogie-lab DOP5": ours("DOP5", sample_rate=0),
+        "bogie-lab DOP853": ours("DOP853", sample_rate=0),
         "bogie-lab DOP5 + 1 kHz samples": ours("DOP5", sample_rate=1000.0),
         "bogie-lab DOP853 + 1 kHz samples": ours("DOP853", sample_rate=1000.0),
     }
@@ -159,11 +160,14 @@ def main() -> None:
                 print(f"  {ours_name} / {base}: {rates[ours_name] / rates[base]:.2f}")
 
     print("flange kinks (located vs not), error of y(10 s) against rtol = 1e-13:")
-    exact = bogie.simulate(PARAMS, V, Y0, T_END, rtol=1e-13, atol=1e-16, sample_rate=None)
+    # (by the engine: the reference is tighter than a study's tolerances go, atol >= 1e-14)
+    exact = bogie.dynamics.integrate(
+        bogie.BOGIE, PARAMS.to_vector(V), Y0, T_END, rtol=1e-13, atol=1e-16, section=SECTIONS
+    )
     scale = np.abs(exact.y_final).max()
     for method in ("DOP5", "DOP853"):
         for locate in (True, False):
-            run = ours(method, sample_rate=None, locate_switches=locate)
+            run = ours(method, sample_rate=0, locate_switches=locate)
             result = run()
             rate = T_END / best_time(run, args.repeats)
             error = np.abs(result.y_final - exact.y_final).max() / scale
@@ -177,7 +181,7 @@ def main() -> None:
     print("work-precision (relative error of y(10 s) against rtol = 1e-13 @ simulated s per s):")
     for rtol in (1e-7, 1e-8, 1e-9, 1e-10):
         with_rtol: dict[str, Callable[[], object]] = {
-            method: ours(method, rtol, sample_rate=None) for method in ("DOP5", "DOP853")
+            method: ours(method, rtol, sample_rate=0) for method in ("DOP5", "DOP853")
         }
         nbl_rtol = numbalsoda_runner(rtol)
         if nbl_rtol is not None:

@@ -23,7 +23,7 @@ def main() -> None:
         bogie.BOGIE, PARAMS.to_vector(100.0), bogie.state(yw1=0.012), count=3, duration=1.0
     )  # compile / load the cache
     for speed in (100.0, 129.0):
-        y0 = bogie.simulate(PARAMS, speed, bogie.state(yw1=0.012), 20.0, sample_rate=None)
+        y0 = bogie.simulate(PARAMS, speed, bogie.state(yw1=0.012), 20.0, sample_rate=0)
         started = time.perf_counter()
         result = lyapunov_spectrum(
             bogie.BOGIE,
@@ -35,7 +35,7 @@ def main() -> None:
         )
         seconds = time.perf_counter() - started
         started = time.perf_counter()
-        bogie.simulate(PARAMS, speed, y0.y_final, DURATION, sample_rate=None)
+        bogie.simulate(PARAMS, speed, y0.y_final, DURATION, sample_rate=0)
         plain = time.perf_counter() - started
         exponents = ", ".join(
             f"{value:+.4f} ± {error:.4f}"

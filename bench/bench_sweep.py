@@ -61,7 +61,7 @@ def single_case_seconds(case: str, records: list[SweepRecord]) -> float:
     starts = [disturbance] + [carried_state(r) for r in records[:-1]]
     started = time.perf_counter()
     for record, y0 in zip(records, starts, strict=True):
-        bogie.simulate(params, record.value, y0, TRANSIENT + RECORD, sample_rate=None)
+        bogie.simulate(params, record.value, y0, TRANSIENT + RECORD, sample_rate=0)
     return time.perf_counter() - started
 
 

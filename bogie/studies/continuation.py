@@ -198,14 +198,12 @@ def simulated_cycle(
     motion there is not periodic (within ``periods`` Sigma1 crossings)."""
     start = state(yw1=0.012) if y0 is None else np.asarray(y0, dtype=np.float64)
     first = simulate(
-        params, V, start, transient, sample_rate=None, sections=False, rtol=1e-10, atol=1e-13
+        params, V, start, transient, sample_rate=0, sections=False, rtol=1e-10, atol=1e-13
     )
     if not first.success:
         raise InputError(f"the transient at {V} m/s failed: {first.message}")
     # Long enough for `periods` cycles of the slowest hunting (about 1 Hz).
-    run = simulate(
-        params, V, first.y_final, float(periods), sample_rate=None, rtol=1e-10, atol=1e-13
-    )
+    run = simulate(params, V, first.y_final, float(periods), sample_rate=0, rtol=1e-10, atol=1e-13)
     crossings = run.crossings.on(1)
     if not run.success or len(crossings) < 2:
         raise InputError(f"no oscillation at {V} m/s from that state ({run.message})")

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, TypeVar
 
 from pydantic import (
     BaseModel,
@@ -274,6 +274,26 @@ def error_text(error: Mapping[str, Any]) -> str:
     """One error of a pydantic ValidationError in the words of the rule that raised it
     (without pydantic's "Value error, " before a validator's own message)."""
     return str(error["msg"]).removeprefix("Value error, ")
+
+
+Options = TypeVar("Options", bound=BaseModel)
+
+
+def build_options(model: type[Options], /, **fields: Any) -> Options:
+    """The options ``model`` from a Python call's keywords, the omitted ones its defaults (the
+    keyword forms of the core, such as ``bogie.simulate``, take no defaults of their own); a
+    bad value is an InputError naming its field, as the command line's names its flag."""
+    try:
+        return model(**fields)
+    except ValidationError as exc:
+        said = []
+        for error in exc.errors():
+            where = ".".join(str(part) for part in error["loc"])
+            given = error.get("input")
+            shown = error["type"] not in ("missing", "extra_forbidden")
+            got = f"; got {given!r}" if shown and not isinstance(given, dict | list) else ""
+            said.append(f"{where + ': ' if where else ''}{error_text(error)}{got}")
+        raise InputError("; ".join(said)) from exc
 
 
 def core_rule(build: Callable[..., Any], *args: Any, **fields: Any) -> Any:

@@ -15,7 +15,14 @@ from bogie.errors import InputError
 from bogie.model.equations import STATE_NAMES
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, STATE_INDEX
-from bogie.studies.options import Disturbance, Flags, Integration, Speed
+from bogie.studies.options import (
+    Disturbance,
+    Flags,
+    Integration,
+    Speed,
+    build_options,
+    initial_state,
+)
 
 # Sigma1 / Sigma2 of docs/model.md section 8: dyt = 0, labelled by the sign of yt.
 SECTIONS = Section.zero_of(BOGIE.dimension, STATE_INDEX["dyt"], side_index=STATE_INDEX["yt"])
@@ -118,45 +125,57 @@ class SimulationResult(Trajectory):
         )
 
 
+def simulation(
+    params: BogieParams,
+    options: SimulateOptions,
+    y0: ArrayLike | None = None,
+    *,
+    sections: bool = True,
+) -> SimulationResult:
+    """Integrate the bogie as ``options`` say (speed, time, integrator, sampling) from ``y0``
+    (14,), a full state (None: the options' disturbance).
+
+    Samples the state at ``options.sample_rate`` [Hz] (0: no samples) and locates the
+    crossings of Sigma1/Sigma2 (``dyt = 0``, split by the sign of ``yt``; ``sections``: False
+    for none) on the dense output. Misuse (bad parameters, a bad ``y0``) raises a
+    :class:`bogie.errors.BogieError`; a numerical failure returns ``status != "success"``.
+    """
+    if not isinstance(params, BogieParams):
+        raise InputError(f"params must be BogieParams; got {type(params).__name__}")
+    trajectory = integrate(
+        BOGIE,
+        params.to_vector(options.speed),
+        initial_state(options.disturbance) if y0 is None else y0,
+        options.t_end,
+        method=options.method,
+        rtol=options.rtol,
+        atol=options.atol,
+        sample_rate=options.sample_rate or None,
+        section=SECTIONS if sections else None,
+        locate_switches=options.locate_switches,
+        max_steps=options.max_steps,
+    )
+    return SimulationResult.extended(
+        trajectory, speed=options.speed, params=params, rtol=options.rtol, atol=options.atol
+    )
+
+
 def simulate(
     params: BogieParams,
     V: float,
     y0: ArrayLike,
     t_end: float,
     *,
-    method: str = "DOP853",
-    rtol: float = 1e-8,
-    atol: float = 1e-12,
-    sample_rate: float | None = 1000.0,
     sections: bool = True,
-    locate_switches: bool = True,
-    max_steps: int = 10_000_000,
+    **settings: Any,
 ) -> SimulationResult:
-    """Integrate the bogie at speed ``V`` [m/s] from ``y0`` (14,) over ``[0, t_end]`` [s].
-
-    Samples the state at ``sample_rate`` [Hz] (``None``: no samples) and locates the crossings
-    of Sigma1/Sigma2 (``dyt = 0``, split by the sign of ``yt``) on the dense output. Misuse
-    (bad parameters, ``V <= 0``, ``t_end <= 0``, a bad ``y0``) raises a
-    :class:`bogie.errors.BogieError`; a numerical failure returns ``status != "success"``.
+    """Integrate the bogie at speed ``V`` [m/s] from ``y0`` (14,) over ``[0, t_end]`` [s]: the
+    keyword form of :func:`simulation`. ``settings`` are :class:`SimulateOptions`' fields by
+    name (``method``, ``rtol``, ``atol``, ``sample_rate`` [Hz] (0: no samples),
+    ``locate_switches``, ``max_steps``), the omitted ones its defaults; a bad one, or a bad
+    ``V`` (the field ``speed``) or ``t_end``, is an :class:`bogie.errors.InputError` naming it.
     """
-    if not isinstance(params, BogieParams):
-        raise InputError(f"params must be BogieParams; got {type(params).__name__}")
-    V = float(V)
-    if not math.isfinite(V) or V <= 0.0:
-        raise InputError(f"speed V must be finite and > 0 m/s; got V={V!r}")
-    trajectory = integrate(
-        BOGIE,
-        params.to_vector(V),
-        y0,
-        t_end,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        sample_rate=sample_rate,
-        section=SECTIONS if sections else None,
-        locate_switches=locate_switches,
-        max_steps=max_steps,
-    )
-    return SimulationResult.extended(
-        trajectory, speed=V, params=params, rtol=float(rtol), atol=float(atol)
-    )
+    if "disturbance" in settings:  # (``y0`` is the initial state here)
+        raise InputError("simulate takes its initial state as y0, not as a disturbance")
+    options = build_options(SimulateOptions, speed=V, t_end=t_end, **settings)
+    return simulation(params, options, y0, sections=sections)

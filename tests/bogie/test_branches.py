@@ -96,14 +96,14 @@ def test_the_asymmetric_branch_from_d_is_what_a_simulation_settles_on() -> None:
         # From the orbit, disturbed, a long simulation settles back on it.
         disturbed = [x * (1 + 1e-4) for x in point["state"]]
         settled = simulate(
-            REFERENCE, point["value"], disturbed, 40.0, sample_rate=None, rtol=1e-11, atol=1e-14
+            REFERENCE, point["value"], disturbed, 40.0, sample_rate=0, rtol=1e-11, atol=1e-14
         )
         final = simulate(
             REFERENCE,
             point["value"],
             settled.y_final,
             3.0,
-            sample_rate=None,
+            sample_rate=0,
             rtol=1e-11,
             atol=1e-14,
         )

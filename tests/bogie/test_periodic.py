@@ -123,8 +123,8 @@ def test_bogie_branch_from_hopf_folds_at_the_nonlinear_critical_speed() -> None:
     # point settles on the continued cycle (amplitude and period).
     stable = points[-1]
     assert stable.stable and stable.value > fold.value
-    settled = bogie.simulate(params, stable.value, stable.state * 1.01, 40.0, sample_rate=None)
-    final = bogie.simulate(params, stable.value, settled.y_final, 10.0, sample_rate=None)
+    settled = bogie.simulate(params, stable.value, stable.state * 1.01, 40.0, sample_rate=0)
+    final = bogie.simulate(params, stable.value, settled.y_final, 10.0, sample_rate=0)
     assert final.amplitudes[0] == pytest.approx(stable.amplitudes[0], rel=2e-3)
     sigma1 = final.crossings.on(1).t
     assert np.diff(sigma1).mean() == pytest.approx(stable.period, rel=1e-3)

@@ -33,7 +33,7 @@ def test_spec_case_agrees_with_scipy_dop853_on_the_reference_rhs() -> None:
     expected = scipy_result.y[:, -1]
     for method in ("DOP853", "DOP5"):
         ours = simulate(
-            REFERENCE, 100.0, Y0, 10.0, method=method, rtol=1e-11, atol=1e-15, sample_rate=None
+            REFERENCE, 100.0, Y0, 10.0, method=method, rtol=1e-11, atol=1e-14, sample_rate=0
         )
         assert ours.success
         relative = np.abs(ours.y_final - expected).max() / np.abs(expected).max()
@@ -41,8 +41,8 @@ def test_spec_case_agrees_with_scipy_dop853_on_the_reference_rhs() -> None:
 
 
 def test_spec_case_is_a_converged_hunting_motion() -> None:
-    coarse = simulate(REFERENCE, 100.0, Y0, 10.0, rtol=1e-8, sample_rate=None)
-    fine = simulate(REFERENCE, 100.0, Y0, 10.0, rtol=1e-12, atol=1e-15, sample_rate=None)
+    coarse = simulate(REFERENCE, 100.0, Y0, 10.0, rtol=1e-8, sample_rate=0)
+    fine = simulate(REFERENCE, 100.0, Y0, 10.0, rtol=1e-12, atol=1e-14, sample_rate=0)
     scale = np.abs(fine.y_final).max()
     assert np.abs(coarse.y_final - fine.y_final).max() < 1e-5 * scale
     # Flange contact is reached every half cycle: the switching points are located.
@@ -90,9 +90,9 @@ def test_public_api_names() -> None:
 @pytest.mark.parametrize(
     ("args", "error", "match"),
     [
-        ((REFERENCE, 0.0, Y0, 1.0), InputError, "V"),
-        ((REFERENCE, -5.0, Y0, 1.0), InputError, "V"),
-        ((REFERENCE, math.inf, Y0, 1.0), InputError, "V"),
+        ((REFERENCE, 0.0, Y0, 1.0), InputError, "speed"),
+        ((REFERENCE, -5.0, Y0, 1.0), InputError, "speed"),
+        ((REFERENCE, math.inf, Y0, 1.0), InputError, "speed"),
         ((REFERENCE, 100.0, Y0, 0.0), InputError, "t_end"),
         ((REFERENCE, 100.0, Y0, -1.0), InputError, "t_end"),
         ((REFERENCE, 100.0, np.zeros(7), 1.0), InputError, "shape"),
@@ -166,7 +166,7 @@ def test_result_reads_back_from_json() -> None:
     ):
         assert getattr(read, name) == getattr(result, name), name
     assert read.to_dict() == result.to_dict()
-    unsampled = simulate(REFERENCE, 100.0, Y0, 0.5, sample_rate=None)
+    unsampled = simulate(REFERENCE, 100.0, Y0, 0.5, sample_rate=0)
     assert SimulationResult.from_dict(unsampled.to_dict()).y.shape == unsampled.y.shape
     with pytest.raises(InputError, match=r"not a bogie\.simulation"):
         SimulationResult.from_dict({"format": "bogie.sweep", "version": 1})

@@ -6,27 +6,12 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 from bogie.model.layout import STATE_NAMES
-from bogie.studies.options import initial_state
 from bogie.studies.registry import Cost, Record, Study, integration_cpu_seconds, register
-from bogie.studies.simulate import SimulateOptions
+from bogie.studies.simulate import SimulateOptions, simulation
 
 
 def records(options: SimulateOptions) -> Iterator[Record]:
-    from bogie.studies.simulate import simulate
-
-    result = simulate(
-        options.params.build(),
-        options.speed,
-        initial_state(options.disturbance),
-        options.t_end,
-        method=options.method,
-        rtol=options.rtol,
-        atol=options.atol,
-        sample_rate=options.sample_rate or None,
-        locate_switches=options.locate_switches,
-        max_steps=options.max_steps,
-    )
-    yield result.to_dict()
+    yield simulation(options.params.build(), options).to_dict()
 
 
 def document(options: SimulateOptions, records: Sequence[Record]) -> Record:
