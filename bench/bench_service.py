@@ -34,7 +34,7 @@ import numpy as np
 
 import bogie
 from bogie.dynamics.executors import ProcessExecutor
-from bogie.studies.sweep import sweep
+from bogie.studies.sweep import SweepOptions, sweep
 from tests.app.hostile import hostile_load
 from tests.app.live import LiveServer, listen
 
@@ -56,12 +56,14 @@ def core(pool: ProcessExecutor) -> float:
     records = list(
         sweep(
             params,
-            V_START,
-            V_END,
-            DV,
-            transient=TRANSIENT,
-            record=RECORD,
-            disturbance=bogie.state(yw1=0.012),
+            SweepOptions(
+                v_start=V_START,
+                v_end=V_END,
+                dv=DV,
+                transient=TRANSIENT,
+                record=RECORD,
+                disturbance={"yw1": 0.012},
+            ),
             executor=pool,
         )
     )

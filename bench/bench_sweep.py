@@ -27,7 +27,7 @@ import numpy as np
 import bogie
 from bogie.dynamics.executors import Executor, ProcessExecutor, SerialExecutor
 from bogie.dynamics.sweep import SweepRecord, carried_state
-from bogie.studies.sweep import SweepResult, sweep
+from bogie.studies.sweep import SweepOptions, SweepResult, sweep
 
 TRANSIENT, RECORD = 3.0, 5.0
 CASES = {
@@ -42,13 +42,15 @@ def timed_sweep(case: str, executor: Executor) -> tuple[float, list[SweepRecord]
     records = list(
         sweep(
             params,
-            v_start,
-            v_end,
-            dv,
-            direction="up" if dv > 0 else "down",
-            transient=TRANSIENT,
-            record=RECORD,
-            disturbance=disturbance,
+            SweepOptions(
+                v_start=v_start,
+                v_end=v_end,
+                dv=dv,
+                direction="up" if dv > 0 else "down",
+                transient=TRANSIENT,
+                record=RECORD,
+            ),
+            disturbance,
             executor=executor,
         )
     )
@@ -107,13 +109,8 @@ def main() -> None:
     list(
         sweep(
             CASES["unique attractor"][0],
-            100.0,
-            100.3,
-            0.1,
-            transient=0.1,
-            record=0.1,
+            SweepOptions(v_start=100.0, v_end=100.3, dv=0.1, transient=0.1, record=0.1, warmup=0),
             executor=pool,
-            warmup=0,
         )
     )
     pool_start = time.perf_counter() - started

@@ -126,17 +126,10 @@ def zoomed(document: dict, low: float, high: float) -> Any:
 
 def sweep_group(params: Any, html: Path | None, workers: int) -> None:
     from bogie.studies.figures import resultant_diagram, save_png, to_html
-    from bogie.studies.sweep import SweepResult, sweep
+    from bogie.studies.sweep import SweepOptions, SweepResult, sweep
 
     result = SweepResult(params, settings=dict(SWEEP))
-    for record in sweep(
-        params,
-        SWEEP["v_start"],
-        SWEEP["v_end"],
-        SWEEP["dv"],
-        direction=SWEEP["direction"],
-        workers=workers,
-    ):
+    for record in sweep(params, SweepOptions(**SWEEP), workers=workers):
         result.add(record)
     save_png(resultant_diagram(result), DOCS / "reference-sweep-60-130.png", width=1200)
     if html is not None:

@@ -53,7 +53,13 @@ from bogie.studies.figures import (
 )
 from bogie.studies.motion_targets import AttractorClass
 from bogie.studies.stationary import hopf_point, hopf_record, stationary_records
-from bogie.studies.sweep import SweepResult, record_from_dict, record_to_dict, sweep
+from bogie.studies.sweep import (
+    SweepOptions,
+    SweepResult,
+    record_from_dict,
+    record_to_dict,
+    sweep,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 CACHE = ROOT / ".cache" / "validation"
@@ -265,15 +271,17 @@ def sweep_records(
         record_to_dict(r, KEEP)
         for r in sweep(
             params,
-            low,
-            high,
-            step,
-            direction="both",
-            transient=times[0],
-            record=times[1],
-            keep=KEEP,
+            SweepOptions(
+                v_start=low,
+                v_end=high,
+                dv=step,
+                direction="both",
+                transient=times[0],
+                record=times[1],
+                keep=list(KEEP),
+            ),
+            None if start is None else state(**start),
             workers=workers,
-            disturbance=None if start is None else state(**start),
         )
     ]
 

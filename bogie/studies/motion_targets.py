@@ -35,6 +35,7 @@ from bogie.dynamics.sweep import SweepRecord, SweepSpec, carried_state, follow
 from bogie.errors import InputError
 from bogie.model.layout import STATE_NAMES, state
 from bogie.model.params import BogieParams
+from bogie.studies.options import build_options
 
 ATTRACTOR, HYSTERESIS_END, LYAPUNOV = "attractor", "hysteresis_end", "lyapunov"
 MOTION_QUANTITIES = (ATTRACTOR, HYSTERESIS_END, LYAPUNOV)
@@ -210,15 +211,22 @@ def is_symmetric(classification: Classification) -> bool:
     return classification.kind == STATIONARY or classification.symmetric is True
 
 
-def _spec(params: BogieParams, protocol: Protocol) -> SweepSpec:
-    from bogie.studies.sweep import bogie_sweep_spec
+def _spec(params: BogieParams, protocol: Protocol, path: Sequence[float]) -> SweepSpec:
+    """The sweep along ``path`` with the protocol's times and disturbance, a sweep's defaults
+    for the rest (kept components, integrator, classification)."""
+    from bogie.studies.sweep import SweepOptions, bogie_sweep_spec
 
-    return bogie_sweep_spec(
-        params,
+    # (over the path's range and step; its speeds are the path's own, the targets' among them)
+    step = protocol.dv if path[-1] >= path[0] else -protocol.dv
+    options = build_options(
+        SweepOptions,
+        v_start=path[0],
+        v_end=path[-1],
+        dv=step,
         transient=protocol.transient,
         record=protocol.record,
-        disturbance=state(**protocol.disturbance),
     )
+    return bogie_sweep_spec(params, options, state(**protocol.disturbance))
 
 
 def speed_path(start: float, ends: Sequence[float], dv: float) -> list[float]:
@@ -241,7 +249,7 @@ def attractor_classes(
     assert protocol.start is not None
     path = speed_path(protocol.start, speeds, protocol.dv)
     direction = "up" if path[-1] >= path[0] else "down"
-    spec = _spec(params, protocol)
+    spec = _spec(params, protocol, path)
     found = {}
     for record in follow(spec, path, direction):
         if record.value in speeds:
@@ -254,8 +262,8 @@ def hysteresis_end(
 ) -> tuple[float, float]:
     """Where the down path from ``start`` turns symmetric [m/s], and its precision [m/s]
     (0: symmetric at the start); LookupError if it stays asymmetric down to ``v_min``."""
-    spec = _spec(params, protocol)
     path = speed_path(start, [v_min], protocol.dv)
+    spec = _spec(params, protocol, path)
     last: SweepRecord | None = None
     for record in follow(spec, path, "down"):
         if is_symmetric(record.classification):

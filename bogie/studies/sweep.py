@@ -37,7 +37,7 @@ from __future__ import annotations
 import csv
 import io
 import math
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field, fields
 from typing import Annotated, Any, Literal
 
@@ -49,7 +49,6 @@ from bogie.dynamics.classify import Classification, ClassifyOptions, Transition,
 from bogie.dynamics.executors import Executor, ProcessExecutor
 from bogie.dynamics.integration import StepStatistics
 from bogie.dynamics.sweep import (
-    DIRECTIONS,
     SweepRecord,
     SweepSpec,
     carried_state,
@@ -59,7 +58,7 @@ from bogie.dynamics.sweep import (
 )
 from bogie.errors import InputError
 from bogie.model.params import BogieParams
-from bogie.model.system import BOGIE, STATE_INDEX, state
+from bogie.model.system import BOGIE, STATE_INDEX
 from bogie.studies.options import (
     Components,
     Disturbance,
@@ -68,6 +67,7 @@ from bogie.studies.options import (
     Seconds,
     Speed,
     core_rule,
+    initial_state,
     parse_assignments,
 )
 from bogie.studies.simulate import SECTIONS
@@ -100,7 +100,7 @@ class SweepOptions(Integration):
         True, description="start each speed from the state the previous one left"
     )
     keep: Components = Field(
-        ["yt", "yw1"],
+        list(DEFAULT_KEEP),
         min_length=1,
         max_length=14,
         description="state components kept at each crossing",
@@ -177,107 +177,67 @@ def speed_grid(v_start: float, v_end: float, dv: float) -> NDArray[np.float64]:
 
 
 def bogie_sweep_spec(
-    params: BogieParams,
-    *,
-    transient: float = 3.0,
-    record: float = 5.0,
-    disturbance: ArrayLike | None = None,
-    warm_start: bool = True,
-    keep: Iterable[str] = DEFAULT_KEEP,
-    method: str = "DOP853",
-    rtol: float = 1e-8,
-    atol: float = 1e-12,
-    classify: ClassifyOptions | None = None,
+    params: BogieParams, options: SweepOptions, y0: ArrayLike | None = None
 ) -> SweepSpec:
-    """The generic sweep description for the bogie (speed is parameter 0)."""
+    """The generic sweep description of ``options`` for the bogie (speed is parameter 0),
+    starting from ``y0`` (14,), a full state (None: the options' disturbance)."""
     if not isinstance(params, BogieParams):
         raise InputError(f"params must be BogieParams; got {type(params).__name__}")
-    names = tuple(keep)
-    unknown = [name for name in names if name not in STATE_INDEX]
-    if unknown or not names:
-        raise InputError(f"keep must name state components; unknown: {unknown or 'none given'}")
-    y0 = state(yw1=1e-3) if disturbance is None else np.array(disturbance, dtype=float)
-    if y0.shape != (BOGIE.dimension,) or not np.all(np.isfinite(y0)):
-        raise InputError(f"disturbance must be a finite state of shape ({BOGIE.dimension},)")
+    start = np.array(initial_state(options.disturbance) if y0 is None else y0, dtype=float)
+    if start.shape != (BOGIE.dimension,) or not np.all(np.isfinite(start)):
+        raise InputError(f"y0 must be a finite state of shape ({BOGIE.dimension},)")
     return SweepSpec(
         system=BOGIE,
         base_vector=params.to_vector(1.0),
         parameter_index=0,
-        disturbance=y0,
-        transient=float(transient),
-        record=float(record),
+        disturbance=start,
+        transient=options.transient,
+        record=options.record,
         section=SECTIONS,
-        keep=tuple(STATE_INDEX[name] for name in names),
-        warm_start=warm_start,
-        integrator={"method": method, "rtol": rtol, "atol": atol},
-        classify=classify or ClassifyOptions(),
+        keep=tuple(STATE_INDEX[name] for name in options.keep),
+        warm_start=options.warm_start,
+        integrator={"method": options.method, "rtol": options.rtol, "atol": options.atol},
+        classify=ClassifyOptions.from_values(options.classify),
     )
 
 
 def sweep(
     params: BogieParams,
-    v_start: float,
-    v_end: float,
-    dv: float,
+    options: SweepOptions,
+    y0: ArrayLike | None = None,
     *,
-    direction: str = "up",
-    transient: float = 3.0,
-    record: float = 5.0,
-    disturbance: ArrayLike | None = None,
-    warm_start: bool = True,
-    keep: Iterable[str] = DEFAULT_KEEP,
     workers: int = 1,
     executor: Executor | None = None,
-    warmup: int = 3,
-    method: str = "DOP853",
-    rtol: float = 1e-8,
-    atol: float = 1e-12,
-    classify: ClassifyOptions | None = None,
-    refine: float | None = None,
 ) -> Iterator[SweepRecord]:
-    """Sweep the speeds ``v_start, v_start + dv, ... v_end`` [m/s] and yield one record per
-    speed as soon as it is computed (in speed order within each direction).
+    """Sweep the speeds of ``options`` (``v_start, v_start + dv, ... v_end`` [m/s]) and yield
+    one record per speed as soon as it is computed (in speed order within each direction).
 
-    ``direction``: "up" (increasing speed), "down", or "both" (the two run in parallel, each
-    starting from ``disturbance``, default ``yw1 = 1 mm``). Each speed integrates ``transient``
-    seconds (discarded), then ``record`` seconds whose Sigma1/Sigma2 crossings are kept
-    (components ``keep``) and classified. ``warm_start``: the end state at one speed starts the
-    next; otherwise every speed starts from ``disturbance``. ``workers > 1`` (or an
-    ``executor``) splits each direction into contiguous chunks run in parallel, each started
-    ``warmup`` speeds early. ``refine`` [m/s]: then every change of the classification along
-    each direction is located to that width by bisection (records with ``refined`` set, after
-    the grid's; see :func:`bogie.dynamics.sweep.refine_transitions`). Closing the generator
-    stops the work.
+    ``options.direction``: "up" (increasing speed), "down", or "both" (the two run in
+    parallel, each starting from ``y0``, a full state, or else the options' disturbance).
+    Each speed integrates ``transient`` seconds (discarded), then ``record`` seconds whose
+    Sigma1/Sigma2 crossings are kept (components ``keep``) and classified. ``warm_start``: the
+    end state at one speed starts the next; otherwise every speed starts from the
+    disturbance. ``workers > 1`` (or an ``executor``) splits each direction into contiguous
+    chunks run in parallel, each started ``warmup`` speeds early. ``refine`` [m/s]: then
+    every change of the classification along each direction is located to that width by
+    bisection (records with ``refined`` set, after the grid's; see
+    :func:`bogie.dynamics.sweep.refine_transitions`). Closing the generator stops the work.
     """
-    if direction not in DIRECTIONS:
-        raise InputError(f"direction must be one of {DIRECTIONS}; got {direction!r}")
-    speeds = speed_grid(v_start, v_end, dv)
-    if refine is not None:
-        refinement_width(speeds.tolist(), refine)
-    spec = bogie_sweep_spec(
-        params,
-        transient=transient,
-        record=record,
-        disturbance=disturbance,
-        warm_start=warm_start,
-        keep=keep,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        classify=classify,
-    )
+    spec = bogie_sweep_spec(params, options, y0)
     if workers < 1:
         raise InputError(f"workers must be >= 1; got {workers}")
     owned = ProcessExecutor(workers) if executor is None and workers > 1 else None
+    pool = executor or owned
     try:
         found: list[SweepRecord] = []
+        grid = options.grid()
         for item in sweep_values(
-            spec, speeds.tolist(), direction, executor=executor or owned, warmup=warmup
+            spec, grid, options.direction, executor=pool, warmup=options.warmup
         ):
             found.append(item)
             yield item
-        if refine is not None:
-            yield from refine_transitions(spec, found, refine, executor=executor or owned)
+        if options.refine is not None:
+            yield from refine_transitions(spec, found, options.refine, executor=pool)
     finally:
         if owned is not None:
             owned.close()

@@ -15,7 +15,7 @@ from app.jobs.service import finite_json
 from app.main import create_app
 from app.settings import load_settings
 from bogie import presets
-from bogie.studies.sweep import record_to_dict, sweep
+from bogie.studies.sweep import SweepOptions, record_to_dict, sweep
 from tests.app.conftest import BASE_URL, read_events, submit
 
 pytestmark = pytest.mark.slow
@@ -57,12 +57,9 @@ def test_jobs_run_on_the_cluster(cluster: Any, tmp_path: Path) -> None:
             finite_json(record_to_dict(r, ("yt", "yw1")))
             for r in sweep(
                 presets.get(presets.DEFAULT),
-                90.0,
-                92.0,
-                0.5,
-                direction="both",
-                transient=1.0,
-                record=1.0,
+                SweepOptions(
+                    v_start=90.0, v_end=92.0, dv=0.5, direction="both", transient=1.0, record=1.0
+                ),
             )
         ]
         key = lambda r: (r["direction"], r["index"])  # noqa: E731

@@ -15,7 +15,7 @@ from fastapi.testclient import TestClient
 from app.jobs.results import render
 from app.jobs.service import finite_json
 from bogie import presets
-from bogie.studies.sweep import record_to_dict, sweep
+from bogie.studies.sweep import SweepOptions, record_to_dict, sweep
 from tests.app.conftest import read_events, submit, wait_for
 
 # The stand-in bogie of docs/model.md section 7 (the default preset is the paper's, gao2012).
@@ -57,7 +57,10 @@ def test_sweep_streams_every_speed_as_the_core_computes_it(client: TestClient) -
     expected = [
         finite_json(record_to_dict(r, ("yt", "yw1")))
         for r in sweep(
-            presets.get("reference"), 90.0, 92.0, 0.5, direction="both", transient=1.0, record=1.0
+            presets.get("reference"),
+            SweepOptions(
+                v_start=90.0, v_end=92.0, dv=0.5, direction="both", transient=1.0, record=1.0
+            ),
         )
     ]
     key = lambda r: (r["direction"], r["index"])  # noqa: E731

@@ -25,7 +25,7 @@ from app.jobs.store import (
 from app.main import create_app
 from app.settings import load_settings
 from bogie import BogieParams, presets
-from bogie.studies.sweep import record_to_dict, sweep
+from bogie.studies.sweep import SweepOptions, record_to_dict, sweep
 from tests.app.conftest import BASE_URL, submit, wait_for
 
 MINE = presets.get("reference").replace(mu=0.3, kpy=2.5e6, spin_preload=False)
@@ -270,7 +270,10 @@ def test_a_job_names_a_user_preset_and_computes_what_the_core_does(api: TestClie
     expected = [
         finite_json(record_to_dict(r, ("yt", "yw1")))
         for r in sweep(
-            expected_params, 90.0, 91.0, 0.5, direction="both", transient=1.0, record=1.0
+            expected_params,
+            SweepOptions(
+                v_start=90.0, v_end=91.0, dv=0.5, direction="both", transient=1.0, record=1.0
+            ),
         )
     ]
     key = lambda r: (r["direction"], r["index"])  # noqa: E731

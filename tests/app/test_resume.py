@@ -58,10 +58,7 @@ def test_a_sweep_resumed_on_request_continues_exactly(tmp_path: Path) -> None:
         record=1.0,
     )
     full = [
-        finite_json(record_to_dict(r, ("yt", "yw1")))
-        for r in sweep(
-            presets.get("reference"), 90.0, 92.0, 0.5, direction="both", transient=1.0, record=1.0
-        )
+        finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(presets.get("reference"), spec)
     ]
     assert [r["direction"] for r in full] == ["up"] * 5 + ["down"] * 5
     database = tmp_path / "jobs.sqlite"
@@ -93,10 +90,7 @@ def test_a_refined_sweep_resumes_in_its_refinement(tmp_path: Path) -> None:
         params=REFERENCE, v_start=84.0, v_end=88.0, dv=2.0, transient=1.0, record=2.0, refine=0.25
     )
     full = [
-        finite_json(record_to_dict(r, ("yt", "yw1")))
-        for r in sweep(
-            presets.get("reference"), 84.0, 88.0, 2.0, transient=1.0, record=2.0, refine=0.25
-        )
+        finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(presets.get("reference"), spec)
     ]
     grid = [r for r in full if not r["refined"]]
     assert [r["speed"] for r in grid] == [84.0, 86.0, 88.0] and len(full) > len(grid) + 1

@@ -121,8 +121,7 @@ def test_the_asymmetric_branch_from_d_is_what_a_simulation_settles_on() -> None:
 
 @pytest.mark.slow
 def test_the_period_doubling_of_the_asymmetric_branch_is_where_a_refined_sweep_sees_it() -> None:
-    from bogie.dynamics.classify import ClassifyOptions
-    from bogie.studies.sweep import SweepResult, sweep
+    from bogie.studies.sweep import SweepOptions, SweepResult, sweep
 
     settings = branch_settings(40.0, 127.8, max_points=600)
     start = start_from_hopf(REFERENCE, settings=settings)
@@ -136,18 +135,17 @@ def test_the_period_doubling_of_the_asymmetric_branch_is_where_a_refined_sweep_s
     # tells them apart at that tolerance, and waits 25 s for the slow divergence there.
     first = min(asymmetric, key=lambda r: abs(r["value"] - 127.5))
     result = SweepResult(REFERENCE)
-    for record in sweep(
-        REFERENCE,
-        127.5,
-        128.0,
-        0.25,
+    options = SweepOptions(
+        v_start=127.5,
+        v_end=128.0,
+        dv=0.25,
         direction="up",
         transient=25.0,
         record=10.0,
-        disturbance=first["state"],
         refine=1e-3,
-        classify=ClassifyOptions(cluster_tol=1e-6),
-    ):
+        classify={"cluster_tol": 1e-6},
+    )
+    for record in sweep(REFERENCE, options, first["state"]):
         result.add(record)
     doubling = result.transitions()["up"][0]
     assert doubling.label == "period doubling 1 -> 2"

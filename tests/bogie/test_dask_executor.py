@@ -11,12 +11,11 @@ from typing import Any
 import numpy as np
 import pytest
 
-import bogie
 from bogie.dynamics.dask_executor import DaskExecutor
 from bogie.dynamics.executors import Cancelled
 from bogie.dynamics.sweep import sweep_values
 from bogie.errors import InputError
-from bogie.studies.sweep import sweep
+from bogie.studies.sweep import SweepOptions, sweep
 from tests.bogie.test_sweep import REFERENCE, _same, breaker_spec
 
 pytestmark = pytest.mark.slow
@@ -49,9 +48,17 @@ def _idle(client: Any, timeout: float = 20.0) -> bool:
 def test_a_sweep_on_the_cluster_is_the_sequential_sweep(client: Any) -> None:
     executor = DaskExecutor(client)
     assert executor.workers == 2  # so one chunk per direction: the sequential sweep
-    kwargs = dict(direction="both", transient=1.0, record=2.0, disturbance=bogie.state(yw1=0.012))
-    sequential = list(sweep(REFERENCE, 90.0, 93.0, 0.5, **kwargs))
-    distributed = list(sweep(REFERENCE, 90.0, 93.0, 0.5, executor=executor, **kwargs))
+    options = SweepOptions(
+        v_start=90.0,
+        v_end=93.0,
+        dv=0.5,
+        direction="both",
+        transient=1.0,
+        record=2.0,
+        disturbance={"yw1": 0.012},
+    )
+    sequential = list(sweep(REFERENCE, options))
+    distributed = list(sweep(REFERENCE, options, executor=executor))
     key = lambda r: (r.direction, r.index)  # noqa: E731
     assert _same(sorted(sequential, key=key), sorted(distributed, key=key))
     for a, b in zip(sorted(sequential, key=key), sorted(distributed, key=key), strict=True):

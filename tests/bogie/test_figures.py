@@ -16,7 +16,7 @@ from bogie.studies import figure_style
 from bogie.studies.analyze import analyze
 from bogie.studies.figure_style import minimum_span, section_axis_range
 from bogie.studies.figures import analysis_figure, resultant_diagram, sections_figure
-from bogie.studies.sweep import SweepResult, sweep
+from bogie.studies.sweep import SweepOptions, SweepResult, sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCE = bogie.presets.get("reference")
@@ -83,9 +83,10 @@ def test_the_resultant_diagram_of_cycles_spans_at_least_the_least_span() -> None
     # Two speeds of the symmetric cycle: each speed's points coincide, and the two speeds'
     # differ by far less than the cycle's amplitude.
     result = SweepResult(REFERENCE)
-    for record in sweep(
-        REFERENCE, 95.0, 95.5, 0.5, disturbance=bogie.state(yw1=0.012), transient=5.0, record=3.0
-    ):
+    options = SweepOptions(
+        v_start=95.0, v_end=95.5, dv=0.5, disturbance={"yw1": 0.012}, transient=5.0, record=3.0
+    )
+    for record in sweep(REFERENCE, options):
         result.add(record)
     peak = max(1e3 * r.amplitudes[0] for r in result.records)
     values = [1e3 * v for r in result.records for v in r.section1[:, 0]]

@@ -147,7 +147,7 @@ def test_the_attractor_target_is_the_motion_the_path_reaches() -> None:
     """Below the Hopf point (84.93 m/s) the reference bogie's stationary solution is stable:
     a path from a small disturbance reaches it. A path from 12 mm reaches the hunting cycle,
     the motion the sweep study classifies on the same path."""
-    from bogie.studies.sweep import sweep
+    from bogie.studies.sweep import SweepOptions, sweep
 
     params = presets.get("reference")
     small = Target(
@@ -164,12 +164,14 @@ def test_the_attractor_target_is_the_motion_the_path_reaches() -> None:
     records = list(
         sweep(
             params,
-            94.0,
-            95.0,
-            0.5,
-            transient=5.0,
-            record=5.0,
-            disturbance=[0.012 if k == 0 else 0.0 for k in range(14)],
+            SweepOptions(
+                v_start=94.0,
+                v_end=95.0,
+                dv=0.5,
+                transient=5.0,
+                record=5.0,
+                disturbance={"yw1": 0.012},
+            ),
         )
     )
     assert AttractorClass.of(records[-1].classification).name == found["attractor@95_up"]
@@ -198,7 +200,7 @@ def test_a_supercritical_d_has_no_hysteresis() -> None:
     the down path from 126 m/s turns symmetric where the up path turned asymmetric (both
     located by bisection, the up one by the sweep's refinement, to 5 mm/s), just above the
     continuation's D (by the classifier's symmetry tolerance)."""
-    from bogie.studies.sweep import sweep
+    from bogie.studies.sweep import SweepOptions, sweep
 
     params = presets.get("gao2012-v1")
     target = Target("hysteresis_end", 124.4, speed=126.0, protocol={})
@@ -208,13 +210,15 @@ def test_a_supercritical_d_has_no_hysteresis() -> None:
     up = list(
         sweep(
             params,
-            124.5,
-            126.0,
-            0.1,
-            transient=30.0,
-            record=30.0,
-            refine=0.005,
-            disturbance=[0.012 if k == 0 else 0.0 for k in range(14)],
+            SweepOptions(
+                v_start=124.5,
+                v_end=126.0,
+                dv=0.1,
+                transient=30.0,
+                record=30.0,
+                refine=0.005,
+                disturbance={"yw1": 0.012},
+            ),
         )
     )
     path = sorted(up, key=lambda r: r.value)

@@ -14,8 +14,8 @@ import pytest
 
 from bogie import presets
 from bogie.dynamics.executors import ProcessExecutor
-from bogie.dynamics.sweep import SweepRecord, chunk_count, seam_distance, sweep_values
-from bogie.studies.sweep import bogie_sweep_spec, speed_grid
+from bogie.dynamics.sweep import SweepRecord, SweepSpec, chunk_count, seam_distance, sweep_values
+from bogie.studies.sweep import SweepOptions, bogie_sweep_spec, speed_grid
 
 pytestmark = pytest.mark.slow
 
@@ -41,8 +41,14 @@ def motion_differences(
     return found
 
 
+def sweep_spec(preset: str, direction: str) -> SweepSpec:
+    """The sweep of ``direction``'s grid at the sweep's defaults."""
+    v_start, v_end, dv = GRIDS[direction]
+    return bogie_sweep_spec(presets.get(preset), SweepOptions(v_start=v_start, v_end=v_end, dv=dv))
+
+
 def sequential(preset: str, direction: str, scale: float = 1.0) -> list[SweepRecord]:
-    spec = bogie_sweep_spec(presets.get(preset))
+    spec = sweep_spec(preset, direction)
     spec = replace(spec, disturbance=spec.disturbance * scale)
     return list(sweep_values(spec, speed_grid(*GRIDS[direction]).tolist(), direction))
 
@@ -68,7 +74,7 @@ def test_parallel_sweeps_follow_the_sequential_path(
     preset: str, direction: str, pools: dict[int, ProcessExecutor]
 ) -> None:
     path = sequential(preset, direction)
-    spec = bogie_sweep_spec(presets.get(preset))
+    spec = sweep_spec(preset, direction)
     grid = speed_grid(*GRIDS[direction]).tolist()
     differences = {}
     for workers, pool in pools.items():
@@ -91,7 +97,7 @@ def test_a_seam_where_two_attractors_coexist_is_recomputed(
     path = sequential("gao2012-v1", "down")
     records = list(
         sweep_values(
-            bogie_sweep_spec(presets.get("gao2012-v1")),
+            sweep_spec("gao2012-v1", "down"),
             speed_grid(*GRIDS["down"]).tolist(),
             "down",
             executor=pools[2],

@@ -10,6 +10,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 import bogie
 from bogie.dynamics import Section
@@ -25,7 +26,7 @@ from bogie.dynamics.sweep import (
     sweep_values,
 )
 from bogie.errors import InputError
-from bogie.studies.sweep import SweepResult, record_to_dict, speed_grid, sweep
+from bogie.studies.sweep import SweepOptions, SweepResult, record_to_dict, speed_grid, sweep
 from tests.bogie.systems import SYMMETRY_BREAKER, linear_system
 
 REFERENCE = bogie.presets.get("reference")
@@ -110,14 +111,14 @@ def pool() -> ProcessExecutor:
 
 
 def test_one_chunk_on_worker_processes_is_the_sequential_sweep(pool: ProcessExecutor) -> None:
-    kwargs = dict(direction="up", transient=1.0, record=2.0, disturbance=bogie.state(yw1=0.012))
-    sequential = list(sweep(REFERENCE, 95.0, 100.0, 1.0, **kwargs))
+    options = SweepOptions(
+        v_start=95.0, v_end=100.0, dv=1.0, transient=1.0, record=2.0, disturbance={"yw1": 0.012}
+    )
+    sequential = list(sweep(REFERENCE, options))
     spec_speeds = speed_grid(95.0, 100.0, 1.0)
     from bogie.studies.sweep import bogie_sweep_spec
 
-    spec = bogie_sweep_spec(
-        REFERENCE, transient=1.0, record=2.0, disturbance=bogie.state(yw1=0.012)
-    )
+    spec = bogie_sweep_spec(REFERENCE, options)
     parallel = list(
         sweep_values(spec, spec_speeds.tolist(), "up", executor=pool, chunks_per_direction=1)
     )
@@ -130,9 +131,11 @@ def test_two_chunks_match_the_sequential_sweep_where_the_attractor_is_unique(
     # 88 to 97 m/s: above the Hopf speed the symmetric hunting cycle is the one attractor that
     # a 12 mm disturbance reaches (from 98 m/s on it lands on a larger, asymmetric one); the
     # chunks after the first start 3 speeds early, from that disturbance.
-    kwargs = dict(direction="up", transient=3.0, record=4.0, disturbance=bogie.state(yw1=0.012))
-    sequential = list(sweep(REFERENCE, 88.0, 97.0, 1.0, **kwargs))
-    chunked = list(sweep(REFERENCE, 88.0, 97.0, 1.0, executor=pool, **kwargs))
+    options = SweepOptions(
+        v_start=88.0, v_end=97.0, dv=1.0, transient=3.0, record=4.0, disturbance={"yw1": 0.012}
+    )
+    sequential = list(sweep(REFERENCE, options))
+    chunked = list(sweep(REFERENCE, options, executor=pool))
     assert [r.value for r in chunked] == [r.value for r in sequential]
     for a, b in zip(sequential, chunked, strict=True):
         assert a.classification.label == b.classification.label == "periodic 1/1, symmetric"
@@ -143,17 +146,16 @@ def test_two_chunks_match_the_sequential_sweep_where_the_attractor_is_unique(
 
 def test_closing_the_generator_stops_the_workers() -> None:
     others = {child.pid for child in multiprocessing.active_children()}  # e.g. the pool fixture
-    records = sweep(
-        REFERENCE,
-        90.0,
-        130.0,
-        0.1,
+    options = SweepOptions(
+        v_start=90.0,
+        v_end=130.0,
+        dv=0.1,
         direction="both",
-        workers=2,
         transient=3.0,
         record=5.0,
-        disturbance=bogie.state(yw1=0.012),
+        disturbance={"yw1": 0.012},
     )
+    records = sweep(REFERENCE, options, workers=2)
     first = next(records)
     assert first.direction in ("up", "down")
     workers = [c for c in multiprocessing.active_children() if c.pid not in others]
@@ -195,7 +197,8 @@ def test_cold_start_restarts_every_speed_from_the_disturbance() -> None:
 
 def test_reference_low_speeds_are_stationary_and_the_json_is_the_documented_format() -> None:
     result = SweepResult(REFERENCE)
-    for record in sweep(REFERENCE, 40.0, 50.0, 5.0, transient=5.0, record=5.0):
+    options = SweepOptions(v_start=40.0, v_end=50.0, dv=5.0, transient=5.0, record=5.0)
+    for record in sweep(REFERENCE, options):
         result.add(record)
     assert [r.classification.kind for r in result.records] == ["stationary"] * 3
     data = json.loads(json.dumps(result.to_dict()))
@@ -224,14 +227,14 @@ def test_reference_low_speeds_are_stationary_and_the_json_is_the_documented_form
         ((100.0, 110.0, 0.0), "dv"),
         ((100.0, 110.0, -1.0), "dv"),
         ((110.0, 100.0, 1.0), "dv"),
-        ((0.0, 10.0, 1.0), "speeds"),
+        ((0.0, 10.0, 1.0), "v_start"),
         ((100.0, float("inf"), 1.0), "finite"),
-        ((1.0, 1e6, 1.0), "at most"),
+        ((1.0, 1000.0, 0.005), "at most"),
     ],
 )
 def test_bad_speed_grids_are_refused(args: tuple, match: str) -> None:
-    with pytest.raises(InputError, match=match):
-        list(sweep(REFERENCE, *args))
+    with pytest.raises(ValidationError, match=match):
+        SweepOptions(v_start=args[0], v_end=args[1], dv=args[2])
 
 
 @pytest.mark.parametrize(
@@ -241,13 +244,19 @@ def test_bad_speed_grids_are_refused(args: tuple, match: str) -> None:
         (dict(keep=("yt", "nope")), "keep"),
         (dict(record=0.0), "record"),
         (dict(transient=-1.0), "transient"),
-        (dict(workers=0), "workers"),
-        (dict(disturbance=np.zeros(3)), "disturbance"),
     ],
 )
 def test_bad_sweep_settings_are_refused(kwargs: dict, match: str) -> None:
-    with pytest.raises(InputError, match=match):
-        list(sweep(REFERENCE, 100.0, 101.0, 1.0, **kwargs))
+    with pytest.raises(ValidationError, match=match):
+        SweepOptions(v_start=100.0, v_end=101.0, dv=1.0, **kwargs)
+
+
+def test_a_bad_worker_count_or_start_state_is_refused() -> None:
+    options = SweepOptions(v_start=100.0, v_end=101.0, dv=1.0)
+    with pytest.raises(InputError, match="workers"):
+        list(sweep(REFERENCE, options, workers=0))
+    with pytest.raises(InputError, match="y0"):
+        list(sweep(REFERENCE, options, np.zeros(3)))
 
 
 def test_downward_grid() -> None:
@@ -267,16 +276,16 @@ def test_resultant_diagram_has_a_panel_per_direction_and_the_overlay() -> None:
     from bogie.studies.figures import resultant_diagram, to_html
 
     result = SweepResult(REFERENCE)
-    for record in sweep(
-        REFERENCE,
-        95.0,
-        97.0,
-        1.0,
+    options = SweepOptions(
+        v_start=95.0,
+        v_end=97.0,
+        dv=1.0,
         direction="both",
         transient=1.0,
         record=2.0,
-        disturbance=bogie.state(yw1=0.012),
-    ):
+        disturbance={"yw1": 0.012},
+    )
+    for record in sweep(REFERENCE, options):
         result.add(record)
     figure = resultant_diagram(result)
     names = [trace.name for trace in figure.data]
@@ -427,7 +436,8 @@ def test_where_the_previous_value_stopped_on_the_cycle_does_not_change_the_next(
     from bogie.dynamics.sweep import follow
     from bogie.studies.sweep import bogie_sweep_spec
 
-    spec = bogie_sweep_spec(REFERENCE, disturbance=bogie.state(yw1=0.012))
+    options = SweepOptions(v_start=95.0, v_end=96.0, dv=0.5, disturbance={"yw1": 0.012})
+    spec = bogie_sweep_spec(REFERENCE, options)
     [settled] = follow(spec, [95.0], "up")
     later = integrate(
         spec.system, spec.vector(95.0), settled.final_state, 0.1, **spec.integrator

@@ -20,7 +20,6 @@ from bogie.dynamics.sweep import (
     refine_transitions,
     sweep_values,
 )
-from bogie.studies.options import initial_state
 from bogie.studies.registry import (
     REFINED_CHANGES,
     REFINED_SPEED_COST,
@@ -49,18 +48,7 @@ def run(options: SweepOptions, executor: Executor, done: Sequence[Record]) -> It
     resumed sweep continues each direction after its stored records, warm-started from the
     last one's final state; the refinement is recomputed from the grid's records (it is
     deterministic given them) and its stored records are skipped."""
-    base = bogie_sweep_spec(
-        options.params.build(),
-        transient=options.transient,
-        record=options.record,
-        disturbance=initial_state(options.disturbance),
-        warm_start=options.warm_start,
-        keep=options.keep,
-        method=options.method,
-        rtol=options.rtol,
-        atol=options.atol,
-        classify=ClassifyOptions.from_values(options.classify),
-    )
+    base = bogie_sweep_spec(options.params.build(), options)
     grid, keep = options.grid(), tuple(options.keep)
     stored_grid = [r for r in done if not r.get("refined")]
     computed: list[SweepRecord] = [record_from_dict(r, keep) for r in stored_grid]
