@@ -31,7 +31,7 @@ from typing import Any
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 PRESET = "reference"
 SWEEP = {"v_start": 60.0, "v_end": 130.0, "dv": 0.1, "direction": "both"}
-ANALYSIS = {"transient": 20.0, "record": 40.0, "lyapunov": 3, "lyapunov_check": True}
+ANALYSIS = {"transient": 20.0, "record": 40.0, "lyapunov": 3, "check": True}
 ANALYSIS_SPEEDS = (95.0, 125.0)
 V_MIN, V_MAX, POINTS, SWITCH = 40.0, 130.0, 900, "all"
 
@@ -156,11 +156,11 @@ def settled_sections(figure: Any, window: float = 1.0) -> Any:
 
 
 def analysis_group(params: Any, html: Path | None, workers: int) -> None:
-    from bogie.studies.analyze import analyze
+    from bogie.studies.analyze import AnalyzeOptions, analyze
     from bogie.studies.figures import analysis_figure, save_png, to_html
 
     for speed in ANALYSIS_SPEEDS:
-        analysis = analyze(params, speed, **ANALYSIS)
+        analysis = analyze(params, AnalyzeOptions(speed=speed, **ANALYSIS))
         name = f"analysis-{speed:g}"
         save_png(
             settled_sections(analysis_figure(analysis)),

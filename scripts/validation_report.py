@@ -32,7 +32,7 @@ from bogie.errors import BogieError
 from bogie.model import presets
 from bogie.model.layout import state
 from bogie.model.params import BogieParams
-from bogie.studies.analyze import analyze
+from bogie.studies.analyze import AnalyzeOptions, analyze
 from bogie.studies.branches import continuation_document, tree_records
 from bogie.studies.calibrate import (
     QUANTITIES,
@@ -326,15 +326,10 @@ def analysis_at(
     record = min(sweep_result.direction(direction), key=lambda r: abs(r.value - speed))
 
     def compute() -> dict[str, Any]:
-        analysis = analyze(
-            params,
-            record.value,
-            record.final_state,
-            transient=20.0,
-            record=100.0,
-            lyapunov=3,
-            lyapunov_check=True,
+        options = AnalyzeOptions(
+            speed=record.value, transient=20.0, record=100.0, lyapunov=3, check=True
         )
+        analysis = analyze(params, options, record.final_state)
         save_png(analysis_figure(analysis), picture, height=1000)
         spectrum, lyapunov = analysis.spectrum, analysis.lyapunov
         check = analysis.lyapunov_check

@@ -19,7 +19,6 @@ JSON format ``bogie.analysis`` version 1::
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -37,9 +36,8 @@ from bogie.dynamics.lyapunov import (
     maximal_exponent_two_trajectories,
 )
 from bogie.errors import InputError
-from bogie.model.layout import check_state_names
 from bogie.model.params import BogieParams
-from bogie.model.system import BOGIE, STATE_INDEX, state
+from bogie.model.system import BOGIE, STATE_INDEX
 from bogie.studies.options import (
     CHECK_ATOL,
     CHECK_RTOL,
@@ -50,6 +48,7 @@ from bogie.studies.options import (
     Seconds,
     Speed,
     StateName,
+    initial_state,
 )
 from bogie.studies.simulate import SECTIONS
 from bogie.studies.sweep import DEFAULT_KEEP
@@ -73,7 +72,7 @@ class AnalyzeOptions(Integration):
     )
     sample_rate: float = Field(1000.0, ge=1.0, le=1e5, description="samples per second [Hz]")
     components: Components = Field(
-        ["yt", "yw1", "dyw1", "pst"],
+        list(DEFAULT_COMPONENTS),
         min_length=1,
         max_length=14,
         description="sampled state components",
@@ -179,166 +178,144 @@ class Analysis:
         }
 
 
-def _checked_speed(params: BogieParams, V: float) -> float:
+def _checked(params: BogieParams) -> None:
     if not isinstance(params, BogieParams):
         raise InputError(f"params must be BogieParams; got {type(params).__name__}")
-    speed = float(V)
-    if not (math.isfinite(speed) and speed > 0):
-        raise InputError(f"speed V must be finite and > 0 m/s; got V={V!r}")
-    return speed
 
 
 def analyze(
     params: BogieParams,
-    V: float,
+    options: AnalyzeOptions,
     y0: ArrayLike | None = None,
     *,
-    transient: float = 20.0,
-    record: float = 20.0,
-    sample_rate: float = 1000.0,
-    components: Iterable[str] = DEFAULT_COMPONENTS,
-    spectrum_component: str = "yt",
-    spectrum_method: str = "welch",
-    lyapunov: int = 0,
-    lyapunov_interval: float = 0.5,
-    lyapunov_check: bool = False,
-    method: str = "DOP853",
-    rtol: float = 1e-8,
-    atol: float = 1e-12,
     classify: ClassifyOptions | None = None,
 ) -> Analysis:
-    """Analyse the attractor at speed ``V`` [m/s] reached from ``y0`` (default
-    ``yw1 = 12 mm``): discard ``transient`` seconds, record ``record`` seconds sampled at
-    ``sample_rate`` [Hz] with the Sigma1/Sigma2 crossings, classify them, take the power
-    spectrum of ``spectrum_component``, and (``lyapunov = k > 0``) the k largest Lyapunov
-    exponents over the recording window (``lyapunov_check``: also the largest one from two
-    nearby trajectories)."""
-    speed = _checked_speed(params, V)
-    names = tuple(components)
-    check_state_names((*names, spectrum_component))
-    if not 0 <= lyapunov <= BOGIE.dimension:
-        raise InputError(f"lyapunov must be in [0, {BOGIE.dimension}]; got {lyapunov}")
-    options: dict[str, Any] = {"method": method, "rtol": rtol, "atol": atol}
-    p = params.to_vector(speed)
-    start = state(yw1=0.012) if y0 is None else np.array(y0, dtype=np.float64)
+    """Analyse the attractor at ``options.speed`` [m/s] reached from ``y0`` (a full state;
+    None: the options' disturbance): discard ``transient`` seconds, record ``record`` seconds
+    sampled at ``sample_rate`` [Hz] with the Sigma1/Sigma2 crossings, classify them
+    (``classify``: the thresholds; None: the defaults), take the power spectrum of
+    ``spectrum_component``, and (``lyapunov = k > 0``) the k largest Lyapunov exponents over
+    the recording window, re-orthonormalised every ``interval`` (``check``: also the largest
+    one from two nearby trajectories)."""
+    _checked(params)
+    integrator = options.integrator()
+    p = params.to_vector(options.speed)
+    start = np.array(initial_state(options.disturbance) if y0 is None else y0, dtype=np.float64)
     keep = tuple(STATE_INDEX[name] for name in DEFAULT_KEEP)
     recorded = record_attractor(
         BOGIE,
         p,
         start,
-        transient=transient,
-        record=record,
+        transient=options.transient,
+        record=options.record,
         section=SECTIONS,
         keep=keep,
-        sample_rate=sample_rate,
+        sample_rate=options.sample_rate,
         classify=classify,
-        **options,
+        **integrator,
     )
     spectrum = None
     if recorded.success and recorded.t.size >= 16:
         from bogie.dynamics.spectra import power_spectrum
 
-        signal = recorded.y[:, STATE_INDEX[spectrum_component]]
-        spectrum = power_spectrum(signal, sample_rate, method=spectrum_method)
+        signal = recorded.y[:, STATE_INDEX[options.spectrum_component]]
+        spectrum = power_spectrum(signal, options.sample_rate, method=options.spectrum_method)
     exponents = check = None
-    if lyapunov > 0 and recorded.success:
+    if options.lyapunov > 0 and recorded.success:
         exponents = lyapunov_spectrum(
             BOGIE,
             p,
             recorded.start_state,
-            count=lyapunov,
-            duration=record,
-            interval=lyapunov_interval,
-            **options,
+            count=options.lyapunov,
+            duration=options.record,
+            interval=options.interval,
+            **integrator,
         )
-        if lyapunov_check:
+        if options.check:
             check = maximal_exponent_two_trajectories(
                 BOGIE,
                 p,
                 recorded.start_state,
-                duration=record,
-                interval=lyapunov_interval,
-                method=method,
-                rtol=min(rtol, CHECK_RTOL),
-                atol=min(atol, CHECK_ATOL),
+                duration=options.record,
+                interval=options.interval,
+                method=options.method,
+                rtol=min(options.rtol, CHECK_RTOL),
+                atol=min(options.atol, CHECK_ATOL),
             )
-    settings = {
-        "transient": transient,
-        "record": record,
-        "sample_rate": sample_rate,
+    settings = {  # (the document's names)
+        "transient": options.transient,
+        "record": options.record,
+        "sample_rate": options.sample_rate,
         "initial_state": start.tolist(),
-        "spectrum_component": spectrum_component,
-        "spectrum_method": spectrum_method,
-        "lyapunov": lyapunov,
-        "lyapunov_interval": lyapunov_interval,
-        "lyapunov_check": lyapunov_check,
-        "method": method,
-        "rtol": rtol,
-        "atol": atol,
+        "spectrum_component": options.spectrum_component,
+        "spectrum_method": options.spectrum_method,
+        "lyapunov": options.lyapunov,
+        "lyapunov_interval": options.interval,
+        "lyapunov_check": options.check,
+        **integrator,
     }
     return Analysis(
-        speed, params, recorded, spectrum, spectrum_component, exponents, check, names, settings
+        options.speed,
+        params,
+        recorded,
+        spectrum,
+        options.spectrum_component,
+        exponents,
+        check,
+        tuple(options.components),
+        settings,
     )
 
 
 def lyapunov_exponents(
-    params: BogieParams,
-    V: float,
-    y0: ArrayLike | None = None,
-    *,
-    count: int = 3,
-    transient: float = 20.0,
-    duration: float = 100.0,
-    interval: float = 0.5,
-    check: bool = False,
-    method: str = "DOP853",
-    rtol: float = 1e-8,
-    atol: float = 1e-12,
+    params: BogieParams, options: LyapunovOptions, y0: ArrayLike | None = None
 ) -> dict[str, Any]:
-    """The ``count`` largest Lyapunov exponents [1/s] at speed ``V`` [m/s] from ``y0`` (default
-    ``yw1 = 12 mm``) over ``duration`` seconds after a ``transient``, as the JSON document
-    ``bogie.lyapunov`` version 1: ``{"format", "version", "speed", "params", "settings",
-    "lyapunov": {...}, "lyapunov_check": {...} | null}`` (entries as in ``bogie.analysis``)."""
-    speed = _checked_speed(params, V)
-    start = state(yw1=0.012) if y0 is None else np.array(y0, dtype=np.float64)
-    p = params.to_vector(speed)
-    options: dict[str, Any] = {"method": method, "rtol": rtol, "atol": atol}
+    """The ``count`` largest Lyapunov exponents [1/s] at ``options.speed`` [m/s] from ``y0``
+    (a full state; None: the options' disturbance) over ``duration`` seconds after a
+    ``transient``, re-orthonormalised every ``interval`` (``check``: also the largest from two
+    nearby trajectories), as the JSON document ``bogie.lyapunov`` version 1: ``{"format",
+    "version", "speed", "params", "settings", "lyapunov": {...}, "lyapunov_check": {...} |
+    null}`` (entries as in ``bogie.analysis``)."""
+    _checked(params)
+    start = np.array(initial_state(options.disturbance) if y0 is None else y0, dtype=np.float64)
+    p = params.to_vector(options.speed)
+    integrator = options.integrator()
     exponents = lyapunov_spectrum(
         BOGIE,
         p,
         start,
-        count=count,
-        duration=duration,
-        interval=interval,
-        transient=transient,
-        **options,
+        count=options.count,
+        duration=options.duration,
+        interval=options.interval,
+        transient=options.transient,
+        **integrator,
     )
     second = None
-    if check:
+    if options.check:
         second = maximal_exponent_two_trajectories(
             BOGIE,
             p,
             start,
-            duration=duration,
-            interval=interval,
-            transient=transient,
-            method=method,
-            rtol=min(rtol, CHECK_RTOL),
-            atol=min(atol, CHECK_ATOL),
+            duration=options.duration,
+            interval=options.interval,
+            transient=options.transient,
+            method=options.method,
+            rtol=min(options.rtol, CHECK_RTOL),
+            atol=min(options.atol, CHECK_ATOL),
         )
     settings = {
-        "count": count,
-        "transient": transient,
-        "duration": duration,
-        "interval": interval,
-        "check": check,
+        "count": options.count,
+        "transient": options.transient,
+        "duration": options.duration,
+        "interval": options.interval,
+        "check": options.check,
         "initial_state": start.tolist(),
-        **options,
+        **integrator,
     }
     return {
         "format": "bogie.lyapunov",
         "version": 1,
-        "speed": speed,
+        "speed": options.speed,
         "params": params.model_dump(),
         "settings": settings,
         "lyapunov": exponents.as_dict(),

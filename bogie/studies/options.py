@@ -269,6 +269,10 @@ class Integration(StudyOptions):
     rtol: Tolerance = Field(1e-8, description="relative tolerance")
     atol: Tolerance = Field(1e-12, description="absolute tolerance")
 
+    def integrator(self) -> dict[str, Any]:
+        """The integrator's settings as the engine's functions take them (keywords)."""
+        return {"method": self.method, "rtol": self.rtol, "atol": self.atol}
+
 
 def error_text(error: Mapping[str, Any]) -> str:
     """One error of a pydantic ValidationError in the words of the rule that raised it

@@ -196,7 +196,7 @@ def bogie_sweep_spec(
         section=SECTIONS,
         keep=tuple(STATE_INDEX[name] for name in options.keep),
         warm_start=options.warm_start,
-        integrator={"method": options.method, "rtol": options.rtol, "atol": options.atol},
+        integrator=options.integrator(),
         classify=ClassifyOptions.from_values(options.classify),
     )
 

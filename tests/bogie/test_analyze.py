@@ -6,10 +6,11 @@ import json
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 import bogie
 from bogie.errors import InputError
-from bogie.studies.analyze import analyze
+from bogie.studies.analyze import AnalyzeOptions, analyze
 from bogie.studies.figures import analysis_figure
 
 REFERENCE = bogie.presets.get("reference")
@@ -17,7 +18,8 @@ REFERENCE = bogie.presets.get("reference")
 
 def test_symmetric_cycle_has_odd_harmonics_and_a_zero_exponent() -> None:
     # 95 m/s from 12 mm: the symmetric hunting cycle (see the reference sweep).
-    a = analyze(REFERENCE, 95.0, transient=20.0, record=40.0, lyapunov=2, lyapunov_check=True)
+    options = AnalyzeOptions(speed=95.0, transient=20.0, record=40.0, lyapunov=2, check=True)
+    a = analyze(REFERENCE, options)
     assert a.attractor.classification.label == "periodic 1/1, symmetric"
     with pytest.warns(DeprecationWarning, match="Analysis.attractor"):
         assert a.record is a.attractor  # the old name, for one release
@@ -34,7 +36,8 @@ def test_symmetric_cycle_has_odd_harmonics_and_a_zero_exponent() -> None:
 
 def test_chaotic_motion_has_a_positive_exponent_and_a_broadband_spectrum() -> None:
     # 125 m/s from 12 mm: the irregular attractor that coexists with the cycle there.
-    a = analyze(REFERENCE, 125.0, transient=20.0, record=40.0, lyapunov=1, lyapunov_check=True)
+    options = AnalyzeOptions(speed=125.0, transient=20.0, record=40.0, lyapunov=1, check=True)
+    a = analyze(REFERENCE, options)
     assert a.attractor.classification.kind == "irregular"
     assert a.spectrum is not None and a.spectrum.broadband
     # No fundamental among a continuum's maxima: no harmonics named, none labelled; the
@@ -52,7 +55,7 @@ def test_chaotic_motion_has_a_positive_exponent_and_a_broadband_spectrum() -> No
 
 
 def test_analysis_serialises_and_draws() -> None:
-    a = analyze(REFERENCE, 95.0, transient=5.0, record=5.0, lyapunov=1)
+    a = analyze(REFERENCE, AnalyzeOptions(speed=95.0, transient=5.0, record=5.0, lyapunov=1))
     data = json.loads(json.dumps(a.to_dict()))
     assert data["format"] == "bogie.analysis" and data["version"] == 1
     assert len(data["trajectory"]["t"]) == 5001 and set(data["trajectory"]) >= {"yt", "yw1"}
@@ -65,13 +68,21 @@ def test_analysis_serialises_and_draws() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        (dict(V=0.0), "speed"),
-        (dict(V=100.0, components=("nope",)), "unknown state component"),
-        (dict(V=100.0, spectrum_component="zz"), "unknown state component"),
-        (dict(V=100.0, lyapunov=15), "lyapunov"),
-        (dict(V=100.0, record=0.0), "record"),
+        (dict(speed=0.0), "speed"),
+        (dict(speed=100.0, components=("nope",)), "components"),
+        (dict(speed=100.0, spectrum_component="zz"), "spectrum_component"),
+        (dict(speed=100.0, lyapunov=15), "lyapunov"),
+        (dict(speed=100.0, record=0.0), "record"),
     ],
 )
 def test_bad_input(kwargs: dict, match: str) -> None:
-    with pytest.raises(InputError, match=match):
-        analyze(REFERENCE, **kwargs)
+    with pytest.raises(ValidationError, match=match):
+        AnalyzeOptions(**kwargs)
+
+
+def test_a_bad_bogie_or_start_state_is_refused() -> None:
+    options = AnalyzeOptions(speed=100.0, transient=1.0, record=1.0)
+    with pytest.raises(InputError, match="BogieParams"):
+        analyze({"mw": 1.0}, options)
+    with pytest.raises(InputError, match="shape"):
+        analyze(REFERENCE, options, np.zeros(3))

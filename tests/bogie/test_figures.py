@@ -13,7 +13,7 @@ import pytest
 
 import bogie
 from bogie.studies import figure_style
-from bogie.studies.analyze import analyze
+from bogie.studies.analyze import AnalyzeOptions, analyze
 from bogie.studies.figure_style import minimum_span, section_axis_range
 from bogie.studies.figures import analysis_figure, resultant_diagram, sections_figure
 from bogie.studies.sweep import SweepOptions, SweepResult, sweep
@@ -50,7 +50,7 @@ def axes(figure: Any) -> dict[str, Any]:
 @pytest.fixture(scope="module")
 def cycle() -> dict[str, Any]:
     # 95 m/s: the reference's symmetric period-1 hunting cycle.
-    return analyze(REFERENCE, 95.0, transient=5.0, record=5.0, lyapunov=0).to_dict()
+    return analyze(REFERENCE, AnalyzeOptions(speed=95.0, transient=5.0, record=5.0)).to_dict()
 
 
 def test_the_section_maps_of_a_period_1_cycle_span_at_least_the_least_span(

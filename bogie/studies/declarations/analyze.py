@@ -7,9 +7,8 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 from bogie.errors import IntegrationError
-from bogie.studies.analyze import AnalyzeOptions
+from bogie.studies.analyze import AnalyzeOptions, analyze
 from bogie.studies.figure_style import dominant_frequency
-from bogie.studies.options import initial_state
 from bogie.studies.registry import (
     Cost,
     Record,
@@ -21,25 +20,7 @@ from bogie.studies.registry import (
 
 
 def records(options: AnalyzeOptions) -> Iterator[Record]:
-    from bogie.studies.analyze import analyze
-
-    analysis = analyze(
-        options.params.build(),
-        options.speed,
-        initial_state(options.disturbance),
-        transient=options.transient,
-        record=options.record,
-        sample_rate=options.sample_rate,
-        components=options.components,
-        spectrum_component=options.spectrum_component,
-        spectrum_method=options.spectrum_method,
-        lyapunov=options.lyapunov,
-        lyapunov_interval=options.interval,
-        lyapunov_check=options.check,
-        method=options.method,
-        rtol=options.rtol,
-        atol=options.atol,
-    )
+    analysis = analyze(options.params.build(), options)
     yield analysis.to_dict()  # kept, with what was computed before a failure
     if not analysis.attractor.success:
         raise IntegrationError(

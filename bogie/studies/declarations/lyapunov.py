@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 
-from bogie.studies.analyze import LyapunovOptions
+from bogie.studies.analyze import LyapunovOptions, lyapunov_exponents
 from bogie.studies.declarations.analyze import lyapunov_lines
-from bogie.studies.options import initial_state
 from bogie.studies.registry import (
     Cost,
     Record,
@@ -18,21 +17,7 @@ from bogie.studies.registry import (
 
 
 def records(options: LyapunovOptions) -> Iterator[Record]:
-    from bogie.studies.analyze import lyapunov_exponents
-
-    yield lyapunov_exponents(
-        options.params.build(),
-        options.speed,
-        initial_state(options.disturbance),
-        count=options.count,
-        transient=options.transient,
-        duration=options.duration,
-        interval=options.interval,
-        check=options.check,
-        method=options.method,
-        rtol=options.rtol,
-        atol=options.atol,
-    )
+    yield lyapunov_exponents(options.params.build(), options)
 
 
 def document(options: LyapunovOptions, records: Sequence[Record]) -> Record:
