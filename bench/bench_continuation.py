@@ -25,10 +25,11 @@ from bogie.errors import ConvergenceError
 from bogie.model.system import BOGIE
 from bogie.studies.continuation import (
     BASELINE_SYSTEM,
+    ContinuationOptions,
     branch_settings,
     periodic_branch_from_hopf,
 )
-from bogie.studies.stationary import hopf_point
+from bogie.studies.stationary import StationaryOptions, hopf_point
 
 PARAMS = bogie.presets.get("reference")
 POINTS = 200
@@ -44,12 +45,13 @@ def best(function: Callable[[], object], repeats: int = 5) -> float:
 
 
 def branch(baseline: bool, points: int, v_max: float = 140.0) -> tuple[float, list[OrbitPoint]]:
-    settings = branch_settings(40.0, v_max, max_points=points, baseline=baseline)
+    options = ContinuationOptions(v_max=v_max, max_points=points)
+    settings = branch_settings(options, baseline=baseline)
     system = BASELINE_SYSTEM if baseline else BOGIE
     found: list[OrbitPoint] = []
     started = time.perf_counter()
     try:
-        for point in periodic_branch_from_hopf(PARAMS, settings=settings, system=system):
+        for point in periodic_branch_from_hopf(PARAMS, options, settings=settings, system=system):
             found.append(point)
     except ConvergenceError as exc:
         print(f"  (stopped: {exc})")
@@ -57,8 +59,9 @@ def branch(baseline: bool, points: int, v_max: float = 140.0) -> tuple[float, li
 
 
 def main() -> None:
-    hopf = hopf_point(PARAMS)  # warm up
-    locate = best(lambda: hopf_point(PARAMS))
+    speeds = StationaryOptions()  # the stationary study's, 40 to 140 m/s
+    hopf = hopf_point(PARAMS, speeds)  # warm up
+    locate = best(lambda: hopf_point(PARAMS, speeds))
     print(f"Hopf point V = {hopf.value:.9f} m/s, located in {locate * 1e3:.1f} ms")
     branch(False, 5)  # compile and warm up both
     branch(True, 5)

@@ -177,16 +177,16 @@ def analysis_group(params: Any, html: Path | None, workers: int) -> None:
 
 def continuation_group(params: Any, html: Path | None, workers: int) -> None:
     from bogie.studies.branches import continuation_document, tree_records
-    from bogie.studies.continuation import branch_settings, start_from_hopf
+    from bogie.studies.continuation import ContinuationOptions, branch_settings, start_from_hopf
     from bogie.studies.figures import branch_figure, root_locus_figure, save_png, to_html
     from bogie.studies.stationary import hopf_point, hopf_record, stationary_records
 
-    hopf = hopf_point(params, V_MIN, V_MAX)
-    settings = branch_settings(V_MIN, V_MAX, POINTS)
-    records = [hopf_record(params, hopf), *stationary_records(params, V_MIN, V_MAX, 1.0)]
-    records += tree_records(
-        params, start_from_hopf(params, hopf=hopf, settings=settings), settings, switch=SWITCH
-    )
+    options = ContinuationOptions(v_min=V_MIN, v_max=V_MAX, max_points=POINTS, switch=SWITCH)
+    hopf = hopf_point(params, options)
+    settings = branch_settings(options)
+    records = [hopf_record(params, hopf), *stationary_records(params, options)]
+    start = start_from_hopf(params, options, hopf=hopf, settings=settings)
+    records += tree_records(params, start, settings, switch=options.switch)
     document = continuation_document(
         {"v_min": V_MIN, "v_max": V_MAX, "max_points": POINTS, "switch": SWITCH}, records, params
     )

@@ -41,7 +41,7 @@ from bogie.studies.calibrate import (
     model_quantities,
     motion_quantities,
 )
-from bogie.studies.continuation import branch_settings, start_from_hopf
+from bogie.studies.continuation import ContinuationOptions, branch_settings, start_from_hopf
 from bogie.studies.figures import (
     analysis_figure,
     branch_figure,
@@ -247,12 +247,12 @@ def _check_cell(target: Target, found: dict[str, Any]) -> str:
 
 def continuation(params: BogieParams) -> dict[str, Any]:
     low, high, points = CONTINUATION
-    hopf = hopf_point(params, low, high)
-    settings = branch_settings(low, high, points)
-    records = [hopf_record(params, hopf), *stationary_records(params, low, high, 1.0)]
-    records += tree_records(
-        params, start_from_hopf(params, hopf=hopf, settings=settings), settings, switch="D"
-    )
+    options = ContinuationOptions(v_min=low, v_max=high, max_points=points, switch="D")
+    hopf = hopf_point(params, options)
+    settings = branch_settings(options)
+    records = [hopf_record(params, hopf), *stationary_records(params, options)]
+    start = start_from_hopf(params, options, hopf=hopf, settings=settings)
+    records += tree_records(params, start, settings, switch=options.switch)
     settings_record = {"v_min": low, "v_max": high, "max_points": points, "switch": "D"}
     return continuation_document(settings_record, records, params)
 

@@ -146,11 +146,12 @@ def tree_records(
     start: Start,
     settings: OrbitSettings,
     *,
-    switch: str = "all",
+    switch: str,
     stop: Callable[[], bool] | None = None,
 ) -> Iterator[Record]:
-    """The records of the tree of branches from ``start`` (see
-    :func:`bogie.dynamics.branching.follow_tree`), special points labelled. Asked to switch at
+    """The records of the tree of branches from ``start``, new ones started where ``switch``
+    (the continuation options' field) says (see :func:`bogie.dynamics.branching.follow_tree`),
+    special points labelled. Asked to switch at
     D only or PD only, a tree with no such point raises :class:`InputError` after its records:
     the branches asked for cannot be started."""
     specials: list[OrbitPoint] = []

@@ -52,7 +52,12 @@ from bogie.errors import BogieError, ConvergenceError, InputError, ParameterErro
 from bogie.model.params import PARAMETER_NAMES, BogieParams
 from bogie.model.system import BOGIE
 from bogie.studies.branches import is_critical_fold, max_abs_yw1
-from bogie.studies.continuation import STATE_SCALE, branch_settings, start_from_hopf
+from bogie.studies.continuation import (
+    STATE_SCALE,
+    ContinuationOptions,
+    branch_settings,
+    start_from_hopf,
+)
 from bogie.studies.motion_targets import (
     ATTRACTOR,
     CLASSES,
@@ -83,7 +88,7 @@ from bogie.studies.options import (
     error_text,
 )
 from bogie.studies.simulate import SECTIONS
-from bogie.studies.stationary import hopf_point, hopf_type
+from bogie.studies.stationary import StationaryOptions, hopf_point, hopf_type
 
 FORMAT = "bogie.calibration"
 FORMAT_VERSION = 2
@@ -384,7 +389,7 @@ def model_quantities(
     wanted = [t if isinstance(t, Target) else _named(t) for t in targets]
     names = {t.quantity for t in wanted}
     try:
-        hopf = hopf_point(params, v_min, v_max)
+        hopf = hopf_point(params, StationaryOptions(v_min=v_min, v_max=v_max))
     except BogieError as exc:
         raise UnreachableError("hopf_speed", str(exc)) from None
     found: dict[str, Any] = {"hopf_speed": hopf.value, "hopf_frequency": hopf.frequency_hz}
@@ -464,7 +469,9 @@ def _branch_quantities(
 ) -> dict[str, Any]:
     """C, D and the base frequencies from the branch from the Hopf point (branch 0); with
     ``kind`` (a branch_point_kind target) the branch goes on past D as far as the test needs."""
-    settings = branch_settings(v_min, v_max)
+    # The branch as the continuation follows it by default, in the calibration's speeds.
+    branch = ContinuationOptions(v_min=v_min, v_max=v_max)
+    settings = branch_settings(branch)
     need_d = bool(names & {*_BRANCH_POINT, *_CURVATURE, SYMMETRY_MARGIN}) or kind is not None
     margins: list[tuple[float, float]] = []  # (speed, 1 + half multiplier) from C to D
     start: Start | None = None
@@ -475,7 +482,7 @@ def _branch_quantities(
     frequencies: dict[float, float] = {}
     reason = "the branch leaves the speed range"
     try:
-        start = start_from_hopf(params, v_min=v_min, v_max=v_max, hopf=hopf, settings=settings)
+        start = start_from_hopf(params, branch, hopf=hopf, settings=settings)
         for point in follow_branch(start, settings, section=SECTIONS):
             special = point.special
             if fold is None:

@@ -19,9 +19,9 @@ from bogie.dynamics.periodic import Start, cycle_from_hopf, follow_branch, start
 from bogie.dynamics.system import System
 from bogie.errors import ConvergenceError, InputError
 from bogie.model.params import BogieParams
-from bogie.model.system import BOGIE, BOGIE_COMPLEX_STEP, state
+from bogie.model.system import BOGIE, BOGIE_COMPLEX_STEP
 from bogie.studies.branches import is_critical_fold
-from bogie.studies.options import Disturbance, Speed
+from bogie.studies.options import Disturbance, Speed, initial_state
 from bogie.studies.simulate import SECTIONS, simulate
 from bogie.studies.stationary import StationaryOptions, hopf_point
 
@@ -59,15 +59,14 @@ class ContinuationOptions(StationaryOptions):
 
 
 def branch_settings(
-    v_min: float,
-    v_max: float,
-    max_points: int = 600,
+    options: ContinuationOptions,
     rtol: float = 1e-10,
     atol: float = 1e-13,
     *,
     baseline: bool = False,
 ) -> OrbitSettings:
-    """The continuation settings of the bogie's branches within ``[v_min, v_max]`` [m/s].
+    """The continuation settings of the bogie's branches the options ask for: within
+    ``[v_min, v_max]`` [m/s], at most ``max_points`` in all.
 
     ``baseline``: the method before the half-period map (kept to measure against, see
     ``bench/bench_continuation.py``): full period always, a fresh Jacobian at every Newton
@@ -86,9 +85,9 @@ def branch_settings(
         newton_tol=1e-8,
         ds=0.2,
         ds_max=2.0,
-        max_points=max_points,
-        mu_min=v_min,
-        mu_max=v_max,
+        max_points=options.max_points,
+        mu_min=options.v_min,
+        mu_max=options.v_max,
         **method,  # type: ignore[arg-type]
     )
 
@@ -99,54 +98,42 @@ BASELINE_SYSTEM = BOGIE_COMPLEX_STEP
 
 def periodic_branch_from_hopf(
     params: BogieParams,
+    options: ContinuationOptions,
     *,
-    v_min: float = 40.0,
-    v_max: float = 140.0,
-    amplitude: float = 3e-4,
     hopf: HopfPoint | None = None,
     settings: OrbitSettings | None = None,
     stop: Callable[[], bool] | None = None,
     system: System = BOGIE,
 ) -> Iterator[OrbitPoint]:
     """The branch of periodic orbits born at the Hopf point, one point per continuation step,
-    until it leaves ``[v_min, v_max]`` [m/s] or ``settings.max_points`` are produced.
+    until it leaves the options' ``[v_min, v_max]`` [m/s] or ``settings.max_points`` (by
+    default the options' ``max_points``) are produced.
 
     It starts from two small cycles of the linearisation (largest displacement ``amplitude``
     and 1.5 times that [m]); their corrections fix the direction. A continuation that cannot go
     on raises :class:`bogie.errors.ConvergenceError` after the points it produced.
     """
-    settings = settings or branch_settings(v_min, v_max)
-    start = start_from_hopf(
-        params,
-        v_min=v_min,
-        v_max=v_max,
-        amplitude=amplitude,
-        hopf=hopf,
-        settings=settings,
-        system=system,
-    )
+    settings = settings or branch_settings(options)
+    start = start_from_hopf(params, options, hopf=hopf, settings=settings, system=system)
     yield from follow_branch(start, settings, stop=stop, section=SECTIONS)
 
 
 def start_from_hopf(
     params: BogieParams,
+    options: ContinuationOptions,
     *,
-    v_min: float = 40.0,
-    v_max: float = 140.0,
-    amplitude: float = 3e-4,
     hopf: HopfPoint | None = None,
     settings: OrbitSettings | None = None,
     system: System = BOGIE,
 ) -> Start:
-    """The first point of the branch of hunting cycles born at the Hopf point (see
-    :func:`periodic_branch_from_hopf`), continued on the half-period map (the cycles born there
-    are symmetric)."""
-    if not 0 < amplitude < 5e-3:
-        raise InputError(f"amplitude must be in (0, 5 mm); got {amplitude}")
-    hopf = hopf or hopf_point(params, v_min, v_max)
+    """The first point of the branch of hunting cycles born at the Hopf point (``hopf``, or
+    else the one in the options' speeds; see :func:`periodic_branch_from_hopf`), continued on
+    the half-period map (the cycles born there are symmetric)."""
+    hopf = hopf or hopf_point(params, options)
     p = params.to_vector(hopf.value)
     direction, period = cycle_from_hopf(BOGIE, p, np.zeros(BOGIE.dimension), 1.0)
     unit = direction / np.abs(direction[:7]).max()  # largest displacement 1 m
+    amplitude = options.amplitude
     return start_from_guess(
         system,
         params.to_vector(1.0),
@@ -157,48 +144,59 @@ def start_from_hopf(
         second=(1.5 * amplitude * unit, hopf.value),
         state_scale=STATE_SCALE,
         mu_scale=1.0,
-        settings=settings or branch_settings(v_min, v_max),
+        settings=settings or branch_settings(options),
     )
 
 
-def branch_tree_from_hopf(
+def branch_start(
     params: BogieParams,
+    options: ContinuationOptions,
     *,
-    v_min: float = 40.0,
-    v_max: float = 140.0,
-    switch: str = "all",
     hopf: HopfPoint | None = None,
     settings: OrbitSettings | None = None,
+) -> Start:
+    """The first point of the continuation the options ask for: through the attractor
+    simulated at ``from_speed`` (:func:`start_from_speed`), or else at the Hopf point
+    (:func:`start_from_hopf`)."""
+    if options.from_speed is not None:
+        return start_from_speed(params, options, settings=settings)
+    return start_from_hopf(params, options, hopf=hopf, settings=settings)
+
+
+def branch_tree(
+    params: BogieParams,
+    options: ContinuationOptions,
+    *,
+    hopf: HopfPoint | None = None,
     stop: Callable[[], bool] | None = None,
 ) -> Iterator[OrbitPoint | BranchStart | BranchEnd]:
-    """The tree of periodic branches from the Hopf point: the symmetric hunting cycles (on the
-    half-period map), the two mirror-image asymmetric branches born at each symmetry-breaking
-    point D, the doubled branches born at each period doubling (``switch``: which of them to
-    start, see :data:`bogie.dynamics.branching.SWITCHES`), ``settings.max_points`` in all.
-    Points carry their branch id; :class:`BranchStart` / :class:`BranchEnd` records frame
-    each branch."""
-    settings = settings or branch_settings(v_min, v_max)
-    start = start_from_hopf(params, v_min=v_min, v_max=v_max, hopf=hopf, settings=settings)
-    yield from follow_tree(start, settings, switch=switch, section=SECTIONS, stop=stop)
+    """The tree of periodic branches the options ask for, from the Hopf point (or from
+    ``from_speed``): the symmetric hunting cycles (on the half-period map), the two
+    mirror-image asymmetric branches born at each symmetry-breaking point D, the doubled
+    branches born at each period doubling (``switch``: which of them to start, see
+    :data:`bogie.dynamics.branching.SWITCHES`), ``max_points`` in all. Points carry their
+    branch id; :class:`BranchStart` / :class:`BranchEnd` records frame each branch."""
+    settings = branch_settings(options)
+    start = branch_start(params, options, hopf=hopf, settings=settings)
+    yield from follow_tree(start, settings, switch=options.switch, section=SECTIONS, stop=stop)
 
 
 def simulated_cycle(
     params: BogieParams,
     V: float,
-    y0: ArrayLike | None = None,
+    y0: ArrayLike,
     *,
     transient: float = 40.0,
     periods: int = 16,
     tol: float = 1e-4,
 ) -> tuple[NDArray[np.float64], float]:
-    """A point of the periodic attractor reached at speed ``V`` [m/s] from ``y0`` (default
-    ``yw1 = 12 mm``) after ``transient`` seconds, and its period [s]: the last Sigma1 crossing
-    and the time back to the latest earlier crossing within ``tol`` of it (relative to the
-    state's size), so that period-k orbits get their whole period. Raises InputError when the
-    motion there is not periodic (within ``periods`` Sigma1 crossings)."""
-    start = state(yw1=0.012) if y0 is None else np.asarray(y0, dtype=np.float64)
+    """A point of the periodic attractor reached at speed ``V`` [m/s] from ``y0`` (14,) after
+    ``transient`` seconds, and its period [s]: the last Sigma1 crossing and the time back to
+    the latest earlier crossing within ``tol`` of it (relative to the state's size), so that
+    period-k orbits get their whole period. Raises InputError when the motion there is not
+    periodic (within ``periods`` Sigma1 crossings)."""
     first = simulate(
-        params, V, start, transient, sample_rate=0, sections=False, rtol=1e-10, atol=1e-13
+        params, V, y0, transient, sample_rate=0, sections=False, rtol=1e-10, atol=1e-13
     )
     if not first.success:
         raise InputError(f"the transient at {V} m/s failed: {first.message}")
@@ -220,75 +218,71 @@ def simulated_cycle(
 
 def periodic_branch_from_speed(
     params: BogieParams,
-    V: float,
+    options: ContinuationOptions,
     y0: ArrayLike | None = None,
     *,
-    toward: str = "up",
     transient: float = 40.0,
-    v_min: float = 40.0,
-    v_max: float = 140.0,
     settings: OrbitSettings | None = None,
     stop: Callable[[], bool] | None = None,
 ) -> Iterator[OrbitPoint]:
-    """The branch of periodic orbits through the attractor that the bogie reaches at speed
-    ``V`` [m/s] from ``y0`` (see :func:`simulated_cycle`), continued first ``toward`` higher
-    ("up") or lower ("down") speeds: a way onto branches that do not start at the Hopf point,
-    such as the asymmetric cycles beyond the branch point D."""
-    settings = settings or branch_settings(v_min, v_max)
-    start = start_from_speed(params, V, y0, toward=toward, transient=transient, settings=settings)
+    """The branch of periodic orbits through the attractor that the bogie reaches at the
+    options' ``from_speed`` [m/s] from ``y0`` (a full state; None: the options' disturbance;
+    see :func:`simulated_cycle`), continued first ``toward`` higher ("up") or lower ("down")
+    speeds: a way onto branches that do not start at the Hopf point, such as the asymmetric
+    cycles beyond the branch point D."""
+    settings = settings or branch_settings(options)
+    start = start_from_speed(params, options, y0, transient=transient, settings=settings)
     yield from follow_branch(start, settings, stop=stop, section=SECTIONS)
 
 
 def start_from_speed(
     params: BogieParams,
-    V: float,
+    options: ContinuationOptions,
     y0: ArrayLike | None = None,
     *,
-    toward: str = "up",
     transient: float = 40.0,
-    settings: OrbitSettings,
+    settings: OrbitSettings | None = None,
 ) -> Start:
-    """The first point of the branch through the attractor simulated at ``V`` (see
+    """The first point of the branch through the attractor simulated at ``from_speed`` (see
     :func:`periodic_branch_from_speed`)."""
-    if toward not in ("up", "down"):
-        raise InputError(f"toward must be 'up' or 'down'; got {toward!r}")
-    x0, period = simulated_cycle(params, V, y0, transient=transient)
+    speed = options.from_speed
+    if speed is None:
+        raise InputError("from_speed: a branch through a simulated attractor needs its speed")
+    start = initial_state(options.disturbance) if y0 is None else y0
+    x0, period = simulated_cycle(params, speed, start, transient=transient)
     # A second guess a little further on sets the direction: the two are corrected at their
     # speeds (the line between them is along the speed only).
-    step = 0.1 if toward == "up" else -0.1
+    step = 0.1 if options.toward == "up" else -0.1
     return start_from_guess(
         BOGIE,
         params.to_vector(1.0),
         0,
         x0,
         period,
-        float(V),
-        second=(x0, float(V) + step),
+        speed,
+        second=(x0, speed + step),
         state_scale=STATE_SCALE,
         mu_scale=1.0,
-        settings=settings,
+        settings=settings or branch_settings(options),
     )
 
 
 def fold_of_cycles(
     params: BogieParams,
+    options: ContinuationOptions,
     *,
-    v_min: float = 40.0,
-    v_max: float = 140.0,
     hopf: HopfPoint | None = None,
     settings: OrbitSettings | None = None,
 ) -> OrbitPoint:
     """The fold of cycles C (:func:`bogie.studies.branches.is_critical_fold`): the first turning
     point of the branch from the Hopf point at a minimum of the speed where the cycles change
     stability; above it hunting is possible (the nonlinear critical speed). The continuation
-    stops there. Raises ConvergenceError if the branch leaves ``[v_min, v_max]`` or ends before
-    such a fold."""
-    for point in periodic_branch_from_hopf(
-        params, v_min=v_min, v_max=v_max, hopf=hopf, settings=settings
-    ):
+    stops there. Raises ConvergenceError if the branch leaves the options' ``[v_min, v_max]``
+    or ends before such a fold."""
+    for point in periodic_branch_from_hopf(params, options, hopf=hopf, settings=settings):
         if is_critical_fold(point):
             return point
     raise ConvergenceError(
         f"the branch from the Hopf point has no fold of cycles at a minimum of the speed in "
-        f"[{v_min}, {v_max}] m/s"
+        f"[{options.v_min}, {options.v_max}] m/s"
     )

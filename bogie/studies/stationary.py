@@ -19,7 +19,6 @@ from bogie.dynamics.equilibria import (
 )
 from bogie.dynamics.orbits import OrbitSettings
 from bogie.dynamics.periodic import cycle_from_hopf, start_from_guess
-from bogie.errors import InputError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE
 from bogie.studies.options import Flags, Speed, StudyOptions, core_rule
@@ -72,13 +71,17 @@ def stationary_branch(
     )
 
 
-def hopf_point(params: BogieParams, v_min: float = 5.0, v_max: float = 300.0) -> HopfPoint:
-    """The lowest speed [m/s] in ``[v_min, v_max]`` where the zero solution loses stability
-    through a Hopf bifurcation, located to 1e-9 m/s, with the eigenvalue pair there."""
-    if v_min <= 0:
-        raise InputError(f"v_min must be > 0 m/s; got {v_min}")
+def hopf_point(params: BogieParams, options: StationaryOptions) -> HopfPoint:
+    """The lowest speed [m/s] in the options' ``[v_min, v_max]`` where the zero solution loses
+    stability through a Hopf bifurcation, located to 1e-9 m/s, with the eigenvalue pair there."""
     return locate_hopf(
-        BOGIE, params.to_vector(1.0), 0, v_min, v_max, np.zeros(BOGIE.dimension), scan_points=60
+        BOGIE,
+        params.to_vector(1.0),
+        0,
+        options.v_min,
+        options.v_max,
+        np.zeros(BOGIE.dimension),
+        scan_points=60,
     )
 
 
@@ -144,13 +147,11 @@ def hopf_record(params: BogieParams, hopf: HopfPoint) -> dict[str, Any]:
 
 
 def stationary_records(
-    params: BogieParams,
-    v_start: float,
-    v_end: float,
-    dv: float,
-    *,
-    stop: Callable[[], bool] | None = None,
+    params: BogieParams, options: StationaryOptions, *, stop: Callable[[], bool] | None = None
 ) -> Iterator[dict[str, Any]]:
-    """The root locus as continuation records: ``{"type": "stationary", ...}`` per speed."""
-    for point in stationary_branch(params, v_start, v_end, dv, stop=stop):
+    """The root locus of the options (``v_min`` to ``v_max`` in steps of ``locus_step``) as
+    continuation records: ``{"type": "stationary", ...}`` per speed."""
+    for point in stationary_branch(
+        params, options.v_min, options.v_max, options.locus_step, stop=stop
+    ):
         yield {"type": "stationary", **point.as_dict()}

@@ -12,7 +12,7 @@ from bogie import presets
 from bogie.dynamics.events import FOLD, GRAZING
 from bogie.dynamics.orbits import OrbitPoint, SpecialPoint
 from bogie.studies.branches import continuation_document, special_label, tree_records
-from bogie.studies.continuation import branch_settings, start_from_hopf
+from bogie.studies.continuation import ContinuationOptions, branch_settings, start_from_hopf
 from bogie.studies.stationary import hopf_point, hopf_record
 
 REFERENCE = presets.get("reference")
@@ -51,10 +51,12 @@ def test_labels_come_from_the_fields() -> None:
 
 
 def test_the_reference_tree_records_and_document() -> None:
-    hopf = hopf_point(REFERENCE, 40.0, 140.0)
-    settings = branch_settings(40.0, 140.0, max_points=100)
-    start = start_from_hopf(REFERENCE, hopf=hopf, settings=settings)
-    records = [hopf_record(REFERENCE, hopf), *tree_records(REFERENCE, start, settings)]
+    options = ContinuationOptions(max_points=100)
+    hopf = hopf_point(REFERENCE, options)
+    settings = branch_settings(options)
+    start = start_from_hopf(REFERENCE, options, hopf=hopf, settings=settings)
+    tree = tree_records(REFERENCE, start, settings, switch=options.switch)
+    records = [hopf_record(REFERENCE, hopf), *tree]
     text = json.dumps(records, allow_nan=False)  # strict JSON
     assert json.loads(text) == records
     document = continuation_document({"max_points": 100}, records, REFERENCE)
@@ -76,8 +78,9 @@ def test_the_reference_tree_records_and_document() -> None:
 def test_the_asymmetric_branch_from_d_is_what_a_simulation_settles_on() -> None:
     from bogie.studies.simulate import simulate
 
-    settings = branch_settings(40.0, 127.4, max_points=600)
-    start = start_from_hopf(REFERENCE, settings=settings)
+    options = ContinuationOptions(v_max=127.4)
+    settings = branch_settings(options)
+    start = start_from_hopf(REFERENCE, options, settings=settings)
     records = list(tree_records(REFERENCE, start, settings, switch="D"))
     [d] = [
         r for r in records if r["type"] == "orbit" and r["special"] and r["special"]["label"] == "D"
@@ -123,8 +126,9 @@ def test_the_asymmetric_branch_from_d_is_what_a_simulation_settles_on() -> None:
 def test_the_period_doubling_of_the_asymmetric_branch_is_where_a_refined_sweep_sees_it() -> None:
     from bogie.studies.sweep import SweepOptions, SweepResult, sweep
 
-    settings = branch_settings(40.0, 127.8, max_points=600)
-    start = start_from_hopf(REFERENCE, settings=settings)
+    options = ContinuationOptions(v_max=127.8)
+    settings = branch_settings(options)
+    start = start_from_hopf(REFERENCE, options, settings=settings)
     records = list(tree_records(REFERENCE, start, settings, switch="D"))
     asymmetric = [r for r in records if r["type"] == "orbit" and r["branch"] == 1]
     [pd] = [r for r in asymmetric if r["special"] and r["special"]["kind"] == "period_doubling"]
@@ -135,7 +139,7 @@ def test_the_period_doubling_of_the_asymmetric_branch_is_where_a_refined_sweep_s
     # tells them apart at that tolerance, and waits 25 s for the slow divergence there.
     first = min(asymmetric, key=lambda r: abs(r["value"] - 127.5))
     result = SweepResult(REFERENCE)
-    options = SweepOptions(
+    following = SweepOptions(
         v_start=127.5,
         v_end=128.0,
         dv=0.25,
@@ -145,7 +149,7 @@ def test_the_period_doubling_of_the_asymmetric_branch_is_where_a_refined_sweep_s
         refine=1e-3,
         classify={"cluster_tol": 1e-6},
     )
-    for record in sweep(REFERENCE, options, first["state"]):
+    for record in sweep(REFERENCE, following, first["state"]):
         result.add(record)
     doubling = result.transitions()["up"][0]
     assert doubling.label == "period doubling 1 -> 2"

@@ -9,7 +9,7 @@ import math
 import pytest
 from pydantic import ValidationError
 
-from bogie import presets
+from bogie import presets, state
 from bogie.errors import InputError
 from bogie.studies import registry
 from bogie.studies.branches import tree_records
@@ -23,7 +23,12 @@ from bogie.studies.calibrate import (
     calibrate,
     model_quantities,
 )
-from bogie.studies.continuation import branch_settings, simulated_cycle, start_from_hopf
+from bogie.studies.continuation import (
+    ContinuationOptions,
+    branch_settings,
+    simulated_cycle,
+    start_from_hopf,
+)
 from bogie.studies.options import ParamsSpec
 
 REFERENCE = presets.get("reference")
@@ -180,9 +185,11 @@ def test_the_symmetry_margin_is_read_on_the_stable_symmetric_cycles_from_c_to_be
     """Against the continuation study's records of the branch from A: at D a half-period
     multiplier is -1 (a margin of 0); the margin is the smallest between C and 1 % below D."""
     found = model_quantities(REFERENCE, ["symmetry_margin", "branch_point_speed"])
-    settings = branch_settings(40.0, 140.0)
+    options = ContinuationOptions()
+    settings = branch_settings(options)
+    start = start_from_hopf(REFERENCE, options, settings=settings)
     between, d = [], None
-    for record in tree_records(REFERENCE, start_from_hopf(REFERENCE, settings=settings), settings):
+    for record in tree_records(REFERENCE, start, settings, switch=options.switch):
         label = (record.get("special") or {}).get("label")
         if label == "D":
             d = record
@@ -218,7 +225,7 @@ def test_the_base_frequency_is_the_cycle_corrected_at_its_speed() -> None:
     """Against the stable cycle that a simulation settles on at that speed (between C, D)."""
     found = model_quantities(REFERENCE, [Target("base_frequency", 3.1, speed=90.0)])
     assert set(found) == {"base_frequency@90"}
-    _, period = simulated_cycle(REFERENCE, 90.0, transient=60.0, tol=1e-7)
+    _, period = simulated_cycle(REFERENCE, 90.0, state(yw1=0.012), transient=60.0, tol=1e-7)
     assert 1 / found["base_frequency@90"] == pytest.approx(period, rel=1e-8)
 
 

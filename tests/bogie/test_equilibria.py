@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 import bogie
 from bogie.dynamics.equilibria import find_equilibrium, follow_equilibrium, locate_hopf
 from bogie.errors import ConvergenceError, InputError
-from bogie.studies.stationary import hopf_point, stationary_branch
+from bogie.studies.stationary import StationaryOptions, hopf_point, stationary_branch
 from tests.bogie.systems import HOPF_NORMAL_FORM, LORENZ
 
 REFERENCE = bogie.presets.get("reference")
@@ -52,7 +53,7 @@ def test_lorenz_hopf_point_is_the_known_subcritical_one() -> None:
 
 
 def test_bogie_hopf_point_agrees_with_a_direct_eigenvalue_computation() -> None:
-    hopf = hopf_point(REFERENCE)
+    hopf = hopf_point(REFERENCE, StationaryOptions())
     # Directly: the eigenvalues of the Jacobian at 0 on both sides of the located speed.
     below = np.linalg.eigvals(bogie.jacobian(np.zeros(14), hopf.value - 1e-6, REFERENCE))
     above = np.linalg.eigvals(bogie.jacobian(np.zeros(14), hopf.value + 1e-6, REFERENCE))
@@ -81,9 +82,10 @@ def test_stationary_branch_streams_and_stops() -> None:
 
 def test_no_crossing_and_bad_input() -> None:
     with pytest.raises(ConvergenceError, match="crosses"):
-        hopf_point(REFERENCE, 10.0, 50.0)
-    with pytest.raises(InputError):
-        hopf_point(REFERENCE, 0.0, 50.0)
+        hopf_point(REFERENCE, StationaryOptions(v_min=10.0, v_max=50.0))
+    for v_min in (0.0, 0.5):  # below the studies' speed floor, 1 m/s
+        with pytest.raises(ValidationError, match="v_min"):
+            StationaryOptions(v_min=v_min, v_max=50.0)
     with pytest.raises(InputError):
         locate_hopf(HOPF_NORMAL_FORM, [0.0, 1.0, -1.0], 0, 1.0, -1.0, [0.0, 0.0])
 
@@ -100,7 +102,7 @@ def test_bogie_hopf_point_is_supercritical_with_a_step_independent_coefficient()
     from bogie.dynamics.equilibria import first_lyapunov_coefficient
     from bogie.studies.stationary import hopf_type
 
-    hopf = hopf_point(REFERENCE)
+    hopf = hopf_point(REFERENCE, StationaryOptions())
     found = hopf_type(REFERENCE, hopf)
     assert found.kind == "supercritical" and found.l1 is not None and found.l1 < 0
     assert found.cycle_slope > 0  # the small cycles lie above the Hopf point, as l1 says
@@ -118,7 +120,7 @@ def test_without_spin_preload_the_hopf_point_is_the_linear_one_and_subcritical()
     from bogie.studies.stationary import hopf_type
 
     params = REFERENCE.replace(spin_preload=False)
-    hopf = hopf_point(params)
+    hopf = hopf_point(params, StationaryOptions())
     assert hopf.value == pytest.approx(92.635, abs=1e-3)
     assert hopf.frequency == pytest.approx(18.916, abs=1e-3)
     found = hopf_type(params, hopf)

@@ -8,11 +8,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bogie import presets
+from bogie import presets, state
 from bogie.dynamics.events import GRAZING
 from bogie.dynamics.integration import Section, integrate
 from bogie.model.system import BOGIE, STATE_INDEX
-from bogie.studies.continuation import branch_settings, periodic_branch_from_speed, simulated_cycle
+from bogie.studies.continuation import (
+    ContinuationOptions,
+    branch_settings,
+    periodic_branch_from_speed,
+    simulated_cycle,
+)
 
 GAO2012 = presets.get("gao2012-v1")
 _YW1_TURNS = Section.zero_of(BOGIE.dimension, STATE_INDEX["dyw1"])
@@ -31,12 +36,11 @@ def _second_strike_penetration(V: float, x0: np.ndarray, period: float) -> float
 
 @pytest.mark.slow
 def test_the_leading_wheelsets_second_strike_grazes_near_84_6_m_s() -> None:
-    settings = branch_settings(84.0, 90.0, max_points=60)
-    points = list(
-        periodic_branch_from_speed(
-            GAO2012, 86.0, toward="down", v_min=84.0, v_max=90.0, settings=settings
-        )
+    options = ContinuationOptions(
+        v_min=84.0, v_max=90.0, max_points=60, from_speed=86.0, toward="down"
     )
+    settings = branch_settings(options)
+    points = list(periodic_branch_from_speed(GAO2012, options, settings=settings))
     grazing = [q for q in points if q.special is not None and q.special.kind == GRAZING]
     assert len(grazing) == 1
     g = grazing[0]
@@ -69,7 +73,7 @@ def test_the_leading_wheelsets_second_strike_grazes_near_84_6_m_s() -> None:
     below, above = 84.59, 84.75
     penetration = []
     for V in (below, above):
-        x0, period = simulated_cycle(GAO2012, V, transient=60.0)
+        x0, period = simulated_cycle(GAO2012, V, state(yw1=0.012), transient=60.0)
         penetration.append(_second_strike_penetration(V, x0, period))
     assert penetration[0] > 0 > penetration[1]
     zero = below + penetration[0] / (penetration[0] - penetration[1]) * (above - below)

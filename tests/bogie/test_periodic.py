@@ -102,12 +102,12 @@ def test_settings_are_validated() -> None:
 
 @pytest.mark.slow
 def test_bogie_branch_from_hopf_folds_at_the_nonlinear_critical_speed() -> None:
-    from bogie.studies.continuation import branch_settings, periodic_branch_from_hopf
+    from bogie.studies.continuation import ContinuationOptions, periodic_branch_from_hopf
 
     params = bogie.presets.get("reference")
     points = []
     after_fold = 0
-    for point in periodic_branch_from_hopf(params, settings=branch_settings(40.0, 140.0, 200)):
+    for point in periodic_branch_from_hopf(params, ContinuationOptions(max_points=200)):
         points.append(point)
         folds = [p for p in points if p.special and p.special.kind == FOLD and p.value < 80.0]
         after_fold += bool(folds)

@@ -8,9 +8,8 @@ import io
 from collections.abc import Iterator, Sequence
 from typing import Any
 
-from bogie.studies.continuation import ContinuationOptions
+from bogie.studies.continuation import ContinuationOptions, branch_settings, branch_start
 from bogie.studies.declarations.stationary import ORBITS, document, hopf_lines, stationary_part
-from bogie.studies.options import initial_state
 from bogie.studies.registry import (
     CYCLE_POINT_CPU,
     HOPF_CPU,
@@ -24,30 +23,13 @@ from bogie.studies.registry import (
 
 def records(options: ContinuationOptions) -> Iterator[Record]:
     from bogie.studies.branches import tree_records
-    from bogie.studies.continuation import branch_settings, start_from_hopf, start_from_speed
     from bogie.studies.stationary import hopf_point
 
     params = options.params.build()
-    hopf = hopf_point(params, options.v_min, options.v_max)
+    hopf = hopf_point(params, options)
     yield from stationary_part(options, hopf)
-    settings = branch_settings(options.v_min, options.v_max, options.max_points)
-    if options.from_speed is not None:
-        start = start_from_speed(
-            params,
-            options.from_speed,
-            initial_state(options.disturbance),
-            toward=options.toward,
-            settings=settings,
-        )
-    else:
-        start = start_from_hopf(
-            params,
-            v_min=options.v_min,
-            v_max=options.v_max,
-            amplitude=options.amplitude,
-            hopf=hopf,
-            settings=settings,
-        )
+    settings = branch_settings(options)
+    start = branch_start(params, options, hopf=hopf, settings=settings)
     yield from tree_records(params, start, settings, switch=options.switch)
 
 

@@ -23,8 +23,8 @@ def stationary_part(options: Any, hopf: Any = None) -> Iterator[Record]:
     from bogie.studies.stationary import hopf_point, hopf_record, stationary_records
 
     params = options.params.build()
-    yield hopf_record(params, hopf or hopf_point(params, options.v_min, options.v_max))
-    yield from stationary_records(params, options.v_min, options.v_max, options.locus_step)
+    yield hopf_record(params, hopf or hopf_point(params, options))
+    yield from stationary_records(params, options)
 
 
 def document(options: Any, records: Sequence[Record]) -> Record:
