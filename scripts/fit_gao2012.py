@@ -30,7 +30,7 @@ from bogie.dynamics.executors import ProcessExecutor, SerialExecutor
 from bogie.errors import InputError
 from bogie.model import presets
 from bogie.model.params import PARAMETER_NAMES
-from bogie.studies.calibrate import Calibration, Request
+from bogie.studies.calibrate import Calibration, CalibrationOptions, calibrate, request_record
 
 ROOT = Path(__file__).resolve().parent.parent
 REQUEST = ROOT / "calibrations" / "gao2012.json"
@@ -100,14 +100,14 @@ FORMS: dict[str, dict[str, Any]] = {
 }
 
 
-def fit(form: str, workers: int) -> tuple[Request, Calibration, float]:
+def fit(form: str, workers: int) -> tuple[CalibrationOptions, Calibration, float]:
     """The calibration of one form, resumed from (and stored in) its cache file."""
     data = json.loads(REQUEST.read_text(encoding="utf-8"))
     data["params"]["overrides"].update(FORMS[form]["overrides"])
     data.update({k: v for k, v in FORMS[form].items() if k != "overrides"})
-    request = Request.from_dict(data)
+    request = CalibrationOptions.model_validate(data)
     log = CACHE / f"gao2012-{form}.jsonl"
-    header = {"type": "request", "request": request.as_dict()}
+    header = {"type": "request", "request": request_record(request)}
     stored: list[dict[str, Any]] = []
     earlier = 0.0  # seconds spent by the runs that made the stored evaluations
     if log.exists():
@@ -122,7 +122,7 @@ def fit(form: str, workers: int) -> tuple[Request, Calibration, float]:
         if not stored:
             out.write(json.dumps(header) + "\n")
         try:
-            for item in request.run(executor, resume=stored):
+            for item in calibrate(request, executor=executor, resume=stored):
                 if isinstance(item, Calibration):
                     return request, item, earlier + time.perf_counter() - started
                 if not item.stored:
@@ -141,7 +141,7 @@ def fit(form: str, workers: int) -> tuple[Request, Calibration, float]:
 
 
 def preset_document(
-    request: Request,
+    request: CalibrationOptions,
     result: Calibration,
     form: str,
     costs: dict[str, Any],
@@ -193,7 +193,7 @@ def preset_document(
         "notes": notes,
         "fit": {
             "command": COMMAND,
-            "request": request.as_dict(),
+            "request": request_record(request),
             "form": form,
             "forms": costs,
             "converged": summary["converged"],

@@ -36,7 +36,7 @@ from bogie.studies.analyze import AnalyzeOptions, analyze
 from bogie.studies.branches import continuation_document, tree_records
 from bogie.studies.calibrate import (
     QUANTITIES,
-    Request,
+    CalibrationOptions,
     Target,
     model_quantities,
     motion_quantities,
@@ -99,8 +99,8 @@ def cached(name: str, compute: Callable[[], Any]) -> Any:
 def published_targets() -> list[Target]:
     """Section 9's values, as the calibration of gao2012 asks for them (without its
     symmetry margin: a plausibility constraint of the fit, not a published value)."""
-    request = Request.from_dict(json.loads(REQUEST.read_text(encoding="utf-8")))
-    return [t for t in request.targets if t.quantity != "symmetry_margin"]
+    request = CalibrationOptions.model_validate(json.loads(REQUEST.read_text(encoding="utf-8")))
+    return [t.build() for t in request.targets if t.quantity != "symmetry_margin"]
 
 
 def tolerance(target: Target) -> float | None:

@@ -284,14 +284,14 @@ def test_continue_from_hopf_writes_the_branch(
 def test_calibrate_fits_as_python_does_and_resumes_from_its_log(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from bogie.studies.calibrate import Request
+    from bogie.studies.calibrate import CalibrationOptions, calibrate
 
     spec = {
         "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
         "targets": [{"quantity": "hopf_speed", "value": 82.6, "weight": 10}],
     }
     (tmp_path / "calib.json").write_text(json.dumps(spec))
-    python = [item.as_dict() for item in Request.from_dict(spec).run()]
+    python = [item.as_dict() for item in calibrate(CalibrationOptions.model_validate(spec))]
     out, log = tmp_path / "cal.json", tmp_path / "cal.jsonl"
     command = [
         "calibrate",

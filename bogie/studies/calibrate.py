@@ -20,6 +20,16 @@ resumes from its stored evaluations), and the result (:class:`Calibration`) says
 the computed value and relative error; per unknown, the fitted value and whether it sits on a
 bound; the sensitivities ``d ln(quantity) / d ln(parameter)`` at the answer, their singular
 values, and the parameter combinations the targets do not identify.
+
+A calibration is asked by :class:`CalibrationOptions`, the JSON object of ``bogie calibrate
+--spec`` and the body of the service's calibration job (there with ``"kind":
+"calibration"``)::
+
+    {"params": {"preset": "reference", "overrides": {"spin_preload": false}},
+     "unknowns": [{"name": "lt", "low": 1.0, "high": 1.5}],
+     "targets": [{"quantity": "fold_speed", "value": 74.811, "weight": 200}],
+     "prior": 0.0, "v_min": 40.0, "v_max": 140.0, "max_evaluations": 200,
+     "tolerance": 1e-10}
 """
 
 from __future__ import annotations
@@ -28,13 +38,13 @@ import itertools
 import json
 import math
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from functools import cached_property
 from typing import Annotated, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from bogie.dynamics.branching import pitchfork_curvature, switch_at
 from bogie.dynamics.events import NEIMARK_SACKER, PERIOD_DOUBLING, SYMMETRY_BREAKING
@@ -80,12 +90,11 @@ from bogie.studies.motion_targets import (
 from bogie.studies.motion_targets import protocol as motion_protocol
 from bogie.studies.options import (
     Flags,
-    ParamsSpec,
     Speed,
     Strict,
     StudyOptions,
+    above_v_min,
     core_rule,
-    error_text,
 )
 from bogie.studies.simulate import SECTIONS
 from bogie.studies.stationary import StationaryOptions, hopf_point, hopf_type
@@ -373,11 +382,203 @@ class UnreachableError(ConvergenceError):
         return type(self), (self.quantity, self.reason)
 
 
+QuantityName = Literal[tuple(QUANTITIES)]  # type: ignore[valid-type]
+
+
+def parse_unknown(text: str) -> dict[str, Any]:
+    """``name=low:high[:scale]`` as a calibration unknown (the request's form)."""
+    name, _, bounds = text.partition("=")
+    parts = bounds.split(":")
+    try:
+        if len(parts) not in (2, 3):
+            raise ValueError
+        entry: dict[str, Any] = {
+            "name": name.strip(),
+            "low": float(parts[0]),
+            "high": float(parts[1]),
+        }
+    except ValueError:
+        raise InputError(
+            f"an unknown is name=low:high[:log|linear], e.g. kpy=1e6:1e7; got {text!r}"
+        ) from None
+    if len(parts) == 3:
+        entry["scale"] = parts[2].strip()
+    return entry
+
+
+def parse_target(text: str) -> dict[str, Any]:
+    """``quantity[@speed]=value[:weight]`` as a calibration target (the request's form)."""
+    quantity, _, rest = text.partition("=")
+    quantity, _, speed = quantity.strip().partition("@")
+    value, _, weight = rest.partition(":")
+    entry: dict[str, Any] = {"quantity": quantity}
+    try:
+        named = QUANTITIES.get(quantity) is not None and QUANTITIES[quantity].unit == "-"
+        entry["value"] = value.strip() if named else float(value)
+        if weight:
+            entry["weight"] = float(weight)
+        if speed:
+            entry["speed"] = float(speed)
+    except ValueError:
+        raise InputError(
+            "a target is quantity[@speed]=value[:weight], e.g. fold_speed=74.8, "
+            f"base_frequency@125=3.896:100 or hopf_type=subcritical; got {text!r}"
+        ) from None
+    return entry
+
+
+class UnknownSpec(Strict):
+    """A parameter to fit, within bounds (units of docs/model.md); ``scale``: log, linear or auto
+    (log where the bounds span a decade). Checked by the core (bogie.studies.calibrate)."""
+
+    name: str
+    low: float
+    high: float
+    scale: Literal["auto", "log", "linear"] = "auto"
+
+    @model_validator(mode="after")
+    def _core_rules(self) -> UnknownSpec:
+        self.build()
+        return self
+
+    def build(self) -> Unknown:
+        """The core's unknown (its rules an error of this model)."""
+        return core_rule(Unknown, **self.model_dump())
+
+
+class TargetSpec(Strict):
+    """A bifurcation value or a property of the motion to reproduce
+    (bogie.studies.calibrate.QUANTITIES; hopf_type, branch_point_kind and attractor take a
+    name), its weight; for base_frequency, attractor and lyapunov the speed where it is
+    measured, for hysteresis_end the speed its down path starts at [m/s]; for the motion
+    quantities how they are computed (protocol: bogie.studies.motion_targets)."""
+
+    quantity: QuantityName  # type: ignore[valid-type]
+    value: float | str
+    weight: float = Field(1.0, gt=0, le=1e9)
+    speed: Speed | None = None
+    protocol: dict[str, Any] | None = Field(
+        None,
+        description="attractor: start (the path's first speed [m/s]), dv, transient, record, "
+        "disturbance; hysteresis_end: dv, width, transient, record, disturbance; lyapunov: "
+        "exponent, starts (two or more initial states), transient, duration, interval",
+    )
+
+    @model_validator(mode="after")
+    def _core_rules(self) -> TargetSpec:
+        self.build()
+        return self
+
+    def build(self) -> Target:
+        """The core's target (its rules an error of this model)."""
+        return core_rule(Target, **self.model_dump(exclude_none=True))
+
+
+class SearchSpec(Strict):
+    """A global stage (bogie.dynamics.fitting.global_search): differential evolution over the
+    scaled unknowns, the least squares then from its best candidate."""
+
+    population: int = Field(40, ge=5, le=10_000, description="candidates a generation")
+    generations: int = Field(10, ge=0, le=1_000, description="generations after the first")
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="the random seed (a rerun: the same)")
+    stage: float | None = Field(
+        None,
+        gt=0,
+        description="compute the motion targets only where the other targets cost at most this",
+    )
+
+    @property
+    def evaluations(self) -> int:
+        return self.population * (self.generations + 1)
+
+
+class CalibrationOptions(StudyOptions):
+    """Fit unknown parameters, within bounds, so that the model reproduces given bifurcation
+    values in the weighted least-squares sense (scipy's trust-region reflective method; the
+    Jacobian's columns in parallel on the workers)."""
+
+    unknowns: Annotated[
+        list[UnknownSpec],
+        Flags(
+            aliases=("--unknown",),
+            parse=parse_unknown,
+            repeat=True,
+            metavar="NAME=LOW:HIGH[:SCALE]",
+        ),
+    ] = Field(
+        min_length=1,
+        max_length=40,
+        description="parameters to fit, their bounds and scale "
+        "(log, linear; default: log where the bounds span a decade); repeat for several",
+        json_schema_extra={"example": [{"name": "kpy", "low": 1e6, "high": 1e7}]},
+    )
+    targets: Annotated[
+        list[TargetSpec],
+        Flags(
+            aliases=("--target",),
+            parse=parse_target,
+            repeat=True,
+            metavar="QUANTITY[@SPEED]=VALUE[:WEIGHT]",
+        ),
+    ] = Field(
+        min_length=1,
+        max_length=40,
+        description="values to reproduce: e.g. "
+        "fold_speed=74.811:200, base_frequency@125=3.896, hopf_type=subcritical; repeat",
+        json_schema_extra={"example": [{"quantity": "hopf_speed", "value": 82.6}]},
+    )
+    prior: float = Field(0.0, ge=0, le=1e6, description="weight of the pull toward the base")
+    v_min: Speed = Field(40.0, description="lowest speed [m/s]")
+    v_max: Speed = Field(140.0, description="highest speed [m/s]")
+    max_evaluations: int = Field(200, ge=2, le=10_000, description="the optimiser's budget")
+    tolerance: float = Field(1e-10, gt=0, lt=1, description="the optimiser's ftol, xtol, gtol")
+    search: SearchSpec | None = Field(
+        None,
+        description="a global stage before the least squares: differential evolution "
+        "(population, generations, seed; stage: the other targets' cost above which a "
+        "candidate's motion targets are not computed)",
+    )
+
+    @field_validator("v_max")
+    @classmethod
+    def _range(cls, v_max: float, info: ValidationInfo) -> float:
+        return above_v_min(v_max, info)
+
+    @model_validator(mode="after")
+    def _core_rules(self) -> CalibrationOptions:
+        core_rule(validate, self)
+        return self
+
+
+CalibrationOptions.__doc__ = (
+    (CalibrationOptions.__doc__ or "")
+    + " Quantities: "
+    + "; ".join(f"{n} [{q.unit}]: {q.meaning}" for n, q in QUANTITIES.items())
+)
+
+
+def request_record(options: CalibrationOptions) -> dict[str, Any]:
+    """The request as a calibration document records it (``request``): the options' fields,
+    a target's protocol only where given, no search where there is none."""
+    data = options.model_dump(mode="json")
+    data["targets"] = [
+        {k: v for k, v in target.items() if k != "protocol" or v is not None}
+        for target in data["targets"]
+    ]
+    if data["search"] is None:
+        del data["search"]
+    return data
+
+
+# The speeds searched where a caller names none: a calibration's.
+_SPEEDS = CalibrationOptions.model_fields
+
+
 def model_quantities(
     params: BogieParams,
     targets: Sequence[str | Target],
-    v_min: float = 40.0,
-    v_max: float = 140.0,
+    v_min: float = _SPEEDS["v_min"].default,
+    v_max: float = _SPEEDS["v_max"].default,
 ) -> dict[str, Any]:
     """The bifurcation values of the model with ``params`` that ``targets`` ask for (quantity
     names, or :class:`Target` for base frequencies), keyed by :attr:`Target.key`, searching
@@ -414,7 +615,7 @@ def model_quantities(
 
 
 def motion_quantities(
-    params: BogieParams, targets: Sequence[Target], v_min: float = 40.0
+    params: BogieParams, targets: Sequence[Target], v_min: float = _SPEEDS["v_min"].default
 ) -> dict[str, Any]:
     """The motion targets' quantities of the model with ``params`` (see
     :mod:`bogie.studies.motion_targets`), keyed by :attr:`Target.key`: an attractor's class,
@@ -795,339 +996,12 @@ class Calibration:
         }
 
 
-@dataclass(frozen=True)
-class Search:
-    """A global stage before the least squares (:func:`bogie.dynamics.fitting.global_search`,
-    differential evolution over the scaled unknowns): ``population`` candidates a generation
-    (the start among the first), ``generations`` after the first, the random ``seed``; the
-    least squares then starts from the best candidate. ``stage``: a candidate's motion
-    targets are computed only where its other targets cost at most this (their squared
-    residuals summed; None: always), so that a search spends its time near them."""
-
-    population: int = 40
-    generations: int = 10
-    seed: int = 0
-    stage: float | None = None
-
-    def __post_init__(self) -> None:
-        for name, low, high in (
-            ("population", 5, 10_000),
-            ("generations", 0, 1_000),
-            ("seed", 0, 2**32 - 1),
-        ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-                raise InputError(
-                    f"search.{name} must be an integer in [{low}, {high}]; got {value!r}"
-                )
-        if self.stage is not None and not (is_number(self.stage) and self.stage > 0):
-            raise InputError(f"search.stage must be finite and > 0 (or null); got {self.stage!r}")
-
-    @property
-    def evaluations(self) -> int:
-        return self.population * (self.generations + 1)
-
-
-@dataclass(frozen=True)
-class Request:
-    """A whole calibration as data: the JSON object of ``bogie calibrate --spec`` and the body
-    of the service's calibration job (there with ``"kind": "calibration"``)::
-
-        {"params": {"preset": "reference", "overrides": {"spin_preload": false}},
-         "unknowns": [{"name": "lt", "low": 1.0, "high": 1.5}],
-         "targets": [{"quantity": "fold_speed", "value": 74.811, "weight": 200}],
-         "prior": 0.0, "v_min": 40.0, "v_max": 140.0, "max_evaluations": 200,
-         "tolerance": 1e-10}
-
-    ``params`` is the bogie as every study takes it (:class:`ParamsSpec`: a preset, or its
-    values in full, and overrides), read and checked by ParamsSpec's rules.
-    """
-
-    unknowns: tuple[Unknown, ...]
-    targets: tuple[Target, ...]
-    params: ParamsSpec = field(default_factory=ParamsSpec)
-    prior: float = 0.0
-    v_min: float = 40.0
-    v_max: float = 140.0
-    max_evaluations: int = 200
-    tolerance: float = 1e-10
-    search: Search | None = None
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> Request:
-        """Parse and validate; raises :class:`InputError` naming what is wrong."""
-        if not isinstance(data, Mapping):
-            raise InputError("a calibration request is a JSON object")
-        allowed = {f.name for f in fields(cls)} | {"kind"}
-        extra = sorted(set(data) - allowed)
-        if extra:
-            raise InputError(
-                f"unknown keys {extra} in the calibration request; known: "
-                f"{', '.join(sorted(allowed - {'kind'}))}"
-            )
-        numbers = ("prior", "v_min", "v_max", "max_evaluations", "tolerance")
-        settings = {k: data[k] for k in numbers if k in data}
-        for key, value in settings.items():
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise InputError(f"{key} must be a number; got {value!r}")
-        search = data.get("search")
-        request = cls(
-            unknowns=tuple(_entry(Unknown, "unknowns", u) for u in _listed(data, "unknowns")),
-            targets=tuple(_entry(Target, "targets", t) for t in _listed(data, "targets")),
-            params=_read_params(data.get("params", {})),
-            search=None if search is None else _entry(Search, "search", search),
-            **settings,
-        )
-        validate(
-            request.params.build(),
-            request.unknowns,
-            request.targets,
-            request.prior,
-            request.v_min,
-            request.v_max,
-        )
-        if not 0 < request.v_min < request.v_max:
-            raise InputError(f"need 0 < v_min < v_max; got {request.v_min}, {request.v_max}")
-        if not 0 < request.tolerance < 1:
-            raise InputError(f"tolerance must be in (0, 1); got {request.tolerance}")
-        if not 2 <= request.max_evaluations <= 10_000:
-            raise InputError(
-                f"max_evaluations must be in [2, 10000]; got {request.max_evaluations}"
-            )
-        return request
-
-    def as_dict(self) -> dict[str, Any]:
-        return {
-            "params": self.params.model_dump(mode="json"),
-            "unknowns": [asdict(u) for u in self.unknowns],
-            "targets": [t.as_dict() for t in self.targets],
-            "prior": self.prior,
-            "v_min": self.v_min,
-            "v_max": self.v_max,
-            "max_evaluations": self.max_evaluations,
-            "tolerance": self.tolerance,
-            **({} if self.search is None else {"search": asdict(self.search)}),
-        }
-
-    def run(
-        self, executor: Executor | None = None, resume: Sequence[Mapping[str, Any]] = ()
-    ) -> Iterator[Evaluation | Calibration]:
-        """:func:`calibrate` with this request."""
-        return calibrate(
-            self.params.build(),
-            self.unknowns,
-            self.targets,
-            v_min=self.v_min,
-            v_max=self.v_max,
-            prior=self.prior,
-            executor=executor,
-            max_evaluations=self.max_evaluations,
-            tolerance=self.tolerance,
-            search=self.search,
-            resume=resume,
-        )
-
-
-def _read_params(params: Any) -> ParamsSpec:
-    """A request's ``params`` as every study reads them (ParamsSpec); InputError naming
-    what is wrong as the study options do (``params.overrides.mw: ...``)."""
-    try:
-        return ParamsSpec.model_validate(params)
-    except ValidationError as exc:
-        said = []
-        for error in exc.errors():
-            where = ".".join(["params", *map(str, error["loc"])])
-            said.append(f"{where}: {error_text(error)}")
-        raise InputError("; ".join(said)) from None
-
-
-def _listed(data: Mapping[str, Any], key: str) -> list[Any]:
-    items = data.get(key)
-    if not isinstance(items, list) or not items:
-        raise InputError(f"{key} must be a non-empty list")
-    return items
-
-
-def _entry(kind: type[Any], key: str, item: Any) -> Any:
-    if not isinstance(item, Mapping):
-        raise InputError(f"each of {key} is a JSON object; got {item!r}")
-    names = {f.name for f in fields(kind)}
-    extra = sorted(set(item) - names)
-    if extra:
-        raise InputError(f"unknown keys {extra} in {key}; known: {', '.join(sorted(names))}")
-    try:
-        return kind(**item)
-    except TypeError as exc:  # a missing key
-        raise InputError(f"{key}: {exc}") from None
-
-
-QuantityName = Literal[tuple(QUANTITIES)]  # type: ignore[valid-type]
-
-
-def parse_unknown(text: str) -> dict[str, Any]:
-    """``name=low:high[:scale]`` as a calibration unknown (the request's form)."""
-    name, _, bounds = text.partition("=")
-    parts = bounds.split(":")
-    try:
-        if len(parts) not in (2, 3):
-            raise ValueError
-        entry: dict[str, Any] = {
-            "name": name.strip(),
-            "low": float(parts[0]),
-            "high": float(parts[1]),
-        }
-    except ValueError:
-        raise InputError(
-            f"an unknown is name=low:high[:log|linear], e.g. kpy=1e6:1e7; got {text!r}"
-        ) from None
-    if len(parts) == 3:
-        entry["scale"] = parts[2].strip()
-    return entry
-
-
-def parse_target(text: str) -> dict[str, Any]:
-    """``quantity[@speed]=value[:weight]`` as a calibration target (the request's form)."""
-    quantity, _, rest = text.partition("=")
-    quantity, _, speed = quantity.strip().partition("@")
-    value, _, weight = rest.partition(":")
-    entry: dict[str, Any] = {"quantity": quantity}
-    try:
-        named = QUANTITIES.get(quantity) is not None and QUANTITIES[quantity].unit == "-"
-        entry["value"] = value.strip() if named else float(value)
-        if weight:
-            entry["weight"] = float(weight)
-        if speed:
-            entry["speed"] = float(speed)
-    except ValueError:
-        raise InputError(
-            "a target is quantity[@speed]=value[:weight], e.g. fold_speed=74.8, "
-            f"base_frequency@125=3.896:100 or hopf_type=subcritical; got {text!r}"
-        ) from None
-    return entry
-
-
-class UnknownSpec(Strict):
-    """A parameter to fit, within bounds (units of docs/model.md); ``scale``: log, linear or auto
-    (log where the bounds span a decade). Checked by the core (bogie.studies.calibrate)."""
-
-    name: str
-    low: float
-    high: float
-    scale: Literal["auto", "log", "linear"] = "auto"
-
-    @model_validator(mode="after")
-    def _core_rules(self) -> UnknownSpec:
-        core_rule(Unknown, **self.model_dump())
-        return self
-
-
-class TargetSpec(Strict):
-    """A bifurcation value or a property of the motion to reproduce
-    (bogie.studies.calibrate.QUANTITIES; hopf_type, branch_point_kind and attractor take a
-    name), its weight; for base_frequency, attractor and lyapunov the speed where it is
-    measured, for hysteresis_end the speed its down path starts at [m/s]; for the motion
-    quantities how they are computed (protocol: bogie.studies.motion_targets)."""
-
-    quantity: QuantityName  # type: ignore[valid-type]
-    value: float | str
-    weight: float = Field(1.0, gt=0, le=1e9)
-    speed: Speed | None = None
-    protocol: dict[str, Any] | None = Field(
-        None,
-        description="attractor: start (the path's first speed [m/s]), dv, transient, record, "
-        "disturbance; hysteresis_end: dv, width, transient, record, disturbance; lyapunov: "
-        "exponent, starts (two or more initial states), transient, duration, interval",
-    )
-
-    @model_validator(mode="after")
-    def _core_rules(self) -> TargetSpec:
-        core_rule(Target, **self.model_dump(exclude_none=True))
-        return self
-
-
-class SearchSpec(Strict):
-    """A global stage (bogie.studies.calibrate.Search): differential evolution over the
-    scaled unknowns, the least squares then from its best candidate."""
-
-    population: int = Field(40, ge=5, le=10_000, description="candidates a generation")
-    generations: int = Field(10, ge=0, le=1_000, description="generations after the first")
-    seed: int = Field(0, ge=0, le=2**32 - 1, description="the random seed (a rerun: the same)")
-    stage: float | None = Field(
-        None,
-        gt=0,
-        description="compute the motion targets only where the other targets cost at most this",
-    )
-
-
-class CalibrationOptions(StudyOptions):
-    """Fit unknown parameters, within bounds, so that the model reproduces given bifurcation
-    values in the weighted least-squares sense (scipy's trust-region reflective method; the
-    Jacobian's columns in parallel on the workers)."""
-
-    unknowns: Annotated[
-        list[UnknownSpec],
-        Flags(
-            aliases=("--unknown",),
-            parse=parse_unknown,
-            repeat=True,
-            metavar="NAME=LOW:HIGH[:SCALE]",
-        ),
-    ] = Field(
-        min_length=1,
-        max_length=40,
-        description="parameters to fit, their bounds and scale "
-        "(log, linear; default: log where the bounds span a decade); repeat for several",
-        json_schema_extra={"example": [{"name": "kpy", "low": 1e6, "high": 1e7}]},
-    )
-    targets: Annotated[
-        list[TargetSpec],
-        Flags(
-            aliases=("--target",),
-            parse=parse_target,
-            repeat=True,
-            metavar="QUANTITY[@SPEED]=VALUE[:WEIGHT]",
-        ),
-    ] = Field(
-        min_length=1,
-        max_length=40,
-        description="values to reproduce: e.g. "
-        "fold_speed=74.811:200, base_frequency@125=3.896, hopf_type=subcritical; repeat",
-        json_schema_extra={"example": [{"quantity": "hopf_speed", "value": 82.6}]},
-    )
-    prior: float = Field(0.0, ge=0, le=1e6, description="weight of the pull toward the base")
-    v_min: Speed = Field(40.0, description="lowest speed [m/s]")
-    v_max: Speed = Field(140.0, description="highest speed [m/s]")
-    max_evaluations: int = Field(200, ge=2, le=10_000, description="the optimiser's budget")
-    tolerance: float = Field(1e-10, gt=0, lt=1, description="the optimiser's ftol, xtol, gtol")
-    search: SearchSpec | None = Field(
-        None,
-        description="a global stage before the least squares: differential evolution "
-        "(population, generations, seed; stage: the other targets' cost above which a "
-        "candidate's motion targets are not computed)",
-    )
-
-    @model_validator(mode="after")
-    def _core_rules(self) -> CalibrationOptions:
-        core_rule(Request.from_dict, self.model_dump(mode="json"))
-        return self
-
-    def request(self) -> Request:
-        return Request.from_dict(self.model_dump(mode="json"))
-
-
-CalibrationOptions.__doc__ = (
-    (CalibrationOptions.__doc__ or "")
-    + " Quantities: "
-    + "; ".join(f"{n} [{q.unit}]: {q.meaning}" for n, q in QUANTITIES.items())
-)
-
-
 def calibration_document(
     request: Mapping[str, Any], records: Sequence[Mapping[str, Any]]
 ) -> dict[str, Any]:
     """The ``bogie.calibration`` document (``bogie calibrate --out``, the service's result):
     the result's fields (:meth:`Calibration.as_dict`) once the fit has ended (``finished``),
-    the request (:meth:`Request.as_dict`) and every evaluation record."""
+    the request (:func:`request_record`) and every evaluation record."""
     result = next((r for r in records if r.get("type") == "calibration"), None)
     head = (
         dict(result)
@@ -1188,15 +1062,13 @@ def _cell(value: Any) -> str:
     return "" if value is None else f"{value:.12g}" if isinstance(value, float) else str(value)
 
 
-def validate(
-    params: BogieParams,
-    unknowns: Sequence[Unknown],
-    targets: Sequence[Target],
-    prior: float,
-    v_min: float = 40.0,
-    v_max: float = 140.0,
-) -> None:
-    """Raise :class:`InputError` naming what is wrong with a calibration request."""
+def validate(options: CalibrationOptions) -> None:
+    """Raise :class:`InputError` naming what is wrong with a calibration request: the rules
+    across its fields and with its bogie (each field's own are the options model's)."""
+    params = options.params.build()
+    unknowns = [u.build() for u in options.unknowns]
+    targets = [t.build() for t in options.targets]
+    v_min, v_max = options.v_min, options.v_max
     for target in (t for t in targets if t.quantity in MOTION_QUANTITIES):
         start = target.motion.start
         for what, speed in (("speed", target.speed), ("protocol.start", start)):
@@ -1205,13 +1077,6 @@ def validate(
                     f"the {what} of the target {target.key}, {speed:g} m/s, is outside the "
                     f"calibration's speeds [{v_min:g}, {v_max:g}]"
                 )
-    if not isinstance(params, BogieParams):
-        raise InputError(f"params must be BogieParams; got {type(params).__name__}")
-    if not unknowns or not targets:
-        raise InputError(
-            f"a calibration needs unknowns and targets; got {len(unknowns)} "
-            f"unknowns and {len(targets)} targets"
-        )
     for what, listed in (
         ("unknowns", [u.name for u in unknowns]),
         ("targets", [t.key for t in targets]),
@@ -1232,8 +1097,6 @@ def validate(
                 raise InputError(
                     f"the bounds of {unknown.name} must lie in its physical range: {exc}"
                 ) from None
-    if not (math.isfinite(prior) and prior >= 0):
-        raise InputError(f"prior must be finite and >= 0; got {prior}")
     if all(t.quantity in _CONSTRAINTS for t in targets):
         raise InputError(
             f"{' and '.join(_CONSTRAINTS)} are constraints: give at least one other target"
@@ -1241,33 +1104,29 @@ def validate(
 
 
 def calibrate(
-    params: BogieParams,
-    unknowns: Sequence[Unknown],
-    targets: Sequence[Target],
+    options: CalibrationOptions,
     *,
-    v_min: float = 40.0,
-    v_max: float = 140.0,
-    prior: float = 0.0,
     executor: Executor | None = None,
-    max_evaluations: int = 200,
-    tolerance: float = 1e-10,
     step: float = 1e-4,
-    search: Search | None = None,
     resume: Sequence[Mapping[str, Any]] = (),
 ) -> Iterator[Evaluation | Calibration]:
-    """Fit the ``unknowns`` (starting from their values in ``params``) so that the model with
-    the other parameters of ``params`` reproduces the ``targets`` in the least-squares sense,
-    searching the speeds ``[v_min, v_max]``. Yields every :class:`Evaluation` as it is made,
-    then the :class:`Calibration`. ``resume``: evaluation records (``as_dict``) of an earlier
-    run of the same request, taken instead of computed again. ``max_evaluations`` bounds the
+    """Fit the options' ``unknowns`` (starting from their values in the options' bogie: the
+    options' rules tie the unknowns' bounds to it) so that the model with its other
+    parameters reproduces the ``targets`` in the least-squares sense, searching the speeds
+    ``[v_min, v_max]``. Yields every :class:`Evaluation` as it is made, then the
+    :class:`Calibration`. ``resume``: evaluation records (``as_dict``) of an earlier run of
+    the same request, taken instead of computed again. ``max_evaluations`` bounds the
     optimiser's; the central differences at the answer come on top (two per unknown).
-    ``search``: a global stage first (:class:`Search`; its evaluations' purpose "search"),
-    the least squares starting from its best candidate.
+    ``search``: a global stage first (:class:`SearchSpec`; its evaluations' purpose
+    "search"), the least squares starting from its best candidate. ``step``: the finite
+    differences' step in the scaled unknowns.
 
-    Raises :class:`InputError` on a bad request, including a target the model cannot reach
-    from the start (before anything is yielded) unless a search comes first: then the start
-    is an evaluation that failed, and the error comes only if every candidate failed too."""
-    problem = _problem(params, unknowns, targets, v_min, v_max, prior)
+    Raises :class:`InputError` where the model cannot be evaluated: a target it cannot reach
+    from the start (before anything is yielded) unless a search comes first; then the start
+    is an evaluation that failed, and the error comes only if every candidate failed too.
+    (A bad request is refused by the options.)"""
+    problem = _problem(options)
+    search, n = options.search, len(problem.unknowns)
     u_base = problem.u_base
     stored = [r for r in resume if r.get("type") == "evaluation"]
     known = {tuple(r["u"]): _trial(r) for r in stored if r["purpose"] != "search"}
@@ -1291,8 +1150,8 @@ def calibrate(
         candidates = global_search(
             (evaluate_staged, (problem, search.stage)),
             u_base,
-            [0.0] * len(unknowns),
-            [1.0] * len(unknowns),
+            [0.0] * n,
+            [1.0] * n,
             executor=executor,
             population=search.population,
             generations=search.generations,
@@ -1314,23 +1173,23 @@ def calibrate(
     fit = least_squares_fit(
         (evaluate, (problem,)),
         u_first,
-        [0.0] * len(unknowns),
-        [1.0] * len(unknowns),
+        [0.0] * n,
+        [1.0] * n,
         executor=executor,
-        max_evaluations=max_evaluations,
+        max_evaluations=options.max_evaluations,
         step=step,
-        tolerance=tolerance,
+        tolerance=options.tolerance,
         failure_residual=failure_residual,
         known=known,
     )
     settings = {
-        "v_min": v_min,
-        "v_max": v_max,
-        "prior": prior,
+        "v_min": options.v_min,
+        "v_max": options.v_max,
+        "prior": options.prior,
         "step": step,
-        "max_evaluations": max_evaluations,
-        "tolerance": tolerance,
-        **({} if search is None else {"search": asdict(search)}),
+        "max_evaluations": options.max_evaluations,
+        "tolerance": options.tolerance,
+        **({} if search is None else {"search": search.model_dump()}),
     }
     for item in fit:
         if isinstance(item, FitResult):
@@ -1342,17 +1201,13 @@ def calibrate(
         index += 1
 
 
-def _problem(
-    params: BogieParams,
-    unknowns: Sequence[Unknown],
-    targets: Sequence[Target],
-    v_min: float,
-    v_max: float,
-    prior: float,
-) -> Problem:
-    validate(params, unknowns, targets, prior, v_min, v_max)
+def _problem(options: CalibrationOptions) -> Problem:
+    params = options.params.build()
+    unknowns = tuple(u.build() for u in options.unknowns)
+    targets = tuple(t.build() for t in options.targets)
     u_base = tuple(u.to_u(getattr(params, u.name)) for u in unknowns)
-    return Problem(params, tuple(unknowns), tuple(targets), v_min, v_max, prior, u_base)
+    v_min, v_max = options.v_min, options.v_max
+    return Problem(params, unknowns, targets, v_min, v_max, options.prior, u_base)
 
 
 def _residual_count(problem: Problem) -> int:

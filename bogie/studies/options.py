@@ -88,6 +88,14 @@ Disturbance = Annotated[
 Components = Annotated[list[StateName], Flags(parse=parse_names, metavar="NAME,...")]
 
 
+def above_v_min(v_max: float, info: ValidationInfo) -> float:
+    """A speed range's rule, for the field validator of its ``v_max``: above ``v_min``."""
+    v_min = info.data.get("v_min")
+    if v_min is not None and v_max <= v_min:
+        raise ValueError(f"v_max must be > v_min = {v_min}")
+    return v_max
+
+
 def initial_state(disturbance: Mapping[str, float]) -> list[float]:
     """The full state vector [m, rad, m/s, rad/s] of a disturbance given by components."""
     return [float(v) for v in state(**{str(k): v for k, v in disturbance.items()})]

@@ -21,7 +21,7 @@ from bogie.dynamics.orbits import OrbitSettings
 from bogie.dynamics.periodic import cycle_from_hopf, start_from_guess
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE
-from bogie.studies.options import Flags, Speed, StudyOptions, core_rule
+from bogie.studies.options import Flags, Speed, StudyOptions, above_v_min, core_rule
 from bogie.studies.sweep import speed_grid
 
 
@@ -38,10 +38,7 @@ class StationaryOptions(StudyOptions):
     @field_validator("v_max")
     @classmethod
     def _range(cls, v_max: float, info: ValidationInfo) -> float:
-        v_min = info.data.get("v_min")
-        if v_min is not None and v_max <= v_min:
-            raise ValueError(f"v_max must be > v_min = {v_min}")
-        return v_max
+        return above_v_min(v_max, info)
 
     @field_validator("locus_step")
     @classmethod

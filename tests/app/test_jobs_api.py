@@ -347,10 +347,12 @@ def test_calibration_job_fits_two_parameters_as_python_does(client: TestClient) 
     """On the pool (two workers): the evaluations stream as they are made, the first one too
     (made as the job runs, not at submission); the answer is Python's (serial), evaluation
     for evaluation."""
-    from bogie.studies.calibrate import Calibration, Request
+    from bogie.studies.calibrate import Calibration, CalibrationOptions, calibrate, request_record
 
-    request = Request.from_dict({k: v for k, v in CALIBRATION.items() if k != "kind"})
-    python = [i.as_dict() for i in request.run()]
+    request = CalibrationOptions.model_validate(
+        {k: v for k, v in CALIBRATION.items() if k != "kind"}
+    )
+    python = [i.as_dict() for i in calibrate(request)]
     assert isinstance(python[-1], dict) and python[-1]["type"] == "calibration"
     assert not isinstance(python[-1], Calibration)
     response = client.post("/api/v1/jobs", json=CALIBRATION)
@@ -364,7 +366,8 @@ def test_calibration_job_fits_two_parameters_as_python_does(client: TestClient) 
     result = client.get(f"/api/v1/jobs/{job['id']}/result").json()
     assert result["format"] == "bogie.calibration" and result["finished"] is True
     assert result["converged"] and result["unknowns"] == python[-1]["unknowns"]
-    assert result["request"] == request.as_dict() and len(result["evaluations"]) == len(records) - 1
+    assert result["request"] == request_record(request)
+    assert len(result["evaluations"]) == len(records) - 1
     assert all(abs(t["relative_error"]) < 1e-9 for t in result["targets"])
     fitted = {u["name"]: u["fitted"] for u in result["unknowns"]}
     assert fitted == {"kpy": pytest.approx(4e6, rel=1e-6), "ksy": pytest.approx(2e5, rel=1e-6)}

@@ -287,6 +287,7 @@ def test_every_study_reads_a_preset_s_values_in_place_of_a_shipped_one() -> None
     """``params.values`` (what the service puts in for a user preset) in the core's studies,
     the calibration's own request too, and back out of its document."""
     from bogie.studies import registry
+    from bogie.studies.calibrate import request_record
 
     params = {"preset": "mine", "values": MINE.model_dump(), "overrides": {"mu": 0.2}}
     calibration = registry.get("calibration").parse(
@@ -296,8 +297,8 @@ def test_every_study_reads_a_preset_s_values_in_place_of_a_shipped_one() -> None
             "targets": [{"quantity": "hopf_speed", "value": 80.0}],
         }
     )
-    assert calibration.request().params.build() == MINE.replace(mu=0.2)
-    assert calibration.request().as_dict()["params"] == params
+    assert calibration.params.build() == MINE.replace(mu=0.2)
+    assert request_record(calibration)["params"] == params
     sweep_options = registry.get("sweep").parse(
         {"params": params, "v_start": 90, "v_end": 91, "dv": 0.5}
     )

@@ -17,6 +17,7 @@ from app.settings import load_settings
 from bogie import presets
 from bogie.dynamics.executors import SerialExecutor
 from bogie.studies import registry
+from bogie.studies.calibrate import calibrate
 from bogie.studies.sweep import record_to_dict, sweep
 from tests.app.conftest import BASE_URL, read_events, submit, wait_for
 
@@ -129,7 +130,7 @@ def test_a_calibration_resumes_from_its_stored_evaluations(tmp_path: Path) -> No
         unknowns=[{"name": "kpy", "low": 1e6, "high": 1e7}],
         targets=[{"quantity": "hopf_speed", "value": 86.0}],
     )
-    full = [finite_json(item.as_dict()) for item in spec.request().run()]
+    full = [finite_json(item.as_dict()) for item in calibrate(spec)]
     assert len(full) > 6 and full[-1]["type"] == "calibration"
     database = tmp_path / "jobs.sqlite"
     job_id = _interrupted(database, "calibration", spec, full[:5])

@@ -5,23 +5,27 @@ what the targets cannot identify, resumes from its stored evaluations, and names
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict
+from typing import Any
 
 import pytest
 from pydantic import ValidationError
 
-from bogie import presets, state
+from bogie import BogieParams, presets, state
 from bogie.errors import InputError
 from bogie.studies import registry
 from bogie.studies.branches import tree_records
 from bogie.studies.calibrate import (
     Calibration,
+    CalibrationOptions,
     Evaluation,
-    Request,
-    Search,
+    SearchSpec,
     Target,
     Unknown,
     calibrate,
     model_quantities,
+    request_record,
 )
 from bogie.studies.continuation import (
     ContinuationOptions,
@@ -35,8 +39,29 @@ REFERENCE = presets.get("reference")
 HOPF = ("hopf_speed", "hopf_frequency")
 
 
-def _run(*args, **kwargs) -> tuple[list[Evaluation], Calibration]:
-    items = list(calibrate(*args, **kwargs))
+def _request(
+    params: BogieParams, unknowns: Sequence[Unknown], targets: Sequence[Target], **settings: Any
+) -> CalibrationOptions:
+    """The calibration of ``params`` (the reference preset with what differs from it) for
+    these unknowns and targets, with these settings."""
+    base = REFERENCE.model_dump()
+    changed = {k: v for k, v in params.model_dump().items() if v != base[k]}
+    return CalibrationOptions(
+        params={"preset": "reference", "overrides": changed},
+        unknowns=[asdict(u) for u in unknowns],
+        targets=[t.as_dict() for t in targets],
+        **settings,
+    )
+
+
+def _run(
+    params: BogieParams,
+    unknowns: Sequence[Unknown],
+    targets: Sequence[Target],
+    resume: Sequence[Mapping[str, Any]] = (),
+    **settings: Any,
+) -> tuple[list[Evaluation], Calibration]:
+    items = list(calibrate(_request(params, unknowns, targets, **settings), resume=resume))
     assert isinstance(items[-1], Calibration)
     assert all(isinstance(i, Evaluation) for i in items[:-1])
     return items[:-1], items[-1]
@@ -138,7 +163,7 @@ def test_the_hopf_type_is_a_one_sided_constraint() -> None:
     assert evaluations[0].residuals == {"hopf_speed": 0.0, "hopf_type": 0.0}
     assert result.targets[1]["met"] and result.targets[1]["relative_error"] is None
     asked = [Target("hopf_speed", found["hopf_speed"]), Target("hopf_type", "subcritical")]
-    first = next(calibrate(REFERENCE, [Unknown("kpy", 1e6, 1e7)], asked))
+    first = next(calibrate(_request(REFERENCE, [Unknown("kpy", 1e6, 1e7)], asked)))
     miss = 1 + found["hopf_cycle_offset"] / found["hopf_speed"] / 1e-5
     assert first.residuals["hopf_type"] == pytest.approx(miss)
 
@@ -203,9 +228,11 @@ def test_the_symmetry_margin_is_read_on_the_stable_symmetric_cycles_from_c_to_be
     assert 0.2 < found["symmetry_margin"] < 0.4  # the reference: 0.284
     first = next(
         calibrate(
-            REFERENCE,
-            [Unknown("kpy", 1e6, 1e7)],
-            [Target("hopf_speed", 85.0), Target("symmetry_margin", 0.5)],
+            _request(
+                REFERENCE,
+                [Unknown("kpy", 1e6, 1e7)],
+                [Target("hopf_speed", 85.0), Target("symmetry_margin", 0.5)],
+            )
         )
     )
     assert first.residuals["symmetry_margin"] == pytest.approx(
@@ -213,9 +240,11 @@ def test_the_symmetry_margin_is_read_on_the_stable_symmetric_cycles_from_c_to_be
     )
     met = next(
         calibrate(
-            REFERENCE,
-            [Unknown("kpy", 1e6, 1e7)],
-            [Target("hopf_speed", 85.0), Target("symmetry_margin", 0.1)],
+            _request(
+                REFERENCE,
+                [Unknown("kpy", 1e6, 1e7)],
+                [Target("hopf_speed", 85.0), Target("symmetry_margin", 0.1)],
+            )
         )
     )
     assert met.residuals["symmetry_margin"] == 0.0
@@ -232,7 +261,7 @@ def test_the_base_frequency_is_the_cycle_corrected_at_its_speed() -> None:
 @pytest.mark.parametrize(
     ("unknowns", "targets", "message"),
     [
-        ([Unknown("kpy", 1e6, 1e7)], [], "needs unknowns and targets"),
+        ([Unknown("kpy", 1e6, 1e7)], [], "targets"),
         (
             [Unknown("kpy", 1e6, 1e7), Unknown("kpy", 1e6, 2e7)],
             [Target("hopf_speed", 80.0)],
@@ -246,9 +275,9 @@ def test_the_base_frequency_is_the_cycle_corrected_at_its_speed() -> None:
         ([Unknown("kpy", 1e6, 1e7)], [Target("hopf_type", "subcritical")], "are constraints"),
     ],
 )
-def test_misuse_is_an_input_error(unknowns: list, targets: list, message: str) -> None:
-    with pytest.raises(InputError, match=message):
-        list(calibrate(REFERENCE, unknowns, targets))
+def test_misuse_is_refused_by_the_options(unknowns: list, targets: list, message: str) -> None:
+    with pytest.raises(ValidationError, match=message):
+        _request(REFERENCE, unknowns, targets)
 
 
 def test_a_target_the_model_cannot_reach_from_the_start_is_named() -> None:
@@ -257,7 +286,9 @@ def test_a_target_the_model_cannot_reach_from_the_start_is_named() -> None:
     with pytest.raises(InputError, match=message + r" in \[40.0, 85.0\]"):
         next(
             calibrate(
-                REFERENCE, [Unknown("kpy", 1e6, 1e7)], [Target("fold_speed", 75.0)], v_max=85.0
+                _request(
+                    REFERENCE, [Unknown("kpy", 1e6, 1e7)], [Target("fold_speed", 75.0)], v_max=85.0
+                )
             )
         )
 
@@ -317,20 +348,27 @@ def test_a_calibration_refuses_a_bad_bogie_in_the_words_of_every_study(params: o
         ".".join(map(str, e["loc"])) + ": " + e["msg"].removeprefix("Value error, ")
         for e in sweep.value.errors()
     )
-    with pytest.raises(InputError) as calibration:
-        Request.from_dict({**ONE_UNKNOWN, "params": params})
-    assert str(calibration.value) == said
+    with pytest.raises(ValidationError) as calibration:
+        registry.get("calibration").parse({**ONE_UNKNOWN, "params": params})
+    assert (
+        "; ".join(
+            ".".join(map(str, e["loc"])) + ": " + e["msg"].removeprefix("Value error, ")
+            for e in calibration.value.errors()
+        )
+        == said
+    )
 
 
 def test_a_calibration_s_bogie_is_the_study_options_one() -> None:
     params = {"preset": "reference", "overrides": {"kpy": 3.5e6, "spin_preload": False}}
-    request = Request.from_dict({**ONE_UNKNOWN, "params": params})
+    request = CalibrationOptions.model_validate({**ONE_UNKNOWN, "params": params})
     options = registry.get("sweep").parse({**SWEEP, "params": params}).params
     assert isinstance(request.params, ParamsSpec) and request.params == options
     truth = REFERENCE.replace(kpy=3.5e6, spin_preload=False)
     assert request.params.build() == options.build() == truth
-    assert request.as_dict()["params"] == options.model_dump(mode="json")
-    assert Request.from_dict(ONE_UNKNOWN).params == ParamsSpec()  # the one default too
+    assert request_record(request)["params"] == options.model_dump(mode="json")
+    default = CalibrationOptions.model_validate(ONE_UNKNOWN).params
+    assert default == ParamsSpec()  # the one default too
 
 
 def test_a_search_first_then_the_least_squares_recover_two_unknowns() -> None:
@@ -353,10 +391,12 @@ def test_a_search_first_then_the_least_squares_recover_two_unknowns() -> None:
     targets = [*_targets(truth, HOPF), attractor]
     items = list(
         calibrate(
-            REFERENCE,
-            [Unknown("kpy", 1e6, 1e7), Unknown("ksy", 5e4, 5e5)],
-            targets,
-            search=Search(population=10, generations=2, seed=1, stage=1e-2),
+            _request(
+                REFERENCE,
+                [Unknown("kpy", 1e6, 1e7), Unknown("ksy", 5e4, 5e5)],
+                targets,
+                search=SearchSpec(population=10, generations=2, seed=1, stage=1e-2),
+            )
         )
     )
     *evaluations, result = items
@@ -387,16 +427,20 @@ def test_a_search_may_start_where_the_model_has_no_answer() -> None:
     targets = _targets(REFERENCE.replace(kpy=2.0e6), HOPF)  # V_A 90.16 m/s
     unknowns = [Unknown("kpy", 1e6, 1e7)]
     with pytest.raises(InputError, match="cannot be computed from the start"):
-        next(calibrate(REFERENCE, unknowns, targets, v_min=88.0, v_max=100.0))
-    search = Search(population=6, generations=1, seed=3)
+        next(calibrate(_request(REFERENCE, unknowns, targets, v_min=88.0, v_max=100.0)))
+    search = SearchSpec(population=6, generations=1, seed=3)
     *evaluations, result = calibrate(
-        REFERENCE, unknowns, targets, v_min=88.0, v_max=100.0, search=search
+        _request(REFERENCE, unknowns, targets, v_min=88.0, v_max=100.0, search=search)
     )
     assert evaluations[0].purpose == "start" and "hopf_speed" in evaluations[0].failure
     assert isinstance(result, Calibration)
     assert result.unknowns[0]["fitted"] == pytest.approx(2.0e6, rel=1e-6)
     with pytest.raises(InputError, match="at any candidate of the search"):
-        list(calibrate(REFERENCE, unknowns, targets, v_min=200.0, v_max=210.0, search=search))
+        list(
+            calibrate(
+                _request(REFERENCE, unknowns, targets, v_min=200.0, v_max=210.0, search=search)
+            )
+        )
 
 
 def test_the_summary_shows_targets_without_a_relative_error() -> None:

@@ -12,13 +12,14 @@ from typing import Any
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 from bogie.errors import InputError
 from bogie.model import presets
 from bogie.studies.calibrate import (
     CRITICALITY_MARGIN,
+    CalibrationOptions,
     Problem,
-    Request,
     Target,
     Unknown,
     model_quantities,
@@ -104,8 +105,8 @@ BAD = [
 
 @pytest.mark.parametrize(("target", "message"), BAD)
 def test_a_bad_motion_target_is_named(target: dict[str, Any], message: str) -> None:
-    with pytest.raises(InputError) as raised:
-        Request.from_dict(request(target))
+    with pytest.raises(ValidationError) as raised:
+        CalibrationOptions.model_validate(request(target))
     assert message in str(raised.value)
 
 

@@ -13,7 +13,7 @@ from pydantic import ValidationError
 from bogie import presets
 from bogie.errors import ParameterError, PresetNotFoundError
 from bogie.model.params import PARAMETER_NAMES
-from bogie.studies.calibrate import Request, model_quantities
+from bogie.studies.calibrate import CalibrationOptions, model_quantities
 
 CALIBRATION = Path(__file__).resolve().parents[2] / "calibrations" / "gao2012.json"
 # docs/model.md section 7, the "paper" column: printed by Gao, Li & Yue (2012).
@@ -70,14 +70,14 @@ def test_gao2012_was_fitted_within_bounds_to_the_published_values() -> None:
     preset = presets.describe("gao2012")
     fit = preset.fit
     assert fit is not None
-    request = Request.from_dict(fit["request"])
+    request = CalibrationOptions.model_validate(fit["request"])
     assert request.params.build().spin_preload is preset.params.spin_preload
     for unknown in request.unknowns:
         assert preset.sources[unknown.name] == "fitted"
         assert unknown.low <= getattr(preset.params, unknown.name) <= unknown.high
         assert unknown.name in preset.notes  # where the bounds come from
-    asked = Request.from_dict(json.loads(CALIBRATION.read_text(encoding="utf-8")))
-    assert [t.key for t in request.targets] == [t.key for t in asked.targets]
+    asked = CalibrationOptions.model_validate(json.loads(CALIBRATION.read_text(encoding="utf-8")))
+    assert [t.build().key for t in request.targets] == [t.build().key for t in asked.targets]
     assert fit["evaluations"] > 0 and fit["wall_time_s"] > 0 and fit["workers"] >= 1
 
 
@@ -107,13 +107,12 @@ def test_a_request_without_a_preset_gets_the_one_default() -> None:
     """presets.DEFAULT is the preset of every request that names none: the study options
     (the CLI's and the API's), the calibration's own request, and the page's first choice
     (tests/frontend/test_dashboard.py)."""
-    from bogie.studies.calibrate import Request
     from bogie.studies.options import ParamsSpec
 
     assert ParamsSpec().preset == presets.DEFAULT
     assert ParamsSpec().build() == presets.get(presets.DEFAULT)
     unknowns = [{"name": "kpy", "low": 1e6, "high": 1e7}]
-    request = Request.from_dict(
+    request = CalibrationOptions.model_validate(
         {"unknowns": unknowns, "targets": [{"quantity": "hopf_speed", "value": 90.0}]}
     )
     assert request.params.build() == presets.get(presets.DEFAULT)

@@ -13,10 +13,12 @@ from bogie.studies.calibrate import (
     QUANTITIES,
     CalibrationOptions,
     Target,
+    calibrate,
     calibration_document,
     evaluations_csv_rows,
     is_evaluation,
     light_evaluation,
+    request_record,
 )
 from bogie.studies.motion_targets import ATTRACTOR, LYAPUNOV, MOTION_QUANTITIES, speed_path
 from bogie.studies.options import Integration
@@ -39,13 +41,13 @@ def run(
     """The optimiser here, its evaluations on the executor (the Jacobian's columns in
     parallel). Deterministic: the stored evaluations are taken, not made again, and come
     first in the stream (they are skipped here)."""
-    stream = options.request().run(executor, resume=done)
+    stream = calibrate(options, executor=executor, resume=done)
     for item in itertools.islice(stream, len(done), None):
         yield item.as_dict()
 
 
 def document(options: CalibrationOptions, records: Sequence[Record]) -> Record:
-    return calibration_document(options.request().as_dict(), records)
+    return calibration_document(request_record(options), records)
 
 
 def csv(options: CalibrationOptions, records: Sequence[Record]) -> str:
@@ -61,10 +63,9 @@ def cost(options: CalibrationOptions, workers: int = 1) -> Cost:
     # The optimiser's evaluations, the central differences at the answer, the result; each
     # the Hopf point and as much of the first branch as its targets need, and the motion
     # its motion targets simulate.
-    request = options.request()
     evaluations = options.max_evaluations + 2 * len(options.unknowns) + 1
-    evaluations += request.search.evaluations if request.search is not None else 0
-    targets = request.targets
+    evaluations += options.search.evaluations if options.search is not None else 0
+    targets = [t.build() for t in options.targets]
     static = [t for t in targets if t.quantity not in MOTION_QUANTITIES]
     points = max((QUANTITIES[t.quantity].branch_points for t in static), default=0)
     one = (HOPF_CPU + points * CYCLE_POINT_CPU) if static else 0.0
