@@ -41,6 +41,7 @@ UNIT_MODULES = frozenset(
         "bogie/test_lyapunov.py",
         "bogie/test_model.py",
         "bogie/test_motion_targets.py",
+        "bogie/test_option_defaults.py",
         "bogie/test_params.py",
         "bogie/test_periodic.py",
         "bogie/test_presets.py",
