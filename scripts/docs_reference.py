@@ -185,8 +185,9 @@ def studies_page() -> str:
         "it runs and resumes, its document, CSV and cost); the command line, the service and "
         "the dashboard are derived from these declarations, so the same options are a "
         "subcommand's flags (`bogie COMMAND --help`), the fields of a job's body "
-        '(`{"kind": NAME, ...}`, `GET /api/v1/studies`) and a form of the page. This page is '
-        "written from them by `scripts/docs_reference.py`. The built-in studies:",
+        '(`{"kind": NAME, ...}`, `GET /api/v1/studies`), a form of the page and the '
+        "signature of its Python functions ([Python](python.md)). This page is written from "
+        "them by `scripts/docs_reference.py`. The built-in studies:",
         "",
         "| study (job kind) | command | what it does | progress counts | CSV |",
         "|---|---|---|---|---|",
