@@ -126,12 +126,8 @@ class SweepOptions(Integration):
     @classmethod
     def _step(cls, dv: float, info: ValidationInfo) -> float:
         start, end = info.data.get("v_start"), info.data.get("v_end")
-        if dv == 0:
-            raise ValueError("dv must be non-zero")
-        if start is not None and end is not None and end != start and (end - start) * dv < 0:
-            raise ValueError(f"dv must have the sign of v_end - v_start = {end - start:g}")
         if start is not None and end is not None:
-            core_rule(speed_grid, start, end, dv)  # e.g. a step below the float resolution
+            core_rule(speed_grid, start, end, dv)  # (the grid's rules: dv's sign, the count)
         return dv
 
     @field_validator("refine")
@@ -159,11 +155,10 @@ def speed_grid(v_start: float, v_end: float, dv: float) -> NDArray[np.float64]:
             raise InputError(f"{name} must be finite; got {name}={value!r}")
     if v_start <= 0 or v_end <= 0:
         raise InputError(f"speeds must be > 0 m/s; got v_start={v_start}, v_end={v_end}")
-    if dv == 0 or (v_end != v_start and (v_end - v_start) * dv < 0):
-        raise InputError(
-            f"dv must be non-zero with the sign of v_end - v_start; got dv={dv} for "
-            f"{v_start} -> {v_end}"
-        )
+    if dv == 0:
+        raise InputError("dv must be non-zero")
+    if v_end != v_start and (v_end - v_start) * dv < 0:
+        raise InputError(f"dv must have the sign of v_end - v_start = {v_end - v_start:g}")
     steps = (v_end - v_start) / dv * (1 + 1e-12) + 1e-9
     if not steps < MAX_SPEEDS:  # (also an infinite count: a step below the float resolution)
         raise InputError(
