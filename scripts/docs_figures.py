@@ -31,7 +31,7 @@ from typing import Any
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 PRESET = "reference"
 SWEEP = {"v_start": 60.0, "v_end": 130.0, "dv": 0.1, "direction": "both"}
-ANALYSIS = {"transient": 20.0, "record": 40.0, "lyapunov": 3, "lyapunov_check": True}
+ANALYSIS = {"transient": 20.0, "record": 40.0, "lyapunov": 3, "check": True}
 ANALYSIS_SPEEDS = (95.0, 125.0)
 V_MIN, V_MAX, POINTS, SWITCH = 40.0, 130.0, 900, "all"
 
@@ -126,17 +126,10 @@ def zoomed(document: dict, low: float, high: float) -> Any:
 
 def sweep_group(params: Any, html: Path | None, workers: int) -> None:
     from bogie.studies.figures import resultant_diagram, save_png, to_html
-    from bogie.studies.sweep import SweepResult, sweep
+    from bogie.studies.sweep import SweepOptions, SweepResult, sweep
 
     result = SweepResult(params, settings=dict(SWEEP))
-    for record in sweep(
-        params,
-        SWEEP["v_start"],
-        SWEEP["v_end"],
-        SWEEP["dv"],
-        direction=SWEEP["direction"],
-        workers=workers,
-    ):
+    for record in sweep(params, SweepOptions(**SWEEP), workers=workers):
         result.add(record)
     save_png(resultant_diagram(result), DOCS / "reference-sweep-60-130.png", width=1200)
     if html is not None:
@@ -163,11 +156,11 @@ def settled_sections(figure: Any, window: float = 1.0) -> Any:
 
 
 def analysis_group(params: Any, html: Path | None, workers: int) -> None:
-    from bogie.studies.analyze import analyze
+    from bogie.studies.analyze import AnalyzeOptions, analyze
     from bogie.studies.figures import analysis_figure, save_png, to_html
 
     for speed in ANALYSIS_SPEEDS:
-        analysis = analyze(params, speed, **ANALYSIS)
+        analysis = analyze(params, AnalyzeOptions(speed=speed, **ANALYSIS))
         name = f"analysis-{speed:g}"
         save_png(
             settled_sections(analysis_figure(analysis)),
@@ -184,16 +177,16 @@ def analysis_group(params: Any, html: Path | None, workers: int) -> None:
 
 def continuation_group(params: Any, html: Path | None, workers: int) -> None:
     from bogie.studies.branches import continuation_document, tree_records
-    from bogie.studies.continuation import branch_settings, start_from_hopf
+    from bogie.studies.continuation import ContinuationOptions, branch_settings, start_from_hopf
     from bogie.studies.figures import branch_figure, root_locus_figure, save_png, to_html
     from bogie.studies.stationary import hopf_point, hopf_record, stationary_records
 
-    hopf = hopf_point(params, V_MIN, V_MAX)
-    settings = branch_settings(V_MIN, V_MAX, POINTS)
-    records = [hopf_record(params, hopf), *stationary_records(params, V_MIN, V_MAX, 1.0)]
-    records += tree_records(
-        params, start_from_hopf(params, hopf=hopf, settings=settings), settings, switch=SWITCH
-    )
+    options = ContinuationOptions(v_min=V_MIN, v_max=V_MAX, max_points=POINTS, switch=SWITCH)
+    hopf = hopf_point(params, options)
+    settings = branch_settings(options)
+    records = [hopf_record(params, hopf), *stationary_records(params, options)]
+    start = start_from_hopf(params, options, hopf=hopf, settings=settings)
+    records += tree_records(params, start, settings, switch=options.switch)
     document = continuation_document(
         {"v_min": V_MIN, "v_max": V_MAX, "max_points": POINTS, "switch": SWITCH}, records, params
     )

@@ -32,16 +32,16 @@ from bogie.errors import BogieError
 from bogie.model import presets
 from bogie.model.layout import state
 from bogie.model.params import BogieParams
-from bogie.studies.analyze import analyze
+from bogie.studies.analyze import AnalyzeOptions, analyze
 from bogie.studies.branches import continuation_document, tree_records
 from bogie.studies.calibrate import (
     QUANTITIES,
-    Request,
+    CalibrationOptions,
     Target,
     model_quantities,
     motion_quantities,
 )
-from bogie.studies.continuation import branch_settings, start_from_hopf
+from bogie.studies.continuation import ContinuationOptions, branch_settings, start_from_hopf
 from bogie.studies.figures import (
     analysis_figure,
     branch_figure,
@@ -53,7 +53,13 @@ from bogie.studies.figures import (
 )
 from bogie.studies.motion_targets import AttractorClass
 from bogie.studies.stationary import hopf_point, hopf_record, stationary_records
-from bogie.studies.sweep import SweepResult, record_from_dict, record_to_dict, sweep
+from bogie.studies.sweep import (
+    SweepOptions,
+    SweepResult,
+    record_from_dict,
+    record_to_dict,
+    sweep,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 CACHE = ROOT / ".cache" / "validation"
@@ -93,8 +99,8 @@ def cached(name: str, compute: Callable[[], Any]) -> Any:
 def published_targets() -> list[Target]:
     """Section 9's values, as the calibration of gao2012 asks for them (without its
     symmetry margin: a plausibility constraint of the fit, not a published value)."""
-    request = Request.from_dict(json.loads(REQUEST.read_text(encoding="utf-8")))
-    return [t for t in request.targets if t.quantity != "symmetry_margin"]
+    request = CalibrationOptions.model_validate(json.loads(REQUEST.read_text(encoding="utf-8")))
+    return [t.build() for t in request.targets if t.quantity != "symmetry_margin"]
 
 
 def tolerance(target: Target) -> float | None:
@@ -241,12 +247,12 @@ def _check_cell(target: Target, found: dict[str, Any]) -> str:
 
 def continuation(params: BogieParams) -> dict[str, Any]:
     low, high, points = CONTINUATION
-    hopf = hopf_point(params, low, high)
-    settings = branch_settings(low, high, points)
-    records = [hopf_record(params, hopf), *stationary_records(params, low, high, 1.0)]
-    records += tree_records(
-        params, start_from_hopf(params, hopf=hopf, settings=settings), settings, switch="D"
-    )
+    options = ContinuationOptions(v_min=low, v_max=high, max_points=points, switch="D")
+    hopf = hopf_point(params, options)
+    settings = branch_settings(options)
+    records = [hopf_record(params, hopf), *stationary_records(params, options)]
+    start = start_from_hopf(params, options, hopf=hopf, settings=settings)
+    records += tree_records(params, start, settings, switch=options.switch)
     settings_record = {"v_min": low, "v_max": high, "max_points": points, "switch": "D"}
     return continuation_document(settings_record, records, params)
 
@@ -265,15 +271,17 @@ def sweep_records(
         record_to_dict(r, KEEP)
         for r in sweep(
             params,
-            low,
-            high,
-            step,
-            direction="both",
-            transient=times[0],
-            record=times[1],
-            keep=KEEP,
+            SweepOptions(
+                v_start=low,
+                v_end=high,
+                dv=step,
+                direction="both",
+                transient=times[0],
+                record=times[1],
+                keep=list(KEEP),
+            ),
+            None if start is None else state(**start),
             workers=workers,
-            disturbance=None if start is None else state(**start),
         )
     ]
 
@@ -318,15 +326,10 @@ def analysis_at(
     record = min(sweep_result.direction(direction), key=lambda r: abs(r.value - speed))
 
     def compute() -> dict[str, Any]:
-        analysis = analyze(
-            params,
-            record.value,
-            record.final_state,
-            transient=20.0,
-            record=100.0,
-            lyapunov=3,
-            lyapunov_check=True,
+        options = AnalyzeOptions(
+            speed=record.value, transient=20.0, record=100.0, lyapunov=3, check=True
         )
+        analysis = analyze(params, options, record.final_state)
         save_png(analysis_figure(analysis), picture, height=1000)
         spectrum, lyapunov = analysis.spectrum, analysis.lyapunov
         check = analysis.lyapunov_check

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, TypeVar
 
 from pydantic import (
     BaseModel,
@@ -86,6 +86,14 @@ Disturbance = Annotated[
     Flags(aliases=("--init",), parse=parse_state, metavar="NAME=VALUE,..."),
 ]
 Components = Annotated[list[StateName], Flags(parse=parse_names, metavar="NAME,...")]
+
+
+def above_v_min(v_max: float, info: ValidationInfo) -> float:
+    """A speed range's rule, for the field validator of its ``v_max``: above ``v_min``."""
+    v_min = info.data.get("v_min")
+    if v_min is not None and v_max <= v_min:
+        raise ValueError(f"v_max must be > v_min = {v_min}")
+    return v_max
 
 
 def initial_state(disturbance: Mapping[str, float]) -> list[float]:
@@ -269,11 +277,35 @@ class Integration(StudyOptions):
     rtol: Tolerance = Field(1e-8, description="relative tolerance")
     atol: Tolerance = Field(1e-12, description="absolute tolerance")
 
+    def integrator(self) -> dict[str, Any]:
+        """The integrator's settings as the engine's functions take them (keywords)."""
+        return {"method": self.method, "rtol": self.rtol, "atol": self.atol}
+
 
 def error_text(error: Mapping[str, Any]) -> str:
     """One error of a pydantic ValidationError in the words of the rule that raised it
     (without pydantic's "Value error, " before a validator's own message)."""
     return str(error["msg"]).removeprefix("Value error, ")
+
+
+Options = TypeVar("Options", bound=BaseModel)
+
+
+def build_options(model: type[Options], /, **fields: Any) -> Options:
+    """The options ``model`` from a Python call's keywords, the omitted ones its defaults (the
+    keyword forms of the core, such as ``bogie.simulate``, take no defaults of their own); a
+    bad value is an InputError naming its field, as the command line's names its flag."""
+    try:
+        return model(**fields)
+    except ValidationError as exc:
+        said = []
+        for error in exc.errors():
+            where = ".".join(str(part) for part in error["loc"])
+            given = error.get("input")
+            shown = error["type"] not in ("missing", "extra_forbidden")
+            got = f"; got {given!r}" if shown and not isinstance(given, dict | list) else ""
+            said.append(f"{where + ': ' if where else ''}{error_text(error)}{got}")
+        raise InputError("; ".join(said)) from exc
 
 
 def core_rule(build: Callable[..., Any], *args: Any, **fields: Any) -> Any:

@@ -5,9 +5,10 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import Field, ValidationInfo, field_validator
 
 from bogie.dynamics.equilibria import (
     EquilibriumPoint,
@@ -18,10 +19,37 @@ from bogie.dynamics.equilibria import (
 )
 from bogie.dynamics.orbits import OrbitSettings
 from bogie.dynamics.periodic import cycle_from_hopf, start_from_guess
-from bogie.errors import InputError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE
+from bogie.studies.options import Flags, Speed, StudyOptions, above_v_min, core_rule
 from bogie.studies.sweep import speed_grid
+
+
+class StationaryOptions(StudyOptions):
+    """Locate the Hopf point of the stationary solution (the linear critical speed) and its
+    type, and the eigenvalues of the stationary solution along the speed (root locus)."""
+
+    v_min: Speed = Field(40.0, description="lowest speed [m/s]")
+    v_max: Speed = Field(140.0, description="highest speed [m/s]")
+    locus_step: Annotated[float, Flags(aliases=("--step",))] = Field(
+        1.0, gt=0, le=100, description="speed step of the root locus of the zero solution [m/s]"
+    )
+
+    @field_validator("v_max")
+    @classmethod
+    def _range(cls, v_max: float, info: ValidationInfo) -> float:
+        return above_v_min(v_max, info)
+
+    @field_validator("locus_step")
+    @classmethod
+    def _grid(cls, step: float, info: ValidationInfo) -> float:
+        v_min, v_max = info.data.get("v_min"), info.data.get("v_max")
+        if v_min is not None and v_max is not None:
+            core_rule(speed_grid, v_min, v_max, step)
+        return step
+
+    def locus_points(self) -> int:
+        return int(speed_grid(self.v_min, self.v_max, self.locus_step).size)
 
 
 def stationary_branch(
@@ -40,13 +68,17 @@ def stationary_branch(
     )
 
 
-def hopf_point(params: BogieParams, v_min: float = 5.0, v_max: float = 300.0) -> HopfPoint:
-    """The lowest speed [m/s] in ``[v_min, v_max]`` where the zero solution loses stability
-    through a Hopf bifurcation, located to 1e-9 m/s, with the eigenvalue pair there."""
-    if v_min <= 0:
-        raise InputError(f"v_min must be > 0 m/s; got {v_min}")
+def hopf_point(params: BogieParams, options: StationaryOptions) -> HopfPoint:
+    """The lowest speed [m/s] in the options' ``[v_min, v_max]`` where the zero solution loses
+    stability through a Hopf bifurcation, located to 1e-9 m/s, with the eigenvalue pair there."""
     return locate_hopf(
-        BOGIE, params.to_vector(1.0), 0, v_min, v_max, np.zeros(BOGIE.dimension), scan_points=60
+        BOGIE,
+        params.to_vector(1.0),
+        0,
+        options.v_min,
+        options.v_max,
+        np.zeros(BOGIE.dimension),
+        scan_points=60,
     )
 
 
@@ -112,13 +144,11 @@ def hopf_record(params: BogieParams, hopf: HopfPoint) -> dict[str, Any]:
 
 
 def stationary_records(
-    params: BogieParams,
-    v_start: float,
-    v_end: float,
-    dv: float,
-    *,
-    stop: Callable[[], bool] | None = None,
+    params: BogieParams, options: StationaryOptions, *, stop: Callable[[], bool] | None = None
 ) -> Iterator[dict[str, Any]]:
-    """The root locus as continuation records: ``{"type": "stationary", ...}`` per speed."""
-    for point in stationary_branch(params, v_start, v_end, dv, stop=stop):
+    """The root locus of the options (``v_min`` to ``v_max`` in steps of ``locus_step``) as
+    continuation records: ``{"type": "stationary", ...}`` per speed."""
+    for point in stationary_branch(
+        params, options.v_min, options.v_max, options.locus_step, stop=stop
+    ):
         yield {"type": "stationary", **point.as_dict()}

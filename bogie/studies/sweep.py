@@ -38,18 +38,18 @@ from __future__ import annotations
 import csv
 import io
 import math
-from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Iterator
+from dataclasses import dataclass, field, fields
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from pydantic import Field, ValidationInfo, field_validator
 
 from bogie.dynamics.classify import Classification, ClassifyOptions, Transition, find_transitions
 from bogie.dynamics.executors import Executor, ProcessExecutor
 from bogie.dynamics.integration import StepStatistics
 from bogie.dynamics.sweep import (
-    DIRECTIONS,
     SweepRecord,
     SweepSpec,
     carried_state,
@@ -59,12 +59,94 @@ from bogie.dynamics.sweep import (
 )
 from bogie.errors import InputError
 from bogie.model.params import BogieParams
-from bogie.model.system import BOGIE, STATE_INDEX, state
+from bogie.model.system import BOGIE, STATE_INDEX
+from bogie.studies.options import (
+    Components,
+    Disturbance,
+    Flags,
+    Integration,
+    Seconds,
+    Speed,
+    core_rule,
+    initial_state,
+    parse_assignments,
+)
 from bogie.studies.simulate import SECTIONS
 
 FORMAT_VERSION = 1
 DEFAULT_KEEP = ("yt", "yw1")
 MAX_SPEEDS = 100_000
+
+
+class SweepOptions(Integration):
+    """Follow the attractor over a speed range, collect its Sigma1/Sigma2 points and classify
+    the motion at each speed: the resultant bifurcation diagram."""
+
+    v_start: Annotated[Speed, Flags(aliases=("--from",))] = Field(
+        description="first speed [m/s]", json_schema_extra={"example": 60.0}
+    )
+    v_end: Annotated[Speed, Flags(aliases=("--to",))] = Field(
+        description="last speed [m/s]", json_schema_extra={"example": 130.0}
+    )
+    dv: Annotated[float, Flags(aliases=("--step",))] = Field(
+        description="speed step [m/s], with the sign of v_end - v_start",
+        json_schema_extra={"example": 0.5},
+    )
+    direction: Literal["up", "down", "both"] = Field(
+        "up", description="sweep direction", json_schema_extra={"example": "both"}
+    )
+    transient: Seconds = Field(3.0, description="discarded time per speed [s]")
+    record: float = Field(5.0, gt=0, le=1e5, description="recorded time per speed [s]")
+    warm_start: Annotated[bool, Flags(negative="--cold")] = Field(
+        True, description="start each speed from the state the previous one left"
+    )
+    keep: Components = Field(
+        list(DEFAULT_KEEP),
+        min_length=1,
+        max_length=14,
+        description="state components kept at each crossing",
+    )
+    disturbance: Disturbance = Field(
+        {"yw1": 1e-3}, description="initial disturbance, the rest zero [m, rad, m/s, rad/s]"
+    )
+    warmup: int = Field(3, ge=0, le=50, description="speeds a parallel chunk runs before its range")
+    classify: Annotated[
+        dict[str, float], Flags(parse=parse_assignments, metavar="NAME=VALUE,...")
+    ] = Field(
+        default={},
+        description="classification thresholds: "
+        + ", ".join(f"{f.name} (default {f.default})" for f in fields(ClassifyOptions)),
+    )
+    refine: float | None = Field(
+        None,
+        description="then locate every change of the classification to this width [m/s] by "
+        "bisection (its records come after the grid's, marked refined)",
+    )
+
+    @field_validator("dv")
+    @classmethod
+    def _step(cls, dv: float, info: ValidationInfo) -> float:
+        start, end = info.data.get("v_start"), info.data.get("v_end")
+        if start is not None and end is not None:
+            core_rule(speed_grid, start, end, dv)  # (the grid's rules: dv's sign, the count)
+        return dv
+
+    @field_validator("refine")
+    @classmethod
+    def _refine(cls, width: float | None, info: ValidationInfo) -> float | None:
+        start, end = info.data.get("v_start"), info.data.get("v_end")
+        if width is not None and start is not None and end is not None:
+            core_rule(refinement_width, [start, end], width)
+        return width
+
+    @field_validator("classify")
+    @classmethod
+    def _classify(cls, values: dict[str, float]) -> dict[str, float]:
+        core_rule(ClassifyOptions.from_values, values)
+        return values
+
+    def grid(self) -> list[float]:
+        return speed_grid(self.v_start, self.v_end, self.dv).tolist()
 
 
 def speed_grid(v_start: float, v_end: float, dv: float) -> NDArray[np.float64]:
@@ -74,11 +156,10 @@ def speed_grid(v_start: float, v_end: float, dv: float) -> NDArray[np.float64]:
             raise InputError(f"{name} must be finite; got {name}={value!r}")
     if v_start <= 0 or v_end <= 0:
         raise InputError(f"speeds must be > 0 m/s; got v_start={v_start}, v_end={v_end}")
-    if dv == 0 or (v_end != v_start and (v_end - v_start) * dv < 0):
-        raise InputError(
-            f"dv must be non-zero with the sign of v_end - v_start; got dv={dv} for "
-            f"{v_start} -> {v_end}"
-        )
+    if dv == 0:
+        raise InputError("dv must be non-zero")
+    if v_end != v_start and (v_end - v_start) * dv < 0:
+        raise InputError(f"dv must have the sign of v_end - v_start = {v_end - v_start:g}")
     steps = (v_end - v_start) / dv * (1 + 1e-12) + 1e-9
     if not steps < MAX_SPEEDS:  # (also an infinite count: a step below the float resolution)
         raise InputError(
@@ -92,107 +173,67 @@ def speed_grid(v_start: float, v_end: float, dv: float) -> NDArray[np.float64]:
 
 
 def bogie_sweep_spec(
-    params: BogieParams,
-    *,
-    transient: float = 3.0,
-    record: float = 5.0,
-    disturbance: ArrayLike | None = None,
-    warm_start: bool = True,
-    keep: Iterable[str] = DEFAULT_KEEP,
-    method: str = "DOP853",
-    rtol: float = 1e-8,
-    atol: float = 1e-12,
-    classify: ClassifyOptions | None = None,
+    params: BogieParams, options: SweepOptions, y0: ArrayLike | None = None
 ) -> SweepSpec:
-    """The generic sweep description for the bogie (speed is parameter 0)."""
+    """The generic sweep description of ``options`` for the bogie (speed is parameter 0),
+    starting from ``y0`` (14,), a full state (None: the options' disturbance)."""
     if not isinstance(params, BogieParams):
         raise InputError(f"params must be BogieParams; got {type(params).__name__}")
-    names = tuple(keep)
-    unknown = [name for name in names if name not in STATE_INDEX]
-    if unknown or not names:
-        raise InputError(f"keep must name state components; unknown: {unknown or 'none given'}")
-    y0 = state(yw1=1e-3) if disturbance is None else np.array(disturbance, dtype=float)
-    if y0.shape != (BOGIE.dimension,) or not np.all(np.isfinite(y0)):
-        raise InputError(f"disturbance must be a finite state of shape ({BOGIE.dimension},)")
+    start = np.array(initial_state(options.disturbance) if y0 is None else y0, dtype=float)
+    if start.shape != (BOGIE.dimension,) or not np.all(np.isfinite(start)):
+        raise InputError(f"y0 must be a finite state of shape ({BOGIE.dimension},)")
     return SweepSpec(
         system=BOGIE,
         base_vector=params.to_vector(1.0),
         parameter_index=0,
-        disturbance=y0,
-        transient=float(transient),
-        record=float(record),
+        disturbance=start,
+        transient=options.transient,
+        record=options.record,
         section=SECTIONS,
-        keep=tuple(STATE_INDEX[name] for name in names),
-        warm_start=warm_start,
-        integrator={"method": method, "rtol": rtol, "atol": atol},
-        classify=classify or ClassifyOptions(),
+        keep=tuple(STATE_INDEX[name] for name in options.keep),
+        warm_start=options.warm_start,
+        integrator=options.integrator(),
+        classify=ClassifyOptions.from_values(options.classify),
     )
 
 
 def sweep(
     params: BogieParams,
-    v_start: float,
-    v_end: float,
-    dv: float,
+    options: SweepOptions,
+    y0: ArrayLike | None = None,
     *,
-    direction: str = "up",
-    transient: float = 3.0,
-    record: float = 5.0,
-    disturbance: ArrayLike | None = None,
-    warm_start: bool = True,
-    keep: Iterable[str] = DEFAULT_KEEP,
     workers: int = 1,
     executor: Executor | None = None,
-    warmup: int = 3,
-    method: str = "DOP853",
-    rtol: float = 1e-8,
-    atol: float = 1e-12,
-    classify: ClassifyOptions | None = None,
-    refine: float | None = None,
 ) -> Iterator[SweepRecord]:
-    """Sweep the speeds ``v_start, v_start + dv, ... v_end`` [m/s] and yield one record per
-    speed as soon as it is computed (in speed order within each direction).
+    """Sweep the speeds of ``options`` (``v_start, v_start + dv, ... v_end`` [m/s]) and yield
+    one record per speed as soon as it is computed (in speed order within each direction).
 
-    ``direction``: "up" (increasing speed), "down", or "both" (the two run in parallel, each
-    starting from ``disturbance``, default ``yw1 = 1 mm``). Each speed integrates ``transient``
-    seconds (discarded), then ``record`` seconds whose Sigma1/Sigma2 crossings are kept
-    (components ``keep``) and classified. ``warm_start``: the end state at one speed starts the
-    next; otherwise every speed starts from ``disturbance``. ``workers > 1`` (or an
-    ``executor``) splits each direction into contiguous chunks run in parallel, each started
-    ``warmup`` speeds early. ``refine`` [m/s]: then every change of the classification along
-    each direction is located to that width by bisection (records with ``refined`` set, after
-    the grid's; see :func:`bogie.dynamics.sweep.refine_transitions`). Closing the generator
-    stops the work.
+    ``options.direction``: "up" (increasing speed), "down", or "both" (the two run in
+    parallel, each starting from ``y0``, a full state, or else the options' disturbance).
+    Each speed integrates ``transient`` seconds (discarded), then ``record`` seconds whose
+    Sigma1/Sigma2 crossings are kept (components ``keep``) and classified. ``warm_start``: the
+    end state at one speed starts the next; otherwise every speed starts from the
+    disturbance. ``workers > 1`` (or an ``executor``) splits each direction into contiguous
+    chunks run in parallel, each started ``warmup`` speeds early. ``refine`` [m/s]: then
+    every change of the classification along each direction is located to that width by
+    bisection (records with ``refined`` set, after the grid's; see
+    :func:`bogie.dynamics.sweep.refine_transitions`). Closing the generator stops the work.
     """
-    if direction not in DIRECTIONS:
-        raise InputError(f"direction must be one of {DIRECTIONS}; got {direction!r}")
-    speeds = speed_grid(v_start, v_end, dv)
-    if refine is not None:
-        refinement_width(speeds.tolist(), refine)
-    spec = bogie_sweep_spec(
-        params,
-        transient=transient,
-        record=record,
-        disturbance=disturbance,
-        warm_start=warm_start,
-        keep=keep,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        classify=classify,
-    )
+    spec = bogie_sweep_spec(params, options, y0)
     if workers < 1:
         raise InputError(f"workers must be >= 1; got {workers}")
     owned = ProcessExecutor(workers) if executor is None and workers > 1 else None
+    pool = executor or owned
     try:
         found: list[SweepRecord] = []
+        grid = options.grid()
         for item in sweep_values(
-            spec, speeds.tolist(), direction, executor=executor or owned, warmup=warmup
+            spec, grid, options.direction, executor=pool, warmup=options.warmup
         ):
             found.append(item)
             yield item
-        if refine is not None:
-            yield from refine_transitions(spec, found, refine, executor=executor or owned)
+        if options.refine is not None:
+            yield from refine_transitions(spec, found, options.refine, executor=pool)
     finally:
         if owned is not None:
             owned.close()

@@ -25,7 +25,7 @@ from app.jobs.store import (
 from app.main import create_app
 from app.settings import load_settings
 from bogie import BogieParams, presets
-from bogie.studies.sweep import record_to_dict, sweep
+from bogie.studies.sweep import SweepOptions, record_to_dict, sweep
 from tests.app.conftest import BASE_URL, submit, wait_for
 
 MINE = presets.get("reference").replace(mu=0.3, kpy=2.5e6, spin_preload=False)
@@ -270,7 +270,10 @@ def test_a_job_names_a_user_preset_and_computes_what_the_core_does(api: TestClie
     expected = [
         finite_json(record_to_dict(r, ("yt", "yw1")))
         for r in sweep(
-            expected_params, 90.0, 91.0, 0.5, direction="both", transient=1.0, record=1.0
+            expected_params,
+            SweepOptions(
+                v_start=90.0, v_end=91.0, dv=0.5, direction="both", transient=1.0, record=1.0
+            ),
         )
     ]
     key = lambda r: (r["direction"], r["index"])  # noqa: E731
@@ -284,6 +287,7 @@ def test_every_study_reads_a_preset_s_values_in_place_of_a_shipped_one() -> None
     """``params.values`` (what the service puts in for a user preset) in the core's studies,
     the calibration's own request too, and back out of its document."""
     from bogie.studies import registry
+    from bogie.studies.calibrate import request_record
 
     params = {"preset": "mine", "values": MINE.model_dump(), "overrides": {"mu": 0.2}}
     calibration = registry.get("calibration").parse(
@@ -293,8 +297,8 @@ def test_every_study_reads_a_preset_s_values_in_place_of_a_shipped_one() -> None
             "targets": [{"quantity": "hopf_speed", "value": 80.0}],
         }
     )
-    assert calibration.request().params.build() == MINE.replace(mu=0.2)
-    assert calibration.request().as_dict()["params"] == params
+    assert calibration.params.build() == MINE.replace(mu=0.2)
+    assert request_record(calibration)["params"] == params
     sweep_options = registry.get("sweep").parse(
         {"params": params, "v_start": 90, "v_end": 91, "dv": 0.5}
     )

@@ -17,6 +17,7 @@ from app.settings import load_settings
 from bogie import presets
 from bogie.dynamics.executors import SerialExecutor
 from bogie.studies import registry
+from bogie.studies.calibrate import calibrate
 from bogie.studies.sweep import record_to_dict, sweep
 from tests.app.conftest import BASE_URL, read_events, submit, wait_for
 
@@ -58,10 +59,7 @@ def test_a_sweep_resumed_on_request_continues_exactly(tmp_path: Path) -> None:
         record=1.0,
     )
     full = [
-        finite_json(record_to_dict(r, ("yt", "yw1")))
-        for r in sweep(
-            presets.get("reference"), 90.0, 92.0, 0.5, direction="both", transient=1.0, record=1.0
-        )
+        finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(presets.get("reference"), spec)
     ]
     assert [r["direction"] for r in full] == ["up"] * 5 + ["down"] * 5
     database = tmp_path / "jobs.sqlite"
@@ -93,10 +91,7 @@ def test_a_refined_sweep_resumes_in_its_refinement(tmp_path: Path) -> None:
         params=REFERENCE, v_start=84.0, v_end=88.0, dv=2.0, transient=1.0, record=2.0, refine=0.25
     )
     full = [
-        finite_json(record_to_dict(r, ("yt", "yw1")))
-        for r in sweep(
-            presets.get("reference"), 84.0, 88.0, 2.0, transient=1.0, record=2.0, refine=0.25
-        )
+        finite_json(record_to_dict(r, ("yt", "yw1"))) for r in sweep(presets.get("reference"), spec)
     ]
     grid = [r for r in full if not r["refined"]]
     assert [r["speed"] for r in grid] == [84.0, 86.0, 88.0] and len(full) > len(grid) + 1
@@ -135,7 +130,7 @@ def test_a_calibration_resumes_from_its_stored_evaluations(tmp_path: Path) -> No
         unknowns=[{"name": "kpy", "low": 1e6, "high": 1e7}],
         targets=[{"quantity": "hopf_speed", "value": 86.0}],
     )
-    full = [finite_json(item.as_dict()) for item in spec.request().run()]
+    full = [finite_json(item.as_dict()) for item in calibrate(spec)]
     assert len(full) > 6 and full[-1]["type"] == "calibration"
     database = tmp_path / "jobs.sqlite"
     job_id = _interrupted(database, "calibration", spec, full[:5])

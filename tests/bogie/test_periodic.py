@@ -102,12 +102,12 @@ def test_settings_are_validated() -> None:
 
 @pytest.mark.slow
 def test_bogie_branch_from_hopf_folds_at_the_nonlinear_critical_speed() -> None:
-    from bogie.studies.continuation import branch_settings, periodic_branch_from_hopf
+    from bogie.studies.continuation import ContinuationOptions, periodic_branch_from_hopf
 
     params = bogie.presets.get("reference")
     points = []
     after_fold = 0
-    for point in periodic_branch_from_hopf(params, settings=branch_settings(40.0, 140.0, 200)):
+    for point in periodic_branch_from_hopf(params, ContinuationOptions(max_points=200)):
         points.append(point)
         folds = [p for p in points if p.special and p.special.kind == FOLD and p.value < 80.0]
         after_fold += bool(folds)
@@ -123,8 +123,8 @@ def test_bogie_branch_from_hopf_folds_at_the_nonlinear_critical_speed() -> None:
     # point settles on the continued cycle (amplitude and period).
     stable = points[-1]
     assert stable.stable and stable.value > fold.value
-    settled = bogie.simulate(params, stable.value, stable.state * 1.01, 40.0, sample_rate=None)
-    final = bogie.simulate(params, stable.value, settled.y_final, 10.0, sample_rate=None)
+    settled = bogie.simulate(params, stable.value, stable.state * 1.01, 40.0, sample_rate=0)
+    final = bogie.simulate(params, stable.value, settled.y_final, 10.0, sample_rate=0)
     assert final.amplitudes[0] == pytest.approx(stable.amplitudes[0], rel=2e-3)
     sigma1 = final.crossings.on(1).t
     assert np.diff(sigma1).mean() == pytest.approx(stable.period, rel=1e-3)

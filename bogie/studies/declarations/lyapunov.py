@@ -4,10 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 
-from pydantic import Field, ValidationInfo, field_validator
-
+from bogie.studies.analyze import LyapunovOptions, lyapunov_exponents
 from bogie.studies.declarations.analyze import lyapunov_lines
-from bogie.studies.options import Disturbance, Integration, Seconds, Speed, initial_state
 from bogie.studies.registry import (
     Cost,
     Record,
@@ -18,46 +16,8 @@ from bogie.studies.registry import (
 )
 
 
-class LyapunovOptions(Integration):
-    """The k largest Lyapunov exponents at one speed (Benettin's method with QR
-    re-orthonormalisation), with their running estimates."""
-
-    speed: Speed = Field(json_schema_extra={"example": 125.0})
-    count: int = Field(3, ge=1, le=14, description="number of exponents")
-    transient: Seconds = Field(20.0, description="discarded time [s]")
-    duration: float = Field(100.0, gt=0, le=1e5, description="averaging time [s]")
-    interval: float = Field(0.5, gt=0, le=100, description="re-orthonormalisation interval [s]")
-
-    @field_validator("interval")
-    @classmethod
-    def _within_duration(cls, interval: float, info: ValidationInfo) -> float:
-        duration = info.data.get("duration")
-        if duration is not None and interval > duration:
-            raise ValueError(f"interval ({interval} s) must not exceed duration ({duration} s)")
-        return interval
-
-    disturbance: Disturbance = Field(
-        {"yw1": 0.012}, description="initial state components, the rest zero [m, rad, m/s, rad/s]"
-    )
-    check: bool = Field(False, description="also the largest exponent from two trajectories")
-
-
 def records(options: LyapunovOptions) -> Iterator[Record]:
-    from bogie.studies.analyze import lyapunov_exponents
-
-    yield lyapunov_exponents(
-        options.params.build(),
-        options.speed,
-        initial_state(options.disturbance),
-        count=options.count,
-        transient=options.transient,
-        duration=options.duration,
-        interval=options.interval,
-        check=options.check,
-        method=options.method,
-        rtol=options.rtol,
-        atol=options.atol,
-    )
+    yield lyapunov_exponents(options.params.build(), options)
 
 
 def document(options: LyapunovOptions, records: Sequence[Record]) -> Record:

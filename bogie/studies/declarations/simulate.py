@@ -3,48 +3,15 @@
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
-from typing import Annotated, Any
-
-from pydantic import Field
+from typing import Any
 
 from bogie.model.layout import STATE_NAMES
-from bogie.studies.options import Disturbance, Flags, Integration, Speed, initial_state
 from bogie.studies.registry import Cost, Record, Study, integration_cpu_seconds, register
-
-
-class SimulateOptions(Integration):
-    """Integrate the bogie at constant speed and locate its Sigma1/Sigma2 crossings."""
-
-    speed: Speed
-    t_end: float = Field(gt=0, le=1e5, description="simulated time [s]")
-    disturbance: Disturbance = Field(
-        {"yw1": 0.012}, description="initial state components, the rest zero [m, rad, m/s, rad/s]"
-    )
-    sample_rate: float = Field(
-        100.0, ge=0, le=1e5, description="samples per second in the output, 0 for none [Hz]"
-    )
-    max_steps: int = Field(10_000_000, ge=1, le=10**9, description="most integration steps")
-    locate_switches: Annotated[bool, Flags(negative="--no-switch-location")] = Field(
-        True, description="cut steps at the flange kinks (off only for comparisons)"
-    )
+from bogie.studies.simulate import SimulateOptions, simulation
 
 
 def records(options: SimulateOptions) -> Iterator[Record]:
-    from bogie.studies.simulate import simulate
-
-    result = simulate(
-        options.params.build(),
-        options.speed,
-        initial_state(options.disturbance),
-        options.t_end,
-        method=options.method,
-        rtol=options.rtol,
-        atol=options.atol,
-        sample_rate=options.sample_rate or None,
-        locate_switches=options.locate_switches,
-        max_steps=options.max_steps,
-    )
-    yield result.to_dict()
+    yield simulation(options.params.build(), options).to_dict()
 
 
 def document(options: SimulateOptions, records: Sequence[Record]) -> Record:
