@@ -3,8 +3,9 @@ leave unidentified: from the ``gao2012`` preset, each combination its fit report
 identified (``fit.unidentified``: unit vectors in d ln(parameter), singular value at most
 1e-3 of the largest, so the nine numbers stay put to first order) is stepped by ``--steps``
 in ln(parameter); at each point the nine numbers' quantities, the curvature of D (its
-criticality), the attractor a path from 124 m/s reaches at 125.5 and 127 m/s, and where the
-down path from 127 m/s turns symmetric (the end of a hysteresis, if any).
+criticality), the attractor an up path (from 124 m/s, or ``--path-start``) reaches at 125.5
+and 127 m/s, the attractor the down path from 127 m/s reaches at 124.5 m/s and where it turns
+symmetric (the end of a hysteresis, if any).
 
     .venv/bin/python scripts/map_unidentified.py --workers 2
 
@@ -41,11 +42,18 @@ STATIC = (
     "branch_point_speed",
     "branch_point_criticality",
 )
-MOTION = (
-    Target("attractor", "stationary", speed=125.5, protocol={"start": 124.0, "dv": 0.5}),
-    Target("attractor", "stationary", speed=127.0, protocol={"start": 124.0, "dv": 0.5}),
-    Target("hysteresis_end", 120.0, speed=127.0, protocol={"dv": 0.25, "width": 0.01}),
-)
+
+
+def motion(path_start: float) -> tuple[Target, ...]:
+    """The motion targets computed at each point: the up path from ``path_start`` at 125.5
+    and 127 m/s, the down path from 127 m/s at 124.5 m/s, and where that turns symmetric."""
+    up = {"start": path_start, "dv": 0.5}
+    return (
+        Target("attractor", "stationary", speed=125.5, protocol=up),
+        Target("attractor", "stationary", speed=127.0, protocol=up),
+        Target("attractor", "stationary", speed=124.5, protocol={"start": 127.0, "dv": 0.5}),
+        Target("hysteresis_end", 120.0, speed=127.0, protocol={"dv": 0.25, "width": 0.01}),
+    )
 
 
 def base_of(document: Path | None) -> tuple[str, BogieParams, list[dict[str, Any]]]:
@@ -67,7 +75,9 @@ def stepped(base: BogieParams, combination: dict[str, float], step: float) -> Bo
     )
 
 
-def _point(direction: int, step: float, params: BogieParams) -> Iterator[dict[str, Any]]:
+def _point(
+    direction: int, step: float, params: BogieParams, path_start: float
+) -> Iterator[dict[str, Any]]:
     """In a worker: one point of the map (the failure's reason where the model has none)."""
     found: dict[str, Any] = {"direction": direction, "step": step}
     started = time.process_time()
@@ -76,7 +86,7 @@ def _point(direction: int, step: float, params: BogieParams) -> Iterator[dict[st
     except BogieError as exc:
         found["failure"] = str(exc)
     try:
-        found.update(motion_quantities(params, MOTION, v_min=110.0))
+        found.update(motion_quantities(params, motion(path_start), v_min=110.0))
     except BogieError as exc:
         found["motion_failure"] = str(exc)
     found["cpu_s"] = time.process_time() - started
@@ -93,7 +103,11 @@ def points(
 
 
 def report(
-    rows: list[dict[str, Any]], combos: list[dict[str, Any]], name: str, command: str
+    rows: list[dict[str, Any]],
+    combos: list[dict[str, Any]],
+    name: str,
+    command: str,
+    path_start: float,
 ) -> str:
     lines = [
         "# The motion above D along the unidentified directions",
@@ -101,11 +115,13 @@ def report(
         f"Made by `{command}` from `{name}`: each combination its fit leaves",
         "unidentified (singular value, largest components in d ln p) stepped in ln p. Columns:",
         "V_A, V_C, V_D [m/s]; the curvature of D [1/mm^2] (< 0: subcritical); the class a path",
-        "from 124 m/s reaches at 125.5 and 127 m/s; where the down path from 127 m/s turns",
-        "symmetric [m/s].",
+        f"from {path_start:g} m/s reaches at 125.5 and 127 m/s (steps of 0.5 m/s, from 12 mm);",
+        "the class the down path from 127 m/s (from 12 mm there) reaches at 124.5 m/s, and where",
+        "it turns symmetric [m/s] (symmetric irregular motion counts as symmetric).",
         "",
-        "| direction | step | V_A | V_C | V_D | curvature | at 125.5 | at 127 | down from 127 |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| direction | step | V_A | V_C | V_D | curvature | at 125.5 | at 127 | down: at 124.5 "
+        "| turns symmetric |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
 
     def number(row: dict[str, Any], key: str, digits: int = 3) -> str:
@@ -130,7 +146,7 @@ def report(
             f"{number(row, 'fold_speed')} | {number(row, 'branch_point_speed')} | "
             f"{number(row, 'branch_point_curvature', 3)} | "
             f"{row.get('attractor@125.5_up', '-')} | {row.get('attractor@127_up', '-')} | "
-            f"{number(row, 'hysteresis_end@127')} |"
+            f"{row.get('attractor@124.5_down', '-')} | {number(row, 'hysteresis_end@127')} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -140,19 +156,32 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--steps", type=float, nargs="+", default=[-0.2, -0.1, 0.1, 0.2])
     parser.add_argument("--base", type=Path, help="a calibration document or record log")
+    parser.add_argument(
+        "--path-start", type=float, default=124.0, help="where the up paths start [m/s]"
+    )
     args = parser.parse_args()
     name, base, combos = base_of(args.base)
-    suffix = "" if args.base is None else f"-{name}"
+    suffix = ("" if args.base is None else f"-{name}") + (
+        "" if args.path_start == 124.0 else f"-from-{args.path_start:g}"
+    )
     cache = ROOT / ".cache" / f"unidentified-map{suffix}.jsonl"
     written = ROOT / f"docs/validation/unidentified-map{suffix}.md"
-    command = COMMAND if args.base is None else f"{COMMAND} --base {args.base.name}"
+    command = " ".join(
+        [
+            COMMAND,
+            f"--steps {' '.join(f'{s:g}' for s in args.steps)}",
+            f"--path-start {args.path_start:g}",
+            *([f"--base {args.base}"] if args.base is not None else []),
+        ]
+    )
     stored = [json.loads(line) for line in cache.read_text().splitlines()] if cache.exists() else []
     done = {(r["direction"], r["step"]) for r in stored}
     todo = [p for p in points(base, combos, args.steps) if (p[0], p[1]) not in done]
     cache.parent.mkdir(exist_ok=True)
     executor = ProcessExecutor(args.workers) if args.workers > 1 else SerialExecutor()
     with closing(executor), cache.open("a") as out:
-        for _, row in executor.stream([Task(_point, p) for p in todo]):
+        tasks = [Task(_point, (*p, args.path_start)) for p in todo]
+        for _, row in executor.stream(tasks):
             stored.append(row)
             out.write(json.dumps(row) + "\n")
             out.flush()
@@ -163,7 +192,7 @@ def main() -> None:
                 row.get("attractor@125.5_up"),
                 flush=True,
             )
-    written.write_text(report(stored, combos, name, command))
+    written.write_text(report(stored, combos, name, command, args.path_start))
 
 
 if __name__ == "__main__":

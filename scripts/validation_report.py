@@ -194,6 +194,89 @@ CHECKS = (
 )
 
 
+# The least squares asked for a subcritical D beside the nine numbers (the curvature of D
+# below zero), from gao2012: its record logs in order (the second starts where a continuation
+# of the first, not kept, ended: the start values in its request).
+PUSH_LOGS = (
+    "calibrations/logs/gao2012-subcritical-d.jsonl",
+    "calibrations/logs/gao2012-subcritical-d-weighted.jsonl",
+)
+# The up paths whose motion at 125.5 m/s each point of it shows: from 12 mm at 124 m/s (the
+# paper's protocol, as in CHECKS), and from 12 mm at 100 m/s, below the irregular attractors
+# the later points have, through the stable symmetric cycles.
+PUSH_PATHS = {
+    "from 124 m/s": {"start": 124.0, **CHECK_PATH},
+    "from 100 m/s": {"start": 100.0, "dv": 0.5, "transient": 30.0, "record": 30.0},
+}
+
+
+def push_points() -> list[dict[str, Any]]:
+    """The points of the least squares that lowered its cost (its start and accepted steps),
+    of every log of PUSH_LOGS: log, evaluation, parameters, quantities."""
+    base = presets.get("gao2012")
+    points = []
+    for log in PUSH_LOGS:
+        lines = [json.loads(line) for line in (ROOT / log).read_text().splitlines()]
+        start = base.replace(**lines[0]["request"]["params"].get("overrides", {}))
+        best = math.inf
+        for e in lines[1:]:
+            lowers = e.get("type") == "evaluation" and not e["failure"] and e["cost"] < best
+            if lowers and e["purpose"] in ("start", "step"):
+                best = e["cost"]
+                points.append(
+                    {
+                        "log": log,
+                        "index": e["index"],
+                        "params": start.replace(**e["values"]),
+                        "quantities": e["quantities"],
+                    }
+                )
+    return points
+
+
+def push_motion(params: BogieParams) -> dict[str, str]:
+    """The attractor each path of PUSH_PATHS reaches at 125.5 m/s."""
+    return {
+        name: motion_quantities(
+            params, [Target("attractor", "stationary", speed=125.5, protocol=path)], v_min=110.0
+        )["attractor@125.5_up"]
+        for name, path in PUSH_PATHS.items()
+    }
+
+
+def pooled(
+    function: Callable[[BogieParams], Any], items: list[BogieParams], workers: int
+) -> list[Any]:
+    """``function`` of each item, on ``workers`` processes, in order."""
+    with ProcessPoolExecutor(workers) as pool:
+        return list(pool.map(function, items))
+
+
+def push_text(points: list[dict[str, Any]], motions: list[dict[str, str]]) -> str:
+    """The table of the least squares toward a subcritical D, point by point."""
+    targets = published_targets()
+    lines = [
+        "| log | evaluation | curvature of D [1/mm^2] | V_D [m/s] | largest miss of the nine "
+        "(of its tolerance) | "
+        + " | ".join(f"at 125.5 m/s, up {name}" for name in PUSH_PATHS)
+        + " |",
+        "|---|---|---|---|---|" + "---|" * len(PUSH_PATHS),
+    ]
+    for point, motion in zip(points, motions, strict=True):
+        q = point["quantities"]
+        misses = [
+            abs(q[t.key] - float(t.value)) / abs(float(t.value)) / tol
+            for t in targets
+            if (tol := tolerance(t)) is not None and t.key in q
+        ]
+        lines.append(
+            f"| `{Path(point['log']).name}` | {point['index']} | "
+            f"{q['branch_point_curvature']:+.3f} | {q['branch_point_speed']:.3f} | "
+            f"{max(misses):.2f} | " + " | ".join(motion[name] for name in PUSH_PATHS) + " |"
+        )
+    return "\n".join(lines)
+
+
 def motion_checks(params: BogieParams) -> dict[str, Any]:
     """The criticality of D and the motion targets of CHECKS, as the model has them."""
     found = model_quantities(params, ["branch_point_speed", "branch_point_criticality"])
@@ -567,6 +650,7 @@ def report(
     checks: str,
     fine: SweepResult,
     findings: dict[str, Any],
+    push: str,
 ) -> str:
     fit = gao.fit or {}
     _, met, total = tables["gao2012"]
@@ -638,6 +722,28 @@ def report(
         "numbers) found no subcritical D near them: every D between 120 and 130 m/s was "
         "supercritical, the least curvature +0.010 per mm^2 at V_D = 127.2 m/s, far from the "
         "other numbers; subcritical D appeared only at 80-89 m/s.",
+        "",
+        "### Toward a subcritical D: the least squares along its curvature",
+        "",
+        "The calibration asked for a subcritical D beside the nine numbers and the symmetry "
+        "margin, from `gao2012` (`bogie calibrate --spec calibrations/gao2012-subcritical-d"
+        ".json --resume calibrations/logs/gao2012-subcritical-d.jsonl --workers 2`: weight "
+        "0.1, 291 evaluations; continued from its end for 221 evaluations, not kept, to a "
+        "curvature of +0.063; then `calibrations/gao2012-subcritical-d-weighted.json`, "
+        "weight 1, 221 evaluations, its log beside the first). The curvature fell from +0.29 "
+        "to +0.035 per mm^2 and the least squares converged there (`xtol`) with the nine "
+        "numbers within their tolerances: in this neighbourhood D stays supercritical. The "
+        "motion above D changed on the way (column `gao2012, D pushed` of the checks above: "
+        "its end): from a curvature of about +0.10 a symmetric irregular attractor coexists "
+        "with the stable symmetric cycles below D and catches the paper's 12 mm start at "
+        "124 m/s; the path through the symmetric cycles still leaves D on asymmetric cycles. "
+        "Each point that lowered the cost (a miss of 1 is a value at its tolerance):",
+        "",
+        push,
+        "",
+        "Around its end, the motion along the combinations the nine numbers leave "
+        "unidentified: [validation/unidentified-map-gao2012-subcritical-d-weighted-from-115"
+        ".md](validation/unidentified-map-gao2012-subcritical-d-weighted-from-115.md).",
         "",
         f"### The motion from {ABOVE_D[0]:g} to {ABOVE_D[1]:g} m/s",
         "",
@@ -923,6 +1029,19 @@ def main() -> int:
             robust.append(margin + "\n")
         kept[name] = kept_cases(rows)
         checks_found[name] = cached(f"{tag(p)}-motion-checks", partial(motion_checks, p))
+    points = push_points()
+    pushed = points[-1]["params"]  # where the least squares toward a subcritical D ended
+    checks_found["gao2012, D pushed"] = cached(
+        f"{tag(pushed)}-motion-checks", partial(motion_checks, pushed)
+    )
+    motions = cached(
+        "push-"
+        + tag(presets.get("gao2012"))
+        + "-"
+        + "-".join(tag(p["params"]) for p in points)[:40],
+        lambda: pooled(push_motion, [p["params"] for p in points], args.workers),
+    )
+    push = push_text(points, motions)
     checks = checks_text(checks_found)
     findings = {
         "forms": (gao.fit or {}).get("forms"),
@@ -930,7 +1049,18 @@ def main() -> int:
         "checks": checks_found["gao2012"],
     }
     text = report(
-        gao, tables, tree, wide, near_d, at_125, above, "\n".join(robust), checks, fine, findings
+        gao,
+        tables,
+        tree,
+        wide,
+        near_d,
+        at_125,
+        above,
+        "\n".join(robust),
+        checks,
+        fine,
+        findings,
+        push,
     )
     (args.out / "validation.md").write_text(text, encoding="utf-8")
     print(

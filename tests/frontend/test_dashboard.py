@@ -5,6 +5,7 @@ point analyses that speed from the state the sweep left there, bad input is show
 from __future__ import annotations
 
 import itertools
+import json
 import shutil
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -104,6 +105,21 @@ def run_sweep(page: Any, **fields: str) -> None:
     for name, value in {**SMALL, **fields}.items():
         page.fill(f"input[name={name}]", value)
     page.click("#run-sweep")
+
+
+def run_continuation(page: Any, max_points: int) -> str:
+    """Continue from the Hopf point of the form's bogie; its job's id once it has succeeded."""
+    before = page.evaluate("window.bogieLab.continuation && window.bogieLab.continuation.job.id")
+    page.fill("input[name=max_points]", str(max_points))
+    page.fill("input[name=locus_step]", "5")
+    page.click("#run-continuation")
+    page.wait_for_function(
+        f"window.bogieLab.continuation && window.bogieLab.continuation.job.id !== "
+        f"{json.dumps(before)} && document.querySelector('#continuation-status')"
+        ".textContent.includes('succeeded')",
+        timeout=120_000,
+    )
+    return str(page.evaluate("window.bogieLab.continuation.job.id"))
 
 
 def wait_status(page: Any, text: str, timeout: float = 120_000) -> None:
@@ -324,13 +340,7 @@ def test_a_continuation_draws_the_branch_the_locus_and_the_cycles(
     page: Any, server: LiveServer
 ) -> None:
     page.select_option("#preset", "reference")  # its small cycles fold at 85.03 m/s
-    page.fill("input[name=max_points]", "40")
-    page.fill("input[name=locus_step]", "5")
-    page.click("#run-continuation")
-    page.wait_for_function(
-        "document.querySelector('#continuation-status').textContent.includes('succeeded')",
-        timeout=120_000,
-    )
+    run_continuation(page, max_points=40)
     job_id = page.evaluate("window.bogieLab.continuation.job.id")
     result = httpx2.get(f"{server.url}/api/v1/jobs/{job_id}/result", timeout=30).json()
     hopf, orbits = result["hopf"], result["branch_periodic"]
@@ -372,13 +382,7 @@ def test_a_sweep_from_a_large_disturbance_lies_on_the_stable_branch_in_every_mea
     page.fill("input[name=disturbance]", "yw1=0.012")
     run_sweep(page, v_start="79.5", v_end="82.5", dv="1", transient="5", record="3")
     wait_status(page, "succeeded")
-    page.fill("input[name=max_points]", "150")
-    page.fill("input[name=locus_step]", "5")
-    page.click("#run-continuation")
-    page.wait_for_function(
-        "document.querySelector('#continuation-status').textContent.includes('succeeded')",
-        timeout=120_000,
-    )
+    run_continuation(page, max_points=150)
     assert "the same parameters" in page.text_content("#overlay-status")
     measures = page.eval_on_selector_all("#overlay-measure option", "os => os.map(o => o.value)")
     assert measures == ["yt", "yw1", "max_abs_yw1", "period"]
@@ -556,6 +560,8 @@ def test_the_forms_come_from_the_study_declarations(page: Any, server: LiveServe
                 expected = option["example"]
                 if isinstance(expected, int | float):
                     assert float(value) == expected, option["name"]
+                elif isinstance(expected, dict):  # (named components: name=value, ...)
+                    assert value == ",".join(f"{k}={v}" for k, v in expected.items())
                 else:
                     assert value == ("" if expected is None else str(expected)), option["name"]
     # The generated form of a study: an input per option, and it runs.

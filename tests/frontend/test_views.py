@@ -33,6 +33,7 @@ from tests.frontend.test_dashboard import (
     RECORD_CSP_VIOLATIONS,
     browser,
     page,
+    run_continuation,
     run_sweep,
     server,
     wait_status,
@@ -601,26 +602,12 @@ def test_a_calibration_draws_its_evaluations_as_they_come(
     page.locator("#study-view").screenshot(path=str(tmp_path / "calibration.png"))
 
 
-def run_continuation(page: Any, max_points: str) -> str:
-    before = page.evaluate("window.bogieLab.continuation && window.bogieLab.continuation.job.id")
-    page.fill("input[name=max_points]", max_points)
-    page.fill("input[name=locus_step]", "5")
-    page.click("#run-continuation")
-    page.wait_for_function(
-        f"window.bogieLab.continuation && window.bogieLab.continuation.job.id !== "
-        f"{json.dumps(before)} && document.querySelector('#continuation-status')"
-        ".textContent.includes('succeeded')",
-        timeout=120_000,
-    )
-    return str(page.evaluate("window.bogieLab.continuation.job.id"))
-
-
 def test_continuations_overlay_and_reopen_from_a_link(
     page: Any, browser: Any, server: LiveServer, tmp_path: Path
 ) -> None:
     page.select_option("#preset", "reference")
-    first = run_continuation(page, "40")
-    second = run_continuation(page, "25")
+    first = run_continuation(page, 40)
+    second = run_continuation(page, 25)
     # (The list is drawn again when a continuation ends: check a box of the last one.)
     page.wait_for_selector(
         f"#continuation-jobs li.current[data-id='{second}']:has-text('succeeded')"
