@@ -9,8 +9,9 @@
 
 The records are the JSON records the study's ``run`` yields in the core (the service stores
 and streams them); :meth:`Client.result` reads the job's document back into the core's result
-object through the study registry (``Study.from_document``). An error answer of the service
-raises :class:`ServiceError` with its status and ``detail``.
+object through the study registry (the reader each study declares for its document's
+format, ``Study.from_document``). An error answer of the service raises
+:class:`ServiceError` with its status and ``detail``.
 """
 
 from __future__ import annotations
@@ -205,14 +206,18 @@ class Client:
         return document
 
     def result(self, job: JobRef) -> Any:
-        """The job's result as the core returns it: the study's ``from_document`` of its
-        document (a :class:`bogie.studies.sweep.SweepResult` for a sweep, a
-        :class:`bogie.SimulationResult` for a simulation, None before its record; for the
-        other studies the document ``study.compute`` returns), from the records so far."""
+        """The job's result as the core returns it, from the records so far: its document read
+        by the reader its study declares for the document's format
+        (:func:`bogie.studies.registry.read`): a :class:`bogie.studies.sweep.SweepResult` for
+        a sweep, a :class:`bogie.SimulationResult` for a simulation, a
+        :class:`bogie.studies.analyze.Analysis` for an analysis, a
+        :class:`bogie.studies.calibrate.Calibration` for a calibration (these three None
+        before their result); the document itself, as the core's ``lyapunov_exponents`` and
+        ``study.compute`` return it, for the Lyapunov exponents, the stationary solution
+        and the continuation, whose results are documents."""
         document = self.document(job)
-        header = document.pop("job", {})
-        study = registry.studies().get(header.get("kind", ""))
-        return study.from_document(document) if study else document
+        document.pop("job", None)
+        return registry.read(document)
 
     def stream(self, job: JobRef, after: int = 0) -> Iterator[dict[str, Any]]:
         """The job's records after the first ``after``, each once and in order, as they are

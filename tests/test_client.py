@@ -10,7 +10,7 @@ import json
 import socket
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -21,8 +21,11 @@ import pytest
 from bogie import SimulationResult, presets, simulate, state
 from bogie.client import Client, Job, ServiceError, describe, server_sent_events
 from bogie.studies import registry
-from bogie.studies.sweep import SweepResult
+from bogie.studies.analyze import Analysis, analyze, lyapunov_exponents
+from bogie.studies.options import initial_state
+from bogie.studies.sweep import SweepResult, sweep
 from tests.app.live import LiveServer
+from tests.test_studies import REQUESTS  # a cheap request of every study
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOK = ROOT / "examples" / "client.ipynb"
@@ -111,7 +114,9 @@ class DroppingProxy:
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
-    live = LiveServer(tmp_path_factory.mktemp("client") / "jobs.sqlite").start()
+    # With the study of tests.toy_study (a study from outside the package) besides the built-in.
+    database = tmp_path_factory.mktemp("client") / "jobs.sqlite"
+    live = LiveServer(database, BOGIE_STUDIES="tests.toy_study").start()
     yield live
     live.stop()
 
@@ -188,13 +193,86 @@ def test_a_simulation_comes_back_as_the_cores_simulation_result(client: Client) 
     assert np.array_equal(result.y, core.y) and result.last_step == core.last_step
 
 
-def test_another_study_comes_back_as_the_document_the_core_computes(client: Client) -> None:
-    job = client.submit("stationary", v_min=70.0, v_max=100.0, locus_step=5.0)
-    finished = client.wait(job, timeout=120)
+def _sweep(o: Any) -> SweepResult:
+    result = SweepResult(o.params.build(), tuple(o.keep))
+    for record in sweep(
+        o.params.build(),
+        o.v_start,
+        o.v_end,
+        o.dv,
+        direction=o.direction,
+        transient=o.transient,
+        record=o.record,
+        disturbance=initial_state(o.disturbance),
+        keep=o.keep,
+    ):
+        result.add(record)
+    return result
+
+
+def _document(name: str) -> Callable[[Any], Any]:
+    return lambda o: registry.get(name).compute(o)
+
+
+# Each study's request (tests/test_studies.py's) computed by the core's Python function, as a
+# user of the core calls it: the result the client must give back, of the same type.
+CORE: dict[str, Callable[[Any], Any]] = {
+    "simulate": lambda o: simulate(
+        o.params.build(), o.speed, initial_state(o.disturbance), o.t_end, sample_rate=o.sample_rate
+    ),
+    "sweep": _sweep,
+    "analysis": lambda o: analyze(
+        o.params.build(),
+        o.speed,
+        initial_state(o.disturbance),
+        transient=o.transient,
+        record=o.record,
+        sample_rate=o.sample_rate,
+    ),
+    "lyapunov": lambda o: lyapunov_exponents(
+        o.params.build(),
+        o.speed,
+        initial_state(o.disturbance),
+        count=o.count,
+        transient=o.transient,
+        duration=o.duration,
+    ),
+    # No result object holds these: their documents, as study.compute returns them.
+    "stationary": _document("stationary"),
+    "continuation": _document("continuation"),
+    "calibration": lambda o: list(o.request().run())[-1],
+    "damping": _document("damping"),  # a study of tests.toy_study, which declares no reader
+}
+
+
+def comparable(result: Any) -> Any:
+    """What two results equal in: a result object's document (a sweep's records in path
+    order, and without the options the service's document adds as its settings), else the
+    object."""
+    if isinstance(result, SweepResult):
+        data = result.to_dict()
+        return {**data, "records": by_path(data["records"]), "settings": None}
+    if isinstance(result, SimulationResult | Analysis):
+        return json.loads(json.dumps(result.to_dict()))
+    return json.loads(json.dumps(result)) if isinstance(result, dict) else result
+
+
+def test_every_study_is_computed_here_by_the_core() -> None:
+    assert set(CORE) == set(registry.studies()) == set(REQUESTS)
+
+
+@pytest.mark.parametrize("name", list(REQUESTS))
+def test_every_study_comes_back_from_the_client_as_the_core_computes_it(
+    client: Client, name: str
+) -> None:
+    job = client.submit(name, **REQUESTS[name])
+    finished = client.wait(job, timeout=300)
     assert finished.status == "succeeded", finished.error
-    study = registry.get("stationary")
+    study = registry.get(name)
     options = study.parse({k: v for k, v in finished.info["spec"].items() if k != "kind"})
-    assert client.result(job) == study.compute(options)  # without the document's job entry
+    result, core = client.result(job), CORE[name](options)
+    assert type(result) is type(core)
+    assert comparable(result) == comparable(core)
     assert client.document(job)["job"]["complete"] is True
 
 

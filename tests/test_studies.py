@@ -6,6 +6,7 @@ module (``tests.toy_study``) appears everywhere with nothing else touched."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from collections.abc import Iterator
@@ -137,6 +138,24 @@ def test_the_cli_and_the_api_write_the_same_document(
         assert text == csv.read_bytes().decode()
     # And Python's one call.
     assert jsonable(study.compute(study.parse(REQUESTS[name]))) == result
+    # Its format is the one its study declares (where one does: the reader's).
+    assert study.format in (None, result["format"])
+
+
+def test_every_built_in_format_has_one_reader() -> None:
+    found = registry.studies()
+    formats = {s.name: s.format for s in found.values() if s.name != "damping"}
+    assert None not in formats.values(), formats
+    assert formats["stationary"] == formats["continuation"] == "bogie.continuation"
+    assert registry.readers()["bogie.sweep"] is registry.get("sweep").from_document
+    assert registry.read({"format": "test.damping", "records": []}) == {
+        "format": "test.damping",
+        "records": [],
+    }  # a format no study declares: the document
+    other = dataclasses.replace(found["stationary"], name="copy", from_document=lambda d: d)
+    with pytest.raises(ValueError, match="has another reader"):
+        registry.register(other)
+    assert "copy" not in registry.studies()
 
 
 def test_a_study_declared_in_one_module_is_everywhere(

@@ -127,6 +127,17 @@ class Classification:
         data["label"] = self.label
         return data
 
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Classification:
+        """The inverse of :meth:`as_dict` (its ``label`` is derived, not read)."""
+        return cls(
+            kind=data["kind"],
+            points=tuple(data["points"]) if data["points"] is not None else None,
+            symmetric=data["symmetric"],
+            asymmetry=math.inf if data["asymmetry"] is None else float(data["asymmetry"]),
+            amplitude=float(data["amplitude"]),
+        )
+
 
 def _hausdorff(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
     distances = np.max(np.abs(a[:, None, :] - b[None, :, :]), axis=2)

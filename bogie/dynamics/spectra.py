@@ -13,6 +13,7 @@ refined by a parabola through the log-power of the three bins around each maximu
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -84,6 +85,23 @@ class Spectrum:
             data["frequency"] = self.frequency.tolist()
             data["power"] = self.power.tolist()
         return data
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Spectrum:
+        """The inverse of :meth:`as_dict` with its arrays (``broadband`` is derived, not read;
+        other entries, such as an analysis document's ``component``, are ignored)."""
+        return cls(
+            frequency=np.asarray(data["frequency"], dtype=np.float64),
+            power=np.asarray(data["power"], dtype=np.float64),
+            method=data["method"],
+            resolution=data["resolution"],
+            peaks=[Peak(**peak) for peak in data["peaks"]],
+            dominant_frequency=data["dominant_frequency"],
+            base_frequency=data["base_frequency"],
+            harmonics=tuple(data["harmonics"]),
+            odd_harmonics_only=data["odd_harmonics_only"],
+            broadband_fraction=data["broadband_fraction"],
+        )
 
 
 def broadband_fraction(

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -29,7 +29,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from bogie.dynamics.analysis import AttractorRecord, record_attractor
-from bogie.dynamics.classify import ClassifyOptions
+from bogie.dynamics.classify import Classification, ClassifyOptions
+from bogie.dynamics.integration import Crossings, StepStatistics
 from bogie.dynamics.lyapunov import (
     LyapunovResult,
     lyapunov_spectrum,
@@ -105,6 +106,91 @@ class Analysis:
             "lyapunov": self.lyapunov.as_dict() if self.lyapunov else None,
             "lyapunov_check": self.lyapunov_check.as_dict() if self.lyapunov_check else None,
         }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Analysis:
+        """An analysis read back from the ``bogie.analysis`` JSON format, the inverse of
+        :meth:`to_dict` (``Analysis.from_dict(d).to_dict() == d``). The document keeps the
+        sampled ``components``, the sections' points and the amplitudes of the components
+        ``DEFAULT_KEEP``: the other components of the samples, crossings and amplitudes read as
+        NaN, and so do the states after the transient and at the end (the attractor's and the
+        Lyapunov runs'); the step statistics, which it does not keep either, as zero."""
+        if data.get("format") != "bogie.analysis" or data.get("version") != FORMAT_VERSION:
+            raise InputError(
+                f"not a bogie.analysis version {FORMAT_VERSION} document: format "
+                f"{data.get('format')!r}, version {data.get('version')!r}"
+            )
+        n = BOGIE.dimension
+        trajectory = data["trajectory"]
+        components = tuple(name for name in trajectory if name != "t")
+        t = np.asarray(trajectory["t"], dtype=np.float64)
+        y = np.full((t.size, n), np.nan)
+        for name in components:
+            y[:, STATE_INDEX[name]] = trajectory[name]
+        # The crossings of both sections in time order (each section's own order kept).
+        times, states, numbers = [], [], []
+        for number in (1, 2):
+            points = data[f"sigma{number}"]
+            times.append(np.asarray(points["t"], dtype=np.float64))
+            states.append(np.full((times[-1].size, n), np.nan))
+            for name in points:
+                if name != "t":
+                    states[-1][:, STATE_INDEX[name]] = points[name]
+            numbers.append(np.full(times[-1].size, number, dtype=np.int8))
+        order = np.argsort(np.concatenate(times), kind="stable")
+        crossings = Crossings(
+            np.concatenate(times)[order],
+            np.concatenate(states)[order],
+            np.concatenate(numbers)[order],
+        )
+        amplitudes = np.full(n, np.nan)
+        for name, value in data["amplitude"].items():
+            amplitudes[STATE_INDEX[name]] = value
+        attractor = AttractorRecord(
+            t=t,
+            y=y,
+            crossings=crossings,
+            keep=tuple(STATE_INDEX[name] for name in data["amplitude"]),
+            classification=Classification.from_dict(data["classification"]),
+            amplitudes=amplitudes,
+            start_state=np.full(n, np.nan),
+            final_state=np.full(n, np.nan),
+            status=data["status"],
+            message=data["message"],
+            stats=StepStatistics(0, 0, 0, 0, 0),
+        )
+        spectrum = data["spectrum"]
+        settings = dict(data["settings"])
+        return cls(
+            speed=data["speed"],
+            params=BogieParams(**data["params"]),
+            attractor=attractor,
+            spectrum=None if spectrum is None else Spectrum.from_dict(spectrum),
+            spectrum_component=spectrum["component"]
+            if spectrum is not None
+            else settings.get("spectrum_component", "yt"),
+            lyapunov=_lyapunov_from_dict(data["lyapunov"]),
+            lyapunov_check=_lyapunov_from_dict(data["lyapunov_check"]),
+            components=components,
+            settings=settings,
+        )
+
+
+def _lyapunov_from_dict(data: Mapping[str, Any] | None) -> LyapunovResult | None:
+    """A :class:`LyapunovResult` of a document (the inverse of its ``as_dict``, which keeps no
+    final state: NaN)."""
+    if data is None:
+        return None
+    exponents = np.asarray(data["exponents"], dtype=np.float64)
+    times = np.asarray(data["times"], dtype=np.float64)
+    return LyapunovResult(
+        exponents=exponents,
+        times=times,
+        running=np.asarray(data["running"], dtype=np.float64).reshape(times.size, exponents.size),
+        error=np.asarray(data["error"], dtype=np.float64),
+        final_state=np.full(BOGIE.dimension, np.nan),
+        method=data["method"],
+    )
 
 
 def _checked_speed(params: BogieParams, V: float) -> float:

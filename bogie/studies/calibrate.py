@@ -779,6 +779,48 @@ class Calibration:
             "settings": self.settings,
         }
 
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Calibration:
+        """The result read back from its record (:meth:`as_dict`) or from a finished
+        ``bogie.calibration`` document, whose ``evaluations`` lists the evaluation records
+        instead of counting the optimiser's (:func:`fit_evaluations` counts them there)."""
+        if data.get("format") != FORMAT or data.get("version") != FORMAT_VERSION:
+            raise InputError(
+                f"not a {FORMAT} version {FORMAT_VERSION} document: format "
+                f"{data.get('format')!r}, version {data.get('version')!r}"
+            )
+        if data.get("finished") is False:
+            raise InputError("the calibration has not finished: its document holds no result")
+        evaluations = data["evaluations"]
+        return cls(
+            params=BogieParams(**data["params"]),
+            unknowns=list(data["unknowns"]),
+            targets=list(data["targets"]),
+            converged=data["converged"],
+            message=data["message"],
+            evaluations=evaluations
+            if isinstance(evaluations, int)
+            else fit_evaluations(evaluations),
+            cost=data["cost"],
+            sensitivity=data["sensitivity"]["matrix"],
+            singular_values=data["singular_values"],
+            unidentified=data["unidentified"],
+            settings=dict(data["settings"]),
+        )
+
+
+def fit_evaluations(records: Sequence[Mapping[str, Any]]) -> int:
+    """The least squares' evaluations (:attr:`Calibration.evaluations`) among the evaluation
+    records of a calibration, in the order :func:`calibrate` yields them: without a search,
+    all of them (the start is the least squares' first); with one, those after the search's,
+    and the start before them where the least squares began there (it is yielded once, first,
+    so the first after the search is then no start)."""
+    purposes = [r["purpose"] for r in records if is_evaluation(r)]
+    if "search" not in purposes:
+        return len(purposes)
+    after = purposes[len(purposes) - purposes[::-1].index("search") :]
+    return len(after) + (0 if after[:1] == ["start"] else 1)
+
 
 @dataclass(frozen=True)
 class Search:

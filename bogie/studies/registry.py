@@ -190,6 +190,11 @@ class ListedRecords:
     entry: Callable[[Any, Record], Record] = lambda options, record: record
 
 
+def same_document(document: Record) -> Record:
+    """The reader of a document that has no result object of its own: the document."""
+    return document
+
+
 @dataclass(frozen=True)
 class Study:
     """One study. ``records(options)`` is the deterministic record generator of a study run
@@ -198,10 +203,12 @@ class Study:
     as CSV text; ``cost(options, workers)`` (:class:`CostModel`); ``summary(document)`` the
     lines the CLI prints at the end; ``note(record)`` a line printed as a record arrives (a
     special point), or None; ``failed(document)`` whether the CLI exits 1;
-    ``figure(document)`` a Plotly figure (for ``--html``), or None; ``from_document(document)``
-    the core's result object read back from the document (a sweep's :class:`SweepResult`; by
-    default the document itself); ``listed`` (:class:`ListedRecords`) how its document is
-    written record by record, where it lists its records (None: it is assembled whole)."""
+    ``figure(document)`` a Plotly figure (for ``--html``), or None; ``format`` the name its
+    document carries in its ``format`` entry (``"bogie.sweep"``), and ``from_document(document)``
+    the reader of that format: the core's result object read back from the document (a
+    sweep's :class:`SweepResult`; by default the document itself), which :func:`read` and the
+    service's client use; ``listed`` (:class:`ListedRecords`) how its document is written
+    record by record, where it lists its records (None: it is assembled whole)."""
 
     name: str
     title: str
@@ -219,7 +226,8 @@ class Study:
     command: str | None = None  # the CLI's subcommand, when it is not the name
     unit: str = "records"  # what progress counts
     counts: Callable[[Record], bool] = lambda record: True  # whether a record is progress
-    from_document: Callable[[Record], Any] = lambda document: document
+    format: str | None = None
+    from_document: Callable[[Record], Any] = same_document
     listed: ListedRecords | None = None
 
     def __post_init__(self) -> None:
@@ -270,9 +278,20 @@ _loaded = False
 
 
 def register(study: Study) -> Study:
-    """Add ``study`` (its name must be new)."""
+    """Add ``study`` (its name must be new; a document format it shares with another study,
+    as the stationary study shares the continuation's, must have the same reader)."""
     if study.name in _STUDIES and _STUDIES[study.name] is not study:
         raise ValueError(f"a study named {study.name!r} is registered already")
+    for other in _STUDIES.values():
+        if (
+            study.format is not None
+            and other.format == study.format
+            and other.from_document is not study.from_document
+        ):
+            raise ValueError(
+                f"study {study.name!r}: the format {study.format!r} of study {other.name!r} "
+                "has another reader"
+            )
     _STUDIES[study.name] = study
     return study
 
@@ -295,6 +314,18 @@ def studies() -> dict[str, Study]:
             except ImportError as exc:
                 raise InputError(f"{PLUGINS}: cannot import {module!r}: {exc}") from exc
     return dict(_STUDIES)
+
+
+def readers() -> dict[str, Callable[[Record], Any]]:
+    """The reader of each document format the studies declare, by format."""
+    return {s.format: s.from_document for s in studies().values() if s.format is not None}
+
+
+def read(document: Record) -> Any:
+    """The core's result object of a study's document (its ``format``'s reader, e.g.
+    ``SweepResult.from_dict`` for a ``bogie.sweep`` document); a document of a format no study
+    declares as it is."""
+    return readers().get(str(document.get("format")), same_document)(document)
 
 
 def get(name: str) -> Study:

@@ -247,7 +247,6 @@ def record_from_dict(data: dict[str, Any], components: tuple[str, ...]) -> Sweep
         columns = [np.asarray(section[name], dtype=np.float64) for name in components]
         return np.stack(columns, axis=1) if columns else np.zeros((0, 0))
 
-    c = data["classification"]
     amplitude = data["amplitude"]
     return SweepRecord(
         value=float(data["speed"]),
@@ -256,13 +255,7 @@ def record_from_dict(data: dict[str, Any], components: tuple[str, ...]) -> Sweep
         section1=points(data["sigma1"]),
         section2=points(data["sigma2"]),
         amplitudes=np.array([np.nan if amplitude[n] is None else amplitude[n] for n in components]),
-        classification=Classification(
-            kind=c["kind"],
-            points=tuple(c["points"]) if c["points"] is not None else None,
-            symmetric=c["symmetric"],
-            asymmetry=math.inf if c["asymmetry"] is None else float(c["asymmetry"]),
-            amplitude=float(c["amplitude"]),
-        ),
+        classification=Classification.from_dict(data["classification"]),
         stats=StepStatistics(**data["stats"]),
         status=data["status"],
         message=data["message"],

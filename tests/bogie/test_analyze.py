@@ -9,8 +9,10 @@ import pytest
 
 import bogie
 from bogie.errors import InputError
-from bogie.studies.analyze import analyze
+from bogie.model.system import STATE_INDEX
+from bogie.studies.analyze import Analysis, analyze
 from bogie.studies.figures import analysis_figure
+from bogie.studies.sweep import DEFAULT_KEEP
 
 REFERENCE = bogie.presets.get("reference")
 
@@ -60,6 +62,37 @@ def test_analysis_serialises_and_draws() -> None:
     assert len(data["sigma1"]["t"]) == int((a.attractor.crossings.section == 1).sum())
     names = {trace.name for trace in analysis_figure(a).data}
     assert {"trajectory", "yt(t)", "Σ1", "Σ2", "PSD", "peaks"} <= names
+
+
+def test_an_analysis_document_reads_back_into_the_analysis_it_was_written_from() -> None:
+    a = analyze(REFERENCE, 95.0, transient=2.0, record=3.0, lyapunov=2, lyapunov_check=True)
+    data = json.loads(json.dumps(a.to_dict()))
+    back = Analysis.from_dict(data)
+    assert back.to_dict() == data
+    assert back.attractor.classification == a.attractor.classification
+    assert back.spectrum is not None and a.spectrum is not None
+    assert (
+        back.spectrum.peaks == a.spectrum.peaks and back.spectrum.harmonics == a.spectrum.harmonics
+    )
+    assert back.spectrum.base_frequency == a.spectrum.base_frequency
+    assert back.lyapunov is not None and a.lyapunov is not None
+    assert np.array_equal(back.lyapunov.running, a.lyapunov.running)
+    assert back.lyapunov_check is not None and a.lyapunov_check is not None
+    assert np.array_equal(back.lyapunov_check.exponents, a.lyapunov_check.exponents)
+    # The crossings in time order with their sections, the kept components as computed and
+    # the others (which the document does not keep) NaN; so with the samples.
+    kept = [STATE_INDEX[name] for name in DEFAULT_KEEP]
+    assert np.array_equal(back.attractor.crossings.t, a.attractor.crossings.t)
+    assert np.array_equal(back.attractor.crossings.section, a.attractor.crossings.section)
+    assert np.array_equal(back.attractor.crossings.y[:, kept], a.attractor.crossings.y[:, kept])
+    sampled = [STATE_INDEX[name] for name in a.components]
+    assert np.array_equal(back.attractor.y[:, sampled], a.attractor.y[:, sampled])
+    others = np.setdiff1d(np.arange(a.attractor.y.shape[1]), sampled)
+    assert np.isnan(back.attractor.y[:, others]).all()
+    assert np.isnan(back.attractor.final_state).all()
+    assert back.attractor.period == pytest.approx(a.attractor.period, rel=1e-12)
+    with pytest.raises(InputError, match=r"not a bogie\.analysis version 1"):
+        Analysis.from_dict({**data, "format": "bogie.sweep"})
 
 
 @pytest.mark.parametrize(

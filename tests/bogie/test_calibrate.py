@@ -4,6 +4,7 @@ what the targets cannot identify, resumes from its stored evaluations, and names
 
 from __future__ import annotations
 
+import json
 import math
 
 import pytest
@@ -21,6 +22,8 @@ from bogie.studies.calibrate import (
     Target,
     Unknown,
     calibrate,
+    calibration_document,
+    fit_evaluations,
     model_quantities,
 )
 from bogie.studies.continuation import branch_settings, simulated_cycle, start_from_hopf
@@ -35,6 +38,28 @@ def _run(*args, **kwargs) -> tuple[list[Evaluation], Calibration]:
     assert isinstance(items[-1], Calibration)
     assert all(isinstance(i, Evaluation) for i in items[:-1])
     return items[:-1], items[-1]
+
+
+def read_back(evaluations: list[Evaluation], result: Calibration) -> Calibration:
+    """The result read back from the document of its records (through JSON)."""
+    records = [*(e.as_dict() for e in evaluations), result.as_dict()]
+    document = json.loads(json.dumps(calibration_document({}, records)))
+    assert not isinstance(document["evaluations"], int)  # the records: no count of the fit's
+    return Calibration.from_dict(document)
+
+
+def test_the_least_squares_evaluations_are_counted_from_a_documents_records() -> None:
+    def records(*purposes: str) -> list[dict[str, str]]:
+        return [{"type": "evaluation", "purpose": p} for p in purposes]
+
+    assert fit_evaluations(records("start", "jacobian", "step")) == 3
+    # After a search, from its best candidate (a start of its own), or from the start, which
+    # is yielded once, before the search.
+    assert fit_evaluations(records("start", "search", "search", "start", "jacobian")) == 2
+    assert fit_evaluations(records("start", "search", "search", "jacobian", "step")) == 3
+    assert fit_evaluations(records("start", "search")) == 1
+    with pytest.raises(InputError, match="has not finished"):
+        Calibration.from_dict(calibration_document({}, records("start")))
 
 
 def _targets(params, quantities, **weights) -> list[Target]:
@@ -61,6 +86,7 @@ def test_two_unknowns_are_recovered_from_the_hopf_point() -> None:
     # What an evaluation reports is what the model gives there.
     last = evaluations[-1]
     assert model_quantities(REFERENCE.replace(**last.values), HOPF) == last.quantities
+    assert read_back(evaluations, result) == result
 
 
 def test_an_unknown_on_its_bound_is_reported() -> None:
@@ -370,6 +396,7 @@ def test_a_search_first_then_the_least_squares_recover_two_unknowns() -> None:
         "seed": 1,
         "stage": 1e-2,
     }
+    assert read_back(evaluations, result) == result  # the least squares' count, not the search's
 
 
 def test_a_search_may_start_where_the_model_has_no_answer() -> None:

@@ -96,6 +96,13 @@ def document(options: Any, records: Sequence[Record]) -> Record:
     return dict(records[0]) if records else {"format": "bogie.analysis"}
 
 
+def from_document(document: Record) -> Any:
+    """The :class:`Analysis` of the document; None for a job's without its record."""
+    from bogie.studies.analyze import Analysis
+
+    return Analysis.from_dict(document) if "version" in document else None
+
+
 def csv(options: Any, records: Sequence[Record]) -> str:
     if not records:
         return ""
@@ -202,5 +209,7 @@ STUDY = register(
         summary=summary,
         failed=failed,
         figure=figure,
+        format="bogie.analysis",
+        from_document=from_document,
     )
 )

@@ -13,7 +13,9 @@ from pydantic import Field, model_validator
 from bogie.dynamics.executors import Executor
 from bogie.errors import InputError
 from bogie.studies.calibrate import (
+    FORMAT,
     QUANTITIES,
+    Calibration,
     Request,
     Target,
     Unknown,
@@ -323,6 +325,12 @@ def failed(document: Record) -> bool:
     return not (document["finished"] and document["converged"])
 
 
+def from_document(document: Record) -> Calibration | None:
+    """The :class:`Calibration` of the document; None before the fit has ended (its
+    evaluations so far are the document's)."""
+    return Calibration.from_dict(document) if document.get("finished") else None
+
+
 STUDY = register(
     Study(
         name="calibration",
@@ -338,6 +346,8 @@ STUDY = register(
         note=note,
         failed=failed,
         unit="evaluations",
+        format=FORMAT,
+        from_document=from_document,
         listed=ListedRecords("evaluations", holds=is_evaluation, light=light_evaluation),
     )
 )

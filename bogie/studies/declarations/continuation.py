@@ -12,6 +12,7 @@ from pydantic import Field
 
 from bogie.dynamics.branching import SWITCHES
 from bogie.studies.declarations.stationary import (
+    FORMAT,
     ORBITS,
     StationaryOptions,
     document,
@@ -205,6 +206,7 @@ STUDY = register(
         failed=failed,
         figure=figure,
         unit="points",
+        format=FORMAT,
         listed=ORBITS,
     )
 )

@@ -109,5 +109,6 @@ STUDY = register(
         csv=csv,
         cost=cost,
         summary=summary,
+        format="bogie.lyapunov",  # read as it is: lyapunov_exponents returns this document
     )
 )

@@ -118,6 +118,7 @@ STUDY = register(
         cost=cost,
         summary=summary,
         failed=_failed,
+        format="bogie.simulation",
         from_document=from_document,
     )
 )

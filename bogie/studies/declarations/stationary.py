@@ -76,6 +76,9 @@ def _light(record: Record) -> Record:
     return light_orbit(record)
 
 
+# The document of this study and the continuation (bogie.studies.branches.FORMAT; that module
+# loads numba).
+FORMAT = "bogie.continuation"
 # A continuation document lists its orbits (the stationary study's has none).
 ORBITS = ListedRecords("branch_periodic", holds=_is_orbit, light=_light)
 
@@ -144,6 +147,7 @@ STUDY = register(
         note=note,
         figure=figure,
         unit="points",
+        format=FORMAT,  # read as it is: no result object holds a tree of branches
         listed=ORBITS,
     )
 )

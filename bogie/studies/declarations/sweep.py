@@ -308,6 +308,7 @@ STUDY = register(
         figure=figure,
         unit="speeds",
         counts=lambda record: not record.get("refined"),
+        format="bogie.sweep",
         from_document=SweepResult.from_dict,
         listed=ListedRecords("records", light=light_record, entry=entry),
     )
