@@ -49,6 +49,7 @@ UNIT_MODULES = frozenset(
         "bogie/test_system_conformance.py",
         "bogie/test_tableaux.py",
         "test_docs.py",
+        "test_notebooks.py",
     }
 )
 # Under pytest-xdist (scripts/test: --dist loadgroup) these run on one worker, one at a time:

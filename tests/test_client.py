@@ -1,8 +1,9 @@
 """The Python client against a real server (``bogie-lab serve`` in its own process): a sweep
 submitted, streamed through a proxy that drops the connection in the middle of the records
 (the client reconnects with Last-Event-ID), compared with the service's result and with the
-same request run in the core; a token-protected server; a bad request's 422; a cancel; and
-the example notebook's code, run against the server and with a server of its own."""
+same request run in the core; every study's result, as the core's function gives it; a
+token-protected server; a bad request's 422; a cancel. (The example notebook, which uses the
+client: tests/test_notebooks.py.)"""
 
 from __future__ import annotations
 
@@ -27,8 +28,6 @@ from bogie.studies.sweep import SweepResult, sweep
 from tests.app.live import LiveServer
 from tests.test_studies import REQUESTS  # a cheap request of every study
 
-ROOT = Path(__file__).resolve().parents[1]
-NOTEBOOK = ROOT / "examples" / "client.ipynb"
 TOKEN = "a-client-token-of-sixteen-or-more-characters"
 # Both directions on the server's 2 workers: one chunk a direction, as in the core's serial
 # run, so the records are the same to the bit (only the two directions interleave).
@@ -427,45 +426,3 @@ def test_events_are_read_as_the_sse_format_says() -> None:
             {"loc": ["query", "limit"], "msg": "too big"},
         ]
     ) == ("sweep.dv: bad; query.limit: too big")
-
-
-def run_notebook(path: Path) -> dict[str, Any]:
-    """The notebook's code cells run in order in one namespace (as a kernel would, without
-    the display of each cell's last value); that namespace."""
-    notebook = json.loads(path.read_text(encoding="utf-8"))
-    cells = [c for c in notebook["cells"] if c["cell_type"] == "code"]
-    assert cells and all(not c["outputs"] and c["execution_count"] is None for c in cells)
-    namespace: dict[str, Any] = {}
-    try:
-        for number, cell in enumerate(cells):
-            exec(compile("".join(cell["source"]), f"{path.name}, cell {number}", "exec"), namespace)
-    finally:
-        server = namespace.get("server")
-        if server is not None and server.poll() is None:  # (it failed before its last cell)
-            server.kill()
-            server.wait(10)
-    return namespace
-
-
-def test_the_example_notebook_runs_against_a_server(
-    server: LiveServer, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    monkeypatch.setenv("BOGIE_URL", server.url)
-    monkeypatch.delenv("BOGIE_TOKEN", raising=False)
-    namespace = run_notebook(NOTEBOOK)
-    result, job = namespace["result"], namespace["job"]
-    assert isinstance(result, SweepResult) and len(result.records) == 62
-    assert namespace["server"] is None  # it used the one at BOGIE_URL
-    with Client(server.url) as client:
-        assert client.job(job).status == "succeeded"
-        assert result.to_dict()["records"] == client.document(job)["records"]
-    names = {trace.name for trace in namespace["figure"].data}
-    assert {"up: Σ1", "up: R(Σ2)", "down: Σ1", "down: R(Σ2)"} <= names, names
-
-
-def test_the_example_notebook_starts_a_server_of_its_own(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.delenv("BOGIE_URL", raising=False)
-    monkeypatch.delenv("BOGIE_TOKEN", raising=False)
-    namespace = run_notebook(NOTEBOOK)
-    assert namespace["server"].returncode is not None  # stopped by the last cell
-    assert len(namespace["result"].records) == 62
