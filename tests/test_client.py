@@ -1,8 +1,9 @@
 """The Python client against a real server (``bogie-lab serve`` in its own process): a sweep
 submitted, streamed through a proxy that drops the connection in the middle of the records
 (the client reconnects with Last-Event-ID), compared with the service's result and with the
-same request run in the core; a token-protected server; a bad request's 422; a cancel; and
-the example notebook's code, run against the server and with a server of its own."""
+same request run in the core; every study's result, as the core's function gives it; a
+token-protected server; a bad request's 422; a cancel. (The example notebook, which uses the
+client: tests/test_notebooks.py.)"""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import json
 import socket
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -21,11 +22,13 @@ import pytest
 from bogie import SimulationResult, presets, simulate, state
 from bogie.client import Client, Job, ServiceError, describe, server_sent_events
 from bogie.studies import registry
-from bogie.studies.sweep import SweepResult
+from bogie.studies.analyze import Analysis, analyze, lyapunov_exponents
+from bogie.studies.calibrate import calibrate
+from bogie.studies.simulate import simulation
+from bogie.studies.sweep import SweepResult, sweep
 from tests.app.live import LiveServer
+from tests.test_studies import REQUESTS  # a cheap request of every study
 
-ROOT = Path(__file__).resolve().parents[1]
-NOTEBOOK = ROOT / "examples" / "client.ipynb"
 TOKEN = "a-client-token-of-sixteen-or-more-characters"
 # Both directions on the server's 2 workers: one chunk a direction, as in the core's serial
 # run, so the records are the same to the bit (only the two directions interleave).
@@ -111,7 +114,9 @@ class DroppingProxy:
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveServer]:
-    live = LiveServer(tmp_path_factory.mktemp("client") / "jobs.sqlite").start()
+    # With the study of tests.toy_study (a study from outside the package) besides the built-in.
+    database = tmp_path_factory.mktemp("client") / "jobs.sqlite"
+    live = LiveServer(database, BOGIE_STUDIES="tests.toy_study").start()
     yield live
     live.stop()
 
@@ -188,13 +193,60 @@ def test_a_simulation_comes_back_as_the_cores_simulation_result(client: Client) 
     assert np.array_equal(result.y, core.y) and result.last_step == core.last_step
 
 
-def test_another_study_comes_back_as_the_document_the_core_computes(client: Client) -> None:
-    job = client.submit("stationary", v_min=70.0, v_max=100.0, locus_step=5.0)
-    finished = client.wait(job, timeout=120)
+def _sweep(o: Any) -> SweepResult:
+    result = SweepResult(o.params.build(), tuple(o.keep))
+    for record in sweep(o.params.build(), o):
+        result.add(record)
+    return result
+
+
+def _document(name: str) -> Callable[[Any], Any]:
+    return lambda o: registry.get(name).compute(o)
+
+
+# Each study's request (tests/test_studies.py's) computed by the core's Python function, as a
+# user of the core calls it: the result the client must give back, of the same type.
+CORE: dict[str, Callable[[Any], Any]] = {
+    "simulate": lambda o: simulation(o.params.build(), o),
+    "sweep": _sweep,
+    "analysis": lambda o: analyze(o.params.build(), o),
+    "lyapunov": lambda o: lyapunov_exponents(o.params.build(), o),
+    # No result object holds these: their documents, as study.compute returns them.
+    "stationary": _document("stationary"),
+    "continuation": _document("continuation"),
+    "calibration": lambda o: list(calibrate(o))[-1],
+    "damping": _document("damping"),  # a study of tests.toy_study, which declares no reader
+}
+
+
+def comparable(result: Any) -> Any:
+    """What two results equal in: a result object's document (a sweep's records in path
+    order, and without the options the service's document adds as its settings), else the
+    object."""
+    if isinstance(result, SweepResult):
+        data = result.to_dict()
+        return {**data, "records": by_path(data["records"]), "settings": None}
+    if isinstance(result, SimulationResult | Analysis):
+        return json.loads(json.dumps(result.to_dict()))
+    return json.loads(json.dumps(result)) if isinstance(result, dict) else result
+
+
+def test_every_study_is_computed_here_by_the_core() -> None:
+    assert set(CORE) == set(registry.studies()) == set(REQUESTS)
+
+
+@pytest.mark.parametrize("name", list(REQUESTS))
+def test_every_study_comes_back_from_the_client_as_the_core_computes_it(
+    client: Client, name: str
+) -> None:
+    job = client.submit(name, **REQUESTS[name])
+    finished = client.wait(job, timeout=300)
     assert finished.status == "succeeded", finished.error
-    study = registry.get("stationary")
+    study = registry.get(name)
     options = study.parse({k: v for k, v in finished.info["spec"].items() if k != "kind"})
-    assert client.result(job) == study.compute(options)  # without the document's job entry
+    result, core = client.result(job), CORE[name](options)
+    assert type(result) is type(core)
+    assert comparable(result) == comparable(core)
     assert client.document(job)["job"]["complete"] is True
 
 
@@ -349,45 +401,3 @@ def test_events_are_read_as_the_sse_format_says() -> None:
             {"loc": ["query", "limit"], "msg": "too big"},
         ]
     ) == ("sweep.dv: bad; query.limit: too big")
-
-
-def run_notebook(path: Path) -> dict[str, Any]:
-    """The notebook's code cells run in order in one namespace (as a kernel would, without
-    the display of each cell's last value); that namespace."""
-    notebook = json.loads(path.read_text(encoding="utf-8"))
-    cells = [c for c in notebook["cells"] if c["cell_type"] == "code"]
-    assert cells and all(not c["outputs"] and c["execution_count"] is None for c in cells)
-    namespace: dict[str, Any] = {}
-    try:
-        for number, cell in enumerate(cells):
-            exec(compile("".join(cell["source"]), f"{path.name}, cell {number}", "exec"), namespace)
-    finally:
-        server = namespace.get("server")
-        if server is not None and server.poll() is None:  # (it failed before its last cell)
-            server.kill()
-            server.wait(10)
-    return namespace
-
-
-def test_the_example_notebook_runs_against_a_server(
-    server: LiveServer, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    monkeypatch.setenv("BOGIE_URL", server.url)
-    monkeypatch.delenv("BOGIE_TOKEN", raising=False)
-    namespace = run_notebook(NOTEBOOK)
-    result, job = namespace["result"], namespace["job"]
-    assert isinstance(result, SweepResult) and len(result.records) == 62
-    assert namespace["server"] is None  # it used the one at BOGIE_URL
-    with Client(server.url) as client:
-        assert client.job(job).status == "succeeded"
-        assert result.to_dict()["records"] == client.document(job)["records"]
-    names = {trace.name for trace in namespace["figure"].data}
-    assert {"up: Σ1", "up: R(Σ2)", "down: Σ1", "down: R(Σ2)"} <= names, names
-
-
-def test_the_example_notebook_starts_a_server_of_its_own(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.delenv("BOGIE_URL", raising=False)
-    monkeypatch.delenv("BOGIE_TOKEN", raising=False)
-    namespace = run_notebook(NOTEBOOK)
-    assert namespace["server"].returncode is not None  # stopped by the last cell
-    assert len(namespace["result"].records) == 62

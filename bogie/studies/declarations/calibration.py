@@ -10,7 +10,9 @@ from typing import Any
 
 from bogie.dynamics.executors import Executor
 from bogie.studies.calibrate import (
+    FORMAT,
     QUANTITIES,
+    Calibration,
     CalibrationOptions,
     Target,
     calibrate,
@@ -160,6 +162,12 @@ def failed(document: Record) -> bool:
     return not (document["finished"] and document["converged"])
 
 
+def from_document(document: Record) -> Calibration | None:
+    """The :class:`Calibration` of the document; None before the fit has ended (its
+    evaluations so far are the document's)."""
+    return Calibration.from_dict(document) if document.get("finished") else None
+
+
 STUDY = register(
     Study(
         name="calibration",
@@ -175,6 +183,8 @@ STUDY = register(
         note=note,
         failed=failed,
         unit="evaluations",
+        format=FORMAT,
+        from_document=from_document,
         listed=ListedRecords("evaluations", holds=is_evaluation, light=light_evaluation),
     )
 )

@@ -9,7 +9,13 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 from bogie.studies.continuation import ContinuationOptions, branch_settings, branch_start
-from bogie.studies.declarations.stationary import ORBITS, document, hopf_lines, stationary_part
+from bogie.studies.declarations.stationary import (
+    FORMAT,
+    ORBITS,
+    document,
+    hopf_lines,
+    stationary_part,
+)
 from bogie.studies.registry import (
     CYCLE_POINT_CPU,
     HOPF_CPU,
@@ -150,6 +156,7 @@ STUDY = register(
         failed=failed,
         figure=figure,
         unit="points",
+        format=FORMAT,
         listed=ORBITS,
     )
 )
