@@ -1,8 +1,8 @@
-// The first start after an install compiles the numba kernels (some 15 s of one core) before
-// any job can run: while the health check says they are warming, a line under the header says
-// so, with the seconds so far (the integrator's kernels, which the jobs wait for, are one
-// group: the bar cannot say how far it is); it goes once they are ready. Jobs submitted
-// meanwhile wait queued.
+// The first start after an install compiles the numba kernels before any job can run (how long
+// depends on the machine and its load: no guess is shown): while the health check says they
+// are warming, a line under the header says so, with the seconds so far and the groups of
+// kernels compiled (the integrator's, which the jobs wait for, is one group: the bar cannot
+// say how far within it); it goes once they are ready. Jobs submitted meanwhile wait queued.
 
 const HEALTH = "/api/v1/health";
 const POLL_MS = 500;
@@ -37,9 +37,9 @@ export function watchKernels() {
       element.hidden = true;
       return;
     }
-    text.textContent = "Preparing the compiled kernels, first start only (some 15 s of one " +
-      `core): ${Math.round(kernels.seconds)} s so far. Jobs submitted now start when they ` +
-      "are ready.";
+    text.textContent = "Preparing the compiled kernels, first start only: " +
+      `${Math.round(kernels.seconds)} s so far, ${kernels.done} of ${kernels.total} groups ` +
+      "ready. Jobs submitted now start once the integrator's are.";
     element.hidden = false;
     setTimeout(poll, POLL_MS);
   };

@@ -39,7 +39,8 @@ def test_the_page_says_the_kernels_are_prepared_until_they_are(cold_server: Live
             page.wait_for_selector("#kernels-warming", state="visible", timeout=30_000)
             text = page.inner_text("#kernels-warming")
             assert "Preparing the compiled kernels, first start only" in text
-            assert " s so far" in text
+            assert " s so far, " in text and " groups ready" in text
+            assert "15 s" not in text  # (measured, never guessed)
             page.wait_for_function("document.body.dataset.ready === 'true'", timeout=30_000)
             run_sweep(page)  # submitted while the kernels warm up: it waits, then runs
             page.wait_for_selector("#kernels-warming", state="hidden", timeout=600_000)
