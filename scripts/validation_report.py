@@ -1036,9 +1036,7 @@ def main() -> int:
     )
     motions = cached(
         "push-"
-        + tag(presets.get("gao2012"))
-        + "-"
-        + "-".join(tag(p["params"]) for p in points)[:40],
+        + hashlib.sha256("".join(tag(p["params"]) for p in points).encode()).hexdigest()[:10],
         lambda: pooled(push_motion, [p["params"] for p in points], args.workers),
     )
     push = push_text(points, motions)
