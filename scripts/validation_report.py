@@ -323,8 +323,12 @@ def _check_cell(target: Target, found: dict[str, Any]) -> str:
         return _shown(agrees == 0.0, computed)
     if target.quantity == "lyapunov":
         spread = max(found[f"{target.key}_spread"], 0.01)
-        ok = abs(computed - float(target.value)) <= max(spread, 0.3 * abs(float(target.value)))
-        return _shown(ok, f"{computed:+.4f} (spread {found[f'{target.key}_spread']:.2g})")
+        allowed = max(0.3 * abs(float(target.value)), 0.01)
+        # (initial states that disagree by more than the value's tolerance determine nothing)
+        settled = spread <= allowed
+        ok = settled and abs(computed - float(target.value)) <= max(spread, allowed)
+        said = f"{computed:+.4f} (spread {found[f'{target.key}_spread']:.2g})"
+        return _shown(ok, said if settled else f"{said}: the initial states disagree")
     return _shown(abs(computed - float(target.value)) <= 0.05, f"{computed:.3f}")
 
 
@@ -704,8 +708,9 @@ def report(
         "The paper's narrative of section 9 as calibration targets of the motion "
         "(`bogie/studies/motion_targets.py`), computed for each preset (12 mm start; paths in "
         "steps of 0.1 m/s, 30 s transient and 30 s recorded per speed; the exponents from two "
-        "initial states, 50 s transient, 300 s averaged). An exponent agrees within 30 % or "
-        "its spread, a speed within 0.05 m/s.",
+        "initial states, 50 s transient, 300 s averaged). An exponent agrees within 30 % "
+        "(at least 0.01 1/s) or its spread, where its two initial states agree that closely; "
+        "a speed within 0.05 m/s.",
         "",
         checks,
         "",
