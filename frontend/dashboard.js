@@ -7,9 +7,10 @@ import { buildForm, fillDefaults, fillValues, readForm, readInput } from "./form
 import {
   OVERLAY_MEASURES, analysisFigures, branchFigure, classificationRanges, cyclesFigure,
   hysteresisFigure, overlayFigure, resultantFigure, rootLocusFigure, sectionsFigure,
-  studyFigure, withoutFakeAxes,
+  sensitivityFigure, studyFigure, withoutFakeAxes,
 } from "./views.js";
 import { asSvg, nameFigure, plotConfig as exportConfig, resultButtons } from "./exports.js";
+import { appliedOverrides, showCalibration } from "./calibration.js";
 import { readView, writeView } from "./viewstate.js";
 import { Comparison, compareBox, compareBranchFigure, compareFigure } from "./compare.js";
 
@@ -398,10 +399,12 @@ async function runStudy(event) {
     job = await submitJob({ ...readForm($("#study-options"), name), params: params() });
   } catch (error) {
     $("#study-errors").textContent = error instanceof ApiError ? error.lines().join("\n")
-      : String(error);
+      : error.message;
     return;
   }
   if (state.study) state.study.stop();
+  $("#calibration-summary").replaceChildren();
+  $("#calibration-sensitivity").hidden = true;
   state.study = { job, records: [], stop: null, end: null };
   $("#study-csv").hidden = !state.studies[name].csv;
   $("#study-view").hidden = false;
@@ -425,10 +428,29 @@ async function runStudy(event) {
   }, async (end) => {
     $("#study-status").textContent = `${title}: ${end.status}` + (end.error ? `: ${end.error}` : "");
     $("#study-progress").value = 1;
-    const text = JSON.stringify(await getJson(`/jobs/${job.id}/result`), null, 1);
+    const result = await getJson(`/jobs/${job.id}/result`);
+    if (result.format === "bogie.calibration") showFit(result);
+    // (a calibration's evaluations, the bulk of it, counted: the JSON button has them all)
+    const shownResult = Array.isArray(result.evaluations)
+      ? { ...result, evaluations: `${result.evaluations.length} evaluations` } : result;
+    const text = JSON.stringify(shownResult, null, 1);
     $("#study-result").textContent = text.length > 20000 ? `${text.slice(0, 20000)}\n…` : text;
     state.study.end = end;
   });
+}
+
+// A calibration's fitted values, targets and sensitivities (calibration.js); "apply" puts its
+// bogie and fitted values in the form, which the editor reads.
+function showFit(result) {
+  showCalibration($("#calibration-summary"), result, (fit) => {
+    $("#sweep-form textarea[name=overrides]").value = appliedOverrides(fit);
+    $("#preset").value = fit.request.params.preset;
+    $("#preset").dispatchEvent(new Event("change"));
+  });
+  if (result.sensitivity && result.sensitivity.matrix.length) {
+    $("#calibration-sensitivity").hidden = false;
+    draw("calibration-sensitivity", sensitivityFigure(result));
+  }
 }
 
 async function listJobs() {

@@ -86,6 +86,7 @@ export function buildForm(container, study) {
     }
     input.dataset.option = option.name;
     input.dataset.kind = kind;
+    input.dataset.example = shown[kind](option.example);
     if (kind === "flag") input.checked = shown.flag(option.example);
     else input.value = shown[kind](option.example);
     if (!option.required && kind !== "flag") input.placeholder = shown[kind](option.default);
@@ -94,13 +95,21 @@ export function buildForm(container, study) {
   }));
 }
 
-// The request of a built form: every filled input (an empty one leaves the default).
+// The request of a built form: every filled input (an empty one leaves the default). Text
+// that cannot be read raises an Error naming the option, with the form it takes.
 export function readForm(container, kind) {
   const spec = { kind };
   for (const input of container.querySelectorAll("[data-option]")) {
-    const type = input.dataset.kind;
-    if (type === "flag") spec[input.dataset.option] = input.checked;
-    else if (input.value.trim() !== "") spec[input.dataset.option] = read[type](input.value);
+    const type = input.dataset.kind, name = input.dataset.option;
+    if (type === "flag") {
+      spec[name] = input.checked;
+    } else if (input.value.trim() !== "") {
+      try {
+        spec[name] = read[type](input.value);
+      } catch {
+        throw new Error(`${name}: not valid JSON; for example ${input.dataset.example}`);
+      }
+    }
   }
   return spec;
 }

@@ -368,6 +368,22 @@ export function calibrationFigure(records) {
 }
 
 
+// A calibration document's sensitivities d ln(quantity) / d ln(parameter) at the fit, a
+// target a row and an unknown a column (red: the quantity grows with the parameter).
+export function sensitivityFigure(document) {
+  const { targets, unknowns, matrix } = document.sensitivity;
+  const top = matrix.flat().reduce((a, v) => Math.max(a, Math.abs(v)), 0) || 1;
+  return {
+    data: [{ type: "heatmap", x: unknowns, y: targets, z: matrix, zmin: -top, zmax: top,
+      colorscale: "RdBu", reversescale: true,
+      colorbar: { title: { text: "d ln q / d ln p" } },
+      hovertemplate: "d ln %{y} / d ln %{x} = %{z:.4g}<extra></extra>" }],
+    layout: { ...base, title: { text: "Sensitivities of the targets at the fit" },
+      height: 240 + 28 * targets.length, margin: { l: 200, t: 40, r: 20 },
+      yaxis: { autorange: "reversed" } },
+  };
+}
+
 // Consecutive points of equal stability, each run sharing its last point with the next.
 export function stabilityRuns(points) {
   const runs = [];

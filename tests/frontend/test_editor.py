@@ -18,7 +18,7 @@ from app.jobs.service import finite_json
 from bogie import BogieParams, presets
 from bogie.cli import build_parser, main, request
 from bogie.studies.options import ParamsSpec
-from bogie.studies.sweep import record_to_dict, sweep
+from bogie.studies.sweep import SweepOptions, record_to_dict, sweep
 from tests.app.live import LiveServer
 from tests.frontend.test_dashboard import (
     browser,  # noqa: F401  (the module's chromium)
@@ -137,7 +137,9 @@ def test_a_preset_saved_from_the_page_is_what_a_sweep_uses(page: Any, server: Li
     records = httpx2.get(f"{server.url}/api/v1/jobs/{job_id}/result", timeout=30).json()["records"]
     core = [
         finite_json(record_to_dict(r, ("yt", "yw1")))
-        for r in sweep(expected, 90.0, 91.0, 0.5, direction="both", transient=1.0, record=1.0)
+        for r in sweep(
+            expected, SweepOptions(**{k: float(v) for k, v in TINY.items()}, direction="both")
+        )
     ]
     key = lambda r: (r["direction"], r["index"])  # noqa: E731
     assert len(records) == 6 and sorted(records, key=key) == sorted(core, key=key)

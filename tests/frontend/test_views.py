@@ -585,6 +585,17 @@ def test_a_calibration_draws_its_evaluations_as_they_come(
     page: Any, server: LiveServer, tmp_path: Path
 ) -> None:
     page.select_option("#preset", "reference")
+    # The command line's syntax typed into the JSON field: refused naming it, nothing runs.
+    jobs = httpx2.get(f"{server.url}/api/v1/jobs", params={"limit": 500}, timeout=10).json()
+    page.select_option("#study-name", "calibration")
+    example = page.input_value("#study-options [data-option=unknowns]")
+    page.fill("#study-options [data-option=unknowns]", "kpy=1e6:1e7")
+    page.click("#run-study")
+    page.wait_for_function("document.querySelector('#study-errors').textContent !== ''")
+    assert page.inner_text("#study-errors") == (f"unknowns: not valid JSON; for example {example}")
+    again = httpx2.get(f"{server.url}/api/v1/jobs", params={"limit": 500}, timeout=10).json()
+    assert len(again["jobs"]) == len(jobs["jobs"])
+    page.fill("#study-options [data-option=unknowns]", example)
     job = run_study(page, "calibration", max_evaluations="6")
     document = httpx2.get(f"{server.url}/api/v1/jobs/{job}/result", timeout=30).json()
     evaluations = document["evaluations"]
@@ -599,6 +610,33 @@ def test_a_calibration_draws_its_evaluations_as_they_come(
     layout = page.evaluate("document.getElementById('study-plot').layout")
     assert layout["yaxis"]["type"] == "log"
     assert layout["title"]["text"] == f"Calibration: {len(evaluations)} evaluations"
+    # The fit shown as the document has it: its values, its targets, its sensitivities; the
+    # result's text with the evaluations counted (the fitted values are not cut off).
+    rows = page.eval_on_selector_all(
+        "#calibration-unknowns tbody tr",
+        "rows => rows.map(r => [...r.cells].map(c => c.textContent))",
+    )
+    assert [(r[0], float(r[2])) for r in rows] == [
+        (u["name"], pytest.approx(u["fitted"], rel=1e-5)) for u in document["unknowns"]
+    ]
+    targets = page.eval_on_selector_all(
+        "#calibration-targets tbody tr", "rows => rows.map(r => r.cells[0].textContent)"
+    )
+    assert targets == [t["key"] for t in document["targets"]]
+    heatmap = page.evaluate("document.getElementById('calibration-sensitivity').data[0]")
+    assert heatmap["z"] == document["sensitivity"]["matrix"]
+    shown = json.loads(page.inner_text("#study-result"))
+    assert shown["evaluations"] == f"{len(evaluations)} evaluations"
+    assert shown["unknowns"] == document["unknowns"]
+    # Applied to the editor: the fitted values are the form's overrides of its preset.
+    page.click("#apply-fit")
+    fitted = {u["name"]: u["fitted"] for u in document["unknowns"]}
+    lines = [line.split("=") for line in page.input_value("textarea[name=overrides]").splitlines()]
+    assert [(k, float(v)) for k, v in lines] == list(fitted.items())
+    name = next(iter(fitted))
+    page.wait_for_function(
+        f"document.querySelector('#editor-table tr[data-name={name}]').classList.contains('edited')"
+    )
     page.locator("#study-view").screenshot(path=str(tmp_path / "calibration.png"))
 
 
