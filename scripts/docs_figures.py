@@ -49,6 +49,8 @@ FIGURES: dict[str, dict[str, str]] = {
     "dashboard": {
         "dashboard.png": "the dashboard: a sweep of the gao2012 bogie, 60-130 m/s both ways, "
         "and the analysis of its point at 95 m/s",
+        "dashboard-continuation.png": "the dashboard's continuation of the gao2012 bogie: its "
+        "tree, the sweep under its branches (view 12) and its special points",
     },
     "continuation": {
         "continuation-tree.png": "the tree of periodic branches from the Hopf point",
@@ -269,6 +271,20 @@ def dashboard_group(params: Any, html: Path | None, workers: int) -> None:
                 time.sleep(0.5)
             if status != "succeeded":
                 raise RuntimeError(f"the sweep {job['id']} is {status}")
+            tree = {
+                "kind": "continuation",
+                "params": {"preset": presets.DEFAULT},
+                "v_min": 40.0,
+                "v_max": 130.0,
+                "max_points": 400,
+                "switch": "D",
+            }
+            continued = httpx2.post(f"{url}/api/v1/jobs", json=tree, timeout=30).json()
+            while httpx2.get(f"{url}/api/v1/jobs/{continued['id']}").json()["status"] in (
+                "queued",
+                "running",
+            ):
+                time.sleep(0.5)
             chromium = shutil.which("chromium") or "/usr/bin/chromium"
             with sync_playwright() as playwright:
                 browser = playwright.chromium.launch(
@@ -280,6 +296,12 @@ def dashboard_group(params: Any, html: Path | None, workers: int) -> None:
                 page.wait_for_selector("#lyapunov .scatterlayer .trace", timeout=300_000)
                 page.wait_for_timeout(1000)  # the last redraws
                 page.screenshot(path=str(DOCS / "dashboard.png"))
+                page.goto(f"{url}/#sweep={job['id']}&continuation={continued['id']}")
+                page.wait_for_selector("#special-points tbody tr", timeout=300_000)
+                page.wait_for_timeout(1000)
+                page.locator("#continuation-view").screenshot(
+                    path=str(DOCS / "dashboard-continuation.png")
+                )
                 browser.close()
         finally:
             server.terminate()
