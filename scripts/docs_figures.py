@@ -210,6 +210,21 @@ def continuation_group(params: Any, html: Path | None, workers: int) -> None:
         (html / "continuation-tree.html").write_text(page, encoding="utf-8")
 
 
+def finished_job(url: str, request: dict[str, Any]) -> dict[str, Any]:
+    """The job of ``request`` submitted to the service at ``url``, once it has succeeded."""
+    import httpx2
+
+    job: dict[str, Any] = httpx2.post(f"{url}/api/v1/jobs", json=request, timeout=30).json()
+    while (status := httpx2.get(f"{url}/api/v1/jobs/{job['id']}").json()["status"]) in (
+        "queued",
+        "running",
+    ):
+        time.sleep(0.5)
+    if status != "succeeded":
+        raise RuntimeError(f"the {request['kind']} job {job['id']} is {status}")
+    return job
+
+
 def dashboard_group(params: Any, html: Path | None, workers: int) -> None:
     """The dashboard as a user sees it: ``bogie-lab serve`` on a new store, a sweep of the
     dashboard's default preset over 60-130 m/s submitted, then the page opened on the link that
@@ -255,7 +270,7 @@ def dashboard_group(params: Any, html: Path | None, workers: int) -> None:
                 if time.monotonic() > deadline or server.poll() is not None:
                     raise RuntimeError("the server did not start")
                 time.sleep(0.1)
-            request = {
+            sweep = {
                 "kind": "sweep",
                 "params": {"preset": presets.DEFAULT},
                 "v_start": 60.0,
@@ -263,14 +278,6 @@ def dashboard_group(params: Any, html: Path | None, workers: int) -> None:
                 "dv": 0.25,
                 "direction": "both",
             }
-            job = httpx2.post(f"{url}/api/v1/jobs", json=request, timeout=30).json()
-            while (status := httpx2.get(f"{url}/api/v1/jobs/{job['id']}").json()["status"]) in (
-                "queued",
-                "running",
-            ):
-                time.sleep(0.5)
-            if status != "succeeded":
-                raise RuntimeError(f"the sweep {job['id']} is {status}")
             tree = {
                 "kind": "continuation",
                 "params": {"preset": presets.DEFAULT},
@@ -279,12 +286,7 @@ def dashboard_group(params: Any, html: Path | None, workers: int) -> None:
                 "max_points": 400,
                 "switch": "D",
             }
-            continued = httpx2.post(f"{url}/api/v1/jobs", json=tree, timeout=30).json()
-            while httpx2.get(f"{url}/api/v1/jobs/{continued['id']}").json()["status"] in (
-                "queued",
-                "running",
-            ):
-                time.sleep(0.5)
+            job, continued = (finished_job(url, request) for request in (sweep, tree))
             chromium = shutil.which("chromium") or "/usr/bin/chromium"
             with sync_playwright() as playwright:
                 browser = playwright.chromium.launch(
