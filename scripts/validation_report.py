@@ -747,8 +747,12 @@ def report(
         push,
         "",
         "Around its end, the motion along the combinations the nine numbers leave "
-        "unidentified: [validation/unidentified-map-gao2012-subcritical-d-weighted-from-115"
-        ".md](validation/unidentified-map-gao2012-subcritical-d-weighted-from-115.md).",
+        "unidentified, on up paths from 12 mm at 115 m/s (inside the irregular attractor's "
+        "reach): [validation/unidentified-map-gao2012-subcritical-d-weighted-from-115.md]"
+        "(validation/unidentified-map-gao2012-subcritical-d-weighted-from-115.md), and from "
+        "100 m/s (through the stable symmetric cycles): "
+        "[validation/unidentified-map-gao2012-subcritical-d-weighted-from-100.md]"
+        "(validation/unidentified-map-gao2012-subcritical-d-weighted-from-100.md).",
         "",
         f"### The motion from {ABOVE_D[0]:g} to {ABOVE_D[1]:g} m/s",
         "",
