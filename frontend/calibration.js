@@ -3,28 +3,15 @@
 // what the fitted bogie computes, the sensitivities as a picture, and "apply the fit to the
 // editor" (the fitted values become the form's overrides). Pure but for the DOM it builds.
 
+import { element, tableRow } from "./dom.js";
+
 const shown = (value) => (typeof value === "number" ? String(Number(value.toPrecision(6)))
   : value === null || value === undefined ? "–" : String(value));
 
 function table(id, head, rows) {
-  const element = document.createElement("table");
-  element.id = id;
-  element.className = "calibration-table";
-  const line = (cells, tag) => {
-    const tr = document.createElement("tr");
-    for (const text of cells) {
-      const cell = document.createElement(tag);
-      cell.textContent = text;
-      tr.append(cell);
-    }
-    return tr;
-  };
-  const thead = document.createElement("thead");
-  thead.append(line(head, "th"));
-  const tbody = document.createElement("tbody");
-  tbody.append(...rows.map((cells) => line(cells, "td")));
-  element.append(thead, tbody);
-  return element;
+  return element("table", { id, className: "calibration-table" },
+    element("thead", {}, tableRow(head, "th")),
+    element("tbody", {}, ...rows.map((cells) => tableRow(cells))));
 }
 
 // The rows of the fitted values: name, start, fitted, bounds, scale, which bound it sits on.
@@ -52,17 +39,14 @@ export function appliedOverrides(result) {
 
 // The summary's elements in `container`; `apply` is called with the document on "apply".
 export function showCalibration(container, result, apply) {
-  const status = document.createElement("p");
-  status.className = "hint";
+  const status = element("p", { className: "hint" });
   const free = (result.unidentified || []).length;
   const count = Array.isArray(result.evaluations) ? result.evaluations.length
     : result.evaluations;
   status.textContent = `${result.message}; cost ${shown(result.cost)}; ${count} evaluations; ` +
     `${free} parameter combination${free === 1 ? "" : "s"} not identified by the targets.`;
-  const button = document.createElement("button");
-  button.type = "button";
-  button.id = "apply-fit";
-  button.textContent = "Apply the fit to the editor";
+  const button = element("button", { type: "button", id: "apply-fit",
+    textContent: "Apply the fit to the editor" });
   button.addEventListener("click", () => apply(result));
   container.replaceChildren(status, button,
     table("calibration-unknowns", ["unknown", "start", "fitted", "bounds", "scale", ""],

@@ -11,6 +11,7 @@ import {
 } from "./views.js";
 import { asSvg, nameFigure, plotConfig as exportConfig, resultButtons } from "./exports.js";
 import { appliedOverrides, showCalibration } from "./calibration.js";
+import { tableRow } from "./dom.js";
 import { readView, writeView } from "./viewstate.js";
 import { Comparison, compareBox, compareBranchFigure, compareFigure } from "./compare.js";
 
@@ -68,16 +69,8 @@ function drawSweep() {
       ? `what differs: ${compared.keys.join(", ")}` : "the same request"}).` : "";
   draw("sections", sectionsFigure(records));
   const body = $("#ranges tbody");
-  body.replaceChildren(...classificationRanges(records).map((range) => {
-    const row = document.createElement("tr");
-    for (const value of [range.direction, range.from.toFixed(2), range.to.toFixed(2),
-      range.label]) {
-      const cell = document.createElement("td");
-      cell.textContent = value;
-      row.append(cell);
-    }
-    return row;
-  }));
+  body.replaceChildren(...classificationRanges(records).map((range) => tableRow(
+    [range.direction, range.from.toFixed(2), range.to.toFixed(2), range.label])));
   const total = state.sweep ? state.sweep.progress.total : 0;
   $("#sweep-progress").value = total ? records.length / total : 0;
   drawOverlay();
@@ -342,16 +335,8 @@ async function showSpecialPoints(job) {
     Math.hypot(...row.leading_multiplier).toFixed(4),
     `${row.stable_before ? "stable" : "unstable"} → ${row.stable_after ? "stable" : "unstable"}`,
     row.strike || ""];
-  $("#special-points tbody").replaceChildren(...rows.map((row) => {
-    const line = document.createElement("tr");
-    line.title = row.located_by;
-    for (const text of cells(row)) {
-      const cell = document.createElement("td");
-      cell.textContent = text;
-      line.append(cell);
-    }
-    return line;
-  }));
+  $("#special-points tbody").replaceChildren(...rows.map((row) => tableRow(cells(row), "td",
+    { title: row.located_by })));
 }
 
 // The recent continuations: a click opens one, a box overlays it on the shown one.

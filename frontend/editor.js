@@ -10,6 +10,7 @@
 // shipped preset's file, reads too).
 
 import { ApiError, checkParameters, deletePreset, getJson, savePreset } from "./api.js";
+import { element } from "./dom.js";
 
 const $ = (selector) => document.querySelector(selector);
 const editor = {
@@ -22,13 +23,6 @@ const editor = {
 const presetSelect = () => $("#preset");
 const overridesBox = () => $("#sweep-form textarea[name=overrides]");
 const isFlag = (name) => typeof editor.preset.values[name] === "boolean";
-
-function element(tag, properties = {}, ...children) {
-  const made = document.createElement(tag);
-  Object.assign(made, properties);
-  made.append(...children);
-  return made;
-}
 
 // The override box's lines, by name (the text after "="), in their order.
 function overrideLines() {

@@ -472,19 +472,16 @@ def structure(params: BogieParams) -> dict[str, Any]:
     return {**found, "above_d": above, "motion_above_d": motion}
 
 
-def _perturbed(params: BogieParams, name: str, factor: float) -> dict[str, Any]:
-    changed = params.replace(**{name: getattr(params, name) * factor})
-    return {"name": name, "factor": factor, **structure(changed)}
-
-
 def robustness(params: BogieParams, names: list[str], workers: int) -> list[dict[str, Any]]:
     """The structure of the preset, then with each fitted parameter changed by -1 % and +1 %
     (ROBUST), one at a time."""
     jobs = [(name, f) for name in names for f in (1 - ROBUST, 1 + ROBUST)]
-    with ProcessPoolExecutor(workers) as pool:
-        base = pool.submit(structure, params)
-        rows = list(pool.map(_perturbed, [params] * len(jobs), *zip(*jobs, strict=True)))
-    return [base.result(), *rows]
+    changed = [params.replace(**{name: getattr(params, name) * f}) for name, f in jobs]
+    base, *rows = pooled(structure, [params, *changed], workers)
+    return [
+        base,
+        *({"name": n, "factor": f, **row} for (n, f), row in zip(jobs, rows, strict=True)),
+    ]
 
 
 # How far V_D may move (relative) and still be the same D: a ±1 % change of one parameter
