@@ -37,7 +37,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from functools import cached_property
 from typing import Annotated, Any, Literal
@@ -115,7 +115,11 @@ class Quantity:
 
 
 SYMMETRY_MARGIN = "symmetry_margin"
+ASYMMETRIC_END = "asymmetric_end_speed"
 TO_FOLD, TO_END = 60, 200  # measured: 45 and 150-200 (bench/bench_cost.py)
+# Points on the asymmetric branch born at D (gao2012: 55 to its Neimark-Sacker point 13 m/s
+# above D).
+TO_ASYMMETRIC_END = 60
 QUANTITIES: dict[str, Quantity] = {
     "hopf_speed": Quantity(
         "m/s", "the linear critical speed V_A, the Hopf point of the stationary solution"
@@ -157,6 +161,14 @@ QUANTITIES: dict[str, Quantity] = {
         "-",
         "subcritical or supercritical: the sign of branch_point_curvature, with a margin",
         TO_END,
+    ),
+    ASYMMETRIC_END: Quantity(
+        "m/s",
+        "V_E, where the stable asymmetric cycles born at a symmetry-breaking D lose their "
+        "stability (a period doubling, a Neimark-Sacker point or a fold on the branch born "
+        "there); V_D itself where D is subcritical (those cycles are born unstable, below "
+        "it): the upper end of the asymmetric periodic window above D",
+        TO_END + TO_ASYMMETRIC_END,
     ),
     SYMMETRY_MARGIN: Quantity(
         "-",
@@ -206,6 +218,11 @@ _BRANCH_POINT = ("branch_point_speed", "branch_point_period", "branch_point_ampl
 _ENDS = (SYMMETRY_BREAKING, PERIOD_DOUBLING, NEIMARK_SACKER)
 _CONSTRAINTS = ("hopf_type", "branch_point_kind", "branch_point_criticality")
 _CURVATURE = {"branch_point_curvature", "branch_point_criticality"}
+# Beyond D, on the asymmetric cycles born there.
+_BEYOND_D = {*_CURVATURE, ASYMMETRIC_END}
+# The most points followed on that branch in search of V_E (the branch may also leave the
+# speed range first).
+ASYMMETRIC_POINTS = 300
 # The symmetry_margin is read on the stable symmetric cycles up to this fraction below V_D
 # (their half-period multiplier goes to -1 at D itself).
 MARGIN_GAP = 0.01
@@ -600,14 +617,14 @@ def model_quantities(
         found["hopf_cycle_offset"] = direction.cycle_slope * 1e-4
     speeds = sorted(t.speed for t in wanted if t.speed is not None)
     kind = next((str(t.value) for t in wanted if t.quantity == "branch_point_kind"), None)
-    if names & {*_FOLD, *_BRANCH_POINT, *_CURVATURE, SYMMETRY_MARGIN} or speeds or kind:
+    if names & {*_FOLD, *_BRANCH_POINT, *_BEYOND_D, SYMMETRY_MARGIN} or speeds or kind:
         found.update(_branch_quantities(params, hopf, names, speeds, kind, v_min, v_max))
     keys = [t.key for t in wanted]
     if "hopf_type" in names:
         keys.append("hopf_cycle_offset")
-    if names & {*_BRANCH_POINT, "branch_point_kind", *_CURVATURE, SYMMETRY_MARGIN}:
+    if names & {*_BRANCH_POINT, "branch_point_kind", *_BEYOND_D, SYMMETRY_MARGIN}:
         keys.append("branch_point_kind")
-    if names & _CURVATURE:
+    if names & _BEYOND_D:
         keys += sorted(_CURVATURE)
     if kind:
         keys.append("branch_point_kind_lead")
@@ -673,7 +690,7 @@ def _branch_quantities(
     # The branch as the continuation follows it by default, in the calibration's speeds.
     branch = ContinuationOptions(v_min=v_min, v_max=v_max)
     settings = branch_settings(branch)
-    need_d = bool(names & {*_BRANCH_POINT, *_CURVATURE, SYMMETRY_MARGIN}) or kind is not None
+    need_d = bool(names & {*_BRANCH_POINT, *_BEYOND_D, SYMMETRY_MARGIN}) or kind is not None
     margins: list[tuple[float, float]] = []  # (speed, 1 + half multiplier) from C to D
     start: Start | None = None
     fold: OrbitPoint | None = None
@@ -748,13 +765,9 @@ def _branch_quantities(
         if SYMMETRY_MARGIN in names:
             below = [m for v, m in margins if v < end.value * (1 - MARGIN_GAP)]
             found[SYMMETRY_MARGIN] = float(min(below, default=1.0))
-        if names & _CURVATURE:
+        if names & _BEYOND_D:
             assert start is not None
-            curvature = _curvature(start, end, settings)
-            found["branch_point_curvature"] = curvature
-            found["branch_point_criticality"] = (
-                "supercritical" if curvature > 0 else ("subcritical")
-            )
+            found.update(_beyond_d(start, end, settings, names))
     for speed in speeds:
         if speed not in frequencies:
             raise UnreachableError(
@@ -776,32 +789,62 @@ def _symmetry_margin(point: OrbitPoint) -> float:
     return 1.0 + min(real, default=0.0)
 
 
-def _curvature(first: Start, end: OrbitPoint, settings: OrbitSettings) -> float:
-    """The branch_point_curvature at D (``end``, on the branch ``first`` starts): the
-    pitchfork's normal-form coefficient over the first CURVATURE_POINTS asymmetric cycles,
-    relative to V_D, per mm^2 of asymmetry (its components in mm, mrad, mm/s, mrad/s)."""
+def _beyond_d(
+    first: Start, end: OrbitPoint, settings: OrbitSettings, names: set[str]
+) -> dict[str, Any]:
+    """The quantities of the asymmetric cycles born at D (``end``, on the branch ``first``
+    starts): the branch_point_curvature, the pitchfork's normal-form coefficient over their
+    first CURVATURE_POINTS, relative to V_D, per mm^2 of asymmetry (its components in mm,
+    mrad, mm/s, mrad/s), with its sign as the criticality; and, where asked, V_E, the first
+    loss of their stability (V_D where they are born below D: unstable)."""
     assert end.special is not None
+    quantity = "branch_point_curvature" if names & _CURVATURE else ASYMMETRIC_END
     if end.special.kind != SYMMETRY_BREAKING:
         raise UnreachableError(
-            "branch_point_curvature",
+            quantity,
             f"the stable symmetric cycles end at "
             f"{end.value:.4f} m/s by {end.special.kind}, not by a "
             "symmetry-breaking point",
         )
+    followed = f"the asymmetric cycles born at {end.value:.4f} m/s could not be followed"
     try:
         _, child = switch_at(end, first.shooting, settings)
-        branch = list(
-            itertools.islice(follow_branch(child, settings, section=SECTIONS), CURVATURE_POINTS)
-        )
+        points = follow_branch(child, settings, section=SECTIONS)
+        branch = list(itertools.islice(points, CURVATURE_POINTS))
         k = pitchfork_curvature(end, branch, child.shooting, CURVATURE_POINTS)
     except (BogieError, np.linalg.LinAlgError) as exc:
-        raise UnreachableError(
-            "branch_point_curvature",
-            f"the asymmetric cycles born at {end.value:.4f} m/s could not be followed: {exc}",
-        ) from None
+        raise UnreachableError(quantity, f"{followed}: {exc}") from None
     scale = first.shooting.scale[: first.shooting.n]
     assert np.all(scale == scale[0])  # (one scale for all components: the asymmetry in it)
-    return k * (1e-3 / float(scale[0])) ** 2 / end.value  # per mm^2 of asymmetry
+    curvature = k * (1e-3 / float(scale[0])) ** 2 / end.value  # per mm^2 of asymmetry
+    found: dict[str, Any] = {
+        "branch_point_curvature": curvature,
+        "branch_point_criticality": "supercritical" if curvature > 0 else "subcritical",
+    }
+    if ASYMMETRIC_END in names:
+        try:
+            found[ASYMMETRIC_END] = (
+                _stability_lost(end, itertools.chain(branch, points))
+                if curvature > 0
+                else end.value
+            )
+        except BogieError as exc:
+            raise UnreachableError(ASYMMETRIC_END, f"{followed}: {exc}") from None
+    return found
+
+
+def _stability_lost(end: OrbitPoint, branch: Iterable[OrbitPoint]) -> float:
+    """The speed [m/s] of the first special point on the stable asymmetric ``branch`` born at
+    ``end`` (D) where the cycles lose their stability."""
+    for point in itertools.islice(branch, ASYMMETRIC_POINTS):
+        special = point.special
+        if special is not None and special.stable_before and not special.stable_after:
+            return point.value
+    raise UnreachableError(
+        ASYMMETRIC_END,
+        f"the asymmetric cycles born at {end.value:.4f} m/s stay stable over "
+        f"{ASYMMETRIC_POINTS} points or to the end of the speed range",
+    )
 
 
 def _kind_lead(end: OrbitPoint, point: OrbitPoint, kind: str) -> float | None:

@@ -22,6 +22,7 @@ from bogie.studies.calibrate import (
     Problem,
     Target,
     Unknown,
+    UnreachableError,
     model_quantities,
     motion_quantities,
 )
@@ -271,3 +272,52 @@ def test_the_curvature_of_d_predicts_the_asymmetric_cycle_a_simulation_reaches()
     mean = np.trapezoid(states, times, axis=0) / (times[-1] - times[0])
     simulated = float(np.linalg.norm(mean)) * 1e3  # [mm] (R = -I: the distance is |mean|)
     assert simulated == pytest.approx(math.sqrt((speed - v_d) / (v_d * k)), rel=0.05)
+
+
+@pytest.mark.slow
+def test_the_asymmetric_window_above_d_ends_where_a_path_leaves_its_cycles() -> None:
+    """V_E of gao2012 (the asymmetric cycles born at D lose their stability at a
+    Neimark-Sacker point 13.5 m/s above it): an up path through those cycles from 125.5 m/s
+    is asymmetric periodic 1 at 0.3 m/s below V_E and no longer 0.3 m/s above it."""
+    params = presets.get("gao2012")
+    found = model_quantities(params, ["branch_point_speed", "asymmetric_end_speed"])
+    v_d, v_e = found["branch_point_speed"], found["asymmetric_end_speed"]
+    assert found["branch_point_criticality"] == "supercritical"
+    assert v_d + 10.0 < v_e < v_d + 15.0
+    below, above = round(v_e - 0.3, 1), round(v_e + 0.3, 1)
+    path = {"start": 125.5, "dv": 0.5, "transient": 20.0, "record": 20.0}
+    targets = [
+        Target("attractor", "asymmetric periodic 1", speed=v, protocol=path) for v in (below, above)
+    ]
+    motion = motion_quantities(params, targets)
+    assert motion[f"attractor@{below:g}_up"] == "asymmetric periodic 1"
+    assert motion[f"attractor@{above:g}_up"] != "asymmetric periodic 1"
+
+
+def test_the_asymmetric_window_ends_at_the_first_loss_of_stability() -> None:
+    """V_E is the first special point where the asymmetric cycles turn unstable (a grazing
+    that destabilises counts; one they cross stable does not); its target is relative, as
+    the other speeds'. (Points planted: the path test above runs the real branch.)"""
+    from types import SimpleNamespace as Point
+
+    from bogie.studies.calibrate import _stability_lost
+
+    def special(before: bool, after: bool) -> Point:
+        return Point(stable_before=before, stable_after=after)
+
+    branch = [
+        Point(value=125.2, special=None),
+        Point(value=125.9, special=special(True, True)),  # (a grazing crossed stable)
+        Point(value=126.4, special=special(True, False)),
+        Point(value=126.5, special=special(False, False)),
+    ]
+    end = Point(value=125.07)
+    assert _stability_lost(end, branch) == 126.4  # type: ignore[arg-type]
+    with pytest.raises(UnreachableError, match="stay stable"):
+        _stability_lost(end, branch[:2])  # type: ignore[arg-type]
+    target = Target("asymmetric_end_speed", 125.1, weight=2500.0)
+    problem = Problem(
+        presets.get("gao2012"), (Unknown("kpy", 1e6, 2e7),), (target,), 40.0, 140.0, 0.0, (0.5,)
+    )
+    residual = problem.residuals({"asymmetric_end_speed": 125.15}, [0.5])
+    assert residual == [pytest.approx(2500.0 * 0.05 / 125.1)]
