@@ -72,17 +72,20 @@ from bogie.studies.motion_targets import (
     ATTRACTOR,
     CLASSES,
     HYSTERESIS_END,
+    IRREGULAR_END,
     LYAPUNOV,
     LYAPUNOV_FLOOR,
     MOTION_QUANTITIES,
+    PATH_ENDS,
+    PROTOCOL_KEYS,
     AttractorClass,
     Protocol,
     attractor_classes,
     group,
-    hysteresis_end,
     is_number,
     lyapunov_exponents,
     mean_and_spread,
+    path_end,
     path_key,
     side_name,
     spectrum_key,
@@ -193,6 +196,11 @@ QUANTITIES: dict[str, Quantity] = {
         "m/s",
         "where a down path started at a speed above D turns symmetric again, located by bisection",
     ),
+    IRREGULAR_END: Quantity(
+        "m/s",
+        "where a down path started at a speed in irregular motion turns regular again "
+        "(stationary or periodic), located by bisection: the lower end of a chaotic attractor",
+    ),
     LYAPUNOV: Quantity(
         "1/s",
         "a Lyapunov exponent at a speed (protocol.exponent, 1: the "
@@ -301,8 +309,9 @@ class Target:
     ``hopf_type`` "subcritical" or "supercritical", for ``branch_point_kind`` a kind, for
     ``attractor`` a class (:mod:`bogie.studies.motion_targets`). ``speed`` [m/s]: where
     ``base_frequency``, ``attractor`` and ``lyapunov`` are measured, where the down path of
-    ``hysteresis_end`` starts (those quantities only). ``protocol``: how a motion target is
-    computed (:func:`bogie.studies.motion_targets.protocol`; those quantities only)."""
+    ``hysteresis_end`` and ``irregular_end`` starts (those quantities only). ``protocol``: how
+    a motion target is computed (:func:`bogie.studies.motion_targets.protocol`; those
+    quantities only)."""
 
     quantity: str
     value: float | str
@@ -337,7 +346,7 @@ class Target:
                 f"the weight of {self.quantity} must be finite and > 0; got {self.weight}"
             )
         if self.speed is None and self.quantity in _AT_SPEED:
-            where = "its down path starts" if self.quantity == HYSTERESIS_END else "it is measured"
+            where = "its down path starts" if self.quantity in PATH_ENDS else "it is measured"
             raise InputError(f"{self.quantity} needs the speed where {where}")
         if self.speed is not None and self.quantity not in _AT_SPEED:
             raise InputError(
@@ -467,7 +476,8 @@ class TargetSpec(Strict):
     """A bifurcation value or a property of the motion to reproduce
     (bogie.studies.calibrate.QUANTITIES; hopf_type, branch_point_kind and attractor take a
     name), its weight; for base_frequency, attractor and lyapunov the speed where it is
-    measured, for hysteresis_end the speed its down path starts at [m/s]; for the motion
+    measured, for hysteresis_end and irregular_end the speed its down path starts at [m/s];
+    for the motion
     quantities how they are computed (protocol: bogie.studies.motion_targets)."""
 
     quantity: QuantityName  # type: ignore[valid-type]
@@ -476,9 +486,8 @@ class TargetSpec(Strict):
     speed: Speed | None = None
     protocol: dict[str, Any] | None = Field(
         None,
-        description="attractor: start (the path's first speed [m/s]), dv, transient, record, "
-        "disturbance; hysteresis_end: dv, width, transient, record, disturbance; lyapunov: "
-        "exponent, starts (two or more initial states), transient, duration, interval",
+        description="; ".join(f"{q}: {', '.join(keys)}" for q, keys in PROTOCOL_KEYS.items())
+        + " (start: the path's first speed [m/s]; starts: two or more initial states)",
     )
 
     @model_validator(mode="after")
@@ -644,9 +653,9 @@ def motion_quantities(
     for _, on_path in group(attractors, lambda t: path_key(_speed(t), t.motion)):
         classes = attractor_classes(params, [_speed(t) for t in on_path], on_path[0].motion)
         found.update({t.key: classes[_speed(t)] for t in on_path})
-    for target in (t for t in targets if t.quantity == HYSTERESIS_END):
+    for target in (t for t in targets if t.quantity in PATH_ENDS):
         try:
-            end, precision = hysteresis_end(params, _speed(target), target.motion, v_min)
+            end, precision = path_end(params, target.quantity, _speed(target), target.motion, v_min)
         except LookupError as exc:
             raise UnreachableError(target.key, str(exc)) from None
         found.update({target.key: end, f"{target.key}_precision": precision})
@@ -1383,8 +1392,8 @@ def _calibration(problem: Problem, result: FitResult, settings: dict[str, Any]) 
             entry["margin_met"] = residual == 0.0
         if target.quantity == SYMMETRY_MARGIN:
             entry["met"] = computed >= float(target.value)
-        if target.quantity in (HYSTERESIS_END, LYAPUNOV):
-            extra = "precision" if target.quantity == HYSTERESIS_END else "spread"
+        if target.quantity in (*PATH_ENDS, LYAPUNOV):
+            extra = "precision" if target.quantity in PATH_ENDS else "spread"
             entry[extra] = found[f"{target.key}_{extra}"]
         if target.quantity == "hopf_type":
             entry["cycle_offset"] = found["hopf_cycle_offset"]

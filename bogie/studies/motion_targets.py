@@ -13,6 +13,10 @@ hysteresis, Lyapunov exponents), computed as the sweep and the Lyapunov study co
   last asymmetric one, to ``protocol.width``, each midpoint warm-started from the asymmetric
   side as the path comes. The speed where the path turns symmetric [m/s]; the start itself
   where its motion is symmetric there.
+- ``irregular_end`` from ``speed``: as ``hysteresis_end``, the first speed where the down path
+  is regular again (stationary or periodic, of any symmetry): where a chaotic attractor
+  entered above ends (the paper's hysteresis: asymmetric chaos down to 124.373 m/s). The
+  start itself where its motion is regular there.
 - ``lyapunov`` at ``speed``: exponent number ``protocol.exponent`` (1: the largest) [1/s],
   the mean over the initial states ``protocol.starts`` (two at least), each integrated for a
   ``transient`` then averaged over ``duration`` s. The spread of the states' values is the
@@ -24,7 +28,7 @@ Every speed lies in the calibration's range [v_min, v_max].
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -38,7 +42,9 @@ from bogie.model.params import BogieParams
 from bogie.studies.options import build_options
 
 ATTRACTOR, HYSTERESIS_END, LYAPUNOV = "attractor", "hysteresis_end", "lyapunov"
-MOTION_QUANTITIES = (ATTRACTOR, HYSTERESIS_END, LYAPUNOV)
+IRREGULAR_END = "irregular_end"
+MOTION_QUANTITIES = (ATTRACTOR, HYSTERESIS_END, IRREGULAR_END, LYAPUNOV)
+# The down-path quantities: where the path's motion first has the property.
 CLASSES = (
     "stationary",
     "symmetric periodic",
@@ -54,6 +60,7 @@ LYAPUNOV_FLOOR = 0.01
 PROTOCOL_KEYS = {
     ATTRACTOR: ("start", "dv", "transient", "record", "disturbance"),
     HYSTERESIS_END: ("dv", "width", "transient", "record", "disturbance"),
+    IRREGULAR_END: ("dv", "width", "transient", "record", "disturbance"),
     LYAPUNOV: ("exponent", "starts", "transient", "duration", "interval"),
 }
 
@@ -211,6 +218,17 @@ def is_symmetric(classification: Classification) -> bool:
     return classification.kind == STATIONARY or classification.symmetric is True
 
 
+def is_regular(classification: Classification) -> bool:
+    return classification.kind in (STATIONARY, PERIODIC)
+
+
+# What ends each down-path quantity, and its words for a path that never gets there.
+PATH_ENDS: dict[str, tuple[Callable[[Classification], bool], str]] = {
+    HYSTERESIS_END: (is_symmetric, "asymmetric"),
+    IRREGULAR_END: (is_regular, "irregular"),
+}
+
+
 def _spec(params: BogieParams, protocol: Protocol, path: Sequence[float]) -> SweepSpec:
     """The sweep along ``path`` with the protocol's times and disturbance, a sweep's defaults
     for the rest (kept components, integrator, classification)."""
@@ -257,31 +275,37 @@ def attractor_classes(
     return found
 
 
-def hysteresis_end(
-    params: BogieParams, start: float, protocol: Protocol, v_min: float
+def path_end(
+    params: BogieParams, quantity: str, start: float, protocol: Protocol, v_min: float
 ) -> tuple[float, float]:
-    """Where the down path from ``start`` turns symmetric [m/s], and its precision [m/s]
-    (0: symmetric at the start); LookupError if it stays asymmetric down to ``v_min``."""
+    """Where the down path from ``start`` first has the motion that ends ``quantity`` (one of
+    :data:`PATH_ENDS`: symmetric, or regular) [m/s], and its precision [m/s] (0: so at the
+    start); LookupError if it never has it down to ``v_min``."""
+    ended, before = PATH_ENDS[quantity]
     path = speed_path(start, [v_min], protocol.dv)
     spec = _spec(params, protocol, path)
     last: SweepRecord | None = None
     for record in follow(spec, path, "down"):
-        if is_symmetric(record.classification):
+        if ended(record.classification):
             if last is None:
                 return start, 0.0
-            return _bisect(spec, last, record, protocol.width)
+            return _bisect(spec, last, record, protocol.width, ended)
         last = record
-    raise LookupError(f"the down path from {start:g} m/s stays asymmetric down to {path[-1]:g} m/s")
+    raise LookupError(f"the down path from {start:g} m/s stays {before} down to {path[-1]:g} m/s")
 
 
 def _bisect(
-    spec: SweepSpec, asymmetric: SweepRecord, symmetric: SweepRecord, width: float
+    spec: SweepSpec,
+    before: SweepRecord,
+    after: SweepRecord,
+    width: float,
+    ended: Callable[[Classification], bool],
 ) -> tuple[float, float]:
-    low, high = asymmetric, symmetric  # (low: the path's side; speeds fall from it)
+    low, high = before, after  # (low: the path's side; speeds fall from it)
     while abs(low.value - high.value) > width:
         middle = 0.5 * (low.value + high.value)
         (record,) = follow(spec, [middle], "down", start=carried_state(low))
-        if is_symmetric(record.classification):
+        if ended(record.classification):
             high = record
         else:
             low = record

@@ -90,7 +90,11 @@ BAD = [
     ),
     (
         {"quantity": "hopf_speed", "value": 84.9, "protocol": {"start": 80.0}},
-        "only attractor, hysteresis_end, lyapunov take a protocol",
+        "only attractor, hysteresis_end, irregular_end, lyapunov take a protocol",
+    ),
+    (
+        {"quantity": "irregular_end", "value": 124.4},
+        "irregular_end needs the speed where its down path starts",
     ),
     (
         {
@@ -321,3 +325,41 @@ def test_the_asymmetric_window_ends_at_the_first_loss_of_stability() -> None:
     )
     residual = problem.residuals({"asymmetric_end_speed": 125.15}, [0.5])
     assert residual == [pytest.approx(2500.0 * 0.05 / 125.1)]
+
+
+@pytest.mark.slow
+def test_the_irregular_end_lies_where_a_down_sweep_turns_regular() -> None:
+    """On the fit pushed toward a subcritical D (its record log's last line), a chaotic
+    attractor entered at 127 m/s persists on the way down: irregular_end, located by
+    bisection, lies between the last irregular and the first regular speed of the down sweep
+    over the same path (steps of 1 m/s, 20 s + 20 s per speed)."""
+    from bogie.dynamics.classify import IRREGULAR
+    from bogie.model.params import BogieParams
+    from bogie.studies.sweep import SweepOptions, sweep
+
+    log = Path(__file__).parents[2] / "calibrations/logs/gao2012-subcritical-d-weighted.jsonl"
+    params = BogieParams.model_validate(json.loads(log.read_text().splitlines()[-1])["params"])
+    times = {"transient": 20.0, "record": 20.0}
+    target = Target(
+        "irregular_end", 110.0, speed=127.0, protocol={"dv": 1.0, "width": 0.05, **times}
+    )
+    found = motion_quantities(params, [target], v_min=100.0)
+    end, precision = found["irregular_end@127"], found["irregular_end@127_precision"]
+    assert 0 < precision <= 0.025
+    down = list(
+        sweep(
+            params,
+            SweepOptions(
+                v_start=127.0,
+                v_end=100.0,
+                dv=-1.0,
+                direction="down",
+                disturbance={"yw1": 0.012},
+                **times,
+            ),
+        )
+    )
+    first_regular = next(r.value for r in down if r.classification.kind != IRREGULAR)
+    assert all(r.classification.kind == IRREGULAR for r in down if r.value > first_regular)
+    assert first_regular < 126.0  # (entered above: irregular down to there)
+    assert first_regular - precision <= end <= first_regular + 1.0 + precision
