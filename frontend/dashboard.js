@@ -493,6 +493,7 @@ async function analyse(direction, speed) {
   $("#analysis-status").textContent = "computing…";
   $("#analysis-errors").textContent = "";
   $("#run-analysis").disabled = false;
+  $("#lyapunov-study").disabled = false;
   state.point = { direction, speed };
   saveView();
   const request = ++analysisRequests;  // a later click wins over an earlier one
@@ -518,6 +519,22 @@ async function analyse(direction, speed) {
     $("#analysis-errors").textContent = error instanceof ApiError ? error.lines().join("\n")
       : String(error);
   }
+}
+
+// The Lyapunov study (longer averages, more exponents) from the state the sweep left at the
+// clicked speed: the Any study form filled, for the user to adjust and run.
+function lyapunovFromPoint() {
+  const { direction, speed } = state.point;
+  const record = state.records.find((r) => r.direction === direction && r.speed === speed);
+  if (!record) return;
+  $("#study-name").value = "lyapunov";
+  chooseStudy();
+  fillValues($("#study-options"), state.studies.lyapunov, {
+    speed: record.speed,
+    disturbance: Object.fromEntries(STATE_NAMES.map((name, k) => [name, record.final_state[k]])),
+  });
+  $("#study-form").scrollIntoView();
+  $("#run-study").focus();
 }
 
 function drawAnalysis() {
@@ -577,6 +594,7 @@ async function start() {
     event.preventDefault();
     if (state.point) analyse(state.point.direction, state.point.speed);
   });
+  $("#lyapunov-study").addEventListener("click", () => state.point && lyapunovFromPoint());
   $("#continuation-form").addEventListener("submit", runContinuation);
   $("#study-form").addEventListener("submit", runStudy);
   $("#cancel-sweep").addEventListener("click", () => state.sweep && cancelJob(state.sweep.id));

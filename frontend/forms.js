@@ -46,10 +46,12 @@ export function fillDefaults(form, study) {
   fillValues(form, study, Object.fromEntries(study.options.map((o) => [o.name, o.example])));
 }
 
-// Set the inputs of a hand-laid form to the options of a request (those it has).
+// Set the inputs of a form (hand-laid, named as the options, or built by buildForm) to the
+// options of a request (those it has).
 export function fillValues(form, study, values) {
   for (const option of study.options) {
-    const input = form.elements[option.name];
+    const input = form.querySelector(`[data-option="${option.name}"]`)
+      || (form.elements && form.elements[option.name]);
     if (!input || !(option.name in values)) continue;
     const kind = kindOf(option);
     if (kind === "flag") input.checked = shown.flag(values[option.name]);

@@ -314,8 +314,9 @@ export function spectrumTitle(spectrum) {
 
 // View 9: the running estimates of the Lyapunov exponents against the elapsed time, their
 // final values and errors in the legend; `check` (the largest from two trajectories) dotted.
-// From the "lyapunov" entry of a bogie.analysis or bogie.lyapunov document.
-export function lyapunovFigure(lyapunov, check = null) {
+// From the "lyapunov" entry of a bogie.analysis or bogie.lyapunov document; `motion`: the
+// label of the motion they were averaged on, named in the title.
+export function lyapunovFigure(lyapunov, check = null, motion = null) {
   const signed = (value) => `${value >= 0 ? "+" : ""}${value.toFixed(4)}`;
   const data = lyapunov.exponents.map((value, k) => ({
     type: "scatter", mode: "lines", x: lyapunov.times, y: lyapunov.running.map((row) => row[k]),
@@ -328,7 +329,8 @@ export function lyapunovFigure(lyapunov, check = null) {
   }
   return {
     data,
-    layout: { ...base, title: { text: "Lyapunov exponents: running estimates" }, height: 340,
+    layout: { ...base, height: 340,
+      title: { text: `Lyapunov exponents: running estimates${motion ? ` (${motion})` : ""}` },
       xaxis: { title: { text: "time [s]" } }, yaxis: { title: { text: "λ [1/s]" } } },
   };
 }
@@ -602,7 +604,8 @@ export function cyclesFigure(records, count = 8) {
 // on the page): lyapunov (view 9 of docs/figures.md), calibration (its evaluations).
 export function studyFigure(kind, records) {
   if (kind === "lyapunov" && records.length && records[0].lyapunov) {
-    return lyapunovFigure(records[0].lyapunov, records[0].lyapunov_check);
+    const { lyapunov, lyapunov_check: check, classification } = records[0];
+    return lyapunovFigure(lyapunov, check, classification ? classification.label : null);
   }
   if (kind === "calibration" && records.some((r) => r.type === "evaluation")) {
     return calibrationFigure(records);

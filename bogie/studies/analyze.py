@@ -59,6 +59,9 @@ if TYPE_CHECKING:  # (scipy.signal, imported on first use: the registry reads th
 
 FORMAT_VERSION = 1
 DEFAULT_COMPONENTS = ("yt", "yw1", "dyw1", "pst")
+# The seconds after the transient a Lyapunov study classifies the motion over [s] (a sweep's
+# recording: enough Sigma1 points for the classifier's periods).
+CLASSIFIED_SECONDS = 30.0
 
 
 class AnalyzeOptions(Integration):
@@ -362,12 +365,26 @@ def lyapunov_exponents(
     (a full state; None: the options' disturbance) over ``duration`` seconds after a
     ``transient``, re-orthonormalised every ``interval`` (``check``: also the largest from two
     nearby trajectories), as the JSON document ``bogie.lyapunov`` version 1: ``{"format",
-    "version", "speed", "params", "settings", "lyapunov": {...}, "lyapunov_check": {...} |
-    null}`` (entries as in ``bogie.analysis``)."""
+    "version", "speed", "params", "settings", "classification": {...}, "lyapunov": {...},
+    "lyapunov_check": {...} | null}`` (entries as in ``bogie.analysis``). The classification
+    is the motion's over the first CLASSIFIED_SECONDS of the average (at most its duration),
+    so that each exponent is read beside what it was averaged on (a positive one on periodic
+    motion is a chaotic transient, or too short an average)."""
     _checked(params)
     start = np.array(initial_state(options.disturbance) if y0 is None else y0, dtype=np.float64)
     p = params.to_vector(options.speed)
     integrator = options.integrator()
+    motion = record_attractor(
+        BOGIE,
+        p,
+        start,
+        transient=options.transient,
+        record=min(options.duration, CLASSIFIED_SECONDS),
+        section=SECTIONS,
+        keep=tuple(STATE_INDEX[name] for name in DEFAULT_KEEP),
+        sample_rate=None,
+        **integrator,
+    )
     exponents = lyapunov_spectrum(
         BOGIE,
         p,
@@ -406,6 +423,7 @@ def lyapunov_exponents(
         "speed": options.speed,
         "params": params.model_dump(),
         "settings": settings,
+        "classification": motion.classification.as_dict(),
         "lyapunov": exponents.as_dict(),
         "lyapunov_check": second.as_dict() if second else None,
     }

@@ -120,3 +120,18 @@ def test_a_bad_bogie_or_start_state_is_refused() -> None:
         analyze({"mw": 1.0}, options)
     with pytest.raises(InputError, match="shape"):
         analyze(REFERENCE, options, np.zeros(3))
+
+
+def test_the_lyapunov_study_names_the_motion_its_exponents_were_averaged_on() -> None:
+    """The Lyapunov study's document classifies the motion after its transient as the
+    analysis does from the same start and times (here the reference bogie's symmetric
+    hunting at 95 m/s), so that a near-zero largest exponent reads beside "periodic"."""
+    from bogie.studies.analyze import LyapunovOptions, lyapunov_exponents
+
+    options = LyapunovOptions(speed=95.0, count=1, transient=20.0, duration=30.0)
+    document = lyapunov_exponents(REFERENCE, options)
+    analysis = analyze(REFERENCE, AnalyzeOptions(speed=95.0, transient=20.0, record=30.0))
+    assert document["classification"] == analysis.attractor.classification.as_dict()
+    assert document["classification"]["kind"] == "periodic"
+    assert document["classification"]["symmetric"] is True
+    assert abs(document["lyapunov"]["exponents"][0]) < 0.1

@@ -237,6 +237,20 @@ def test_a_click_on_a_point_analyses_that_speed(page: Any, server: LiveServer) -
     analysis = page.evaluate("window.bogieLab.analysis")
     assert analysis["speed"] == point["speed"] and len(analysis["lyapunov"]["exponents"]) == 2
     assert page.inner_text("#analysis-errors") == ""
+    # The Lyapunov study from the same state: the Any study form filled with it, then run;
+    # its document names the motion it averaged on.
+    page.click("#lyapunov-study")
+    assert page.input_value("#study-name") == "lyapunov"
+    assert float(page.input_value("#study-options [data-option=speed]")) == point["speed"]
+    given = page.input_value("#study-options [data-option=disturbance]").split(",")
+    assert [float(item.split("=")[1]) for item in given] == record["final_state"]
+    page.fill("#study-options [data-option=duration]", "10")
+    page.click("#run-study")
+    page.wait_for_function("window.bogieLab.study && window.bogieLab.study.end", timeout=120_000)
+    job = page.evaluate("window.bogieLab.study.job.id")
+    document = httpx2.get(f"{server.url}/api/v1/jobs/{job}/result", timeout=30).json()
+    assert document["settings"]["initial_state"] == record["final_state"]
+    assert document["classification"]["label"] == analysis["classification"]["label"]
 
 
 def test_bad_input_is_shown_with_the_field_and_nothing_runs(page: Any, server: LiveServer) -> None:

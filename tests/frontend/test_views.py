@@ -573,6 +573,8 @@ def test_a_lyapunov_job_shows_the_convergence_of_its_exponents(
     ]
     assert traces[0]["x"] == result["times"] and len(result["times"]) == 20
     assert traces[1]["y"] == [row[1] for row in result["running"]]
+    title = page.evaluate("document.getElementById('study-plot').layout.title.text")
+    assert title.endswith(f"({document['classification']['label']})")
     assert page.is_visible("#study-plot")
     data = download(page, lambda: page.click("#study-view [data-result=csv]"))
     served = httpx2.get(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 
-from bogie.studies.analyze import LyapunovOptions, lyapunov_exponents
+from bogie.studies.analyze import CLASSIFIED_SECONDS, LyapunovOptions, lyapunov_exponents
 from bogie.studies.declarations.analyze import lyapunov_lines
 from bogie.studies.registry import (
     Cost,
@@ -35,10 +35,14 @@ def csv(options: LyapunovOptions, records: Sequence[Record]) -> str:
 
 
 def cost(options: LyapunovOptions, workers: int = 1) -> Cost:
-    # The transient (again for the check's trajectories), then the tangent vectors.
+    # The classified motion (its transient, then up to CLASSIFIED_SECONDS), the transient
+    # again (and for the check's trajectories), then the tangent vectors.
+    classified = options.transient + min(options.duration, CLASSIFIED_SECONDS)
     transient = options.transient * (1 + options.check)
-    seconds = transient + options.duration * (1 + options.count + 2 * options.check)
-    cpu = integration_cpu_seconds(options.speed, transient, options) + lyapunov_cpu_seconds(
+    seconds = classified + transient + options.duration * (1 + options.count + 2 * options.check)
+    cpu = integration_cpu_seconds(
+        options.speed, classified + transient, options
+    ) + lyapunov_cpu_seconds(
         options.speed, options, options.count, options.duration, options.interval, options.check
     )
     # The running estimates: one row of ``count`` values per re-orthonormalisation.
@@ -55,7 +59,9 @@ def cost(options: LyapunovOptions, workers: int = 1) -> Cost:
 
 
 def summary(document: Record) -> str:
-    return "\n".join([f"V = {document['speed']:g} m/s", *lyapunov_lines(document)])
+    classification = document.get("classification")  # (documents made before it was kept)
+    motion = f": {classification['label']}" if classification else ""
+    return "\n".join([f"V = {document['speed']:g} m/s{motion}", *lyapunov_lines(document)])
 
 
 STUDY = register(
