@@ -327,6 +327,28 @@ def test_the_asymmetric_window_ends_at_the_first_loss_of_stability() -> None:
     assert residual == [pytest.approx(2500.0 * 0.05 / 125.1)]
 
 
+def test_the_asymmetric_window_is_a_one_sided_target_of_its_width() -> None:
+    """asymmetric_window is V_E - V_D, computed with V_E (gao2012: 13.5 m/s wide); its target
+    is an upper bound (zero residual below it), so that a subcritical D, a window of 0,
+    meets it."""
+    target = Target("asymmetric_window", 0.05, weight=2.0)
+    problem = Problem(
+        presets.get("gao2012"), (Unknown("kpy", 1e6, 2e7),), (target,), 40.0, 140.0, 0.0, (0.5,)
+    )
+    for width, residual in ((0.0, 0.0), (0.04, 0.0), (0.15, 2.0 * 0.1 / 0.05)):
+        assert problem.residuals({"asymmetric_window": width}, [0.5]) == [pytest.approx(residual)]
+
+
+@pytest.mark.slow
+def test_the_asymmetric_window_of_gao2012_runs_from_d_to_its_neimark_sacker_point() -> None:
+    found = model_quantities(presets.get("gao2012"), ["asymmetric_window"])
+    assert found["asymmetric_window"] == pytest.approx(
+        found["asymmetric_end_speed"] - found["branch_point_speed"], abs=1e-12
+    )
+    assert found["asymmetric_end_speed"] == pytest.approx(138.503, abs=0.01)
+    assert found["branch_point_speed"] == pytest.approx(125.041, abs=0.01)
+
+
 @pytest.mark.slow
 def test_the_irregular_end_lies_where_a_down_sweep_turns_regular() -> None:
     """On the fit pushed toward a subcritical D (its record log's last line), a chaotic

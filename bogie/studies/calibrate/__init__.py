@@ -64,6 +64,7 @@ from bogie.studies.calibrate.options import (
 from bogie.studies.calibrate.problem import SKIPPED_RESIDUAL, Problem, evaluate, evaluate_staged
 from bogie.studies.calibrate.quantities import (
     ASYMMETRIC_END,
+    ASYMMETRIC_WINDOW,
     CRITICALITY_MARGIN,
     HOPF_TYPES,
     KIND_MARGIN,
@@ -96,6 +97,7 @@ from bogie.studies.calibrate.unknown import Unknown
 __all__ = [
     "ASYMMETRIC_END",
     "ASYMMETRIC_POINTS",
+    "ASYMMETRIC_WINDOW",
     "AT_BOUND",
     "CRITICALITY_MARGIN",
     "CURVATURE_POINTS",

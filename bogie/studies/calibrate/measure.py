@@ -21,6 +21,7 @@ from bogie.studies.calibrate.options import CalibrationOptions
 from bogie.studies.calibrate.quantities import (
     _ENDS,
     ASYMMETRIC_END,
+    ASYMMETRIC_WINDOW,
     KIND_MARGIN,
     SYMMETRY_MARGIN,
     Target,
@@ -51,7 +52,8 @@ _FOLD = ("fold_speed", "fold_period", "fold_amplitude")
 _BRANCH_POINT = ("branch_point_speed", "branch_point_period", "branch_point_amplitude")
 _CURVATURE = {"branch_point_curvature", "branch_point_criticality"}
 # Beyond D, on the asymmetric cycles born there.
-_BEYOND_D = {*_CURVATURE, ASYMMETRIC_END}
+_ASYMMETRIC = {ASYMMETRIC_END, ASYMMETRIC_WINDOW}
+_BEYOND_D = {*_CURVATURE, *_ASYMMETRIC}
 # The most points followed on that branch in search of V_E (the branch may also leave the
 # speed range first).
 ASYMMETRIC_POINTS = 300
@@ -101,6 +103,8 @@ def model_quantities(
         keys.append("branch_point_kind")
     if names & _BEYOND_D:
         keys += sorted(_CURVATURE)
+    if names & _ASYMMETRIC:  # (the window's ends with it)
+        keys += ["branch_point_speed", *sorted(_ASYMMETRIC)]
     if kind:
         keys.append("branch_point_kind_lead")
     return {key: found[key] for key in dict.fromkeys(keys)}
@@ -273,7 +277,7 @@ def _beyond_d(
     mrad, mm/s, mrad/s), with its sign as the criticality; and, where asked, V_E, the first
     loss of their stability (V_D where they are born below D: unstable)."""
     assert end.special is not None
-    quantity = "branch_point_curvature" if names & _CURVATURE else ASYMMETRIC_END
+    quantity = "branch_point_curvature" if names & _CURVATURE else min(names & _ASYMMETRIC)
     if end.special.kind != SYMMETRY_BREAKING:
         raise UnreachableError(
             quantity,
@@ -296,7 +300,7 @@ def _beyond_d(
         "branch_point_curvature": curvature,
         "branch_point_criticality": "supercritical" if curvature > 0 else "subcritical",
     }
-    if ASYMMETRIC_END in names:
+    if names & _ASYMMETRIC:
         try:
             found[ASYMMETRIC_END] = (
                 _stability_lost(end, itertools.chain(branch, points))
@@ -305,6 +309,7 @@ def _beyond_d(
             )
         except BogieError as exc:
             raise UnreachableError(ASYMMETRIC_END, f"{followed}: {exc}") from None
+        found[ASYMMETRIC_WINDOW] = found[ASYMMETRIC_END] - end.value
     return found
 
 

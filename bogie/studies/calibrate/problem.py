@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 from bogie.model.params import BogieParams
 from bogie.studies.calibrate.measure import model_quantities, motion_quantities
 from bogie.studies.calibrate.quantities import (
+    ASYMMETRIC_WINDOW,
     CRITICALITY_MARGIN,
     KIND_MARGIN,
     SYMMETRY_MARGIN,
@@ -72,6 +73,9 @@ class Problem:
         if target.quantity == SYMMETRY_MARGIN:
             value = float(target.value)
             return weight * max(0.0, value - found[target.key]) / value
+        if target.quantity == ASYMMETRIC_WINDOW:
+            value = float(target.value)
+            return weight * max(0.0, found[target.key] - value) / value
         if target.quantity == "branch_point_kind":
             lead = found["branch_point_kind_lead"]
             return weight * max(0.0, KIND_MARGIN - lead) / KIND_MARGIN

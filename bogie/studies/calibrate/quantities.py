@@ -41,6 +41,7 @@ class Quantity:
 
 SYMMETRY_MARGIN = "symmetry_margin"
 ASYMMETRIC_END = "asymmetric_end_speed"
+ASYMMETRIC_WINDOW = "asymmetric_window"
 TO_FOLD, TO_END = 60, 200  # measured: 45 and 150-200 (bench/bench_cost.py)
 # Points on the asymmetric branch born at D (gao2012: 55 to its Neimark-Sacker point 13 m/s
 # above D).
@@ -93,6 +94,13 @@ QUANTITIES: dict[str, Quantity] = {
         "stability (a period doubling, a Neimark-Sacker point or a fold on the branch born "
         "there); V_D itself where D is subcritical (those cycles are born unstable, below "
         "it): the upper end of the asymmetric periodic window above D",
+        TO_END + TO_ASYMMETRIC_END,
+    ),
+    ASYMMETRIC_WINDOW: Quantity(
+        "m/s",
+        "V_E - V_D, the width of the asymmetric periodic window above D (0 where D is "
+        "subcritical): the paper's motion leaves D at once, into chaos; a one-sided target: "
+        "at most its value",
         TO_END + TO_ASYMMETRIC_END,
     ),
     SYMMETRY_MARGIN: Quantity(

@@ -14,7 +14,12 @@ from bogie.dynamics.fitting import FitResult
 from bogie.errors import InputError
 from bogie.model.params import BogieParams
 from bogie.studies.calibrate.problem import Problem
-from bogie.studies.calibrate.quantities import _CONSTRAINTS, QUANTITIES, SYMMETRY_MARGIN
+from bogie.studies.calibrate.quantities import (
+    _CONSTRAINTS,
+    ASYMMETRIC_WINDOW,
+    QUANTITIES,
+    SYMMETRY_MARGIN,
+)
 from bogie.studies.motion_targets import ATTRACTOR, LYAPUNOV, PATH_ENDS
 
 FORMAT = "bogie.calibration"
@@ -25,7 +30,7 @@ AT_BOUND = 1e-6
 # Singular values below this fraction of the largest mark combinations not identified.
 IDENTIFIED = 1e-3
 # Targets whose residual is no relative error (no sensitivity d ln q / d ln p is read of them).
-_NOT_RELATIVE = (*_CONSTRAINTS, SYMMETRY_MARGIN, ATTRACTOR, LYAPUNOV)
+_NOT_RELATIVE = (*_CONSTRAINTS, SYMMETRY_MARGIN, ASYMMETRIC_WINDOW, ATTRACTOR, LYAPUNOV)
 
 
 @dataclass(frozen=True)
@@ -238,6 +243,8 @@ def _calibration(problem: Problem, result: FitResult, settings: dict[str, Any]) 
             entry["margin_met"] = residual == 0.0
         if target.quantity == SYMMETRY_MARGIN:
             entry["met"] = computed >= float(target.value)
+        if target.quantity == ASYMMETRIC_WINDOW:
+            entry["met"] = computed <= float(target.value)
         if target.quantity in (*PATH_ENDS, LYAPUNOV):
             extra = "precision" if target.quantity in PATH_ENDS else "spread"
             entry[extra] = found[f"{target.key}_{extra}"]
