@@ -10,7 +10,9 @@ symmetric (the end of a hysteresis, if any).
     .venv/bin/python scripts/map_unidentified.py --workers 2
 
 Every point is stored in ``.cache/unidentified-map.jsonl`` as it is made (a rerun takes them);
-writes ``docs/validation/unidentified-map.md``. ``--base FILE``: from a calibration
+writes ``docs/validation/unidentified-map.md``. ``--window``: the window of stable asymmetric
+cycles above D (V_E - V_D, from the continuation) at each point instead of the motion (some
+12 s a point). ``--base FILE``: from a calibration
 document instead (``bogie calibrate --out``, or the record log of ``--resume``, which ends
 with it: its fitted parameters and its unidentified combinations), stored and written under
 the file's name (``unidentified-map-NAME``).
@@ -42,6 +44,7 @@ STATIC = (
     "branch_point_speed",
     "branch_point_criticality",
 )
+WINDOW = ("asymmetric_window",)  # (with --window: V_E - V_D, instead of the motion)
 
 
 def motion(path_start: float) -> tuple[Target, ...]:
@@ -76,17 +79,19 @@ def stepped(base: BogieParams, combination: dict[str, float], step: float) -> Bo
 
 
 def _point(
-    direction: int, step: float, params: BogieParams, path_start: float
+    direction: int, step: float, params: BogieParams, path_start: float | None
 ) -> Iterator[dict[str, Any]]:
-    """In a worker: one point of the map (the failure's reason where the model has none)."""
+    """In a worker: one point of the map (the failure's reason where the model has none);
+    ``path_start`` None: the window of asymmetric cycles above D instead of the motion."""
     found: dict[str, Any] = {"direction": direction, "step": step}
     started = time.process_time()
     try:
-        found.update(model_quantities(params, STATIC))
+        found.update(model_quantities(params, STATIC + (WINDOW if path_start is None else ())))
     except BogieError as exc:
         found["failure"] = str(exc)
     try:
-        found.update(motion_quantities(params, motion(path_start), v_min=110.0))
+        if path_start is not None:
+            found.update(motion_quantities(params, motion(path_start), v_min=110.0))
     except BogieError as exc:
         found["motion_failure"] = str(exc)
     found["cpu_s"] = time.process_time() - started
@@ -100,6 +105,53 @@ def points(
     for k, entry in enumerate(combos):
         made += [(k, s, stepped(base, entry["combination"], s)) for s in steps]
     return made
+
+
+def direction_name(k: int, combos: list[dict[str, Any]]) -> str:
+    """A direction by its three largest components (the base point: "base")."""
+    if k < 0:
+        return "base"
+    largest = sorted(combos[k]["combination"].items(), key=lambda item: -abs(item[1]))[:3]
+    return f"{k}: " + ", ".join(f"{n} {c:+.2f}" for n, c in largest)
+
+
+def number(row: dict[str, Any], key: str, digits: int = 3) -> str:
+    value = row.get(key)
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def window_report(
+    rows: list[dict[str, Any]], combos: list[dict[str, Any]], name: str, command: str
+) -> str:
+    """The map of the asymmetric window above D: its ends and width at each point."""
+    lines = [
+        "# The asymmetric window above D along the unidentified directions",
+        "",
+        f"Made by `{command}` from `{name}`: each combination its fit leaves",
+        "unidentified (singular value, largest components in d ln p) stepped in ln p. Columns:",
+        "V_A, V_C, V_D [m/s]; the curvature of D [1/mm^2] (< 0: subcritical); V_E, where the",
+        "stable asymmetric cycles born at D first lose their stability [m/s], and the window",
+        "V_E - V_D [m/s] (the paper: none, chaos at once).",
+        "",
+        "| direction | step | V_A | V_C | V_D | curvature | V_E | window |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for row in sorted(rows, key=lambda r: (r["direction"], r["step"])):
+        lines.append(
+            f"| {direction_name(row['direction'], combos)} | {row['step']:+.2f} | "
+            f"{number(row, 'hopf_speed')} | {number(row, 'fold_speed')} | "
+            f"{number(row, 'branch_point_speed')} | {number(row, 'branch_point_curvature')} | "
+            f"{number(row, 'asymmetric_end_speed')} | {number(row, 'asymmetric_window')} |"
+        )
+    widths = [r["asymmetric_window"] for r in rows if r.get("asymmetric_window") is not None]
+    if widths:
+        lines += [
+            "",
+            f"The window at {len(widths)} of {len(rows)} points: {min(widths):.3f} to "
+            f"{max(widths):.3f} m/s (at the base point "
+            f"{number(next(r for r in rows if r['direction'] < 0), 'asymmetric_window')}).",
+        ]
+    return "\n".join(lines) + "\n"
 
 
 def report(
@@ -124,25 +176,10 @@ def report(
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
 
-    def number(row: dict[str, Any], key: str, digits: int = 3) -> str:
-        value = row.get(key)
-        return "-" if value is None else f"{value:.{digits}f}"
-
     for row in sorted(rows, key=lambda r: (r["direction"], r["step"])):
-        k = row["direction"]
-        name = (
-            "base"
-            if k < 0
-            else f"{k}: "
-            + ", ".join(
-                f"{n} {c:+.2f}"
-                for n, c in sorted(
-                    combos[k]["combination"].items(), key=lambda item: -abs(item[1])
-                )[:3]
-            )
-        )
         lines.append(
-            f"| {name} | {row['step']:+.2f} | {number(row, 'hopf_speed')} | "
+            f"| {direction_name(row['direction'], combos)} | {row['step']:+.2f} | "
+            f"{number(row, 'hopf_speed')} | "
             f"{number(row, 'fold_speed')} | {number(row, 'branch_point_speed')} | "
             f"{number(row, 'branch_point_curvature', 3)} | "
             f"{row.get('attractor@125.5_up', '-')} | {row.get('attractor@127_up', '-')} | "
@@ -159,10 +196,17 @@ def main() -> None:
     parser.add_argument(
         "--path-start", type=float, default=124.0, help="where the up paths start [m/s]"
     )
+    parser.add_argument(
+        "--window",
+        action="store_true",
+        help="map the window of asymmetric cycles above D (V_E - V_D) instead of the motion",
+    )
     args = parser.parse_args()
     name, base, combos = base_of(args.base)
     suffix = ("" if args.base is None else f"-{name}") + (
-        "" if args.path_start == 124.0 else f"-from-{args.path_start:g}"
+        "-window"
+        if args.window
+        else ("" if args.path_start == 124.0 else f"-from-{args.path_start:g}")
     )
     cache = ROOT / ".cache" / f"unidentified-map{suffix}.jsonl"
     written = ROOT / f"docs/validation/unidentified-map{suffix}.md"
@@ -170,7 +214,7 @@ def main() -> None:
         [
             COMMAND,
             f"--steps {' '.join(f'{s:g}' for s in args.steps)}",
-            f"--path-start {args.path_start:g}",
+            "--window" if args.window else f"--path-start {args.path_start:g}",
             *([f"--base {args.base}"] if args.base is not None else []),
         ]
     )
@@ -180,7 +224,7 @@ def main() -> None:
     cache.parent.mkdir(exist_ok=True)
     executor = ProcessExecutor(args.workers) if args.workers > 1 else SerialExecutor()
     with closing(executor), cache.open("a") as out:
-        tasks = [Task(_point, (*p, args.path_start)) for p in todo]
+        tasks = [Task(_point, (*p, None if args.window else args.path_start)) for p in todo]
         for _, row in executor.stream(tasks):
             stored.append(row)
             out.write(json.dumps(row) + "\n")
@@ -189,10 +233,14 @@ def main() -> None:
                 row["direction"],
                 row["step"],
                 row.get("branch_point_curvature"),
-                row.get("attractor@125.5_up"),
+                row.get("asymmetric_window" if args.window else "attractor@125.5_up"),
                 flush=True,
             )
-    written.write_text(report(stored, combos, name, command, args.path_start))
+    written.write_text(
+        window_report(stored, combos, name, command)
+        if args.window
+        else report(stored, combos, name, command, args.path_start)
+    )
 
 
 if __name__ == "__main__":
