@@ -1,5 +1,5 @@
-"""The studies' cost models (``cost(options, workers)`` in ``bogie/studies/declarations``, the
-constants in ``bogie.studies.registry``) against measured CPU time: for each study, each
+"""The studies' cost models (``cost(options, workers)`` in each ``bogie/studies/*/study.py``,
+the constants in ``bogie.studies.cost``) against measured CPU time: for each study, each
 request below is run in this process (its CPU time, ``time.process_time``: the load of other
 processes makes the wall time meaningless) and compared with its estimate; each should lie within a
 factor 2 of it. The grid is the speed grid from the speed floor to 300 m/s, both presets, from a

@@ -170,20 +170,22 @@ def studies_page() -> str:
     from bogie.studies.options import ParamsSpec
 
     state_names = list(STATE_NAMES)
-    # The package's own studies: not those of BOGIE_STUDIES, nor those the tests register.
+    # The package's own studies (each in its room): not those of BOGIE_STUDIES, nor those the
+    # tests register.
     builtin = {
         name: study
         for name, study in registry.studies().items()
-        if study.options.__module__.startswith("bogie.")
+        if registry.room(study) is not None
     }
     lines = [
         "# Studies",
         "",
         NOTICE,
         "",
-        "Every study is declared once in `bogie/studies/declarations/` (its options model, how "
-        "it runs and resumes, its document, CSV and cost); the command line, the service and "
-        "the dashboard are derived from these declarations, so the same options are a "
+        "Every study is declared once, in the `study.py` of its package `bogie/studies/ROOM/` "
+        "(its options model, how it runs and resumes, its document, CSV and cost); the "
+        "command line, the service and the dashboard are derived from these declarations, "
+        "so the same options are a "
         "subcommand's flags (`bogie COMMAND --help`), the fields of a job's body "
         '(`{"kind": NAME, ...}`, `GET /api/v1/studies`), a form of the page and the '
         "signature of its Python functions ([Python](python.md)). This page is written from "

@@ -13,6 +13,11 @@ The floors, from the bottom (docs/development.md's "Layout" says what each holds
    public names, its errors, the study registry, the executors and the kernels), never the
    engine's internals.
 
+Within ``bogie.studies`` each built-in study is a room, a package with its options and core
+functions and its declaration in the module ``study``; the declarations are on top: no module
+of the core imports one but another declaration (the registry finds them as it runs), and the
+generic modules (``GENERIC``: the registry, the cost physics) import no room at all.
+
 The core (``bogie``, every floor but the service) imports no web framework, server, database or
 logging configuration: ``FORBIDDEN`` lists, per package, the prefixes it must never import.
 
@@ -40,6 +45,12 @@ FORBIDDEN = {
 }
 
 
+def is_module(name: str) -> bool:
+    """Whether ``name`` is a module of the repository (a file, or a package's folder)."""
+    path = ROOT / name.replace(".", "/")
+    return path.with_suffix(".py").exists() or (path / "__init__.py").exists()
+
+
 def imported_modules(path: Path) -> set[str]:
     """Modules imported, ``from a import b`` counted as ``a.b`` where ``b`` is a module."""
     names: set[str] = set()
@@ -49,9 +60,7 @@ def imported_modules(path: Path) -> set[str]:
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             for alias in node.names:
                 module = f"{node.module}.{alias.name}"
-                names.add(
-                    module if (ROOT / (module.replace(".", "/") + ".py")).exists() else node.module
-                )
+                names.add(module if is_module(module) else node.module)
     return names
 
 
@@ -106,6 +115,27 @@ def test_the_service_uses_the_registry_not_the_engine() -> None:
         for name in imported_modules(path):
             if name == "bogie" or name.startswith("bogie."):
                 assert name in APP_MAY_IMPORT, f"{path.relative_to(ROOT)} imports {name}"
+
+
+# The modules of bogie.studies that serve every study and know none.
+GENERIC = ("bogie/studies/registry.py", "bogie/studies/cost.py", "bogie/studies/options.py")
+STUDIES = ROOT / "bogie" / "studies"
+
+
+def test_the_declarations_are_imported_by_no_core_module() -> None:
+    declarations = {
+        f"bogie.studies.{path.parent.name}.study" for path in STUDIES.glob("*/study.py")
+    }
+    rooms = {name.removesuffix(".study") for name in declarations}
+    assert len(declarations) > 1
+    for path in sorted((ROOT / "bogie").rglob("*.py")):
+        where = path.relative_to(ROOT).as_posix()
+        imported = imported_modules(path)
+        if not (path.name == "study.py" and path.parent.parent == STUDIES):
+            assert not imported & declarations, f"{where} imports {sorted(imported & declarations)}"
+        if where in GENERIC:
+            inside = {n for n in imported for r in rooms if n == r or n.startswith(r + ".")}
+            assert not inside, f"{where} imports {sorted(inside)}"
 
 
 # The periodic orbits' floors within the engine, from the bottom: the points of a branch and

@@ -22,8 +22,9 @@ import pytest
 from bogie import SimulationResult, presets, simulate, state
 from bogie.client import Client, Job, ServiceError, describe, server_sent_events
 from bogie.studies import registry
-from bogie.studies.analyze import Analysis, analyze, lyapunov_exponents
+from bogie.studies.analyze import Analysis, analyze
 from bogie.studies.calibrate import calibrate
+from bogie.studies.lyapunov import lyapunov_exponents
 from bogie.studies.simulate import simulation
 from bogie.studies.sweep import SweepResult, sweep
 from tests.app.live import LiveServer

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib
 import json
 import time
 from collections.abc import Iterator
@@ -67,6 +68,28 @@ def jsonable(value: Any) -> Any:
 
 def test_every_study_has_a_request_here() -> None:
     assert set(registry.studies()) == set(REQUESTS)
+
+
+# The built-in studies as the CLI, the service and the docs list them.
+ORDER = ("simulate", "sweep", "analysis", "lyapunov", "stationary", "continuation", "calibration")
+
+
+def test_the_registry_lists_every_room_in_rank_order() -> None:
+    """Each package of bogie/studies with a study.py is one built-in study, found by the
+    registry and listed by its rank; the plugins' after them (here the toy study)."""
+    import bogie.studies
+
+    folder = Path(bogie.studies.__file__).parent
+    rooms = {path.parent.name for path in folder.glob("*/study.py")}
+    found = registry.studies()
+    assert list(found) == [*ORDER, "damping"]
+    assert {registry.room(study) for study in found.values()} == {*rooms, None}
+    assert registry.room(found["damping"]) is None
+    builtin = [study for study in found.values() if registry.room(study) is not None]
+    assert [s.rank for s in builtin] == sorted({s.rank for s in builtin})  # (none shared)
+    for study in builtin:
+        declaration = importlib.import_module(f"bogie.studies.{registry.room(study)}.study")
+        assert declaration.STUDY is study
 
 
 @pytest.mark.parametrize("name", list(REQUESTS))

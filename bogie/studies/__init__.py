@@ -1,5 +1,6 @@
 """What a user runs: simulations (``bogie.simulate``); sweeps, analyses, continuation and
-calibration build on them, each declared once in ``bogie.studies.declarations``."""
+calibration build on them. Each study is one room, a package here: its options and core
+functions, and its declaration in the package's ``study`` module (``bogie.studies.registry``)."""
 
 from typing import TYPE_CHECKING
 

@@ -227,7 +227,7 @@ def test_cpu_time_is_estimated_and_a_deadline_enforced(tmp_path: Path) -> None:
     CPU-hours there). Below the speed floor now; at the floor, a long low-speed sweep is
     refused by its estimated CPU time, named; and a job past its deadline fails with the
     reason, its records kept."""
-    from bogie.studies.registry import cpu_seconds_per_second
+    from bogie.studies.cost import cpu_seconds_per_second
 
     assert cpu_seconds_per_second(1.0) > 5 * cpu_seconds_per_second(50.0)  # stiff when slow
     with settings_client(tmp_path, max_cpu_seconds=30.0, job_deadline_s=1.0) as c:

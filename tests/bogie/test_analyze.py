@@ -126,7 +126,7 @@ def test_the_lyapunov_study_names_the_motion_its_exponents_were_averaged_on() ->
     """The Lyapunov study's document classifies the motion after its transient as the
     analysis does from the same start and times (here the reference bogie's symmetric
     hunting at 95 m/s), so that a near-zero largest exponent reads beside "periodic"."""
-    from bogie.studies.analyze import LyapunovOptions, lyapunov_exponents
+    from bogie.studies.lyapunov import LyapunovOptions, lyapunov_exponents
 
     options = LyapunovOptions(speed=95.0, count=1, transient=20.0, duration=30.0)
     document = lyapunov_exponents(REFERENCE, options)

@@ -473,7 +473,7 @@ def test_a_search_may_start_where_the_model_has_no_answer() -> None:
 def test_the_summary_shows_targets_without_a_relative_error() -> None:
     """The CLI's summary of a calibration whose targets include a symmetry margin, the
     criticality of D and a Lyapunov exponent (no relative error: met, or the residual)."""
-    from bogie.studies.declarations.calibration import summary
+    from bogie.studies.calibrate.study import summary
 
     def target(key: str, computed: object, value: object, residual: float, **extra) -> dict:
         return {

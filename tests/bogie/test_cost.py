@@ -10,7 +10,8 @@ import pytest
 
 from bogie.dynamics.tableaux import METHODS
 from bogie.studies import registry
-from bogie.studies.registry import METHOD_COST, Cost
+from bogie.studies.cost import METHOD_COST
+from bogie.studies.registry import Cost
 
 SWEEP: dict[str, Any] = {"v_start": 60.0, "v_end": 130.0, "dv": 0.5}
 INTEGRATING: dict[str, dict[str, Any]] = {  # the studies that integrate, each with a valid request

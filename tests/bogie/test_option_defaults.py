@@ -19,6 +19,7 @@ from bogie.studies import (
     branches,
     calibrate,
     continuation,
+    lyapunov,
     registry,
     simulate,
     stationary,
@@ -30,7 +31,7 @@ FUNCTIONS: dict[str, list[Callable[..., Any]]] = {
     "simulate": [simulate.simulate, simulate.simulation],
     "sweep": [sweep.sweep, sweep.bogie_sweep_spec],
     "analysis": [analyze.analyze],
-    "lyapunov": [analyze.lyapunov_exponents],
+    "lyapunov": [lyapunov.lyapunov_exponents],
     "stationary": [stationary.hopf_point, stationary.stationary_records],
     "continuation": [
         continuation.branch_tree,

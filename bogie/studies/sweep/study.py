@@ -20,18 +20,14 @@ from bogie.dynamics.sweep import (
     refine_transitions,
     sweep_values,
 )
-from bogie.studies.registry import (
+from bogie.studies.cost import (
     REFINED_CHANGES,
     REFINED_SPEED_COST,
     SWEEP_RECORD_VALUES,
-    Cost,
-    ListedRecords,
-    Record,
-    Study,
     cpu_seconds_per_second,
     crossings_per_second,
-    register,
 )
+from bogie.studies.registry import Cost, ListedRecords, Record, Study, register
 from bogie.studies.sweep import (
     FORMAT_VERSION,
     SweepOptions,
@@ -196,6 +192,7 @@ def figure(document: Record) -> Any:
 STUDY = register(
     Study(
         name="sweep",
+        rank=20,
         title="sweep the speed and build the resultant bifurcation diagram",
         description=SweepOptions.__doc__ or "",
         options=SweepOptions,

@@ -4,16 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 
-from bogie.studies.analyze import CLASSIFIED_SECONDS, LyapunovOptions, lyapunov_exponents
-from bogie.studies.declarations.analyze import lyapunov_lines
-from bogie.studies.registry import (
-    Cost,
-    Record,
-    Study,
-    integration_cpu_seconds,
-    lyapunov_cpu_seconds,
-    register,
-)
+from bogie.studies.analyze.study import lyapunov_lines
+from bogie.studies.cost import integration_cpu_seconds, lyapunov_cpu_seconds
+from bogie.studies.lyapunov import CLASSIFIED_SECONDS, LyapunovOptions, lyapunov_exponents
+from bogie.studies.registry import Cost, Record, Study, register
 
 
 def records(options: LyapunovOptions) -> Iterator[Record]:
@@ -67,6 +61,7 @@ def summary(document: Record) -> str:
 STUDY = register(
     Study(
         name="lyapunov",
+        rank=40,
         title="the largest Lyapunov exponents at one speed",
         description=LyapunovOptions.__doc__ or "",
         options=LyapunovOptions,

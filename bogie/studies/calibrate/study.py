@@ -22,19 +22,15 @@ from bogie.studies.calibrate import (
     light_evaluation,
     request_record,
 )
-from bogie.studies.motion_targets import ATTRACTOR, LYAPUNOV, MOTION_QUANTITIES, speed_path
-from bogie.studies.options import Integration
-from bogie.studies.registry import (
+from bogie.studies.cost import (
     CYCLE_POINT_CPU,
     HOPF_CPU,
-    Cost,
-    ListedRecords,
-    Record,
-    Study,
     integration_cpu_seconds,
     lyapunov_cpu_seconds,
-    register,
 )
+from bogie.studies.motion_targets import ATTRACTOR, LYAPUNOV, MOTION_QUANTITIES, speed_path
+from bogie.studies.options import Integration
+from bogie.studies.registry import Cost, ListedRecords, Record, Study, register
 
 
 def run(
@@ -172,6 +168,7 @@ STUDY = register(
     Study(
         name="calibration",
         command="calibrate",
+        rank=70,
         title="fit unknown parameters to bifurcation values (published or measured)",
         description=CalibrationOptions.__doc__ or "",
         options=CalibrationOptions,

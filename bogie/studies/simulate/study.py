@@ -6,7 +6,8 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 from bogie.model.layout import STATE_NAMES
-from bogie.studies.registry import Cost, Record, Study, integration_cpu_seconds, register
+from bogie.studies.cost import integration_cpu_seconds
+from bogie.studies.registry import Cost, Record, Study, register
 from bogie.studies.simulate import SimulateOptions, simulation
 
 
@@ -76,6 +77,7 @@ def _failed(document: Record) -> bool:
 STUDY = register(
     Study(
         name="simulate",
+        rank=10,
         title="integrate the bogie at one speed",
         description=SimulateOptions.__doc__ or "",
         options=SimulateOptions,

@@ -8,15 +8,9 @@ from typing import Any
 
 from bogie.errors import IntegrationError
 from bogie.studies.analyze import AnalyzeOptions, analyze
+from bogie.studies.cost import integration_cpu_seconds, lyapunov_cpu_seconds
 from bogie.studies.figure_style import dominant_frequency
-from bogie.studies.registry import (
-    Cost,
-    Record,
-    Study,
-    integration_cpu_seconds,
-    lyapunov_cpu_seconds,
-    register,
-)
+from bogie.studies.registry import Cost, Record, Study, register
 
 
 def records(options: AnalyzeOptions) -> Iterator[Record]:
@@ -135,6 +129,7 @@ STUDY = register(
     Study(
         name="analysis",
         command="analyze",
+        rank=30,
         title="phase portrait, Poincaré maps, spectrum and Lyapunov exponents at one speed",
         description=AnalyzeOptions.__doc__ or "",
         options=AnalyzeOptions,

@@ -9,21 +9,14 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 from bogie.studies.continuation import ContinuationOptions, branch_settings, branch_start
-from bogie.studies.declarations.stationary import (
+from bogie.studies.cost import CYCLE_POINT_CPU, HOPF_CPU, STATIONARY_POINT_CPU
+from bogie.studies.registry import Cost, Record, Study, register
+from bogie.studies.stationary.study import (
     FORMAT,
     ORBITS,
     document,
     hopf_lines,
     stationary_part,
-)
-from bogie.studies.registry import (
-    CYCLE_POINT_CPU,
-    HOPF_CPU,
-    STATIONARY_POINT_CPU,
-    Cost,
-    Record,
-    Study,
-    register,
 )
 
 
@@ -144,6 +137,7 @@ STUDY = register(
     Study(
         name="continuation",
         command="continue",
+        rank=60,
         title="the tree of periodic branches from the Hopf point (or from a speed)",
         description=ContinuationOptions.__doc__ or "",
         options=ContinuationOptions,

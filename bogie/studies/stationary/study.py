@@ -6,15 +6,8 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from typing import Any
 
-from bogie.studies.registry import (
-    HOPF_CPU,
-    STATIONARY_POINT_CPU,
-    Cost,
-    ListedRecords,
-    Record,
-    Study,
-    register,
-)
+from bogie.studies.cost import HOPF_CPU, STATIONARY_POINT_CPU
+from bogie.studies.registry import Cost, ListedRecords, Record, Study, register
 from bogie.studies.stationary import StationaryOptions
 
 
@@ -104,6 +97,7 @@ def figure(document: Record) -> Any:
 STUDY = register(
     Study(
         name="stationary",
+        rank=50,
         title="the Hopf point and the root locus of the stationary solution",
         description=StationaryOptions.__doc__ or "",
         options=StationaryOptions,

@@ -1,1 +1,0 @@
-"""The built-in studies' declarations, one module each (``bogie.studies.registry``)."""
