@@ -104,7 +104,12 @@ def test_the_lyapunov_interval_and_duration_and_the_sample_rate_are_counted() ->
         by_interval = [cost(kind, **base, interval=i).cpu_seconds for i in (2.0, 0.5, 0.05, 0.01)]
         assert by_interval == sorted(by_interval) and len(set(by_interval)) == 4, by_interval
         longer = cost(kind, **{**base, length: 40.0}).cpu_seconds
-        assert longer == pytest.approx(2 * cost(kind, **base).cpu_seconds)
+        if kind == "analysis":
+            assert longer == pytest.approx(2 * cost(kind, **base).cpu_seconds)
+        else:  # (plus the classified motion, its first CLASSIFIED_SECONDS: affine beyond)
+            by_duration = [cost(kind, **{**base, length: d}).cpu_seconds for d in (40, 80, 120)]
+            assert by_duration[2] - by_duration[1] == pytest.approx(by_duration[1] - longer)
+            assert by_duration[1] < 2 * longer
     by_rate = [cost("analysis", speed=100.0, sample_rate=r).cpu_seconds for r in (10, 1e3, 1e5)]
     assert by_rate == sorted(by_rate) and len(set(by_rate)) == 3
     simulated = [cost("simulate", speed=100.0, t_end=10.0, sample_rate=r) for r in (0, 1e3, 1e5)]
