@@ -107,7 +107,7 @@ def run_sweep(page: Any, **fields: str) -> None:
     page.click("#run-sweep")
 
 
-def run_continuation(page: Any, max_points: int) -> str:
+def run_continuation(page: Any, max_points: int, timeout: float = 120_000) -> str:
     """Continue from the Hopf point of the form's bogie; its job's id once it has succeeded."""
     before = page.evaluate("window.bogieLab.continuation && window.bogieLab.continuation.job.id")
     page.fill("input[name=max_points]", str(max_points))
@@ -117,7 +117,7 @@ def run_continuation(page: Any, max_points: int) -> str:
         f"window.bogieLab.continuation && window.bogieLab.continuation.job.id !== "
         f"{json.dumps(before)} && document.querySelector('#continuation-status')"
         ".textContent.includes('succeeded')",
-        timeout=120_000,
+        timeout=timeout,
     )
     return str(page.evaluate("window.bogieLab.continuation.job.id"))
 
