@@ -10,7 +10,9 @@ tolerances; ``--rounds`` rounds.
         --base calibrations/logs/gao2012-subcritical-d-weighted.jsonl
 
 Every point is stored in ``.cache/narrow-window-NAME.jsonl`` as it is made (a rerun takes
-them); writes ``docs/validation/narrow-window-NAME.md``.
+them); writes its report in docs/validation (``narrow-window-NAME``) and the narrowest bogie
+as a parameter set (``bogie ... --params FILE``, the editor's import) in
+``calibrations/NAME-window-narrowed.json``.
 """
 
 from __future__ import annotations
@@ -72,11 +74,13 @@ def main() -> None:
     cache = ROOT / ".cache" / f"narrow-window-{name}.jsonl"
     stored = [json.loads(line) for line in cache.read_text().splitlines()] if cache.exists() else []
     known = {r["key"]: r for r in stored}
+    made: set[str] = set()  # (this run's points, whether stored before or not)
     executor = ProcessExecutor(args.workers) if args.workers > 1 else SerialExecutor()
 
     def evaluate(labelled: list[tuple[str, np.ndarray]]) -> list[dict[str, Any]]:
         # (stored by the shift itself: a rerun with other lengths moves the later rounds)
         points = [(shift_key(shift), shift) for _, shift in labelled]
+        made.update(key for key, _ in points)
         todo = [(key, shift) for key, shift in dict(points).items() if key not in known]
         tasks = [
             Task(_point, (i, 0.0, shifted(base, dict(zip(names, s, strict=True))), None))
@@ -120,9 +124,13 @@ def main() -> None:
             line = evaluate(
                 [(f"round{r}-l{length:g}", centre + length * direction) for length in args.lengths]
             )
+            # (the probes too: where the window is not smooth, one of them may beat the line)
+            moves = [length * direction for length in args.lengths] + [
+                shift - centre for _, shift in probes
+            ]
             candidates = [
-                (row, length)
-                for row, length in zip(line, args.lengths, strict=True)
+                (row, move)
+                for row, move in zip(line + rows, moves, strict=True)
                 if row.get("asymmetric_window") is not None and misses(row) <= args.tolerance
             ]
             found = min(candidates, key=lambda c: c[0]["asymmetric_window"], default=None)
@@ -134,7 +142,7 @@ def main() -> None:
                         (length, row.get("asymmetric_window"), misses(row))
                         for row, length in zip(line, args.lengths, strict=True)
                     ],
-                    "taken": None if found is None else found[1],
+                    "taken": None if found is None else taken(found[1], direction, args),
                     "window": best["asymmetric_window"]
                     if found is None
                     else found[0]["asymmetric_window"],
@@ -143,9 +151,41 @@ def main() -> None:
             if found is None or found[0]["asymmetric_window"] >= best["asymmetric_window"]:
                 break
             best = found[0]
-            centre = centre + found[1] * direction
+            centre = centre + found[1]
+    # (the narrowest of every point this run made, a gradient's probes among them)
+    best = min(
+        (
+            known[key]
+            for key in made
+            if known[key].get("asymmetric_window") is not None
+            and misses(known[key]) <= args.tolerance
+        ),
+        key=lambda r: r["asymmetric_window"],
+    )
     written = ROOT / f"docs/validation/narrow-window-{name}.md"
     written.write_text(report(name, args, start, best, rounds, names))
+    narrowest = shifted(base, best.get("shift", {}))
+    command = f"{COMMAND} --base {args.base} " + " ".join(
+        f"--{k} {' '.join(map(str, v)) if isinstance(v, list) else v}"
+        for k, v in (("h", args.h), ("rounds", args.rounds), ("lengths", args.lengths))
+    )
+    parameter_set = {
+        "name": "gao2012",
+        "description": f"the narrowest asymmetric window above D ({best['asymmetric_window']:.3f} "
+        f"m/s) found from {name} along the directions its nine numbers leave unidentified, by "
+        f"{command}",
+        "values": narrowest.model_dump(),
+    }
+    candidate = ROOT / "calibrations" / f"{name}-window-narrowed.json"
+    candidate.write_text(json.dumps(parameter_set, indent=2) + "\n")
+
+
+def taken(move: np.ndarray, direction: np.ndarray, args: argparse.Namespace) -> str:
+    """The step a round took: a length of the line search, or a gradient's probe."""
+    for length in args.lengths:
+        if np.allclose(move, length * direction):
+            return f"{length:g} along the line"
+    return f"a probe ({args.h:g} along one combination)"
 
 
 def report(

@@ -621,7 +621,68 @@ ROLES = {
     "gao2012": "the fit's targets",
     "gao2012-v1": "the first fit, kept to compare",
     "reference": "not fitted",
+    "gao2012, window narrowed": "not fitted to them: moved along the directions they leave "
+    "unidentified",
 }
+# Where the least squares asked the asymmetric window above D to close (its record log), and
+# the bogie the descent along the unidentified directions narrowed it to (scripts/
+# narrow_window.py: a parameter set).
+WINDOW_LOG = ROOT / "calibrations/logs/gao2012-asymmetric-window.jsonl"
+NARROWED = ROOT / "calibrations/gao2012-subcritical-d-weighted-window-narrowed.json"
+WINDOW = ["branch_point_speed", "asymmetric_window", "branch_point_curvature"]
+NARROW_REPORT = "validation/narrow-window-gao2012-subcritical-d-weighted.md"
+
+
+def window_text(pushed: BogieParams, narrowed: BogieParams) -> str:
+    """The section on the asymmetric window above D: the least squares' attempt and the
+    descent along the unidentified directions, with the window at both ends."""
+    at = {
+        name: cached(f"{tag(p)}-window", partial(model_quantities, p, WINDOW))
+        for name, p in (("pushed", pushed), ("narrowed", narrowed))
+    }
+    records = [json.loads(line) for line in WINDOW_LOG.read_text().splitlines()]
+    result = records[-1]
+    (window,) = [t for t in result["targets"] if t["quantity"] == "asymmetric_window"]
+    evaluations = sum(1 for r in records if r.get("type") == "evaluation")
+
+    def ends(found: dict[str, Any]) -> str:
+        return (
+            f"{found['asymmetric_window']:.3f} m/s (D at {found['branch_point_speed']:.3f}, "
+            f"V_E at {found['asymmetric_end_speed']:.3f} m/s, curvature "
+            f"{found['branch_point_curvature']:+.4f} per mm^2)"
+        )
+
+    return "\n".join(
+        [
+            "### The asymmetric window above D",
+            "",
+            "The paper's motion leaves D at once into chaos; at the end of the least squares "
+            "above, the stable asymmetric cycles born at D last for "
+            + ends(at["pushed"])
+            + " (`asymmetric_window`: V_E, where they first lose their stability on the "
+            "branch born at D, at a grazing or at the period doubling just after it, minus V_D)"
+            ". The least squares asked it under "
+            f"{window['value']:g} m/s beside the nine numbers "
+            "(`bogie calibrate --spec calibrations/gao2012-asymmetric-window.json --workers 2`"
+            f", its log `{WINDOW_LOG.relative_to(ROOT)}`): {evaluations} evaluations, "
+            f"{result['message'].rstrip('.')}, the window {window['computed']:.3f} m/s. It "
+            "cannot narrow "
+            "it: which special point first ends the stable cycles jumps (a grazing or the "
+            "period doubling after it), so the finite-difference steps do not see a slope. "
+            "Along the combinations the nine numbers leave unidentified the window changes "
+            "widely ([validation/unidentified-map-gao2012-subcritical-d-weighted"
+            "-window.md](validation/unidentified-map-gao2012-subcritical-d-weighted-window.md))"
+            ". A descent along them against its gradient ("
+            f"[{NARROW_REPORT}]({NARROW_REPORT}"
+            f"), the bogie in `{NARROWED.relative_to(ROOT)}`) narrowed it to "
+            + ends(at["narrowed"])
+            + ", with V_A, V_C and V_D within their tolerances; its section 9 values are "
+            "listed above (`gao2012, window narrowed`) and its motion in the column of that "
+            "name of the checks: a narrower window alone does not give the paper's motion, "
+            "the chaos that coexists below D (symmetric or asymmetric) still catches the "
+            "paper's 12 mm start at 124 m/s, and D stays supercritical.",
+        ]
+    )
 
 
 def section_tables(tables: dict[str, tuple[str, int, int]]) -> list[str]:
@@ -652,6 +713,7 @@ def report(
     fine: SweepResult,
     findings: dict[str, Any],
     push: str,
+    window: str,
 ) -> str:
     fit = gao.fit or {}
     _, met, total = tables["gao2012"]
@@ -750,6 +812,8 @@ def report(
         "100 m/s (through the stable symmetric cycles): "
         "[validation/unidentified-map-gao2012-subcritical-d-weighted-from-100.md]"
         "(validation/unidentified-map-gao2012-subcritical-d-weighted-from-100.md).",
+        "",
+        window,
         "",
         f"### The motion from {ABOVE_D[0]:g} to {ABOVE_D[1]:g} m/s",
         "",
@@ -981,6 +1045,8 @@ def main() -> int:
     tables = {
         name: value_table(name, presets.get(name), targets) for name in [*compared, "reference"]
     }
+    narrowed = BogieParams(**json.loads(NARROWED.read_text())["values"])
+    tables["gao2012, window narrowed"] = value_table("window narrowed", narrowed, targets)
 
     tree = cached(f"{tag(params)}-continuation", lambda: continuation(params))
     save_png(branch_figure(tree), pictures / "fig03-continuation.png", height=900)
@@ -1046,6 +1112,10 @@ def main() -> int:
         lambda: pooled(push_motion, [p["params"] for p in points], args.workers),
     )
     push = push_text(points, motions)
+    checks_found["gao2012, window narrowed"] = cached(
+        f"{tag(narrowed)}-motion-checks", partial(motion_checks, narrowed)
+    )
+    window = window_text(pushed, narrowed)
     checks = checks_text(checks_found)
     findings = {
         "forms": (gao.fit or {}).get("forms"),
@@ -1065,6 +1135,7 @@ def main() -> int:
         fine,
         findings,
         push,
+        window,
     )
     (args.out / "validation.md").write_text(text, encoding="utf-8")
     print(
