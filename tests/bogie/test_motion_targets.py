@@ -385,3 +385,25 @@ def test_the_irregular_end_lies_where_a_down_sweep_turns_regular() -> None:
     assert all(r.classification.kind == IRREGULAR for r in down if r.value > first_regular)
     assert first_regular < 126.0  # (entered above: irregular down to there)
     assert first_regular - precision <= end <= first_regular + 1.0 + precision
+
+
+@pytest.mark.slow
+def test_the_narrowed_bogie_has_its_window_and_the_published_critical_speeds() -> None:
+    """The parameter set scripts/narrow_window.py ships: its window above D as the report
+    states it (0.223 m/s), with V_A, V_C and V_D within the paper's tolerances (0.05 %,
+    0.5 %, 0.5 %) and D still supercritical."""
+    from bogie.model.params import BogieParams
+
+    shipped = Path(__file__).parents[2] / "calibrations"
+    data = json.loads((shipped / "gao2012-subcritical-d-weighted-window-narrowed.json").read_text())
+    params = BogieParams(**data["values"])
+    found = model_quantities(params, ["hopf_speed", "fold_speed", "asymmetric_window"])
+    assert found["asymmetric_window"] == pytest.approx(0.223, abs=0.002)
+    assert f"({found['asymmetric_window']:.3f} m/s)" in data["description"]
+    assert found["branch_point_curvature"] > 0
+    for key, paper, tolerance in (
+        ("hopf_speed", 90.065, 5e-4),
+        ("fold_speed", 74.811, 5e-3),
+        ("branch_point_speed", 125.03, 5e-3),
+    ):
+        assert abs(found[key] / paper - 1) <= tolerance, key
