@@ -12,3 +12,5 @@ export const LABEL_SPACING = 0.1;
 export const EXPORT = {"width": 1600, "height": 1000, "font_size": 18};
 export const BRANCH_COLOURS = {"first": "#1f77b4", "asymmetric": "#ff7f0e", "mirror": "#2ca02c", "doubled": "#9467bd"};
 export const OTHER_BRANCH_COLOUR = "#8c564b";
+export const OVERLAY_MEASURES = {"yt": "yt on \u03a31 [mm]", "yw1": "yw1 on \u03a31 [mm]", "max_abs_yw1": "max |yw1| [mm]", "period": "period [s]"};
+export const OVERLAY_BRANCH_COLOUR = "#222";

@@ -8,7 +8,8 @@
 
 import {
   AXIS_NUMBERS, BRANCH_COLOURS, COLOURS, LABEL_SPACING, MAX_LABELS, MIN_SPAN_FLOOR,
-  MIN_SPAN_FRACTION, OTHER_BRANCH_COLOUR, SPECTRUM_RANGE,
+  MIN_SPAN_FRACTION, OTHER_BRANCH_COLOUR, OVERLAY_BRANCH_COLOUR, OVERLAY_MEASURES,
+  SPECTRUM_RANGE,
 } from "./figure_style.js";
 
 export { COLOURS };
@@ -502,10 +503,7 @@ export function labelPlacement(marks, points, size) {
 // on it. Measures: a component on Sigma1 (the sweep's Sigma1 points and R-images of its
 // Sigma2 points; a branch's orbit at its Sigma1 crossing of largest yt, the frame's turn),
 // max |yw1| (the sweep's over its recording, a branch's over its orbit) or the period.
-export const OVERLAY_MEASURES = {
-  yt: "yt on Σ1 [mm]", yw1: "yw1 on Σ1 [mm]", max_abs_yw1: "max |yw1| [mm]",
-  period: "period [s]",
-};
+export { OVERLAY_MEASURES };
 
 function sweepMeasure(shown, measure, direction) {
   const colour = (section) => COLOURS[`${direction}-${section}`];
@@ -543,7 +541,7 @@ export function overlayFigure(sweepRecords, continuationRecords, measure = "yt",
       const stable = run[0].stable;
       data.push({ type: "scatter", mode: "lines", name, legendgroup: name, showlegend: k === 0,
         x: run.map((p) => p.value), y: run.map((p) => orbitMeasure(p, measure)),
-        line: { color: "#222", dash: stable ? "solid" : "dash",
+        line: { color: OVERLAY_BRANCH_COLOUR, dash: stable ? "solid" : "dash",
           width: branch.kind === "mirror" ? 1.5 : 2.5 },
         hovertemplate: `${name}, ${stable ? "stable" : "unstable"}<br>V = %{x:.4f} m/s<br>` +
           `%{y:.5g}<extra></extra>` });

@@ -17,6 +17,8 @@ from bogie.studies.figure_style import (
     COLOURS,
     EXPORT,
     OTHER_BRANCH_COLOUR,
+    OVERLAY_BRANCH_COLOUR,
+    OVERLAY_MEASURES,
     SPECTRUM_RANGE,
     dominant_frequency,
     section_axis_range,
@@ -592,6 +594,97 @@ def cycles_figure(document: dict[str, Any], low: float, high: float, count: int 
         xaxis_title="yw1 [mm]",
         yaxis_title="dyw1 [m/s]",
         template="plotly_white",
+    )
+    return _finish(figure)
+
+
+def orbit_measure(point: dict[str, Any], measure: str) -> float | None:
+    """A continuation point's value of one of OVERLAY_MEASURES (mm, or s for the period;
+    None where it has none, e.g. no Sigma1 crossing): a component on Sigma1 at the crossing of
+    largest yt (the frame's turn), max |yw1| over the orbit, or the period."""
+    if measure == "period":
+        return float(point["period"])
+    if measure == "max_abs_yw1":
+        return float(point["max_abs_yw1"]) * 1e3
+    turns = point.get("sigma1_yt") or []
+    values = point.get(f"sigma1_{measure}") or []
+    if not turns or len(values) != len(turns):
+        return None
+    value = values[int(np.argmax(turns))]
+    return None if value is None or not np.isfinite(value) else float(value) * 1e3
+
+
+def overlay_figure(
+    result: SweepResult, document: dict[str, Any], measure: str = "yt", direction: str = "up"
+) -> Figure:
+    """View 12: a sweep and a continuation (a ``bogie.continuation`` document) in one picture,
+    in one of OVERLAY_MEASURES: the sweep's points of ``direction`` in the resultant diagram's
+    colours (a component: Sigma1 and the R-images of Sigma2; otherwise max |yw1| over the
+    recording or the period of periodic motion) under the branches in OVERLAY_BRANCH_COLOUR,
+    stable solid and unstable dashed. Where a branch is stable, a sweep on the same bogie
+    lies on it."""
+    import plotly.graph_objects as go
+
+    if measure not in OVERLAY_MEASURES:
+        raise ValueError(f"measure is one of {', '.join(OVERLAY_MEASURES)}; got {measure!r}")
+    records = result.direction(direction)
+    figure = go.Figure()
+    if measure in ("yt", "yw1"):
+        column = result.components.index(measure)
+        for section in (1, 2):
+            speeds, values, labels = _section_values(records, column, section)
+            figure.add_trace(
+                go.Scattergl(
+                    x=speeds,
+                    y=values,
+                    mode="markers",
+                    name=f"sweep {direction}: {'Σ1' if section == 1 else 'R(Σ2)'}",
+                    customdata=labels,
+                    marker={"size": 3, "color": _COLOURS[(direction, section)]},
+                )
+            )
+    else:
+        column = result.components.index("yw1")
+        kept = [
+            (r.value, r.period if measure == "period" else float(r.amplitudes[column]) * 1e3)
+            for r in records
+        ]
+        kept = [(v, y) for v, y in kept if y is not None and np.isfinite(y)]
+        figure.add_trace(
+            go.Scattergl(
+                x=[v for v, _ in kept],
+                y=[y for _, y in kept],
+                mode="markers",
+                name=f"sweep {direction}",
+                marker={"size": 4, "color": _COLOURS[(direction, 1)]},
+            )
+        )
+    orbits = document["branch_periodic"]
+    for branch in document["branches"]:
+        name = f"branch {branch['branch']} ({branch['kind']})"
+        points = [p for p in orbits if p["branch"] == branch["branch"]]
+        for k, run in enumerate(_runs(points)):
+            stable = run[0]["stable"]
+            figure.add_trace(
+                go.Scatter(
+                    x=[p["value"] for p in run],
+                    y=[orbit_measure(p, measure) for p in run],
+                    mode="lines",
+                    name=name,
+                    legendgroup=name,
+                    showlegend=k == 0,
+                    line={
+                        "color": OVERLAY_BRANCH_COLOUR,
+                        "dash": "solid" if stable else "dash",
+                        "width": 1.5 if branch["kind"] == "mirror" else 2.5,
+                    },
+                )
+            )
+    figure.update_layout(
+        title="Sweep and continuation",
+        xaxis_title="V [m/s]",
+        yaxis_title=OVERLAY_MEASURES[measure],
+        height=520,
     )
     return _finish(figure)
 

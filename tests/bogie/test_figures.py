@@ -9,6 +9,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 import bogie
@@ -144,3 +145,46 @@ def test_the_spectrum_title_names_the_dominant_frequency(cycle: dict[str, Any]) 
     older = {**spectrum, "dominant_frequency": None}
     highest = max(spectrum["peaks"], key=lambda p: p["power"])["frequency"]
     assert figure_style.dominant_frequency(older) == highest
+
+
+@pytest.mark.slow
+def test_the_overlay_puts_a_sweep_on_the_stable_branch_it_follows() -> None:
+    """View 12 in Python: the reference bogie's sweep from 12 mm over 79.5-82.5 m/s, its
+    stable symmetric hunting, lies on the continuation's stable first branch within 1 % in
+    every measure (the same known answer as the page's overlay)."""
+    from bogie.studies import registry
+    from bogie.studies.figures import overlay_figure
+
+    params = {"preset": "reference"}
+    study = registry.get("continuation")
+    options = study.options.model_validate(
+        {"params": params, "v_min": 60.0, "v_max": 90.0, "max_points": 200, "switch": "none"}
+    )
+    document = study.document(options, list(study.records(options)))
+    swept = SweepOptions(
+        v_start=79.5,
+        v_end=82.5,
+        dv=1.0,
+        transient=20.0,
+        record=10.0,
+        disturbance={"yw1": 0.012},
+        keep=["yt", "yw1"],
+    )
+    result = SweepResult(REFERENCE, components=("yt", "yw1"))
+    for record in sweep(REFERENCE, swept):
+        result.add(record)
+    for measure in figure_style.OVERLAY_MEASURES:
+        figure = overlay_figure(result, document, measure)
+        sweep_traces = [t for t in figure.data if t.name.startswith("sweep")]
+        stable = [
+            t for t in figure.data if t.name.startswith("branch 0") and t.line.dash == "solid"
+        ]
+        assert sweep_traces and stable, measure
+        line = sorted(
+            (x, y) for t in stable for x, y in zip(t.x, t.y, strict=True) if y is not None
+        )
+        xs, ys = [x for x, _ in line], [y for _, y in line]
+        for x, y in zip(sweep_traces[0].x, sweep_traces[0].y, strict=True):
+            on_branch = float(np.interp(x, xs, ys))
+            assert y == pytest.approx(on_branch, rel=0.01), (measure, x)
+    assert figure.layout.yaxis.title.text == figure_style.OVERLAY_MEASURES["period"]

@@ -16,6 +16,7 @@ import httpx2
 import pytest
 
 from bogie import presets
+from bogie.studies.figure_style import OVERLAY_MEASURES
 from bogie.studies.sweep import SweepResult
 from tests.app.live import LiveServer
 
@@ -399,7 +400,7 @@ def test_a_sweep_from_a_large_disturbance_lies_on_the_stable_branch_in_every_mea
     run_continuation(page, max_points=150)
     assert "the same parameters" in page.text_content("#overlay-status")
     measures = page.eval_on_selector_all("#overlay-measure option", "os => os.map(o => o.value)")
-    assert measures == ["yt", "yw1", "max_abs_yw1", "period"]
+    assert measures == list(OVERLAY_MEASURES)  # (the core's, in figure_style)
     for measure in measures:
         page.select_option("#overlay-measure", measure)
         data = page.evaluate("document.getElementById('overlay').data")
