@@ -637,18 +637,24 @@ def window_text(pushed: BogieParams, narrowed: BogieParams) -> str:
     """The section on the asymmetric window above D: the least squares' attempt and the
     descent along the unidentified directions, with the window at both ends."""
     at = {
-        name: cached(f"{tag(p)}-window", partial(model_quantities, p, WINDOW))
+        name: cached(f"{tag(p)}-window-ends", partial(model_quantities, p, WINDOW))
         for name, p in (("pushed", pushed), ("narrowed", narrowed))
     }
     records = [json.loads(line) for line in WINDOW_LOG.read_text().splitlines()]
     result = records[-1]
     (window,) = [t for t in result["targets"] if t["quantity"] == "asymmetric_window"]
     evaluations = sum(1 for r in records if r.get("type") == "evaluation")
+    widths = [
+        r["quantities"]["asymmetric_window"]
+        for r in records
+        if r.get("type") == "evaluation" and "asymmetric_window" in (r.get("quantities") or {})
+    ]
 
     def ends(found: dict[str, Any]) -> str:
         return (
             f"{found['asymmetric_window']:.3f} m/s (D at {found['branch_point_speed']:.3f}, "
-            f"V_E at {found['asymmetric_end_speed']:.3f} m/s, curvature "
+            f"V_E at {found['asymmetric_end_speed']:.3f} m/s, a "
+            f"{found['asymmetric_end_speed_kind'].replace('_', ' ')}, curvature "
             f"{found['branch_point_curvature']:+.4f} per mm^2)"
         )
 
@@ -660,15 +666,16 @@ def window_text(pushed: BogieParams, narrowed: BogieParams) -> str:
             "above, the stable asymmetric cycles born at D last for "
             + ends(at["pushed"])
             + " (`asymmetric_window`: V_E, where they first lose their stability on the "
-            "branch born at D, at a grazing or at the period doubling just after it, minus V_D)"
-            ". The least squares asked it under "
+            "branch born at D, minus V_D). The least squares asked it under "
             f"{window['value']:g} m/s beside the nine numbers "
             "(`bogie calibrate --spec calibrations/gao2012-asymmetric-window.json --workers 2`"
             f", its log `{WINDOW_LOG.relative_to(ROOT)}`): {evaluations} evaluations, "
             f"{result['message'].rstrip('.')}, the window {window['computed']:.3f} m/s. It "
             "cannot narrow "
             "it: which special point first ends the stable cycles jumps (a grazing or the "
-            "period doubling after it), so the finite-difference steps do not see a slope. "
+            "period doubling just after it; its evaluations' windows lie between "
+            f"{min(widths):.3f} and {max(widths):.3f} m/s), so the finite-difference steps "
+            "do not see a slope. "
             "Along the combinations the nine numbers leave unidentified the window changes "
             "widely ([validation/unidentified-map-gao2012-subcritical-d-weighted"
             "-window.md](validation/unidentified-map-gao2012-subcritical-d-weighted-window.md))"

@@ -316,7 +316,7 @@ def test_the_asymmetric_window_ends_at_the_first_loss_of_stability() -> None:
         Point(value=126.5, special=special(False, False)),
     ]
     end = Point(value=125.07)
-    assert _stability_lost(end, branch) == 126.4  # type: ignore[arg-type]
+    assert _stability_lost(end, branch) is branch[2]  # type: ignore[arg-type]
     with pytest.raises(UnreachableError, match="stay stable"):
         _stability_lost(end, branch[:2])  # type: ignore[arg-type]
     target = Target("asymmetric_end_speed", 125.1, weight=2500.0)
@@ -346,6 +346,7 @@ def test_the_asymmetric_window_of_gao2012_runs_from_d_to_its_neimark_sacker_poin
         found["asymmetric_end_speed"] - found["branch_point_speed"], abs=1e-12
     )
     assert found["asymmetric_end_speed"] == pytest.approx(138.503, abs=0.01)
+    assert found["asymmetric_end_speed_kind"] == "neimark_sacker"
     assert found["branch_point_speed"] == pytest.approx(125.041, abs=0.01)
 
 

@@ -104,7 +104,7 @@ def model_quantities(
     if names & _BEYOND_D:
         keys += sorted(_CURVATURE)
     if names & _ASYMMETRIC:  # (the window's ends with it)
-        keys += ["branch_point_speed", *sorted(_ASYMMETRIC)]
+        keys += ["branch_point_speed", *sorted(_ASYMMETRIC), f"{ASYMMETRIC_END}_kind"]
     if kind:
         keys.append("branch_point_kind_lead")
     return {key: found[key] for key in dict.fromkeys(keys)}
@@ -302,24 +302,23 @@ def _beyond_d(
     }
     if names & _ASYMMETRIC:
         try:
-            found[ASYMMETRIC_END] = (
-                _stability_lost(end, itertools.chain(branch, points))
-                if curvature > 0
-                else end.value
-            )
+            lost = _stability_lost(end, itertools.chain(branch, points)) if curvature > 0 else end
         except BogieError as exc:
             raise UnreachableError(ASYMMETRIC_END, f"{followed}: {exc}") from None
-        found[ASYMMETRIC_WINDOW] = found[ASYMMETRIC_END] - end.value
+        assert lost.special is not None
+        found[ASYMMETRIC_END] = lost.value
+        found[f"{ASYMMETRIC_END}_kind"] = lost.special.kind  # (D's own where subcritical)
+        found[ASYMMETRIC_WINDOW] = lost.value - end.value
     return found
 
 
-def _stability_lost(end: OrbitPoint, branch: Iterable[OrbitPoint]) -> float:
-    """The speed [m/s] of the first special point on the stable asymmetric ``branch`` born at
-    ``end`` (D) where the cycles lose their stability."""
+def _stability_lost(end: OrbitPoint, branch: Iterable[OrbitPoint]) -> OrbitPoint:
+    """The first special point on the stable asymmetric ``branch`` born at ``end`` (D) where
+    the cycles lose their stability."""
     for point in itertools.islice(branch, ASYMMETRIC_POINTS):
         special = point.special
         if special is not None and special.stable_before and not special.stable_after:
-            return point.value
+            return point
     raise UnreachableError(
         ASYMMETRIC_END,
         f"the asymmetric cycles born at {end.value:.4f} m/s stay stable over "
