@@ -44,7 +44,6 @@ from bogie.studies.options import build_options
 ATTRACTOR, HYSTERESIS_END, LYAPUNOV = "attractor", "hysteresis_end", "lyapunov"
 IRREGULAR_END = "irregular_end"
 MOTION_QUANTITIES = (ATTRACTOR, HYSTERESIS_END, IRREGULAR_END, LYAPUNOV)
-# The down-path quantities: where the path's motion first has the property.
 CLASSES = (
     "stationary",
     "symmetric periodic",
