@@ -478,10 +478,14 @@ function markCompared() {
 // (so the analysis sees the attractor the sweep followed).
 let analysisRequests = 0;
 
+// The state a sweep's record left (its final state), by component name.
+const stateLeft = (record) => Object.fromEntries(STATE_NAMES.map((name, k) => [name,
+  record.final_state[k]]));
+
 async function analyse(direction, speed) {
   const record = state.records.find((r) => r.direction === direction && r.speed === speed);
   if (!record) return;
-  const start = Object.fromEntries(STATE_NAMES.map((name, k) => [name, record.final_state[k]]));
+  const start = stateLeft(record);
   const settings = numbers(new FormData($("#analysis-form")));
   const spec = {
     kind: "analysis", params: state.sweep.spec.params, speed: record.speed,
@@ -531,7 +535,7 @@ function lyapunovFromPoint() {
   chooseStudy();
   fillValues($("#study-options"), state.studies.lyapunov, {
     speed: record.speed,
-    disturbance: Object.fromEntries(STATE_NAMES.map((name, k) => [name, record.final_state[k]])),
+    disturbance: stateLeft(record),
   });
   $("#study-form").scrollIntoView();
   $("#run-study").focus();
