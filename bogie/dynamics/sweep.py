@@ -20,7 +20,7 @@ import math
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple, get_args
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,7 +32,8 @@ from bogie.dynamics.integration import DeprecatedPeaks, Outcome, Section
 from bogie.dynamics.system import System
 from bogie.errors import InputError
 
-DIRECTIONS = ("up", "down", "both")
+Direction = Literal["up", "down", "both"]  # (the sweep options' type too)
+DIRECTIONS: tuple[str, ...] = get_args(Direction)
 
 
 @dataclass(frozen=True)

@@ -40,7 +40,7 @@ import io
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field, fields
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -50,6 +50,7 @@ from bogie.dynamics.classify import Classification, ClassifyOptions, Transition,
 from bogie.dynamics.executors import Executor, ProcessExecutor
 from bogie.dynamics.integration import StepStatistics
 from bogie.dynamics.sweep import (
+    Direction,
     SweepRecord,
     SweepSpec,
     carried_state,
@@ -92,7 +93,7 @@ class SweepOptions(Integration):
         description="speed step [m/s], with the sign of v_end - v_start",
         json_schema_extra={"example": 0.5},
     )
-    direction: Literal["up", "down", "both"] = Field(
+    direction: Direction = Field(
         "up", description="sweep direction", json_schema_extra={"example": "both"}
     )
     transient: Seconds = Field(3.0, description="discarded time per speed [s]")
