@@ -72,10 +72,13 @@ def base_of(document: Path | None) -> tuple[str, BogieParams, list[dict[str, Any
     return document.stem, BogieParams.model_validate(data["params"]), list(data["unidentified"])
 
 
+def shifted(base: BogieParams, shift: dict[str, float]) -> BogieParams:
+    """``base`` with each named parameter moved by its shift in ln p."""
+    return base.replace(**{n: getattr(base, n) * math.exp(d) for n, d in shift.items() if d})
+
+
 def stepped(base: BogieParams, combination: dict[str, float], step: float) -> BogieParams:
-    return base.replace(
-        **{name: getattr(base, name) * math.exp(step * c) for name, c in combination.items()}
-    )
+    return shifted(base, {name: step * c for name, c in combination.items()})
 
 
 def _point(

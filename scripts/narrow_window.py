@@ -28,24 +28,20 @@ from typing import Any
 import numpy as np
 
 from bogie.dynamics.executors import ProcessExecutor, SerialExecutor, Task
-from bogie.model.params import PARAMETER_NAMES, BogieParams
+from bogie.model.params import PARAMETER_NAMES
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from map_unidentified import _point, base_of
+from map_unidentified import _point, base_of, shifted
 
 ROOT = Path(__file__).resolve().parent.parent
 COMMAND = "python scripts/narrow_window.py --workers 2"
-# The published values and their tolerances (docs/model.md section 9): V_A 0.05 %, V_C and
-# V_D 0.5 %.
+# The published V_A, V_C, V_D and their tolerances (docs/model.md section 9), as the fit of
+# gao2012 asks for them: value and 1 / weight.
 PUBLISHED = {
-    "hopf_speed": (90.065, 5e-4),
-    "fold_speed": (74.811, 5e-3),
-    "branch_point_speed": (125.03, 5e-3),
+    t["quantity"]: (t["value"], 1.0 / t["weight"])
+    for t in json.loads((ROOT / "calibrations" / "gao2012.json").read_text())["targets"]
+    if t["quantity"] in ("hopf_speed", "fold_speed", "branch_point_speed")
 }
-
-
-def shifted(base: BogieParams, shift: dict[str, float]) -> BogieParams:
-    return base.replace(**{n: getattr(base, n) * math.exp(d) for n, d in shift.items() if d})
 
 
 def shift_key(shift: np.ndarray) -> str:

@@ -198,8 +198,7 @@ def _branch_quantities(
                     end is None
                     and special is not None
                     and special.kind in _ENDS
-                    and special.stable_before
-                    and not special.stable_after
+                    and _loses_stability(point)
                 ):
                     end = point
                 elif end is not None and kind is not None and lead is None:
@@ -303,6 +302,8 @@ def _beyond_d(
     if names & _ASYMMETRIC:
         try:
             lost = _stability_lost(end, itertools.chain(branch, points)) if curvature > 0 else end
+        except UnreachableError:
+            raise  # (stable to the end: said as such, not as a failure to follow them)
         except BogieError as exc:
             raise UnreachableError(ASYMMETRIC_END, f"{followed}: {exc}") from None
         assert lost.special is not None
@@ -312,12 +313,17 @@ def _beyond_d(
     return found
 
 
+def _loses_stability(point: OrbitPoint) -> bool:
+    """A special point where the cycles of its branch turn from stable to unstable."""
+    special = point.special
+    return special is not None and special.stable_before and not special.stable_after
+
+
 def _stability_lost(end: OrbitPoint, branch: Iterable[OrbitPoint]) -> OrbitPoint:
     """The first special point on the stable asymmetric ``branch`` born at ``end`` (D) where
     the cycles lose their stability."""
     for point in itertools.islice(branch, ASYMMETRIC_POINTS):
-        special = point.special
-        if special is not None and special.stable_before and not special.stable_after:
+        if _loses_stability(point):
             return point
     raise UnreachableError(
         ASYMMETRIC_END,
