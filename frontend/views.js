@@ -259,7 +259,8 @@ export function analysisFigures(analysis, component = "yt") {
           y: labels.map((l) => l.power), text: labels.map((l) => l.text),
           textposition: "top center", cliponaxis: false, showlegend: false, hoverinfo: "skip" },
       ],
-      layout: { ...base, height: 340, title: title(spectrumTitle(spectrum)),
+      layout: { ...base, height: 340, margin: { ...base.margin, t: 60 },
+        title: title(twoLines(spectrumTitle(spectrum))),
         xaxis: { title: title("frequency [Hz]"), range: SPECTRUM_RANGE },
         yaxis: { title: title("PSD [m²/Hz]"), type: "log" } },
     };
@@ -311,6 +312,12 @@ export function spectrumTitle(spectrum) {
   if (spectrum.broadband) return `${text}, broadband`;
   const f0 = spectrum.base_frequency;
   return text + (f0 ? `, line spectrum, f0 = ${f0.toFixed(3)} Hz` : "");
+}
+
+// A long title on two lines, broken after its first comma: a plot of half the page's width
+// shows no more than one line's worth of it.
+export function twoLines(text) {
+  return text.replace(", ", ",<br>");
 }
 
 // View 9: the running estimates of the Lyapunov exponents against the elapsed time, their

@@ -497,6 +497,19 @@ def apart(labels: list[dict[str, Any]]) -> bool:
     )
 
 
+def inside(page: Any, selector: str, container: str) -> bool:
+    """Whether the drawn box of ``selector`` lies within that of ``container`` (to a pixel)."""
+    return page.evaluate(
+        """([inner, outer]) => {
+            const a = document.querySelector(inner).getBoundingClientRect();
+            const b = document.querySelector(outer).getBoundingClientRect();
+            return a.left >= b.left - 1 && a.right <= b.right + 1 && a.top >= b.top - 1
+                && a.bottom <= b.bottom + 1 && a.width > 0;
+        }""",
+        [selector, container],
+    )
+
+
 def test_the_spectrum_names_its_dominant_frequency_and_at_most_six_harmonics_apart(
     page: Any, tmp_path: Path
 ) -> None:
@@ -513,6 +526,9 @@ def test_the_spectrum_names_its_dominant_frequency_and_at_most_six_harmonics_apa
     highest = max(spectrum["peaks"], key=lambda p: p["power"])
     assert spectrum["dominant_frequency"] == highest["frequency"]
     title = page.evaluate("document.getElementById('spectrum').layout.title.text")
+    assert "<br>" in title  # (on two lines: the whole of it inside the plot)
+    title = title.replace("<br>", " ")
+    assert inside(page, "#spectrum .gtitle", "#spectrum")
     assert title.startswith(f"Power spectrum of yt: dominant {highest['frequency']:.3f} Hz")
     labels = drawn_labels(page)
     assert [label["text"] for label in labels] == [p["text"] for p in spectrum_labels(spectrum)]
