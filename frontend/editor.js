@@ -18,6 +18,7 @@ const editor = {
   default: null,  // the service's default preset
   inputs: {},     // by parameter name
   checks: 0,      // the latest check wins over an earlier one
+  loads: 0,       // and the latest preset chosen over one chosen before it
 };
 
 const presetSelect = () => $("#preset");
@@ -167,8 +168,12 @@ function buildTable(parameters) {
 }
 
 async function loadPreset(name) {
+  const request = ++editor.loads;
   setStatus("");
-  editor.preset = await getJson(`/presets/${encodeURIComponent(name)}`);
+  const preset = await getJson(`/presets/${encodeURIComponent(name)}`);
+  // (a preset chosen while this one came, by the form following a job or by "Save", wins)
+  if (request !== editor.loads) return;
+  editor.preset = preset;
   if (!Object.keys(editor.inputs).length) buildTable(editor.preset.parameters);
   for (const row of document.querySelectorAll("#editor-table tr[data-name]")) {
     row.querySelector(".preset-value").textContent = shown(editor.preset.values[row.dataset.name]);

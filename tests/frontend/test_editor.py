@@ -55,6 +55,14 @@ def edit(page: Any, name: str, value: str) -> None:
     page.dispatch_event(f"[data-parameter={name}]", "change")
 
 
+def wait_saved(page: Any, name: str) -> None:
+    """Until the page says the preset is saved: it says so once the editor shows it."""
+    page.wait_for_function(
+        f"document.querySelector('#editor-status').textContent === 'saved as user preset {name}'"
+    )
+    assert page.input_value("#preset") == name
+
+
 def error_of(page: Any, name: str) -> str:
     return str(page.inner_text(f"[data-error={name}]"))
 
@@ -116,8 +124,7 @@ def test_a_preset_saved_from_the_page_is_what_a_sweep_uses(page: Any, server: Li
     assert page.input_value("textarea[name=overrides]") == "mu=0.3\nspin_preload=1\nkpy=2500000"
     page.fill("#editor-name", "softer")
     page.click("#editor-save")
-    page.wait_for_function("document.querySelector('#preset').value === 'softer'")
-    page.wait_for_function("document.querySelector('#editor-status').textContent.includes('saved')")
+    wait_saved(page, "softer")
     expected = presets.get(presets.DEFAULT).replace(mu=0.3, kpy=2.5e6, spin_preload=True)
     stored = httpx2.get(f"{server.url}/api/v1/presets/softer", timeout=10).json()
     assert stored["user"] is True and stored["values"] == expected.model_dump()
@@ -190,7 +197,7 @@ def test_bad_input_shows_next_to_its_field_and_nothing_is_saved_or_run(
     assert user_presets(server) == []
     page.fill("#editor-name", "mine")
     page.click("#editor-save")
-    page.wait_for_function("document.querySelector('#preset').value === 'mine'")
+    wait_saved(page, "mine")
     page.fill("#editor-name", "mine")
     page.click("#editor-save")
     page.wait_for_function(
@@ -269,7 +276,7 @@ def test_saving_needs_the_token_of_a_service_that_has_one(
         page.fill("#token", "s3cret-s3cret-s3cret")
         page.dispatch_event("#token", "change")
         page.click("#editor-save")
-        page.wait_for_function("document.querySelector('#preset').value === 'mine'")
+        wait_saved(page, "mine")
         assert user_presets(server, "s3cret-s3cret-s3cret") == ["mine"]
         assert user_presets(server) == []  # a user's presets are read with the token
         # A page opened anew lists it once it has the token (kept for the session).
@@ -318,7 +325,9 @@ def test_the_command_line_reads_the_editors_export_and_its_saved_preset(
     # Saved as a user preset, exported again: its name and its values, as the service has them.
     page.fill("#editor-name", "mine")
     page.click("#editor-save")
-    page.wait_for_function("document.querySelector('#preset').value === 'mine'")
+    wait_saved(page, "mine")
+    assert page.input_value("#preset") == "mine"
+    assert page.input_value("#sweep-form textarea[name=overrides]") == ""
     with page.expect_download() as download:
         page.click("#editor-export")
     spec, simulated = cli("--params", str(download.value.path()))
