@@ -34,6 +34,7 @@ nav:
   - Development: development.md
   - API reference:
       - Studies: api/studies.md
+      - Formats: api/formats.md
       - Client: api/client.md
       - Parameters: api/params.md
 

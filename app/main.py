@@ -24,6 +24,7 @@ import bogie
 from app.api import dashboard, jobs, presets, studies
 from app.api.deps import StreamSlots
 from app.api.errors import EVERY_ROUTE, ErrorPublic, error_responses, field_errors
+from app.api.formats import add_formats
 from app.api.limits import (
     AnonymousLimit,
     BodySizeLimit,
@@ -269,4 +270,12 @@ def create_app(
     app.include_router(jobs.submission_router(resolve_presets), prefix=API_PREFIX)
     app.include_router(jobs.router, prefix=API_PREFIX)
     dashboard.mount(app)
+    openapi = app.openapi
+
+    def with_formats() -> dict[str, Any]:
+        if app.openapi_schema is None:
+            app.openapi_schema = add_formats(openapi())
+        return app.openapi_schema
+
+    app.openapi = with_formats  # type: ignore[method-assign]
     return app

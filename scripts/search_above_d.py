@@ -23,7 +23,7 @@ on a success and shrinks by 0.7 on a failure.
         --centre calibrations/gao2012-subcritical-d-weighted-window-narrowed.json
 
 Every candidate is stored in ``.cache/search-above-d-NAME.jsonl`` as it is made (a rerun with
-the same seed takes them); writes ``docs/validation/search-above-d-NAME.md`` and the best bogie
+the same seed takes them); writes its report in docs/validation (``search-above-d-NAME``) and the best bogie
 as a parameter set in ``calibrations/NAME-above-d-searched.json``.
 """
 

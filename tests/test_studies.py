@@ -16,8 +16,10 @@ from typing import Any
 
 import pytest
 from fastapi.testclient import TestClient
+from pydantic import TypeAdapter
 
 import tests.toy_study  # noqa: F401  (registers the study "damping")
+from app.api.formats import served_results
 from app.jobs.results import render
 from app.jobs.store import InMemoryJobStore
 from app.main import create_app
@@ -163,6 +165,11 @@ def test_the_cli_and_the_api_write_the_same_document(
     assert jsonable(study.compute(study.parse(REQUESTS[name]))) == result
     # Its format is the one its study declares (where one does: the reader's).
     assert study.format in (None, result["format"])
+    if study.document_model is not None:  # and its models' (the OpenAPI schema's), exactly
+        TypeAdapter(served_results()).validate_json(body)
+        study.document_model.model_validate(result)
+        for record in records:
+            TypeAdapter(study.record_model).validate_python(record)
 
 
 def test_every_built_in_format_has_one_reader() -> None:

@@ -15,19 +15,35 @@ from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from typing import Any, Literal
 
+from pydantic import BaseModel, ConfigDict
+
+from app.jobs.lifecycle import JobStatus
 from app.jobs.specs import parse_spec
 from app.jobs.store import Job
 from bogie.studies import registry
 
 
+class JobHeader(BaseModel):
+    """The job a result is of, as it was when the result was read: the ``job`` entry."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    id: str
+    kind: str
+    status: JobStatus
+    complete: bool  # succeeded: the result is whole
+    records: int  # the records it holds
+
+
 def _job_header(job: Job) -> dict[str, Any]:
-    return {
-        "id": job.id,
-        "kind": job.kind,
-        "status": job.status.value,
-        "complete": job.status.value == "succeeded",
-        "records": job.records,
-    }
+    header = JobHeader(
+        id=job.id,
+        kind=job.kind,
+        status=job.status,
+        complete=job.status.value == "succeeded",
+        records=job.records,
+    )
+    return header.model_dump(mode="json")
 
 
 def result_document(job: Job, records: list[dict[str, Any]]) -> dict[str, Any]:

@@ -34,7 +34,9 @@ import sqlite3
 import threading
 import time
 from dataclasses import replace
-from typing import Any
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict
 
 from app.jobs.hub import EventHub, Published
 from app.jobs.lifecycle import Action, Event, InvalidTransition, JobStatus, transition
@@ -77,14 +79,22 @@ def finite_json(value: Any) -> Any:
     return value
 
 
+class EndEvent(BaseModel):
+    """The last event of a job's stream: how the job ended ("deleted": it went meanwhile)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    status: JobStatus | Literal["deleted"]
+    records: int
+    error: str | None
+
+
 def end_event(job: Job | None) -> str:
     """The JSON of a stream's final event: how the job ended (None: it was deleted)."""
+    if job is None:
+        return json.dumps(EndEvent(status="deleted", records=0, error=None).model_dump())
     return json.dumps(
-        {
-            "status": job.status.value if job else "deleted",
-            "records": job.records if job else 0,
-            "error": job.error if job else None,
-        }
+        EndEvent(status=job.status, records=job.records, error=job.error).model_dump(mode="json")
     )
 
 

@@ -18,7 +18,7 @@ from bogie.errors import InputError, IntegrationError
 
 MAX_SAMPLES = 20_000_000  # rows of sampled output one call may allocate
 
-_STATUS_NAMES = {
+STATUS_NAMES = {
     rk.STATUS_SUCCESS: "success",
     rk.STATUS_MAX_STEPS: "max_steps",
     rk.STATUS_STEP_UNDERFLOW: "step_size_underflow",
@@ -295,7 +295,7 @@ def integrate(
     raw = rk.integrate_compiled(
         system.rhs, switches, parameters, state, t_end, control, recording, switching
     )
-    status = _STATUS_NAMES[int(raw.status)]
+    status = STATUS_NAMES[int(raw.status)]
     message = _message(
         status, float(raw.t_final), float(raw.last_step), int(max_steps), system.name
     )

@@ -9,23 +9,7 @@ cycles end (``BP`` one among unstable cycles, or a branch point of the full-peri
 ``PD`` a period doubling; ``NS`` a Neimark-Sacker point; ``G`` a grazing of a flange. ``A``, the
 Hopf point, is the first record of a continuation job, not an orbit.
 
-Records:
-
-- ``{"type": "branch", "branch", "parent", "origin", "kind", "symmetric", "mirror_of"}`` when a
-  branch begins (:class:`bogie.dynamics.branching.BranchStart`);
-- ``{"type": "orbit", "branch", "value" [m/s], "period" [s], "symmetric", "stable",
-  "multipliers", "half_multipliers", "trivial_multiplier_error", "max_abs_yw1" [m] (exact:
-  at the zeros of dyw1), "peaks" (max |x_i| at the samples), "state", "sigma1_yt",
-  "sigma2_yt", "sigma1_yw1", "sigma2_yw1" [m] (the orbit's Sigma1 and Sigma2 points, not
-  mirrored, as in a sweep), "switching_extrema",
-  "switching_strikes" (every local extremum of each switching function: [{"switching_function",
-  "extremum", "phase", "value" [m^2], "ordinal", "side"}], see
-  :class:`bogie.dynamics.orbits.Strike`), "special": null or {"kind", "label", "precision"
-  [m/s], "located_by", "refined", "stable_before", "stable_after", "turn", "switching_function",
-  "extremum", "switching_name", "strike", "phase", "side"},
-  "newton_iterations", "orbit_yw1" [m], "orbit_dyw1" [m/s]}`` per point, special points
-  included as points of their own;
-- ``{"type": "branch_end", "branch", "points", "reason"}`` when it ends.
+Its records and its document: :mod:`bogie.studies.stationary.format`.
 """
 
 from __future__ import annotations

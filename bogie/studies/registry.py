@@ -23,7 +23,9 @@ import os
 import pkgutil
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Protocol, get_args
+
+from pydantic import BaseModel
 
 from bogie.dynamics.executors import Executor, Task
 from bogie.errors import InputError
@@ -104,7 +106,9 @@ class Study:
     sweep's :class:`SweepResult`; by default the document itself), which :func:`read` and the
     service's client use; ``listed`` (:class:`ListedRecords`) how its document is written
     record by record, where it lists its records (None: it is assembled whole); ``rank``
-    where it is listed (:func:`studies`)."""
+    where it is listed (:func:`studies`). ``record_model`` and ``document_model``: its
+    records and its document as pydantic types (the room's ``format`` module), which the
+    service's OpenAPI schema serves; ``format`` is then the document model's ``format``."""
 
     name: str
     title: str
@@ -128,10 +132,17 @@ class Study:
     format: str | None = None
     from_document: Callable[[Record], Any] = same_document
     listed: ListedRecords | None = None
+    record_model: Any = None  # (a model, or an annotated union of them)
+    document_model: type[BaseModel] | None = None
 
     def __post_init__(self) -> None:
         if (self.records is None) == (self.custom_run is None):
             raise TypeError(f"study {self.name}: give records or custom_run, not both")
+        if self.document_model is not None:
+            (named,) = get_args(self.document_model.model_fields["format"].annotation)
+            if self.format not in (None, named):
+                raise TypeError(f"study {self.name}: format {self.format!r}, its model's {named!r}")
+            object.__setattr__(self, "format", named)
         # One paragraph (the description is often a docstring).
         object.__setattr__(self, "description", " ".join(self.description.split()))
 

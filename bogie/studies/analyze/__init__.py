@@ -1,20 +1,7 @@
 """Analysis of the bogie's motion at one speed: the evidence that tells periodic from chaotic
 motion (views 7 to 11 of ``docs/figures.md``).
 
-JSON format ``bogie.analysis`` version 1::
-
-    {"format": "bogie.analysis", "version": 1, "speed": 125.0, "params": {...},
-     "settings": {...}, "status": "success", "message": "...",
-     "classification": {...},                                  # as in bogie.sweep records
-     "trajectory": {"t": [...], "yt": [...], "yw1": [...], ...},  # after the transient [s, m]
-     "sigma1": {"t": [...], "yt": [...], "yw1": [...]},         # crossings, full time [s]
-     "sigma2": {"t": [...], "yt": [...], "yw1": [...]},
-     "spectrum": {"component": "yt", "method": "welch", "frequency": [...] [Hz],
-                  "power": [...] [m^2/Hz], "peaks": [...], "base_frequency": ...,
-                  "harmonics": [...], "odd_harmonics_only": ..., "broadband_fraction": ...},
-     "lyapunov": {"method": "Benettin QR", "exponents": [...] [1/s], "error": [...],
-                  "times": [...], "running": [[...], ...]} | null,
-     "lyapunov_check": {... "two trajectories" ...} | null}
+JSON format ``bogie.analysis`` version 1: as :mod:`bogie.studies.analyze.format` declares it.
 """
 
 from __future__ import annotations

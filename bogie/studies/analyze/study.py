@@ -8,6 +8,7 @@ from typing import Any
 
 from bogie.errors import IntegrationError
 from bogie.studies.analyze import AnalyzeOptions, analyze
+from bogie.studies.analyze.format import AnalysisDocument
 from bogie.studies.cost import integration_cpu_seconds, lyapunov_cpu_seconds
 from bogie.studies.figure_style import dominant_frequency
 from bogie.studies.registry import Cost, Record, Study, register
@@ -140,7 +141,8 @@ STUDY = register(
         summary=summary,
         failed=failed,
         figure=figure,
-        format="bogie.analysis",
+        record_model=AnalysisDocument,  # (its one record is its document)
+        document_model=AnalysisDocument,
         from_document=from_document,
     )
 )

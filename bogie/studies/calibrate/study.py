@@ -10,7 +10,6 @@ from typing import Any
 
 from bogie.dynamics.executors import Executor
 from bogie.studies.calibrate import (
-    FORMAT,
     QUANTITIES,
     Calibration,
     CalibrationOptions,
@@ -22,6 +21,7 @@ from bogie.studies.calibrate import (
     light_evaluation,
     request_record,
 )
+from bogie.studies.calibrate.format import CalibrationDocument, CalibrationStreamRecord
 from bogie.studies.cost import (
     CYCLE_POINT_CPU,
     HOPF_CPU,
@@ -180,7 +180,8 @@ STUDY = register(
         note=note,
         failed=failed,
         unit="evaluations",
-        format=FORMAT,
+        record_model=CalibrationStreamRecord,
+        document_model=CalibrationDocument,
         from_document=from_document,
         listed=ListedRecords("evaluations", holds=is_evaluation, light=light_evaluation),
     )

@@ -11,8 +11,8 @@ from typing import Any
 from bogie.studies.continuation import ContinuationOptions, branch_settings, branch_start
 from bogie.studies.cost import CYCLE_POINT_CPU, HOPF_CPU, STATIONARY_POINT_CPU
 from bogie.studies.registry import Cost, Record, Study, register
+from bogie.studies.stationary.format import ContinuationDocument, ContinuationRecord
 from bogie.studies.stationary.study import (
-    FORMAT,
     ORBITS,
     document,
     hopf_lines,
@@ -150,7 +150,8 @@ STUDY = register(
         failed=failed,
         figure=figure,
         unit="points",
-        format=FORMAT,
+        record_model=ContinuationRecord,
+        document_model=ContinuationDocument,
         listed=ORBITS,
     )
 )

@@ -1,14 +1,7 @@
 """The Lyapunov exponents at one speed: the k largest (Benettin's method with QR
 re-orthonormalisation), with their running estimates, beside the motion they were averaged on.
 
-JSON format ``bogie.lyapunov`` version 1::
-
-    {"format": "bogie.lyapunov", "version": 1, "speed": 125.0, "params": {...},
-     "settings": {...},
-     "classification": {...},                      # as in bogie.sweep records
-     "lyapunov": {"method": "Benettin QR", "exponents": [...] [1/s], "error": [...],
-                  "times": [...], "running": [[...], ...]},
-     "lyapunov_check": {... "two trajectories" ...} | null}
+JSON format ``bogie.lyapunov`` version 1: as :mod:`bogie.studies.lyapunov.format` declares it.
 """
 
 from __future__ import annotations

@@ -7,6 +7,7 @@ from collections.abc import Iterator, Sequence
 from bogie.studies.analyze.study import lyapunov_lines
 from bogie.studies.cost import integration_cpu_seconds, lyapunov_cpu_seconds
 from bogie.studies.lyapunov import CLASSIFIED_SECONDS, LyapunovOptions, lyapunov_exponents
+from bogie.studies.lyapunov.format import LyapunovDocument
 from bogie.studies.registry import Cost, Record, Study, register
 
 
@@ -70,6 +71,8 @@ STUDY = register(
         csv=csv,
         cost=cost,
         summary=summary,
-        format="bogie.lyapunov",  # read as it is: lyapunov_exponents returns this document
+        # (its one record is its document; read as it is: lyapunov_exponents returns it)
+        record_model=LyapunovDocument,
+        document_model=LyapunovDocument,
     )
 )

@@ -9,6 +9,7 @@ from bogie.model.layout import STATE_NAMES
 from bogie.studies.cost import integration_cpu_seconds
 from bogie.studies.registry import Cost, Record, Study, register
 from bogie.studies.simulate import SimulateOptions, simulation
+from bogie.studies.simulate.format import SimulationDocument
 
 
 def records(options: SimulateOptions) -> Iterator[Record]:
@@ -87,7 +88,8 @@ STUDY = register(
         cost=cost,
         summary=summary,
         failed=_failed,
-        format="bogie.simulation",
+        record_model=SimulationDocument,  # (its one record is its document)
+        document_model=SimulationDocument,
         from_document=from_document,
     )
 )

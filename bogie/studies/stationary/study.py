@@ -9,6 +9,7 @@ from typing import Any
 from bogie.studies.cost import HOPF_CPU, STATIONARY_POINT_CPU
 from bogie.studies.registry import Cost, ListedRecords, Record, Study, register
 from bogie.studies.stationary import StationaryOptions
+from bogie.studies.stationary.format import ContinuationDocument, ContinuationRecord
 
 
 def stationary_part(options: Any, hopf: Any = None) -> Iterator[Record]:
@@ -108,7 +109,9 @@ STUDY = register(
         note=note,
         figure=figure,
         unit="points",
-        format=FORMAT,  # read as it is: no result object holds a tree of branches
+        # (read as it is: no result object holds a tree of branches)
+        record_model=ContinuationRecord,
+        document_model=ContinuationDocument,
         listed=ORBITS,
     )
 )

@@ -4,33 +4,9 @@
 computed; ``SweepResult`` collects them, finds the transitions, and writes the versioned JSON
 format (the one the service streams), CSV of the section points, and the interactive diagram.
 
-JSON format ``bogie.sweep`` version 1::
-
-    {"format": "bogie.sweep", "version": 1,
-     "params": {...}, "settings": {...}, "components": ["yt", "yw1"],
-     "records": [record, ...], "transitions": [transition, ...], "chunks": [chunk, ...]}
-
-    record = {"speed": 100.0 [m/s], "direction": "up" | "down", "index": 0,
-              "refined": false,   # true: a bisection point between grid speeds (--refine)
-              "sigma1": {"yt": [...], "yw1": [...]},    # crossings with yt >= 0 [m]
-              "sigma2": {"yt": [...], "yw1": [...]},    # crossings with yt < 0, not mirrored
-              "amplitude": {"yt": 0.0, "yw1": 0.0},     # max |value| while recording [m]
-              "classification": {"kind": "stationary" | "periodic" | "irregular",
-                                 "points": [n1, n2] | null, "symmetric": true | false | null,
-                                 "asymmetry": 0.0 | null (incomparable),
-                                 "amplitude": 0.0, "label": "..."},
-              "period": 0.25 | null,  # [s] of periodic motion (n1 Sigma1 crossings' time)
-              "stats": {"steps": ..., ...}, "status": "success", "message": "...",
-              "final_state": [14 numbers],     # at the end of the recording
-              "carried_state": [14 numbers],   # handed to the next speed (last Σ1 crossing)
-              "chunk": 0,          # which parallel chunk of its direction computed it
-              "recomputed": false} # on the true path after a speculative chunk's start
-
-    chunk = {"direction": "up", "chunk": 1, "first_index": 40, "first_speed": 80.0,
-             "speeds": 40, "recomputed": 1}   # per run of records of one chunk, path order
-
-    transition = {"direction": "up", "before": 84.9, "after": 85.0, "label": "...",
-                  "kind_before": "...", "kind_after": "..."}
+JSON format ``bogie.sweep`` version 1: the records and the document as
+:mod:`bogie.studies.sweep.format` declares them (the service's OpenAPI schema serves those
+models).
 """
 
 from __future__ import annotations

@@ -37,6 +37,7 @@ from bogie.studies.sweep import (
     record_from_dict,
     record_to_dict,
 )
+from bogie.studies.sweep.format import SweepDocument, SweepRecordEntry
 
 
 def run(options: SweepOptions, executor: Executor, done: Sequence[Record]) -> Iterator[Record]:
@@ -206,7 +207,8 @@ STUDY = register(
         figure=figure,
         unit="speeds",
         counts=lambda record: not record.get("refined"),
-        format="bogie.sweep",
+        record_model=SweepRecordEntry,
+        document_model=SweepDocument,
         from_document=SweepResult.from_dict,
         listed=ListedRecords("records", light=light_record, entry=entry),
     )
