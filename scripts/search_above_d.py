@@ -1,7 +1,8 @@
 """Search the directions the nine published numbers leave unidentified for a bogie whose motion
 from 124 to 126 m/s is the paper's: a seeded (1+lambda) evolution strategy in the unidentified
-combinations of a fit (``--base``, as ``map_unidentified.py --base``), from a centre bogie
-(``--centre``, a parameter set; default the base's own parameters).
+combinations of a fit (``--base``, as ``map_unidentified.py --base``; default the gao2012
+preset's), from a centre bogie (``--centre``, a parameter set; default the base's own
+parameters).
 
 Each candidate is the centre moved by ``--sigma`` (in ln p, a normal draw over the
 combinations). It is scored in stages, so that only bogies near the nine numbers pay for their
@@ -18,13 +19,15 @@ motion:
 The best candidate of a generation replaces the centre if it scores lower; sigma grows by 1.2
 on a success and shrinks by 0.7 on a failure.
 
+    .venv/bin/python scripts/search_above_d.py --workers 2
     .venv/bin/python scripts/search_above_d.py --workers 2 \\
         --base calibrations/logs/gao2012-subcritical-d-weighted.jsonl \\
         --centre calibrations/gao2012-subcritical-d-weighted-window-narrowed.json
 
 Every candidate is stored in ``.cache/search-above-d-NAME.jsonl`` as it is made (a rerun with
-the same seed takes them); writes its report in docs/validation (``search-above-d-NAME``) and the best bogie
-as a parameter set in ``calibrations/NAME-above-d-searched.json``.
+the same seed takes them); writes its report in docs/validation (``search-above-d-NAME``) and
+the best bogie as a parameter set in ``calibrations/NAME-above-d-searched.json`` (NAME: the
+centre's file, or the base's).
 """
 
 from __future__ import annotations
@@ -109,7 +112,9 @@ def score_of(row: dict[str, Any]) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--base", type=Path, required=True)
+    parser.add_argument(
+        "--base", type=Path, help="a calibration document or record log (default: gao2012's fit)"
+    )
     parser.add_argument("--centre", type=Path, help="a parameter set to start from")
     parser.add_argument("--sigma", type=float, default=0.03)
     parser.add_argument("--offspring", type=int, default=4)
@@ -193,9 +198,10 @@ def main() -> None:
 
 
 def command_of(args: argparse.Namespace) -> str:
+    base = f" --base {args.base}" if args.base is not None else ""
     centre = f" --centre {args.centre}" if args.centre is not None else ""
     return (
-        f"{COMMAND} --base {args.base}{centre} --sigma {args.sigma:g} --offspring "
+        f"{COMMAND}{base}{centre} --sigma {args.sigma:g} --offspring "
         f"{args.offspring} --generations {args.generations} --seed {args.seed}"
     )
 
