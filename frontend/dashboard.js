@@ -3,7 +3,7 @@
 
 import { ApiError, cancelJob, followJob, getJson, setToken, submitJob } from "./api.js";
 import { startEditor } from "./editor.js";
-import { buildForm, fillDefaults, fillValues, readForm, readInput } from "./forms.js";
+import { buildForm, fillValues, layoutForm, readForm } from "./forms.js";
 import {
   OVERLAY_MEASURES, analysisFigures, branchFigure, classificationRanges, cyclesFigure,
   hysteresisFigure, overlayFigure, resultantFigure, rootLocusFigure, sectionsFigure,
@@ -227,22 +227,11 @@ function params() {
   return { preset: form.get("preset"), overrides: parseOverrides(form.get("overrides")) };
 }
 
-const numbers = (form) => (name) => (form.get(name) === "" ? null : Number(form.get(name)));
-
 async function runSweep(event) {
   event.preventDefault();
-  const form = new FormData(event.target);
-  const number = numbers(form);
-  const spec = {
-    kind: "sweep",
-    params: params(),
-    v_start: number("v_start"), v_end: number("v_end"), dv: number("dv"),
-    direction: form.get("direction"), transient: number("transient"), record: number("record"),
-    refine: number("refine"),
-    disturbance: readInput(event.target, state.studies.sweep, "disturbance"),
-  };
   $("#form-errors").textContent = "";
   try {
+    const spec = { ...readForm($("#sweep-options"), "sweep"), params: params() };
     showSweep(await submitJob(spec));
   } catch (error) {
     $("#form-errors").textContent = error instanceof ApiError ? error.lines().join("\n")
@@ -263,16 +252,11 @@ function drawContinuation() {
 
 async function runContinuation(event) {
   event.preventDefault();
-  const number = numbers(new FormData(event.target));
-  const spec = {
-    kind: "continuation", params: params(), v_min: number("v_min"), v_max: number("v_max"),
-    max_points: number("max_points"), locus_step: number("locus_step"),
-    switch: new FormData(event.target).get("switch"),
-  };
   $("#continuation-errors").textContent = "";
   let job;
   try {
-    job = await submitJob(spec);
+    job = await submitJob({ ...readForm($("#continuation-options"), "continuation"),
+      params: params() });
   } catch (error) {
     $("#continuation-errors").textContent = error instanceof ApiError
       ? error.lines().join("\n") : String(error);
@@ -485,13 +469,9 @@ const stateLeft = (record) => Object.fromEntries(STATE_NAMES.map((name, k) => [n
 async function analyse(direction, speed) {
   const record = state.records.find((r) => r.direction === direction && r.speed === speed);
   if (!record) return;
-  const start = stateLeft(record);
-  const settings = numbers(new FormData($("#analysis-form")));
   const spec = {
-    kind: "analysis", params: state.sweep.spec.params, speed: record.speed,
-    disturbance: start, transient: settings("transient"), record: settings("record"),
-    sample_rate: settings("sample_rate"), lyapunov: settings("lyapunov"),
-    components: STATE_NAMES,
+    ...readForm($("#analysis-options"), "analysis"), params: state.sweep.spec.params,
+    speed: record.speed, disturbance: stateLeft(record), components: STATE_NAMES,
   };
   $("#analysis-title").textContent = `Analysis at V = ${record.speed} m/s (${direction} sweep)`;
   $("#analysis-status").textContent = "computing…";
@@ -572,8 +552,9 @@ async function start() {
     getJson("/presets"), getJson("/studies")]);
   STATE_NAMES = studies.state_names;
   for (const study of studies.studies) state.studies[study.name] = study;
-  fillDefaults($("#sweep-form"), state.studies.sweep);
-  fillDefaults($("#continuation-form"), state.studies.continuation);
+  layoutForm($("#sweep-options"), state.studies.sweep);
+  layoutForm($("#continuation-options"), state.studies.continuation);
+  layoutForm($("#analysis-options"), state.studies.analysis);
   $("#study-name").replaceChildren(...studies.studies.map((s) => new Option(
     `${s.name}: ${s.title}`, s.name)));
   $("#study-name").addEventListener("change", chooseStudy);

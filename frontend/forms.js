@@ -41,13 +41,8 @@ const read = {
   json: (text) => JSON.parse(text),
 };
 
-// Set the inputs of a hand-laid form (named as the options) to the values forms start from.
-export function fillDefaults(form, study) {
-  fillValues(form, study, Object.fromEntries(study.options.map((o) => [o.name, o.example])));
-}
-
-// Set the inputs of a form (hand-laid, named as the options, or built by buildForm) to the
-// options of a request (those it has).
+// Set the inputs of a form (built by buildForm or layoutForm) to the options of a request
+// (those it has).
 export function fillValues(form, study, values) {
   for (const option of study.options) {
     const input = form.querySelector(`[data-option="${option.name}"]`)
@@ -59,41 +54,69 @@ export function fillValues(form, study, values) {
   }
 }
 
-// The value of one option's input in a hand-laid form, read as buildForm's are (undefined
-// where it is empty: the option's default).
-export function readInput(form, study, name) {
-  const option = study.options.find((o) => o.name === name);
-  const text = form.elements[name].value;
-  return text.trim() === "" ? undefined : read[kindOf(option)](text);
-}
-
 // Build the inputs of every option of ``study`` into ``container``.
 export function buildForm(container, study) {
   container.replaceChildren(...study.options.map((option) => {
-    const kind = kindOf(option);
     const label = document.createElement("label");
     label.title = option.description;
-    const schema = core(option.schema);
-    let input;
-    if (kind === "choice") {
-      input = document.createElement("select");
-      input.append(...schema.enum.map((value) => new Option(value, value)));
-    } else if (kind === "json") {
-      input = document.createElement("textarea");
-      input.rows = 2;
-    } else {
-      input = document.createElement("input");
-      input.type = kind === "flag" ? "checkbox" : kind === "number" ? "number" : "text";
-      if (kind === "number") input.step = "any";
-    }
-    input.dataset.option = option.name;
-    input.dataset.kind = kind;
-    input.dataset.example = shown[kind](option.example);
-    if (kind === "flag") input.checked = shown.flag(option.example);
-    else input.value = shown[kind](option.example);
-    if (!option.required && kind !== "flag") input.placeholder = shown[kind](option.default);
-    label.append(`${option.name.replaceAll("_", " ")} `, input);
+    label.append(`${option.name.replaceAll("_", " ")} `, inputOf(option, option.example));
     return label;
+  }));
+}
+
+// The layout hints of an option (its schema's x-form, bogie.studies.options.form), or null.
+const hintsOf = (option) => option.schema["x-form"] || null;
+
+// One input of an option, named and marked as the option (so that fillValues and readForm find
+// it), with the value a form starts from; ``choices``: the words of a choice's
+// values, in their order.
+function inputOf(option, value, choices = null) {
+  const kind = kindOf(option);
+  const schema = core(option.schema);
+  let input;
+  if (kind === "choice") {
+    input = document.createElement("select");
+    const words = choices || Object.fromEntries(schema.enum.map((v) => [v, v]));
+    input.append(...Object.entries(words).map(([v, text]) => new Option(text, v)));
+  } else if (kind === "json") {
+    input = document.createElement("textarea");
+    input.rows = 2;
+  } else {
+    input = document.createElement("input");
+    input.type = kind === "flag" ? "checkbox" : kind === "number" ? "number" : "text";
+    if (kind === "number") input.step = "any";
+  }
+  input.name = option.name;
+  input.dataset.option = option.name;
+  input.dataset.kind = kind;
+  input.dataset.example = shown[kind](option.example);
+  if (kind === "flag") input.checked = shown.flag(value);
+  else input.value = shown[kind](value);
+  if (!option.required && kind !== "flag") {
+    input.placeholder = option.default === null ? "none" : shown[kind](option.default);
+  }
+  return input;
+}
+
+// Lay out a study's form in ``container``: the options with layout hints, in their order,
+// each with its label, in rows by the hint's row, starting from the hint's value (else the
+// option's example). The words, the rows and the values are the core's.
+export function layoutForm(container, study) {
+  const rows = new Map();
+  for (const option of study.options.filter(hintsOf)) {
+    const hints = hintsOf(option);
+    const label = document.createElement("label");
+    label.title = option.description;
+    label.append(`${hints.label} `, inputOf(option, hints.start ?? option.example,
+      hints.choices || null));
+    if (!rows.has(hints.row)) rows.set(hints.row, []);
+    rows.get(hints.row).push(label);
+  }
+  container.replaceChildren(...[...rows.keys()].sort((a, b) => a - b).map((row) => {
+    const div = document.createElement("div");
+    div.className = "row";
+    div.append(...rows.get(row));
+    return div;
   }));
 }
 

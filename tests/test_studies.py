@@ -27,6 +27,7 @@ from app.settings import load_settings
 from bogie.cli import build_parser, main
 from bogie.dynamics.executors import SerialExecutor
 from bogie.studies import registry
+from bogie.studies.options import FORM
 from tests.app.conftest import BASE_URL
 
 # A cheap request of every study (a study registered without one fails the test below).
@@ -238,3 +239,22 @@ def test_a_cli_run_resumes_after_its_stored_records(
     # Another request with the same file is refused.
     assert main([*request[:-1], "--dv", "1", "--resume", str(log)]) == 2
     assert "holds another sweep request" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", list(REQUESTS))
+def test_the_form_hints_word_every_choice_and_start_from_valid_values(name: str) -> None:
+    """A study's form on the page (its options' layout hints): a label and a row for each,
+    words for each value of a choice, and values to start from that its options take."""
+    study = registry.get(name)
+    properties = study.options.model_json_schema()["properties"]
+    starts = {}
+    for option, schema in properties.items():
+        hints = schema.get(FORM)
+        if hints is None:
+            continue
+        assert hints["label"] and isinstance(hints["row"], int), option
+        if "choices" in hints:
+            assert set(hints["choices"]) == set(schema["enum"]), option
+        if "start" in hints:
+            starts[option] = hints["start"]
+    study.parse({**REQUESTS[name], **starts})  # (raises where one is not valid)

@@ -44,6 +44,30 @@ class Flags:
     negative: str | None = None
 
 
+FORM = "x-form"  # the key of a field's layout hints in its JSON schema
+
+
+def form(
+    label: str,
+    row: int,
+    *,
+    choices: Mapping[str, str] | None = None,
+    start: Any = None,
+    **schema: Any,
+) -> dict[str, Any]:
+    """A field's ``json_schema_extra`` with the hints that lay it out in its study's form on
+    the dashboard (the options that have them, in declaration order): its ``label``, the
+    ``row`` it shares with the fields of that number, the words for each of its ``choices``
+    (in their order) and, as ``start``, the value the form starts from where it is not the
+    default; ``schema``: other entries of the field's JSON schema (an ``example``)."""
+    hints: dict[str, Any] = {"label": label, "row": row}
+    if choices is not None:
+        hints["choices"] = dict(choices)
+    if start is not None:
+        hints["start"] = start
+    return {**schema, FORM: hints}
+
+
 def parse_assignments(text: str, what: str = "item") -> dict[str, float]:
     """``"yw1=0.012,yt=0.001"`` -> ``{"yw1": 0.012, "yt": 0.001}``."""
     values: dict[str, float] = {}

@@ -667,3 +667,56 @@ def test_the_api_page_renders_offline_under_its_csp(browser: Any, server: LiveSe
         assert errors == [] and outside == []
     finally:
         page.close()
+
+
+# The page's forms of a study, by the study: laid out from the hints of its options.
+LAID_OUT = {
+    "sweep": "#sweep-options",
+    "continuation": "#continuation-options",
+    "analysis": "#analysis-options",
+}
+
+
+def test_the_forms_are_laid_out_from_the_studies_declarations(
+    page: Any, server: LiveServer
+) -> None:
+    """Each form on the page is its study's options with layout hints, in their order, in
+    rows by their hint: the hint's label, the words of its choices, the value it starts from
+    (the hint's, else the option's example), as GET /api/v1/studies serves them."""
+    studies = httpx2.get(f"{server.url}/api/v1/studies", timeout=10).json()["studies"]
+    declared = {s["name"]: s for s in studies}
+    for name, container in LAID_OUT.items():
+        hinted = [o for o in declared[name]["options"] if "x-form" in o["schema"]]
+        assert hinted, name
+        drawn = page.eval_on_selector_all(
+            f"{container} .row",
+            """rows => rows.map(row => [...row.querySelectorAll('label')].map(label => {
+                const input = label.querySelector('[data-option]');
+                return {label: label.firstChild.textContent.trim(), name: input.name,
+                        value: input.value, words: input.tagName === 'SELECT'
+                        ? [...input.options].map(o => [o.value, o.text]) : null};
+            }))""",
+        )
+        rows: dict[int, list[dict[str, Any]]] = {}
+        for option in hinted:
+            hints = option["schema"]["x-form"]
+            start = hints.get("start", option["example"])
+            value = (
+                ",".join(f"{k}={v}" for k, v in start.items())
+                if isinstance(start, dict)
+                else ""
+                if start is None
+                else f"{start:g}"
+                if isinstance(start, float)
+                else str(start)
+            )
+            choices = hints.get("choices")
+            rows.setdefault(hints["row"], []).append(
+                {
+                    "label": hints["label"],
+                    "name": option["name"],
+                    "value": value,
+                    "words": None if choices is None else [list(c) for c in choices.items()],
+                }
+            )
+        assert drawn == [rows[row] for row in sorted(rows)], name

@@ -36,6 +36,7 @@ from bogie.studies.options import (
     Seconds,
     Speed,
     StateName,
+    form,
     initial_state,
 )
 from bogie.studies.simulate import SECTIONS
@@ -53,12 +54,30 @@ class AnalyzeOptions(Integration):
     power spectrum and Lyapunov exponents."""
 
     speed: Speed = Field(json_schema_extra={"example": 100.0})
-    transient: Seconds = Field(20.0, description="discarded time [s]")
-    record: float = Field(20.0, gt=0, le=1e5, description="analysed time [s]")
+    # (The form hints lay out the analysis a click on a sweep's point runs: from the state the
+    # sweep left there, already on its attractor, so a short transient does.)
+    transient: Seconds = Field(
+        20.0,
+        description="discarded time [s]",
+        json_schema_extra=form("transient [s]", 1, start=5.0),
+    )
+    record: float = Field(
+        20.0,
+        gt=0,
+        le=1e5,
+        description="analysed time [s]",
+        json_schema_extra=form("recorded [s]", 1),
+    )
     disturbance: Disturbance = Field(
         {"yw1": 0.012}, description="initial state components, the rest zero [m, rad, m/s, rad/s]"
     )
-    sample_rate: float = Field(1000.0, ge=1.0, le=1e5, description="samples per second [Hz]")
+    sample_rate: float = Field(
+        1000.0,
+        ge=1.0,
+        le=1e5,
+        description="samples per second [Hz]",
+        json_schema_extra=form("samples [Hz]", 1, start=200.0),
+    )
     components: Components = Field(
         list(DEFAULT_COMPONENTS),
         min_length=1,
@@ -69,7 +88,13 @@ class AnalyzeOptions(Integration):
         "yt", description="component whose power spectrum is taken"
     )
     spectrum_method: Literal["welch", "periodogram"] = Field("welch", description="estimator")
-    lyapunov: int = Field(0, ge=0, le=14, description="number of Lyapunov exponents (0: none)")
+    lyapunov: int = Field(
+        0,
+        ge=0,
+        le=14,
+        description="number of Lyapunov exponents (0: none)",
+        json_schema_extra=form("Lyapunov exponents", 1, start=3),
+    )
     interval: float = Field(0.5, gt=0, le=100, description="re-orthonormalisation interval [s]")
     check: bool = Field(False, description="also the largest exponent from two trajectories")
 

@@ -21,10 +21,17 @@ from bogie.errors import ConvergenceError, InputError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, BOGIE_COMPLEX_STEP
 from bogie.studies.branches import is_critical_fold
-from bogie.studies.options import Disturbance, Speed, initial_state
+from bogie.studies.options import Disturbance, Speed, form, initial_state
 from bogie.studies.simulate import SECTIONS, simulate
 from bogie.studies.stationary import StationaryOptions, hopf_point
 
+# The switches in words, as the page's form offers them.
+SWITCH_WORDS = {
+    "all": "D and PD",
+    "D": "D (asymmetric cycles)",
+    "PD": "PD (doubled period)",
+    "none": "none",
+}
 # The scale of the unknowns: 1 mm of a state component weighs like 1 m/s of speed.
 STATE_SCALE = 1e-3
 
@@ -36,12 +43,18 @@ class ContinuationOptions(StationaryOptions):
     (folds F and C, symmetry-breaking points D, period doublings PD, Neimark-Sacker points
     NS, flange grazings G), and the branches started at them."""
 
-    max_points: int = Field(600, ge=2, description="most points of the periodic branches, in all")
+    max_points: int = Field(
+        600,
+        ge=2,
+        description="most points of the periodic branches, in all",
+        json_schema_extra=form("most points", 2),
+    )
     amplitude: float = Field(3e-4, gt=0, lt=5e-3, description="first cycle's size [m]")
     switch: Literal[tuple(SWITCHES)] = Field(  # type: ignore[valid-type]
         "all",
         description="start new branches at symmetry-breaking points D (the two mirror-image "
         "asymmetric branches), at period doublings PD (the doubled branch), at both, or none",
+        json_schema_extra=form("new branches at", 3, choices=SWITCH_WORDS),
     )
     from_speed: Speed | None = Field(
         None,

@@ -21,7 +21,7 @@ from bogie.dynamics.orbits import OrbitSettings
 from bogie.dynamics.periodic import cycle_from_hopf, start_from_guess
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE
-from bogie.studies.options import Flags, Speed, StudyOptions, above_v_min, core_rule
+from bogie.studies.options import Flags, Speed, StudyOptions, above_v_min, core_rule, form
 from bogie.studies.sweep import speed_grid
 
 
@@ -29,10 +29,18 @@ class StationaryOptions(StudyOptions):
     """Locate the Hopf point of the stationary solution (the linear critical speed) and its
     type, and the eigenvalues of the stationary solution along the speed (root locus)."""
 
-    v_min: Speed = Field(40.0, description="lowest speed [m/s]")
-    v_max: Speed = Field(140.0, description="highest speed [m/s]")
+    v_min: Speed = Field(
+        40.0, description="lowest speed [m/s]", json_schema_extra=form("from [m/s]", 1)
+    )
+    v_max: Speed = Field(
+        140.0, description="highest speed [m/s]", json_schema_extra=form("to [m/s]", 1)
+    )
     locus_step: Annotated[float, Flags(aliases=("--step",))] = Field(
-        1.0, gt=0, le=100, description="speed step of the root locus of the zero solution [m/s]"
+        1.0,
+        gt=0,
+        le=100,
+        description="speed step of the root locus of the zero solution [m/s]",
+        json_schema_extra=form("locus step [m/s]", 2),
     )
 
     @field_validator("v_max")

@@ -45,6 +45,7 @@ from bogie.studies.options import (
     Seconds,
     Speed,
     core_rule,
+    form,
     initial_state,
     parse_assignments,
 )
@@ -60,20 +61,35 @@ class SweepOptions(Integration):
     the motion at each speed: the resultant bifurcation diagram."""
 
     v_start: Annotated[Speed, Flags(aliases=("--from",))] = Field(
-        description="first speed [m/s]", json_schema_extra={"example": 60.0}
+        description="first speed [m/s]", json_schema_extra=form("from [m/s]", 1, example=60.0)
     )
     v_end: Annotated[Speed, Flags(aliases=("--to",))] = Field(
-        description="last speed [m/s]", json_schema_extra={"example": 130.0}
+        description="last speed [m/s]", json_schema_extra=form("to [m/s]", 1, example=130.0)
     )
     dv: Annotated[float, Flags(aliases=("--step",))] = Field(
         description="speed step [m/s], with the sign of v_end - v_start",
-        json_schema_extra={"example": 0.5},
+        json_schema_extra=form("step [m/s]", 1, example=0.5),
     )
     direction: Direction = Field(
-        "up", description="sweep direction", json_schema_extra={"example": "both"}
+        "up",
+        description="sweep direction",
+        json_schema_extra=form(
+            "direction",
+            2,
+            choices={"both": "up and down", "up": "up", "down": "down"},
+            example="both",
+        ),
     )
-    transient: Seconds = Field(3.0, description="discarded time per speed [s]")
-    record: float = Field(5.0, gt=0, le=1e5, description="recorded time per speed [s]")
+    transient: Seconds = Field(
+        3.0, description="discarded time per speed [s]", json_schema_extra=form("transient [s]", 2)
+    )
+    record: float = Field(
+        5.0,
+        gt=0,
+        le=1e5,
+        description="recorded time per speed [s]",
+        json_schema_extra=form("recorded [s]", 2),
+    )
     warm_start: Annotated[bool, Flags(negative="--cold")] = Field(
         True, description="start each speed from the state the previous one left"
     )
@@ -84,7 +100,10 @@ class SweepOptions(Integration):
         description="state components kept at each crossing",
     )
     disturbance: Disturbance = Field(
-        {"yw1": 1e-3}, description="initial disturbance, the rest zero [m, rad, m/s, rad/s]"
+        {"yw1": 1e-3},
+        description="the initial state of the first speed, the rest zero [m, rad, m/s, rad/s]: "
+        "a disturbance large enough reaches hunting below the linear critical speed",
+        json_schema_extra=form("start from", 3),
     )
     warmup: int = Field(3, ge=0, le=50, description="speeds a parallel chunk runs before its range")
     classify: Annotated[
@@ -98,6 +117,7 @@ class SweepOptions(Integration):
         None,
         description="then locate every change of the classification to this width [m/s] by "
         "bisection (its records come after the grid's, marked refined)",
+        json_schema_extra=form("refine [m/s]", 3),
     )
 
     @field_validator("dv")
