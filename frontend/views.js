@@ -7,7 +7,7 @@
 // symmetric), one number format on every axis, a least span on the axes of section maps.
 
 import {
-  AXIS_NUMBERS, BRANCH_COLOURS, COLOURS, LABEL_SPACING, MAX_LABELS, MIN_SPAN_FLOOR,
+  AXIS_NUMBERS, BRANCH_COLOURS, CHANGES, COLOURS, LABEL_SPACING, MAX_LABELS, MIN_SPAN_FLOOR,
   MIN_SPAN_FRACTION, OTHER_BRANCH_COLOUR, OVERLAY_BRANCH_COLOUR, OVERLAY_MEASURES,
   SPECTRUM_RANGE,
 } from "./figure_style.js";
@@ -105,14 +105,45 @@ function trace(points, name, colour, direction) {
 
 const speedAxis = { title: { text: "speed V [m/s]" } };
 
-// Where the classification changes between neighbouring speeds (candidate bifurcations).
+// What changed between two classifications, in the classifier's words (CHANGES), or null:
+// bogie.dynamics.classify.describe_change, line for line (tests/frontend/test_views.py checks
+// the two agree).
+export function changeLabel(previous, current, jumpTol = CHANGES.amplitude_jump) {
+  const labels = [];
+  if (previous.kind !== current.kind) {
+    labels.push(CHANGES.kind[`${previous.kind}->${current.kind}`]
+      ?? `${previous.kind} -> ${current.kind}`);
+  } else if (current.kind === "periodic" && previous.points && current.points) {
+    const [a1, a2] = previous.points, [b1, b2] = current.points;
+    if (b1 === 2 * a1 && b2 === 2 * a2) labels.push(`${CHANGES.period.doubling} ${a1} -> ${b1}`);
+    else if (a1 === 2 * b1 && a2 === 2 * b2) labels.push(`${CHANGES.period.halving} ${a1} -> ${b1}`);
+    else if (a1 !== b1 || a2 !== b2) labels.push(`${CHANGES.period.other} ${a1}/${a2} -> ${b1}/${b2}`);
+  }
+  if (previous.symmetric !== null && current.symmetric !== null
+    && previous.symmetric !== current.symmetric
+    && previous.kind !== "stationary" && current.kind !== "stationary") {
+    labels.push(CHANGES.symmetry[previous.symmetric ? "lost" : "found"]);
+  }
+  if (previous.kind === current.kind && ["periodic", "irregular"].includes(current.kind)
+    && !labels.length) {
+    const larger = Math.max(previous.amplitude, current.amplitude);
+    if (larger > 0 && Math.abs(current.amplitude - previous.amplitude) > jumpTol * larger) {
+      labels.push(CHANGES.amplitude);
+    }
+  }
+  return labels.length ? labels.join("; ") : null;
+}
+
+// Where the motion changes between neighbouring speeds (candidate bifurcations), as the core's
+// transitions (bogie.dynamics.classify.find_transitions) name them.
 export function transitions(records) {
   const found = [];
   for (let k = 1; k < records.length; k++) {
-    const before = records[k - 1].classification.label, after = records[k].classification.label;
-    if (before !== after) {
-      found.push({ speed: 0.5 * (records[k - 1].speed + records[k].speed),
-        text: `${records[k - 1].speed} → ${records[k].speed} m/s: ${before} → ${after}` });
+    const before = records[k - 1], after = records[k];
+    const label = changeLabel(before.classification, after.classification);
+    if (label !== null) {
+      found.push({ speed: 0.5 * (before.speed + after.speed), label,
+        text: `${before.speed} → ${after.speed} m/s: ${label}` });
     }
   }
   return found;

@@ -158,10 +158,12 @@ def test_the_diagrams_show_what_the_api_computed(page: Any, server: LiveServer) 
         for a, b, label in result.ranges(d)
     ]
     assert rows == expected
-    # The classification changes of the up sweep, marked above its points.
+    # The classification changes of the up sweep, marked above its points: the core's.
     marks = page.evaluate("document.getElementById('resultant').data[2]")
     assert marks["name"] == "classification changes"
-    assert len(marks["x"]) == len(result.ranges("up")) - 1
+    core = result.transitions()["up"]
+    assert marks["x"] == [pytest.approx(0.5 * (t.before + t.after)) for t in core]
+    assert [text.split(": ", 1)[1] for text in marks["text"]] == [t.label for t in core]
     assert page.eval_on_selector("#sweep-progress", "p => p.value") == 1
 
 

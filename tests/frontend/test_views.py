@@ -19,6 +19,7 @@ import httpx2
 import numpy as np
 import pytest
 
+from bogie.dynamics.classify import Classification, find_transitions
 from bogie.dynamics.spectra import power_spectrum
 from bogie.studies.figure_style import (
     EXPORT,
@@ -471,6 +472,47 @@ def test_the_page_labels_a_spectrum_by_the_core_s_rule(page: Any) -> None:
     assert dominants == [dominant_frequency(s) for s in SPECTRA]
     assert titles == [(t := spectrum_title(s))[0].upper() + t[1:] for s in SPECTRA]
     assert [len(shown) for shown in labels] == [5, 1, 0, 5, 0, 5, 6, 0]
+
+
+def _motion(kind: str, points: tuple[int, int] | None, symmetric: bool | None, size: float) -> Any:
+    return Classification(kind, points, symmetric, 0.0, size)
+
+
+# Motion along a made-up sweep: every kind of change the classifier names, an amplitude jump
+# (a fold) among them, and a jump too small to name.
+CHANGES_ALONG = [
+    _motion("stationary", None, None, 0.0),
+    _motion("periodic", (1, 1), True, 5.0),
+    _motion("periodic", (1, 1), True, 5.5),
+    _motion("periodic", (1, 1), True, 9.0),
+    _motion("periodic", (2, 2), True, 9.0),
+    _motion("periodic", (1, 1), True, 9.0),
+    _motion("periodic", (1, 1), False, 9.0),
+    _motion("periodic", (3, 2), False, 9.0),
+    _motion("irregular", None, False, 9.0),
+    _motion("irregular", None, True, 9.0),
+    _motion("transient", None, None, 9.0),
+    _motion("periodic", (1, 1), True, 9.0),
+    _motion("stationary", None, None, 0.0),
+]
+
+
+def test_the_page_marks_the_changes_of_a_sweep_as_the_core_names_them(page: Any) -> None:
+    """views.transitions of streamed records: the core's find_transitions, speed and words."""
+    speeds = [80.0 + k for k in range(len(CHANGES_ALONG))]
+    records = [
+        {"speed": v, "classification": c.as_dict()}
+        for v, c in zip(speeds, CHANGES_ALONG, strict=True)
+    ]
+    marked = page.evaluate(
+        "async (records) => (await import('/ui/views.js')).transitions(records)", records
+    )
+    core = find_transitions(speeds, CHANGES_ALONG)
+    assert [(m["speed"], m["label"]) for m in marked] == [
+        (0.5 * (t.before + t.after), t.label) for t in core
+    ]
+    assert len(core) == len(CHANGES_ALONG) - 2  # (all but the small jump at 82 m/s)
+    assert "amplitude jump" in core[1].label and "period doubling 1 -> 2" in core[2].label
 
 
 def drawn_labels(page: Any) -> list[dict[str, Any]]:
