@@ -50,6 +50,7 @@ UNIT_MODULES = frozenset(
         "bogie/test_system_conformance.py",
         "bogie/test_tableaux.py",
         "test_docs.py",
+        "test_formats.py",
         "test_notebooks.py",
     }
 )

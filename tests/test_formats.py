@@ -21,7 +21,6 @@ from app.settings import load_settings
 from bogie.dynamics.executors import SerialExecutor
 from bogie.studies import registry
 
-pytestmark = pytest.mark.unit
 SWEEP = {"v_start": 90.0, "v_end": 90.5, "dv": 0.5, "transient": 0.5, "record": 0.5}
 
 

@@ -1,0 +1,47 @@
+// The pure parts of the dashboard's views: known answers (tests/frontend/test_views.py checks
+// the ones the core declares too, against the core, in chromium).
+import assert from "node:assert/strict";
+import { test } from "node:test";
+
+import { changeLabel, spectrumLabels, spectrumTitle, transitions, twoLines, unitOf }
+  from "../../../frontend/views.js";
+
+const periodic = (points, symmetric, amplitude) => ({ kind: "periodic", points, symmetric,
+  amplitude });
+
+test("a change of motion is named by what changed", () => {
+  assert.equal(changeLabel(periodic([1, 1], true, 5), periodic([2, 2], true, 5)),
+    "period doubling 1 -> 2");
+  assert.equal(changeLabel(periodic([1, 1], true, 5), periodic([1, 1], false, 5)),
+    "symmetry breaking");
+  assert.equal(changeLabel(periodic([1, 1], true, 5), periodic([1, 1], true, 9)),
+    "amplitude jump (fold or coexisting attractor)");
+  assert.equal(changeLabel(periodic([1, 1], true, 5), periodic([1, 1], true, 5.5)), null);
+  assert.equal(changeLabel({ kind: "stationary", points: null, symmetric: null, amplitude: 0 },
+    periodic([1, 1], true, 5)), "onset of oscillation (Hopf or jump to a cycle)");
+});
+
+test("the marks lie halfway between the speeds whose motion differs", () => {
+  const records = [80, 81, 82].map((speed, k) => ({ speed,
+    classification: periodic([1, 1], k < 2, 5) }));
+  const marks = transitions(records);
+  assert.equal(marks.length, 1);
+  assert.equal(marks[0].speed, 81.5);
+  assert.equal(marks[0].text, "81 → 82 m/s: symmetry breaking");
+});
+
+test("a line spectrum is labelled by its harmonics, a broadband one not at all", () => {
+  const peaks = [1, 3, 5].map((n) => ({ frequency: 2 * n, power: 1 / n, harmonic: n }));
+  const spectrum = { component: "yt", peaks, broadband: false, base_frequency: 2,
+    dominant_frequency: 2 };
+  assert.deepEqual(spectrumLabels(spectrum).map((l) => l.text), ["f0", "3f0", "5f0"]);
+  assert.deepEqual(spectrumLabels({ ...spectrum, broadband: true }), []);
+  const title = spectrumTitle(spectrum);
+  assert.equal(title, "Power spectrum of yt: dominant 2.000 Hz, line spectrum, f0 = 2.000 Hz");
+  assert.equal(twoLines(title).replace("<br>", " "), title);
+  assert.equal(twoLines(title).split("<br>").length, 2);
+});
+
+test("lengths show in mm, angles in mrad, rates per second", () => {
+  assert.deepEqual(["yt", "psw1", "dyw2", "dpht"].map(unitOf), ["mm", "mrad", "mm/s", "mrad/s"]);
+});
