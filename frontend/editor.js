@@ -306,7 +306,7 @@ function buildControls(container) {
       element("tbody")));
 }
 
-// Start the editor in #editor once the form's preset list is there (dashboard.js).
+// Start the editor in #editor once the form's preset list is there (dashboard.js starts it).
 export async function startEditor(defaultPreset) {
   editor.default = defaultPreset;
   buildControls($("#editor"));
