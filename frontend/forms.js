@@ -84,7 +84,12 @@ function inputOf(option, value, choices = null) {
   } else {
     input = document.createElement("input");
     input.type = kind === "flag" ? "checkbox" : kind === "number" ? "number" : "text";
-    if (kind === "number") input.step = "any";
+    if (kind === "number") {
+      input.step = "any";
+      // (the bounds the core checks; an exclusive one the service's 422 explains)
+      if (schema.minimum !== undefined) input.min = String(schema.minimum);
+      if (schema.maximum !== undefined) input.max = String(schema.maximum);
+    }
   }
   input.name = option.name;
   input.dataset.option = option.name;

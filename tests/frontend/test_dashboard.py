@@ -15,7 +15,9 @@ from typing import Any
 import httpx2
 import pytest
 
+import tests.toy_study  # noqa: F401  (the server's plugin study, damping, here too)
 from bogie import presets
+from bogie.studies import registry
 from bogie.studies.figure_style import OVERLAY_MEASURES
 from bogie.studies.sweep import SweepResult
 from tests.app.live import LiveServer
@@ -722,3 +724,59 @@ def test_the_forms_are_laid_out_from_the_studies_declarations(
                 }
             )
         assert drawn == [rows[row] for row in sorted(rows)], name
+
+
+def _read_back(kind: str, text: str) -> Any:
+    """An input's text as the page's forms read it (forms.js ``read``)."""
+    if kind == "number":
+        return float(text)
+    if kind == "names":
+        return [name for name in text.split(",") if name]
+    if kind == "assignments":
+        pairs = [item.split("=") for item in text.split(",") if item]
+        return {name: float(value) for name, value in pairs}
+    if kind == "json":
+        return json.loads(text) if text else None
+    return text
+
+
+def test_every_study_s_form_starts_from_the_model_s_defaults_within_its_bounds(
+    page: Any,
+) -> None:
+    """The Any study form of every study, as chromium shows it: an input per option of the
+    study's options model, starting from its example (where it has none, its default), an
+    optional one showing its default, a number bounded as the model bounds it."""
+    names = page.eval_on_selector_all("#study-name option", "os => os.map(o => o.value)")
+    assert names == list(registry.studies())
+    for name in names:
+        study = registry.get(name)
+        page.select_option("#study-name", name)
+        shown = page.eval_on_selector_all(
+            "#study-options [data-option]",
+            """inputs => inputs.map(i => ({name: i.dataset.option, kind: i.dataset.kind,
+                value: i.type === 'checkbox' ? i.checked : i.value, placeholder: i.placeholder,
+                min: i.min, max: i.max}))""",
+        )
+        fields = {k: v for k, v in study.options.model_fields.items() if k != "params"}
+        assert [s["name"] for s in shown] == list(fields), name
+        properties = study.options.model_json_schema()["properties"]
+        for entry in shown:
+            field, schema = fields[entry["name"]], properties[entry["name"]]
+            default = None if field.is_required() else field.get_default(call_default_factory=True)
+            expected = json.loads(json.dumps(schema.get("example", default)))
+            if entry["kind"] == "flag":
+                assert entry["value"] is bool(expected), (name, entry)
+            elif expected is not None:
+                assert _read_back(entry["kind"], entry["value"]) == expected, (name, entry)
+            if not field.is_required() and entry["kind"] != "flag":  # (its default shown)
+                default = json.loads(json.dumps(default))
+                assert (
+                    entry["placeholder"] == "none"
+                    if default is None
+                    else (_read_back(entry["kind"], entry["placeholder"]) == default)
+                ), (name, entry)
+            if entry["kind"] == "number":
+                bounds = next((s for s in schema.get("anyOf", [schema]) if "type" in s), schema)
+                for end, key in (("min", "minimum"), ("max", "maximum")):
+                    drawn = float(entry[end]) if entry[end] else None
+                    assert drawn == bounds.get(key), (name, entry, end)
