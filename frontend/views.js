@@ -638,7 +638,24 @@ export function cyclesFigure(records, count = 8) {
 
 // The figure of a study of the "any study" form, from its records so far (null: none has one
 // on the page): lyapunov (view 9 of docs/figures.md), calibration (its evaluations).
+// View 13, the critical-speed map: V_A, V_C and V_D against the map's parameter, from its
+// points in the order of their values (a speed the model lacks at a value: a gap).
+const MAP_CURVES = { hopf_speed: "V_A", fold_speed: "V_C", branch_point_speed: "V_D" };
+export function mapFigure(records) {
+  const points = records.filter((r) => r.type === "map_point")
+    .sort((a, b) => a.value - b.value);
+  const data = Object.entries(MAP_CURVES).filter(([key]) => points.some((p) => key in p))
+    .map(([key, name]) => ({ type: "scatter", mode: "lines+markers", name,
+      x: points.map((p) => p.value), y: points.map((p) => p[key] ?? null),
+      hovertemplate: `${name} = %{y:.4f} m/s<br>%{x:.6g}<extra></extra>` }));
+  const parameter = points.length ? points[0].parameter : "parameter";
+  return { data, layout: { ...base, title: { text: `Critical speeds against ${parameter}` },
+    xaxis: { title: { text: parameter }, ...AXIS_NUMBERS },
+    yaxis: { title: { text: "speed V [m/s]" }, ...AXIS_NUMBERS }, height: 380 } };
+}
+
 export function studyFigure(kind, records) {
+  if (kind === "map" && records.some((r) => r.type === "map_point")) return mapFigure(records);
   if (kind === "lyapunov" && records.length && records[0].lyapunov) {
     const { lyapunov, lyapunov_check: check, classification } = records[0];
     return lyapunovFigure(lyapunov, check, classification ? classification.label : null);

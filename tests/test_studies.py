@@ -49,6 +49,7 @@ REQUESTS: dict[str, dict[str, Any]] = {
         "unknowns": [{"name": "kpy", "low": 1e6, "high": 1e7}],
         "targets": [{"quantity": "hopf_speed", "value": 82.6}],
     },
+    "map": {"parameter": "k0", "start": 1.0e7, "stop": 2.0e7, "count": 2, "curves": ["hopf"]},
     "damping": {"speed": 80.0},
 }
 
@@ -74,7 +75,16 @@ def test_every_study_has_a_request_here() -> None:
 
 
 # The built-in studies as the CLI, the service and the docs list them.
-ORDER = ("simulate", "sweep", "analysis", "lyapunov", "stationary", "continuation", "calibration")
+ORDER = (
+    "simulate",
+    "sweep",
+    "analysis",
+    "lyapunov",
+    "stationary",
+    "continuation",
+    "calibration",
+    "map",
+)
 
 
 def test_the_registry_lists_every_room_in_rank_order() -> None:

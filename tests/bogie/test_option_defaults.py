@@ -25,6 +25,7 @@ from bogie.studies import (
     stationary,
     sweep,
 )
+from bogie.studies import map as critical_map
 
 # Each built-in study's public Python functions (by the study's name in the registry).
 FUNCTIONS: dict[str, list[Callable[..., Any]]] = {
@@ -45,6 +46,7 @@ FUNCTIONS: dict[str, list[Callable[..., Any]]] = {
         branches.tree_records,
     ],
     "calibration": [calibrate.calibrate, calibrate.model_quantities, calibrate.motion_quantities],
+    "map": [critical_map.critical_speed_map, critical_map.map_point],
 }
 # Parameters that stand for a field of the options under another name.
 RENAMED = {"V": "speed"}  # (the speed of the physics, bogie.simulate's positional one)
@@ -58,6 +60,7 @@ NOT_OPTIONS = {
     "executor": "where the work runs",
     "classify": "an analysis' classification thresholds, as the engine's object",
     "hopf": "a Hopf point located already",
+    "value": "one value of a map's parameter (its options give the grid of them)",
     "settings": "the continuation's settings made already (branch_settings)",
     "stop": "a function that stops the work when it says so",
     "system": "the vector field (the baseline's, to measure against)",

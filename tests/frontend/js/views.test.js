@@ -3,7 +3,7 @@
 import assert from "node:assert/strict";
 import { test } from "node:test";
 
-import { changeLabel, spectrumLabels, spectrumTitle, transitions, twoLines, unitOf }
+import { changeLabel, mapFigure, spectrumLabels, spectrumTitle, transitions, twoLines, unitOf }
   from "../../../frontend/views.js";
 
 const periodic = (points, symmetric, amplitude) => ({ kind: "periodic", points, symmetric,
@@ -44,4 +44,14 @@ test("a line spectrum is labelled by its harmonics, a broadband one not at all",
 
 test("lengths show in mm, angles in mrad, rates per second", () => {
   assert.deepEqual(["yt", "psw1", "dyw2", "dpht"].map(unitOf), ["mm", "mrad", "mm/s", "mrad/s"]);
+});
+
+test("a critical-speed map draws each speed it has against the parameter, in order", () => {
+  const point = (value, fold) => ({ type: "map_point", parameter: "k0", value,
+    hopf_speed: 90, fold_speed: fold, unreached: {} });
+  const figure = mapFigure([point(3, 75), point(1, null), point(2, 74.8)]);
+  assert.deepEqual(figure.data.map((t) => t.name), ["V_A", "V_C"]);
+  assert.deepEqual(figure.data[1].x, [1, 2, 3]);
+  assert.deepEqual(figure.data[1].y, [null, 74.8, 75]);
+  assert.equal(figure.layout.title.text, "Critical speeds against k0");
 });

@@ -1,0 +1,197 @@
+"""Critical-speed maps: the special speeds of the bogie against a second parameter. At each
+value of the parameter (a grid from ``start`` to ``stop``), the Hopf point A of the stationary
+solution (the linear critical speed V_A, its frequency and its type), the fold of cycles C on
+the branch born there (the nonlinear critical speed V_C: hunting exists above it) and the
+symmetry-breaking point D where the stable symmetric cycles end (V_D), as the calibration
+measures them (:func:`bogie.studies.calibrate.model_quantities`).
+
+Between two neighbouring values the map brackets what changes (:func:`map_changes`): the type
+of the Hopf point (a generalised Hopf point GH lies between: there the fold of cycles is born
+from A), and a special point found at one value and not at the next. The points are computed
+one by one, each on its own; the curves are not continued in two parameters, so a special
+point is located at the grid's values and a codimension-2 point only bracketed between them.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterator, Sequence
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field, ValidationInfo, field_validator, model_validator
+
+from bogie.errors import ParameterError
+from bogie.model.params import PARAMETER_NAMES, BogieParams
+from bogie.studies.options import Speed, StudyOptions, above_v_min
+
+# The parameters a map can vary: the continuous ones (spin_preload is a model variant).
+CONTINUOUS = tuple(name for name in PARAMETER_NAMES if name != "spin_preload")
+Parameter = Literal[CONTINUOUS]  # type: ignore[valid-type]
+# The special points a map follows, and the quantities each is measured by (the calibration's
+# names: bogie.studies.calibrate.quantities).
+CURVES: dict[str, tuple[str, ...]] = {
+    "hopf": ("hopf_speed", "hopf_frequency", "hopf_type"),
+    "fold": ("fold_speed", "fold_period", "fold_amplitude"),
+    "branch_point": ("branch_point_speed", "branch_point_period", "branch_point_amplitude"),
+}
+CURVE_NAMES = tuple(CURVES)
+Curve = Literal[CURVE_NAMES]  # type: ignore[valid-type]
+MAX_VALUES = 200
+
+
+class MapOptions(StudyOptions):
+    """The critical speeds against a parameter: at each of count values of the parameter from
+    start to stop (in its unit), the Hopf point A and its type, the fold of cycles C and the
+    symmetry-breaking point D, within the speeds v_min to v_max."""
+
+    parameter: Parameter = Field(
+        description="the parameter varied (a field of the bogie's parameters)",
+        json_schema_extra={"example": "k0"},
+    )
+    start: float = Field(
+        description="its first value, in its unit", json_schema_extra={"example": 1.0e7}
+    )
+    stop: float = Field(description="its last value", json_schema_extra={"example": 2.0e7})
+    count: int = Field(9, ge=2, le=MAX_VALUES, description="values from start to stop")
+    curves: list[Curve] = Field(
+        list(CURVES),
+        min_length=1,
+        description="the special points followed: hopf (A), fold (C), branch_point (D)",
+    )
+    v_min: Speed = Field(40.0, description="lowest speed searched [m/s]")
+    v_max: Speed = Field(140.0, description="highest speed searched [m/s]")
+
+    @field_validator("v_max")
+    @classmethod
+    def _range(cls, v_max: float, info: ValidationInfo) -> float:
+        return above_v_min(v_max, info)
+
+    @field_validator("curves")
+    @classmethod
+    def _once(cls, curves: list[str]) -> list[str]:
+        if len(set(curves)) != len(curves):
+            raise ValueError(f"each curve once; got {curves}")
+        return curves
+
+    @model_validator(mode="after")
+    def _values(self) -> MapOptions:
+        if self.start == self.stop:
+            raise ValueError(f"start and stop must differ; both are {self.start:g}")
+        base = self.params.build()
+        for end in (self.start, self.stop):
+            try:
+                base.replace(**{self.parameter: end})
+            except (ParameterError, ValueError) as exc:
+                raise ValueError(f"{self.parameter} = {end:g} is not allowed: {exc}") from None
+        return self
+
+    def values(self) -> list[float]:
+        """The parameter's values, from start to stop."""
+        return [float(v) for v in np.linspace(self.start, self.stop, self.count)]
+
+
+def map_point(
+    params: BogieParams,
+    parameter: str,
+    value: float,
+    curves: Sequence[str],
+    v_min: float,
+    v_max: float,
+) -> dict[str, Any]:
+    """The special speeds of the bogie with ``parameter`` set to ``value``: the quantities of
+    each of ``curves`` (:data:`CURVES`), None where the model has no such point in ``[v_min,
+    v_max]``, with the reason in ``unreached`` (by curve)."""
+    from bogie.studies.calibrate import UnreachableError, model_quantities
+
+    bogie = params.replace(**{parameter: value})
+    wanted = list(curves)
+    unreached: dict[str, str] = {}
+    found: dict[str, Any] = {}
+    while wanted:
+        names = [q for curve in wanted for q in CURVES[curve]]
+        try:
+            found = model_quantities(bogie, names, v_min=v_min, v_max=v_max)
+            break
+        except UnreachableError as exc:
+            curve = next((c for c in wanted if exc.quantity in CURVES[c]), None)
+            if curve is None:  # (a quantity no curve names: not this map's to explain)
+                raise
+            unreached[curve] = exc.reason
+            wanted.remove(curve)
+            # (no Hopf point: no branch from it either)
+            if curve == "hopf":
+                for other in wanted:
+                    unreached[other] = "no Hopf point to continue the cycles from"
+                wanted = []
+    return {
+        "type": "map_point",
+        "parameter": parameter,
+        "value": value,
+        **{q: found.get(q) for curve in curves for q in CURVES[curve]},
+        "unreached": unreached,
+    }
+
+
+def map_changes(points: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """What changes between neighbouring points (in the order of their values): the Hopf
+    point's type (a generalised Hopf point GH lies between), and each special point found at
+    one value and not at the next (``appears``, ``disappears``)."""
+    ordered = sorted(points, key=lambda p: p["value"])
+    changes = []
+    for before, after in itertools.pairwise(ordered):
+        between = [before["value"], after["value"]]
+        kinds = before.get("hopf_type"), after.get("hopf_type")
+        if None not in kinds and kinds[0] != kinds[1]:
+            changes.append(
+                {
+                    "kind": "generalised_hopf",
+                    "curve": "hopf",
+                    "between": between,
+                    "before": kinds[0],
+                    "after": kinds[1],
+                }
+            )
+        for curve, (speed, *_) in CURVES.items():
+            if speed not in before or speed not in after:
+                continue
+            had, has = before[speed] is not None, after[speed] is not None
+            if had != has:
+                changes.append(
+                    {
+                        "kind": "disappears" if had else "appears",
+                        "curve": curve,
+                        "between": between,
+                        "before": before[speed],
+                        "after": after[speed],
+                    }
+                )
+    return changes
+
+
+def critical_speed_map(params: BogieParams, options: MapOptions) -> list[dict[str, Any]]:
+    """The map's points, one after the other in this process (the study runs them in
+    parallel: :mod:`bogie.studies.map.study`)."""
+    return [
+        map_point(params, options.parameter, v, options.curves, options.v_min, options.v_max)
+        for v in options.values()
+    ]
+
+
+def point_task(
+    params: BogieParams,
+    parameter: str,
+    value: float,
+    curves: Sequence[str],
+    v_min: float,
+    v_max: float,
+) -> Iterator[dict[str, Any]]:
+    """One point of a map as an executor's task (in a worker process)."""
+    yield map_point(params, parameter, value, curves, v_min, v_max)
+
+
+def unit_of(parameter: str) -> str:
+    """The unit of a bogie parameter (its field's)."""
+    extra = BogieParams.model_fields[parameter].json_schema_extra
+    assert isinstance(extra, dict)
+    return str(extra["unit"])

@@ -1,0 +1,56 @@
+"""The ``bogie.map`` JSON format (version 1) as pydantic models: one record per value of the
+parameter (in the order computed) and the document (the points in the order of the values,
+and what changes between neighbours). Speeds in m/s, periods in s, amplitudes in m."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import Field
+
+from bogie.model.params import BogieParams
+from bogie.studies.formats import Entry
+from bogie.studies.map import Curve
+
+
+class MapPointRecord(Entry):
+    """The special speeds at one value of the parameter (null: not followed, or not there)."""
+
+    type: Literal["map_point"]
+    parameter: str
+    value: float = Field(description="the parameter's value, in its unit")
+    hopf_speed: float | None = Field(None, description="V_A, the linear critical speed")
+    hopf_frequency: float | None = Field(None, description="of the Hopf pair [Hz]")
+    hopf_type: Literal["supercritical", "subcritical"] | None = None
+    fold_speed: float | None = Field(None, description="V_C, the nonlinear critical speed")
+    fold_period: float | None = None
+    fold_amplitude: float | None = Field(None, description="max |yw1| of the cycle at C")
+    branch_point_speed: float | None = Field(None, description="V_D")
+    branch_point_period: float | None = None
+    branch_point_amplitude: float | None = None
+    unreached: dict[Curve, str] = Field(
+        description="the followed special points the model has not there, and why"
+    )
+
+
+class MapChange(Entry):
+    """What changes between two neighbouring values of the parameter."""
+
+    kind: Literal["generalised_hopf", "appears", "disappears"]
+    curve: Curve
+    between: tuple[float, float] = Field(description="the two values it lies between")
+    before: Any
+    after: Any
+
+
+class MapDocument(Entry):
+    """A critical-speed map: the bogie, the settings, the points, the changes between them."""
+
+    format: Literal["bogie.map"]
+    version: Literal[1]
+    params: BogieParams = Field(description="the bogie, before the parameter is varied")
+    settings: dict[str, Any] = Field(description="the request's options, all of them")
+    parameter: str
+    unit: str = Field(description="the parameter's unit")
+    points: list[MapPointRecord] = Field(description="in the order of the values")
+    changes: list[MapChange]

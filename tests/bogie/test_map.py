@@ -1,0 +1,118 @@
+"""Critical-speed maps: known answers (the flange stiffness k0 acts only beyond the flange
+clearance, so the linear critical speed V_A does not depend on it while the nonlinear one V_C
+does), what changes between neighbouring values, the same records on one process or two, and
+bad input named."""
+
+from __future__ import annotations
+
+from contextlib import closing
+from typing import Any
+
+import pytest
+from pydantic import ValidationError
+
+from bogie.cli import main
+from bogie.dynamics.executors import ProcessExecutor, SerialExecutor
+from bogie.model import presets
+from bogie.studies import registry
+from bogie.studies.calibrate import model_quantities
+from bogie.studies.map import MapOptions, critical_speed_map, map_changes
+
+K0 = {"parameter": "k0", "start": 0.73e7, "stop": 14.6e7, "count": 3}
+
+
+def options(**given: Any) -> MapOptions:
+    return MapOptions.model_validate({**K0, **given})
+
+
+def test_the_linear_critical_speed_does_not_depend_on_the_flange_and_the_nonlinear_does() -> None:
+    """On gao2012, from half the printed k0 (a possible misprint) to the printed one."""
+    found = options(curves=["hopf", "fold"])
+    points = critical_speed_map(found.params.build(), found)
+    assert [p["value"] for p in points] == pytest.approx([0.73e7, 7.665e7, 14.6e7])
+    hopf = [p["hopf_speed"] for p in points]
+    assert max(hopf) - min(hopf) < 1e-9 * hopf[0]  # (the same linearisation at the centre)
+    folds = [p["fold_speed"] for p in points]
+    assert folds == sorted(folds) and folds[-1] - folds[0] > 0.5  # (a stiffer flange: later C)
+    # Each point is the calibration's measure of that bogie.
+    last = presets.get("gao2012").replace(k0=14.6e7)
+    assert points[-1]["fold_speed"] == model_quantities(last, ["fold_speed"])["fold_speed"]
+    assert all(p["unreached"] == {} and "branch_point_speed" not in p for p in points)
+
+
+def test_a_special_point_the_model_lacks_is_said_so_and_the_rest_kept() -> None:
+    """The soft flange of half the printed k0 on gao2012: no D below 140 m/s (the stable
+    symmetric cycles go on), where the printed k0 has D at 125.04 m/s."""
+    found = options(start=0.73e7, stop=14.6e7, count=2, curves=["hopf", "branch_point"])
+    soft, printed = critical_speed_map(found.params.build(), found)
+    assert (
+        soft["branch_point_speed"] is None
+        and "do not end below 140" in (soft["unreached"]["branch_point"])
+    )
+    assert soft["hopf_speed"] == pytest.approx(90.0649, abs=1e-4)
+    assert printed["branch_point_speed"] == pytest.approx(125.0413, abs=1e-4)
+    changes = map_changes([soft, printed])
+    assert [(c["kind"], c["curve"], c["between"]) for c in changes] == [
+        ("appears", "branch_point", [0.73e7, 14.6e7])
+    ]
+
+
+def test_a_change_of_the_hopf_type_brackets_a_generalised_hopf_point() -> None:
+    point = {"hopf_speed": 90.0, "fold_speed": 80.0}
+    points = [
+        {**point, "value": 3.0, "hopf_type": "supercritical", "fold_speed": None},
+        {**point, "value": 1.0, "hopf_type": "subcritical"},
+        {**point, "value": 2.0, "hopf_type": "subcritical"},
+    ]
+    assert map_changes(points) == [
+        {
+            "kind": "generalised_hopf",
+            "curve": "hopf",
+            "between": [2.0, 3.0],
+            "before": "subcritical",
+            "after": "supercritical",
+        },
+        {
+            "kind": "disappears",
+            "curve": "fold",
+            "between": [2.0, 3.0],
+            "before": 80.0,
+            "after": None,
+        },
+    ]
+
+
+@pytest.mark.slow
+def test_the_records_are_the_same_on_one_process_or_two() -> None:
+    study = registry.get("map")
+    found = options(count=4, curves=["hopf", "fold"])
+    alone = list(study.run(found, SerialExecutor()))
+    with closing(ProcessExecutor(2)) as pool:
+        shared = list(study.run(found, pool))
+    assert shared == alone
+    # Resumed after two stored records: the other two, as a whole run makes them.
+    with closing(ProcessExecutor(2)) as pool:
+        assert list(study.run(found, pool, alone[:2])) == alone[2:]
+
+
+@pytest.mark.parametrize(
+    ("given", "named"),
+    [
+        ({"parameter": "spin_preload"}, "parameter"),
+        ({"start": 1.0e7, "stop": 1.0e7}, "start and stop must differ"),
+        ({"start": -1.0}, "k0 = -1 is not allowed"),
+        ({"curves": ["hopf", "hopf"]}, "each curve once"),
+        ({"count": 1}, "count"),
+    ],
+)
+def test_bad_input_is_refused_naming_it(given: dict[str, Any], named: str) -> None:
+    with pytest.raises(ValidationError, match=named):
+        options(**given)
+
+
+def test_the_command_line_refuses_bad_input_with_exit_status_2(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    argv = ["map", "--parameter", "k0", "--start", "-1", "--stop", "1e7", "--quiet"]
+    assert main(argv) == 2
+    assert "k0 = -1 is not allowed" in capsys.readouterr().err
