@@ -40,10 +40,6 @@ TANGENT_BASE, TANGENT_PER_VECTOR = 3.2, 0.25
 HUNTING_WAVELENGTH = 30.0  # [m]: 0.36 s at 85 m/s (reference), 0.38 s at 89 m/s (gao2012)
 STATIONARY_POINT_CPU = 1.4e-4  # [s] a point of the root locus: 0.13 to 0.15 ms
 HOPF_CPU = 0.05  # [s] the Hopf point and its type: 0.04 to 0.06 s
-# [s] A, C and D of one bogie, as a critical-speed map measures them (the branch followed from
-# A to D): 2.0 s (the reference bogie with mu = 0.3, D at 87 m/s) to 7.8 s (gao2012, and the
-# reference bogie, D at 125 m/s), measured on 24 December 2026.
-SPECIAL_POINTS_CPU = 7.8
 # A point of a branch of cycles (the Newton iterations on the half-period map, with the
 # sensitivities): the geometric mean of the default continuation's 9 ms a point on gao2012
 # (490 points, no period doubling) and 33 ms on the reference preset (its switch to the

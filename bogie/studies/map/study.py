@@ -6,12 +6,16 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 from bogie.dynamics.executors import Executor, Task
-from bogie.studies.cost import HOPF_CPU, SPECIAL_POINTS_CPU
+from bogie.studies.cost import HOPF_CPU
 from bogie.studies.map import CURVES, MapOptions, map_changes, point_task, unit_of
 from bogie.studies.map.format import MapDocument, MapPointRecord
 from bogie.studies.registry import Cost, Record, Study, register
 
 SPEEDS = {"hopf": "V_A", "fold": "V_C", "branch_point": "V_D"}
+# [s] A, C and D of one bogie, as a map measures them (the branch followed from A to D): 2.0 s
+# (the reference bogie with mu = 0.3, D at 87 m/s) to 7.8 s (gao2012, and the reference bogie:
+# D at 125 m/s), measured on this project's 2-core machine on 24 December 2026.
+SPECIAL_POINTS_CPU = 7.8
 
 
 def run(options: MapOptions, executor: Executor, done: Sequence[Record]) -> Iterator[Record]:
