@@ -26,7 +26,7 @@ def options(**given: Any) -> MapOptions:
 
 
 def test_the_linear_critical_speed_does_not_depend_on_the_flange_and_the_nonlinear_does() -> None:
-    """On gao2012, from half the printed k0 (a possible misprint) to the printed one."""
+    """On gao2012, from a twentieth of the printed k0 to the printed one."""
     found = options(curves=["hopf", "fold"])
     points = critical_speed_map(found.params.build(), found)
     assert [p["value"] for p in points] == pytest.approx([0.73e7, 7.665e7, 14.6e7])
@@ -41,7 +41,7 @@ def test_the_linear_critical_speed_does_not_depend_on_the_flange_and_the_nonline
 
 
 def test_a_special_point_the_model_lacks_is_said_so_and_the_rest_kept() -> None:
-    """The soft flange of half the printed k0 on gao2012: no D below 140 m/s (the stable
+    """The soft flange of a twentieth of the printed k0 on gao2012: no D below 140 m/s (the stable
     symmetric cycles go on), where the printed k0 has D at 125.04 m/s."""
     found = options(start=0.73e7, stop=14.6e7, count=2, curves=["hopf", "branch_point"])
     soft, printed = critical_speed_map(found.params.build(), found)
