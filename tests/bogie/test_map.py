@@ -5,6 +5,7 @@ bad input named."""
 
 from __future__ import annotations
 
+import json
 from contextlib import closing
 from typing import Any
 
@@ -116,3 +117,18 @@ def test_the_command_line_refuses_bad_input_with_exit_status_2(
     argv = ["map", "--parameter", "k0", "--start", "-1", "--stop", "1e7", "--quiet"]
     assert main(argv) == 2
     assert "k0 = -1 is not allowed" in capsys.readouterr().err
+
+
+def test_the_command_line_maps_the_hopf_point_alone_and_its_speed_ignores_the_friction(
+    tmp_path: Any, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """gao2012 has no spin preload: the creep forces' linear part, all the Hopf point sees,
+    does not depend on the friction coefficient, which bounds them only where they saturate."""
+    out = tmp_path / "map.json"
+    argv = ["map", "--parameter", "mu", "--start", "0.05", "--stop", "0.6", "--count", "3"]
+    assert main([*argv, "--curves", "hopf", "--out", str(out), "--quiet"]) == 0
+    document = json.loads(out.read_text())
+    speeds = [p["hopf_speed"] for p in document["points"]]
+    assert max(speeds) - min(speeds) < 1e-9 * speeds[0]
+    assert all(set(p) >= {"hopf_type", "hopf_frequency"} for p in document["points"])
+    assert "fold_speed" not in document["points"][0]

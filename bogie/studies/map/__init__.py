@@ -16,14 +16,14 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Iterator, Sequence
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from bogie.errors import ParameterError
 from bogie.model.params import PARAMETER_NAMES, BogieParams
-from bogie.studies.options import Speed, StudyOptions, above_v_min
+from bogie.studies.options import Flags, Speed, StudyOptions, above_v_min, parse_names
 
 # The parameters a map can vary: the continuous ones (spin_preload is a model variant).
 CONTINUOUS = tuple(name for name in PARAMETER_NAMES if name != "spin_preload")
@@ -54,7 +54,7 @@ class MapOptions(StudyOptions):
     )
     stop: float = Field(description="its last value", json_schema_extra={"example": 2.0e7})
     count: int = Field(9, ge=2, le=MAX_VALUES, description="values from start to stop")
-    curves: list[Curve] = Field(
+    curves: Annotated[list[Curve], Flags(parse=parse_names, metavar="CURVE,...")] = Field(
         list(CURVES),
         min_length=1,
         description="the special points followed: hopf (A), fold (C), branch_point (D)",
