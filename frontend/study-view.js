@@ -35,11 +35,14 @@ export async function runStudy(event) {
   $("#study-result").textContent = "";
   $("#study-plot").hidden = true;
   nameFigure("study-plot", `${name}-${job.id.slice(0, 8)}`);
+  let clicks = false;  // (a plot takes its handler once drawn: the first drawing binds it)
+  $("#study-plot").removeAllListeners?.("plotly_click");
   const drawStudy = () => {
     const figure = studyFigure(name, state.study.records);
     if (!figure) return;
     $("#study-plot").hidden = false;
     draw("study-plot", figure);
+    if (name === "map" && !clicks) clicks = continueOnClick(job);
   };
   const title = `${name} ${job.id.slice(0, 8)}`;
   $("#study-status").textContent = `${title}: ${job.status}`;
@@ -61,6 +64,29 @@ export async function runStudy(event) {
     $("#study-result").textContent = text.length > 20000 ? `${text.slice(0, 20000)}\n…` : text;
     state.study.end = end;
   });
+}
+
+// A click on a critical-speed map's point continues the branches from the Hopf point of the
+// map's bogie with its parameter at the point's value: the overrides box gets it (the editor
+// reads it), the continuation form runs.
+function continueOnClick(job) {
+  $("#study-plot").on("plotly_click", (event) => {
+    const point = event.points && event.points[0];
+    if (!point) return;
+    const { parameter } = job.spec;
+    const kept = Object.entries(job.spec.params.overrides || {})
+      .filter(([name]) => name !== parameter).map(([name, value]) => `${name}=${value}`);
+    const box = $("#sweep-form textarea[name=overrides]");
+    box.value = [...kept, `${parameter}=${point.x}`].join("\n");
+    if ($("#preset").value !== job.spec.params.preset) {
+      $("#preset").value = job.spec.params.preset;
+      $("#preset").dispatchEvent(new Event("change"));  // (the editor loads it, then the box)
+    } else {
+      box.dispatchEvent(new Event("input"));  // (the editor reads the box)
+    }
+    $("#continuation-form").requestSubmit();
+  });
+  return true;
 }
 
 // A calibration's fitted values, targets and sensitivities (calibration.js); "apply" puts its

@@ -648,9 +648,9 @@ export function mapFigure(records) {
     .map(([key, name]) => ({ type: "scatter", mode: "lines+markers", name,
       x: points.map((p) => p.value), y: points.map((p) => p[key] ?? null),
       hovertemplate: `${name} = %{y:.4f} m/s<br>%{x:.6g}<extra></extra>` }));
-  const parameter = points.length ? points[0].parameter : "parameter";
+  const { parameter, unit } = points.length ? points[0] : { parameter: "parameter", unit: "" };
   return { data, layout: { ...base, title: { text: `Critical speeds against ${parameter}` },
-    xaxis: { title: { text: parameter }, ...AXIS_NUMBERS },
+    xaxis: { title: { text: `${parameter} [${unit}]` }, ...AXIS_NUMBERS },
     yaxis: { title: { text: "speed V [m/s]" }, ...AXIS_NUMBERS }, height: 380 } };
 }
 

@@ -830,3 +830,33 @@ def test_the_downloads_work_under_the_pages_csp(browser: Any, server: LiveServer
         assert view.evaluate("window.cspViolations") == [] and errors == []
     finally:
         view.close()
+
+
+def test_a_critical_speed_map_is_drawn_and_a_click_continues_at_its_value(
+    page: Any, server: LiveServer, tmp_path: Path
+) -> None:
+    """View 13: a map of gao2012's Hopf point against the flange stiffness (which it does not
+    depend on), the page's curve the document's; a click on its last point starts the
+    continuation of that bogie, the parameter at the point's value among its overrides."""
+    page.select_option("#study-name", "map")
+    page.select_option("#study-options [data-option=parameter]", "k0")
+    job = run_study(page, "map", start="1e7", stop="2e7", count="3", curves="hopf")
+    document = httpx2.get(f"{server.url}/api/v1/jobs/{job}/result", timeout=30).json()
+    figure = page.evaluate("document.getElementById('study-plot').data")
+    assert [t["name"] for t in figure] == ["V_A"]
+    assert figure[0]["x"] == [p["value"] for p in document["points"]] == [1e7, 1.5e7, 2e7]
+    assert figure[0]["y"] == [p["hopf_speed"] for p in document["points"]]
+    title = page.evaluate("document.getElementById('study-plot').layout.title.text")
+    assert title == "Critical speeds against k0"
+    page.locator("#study-view").screenshot(path=str(tmp_path / "map.png"))
+    before = page.evaluate("window.bogieLab.continuation && window.bogieLab.continuation.job.id")
+    page.evaluate(
+        "document.getElementById('study-plot').emit('plotly_click', {points: [{x: 2e7}]})"
+    )
+    page.wait_for_function(
+        f"window.bogieLab.continuation && window.bogieLab.continuation.job.id !== "
+        f"{json.dumps(before)}"
+    )
+    started = page.evaluate("window.bogieLab.continuation.job")
+    assert started["spec"]["params"] == {"preset": "gao2012", "overrides": {"k0": 2e7}}
+    httpx2.post(f"{server.url}/api/v1/jobs/{started['id']}/cancel", timeout=10)

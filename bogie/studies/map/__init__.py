@@ -127,6 +127,7 @@ def map_point(
     return {
         "type": "map_point",
         "parameter": parameter,
+        "unit": unit_of(parameter),
         "value": value,
         **{q: found.get(q) for curve in curves for q in CURVES[curve]},
         "unreached": unreached,

@@ -18,6 +18,7 @@ class MapPointRecord(Entry):
 
     type: Literal["map_point"]
     parameter: str
+    unit: str = Field(description="the parameter's unit")
     value: float = Field(description="the parameter's value, in its unit")
     hopf_speed: float | None = Field(None, description="V_A, the linear critical speed")
     hopf_frequency: float | None = Field(None, description="of the Hopf pair [Hz]")

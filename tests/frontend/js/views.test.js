@@ -47,11 +47,12 @@ test("lengths show in mm, angles in mrad, rates per second", () => {
 });
 
 test("a critical-speed map draws each speed it has against the parameter, in order", () => {
-  const point = (value, fold) => ({ type: "map_point", parameter: "k0", value,
+  const point = (value, fold) => ({ type: "map_point", parameter: "k0", unit: "N/m", value,
     hopf_speed: 90, fold_speed: fold, unreached: {} });
   const figure = mapFigure([point(3, 75), point(1, null), point(2, 74.8)]);
   assert.deepEqual(figure.data.map((t) => t.name), ["V_A", "V_C"]);
   assert.deepEqual(figure.data[1].x, [1, 2, 3]);
   assert.deepEqual(figure.data[1].y, [null, 74.8, 75]);
   assert.equal(figure.layout.title.text, "Critical speeds against k0");
+  assert.equal(figure.layout.xaxis.title.text, "k0 [N/m]");
 });
