@@ -671,3 +671,42 @@ STRIKER = System(
     switch_sides=(2,),  # x: +1 the upper stop, -1 the lower
     variational=striker_variational,
 )
+
+
+@njit(cache=True)
+def _bautin(y, p, out):  # type: ignore[no-untyped-def]
+    """The Bautin normal form z' = (b1 + i w) z + b2 z |z|^2 - z |z|^4, z = x + i y, with the
+    Hopf rate b1 = (1 - c) p[0] + c (p[0]^2 + p[1]^2 - 1) (c = p[3]: 0 for the normal form;
+    1 makes the Hopf curve the unit circle, which turns back in both parameters),
+    b2 = p[1], w = p[2]. The origin is the equilibrium; its Hopf curve is b1 = 0, first
+    Lyapunov coefficient 2 b2 / w (generalised Hopf at b2 = 0)."""
+    r2 = y[0] * y[0] + y[1] * y[1]
+    rate = (1.0 - p[3]) * p[0] + p[3] * (p[0] * p[0] + p[1] * p[1] - 1.0)
+    radial = rate + p[1] * r2 - r2 * r2
+    out[0] = radial * y[0] - p[2] * y[1]
+    out[1] = p[2] * y[0] + radial * y[1]
+
+
+@njit(cache=True)
+def _bautin_jacobian(y, p, out):  # type: ignore[no-untyped-def]
+    r2 = y[0] * y[0] + y[1] * y[1]
+    rate = (1.0 - p[3]) * p[0] + p[3] * (p[0] * p[0] + p[1] * p[1] - 1.0)
+    radial = rate + p[1] * r2 - r2 * r2
+    slope = p[1] - 2.0 * r2  # d radial / d r2
+    out[0, 0] = radial + 2.0 * slope * y[0] * y[0]
+    out[0, 1] = 2.0 * slope * y[0] * y[1] - p[2]
+    out[1, 0] = 2.0 * slope * y[0] * y[1] + p[2]
+    out[1, 1] = radial + 2.0 * slope * y[1] * y[1]
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bautin_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _bautin(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bautin_jacobian(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _bautin_jacobian(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+
+
+BAUTIN = System(name="bautin", state_names=("x", "y"), rhs=bautin_rhs, jacobian=bautin_jacobian)

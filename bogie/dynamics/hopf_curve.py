@@ -1,0 +1,229 @@
+"""The Hopf curve of an equilibrium in two parameters, continued by pseudo-arclength: the points
+of the plane of a first parameter (the one :func:`bogie.dynamics.equilibria.locate_hopf`
+varies: the speed) and a second where the critical complex pair of the Jacobian has zero real
+part. The curve may turn back in either parameter. With a type function along it (the first
+Lyapunov coefficient, or any test whose sign tells a subcritical Hopf point (> 0) from a
+supercritical one), the points where its sign changes, the generalised Hopf points GH, are
+located by bisection along the curve.
+
+The continuation works in the plane scaled by the two ranges given (each maps to [0, 1]); the
+critical pair is followed by continuity of its frequency. Generic: any :class:`System` with a
+Jacobian.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from bogie.dynamics.equilibria import HopfPoint, _spectrum, find_equilibrium
+from bogie.dynamics.system import System
+from bogie.errors import ConvergenceError, InputError
+
+Vector = NDArray[np.float64]
+# The type function of a Hopf point: the second parameter's value and the Hopf point (in the
+# first parameter) -> a number whose sign is the type (> 0 subcritical, < 0 supercritical).
+HopfKind = Callable[[float, HopfPoint], float]
+DIFFERENCE = 1e-6  # [scaled units] the step of the central differences of the growth rate
+NEWTON_TOL = 1e-11  # [scaled units] a corrector's last step
+MAX_NEWTON = 8
+MAX_BISECTIONS = 60
+
+
+@dataclass(frozen=True)
+class HopfCurvePoint:
+    """A point of the Hopf curve: the second parameter's value, the Hopf point there (its
+    ``value`` the first parameter's), and the type function (None where none was asked)."""
+
+    second: float
+    hopf: HopfPoint
+    kind: float | None = None
+
+
+@dataclass(frozen=True)
+class GeneralisedHopf:
+    """Where the type of the Hopf point changes along the curve (a codimension-2 point GH),
+    located to ``precision`` in the second parameter (the width of the last bracket) and
+    ``first_precision`` in the first."""
+
+    second: float
+    hopf: HopfPoint
+    precision: float
+    first_precision: float
+
+
+@dataclass(frozen=True)
+class HopfCurveEnd:
+    """Why the curve ended: it left the plane of the ranges, or the budget, or no step
+    converged."""
+
+    reason: str
+    points: int
+
+
+def follow_hopf_curve(
+    system: System,
+    base_vector: ArrayLike,
+    first_index: int,
+    second_index: int,
+    start: HopfPoint,
+    first_range: tuple[float, float],
+    second_range: tuple[float, float],
+    *,
+    toward: float,
+    step: float = 0.02,
+    max_step: float = 0.1,
+    max_points: int = 400,
+    kind: HopfKind | None = None,
+    precision: float = 1e-7,
+) -> Iterator[HopfCurvePoint | GeneralisedHopf | HopfCurveEnd]:
+    """The Hopf curve through ``start`` (a Hopf point in the first parameter at the second's
+    value in ``base_vector``), followed first toward the second parameter's value ``toward``,
+    in steps of ``step`` (adapted up to ``max_step``) in the plane scaled by the ranges, until
+    it leaves them (its last point then on the edge it crosses), after ``max_points`` points,
+    or where no step converges; each point yielded as found, each generalised Hopf point
+    (``kind`` given) before the point after it, a :class:`HopfCurveEnd` last. ``precision``:
+    how closely GH is located, in the scaled plane."""
+    lows = np.array([first_range[0], second_range[0]], dtype=np.float64)
+    spans = np.array([first_range[1] - first_range[0], second_range[1] - second_range[0]])
+    if not (np.all(np.isfinite(spans)) and np.all(spans > 0)):
+        raise InputError(f"need finite ranges low < high; got {first_range}, {second_range}")
+    if not 0 < step <= max_step:
+        raise InputError(f"need 0 < step <= max_step; got step={step}, max_step={max_step}")
+    base = np.array(base_vector, dtype=np.float64)
+    state = np.array(start.state, dtype=np.float64)
+    omega = start.frequency
+
+    def vector(z: Vector) -> Vector:
+        first, second = lows + z * spans
+        p = base.copy()
+        p[first_index], p[second_index] = first, second
+        return p
+
+    def pair(z: Vector) -> complex:
+        """The critical pair at z (the member with Im > 0 nearest the last frequency)."""
+        nonlocal state
+        p = vector(z)
+        state = find_equilibrium(system, p, state)
+        eigenvalues = _spectrum(system, state, p)
+        upper = eigenvalues[eigenvalues.imag > 0]
+        if upper.size == 0:
+            raise ConvergenceError("the critical pair became real: no Hopf point there")
+        return complex(upper[np.argmin(np.abs(upper.imag - omega))])
+
+    def gradient(z: Vector) -> Vector:
+        found = np.empty(2)
+        for k in range(2):
+            dz = np.zeros(2)
+            dz[k] = DIFFERENCE
+            found[k] = (pair(z + dz).real - pair(z - dz).real) / (2 * DIFFERENCE)
+        return found
+
+    def corrected(guess: Vector, direction: Vector, through: Vector) -> Vector:
+        """The point of the curve on the line through ``through`` normal to ``direction``
+        (Newton from ``guess``)."""
+        z = guess.copy()
+        for _ in range(MAX_NEWTON):
+            residual = np.array([pair(z).real, direction @ (z - through)])
+            matrix = np.vstack([gradient(z), direction])
+            change = np.linalg.solve(matrix, -residual)
+            z = z + change
+            if float(np.abs(change).max()) <= NEWTON_TOL:
+                pair(z)  # (the state and the pair at the corrected point)
+                return z
+        raise ConvergenceError("the corrector did not converge")
+
+    def point(z: Vector) -> HopfCurvePoint:
+        nonlocal omega
+        eigenvalue = pair(z)
+        omega = eigenvalue.imag
+        first, second = lows + z * spans
+        crossing = gradient(z)[0] / spans[0]  # d Re(lambda) / d first
+        hopf = HopfPoint(float(first), eigenvalue, abs(eigenvalue.imag), crossing, state.copy())
+        return HopfCurvePoint(float(second), hopf, None if kind is None else kind(second, hopf))
+
+    def tangent(z: Vector, previous: Vector | None) -> Vector:
+        normal = gradient(z)
+        along = np.array([-normal[1], normal[0]]) / float(np.linalg.norm(normal))
+        if previous is None:  # (first: toward the second parameter's value asked)
+            sign = 1.0 if (toward - (lows[1] + z[1] * spans[1])) >= 0 else -1.0
+            return along if along[1] * sign >= 0 else -along
+        return along if along @ previous >= 0 else -along
+
+    z = (np.array([start.value, base[second_index]]) - lows) / spans
+    current = point(z)
+    yield current
+    direction = tangent(z, None)
+    h, points = step, 1
+    while points < max_points:
+        try:
+            guess = z + h * direction
+            new = corrected(guess, direction, guess)
+        except (ConvergenceError, np.linalg.LinAlgError):
+            h /= 2
+            if h < step * 1e-3:
+                yield HopfCurveEnd("no step of the continuation converged", points)
+                return
+            continue
+        outside = _outside(new)
+        if outside is not None:  # (its last point on the edge: the curve there)
+            edge = np.zeros(2)
+            edge[outside[0]] = 1.0
+            across = z + (new - z) * (
+                (outside[1] - z[outside[0]]) / (new[outside[0]] - z[outside[0]])
+            )
+            new = corrected(across, edge, across)
+        following = point(new)
+        if kind is not None and current.kind is not None and following.kind is not None:
+            if (current.kind > 0) != (following.kind > 0):
+                yield _bisected(z, new, current.kind, point, corrected, spans, precision)
+        yield following
+        points += 1
+        if outside is not None:
+            parameter = "second" if outside[0] == 1 else "first"
+            yield HopfCurveEnd(f"left the range of the {parameter} parameter", points)
+            return
+        direction = tangent(new, direction)
+        z, current = new, following
+        h = min(h * 1.3, max_step)
+    yield HopfCurveEnd("the budget of points", points)
+
+
+def _outside(z: Vector) -> tuple[int, float] | None:
+    """The coordinate of z outside [0, 1] and the edge it crossed (None: inside)."""
+    for k in (1, 0):
+        if z[k] < 0.0:
+            return k, 0.0
+        if z[k] > 1.0:
+            return k, 1.0
+    return None
+
+
+def _bisected(
+    low: Vector,
+    high: Vector,
+    kind_low: float,
+    point: Callable[[Vector], HopfCurvePoint],
+    corrected: Callable[[Vector, Vector, Vector], Vector],
+    spans: Vector,
+    precision: float,
+) -> GeneralisedHopf:
+    """The generalised Hopf point between two points of the curve whose types differ: the
+    chord halved, its middle corrected onto the curve, the half whose ends differ kept."""
+    found = point(low)
+    for _ in range(MAX_BISECTIONS):
+        if float(np.abs(high - low).max()) <= precision:
+            break
+        middle = 0.5 * (low + high)
+        z = corrected(middle, high - low, middle)
+        found = point(z)
+        assert found.kind is not None
+        if (found.kind > 0) == (kind_low > 0):
+            low = z
+        else:
+            high = z
+    width = np.abs(high - low) * spans
+    return GeneralisedHopf(found.second, found.hopf, float(width[1]), float(width[0]))

@@ -1,0 +1,68 @@
+"""The Hopf curve in two parameters by pseudo-arclength, against the Bautin normal form
+(tests/bogie/systems.py): its Hopf curve b1 = 0 exactly, the generalised Hopf point where its
+first Lyapunov coefficient 2 b2 / w changes sign, at b2 = 0; and a Hopf curve that turns back
+in both parameters (a circle), followed round."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from bogie.dynamics.equilibria import first_lyapunov_coefficient, locate_hopf
+from bogie.dynamics.hopf_curve import (
+    GeneralisedHopf,
+    HopfCurveEnd,
+    HopfCurvePoint,
+    follow_hopf_curve,
+)
+from tests.bogie.systems import BAUTIN
+
+OMEGA = 2.0
+
+
+def start(b2: float, circle: float = 0.0) -> tuple[np.ndarray, object]:
+    p = np.array([0.0, b2, OMEGA, circle])
+    low = -1.5 if circle else -1.0
+    return p, locate_hopf(BAUTIN, p, 0, low, 0.0 if circle else 1.0, np.zeros(2))
+
+
+def test_the_hopf_curve_of_the_bautin_form_and_its_generalised_hopf_point() -> None:
+    p, hopf = start(-0.8)
+    assert hopf.value == pytest.approx(0.0, abs=1e-9)
+    l1 = lambda b2, point: first_lyapunov_coefficient(  # noqa: E731
+        BAUTIN, [point.value, b2, OMEGA, 0.0], point.state
+    )
+    found = list(
+        follow_hopf_curve(BAUTIN, p, 0, 1, hopf, (-1.0, 1.0), (-1.0, 1.0), toward=1.0, kind=l1)
+    )
+    points = [f for f in found if isinstance(f, HopfCurvePoint)]
+    assert max(abs(f.hopf.value) for f in points) < 1e-9  # (b1 = 0 all along)
+    assert all(f.hopf.frequency == pytest.approx(OMEGA, rel=1e-9) for f in points)
+    assert points[-1].second == pytest.approx(1.0, abs=1e-12)  # (ended on the range's edge)
+    for f in points:
+        assert f.kind == pytest.approx(2 * f.second / OMEGA, abs=1e-4)
+    (gh,) = [f for f in found if isinstance(f, GeneralisedHopf)]
+    assert gh.second == pytest.approx(0.0, abs=1e-6) and gh.precision < 1e-6
+    assert gh.hopf.value == pytest.approx(0.0, abs=1e-9)
+    assert isinstance(found[-1], HopfCurveEnd) and "second" in found[-1].reason
+
+
+def test_a_hopf_curve_that_turns_back_is_followed_round() -> None:
+    """The circle b1^2 + b2^2 = 1 (c = 1): from b2 = -0.5 toward larger b2 it passes b2 = 1
+    (a turn in the second parameter) and comes back on the upper half."""
+    p, hopf = start(-0.5, circle=1.0)
+    assert hopf.value == pytest.approx(-math.sqrt(0.75), abs=1e-8)
+    found = list(
+        follow_hopf_curve(
+            BAUTIN, p, 0, 1, hopf, (-1.5, 1.5), (-1.5, 1.5), toward=1.0, max_points=60
+        )
+    )
+    points = [f for f in found if isinstance(f, HopfCurvePoint)]
+    radii = [math.hypot(f.hopf.value, f.second) for f in points]
+    assert max(abs(r - 1.0) for r in radii) < 1e-9
+    seconds = [f.second for f in points]
+    assert max(seconds) == pytest.approx(1.0, abs=1e-3)  # (round the turn at b2 = 1)
+    assert points[-1].hopf.value > 0.5  # (and on along the upper half)
+    assert isinstance(found[-1], HopfCurveEnd)
