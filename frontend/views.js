@@ -639,23 +639,40 @@ export function cyclesFigure(records, count = 8) {
 // The figure of a study of the "any study" form, from its records so far (null: none has one
 // on the page): lyapunov (view 9 of docs/figures.md), calibration (its evaluations).
 // View 13, the critical-speed map: V_A, V_C and V_D against the map's parameter, from its
-// points in the order of their values (a speed the model lacks at a value: a gap).
+// points in the order of their values (a speed the model lacks at a value: a gap); the Hopf
+// curve continued as a line, its generalised Hopf points GH marked.
 const MAP_CURVES = { hopf_speed: "V_A", fold_speed: "V_C", branch_point_speed: "V_D" };
 export function mapFigure(records) {
   const points = records.filter((r) => r.type === "map_point")
     .sort((a, b) => a.value - b.value);
-  const data = Object.entries(MAP_CURVES).filter(([key]) => points.some((p) => key in p))
+  const curve = records.filter((r) => r.type === "hopf_curve");
+  const gh = records.filter((r) => r.type === "generalised_hopf");
+  const data = [];
+  if (curve.length) {
+    data.push({ type: "scatter", mode: "lines", name: "V_A (continued)",
+      x: curve.map((p) => p.value), y: curve.map((p) => p.hopf_speed),
+      hovertemplate: "V_A = %{y:.4f} m/s<br>%{x:.6g}<extra></extra>" });
+  }
+  if (gh.length) {
+    data.push({ type: "scatter", mode: "markers+text", name: "generalised Hopf",
+      x: gh.map((p) => p.value), y: gh.map((p) => p.hopf_speed), text: gh.map(() => "GH"),
+      textposition: "top center", marker: { size: 9, symbol: "diamond" } });
+  }
+  data.push(...Object.entries(MAP_CURVES).filter(([key]) => points.some((p) => key in p))
     .map(([key, name]) => ({ type: "scatter", mode: "lines+markers", name,
       x: points.map((p) => p.value), y: points.map((p) => p[key] ?? null),
-      hovertemplate: `${name} = %{y:.4f} m/s<br>%{x:.6g}<extra></extra>` }));
-  const { parameter, unit } = points.length ? points[0] : { parameter: "parameter", unit: "" };
+      hovertemplate: `${name} = %{y:.4f} m/s<br>%{x:.6g}<extra></extra>` })));
+  const named = points[0] || curve[0];
+  const { parameter, unit } = named || { parameter: "parameter", unit: "" };
   return { data, layout: { ...base, title: { text: `Critical speeds against ${parameter}` },
     xaxis: { title: { text: `${parameter} [${unit}]` }, ...AXIS_NUMBERS },
     yaxis: { title: { text: "speed V [m/s]" }, ...AXIS_NUMBERS }, height: 380 } };
 }
 
 export function studyFigure(kind, records) {
-  if (kind === "map" && records.some((r) => r.type === "map_point")) return mapFigure(records);
+  if (kind === "map" && records.some((r) => ["map_point", "hopf_curve"].includes(r.type))) {
+    return mapFigure(records);
+  }
   if (kind === "lyapunov" && records.length && records[0].lyapunov) {
     const { lyapunov, lyapunov_check: check, classification } = records[0];
     return lyapunovFigure(lyapunov, check, classification ? classification.label : null);

@@ -7,7 +7,7 @@ supercritical one), the points where its sign changes, the generalised Hopf poin
 located by bisection along the curve.
 
 The continuation works in the plane scaled by the two ranges given (each maps to [0, 1]); the
-critical pair is followed by continuity of its frequency. Generic: any :class:`System` with a
+critical pair is followed by continuity (the eigenvalue nearest the last point's). Generic: any :class:`System` with a
 Jacobian.
 """
 
@@ -95,7 +95,7 @@ def follow_hopf_curve(
         raise InputError(f"need 0 < step <= max_step; got step={step}, max_step={max_step}")
     base = np.array(base_vector, dtype=np.float64)
     state = np.array(start.state, dtype=np.float64)
-    omega = start.frequency
+    critical = start.eigenvalue  # (the pair followed: nearest the last point's in the plane)
 
     def vector(z: Vector) -> Vector:
         first, second = lows + z * spans
@@ -104,7 +104,8 @@ def follow_hopf_curve(
         return p
 
     def pair(z: Vector) -> complex:
-        """The critical pair at z (the member with Im > 0 nearest the last frequency)."""
+        """The critical pair at z: the member with Im > 0 nearest the last point's (in the
+        complex plane: two pairs may share a frequency, never a place)."""
         nonlocal state
         p = vector(z)
         state = find_equilibrium(system, p, state)
@@ -112,7 +113,7 @@ def follow_hopf_curve(
         upper = eigenvalues[eigenvalues.imag > 0]
         if upper.size == 0:
             raise ConvergenceError("the critical pair became real: no Hopf point there")
-        return complex(upper[np.argmin(np.abs(upper.imag - omega))])
+        return complex(upper[np.argmin(np.abs(upper - critical))])
 
     def gradient(z: Vector) -> Vector:
         found = np.empty(2)
@@ -137,9 +138,9 @@ def follow_hopf_curve(
         raise ConvergenceError("the corrector did not converge")
 
     def point(z: Vector) -> HopfCurvePoint:
-        nonlocal omega
+        nonlocal critical
         eigenvalue = pair(z)
-        omega = eigenvalue.imag
+        critical = eigenvalue
         first, second = lows + z * spans
         crossing = gradient(z)[0] / spans[0]  # d Re(lambda) / d first
         hopf = HopfPoint(float(first), eigenvalue, abs(eigenvalue.imag), crossing, state.copy())

@@ -17,7 +17,8 @@ from bogie.dynamics.executors import ProcessExecutor, SerialExecutor
 from bogie.model import presets
 from bogie.studies import registry
 from bogie.studies.calibrate import model_quantities
-from bogie.studies.map import MapOptions, critical_speed_map, map_changes
+from bogie.studies.map import MapOptions, critical_speed_map, hopf_curve, map_changes
+from bogie.studies.stationary import StationaryOptions, hopf_point
 
 K0 = {"parameter": "k0", "start": 0.73e7, "stop": 14.6e7, "count": 3}
 
@@ -132,3 +133,28 @@ def test_the_command_line_maps_the_hopf_point_alone_and_its_speed_ignores_the_fr
     assert max(speeds) - min(speeds) < 1e-9 * speeds[0]
     assert all(set(p) >= {"hopf_type", "hopf_frequency"} for p in document["points"])
     assert "fold_speed" not in document["points"][0]
+
+
+def test_the_continued_hopf_curve_is_the_hopf_point_at_each_of_its_values() -> None:
+    """The reference bogie's Hopf curve in kpy, 2e6 to 2e7 N/m: continued across 1.2142e7 N/m,
+    where a stable pair takes the critical pair's frequency (followed by place, not by
+    frequency), to the range's edge; at each of its points the Hopf point located in the
+    speed alone is there."""
+    found = options(params={"preset": "reference"}, parameter="kpy", start=2e6, stop=2e7)
+    params = found.params.build()
+    records = list(hopf_curve(params, found))
+    curve = [r for r in records if r["type"] == "hopf_curve"]
+    assert records[-1] == {
+        "type": "hopf_curve_end",
+        "parameter": "kpy",
+        "reason": "left the range of the second parameter",
+        "points": len(curve),
+    }
+    assert curve[0]["value"] == 2e6 and curve[-1]["value"] == pytest.approx(2e7, rel=1e-12)
+    speeds = [r["hopf_speed"] for r in curve]
+    assert speeds == sorted(speeds, reverse=True)  # (a stiffer primary lateral spring here)
+    for record in curve[:: max(1, len(curve) // 4)]:
+        alone = hopf_point(params.replace(kpy=record["value"]), StationaryOptions())
+        assert alone.value == pytest.approx(record["hopf_speed"], abs=1e-6)
+        assert alone.frequency_hz == pytest.approx(record["hopf_frequency"], rel=1e-7)
+    assert {r["hopf_type"] for r in curve} == {"supercritical"}

@@ -21,7 +21,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
-from bogie.errors import ParameterError
+from bogie.errors import ConvergenceError, ParameterError
 from bogie.model.params import PARAMETER_NAMES, BogieParams
 from bogie.studies.options import Flags, Speed, StudyOptions, above_v_min, parse_names
 
@@ -196,3 +196,85 @@ def unit_of(parameter: str) -> str:
     extra = BogieParams.model_fields[parameter].json_schema_extra
     assert isinstance(extra, dict)
     return str(extra["unit"])
+
+
+# The records of the Hopf curve continued in (parameter, speed), beside the grid's points.
+CURVE_RECORDS = ("hopf_curve", "generalised_hopf", "hopf_curve_end")
+CURVE_STEP = 0.02  # of the plane of the ranges: some 50 points across the parameter's range
+CURVE_POINTS = 400  # at most
+
+
+def hopf_curve(params: BogieParams, options: MapOptions) -> Iterator[dict[str, Any]]:
+    """The Hopf curve continued in the plane of the parameter and the speed (pseudo-arclength:
+    :func:`bogie.dynamics.hopf_curve.follow_hopf_curve`) from the Hopf point at ``start``
+    toward ``stop``, with the type of each point (the test of
+    :func:`bogie.studies.stationary.hopf_type`: the first Lyapunov coefficient where it is
+    defined, else the small cycle's side) and the generalised Hopf points GH located between
+    them; records ``hopf_curve`` (one per point), ``generalised_hopf`` and, last,
+    ``hopf_curve_end`` (why it ended)."""
+    from bogie.dynamics.hopf_curve import GeneralisedHopf, HopfCurvePoint, follow_hopf_curve
+    from bogie.model.system import BOGIE
+    from bogie.studies.stationary import StationaryOptions, hopf_point, hopf_type
+
+    name, unit = options.parameter, unit_of(options.parameter)
+    first = params.replace(**{name: options.start})
+    try:
+        hopf = hopf_point(first, StationaryOptions(v_min=options.v_min, v_max=options.v_max))
+    except ConvergenceError as exc:
+        yield {"type": "hopf_curve_end", "parameter": name, "reason": str(exc), "points": 0}
+        return
+
+    def test(value: float, point: Any) -> float:
+        """> 0 subcritical, < 0 supercritical (HopfType's rule)."""
+        found = hopf_type(params.replace(**{name: value}), point)
+        return found.l1 if found.l1 is not None else -found.cycle_slope
+
+    low, high = sorted((options.start, options.stop))
+    index = 1 + PARAMETER_NAMES.index(name)  # (the parameter vector: the speed, then these)
+    for item in follow_hopf_curve(
+        BOGIE,
+        first.to_vector(1.0),
+        0,
+        index,
+        hopf,
+        (options.v_min, options.v_max),
+        (low, high),
+        toward=options.stop,
+        step=CURVE_STEP,
+        max_points=CURVE_POINTS,
+        kind=test,
+    ):
+        if isinstance(item, HopfCurvePoint):
+            assert item.kind is not None
+            yield {
+                "type": "hopf_curve",
+                "parameter": name,
+                "unit": unit,
+                "value": item.second,
+                "hopf_speed": item.hopf.value,
+                "hopf_frequency": item.hopf.frequency_hz,
+                "hopf_type": "subcritical" if item.kind > 0 else "supercritical",
+                "type_test": item.kind,
+            }
+        elif isinstance(item, GeneralisedHopf):
+            yield {
+                "type": "generalised_hopf",
+                "parameter": name,
+                "unit": unit,
+                "value": item.second,
+                "hopf_speed": item.hopf.value,
+                "precision": item.precision,
+                "speed_precision": item.first_precision,
+            }
+        else:
+            yield {
+                "type": "hopf_curve_end",
+                "parameter": name,
+                "reason": item.reason,
+                "points": item.points,
+            }
+
+
+def curve_task(params: BogieParams, options: MapOptions) -> Iterator[dict[str, Any]]:
+    """The Hopf curve as an executor's task."""
+    yield from hopf_curve(params, options)

@@ -4,7 +4,7 @@ and what changes between neighbours). Speeds in m/s, periods in s, amplitudes in
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field
 
@@ -34,6 +34,49 @@ class MapPointRecord(Entry):
     )
 
 
+class HopfCurveRecord(Entry):
+    """A point of the Hopf curve continued in the plane of the parameter and the speed."""
+
+    type: Literal["hopf_curve"]
+    parameter: str
+    unit: str
+    value: float = Field(description="the parameter's value, in its unit")
+    hopf_speed: float = Field(description="V_A there")
+    hopf_frequency: float = Field(description="of the Hopf pair [Hz]")
+    hopf_type: Literal["supercritical", "subcritical"]
+    type_test: float = Field(
+        description="the test whose sign is the type (> 0 subcritical): the first Lyapunov "
+        "coefficient where it is defined, else minus the small cycle's (V - V_A) / A [m/s/m]"
+    )
+
+
+class GeneralisedHopfRecord(Entry):
+    """Where the Hopf point's type changes along the curve (codimension 2: GH)."""
+
+    type: Literal["generalised_hopf"]
+    parameter: str
+    unit: str
+    value: float = Field(description="the parameter's value there")
+    hopf_speed: float = Field(description="V_A there")
+    precision: float = Field(description="the width of its last bracket in the parameter")
+    speed_precision: float = Field(description="and in the speed [m/s]")
+
+
+class HopfCurveEndRecord(Entry):
+    """Why the Hopf curve ended (it left the ranges, the budget, a step that failed)."""
+
+    type: Literal["hopf_curve_end"]
+    parameter: str
+    reason: str
+    points: int
+
+
+MapRecord = Annotated[
+    MapPointRecord | HopfCurveRecord | GeneralisedHopfRecord | HopfCurveEndRecord,
+    Field(discriminator="type"),
+]
+
+
 class MapChange(Entry):
     """What changes between two neighbouring values of the parameter."""
 
@@ -55,3 +98,6 @@ class MapDocument(Entry):
     unit: str = Field(description="the parameter's unit")
     points: list[MapPointRecord] = Field(description="in the order of the values")
     changes: list[MapChange]
+    hopf_curve: list[HopfCurveRecord] = Field(description="in the order continued")
+    generalised_hopf: list[GeneralisedHopfRecord]
+    hopf_curve_end: HopfCurveEndRecord | None = Field(description="null: not continued")

@@ -2,13 +2,24 @@
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterator, Sequence
 from typing import Any
 
 from bogie.dynamics.executors import Executor, Task
 from bogie.studies.cost import HOPF_CPU
-from bogie.studies.map import CURVES, MapOptions, map_changes, point_task, unit_of
-from bogie.studies.map.format import MapDocument, MapPointRecord
+from bogie.studies.map import (
+    CURVE_POINTS,
+    CURVE_RECORDS,
+    CURVE_STEP,
+    CURVES,
+    MapOptions,
+    curve_task,
+    map_changes,
+    point_task,
+    unit_of,
+)
+from bogie.studies.map.format import MapDocument, MapRecord
 from bogie.studies.registry import Cost, Record, Study, register
 
 SPEEDS = {"hopf": "V_A", "fold": "V_C", "branch_point": "V_D"}
@@ -19,10 +30,17 @@ SPECIAL_POINTS_CPU = 7.8
 
 
 def run(options: MapOptions, executor: Executor, done: Sequence[Record]) -> Iterator[Record]:
-    """The points not stored yet, computed in parallel on the executor, each yielded in the
-    order of the values (so that the records are the same on any number of workers)."""
+    """With the Hopf point followed, first the Hopf curve continued (one task; a resumed map
+    recomputes it and skips its stored records); then the grid's points not stored yet,
+    computed in parallel on the executor, each yielded in the order of the values (so that
+    the records are the same on any number of workers)."""
     params = options.params.build()
-    stored = {r["value"] for r in done}
+    if "hopf" in options.curves:
+        stored_curve = sum(1 for r in done if r["type"] in CURVE_RECORDS)
+        if not any(r["type"] == "hopf_curve_end" for r in done):
+            curve = executor.stream([Task(curve_task, (params, options))])
+            yield from itertools.islice((record for _, record in curve), stored_curve, None)
+    stored = {r["value"] for r in done if r["type"] == "map_point"}
     todo = [v for v in options.values() if v not in stored]
     curves = tuple(options.curves)
     tasks = [
@@ -39,7 +57,7 @@ def run(options: MapOptions, executor: Executor, done: Sequence[Record]) -> Iter
 
 
 def document(options: MapOptions, records: Sequence[Record]) -> Record:
-    points = sorted((dict(r) for r in records), key=lambda r: r["value"])
+    points = sorted((dict(r) for r in records if r["type"] == "map_point"), key=_value)
     return {
         "format": "bogie.map",
         "version": 1,
@@ -49,13 +67,20 @@ def document(options: MapOptions, records: Sequence[Record]) -> Record:
         "unit": unit_of(options.parameter),
         "points": points,
         "changes": map_changes(points),
+        "hopf_curve": [dict(r) for r in records if r["type"] == "hopf_curve"],
+        "generalised_hopf": [dict(r) for r in records if r["type"] == "generalised_hopf"],
+        "hopf_curve_end": next((dict(r) for r in records if r["type"] == "hopf_curve_end"), None),
     }
+
+
+def _value(record: Record) -> float:
+    return float(record["value"])
 
 
 def csv(options: MapOptions, records: Sequence[Record]) -> str:
     names = [q for curve in options.curves for q in CURVES[curve]]
     lines = [",".join([options.parameter, *names])]
-    for r in sorted(records, key=lambda r: r["value"]):
+    for r in sorted((r for r in records if r["type"] == "map_point"), key=_value):
         cells = [_cell(r[q]) for q in names]
         lines.append(",".join([f"{r['value']:.10g}", *cells]))
     return "\r\n".join(lines) + "\r\n"
@@ -67,12 +92,25 @@ def _cell(value: Any) -> str:
 
 def cost(options: MapOptions, workers: int = 1) -> Cost:
     per_point = SPECIAL_POINTS_CPU if set(options.curves) - {"hopf"} else HOPF_CPU
+    # The Hopf curve: its type tested at each point (HOPF_CPU each: one small cycle).
+    curve = HOPF_CPU * min(CURVE_POINTS, 2 / CURVE_STEP) if "hopf" in options.curves else 0.0
     return Cost(
-        progress=options.count, cpu_seconds=options.count * per_point, seconds_field="count"
+        progress=options.count,
+        cpu_seconds=options.count * per_point + curve,
+        seconds_field="count",
     )
 
 
 def note(record: Record) -> str | None:
+    if record["type"] == "generalised_hopf":
+        return (
+            f"GH (generalised Hopf) at {record['parameter']} = {record['value']:.8g} "
+            f"(+-{record['precision']:.1e}), V_A = {record['hopf_speed']:.6f} m/s"
+        )
+    if record["type"] == "hopf_curve_end":
+        return f"the Hopf curve: {record['points']} points, {record['reason']}"
+    if record["type"] != "map_point":
+        return None
     speeds = [
         f"{SPEEDS[curve]} {record[CURVES[curve][0]]:.4f}"
         for curve in CURVES
@@ -85,6 +123,13 @@ def note(record: Record) -> str | None:
 
 def summary(document: Record) -> str:
     lines = [f"{len(document['points'])} values of {document['parameter']} [{document['unit']}]"]
+    end = document["hopf_curve_end"]
+    if end is not None:
+        lines.append(f"the Hopf curve: {end['points']} points ({end['reason']})")
+        lines += [
+            f"  GH at {gh['value']:.8g} (V_A {gh['hopf_speed']:.6f} m/s)"
+            for gh in document["generalised_hopf"]
+        ]
     for change in document["changes"]:
         low, high = change["between"]
         what = {
@@ -108,8 +153,29 @@ def figure(document: Record) -> Any:
 
     from bogie.studies.figure_style import AXIS_NUMBERS
 
-    points = document["points"]
+    points, curve_points = document["points"], document["hopf_curve"]
     made = go.Figure()
+    if curve_points:
+        made.add_trace(
+            go.Scatter(
+                x=[p["value"] for p in curve_points],
+                y=[p["hopf_speed"] for p in curve_points],
+                mode="lines",
+                name="V_A (continued)",
+            )
+        )
+        gh = document["generalised_hopf"]
+        if gh:
+            made.add_trace(
+                go.Scatter(
+                    x=[p["value"] for p in gh],
+                    y=[p["hopf_speed"] for p in gh],
+                    mode="markers+text",
+                    text=["GH"] * len(gh),
+                    textposition="top center",
+                    name="generalised Hopf",
+                )
+            )
     for curve, speed in SPEEDS.items():
         key = CURVES[curve][0]
         if any(key in p for p in points):
@@ -145,7 +211,8 @@ STUDY = register(
         failed=failed,
         figure=figure,
         unit="values",
-        record_model=MapPointRecord,
+        counts=lambda record: record["type"] == "map_point",  # (the grid's values)
+        record_model=MapRecord,
         document_model=MapDocument,
     )
 )

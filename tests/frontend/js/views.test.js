@@ -55,4 +55,11 @@ test("a critical-speed map draws each speed it has against the parameter, in ord
   assert.deepEqual(figure.data[1].y, [null, 74.8, 75]);
   assert.equal(figure.layout.title.text, "Critical speeds against k0");
   assert.equal(figure.layout.xaxis.title.text, "k0 [N/m]");
+  const curve = [1, 1.5].map((value) => ({ type: "hopf_curve", parameter: "k0", unit: "N/m",
+    value, hopf_speed: 90 }));
+  const gh = { type: "generalised_hopf", parameter: "k0", value: 1.2, hopf_speed: 90 };
+  const continued = mapFigure([...curve, gh, point(1, 74)]);
+  assert.deepEqual(continued.data.map((t) => t.name),
+    ["V_A (continued)", "generalised Hopf", "V_A", "V_C"]);
+  assert.deepEqual(continued.data[1].text, ["GH"]);
 });
