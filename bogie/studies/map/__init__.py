@@ -5,11 +5,12 @@ the branch born there (the nonlinear critical speed V_C: hunting exists above it
 symmetry-breaking point D where the stable symmetric cycles end (V_D), as the calibration
 measures them (:func:`bogie.studies.calibrate.model_quantities`).
 
-Between two neighbouring values the map brackets what changes (:func:`map_changes`): the type
-of the Hopf point (a generalised Hopf point GH lies between: there the fold of cycles is born
-from A), and a special point found at one value and not at the next. The points are computed
-one by one, each on its own; the curves are not continued in two parameters, so a special
-point is located at the grid's values and a codimension-2 point only bracketed between them.
+The Hopf curve is also continued in the plane of the parameter and the speed
+(:func:`hopf_curve`: pseudo-arclength, so that it may turn back), with its type at each point
+and the generalised Hopf points GH (there the fold of cycles is born from A) located along it.
+C and D are measured at the grid's values only: between two neighbouring values the map
+brackets what changes (:func:`map_changes`): the type of the Hopf point, and a special point
+found at one value and not at the next. Their curves are not continued in two parameters yet.
 """
 
 from __future__ import annotations
