@@ -25,6 +25,7 @@ UNIT_MODULES = frozenset(
         "app/test_jobs_validation.py",
         "app/test_lifecycle.py",
         "app/test_presets.py",
+        "app/test_request_walk.py",
         "app/test_resume.py",
         "app/test_retention.py",
         "app/test_security.py",

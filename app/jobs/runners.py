@@ -13,7 +13,6 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from typing import Any
 
-from app.jobs.specs import parse_spec
 from bogie.dynamics.executors import Executor
 from bogie.studies import registry
 
@@ -21,7 +20,9 @@ Record = dict[str, Any]
 
 
 def run_job(
-    spec: dict[str, Any], executor: Executor, done: Sequence[Record] = ()
+    kind: str, options: Any, executor: Executor, done: Sequence[Record] = ()
 ) -> Iterator[Record]:
-    """The records of the stored job spec ``spec`` that follow the stored ones ``done``."""
-    return registry.get(spec["kind"]).run(parse_spec(spec), executor, done)
+    """The records of a job of study ``kind`` with its validated request ``options`` (the
+    submitted one, or ``app.jobs.specs.parse_spec`` of the stored one) that follow the stored
+    ones ``done``."""
+    return registry.get(kind).run(options, executor, done)

@@ -153,6 +153,9 @@ class JobService:
         self.hub = hub or EventHub()
         self._queue: queue.Queue[str | None] = queue.Queue()
         self._stops: dict[str, threading.Event] = {}
+        # A job submitted here: its validated request and its cost, for its run to take (a
+        # request is read once per use: its submission, or a resume after a restart).
+        self._prepared: dict[str, tuple[Any, Cost]] = {}
         self._lock = threading.RLock()  # status changes and record appends
         self._threads: list[threading.Thread] = []
         self._closing = False
@@ -248,10 +251,11 @@ class JobService:
         :meth:`cost`, when the caller has it): one row, written at once, and no study code
         (a calibration's first evaluation is the job's first record, made on the pool as the
         job runs). ServiceBusy when the queue is full."""
-        total = (cost or self.cost(spec.kind, spec)).progress
+        cost = cost or self.cost(spec.kind, spec)
         with self._lock:  # the count and the new job together
             self._check_queue()
-            job = self.store.create(spec.kind, spec.model_dump(mode="json"), total=total)
+            job = self.store.create(spec.kind, spec.model_dump(mode="json"), total=cost.progress)
+            self._prepared[job.id] = (spec, cost)
         self._queue.put(job.id)
         return job
 
@@ -426,6 +430,7 @@ class JobService:
     def _run(self, job_id: str) -> None:
         stop = threading.Event()
         with self._lock:
+            prepared = self._prepared.pop(job_id, None)
             try:
                 job = self.store.get(job_id)
             except KeyError:
@@ -450,7 +455,7 @@ class JobService:
                 return
         deadline = self._deadline(job_id, stop)
         try:
-            self._produce(job, stop)
+            self._produce(job, stop, prepared)
         except Cancelled:
             pass
         except CpuBudgetSpent as exc:
@@ -491,7 +496,13 @@ class JobService:
 
     def cpu_budget(self, job: Job) -> float | None:
         """The CPU seconds one task of ``job`` may use (see :func:`cpu_budget`)."""
-        return cpu_budget(self.cost(job.kind, parse_spec(job.spec)).cpu_seconds, self.settings)
+        _, cost = self._prepared.get(job.id) or self._read(job)
+        return cpu_budget(cost.cpu_seconds, self.settings)
+
+    def _read(self, job: Job) -> tuple[Any, Cost]:
+        """The request of a stored job, validated, and its cost (a job not submitted here)."""
+        options = parse_spec(job.spec)
+        return options, self.cost(job.kind, options)
 
     def _deadline(self, job_id: str, stop: threading.Event) -> threading.Timer | None:
         """A timer that stops and fails the job once it has run ``job_deadline_s`` (its
@@ -550,11 +561,15 @@ class JobService:
             self._unstored[job_id] = job
             self.hub.publish(job_id, Published(job.records, end_event(job), end=True))
 
-    def _produce(self, job: Job, stop: threading.Event) -> None:
+    def _produce(
+        self, job: Job, stop: threading.Event, prepared: tuple[Any, Cost] | None = None
+    ) -> None:
         stored = [record for _, record in self.store.records_after(job.id)]
         produced = len(stored)  # progress: one unit a record
-        executor = _StoppableExecutor(self.executor, stop, self.cpu_budget(job))
-        records = run_job(job.spec, executor, stored)
+        options, cost = prepared or self._read(job)
+        budget = cpu_budget(cost.cpu_seconds, self.settings)
+        executor = _StoppableExecutor(self.executor, stop, budget)
+        records = run_job(job.kind, options, executor, stored)
         try:
             for record in records:
                 try:

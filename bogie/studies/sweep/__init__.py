@@ -16,6 +16,7 @@ import io
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field, fields
+from functools import cached_property
 from typing import Annotated, Any
 
 import numpy as np
@@ -143,7 +144,13 @@ class SweepOptions(Integration):
         return values
 
     def grid(self) -> list[float]:
-        return speed_grid(self.v_start, self.v_end, self.dv).tolist()
+        """The speeds of the sweep's path (a copy: built once per request, which its cost and
+        its run share)."""
+        return list(self.speeds)
+
+    @cached_property
+    def speeds(self) -> tuple[float, ...]:
+        return tuple(speed_grid(self.v_start, self.v_end, self.dv).tolist())
 
 
 def speed_grid(v_start: float, v_end: float, dv: float) -> NDArray[np.float64]:
