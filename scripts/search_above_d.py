@@ -105,6 +105,11 @@ def _candidate(index: int, params: BogieParams) -> Iterator[dict[str, Any]]:
     yield found
 
 
+def _met(target: Any, row: dict[str, Any]) -> bool:
+    wanted, found = AttractorClass.parse(target.value), row.get(target.key)
+    return found is not None and wanted.mismatch(AttractorClass.parse(found)) == 0
+
+
 def score_of(row: dict[str, Any]) -> float:
     return float(row.get("score", math.inf))
 
@@ -233,11 +238,18 @@ def report(
         f"Made by `{command_of(args)}`: from `{label}`, along the combinations the fit",
         f"`{name}` leaves unidentified, a (1+{args.offspring}) evolution strategy (see the",
         "script's docstring). Score: the sum of the mismatches of the paper's attractors (the",
-        "report's checks: paths up from 124 and down from 126 m/s from 12 mm) and the miss of",
-        "half the miss of where the down path turns symmetric [m/s]; 0 is the paper.",
+        "report's checks: paths up from 124 and down from 126 m/s from 12 mm) and half the",
+        "miss of where the down path turns symmetric [m/s]; 0 is the paper.",
         "",
         f"{len(rows)} candidates, {len(scored)} of them within the tolerances of V_A, V_C and "
-        f"V_D; {sum(r.get('cpu_s', 0.0) for r in rows) / 3600:.2f} CPU hours.",
+        f"V_D; {sum(r.get('cpu_s', 0.0) for r in rows) / 3600:.2f} CPU hours. Of those, the "
+        "paper's attractor was met by: "
+        + "; ".join(
+            f"{t.key} ({t.value}) {sum(_met(t, r) for r in scored)}"
+            for t in MOTION
+            if t.quantity == "attractor"
+        )
+        + ".",
         "",
         "| point | V_A | V_C | V_D | largest miss (of its tolerance) | "
         + " | ".join(columns)
