@@ -631,6 +631,12 @@ WINDOW_LOG = ROOT / "calibrations/logs/gao2012-asymmetric-window.jsonl"
 NARROWED = ROOT / "calibrations/gao2012-subcritical-d-weighted-window-narrowed.json"
 WINDOW = ["branch_point_speed", "asymmetric_window", "branch_point_curvature"]
 NARROW_REPORT = "validation/narrow-window-gao2012-subcritical-d-weighted.md"
+# The evolution strategy's reports (scripts/search_above_d.py), from gao2012 and from the
+# narrowed bogie.
+SEARCHES = (
+    "validation/search-above-d-gao2012.md",
+    "validation/search-above-d-gao2012-subcritical-d-weighted-window-narrowed.md",
+)
 
 
 def window_text(pushed: BogieParams, narrowed: BogieParams) -> str:
@@ -688,6 +694,15 @@ def window_text(pushed: BogieParams, narrowed: BogieParams) -> str:
             "name of the checks: a narrower window alone does not give the paper's motion, "
             "the chaos that coexists below D (symmetric or asymmetric) still catches the "
             "paper's 12 mm start at 124 m/s, and D stays supercritical.",
+            "",
+            "An evolution strategy along the same combinations, scored by the checks below "
+            "(`scripts/search_above_d.py`), counts how often each of the paper's attractors "
+            "appears among its candidates within the tolerances of V_A, V_C and V_D: from "
+            f"gao2012 ([{SEARCHES[0]}]({SEARCHES[0]})) and from the narrowed bogie "
+            f"([{SEARCHES[1]}]({SEARCHES[1]})). Near gao2012 the symmetric cycles the paper "
+            "has below D are there and its chaos above D is not; near the narrowed bogie "
+            "the chaos above D appears in some candidates, and the chaos coexisting below D "
+            "catches the 12 mm start in every one: no candidate of either has both.",
         ]
     )
 
