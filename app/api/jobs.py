@@ -41,7 +41,7 @@ from app.jobs.results import (
     written_by_record,
 )
 from app.jobs.service import JobService, end_event
-from app.jobs.specs import job_create, kinds, limit_errors, parse_spec
+from app.jobs.specs import job_create, kinds, limit_errors, options_of, parse_spec
 from app.jobs.store import Job, UnknownJob
 from bogie.errors import BogieError
 
@@ -136,11 +136,12 @@ def submission_router(resolve_presets: Callable[[Any], Any] | None = None) -> AP
 
     def submit(request: Request, jobs: Jobs, settings: CurrentSettings, spec: Any) -> JobPublic:
         count_submission(request)
-        cost = jobs.cost(spec.kind, spec)
-        errors = limit_errors(spec, cost, settings)
+        options = options_of(spec)  # (what the job's run takes: its cost and path with it)
+        cost = jobs.cost(spec.kind, options)
+        errors = limit_errors(options, cost, settings)
         if errors:
             raise RequestValidationError(errors)
-        return JobPublic.of(jobs.submit(spec, cost))
+        return JobPublic.of(jobs.submit(spec.kind, options, cost))
 
     # The body's type is made here, not in this module's namespace (where the string
     # annotations are looked up).

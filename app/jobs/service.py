@@ -246,16 +246,18 @@ class JobService:
         (its limits and its tasks' CPU budget are read from it)."""
         return registry.get(kind).cost(options, self.executor.workers)
 
-    def submit(self, spec: Any, cost: Cost | None = None) -> Job:
-        """Store and queue the job (a request model of ``app.jobs.specs``; ``cost``: its
-        :meth:`cost`, when the caller has it): one row, written at once, and no study code
-        (a calibration's first evaluation is the job's first record, made on the pool as the
-        job runs). ServiceBusy when the queue is full."""
-        cost = cost or self.cost(spec.kind, spec)
+    def submit(self, kind: str, options: Any, cost: Cost | None = None) -> Job:
+        """Store and queue a job of study ``kind`` with its validated ``options`` (the study's
+        options model: ``app.jobs.specs.options_of`` of a request; ``cost``: its :meth:`cost`,
+        when the caller has it): one row, written at once, and no study code (a calibration's
+        first evaluation is the job's first record, made on the pool as the job runs).
+        ServiceBusy when the queue is full."""
+        cost = cost or self.cost(kind, options)
+        spec = {"kind": kind, **options.model_dump(mode="json")}
         with self._lock:  # the count and the new job together
             self._check_queue()
-            job = self.store.create(spec.kind, spec.model_dump(mode="json"), total=cost.progress)
-            self._prepared[job.id] = (spec, cost)
+            job = self.store.create(kind, spec, total=cost.progress)
+            self._prepared[job.id] = (options, cost)
         self._queue.put(job.id)
         return job
 

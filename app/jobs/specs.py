@@ -59,6 +59,15 @@ def study_of(spec: BaseModel) -> Study:
     return registry.get(spec.kind)  # type: ignore[attr-defined]
 
 
+def options_of(spec: BaseModel) -> Any:
+    """The study's options of a validated request: its fields as validated (no second
+    validation), in the study's own model, which the worker processes can unpickle (the
+    request models are made at run time)."""
+    options = study_of(spec).options
+    values = {name: getattr(spec, name) for name in options.model_fields}
+    return options.model_construct(_fields_set=set(spec.model_fields_set) & set(values), **values)
+
+
 def parse_spec(data: dict[str, Any]) -> Any:
     """A stored spec (``model_dump(mode="json")``) back as the study's options."""
     return registry.get(data["kind"]).parse({k: v for k, v in data.items() if k != "kind"})
