@@ -2,7 +2,8 @@
 document with the ``job`` entry the service adds) and its events (``/jobs/{id}/events``: one
 ``record`` event per record of its study, then one ``end`` event), from the models each study
 declares (``Study.record_model``, ``Study.document_model``), so that the schema and what the
-core writes cannot part: the fuzz test checks every answer against it."""
+core writes cannot part: tests/test_studies.py validates every study's served result and
+records against it."""
 
 from __future__ import annotations
 
