@@ -67,9 +67,8 @@ export function buildForm(container, study) {
 // The layout hints of an option (its schema's x-form, bogie.studies.options.form), or null.
 const hintsOf = (option) => option.schema["x-form"] || null;
 
-// One input of an option, named and marked as the option (so that fillValues and readForm find
-// it), with the value a form starts from; ``choices``: the words of a choice's
-// values, in their order.
+// One input of an option, named and marked as the option (fillValues and readForm find it by
+// that), starting from ``value``; ``choices``: the words of a choice's values, in their order.
 function inputOf(option, value, choices = null) {
   const kind = kindOf(option);
   const schema = core(option.schema);
