@@ -7,8 +7,8 @@ supercritical one), the points where its sign changes, the generalised Hopf poin
 located by bisection along the curve.
 
 The continuation works in the plane scaled by the two ranges given (each maps to [0, 1]); the
-critical pair is followed by continuity (the eigenvalue nearest the last point's). Generic: any :class:`System` with a
-Jacobian.
+critical pair is followed by continuity (the eigenvalue nearest the last point's). Generic:
+any :class:`System` with a Jacobian.
 """
 
 from __future__ import annotations
