@@ -158,7 +158,7 @@ def test_a_core_input_error_is_a_422_of_fields(
     in the same body as the others: the request, as one bad field."""
     from app.jobs.service import JobService
 
-    def refuse(self: JobService, spec: Any, cost: Any = None) -> Any:
+    def refuse(self: JobService, kind: str, options: Any, cost: Any = None) -> Any:
         raise ParameterError("kpy: a spring of this stiffness cannot hold the bogie")
 
     monkeypatch.setattr(JobService, "submit", refuse)
