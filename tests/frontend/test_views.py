@@ -836,16 +836,20 @@ def test_a_critical_speed_map_is_drawn_and_a_click_continues_at_its_value(
     page: Any, server: LiveServer, tmp_path: Path
 ) -> None:
     """View 13: a map of gao2012's Hopf point against the flange stiffness (which it does not
-    depend on), the page's curve the document's; a click on its last point starts the
+    depend on), the page's curves the document's (the continued one and the grid's); a click
+    on its last point starts the
     continuation of that bogie, the parameter at the point's value among its overrides."""
     page.select_option("#study-name", "map")
     page.select_option("#study-options [data-option=parameter]", "k0")
     job = run_study(page, "map", start="1e7", stop="2e7", count="3", curves="hopf")
     document = httpx2.get(f"{server.url}/api/v1/jobs/{job}/result", timeout=30).json()
     figure = page.evaluate("document.getElementById('study-plot').data")
-    assert [t["name"] for t in figure] == ["V_A"]
-    assert figure[0]["x"] == [p["value"] for p in document["points"]] == [1e7, 1.5e7, 2e7]
-    assert figure[0]["y"] == [p["hopf_speed"] for p in document["points"]]
+    assert [t["name"] for t in figure] == ["V_A (continued)", "V_A"]  # (no GH: one type)
+    continued, grid = figure
+    assert continued["x"] == [p["value"] for p in document["hopf_curve"]]
+    assert continued["y"] == [p["hopf_speed"] for p in document["hopf_curve"]]
+    assert grid["x"] == [p["value"] for p in document["points"]] == [1e7, 1.5e7, 2e7]
+    assert grid["y"] == [p["hopf_speed"] for p in document["points"]]
     title = page.evaluate("document.getElementById('study-plot').layout.title.text")
     assert title == "Critical speeds against k0"
     page.locator("#study-view").screenshot(path=str(tmp_path / "map.png"))
