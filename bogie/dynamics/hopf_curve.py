@@ -137,17 +137,22 @@ def follow_hopf_curve(
                 return z
         raise ConvergenceError("the corrector did not converge")
 
-    def point(z: Vector) -> HopfCurvePoint:
+    def measured(z: Vector) -> tuple[HopfCurvePoint, Vector]:
+        """The point of the curve at z, and the growth rate's gradient there (its normal)."""
         nonlocal critical
         eigenvalue = pair(z)
         critical = eigenvalue
         first, second = lows + z * spans
-        crossing = gradient(z)[0] / spans[0]  # d Re(lambda) / d first
-        hopf = HopfPoint(float(first), eigenvalue, abs(eigenvalue.imag), crossing, state.copy())
-        return HopfCurvePoint(float(second), hopf, None if kind is None else kind(second, hopf))
-
-    def tangent(z: Vector, previous: Vector | None) -> Vector:
         normal = gradient(z)
+        crossing = normal[0] / spans[0]  # d Re(lambda) / d first
+        hopf = HopfPoint(float(first), eigenvalue, abs(eigenvalue.imag), crossing, state.copy())
+        found = HopfCurvePoint(float(second), hopf, None if kind is None else kind(second, hopf))
+        return found, normal
+
+    def point(z: Vector) -> HopfCurvePoint:
+        return measured(z)[0]
+
+    def tangent(z: Vector, normal: Vector, previous: Vector | None) -> Vector:
         along = np.array([-normal[1], normal[0]]) / float(np.linalg.norm(normal))
         if previous is None:  # (first: toward the second parameter's value asked)
             sign = 1.0 if (toward - (lows[1] + z[1] * spans[1])) >= 0 else -1.0
@@ -155,9 +160,9 @@ def follow_hopf_curve(
         return along if along @ previous >= 0 else -along
 
     z = (np.array([start.value, base[second_index]]) - lows) / spans
-    current = point(z)
+    current, normal = measured(z)
     yield current
-    direction = tangent(z, None)
+    direction = tangent(z, normal, None)
     h, points = step, 1
     while points < max_points:
         try:
@@ -177,7 +182,7 @@ def follow_hopf_curve(
                 (outside[1] - z[outside[0]]) / (new[outside[0]] - z[outside[0]])
             )
             new = corrected(across, edge, across)
-        following = point(new)
+        following, normal = measured(new)
         if kind is not None and current.kind is not None and following.kind is not None:
             if (current.kind > 0) != (following.kind > 0):
                 yield _bisected(z, new, current.kind, point, corrected, spans, precision)
@@ -187,7 +192,7 @@ def follow_hopf_curve(
             parameter = "second" if outside[0] == 1 else "first"
             yield HopfCurveEnd(f"left the range of the {parameter} parameter", points)
             return
-        direction = tangent(new, direction)
+        direction = tangent(new, normal, direction)
         z, current = new, following
         h = min(h * 1.3, max_step)
     yield HopfCurveEnd("the budget of points", points)

@@ -274,8 +274,3 @@ def hopf_curve(params: BogieParams, options: MapOptions) -> Iterator[dict[str, A
                 "reason": item.reason,
                 "points": item.points,
             }
-
-
-def curve_task(params: BogieParams, options: MapOptions) -> Iterator[dict[str, Any]]:
-    """The Hopf curve as an executor's task."""
-    yield from hopf_curve(params, options)

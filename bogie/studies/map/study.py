@@ -14,7 +14,7 @@ from bogie.studies.map import (
     CURVE_STEP,
     CURVES,
     MapOptions,
-    curve_task,
+    hopf_curve,
     map_changes,
     point_task,
     unit_of,
@@ -38,7 +38,7 @@ def run(options: MapOptions, executor: Executor, done: Sequence[Record]) -> Iter
     if "hopf" in options.curves:
         stored_curve = sum(1 for r in done if r["type"] in CURVE_RECORDS)
         if not any(r["type"] == "hopf_curve_end" for r in done):
-            curve = executor.stream([Task(curve_task, (params, options))])
+            curve = executor.stream([Task(hopf_curve, (params, options))])
             yield from itertools.islice((record for _, record in curve), stored_curve, None)
     stored = {r["value"] for r in done if r["type"] == "map_point"}
     todo = [v for v in options.values() if v not in stored]
