@@ -6,6 +6,8 @@ pointers as arrays, the way every system is written.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import carray, cfunc, njit
 
@@ -710,3 +712,28 @@ def bautin_jacobian(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
 
 
 BAUTIN = System(name="bautin", state_names=("x", "y"), rhs=bautin_rhs, jacobian=bautin_jacobian)
+
+
+@njit(cache=True)
+def _rings(y, p, out):  # type: ignore[no-untyped-def]
+    """r' = -r (r - 1) (r - 2), theta' = 1: rest at the origin (its basin the unit disc), an
+    unstable cycle of radius 1 and a stable one of radius 2 (its basin the rest of the plane).
+    Odd in y, so R = -I maps solutions to solutions; the stable cycle is its own mirror image."""
+    r = math.sqrt(y[0] * y[0] + y[1] * y[1])
+    g = -(r - 1.0) * (r - 2.0)
+    out[0] = y[0] * g - y[1]
+    out[1] = y[1] * g + y[0]
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def rings_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _rings(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+RINGS = System(
+    name="rings",
+    state_names=("x", "y"),
+    rhs=rings_rhs,
+    symmetry=-np.eye(2),
+    importable_as="tests.bogie.systems:RINGS",
+)

@@ -57,9 +57,9 @@ DEFAULT_KEEP = ("yt", "yw1")
 MAX_SPEEDS = 100_000
 
 
-class SweepOptions(Integration):
-    """Follow the attractor over a speed range, collect its Sigma1/Sigma2 points and classify
-    the motion at each speed: the resultant bifurcation diagram."""
+class SpeedRange(Integration):
+    """A range of speeds from v_start to v_end in steps of dv (a base of the options of the
+    studies that run over one)."""
 
     v_start: Annotated[Speed, Flags(aliases=("--from",))] = Field(
         description="first speed [m/s]", json_schema_extra=form("from [m/s]", 1, example=60.0)
@@ -71,6 +71,29 @@ class SweepOptions(Integration):
         description="speed step [m/s], with the sign of v_end - v_start",
         json_schema_extra=form("step [m/s]", 1, example=0.5),
     )
+
+    @field_validator("dv")
+    @classmethod
+    def _step(cls, dv: float, info: ValidationInfo) -> float:
+        start, end = info.data.get("v_start"), info.data.get("v_end")
+        if start is not None and end is not None:
+            core_rule(speed_grid, start, end, dv)  # (the grid's rules: dv's sign, the count)
+        return dv
+
+    def grid(self) -> list[float]:
+        """The speeds of the path (a copy: built once per request, which its cost and its run
+        share)."""
+        return list(self.speeds)
+
+    @cached_property
+    def speeds(self) -> tuple[float, ...]:
+        return tuple(speed_grid(self.v_start, self.v_end, self.dv).tolist())
+
+
+class SweepOptions(SpeedRange):
+    """Follow the attractor over a speed range, collect its Sigma1/Sigma2 points and classify
+    the motion at each speed: the resultant bifurcation diagram."""
+
     direction: Direction = Field(
         "up",
         description="sweep direction",
@@ -121,14 +144,6 @@ class SweepOptions(Integration):
         json_schema_extra=form("refine [m/s]", 3),
     )
 
-    @field_validator("dv")
-    @classmethod
-    def _step(cls, dv: float, info: ValidationInfo) -> float:
-        start, end = info.data.get("v_start"), info.data.get("v_end")
-        if start is not None and end is not None:
-            core_rule(speed_grid, start, end, dv)  # (the grid's rules: dv's sign, the count)
-        return dv
-
     @field_validator("refine")
     @classmethod
     def _refine(cls, width: float | None, info: ValidationInfo) -> float | None:
@@ -142,15 +157,6 @@ class SweepOptions(Integration):
     def _classify(cls, values: dict[str, float]) -> dict[str, float]:
         core_rule(ClassifyOptions.from_values, values)
         return values
-
-    def grid(self) -> list[float]:
-        """The speeds of the sweep's path (a copy: built once per request, which its cost and
-        its run share)."""
-        return list(self.speeds)
-
-    @cached_property
-    def speeds(self) -> tuple[float, ...]:
-        return tuple(speed_grid(self.v_start, self.v_end, self.dv).tolist())
 
 
 def speed_grid(v_start: float, v_end: float, dv: float) -> NDArray[np.float64]:

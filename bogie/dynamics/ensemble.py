@@ -1,0 +1,353 @@
+"""Where many starts go: the ensemble engine behind attractor maps and basins (generic over
+systems, pure functions, no I/O).
+
+:func:`settle` integrates one start in segments of ``segment`` seconds and, after each, classifies
+the crossings of its last ``window`` segments on the section pair as a sweep does
+(:func:`bogie.dynamics.classify.classify_sections`). It stops as soon as the motion is told:
+
+- **stationary**: at rest (its peaks below ``rest`` of the scale, per kept component, and not
+  growing over the window) or still dying out when the budget ends;
+- **periodic**: the crossings repeat, their latest period is the attractor's fingerprint;
+- **irregular**: at the end of the budget, not periodic, and its cloud on the sections has the
+  same centre and spread in both halves of the last window (a two-sample test, the one the
+  classifier uses for the symmetry of chaos): a settled irregular attractor;
+- **unresolved**: otherwise (still growing, still drifting, or the integration failed), said
+  so and never counted as an attractor.
+
+So a start that falls on a cycle costs a few periods, not a fixed transient: early stop on
+recurrence is the engine's gain over a loop of fixed-length integrations.
+
+:func:`group_attractors` joins the settled starts into attractors: the same kind and period,
+their fingerprints within ``tolerance`` of their amplitude; a fingerprint whose mirror image
+(through the system's symmetry) is another's joins it as the second member of an asymmetric pair.
+:func:`match_attractors` carries the attractors' names from one parameter value to the next.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from bogie.dynamics.analysis import amplitude_growth
+from bogie.dynamics.classify import (
+    IRREGULAR,
+    PERIODIC,
+    STATIONARY,
+    TRANSIENT,
+    Classification,
+    ClassifyOptions,
+    classify_sections,
+)
+from bogie.dynamics.integration import Section, integrate
+from bogie.dynamics.system import System
+from bogie.errors import InputError
+
+UNRESOLVED = "unresolved"
+KINDS = (STATIONARY, PERIODIC, IRREGULAR)  # the attractors' kinds (unresolved is none)
+
+
+@dataclass(frozen=True)
+class EnsembleSpec:
+    """How each start is settled (picklable: sent to worker processes). ``scale`` (per kept
+    component, in its unit) measures the fingerprints of states at rest, e.g. the disturbance
+    box's half-widths."""
+
+    system: System
+    parameters: NDArray[np.float64]
+    section: Section
+    keep: tuple[int, ...]
+    scale: NDArray[np.float64]  # (len(keep),)
+    segment: float  # [s] integrated between two looks at the motion
+    budget: float  # [s] at most per start
+    window: int = 3  # segments classified together
+    rest: float = 1e-3  # peaks below this fraction of scale: at rest
+    tolerance: float = 0.05  # fingerprints this close (relative to their size) are one attractor
+    integrator: dict[str, Any] = field(default_factory=dict)  # options of integrate()
+    classify: ClassifyOptions = field(default_factory=ClassifyOptions)
+
+    def __post_init__(self) -> None:
+        n = self.system.dimension
+        if self.system.symmetry is None:
+            raise InputError(f"system {self.system.name!r} has no symmetry map for R(Sigma2)")
+        if not self.keep or any(not 0 <= k < n for k in self.keep):
+            raise InputError(f"keep must name state components in [0, {n}); got {self.keep}")
+        if np.shape(self.scale) != (len(self.keep),) or not np.all(np.asarray(self.scale) > 0):
+            raise InputError(f"scale must be {len(self.keep)} positive numbers; got {self.scale}")
+        if not (math.isfinite(self.segment) and self.segment > 0):
+            raise InputError(f"segment must be finite and > 0 s; got {self.segment!r}")
+        if not (math.isfinite(self.budget) and self.budget >= self.segment):
+            raise InputError(
+                f"budget must be finite and at least one segment ({self.segment} s); "
+                f"got {self.budget!r}"
+            )
+        if self.window < 2:
+            raise InputError(f"window must be at least 2 segments; got {self.window}")
+
+
+@dataclass(frozen=True)
+class Settled:
+    """Where one start went. ``section1`` and ``section2`` (the latter through the symmetry
+    map, columns in ``keep`` order) are the fingerprint: one period of a cycle, the last
+    window's cloud of irregular motion, the end state for rest (both). ``time``: the seconds
+    integrated; ``reason``: why a start is unresolved ("" otherwise)."""
+
+    kind: str  # STATIONARY, PERIODIC, IRREGULAR or UNRESOLVED
+    classification: Classification | None
+    section1: NDArray[np.float64]
+    section2: NDArray[np.float64]
+    state: NDArray[np.float64]  # the end state
+    time: float
+    reason: str = ""
+
+    @property
+    def points(self) -> tuple[int, int] | None:
+        return None if self.classification is None else self.classification.points
+
+
+def settle(spec: EnsembleSpec, y0: NDArray[np.float64]) -> Settled:
+    """Integrate from ``y0`` until its motion is told, or for ``spec.budget`` seconds."""
+    columns = list(spec.keep)
+    R = np.asarray(spec.system.symmetry)
+    scale = np.asarray(spec.scale, dtype=np.float64)
+    state = np.array(y0, dtype=np.float64)
+    times: list[NDArray[np.float64]] = []
+    points: list[NDArray[np.float64]] = []
+    labels: list[NDArray[np.int8]] = []
+    peaks: list[NDArray[np.float64]] = []
+    elapsed = 0.0
+    classification: Classification | None = None
+    # A cycle counts once two looks in a row see it, its points moved by at most a tenth of
+    # the classifier's tolerance: a start still converging onto a cycle through alternating
+    # returns can look once like one of twice its period, and one leaving an unstable cycle
+    # slowly like that cycle (its points drift, an attracting cycle's converge).
+    candidate: Settled | None = None
+    while elapsed < spec.budget * (1 - 1e-12):
+        length = min(spec.segment, spec.budget - elapsed)
+        run = integrate(
+            spec.system, spec.parameters, state, length, section=spec.section, **spec.integrator
+        )
+        if not run.success:
+            return Settled(UNRESOLVED, None, *_empty(len(columns)), state, elapsed, run.message)
+        crossings = run.crossings
+        times.append(crossings.t + elapsed)
+        points.append(crossings.y)
+        labels.append(crossings.section)
+        peaks.append(run.amplitudes[columns])
+        state = run.y_final
+        elapsed += length
+        del times[: -spec.window], points[: -spec.window], labels[: -spec.window]
+        del peaks[: -spec.window]
+        if len(times) < spec.window:
+            continue
+        t, y, order = np.concatenate(times), np.concatenate(points), np.concatenate(labels)
+        top = np.max(peaks, axis=0)
+        # At rest: small and not growing (an unstable equilibrium's neighbourhood is small too)
+        if np.all(top <= spec.rest * scale) and np.all(peaks[-1] <= peaks[0]):
+            rest = state[columns]
+            return Settled(STATIONARY, None, rest[None], (R @ state)[columns][None], state, elapsed)
+        on1 = order == 1
+        first, second = y[on1][:, columns], (y[~on1] @ R.T)[:, columns]
+        start = t[0] if t.size else 0.0
+        growth = amplitude_growth(t - start, y[:, columns], t[-1] - start) if t.size else 1.0
+        classification = classify_sections(
+            first, second, top, spec.classify, growth=growth, order=order
+        )
+        if classification.kind == PERIODIC and classification.points is not None:
+            n1, n2 = classification.points
+            found = Settled(PERIODIC, classification, first[-n1:], second[-n2:], state, elapsed)
+            if candidate is not None and _same(candidate, found, spec):
+                return found
+            candidate = found
+        else:
+            candidate = None
+    rest = state[columns]
+    if classification is None:
+        return Settled(UNRESOLVED, None, *_empty(len(columns)), state, elapsed, "no window")
+    if candidate is not None:  # a cycle seen once, at the end of the budget
+        return replace(candidate, time=elapsed)
+    if classification.kind == STATIONARY:  # still dying out when the budget ended
+        return Settled(
+            STATIONARY, classification, rest[None], (R @ state)[columns][None], state, elapsed
+        )
+    if classification.kind == IRREGULAR and _steady_cloud(first, second, spec.classify):
+        return Settled(IRREGULAR, classification, first, second, state, elapsed)
+    reason = "still growing" if classification.kind == TRANSIENT else "not settled"
+    return Settled(UNRESOLVED, classification, first, second, state, elapsed, reason)
+
+
+def _same(a: Settled, b: Settled, spec: EnsembleSpec) -> bool:
+    fingerprints = (a.section1, a.section2), (b.section1, b.section2)
+    return a.points == b.points and (
+        distance(*fingerprints, PERIODIC, np.asarray(spec.scale)) <= spec.classify.cluster_tol / 10
+    )
+
+
+def _empty(width: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    return np.zeros((0, width)), np.zeros((0, width))
+
+
+def _steady_cloud(
+    first: NDArray[np.float64], second: NDArray[np.float64], options: ClassifyOptions
+) -> bool:
+    """Whether the cloud of the window's first half has the centre and spread of its second
+    half (each section on its own, to ``cloud_symmetry_tol`` of the amplitude beyond three
+    standard errors): the motion has settled on an irregular attractor."""
+    for cloud in (first, second):
+        if len(cloud) < 8:
+            return False
+        early, late = np.array_split(cloud, 2)
+        if _cloud_gap(early, late) > options.cloud_symmetry_tol:
+            return False
+    return True
+
+
+def _cloud_gap(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    """The two-sample gap of centres and spreads, per component, over three standard errors,
+    relative to the clouds' amplitude (0: one cloud)."""
+    amplitude = max(float(np.max(np.abs(a))), float(np.max(np.abs(b))), 1e-300)
+    sa, sb = a.std(axis=0), b.std(axis=0)
+    mean_error = np.sqrt(sa**2 / len(a) + sb**2 / len(b))
+    spread_error = np.sqrt(sa**2 / (2 * len(a)) + sb**2 / (2 * len(b)))
+    mean_gap = np.abs(a.mean(axis=0) - b.mean(axis=0)) - 3 * mean_error
+    spread_gap = np.abs(sa - sb) - 3 * spread_error
+    return max(0.0, float(np.max(mean_gap)), float(np.max(spread_gap))) / amplitude
+
+
+def settle_task(spec: EnsembleSpec, starts: NDArray[np.float64]) -> Iterator[Settled]:
+    """The executor's task: each start settled, in order."""
+    for y0 in starts:
+        yield settle(spec, y0)
+
+
+@dataclass
+class Attractor:
+    """Starts that settled on one attractor, or on either member of a mirror pair.
+    ``members[k]`` lists the indices (into the grouped sequence) of the starts on member k;
+    ``fingerprints[k]`` is member k's (section 1, mirrored section 2)."""
+
+    kind: str
+    points: tuple[int, int] | None
+    symmetric: bool
+    fingerprints: list[tuple[NDArray[np.float64], NDArray[np.float64]]]
+    members: list[list[int]]
+    states: list[NDArray[np.float64]]  # an end state on each member
+
+    @property
+    def count(self) -> int:
+        return sum(len(m) for m in self.members)
+
+    @property
+    def amplitude(self) -> NDArray[np.float64]:
+        """Largest |point| per kept component over both sections (the end state at rest)."""
+        s1, s2 = self.fingerprints[0]
+        return np.max(np.abs(np.concatenate([s1, s2])), axis=0)
+
+
+def distance(
+    a: tuple[NDArray[np.float64], NDArray[np.float64]],
+    b: tuple[NDArray[np.float64], NDArray[np.float64]],
+    kind: str,
+    scale: NDArray[np.float64],
+) -> float:
+    """How far fingerprint ``b`` lies from ``a`` (both of one kind), in units of their
+    amplitude (floored at ``scale`` for rest, whose amplitude is nearly zero): Hausdorff
+    distances of the cycles' points, the cloud test for irregular motion, the end states'
+    distance for rest."""
+    if kind == IRREGULAR:
+        return max(_cloud_gap(a[0], b[0]), _cloud_gap(a[1], b[1]))
+    size = np.max(np.abs(np.concatenate([*a, *b])), axis=0)
+    # (a component far smaller than the others, e.g. the one the section zeroes, is measured
+    # at 1e-3 of the largest, as the classifier measures it)
+    size = np.maximum(size, scale if kind == STATIONARY else 1e-3 * size.max())
+    size = np.maximum(size, 1e-300)
+    return max(_hausdorff(a[0] / size, b[0] / size), _hausdorff(a[1] / size, b[1] / size))
+
+
+def _hausdorff(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    gaps = np.max(np.abs(a[:, None, :] - b[None, :, :]), axis=2)
+    return float(max(gaps.min(axis=1).max(), gaps.min(axis=0).max()))
+
+
+def _mirror(
+    fingerprint: tuple[NDArray[np.float64], NDArray[np.float64]],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The mirror image's fingerprint: its section 1 is this one's mirrored section 2."""
+    return fingerprint[1], fingerprint[0]
+
+
+def group_attractors(
+    settled: Sequence[Settled], scale: NDArray[np.float64], tolerance: float
+) -> list[Attractor]:
+    """The attractors the settled starts fell on, in the order first met; unresolved starts
+    are left out. A fingerprint within ``tolerance`` of a group's first member joins it, and
+    one within ``tolerance`` of its mirror image becomes (or joins) the group's second member;
+    an attractor is symmetric where its fingerprint is its own mirror image."""
+    groups: list[Attractor] = []
+    for index, one in enumerate(settled):
+        if one.kind == UNRESOLVED:
+            continue
+        fingerprint = (one.section1, one.section2)
+        for group in groups:
+            if group.kind != one.kind or group.points != _points(one):
+                continue
+            if distance(group.fingerprints[0], fingerprint, one.kind, scale) <= tolerance:
+                group.members[0].append(index)
+                break
+            mirrored = distance(_mirror(group.fingerprints[0]), fingerprint, one.kind, scale)
+            if not group.symmetric and mirrored <= tolerance:
+                if len(group.members) == 1:
+                    group.fingerprints.append(fingerprint)
+                    group.members.append([])
+                    group.states.append(one.state)
+                group.members[1].append(index)
+                break
+        else:
+            symmetric = distance(fingerprint, _mirror(fingerprint), one.kind, scale) <= tolerance
+            groups.append(
+                Attractor(one.kind, _points(one), symmetric, [fingerprint], [[index]], [one.state])
+            )
+    return groups
+
+
+def _points(one: Settled) -> tuple[int, int] | None:
+    return one.points if one.kind == PERIODIC else None
+
+
+def match_attractors(
+    previous: Sequence[tuple[str, Attractor]],
+    current: Sequence[Attractor],
+    scale: NDArray[np.float64],
+    names: Iterator[str],
+    tolerance: float = 0.25,
+) -> list[str]:
+    """A name for each of ``current``: that of the nearest attractor of ``previous`` (pairs
+    of a name and an attractor at the previous parameter value) of the same kind, period and
+    symmetry within ``tolerance`` (looser than the grouping's: the parameter moved), each name
+    given once; else the next of ``names``."""
+    candidates: list[tuple[float, int, int]] = []
+    for i, now in enumerate(current):
+        for j, (_, before) in enumerate(previous):
+            if (now.kind, now.points, now.symmetric) != (
+                before.kind,
+                before.points,
+                before.symmetric,
+            ):
+                continue
+            gap = min(
+                distance(before.fingerprints[0], f, now.kind, scale)
+                for f in (now.fingerprints[0], _mirror(now.fingerprints[0]))
+            )
+            if gap <= tolerance:
+                candidates.append((gap, i, j))
+    chosen: dict[int, str] = {}
+    taken: set[int] = set()
+    for _, i, j in sorted(candidates):
+        if i not in chosen and j not in taken:
+            chosen[i] = previous[j][0]
+            taken.add(j)
+    return [chosen[i] if i in chosen else next(names) for i in range(len(current))]
