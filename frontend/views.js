@@ -7,7 +7,7 @@
 // symmetric), one number format on every axis, a least span on the axes of section maps.
 
 import {
-  AXIS_NUMBERS, BRANCH_COLOURS, CHANGES, COLOURS, LABEL_SPACING, MAX_LABELS, MIN_SPAN_FLOOR,
+  ATTRACTOR_COLOURS, AXIS_NUMBERS, BRANCH_COLOURS, CHANGES, COLOURS, LABEL_SPACING, MAX_LABELS, MIN_SPAN_FLOOR,
   MIN_SPAN_FRACTION, OTHER_BRANCH_COLOUR, OVERLAY_BRANCH_COLOUR, OVERLAY_MEASURES,
   SPECTRUM_RANGE,
 } from "./figure_style.js";
@@ -669,7 +669,46 @@ export function mapFigure(records) {
     yaxis: { title: { text: "speed V [m/s]" }, ...AXIS_NUMBERS }, height: 380 } };
 }
 
+// View 14, the attractor map: each named attractor's max |yw1| on the sections at the speeds it
+// was found at, and under it its basin fraction (with its standard error) and the fraction of
+// the starts left unresolved.
+export function attractorsFigure(records) {
+  const speeds = records.filter((r) => r.type === "speed_attractors");
+  const names = [...new Set(speeds.flatMap((r) => r.attractors.map((a) => a.name)))];
+  const kept = speeds.length && speeds[0].attractors.length
+    ? Object.keys(speeds[0].attractors[0].amplitude) : ["yw1"];
+  const shown = kept.includes("yw1") ? "yw1" : kept[0];
+  const [factor, unit] = shown === "yw1" ? [MM, "mm"] : [1, "SI"];
+  const data = [];
+  names.forEach((name, k) => {
+    const found = speeds.flatMap((r) => r.attractors.filter((a) => a.name === name)
+      .map((a) => ({ speed: r.speed, ...a })));
+    const label = `${name}: ${found[0].label}`;
+    const color = ATTRACTOR_COLOURS[k % ATTRACTOR_COLOURS.length];
+    data.push({ type: "scatter", mode: "markers", name: label, legendgroup: name,
+      marker: { color },
+      x: found.map((a) => a.speed), y: found.map((a) => a.amplitude[shown] * factor),
+      hovertemplate: `${label}<br>V = %{x} m/s<br>%{y:.4g} ${unit}<extra></extra>` });
+    data.push({ type: "scatter", mode: "lines+markers", name: label, legendgroup: name,
+      showlegend: false, yaxis: "y2", marker: { color }, line: { color },
+      x: found.map((a) => a.speed), y: found.map((a) => a.fraction),
+      error_y: { type: "data", array: found.map((a) => a.standard_error), color },
+      hovertemplate: `${label}<br>V = %{x} m/s<br>basin %{y:.3f}<extra></extra>` });
+  });
+  data.push({ type: "scatter", mode: "lines", name: "unresolved", yaxis: "y2",
+    line: { dash: "dot", color: OTHER_BRANCH_COLOUR },
+    x: speeds.map((r) => r.speed), y: speeds.map((r) => r.unresolved / r.starts) });
+  return { data, layout: { ...base, title: { text: "Attractors and their basins" },
+    height: 520, legend: { orientation: "h", y: -0.18 },
+    xaxis: { title: { text: "speed V [m/s]" }, anchor: "y2", ...AXIS_NUMBERS },
+    yaxis: { title: { text: `max |${shown}| on the sections [${unit}]` }, domain: [0.45, 1] },
+    yaxis2: { title: { text: "basin fraction" }, domain: [0, 0.38], range: [0, 1.05] } } };
+}
+
 export function studyFigure(kind, records) {
+  if (kind === "attractors" && records.some((r) => r.type === "speed_attractors")) {
+    return attractorsFigure(records);
+  }
   if (kind === "map" && records.some((r) => ["map_point", "hopf_curve"].includes(r.type))) {
     return mapFigure(records);
   }

@@ -217,6 +217,7 @@ CORE: dict[str, Callable[[Any], Any]] = {
     "continuation": _document("continuation"),
     "calibration": lambda o: list(calibrate(o))[-1],
     "map": _document("map"),  # (its points are critical_speed_map's: tests/bogie/test_map.py)
+    "attractors": _document("attractors"),  # (its records attractor_map's: test_attractors.py)
     "damping": _document("damping"),  # a study of tests.toy_study, which declares no reader
 }
 

@@ -50,6 +50,7 @@ REQUESTS: dict[str, dict[str, Any]] = {
         "targets": [{"quantity": "hopf_speed", "value": 82.6}],
     },
     "map": {"parameter": "k0", "start": 1.0e7, "stop": 2.0e7, "count": 2, "curves": ["hopf"]},
+    "attractors": {"v_start": 80.0, "v_end": 85.0, "dv": 5.0, "starts": 3, "budget": 5.0},
     "damping": {"speed": 80.0},
 }
 
@@ -84,6 +85,7 @@ ORDER = (
     "continuation",
     "calibration",
     "map",
+    "attractors",
 )
 
 

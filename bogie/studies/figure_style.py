@@ -20,6 +20,9 @@ frontend/figure_style.js``; a test checks that it is current).
   from a period doubling), any other in ``OTHER_BRANCH_COLOUR``.
 - A sweep under a continuation (view 12): in one of ``OVERLAY_MEASURES``, the branches in
   ``OVERLAY_BRANCH_COLOUR`` (stable solid, unstable dashed) over the sweep's colours.
+- Attractor maps (view 14): each attractor in the colour of its name's place in
+  ``ATTRACTOR_COLOURS`` (in the order the names were given, round again after the last), in
+  both of its panels; the unresolved share in ``OTHER_BRANCH_COLOUR``.
 - Sweeps: a marker between two neighbouring speeds whose motion differs, named by the
   classifier's words for the change (``CHANGES``).
 - Exports: PNG pictures of ``EXPORT["width"]`` x ``EXPORT["height"]`` pixels, SVG of the same
@@ -82,6 +85,17 @@ BRANCH_COLOURS: dict[str, str] = {
     "doubled": "#9467bd",
 }
 OTHER_BRANCH_COLOUR = "#8c564b"
+# The attractors of a map by the order of their names (Plotly's default colours).
+ATTRACTOR_COLOURS: tuple[str, ...] = (
+    "#1f77b4",
+    "#ff7f0e",
+    "#2ca02c",
+    "#d62728",
+    "#9467bd",
+    "#e377c2",
+    "#bcbd22",
+    "#17becf",
+)
 # The words that mark a change of the motion along a sweep (the classifier's: what its
 # transitions are called), for the dashboard's markers of a sweep it streams.
 CHANGES: dict[str, Any] = {
@@ -170,6 +184,7 @@ def module_source() -> str:
         "EXPORT": EXPORT,
         "BRANCH_COLOURS": BRANCH_COLOURS,
         "OTHER_BRANCH_COLOUR": OTHER_BRANCH_COLOUR,
+        "ATTRACTOR_COLOURS": ATTRACTOR_COLOURS,
         "OVERLAY_MEASURES": OVERLAY_MEASURES,
         "OVERLAY_BRANCH_COLOUR": OVERLAY_BRANCH_COLOUR,
         "CHANGES": CHANGES,

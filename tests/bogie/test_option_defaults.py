@@ -16,6 +16,7 @@ import pytest
 
 from bogie.studies import (
     analyze,
+    attractors,
     branches,
     calibrate,
     continuation,
@@ -47,6 +48,7 @@ FUNCTIONS: dict[str, list[Callable[..., Any]]] = {
     ],
     "calibration": [calibrate.calibrate, calibrate.model_quantities, calibrate.motion_quantities],
     "map": [critical_map.critical_speed_map, critical_map.map_point],
+    "attractors": [attractors.attractor_map],
 }
 # Parameters that stand for a field of the options under another name.
 RENAMED = {"V": "speed"}  # (the speed of the physics, bogie.simulate's positional one)

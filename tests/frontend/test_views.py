@@ -864,3 +864,28 @@ def test_a_critical_speed_map_is_drawn_and_a_click_continues_at_its_value(
     started = page.evaluate("window.bogieLab.continuation.job")
     assert started["spec"]["params"] == {"preset": "gao2012", "overrides": {"k0": 2e7}}
     httpx2.post(f"{server.url}/api/v1/jobs/{started['id']}/cancel", timeout=10)
+
+
+def test_an_attractor_map_draws_its_attractors_and_their_basins(
+    page: Any, server: LiveServer, tmp_path: Path
+) -> None:
+    """View 14: an attractor map of gao2012 across its fold C: each attractor's points and
+    its basin fractions are the document's, and the fractions of a speed with the unresolved
+    share add up to one."""
+    job = run_study(
+        page, "attractors", v_start="70", v_end="90", dv="10", starts="12", budget="15"
+    )
+    document = httpx2.get(f"{server.url}/api/v1/jobs/{job}/result", timeout=30).json()
+    figure = page.evaluate("document.getElementById('study-plot').data")
+    tracks = document["tracks"]
+    names = [f"{t['name']}: {t['label']}" for t in tracks]
+    assert [t["name"] for t in figure] == [n for n in names for _ in (0, 1)] + ["unresolved"]
+    for k, track in enumerate(tracks):
+        points, basin = figure[2 * k], figure[2 * k + 1]
+        assert points["x"] == basin["x"] == track["speeds"]
+        assert basin["y"] == track["fractions"] and basin["yaxis"] == "y2"
+    for record in document["speeds"]:
+        shares = sum(a["fraction"] for a in record["attractors"])
+        assert shares + record["unresolved"] / record["starts"] == pytest.approx(1.0)
+    assert {t["label"] for t in tracks} >= {"stationary", "periodic 1/1, symmetric"}
+    page.locator("#study-view").screenshot(path=str(tmp_path / "attractors.png"))

@@ -25,7 +25,7 @@ from typing import Annotated, Any
 
 import numpy as np
 from numpy.typing import NDArray
-from pydantic import Field
+from pydantic import Field, ValidationInfo, field_validator
 
 from bogie.dynamics.classify import STATIONARY, Classification
 from bogie.dynamics.ensemble import (
@@ -40,7 +40,7 @@ from bogie.dynamics.ensemble import (
 from bogie.dynamics.executors import Executor, SerialExecutor, Task
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, STATE_INDEX
-from bogie.studies.options import Components, Flags, StateName, form, parse_state
+from bogie.studies.options import Components, Flags, StateName, Tolerance, form, parse_state
 from bogie.studies.simulate import SECTIONS
 from bogie.studies.sweep import DEFAULT_KEEP, SpeedRange
 
@@ -97,8 +97,16 @@ class AttractorOptions(SpeedRange):
         max_length=14,
         description="state components the attractors are told apart by, at each crossing",
     )
-    rtol: float = Field(1e-6, ge=1e-14, le=1e-3, description="relative tolerance")
-    atol: float = Field(1e-10, ge=1e-14, le=1e-3, description="absolute tolerance")
+    rtol: Tolerance = Field(1e-6, description="relative tolerance")
+    atol: Tolerance = Field(1e-10, description="absolute tolerance")
+
+    @field_validator("budget")
+    @classmethod
+    def _one_segment_at_least(cls, budget: float, info: ValidationInfo) -> float:
+        segment = info.data.get("segment")
+        if segment is not None and budget < segment:
+            raise ValueError(f"budget must be at least one segment ({segment} s)")
+        return budget
 
     def ensemble(self, params: BogieParams, speed: float) -> EnsembleSpec:
         """How each start is settled at ``speed``."""
@@ -109,7 +117,7 @@ class AttractorOptions(SpeedRange):
             keep=tuple(STATE_INDEX[name] for name in self.keep),
             scale=self.scale(),
             segment=self.segment,
-            budget=max(self.budget, self.segment),
+            budget=self.budget,
             integrator=self.integrator(),
         )
 

@@ -93,16 +93,19 @@ def summary(document: Record) -> str:
 
 
 def figure(document: Record) -> Any:
-    """The attractors' amplitudes and their basin fractions against the speed."""
+    """View 14 of docs/figures.md: the attractors' amplitudes and under them their basin
+    fractions against the speed."""
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
-    from bogie.studies.figure_style import AXIS_NUMBERS
+    from bogie.studies.figure_style import ATTRACTOR_COLOURS, AXIS_NUMBERS, OTHER_BRANCH_COLOUR
 
     keep = document["settings"]["keep"]
-    shown = "yw1" if "yw1" in keep else keep[-1]
+    shown = "yw1" if "yw1" in keep else keep[0]
+    factor, unit = (1e3, "mm") if shown == "yw1" else (1.0, "SI")
     made = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08)
-    for track in document["tracks"]:
+    for k, track in enumerate(document["tracks"]):
+        colour = ATTRACTOR_COLOURS[k % len(ATTRACTOR_COLOURS)]
         entries = [
             (record["speed"], entry)
             for record in document["speeds"]
@@ -113,8 +116,9 @@ def figure(document: Record) -> Any:
         made.add_trace(
             go.Scatter(
                 x=[speed for speed, _ in entries],
-                y=[entry["amplitude"][shown] for _, entry in entries],
+                y=[entry["amplitude"][shown] * factor for _, entry in entries],
                 mode="markers",
+                marker={"color": colour},
                 name=label,
                 legendgroup=track["name"],
             ),
@@ -125,8 +129,14 @@ def figure(document: Record) -> Any:
             go.Scatter(
                 x=[speed for speed, _ in entries],
                 y=[entry["fraction"] for _, entry in entries],
-                error_y={"type": "data", "array": [e["standard_error"] for _, e in entries]},
+                error_y={
+                    "type": "data",
+                    "array": [e["standard_error"] for _, e in entries],
+                    "color": colour,
+                },
                 mode="lines+markers",
+                marker={"color": colour},
+                line={"color": colour},
                 name=label,
                 legendgroup=track["name"],
                 showlegend=False,
@@ -140,7 +150,7 @@ def figure(document: Record) -> Any:
             x=[r["speed"] for r in records],
             y=[r["unresolved"] / r["starts"] for r in records],
             mode="lines",
-            line={"dash": "dot"},
+            line={"dash": "dot", "color": OTHER_BRANCH_COLOUR},
             name="unresolved",
         ),
         row=2,
@@ -148,7 +158,7 @@ def figure(document: Record) -> Any:
     )
     made.update_layout(title="Attractors and their basins against the speed")
     made.update_xaxes(title="speed V [m/s]", row=2, col=1, **AXIS_NUMBERS)
-    made.update_yaxes(title=f"max |{shown}| on the sections", row=1, col=1, **AXIS_NUMBERS)
+    made.update_yaxes(title=f"max |{shown}| on the sections [{unit}]", row=1, col=1)
     made.update_yaxes(title="basin fraction", row=2, col=1, **AXIS_NUMBERS)
     return made
 

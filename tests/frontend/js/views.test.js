@@ -3,8 +3,8 @@
 import assert from "node:assert/strict";
 import { test } from "node:test";
 
-import { changeLabel, mapFigure, spectrumLabels, spectrumTitle, transitions, twoLines, unitOf }
-  from "../../../frontend/views.js";
+import { attractorsFigure, changeLabel, mapFigure, spectrumLabels, spectrumTitle, transitions,
+  twoLines, unitOf } from "../../../frontend/views.js";
 
 const periodic = (points, symmetric, amplitude) => ({ kind: "periodic", points, symmetric,
   amplitude });
@@ -62,4 +62,25 @@ test("a critical-speed map draws each speed it has against the parameter, in ord
   assert.deepEqual(continued.data.map((t) => t.name),
     ["V_A (continued)", "generalised Hopf", "V_A", "V_C"]);
   assert.deepEqual(continued.data[1].text, ["GH"]);
+});
+
+test("an attractor map draws each attractor where it was found, its basin under it", () => {
+  const attractor = (name, label, fraction, yw1) => ({ name, label, fraction,
+    standard_error: 0.01, amplitude: { yt: 0.004, yw1 } });
+  const speed = (value, attractors, unresolved) => ({ type: "speed_attractors", speed: value,
+    starts: 10, attractors, unresolved });
+  const figure = attractorsFigure([
+    speed(80, [attractor("a1", "stationary", 0.4, 0), attractor("a2", "periodic 1/1, "
+      + "symmetric", 0.5, 0.0085)], 1),
+    speed(85, [attractor("a2", "periodic 1/1, symmetric", 1, 0.0088)], 0),
+  ]);
+  assert.deepEqual(figure.data.map((t) => t.name), ["a1: stationary", "a1: stationary",
+    "a2: periodic 1/1, symmetric", "a2: periodic 1/1, symmetric", "unresolved"]);
+  const [cycle, basin] = figure.data.slice(2, 4);
+  assert.deepEqual(cycle.x, [80, 85]);
+  assert.deepEqual(cycle.y.map((y) => Math.round(y * 10) / 10), [8.5, 8.8]);  // (in mm)
+  assert.deepEqual(basin.y, [0.5, 1]);
+  assert.equal(basin.yaxis, "y2");
+  assert.deepEqual(figure.data[4].y, [0.1, 0]);
+  assert.equal(figure.layout.yaxis.title.text, "max |yw1| on the sections [mm]");
 });
