@@ -38,7 +38,7 @@ export async function runStudy(event) {
   let clicks = false;  // (a plot takes its handler once drawn: the first drawing binds it)
   $("#study-plot").removeAllListeners?.("plotly_click");
   const drawStudy = () => {
-    const figure = studyFigure(name, state.study.records);
+    const figure = studyFigure(name, state.study.records, job.spec);
     if (!figure) return;
     $("#study-plot").hidden = false;
     draw("study-plot", figure);

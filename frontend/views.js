@@ -705,7 +705,38 @@ export function attractorsFigure(records) {
     yaxis2: { title: { text: "basin fraction" }, domain: [0, 0.38], range: [0, 1.05] } } };
 }
 
-export function studyFigure(kind, records) {
+// View 15, a basin image: each cell of the grid in the colour of the attractor it settles on
+// (in the order the rows met them; unresolved in the other colour), filling in row by row.
+export function basinFigure(records, settings) {
+  const attractors = records.filter((r) => r.type === "basin_attractor");
+  const rows = records.filter((r) => r.type === "basin_row").sort((a, b) => a.row - b.row);
+  const names = attractors.map((a) => a.name);
+  const colours = [OTHER_BRANCH_COLOUR,
+    ...names.map((_, k) => ATTRACTOR_COLOURS[k % ATTRACTOR_COLOURS.length])];
+  const count = colours.length;
+  const colorscale = colours.flatMap((colour, k) => [[k / count, colour], [(k + 1) / count, colour]]);
+  const labels = Object.fromEntries(attractors.map((a) => [a.name, `${a.name}: ${a.label}`]));
+  const { x, x_from: xFrom, x_to: xTo, y, resolution } = settings;
+  const across = Array.from({ length: resolution },
+    (_, k) => xFrom + ((xTo - xFrom) * k) / (resolution - 1));
+  return {
+    data: [{ type: "heatmap", x: across, y: rows.map((r) => r.y),
+      z: rows.map((r) => r.cells.map((cell) => (cell === null ? 0 : names.indexOf(cell) + 1))),
+      text: rows.map((r) => r.cells.map((cell) => labels[cell] ?? "unresolved")),
+      hovertemplate: "%{text}<br>%{x:.4g}, %{y:.4g}<extra></extra>",
+      zmin: -0.5, zmax: count - 0.5, colorscale,
+      colorbar: { tickvals: [...Array(count).keys()],
+        ticktext: ["unresolved", ...names.map((n) => labels[n])] } }],
+    layout: { ...base, title: { text: `Basins of attraction at ${settings.speed} m/s` },
+      height: 520, xaxis: { title: { text: `${x} at the start` }, ...AXIS_NUMBERS },
+      yaxis: { title: { text: `${y} at the start` }, ...AXIS_NUMBERS } },
+  };
+}
+
+export function studyFigure(kind, records, settings) {
+  if (kind === "basin" && records.some((r) => r.type === "basin_row")) {
+    return basinFigure(records, settings);
+  }
   if (kind === "attractors" && records.some((r) => r.type === "speed_attractors")) {
     return attractorsFigure(records);
   }

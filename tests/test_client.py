@@ -218,6 +218,7 @@ CORE: dict[str, Callable[[Any], Any]] = {
     "calibration": lambda o: list(calibrate(o))[-1],
     "map": _document("map"),  # (its points are critical_speed_map's: tests/bogie/test_map.py)
     "attractors": _document("attractors"),  # (its records attractor_map's: test_attractors.py)
+    "basin": _document("basin"),  # (its records basin_records': tests/bogie/test_basin.py)
     "damping": _document("damping"),  # a study of tests.toy_study, which declares no reader
 }
 

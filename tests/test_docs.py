@@ -207,7 +207,7 @@ def test_the_model_and_the_views_keep_their_numbers() -> None:
     assert headings == [str(n) for n in range(1, 10)]
     figures = (DOCS / "figures.md").read_text(encoding="utf-8").split("## Where each view")[0]
     rows = re.findall(r"^\| (\d+) \| ", figures, flags=re.MULTILINE)
-    assert rows == [str(n) for n in range(1, 15)]  # (a view added takes the next number)
+    assert rows == [str(n) for n in range(1, 16)]  # (a view added takes the next number)
 
 
 def test_the_licence_and_the_citation_agree_with_the_package_and_the_model() -> None:

@@ -125,7 +125,7 @@ def test_cited_sections_of_the_model_and_views_exist() -> None:
     sections = {int(n) for n in re.findall(r"^## (\d+)\. ", model, flags=re.MULTILINE)}
     figures = (DOCS / "figures.md").read_text(encoding="utf-8")
     views = {int(n) for n in re.findall(r"^\| (\d+) \| ", figures, flags=re.MULTILINE)}
-    assert sections == set(range(1, 10)) and views == set(range(1, 15))
+    assert sections == set(range(1, 10)) and views == set(range(1, 16))
     bad = []
     for name, text in tracked().items():
         for patterns, known, page in (

@@ -51,6 +51,7 @@ REQUESTS: dict[str, dict[str, Any]] = {
     },
     "map": {"parameter": "k0", "start": 1.0e7, "stop": 2.0e7, "count": 2, "curves": ["hopf"]},
     "attractors": {"v_start": 80.0, "v_end": 85.0, "dv": 5.0, "starts": 3, "budget": 5.0},
+    "basin": {"speed": 80.0, "resolution": 2, "budget": 5.0},
     "damping": {"speed": 80.0},
 }
 
@@ -86,6 +87,7 @@ ORDER = (
     "calibration",
     "map",
     "attractors",
+    "basin",
 )
 
 

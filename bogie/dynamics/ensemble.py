@@ -284,34 +284,47 @@ def group_attractors(
     settled: Sequence[Settled], scale: NDArray[np.float64], tolerance: float
 ) -> list[Attractor]:
     """The attractors the settled starts fell on, in the order first met; unresolved starts
-    are left out. A fingerprint within ``tolerance`` of a group's first member joins it, and
-    one within ``tolerance`` of its mirror image becomes (or joins) the group's second member;
-    an attractor is symmetric where its fingerprint is its own mirror image."""
+    are left out (:func:`join`, start by start)."""
     groups: list[Attractor] = []
     for index, one in enumerate(settled):
-        if one.kind == UNRESOLVED:
-            continue
-        fingerprint = (one.section1, one.section2)
-        for group in groups:
-            if group.kind != one.kind or group.points != _points(one):
-                continue
-            if distance(group.fingerprints[0], fingerprint, one.kind, scale) <= tolerance:
-                group.members[0].append(index)
-                break
-            mirrored = distance(_mirror(group.fingerprints[0]), fingerprint, one.kind, scale)
-            if not group.symmetric and mirrored <= tolerance:
-                if len(group.members) == 1:
-                    group.fingerprints.append(fingerprint)
-                    group.members.append([])
-                    group.states.append(one.state)
-                group.members[1].append(index)
-                break
-        else:
-            symmetric = distance(fingerprint, _mirror(fingerprint), one.kind, scale) <= tolerance
-            groups.append(
-                Attractor(one.kind, _points(one), symmetric, [fingerprint], [[index]], [one.state])
-            )
+        join(groups, one, index, scale, tolerance)
     return groups
+
+
+def join(
+    groups: list[Attractor],
+    one: Settled,
+    index: int,
+    scale: NDArray[np.float64],
+    tolerance: float,
+) -> Attractor | None:
+    """Put start ``index``, settled as ``one``, with its attractor among ``groups`` (a new
+    one appended where none is its own), and return that attractor (None: unresolved). A
+    fingerprint within ``tolerance`` of a group's first member joins it, and one within
+    ``tolerance`` of its mirror image becomes (or joins) the group's second member; an
+    attractor is symmetric where its fingerprint is its own mirror image."""
+    if one.kind == UNRESOLVED:
+        return None
+    fingerprint = (one.section1, one.section2)
+    for group in groups:
+        if group.kind != one.kind or group.points != _points(one):
+            continue
+        if distance(group.fingerprints[0], fingerprint, one.kind, scale) <= tolerance:
+            group.members[0].append(index)
+            return group
+        mirrored = distance(_mirror(group.fingerprints[0]), fingerprint, one.kind, scale)
+        if not group.symmetric and mirrored <= tolerance:
+            if len(group.members) == 1:
+                group.fingerprints.append(fingerprint)
+                group.members.append([])
+                group.states.append(one.state)
+            group.members[1].append(index)
+            return group
+    symmetric = distance(fingerprint, _mirror(fingerprint), one.kind, scale) <= tolerance
+    groups.append(
+        Attractor(one.kind, _points(one), symmetric, [fingerprint], [[index]], [one.state])
+    )
+    return groups[-1]
 
 
 def _points(one: Settled) -> tuple[int, int] | None:

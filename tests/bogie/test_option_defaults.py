@@ -17,6 +17,7 @@ import pytest
 from bogie.studies import (
     analyze,
     attractors,
+    basin,
     branches,
     calibrate,
     continuation,
@@ -49,6 +50,7 @@ FUNCTIONS: dict[str, list[Callable[..., Any]]] = {
     "calibration": [calibrate.calibrate, calibrate.model_quantities, calibrate.motion_quantities],
     "map": [critical_map.critical_speed_map, critical_map.map_point],
     "attractors": [attractors.attractor_map],
+    "basin": [basin.basin_records],
 }
 # Parameters that stand for a field of the options under another name.
 RENAMED = {"V": "speed"}  # (the speed of the physics, bogie.simulate's positional one)

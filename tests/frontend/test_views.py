@@ -872,9 +872,7 @@ def test_an_attractor_map_draws_its_attractors_and_their_basins(
     """View 14: an attractor map of gao2012 across its fold C: each attractor's points and
     its basin fractions are the document's, and the fractions of a speed with the unresolved
     share add up to one."""
-    job = run_study(
-        page, "attractors", v_start="70", v_end="90", dv="10", starts="12", budget="15"
-    )
+    job = run_study(page, "attractors", v_start="70", v_end="90", dv="10", starts="12", budget="15")
     document = httpx2.get(f"{server.url}/api/v1/jobs/{job}/result", timeout=30).json()
     figure = page.evaluate("document.getElementById('study-plot').data")
     tracks = document["tracks"]
@@ -889,3 +887,21 @@ def test_an_attractor_map_draws_its_attractors_and_their_basins(
         assert shares + record["unresolved"] / record["starts"] == pytest.approx(1.0)
     assert {t["label"] for t in tracks} >= {"stationary", "periodic 1/1, symmetric"}
     page.locator("#study-view").screenshot(path=str(tmp_path / "attractors.png"))
+
+
+def test_a_basin_image_fills_in_with_the_attractor_of_each_cell(
+    page: Any, server: LiveServer, tmp_path: Path
+) -> None:
+    """View 15: a basin image of gao2012 at 80 m/s, each cell the document's attractor, the
+    colour bar naming them."""
+    job = run_study(page, "basin", speed="80", resolution="6", budget="15")
+    document = httpx2.get(f"{server.url}/api/v1/jobs/{job}/result", timeout=30).json()
+    (heatmap,) = page.evaluate("document.getElementById('study-plot').data")
+    names = [a["name"] for a in document["attractors"]]
+    assert heatmap["x"] == pytest.approx(document["x"]["values"], rel=1e-12)
+    assert heatmap["y"] == document["y"]["values"]
+    expected = [[0 if c is None else names.index(c) + 1 for c in row] for row in document["cells"]]
+    assert heatmap["z"] == expected
+    labels = [f"{a['name']}: {a['label']}" for a in document["attractors"]]
+    assert heatmap["colorbar"]["ticktext"] == ["unresolved", *labels]
+    page.locator("#study-view").screenshot(path=str(tmp_path / "basin.png"))

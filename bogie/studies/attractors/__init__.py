@@ -40,7 +40,15 @@ from bogie.dynamics.ensemble import (
 from bogie.dynamics.executors import Executor, SerialExecutor, Task
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, STATE_INDEX
-from bogie.studies.options import Components, Flags, StateName, Tolerance, form, parse_state
+from bogie.studies.options import (
+    Components,
+    Flags,
+    Integration,
+    StateName,
+    Tolerance,
+    form,
+    parse_state,
+)
 from bogie.studies.simulate import SECTIONS
 from bogie.studies.sweep import DEFAULT_KEEP, SpeedRange
 
@@ -53,31 +61,10 @@ Box = Annotated[
 ]
 
 
-class AttractorOptions(SpeedRange):
-    """Map the attractors over a speed range: at each speed, settle random starts from a box
-    of disturbances (and the previous speed's attractors), group them into attractors, and
-    give each its basin fraction."""
+class Settling(Integration):
+    """How each start is integrated until its motion is told (the options the studies that
+    settle many starts share); ``scale`` is each study's."""
 
-    starts: int = Field(
-        100,
-        ge=1,
-        le=MAX_STARTS,
-        description="random initial states per speed",
-        json_schema_extra=form("random starts per speed", 2),
-    )
-    seed: int = Field(
-        0,
-        ge=0,
-        le=2**32 - 1,
-        description="seed of the random starts (the same seed, the same starts)",
-    )
-    box: Box = Field(
-        {"yw1": 0.012, "yw2": 0.012, "yt": 0.012},
-        min_length=1,
-        description="half-width of the disturbance box per state component [m, rad, m/s, "
-        "rad/s], the rest zero: each start is uniform in it",
-        json_schema_extra=form("disturbance box (half-widths)", 3),
-    )
     segment: float = Field(
         1.0,
         gt=0,
@@ -108,6 +95,9 @@ class AttractorOptions(SpeedRange):
             raise ValueError(f"budget must be at least one segment ({segment} s)")
         return budget
 
+    def scale(self) -> NDArray[np.float64]:
+        raise NotImplementedError
+
     def ensemble(self, params: BogieParams, speed: float) -> EnsembleSpec:
         """How each start is settled at ``speed``."""
         return EnsembleSpec(
@@ -120,6 +110,33 @@ class AttractorOptions(SpeedRange):
             budget=self.budget,
             integrator=self.integrator(),
         )
+
+
+class AttractorOptions(Settling, SpeedRange):
+    """Map the attractors over a speed range: at each speed, settle random starts from a box
+    of disturbances (and the previous speed's attractors), group them into attractors, and
+    give each its basin fraction."""
+
+    starts: int = Field(
+        100,
+        ge=1,
+        le=MAX_STARTS,
+        description="random initial states per speed",
+        json_schema_extra=form("random starts per speed", 2),
+    )
+    seed: int = Field(
+        0,
+        ge=0,
+        le=2**32 - 1,
+        description="seed of the random starts (the same seed, the same starts)",
+    )
+    box: Box = Field(
+        {"yw1": 0.012, "yw2": 0.012, "yt": 0.012},
+        min_length=1,
+        description="half-width of the disturbance box per state component [m, rad, m/s, "
+        "rad/s], the rest zero: each start is uniform in it",
+        json_schema_extra=form("disturbance box (half-widths)", 3),
+    )
 
     def scale(self) -> NDArray[np.float64]:
         """The size of each kept component's disturbance (its half-width in the box, else the
@@ -208,7 +225,7 @@ def _entry(
     members = [sum(1 for i in member if i < count) for member in attractor.members]
     fraction = sum(members) / count
     first = settled[attractor.members[0][0]]
-    label = _label(first.classification, attractor)
+    label = attractor_label(first.classification, attractor)
     return {
         "name": name,
         "kind": attractor.kind,
@@ -226,7 +243,7 @@ def _entry(
     }
 
 
-def _label(classification: Classification | None, attractor: Attractor) -> str:
+def attractor_label(classification: Classification | None, attractor: Attractor) -> str:
     if attractor.kind == STATIONARY:
         return STATIONARY if attractor.symmetric else "stationary, asymmetric pair"
     kind = classification.label.split(",")[0] if classification is not None else attractor.kind
@@ -234,7 +251,7 @@ def _label(classification: Classification | None, attractor: Attractor) -> str:
 
 
 def attractors_from_record(
-    record: Mapping[str, Any], options: AttractorOptions
+    record: Mapping[str, Any], options: Settling
 ) -> list[tuple[str, Attractor]]:
     """The named attractors of a stored record (to seed and name the next speed's on a
     resume)."""

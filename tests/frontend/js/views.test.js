@@ -3,7 +3,7 @@
 import assert from "node:assert/strict";
 import { test } from "node:test";
 
-import { attractorsFigure, changeLabel, mapFigure, spectrumLabels, spectrumTitle, transitions,
+import { attractorsFigure, basinFigure, changeLabel, mapFigure, spectrumLabels, spectrumTitle, transitions,
   twoLines, unitOf } from "../../../frontend/views.js";
 
 const periodic = (points, symmetric, amplitude) => ({ kind: "periodic", points, symmetric,
@@ -83,4 +83,21 @@ test("an attractor map draws each attractor where it was found, its basin under 
   assert.equal(basin.yaxis, "y2");
   assert.deepEqual(figure.data[4].y, [0.1, 0]);
   assert.equal(figure.layout.yaxis.title.text, "max |yw1| on the sections [mm]");
+});
+
+test("a basin image colours each cell by its attractor, unresolved apart", () => {
+  const records = [
+    { type: "basin_attractor", name: "a1", label: "stationary" },
+    { type: "basin_row", row: 1, y: 0.01, cells: ["a1", null] },
+    { type: "basin_row", row: 0, y: -0.01, cells: ["a2", "a1"] },
+    { type: "basin_attractor", name: "a2", label: "periodic 1/1, symmetric" },
+  ];
+  const settings = { x: "yw1", x_from: -0.01, x_to: 0.01, y: "yt", resolution: 2, speed: 80 };
+  const [heatmap] = basinFigure(records, settings).data;
+  assert.deepEqual(heatmap.x, [-0.01, 0.01]);
+  assert.deepEqual(heatmap.y, [-0.01, 0.01]);
+  assert.deepEqual(heatmap.z, [[2, 1], [1, 0]]);
+  assert.deepEqual(heatmap.colorbar.ticktext,
+    ["unresolved", "a1: stationary", "a2: periodic 1/1, symmetric"]);
+  assert.equal(heatmap.colorscale.length, 6);
 });
