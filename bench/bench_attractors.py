@@ -118,8 +118,8 @@ def coverage(records: list[dict[str, Any]], path: str, options: AttractorOptions
     scale = options.scale()
     orbits = [
         r
-        for r in tree.get("records", tree.get("points", []))
-        if r.get("type") == "orbit" and r["stable"]
+        for r in tree["branch_periodic"]
+        if r["stable"]
     ]
     speeds = np.array([r["speed"] for r in records])
     found, missed = 0, []

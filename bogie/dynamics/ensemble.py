@@ -183,7 +183,7 @@ def settle(spec: EnsembleSpec, y0: NDArray[np.float64]) -> Settled:
 def _same(a: Settled, b: Settled, spec: EnsembleSpec) -> bool:
     fingerprints = (a.section1, a.section2), (b.section1, b.section2)
     return a.points == b.points and (
-        distance(*fingerprints, PERIODIC, np.asarray(spec.scale)) <= spec.classify.cluster_tol / 10
+        distance(*fingerprints, PERIODIC, np.asarray(spec.scale)) <= spec.classify.cluster_tol / 2
     )
 
 
