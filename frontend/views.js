@@ -640,7 +640,7 @@ export function cyclesFigure(records, count = 8) {
 // on the page): lyapunov (view 9 of docs/figures.md), calibration (its evaluations).
 // View 13, the critical-speed map: V_A, V_C and V_D against the map's parameter, from its
 // points in the order of their values (a speed the model lacks at a value: a gap); the Hopf
-// curve continued as a line, its generalised Hopf points GH marked.
+// curve and the curves of C and D continued as lines, the generalised Hopf points GH marked.
 const MAP_CURVES = { hopf_speed: "V_A", fold_speed: "V_C", branch_point_speed: "V_D" };
 export function mapFigure(records) {
   const points = records.filter((r) => r.type === "map_point")
@@ -657,6 +657,14 @@ export function mapFigure(records) {
     data.push({ type: "scatter", mode: "markers+text", name: "generalised Hopf",
       x: gh.map((p) => p.value), y: gh.map((p) => p.hopf_speed), text: gh.map(() => "GH"),
       textposition: "top center", marker: { size: 9, symbol: "diamond" } });
+  }
+  for (const [type, name] of [["fold_curve", "V_C"], ["branch_point_curve", "V_D"]]) {
+    const continued = records.filter((r) => r.type === type);
+    if (continued.length) {
+      data.push({ type: "scatter", mode: "lines", name: `${name} (continued)`,
+        x: continued.map((p) => p.value), y: continued.map((p) => p.speed),
+        hovertemplate: `${name} = %{y:.4f} m/s<br>%{x:.6g}<extra></extra>` });
+    }
   }
   data.push(...Object.entries(MAP_CURVES).filter(([key]) => points.some((p) => key in p))
     .map(([key, name]) => ({ type: "scatter", mode: "lines+markers", name,
@@ -740,7 +748,8 @@ export function studyFigure(kind, records, settings) {
   if (kind === "attractors" && records.some((r) => r.type === "speed_attractors")) {
     return attractorsFigure(records);
   }
-  if (kind === "map" && records.some((r) => ["map_point", "hopf_curve"].includes(r.type))) {
+  const drawn = ["map_point", "hopf_curve", "fold_curve", "branch_point_curve"];
+  if (kind === "map" && records.some((r) => drawn.includes(r.type))) {
     return mapFigure(records);
   }
   if (kind === "lyapunov" && records.length && records[0].lyapunov) {

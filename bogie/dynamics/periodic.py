@@ -81,13 +81,16 @@ def start_from_guess(
     state_scale: ArrayLike | None = None,
     mu_scale: float = 1.0,
     settings: OrbitSettings | None = None,
+    symmetric: bool | None = None,
 ) -> Start:
     """The first point of a branch, corrected from an orbit guess ``first`` (n,) with ``period``
     and ``mu``: at fixed ``mu`` when ``second`` is None; with ``second = (x, mu2)`` (a second
     guess, for example a larger Hopf cycle) at fixed size along the line between them, which
     also sets the direction of continuation. ``state_scale`` (scalar or (n,)) and ``mu_scale``
     make the unknowns commensurate (default: the guess's size). With ``symmetry = "auto"`` an
-    orbit found symmetric is then corrected on the half-period map."""
+    orbit found symmetric is then corrected on the half-period map; ``symmetric`` (True or
+    False) chooses the formulation from the start instead (a guess of a symmetric orbit beside
+    a symmetry-breaking point, where asymmetric orbits lie close by, stays symmetric)."""
     settings = settings or OrbitSettings()
     base = np.ascontiguousarray(base_vector, dtype=np.float64)
     x_first = np.array(first, dtype=np.float64)
@@ -97,7 +100,14 @@ def start_from_guess(
     states = np.broadcast_to(np.asarray(state_scale, dtype=np.float64), (n,))
     scale = np.concatenate([states, [period, mu_scale]])
     shooting = Shooting(
-        system, base, parameter_index, False, scale, settings.rtol, settings.atol, settings.method
+        system,
+        base,
+        parameter_index,
+        bool(symmetric),
+        scale,
+        settings.rtol,
+        settings.atol,
+        settings.method,
     )
     z0 = np.concatenate([x_first, [period, mu]])
     if second is None:
@@ -124,7 +134,11 @@ def start_from_guess(
         )
 
     corrected = correct(shooting, z0)
-    if settings.symmetry == "auto" and is_symmetric_orbit(shooting, corrected.z):
+    if (
+        symmetric is None
+        and settings.symmetry == "auto"
+        and is_symmetric_orbit(shooting, corrected.z)
+    ):
         shooting = shooting.with_formulation(True)
         corrected = correct(shooting, corrected.z)
     return Start(shooting, corrected, direction)

@@ -15,6 +15,7 @@ from bogie.dynamics.dask_executor import DaskExecutor
 from bogie.dynamics.executors import Cancelled
 from bogie.dynamics.sweep import sweep_values
 from bogie.errors import InputError
+from bogie.studies import registry
 from bogie.studies.sweep import SweepOptions, sweep
 from tests.bogie.test_sweep import REFERENCE, _same, breaker_spec
 
@@ -63,6 +64,19 @@ def test_a_sweep_on_the_cluster_is_the_sequential_sweep(client: Any) -> None:
     assert _same(sorted(sequential, key=key), sorted(distributed, key=key))
     for a, b in zip(sorted(sequential, key=key), sorted(distributed, key=key), strict=True):
         assert np.array_equal(a.final_state, b.final_state)  # bit for bit
+
+
+def test_an_attractor_map_and_a_basin_on_the_cluster_are_the_ones_made_here(client: Any) -> None:
+    """The ensemble's starts in chunks on the cluster's workers: the same records, bit for
+    bit, as in this process."""
+    executor = DaskExecutor(client)
+    for name, request in (
+        ("attractors", {"v_start": 80.0, "v_end": 130.0, "dv": 50.0, "starts": 10}),
+        ("basin", {"speed": 80.0, "resolution": 4}),
+    ):
+        study = registry.get(name)
+        options = study.parse(request)
+        assert list(study.run(options, executor)) == list(study.run(options)), name
 
 
 def test_task_errors_reach_the_caller(client: Any) -> None:

@@ -59,6 +59,29 @@ def test_a_special_point_the_model_lacks_is_said_so_and_the_rest_kept() -> None:
     ]
 
 
+def test_the_continued_curves_of_c_and_d_are_the_grids_points_at_its_values() -> None:
+    """C and D over k0 from half the printed value to the printed one (gao2012): at each of the
+    grid's 5 values the continued curves (each point from the last one's orbit) are the
+    points the branch from the Hopf point finds there, within 1e-3 m/s (much closer: both are
+    the same locator's); between them the curves are monotone like the grid's."""
+    found = options(start=7.3e7, count=5, curves=["fold", "branch_point"], curve_points=9)
+    records = list(registry.get("map").run(found))
+    document = registry.get("map").document(found, records)
+    assert [e["reason"] for e in document["curve_ends"]] == ["reached the last value"] * 2
+    grid = {p["value"]: p for p in document["points"]}
+    for curve, key in (("fold_curve", "fold_speed"), ("branch_point_curve", "branch_point_speed")):
+        continued = document[curve]
+        assert [p["value"] for p in continued] == pytest.approx(found.curve_values())
+        on_grid = [p for p in continued if p["value"] in grid]
+        assert len(on_grid) == 5
+        for point in on_grid:
+            assert point["speed"] == pytest.approx(grid[point["value"]][key], abs=1e-3)
+        speeds = [p["speed"] for p in continued]
+        assert speeds == sorted(speeds, reverse=curve == "branch_point_curve")
+    assert document["fold_curve"][0]["kind"] == "fold"
+    assert {p["kind"] for p in document["branch_point_curve"]} == {"symmetry_breaking"}
+
+
 def test_a_change_of_the_hopf_type_brackets_a_generalised_hopf_point() -> None:
     point = {"hopf_speed": 90.0, "fold_speed": 80.0}
     points = [
@@ -87,14 +110,15 @@ def test_a_change_of_the_hopf_type_brackets_a_generalised_hopf_point() -> None:
 @pytest.mark.slow
 def test_the_records_are_the_same_on_one_process_or_two() -> None:
     study = registry.get("map")
-    found = options(count=4, curves=["hopf", "fold"])
+    found = options(start=7.3e7, count=4, curves=["hopf", "fold"], curve_points=7)
     alone = list(study.run(found, SerialExecutor()))
     with closing(ProcessExecutor(2)) as pool:
         shared = list(study.run(found, pool))
     assert shared == alone
-    # Resumed after two stored records: the other two, as a whole run makes them.
-    with closing(ProcessExecutor(2)) as pool:
-        assert list(study.run(found, pool, alone[:2])) == alone[2:]
+    # Resumed after any number of stored records: the others, as a whole run makes them.
+    for cut in (2, len(alone) - 3):
+        with closing(ProcessExecutor(2)) as pool:
+            assert list(study.run(found, pool, alone[:cut])) == alone[cut:]
 
 
 @pytest.mark.parametrize(

@@ -19,10 +19,10 @@ from bogie.model.system import BOGIE
 from bogie.studies.branches import is_critical_fold, max_abs_yw1
 from bogie.studies.calibrate.options import CalibrationOptions
 from bogie.studies.calibrate.quantities import (
-    _ENDS,
     ASYMMETRIC_END,
     ASYMMETRIC_WINDOW,
     KIND_MARGIN,
+    STABLE_SYMMETRIC_ENDS,
     SYMMETRY_MARGIN,
     Target,
     UnreachableError,
@@ -197,8 +197,8 @@ def _branch_quantities(
                 if (
                     end is None
                     and special is not None
-                    and special.kind in _ENDS
-                    and _loses_stability(point)
+                    and special.kind in STABLE_SYMMETRIC_ENDS
+                    and loses_stability(point)
                 ):
                     end = point
                 elif end is not None and kind is not None and lead is None:
@@ -313,7 +313,7 @@ def _beyond_d(
     return found
 
 
-def _loses_stability(point: OrbitPoint) -> bool:
+def loses_stability(point: OrbitPoint) -> bool:
     """A special point where the cycles of its branch turn from stable to unstable."""
     special = point.special
     return special is not None and special.stable_before and not special.stable_after
@@ -323,7 +323,7 @@ def _stability_lost(end: OrbitPoint, branch: Iterable[OrbitPoint]) -> OrbitPoint
     """The first special point on the stable asymmetric ``branch`` born at ``end`` (D) where
     the cycles lose their stability."""
     for point in itertools.islice(branch, ASYMMETRIC_POINTS):
-        if _loses_stability(point):
+        if loses_stability(point):
             return point
     raise UnreachableError(
         ASYMMETRIC_END,
@@ -335,13 +335,14 @@ def _stability_lost(end: OrbitPoint, branch: Iterable[OrbitPoint]) -> OrbitPoint
 def _kind_lead(end: OrbitPoint, point: OrbitPoint, kind: str) -> float | None:
     """The branch_point_kind test at a point after D (None: go on): how far ahead of the
     other kinds, relative to V_D, the asked ``kind`` ends the stable symmetric cycles.
-    Positive (at most KIND_MARGIN) when D is of that kind and no other of ``_ENDS`` follows
-    within KIND_MARGIN; negative when another kind ends them and the asked one follows."""
+    Positive (at most KIND_MARGIN) when D is of that kind and no other of
+    ``STABLE_SYMMETRIC_ENDS`` follows within KIND_MARGIN; negative when another kind ends them
+    and the asked one follows."""
     assert end.special is not None
     special = point.special
     distance = (point.value - end.value) / end.value
     if end.special.kind == kind:
-        if special is not None and special.kind in _ENDS and special.kind != kind:
+        if special is not None and special.kind in STABLE_SYMMETRIC_ENDS and special.kind != kind:
             return min(abs(distance), KIND_MARGIN)
         return KIND_MARGIN if abs(distance) > KIND_MARGIN else None
     if special is not None and special.kind == kind:

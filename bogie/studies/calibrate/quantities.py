@@ -149,7 +149,7 @@ KIND_MARGIN = 1e-3
 # much [1/mm^2]: the asymmetric cycles of 1 mm of asymmetry lie 1.25 cm/s from V_D = 125 m/s
 # (gao2012's: 0.3, supercritical).
 CRITICALITY_MARGIN = 0.01
-_ENDS = (SYMMETRY_BREAKING, PERIOD_DOUBLING, NEIMARK_SACKER)
+STABLE_SYMMETRIC_ENDS = (SYMMETRY_BREAKING, PERIOD_DOUBLING, NEIMARK_SACKER)
 _CONSTRAINTS = ("hopf_type", "branch_point_kind", "branch_point_criticality")
 # The quantities measured at a speed (``Target.speed``).
 _AT_SPEED = ("base_frequency", *MOTION_QUANTITIES)
@@ -177,7 +177,7 @@ class Target:
         if self.quantity in _CONSTRAINTS:
             allowed = {
                 "hopf_type": HOPF_TYPES,
-                "branch_point_kind": _ENDS,
+                "branch_point_kind": STABLE_SYMMETRIC_ENDS,
                 "branch_point_criticality": HOPF_TYPES,
             }[self.quantity]
             if self.value not in allowed:

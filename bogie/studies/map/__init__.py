@@ -8,9 +8,10 @@ measures them (:func:`bogie.studies.calibrate.model_quantities`).
 The Hopf curve is also continued in the plane of the parameter and the speed
 (:func:`hopf_curve`: pseudo-arclength, so that it may turn back), with its type at each point
 and the generalised Hopf points GH (there the fold of cycles is born from A) located along it.
-C and D are measured at the grid's values only: between two neighbouring values the map
-brackets what changes (:func:`map_changes`): the type of the Hopf point, and a special point
-found at one value and not at the next. Their curves are not continued in two parameters yet.
+The curves of C and D are continued too, on a finer grid of the parameter
+(:mod:`bogie.studies.map.special_curves`: each point from the previous one's orbit, not from A).
+Between two neighbouring values of the grid the map brackets what changes (:func:`map_changes`):
+the type of the Hopf point, and a special point found at one value and not at the next.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ CURVES: dict[str, tuple[str, ...]] = {
 CURVE_NAMES = tuple(CURVES)
 Curve = Literal[CURVE_NAMES]  # type: ignore[valid-type]
 MAX_VALUES = 200
+MAX_CURVE_POINTS = 1000
 
 
 class MapOptions(StudyOptions):
@@ -59,6 +61,13 @@ class MapOptions(StudyOptions):
         list(CURVES),
         min_length=1,
         description="the special points followed: hopf (A), fold (C), branch_point (D)",
+    )
+    curve_points: int = Field(
+        100,
+        ge=2,
+        le=MAX_CURVE_POINTS,
+        description="values of the parameter along each continued curve of C and D (the "
+        "grid's among them)",
     )
     v_min: Speed = Field(40.0, description="lowest speed searched [m/s]")
     v_max: Speed = Field(140.0, description="highest speed searched [m/s]")
@@ -90,6 +99,12 @@ class MapOptions(StudyOptions):
     def values(self) -> list[float]:
         """The parameter's values, from start to stop."""
         return [float(v) for v in np.linspace(self.start, self.stop, self.count)]
+
+    def curve_values(self) -> list[float]:
+        """The values along a continued curve of C or D: about ``curve_points`` from start to
+        stop, the grid's among them (each of its intervals cut into equal steps)."""
+        per = max(1, -(-(self.curve_points - 1) // (self.count - 1)))
+        return [float(v) for v in np.linspace(self.start, self.stop, (self.count - 1) * per + 1)]
 
 
 def map_point(

@@ -71,8 +71,38 @@ class HopfCurveEndRecord(Entry):
     points: int
 
 
+class SpecialCurveRecord(Entry):
+    """A point of the curve of C (``fold_curve``) or of D (``branch_point_curve``) continued
+    over the parameter."""
+
+    type: Literal["fold_curve", "branch_point_curve"]
+    parameter: str
+    unit: str
+    value: float = Field(description="the parameter's value, in its unit")
+    speed: float = Field(description="V_C or V_D there [m/s]")
+    period: float = Field(description="of the cycle there [s]")
+    amplitude: float = Field(description="max |yw1| of the cycle there [m]")
+    kind: str = Field(description="the special point's kind (a fold; D: how the cycles end)")
+    precision: float = Field(description="the width of its last bracket in the speed [m/s]")
+
+
+class SpecialCurveEndRecord(Entry):
+    """Why a curve of C or D ended (the last value, or where the point was lost)."""
+
+    type: Literal["special_curve_end"]
+    curve: Literal["fold", "branch_point"]
+    parameter: str
+    reason: str
+    points: int
+
+
 MapRecord = Annotated[
-    MapPointRecord | HopfCurveRecord | GeneralisedHopfRecord | HopfCurveEndRecord,
+    MapPointRecord
+    | HopfCurveRecord
+    | GeneralisedHopfRecord
+    | HopfCurveEndRecord
+    | SpecialCurveRecord
+    | SpecialCurveEndRecord,
     Field(discriminator="type"),
 ]
 
@@ -101,3 +131,6 @@ class MapDocument(Entry):
     hopf_curve: list[HopfCurveRecord] = Field(description="in the order continued")
     generalised_hopf: list[GeneralisedHopfRecord]
     hopf_curve_end: HopfCurveEndRecord | None = Field(description="null: not continued")
+    fold_curve: list[SpecialCurveRecord] = Field(description="C's, in the order of the values")
+    branch_point_curve: list[SpecialCurveRecord] = Field(description="D's, in that order")
+    curve_ends: list[SpecialCurveEndRecord] = Field(description="one per curve of C or D")

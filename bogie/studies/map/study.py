@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import itertools
-from collections.abc import Iterator, Sequence
+import functools
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from bogie.dynamics.executors import Executor, Task
@@ -20,6 +20,7 @@ from bogie.studies.map import (
     unit_of,
 )
 from bogie.studies.map.format import MapDocument, MapRecord
+from bogie.studies.map.special_curves import RECORD_TYPES, special_curve_task
 from bogie.studies.registry import Cost, Record, Study, register
 
 SPEEDS = {"hopf": "V_A", "fold": "V_C", "branch_point": "V_D"}
@@ -27,33 +28,83 @@ SPEEDS = {"hopf": "V_A", "fold": "V_C", "branch_point": "V_D"}
 # (the reference bogie with mu = 0.3, D at 87 m/s) to 7.8 s (gao2012, and the reference bogie:
 # D at 125 m/s), measured on this project's 2-core machine on 24 December 2026.
 SPECIAL_POINTS_CPU = 7.8
+# [s] a point of a continued curve of C or D (the branch restarted at the last one's orbit and
+# followed to the point again): measured on gao2012 along k0, 24 December 2026.
+CURVE_POINT_CPU = 0.5
+
+
+def _ends(record: Record, curve: str) -> bool:
+    """Whether ``record`` ends the continued curve of ``curve``."""
+    if curve == "hopf":
+        return bool(record["type"] == "hopf_curve_end")
+    return record["type"] == "special_curve_end" and record["curve"] == curve
+
+
+def _of_curve(record: Record, curve: str) -> bool:
+    """Whether ``record`` belongs to the continued curve of ``curve``."""
+    if curve == "hopf":
+        return record["type"] in CURVE_RECORDS
+    return record["type"] == RECORD_TYPES[curve] or _ends(record, curve)
 
 
 def run(options: MapOptions, executor: Executor, done: Sequence[Record]) -> Iterator[Record]:
-    """With the Hopf point followed, first the Hopf curve continued (one task; a resumed map
-    recomputes it and skips its stored records); then the grid's points not stored yet,
-    computed in parallel on the executor, each yielded in the order of the values (so that
-    the records are the same on any number of workers)."""
+    """The continued curves (the Hopf curve, then those of C and D, as ``curves`` asks) and the
+    grid's points, all computed at once on the executor and released in that order (a curve's
+    records as they come once the ones before it are out; the points in the order of the
+    values), so that the records are the same on any number of workers. A resumed map
+    recomputes an unfinished curve and skips its stored records, and computes the grid's
+    points not stored yet."""
     params = options.params.build()
-    if "hopf" in options.curves:
-        stored_curve = sum(1 for r in done if r["type"] in CURVE_RECORDS)
-        if not any(r["type"] == "hopf_curve_end" for r in done):
-            curve = executor.stream([Task(hopf_curve, (params, options))])
-            yield from itertools.islice((record for _, record in curve), stored_curve, None)
-    stored = {r["value"] for r in done if r["type"] == "map_point"}
-    todo = [v for v in options.values() if v not in stored]
+    tasks: list[Task] = []
+    ends: list[Callable[[Record], bool]] = []
+    skips: list[int] = []
+    for curve in (c for c in CURVES if c in options.curves):
+        stored = [r for r in done if _of_curve(r, curve)]
+        if any(_ends(r, curve) for r in stored):
+            continue
+        if curve == "hopf":
+            tasks.append(Task(hopf_curve, (params, options)))
+        else:
+            tasks.append(Task(special_curve_task, (params, options, curve)))
+        ends.append(functools.partial(_ends, curve=curve))
+        skips.append(len(stored))
+    stored_values = {r["value"] for r in done if r["type"] == "map_point"}
     curves = tuple(options.curves)
-    tasks = [
-        Task(point_task, (params, options.parameter, v, curves, options.v_min, options.v_max))
-        for v in todo
-    ]
-    finished: dict[int, Record] = {}
-    released = 0
-    for index, record in executor.stream(tasks):
-        finished[index] = record
-        while released in finished:
-            yield finished.pop(released)
-            released += 1
+    for value in (v for v in options.values() if v not in stored_values):
+        tasks.append(
+            Task(
+                point_task, (params, options.parameter, value, curves, options.v_min, options.v_max)
+            )
+        )
+        ends.append(lambda record: True)
+        skips.append(0)
+    yield from in_task_order(executor.stream(tasks), ends, skips)
+
+
+def in_task_order(
+    stream: Iterator[tuple[int, Record]],
+    ends: Sequence[Callable[[Record], bool]],
+    skips: Sequence[int],
+) -> Iterator[Record]:
+    """The items of a stream of tasks, task after task (each task's as they come once those
+    before it have ended: ``ends[k]`` tells task k's last item), the first ``skips[k]`` of
+    task k left out."""
+    count = len(ends)
+    pending: list[list[Record]] = [[] for _ in range(count)]
+    seen = [0] * count
+    finished = [False] * count
+    current = 0
+    for index, record in stream:
+        seen[index] += 1
+        finished[index] = finished[index] or ends[index](record)
+        if seen[index] > skips[index]:
+            pending[index].append(record)
+        while current < count:
+            yield from pending[current]
+            pending[current] = []
+            if not finished[current]:
+                break
+            current += 1
 
 
 def document(options: MapOptions, records: Sequence[Record]) -> Record:
@@ -70,6 +121,9 @@ def document(options: MapOptions, records: Sequence[Record]) -> Record:
         "hopf_curve": [dict(r) for r in records if r["type"] == "hopf_curve"],
         "generalised_hopf": [dict(r) for r in records if r["type"] == "generalised_hopf"],
         "hopf_curve_end": next((dict(r) for r in records if r["type"] == "hopf_curve_end"), None),
+        "fold_curve": [dict(r) for r in records if r["type"] == "fold_curve"],
+        "branch_point_curve": [dict(r) for r in records if r["type"] == "branch_point_curve"],
+        "curve_ends": [dict(r) for r in records if r["type"] == "special_curve_end"],
     }
 
 
@@ -94,9 +148,13 @@ def cost(options: MapOptions, workers: int = 1) -> Cost:
     per_point = SPECIAL_POINTS_CPU if set(options.curves) - {"hopf"} else HOPF_CPU
     # The Hopf curve: its type tested at each point (HOPF_CPU each: one small cycle).
     curve = HOPF_CPU * min(CURVE_POINTS, 2 / CURVE_STEP) if "hopf" in options.curves else 0.0
+    # The curves of C and D: the first point as the grid's, then a restart per value.
+    special = len({"fold", "branch_point"} & set(options.curves)) * (
+        SPECIAL_POINTS_CPU + len(options.curve_values()) * CURVE_POINT_CPU
+    )
     return Cost(
         progress=options.count,
-        cpu_seconds=options.count * per_point + curve,
+        cpu_seconds=options.count * per_point + curve + special,
         seconds_field="count",
     )
 
@@ -109,6 +167,9 @@ def note(record: Record) -> str | None:
         )
     if record["type"] == "hopf_curve_end":
         return f"the Hopf curve: {record['points']} points, {record['reason']}"
+    if record["type"] == "special_curve_end":
+        speed = SPEEDS[record["curve"]]
+        return f"the curve of {speed}: {record['points']} points, {record['reason']}"
     if record["type"] != "map_point":
         return None
     speeds = [
@@ -130,6 +191,10 @@ def summary(document: Record) -> str:
             f"  GH at {gh['value']:.8g} (V_A {gh['hopf_speed']:.6f} m/s)"
             for gh in document["generalised_hopf"]
         ]
+    for end in document["curve_ends"]:
+        lines.append(
+            f"the curve of {SPEEDS[end['curve']]}: {end['points']} points ({end['reason']})"
+        )
     for change in document["changes"]:
         low, high = change["between"]
         what = {
@@ -174,6 +239,17 @@ def figure(document: Record) -> Any:
                     text=["GH"] * len(gh),
                     textposition="top center",
                     name="generalised Hopf",
+                )
+            )
+    for curve in ("fold", "branch_point"):
+        continued = document[RECORD_TYPES[curve]]
+        if continued:
+            made.add_trace(
+                go.Scatter(
+                    x=[p["value"] for p in continued],
+                    y=[p["speed"] for p in continued],
+                    mode="lines",
+                    name=f"{SPEEDS[curve]} (continued)",
                 )
             )
     for curve, speed in SPEEDS.items():
