@@ -116,11 +116,7 @@ def coverage(records: list[dict[str, Any]], path: str, options: AttractorOptions
     with open(path, encoding="utf-8") as file:
         tree = json.load(file)
     scale = options.scale()
-    orbits = [
-        r
-        for r in tree["branch_periodic"]
-        if r["stable"]
-    ]
+    orbits = [r for r in tree["branch_periodic"] if r["stable"]]
     speeds = np.array([r["speed"] for r in records])
     found, missed = 0, []
     for orbit in orbits:

@@ -67,7 +67,8 @@ class MapOptions(StudyOptions):
         ge=2,
         le=MAX_CURVE_POINTS,
         description="values of the parameter along each continued curve of C and D (the "
-        "grid's among them)",
+        "grid's among them); the Hopf curve's steps are at most 1/curve_points of the plane "
+        "of the ranges",
     )
     v_min: Speed = Field(40.0, description="lowest speed searched [m/s]")
     v_max: Speed = Field(140.0, description="highest speed searched [m/s]")
@@ -130,11 +131,16 @@ def map_point(
             found = model_quantities(bogie, names, v_min=v_min, v_max=v_max)
             break
         except UnreachableError as exc:
-            curve = next((c for c in wanted if exc.quantity in CURVES[c]), None)
-            if curve is None:  # (a quantity no curve names: not this map's to explain)
-                raise
-            unreached[curve] = exc.reason
-            wanted.remove(curve)
+            curve = next((c for c in CURVES if exc.quantity in CURVES[c]), None)
+            if curve not in wanted and not (curve == "fold" and "branch_point" in wanted):
+                raise  # (a quantity no curve asked for names: not this map's to explain)
+            if curve in wanted:
+                unreached[curve] = exc.reason
+                wanted.remove(curve)
+            # (D is measured on the branch past C: no C, no D)
+            if curve == "fold" and "branch_point" in wanted:
+                unreached["branch_point"] = f"no V_C to go on from: {exc.reason}"
+                wanted.remove("branch_point")
             # (no Hopf point: no branch from it either)
             if curve == "hopf":
                 for other in wanted:
@@ -216,8 +222,8 @@ def unit_of(parameter: str) -> str:
 
 # The records of the Hopf curve continued in (parameter, speed), beside the grid's points.
 CURVE_RECORDS = ("hopf_curve", "generalised_hopf", "hopf_curve_end")
-CURVE_STEP = 0.02  # of the plane of the ranges: some 50 points across the parameter's range
-CURVE_POINTS = 400  # at most
+CURVE_STEP = 0.02  # of the plane of the ranges: at most, and at least curve_points across it
+CURVE_POINTS = 2 * MAX_CURVE_POINTS  # at most
 
 
 def hopf_curve(params: BogieParams, options: MapOptions) -> Iterator[dict[str, Any]]:
@@ -256,7 +262,8 @@ def hopf_curve(params: BogieParams, options: MapOptions) -> Iterator[dict[str, A
         (options.v_min, options.v_max),
         (low, high),
         toward=options.stop,
-        step=CURVE_STEP,
+        step=min(CURVE_STEP, 1 / options.curve_points),
+        max_step=min(5 * CURVE_STEP, 1 / options.curve_points),
         max_points=CURVE_POINTS,
         kind=test,
     ):

@@ -33,7 +33,7 @@ from bogie.studies.continuation import ContinuationOptions, branch_settings, sta
 from bogie.studies.cost import STATE_SCALE
 from bogie.studies.simulate import SECTIONS
 
-SEARCH_POINTS = 6  # branch points followed each way from a restart before it gives up
+SEARCH_POINTS = 12  # branch points followed each way from a restart before it gives up
 HALVINGS = 3  # a step of the parameter where the point is lost is halved at most this often
 RECORD_TYPES = {"fold": "fold_curve", "branch_point": "branch_point_curve"}
 

@@ -147,7 +147,9 @@ def _cell(value: Any) -> str:
 def cost(options: MapOptions, workers: int = 1) -> Cost:
     per_point = SPECIAL_POINTS_CPU if set(options.curves) - {"hopf"} else HOPF_CPU
     # The Hopf curve: its type tested at each point (HOPF_CPU each: one small cycle).
-    curve = HOPF_CPU * min(CURVE_POINTS, 2 / CURVE_STEP) if "hopf" in options.curves else 0.0
+    # (some 2 of the plane of the ranges long, at most: its steps at most 1/curve_points of it)
+    steps = 2 * max(1 / CURVE_STEP, options.curve_points)
+    curve = HOPF_CPU * min(CURVE_POINTS, steps) if "hopf" in options.curves else 0.0
     # The curves of C and D: the first point as the grid's, then a restart per value.
     special = len({"fold", "branch_point"} & set(options.curves)) * (
         SPECIAL_POINTS_CPU + len(options.curve_values()) * CURVE_POINT_CPU
