@@ -17,7 +17,13 @@ from bogie.dynamics.executors import ProcessExecutor, SerialExecutor
 from bogie.model import presets
 from bogie.studies import registry
 from bogie.studies.calibrate import model_quantities
-from bogie.studies.map import MapOptions, critical_speed_map, hopf_curve, map_changes
+from bogie.studies.map import (
+    MapOptions,
+    critical_speed_map,
+    hopf_curve,
+    map_changes,
+    map_point,
+)
 from bogie.studies.stationary import StationaryOptions, hopf_point
 
 K0 = {"parameter": "k0", "start": 0.73e7, "stop": 14.6e7, "count": 3}
@@ -80,6 +86,18 @@ def test_the_continued_curves_of_c_and_d_are_the_grids_points_at_its_values() ->
         assert speeds == sorted(speeds, reverse=curve == "branch_point_curve")
     assert document["fold_curve"][0]["kind"] == "fold"
     assert {p["kind"] for p in document["branch_point_curve"]} == {"symmetry_breaking"}
+
+
+def test_without_c_a_map_point_says_d_is_not_there_either_and_keeps_v_a() -> None:
+    """gao2012 at a conicity of 0.3: its Hopf point at 63.6 m/s, its fold of cycles below the
+    40 m/s searched, and D (measured on the branch past C) unreached for that reason."""
+    bogie = presets.get("gao2012")
+    point = map_point(bogie, "lam", 0.3, ["hopf", "fold", "branch_point"], 40.0, 140.0)
+    assert point["hopf_speed"] == pytest.approx(63.58, abs=0.01)
+    assert point["fold_speed"] is None and "no fold of cycles C" in point["unreached"]["fold"]
+    assert point["unreached"]["branch_point"].startswith("no V_C to go on from")
+    alone = map_point(bogie, "lam", 0.3, ["branch_point"], 40.0, 140.0)
+    assert alone["unreached"] == {"branch_point": point["unreached"]["branch_point"]}
 
 
 def test_a_change_of_the_hopf_type_brackets_a_generalised_hopf_point() -> None:
