@@ -49,6 +49,7 @@ from bogie.errors import InputError
 
 UNRESOLVED = "unresolved"
 KINDS = (STATIONARY, PERIODIC, IRREGULAR)  # the attractors' kinds (unresolved is none)
+WINDOW = 3  # segments classified together, by default
 
 
 @dataclass(frozen=True)
@@ -64,7 +65,7 @@ class EnsembleSpec:
     scale: NDArray[np.float64]  # (len(keep),)
     segment: float  # [s] integrated between two looks at the motion
     budget: float  # [s] at most per start
-    window: int = 3  # segments classified together
+    window: int = WINDOW  # segments classified together
     rest: float = 1e-3  # peaks below this fraction of scale: at rest
     tolerance: float = 0.05  # fingerprints this close (relative to their size) are one attractor
     integrator: dict[str, Any] = field(default_factory=dict)  # options of integrate()
@@ -121,8 +122,8 @@ def settle(spec: EnsembleSpec, y0: NDArray[np.float64]) -> Settled:
     peaks: list[NDArray[np.float64]] = []
     elapsed = 0.0
     classification: Classification | None = None
-    # A cycle counts once two looks in a row see it, its points moved by at most a tenth of
-    # the classifier's tolerance: a start still converging onto a cycle through alternating
+    # A cycle counts once two looks in a row see it, its points moved by at most half the
+    # classifier's tolerance: a start still converging onto a cycle through alternating
     # returns can look once like one of twice its period, and one leaving an unstable cycle
     # slowly like that cycle (its points drift, an attracting cycle's converge).
     candidate: Settled | None = None
@@ -148,8 +149,7 @@ def settle(spec: EnsembleSpec, y0: NDArray[np.float64]) -> Settled:
         top = np.max(peaks, axis=0)
         # At rest: small and not growing (an unstable equilibrium's neighbourhood is small too)
         if np.all(top <= spec.rest * scale) and np.all(peaks[-1] <= peaks[0]):
-            rest = state[columns]
-            return Settled(STATIONARY, None, rest[None], (R @ state)[columns][None], state, elapsed)
+            return _at_rest(None, state, columns, R, elapsed)
         on1 = order == 1
         first, second = y[on1][:, columns], (y[~on1] @ R.T)[:, columns]
         start = t[0] if t.size else 0.0
@@ -165,19 +165,30 @@ def settle(spec: EnsembleSpec, y0: NDArray[np.float64]) -> Settled:
             candidate = found
         else:
             candidate = None
-    rest = state[columns]
     if classification is None:
-        return Settled(UNRESOLVED, None, *_empty(len(columns)), state, elapsed, "no window")
+        reason = f"the budget ended before a look at {spec.window} segments"
+        return Settled(UNRESOLVED, None, *_empty(len(columns)), state, elapsed, reason)
     if candidate is not None:  # a cycle seen once, at the end of the budget
         return replace(candidate, time=elapsed)
     if classification.kind == STATIONARY:  # still dying out when the budget ended
-        return Settled(
-            STATIONARY, classification, rest[None], (R @ state)[columns][None], state, elapsed
-        )
+        return _at_rest(classification, state, columns, R, elapsed)
     if classification.kind == IRREGULAR and _steady_cloud(first, second, spec.classify):
         return Settled(IRREGULAR, classification, first, second, state, elapsed)
     reason = "still growing" if classification.kind == TRANSIENT else "not settled"
     return Settled(UNRESOLVED, classification, first, second, state, elapsed, reason)
+
+
+def _at_rest(
+    classification: Classification | None,
+    state: NDArray[np.float64],
+    columns: list[int],
+    R: NDArray[np.float64],
+    elapsed: float,
+) -> Settled:
+    """Rest, its fingerprint the end state (and its mirror image)."""
+    return Settled(
+        STATIONARY, classification, state[columns][None], (R @ state)[columns][None], state, elapsed
+    )
 
 
 def _same(a: Settled, b: Settled, spec: EnsembleSpec) -> bool:

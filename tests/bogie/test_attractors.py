@@ -57,6 +57,14 @@ def test_the_attractors_found_are_the_continuations(
         assert bool(cycles and cycles[0]["fraction"] > 0) == (v_c < speed < v_d), speed
         assert record["unresolved"] == 0
         assert sum(a["fraction"] for a in found) == pytest.approx(1.0)
+        # The smallest start that hunts: none below C; above A every start hunts.
+        smallest = record["smallest_hunting"]
+        if speed < v_c:
+            assert smallest is None
+        if speed > v_a:
+            index = [r["speed"] for r in records].index(speed)
+            sizes = [options().size(start) for start in options().random_starts(index)]
+            assert smallest["size"] == min(sizes)
     above = records[-1]
     pair = next(a for a in above["attractors"] if a["label"] == "periodic 1/1, asymmetric pair")
     assert above["speed"] > v_d and len(pair["members"]) == 2 and min(pair["members"]) > 0
@@ -108,7 +116,7 @@ def test_the_same_seed_draws_the_same_starts_and_another_seed_others() -> None:
         ({"box": {"yw9": 0.01}}, "yw9"),
         ({"box": {"yw1": -0.01}}, "greater than 0"),
         ({"box": {}}, "at least 1"),
-        ({"segment": 2.0, "budget": 1.0}, "at least one segment"),
+        ({"segment": 2.0, "budget": 5.0}, "at least 3 segments"),
         ({"starts": 0}, "starts"),
         ({"dv": -5.0}, "sign"),
     ],

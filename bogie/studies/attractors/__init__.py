@@ -20,6 +20,7 @@ from __future__ import annotations
 import itertools
 import math
 import re
+from collections import Counter
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Annotated, Any
 
@@ -30,6 +31,7 @@ from pydantic import Field, ValidationInfo, field_validator
 from bogie.dynamics.classify import STATIONARY, Classification
 from bogie.dynamics.ensemble import (
     UNRESOLVED,
+    WINDOW,
     Attractor,
     EnsembleSpec,
     Settled,
@@ -91,8 +93,11 @@ class Settling(Integration):
     @classmethod
     def _one_segment_at_least(cls, budget: float, info: ValidationInfo) -> float:
         segment = info.data.get("segment")
-        if segment is not None and budget < segment:
-            raise ValueError(f"budget must be at least one segment ({segment} s)")
+        if segment is not None and budget < WINDOW * segment:
+            raise ValueError(
+                f"budget must be at least {WINDOW} segments ({WINDOW * segment:g} s): the "
+                "motion is first looked at over that many"
+            )
         return budget
 
     def scale(self) -> NDArray[np.float64]:
@@ -185,12 +190,10 @@ def speed_record(
     found = match_attractors(previous, attractors, spec.scale, names)
     named = list(zip(found, attractors, strict=True))
     unresolved = [s for s in settled[:count] if s.kind == UNRESOLVED]
-    reasons: dict[str, int] = {}
-    for one in unresolved:
-        reasons[one.reason] = reasons.get(one.reason, 0) + 1
+    reasons = Counter(one.reason for one in unresolved)
     hunting = [
         i
-        for name, attractor in named
+        for _, attractor in named
         if attractor.kind != STATIONARY
         for member in attractor.members
         for i in member
@@ -203,7 +206,7 @@ def speed_record(
         "starts": count,
         "attractors": [_entry(options, name, a, count, settled) for name, a in named],
         "unresolved": len(unresolved),
-        "unresolved_reasons": reasons,
+        "unresolved_reasons": dict(reasons),
         "smallest_hunting": None
         if smallest is None
         else {

@@ -35,11 +35,23 @@ class BasinOptions(Settling):
     x: StateName = Field(
         "yw1", description="the component across", json_schema_extra=form("across", 2)
     )
-    x_from: float = Field(-0.012, ge=-1, le=1, json_schema_extra=form("from", 2))
-    x_to: float = Field(0.012, ge=-1, le=1, json_schema_extra=form("to", 2))
+    x_from: float = Field(
+        -0.012,
+        ge=-1,
+        le=1,
+        description="its first value [its unit: m, rad, m/s, rad/s]",
+        json_schema_extra=form("from", 2),
+    )
+    x_to: float = Field(
+        0.012, ge=-1, le=1, description="its last value", json_schema_extra=form("to", 2)
+    )
     y: StateName = Field("yt", description="the component up", json_schema_extra=form("up", 3))
-    y_from: float = Field(-0.012, ge=-1, le=1, json_schema_extra=form("from", 3))
-    y_to: float = Field(0.012, ge=-1, le=1, json_schema_extra=form("to", 3))
+    y_from: float = Field(
+        -0.012, ge=-1, le=1, description="its first value", json_schema_extra=form("from", 3)
+    )
+    y_to: float = Field(
+        0.012, ge=-1, le=1, description="its last value", json_schema_extra=form("to", 3)
+    )
     resolution: int = Field(
         30,
         ge=2,
