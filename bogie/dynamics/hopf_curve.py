@@ -13,7 +13,7 @@ any :class:`System` with a Jacobian.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,7 +68,7 @@ def follow_hopf_curve(
     system: System,
     base_vector: ArrayLike,
     first_index: int,
-    second_index: int,
+    second_index: int | Sequence[int],
     start: HopfPoint,
     first_range: tuple[float, float],
     second_range: tuple[float, float],
@@ -86,7 +86,9 @@ def follow_hopf_curve(
     it leaves them (its last point then on the edge it crosses), after ``max_points`` points,
     or where no step converges; each point yielded as found, each generalised Hopf point
     (``kind`` given) before the point after it, a :class:`HopfCurveEnd` last. ``precision``:
-    how closely GH is located, in the scaled plane."""
+    how closely GH is located, in the scaled plane. ``second_index`` may name several entries
+    of the parameter vector, a group moved together in proportion: the first takes the second
+    parameter's value, the others keep their ratios to it in ``base_vector``."""
     lows = np.array([first_range[0], second_range[0]], dtype=np.float64)
     spans = np.array([first_range[1] - first_range[0], second_range[1] - second_range[0]])
     if not (np.all(np.isfinite(spans)) and np.all(spans > 0)):
@@ -94,13 +96,18 @@ def follow_hopf_curve(
     if not 0 < step <= max_step:
         raise InputError(f"need 0 < step <= max_step; got step={step}, max_step={max_step}")
     base = np.array(base_vector, dtype=np.float64)
+    group = [second_index] if isinstance(second_index, int) else list(second_index)
+    if base[group[0]] == 0 and len(group) > 1:
+        raise InputError("a group's first entry must not be zero: the others keep ratios to it")
+    ratios = base[group] / base[group[0]] if len(group) > 1 else np.ones(1)
     state = np.array(start.state, dtype=np.float64)
     critical = start.eigenvalue  # (the pair followed: nearest the last point's in the plane)
 
     def vector(z: Vector) -> Vector:
         first, second = lows + z * spans
         p = base.copy()
-        p[first_index], p[second_index] = first, second
+        p[first_index] = first
+        p[group] = second * ratios
         return p
 
     def pair(z: Vector) -> complex:
@@ -159,7 +166,7 @@ def follow_hopf_curve(
             return along if along[1] * sign >= 0 else -along
         return along if along @ previous >= 0 else -along
 
-    z = (np.array([start.value, base[second_index]]) - lows) / spans
+    z = (np.array([start.value, base[group[0]]]) - lows) / spans
     current, normal = measured(z)
     yield current
     direction = tangent(z, normal, None)

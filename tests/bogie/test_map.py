@@ -23,6 +23,8 @@ from bogie.studies.map import (
     hopf_curve,
     map_changes,
     map_point,
+    unit_of,
+    with_value,
 )
 from bogie.studies.stationary import StationaryOptions, hopf_point
 
@@ -200,3 +202,24 @@ def test_the_continued_hopf_curve_is_the_hopf_point_at_each_of_its_values() -> N
         assert alone.value == pytest.approx(record["hopf_speed"], abs=1e-6)
         assert alone.frequency_hz == pytest.approx(record["hopf_frequency"], rel=1e-7)
     assert {r["hopf_type"] for r in curve} == {"supercritical"}
+
+
+def test_the_cone_moves_the_conicity_the_contact_angle_and_the_roll_parameter_together() -> None:
+    """gao2012's profile is a cone (lam = delta0 = sigma = 0.056): the group "cone" sets all
+    three. Its Hopf curve from 0.05 to 0.07 is the Hopf point of that bogie at each of its
+    values, and at 0.056 it is gao2012's own."""
+    gao = presets.get("gao2012")
+    cone = with_value(gao, "cone", 0.07)
+    assert (cone.lam, cone.delta0, cone.sigma) == pytest.approx((0.07, 0.07, 0.07), rel=1e-12)
+    assert unit_of("cone") == unit_of("lam")
+    found = options(parameter="cone", start=0.05, stop=0.07, curve_points=20)
+    records = list(hopf_curve(found.params.build(), found))
+    curve = [r for r in records if r["type"] == "hopf_curve"]
+    assert records[-1]["reason"] == "left the range of the second parameter"
+    assert len(curve) >= 20
+    for record in curve[:: max(1, len(curve) // 4)]:
+        alone = hopf_point(with_value(gao, "cone", record["value"]), StationaryOptions())
+        assert alone.value == pytest.approx(record["hopf_speed"], abs=1e-6)
+    own = hopf_point(gao, StationaryOptions())
+    point = map_point(gao, "cone", 0.056, ["hopf"], 40.0, 140.0)
+    assert point["hopf_speed"] == pytest.approx(own.value, abs=1e-9)

@@ -29,7 +29,12 @@ from bogie.studies.options import Flags, Speed, StudyOptions, above_v_min, parse
 
 # The parameters a map can vary: the continuous ones (spin_preload is a model variant).
 CONTINUOUS = tuple(name for name in PARAMETER_NAMES if name != "spin_preload")
-Parameter = Literal[CONTINUOUS]  # type: ignore[valid-type]
+# Parameters moved together, in proportion: the first takes the map's value, the others keep
+# their ratios to it in the bogie mapped. A conical profile's cone: its conicity, contact angle
+# and roll parameter (all three the cone's angle for a true cone, as in gao2012).
+GROUPS: dict[str, tuple[str, ...]] = {"cone": ("lam", "delta0", "sigma")}
+MAPPED = CONTINUOUS + tuple(GROUPS)
+Parameter = Literal[MAPPED]  # type: ignore[valid-type]
 # The special points a map follows, and the quantities each is measured by (the calibration's
 # names: bogie.studies.calibrate.quantities).
 CURVES: dict[str, tuple[str, ...]] = {
@@ -49,7 +54,8 @@ class MapOptions(StudyOptions):
     symmetry-breaking point D, within the speeds v_min to v_max."""
 
     parameter: Parameter = Field(
-        description="the parameter varied (a field of the bogie's parameters)",
+        description="the parameter varied: a field of the bogie's parameters, or a group "
+        "moved together in proportion (cone: lam, delta0 and sigma)",
         json_schema_extra={"example": "k0"},
     )
     start: float = Field(
@@ -92,7 +98,7 @@ class MapOptions(StudyOptions):
         base = self.params.build()
         for end in (self.start, self.stop):
             try:
-                base.replace(**{self.parameter: end})
+                with_value(base, self.parameter, end)
             except (ParameterError, ValueError) as exc:
                 raise ValueError(f"{self.parameter} = {end:g} is not allowed: {exc}") from None
         return self
@@ -121,7 +127,7 @@ def map_point(
     v_max]``, with the reason in ``unreached`` (by curve)."""
     from bogie.studies.calibrate import UnreachableError, model_quantities
 
-    bogie = params.replace(**{parameter: value})
+    bogie = with_value(params, parameter, value)
     wanted = list(curves)
     unreached: dict[str, str] = {}
     found: dict[str, Any] = {}
@@ -213,8 +219,21 @@ def point_task(
     yield map_point(params, parameter, value, curves, v_min, v_max)
 
 
+def with_value(params: BogieParams, parameter: str, value: float) -> BogieParams:
+    """The bogie with ``parameter`` (a field, or one of :data:`GROUPS`) at ``value``: a group's
+    first member at it, the others in their ratios to the first in ``params``."""
+    members = GROUPS.get(parameter)
+    if members is None:
+        return params.replace(**{parameter: value})
+    first = getattr(params, members[0])
+    if first == 0:
+        raise ParameterError(f"{parameter}: {members[0]} is 0, the others have no ratio to it")
+    return params.replace(**{m: getattr(params, m) * value / first for m in members})
+
+
 def unit_of(parameter: str) -> str:
-    """The unit of a bogie parameter (its field's)."""
+    """The unit of a bogie parameter (its field's; a group's first member's)."""
+    parameter = GROUPS.get(parameter, (parameter,))[0]
     extra = BogieParams.model_fields[parameter].json_schema_extra
     assert isinstance(extra, dict)
     return str(extra["unit"])
@@ -239,7 +258,7 @@ def hopf_curve(params: BogieParams, options: MapOptions) -> Iterator[dict[str, A
     from bogie.studies.stationary import StationaryOptions, hopf_point, hopf_type
 
     name, unit = options.parameter, unit_of(options.parameter)
-    first = params.replace(**{name: options.start})
+    first = with_value(params, name, options.start)
     try:
         hopf = hopf_point(first, StationaryOptions(v_min=options.v_min, v_max=options.v_max))
     except ConvergenceError as exc:
@@ -248,11 +267,12 @@ def hopf_curve(params: BogieParams, options: MapOptions) -> Iterator[dict[str, A
 
     def test(value: float, point: Any) -> float:
         """> 0 subcritical, < 0 supercritical (HopfType's rule)."""
-        found = hopf_type(params.replace(**{name: value}), point)
+        found = hopf_type(with_value(params, name, value), point)
         return found.l1 if found.l1 is not None else -found.cycle_slope
 
     low, high = sorted((options.start, options.stop))
-    index = 1 + PARAMETER_NAMES.index(name)  # (the parameter vector: the speed, then these)
+    # (the parameter vector: the speed, then the parameters)
+    index = [1 + PARAMETER_NAMES.index(member) for member in GROUPS.get(name, (name,))]
     for item in follow_hopf_curve(
         BOGIE,
         first.to_vector(1.0),

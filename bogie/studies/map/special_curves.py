@@ -123,8 +123,10 @@ def _reach(
 ) -> tuple[OrbitPoint, OrbitPoint]:
     """The point at ``value`` from the one at ``last``; where it is not found again, through
     the value halfway first (at most ``halvings`` times in a row)."""
+    from bogie.studies.map import with_value
+
     try:
-        return next_point(params.replace(**{parameter: value}), found, before, settings)
+        return next_point(with_value(params, parameter, value), found, before, settings)
     except BogieError:
         if halvings == 0:
             raise
@@ -143,7 +145,7 @@ def special_curve(
 ) -> Iterator[dict[str, Any]]:
     """The records of the curve of ``curve`` ("fold": C, "branch_point": D) over ``values``
     of ``parameter``, then its end record."""
-    from bogie.studies.map import unit_of
+    from bogie.studies.map import unit_of, with_value
 
     unit = unit_of(parameter)
     settings = replace(branch_settings(ContinuationOptions(v_min=v_min, v_max=v_max)))
@@ -151,7 +153,7 @@ def special_curve(
     produced = 0
     reason = "reached the last value"
     try:
-        found, before = first_point(params.replace(**{parameter: values[0]}), curve, settings)
+        found, before = first_point(with_value(params, parameter, values[0]), curve, settings)
     except BogieError as exc:
         found, reason = None, f"none at {parameter} = {values[0]:.6g}: {exc}"
     for k, value in enumerate(values):
@@ -174,7 +176,7 @@ def special_curve(
             "value": value,
             "speed": found.value,
             "period": found.period,
-            "amplitude": max_abs_yw1(params.replace(**{parameter: value}), found),
+            "amplitude": max_abs_yw1(with_value(params, parameter, value), found),
             "kind": found.special.kind,
             "precision": found.special.precision,
         }
