@@ -228,17 +228,27 @@ def _entry(
     members = [sum(1 for i in member if i < count) for member in attractor.members]
     fraction = sum(members) / count
     first = settled[attractor.members[0][0]]
-    label = attractor_label(first.classification, attractor)
     return {
-        "name": name,
-        "kind": attractor.kind,
-        "label": label,
-        "points": None if attractor.points is None else list(attractor.points),
-        "symmetric": attractor.symmetric,
+        **describe(options, name, attractor, first.classification),
         "fraction": fraction,
         "standard_error": math.sqrt(fraction * (1 - fraction) / count),
         "members": members,
         "found_from_previous": any(i >= count for m in attractor.members for i in m),
+    }
+
+
+def describe(
+    options: Settling, name: str, attractor: Attractor, classification: Classification | None
+) -> dict[str, Any]:
+    """What an attractor is (the entries an attractor map and a basin image both write):
+    its name, kind and label, a cycle's points, its symmetry, its amplitude, its fingerprint
+    and a state on each member."""
+    return {
+        "name": name,
+        "kind": attractor.kind,
+        "label": attractor_label(classification, attractor),
+        "points": None if attractor.points is None else list(attractor.points),
+        "symmetric": attractor.symmetric,
         "amplitude": dict(zip(options.keep, attractor.amplitude.tolist(), strict=True)),
         "section1": attractor.fingerprints[0][0].tolist(),
         "section2": attractor.fingerprints[0][1].tolist(),

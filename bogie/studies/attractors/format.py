@@ -15,20 +15,14 @@ from bogie.studies.formats import Entry
 AttractorKind = Literal[KINDS]  # type: ignore[valid-type]
 
 
-class AttractorEntry(Entry):
-    """One attractor at one speed (a mirror pair counts as one, with two members)."""
+class AttractorDescription(Entry):
+    """What an attractor is (a mirror pair counts as one, with two members)."""
 
-    name: str = Field(description="its name, carried from speed to speed (a1, a2, ...)")
+    name: str = Field(description="its name (a1, a2, ...), carried from speed to speed in a map")
     kind: AttractorKind
     label: str = Field(description="in words: 'periodic 1/1, asymmetric pair'")
     points: tuple[int, int] | None = Field(description="a cycle's points on Σ1 and on Σ2")
     symmetric: bool = Field(description="its own mirror image (else a pair of mirror images)")
-    fraction: float = Field(description="of the random starts that settled on it (its basin)")
-    standard_error: float = Field(description="of the fraction: sqrt(f (1 - f) / starts)")
-    members: list[int] = Field(description="random starts on each member of the pair")
-    found_from_previous: bool = Field(
-        description="the previous speed's attractors, started again, settled on it too"
-    )
     amplitude: dict[str, float] = Field(
         description="largest |value| of each kept component over its points on the sections"
     )
@@ -39,6 +33,17 @@ class AttractorEntry(Entry):
     section2: list[list[float]] = Field(description="its points on Σ2, mirrored: R(Σ2)")
     states: list[list[float]] = Field(
         description="a state on each member, all components: the next speed starts there too"
+    )
+
+
+class AttractorEntry(AttractorDescription):
+    """One attractor at one speed of a map, with its basin."""
+
+    fraction: float = Field(description="of the random starts that settled on it (its basin)")
+    standard_error: float = Field(description="of the fraction: sqrt(f (1 - f) / starts)")
+    members: list[int] = Field(description="random starts on each member of the pair")
+    found_from_previous: bool = Field(
+        description="the previous speed's attractors, started again, settled on it too"
     )
 
 

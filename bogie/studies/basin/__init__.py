@@ -18,7 +18,7 @@ from bogie.dynamics.ensemble import Attractor, EnsembleSpec, join, settle_task
 from bogie.dynamics.executors import Executor, SerialExecutor, Task
 from bogie.model.params import BogieParams
 from bogie.model.system import STATE_INDEX
-from bogie.studies.attractors import Settling, attractor_label, attractors_from_record
+from bogie.studies.attractors import Settling, attractors_from_record, describe
 from bogie.studies.options import Disturbance, Speed, StateName, form, initial_state
 
 MAX_RESOLUTION = 200
@@ -150,18 +150,7 @@ def _row(
 def _attractor(
     options: BasinOptions, name: str, attractor: Attractor, first: Any
 ) -> dict[str, Any]:
-    return {
-        "type": "basin_attractor",
-        "name": name,
-        "kind": attractor.kind,
-        "label": attractor_label(first.classification, attractor),
-        "points": None if attractor.points is None else list(attractor.points),
-        "symmetric": attractor.symmetric,
-        "amplitude": dict(zip(options.keep, attractor.amplitude.tolist(), strict=True)),
-        "section1": attractor.fingerprints[0][0].tolist(),
-        "section2": attractor.fingerprints[0][1].tolist(),
-        "states": [state.tolist() for state in attractor.states],
-    }
+    return {"type": "basin_attractor", **describe(options, name, attractor, first.classification)}
 
 
 def basin_counts(rows: Sequence[Mapping[str, Any]]) -> dict[str | None, int]:

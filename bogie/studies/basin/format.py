@@ -9,23 +9,14 @@ from typing import Annotated, Literal
 from pydantic import Field
 
 from bogie.model.params import BogieParams
-from bogie.studies.attractors.format import AttractorKind
+from bogie.studies.attractors.format import AttractorDescription
 from bogie.studies.formats import Entry
 
 
-class BasinAttractorRecord(Entry):
-    """An attractor of the image, when a row first meets it (a mirror pair counts as one)."""
+class BasinAttractorRecord(AttractorDescription):
+    """An attractor of the image, when a row first meets it (named in that order)."""
 
     type: Literal["basin_attractor"]
-    name: str = Field(description="a1, a2, ... in the order the rows meet them")
-    kind: AttractorKind
-    label: str = Field(description="in words: 'periodic 1/1, asymmetric pair'")
-    points: tuple[int, int] | None = Field(description="a cycle's points on Σ1 and on Σ2")
-    symmetric: bool
-    amplitude: dict[str, float] = Field(description="largest |value| of each kept component")
-    section1: list[list[float]] = Field(description="its points on Σ1, kept components")
-    section2: list[list[float]] = Field(description="its points on Σ2, mirrored: R(Σ2)")
-    states: list[list[float]] = Field(description="a state on it, all components")
 
 
 class BasinRowRecord(Entry):
