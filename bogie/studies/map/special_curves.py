@@ -17,7 +17,6 @@ curve ends there, with the reason.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import replace
 from typing import Any
 
 from bogie.dynamics.events import FOLD
@@ -31,6 +30,7 @@ from bogie.studies.calibrate.measure import loses_stability
 from bogie.studies.calibrate.quantities import STABLE_SYMMETRIC_ENDS
 from bogie.studies.continuation import ContinuationOptions, branch_settings, start_from_hopf
 from bogie.studies.cost import STATE_SCALE
+from bogie.studies.map import unit_of, with_value
 from bogie.studies.simulate import SECTIONS
 
 SEARCH_POINTS = 12  # branch points followed each way from a restart before it gives up
@@ -123,8 +123,6 @@ def _reach(
 ) -> tuple[OrbitPoint, OrbitPoint]:
     """The point at ``value`` from the one at ``last``; where it is not found again, through
     the value halfway first (at most ``halvings`` times in a row)."""
-    from bogie.studies.map import with_value
-
     try:
         return next_point(with_value(params, parameter, value), found, before, settings)
     except BogieError:
@@ -145,20 +143,15 @@ def special_curve(
 ) -> Iterator[dict[str, Any]]:
     """The records of the curve of ``curve`` ("fold": C, "branch_point": D) over ``values``
     of ``parameter``, then its end record."""
-    from bogie.studies.map import unit_of, with_value
-
     unit = unit_of(parameter)
-    settings = replace(branch_settings(ContinuationOptions(v_min=v_min, v_max=v_max)))
-    kind_name = RECORD_TYPES[curve]
+    settings = branch_settings(ContinuationOptions(v_min=v_min, v_max=v_max))
     produced = 0
     reason = "reached the last value"
     try:
         found, before = first_point(with_value(params, parameter, values[0]), curve, settings)
     except BogieError as exc:
-        found, reason = None, f"none at {parameter} = {values[0]:.6g}: {exc}"
+        values, reason = [], f"none at {parameter} = {values[0]:.6g}: {exc}"
     for k, value in enumerate(values):
-        if found is None:
-            break
         if k > 0:
             try:
                 found, before = _reach(
@@ -170,7 +163,7 @@ def special_curve(
         assert found.special is not None
         produced += 1
         yield {
-            "type": kind_name,
+            "type": RECORD_TYPES[curve],
             "parameter": parameter,
             "unit": unit,
             "value": value,
