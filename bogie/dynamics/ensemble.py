@@ -7,12 +7,18 @@ the crossings of its last ``window`` segments on the section pair as a sweep doe
 
 - **stationary**: at rest (its peaks below ``rest`` of the scale, per kept component, and not
   growing over the window) or still dying out when the budget ends;
-- **periodic**: the crossings repeat, their latest period is the attractor's fingerprint;
+- **periodic**: the crossings repeat and, a segment later, still do: the points moved by at
+  most half the classifier's tolerance, and for a period of several points the gaps between
+  them did not close (a start spiralling slowly onto a cycle looks for a while like a cycle of
+  three points, or of twice the points); their latest period is the attractor's fingerprint;
 - **irregular**: at the end of the budget, not periodic, and its cloud on the sections has the
   same centre and spread in both halves of the last window (a two-sample test, the one the
   classifier uses for the symmetry of chaos): a settled irregular attractor;
-- **unresolved**: otherwise (still growing, still drifting, or the integration failed), said
-  so and never counted as an attractor.
+- **unresolved**: otherwise (still growing, still drifting, a cycle seen once and not
+  confirmed, or the integration failed), said so and never counted as an attractor.
+
+A chaotic transient that outlasts the budget is taken for irregular motion: no finite budget
+tells the two apart.
 
 So a start that falls on a cycle costs a few periods, not a fixed transient: early stop on
 recurrence is the engine's gain over a loop of fixed-length integrations.
@@ -27,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -50,6 +56,7 @@ from bogie.errors import InputError
 UNRESOLVED = "unresolved"
 KINDS = (STATIONARY, PERIODIC, IRREGULAR)  # the attractors' kinds (unresolved is none)
 WINDOW = 3  # segments classified together, by default
+SPREAD_TOL = 0.01  # change of a cycle's inner gaps over a segment that still counts as settled
 
 
 @dataclass(frozen=True)
@@ -122,10 +129,11 @@ def settle(spec: EnsembleSpec, y0: NDArray[np.float64]) -> Settled:
     peaks: list[NDArray[np.float64]] = []
     elapsed = 0.0
     classification: Classification | None = None
-    # A cycle counts once two looks in a row see it, its points moved by at most half the
-    # classifier's tolerance: a start still converging onto a cycle through alternating
-    # returns can look once like one of twice its period, and one leaving an unstable cycle
-    # slowly like that cycle (its points drift, an attracting cycle's converge).
+    # A cycle counts once its points a segment apart (in one window, or on two looks in a
+    # row) have moved by at most half the classifier's tolerance: a start still converging
+    # onto a cycle through alternating returns can look once like one of twice its period,
+    # and one leaving an unstable cycle slowly like that cycle (its points drift, an
+    # attracting cycle's converge).
     candidate: Settled | None = None
     while elapsed < spec.budget * (1 - 1e-12):
         length = min(spec.segment, spec.budget - elapsed)
@@ -160,6 +168,11 @@ def settle(spec: EnsembleSpec, y0: NDArray[np.float64]) -> Settled:
         if classification.kind == PERIODIC and classification.points is not None:
             n1, n2 = classification.points
             found = Settled(PERIODIC, classification, first[-n1:], second[-n2:], state, elapsed)
+            # (the period a segment earlier, where the window holds it: the same look twice)
+            earlier = t <= elapsed - spec.segment
+            before = y[earlier & on1][-n1:, columns], (y[earlier & ~on1] @ R.T)[-n2:, columns]
+            if len(before[0]) == n1 and len(before[1]) == n2:
+                candidate = Settled(PERIODIC, classification, *before, state, elapsed)
             if candidate is not None and _same(candidate, found, spec):
                 return found
             candidate = found
@@ -168,8 +181,9 @@ def settle(spec: EnsembleSpec, y0: NDArray[np.float64]) -> Settled:
     if classification is None:
         reason = f"the budget ended before a look at {spec.window} segments"
         return Settled(UNRESOLVED, None, *_empty(len(columns)), state, elapsed, reason)
-    if candidate is not None:  # a cycle seen once, at the end of the budget
-        return replace(candidate, time=elapsed)
+    if candidate is not None:  # a cycle seen once, not twice, when the budget ended
+        reason = "a cycle seen once, not confirmed"
+        return Settled(UNRESOLVED, classification, first, second, state, elapsed, reason)
     if classification.kind == STATIONARY:  # still dying out when the budget ended
         return _at_rest(classification, state, columns, R, elapsed)
     if classification.kind == IRREGULAR and _steady_cloud(first, second, spec.classify):
@@ -192,10 +206,34 @@ def _at_rest(
 
 
 def _same(a: Settled, b: Settled, spec: EnsembleSpec) -> bool:
+    """Whether the cycle ``b`` is ``a`` a segment later: the same period, its points moved by
+    at most half the classifier's tolerance, and, for a period of several points, the gaps
+    between each point and its shift by every smaller period dividing it changed by at most
+    ``SPREAD_TOL`` of themselves. A start converging slowly onto a cycle whose multipliers
+    turn by a third of a revolution looks like a cycle of three points, and one converging
+    onto a cycle of three points through alternating returns like a cycle of six: their
+    points close in on the smaller period's, by a few per cent a second."""
     fingerprints = (a.section1, a.section2), (b.section1, b.section2)
-    return a.points == b.points and (
-        distance(*fingerprints, PERIODIC, np.asarray(spec.scale)) <= spec.classify.cluster_tol / 2
-    )
+    if a.points != b.points:
+        return False
+    if distance(*fingerprints, PERIODIC, np.asarray(spec.scale)) > spec.classify.cluster_tol / 2:
+        return False
+    for before, after in zip(fingerprints[0], fingerprints[1], strict=True):
+        for was, now in zip(_shift_gaps(before), _shift_gaps(after), strict=True):
+            if abs(now - was) > SPREAD_TOL * max(was, now):
+                return False
+    return True
+
+
+def _shift_gaps(points: NDArray[np.float64]) -> list[float]:
+    """For each smaller period d dividing the cycle's number of points, the mean distance of
+    each point from the one d later (cyclically; max norm)."""
+    count = len(points)
+    return [
+        float(np.mean(np.max(np.abs(np.roll(points, -d, axis=0) - points), axis=1)))
+        for d in range(1, count)
+        if count % d == 0
+    ]
 
 
 def _empty(width: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

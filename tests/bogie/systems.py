@@ -737,3 +737,31 @@ RINGS = System(
     symmetry=-np.eye(2),
     importable_as="tests.bogie.systems:RINGS",
 )
+
+
+@njit(cache=True)
+def _spiral(y, p, out):  # type: ignore[no-untyped-def]
+    """A cycle of radius 1 in (x, y) (period 2 pi) and a transverse pair (u, v) turning a third
+    of a revolution a period while it decays at rate p[0]: on the section the returns of a
+    start off the cycle turn by 120 degrees and shrink slowly, so they look like a cycle of
+    three points, and the only attractor is the cycle (u = v = 0). u pushes x, so that the
+    cycle's points on y = 0 carry the turning returns. R = diag(-1, -1, 1, 1)."""
+    r2 = y[0] * y[0] + y[1] * y[1]
+    out[0] = y[0] * (1.0 - r2) - y[1] + y[2]
+    out[1] = y[1] * (1.0 - r2) + y[0]
+    out[2] = -p[0] * y[2] - y[3] / 3.0
+    out[3] = -p[0] * y[3] + y[2] / 3.0
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def spiral_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _spiral(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+SPIRAL = System(
+    name="spiral",
+    state_names=("x", "y", "u", "v"),
+    rhs=spiral_rhs,
+    symmetry=np.diag([-1.0, -1.0, 1.0, 1.0]),
+    importable_as="tests.bogie.systems:SPIRAL",
+)

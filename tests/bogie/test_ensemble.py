@@ -12,6 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from bogie.dynamics.analysis import record_attractor
 from bogie.dynamics.classify import IRREGULAR, PERIODIC, STATIONARY
 from bogie.dynamics.ensemble import (
     UNRESOLVED,
@@ -24,7 +25,7 @@ from bogie.dynamics.executors import ProcessExecutor, SerialExecutor
 from bogie.dynamics.integration import Section
 from bogie.errors import InputError
 from bogie.studies.attractors import settle_all
-from tests.bogie.systems import HOPF_NORMAL_FORM, LORENZ, RINGS, SYMMETRY_BREAKER
+from tests.bogie.systems import HOPF_NORMAL_FORM, LORENZ, RINGS, SPIRAL, SYMMETRY_BREAKER
 
 TIGHT = {"rtol": 1e-8, "atol": 1e-10}
 TURN = 2 * math.pi  # the rings' period [s]
@@ -137,6 +138,35 @@ def test_an_unstable_equilibrium_is_not_called_at_rest() -> None:
     settled = settle(spec, np.array([1e-9, 0.0]))
     assert settled.kind == PERIODIC
     np.testing.assert_allclose(settled.section1[0, 0], math.sqrt(mu), rtol=1e-5)
+
+
+def test_a_slow_spiral_onto_a_cycle_is_not_taken_for_a_cycle_of_three_points() -> None:
+    """The spiral: a cycle whose transverse returns turn by 120 degrees and shrink by 9 % every
+    three periods. Over the first window the classifier sees three points that repeat (the
+    trap is real); the engine waits until the gaps between them stop closing, and every start
+    settles on the one cycle, of one point a section."""
+    section = Section.zero_of(4, 1, side_index=0)
+    parameters = np.array([0.005])
+    spec = EnsembleSpec(
+        SPIRAL, parameters, section, (0,), np.array([1.0]), 6 * TURN, 1200.0, integrator=TIGHT
+    )
+    for u in (0.008, 0.015, 0.02):
+        start = np.array([1.0, 0.0, u, 0.0])
+        first = record_attractor(
+            SPIRAL,
+            parameters,
+            start,
+            transient=0.0,
+            record=18 * TURN,
+            section=section,
+            keep=(0,),
+            sample_rate=None,
+            **TIGHT,
+        )
+        assert first.classification.points == (3, 3)
+        settled = settle(spec, start)
+        assert (settled.kind, settled.points) == (PERIODIC, (1, 1))
+        assert settled.section1[0, 0] == pytest.approx(1.0, abs=1e-3)
 
 
 def test_the_settled_starts_are_the_same_on_one_process_or_two() -> None:
