@@ -139,9 +139,29 @@ class Classification:
         )
 
 
-def _hausdorff(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+def hausdorff(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    """The Hausdorff distance of two point sets (k, d) in the max norm: 0 for two empty sets,
+    infinite for one empty and one not."""
+    if len(a) == 0 or len(b) == 0:
+        return 0.0 if len(a) == len(b) else math.inf
     distances = np.max(np.abs(a[:, None, :] - b[None, :, :]), axis=2)
     return float(max(distances.min(axis=1).max(), distances.min(axis=0).max()))
+
+
+def cloud_excess(first: NDArray[np.float64], second: NDArray[np.float64]) -> float:
+    """How far two clouds' centres and spreads differ, per component, beyond three standard
+    errors of the difference (0: they may be samples of one set), the largest over the
+    components, in the points' units."""
+    k1, k2 = len(first), len(second)
+    s1, s2 = first.std(axis=0), second.std(axis=0)
+    mean_gap = np.abs(first.mean(axis=0) - second.mean(axis=0))
+    spread_gap = np.abs(s1 - s2)
+    mean_error = np.sqrt(s1**2 / k1 + s2**2 / k2)
+    spread_error = np.sqrt(s1**2 / (2 * k1) + s2**2 / (2 * k2))
+    excess = max(
+        float(np.max(mean_gap - 3 * mean_error)), float(np.max(spread_gap - 3 * spread_error))
+    )
+    return max(0.0, excess)
 
 
 def classify_sections(
@@ -188,7 +208,7 @@ def classify_sections(
     if found is not None:
         n1, n2 = found
         centres1, centres2 = first[-n1:], second[-n2:]  # one period of each, its latest
-        distance = _hausdorff(centres1, centres2)
+        distance = hausdorff(centres1, centres2)
         symmetric = n1 == n2 and distance <= options.symmetry_tol
         return Classification(PERIODIC, (n1, n2), symmetric, distance, amplitude)
     if len(first) < 2 or len(second) < 2:
@@ -276,16 +296,7 @@ def _compare_clouds(
     """Irregular motion: a two-sample test of equal centre and spread per component. The
     clouds count as one set where each difference is within ``cloud_symmetry_tol`` plus three
     standard errors of the difference (finite samples of one chaotic set differ by that)."""
-    k1, k2 = len(first), len(second)
-    s1, s2 = first.std(axis=0), second.std(axis=0)
-    mean_gap = np.abs(first.mean(axis=0) - second.mean(axis=0))
-    spread_gap = np.abs(s1 - s2)
-    mean_error = np.sqrt(s1**2 / k1 + s2**2 / k2)
-    spread_error = np.sqrt(s1**2 / (2 * k1) + s2**2 / (2 * k2))
-    excess = max(
-        float(np.max(mean_gap - 3 * mean_error)), float(np.max(spread_gap - 3 * spread_error))
-    )
-    distance = max(0.0, excess)
+    distance = cloud_excess(first, second)
     return Classification(
         IRREGULAR, None, distance <= options.cloud_symmetry_tol, distance, amplitude
     )

@@ -48,6 +48,8 @@ from bogie.dynamics.classify import (
     Classification,
     ClassifyOptions,
     classify_sections,
+    cloud_excess,
+    hausdorff,
 )
 from bogie.dynamics.integration import Section, integrate
 from bogie.dynamics.system import System
@@ -256,15 +258,10 @@ def _steady_cloud(
 
 
 def _cloud_gap(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
-    """The two-sample gap of centres and spreads, per component, over three standard errors,
+    """The classifier's two-sample gap of centres and spreads (:func:`cloud_excess`),
     relative to the clouds' amplitude (0: one cloud)."""
     amplitude = max(float(np.max(np.abs(a))), float(np.max(np.abs(b))), 1e-300)
-    sa, sb = a.std(axis=0), b.std(axis=0)
-    mean_error = np.sqrt(sa**2 / len(a) + sb**2 / len(b))
-    spread_error = np.sqrt(sa**2 / (2 * len(a)) + sb**2 / (2 * len(b)))
-    mean_gap = np.abs(a.mean(axis=0) - b.mean(axis=0)) - 3 * mean_error
-    spread_gap = np.abs(sa - sb) - 3 * spread_error
-    return max(0.0, float(np.max(mean_gap)), float(np.max(spread_gap))) / amplitude
+    return cloud_excess(a, b) / amplitude
 
 
 def settle_task(spec: EnsembleSpec, starts: NDArray[np.float64]) -> Iterator[Settled]:
@@ -314,12 +311,7 @@ def distance(
     # at 1e-3 of the largest, as the classifier measures it)
     size = np.maximum(size, scale if kind == STATIONARY else 1e-3 * size.max())
     size = np.maximum(size, 1e-300)
-    return max(_hausdorff(a[0] / size, b[0] / size), _hausdorff(a[1] / size, b[1] / size))
-
-
-def _hausdorff(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
-    gaps = np.max(np.abs(a[:, None, :] - b[None, :, :]), axis=2)
-    return float(max(gaps.min(axis=1).max(), gaps.min(axis=0).max()))
+    return max(hausdorff(a[0] / size, b[0] / size), hausdorff(a[1] / size, b[1] / size))
 
 
 def _mirror(

@@ -26,7 +26,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bogie.dynamics.analysis import record_attractor
-from bogie.dynamics.classify import PERIODIC, STATIONARY, Classification, ClassifyOptions
+from bogie.dynamics.classify import (
+    PERIODIC,
+    STATIONARY,
+    Classification,
+    ClassifyOptions,
+    hausdorff,
+)
 from bogie.dynamics.executors import Executor, SerialExecutor, Task
 from bogie.dynamics.integration import DeprecatedPeaks, Outcome, Section
 from bogie.dynamics.system import System
@@ -273,13 +279,6 @@ def follow(
             yield replace(record, chunk=chunk)
 
 
-def _hausdorff(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
-    if len(a) == 0 or len(b) == 0:
-        return 0.0 if len(a) == len(b) else math.inf
-    distances = np.max(np.abs(a[:, None, :] - b[None, :, :]), axis=2)
-    return float(max(distances.min(axis=1).max(), distances.min(axis=0).max()))
-
-
 def seam_distance(a: SweepRecord, b: SweepRecord) -> float:
     """How far two records of one value lie from showing the same motion: the Hausdorff
     distance of their Sigma1 point sets and of their Sigma2 point sets (both: the two differ
@@ -307,8 +306,8 @@ def seam_distance(a: SweepRecord, b: SweepRecord) -> float:
         return math.inf
     scale = np.where(scale > 0, scale, 1.0)  # (a component at rest in both: its points are 0)
     return max(
-        _hausdorff(a.section1 / scale, b.section1 / scale),
-        _hausdorff(a.section2 / scale, b.section2 / scale),
+        hausdorff(a.section1 / scale, b.section1 / scale),
+        hausdorff(a.section2 / scale, b.section2 / scale),
     )
 
 
