@@ -181,7 +181,6 @@ def _branch_quantities(
     try:
         start = start_from_hopf(params, branch, hopf=hopf, settings=settings)
         for point in follow_branch(start, settings, section=SECTIONS):
-            special = point.special
             if fold is None:
                 fold = point if is_critical_fold(point) else None
             elif previous is not None:
@@ -194,12 +193,7 @@ def _branch_quantities(
                         )
                 if end is None and point.stable:
                     margins.append((point.value, _symmetry_margin(point)))
-                if (
-                    end is None
-                    and special is not None
-                    and special.kind in STABLE_SYMMETRIC_ENDS
-                    and loses_stability(point)
-                ):
+                if end is None and ends_stable_symmetric(point):
                     end = point
                 elif end is not None and kind is not None and lead is None:
                     lead = _kind_lead(end, point, kind)
@@ -311,6 +305,13 @@ def _beyond_d(
         found[f"{ASYMMETRIC_END}_kind"] = lost.special.kind  # (D's own where subcritical)
         found[ASYMMETRIC_WINDOW] = lost.value - end.value
     return found
+
+
+def ends_stable_symmetric(point: OrbitPoint) -> bool:
+    """Whether the stable symmetric cycles end at ``point`` (past C, D): a special point of
+    one of STABLE_SYMMETRIC_ENDS's kinds at which the branch loses its stability."""
+    special = point.special
+    return special is not None and special.kind in STABLE_SYMMETRIC_ENDS and loses_stability(point)
 
 
 def loses_stability(point: OrbitPoint) -> bool:

@@ -26,8 +26,7 @@ from bogie.errors import BogieError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE
 from bogie.studies.branches import is_critical_fold, max_abs_yw1
-from bogie.studies.calibrate.measure import loses_stability
-from bogie.studies.calibrate.quantities import STABLE_SYMMETRIC_ENDS
+from bogie.studies.calibrate.measure import ends_stable_symmetric
 from bogie.studies.continuation import ContinuationOptions, branch_settings, start_from_hopf
 from bogie.studies.cost import STATE_SCALE
 from bogie.studies.map import unit_of, with_value
@@ -36,13 +35,6 @@ from bogie.studies.simulate import SECTIONS
 SEARCH_POINTS = 12  # branch points followed each way from a restart before it gives up
 HALVINGS = 3  # a step of the parameter where the point is lost is halved at most this often
 RECORD_TYPES = {"fold": "fold_curve", "branch_point": "branch_point_curve"}
-
-
-def _is_end(point: OrbitPoint) -> bool:
-    """Where the stable symmetric cycles end (D): a special point of the ends' kinds at which
-    the branch loses stability."""
-    special = point.special
-    return special is not None and special.kind in STABLE_SYMMETRIC_ENDS and loses_stability(point)
 
 
 def first_point(
@@ -56,7 +48,12 @@ def first_point(
     for point in follow_branch(start, settings, section=SECTIONS):
         if curve == "fold" and is_critical_fold(point) and previous is not None:
             return point, previous
-        if curve == "branch_point" and past_fold and _is_end(point) and previous is not None:
+        if (
+            curve == "branch_point"
+            and past_fold
+            and ends_stable_symmetric(point)
+            and previous is not None
+        ):
             return point, previous
         past_fold = past_fold or is_critical_fold(point)
         if point.special is None:
