@@ -48,7 +48,7 @@ def throughput(starts: int) -> None:
     count, agree = 0, 0
     kinds: Counter[str] = Counter()
     for index, speed in enumerate(SPEEDS):
-        spec = options.ensemble(params, speed)
+        spec = options.ensemble(params, speed, options.scale())
         y0s = options.random_starts(index)
         settle(spec, y0s[0])  # (compiled and warm)
         began = time.process_time()

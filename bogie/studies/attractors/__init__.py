@@ -65,7 +65,7 @@ Box = Annotated[
 
 class Settling(Integration):
     """How each start is integrated until its motion is told (the options the studies that
-    settle many starts share); ``scale`` is each study's."""
+    settle many starts share)."""
 
     segment: float = Field(
         1.0,
@@ -100,17 +100,17 @@ class Settling(Integration):
             )
         return budget
 
-    def scale(self) -> NDArray[np.float64]:
-        raise NotImplementedError
-
-    def ensemble(self, params: BogieParams, speed: float) -> EnsembleSpec:
-        """How each start is settled at ``speed``."""
+    def ensemble(
+        self, params: BogieParams, speed: float, scale: NDArray[np.float64]
+    ) -> EnsembleSpec:
+        """How each start is settled at ``speed``, states at rest told apart on ``scale`` (per
+        kept component: the study's ``scale()``)."""
         return EnsembleSpec(
             system=BOGIE,
             parameters=params.to_vector(speed),
             section=SECTIONS,
             keep=tuple(STATE_INDEX[name] for name in self.keep),
-            scale=self.scale(),
+            scale=scale,
             segment=self.segment,
             budget=self.budget,
             integrator=self.integrator(),
@@ -321,7 +321,7 @@ def attractor_map(
     previous = attractors_from_record(stored[-1], options) if stored else []
     names = next_names(stored)
     for index in range(len(stored), len(speeds)):
-        spec = options.ensemble(params, speeds[index])
+        spec = options.ensemble(params, speeds[index], options.scale())
         starts = options.random_starts(index)
         settled = settle_all(pool, spec, np.concatenate([starts, seeds(previous)]))
         record, previous = speed_record(

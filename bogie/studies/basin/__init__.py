@@ -106,7 +106,7 @@ def basin_records(
     """The rows of the image in order, each after the records of the attractors it meets
     first; after the stored records ``resume`` of the same request, the rows not stored."""
     pool = executor or SerialExecutor()
-    spec = options.ensemble(params, options.speed)
+    spec = options.ensemble(params, options.speed, options.scale())
     known = [r for r in resume if r["type"] == "basin_attractor"]
     groups = [attractor for _, attractor in attractors_from_record({"attractors": known}, options)]
     names = [r["name"] for r in known]
