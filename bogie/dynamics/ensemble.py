@@ -21,7 +21,8 @@ A chaotic transient that outlasts the budget is taken for irregular motion: no f
 tells the two apart.
 
 So a start that falls on a cycle costs a few periods, not a fixed transient: early stop on
-recurrence is the engine's gain over a loop of fixed-length integrations.
+recurrence is the engine's gain over a loop of fixed-length integrations. :func:`settle_all`
+settles many starts on an executor, in contiguous chunks, one per worker.
 
 :func:`group_attractors` joins the settled starts into attractors: the same kind and period,
 their fingerprints within ``tolerance`` of their amplitude; a fingerprint whose mirror image
@@ -31,6 +32,7 @@ their fingerprints within ``tolerance`` of their amplitude; a fingerprint whose 
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -51,6 +53,7 @@ from bogie.dynamics.classify import (
     cloud_excess,
     hausdorff,
 )
+from bogie.dynamics.executors import Executor, Task
 from bogie.dynamics.integration import Section, integrate
 from bogie.dynamics.system import System
 from bogie.errors import InputError
@@ -268,6 +271,18 @@ def settle_task(spec: EnsembleSpec, starts: NDArray[np.float64]) -> Iterator[Set
     """The executor's task: each start settled, in order."""
     for y0 in starts:
         yield settle(spec, y0)
+
+
+def settle_all(
+    executor: Executor, spec: EnsembleSpec, starts: NDArray[np.float64]
+) -> list[Settled]:
+    """Every start settled, in the order of ``starts``: in contiguous chunks, one per worker
+    (each start alone decides its end, so the result is the same on any number of workers)."""
+    chunks = [c for c in np.array_split(starts, max(executor.workers, 1)) if len(c)]
+    found: list[list[Settled]] = [[] for _ in chunks]
+    for index, settled in executor.stream([Task(settle_task, (spec, chunk)) for chunk in chunks]):
+        found[index].append(settled)
+    return list(itertools.chain.from_iterable(found))
 
 
 @dataclass

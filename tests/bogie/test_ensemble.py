@@ -20,11 +20,11 @@ from bogie.dynamics.ensemble import (
     group_attractors,
     match_attractors,
     settle,
+    settle_all,
 )
 from bogie.dynamics.executors import ProcessExecutor, SerialExecutor
 from bogie.dynamics.integration import Section
 from bogie.errors import InputError
-from bogie.studies.attractors import settle_all
 from tests.bogie.systems import HOPF_NORMAL_FORM, LORENZ, RINGS, SPIRAL, SYMMETRY_BREAKER
 
 TIGHT = {"rtol": 1e-8, "atol": 1e-10}

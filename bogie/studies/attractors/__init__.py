@@ -37,9 +37,9 @@ from bogie.dynamics.ensemble import (
     Settled,
     group_attractors,
     match_attractors,
-    settle_task,
+    settle_all,
 )
-from bogie.dynamics.executors import Executor, SerialExecutor, Task
+from bogie.dynamics.executors import Executor, SerialExecutor
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE, STATE_INDEX
 from bogie.studies.options import (
@@ -160,18 +160,6 @@ class AttractorOptions(Settling, SpeedRange):
     def size(self, start: NDArray[np.float64]) -> float:
         """A start's disturbance as a fraction of the box (the largest over its components)."""
         return max(abs(float(start[STATE_INDEX[n]])) / half for n, half in self.box.items())
-
-
-def settle_all(
-    executor: Executor, spec: EnsembleSpec, starts: NDArray[np.float64]
-) -> list[Settled]:
-    """Every start settled, in the order of ``starts``: in contiguous chunks, one per worker
-    (each start alone decides its end, so the result is the same on any number of workers)."""
-    chunks = [c for c in np.array_split(starts, max(executor.workers, 1)) if len(c)]
-    found: list[list[Settled]] = [[] for _ in chunks]
-    for index, settled in executor.stream([Task(settle_task, (spec, chunk)) for chunk in chunks]):
-        found[index].append(settled)
-    return list(itertools.chain.from_iterable(found))
 
 
 def speed_record(
