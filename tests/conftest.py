@@ -45,6 +45,7 @@ UNIT_MODULES = frozenset(
         "bogie/test_option_defaults.py",
         "bogie/test_params.py",
         "bogie/test_periodic.py",
+        "bogie/test_point_curves.py",
         "bogie/test_presets.py",
         "bogie/test_simulate.py",
         "bogie/test_spectra.py",

@@ -70,7 +70,9 @@ def test_jobs_run_on_the_cluster(cluster: Any, tmp_path: Path) -> None:
         assert client.delete(f"/api/v1/jobs/{long['id']}").json()["status"] == "cancelled"
         from distributed import Client
 
-        with Client(cluster) as dask:
+        # A connection of its own, given time: under the full suite's load the default 30 s
+        # was once too short.
+        with Client(cluster, timeout=120) as dask:
             deadline = time.monotonic() + 20
             while any(dask.processing().values()) and time.monotonic() < deadline:
                 time.sleep(0.05)

@@ -186,11 +186,16 @@ def _symmetry_breaker(y, p, out):  # type: ignore[no-untyped-def]
     mu < 0 the cycle is centred (symmetric: its points at w = 0 are x = +1 and -1); for mu > 0
     a pitchfork moves it to z = +-sqrt(mu), x = z +- 1: asymmetric, with R(Sigma2) - Sigma1 = -2z
     in x. Symmetry breaks exactly at mu = 0.
+
+    With a second parameter q (p = [mu, q]), z' = (mu - q^2 w^2) z - z^3: on the centred cycle
+    (w = cos t) z's multiplier over a period is exp(2 pi (mu - q^2 / 2)), so the symmetry breaks
+    exactly on the curve mu = q^2 / 2.
     """
     u = y[0] - y[2]
     w = y[1]
     r2 = u * u + w * w
-    dz = p[0] * y[2] - y[2] ** 3
+    q2 = p[1] * p[1] if p.size > 1 else 0.0
+    dz = (p[0] - q2 * w * w) * y[2] - y[2] ** 3
     out[0] = w + u * (1.0 - r2) + dz
     out[1] = -u + w * (1.0 - r2)
     out[2] = dz
@@ -711,7 +716,29 @@ def bautin_jacobian(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
     _bautin_jacobian(carray(y, n), carray(p, n_p), carray(out, (n, n)))
 
 
-BAUTIN = System(name="bautin", state_names=("x", "y"), rhs=bautin_rhs, jacobian=bautin_jacobian)
+@njit(cache=True)
+def _bautin_variational(y, p, out):  # type: ignore[no-untyped-def]
+    n = 2
+    _bautin(y[:n], p, out[:n])
+    J = np.empty((n, n))
+    _bautin_jacobian(y[:n], p, J)
+    for j in range(y.size // n - 1):
+        start = n * (j + 1)
+        out[start : start + n] = J @ y[start : start + n]
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bautin_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _bautin_variational(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+BAUTIN = System(
+    name="bautin",
+    state_names=("x", "y"),
+    rhs=bautin_rhs,
+    jacobian=bautin_jacobian,
+    variational=bautin_variational,
+)
 
 
 @njit(cache=True)

@@ -15,7 +15,8 @@ from pydantic import Field
 from bogie.dynamics.branching import SWITCHES, BranchEnd, BranchStart, follow_tree
 from bogie.dynamics.equilibria import HopfPoint
 from bogie.dynamics.orbits import OrbitPoint, OrbitSettings
-from bogie.dynamics.periodic import Start, cycle_from_hopf, follow_branch, start_from_guess
+from bogie.dynamics.periodic import Start, follow_branch, start_from_guess
+from bogie.dynamics.point_curves import start_from_hopf_point
 from bogie.dynamics.system import System
 from bogie.errors import ConvergenceError, InputError
 from bogie.model.params import BogieParams
@@ -143,21 +144,16 @@ def start_from_hopf(
     else the one in the options' speeds; see :func:`periodic_branch_from_hopf`), continued on
     the half-period map (the cycles born there are symmetric)."""
     hopf = hopf or hopf_point(params, options)
-    p = params.to_vector(hopf.value)
-    direction, period = cycle_from_hopf(BOGIE, p, np.zeros(BOGIE.dimension), 1.0)
-    unit = direction / np.abs(direction[:7]).max()  # largest displacement 1 m
-    amplitude = options.amplitude
-    return start_from_guess(
+    return start_from_hopf_point(
         system,
         params.to_vector(1.0),
         0,
-        amplitude * unit,
-        period,
         hopf.value,
-        second=(1.5 * amplitude * unit, hopf.value),
+        np.zeros(BOGIE.dimension),
+        options.amplitude,
+        settings or branch_settings(options),
         state_scale=STATE_SCALE,
-        mu_scale=1.0,
-        settings=settings or branch_settings(options),
+        measured=7,  # (largest displacement ``amplitude`` [m])
     )
 
 

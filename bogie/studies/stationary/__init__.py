@@ -18,7 +18,7 @@ from bogie.dynamics.equilibria import (
     locate_hopf,
 )
 from bogie.dynamics.orbits import OrbitSettings
-from bogie.dynamics.periodic import cycle_from_hopf, start_from_guess
+from bogie.dynamics.point_curves import hopf_cycle_slope
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE
 from bogie.studies.options import Flags, Speed, StudyOptions, above_v_min, core_rule, form
@@ -113,24 +113,17 @@ class HopfType:
 def hopf_type(params: BogieParams, hopf: HopfPoint) -> HopfType:
     """The type of the Hopf point (see :class:`HopfType`)."""
     p = params.to_vector(hopf.value)
-    direction, period = cycle_from_hopf(BOGIE, p, hopf.state, 1.0)
-    unit = direction / np.abs(direction[:7]).max()  # largest displacement 1 m
-    size = 1e-4
-    settings = OrbitSettings(rtol=1e-10, atol=1e-13, newton_tol=1e-9)
-    start = start_from_guess(
+    slope = hopf_cycle_slope(
         BOGIE,
-        params.to_vector(1.0),
+        p,
         0,
-        hopf.state + size * unit,
-        period,
         hopf.value,
-        second=(hopf.state + 1.5 * size * unit, hopf.value),
+        hopf.state,
+        OrbitSettings(rtol=1e-10, atol=1e-13, newton_tol=1e-9),
+        size=1e-4,
         state_scale=1e-3,
-        settings=settings,
+        measured=7,  # (the displacements)
     )
-    corrected = start.corrected.z
-    amplitude = float(np.abs(corrected[:7] - hopf.state[:7]).max())
-    slope = (float(corrected[-1]) - hopf.value) / amplitude
     if params.spin_preload:
         l1 = first_lyapunov_coefficient(BOGIE, p, hopf.state)
         return HopfType("supercritical" if l1 < 0 else "subcritical", l1, slope)

@@ -1,0 +1,318 @@
+"""Curves of special points of periodic orbits in two parameters (a first one, continued along
+each branch, and a second one stepped): folds of cycles, symmetry-breaking pitchforks, period
+doublings, Neimark-Sacker points and grazings, each followed from one value of the second
+parameter to the next. Generic: any :class:`System`.
+
+A point is not followed by a defining system of its own: at each next value the branch is
+restarted at the previous point's orbit, corrected with the projection of its state on the
+branch's direction there held fixed (the first parameter and the period free, so that a point
+that moved either way is reached), and followed a few steps each way until the continuation's
+own locator finds the special point of the same identity again (:func:`same_point`). So each
+point costs a few cycles, and every kind the branch continuation locates can be followed,
+grazings of each strike among them.
+
+The second parameter moves on the values given, so a curve cannot turn back in it; where the
+point is not found again, the step is halved a few times, then the curve ends with the reason.
+
+A fold-of-cycles curve is also born at a generalised Hopf point (GH) of the Hopf curve: on its
+subcritical side the small cycles born at the Hopf point turn back at a fold close by.
+:func:`fold_curve_from_generalised_hopf` switches there.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from bogie.dynamics.equilibria import locate_hopf
+from bogie.dynamics.events import FOLD, GRAZING
+from bogie.dynamics.orbits import OrbitPoint, OrbitSettings, SpecialPoint
+from bogie.dynamics.periodic import Start, cycle_from_hopf, follow_branch, start_from_guess
+from bogie.dynamics.system import System
+from bogie.errors import BogieError, ConvergenceError
+
+Vector = NDArray[np.float64]
+# The parameter vector at a value of the second parameter (the first one's entry is free).
+VectorAt = Callable[[float], Vector]
+SEARCH_POINTS = 12  # branch points followed each way from a restart before it gives up
+HALVINGS = 3  # a step of the second parameter where the point is lost is halved at most this often
+
+
+@dataclass(frozen=True)
+class CurvePoint:
+    """A point of a curve: the second parameter's value and the located special orbit there
+    (its ``value`` the first parameter's)."""
+
+    second: float
+    point: OrbitPoint
+
+
+@dataclass(frozen=True)
+class CurveEnd:
+    """Why the curve ended, after how many points."""
+
+    reason: str
+    points: int
+
+
+def same_point(found: SpecialPoint, wanted: SpecialPoint) -> bool:
+    """Whether ``found`` is the special point ``wanted`` again: the same kind; for a fold the
+    same turn (a minimum stays one), for a grazing the same strike of the same switching
+    function (its extremum's kind and ordinal)."""
+    if found.kind != wanted.kind:
+        return False
+    if found.kind == FOLD:
+        return found.turn == wanted.turn
+    if found.kind == GRAZING:
+        return (found.switching_function, found.extremum, found.strike) == (
+            wanted.switching_function,
+            wanted.extremum,
+            wanted.strike,
+        )
+    return True
+
+
+def first_special(
+    start: Start,
+    settings: OrbitSettings,
+    accept: Callable[[OrbitPoint], bool],
+    *,
+    max_points: int | None = None,
+) -> tuple[OrbitPoint, OrbitPoint]:
+    """The first special point the branch from ``start`` meets that ``accept`` takes, and the
+    plain branch point before it (their difference is the branch's direction there)."""
+    plain: list[OrbitPoint] = []
+    for point in follow_branch(start, settings, max_points=max_points):
+        if point.special is not None and accept(point):
+            before = _behind(point, plain)
+            if before is not None:
+                return point, before
+        if point.special is None:
+            plain = [*plain[-1:], point]
+    raise BogieError("the branch meets no such special point in the range")
+
+
+def _behind(point: OrbitPoint, plain: Sequence[OrbitPoint]) -> OrbitPoint | None:
+    """The last of the plain points before ``point`` that is not its orbit (a special point
+    located at the end of its bracket is the branch point there)."""
+    return next(
+        (
+            q
+            for q in reversed(plain)
+            if q.value != point.value or not np.array_equal(q.state, point.state)
+        ),
+        None,
+    )
+
+
+def next_point(
+    system: System,
+    base_vector: ArrayLike,
+    index: int,
+    found: OrbitPoint,
+    before: OrbitPoint,
+    settings: OrbitSettings,
+    *,
+    state_scale: ArrayLike | None = None,
+) -> tuple[OrbitPoint, OrbitPoint]:
+    """The special point ``found`` is (:func:`same_point`) near ``found`` for the parameters
+    ``base_vector``: the branch restarted at ``found``'s orbit (``before``, the branch point
+    before it, gives the branch's direction, state and first parameter, whose projection is
+    held) and followed each way, for a fold the side the first parameter falls on first for a
+    minimum (rises for a maximum)."""
+    wanted = found.special
+    assert wanted is not None
+    try:
+        guess = start_from_guess(
+            system,
+            base_vector,
+            index,
+            found.state,
+            found.period,
+            found.value,
+            second=(2 * found.state - before.state, 2 * found.value - before.value),
+            state_scale=state_scale,
+            settings=settings,
+            symmetric=found.symmetric,
+        )
+    except np.linalg.LinAlgError as exc:
+        raise ConvergenceError(f"the restart at the last point failed: {exc}") from None
+    directions = [guess.direction, -guess.direction]
+    if wanted.kind == FOLD:
+        first = next(follow_branch(guess, settings, max_points=1))
+        rises = first.tangent_direction > 0
+        if rises == (wanted.turn == "minimum"):  # (the fold lies behind)
+            directions.reverse()
+    for direction in directions:
+        start = Start(guess.shooting, guess.corrected, direction)
+        plain: list[OrbitPoint] = []
+        try:
+            for point in follow_branch(start, settings, max_points=SEARCH_POINTS):
+                special = point.special
+                if special is not None and same_point(special, wanted):
+                    behind = _behind(point, plain)
+                    if behind is not None:
+                        return point, behind
+                if special is None:
+                    plain = [*plain[-1:], point]
+        except BogieError:
+            continue
+    raise BogieError(f"no {wanted.kind} within {SEARCH_POINTS} branch points each way")
+
+
+def follow_point_curve(
+    system: System,
+    vector_at: VectorAt,
+    index: int,
+    values: Sequence[float],
+    found: OrbitPoint,
+    before: OrbitPoint,
+    settings: OrbitSettings,
+    *,
+    state_scale: ArrayLike | None = None,
+    halvings: int = HALVINGS,
+) -> Iterator[CurvePoint | CurveEnd]:
+    """The curve of the special point ``found`` (at ``values[0]`` of the second parameter;
+    ``before`` the branch point before it) over ``values``: a :class:`CurvePoint` at each,
+    then a :class:`CurveEnd`. Where the point is not found again at the next value, the
+    values halfway are tried first (at most ``halvings`` times in a row)."""
+
+    def reach(
+        last: float, value: float, point: OrbitPoint, prior: OrbitPoint, left: int
+    ) -> tuple[OrbitPoint, OrbitPoint]:
+        try:
+            return next_point(
+                system, vector_at(value), index, point, prior, settings, state_scale=state_scale
+            )
+        except BogieError:
+            if left == 0:
+                raise
+        middle = (last + value) / 2
+        point, prior = reach(last, middle, point, prior, left - 1)
+        return reach(middle, value, point, prior, left - 1)
+
+    yield CurvePoint(values[0], found)
+    for k in range(1, len(values)):
+        try:
+            found, before = reach(values[k - 1], values[k], found, before, halvings)
+        except BogieError as exc:
+            yield CurveEnd(f"lost after {values[k - 1]:.6g}: {exc}", k)
+            return
+        yield CurvePoint(values[k], found)
+    yield CurveEnd("reached the last value", len(values))
+
+
+def start_from_hopf_point(
+    system: System,
+    base_vector: ArrayLike,
+    index: int,
+    value: float,
+    equilibrium: ArrayLike,
+    amplitude: float,
+    settings: OrbitSettings,
+    *,
+    state_scale: ArrayLike | None = None,
+    measured: int | None = None,
+) -> Start:
+    """The first point of the branch of cycles born at a Hopf point (at ``value`` of the first
+    parameter, of the equilibrium ``equilibrium``): two small cycles of the linearisation, of
+    largest component ``amplitude`` (among the first ``measured``; default all) and 1.5 times
+    that, corrected at fixed size along the line between them (which also sets the
+    direction)."""
+    p = np.array(base_vector, dtype=np.float64)
+    p[index] = value
+    x = np.asarray(equilibrium, dtype=np.float64)
+    guess = cycle_from_hopf(system, p, x, 1.0)
+    unit = (guess.state - x) / np.abs((guess.state - x)[:measured]).max()
+    return start_from_guess(
+        system,
+        p,
+        index,
+        x + amplitude * unit,
+        guess.period,
+        value,
+        second=(x + 1.5 * amplitude * unit, value),
+        state_scale=state_scale,
+        settings=settings,
+    )
+
+
+def hopf_cycle_slope(
+    system: System,
+    base_vector: ArrayLike,
+    index: int,
+    value: float,
+    equilibrium: ArrayLike,
+    settings: OrbitSettings,
+    *,
+    size: float,
+    state_scale: ArrayLike | None = None,
+    measured: int | None = None,
+) -> float:
+    """Which side of a Hopf point its cycles lie on: (the first parameter on the small cycle of
+    largest component about ``size`` - at the Hopf point) / that component. Where the
+    equilibrium loses its stability as the parameter rises, > 0 is a supercritical Hopf point
+    (stable cycles beyond it), < 0 a subcritical one. A test of the type that needs no
+    derivatives of the field beyond the Jacobian (the first Lyapunov coefficient needs three)."""
+    start = start_from_hopf_point(
+        system,
+        base_vector,
+        index,
+        value,
+        equilibrium,
+        size,
+        settings,
+        state_scale=state_scale,
+        measured=measured,
+    )
+    x = np.asarray(equilibrium, dtype=np.float64)
+    corrected = start.corrected.z
+    n = x.size
+    amplitude = float(np.abs(corrected[:n][:measured] - x[:measured]).max())
+    return (float(corrected[-1]) - value) / amplitude
+
+
+def _is_fold(point: OrbitPoint) -> bool:
+    return point.special is not None and point.special.kind == FOLD
+
+
+def fold_curve_from_generalised_hopf(
+    system: System,
+    vector_at: VectorAt,
+    index: int,
+    values: Sequence[float],
+    first_range: tuple[float, float],
+    equilibrium: ArrayLike,
+    settings: OrbitSettings,
+    *,
+    amplitude: float,
+    state_scale: ArrayLike | None = None,
+) -> Iterator[CurvePoint | CurveEnd]:
+    """The fold-of-cycles curve born at a generalised Hopf point, over ``values`` of the second
+    parameter: ``values[0]`` a little past GH on its subcritical side, the rest going away from
+    it. At ``values[0]`` the Hopf point is located in ``first_range`` (from ``equilibrium``),
+    the small unstable cycles born there (of size ``amplitude``) are followed to their fold,
+    and the fold is followed over the values (:func:`follow_point_curve`)."""
+    p = vector_at(values[0])
+    try:
+        hopf = locate_hopf(system, p, index, first_range[0], first_range[1], equilibrium)
+        start = start_from_hopf_point(
+            system,
+            p,
+            index,
+            hopf.value,
+            hopf.state,
+            amplitude,
+            settings,
+            state_scale=state_scale,
+        )
+        found, before = first_special(start, settings, _is_fold)
+    except BogieError as exc:
+        yield CurveEnd(f"no fold of cycles at {values[0]:.6g} beside the GH point: {exc}", 0)
+        return
+    yield from follow_point_curve(
+        system, vector_at, index, values, found, before, settings, state_scale=state_scale
+    )

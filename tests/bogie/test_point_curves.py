@@ -1,0 +1,265 @@
+"""Curves of special points of periodic orbits in two parameters
+(:mod:`bogie.dynamics.point_curves`) against systems whose curves are known exactly: the
+fold-of-cycles curve born at the Bautin normal form's generalised Hopf point, a symmetric
+normal form's pitchfork curve, the grazing curves of two oscillators between stops, and a
+period-doubling curve."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from bogie.dynamics.branching import BranchStart, follow_tree
+from bogie.dynamics.equilibria import HopfPoint, first_lyapunov_coefficient, locate_hopf
+from bogie.dynamics.events import FOLD, GRAZING, PERIOD_DOUBLING, SYMMETRY_BREAKING
+from bogie.dynamics.hopf_curve import GeneralisedHopf, HopfCurvePoint, follow_hopf_curve
+from bogie.dynamics.orbits import OrbitPoint, OrbitSettings
+from bogie.dynamics.periodic import continue_orbits, start_from_guess
+from bogie.dynamics.point_curves import (
+    CurveEnd,
+    CurvePoint,
+    first_special,
+    fold_curve_from_generalised_hopf,
+    follow_point_curve,
+    hopf_cycle_slope,
+    same_point,
+)
+from tests.bogie.systems import BAUTIN, CASCADE, GRAZER, STRIKER, SYMMETRY_BREAKER
+
+OMEGA = 2.0
+
+
+def _curve(items: list[CurvePoint | CurveEnd]) -> list[CurvePoint]:
+    assert isinstance(items[-1], CurveEnd) and items[-1].reason == "reached the last value"
+    points = [item for item in items if isinstance(item, CurvePoint)]
+    assert items[-1].points == len(points)
+    return points
+
+
+def _bautin(b2: float) -> np.ndarray:
+    return np.array([0.0, b2, OMEGA, 0.0])
+
+
+@pytest.mark.parametrize("test", ["first Lyapunov coefficient", "cycle direction"])
+def test_the_fold_curve_born_at_the_bautin_generalised_hopf_point(test: str) -> None:
+    """The Bautin form's cycles r^2 = s solve b1 + b2 s - s^2 = 0: for b2 > 0 (subcritical) the
+    unstable ones born at the Hopf point turn back at the fold b1 = -b2^2 / 4, of period
+    2 pi / w, born at GH (b2 = 0). GH is located by either type test, the fold curve is
+    switched to there and followed away from it."""
+    settings = OrbitSettings(mu_min=-1.0, mu_max=1.0, ds=0.02, ds_max=0.1)
+    tight = OrbitSettings(rtol=1e-12, atol=1e-14, newton_tol=1e-12)
+    size = 0.01
+
+    def kind(b2: float, hopf: HopfPoint) -> float:
+        if test == "first Lyapunov coefficient":
+            return first_lyapunov_coefficient(BAUTIN, [hopf.value, b2, OMEGA, 0.0], hopf.state)
+        # (a subcritical Hopf point's cycles lie below it: the sign turned)
+        return -hopf_cycle_slope(BAUTIN, _bautin(b2), 0, hopf.value, hopf.state, tight, size=size)
+
+    hopf = locate_hopf(BAUTIN, _bautin(-0.4), 0, -1.0, 1.0, np.zeros(2))
+    found = list(
+        follow_hopf_curve(
+            BAUTIN, _bautin(-0.4), 0, 1, hopf, (-1.0, 1.0), (-0.4, 0.6), toward=1.0, kind=kind
+        )
+    )
+    (gh,) = [f for f in found if isinstance(f, GeneralisedHopf)]
+    # On a cycle of radius r the rate is b1 = -b2 r^2 + r^4: the cycle's side changes at
+    # b2 = r^2, the size the cycle test measures at (l1 at its limit r = 0).
+    assert gh.second == pytest.approx(0.0 if test.startswith("first") else size**2, abs=1e-6)
+    after = [f for f in found if isinstance(f, HopfCurvePoint) and f.second > gh.second]
+    assert after and all(f.kind is not None and f.kind > 0 for f in after)  # (subcritical)
+    values = [gh.second + b2 for b2 in np.linspace(0.05, 0.5, 10)]
+    points = _curve(
+        list(
+            fold_curve_from_generalised_hopf(
+                BAUTIN, _bautin, 0, values, (-0.5, 0.5), np.zeros(2), settings, amplitude=0.01
+            )
+        )
+    )
+    assert [p.second for p in points] == values
+    for p in points:
+        assert p.point.value == pytest.approx(-(p.second**2) / 4, abs=1e-8)
+        assert p.point.period == pytest.approx(math.pi, rel=1e-9)
+        assert p.point.special is not None and p.point.special.kind == FOLD
+        assert p.point.special.turn == "minimum"
+        assert p.point.special.precision < 1e-7
+
+
+def test_the_pitchfork_curve_of_a_symmetric_normal_form() -> None:
+    """SYMMETRY_BREAKER with q: its centred cycle breaks its symmetry exactly on mu = q^2 / 2,
+    located on the half-period map at each q."""
+    settings = OrbitSettings(ds=0.02, ds_max=0.1, mu_min=-1.0, mu_max=2.0)
+    start = start_from_guess(
+        SYMMETRY_BREAKER,
+        [-0.3, 0.5],
+        0,
+        [1.0, 0.0, 0.0],
+        2 * math.pi,
+        -0.3,
+        state_scale=1.0,
+        settings=settings,
+    )
+    found, before = first_special(
+        start, settings, lambda p: p.special is not None and p.special.kind == SYMMETRY_BREAKING
+    )
+    assert found.symmetric and found.value == pytest.approx(0.125, abs=1e-8)
+    values = list(np.linspace(0.5, 1.5, 11))
+    points = _curve(
+        list(
+            follow_point_curve(
+                SYMMETRY_BREAKER,
+                lambda q: np.array([0.0, q]),
+                0,
+                values,
+                found,
+                before,
+                settings,
+                state_scale=1.0,
+            )
+        )
+    )
+    for p in points:
+        assert p.point.value == pytest.approx(p.second**2 / 2, abs=1e-8)
+        assert p.point.special is not None and p.point.special.kind == SYMMETRY_BREAKING
+        assert p.point.symmetric
+
+
+def _grazing(strike: int):  # type: ignore[no-untyped-def]
+    def accept(point: OrbitPoint) -> bool:
+        special = point.special
+        return special is not None and special.kind == GRAZING and special.strike == strike
+
+    return accept
+
+
+def test_the_grazing_curve_of_a_cycle_between_stops() -> None:
+    """GRAZER's cycle of radius sqrt(mu) grazes the stops at |x| = eta exactly at mu = eta^2."""
+    settings = OrbitSettings(ds=0.02, ds_max=0.05, max_points=60, mu_max=1.0)
+    guess = np.array([0.4, 0.0])
+    start = start_from_guess(
+        GRAZER,
+        [0.16, 400.0, 0.5],
+        0,
+        guess,
+        2 * math.pi,
+        0.16,
+        second=(guess, 0.17),
+        state_scale=1.0,
+        settings=settings,
+    )
+    found, before = first_special(start, settings, _grazing(1))
+    values = list(np.linspace(0.5, 0.8, 7))
+    points = _curve(
+        list(
+            follow_point_curve(
+                GRAZER,
+                lambda eta: np.array([0.0, 400.0, eta]),
+                0,
+                values,
+                found,
+                before,
+                settings,
+                state_scale=1.0,
+            )
+        )
+    )
+    for p in points:
+        assert p.point.value == pytest.approx(p.second**2, abs=1e-9)
+        assert abs(p.point.switching_extrema[0, 0]) < 1e-9  # (it touches the stops)
+
+
+def test_the_grazing_curves_of_an_impact_oscillator_strike_by_strike() -> None:
+    """STRIKER's free response mu (cos t + b cos 2t) reaches the upper stop first, at
+    mu = 1 / (1 + b) exactly: that strike's grazing curve over b. Its second strike (the lower
+    stop, grazing while the first is deep) has a curve of its own, followed as strike 2: the
+    one-parameter continuation at the next b finds it where the curve does."""
+    K, GAMMA = 20.0, 1.0
+    settings = OrbitSettings(ds=0.02, ds_max=0.05, max_points=60, mu_max=1.6, special_tol=1e-9)
+
+    def at(b: float) -> np.ndarray:
+        return np.array([0.0, K, GAMMA, b])
+
+    def first_two(b: float) -> list[OrbitPoint]:
+        guess = np.array([1.0, 0.0, 0.7 * (1 + b), 0.0])
+        points = continue_orbits(
+            STRIKER,
+            at(b),
+            0,
+            guess,
+            2 * math.pi,
+            0.7,
+            second=(guess * [1, 1, 0.71 / 0.7, 1], 0.71),
+            state_scale=1.0,
+            settings=settings,
+        )
+        return list(points)
+
+    points = first_two(0.2)
+    values = [0.2, 0.18, 0.16, 0.14, 0.12]
+    for strike in (1, 2):
+        index = next(k for k, p in enumerate(points) if _grazing(strike)(p))
+        found = points[index]
+        before = next(p for p in reversed(points[:index]) if p.special is None)
+        curve = _curve(
+            list(
+                follow_point_curve(STRIKER, at, 0, values, found, before, settings, state_scale=1.0)
+            )
+        )
+        for p in curve:
+            assert p.point.special is not None and same_point(p.point.special, found.special)  # type: ignore[arg-type]
+            if strike == 1:
+                assert p.point.value == pytest.approx(1 / (1 + p.second), abs=1e-9)
+        if strike == 2:
+            (again,) = [p for p in first_two(values[1]) if _grazing(2)(p)]
+            assert curve[1].point.value == pytest.approx(again.value, abs=1e-8)
+
+
+def test_a_period_doubling_curve() -> None:
+    """CASCADE's doubled orbit (period 4 pi) doubles again exactly at mu = mu2: that point
+    followed over mu2."""
+    settings = OrbitSettings(ds=0.02, ds_max=0.05, max_points=200, mu_max=0.5)
+    start = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    first = start_from_guess(
+        CASCADE,
+        [-0.1, 0.2, 0.45],
+        0,
+        start,
+        2 * math.pi,
+        -0.1,
+        second=(start, -0.09),
+        state_scale=1.0,
+        settings=settings,
+    )
+    found = before = None
+    previous: OrbitPoint | None = None
+    for record in follow_tree(first, settings, switch="PD"):
+        if isinstance(record, BranchStart) or not isinstance(record, OrbitPoint):
+            continue
+        special = record.special
+        if special is not None and special.kind == PERIOD_DOUBLING and record.branch > 0:
+            found, before = record, previous
+            break
+        if special is None:
+            previous = record
+    assert found is not None and before is not None
+    assert found.period == pytest.approx(4 * math.pi, rel=1e-9)
+    values = [0.2, 0.22, 0.24, 0.26, 0.28]
+    points = _curve(
+        list(
+            follow_point_curve(
+                CASCADE,
+                lambda mu2: np.array([0.0, mu2, 0.45]),
+                0,
+                values,
+                found,
+                before,
+                settings,
+                state_scale=1.0,
+            )
+        )
+    )
+    for p in points:
+        assert p.point.value == pytest.approx(p.second, abs=1e-8)
+        assert p.point.period == pytest.approx(4 * math.pi, rel=1e-9)
