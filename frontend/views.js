@@ -638,10 +638,13 @@ export function cyclesFigure(records, count = 8) {
 
 // The figure of a study of the "any study" form, from its records so far (null: none has one
 // on the page): lyapunov (view 9 of docs/figures.md), calibration (its evaluations).
-// View 13, the critical-speed map: V_A, V_C and V_D against the map's parameter, from its
-// points in the order of their values (a speed the model lacks at a value: a gap); the Hopf
-// curve and the curves of C and D continued as lines, the generalised Hopf points GH marked.
-const MAP_CURVES = { hopf_speed: "V_A", fold_speed: "V_C", branch_point_speed: "V_D" };
+// View 13, the critical-speed map: V_A, V_C, V_D (and V_G) against the map's parameter, from
+// its points in the order of their values (a speed the model lacks at a value: a gap); the
+// Hopf curve and the curves of C, D and G continued as lines, the generalised Hopf points GH
+// marked.
+const MAP_CURVES = { hopf_speed: "V_A", fold_speed: "V_C", branch_point_speed: "V_D",
+  grazing_speed: "V_G" };
+const CONTINUED = [["fold_curve", "V_C"], ["branch_point_curve", "V_D"], ["grazing_curve", "V_G"]];
 export function mapFigure(records) {
   const points = records.filter((r) => r.type === "map_point")
     .sort((a, b) => a.value - b.value);
@@ -658,7 +661,7 @@ export function mapFigure(records) {
       x: gh.map((p) => p.value), y: gh.map((p) => p.hopf_speed), text: gh.map(() => "GH"),
       textposition: "top center", marker: { size: 9, symbol: "diamond" } });
   }
-  for (const [type, name] of [["fold_curve", "V_C"], ["branch_point_curve", "V_D"]]) {
+  for (const [type, name] of CONTINUED) {
     const continued = records.filter((r) => r.type === type);
     if (continued.length) {
       data.push({ type: "scatter", mode: "lines", name: `${name} (continued)`,
@@ -748,7 +751,7 @@ export function studyFigure(kind, records, settings) {
   if (kind === "attractors" && records.some((r) => r.type === "speed_attractors")) {
     return attractorsFigure(records);
   }
-  const drawn = ["map_point", "hopf_curve", "fold_curve", "branch_point_curve"];
+  const drawn = ["map_point", "hopf_curve", ...CONTINUED.map(([type]) => type)];
   if (kind === "map" && records.some((r) => drawn.includes(r.type))) {
     return mapFigure(records);
   }

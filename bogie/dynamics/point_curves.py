@@ -4,7 +4,7 @@ doublings, Neimark-Sacker points and grazings, each followed from one value of t
 parameter to the next. Generic: any :class:`System`.
 
 A point is not followed by a defining system of its own: at each next value the branch is
-restarted at the previous point's orbit, corrected with the projection of its state on the
+restarted just before the previous point's orbit, corrected with the projection on the
 branch's direction there held fixed (the first parameter and the period free, so that a point
 that moved either way is reached), and followed a few steps each way until the continuation's
 own locator finds the special point of the same identity again (:func:`same_point`). So each
@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from bogie.dynamics.equilibria import locate_hopf
 from bogie.dynamics.events import FOLD, GRAZING
+from bogie.dynamics.integration import Section
 from bogie.dynamics.orbits import OrbitPoint, OrbitSettings, SpecialPoint
 from bogie.dynamics.periodic import Start, cycle_from_hopf, follow_branch, start_from_guess
 from bogie.dynamics.system import System
@@ -81,18 +82,21 @@ def first_special(
     accept: Callable[[OrbitPoint], bool],
     *,
     max_points: int | None = None,
+    section: Section | None = None,
 ) -> tuple[OrbitPoint, OrbitPoint]:
-    """The first special point the branch from ``start`` meets that ``accept`` takes, and the
-    plain branch point before it (their difference is the branch's direction there)."""
+    """The first special point the branch from ``start`` meets that ``accept`` takes (asked
+    of each special point in turn), and the plain branch point before it (their difference is
+    the branch's direction there). ``section``: the branch's (see
+    :func:`bogie.dynamics.periodic.follow_branch`)."""
     plain: list[OrbitPoint] = []
-    for point in follow_branch(start, settings, max_points=max_points):
+    for point in follow_branch(start, settings, max_points=max_points, section=section):
         if point.special is not None and accept(point):
             before = _behind(point, plain)
             if before is not None:
                 return point, before
         if point.special is None:
             plain = [*plain[-1:], point]
-    raise BogieError("the branch meets no such special point in the range")
+    raise BogieError("the branch from there meets no such special point in the range")
 
 
 def _behind(point: OrbitPoint, plain: Sequence[OrbitPoint]) -> OrbitPoint | None:
@@ -119,10 +123,12 @@ def next_point(
     state_scale: ArrayLike | None = None,
 ) -> tuple[OrbitPoint, OrbitPoint]:
     """The special point ``found`` is (:func:`same_point`) near ``found`` for the parameters
-    ``base_vector``: the branch restarted at ``found``'s orbit (``before``, the branch point
-    before it, gives the branch's direction, state and first parameter, whose projection is
-    held) and followed each way, for a fold the side the first parameter falls on first for a
-    minimum (rises for a maximum)."""
+    ``base_vector``: the branch restarted at the orbit of ``before``, the branch point before
+    ``found`` (the projection on the direction from it to ``found``, in the state and the first
+    parameter, held), and followed each way, for a fold the side the first parameter falls on
+    first for a minimum (rises for a maximum). (Restarted at ``found`` itself, a point that
+    did not move, such as a grazing before the contact's stiffness acts, would lie at the
+    restart, where the locator, which looks between points, does not see it.)"""
     wanted = found.special
     assert wanted is not None
     try:
@@ -130,10 +136,10 @@ def next_point(
             system,
             base_vector,
             index,
-            found.state,
-            found.period,
-            found.value,
-            second=(2 * found.state - before.state, 2 * found.value - before.value),
+            before.state,
+            before.period,
+            before.value,
+            second=(found.state, found.value),
             state_scale=state_scale,
             settings=settings,
             symmetric=found.symmetric,
@@ -174,11 +180,13 @@ def follow_point_curve(
     *,
     state_scale: ArrayLike | None = None,
     halvings: int = HALVINGS,
+    name: str = "the second parameter",
 ) -> Iterator[CurvePoint | CurveEnd]:
     """The curve of the special point ``found`` (at ``values[0]`` of the second parameter;
     ``before`` the branch point before it) over ``values``: a :class:`CurvePoint` at each,
     then a :class:`CurveEnd`. Where the point is not found again at the next value, the
-    values halfway are tried first (at most ``halvings`` times in a row)."""
+    values halfway are tried first (at most ``halvings`` times in a row). ``name``: the
+    second parameter's, for the end's reason."""
 
     def reach(
         last: float, value: float, point: OrbitPoint, prior: OrbitPoint, left: int
@@ -199,7 +207,7 @@ def follow_point_curve(
         try:
             found, before = reach(values[k - 1], values[k], found, before, halvings)
         except BogieError as exc:
-            yield CurveEnd(f"lost after {values[k - 1]:.6g}: {exc}", k)
+            yield CurveEnd(f"lost after {name} = {values[k - 1]:.6g}: {exc}", k)
             return
         yield CurvePoint(values[k], found)
     yield CurveEnd("reached the last value", len(values))

@@ -212,7 +212,7 @@ def light_orbit(record: Record) -> Record:
     return {k: record[k] for k in _TABLE_KEYS} if record.get("type") == "orbit" else record
 
 
-def _strike_name(special: Record) -> str | None:
+def strike_name(special: Record) -> str | None:
     """Which strike grazes, in words (None for the other kinds, and in documents written before
     strikes were named)."""
     if special.get("strike") is None:
@@ -246,7 +246,7 @@ def special_points_table(orbits: Iterable[Record]) -> list[Record]:
                 "refined": special["refined"],
                 "leading_multiplier": [leading.real, leading.imag],
                 "located_by": special["located_by"],
-                "strike": _strike_name(special),
+                "strike": strike_name(special),
             }
         )
     return rows

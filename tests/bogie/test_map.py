@@ -67,17 +67,26 @@ def test_a_special_point_the_model_lacks_is_said_so_and_the_rest_kept() -> None:
     ]
 
 
-def test_the_continued_curves_of_c_and_d_are_the_grids_points_at_its_values() -> None:
-    """C and D over k0 from half the printed value to the printed one (gao2012): at each of the
-    grid's 5 values the continued curves (each point from the last one's orbit) are the
+def test_the_continued_curves_of_c_d_and_g_are_the_grids_points_at_its_values() -> None:
+    """C, D and G over k0 from half the printed value to the printed one (gao2012): at each of
+    the grid's 5 values the continued curves (each point from the last one's orbit) are the
     points the branch from the Hopf point finds there, within 1e-3 m/s (much closer: both are
-    the same locator's); between them the curves are monotone like the grid's."""
-    found = options(start=7.3e7, count=5, curves=["fold", "branch_point"], curve_points=9)
+    the same locator's); between them the curves are monotone like the grid's. G, where the
+    cycles first touch the flange, does not depend on the flange's stiffness (it acts only
+    beyond the contact); C lies below G and closes on it as the flange stiffens (toward a
+    rigid stop's grazing fold)."""
+    found = options(
+        start=7.3e7, count=5, curves=["fold", "branch_point", "grazing"], curve_points=9
+    )
     records = list(registry.get("map").run(found))
     document = registry.get("map").document(found, records)
-    assert [e["reason"] for e in document["curve_ends"]] == ["reached the last value"] * 2
+    assert [e["reason"] for e in document["curve_ends"]] == ["reached the last value"] * 3
     grid = {p["value"]: p for p in document["points"]}
-    for curve, key in (("fold_curve", "fold_speed"), ("branch_point_curve", "branch_point_speed")):
+    for curve, key in (
+        ("fold_curve", "fold_speed"),
+        ("branch_point_curve", "branch_point_speed"),
+        ("grazing_curve", "grazing_speed"),
+    ):
         continued = document[curve]
         assert [p["value"] for p in continued] == pytest.approx(found.curve_values())
         on_grid = [p for p in continued if p["value"] in grid]
@@ -85,9 +94,18 @@ def test_the_continued_curves_of_c_and_d_are_the_grids_points_at_its_values() ->
         for point in on_grid:
             assert point["speed"] == pytest.approx(grid[point["value"]][key], abs=1e-3)
         speeds = [p["speed"] for p in continued]
-        assert speeds == sorted(speeds, reverse=curve == "branch_point_curve")
+        if curve != "grazing_curve":  # (G stands still: below)
+            assert speeds == sorted(speeds, reverse=curve == "branch_point_curve")
     assert document["fold_curve"][0]["kind"] == "fold"
     assert {p["kind"] for p in document["branch_point_curve"]} == {"symmetry_breaking"}
+    grazing = document["grazing_curve"]
+    assert {p["strike"] for p in grazing} == {
+        "flange of wheelset 1 (yw1^2 - eta^2), strike 1, side +"
+    }
+    speeds = [p["speed"] for p in grazing]
+    assert max(speeds) - min(speeds) < 1e-6  # (the locator's tolerance; C moves by 7 mm/s)
+    gaps = [g["speed"] - c["speed"] for g, c in zip(grazing, document["fold_curve"], strict=True)]
+    assert all(gap > 0 for gap in gaps) and gaps == sorted(gaps, reverse=True)
 
 
 def test_without_c_a_map_point_says_d_is_not_there_either_and_keeps_v_a() -> None:

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from bogie.dynamics.branching import pitchfork_curvature, switch_at
-from bogie.dynamics.events import SYMMETRY_BREAKING
+from bogie.dynamics.events import GRAZING, SYMMETRY_BREAKING
 from bogie.dynamics.orbits import OrbitPoint, OrbitSettings
 from bogie.dynamics.periodic import Start, follow_branch, start_from_guess
 from bogie.errors import BogieError, InputError
@@ -49,6 +49,7 @@ from bogie.studies.simulate import SECTIONS
 from bogie.studies.stationary import StationaryOptions, hopf_point, hopf_type
 
 _FOLD = ("fold_speed", "fold_period", "fold_amplitude")
+_GRAZING = ("grazing_speed", "grazing_period", "grazing_amplitude")
 _BRANCH_POINT = ("branch_point_speed", "branch_point_period", "branch_point_amplitude")
 _CURVATURE = {"branch_point_curvature", "branch_point_criticality"}
 # Beyond D, on the asymmetric cycles born there.
@@ -94,7 +95,7 @@ def model_quantities(
         found["hopf_cycle_offset"] = direction.cycle_slope * 1e-4
     speeds = sorted(t.speed for t in wanted if t.speed is not None)
     kind = next((str(t.value) for t in wanted if t.quantity == "branch_point_kind"), None)
-    if names & {*_FOLD, *_BRANCH_POINT, *_BEYOND_D, SYMMETRY_MARGIN} or speeds or kind:
+    if names & {*_FOLD, *_GRAZING, *_BRANCH_POINT, *_BEYOND_D, SYMMETRY_MARGIN} or speeds or kind:
         found.update(_branch_quantities(params, hopf, names, speeds, kind, v_min, v_max))
     keys = [t.key for t in wanted]
     if "hopf_type" in names:
@@ -164,15 +165,18 @@ def _branch_quantities(
     v_min: float,
     v_max: float,
 ) -> dict[str, Any]:
-    """C, D and the base frequencies from the branch from the Hopf point (branch 0); with
+    """C, G, D and the base frequencies from the branch from the Hopf point (branch 0); with
     ``kind`` (a branch_point_kind target) the branch goes on past D as far as the test needs."""
     # The branch as the continuation follows it by default, in the calibration's speeds.
     branch = ContinuationOptions(v_min=v_min, v_max=v_max)
     settings = branch_settings(branch)
     need_d = bool(names & {*_BRANCH_POINT, *_BEYOND_D, SYMMETRY_MARGIN}) or kind is not None
+    need_c = bool(names & set(_FOLD)) or need_d or bool(speeds)
+    need_g = bool(names & set(_GRAZING))
     margins: list[tuple[float, float]] = []  # (speed, 1 + half multiplier) from C to D
     start: Start | None = None
     fold: OrbitPoint | None = None
+    graze: OrbitPoint | None = None  # where the cycles first touch a flange: G
     end: OrbitPoint | None = None  # where the stable symmetric cycles end: D
     lead: float | None = None  # the kind test's signed distance (see _kind_lead)
     previous: OrbitPoint | None = None
@@ -181,6 +185,8 @@ def _branch_quantities(
     try:
         start = start_from_hopf(params, branch, hopf=hopf, settings=settings)
         for point in follow_branch(start, settings, section=SECTIONS):
+            if graze is None and point.special is not None and point.special.kind == GRAZING:
+                graze = point
             if fold is None:
                 fold = point if is_critical_fold(point) else None
             elif previous is not None:
@@ -199,7 +205,8 @@ def _branch_quantities(
                     lead = _kind_lead(end, point, kind)
             previous = point
             if (
-                fold is not None
+                (fold is not None or not need_c)
+                and (graze is not None or not need_g)
                 and (end is not None or not need_d)
                 and (kind is None or lead is not None)
                 and all(s in frequencies for s in speeds)
@@ -208,6 +215,20 @@ def _branch_quantities(
     except BogieError as exc:
         reason = f"the continuation from the Hopf point stopped: {exc}"
     found: dict[str, Any] = {}
+    if need_g:
+        if graze is None:
+            raise UnreachableError(
+                "grazing_speed",
+                f"the cycles from the Hopf point touch no flange in [{v_min}, {v_max}] m/s "
+                f"({reason})",
+            )
+        found.update(
+            grazing_speed=graze.value,
+            grazing_period=graze.period,
+            grazing_amplitude=max_abs_yw1(params, graze),
+        )
+    if not need_c:
+        return found
     if fold is None:
         raise UnreachableError(
             "fold_speed", f"no fold of cycles C in [{v_min}, {v_max}] m/s ({reason})"

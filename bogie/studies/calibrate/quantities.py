@@ -57,6 +57,14 @@ QUANTITIES: dict[str, Quantity] = {
     "fold_speed": Quantity("m/s", "the nonlinear critical speed V_C, the fold of cycles", TO_FOLD),
     "fold_period": Quantity("s", "the period of the cycle at V_C", TO_FOLD),
     "fold_amplitude": Quantity("m", "max |yw1| on the cycle at V_C", TO_FOLD),
+    "grazing_speed": Quantity(
+        "m/s",
+        "V_G, where the cycles born at V_A first touch a flange: the first grazing on the "
+        "branch from the Hopf point (on gao2012 a few mm/s beside C)",
+        TO_FOLD,
+    ),
+    "grazing_period": Quantity("s", "the period of the cycle at V_G", TO_FOLD),
+    "grazing_amplitude": Quantity("m", "max |yw1| on the cycle at V_G", TO_FOLD),
     "branch_point_speed": Quantity(
         "m/s",
         "V_D, where the stable symmetric cycles end (the "

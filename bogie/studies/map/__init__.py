@@ -41,8 +41,11 @@ CURVES: dict[str, tuple[str, ...]] = {
     "hopf": ("hopf_speed", "hopf_frequency", "hopf_type"),
     "fold": ("fold_speed", "fold_period", "fold_amplitude"),
     "branch_point": ("branch_point_speed", "branch_point_period", "branch_point_amplitude"),
+    "grazing": ("grazing_speed", "grazing_period", "grazing_amplitude"),
 }
 CURVE_NAMES = tuple(CURVES)
+# What a map follows unless asked: the critical speeds A, C and D.
+DEFAULT_CURVES = ("hopf", "fold", "branch_point")
 Curve = Literal[CURVE_NAMES]  # type: ignore[valid-type]
 MAX_VALUES = 200
 MAX_CURVE_POINTS = 1000
@@ -64,15 +67,16 @@ class MapOptions(StudyOptions):
     stop: float = Field(description="its last value", json_schema_extra={"example": 2.0e7})
     count: int = Field(9, ge=2, le=MAX_VALUES, description="values from start to stop")
     curves: Annotated[list[Curve], Flags(parse=parse_names, metavar="CURVE,...")] = Field(
-        list(CURVES),
+        list(DEFAULT_CURVES),
         min_length=1,
-        description="the special points followed: hopf (A), fold (C), branch_point (D)",
+        description="the special points followed: hopf (A), fold (C), branch_point (D), "
+        "grazing (G: where the cycles born at A first touch a flange)",
     )
     curve_points: int = Field(
         100,
         ge=2,
         le=MAX_CURVE_POINTS,
-        description="values of the parameter along each continued curve of C and D (the "
+        description="values of the parameter along each continued curve of C, D and G (the "
         "grid's among them); the Hopf curve's steps are at most 1/curve_points of the plane "
         "of the ranges",
     )

@@ -29,6 +29,9 @@ class MapPointRecord(Entry):
     branch_point_speed: float | None = Field(None, description="V_D")
     branch_point_period: float | None = None
     branch_point_amplitude: float | None = None
+    grazing_speed: float | None = Field(None, description="V_G, the cycles' first flange contact")
+    grazing_period: float | None = None
+    grazing_amplitude: float | None = None
     unreached: dict[Curve, str] = Field(
         description="the followed special points the model has not there, and why"
     )
@@ -72,10 +75,10 @@ class HopfCurveEndRecord(Entry):
 
 
 class SpecialCurveRecord(Entry):
-    """A point of the curve of C (``fold_curve``) or of D (``branch_point_curve``) continued
-    over the parameter."""
+    """A point of the curve of C (``fold_curve``), of D (``branch_point_curve``) or of G
+    (``grazing_curve``) continued over the parameter."""
 
-    type: Literal["fold_curve", "branch_point_curve"]
+    type: Literal["fold_curve", "branch_point_curve", "grazing_curve"]
     parameter: str
     unit: str
     value: float = Field(description="the parameter's value, in its unit")
@@ -84,13 +87,14 @@ class SpecialCurveRecord(Entry):
     amplitude: float = Field(description="max |yw1| of the cycle there [m]")
     kind: str = Field(description="the special point's kind (a fold; D: how the cycles end)")
     precision: float = Field(description="the width of its last bracket in the speed [m/s]")
+    strike: str | None = Field(None, description="G: which strike of which flange grazes")
 
 
 class SpecialCurveEndRecord(Entry):
-    """Why a curve of C or D ended (the last value, or where the point was lost)."""
+    """Why a curve of C, D or G ended (the last value, or where the point was lost)."""
 
     type: Literal["special_curve_end"]
-    curve: Literal["fold", "branch_point"]
+    curve: Literal["fold", "branch_point", "grazing"]
     parameter: str
     reason: str
     points: int
@@ -133,4 +137,5 @@ class MapDocument(Entry):
     hopf_curve_end: HopfCurveEndRecord | None = Field(description="null: not continued")
     fold_curve: list[SpecialCurveRecord] = Field(description="C's, in the order of the values")
     branch_point_curve: list[SpecialCurveRecord] = Field(description="D's, in that order")
-    curve_ends: list[SpecialCurveEndRecord] = Field(description="one per curve of C or D")
+    grazing_curve: list[SpecialCurveRecord] = Field([], description="G's, in that order")
+    curve_ends: list[SpecialCurveEndRecord] = Field(description="one per curve of C, D or G")

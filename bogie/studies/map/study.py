@@ -23,7 +23,7 @@ from bogie.studies.map.format import MapDocument, MapRecord
 from bogie.studies.map.special_curves import RECORD_TYPES, special_curve_task
 from bogie.studies.registry import Cost, Record, Study, register
 
-SPEEDS = {"hopf": "V_A", "fold": "V_C", "branch_point": "V_D"}
+SPEEDS = {"hopf": "V_A", "fold": "V_C", "branch_point": "V_D", "grazing": "V_G"}
 # [s] A, C and D of one bogie, as a map measures them (the branch followed from A to D): 2.0 s
 # (the reference bogie with mu = 0.3, D at 87 m/s) to 7.8 s (gao2012, and the reference bogie:
 # D at 125 m/s), measured on this project's 2-core machine on 24 December 2026.
@@ -121,8 +121,7 @@ def document(options: MapOptions, records: Sequence[Record]) -> Record:
         "hopf_curve": [dict(r) for r in records if r["type"] == "hopf_curve"],
         "generalised_hopf": [dict(r) for r in records if r["type"] == "generalised_hopf"],
         "hopf_curve_end": next((dict(r) for r in records if r["type"] == "hopf_curve_end"), None),
-        "fold_curve": [dict(r) for r in records if r["type"] == "fold_curve"],
-        "branch_point_curve": [dict(r) for r in records if r["type"] == "branch_point_curve"],
+        **{name: [dict(r) for r in records if r["type"] == name] for name in RECORD_TYPES.values()},
         "curve_ends": [dict(r) for r in records if r["type"] == "special_curve_end"],
     }
 
@@ -151,7 +150,7 @@ def cost(options: MapOptions, workers: int = 1) -> Cost:
     steps = 2 * max(1 / CURVE_STEP, options.curve_points)
     curve = HOPF_CPU * min(CURVE_POINTS, steps) if "hopf" in options.curves else 0.0
     # The curves of C and D: the first point as the grid's, then a restart per value.
-    special = len({"fold", "branch_point"} & set(options.curves)) * (
+    special = len(set(RECORD_TYPES) & set(options.curves)) * (
         SPECIAL_POINTS_CPU + len(options.curve_values()) * CURVE_POINT_CPU
     )
     return Cost(
@@ -243,7 +242,7 @@ def figure(document: Record) -> Any:
                     name="generalised Hopf",
                 )
             )
-    for curve in ("fold", "branch_point"):
+    for curve in RECORD_TYPES:
         continued = document[RECORD_TYPES[curve]]
         if continued:
             made.add_trace(
