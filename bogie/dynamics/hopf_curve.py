@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from bogie.dynamics.equilibria import HopfPoint, _spectrum, find_equilibrium
 from bogie.dynamics.system import System
-from bogie.errors import ConvergenceError, InputError
+from bogie.errors import BogieError, ConvergenceError, InputError
 
 Vector = NDArray[np.float64]
 # The type function of a Hopf point: the second parameter's value and the Hopf point (in the
@@ -189,7 +189,11 @@ def follow_hopf_curve(
                 (outside[1] - z[outside[0]]) / (new[outside[0]] - z[outside[0]])
             )
             new = corrected(across, edge, across)
-        following, normal = measured(new)
+        try:
+            following, normal = measured(new)
+        except BogieError as exc:  # (the type function's own failure: the curve ends there)
+            yield HopfCurveEnd(f"the type test failed after {current.second:.6g}: {exc}", points)
+            return
         if kind is not None and current.kind is not None and following.kind is not None:
             if (current.kind > 0) != (following.kind > 0):
                 yield _bisected(z, new, current.kind, point, corrected, spans, precision)

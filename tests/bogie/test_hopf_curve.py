@@ -17,6 +17,7 @@ from bogie.dynamics.hopf_curve import (
     HopfCurvePoint,
     follow_hopf_curve,
 )
+from bogie.errors import ConvergenceError
 from tests.bogie.systems import BAUTIN
 
 OMEGA = 2.0
@@ -66,3 +67,25 @@ def test_a_hopf_curve_that_turns_back_is_followed_round() -> None:
     assert max(seconds) == pytest.approx(1.0, abs=1e-3)  # (round the turn at b2 = 1)
     assert points[-1].hopf.value > 0.5  # (and on along the upper half)
     assert isinstance(found[-1], HopfCurveEnd)
+
+
+def test_a_type_test_that_fails_ends_the_curve_saying_where() -> None:
+    """A type function that cannot be evaluated beyond b2 = 0.3 (as the bogie's small cycle
+    that does not converge) ends the curve there with its reason; the points before stay."""
+
+    def kind(b2: float, point: object) -> float:
+        if b2 > 0.3:
+            raise ConvergenceError("Newton did not converge")
+        return 2 * b2 / OMEGA
+
+    p, hopf = start(-0.8)
+    found = list(
+        follow_hopf_curve(BAUTIN, p, 0, 1, hopf, (-1.0, 1.0), (-1.0, 1.0), toward=1.0, kind=kind)
+    )
+    end = found[-1]
+    assert isinstance(end, HopfCurveEnd)
+    assert end.reason.startswith("the type test failed after 0.")
+    assert end.reason.endswith("Newton did not converge")
+    points = [f for f in found if isinstance(f, HopfCurvePoint)]
+    assert end.points == len(points) and 0.0 < points[-1].second <= 0.3  # (past GH)
+    assert len([f for f in found if isinstance(f, GeneralisedHopf)]) == 1
