@@ -641,7 +641,7 @@ export function cyclesFigure(records, count = 8) {
 // View 13, the critical-speed map: V_A, V_C, V_D (and V_G) against the map's parameter, from
 // its points in the order of their values (a speed the model lacks at a value: a gap); the
 // Hopf curve and the curves of C, D and G continued as lines, the generalised Hopf points GH
-// marked.
+// and the cusps of cycles where the curve of C ends at one marked.
 const MAP_CURVES = { hopf_speed: "V_A", fold_speed: "V_C", branch_point_speed: "V_D",
   grazing_speed: "V_G" };
 const CONTINUED = [["fold_curve", "V_C"], ["branch_point_curve", "V_D"], ["grazing_curve", "V_G"]];
@@ -660,6 +660,12 @@ export function mapFigure(records) {
     data.push({ type: "scatter", mode: "markers+text", name: "generalised Hopf",
       x: gh.map((p) => p.value), y: gh.map((p) => p.hopf_speed), text: gh.map(() => "GH"),
       textposition: "top center", marker: { size: 9, symbol: "diamond" } });
+  }
+  const cusps = records.filter((r) => r.type === "cusp");
+  if (cusps.length) {
+    data.push({ type: "scatter", mode: "markers+text", name: "cusp of cycles",
+      x: cusps.map((p) => p.value), y: cusps.map((p) => p.speed), text: cusps.map(() => "cusp"),
+      textposition: "bottom center", marker: { size: 9, symbol: "triangle-up" } });
   }
   for (const [type, name] of CONTINUED) {
     const continued = records.filter((r) => r.type === type);

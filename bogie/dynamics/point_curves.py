@@ -21,8 +21,9 @@ subcritical side the small cycles born at the Hopf point turn back at a fold clo
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -57,6 +58,20 @@ class CurveEnd:
 
     reason: str
     points: int
+
+
+@dataclass(frozen=True)
+class Cusp:
+    """Where a fold curve that was lost meets the fold of the other turn on its branch, a cusp
+    of cycles (codimension 2): the second and first parameters' values there. Estimated from
+    the gap in the first parameter between the two folds at the curve's last points, which
+    goes as the distance to the cusp to the power 3/2 (exactly so in the normal form), to
+    ``precision`` in the second parameter (how much the estimate moves with one point fewer;
+    the distance to the last point where only two are known)."""
+
+    second: float
+    first: float
+    precision: float
 
 
 def same_point(found: SpecialPoint, wanted: SpecialPoint) -> bool:
@@ -181,20 +196,25 @@ def follow_point_curve(
     state_scale: ArrayLike | None = None,
     halvings: int = HALVINGS,
     name: str = "the second parameter",
-) -> Iterator[CurvePoint | CurveEnd]:
+) -> Iterator[CurvePoint | Cusp | CurveEnd]:
     """The curve of the special point ``found`` (at ``values[0]`` of the second parameter;
     ``before`` the branch point before it) over ``values``: a :class:`CurvePoint` at each,
     then a :class:`CurveEnd`. Where the point is not found again at the next value, the
-    values halfway are tried first (at most ``halvings`` times in a row). ``name``: the
+    values halfway are tried first (at most ``halvings`` times in a row); a fold lost where it
+    meets the fold of the other turn yields its :class:`Cusp` before the end. ``name``: the
     second parameter's, for the end's reason."""
+
+    reached = [(values[0], found, before)]  # (every value reached, the halfway ones too)
 
     def reach(
         last: float, value: float, point: OrbitPoint, prior: OrbitPoint, left: int
     ) -> tuple[OrbitPoint, OrbitPoint]:
         try:
-            return next_point(
+            got = next_point(
                 system, vector_at(value), index, point, prior, settings, state_scale=state_scale
             )
+            reached.append((value, *got))
+            return got
         except BogieError:
             if left == 0:
                 raise
@@ -207,10 +227,111 @@ def follow_point_curve(
         try:
             found, before = reach(values[k - 1], values[k], found, before, halvings)
         except BogieError as exc:
+            assert found.special is not None
+            if found.special.kind == FOLD:
+                cusp = _cusp(
+                    system, vector_at, index, reached[-3:], values[k], settings, state_scale
+                )
+                if cusp is not None:
+                    yield cusp
             yield CurveEnd(f"lost after {name} = {values[k - 1]:.6g}: {exc}", k)
             return
         yield CurvePoint(values[k], found)
     yield CurveEnd("reached the last value", len(values))
+
+
+def partner_fold(
+    system: System,
+    base_vector: ArrayLike,
+    index: int,
+    fold: OrbitPoint,
+    before: OrbitPoint,
+    settings: OrbitSettings,
+    *,
+    state_scale: ArrayLike | None = None,
+) -> OrbitPoint | None:
+    """The nearest fold of the other turn on the branch of the fold ``fold`` (``before``: a
+    branch point beside it), within :data:`SEARCH_POINTS` branch points each way, in steps no
+    longer than the first step of ``settings`` (near a cusp the two folds lie within a step
+    of each other); None where there is none."""
+    assert fold.special is not None
+    short = replace(settings, ds_max=settings.ds)
+    try:
+        start = start_from_guess(
+            system,
+            base_vector,
+            index,
+            fold.state,
+            fold.period,
+            fold.value,
+            second=(before.state, before.value),
+            state_scale=state_scale,
+            settings=short,
+            symmetric=fold.symmetric,
+        )
+    except (BogieError, np.linalg.LinAlgError):
+        return None
+    found: list[OrbitPoint] = []
+    for direction in (start.direction, -start.direction):
+        try:
+            for point in follow_branch(
+                Start(start.shooting, start.corrected, direction), short, max_points=SEARCH_POINTS
+            ):
+                special = point.special
+                if (
+                    special is not None
+                    and special.kind == FOLD
+                    and special.turn != fold.special.turn
+                ):
+                    found.append(point)
+                    break
+        except BogieError:
+            continue
+    return min(found, key=lambda p: abs(p.value - fold.value), default=None)
+
+
+def _cusp(
+    system: System,
+    vector_at: VectorAt,
+    index: int,
+    last: Sequence[tuple[float, OrbitPoint, OrbitPoint]],
+    lost: float,
+    settings: OrbitSettings,
+    state_scale: ArrayLike | None,
+) -> Cusp | None:
+    """The cusp a lost fold curve runs into, from its last points (value, fold, the branch
+    point before it) and the value where it was lost; None where the folds' gap does not
+    close toward it."""
+    known: list[tuple[float, float, float]] = []  # (value, gap^(2/3), middle of the two)
+    for value, fold, before in last:
+        partner = partner_fold(
+            system, vector_at(value), index, fold, before, settings, state_scale=state_scale
+        )
+        if partner is not None:
+            gap = abs(partner.value - fold.value)
+            known.append((value, gap ** (2 / 3), 0.5 * (partner.value + fold.value)))
+    if len(known) < 2:
+        return None
+
+    def estimate(
+        a: tuple[float, float, float], b: tuple[float, float, float]
+    ) -> tuple[float, float]:
+        (v1, w1, m1), (v2, w2, m2) = a, b
+        if not w2 < w1:
+            return math.nan, math.nan
+        second = v2 - w2 * (v2 - v1) / (w2 - w1)
+        return second, m2 + (m2 - m1) * (second - v2) / (v2 - v1)
+
+    second, first = estimate(known[-2], known[-1])
+    v2 = known[-1][0]
+    # (a cusp past the last point reached, and not far past where the curve was lost)
+    if not (math.isfinite(second) and 0 <= (second - v2) / (lost - v2) <= 2):
+        return None
+    if len(known) == 3:
+        precision = abs(second - estimate(known[0], known[1])[0])
+    else:
+        precision = abs(second - v2)
+    return Cusp(second, first, precision if math.isfinite(precision) else abs(second - v2))
 
 
 def start_from_hopf_point(
@@ -298,7 +419,7 @@ def fold_curve_from_generalised_hopf(
     *,
     amplitude: float,
     state_scale: ArrayLike | None = None,
-) -> Iterator[CurvePoint | CurveEnd]:
+) -> Iterator[CurvePoint | Cusp | CurveEnd]:
     """The fold-of-cycles curve born at a generalised Hopf point, over ``values`` of the second
     parameter: ``values[0]`` a little past GH on its subcritical side, the rest going away from
     it. At ``values[0]`` the Hopf point is located in ``first_range`` (from ``equilibrium``),

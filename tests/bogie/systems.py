@@ -792,3 +792,61 @@ SPIRAL = System(
     symmetry=np.diag([-1.0, -1.0, 1.0, 1.0]),
     importable_as="tests.bogie.systems:SPIRAL",
 )
+
+
+@njit(cache=True)
+def _cusp(y, p, out):  # type: ignore[no-untyped-def]
+    """Cycles with a cusp: the radial normal form r' = r g, theta' = 1, g = b1 + b2 u - u^3,
+    u = r^2 - 1, p = [b1, b2]. Its cycles are the roots u > -1 of g = 0; for b2 > 0, b1 = u^3 -
+    b2 u has a maximum 2 (b2 / 3)^(3/2) at u = -(b2 / 3)^(1/2) and a minimum, its negative, at
+    u = +(b2 / 3)^(1/2): two folds of cycles, meeting at the cusp b1 = b2 = 0 (u = 0, r = 1)."""
+    u = y[0] * y[0] + y[1] * y[1] - 1.0
+    g = p[0] + p[1] * u - u * u * u
+    out[0] = g * y[0] - y[1]
+    out[1] = y[0] + g * y[1]
+
+
+@njit(cache=True)
+def _cusp_jacobian(y, p, out):  # type: ignore[no-untyped-def]
+    u = y[0] * y[0] + y[1] * y[1] - 1.0
+    g = p[0] + p[1] * u - u * u * u
+    slope = 2.0 * (p[1] - 3.0 * u * u)  # d g / d x = slope x, d g / d y = slope y
+    out[0, 0] = g + slope * y[0] * y[0]
+    out[0, 1] = slope * y[0] * y[1] - 1.0
+    out[1, 0] = slope * y[0] * y[1] + 1.0
+    out[1, 1] = g + slope * y[1] * y[1]
+
+
+@njit(cache=True)
+def _cusp_variational(y, p, out):  # type: ignore[no-untyped-def]
+    n = 2
+    _cusp(y[:n], p, out[:n])
+    J = np.empty((n, n))
+    _cusp_jacobian(y[:n], p, J)
+    for j in range(y.size // n - 1):
+        start = n * (j + 1)
+        out[start : start + n] = J @ y[start : start + n]
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def cusp_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _cusp(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def cusp_jacobian(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _cusp_jacobian(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def cusp_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _cusp_variational(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+CUSP = System(
+    name="cusp",
+    state_names=("x", "y"),
+    rhs=cusp_rhs,
+    jacobian=cusp_jacobian,
+    variational=cusp_variational,
+)

@@ -1,8 +1,8 @@
 """Curves of special points of periodic orbits in two parameters
 (:mod:`bogie.dynamics.point_curves`) against systems whose curves are known exactly: the
 fold-of-cycles curve born at the Bautin normal form's generalised Hopf point, a symmetric
-normal form's pitchfork curve, the grazing curves of two oscillators between stops, and a
-period-doubling curve."""
+normal form's pitchfork curve, the grazing curves of two oscillators between stops, a
+period-doubling curve, and a fold curve that ends at a cusp."""
 
 from __future__ import annotations
 
@@ -20,13 +20,14 @@ from bogie.dynamics.periodic import continue_orbits, start_from_guess
 from bogie.dynamics.point_curves import (
     CurveEnd,
     CurvePoint,
+    Cusp,
     first_special,
     fold_curve_from_generalised_hopf,
     follow_point_curve,
     hopf_cycle_slope,
     same_point,
 )
-from tests.bogie.systems import BAUTIN, CASCADE, GRAZER, STRIKER, SYMMETRY_BREAKER
+from tests.bogie.systems import BAUTIN, CASCADE, CUSP, GRAZER, STRIKER, SYMMETRY_BREAKER
 
 OMEGA = 2.0
 
@@ -263,3 +264,37 @@ def test_a_period_doubling_curve() -> None:
     for p in points:
         assert p.point.value == pytest.approx(p.second, abs=1e-8)
         assert p.point.period == pytest.approx(4 * math.pi, rel=1e-9)
+
+
+def test_a_fold_curve_that_runs_into_a_cusp_locates_it() -> None:
+    """CUSP's fold of cycles at the maximum b1 = 2 (b2 / 3)^(3/2) meets the one at the minimum
+    (its negative) at the cusp b1 = b2 = 0: followed from b2 = 0.3 toward -0.1, the curve is
+    exact while it lasts, is lost at the cusp, and says where it is."""
+    settings = OrbitSettings(ds=0.02, ds_max=0.1, mu_min=-1.0, mu_max=1.0)
+    start = start_from_guess(
+        CUSP, [0.0, 0.3], 0, [1.0, 0.0], 2 * math.pi, 0.0, state_scale=1.0, settings=settings
+    )
+    found, before = first_special(
+        start, settings, lambda p: p.special is not None and p.special.turn == "maximum"
+    )
+    items = list(
+        follow_point_curve(
+            CUSP,
+            lambda b2: np.array([0.0, b2]),
+            0,
+            list(np.linspace(0.3, -0.1, 9)),
+            found,
+            before,
+            settings,
+            state_scale=1.0,
+        )
+    )
+    points = [item for item in items if isinstance(item, CurvePoint)]
+    assert [round(p.second, 6) for p in points] == [0.3, 0.25, 0.2, 0.15, 0.1, 0.05]
+    for p in points:
+        assert p.point.value == pytest.approx(2 * (p.second / 3) ** 1.5, abs=1e-8)
+    cusp, end = items[-2:]
+    assert isinstance(cusp, Cusp) and isinstance(end, CurveEnd)
+    assert end.reason.startswith("lost after the second parameter = 0.05")
+    assert abs(cusp.second) < 1e-5 and cusp.precision < 1e-5
+    assert abs(cusp.first) < 1e-7

@@ -90,6 +90,19 @@ class SpecialCurveRecord(Entry):
     strike: str | None = Field(None, description="G: which strike of which flange grazes")
 
 
+class CuspRecord(Entry):
+    """Where the curve of C, lost, meets a fold of the other turn: a cusp of cycles, estimated
+    from the closing gap between the two folds at its last points."""
+
+    type: Literal["cusp"]
+    curve: Literal["fold"]
+    parameter: str
+    unit: str
+    value: float = Field(description="the parameter's value there, in its unit")
+    speed: float = Field(description="the speed there [m/s]")
+    precision: float = Field(description="of the value, in its unit")
+
+
 class SpecialCurveEndRecord(Entry):
     """Why a curve of C, D or G ended (the last value, or where the point was lost)."""
 
@@ -106,6 +119,7 @@ MapRecord = Annotated[
     | GeneralisedHopfRecord
     | HopfCurveEndRecord
     | SpecialCurveRecord
+    | CuspRecord
     | SpecialCurveEndRecord,
     Field(discriminator="type"),
 ]
@@ -138,4 +152,5 @@ class MapDocument(Entry):
     fold_curve: list[SpecialCurveRecord] = Field(description="C's, in the order of the values")
     branch_point_curve: list[SpecialCurveRecord] = Field(description="D's, in that order")
     grazing_curve: list[SpecialCurveRecord] = Field([], description="G's, in that order")
+    cusps: list[CuspRecord] = Field([], description="where the curve of C meets another fold")
     curve_ends: list[SpecialCurveEndRecord] = Field(description="one per curve of C, D or G")

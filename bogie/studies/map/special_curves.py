@@ -21,7 +21,7 @@ from typing import Any
 
 from bogie.dynamics.events import GRAZING
 from bogie.dynamics.orbits import OrbitPoint, OrbitSettings
-from bogie.dynamics.point_curves import CurveEnd, first_special, follow_point_curve
+from bogie.dynamics.point_curves import CurveEnd, Cusp, first_special, follow_point_curve
 from bogie.errors import BogieError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE
@@ -107,6 +107,17 @@ def special_curve(
                 "points": item.points,
             }
             return
+        if isinstance(item, Cusp):
+            yield {
+                "type": "cusp",
+                "curve": curve,
+                "parameter": parameter,
+                "unit": unit,
+                "value": item.second,
+                "speed": item.first,
+                "precision": item.precision,
+            }
+            continue
         point, special = item.point, item.point.special
         assert special is not None
         yield {

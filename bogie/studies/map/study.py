@@ -44,7 +44,11 @@ def _of_curve(record: Record, curve: str) -> bool:
     """Whether ``record`` belongs to the continued curve of ``curve``."""
     if curve == "hopf":
         return record["type"] in CURVE_RECORDS
-    return record["type"] == RECORD_TYPES[curve] or _ends(record, curve)
+    return (
+        record["type"] == RECORD_TYPES[curve]
+        or (record["type"] == "cusp" and record["curve"] == curve)
+        or _ends(record, curve)
+    )
 
 
 def run(options: MapOptions, executor: Executor, done: Sequence[Record]) -> Iterator[Record]:
@@ -122,6 +126,7 @@ def document(options: MapOptions, records: Sequence[Record]) -> Record:
         "generalised_hopf": [dict(r) for r in records if r["type"] == "generalised_hopf"],
         "hopf_curve_end": next((dict(r) for r in records if r["type"] == "hopf_curve_end"), None),
         **{name: [dict(r) for r in records if r["type"] == name] for name in RECORD_TYPES.values()},
+        "cusps": [dict(r) for r in records if r["type"] == "cusp"],
         "curve_ends": [dict(r) for r in records if r["type"] == "special_curve_end"],
     }
 
@@ -166,6 +171,12 @@ def note(record: Record) -> str | None:
             f"GH (generalised Hopf) at {record['parameter']} = {record['value']:.8g} "
             f"(+-{record['precision']:.1e}), V_A = {record['hopf_speed']:.6f} m/s"
         )
+    if record["type"] == "cusp":
+        return (
+            f"a cusp of cycles (the fold C meets a fold of the other turn) at "
+            f"{record['parameter']} = {record['value']:.8g} (+-{record['precision']:.1e}), "
+            f"V = {record['speed']:.6f} m/s"
+        )
     if record["type"] == "hopf_curve_end":
         return f"the Hopf curve: {record['points']} points, {record['reason']}"
     if record["type"] == "special_curve_end":
@@ -196,6 +207,10 @@ def summary(document: Record) -> str:
         lines.append(
             f"the curve of {SPEEDS[end['curve']]}: {end['points']} points ({end['reason']})"
         )
+    lines += [
+        f"  a cusp of cycles at {cusp['value']:.8g} (V {cusp['speed']:.6f} m/s)"
+        for cusp in document.get("cusps", [])
+    ]
     for change in document["changes"]:
         low, high = change["between"]
         what = {
@@ -242,6 +257,18 @@ def figure(document: Record) -> Any:
                     name="generalised Hopf",
                 )
             )
+    cusps = document.get("cusps", [])
+    if cusps:
+        made.add_trace(
+            go.Scatter(
+                x=[p["value"] for p in cusps],
+                y=[p["speed"] for p in cusps],
+                mode="markers+text",
+                text=["cusp"] * len(cusps),
+                textposition="bottom center",
+                name="cusp of cycles",
+            )
+        )
     for curve in RECORD_TYPES:
         continued = document[RECORD_TYPES[curve]]
         if continued:

@@ -62,6 +62,14 @@ test("a critical-speed map draws each speed it has against the parameter, in ord
   assert.deepEqual(continued.data.map((t) => t.name),
     ["V_A (continued)", "generalised Hopf", "V_A", "V_C"]);
   assert.deepEqual(continued.data[1].text, ["GH"]);
+  const fold = [1, 1.5].map((value) => ({ type: "fold_curve", parameter: "k0", unit: "N/m",
+    value, speed: 74 }));
+  const grazing = { ...fold[0], type: "grazing_curve", speed: 74.01 };
+  const cusp = { type: "cusp", curve: "fold", parameter: "k0", value: 1.6, speed: 74.2 };
+  const ended = mapFigure([...fold, grazing, cusp, point(1, 74)]);
+  assert.deepEqual(ended.data.map((t) => t.name),
+    ["cusp of cycles", "V_C (continued)", "V_G (continued)", "V_A", "V_C"]);
+  assert.deepEqual([ended.data[0].x, ended.data[0].y, ended.data[0].text], [[1.6], [74.2], ["cusp"]]);
 });
 
 test("an attractor map draws each attractor where it was found, its basin under it", () => {
