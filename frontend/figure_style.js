@@ -13,6 +13,7 @@ export const EXPORT = {"width": 1600, "height": 1000, "font_size": 18};
 export const BRANCH_COLOURS = {"first": "#1f77b4", "asymmetric": "#ff7f0e", "mirror": "#2ca02c", "doubled": "#9467bd"};
 export const OTHER_BRANCH_COLOUR = "#8c564b";
 export const ATTRACTOR_COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#e377c2", "#bcbd22", "#17becf"];
+export const ATTRACTOR_SYMBOLS = ["circle", "square", "diamond", "triangle-up", "cross", "x", "star", "hexagon"];
 export const OVERLAY_MEASURES = {"yt": "yt on \u03a31 [mm]", "yw1": "yw1 on \u03a31 [mm]", "max_abs_yw1": "max |yw1| [mm]", "period": "period [s]"};
 export const OVERLAY_BRANCH_COLOUR = "#222";
 export const CHANGES = {"kind": {"stationary->periodic": "onset of oscillation (Hopf or jump to a cycle)", "periodic->stationary": "oscillation dies out (cycle lost)", "periodic->irregular": "onset of irregular motion (chaos or quasi-periodicity)", "irregular->periodic": "end of irregular motion (periodic window)", "stationary->irregular": "onset of irregular motion from rest", "irregular->stationary": "irregular motion dies out"}, "period": {"doubling": "period doubling", "halving": "period halving", "other": "period change"}, "symmetry": {"lost": "symmetry breaking", "found": "symmetry restoring"}, "amplitude": "amplitude jump (fold or coexisting attractor)", "amplitude_jump": 0.25};

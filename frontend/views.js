@@ -7,8 +7,8 @@
 // symmetric), one number format on every axis, a least span on the axes of section maps.
 
 import {
-  ATTRACTOR_COLOURS, AXIS_NUMBERS, BRANCH_COLOURS, CHANGES, COLOURS, LABEL_SPACING, MAX_LABELS, MIN_SPAN_FLOOR,
-  MIN_SPAN_FRACTION, OTHER_BRANCH_COLOUR, OVERLAY_BRANCH_COLOUR, OVERLAY_MEASURES,
+  ATTRACTOR_COLOURS, ATTRACTOR_SYMBOLS, AXIS_NUMBERS, BRANCH_COLOURS, CHANGES, COLOURS,
+  LABEL_SPACING, MAX_LABELS, MIN_SPAN_FLOOR, MIN_SPAN_FRACTION, OTHER_BRANCH_COLOUR, OVERLAY_BRANCH_COLOUR, OVERLAY_MEASURES,
   SPECTRUM_RANGE,
 } from "./figure_style.js";
 
@@ -686,28 +686,39 @@ export function mapFigure(records) {
     yaxis: { title: { text: "speed V [m/s]" }, ...AXIS_NUMBERS }, height: 380 } };
 }
 
-// View 14, the attractor map: each named attractor's max |yw1| on the sections at the speeds it
-// was found at, and under it its basin fraction (with its standard error) and the fraction of
-// the starts left unresolved.
+// View 14, the attractor map: above, the resultant diagram of the attractors found at each
+// speed (each one's points on Σ1 and, mirrored, on Σ2, in the two colours of an up sweep: where
+// they coincide it is symmetric; a pair is drawn by its first member, as a sweep meets one),
+// each attractor in its own marker; under it, each one's basin fraction (with its standard
+// error) in its colour and marker, and the fraction of the starts left unresolved.
 export function attractorsFigure(records) {
   const speeds = records.filter((r) => r.type === "speed_attractors");
   const names = [...new Set(speeds.flatMap((r) => r.attractors.map((a) => a.name)))];
-  const kept = speeds.length && speeds[0].attractors.length
-    ? Object.keys(speeds[0].attractors[0].amplitude) : ["yw1"];
-  const shown = kept.includes("yw1") ? "yw1" : kept[0];
+  const first = speeds.find((r) => r.attractors.length);
+  const kept = first ? Object.keys(first.attractors[0].amplitude) : ["yw1"];
+  const column = Math.max(0, kept.indexOf("yw1"));
+  const shown = kept[column];
   const [factor, unit] = shown === "yw1" ? [MM, "mm"] : [1, "SI"];
-  const data = [];
+  const symbolOf = (name) => ATTRACTOR_SYMBOLS[names.indexOf(name) % ATTRACTOR_SYMBOLS.length];
+  const section = (key, colour, label) => {
+    const points = speeds.flatMap((r) => r.attractors.flatMap((a) => a[key].map((p) => ({
+      speed: r.speed, value: p[column] * factor, symbol: symbolOf(a.name),
+      text: `${a.name}: ${a.label}` }))));
+    return { type: "scatter", mode: "markers", name: label, x: points.map((p) => p.speed),
+      y: points.map((p) => p.value), text: points.map((p) => p.text),
+      marker: { color: colour, size: 6, symbol: points.map((p) => p.symbol),
+        line: { width: 0 } },
+      hovertemplate: `%{text}<br>V = %{x} m/s<br>${shown} = %{y:.4g} ${unit}<extra>${label}</extra>` };
+  };
+  const data = [section("section1", COLOURS["up-1"], "Σ1"),
+    section("section2", COLOURS["up-2"], "R(Σ2)")];
   names.forEach((name, k) => {
     const found = speeds.flatMap((r) => r.attractors.filter((a) => a.name === name)
       .map((a) => ({ speed: r.speed, ...a })));
     const label = `${name}: ${found[0].label}`;
     const color = ATTRACTOR_COLOURS[k % ATTRACTOR_COLOURS.length];
-    data.push({ type: "scatter", mode: "markers", name: label, legendgroup: name,
-      marker: { color },
-      x: found.map((a) => a.speed), y: found.map((a) => a.amplitude[shown] * factor),
-      hovertemplate: `${label}<br>V = %{x} m/s<br>%{y:.4g} ${unit}<extra></extra>` });
-    data.push({ type: "scatter", mode: "lines+markers", name: label, legendgroup: name,
-      showlegend: false, yaxis: "y2", marker: { color }, line: { color },
+    data.push({ type: "scatter", mode: "lines+markers", name: label, yaxis: "y2",
+      marker: { color, symbol: symbolOf(name) }, line: { color },
       x: found.map((a) => a.speed), y: found.map((a) => a.fraction),
       error_y: { type: "data", array: found.map((a) => a.standard_error), color },
       hovertemplate: `${label}<br>V = %{x} m/s<br>basin %{y:.3f}<extra></extra>` });
@@ -716,9 +727,10 @@ export function attractorsFigure(records) {
     line: { dash: "dot", color: OTHER_BRANCH_COLOUR },
     x: speeds.map((r) => r.speed), y: speeds.map((r) => r.unresolved / r.starts) });
   return { data, layout: { ...base, title: { text: "Attractors and their basins" },
-    height: 520, legend: { orientation: "h", y: -0.18 },
+    height: 560, legend: { orientation: "h", y: -0.18 },
     xaxis: { title: { text: "speed V [m/s]" }, anchor: "y2", ...AXIS_NUMBERS },
-    yaxis: { title: { text: `max |${shown}| on the sections [${unit}]` }, domain: [0.45, 1] },
+    yaxis: { title: { text: `${shown} on Σ1 and R(Σ2) [${unit}]` }, domain: [0.45, 1],
+      ...AXIS_NUMBERS },
     yaxis2: { title: { text: "basin fraction" }, domain: [0, 0.38], range: [0, 1.05] } } };
 }
 

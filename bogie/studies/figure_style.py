@@ -20,9 +20,12 @@ frontend/figure_style.js``; a test checks that it is current).
   from a period doubling), any other in ``OTHER_BRANCH_COLOUR``.
 - A sweep under a continuation (view 12): in one of ``OVERLAY_MEASURES``, the branches in
   ``OVERLAY_BRANCH_COLOUR`` (stable solid, unstable dashed) over the sweep's colours.
-- Attractor maps (view 14): each attractor in the colour of its name's place in
-  ``ATTRACTOR_COLOURS`` (in the order the names were given, round again after the last), in
-  both of its panels; the unresolved share in ``OTHER_BRANCH_COLOUR``.
+- Attractor maps (view 14): above, the resultant diagram of the attractors found (each one's
+  points on Σ1 and R(Σ2) in the two colours of an up sweep, ``COLOURS``); under it, their
+  basin fractions, each attractor in the colour of its name's place in ``ATTRACTOR_COLOURS``
+  (in the order the names were given, round again after the last); each attractor's markers in
+  both panels of the symbol at that place in ``ATTRACTOR_SYMBOLS``; the unresolved share in
+  ``OTHER_BRANCH_COLOUR``.
 - Sweeps: a marker between two neighbouring speeds whose motion differs, named by the
   classifier's words for the change (``CHANGES``).
 - Exports: PNG pictures of ``EXPORT["width"]`` x ``EXPORT["height"]`` pixels, SVG of the same
@@ -95,6 +98,17 @@ ATTRACTOR_COLOURS: tuple[str, ...] = (
     "#e377c2",
     "#bcbd22",
     "#17becf",
+)
+# And their marker symbols (Plotly's names), in both panels of view 14.
+ATTRACTOR_SYMBOLS: tuple[str, ...] = (
+    "circle",
+    "square",
+    "diamond",
+    "triangle-up",
+    "cross",
+    "x",
+    "star",
+    "hexagon",
 )
 # The words that mark a change of the motion along a sweep (the classifier's: what its
 # transitions are called), for the dashboard's markers of a sweep it streams.
@@ -185,6 +199,7 @@ def module_source() -> str:
         "BRANCH_COLOURS": BRANCH_COLOURS,
         "OTHER_BRANCH_COLOUR": OTHER_BRANCH_COLOUR,
         "ATTRACTOR_COLOURS": ATTRACTOR_COLOURS,
+        "ATTRACTOR_SYMBOLS": ATTRACTOR_SYMBOLS,
         "OVERLAY_MEASURES": OVERLAY_MEASURES,
         "OVERLAY_BRANCH_COLOUR": OVERLAY_BRANCH_COLOUR,
         "CHANGES": CHANGES,

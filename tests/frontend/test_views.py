@@ -869,18 +869,27 @@ def test_a_critical_speed_map_is_drawn_and_a_click_continues_at_its_value(
 def test_an_attractor_map_draws_its_attractors_and_their_basins(
     page: Any, server: LiveServer, tmp_path: Path
 ) -> None:
-    """View 14: an attractor map of gao2012 across its fold C: each attractor's points and
-    its basin fractions are the document's, and the fractions of a speed with the unresolved
-    share add up to one."""
+    """View 14: an attractor map of gao2012 across its fold C: the attractors' resultant
+    diagram (their points on Σ1 and R(Σ2), the document's) and under it their basin fractions
+    (the document's), and the fractions of a speed with the unresolved share add up to one."""
     job = run_study(page, "attractors", v_start="70", v_end="90", dv="10", starts="12", budget="15")
     document = httpx2.get(f"{server.url}/api/v1/jobs/{job}/result", timeout=30).json()
     figure = page.evaluate("document.getElementById('study-plot').data")
     tracks = document["tracks"]
     names = [f"{t['name']}: {t['label']}" for t in tracks]
-    assert [t["name"] for t in figure] == [n for n in names for _ in (0, 1)] + ["unresolved"]
-    for k, track in enumerate(tracks):
-        points, basin = figure[2 * k], figure[2 * k + 1]
-        assert points["x"] == basin["x"] == track["speeds"]
+    assert [t["name"] for t in figure] == ["Σ1", "R(Σ2)", *names, "unresolved"]
+    column = document["settings"]["keep"].index("yw1")
+    for trace, key in zip(figure[:2], ("section1", "section2"), strict=True):
+        points = [
+            (r["speed"], p[column] * 1e3)
+            for r in document["speeds"]
+            for a in r["attractors"]
+            for p in a[key]
+        ]
+        assert trace["x"] == [speed for speed, _ in points]
+        assert trace["y"] == pytest.approx([value for _, value in points], rel=1e-12)
+    for track, basin in zip(tracks, figure[2:], strict=False):
+        assert basin["x"] == track["speeds"]
         assert basin["y"] == track["fractions"] and basin["yaxis"] == "y2"
     for record in document["speeds"]:
         shares = sum(a["fraction"] for a in record["attractors"])

@@ -93,17 +93,49 @@ def summary(document: Record) -> str:
 
 
 def figure(document: Record) -> Any:
-    """View 14 of docs/figures.md: the attractors' amplitudes and under them their basin
-    fractions against the speed."""
+    """View 14 of docs/figures.md: the attractors' resultant diagram (each one's points on Σ1
+    and R(Σ2), a pair by its first member) and under it their basin fractions against the
+    speed."""
     import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
-    from bogie.studies.figure_style import ATTRACTOR_COLOURS, AXIS_NUMBERS, OTHER_BRANCH_COLOUR
+    from bogie.studies.figure_style import (
+        ATTRACTOR_COLOURS,
+        ATTRACTOR_SYMBOLS,
+        AXIS_NUMBERS,
+        COLOURS,
+        OTHER_BRANCH_COLOUR,
+    )
 
     keep = document["settings"]["keep"]
-    shown = "yw1" if "yw1" in keep else keep[0]
+    column = keep.index("yw1") if "yw1" in keep else 0
+    shown = keep[column]
     factor, unit = (1e3, "mm") if shown == "yw1" else (1.0, "SI")
+    names = [track["name"] for track in document["tracks"]]
+    symbols = {n: ATTRACTOR_SYMBOLS[k % len(ATTRACTOR_SYMBOLS)] for k, n in enumerate(names)}
     made = make_subplots(rows=2, cols=1, shared_xaxes=True, vertical_spacing=0.08)
+    for key, colour, label in (
+        ("section1", COLOURS["up-1"], "Σ1"),
+        ("section2", COLOURS["up-2"], "R(Σ2)"),
+    ):
+        points = [
+            (record["speed"], point[column] * factor, entry)
+            for record in document["speeds"]
+            for entry in record["attractors"]
+            for point in entry[key]
+        ]
+        made.add_trace(
+            go.Scatter(
+                x=[speed for speed, _, _ in points],
+                y=[value for _, value, _ in points],
+                text=[f"{e['name']}: {e['label']}" for _, _, e in points],
+                mode="markers",
+                marker={"color": colour, "symbol": [symbols[e["name"]] for _, _, e in points]},
+                name=label,
+            ),
+            row=1,
+            col=1,
+        )
     for k, track in enumerate(document["tracks"]):
         colour = ATTRACTOR_COLOURS[k % len(ATTRACTOR_COLOURS)]
         entries = [
@@ -112,19 +144,6 @@ def figure(document: Record) -> Any:
             for entry in record["attractors"]
             if entry["name"] == track["name"]
         ]
-        label = f"{track['name']}: {track['label']}"
-        made.add_trace(
-            go.Scatter(
-                x=[speed for speed, _ in entries],
-                y=[entry["amplitude"][shown] * factor for _, entry in entries],
-                mode="markers",
-                marker={"color": colour},
-                name=label,
-                legendgroup=track["name"],
-            ),
-            row=1,
-            col=1,
-        )
         made.add_trace(
             go.Scatter(
                 x=[speed for speed, _ in entries],
@@ -135,11 +154,9 @@ def figure(document: Record) -> Any:
                     "color": colour,
                 },
                 mode="lines+markers",
-                marker={"color": colour},
+                marker={"color": colour, "symbol": symbols[track["name"]]},
                 line={"color": colour},
-                name=label,
-                legendgroup=track["name"],
-                showlegend=False,
+                name=f"{track['name']}: {track['label']}",
             ),
             row=2,
             col=1,
@@ -158,7 +175,7 @@ def figure(document: Record) -> Any:
     )
     made.update_layout(title="Attractors and their basins against the speed")
     made.update_xaxes(title="speed V [m/s]", row=2, col=1, **AXIS_NUMBERS)
-    made.update_yaxes(title=f"max |{shown}| on the sections [{unit}]", row=1, col=1)
+    made.update_yaxes(title=f"{shown} on Σ1 and R(Σ2) [{unit}]", row=1, col=1, **AXIS_NUMBERS)
     made.update_yaxes(title="basin fraction", row=2, col=1, **AXIS_NUMBERS)
     return made
 

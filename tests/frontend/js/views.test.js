@@ -3,7 +3,8 @@
 import assert from "node:assert/strict";
 import { test } from "node:test";
 
-import { attractorsFigure, basinFigure, changeLabel, mapFigure, spectrumLabels, spectrumTitle, transitions,
+import { attractorsFigure, basinFigure, changeLabel, COLOURS, mapFigure, spectrumLabels, spectrumTitle,
+  transitions,
   twoLines, unitOf } from "../../../frontend/views.js";
 
 const periodic = (points, symmetric, amplitude) => ({ kind: "periodic", points, symmetric,
@@ -72,25 +73,29 @@ test("a critical-speed map draws each speed it has against the parameter, in ord
   assert.deepEqual([ended.data[0].x, ended.data[0].y, ended.data[0].text], [[1.6], [74.2], ["cusp"]]);
 });
 
-test("an attractor map draws each attractor where it was found, its basin under it", () => {
-  const attractor = (name, label, fraction, yw1) => ({ name, label, fraction,
-    standard_error: 0.01, amplitude: { yt: 0.004, yw1 } });
+test("an attractor map draws the attractors' resultant diagram, their basins under it", () => {
+  const attractor = (name, label, fraction, section1, section2) => ({ name, label, fraction,
+    standard_error: 0.01, amplitude: { yt: 0.004, yw1: 0.009 }, section1, section2 });
   const speed = (value, attractors, unresolved) => ({ type: "speed_attractors", speed: value,
     starts: 10, attractors, unresolved });
-  const figure = attractorsFigure([
-    speed(80, [attractor("a1", "stationary", 0.4, 0), attractor("a2", "periodic 1/1, "
-      + "symmetric", 0.5, 0.0085)], 1),
-    speed(85, [attractor("a2", "periodic 1/1, symmetric", 1, 0.0088)], 0),
-  ]);
-  assert.deepEqual(figure.data.map((t) => t.name), ["a1: stationary", "a1: stationary",
-    "a2: periodic 1/1, symmetric", "a2: periodic 1/1, symmetric", "unresolved"]);
-  const [cycle, basin] = figure.data.slice(2, 4);
-  assert.deepEqual(cycle.x, [80, 85]);
-  assert.deepEqual(cycle.y.map((y) => Math.round(y * 10) / 10), [8.5, 8.8]);  // (in mm)
+  const rest = attractor("a1", "stationary", 0.4, [[0, 0]], [[0, 0]]);
+  const cycle = (s) => attractor("a2", "periodic 1/1, asymmetric pair", s, [[0.001, 0.008]],
+    [[0.001, 0.007]]);
+  const figure = attractorsFigure([speed(80, [rest, cycle(0.5)], 1), speed(85, [cycle(1)], 0)]);
+  assert.deepEqual(figure.data.map((t) => t.name), ["Σ1", "R(Σ2)",
+    "a1: stationary", "a2: periodic 1/1, asymmetric pair", "unresolved"]);
+  const [sigma1, sigma2, , basin] = figure.data;
+  assert.deepEqual(sigma1.x, [80, 80, 85]);
+  assert.deepEqual(sigma1.y.map((y) => Math.round(y * 10) / 10), [0, 8, 8]);  // (yw1, in mm)
+  assert.deepEqual(sigma2.y.map((y) => Math.round(y * 10) / 10), [0, 7, 7]);
+  assert.deepEqual(sigma1.marker.symbol, ["circle", "square", "square"]);
+  assert.deepEqual([sigma1.marker.color, sigma2.marker.color], [COLOURS["up-1"], COLOURS["up-2"]]);
+  assert.deepEqual(basin.x, [80, 85]);
   assert.deepEqual(basin.y, [0.5, 1]);
   assert.equal(basin.yaxis, "y2");
+  assert.equal(basin.marker.symbol, "square");
   assert.deepEqual(figure.data[4].y, [0.1, 0]);
-  assert.equal(figure.layout.yaxis.title.text, "max |yw1| on the sections [mm]");
+  assert.equal(figure.layout.yaxis.title.text, "yw1 on Σ1 and R(Σ2) [mm]");
 });
 
 test("a basin image colours each cell by its attractor, unresolved apart", () => {
