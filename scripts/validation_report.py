@@ -957,6 +957,20 @@ CONCLUSIONS = """\
   Lyapunov exponent (confirmed by two nearby trajectories, at the speeds analysed): {chaos}.
 - **Hysteresis above D.** The up and down sweeps from 115 to 160 m/s follow different motions
   at {differ} of their {speeds} speeds{differ_range}: {hysteresis_verdict}
+- **The paper's motion above D: searched for, not found.** Some 2 200 bogies were evaluated
+  for it, each scored against the nine numbers first: a differential evolution over x0.8 to
+  x1.25 of `gao2012-v1` (450 candidates); least squares toward a subcritical D (293 and 223
+  evaluations in the logs kept, 221 more not kept) and toward a narrow asymmetric window (116
+  kept, 161 in a first run stopped); maps along the 23 combinations the nine numbers leave
+  unidentified (93 + 3 x 73 points); a descent along them narrowing the window (191 points); an
+  evolution strategy scored by the paper's attractors (161 + 67 candidates). The best reached,
+  `gao2012, window narrowed`, has V_A, V_C and V_D within their tolerances and the stable
+  asymmetric cycles born at D ending 0.223 m/s above it, but D is still supercritical
+  (+0.0293 per mm^2) and a chaos coexisting below D catches the paper's 12 mm start. Why it
+  fails: every D near the nine numbers is supercritical (the least curvature found +0.010 per
+  mm^2, at V_D = 127.2 m/s), a subcritical D appears only at 80 to 89 m/s, and the paper's
+  symmetric cycles below D and its chaos above D each appear in some candidates, never both
+  in one (the search reports above).
 """
 
 

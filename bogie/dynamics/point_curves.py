@@ -13,6 +13,12 @@ grazings of each strike among them.
 
 The second parameter moves on the values given, so a curve cannot turn back in it; where the
 point is not found again, the step is halved a few times, then the curve ends with the reason.
+A fold that stays nondegenerate persists as a function of the second parameter (the implicit
+function theorem on its defining system), so a fold curve turns back in it only where its fold
+degenerates, at a cusp, where it meets the fold of the other turn: a fold curve lost there
+yields the cusp (:class:`Cusp`). The curves of the other kinds turn back where their crossing
+becomes tangential in the first parameter (a multiplier that only touches its value, a strike
+that only touches the surface): there they end.
 
 A fold-of-cycles curve is also born at a generalised Hopf point (GH) of the Hopf curve: on its
 subcritical side the small cycles born at the Hopf point turn back at a fold close by.
