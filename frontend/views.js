@@ -640,8 +640,9 @@ export function cyclesFigure(records, count = 8) {
 // on the page): lyapunov (view 9 of docs/figures.md), calibration (its evaluations).
 // View 13, the critical-speed map: V_A, V_C, V_D (and V_G) against the map's parameter, from
 // its points in the order of their values (a speed the model lacks at a value: a gap); the
-// Hopf curve and the curves of C, D and G continued as lines, the generalised Hopf points GH
-// and the cusps of cycles where the curve of C ends at one marked.
+// Hopf curve and the curves of C, D and G continued as lines, the generalised Hopf points GH,
+// the double Hopf (HH) and zero-Hopf (ZH) points on the Hopf curve and the cusps of cycles
+// where the curve of C ends at one marked.
 const MAP_CURVES = { hopf_speed: "V_A", fold_speed: "V_C", branch_point_speed: "V_D",
   grazing_speed: "V_G" };
 const CONTINUED = [["fold_curve", "V_C"], ["branch_point_curve", "V_D"], ["grazing_curve", "V_G"]];
@@ -660,6 +661,13 @@ export function mapFigure(records) {
     data.push({ type: "scatter", mode: "markers+text", name: "generalised Hopf",
       x: gh.map((p) => p.value), y: gh.map((p) => p.hopf_speed), text: gh.map(() => "GH"),
       textposition: "top center", marker: { size: 9, symbol: "diamond" } });
+  }
+  const crossings = records.filter((r) => r.type === "double_hopf");
+  if (crossings.length) {
+    data.push({ type: "scatter", mode: "markers+text", name: "double Hopf",
+      x: crossings.map((p) => p.value), y: crossings.map((p) => p.hopf_speed),
+      text: crossings.map((p) => (p.kind === "double_hopf" ? "HH" : "ZH")),
+      textposition: "top center", marker: { size: 9, symbol: "square" } });
   }
   const cusps = records.filter((r) => r.type === "cusp");
   if (cusps.length) {

@@ -215,8 +215,23 @@ def locate_hopf(
     )
 
 
+def critical_pair(eigenvalues: NDArray[np.complex128], frequency: float | None = None) -> int:
+    """The index of the Hopf pair's member with Im > 0 among ``eigenvalues``: the one nearest
+    ``i frequency`` [rad/s] where it is given (a Hopf point's own: beyond a double Hopf point
+    another pair lies further right), else the rightmost."""
+    upper = np.flatnonzero(eigenvalues.imag > 0)
+    if frequency is None:
+        return int(upper[np.argmax(eigenvalues.real[upper])])
+    return int(upper[np.argmin(np.abs(eigenvalues[upper] - 1j * frequency))])
+
+
 def first_lyapunov_coefficient(
-    system: System, p: ArrayLike, equilibrium: ArrayLike, *, step: float | None = None
+    system: System,
+    p: ArrayLike,
+    equilibrium: ArrayLike,
+    *,
+    step: float | None = None,
+    frequency: float | None = None,
 ) -> float:
     """The first Lyapunov coefficient l1 of a Hopf point (Kuznetsov, Elements of Applied
     Bifurcation Theory, 3rd ed., eq. 3.20): l1 < 0 supercritical (stable cycles appear where
@@ -228,14 +243,14 @@ def first_lyapunov_coefficient(
     of the Taylor expansion of f are evaluated by central differences of the vector field
     along complex directions (real and imaginary parts by polarisation), with ``step``
     (default: 1e-4 of the state's scale, at least 1e-6: third differences lose about
-    ``eps / step^3`` to rounding, so much smaller steps are worse).
+    ``eps / step^3`` to rounding, so much smaller steps are worse). ``frequency``: the Hopf
+    pair's [rad/s] (see :func:`critical_pair`).
     """
     parameters = np.ascontiguousarray(p, dtype=np.float64)
     x = np.asarray(equilibrium, dtype=np.float64)
     A = system.evaluate_jacobian(x, parameters)
     eigenvalues, right = np.linalg.eig(A)
-    upper = np.flatnonzero(eigenvalues.imag > 0)
-    k = int(upper[np.argmax(eigenvalues.real[upper])])
+    k = critical_pair(eigenvalues, frequency)
     omega = float(eigenvalues[k].imag)
     q = right[:, k]
     left_values, left = np.linalg.eig(A.T)

@@ -4,7 +4,9 @@ varies: the speed) and a second where the critical complex pair of the Jacobian 
 part. The curve may turn back in either parameter. With a type function along it (the first
 Lyapunov coefficient, or any test whose sign tells a subcritical Hopf point (> 0) from a
 supercritical one), the points where its sign changes, the generalised Hopf points GH, are
-located by bisection along the curve.
+located by bisection along the curve; so are the points where another eigenvalue crosses the
+imaginary axis, double Hopf (a second pair) and zero-Hopf (a real eigenvalue) points, beyond
+which the curve's pair is no longer the first to cross.
 
 The continuation works in the plane scaled by the two ranges given (each maps to [0, 1]); the
 critical pair is followed by continuity (the eigenvalue nearest the last point's). Generic:
@@ -56,6 +58,22 @@ class GeneralisedHopf:
 
 
 @dataclass(frozen=True)
+class DoubleHopf:
+    """Where another eigenvalue of the equilibrium crosses the imaginary axis on the Hopf curve
+    (a codimension-2 point): ``kind`` "double_hopf" where it is a second complex pair (of
+    frequency ``other_frequency`` [rad/s]), "zero_hopf" where it is a real eigenvalue (0).
+    Beyond it the curve's pair is no longer the first to cross: the other one is. Located to
+    ``precision`` in the second parameter and ``first_precision`` in the first."""
+
+    kind: str
+    second: float
+    hopf: HopfPoint
+    other_frequency: float
+    precision: float
+    first_precision: float
+
+
+@dataclass(frozen=True)
 class HopfCurveEnd:
     """Why the curve ended: it left the plane of the ranges, or the budget, or no step
     converged."""
@@ -79,14 +97,15 @@ def follow_hopf_curve(
     max_points: int = 400,
     kind: HopfKind | None = None,
     precision: float = 1e-7,
-) -> Iterator[HopfCurvePoint | GeneralisedHopf | HopfCurveEnd]:
+) -> Iterator[HopfCurvePoint | GeneralisedHopf | DoubleHopf | HopfCurveEnd]:
     """The Hopf curve through ``start`` (a Hopf point in the first parameter at the second's
     value in ``base_vector``), followed first toward the second parameter's value ``toward``,
     in steps of ``step`` (adapted up to ``max_step``) in the plane scaled by the ranges, until
     it leaves them (its last point then on the edge it crosses), after ``max_points`` points,
     or where no step converges; each point yielded as found, each generalised Hopf point
-    (``kind`` given) before the point after it, a :class:`HopfCurveEnd` last. ``precision``:
-    how closely GH is located, in the scaled plane. ``second_index`` may name several entries
+    (``kind`` given) and each :class:`DoubleHopf` before the point after it, a
+    :class:`HopfCurveEnd` last. ``precision``: how closely they are located, in the scaled
+    plane. ``second_index`` may name several entries
     of the parameter vector, a group moved together in proportion: the first takes the second
     parameter's value, the others keep their ratios to it in ``base_vector``."""
     lows = np.array([first_range[0], second_range[0]], dtype=np.float64)
@@ -110,17 +129,33 @@ def follow_hopf_curve(
         p[group] = second * ratios
         return p
 
-    def pair(z: Vector) -> complex:
-        """The critical pair at z: the member with Im > 0 nearest the last point's (in the
-        complex plane: two pairs may share a frequency, never a place)."""
+    def spectrum(z: Vector) -> NDArray[np.complex128]:
         nonlocal state
         p = vector(z)
         state = find_equilibrium(system, p, state)
-        eigenvalues = _spectrum(system, state, p)
+        return _spectrum(system, state, p)
+
+    def critical_of(eigenvalues: NDArray[np.complex128]) -> complex:
+        """The critical pair: the member with Im > 0 nearest the last point's (in the complex
+        plane: two pairs may share a frequency, never a place)."""
         upper = eigenvalues[eigenvalues.imag > 0]
         if upper.size == 0:
             raise ConvergenceError("the critical pair became real: no Hopf point there")
         return complex(upper[np.argmin(np.abs(upper - critical))])
+
+    def pair(z: Vector) -> complex:
+        return critical_of(spectrum(z))
+
+    def others(z: Vector) -> tuple[int, complex]:
+        """How many eigenvalues besides the critical pair lie right of the imaginary axis at
+        z, and the one nearest the axis (of a pair, the member with Im >= 0)."""
+        eigenvalues = spectrum(z)
+        paired = critical_of(eigenvalues)
+        rest = [e for e in eigenvalues if min(abs(e - paired), abs(e - paired.conjugate())) > 0]
+        if not rest:
+            return 0, complex(-np.inf)
+        nearest = min(rest, key=lambda e: abs(e.real))
+        return sum(e.real > 0 for e in rest), complex(nearest.real, abs(nearest.imag))
 
     def gradient(z: Vector) -> Vector:
         found = np.empty(2)
@@ -144,8 +179,9 @@ def follow_hopf_curve(
                 return z
         raise ConvergenceError("the corrector did not converge")
 
-    def measured(z: Vector) -> tuple[HopfCurvePoint, Vector]:
-        """The point of the curve at z, and the growth rate's gradient there (its normal)."""
+    def hopf_at(z: Vector) -> tuple[float, HopfPoint, Vector]:
+        """The second parameter's value at z, the Hopf point there and the growth rate's
+        gradient (the curve's normal)."""
         nonlocal critical
         eigenvalue = pair(z)
         critical = eigenvalue
@@ -153,11 +189,43 @@ def follow_hopf_curve(
         normal = gradient(z)
         crossing = normal[0] / spans[0]  # d Re(lambda) / d first
         hopf = HopfPoint(float(first), eigenvalue, abs(eigenvalue.imag), crossing, state.copy())
-        found = HopfCurvePoint(float(second), hopf, None if kind is None else kind(second, hopf))
-        return found, normal
+        return float(second), hopf, normal
 
-    def point(z: Vector) -> HopfCurvePoint:
-        return measured(z)[0]
+    def measured(z: Vector) -> tuple[HopfCurvePoint, Vector]:
+        """The point of the curve at z (its type tested), and the curve's normal there."""
+        second, hopf, normal = hopf_at(z)
+        return HopfCurvePoint(second, hopf, None if kind is None else kind(second, hopf)), normal
+
+    def double_hopf(low: Vector, high: Vector) -> DoubleHopf:
+        """Where another eigenvalue crosses the axis between low and high."""
+        unstable = others(low)[0]
+        low, high = _bracket(
+            low, high, lambda z: 1.0 if others(z)[0] == unstable else -1.0, corrected, precision
+        )
+        eigenvalue = others(high)[1]
+        second, hopf, _ = hopf_at(high)
+        width = np.abs(high - low) * spans
+        return DoubleHopf(
+            "double_hopf" if eigenvalue.imag > 0 else "zero_hopf",
+            second,
+            hopf,
+            eigenvalue.imag,
+            float(width[1]),
+            float(width[0]),
+        )
+
+    def generalised_hopf(low: Vector, high: Vector) -> GeneralisedHopf:
+        """Where the type function changes sign between low and high."""
+
+        def type_of(z: Vector) -> float:
+            found = measured(z)[0].kind
+            assert found is not None
+            return found
+
+        low, high = _bracket(low, high, type_of, corrected, precision)
+        found = measured(high)[0]
+        width = np.abs(high - low) * spans
+        return GeneralisedHopf(found.second, found.hopf, float(width[1]), float(width[0]))
 
     def tangent(z: Vector, normal: Vector, previous: Vector | None) -> Vector:
         along = np.array([-normal[1], normal[0]]) / float(np.linalg.norm(normal))
@@ -168,6 +236,7 @@ def follow_hopf_curve(
 
     z = (np.array([start.value, base[group[0]]]) - lows) / spans
     current, normal = measured(z)
+    unstable = others(z)[0]  # (eigenvalues besides the pair right of the axis)
     yield current
     direction = tangent(z, normal, None)
     h, points = step, 1
@@ -189,6 +258,9 @@ def follow_hopf_curve(
                 (outside[1] - z[outside[0]]) / (new[outside[0]] - z[outside[0]])
             )
             new = corrected(across, edge, across)
+        beside = others(new)[0]
+        if beside != unstable:
+            yield double_hopf(z, new)
         try:
             following, normal = measured(new)
         except BogieError as exc:  # (the type function's own failure: the curve ends there)
@@ -196,7 +268,7 @@ def follow_hopf_curve(
             return
         if kind is not None and current.kind is not None and following.kind is not None:
             if (current.kind > 0) != (following.kind > 0):
-                yield _bisected(z, new, current.kind, point, corrected, spans, precision)
+                yield generalised_hopf(z, new)
         yield following
         points += 1
         if outside is not None:
@@ -204,7 +276,7 @@ def follow_hopf_curve(
             yield HopfCurveEnd(f"left the range of the {parameter} parameter", points)
             return
         direction = tangent(new, normal, direction)
-        z, current = new, following
+        z, current, unstable = new, following, beside
         h = min(h * 1.3, max_step)
     yield HopfCurveEnd("the budget of points", points)
 
@@ -219,28 +291,24 @@ def _outside(z: Vector) -> tuple[int, float] | None:
     return None
 
 
-def _bisected(
+def _bracket(
     low: Vector,
     high: Vector,
-    kind_low: float,
-    point: Callable[[Vector], HopfCurvePoint],
+    test: Callable[[Vector], float],
     corrected: Callable[[Vector, Vector, Vector], Vector],
-    spans: Vector,
     precision: float,
-) -> GeneralisedHopf:
-    """The generalised Hopf point between two points of the curve whose types differ: the
-    chord halved, its middle corrected onto the curve, the half whose ends differ kept."""
-    found = point(low)
+) -> tuple[Vector, Vector]:
+    """Two points of the curve within ``precision`` of each other between which ``test``
+    changes sign, from two where it does: the chord halved, its middle corrected onto the
+    curve, the half whose ends differ kept."""
+    positive = test(low) > 0
     for _ in range(MAX_BISECTIONS):
         if float(np.abs(high - low).max()) <= precision:
             break
         middle = 0.5 * (low + high)
         z = corrected(middle, high - low, middle)
-        found = point(z)
-        assert found.kind is not None
-        if (found.kind > 0) == (kind_low > 0):
+        if (test(z) > 0) == positive:
             low = z
         else:
             high = z
-    width = np.abs(high - low) * spans
-    return GeneralisedHopf(found.second, found.hopf, float(width[1]), float(width[0]))
+    return low, high

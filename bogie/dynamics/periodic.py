@@ -18,6 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from bogie.dynamics.equilibria import critical_pair
 from bogie.dynamics.events import events_between, special_point
 from bogie.dynamics.integration import Section
 from bogie.dynamics.orbits import Context, Node, OrbitPoint, OrbitSettings, make_node
@@ -34,15 +35,21 @@ class CycleGuess(NamedTuple):
 
 
 def cycle_from_hopf(
-    system: System, p: ArrayLike, equilibrium: ArrayLike, amplitude: float
+    system: System,
+    p: ArrayLike,
+    equilibrium: ArrayLike,
+    amplitude: float,
+    *,
+    frequency: float | None = None,
 ) -> CycleGuess:
     """A first guess of the small cycle born at a Hopf point: ``x0 = x_eq + a Re(v)``, with
-    ``v`` the critical eigenvector scaled to unit max norm, and ``T = 2 pi / omega``."""
+    ``v`` the critical eigenvector scaled to unit max norm, and ``T = 2 pi / omega``.
+    ``frequency``: the Hopf pair's [rad/s] (default: the rightmost pair; see
+    :func:`bogie.dynamics.equilibria.critical_pair`)."""
     parameters = np.ascontiguousarray(p, dtype=np.float64)
     x = np.asarray(equilibrium, dtype=np.float64)
     eigenvalues, vectors = np.linalg.eig(system.evaluate_jacobian(x, parameters))
-    upper = np.flatnonzero(eigenvalues.imag > 0)
-    k = int(upper[np.argmax(eigenvalues.real[upper])])
+    k = critical_pair(eigenvalues, frequency)
     v = vectors[:, k]
     v = v / v[np.argmax(np.abs(v))]  # real, unit-size largest component: a clean phase
     return CycleGuess(x + amplitude * v.real, float(2 * math.pi / eigenvalues[k].imag))

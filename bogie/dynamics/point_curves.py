@@ -351,16 +351,17 @@ def start_from_hopf_point(
     *,
     state_scale: ArrayLike | None = None,
     measured: int | None = None,
+    frequency: float | None = None,
 ) -> Start:
     """The first point of the branch of cycles born at a Hopf point (at ``value`` of the first
     parameter, of the equilibrium ``equilibrium``): two small cycles of the linearisation, of
     largest component ``amplitude`` (among the first ``measured``; default all) and 1.5 times
     that, corrected at fixed size along the line between them (which also sets the
-    direction)."""
+    direction). ``frequency``: the Hopf pair's [rad/s] (default: the rightmost pair)."""
     p = np.array(base_vector, dtype=np.float64)
     p[index] = value
     x = np.asarray(equilibrium, dtype=np.float64)
-    guess = cycle_from_hopf(system, p, x, 1.0)
+    guess = cycle_from_hopf(system, p, x, 1.0, frequency=frequency)
     unit = (guess.state - x) / np.abs((guess.state - x)[:measured]).max()
     return start_from_guess(
         system,
@@ -386,6 +387,7 @@ def hopf_cycle_slope(
     size: float,
     state_scale: ArrayLike | None = None,
     measured: int | None = None,
+    frequency: float | None = None,
 ) -> float:
     """Which side of a Hopf point its cycles lie on: (the first parameter on the small cycle of
     largest component about ``size`` - at the Hopf point) / that component. Where the
@@ -402,6 +404,7 @@ def hopf_cycle_slope(
         settings,
         state_scale=state_scale,
         measured=measured,
+        frequency=frequency,
     )
     x = np.asarray(equilibrium, dtype=np.float64)
     corrected = start.corrected.z
@@ -443,6 +446,7 @@ def fold_curve_from_generalised_hopf(
             amplitude,
             settings,
             state_scale=state_scale,
+            frequency=hopf.frequency,
         )
         found, before = first_special(start, settings, _is_fold)
     except BogieError as exc:

@@ -850,3 +850,52 @@ CUSP = System(
     jacobian=cusp_jacobian,
     variational=cusp_variational,
 )
+
+
+@njit(cache=True)
+def _two_pairs(y, p, out):  # type: ignore[no-untyped-def]
+    """Two Hopf normal forms and a real mode, uncoupled, p = [mu, q]: pair 1 (x1, y1) of rate
+    mu and frequency 1, pair 2 (x2, y2) of rate mu + q - 1.5 and frequency 2.3, each with the
+    cubic term -z |z|^2 (first Lyapunov coefficient -2 / frequency), and z' = (mu + q - 0.5) z
+    - z^3. Pair 1's Hopf curve is mu = 0; along it the real eigenvalue crosses zero at q = 0.5
+    (a zero-Hopf point) and pair 2 crosses the axis at q = 1.5 (a double Hopf point)."""
+    mu, q = p[0], p[1]
+    r1 = y[0] * y[0] + y[1] * y[1]
+    r2 = y[2] * y[2] + y[3] * y[3]
+    out[0] = (mu - r1) * y[0] - y[1]
+    out[1] = y[0] + (mu - r1) * y[1]
+    out[2] = (mu + q - 1.5 - r2) * y[2] - 2.3 * y[3]
+    out[3] = 2.3 * y[2] + (mu + q - 1.5 - r2) * y[3]
+    out[4] = (mu + q - 0.5) * y[4] - y[4] ** 3
+
+
+@njit(cache=True)
+def _two_pairs_jacobian(y, p, out):  # type: ignore[no-untyped-def]
+    mu, q = p[0], p[1]
+    out[:, :] = 0.0
+    for start, rate, omega in ((0, mu, 1.0), (2, mu + q - 1.5, 2.3)):
+        a, b = y[start], y[start + 1]
+        r = a * a + b * b
+        out[start, start] = rate - r - 2.0 * a * a
+        out[start, start + 1] = -2.0 * a * b - omega
+        out[start + 1, start] = -2.0 * a * b + omega
+        out[start + 1, start + 1] = rate - r - 2.0 * b * b
+    out[4, 4] = mu + q - 0.5 - 3.0 * y[4] * y[4]
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def two_pairs_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _two_pairs(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def two_pairs_jacobian(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _two_pairs_jacobian(carray(y, n), carray(p, n_p), carray(out, (n, n)))
+
+
+TWO_PAIRS = System(
+    name="two_pairs",
+    state_names=("x1", "y1", "x2", "y2", "z"),
+    rhs=two_pairs_rhs,
+    jacobian=two_pairs_jacobian,
+)

@@ -10,15 +10,16 @@ import math
 import numpy as np
 import pytest
 
-from bogie.dynamics.equilibria import first_lyapunov_coefficient, locate_hopf
+from bogie.dynamics.equilibria import HopfPoint, first_lyapunov_coefficient, locate_hopf
 from bogie.dynamics.hopf_curve import (
+    DoubleHopf,
     GeneralisedHopf,
     HopfCurveEnd,
     HopfCurvePoint,
     follow_hopf_curve,
 )
 from bogie.errors import ConvergenceError
-from tests.bogie.systems import BAUTIN
+from tests.bogie.systems import BAUTIN, TWO_PAIRS
 
 OMEGA = 2.0
 
@@ -89,3 +90,32 @@ def test_a_type_test_that_fails_ends_the_curve_saying_where() -> None:
     points = [f for f in found if isinstance(f, HopfCurvePoint)]
     assert end.points == len(points) and 0.0 < points[-1].second <= 0.3  # (past GH)
     assert len([f for f in found if isinstance(f, GeneralisedHopf)]) == 1
+
+
+def test_double_hopf_and_zero_hopf_points_are_located_along_the_curve() -> None:
+    """TWO_PAIRS: along pair 1's Hopf curve mu = 0 its real mode crosses zero at q = 0.5 and
+    its second pair (frequency 2.3) the axis at q = 1.5; beyond that the second pair lies
+    further right, and the type test still reads pair 1 (l1 = -2 / 1), not it (-2 / 2.3)."""
+    p = np.array([-0.5, 0.0])
+    hopf = locate_hopf(TWO_PAIRS, p, 0, -0.5, 0.5, np.zeros(5))
+
+    def l1(q: float, point: HopfPoint) -> float:
+        return first_lyapunov_coefficient(
+            TWO_PAIRS, [point.value, q], point.state, frequency=point.frequency
+        )
+
+    found = list(
+        follow_hopf_curve(TWO_PAIRS, p, 0, 1, hopf, (-1.0, 1.0), (0.0, 2.0), toward=2.0, kind=l1)
+    )
+    points = [f for f in found if isinstance(f, HopfCurvePoint)]
+    assert max(abs(f.hopf.value) for f in points) < 1e-9
+    assert all(f.kind == pytest.approx(-2.0, rel=1e-4) for f in points)
+    assert not [f for f in found if isinstance(f, GeneralisedHopf)]
+    crossings = [f for f in found if isinstance(f, DoubleHopf)]
+    assert [c.kind for c in crossings] == ["zero_hopf", "double_hopf"]
+    for crossing, (q, omega) in zip(crossings, ((0.5, 0.0), (1.5, 2.3)), strict=True):
+        assert crossing.second == pytest.approx(q, abs=1e-6) and crossing.precision < 1e-6
+        assert crossing.other_frequency == pytest.approx(omega, abs=1e-6)
+        assert crossing.hopf.frequency == pytest.approx(1.0, rel=1e-9)
+    rightmost = first_lyapunov_coefficient(TWO_PAIRS, [0.0, 1.8], np.zeros(5))
+    assert rightmost == pytest.approx(-2 / 2.3, rel=1e-4)

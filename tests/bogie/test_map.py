@@ -241,3 +241,41 @@ def test_the_cone_moves_the_conicity_the_contact_angle_and_the_roll_parameter_to
     own = hopf_point(gao, StationaryOptions())
     point = map_point(gao, "cone", 0.056, ["hopf"], 40.0, 140.0)
     assert point["hopf_speed"] == pytest.approx(own.value, abs=1e-9)
+
+
+def test_a_type_change_where_another_pair_crosses_first_is_not_called_gh() -> None:
+    """gao2012 along kpy from 8e5 to 9e5 N/m, up to 400 m/s: A is supercritical at 6.1 Hz at
+    the first value and subcritical at 4.3 Hz at the second, another mode's. The continued
+    Hopf curve (the 6.1 Hz pair's) meets that mode at a double Hopf point, has no GH, and its
+    type is tested on its own pair past it (the small cycle was started on the rightmost pair,
+    and failed)."""
+    found = options(parameter="kpy", start=8e5, stop=9e5, count=2, curves=["hopf"], v_max=400.0)
+    found = found.model_copy(update={"curve_points": 20})
+    study = registry.get("map")
+    document = study.document(found, list(study.run(found)))
+    low, high = document["points"]
+    assert (low["hopf_type"], high["hopf_type"]) == ("supercritical", "subcritical")
+    assert low["hopf_frequency"] == pytest.approx(6.11, abs=0.01)
+    assert high["hopf_frequency"] == pytest.approx(4.27, abs=0.01)
+    (crossing,) = document["double_hopf"]
+    assert crossing["kind"] == "double_hopf" and 8e5 < crossing["value"] < 9e5
+    assert crossing["precision"] < 1e-3 * (9e5 - 8e5)
+    assert document["generalised_hopf"] == []
+    assert document["hopf_curve_end"]["reason"] == "left the range of the second parameter"
+    assert {p["hopf_type"] for p in document["hopf_curve"]} == {"supercritical"}
+    assert [c["kind"] for c in document["changes"]] == ["critical_pair"]
+    # The other pair's frequency there is the one the grid finds first just beyond it.
+    beyond = map_point(
+        presets.get("gao2012"), "kpy", crossing["value"] * 1.0001, ["hopf"], 40.0, 400.0
+    )
+    assert beyond["hopf_frequency"] == pytest.approx(crossing["other_frequency"], rel=0.01)
+
+
+def test_a_hopf_point_whose_type_test_fails_keeps_its_speed_and_says_why() -> None:
+    """gao2012 at kpy = 8.235e5 N/m, just past that double Hopf point: A at 210.92 m/s, the
+    other pair barely damped; the small cycle the type test needs is not found."""
+    point = map_point(presets.get("gao2012"), "kpy", 8.235e5, ["hopf", "fold"], 40.0, 400.0)
+    assert point["hopf_speed"] == pytest.approx(210.923, abs=1e-3)
+    assert point["hopf_type"] is None
+    assert point["hopf_type_failure"].startswith("the type test of A failed: Newton")
+    assert "hopf" not in point["unreached"]

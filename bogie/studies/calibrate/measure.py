@@ -90,7 +90,10 @@ def model_quantities(
         raise UnreachableError("hopf_speed", str(exc)) from None
     found: dict[str, Any] = {"hopf_speed": hopf.value, "hopf_frequency": hopf.frequency_hz}
     if "hopf_type" in names:
-        direction = hopf_type(params, hopf)
+        try:
+            direction = hopf_type(params, hopf)
+        except BogieError as exc:  # (its small cycle not found: beside a double Hopf point)
+            raise UnreachableError("hopf_type", f"the type test of A failed: {exc}") from None
         found["hopf_type"] = direction.kind
         found["hopf_cycle_offset"] = direction.cycle_slope * 1e-4
     speeds = sorted(t.speed for t in wanted if t.speed is not None)

@@ -154,6 +154,7 @@ def start_from_hopf(
         settings or branch_settings(options),
         state_scale=STATE_SCALE,
         measured=7,  # (largest displacement ``amplitude`` [m])
+        frequency=hopf.frequency,
     )
 
 

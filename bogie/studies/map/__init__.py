@@ -17,6 +17,7 @@ the type of the Hopf point, and a special point found at one value and not at th
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Iterator, Sequence
 from typing import Annotated, Any, Literal
 
@@ -128,19 +129,27 @@ def map_point(
 ) -> dict[str, Any]:
     """The special speeds of the bogie with ``parameter`` set to ``value``: the quantities of
     each of ``curves`` (:data:`CURVES`), None where the model has no such point in ``[v_min,
-    v_max]``, with the reason in ``unreached`` (by curve)."""
+    v_max]``, with the reason in ``unreached`` (by curve); where A is there but its type test
+    fails (beside a double Hopf point), ``hopf_type`` None and the reason in
+    ``hopf_type_failure``."""
     from bogie.studies.calibrate import UnreachableError, model_quantities
 
     bogie = with_value(params, parameter, value)
     wanted = list(curves)
     unreached: dict[str, str] = {}
     found: dict[str, Any] = {}
+    type_failure: str | None = None
     while wanted:
         names = [q for curve in wanted for q in CURVES[curve]]
+        if type_failure is not None:
+            names.remove("hopf_type")
         try:
             found = model_quantities(bogie, names, v_min=v_min, v_max=v_max)
             break
         except UnreachableError as exc:
+            if exc.quantity == "hopf_type":
+                type_failure = exc.reason
+                continue
             curve = next((c for c in CURVES if exc.quantity in CURVES[c]), None)
             if curve not in wanted and not (curve == "fold" and "branch_point" in wanted):
                 raise  # (a quantity no curve asked for names: not this map's to explain)
@@ -163,6 +172,7 @@ def map_point(
         "value": value,
         **{q: found.get(q) for curve in curves for q in CURVES[curve]},
         "unreached": unreached,
+        **({} if type_failure is None else {"hopf_type_failure": type_failure}),
     }
 
 
@@ -200,6 +210,25 @@ def map_changes(points: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
                     }
                 )
     return changes
+
+
+def told_by_the_curve(
+    changes: list[dict[str, Any]], double_hopf: Sequence[dict[str, Any]]
+) -> list[dict[str, Any]]:
+    """The grid's changes, with each change of the Hopf type that brackets a double Hopf or
+    zero-Hopf point of the continued Hopf curve told for what it is: ``critical_pair``, another
+    eigenvalue crosses first at A from there on (the grid's A is the first crossing of any, so
+    its two ends are not one pair's). gao2012 along kpy from 8e5 to 9e5 N/m turns so from
+    supercritical at 6.1 Hz to subcritical at 4.3 Hz; a GH the curve finds is its own record."""
+    told = []
+    for change in changes:
+        low, high = change["between"]
+        if change["kind"] == "generalised_hopf" and any(
+            low <= point["value"] <= high for point in double_hopf
+        ):
+            change = {**change, "kind": "critical_pair"}
+        told.append(change)
+    return told
 
 
 def critical_speed_map(params: BogieParams, options: MapOptions) -> list[dict[str, Any]]:
@@ -244,7 +273,7 @@ def unit_of(parameter: str) -> str:
 
 
 # The records of the Hopf curve continued in (parameter, speed), beside the grid's points.
-CURVE_RECORDS = ("hopf_curve", "generalised_hopf", "hopf_curve_end")
+CURVE_RECORDS = ("hopf_curve", "generalised_hopf", "double_hopf", "hopf_curve_end")
 CURVE_STEP = 0.02  # of the plane of the ranges: at most, and at least curve_points across it
 CURVE_POINTS = 2 * MAX_CURVE_POINTS  # at most
 
@@ -257,7 +286,12 @@ def hopf_curve(params: BogieParams, options: MapOptions) -> Iterator[dict[str, A
     defined, else the small cycle's side) and the generalised Hopf points GH located between
     them; records ``hopf_curve`` (one per point), ``generalised_hopf`` and, last,
     ``hopf_curve_end`` (why it ended)."""
-    from bogie.dynamics.hopf_curve import GeneralisedHopf, HopfCurvePoint, follow_hopf_curve
+    from bogie.dynamics.hopf_curve import (
+        DoubleHopf,
+        GeneralisedHopf,
+        HopfCurvePoint,
+        follow_hopf_curve,
+    )
     from bogie.model.system import BOGIE
     from bogie.studies.stationary import StationaryOptions, hopf_point, hopf_type
 
@@ -310,6 +344,19 @@ def hopf_curve(params: BogieParams, options: MapOptions) -> Iterator[dict[str, A
                 "unit": unit,
                 "value": item.second,
                 "hopf_speed": item.hopf.value,
+                "precision": item.precision,
+                "speed_precision": item.first_precision,
+            }
+        elif isinstance(item, DoubleHopf):
+            yield {
+                "type": "double_hopf",
+                "kind": item.kind,
+                "parameter": name,
+                "unit": unit,
+                "value": item.second,
+                "hopf_speed": item.hopf.value,
+                "hopf_frequency": item.hopf.frequency_hz,
+                "other_frequency": item.other_frequency / (2 * math.pi),
                 "precision": item.precision,
                 "speed_precision": item.first_precision,
             }

@@ -35,6 +35,9 @@ class MapPointRecord(Entry):
     unreached: dict[Curve, str] = Field(
         description="the followed special points the model has not there, and why"
     )
+    hopf_type_failure: str | None = Field(
+        None, description="why A's type is not known where A is (its test failed)"
+    )
 
 
 class HopfCurveRecord(Entry):
@@ -61,6 +64,23 @@ class GeneralisedHopfRecord(Entry):
     unit: str
     value: float = Field(description="the parameter's value there")
     hopf_speed: float = Field(description="V_A there")
+    precision: float = Field(description="the width of its last bracket in the parameter")
+    speed_precision: float = Field(description="and in the speed [m/s]")
+
+
+class DoubleHopfRecord(Entry):
+    """Where another eigenvalue crosses the imaginary axis on the Hopf curve (codimension 2):
+    a second pair (double Hopf) or a real one (zero-Hopf). Beyond it the curve's pair is no
+    longer the first to cross: the grid's A belongs to the other."""
+
+    type: Literal["double_hopf"]
+    kind: Literal["double_hopf", "zero_hopf"]
+    parameter: str
+    unit: str
+    value: float = Field(description="the parameter's value there")
+    hopf_speed: float = Field(description="the speed there [m/s]")
+    hopf_frequency: float = Field(description="of the curve's pair [Hz]")
+    other_frequency: float = Field(description="of the other pair [Hz] (0: a real one)")
     precision: float = Field(description="the width of its last bracket in the parameter")
     speed_precision: float = Field(description="and in the speed [m/s]")
 
@@ -117,6 +137,7 @@ MapRecord = Annotated[
     MapPointRecord
     | HopfCurveRecord
     | GeneralisedHopfRecord
+    | DoubleHopfRecord
     | HopfCurveEndRecord
     | SpecialCurveRecord
     | CuspRecord
@@ -128,7 +149,7 @@ MapRecord = Annotated[
 class MapChange(Entry):
     """What changes between two neighbouring values of the parameter."""
 
-    kind: Literal["generalised_hopf", "appears", "disappears"]
+    kind: Literal["critical_pair", "generalised_hopf", "appears", "disappears"]
     curve: Curve
     between: tuple[float, float] = Field(description="the two values it lies between")
     before: Any
@@ -148,6 +169,9 @@ class MapDocument(Entry):
     changes: list[MapChange]
     hopf_curve: list[HopfCurveRecord] = Field(description="in the order continued")
     generalised_hopf: list[GeneralisedHopfRecord]
+    double_hopf: list[DoubleHopfRecord] = Field(
+        [], description="where another eigenvalue crosses on the Hopf curve"
+    )
     hopf_curve_end: HopfCurveEndRecord | None = Field(description="null: not continued")
     fold_curve: list[SpecialCurveRecord] = Field(description="C's, in the order of the values")
     branch_point_curve: list[SpecialCurveRecord] = Field(description="D's, in that order")

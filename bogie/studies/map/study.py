@@ -17,6 +17,7 @@ from bogie.studies.map import (
     hopf_curve,
     map_changes,
     point_task,
+    told_by_the_curve,
     unit_of,
 )
 from bogie.studies.map.format import MapDocument, MapRecord
@@ -121,9 +122,12 @@ def document(options: MapOptions, records: Sequence[Record]) -> Record:
         "parameter": options.parameter,
         "unit": unit_of(options.parameter),
         "points": points,
-        "changes": map_changes(points),
+        "changes": told_by_the_curve(
+            map_changes(points), [r for r in records if r["type"] == "double_hopf"]
+        ),
         "hopf_curve": [dict(r) for r in records if r["type"] == "hopf_curve"],
         "generalised_hopf": [dict(r) for r in records if r["type"] == "generalised_hopf"],
+        "double_hopf": [dict(r) for r in records if r["type"] == "double_hopf"],
         "hopf_curve_end": next((dict(r) for r in records if r["type"] == "hopf_curve_end"), None),
         **{name: [dict(r) for r in records if r["type"] == name] for name in RECORD_TYPES.values()},
         "cusps": [dict(r) for r in records if r["type"] == "cusp"],
@@ -171,6 +175,13 @@ def note(record: Record) -> str | None:
             f"GH (generalised Hopf) at {record['parameter']} = {record['value']:.8g} "
             f"(+-{record['precision']:.1e}), V_A = {record['hopf_speed']:.6f} m/s"
         )
+    if record["type"] == "double_hopf":
+        words = "double Hopf" if record["kind"] == "double_hopf" else "zero-Hopf"
+        return (
+            f"{words} at {record['parameter']} = {record['value']:.8g} "
+            f"(+-{record['precision']:.1e}), V_A = {record['hopf_speed']:.6f} m/s: beyond it a "
+            f"pair of {record['other_frequency']:.4g} Hz crosses first"
+        )
     if record["type"] == "cusp":
         return (
             f"a cusp of cycles (the fold C meets a fold of the other turn) at "
@@ -203,6 +214,12 @@ def summary(document: Record) -> str:
             f"  GH at {gh['value']:.8g} (V_A {gh['hopf_speed']:.6f} m/s)"
             for gh in document["generalised_hopf"]
         ]
+        lines += [
+            f"  {'double Hopf' if hh['kind'] == 'double_hopf' else 'zero-Hopf'} at "
+            f"{hh['value']:.8g} (V_A {hh['hopf_speed']:.6f} m/s; the other pair "
+            f"{hh['other_frequency']:.4g} Hz)"
+            for hh in document.get("double_hopf", [])
+        ]
     for end in document["curve_ends"]:
         lines.append(
             f"the curve of {SPEEDS[end['curve']]}: {end['points']} points ({end['reason']})"
@@ -214,6 +231,8 @@ def summary(document: Record) -> str:
     for change in document["changes"]:
         low, high = change["between"]
         what = {
+            "critical_pair": f"the Hopf point turns {change['after']}: another eigenvalue "
+            "crosses first (a double Hopf point on the continued curve lies between)",
             "generalised_hopf": f"the Hopf point turns {change['after']}: a generalised Hopf "
             "point GH",
             "appears": f"{SPEEDS[change['curve']]} appears",
@@ -257,6 +276,18 @@ def figure(document: Record) -> Any:
                     name="generalised Hopf",
                 )
             )
+    crossings = document.get("double_hopf", [])
+    if crossings:
+        made.add_trace(
+            go.Scatter(
+                x=[p["value"] for p in crossings],
+                y=[p["hopf_speed"] for p in crossings],
+                mode="markers+text",
+                text=["HH" if p["kind"] == "double_hopf" else "ZH" for p in crossings],
+                textposition="top center",
+                name="double Hopf",
+            )
+        )
     cusps = document.get("cusps", [])
     if cusps:
         made.add_trace(

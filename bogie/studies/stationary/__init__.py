@@ -123,9 +123,10 @@ def hopf_type(params: BogieParams, hopf: HopfPoint) -> HopfType:
         size=1e-4,
         state_scale=1e-3,
         measured=7,  # (the displacements)
+        frequency=hopf.frequency,
     )
     if params.spin_preload:
-        l1 = first_lyapunov_coefficient(BOGIE, p, hopf.state)
+        l1 = first_lyapunov_coefficient(BOGIE, p, hopf.state, frequency=hopf.frequency)
         return HopfType("supercritical" if l1 < 0 else "subcritical", l1, slope)
     return HopfType("supercritical" if slope > 0 else "subcritical", None, slope)
 

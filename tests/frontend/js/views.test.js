@@ -67,10 +67,12 @@ test("a critical-speed map draws each speed it has against the parameter, in ord
     value, speed: 74 }));
   const grazing = { ...fold[0], type: "grazing_curve", speed: 74.01 };
   const cusp = { type: "cusp", curve: "fold", parameter: "k0", value: 1.6, speed: 74.2 };
-  const ended = mapFigure([...fold, grazing, cusp, point(1, 74)]);
+  const crossing = { type: "double_hopf", kind: "zero_hopf", value: 1.1, hopf_speed: 91 };
+  const ended = mapFigure([...fold, grazing, cusp, crossing, point(1, 74)]);
   assert.deepEqual(ended.data.map((t) => t.name),
-    ["cusp of cycles", "V_C (continued)", "V_G (continued)", "V_A", "V_C"]);
-  assert.deepEqual([ended.data[0].x, ended.data[0].y, ended.data[0].text], [[1.6], [74.2], ["cusp"]]);
+    ["double Hopf", "cusp of cycles", "V_C (continued)", "V_G (continued)", "V_A", "V_C"]);
+  assert.deepEqual(ended.data[0].text, ["ZH"]);
+  assert.deepEqual([ended.data[1].x, ended.data[1].y, ended.data[1].text], [[1.6], [74.2], ["cusp"]]);
 });
 
 test("an attractor map draws the attractors' resultant diagram, their basins under it", () => {
