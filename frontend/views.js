@@ -641,8 +641,8 @@ export function cyclesFigure(records, count = 8) {
 // View 13, the critical-speed map: V_A, V_C, V_D (and V_G) against the map's parameter, from
 // its points in the order of their values (a speed the model lacks at a value: a gap); the
 // Hopf curve and the curves of C, D and G continued as lines, the generalised Hopf points GH,
-// the double Hopf (HH) and zero-Hopf (ZH) points on the Hopf curve and the cusps of cycles
-// where the curve of C ends at one marked.
+// the double Hopf (HH) and zero-Hopf (ZH) points on the Hopf curve, where a curve's orbit
+// meets a flange (grazing-fold, ...) and the cusps of cycles where the curve of C ends marked.
 const MAP_CURVES = { hopf_speed: "V_A", fold_speed: "V_C", branch_point_speed: "V_D",
   grazing_speed: "V_G" };
 const CONTINUED = [["fold_curve", "V_C"], ["branch_point_curve", "V_D"], ["grazing_curve", "V_G"]];
@@ -668,6 +668,13 @@ export function mapFigure(records) {
       x: crossings.map((p) => p.value), y: crossings.map((p) => p.hopf_speed),
       text: crossings.map((p) => (p.kind === "double_hopf" ? "HH" : "ZH")),
       textposition: "top center", marker: { size: 9, symbol: "square" } });
+  }
+  const grazings = records.filter((r) => r.type === "curve_grazing");
+  if (grazings.length) {
+    data.push({ type: "scatter", mode: "markers+text", name: "a curve meets a flange",
+      x: grazings.map((p) => p.value), y: grazings.map((p) => p.speed),
+      text: grazings.map((p) => p.kind.replace("_", "-")), textposition: "bottom center",
+      marker: { size: 9, symbol: "x" } });
   }
   const cusps = records.filter((r) => r.type === "cusp");
   if (cusps.length) {

@@ -80,6 +80,38 @@ class Cusp:
     precision: float
 
 
+@dataclass(frozen=True)
+class GrazingMeeting:
+    """Where the orbit of a curve's special point (a fold, a pitchfork, ...) reaches a
+    switching surface, a codimension-2 point (``kind``: "grazing_fold" for a fold, and so
+    on): on one side its orbit stays clear of the surface, on the other it touches or crosses
+    it. ``switching_function``: which; located to ``precision`` in the second parameter."""
+
+    kind: str
+    second: float
+    first: float
+    switching_function: int
+    precision: float
+
+
+# A switching function's largest value over an orbit counts as reaching its surface above
+# this fraction of its spread over the orbit below zero: a fold that sits at the contact (a
+# corner of its branch) is located next to it, 4e-6 of the spread away on the Bautin form
+# between stops.
+CLEAR = 1e-4
+MEETING_PRECISION = 1e-7  # of the second parameter's step, where a meeting is located
+
+
+def _clear(point: OrbitPoint) -> frozenset[int]:
+    """The switching functions whose surfaces the orbit stays clear of."""
+    extrema = point.switching_extrema
+    return frozenset(
+        j
+        for j in range(extrema.shape[0])
+        if extrema[j, 0] < -CLEAR * max(abs(extrema[j, 1]), abs(extrema[j, 0]))
+    )
+
+
 def same_point(found: SpecialPoint, wanted: SpecialPoint) -> bool:
     """Whether ``found`` is the special point ``wanted`` again: the same kind; for a fold the
     same turn (a minimum stays one), for a grazing the same strike of the same switching
@@ -202,13 +234,15 @@ def follow_point_curve(
     state_scale: ArrayLike | None = None,
     halvings: int = HALVINGS,
     name: str = "the second parameter",
-) -> Iterator[CurvePoint | Cusp | CurveEnd]:
+) -> Iterator[CurvePoint | Cusp | GrazingMeeting | CurveEnd]:
     """The curve of the special point ``found`` (at ``values[0]`` of the second parameter;
     ``before`` the branch point before it) over ``values``: a :class:`CurvePoint` at each,
     then a :class:`CurveEnd`. Where the point is not found again at the next value, the
     values halfway are tried first (at most ``halvings`` times in a row); a fold lost where it
-    meets the fold of the other turn yields its :class:`Cusp` before the end. ``name``: the
-    second parameter's, for the end's reason."""
+    meets the fold of the other turn yields its :class:`Cusp` before the end; where the
+    point's orbit reaches a switching surface, or leaves it, between two values, the
+    :class:`GrazingMeeting` is yielded before the later point. ``name``: the second
+    parameter's, for the end's reason."""
 
     reached = [(values[0], found, before)]  # (every value reached, the halfway ones too)
 
@@ -228,8 +262,51 @@ def follow_point_curve(
         point, prior = reach(last, middle, point, prior, left - 1)
         return reach(middle, value, point, prior, left - 1)
 
+    def meeting(
+        low: float, high: float, point: OrbitPoint, prior: OrbitPoint, changed: int
+    ) -> GrazingMeeting | None:
+        """Where function ``changed`` stops (or starts) being clear of the orbit between the
+        values low (``point``) and high: bisection, each middle reached from the low end; then
+        the function's largest value over the orbit extrapolated to zero through the first two
+        values where it was clear (nearer the meeting a corner of the branch beside the point
+        shifts its location: the shift between the two estimates is the precision)."""
+        kind = f"grazing_{point.special.kind}" if point.special is not None else "grazing"
+        side = changed in _clear(point)
+        clear: list[tuple[float, float]] = []  # (value, its largest value over the orbit)
+        if side:
+            clear.append((low, float(point.switching_extrema[changed, 0])))
+        tolerance = MEETING_PRECISION * abs(high - low)
+        while abs(high - low) > tolerance:
+            middle = 0.5 * (low + high)
+            try:
+                got, got_prior = next_point(
+                    system,
+                    vector_at(middle),
+                    index,
+                    point,
+                    prior,
+                    settings,
+                    state_scale=state_scale,
+                )
+            except BogieError:
+                return None
+            if changed in _clear(got):
+                clear.append((middle, float(got.switching_extrema[changed, 0])))
+            if (changed in _clear(got)) == side:
+                low, point, prior = middle, got, got_prior
+            else:
+                high = middle
+        at = 0.5 * (low + high)
+        if len(clear) >= 2:
+            (v1, e1), (v2, e2) = clear[:2]
+            if e2 != e1:
+                at = v2 - e2 * (v2 - v1) / (e2 - e1)
+        precision = max(abs(high - low), abs(at - 0.5 * (low + high)))
+        return GrazingMeeting(kind, at, point.value, changed, precision)
+
     yield CurvePoint(values[0], found)
     for k in range(1, len(values)):
+        last, last_before = found, before
         try:
             found, before = reach(values[k - 1], values[k], found, before, halvings)
         except BogieError as exc:
@@ -242,6 +319,12 @@ def follow_point_curve(
                     yield cusp
             yield CurveEnd(f"lost after {name} = {values[k - 1]:.6g}: {exc}", k)
             return
+        assert found.special is not None
+        if found.special.kind != GRAZING:
+            for changed in sorted(_clear(last) ^ _clear(found)):
+                met = meeting(values[k - 1], values[k], last, last_before, changed)
+                if met is not None:
+                    yield met
         yield CurvePoint(values[k], found)
     yield CurveEnd("reached the last value", len(values))
 
@@ -428,7 +511,7 @@ def fold_curve_from_generalised_hopf(
     *,
     amplitude: float,
     state_scale: ArrayLike | None = None,
-) -> Iterator[CurvePoint | Cusp | CurveEnd]:
+) -> Iterator[CurvePoint | Cusp | GrazingMeeting | CurveEnd]:
     """The fold-of-cycles curve born at a generalised Hopf point, over ``values`` of the second
     parameter: ``values[0]`` a little past GH on its subcritical side, the rest going away from
     it. At ``values[0]`` the Hopf point is located in ``first_range`` (from ``equilibrium``),

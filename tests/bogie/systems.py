@@ -899,3 +899,63 @@ TWO_PAIRS = System(
     rhs=two_pairs_rhs,
     jacobian=two_pairs_jacobian,
 )
+
+
+@njit(cache=True)
+def _bautin_stops(y, p, out):  # type: ignore[no-untyped-def]
+    """The Bautin normal form (frequency 2) between stops at |x| = eta of stiffness K, p = [b1,
+    b2, eta, K] (+ the integrator's piece flag): its cycles of radius r, r^2 = s, solve b1 + b2 s
+    - s^2 = 0 while r < eta; the fold of cycles b1 = -b2^2 / 4 (r^2 = b2 / 2) meets the
+    grazing curve of the cycles of radius eta, b1 = -b2 eta^2 + eta^4, where the fold's cycle
+    reaches the stops: a grazing-fold point at b2 = 2 eta^2, b1 = -eta^4."""
+    x, z = y[0], y[1]
+    r2 = x * x + z * z
+    radial = p[0] + p[1] * r2 - r2 * r2
+    eta = p[2]
+    touching = p[4] > 0.5 if p.size > 4 else x.real * x.real >= eta * eta
+    stop = 0.0 * x
+    if touching:
+        stop = p[3] * (x - eta) if x.real >= 0.0 else p[3] * (x + eta)
+    out[0] = radial * x - 2.0 * z - stop
+    out[1] = 2.0 * x + radial * z
+
+
+@njit(cache=True)
+def _bautin_stops_variational(y, p, out):  # type: ignore[no-untyped-def]
+    n = 2
+    _bautin_stops(y[:n], p, out[:n])
+    shifted = np.empty(n, dtype=np.complex128)
+    value = np.empty(n, dtype=np.complex128)
+    for j in range(y.size // n - 1):
+        start = n * (j + 1)
+        for i in range(n):
+            shifted[i] = y[i] + 1e-30j * y[start + i]
+        _bautin_stops(shifted, p, value)
+        for i in range(n):
+            out[start + i] = value[i].imag / 1e-30
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bautin_stops_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _bautin_stops(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bautin_stops_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _bautin_stops_variational(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bautin_stops_switches(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    out[0] = y[0] * y[0] - p[2] * p[2]
+
+
+BAUTIN_STOPS = System(
+    name="bautin_stops",
+    state_names=("x", "y"),
+    rhs=bautin_stops_rhs,
+    switches=bautin_stops_switches,
+    n_switches=1,
+    symmetry=-np.eye(2),
+    variational=bautin_stops_variational,
+)

@@ -2,7 +2,7 @@
 (:mod:`bogie.dynamics.point_curves`) against systems whose curves are known exactly: the
 fold-of-cycles curve born at the Bautin normal form's generalised Hopf point, a symmetric
 normal form's pitchfork curve, the grazing curves of two oscillators between stops, a
-period-doubling curve, and a fold curve that ends at a cusp."""
+period-doubling curve, a fold curve that ends at a cusp, and one that meets a grazing curve."""
 
 from __future__ import annotations
 
@@ -21,13 +21,22 @@ from bogie.dynamics.point_curves import (
     CurveEnd,
     CurvePoint,
     Cusp,
+    GrazingMeeting,
     first_special,
     fold_curve_from_generalised_hopf,
     follow_point_curve,
     hopf_cycle_slope,
     same_point,
 )
-from tests.bogie.systems import BAUTIN, CASCADE, CUSP, GRAZER, STRIKER, SYMMETRY_BREAKER
+from tests.bogie.systems import (
+    BAUTIN,
+    BAUTIN_STOPS,
+    CASCADE,
+    CUSP,
+    GRAZER,
+    STRIKER,
+    SYMMETRY_BREAKER,
+)
 
 OMEGA = 2.0
 
@@ -298,3 +307,55 @@ def test_a_fold_curve_that_runs_into_a_cusp_locates_it() -> None:
     assert end.reason.startswith("lost after the second parameter = 0.05")
     assert abs(cusp.second) < 1e-5 and cusp.precision < 1e-5
     assert abs(cusp.first) < 1e-7
+
+
+def test_a_fold_curve_that_reaches_a_stop_locates_the_grazing_fold() -> None:
+    """BAUTIN_STOPS (soft stops at |x| = 1/2): the fold b1 = -b2^2 / 4 has its cycle of
+    radius (b2 / 2)^(1/2) clear of the stops until b2 = 2 eta^2 = 0.5, where the fold curve
+    meets the grazing curve b1 = -b2 eta^2 + eta^4 (tangentially): the grazing-fold point
+    (0.5, -1/16). (Stiff stops give the same point, slowly: the orbits that graze there cost
+    the integrator many crossings.)"""
+    eta, stiffness = 0.5, 5.0
+    settings = OrbitSettings(ds=0.02, ds_max=0.05, mu_min=-1.0, mu_max=1.0)
+    b1, b2 = -0.01, 0.3
+    radius = math.sqrt((b2 - math.sqrt(b2 * b2 + 4 * b1)) / 2)  # (the unstable cycle there)
+    start = start_from_guess(
+        BAUTIN_STOPS,
+        [b1, b2, eta, stiffness],
+        0,
+        [radius, 0.0],
+        math.pi,
+        b1,
+        second=(np.array([1.05 * radius, 0.0]), b1),
+        state_scale=1.0,
+        settings=settings,
+    )
+    found, before = first_special(
+        start, settings, lambda p: p.special is not None and p.special.turn == "minimum"
+    )
+    items = list(
+        follow_point_curve(
+            BAUTIN_STOPS,
+            lambda b2: np.array([0.0, b2, eta, stiffness]),
+            0,
+            list(np.linspace(0.3, 0.7, 9)),
+            found,
+            before,
+            settings,
+            state_scale=1.0,
+        )
+    )
+    (meeting,) = [item for item in items if isinstance(item, GrazingMeeting)]
+    assert meeting.kind == "grazing_fold" and meeting.switching_function == 0
+    assert meeting.second == pytest.approx(0.5, abs=meeting.precision)
+    assert meeting.precision < 1e-3
+    assert meeting.first == pytest.approx(-(eta**4), abs=1e-3)
+    points = _curve(items)
+    for p in points:
+        if p.second < 0.5:
+            assert p.point.value == pytest.approx(-(p.second**2) / 4, abs=1e-8)
+    # (between the points on either side of it)
+    at = items.index(meeting)
+    previous, following = items[at - 1], items[at + 1]
+    assert isinstance(previous, CurvePoint) and isinstance(following, CurvePoint)
+    assert previous.second <= meeting.second + meeting.precision <= following.second

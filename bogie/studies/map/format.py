@@ -123,6 +123,21 @@ class CuspRecord(Entry):
     precision: float = Field(description="of the value, in its unit")
 
 
+class CurveGrazingRecord(Entry):
+    """Where the orbit of a curve's point reaches a flange, or leaves it (codimension 2:
+    grazing_fold on the curve of C, grazing_symmetry_breaking on D's, ...)."""
+
+    type: Literal["curve_grazing"]
+    kind: str = Field(description="grazing_ and the point's kind")
+    curve: Literal["fold", "branch_point"]
+    parameter: str
+    unit: str
+    value: float = Field(description="the parameter's value there, in its unit")
+    speed: float = Field(description="the speed there [m/s]")
+    switching_function: int = Field(description="which flange (0: wheelset 1's, 1: 2's)")
+    precision: float = Field(description="of the value, in its unit")
+
+
 class SpecialCurveEndRecord(Entry):
     """Why a curve of C, D or G ended (the last value, or where the point was lost)."""
 
@@ -141,6 +156,7 @@ MapRecord = Annotated[
     | HopfCurveEndRecord
     | SpecialCurveRecord
     | CuspRecord
+    | CurveGrazingRecord
     | SpecialCurveEndRecord,
     Field(discriminator="type"),
 ]
@@ -177,4 +193,7 @@ class MapDocument(Entry):
     branch_point_curve: list[SpecialCurveRecord] = Field(description="D's, in that order")
     grazing_curve: list[SpecialCurveRecord] = Field([], description="G's, in that order")
     cusps: list[CuspRecord] = Field([], description="where the curve of C meets another fold")
+    curve_grazings: list[CurveGrazingRecord] = Field(
+        [], description="where a curve's orbit reaches or leaves a flange"
+    )
     curve_ends: list[SpecialCurveEndRecord] = Field(description="one per curve of C, D or G")

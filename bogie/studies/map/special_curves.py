@@ -21,7 +21,13 @@ from typing import Any
 
 from bogie.dynamics.events import GRAZING
 from bogie.dynamics.orbits import OrbitPoint, OrbitSettings
-from bogie.dynamics.point_curves import CurveEnd, Cusp, first_special, follow_point_curve
+from bogie.dynamics.point_curves import (
+    CurveEnd,
+    Cusp,
+    GrazingMeeting,
+    first_special,
+    follow_point_curve,
+)
 from bogie.errors import BogieError
 from bogie.model.params import BogieParams
 from bogie.model.system import BOGIE
@@ -107,6 +113,19 @@ def special_curve(
                 "points": item.points,
             }
             return
+        if isinstance(item, GrazingMeeting):
+            yield {
+                "type": "curve_grazing",
+                "kind": item.kind,
+                "curve": curve,
+                "parameter": parameter,
+                "unit": unit,
+                "value": item.second,
+                "speed": item.first,
+                "switching_function": item.switching_function,
+                "precision": item.precision,
+            }
+            continue
         if isinstance(item, Cusp):
             yield {
                 "type": "cusp",

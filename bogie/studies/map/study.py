@@ -47,7 +47,7 @@ def _of_curve(record: Record, curve: str) -> bool:
         return record["type"] in CURVE_RECORDS
     return (
         record["type"] == RECORD_TYPES[curve]
-        or (record["type"] == "cusp" and record["curve"] == curve)
+        or (record["type"] in ("cusp", "curve_grazing") and record["curve"] == curve)
         or _ends(record, curve)
     )
 
@@ -131,6 +131,7 @@ def document(options: MapOptions, records: Sequence[Record]) -> Record:
         "hopf_curve_end": next((dict(r) for r in records if r["type"] == "hopf_curve_end"), None),
         **{name: [dict(r) for r in records if r["type"] == name] for name in RECORD_TYPES.values()},
         "cusps": [dict(r) for r in records if r["type"] == "cusp"],
+        "curve_grazings": [dict(r) for r in records if r["type"] == "curve_grazing"],
         "curve_ends": [dict(r) for r in records if r["type"] == "special_curve_end"],
     }
 
@@ -182,6 +183,13 @@ def note(record: Record) -> str | None:
             f"(+-{record['precision']:.1e}), V_A = {record['hopf_speed']:.6f} m/s: beyond it a "
             f"pair of {record['other_frequency']:.4g} Hz crosses first"
         )
+    if record["type"] == "curve_grazing":
+        return (
+            f"{record['kind'].replace('_', '-')} point (the orbit of the curve of "
+            f"{SPEEDS[record['curve']]} reaches or leaves flange {record['switching_function']}) "
+            f"at {record['parameter']} = {record['value']:.8g} (+-{record['precision']:.1e}), "
+            f"V = {record['speed']:.6f} m/s"
+        )
     if record["type"] == "cusp":
         return (
             f"a cusp of cycles (the fold C meets a fold of the other turn) at "
@@ -227,6 +235,10 @@ def summary(document: Record) -> str:
     lines += [
         f"  a cusp of cycles at {cusp['value']:.8g} (V {cusp['speed']:.6f} m/s)"
         for cusp in document.get("cusps", [])
+    ]
+    lines += [
+        f"  a {g['kind'].replace('_', '-')} point at {g['value']:.8g} (V {g['speed']:.6f} m/s)"
+        for g in document.get("curve_grazings", [])
     ]
     for change in document["changes"]:
         low, high = change["between"]
@@ -286,6 +298,18 @@ def figure(document: Record) -> Any:
                 text=["HH" if p["kind"] == "double_hopf" else "ZH" for p in crossings],
                 textposition="top center",
                 name="double Hopf",
+            )
+        )
+    grazings = document.get("curve_grazings", [])
+    if grazings:
+        made.add_trace(
+            go.Scatter(
+                x=[p["value"] for p in grazings],
+                y=[p["speed"] for p in grazings],
+                mode="markers+text",
+                text=[p["kind"].replace("_", "-") for p in grazings],
+                textposition="bottom center",
+                name="a curve meets a flange",
             )
         )
     cusps = document.get("cusps", [])

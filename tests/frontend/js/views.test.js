@@ -68,11 +68,14 @@ test("a critical-speed map draws each speed it has against the parameter, in ord
   const grazing = { ...fold[0], type: "grazing_curve", speed: 74.01 };
   const cusp = { type: "cusp", curve: "fold", parameter: "k0", value: 1.6, speed: 74.2 };
   const crossing = { type: "double_hopf", kind: "zero_hopf", value: 1.1, hopf_speed: 91 };
-  const ended = mapFigure([...fold, grazing, cusp, crossing, point(1, 74)]);
-  assert.deepEqual(ended.data.map((t) => t.name),
-    ["double Hopf", "cusp of cycles", "V_C (continued)", "V_G (continued)", "V_A", "V_C"]);
+  const meets = { type: "curve_grazing", kind: "grazing_fold", curve: "fold", value: 1.3,
+    speed: 74.1 };
+  const ended = mapFigure([...fold, grazing, cusp, crossing, meets, point(1, 74)]);
+  assert.deepEqual(ended.data.map((t) => t.name), ["double Hopf", "a curve meets a flange",
+    "cusp of cycles", "V_C (continued)", "V_G (continued)", "V_A", "V_C"]);
   assert.deepEqual(ended.data[0].text, ["ZH"]);
-  assert.deepEqual([ended.data[1].x, ended.data[1].y, ended.data[1].text], [[1.6], [74.2], ["cusp"]]);
+  assert.deepEqual(ended.data[1].text, ["grazing-fold"]);
+  assert.deepEqual([ended.data[2].x, ended.data[2].y, ended.data[2].text], [[1.6], [74.2], ["cusp"]]);
 });
 
 test("an attractor map draws the attractors' resultant diagram, their basins under it", () => {
