@@ -258,17 +258,17 @@ def follow_hopf_curve(
                 (outside[1] - z[outside[0]]) / (new[outside[0]] - z[outside[0]])
             )
             new = corrected(across, edge, across)
-        beside = others(new)[0]
-        if beside != unstable:
-            yield double_hopf(z, new)
         try:
+            beside = others(new)[0]
+            if beside != unstable:
+                yield double_hopf(z, new)
             following, normal = measured(new)
-        except BogieError as exc:  # (the type function's own failure: the curve ends there)
-            yield HopfCurveEnd(f"the type test failed after {current.second:.6g}: {exc}", points)
+            if kind is not None and current.kind is not None and following.kind is not None:
+                if (current.kind > 0) != (following.kind > 0):
+                    yield generalised_hopf(z, new)
+        except BogieError as exc:  # (a type test or a bisection that failed: the curve ends)
+            yield HopfCurveEnd(f"stopped after {current.second:.6g}: {exc}", points)
             return
-        if kind is not None and current.kind is not None and following.kind is not None:
-            if (current.kind > 0) != (following.kind > 0):
-                yield generalised_hopf(z, new)
         yield following
         points += 1
         if outside is not None:

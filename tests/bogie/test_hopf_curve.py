@@ -85,7 +85,7 @@ def test_a_type_test_that_fails_ends_the_curve_saying_where() -> None:
     )
     end = found[-1]
     assert isinstance(end, HopfCurveEnd)
-    assert end.reason.startswith("the type test failed after 0.")
+    assert end.reason.startswith("stopped after 0.")
     assert end.reason.endswith("Newton did not converge")
     points = [f for f in found if isinstance(f, HopfCurvePoint)]
     assert end.points == len(points) and 0.0 < points[-1].second <= 0.3  # (past GH)
