@@ -205,18 +205,15 @@ def next_point(
         rises = first.tangent_direction > 0
         if rises == (wanted.turn == "minimum"):  # (the fold lies behind)
             directions.reverse()
+
+    def again(point: OrbitPoint) -> bool:
+        assert point.special is not None and wanted is not None
+        return same_point(point.special, wanted)
+
     for direction in directions:
         start = Start(guess.shooting, guess.corrected, direction)
-        plain: list[OrbitPoint] = []
         try:
-            for point in follow_branch(start, settings, max_points=SEARCH_POINTS):
-                special = point.special
-                if special is not None and same_point(special, wanted):
-                    behind = _behind(point, plain)
-                    if behind is not None:
-                        return point, behind
-                if special is None:
-                    plain = [*plain[-1:], point]
+            return first_special(start, settings, again, max_points=SEARCH_POINTS)
         except BogieError:
             continue
     raise BogieError(f"no {wanted.kind} within {SEARCH_POINTS} branch points each way")
@@ -360,20 +357,22 @@ def partner_fold(
         )
     except (BogieError, np.linalg.LinAlgError):
         return None
+
+    def other_turn(point: OrbitPoint) -> bool:
+        assert point.special is not None and fold.special is not None
+        return point.special.kind == FOLD and point.special.turn != fold.special.turn
+
     found: list[OrbitPoint] = []
     for direction in (start.direction, -start.direction):
         try:
-            for point in follow_branch(
-                Start(start.shooting, start.corrected, direction), short, max_points=SEARCH_POINTS
-            ):
-                special = point.special
-                if (
-                    special is not None
-                    and special.kind == FOLD
-                    and special.turn != fold.special.turn
-                ):
-                    found.append(point)
-                    break
+            found.append(
+                first_special(
+                    Start(start.shooting, start.corrected, direction),
+                    short,
+                    other_turn,
+                    max_points=SEARCH_POINTS,
+                )[0]
+            )
         except BogieError:
             continue
     return min(found, key=lambda p: abs(p.value - fold.value), default=None)
