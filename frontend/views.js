@@ -646,41 +646,32 @@ export function cyclesFigure(records, count = 8) {
 const MAP_CURVES = { hopf_speed: "V_A", fold_speed: "V_C", branch_point_speed: "V_D",
   grazing_speed: "V_G" };
 const CONTINUED = [["fold_curve", "V_C"], ["branch_point_curve", "V_D"], ["grazing_curve", "V_G"]];
+const MARKED = [
+  ["generalised_hopf", "hopf_speed", () => "GH", "top center", "diamond", "generalised Hopf"],
+  ["double_hopf", "hopf_speed", (p) => (p.kind === "double_hopf" ? "HH" : "ZH"), "top center",
+    "square", "double Hopf"],
+  ["curve_grazing", "speed", (p) => p.kind.replace("_", "-"), "bottom center", "x",
+    "a curve meets a flange"],
+  ["cusp", "speed", () => "cusp", "bottom center", "triangle-up", "cusp of cycles"],
+];
 export function mapFigure(records) {
   const points = records.filter((r) => r.type === "map_point")
     .sort((a, b) => a.value - b.value);
   const curve = records.filter((r) => r.type === "hopf_curve");
-  const gh = records.filter((r) => r.type === "generalised_hopf");
   const data = [];
   if (curve.length) {
     data.push({ type: "scatter", mode: "lines", name: "V_A (continued)",
       x: curve.map((p) => p.value), y: curve.map((p) => p.hopf_speed),
       hovertemplate: "V_A = %{y:.4f} m/s<br>%{x:.6g}<extra></extra>" });
   }
-  if (gh.length) {
-    data.push({ type: "scatter", mode: "markers+text", name: "generalised Hopf",
-      x: gh.map((p) => p.value), y: gh.map((p) => p.hopf_speed), text: gh.map(() => "GH"),
-      textposition: "top center", marker: { size: 9, symbol: "diamond" } });
-  }
-  const crossings = records.filter((r) => r.type === "double_hopf");
-  if (crossings.length) {
-    data.push({ type: "scatter", mode: "markers+text", name: "double Hopf",
-      x: crossings.map((p) => p.value), y: crossings.map((p) => p.hopf_speed),
-      text: crossings.map((p) => (p.kind === "double_hopf" ? "HH" : "ZH")),
-      textposition: "top center", marker: { size: 9, symbol: "square" } });
-  }
-  const grazings = records.filter((r) => r.type === "curve_grazing");
-  if (grazings.length) {
-    data.push({ type: "scatter", mode: "markers+text", name: "a curve meets a flange",
-      x: grazings.map((p) => p.value), y: grazings.map((p) => p.speed),
-      text: grazings.map((p) => p.kind.replace("_", "-")), textposition: "bottom center",
-      marker: { size: 9, symbol: "x" } });
-  }
-  const cusps = records.filter((r) => r.type === "cusp");
-  if (cusps.length) {
-    data.push({ type: "scatter", mode: "markers+text", name: "cusp of cycles",
-      x: cusps.map((p) => p.value), y: cusps.map((p) => p.speed), text: cusps.map(() => "cusp"),
-      textposition: "bottom center", marker: { size: 9, symbol: "triangle-up" } });
+  // The codimension-2 points, each kind marked and named on the curve it lies on.
+  for (const [type, speed, text, position, symbol, name] of MARKED) {
+    const marked = records.filter((r) => r.type === type);
+    if (marked.length) {
+      data.push({ type: "scatter", mode: "markers+text", name,
+        x: marked.map((p) => p.value), y: marked.map((p) => p[speed]), text: marked.map(text),
+        textposition: position, marker: { size: 9, symbol } });
+    }
   }
   for (const [type, name] of CONTINUED) {
     const continued = records.filter((r) => r.type === type);

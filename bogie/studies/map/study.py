@@ -276,54 +276,42 @@ def figure(document: Record) -> Any:
                 name="V_A (continued)",
             )
         )
-        gh = document["generalised_hopf"]
-        if gh:
+    # The codimension-2 points, each kind marked and named on the curve it lies on.
+    for marked, speed, text, position, name in (
+        (
+            document["generalised_hopf"],
+            "hopf_speed",
+            lambda p: "GH",
+            "top center",
+            "generalised Hopf",
+        ),
+        (
+            document.get("double_hopf", []),
+            "hopf_speed",
+            lambda p: "HH" if p["kind"] == "double_hopf" else "ZH",
+            "top center",
+            "double Hopf",
+        ),
+        (
+            document.get("curve_grazings", []),
+            "speed",
+            lambda p: p["kind"].replace("_", "-"),
+            "bottom center",
+            "a curve meets a flange",
+        ),
+        (document.get("cusps", []), "speed", lambda p: "cusp", "bottom center", "cusp of cycles"),
+    ):
+        if marked:
             made.add_trace(
                 go.Scatter(
-                    x=[p["value"] for p in gh],
-                    y=[p["hopf_speed"] for p in gh],
+                    x=[p["value"] for p in marked],
+                    y=[p[speed] for p in marked],
                     mode="markers+text",
-                    text=["GH"] * len(gh),
-                    textposition="top center",
-                    name="generalised Hopf",
+                    text=[text(p) for p in marked],
+                    textposition=position,
+                    name=name,
                 )
             )
-    crossings = document.get("double_hopf", [])
-    if crossings:
-        made.add_trace(
-            go.Scatter(
-                x=[p["value"] for p in crossings],
-                y=[p["hopf_speed"] for p in crossings],
-                mode="markers+text",
-                text=["HH" if p["kind"] == "double_hopf" else "ZH" for p in crossings],
-                textposition="top center",
-                name="double Hopf",
-            )
-        )
-    grazings = document.get("curve_grazings", [])
-    if grazings:
-        made.add_trace(
-            go.Scatter(
-                x=[p["value"] for p in grazings],
-                y=[p["speed"] for p in grazings],
-                mode="markers+text",
-                text=[p["kind"].replace("_", "-") for p in grazings],
-                textposition="bottom center",
-                name="a curve meets a flange",
-            )
-        )
-    cusps = document.get("cusps", [])
-    if cusps:
-        made.add_trace(
-            go.Scatter(
-                x=[p["value"] for p in cusps],
-                y=[p["speed"] for p in cusps],
-                mode="markers+text",
-                text=["cusp"] * len(cusps),
-                textposition="bottom center",
-                name="cusp of cycles",
-            )
-        )
     for curve in RECORD_TYPES:
         continued = document[RECORD_TYPES[curve]]
         if continued:
