@@ -2,11 +2,13 @@
 run, and the whole map of the issue's size.
 
 1. Throughput on one core: the same random starts of gao2012 at 80, 100 and 130 m/s (the
-   default box, rtol 1e-6, atol 1e-10), each settled by the engine (early stop on rest, on a
-   cycle seen twice, or at the 30 s budget) and each integrated for the budget's 30 s, as a
-   loop of single integrations classifies a start (``record_attractor``: 20 s transient, 10 s
-   recorded, the sweep's way). Prints starts per CPU second of both and their ratio, and how
-   often the two agree on the kind of motion.
+   default box, rtol 1e-6, atol 1e-10), settled by the engine (``settle_many``: the starts
+   integrated together a segment at a time in one compiled call, each leaving on rest, on a
+   cycle seen twice, or at the 30 s budget), by the engine one start at a time (``settle``:
+   a call a segment), and each integrated for the budget's 30 s, as a loop of single
+   integrations classifies a start (``record_attractor``: 20 s transient, 10 s recorded, the
+   sweep's way). Prints starts per CPU second of the three and the ratios, and how often the
+   engine and the loop agree on the kind of motion.
 2. ``--map``: the attractor map from 60 to 160 m/s in steps of 0.5 with 500 starts per speed
    (10^5 trajectories) on ``--workers`` processes: wall time and trajectories per second; with
    ``--continuation FILE.json`` (``bogie continue --preset gao2012 --v-max 160 --switch all
@@ -31,7 +33,7 @@ import numpy as np
 
 from bogie.dynamics.analysis import record_attractor
 from bogie.dynamics.classify import PERIODIC, STATIONARY
-from bogie.dynamics.ensemble import UNRESOLVED, distance, settle
+from bogie.dynamics.ensemble import UNRESOLVED, distance, settle, settle_many
 from bogie.dynamics.executors import ProcessExecutor
 from bogie.model.system import BOGIE
 from bogie.studies import registry
@@ -44,16 +46,21 @@ SPEEDS = (80.0, 100.0, 130.0)
 def throughput(starts: int) -> None:
     options = AttractorOptions(v_start=SPEEDS[0], v_end=SPEEDS[-1], dv=10.0, starts=starts)
     params = options.params.build()
-    engine_time = loop_time = 0.0
+    engine_time = alone_time = loop_time = 0.0
     count, agree = 0, 0
     kinds: Counter[str] = Counter()
     for index, speed in enumerate(SPEEDS):
         spec = options.ensemble(params, speed, options.scale())
         y0s = options.random_starts(index)
-        settle(spec, y0s[0])  # (compiled and warm)
+        settle(spec, y0s[0]), settle_many(spec, y0s[:2])  # (compiled and warm)
         began = time.process_time()
-        settled = [settle(spec, y0) for y0 in y0s]
+        settled = settle_many(spec, y0s)
         engine_time += time.process_time() - began
+        began = time.process_time()
+        alone = [settle(spec, y0) for y0 in y0s]
+        alone_time += time.process_time() - began
+        if any(a.state.tobytes() != b.state.tobytes() for a, b in zip(alone, settled, strict=True)):
+            raise SystemExit("settle_many and settle disagree")
         began = time.process_time()
         looped = [
             record_attractor(
@@ -81,9 +88,12 @@ def throughput(starts: int) -> None:
             f"per start on average (the loop: {options.budget:g} s)"
         )
     engine_rate, loop_rate = count / engine_time, count / loop_time
+    alone_rate = count / alone_time
     print(f"engine: {engine_rate:.1f} starts per CPU second ({dict(kinds)})")
+    print(f"engine, one start at a time: {alone_rate:.1f} starts per CPU second")
     print(f"loop of single integrations: {loop_rate:.1f} starts per CPU second")
     print(f"ratio (engine / loop): {engine_rate / loop_rate:.2f} per core")
+    print(f"ratio (engine / engine one at a time): {engine_rate / alone_rate:.2f}")
     print(f"the kind of motion agrees in {agree} of {count} starts")
 
 

@@ -54,7 +54,7 @@ from bogie.dynamics.classify import (
     hausdorff,
 )
 from bogie.dynamics.executors import Executor, Task
-from bogie.dynamics.integration import Section, integrate
+from bogie.dynamics.integration import Section, Trajectory, integrate, integrate_many
 from bogie.dynamics.system import System
 from bogie.errors import InputError
 
@@ -123,45 +123,109 @@ class Settled:
 
 
 def settle(spec: EnsembleSpec, y0: NDArray[np.float64]) -> Settled:
-    """Integrate from ``y0`` until its motion is told, or for ``spec.budget`` seconds."""
-    columns = list(spec.keep)
-    R = np.asarray(spec.system.symmetry)
-    scale = np.asarray(spec.scale, dtype=np.float64)
-    state = np.array(y0, dtype=np.float64)
-    times: list[NDArray[np.float64]] = []
-    points: list[NDArray[np.float64]] = []
-    labels: list[NDArray[np.int8]] = []
-    peaks: list[NDArray[np.float64]] = []
-    elapsed = 0.0
-    classification: Classification | None = None
-    # A cycle counts once its points a segment apart (in one window, or on two looks in a
-    # row) have moved by at most half the classifier's tolerance: a start still converging
-    # onto a cycle through alternating returns can look once like one of twice its period,
-    # and one leaving an unstable cycle slowly like that cycle (its points drift, an
-    # attracting cycle's converge).
-    candidate: Settled | None = None
-    while elapsed < spec.budget * (1 - 1e-12):
-        length = min(spec.segment, spec.budget - elapsed)
+    """Integrate from ``y0`` until its motion is told, or for ``spec.budget`` seconds: one
+    start alone, a segment a call (the reference :func:`settle_many` is checked against)."""
+    watch = _Watch(spec, y0)
+    while True:
         run = integrate(
-            spec.system, spec.parameters, state, length, section=spec.section, **spec.integrator
+            spec.system,
+            spec.parameters,
+            watch.state,
+            watch.length,
+            section=spec.section,
+            first_step=watch.step or None,
+            **spec.integrator,
         )
+        told = watch.look(run)
+        if told is not None:
+            return told
+
+
+def settle_many(spec: EnsembleSpec, starts: NDArray[np.float64]) -> list[Settled]:
+    """:func:`settle` for each row of ``starts``, the starts not yet told integrated together,
+    a segment at a time, in one compiled call (:func:`integrate_many`); each start is looked
+    at after each segment and leaves as soon as it is told. Each start's result is the one
+    :func:`settle` gives it, bit for bit."""
+    watches = [_Watch(spec, y0) for y0 in starts]
+    told: list[Settled | None] = [None] * len(watches)
+    going = list(range(len(watches)))
+    while going:
+        # (all started together and each segment is as long for all: one length)
+        runs = integrate_many(
+            spec.system,
+            spec.parameters,
+            np.array([watches[i].state for i in going]),
+            watches[going[0]].length,
+            first_steps=[watches[i].step for i in going],
+            section=spec.section,
+            **spec.integrator,
+        )
+        for i, run in zip(going, runs, strict=True):
+            told[i] = watches[i].look(run)
+        going = [i for i in going if told[i] is None]
+    return [one for one in told if one is not None]
+
+
+class _Watch:
+    """One start being settled: its state, its step size, and its crossings and peaks over the
+    last window of segments, looked at after each segment (:meth:`look`)."""
+
+    def __init__(self, spec: EnsembleSpec, y0: NDArray[np.float64]) -> None:
+        self.spec = spec
+        self.columns = list(spec.keep)
+        self.R = np.asarray(spec.system.symmetry)
+        self.scale = np.asarray(spec.scale, dtype=np.float64)
+        self.state = np.array(y0, dtype=np.float64)
+        self.step = 0.0  # [s] the next segment's first step (0: the integrator's own start)
+        self.elapsed = 0.0
+        self.times: list[NDArray[np.float64]] = []
+        self.points: list[NDArray[np.float64]] = []
+        self.labels: list[NDArray[np.int8]] = []
+        self.peaks: list[NDArray[np.float64]] = []
+        self.classification: Classification | None = None  # the last look's
+        self.first, self.second = _empty(len(self.columns))  # the last look's sections
+        # A cycle counts once its points a segment apart (in one window, or on two looks in a
+        # row) have moved by at most half the classifier's tolerance: a start still converging
+        # onto a cycle through alternating returns can look once like one of twice its period,
+        # and one leaving an unstable cycle slowly like that cycle (its points drift, an
+        # attracting cycle's converge).
+        self.candidate: Settled | None = None
+
+    @property
+    def length(self) -> float:
+        """[s] the next segment: ``segment``, or what is left of the budget."""
+        return min(self.spec.segment, self.spec.budget - self.elapsed)
+
+    def look(self, run: Trajectory) -> Settled | None:
+        """Take the next segment's integration ``run``: where the start went once its motion
+        is told or the budget is spent, else None."""
+        spec, columns = self.spec, self.columns
         if not run.success:
-            return Settled(UNRESOLVED, None, *_empty(len(columns)), state, elapsed, run.message)
+            return Settled(
+                UNRESOLVED, None, *_empty(len(columns)), self.state, self.elapsed, run.message
+            )
         crossings = run.crossings
-        times.append(crossings.t + elapsed)
-        points.append(crossings.y)
-        labels.append(crossings.section)
-        peaks.append(run.amplitudes[columns])
-        state = run.y_final
-        elapsed += length
-        del times[: -spec.window], points[: -spec.window], labels[: -spec.window]
-        del peaks[: -spec.window]
-        if len(times) < spec.window:
-            continue
-        t, y, order = np.concatenate(times), np.concatenate(points), np.concatenate(labels)
-        top = np.max(peaks, axis=0)
+        self.times.append(crossings.t + self.elapsed)
+        self.points.append(crossings.y)
+        self.labels.append(crossings.section)
+        self.peaks.append(run.amplitudes[columns])
+        self.state, self.step = run.y_final, run.last_step
+        self.elapsed += self.length
+        for kept in (self.times, self.points, self.labels, self.peaks):
+            del kept[: -spec.window]
+        told = self._told() if len(self.times) == spec.window else None
+        if told is None and self.elapsed >= spec.budget * (1 - 1e-12):
+            return self._at_budget()
+        return told
+
+    def _told(self) -> Settled | None:
+        spec, columns, R = self.spec, self.columns, self.R
+        state, elapsed = self.state, self.elapsed
+        t = np.concatenate(self.times)
+        y, order = np.concatenate(self.points), np.concatenate(self.labels)
+        top = np.max(self.peaks, axis=0)
         # At rest: small and not growing (an unstable equilibrium's neighbourhood is small too)
-        if np.all(top <= spec.rest * scale) and np.all(peaks[-1] <= peaks[0]):
+        if np.all(top <= spec.rest * self.scale) and np.all(self.peaks[-1] <= self.peaks[0]):
             return _at_rest(None, state, columns, R, elapsed)
         on1 = order == 1
         first, second = y[on1][:, columns], (y[~on1] @ R.T)[:, columns]
@@ -170,6 +234,7 @@ def settle(spec: EnsembleSpec, y0: NDArray[np.float64]) -> Settled:
         classification = classify_sections(
             first, second, top, spec.classify, growth=growth, order=order
         )
+        self.classification, self.first, self.second = classification, first, second
         if classification.kind == PERIODIC and classification.points is not None:
             n1, n2 = classification.points
             found = Settled(PERIODIC, classification, first[-n1:], second[-n2:], state, elapsed)
@@ -177,24 +242,31 @@ def settle(spec: EnsembleSpec, y0: NDArray[np.float64]) -> Settled:
             earlier = t <= elapsed - spec.segment
             before = y[earlier & on1][-n1:, columns], (y[earlier & ~on1] @ R.T)[-n2:, columns]
             if len(before[0]) == n1 and len(before[1]) == n2:
-                candidate = Settled(PERIODIC, classification, *before, state, elapsed)
-            if candidate is not None and _same(candidate, found, spec):
+                self.candidate = Settled(PERIODIC, classification, *before, state, elapsed)
+            if self.candidate is not None and _same(self.candidate, found, spec):
                 return found
-            candidate = found
+            self.candidate = found
         else:
-            candidate = None
-    if classification is None:
-        reason = f"the budget ended before a look at {spec.window} segments"
-        return Settled(UNRESOLVED, None, *_empty(len(columns)), state, elapsed, reason)
-    if candidate is not None:  # a cycle seen once, not twice, when the budget ended
-        reason = "a cycle seen once, not confirmed"
+            self.candidate = None
+        return None
+
+    def _at_budget(self) -> Settled:
+        """Where the start went when the budget ended untold."""
+        columns, state, elapsed = self.columns, self.state, self.elapsed
+        classification = self.classification
+        if classification is None:
+            reason = f"the budget ended before a look at {self.spec.window} segments"
+            return Settled(UNRESOLVED, None, *_empty(len(columns)), state, elapsed, reason)
+        first, second = self.first, self.second
+        if self.candidate is not None:  # a cycle seen once, not twice, when the budget ended
+            reason = "a cycle seen once, not confirmed"
+            return Settled(UNRESOLVED, classification, first, second, state, elapsed, reason)
+        if classification.kind == STATIONARY:  # still dying out when the budget ended
+            return _at_rest(classification, state, columns, self.R, elapsed)
+        if classification.kind == IRREGULAR and _steady_cloud(first, second, self.spec.classify):
+            return Settled(IRREGULAR, classification, first, second, state, elapsed)
+        reason = "still growing" if classification.kind == TRANSIENT else "not settled"
         return Settled(UNRESOLVED, classification, first, second, state, elapsed, reason)
-    if classification.kind == STATIONARY:  # still dying out when the budget ended
-        return _at_rest(classification, state, columns, R, elapsed)
-    if classification.kind == IRREGULAR and _steady_cloud(first, second, spec.classify):
-        return Settled(IRREGULAR, classification, first, second, state, elapsed)
-    reason = "still growing" if classification.kind == TRANSIENT else "not settled"
-    return Settled(UNRESOLVED, classification, first, second, state, elapsed, reason)
 
 
 def _at_rest(
@@ -268,9 +340,8 @@ def _cloud_gap(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
 
 
 def settle_task(spec: EnsembleSpec, starts: NDArray[np.float64]) -> Iterator[Settled]:
-    """The executor's task: each start settled, in order."""
-    for y0 in starts:
-        yield settle(spec, y0)
+    """The executor's task: each start settled (together, :func:`settle_many`), in order."""
+    yield from settle_many(spec, starts)
 
 
 def settle_all(

@@ -236,82 +236,232 @@ def integrate(
 
     Misuse raises :class:`InputError`; numerical failure is reported in ``status``/``message``.
     """
-    n = system.dimension
-    pair = PAIRS.get(method.upper()) if isinstance(method, str) else None
-    if pair is None:
-        raise InputError(f"method must be one of {sorted(set(PAIRS))}; got {method!r}")
-    parameters = np.ascontiguousarray(p, dtype=np.float64)
-    if parameters.ndim != 1:
-        raise InputError(f"parameter vector must be 1-D; got shape {parameters.shape}")
-    state = _state(y0, n)
-    t_end = _positive("t_end", t_end)
-    rtol, atol_array = _tolerances(rtol, atol, n)
-    if max_steps < 1:
-        raise InputError(f"max_steps must be >= 1; got {max_steps}")
-    max_step = float(max_step)
-    if not max_step > 0.0:
-        raise InputError(f"max_step must be > 0; got {max_step!r}")
-    h_first = 0.0 if first_step is None else _positive("first_step", first_step)
-
-    if sample_rate is None:
-        sample_dt, n_samples = 1.0, 0
-    else:
-        sample_dt = 1.0 / _positive("sample_rate", sample_rate)
-        n_samples = math.floor(t_end / sample_dt * (1.0 + 1e-12)) + 1
-        if n_samples > MAX_SAMPLES:
-            raise InputError(
-                f"t_end * sample_rate asks for {n_samples} samples; at most {MAX_SAMPLES} allowed"
-            )
-
-    if section is None:
-        normal, side, direction, use_section = np.zeros(n), np.zeros(n), 0, False
-    else:
-        normal = np.ascontiguousarray(section.normal, dtype=np.float64)
-        side = np.ascontiguousarray(section.side, dtype=np.float64)
-        if normal.shape != (n,) or side.shape != (n,):
-            raise InputError(f"section normal and side must have shape ({n},)")
-        if section.direction not in (-1, 0, 1):
-            raise InputError(f"section direction must be -1, 0 or 1; got {section.direction}")
-        direction, use_section = int(section.direction), True
-
-    switches = system.switches if system.switches is not None else no_switches
-    n_switches = system.n_switches if system.switches is not None else 0
-    frozen = np.full(max(n_switches, 1), -1.0)
-    for j, piece in (frozen_pieces or {}).items():
-        if not 0 <= j < n_switches or not locate_switches:
-            raise InputError(f"no switching function {j} to freeze (located: {locate_switches})")
-        frozen[j] = 1.0 if piece else 0.0
-
-    control = rk.StepControl.of(
-        pair,
+    plan = _Plan.of(
+        system,
+        p,
+        t_end,
+        method=method,
         rtol=rtol,
-        atol=atol_array,
-        first_step=h_first,
+        atol=atol,
+        sample_rate=sample_rate,
+        section=section,
+        locate_switches=locate_switches,
+        max_steps=max_steps,
+        first_step=0.0 if first_step is None else _positive("first_step", first_step),
         max_step=max_step,
-        max_steps=int(max_steps),
+        frozen_pieces=frozen_pieces,
     )
-    recording = rk.Recording(sample_dt, n_samples, normal, side, direction, use_section)
-    switching = rk.Switching(n_switches, bool(locate_switches), frozen)
     raw = rk.integrate_compiled(
-        system.rhs, switches, parameters, state, t_end, control, recording, switching
+        *plan.functions,
+        plan.parameters,
+        _state(y0, system.dimension),
+        plan.t_end,
+        plan.control,
+        plan.recording,
+        plan.switching,
     )
-    status = STATUS_NAMES[int(raw.status)]
-    message = _message(
-        status, float(raw.t_final), float(raw.last_step), int(max_steps), system.name
+    return plan.trajectory(
+        raw.status,
+        raw.t_final,
+        raw.y_final,
+        raw.samples[: raw.n_filled],
+        Crossings(raw.crossing_t, raw.crossing_y, raw.crossing_section),
+        raw.stats,
+        raw.last_step,
+        raw.peaks,
     )
-    return Trajectory(
-        t=np.arange(raw.n_filled) * sample_dt,
-        y=raw.samples[: raw.n_filled],
-        crossings=Crossings(raw.crossing_t, raw.crossing_y, raw.crossing_section),
-        stats=StepStatistics(*(int(value) for value in raw.stats)),
-        status=status,
-        message=message,
-        t_final=float(raw.t_final),
-        y_final=raw.y_final,
-        last_step=float(raw.last_step),
-        method=pair.name,
-        amplitudes=raw.peaks,
+
+
+def integrate_many(
+    system: System,
+    p: ArrayLike,
+    states: ArrayLike,
+    t_end: float,
+    *,
+    first_steps: ArrayLike | None = None,
+    **options: Any,
+) -> list[Trajectory]:
+    """:func:`integrate` from each row of ``states`` (m, n) to ``t_end``, in one compiled call
+    (no samples): the trajectories of an ensemble stepped on together, each with its own step
+    sizes and section crossings. ``first_steps`` (m,) [s] starts each with its own first step
+    (0: Hairer's initial step), e.g. the ``last_step`` of its previous call, so that an
+    ensemble integrated in segments goes on with the steps it had. ``options`` are
+    :func:`integrate`'s but ``sample_rate`` and ``first_step``. Each row's trajectory is the one
+    :func:`integrate` gives from it with ``first_step`` its ``first_steps`` entry, bit for bit:
+    no row depends on the others."""
+    for name in ("sample_rate", "first_step"):
+        if name in options:
+            raise InputError(f"integrate_many takes no {name} (per row: first_steps)")
+    n = system.dimension
+    rows = np.array(states, dtype=np.float64, ndmin=2)
+    if rows.ndim != 2 or rows.shape[1] != n:
+        raise InputError(f"states must have shape (m, {n}); got {np.shape(states)}")
+    if not np.all(np.isfinite(rows)):
+        raise InputError("initial states must be finite")
+    steps = np.zeros(len(rows)) if first_steps is None else np.array(first_steps, dtype=float)
+    if steps.shape != (len(rows),) or not np.all(np.isfinite(steps) & (steps >= 0.0)):
+        raise InputError(f"first_steps must be {len(rows)} finite numbers >= 0 (0: Hairer's)")
+    plan = _Plan.of(system, p, t_end, sample_rate=None, first_step=0.0, **options)
+    status, t_final, y_final, last_step, peaks, stats, offsets, cross_t, cross_y, cross_s = (
+        rk.integrate_rows(
+            *plan.functions,
+            plan.parameters,
+            rows,
+            steps,
+            plan.t_end,
+            plan.control,
+            plan.recording,
+            plan.switching,
+        )
     )
+    no_samples = np.zeros((0, n))
+    trajectories = []
+    for row in range(len(rows)):
+        cut = slice(offsets[row], offsets[row + 1])
+        trajectories.append(
+            plan.trajectory(
+                status[row],
+                t_final[row],
+                y_final[row],
+                no_samples,
+                Crossings(cross_t[cut], cross_y[cut], cross_s[cut]),
+                stats[row],
+                last_step[row],
+                peaks[row],
+            )
+        )
+    return trajectories
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """The validated arguments of the compiled integrator, and how its raw result is read."""
+
+    system: System
+    functions: tuple[Any, Any]  # the right-hand side and the switching functions
+    parameters: NDArray[np.float64]
+    t_end: float
+    control: rk.StepControl
+    recording: rk.Recording
+    switching: rk.Switching
+    method: str
+    sample_dt: float
+
+    @classmethod
+    def of(
+        cls,
+        system: System,
+        p: ArrayLike,
+        t_end: float,
+        *,
+        method: str = "DOP853",
+        rtol: float = 1e-8,
+        atol: ArrayLike = 1e-12,
+        sample_rate: float | None = None,
+        section: Section | None = None,
+        locate_switches: bool = True,
+        max_steps: int = 10_000_000,
+        first_step: float = 0.0,
+        max_step: float = math.inf,
+        frozen_pieces: Mapping[int, bool] | None = None,
+    ) -> _Plan:
+        n = system.dimension
+        pair = PAIRS.get(method.upper()) if isinstance(method, str) else None
+        if pair is None:
+            raise InputError(f"method must be one of {sorted(set(PAIRS))}; got {method!r}")
+        parameters = np.ascontiguousarray(p, dtype=np.float64)
+        if parameters.ndim != 1:
+            raise InputError(f"parameter vector must be 1-D; got shape {parameters.shape}")
+        t_end = _positive("t_end", t_end)
+        rtol, atol_array = _tolerances(rtol, atol, n)
+        if max_steps < 1:
+            raise InputError(f"max_steps must be >= 1; got {max_steps}")
+        max_step = float(max_step)
+        if not max_step > 0.0:
+            raise InputError(f"max_step must be > 0; got {max_step!r}")
+
+        if sample_rate is None:
+            sample_dt, n_samples = 1.0, 0
+        else:
+            sample_dt = 1.0 / _positive("sample_rate", sample_rate)
+            n_samples = math.floor(t_end / sample_dt * (1.0 + 1e-12)) + 1
+            if n_samples > MAX_SAMPLES:
+                raise InputError(
+                    f"t_end * sample_rate asks for {n_samples} samples; at most {MAX_SAMPLES} "
+                    "allowed"
+                )
+
+        if section is None:
+            normal, side, direction, use_section = np.zeros(n), np.zeros(n), 0, False
+        else:
+            normal = np.ascontiguousarray(section.normal, dtype=np.float64)
+            side = np.ascontiguousarray(section.side, dtype=np.float64)
+            if normal.shape != (n,) or side.shape != (n,):
+                raise InputError(f"section normal and side must have shape ({n},)")
+            if section.direction not in (-1, 0, 1):
+                raise InputError(f"section direction must be -1, 0 or 1; got {section.direction}")
+            direction, use_section = int(section.direction), True
+
+        switches = system.switches if system.switches is not None else no_switches
+        n_switches = system.n_switches if system.switches is not None else 0
+        frozen = np.full(max(n_switches, 1), -1.0)
+        for j, piece in (frozen_pieces or {}).items():
+            if not 0 <= j < n_switches or not locate_switches:
+                raise InputError(
+                    f"no switching function {j} to freeze (located: {locate_switches})"
+                )
+            frozen[j] = 1.0 if piece else 0.0
+
+        control = rk.StepControl.of(
+            pair,
+            rtol=rtol,
+            atol=atol_array,
+            first_step=first_step,
+            max_step=max_step,
+            max_steps=int(max_steps),
+        )
+        recording = rk.Recording(sample_dt, n_samples, normal, side, direction, use_section)
+        switching = rk.Switching(n_switches, bool(locate_switches), frozen)
+        return cls(
+            system,
+            (system.rhs, switches),
+            parameters,
+            t_end,
+            control,
+            recording,
+            switching,
+            pair.name,
+            sample_dt,
+        )
+
+    def trajectory(
+        self,
+        status: int,
+        t_final: float,
+        y_final: NDArray[np.float64],
+        samples: NDArray[np.float64],
+        crossings: Crossings,
+        stats: NDArray[np.int64],
+        last_step: float,
+        peaks: NDArray[np.float64],
+    ) -> Trajectory:
+        name = STATUS_NAMES[int(status)]
+        message = _message(
+            name, float(t_final), float(last_step), self.control.max_steps, self.system.name
+        )
+        return Trajectory(
+            t=np.arange(len(samples), dtype=np.float64) * self.sample_dt,
+            y=samples,
+            crossings=crossings,
+            stats=StepStatistics(*(int(value) for value in stats)),
+            status=name,
+            message=message,
+            t_final=float(t_final),
+            y_final=y_final,
+            last_step=float(last_step),
+            method=self.method,
+            amplitudes=peaks,
+        )
 
 
 def _message(status: str, t: float, h: float, max_steps: int, name: str) -> str:

@@ -692,3 +692,80 @@ def integrate_compiled(f, g, p, y0, t_end, control, recording, switching):
         h,
         peaks,
     )
+
+
+@njit(cache=True, error_model="numpy")
+def integrate_rows(f, g, p, states, first_steps, t_end, control, recording, switching):
+    """:func:`integrate_compiled` from each row of ``states`` (m, n), with its own first step
+    ``first_steps[row]`` (0: Hairer's), in one call (no samples: ``recording.n_samples`` is 0).
+    Returns per row the status, ``t_final``, ``y_final``, ``last_step``, ``peaks`` and
+    ``stats``, and the crossings of every row in one list: row ``k``'s are entries
+    ``offsets[k]`` to ``offsets[k + 1]`` of ``crossing_t``, ``crossing_y`` and
+    ``crossing_section``."""
+    m, n = states.shape
+    status = np.empty(m, dtype=np.int64)
+    t_final = np.empty(m)
+    y_final = np.empty((m, n))
+    last_step = np.empty(m)
+    peaks = np.empty((m, n))
+    stats = np.empty((m, N_STATS), dtype=np.int64)
+    offsets = np.zeros(m + 1, dtype=np.int64)
+    capacity = 64 * max(m, 1)
+    cross_t = np.empty(capacity)
+    cross_y = np.empty((capacity, n))
+    cross_section = np.empty(capacity, dtype=np.int8)
+    for row in range(m):
+        row_control = StepControl(
+            control.method,
+            control.error_order,
+            control.beta,
+            control.fac_min,
+            control.fac_max,
+            control.safety,
+            control.rtol,
+            control.atol,
+            first_steps[row],
+            control.max_step,
+            control.max_steps,
+        )
+        raw = integrate_compiled(f, g, p, states[row], t_end, row_control, recording, switching)
+        status[row] = raw.status
+        t_final[row] = raw.t_final
+        last_step[row] = raw.last_step
+        for i in range(n):
+            y_final[row, i] = raw.y_final[i]
+            peaks[row, i] = raw.peaks[i]
+        for i in range(N_STATS):
+            stats[row, i] = raw.stats[i]
+        begin = offsets[row]
+        count = raw.crossing_t.size
+        while begin + count > capacity:
+            capacity *= 2
+            new_t = np.empty(capacity)
+            new_y = np.empty((capacity, n))
+            new_s = np.empty(capacity, dtype=np.int8)
+            for k in range(begin):
+                new_t[k] = cross_t[k]
+                new_s[k] = cross_section[k]
+                for i in range(n):
+                    new_y[k, i] = cross_y[k, i]
+            cross_t, cross_y, cross_section = new_t, new_y, new_s
+        for k in range(count):
+            cross_t[begin + k] = raw.crossing_t[k]
+            cross_section[begin + k] = raw.crossing_section[k]
+            for i in range(n):
+                cross_y[begin + k, i] = raw.crossing_y[k, i]
+        offsets[row + 1] = begin + count
+    total = offsets[m]
+    return (
+        status,
+        t_final,
+        y_final,
+        last_step,
+        peaks,
+        stats,
+        offsets,
+        cross_t[:total].copy(),
+        cross_y[:total].copy(),
+        cross_section[:total].copy(),
+    )

@@ -21,6 +21,7 @@ from bogie.dynamics.ensemble import (
     match_attractors,
     settle,
     settle_all,
+    settle_many,
 )
 from bogie.dynamics.executors import ProcessExecutor, SerialExecutor
 from bogie.dynamics.integration import Section
@@ -44,6 +45,20 @@ def rings_spec(box: float = 2.5) -> EnsembleSpec:
     )
 
 
+def breaker_spec() -> EnsembleSpec:
+    """The symmetry breaker with mu = 0.25 (an asymmetric pair of cycles)."""
+    return EnsembleSpec(
+        SYMMETRY_BREAKER,
+        np.array([0.25]),
+        Section.zero_of(3, 1, side_index=0),
+        (0, 2),
+        np.array([1.0, 1.0]),
+        segment=TURN,
+        budget=30 * TURN,
+        integrator=TIGHT,
+    )
+
+
 def test_the_rings_basins_are_the_unit_disc_and_the_rest_of_the_plane() -> None:
     """r' = -r (r - 1)(r - 2): rest inside the unstable cycle r = 1, the cycle r = 2 outside.
     10^4 starts uniform in [-2.5, 2.5]^2: rest's fraction is pi / 25 within three standard
@@ -51,7 +66,7 @@ def test_the_rings_basins_are_the_unit_disc_and_the_rest_of_the_plane() -> None:
     unstable cycle, which may be left unresolved)."""
     spec = rings_spec()
     starts = np.random.default_rng(7).uniform(-2.5, 2.5, (10_000, 2))
-    settled = [settle(spec, y0) for y0 in starts]
+    settled = settle_many(spec, starts)
     radius = np.hypot(*starts.T)
     clear = np.abs(radius - 1) > 1e-3
     kinds = np.array([s.kind for s in settled])
@@ -78,18 +93,9 @@ def test_a_mirror_pair_of_cycles_splits_the_starts_by_the_sign_of_z() -> None:
     """The symmetry breaker with mu = 0.25: the cycle of radius 1 about (z, 0) with z -> +-0.5,
     so a start goes to the member on the side of its z: one asymmetric pair of two members,
     each with half the starts within three standard errors, and each start on its own side."""
-    spec = EnsembleSpec(
-        SYMMETRY_BREAKER,
-        np.array([0.25]),
-        Section.zero_of(3, 1, side_index=0),
-        (0, 2),
-        np.array([1.0, 1.0]),
-        segment=TURN,
-        budget=30 * TURN,
-        integrator=TIGHT,
-    )
+    spec = breaker_spec()
     starts = np.random.default_rng(3).uniform(-1, 1, (1000, 3))
-    settled = [settle(spec, y0) for y0 in starts]
+    settled = settle_many(spec, starts)
     (pair,) = group_attractors(settled, spec.scale, spec.tolerance)
     assert pair.kind == PERIODIC and not pair.symmetric and len(pair.members) == 2
     for member in pair.members:
@@ -167,6 +173,30 @@ def test_a_slow_spiral_onto_a_cycle_is_not_taken_for_a_cycle_of_three_points() -
         settled = settle(spec, start)
         assert (settled.kind, settled.points) == (PERIODIC, (1, 1))
         assert settled.section1[0, 0] == pytest.approx(1.0, abs=1e-3)
+
+
+@pytest.mark.parametrize("system", ["rings", "symmetry breaker"])
+def test_starts_settled_together_settle_as_each_alone_bit_for_bit(system: str) -> None:
+    """settle_many (the starts integrated together, a segment at a time, each leaving when
+    told) against settle (one start, a segment a call): the same kind, time, end state,
+    fingerprint and reason for every start, whichever others it was settled with."""
+    if system == "rings":
+        spec = rings_spec()
+        starts = np.random.default_rng(5).uniform(-2.5, 2.5, (40, 2))
+    else:
+        spec = breaker_spec()
+        starts = np.random.default_rng(5).uniform(-1.0, 1.0, (40, 3))
+    together = settle_many(spec, starts)
+    few = settle_many(spec, starts[::7])
+    assert len({s.kind for s in together}) > 1 or system != "rings"
+    for many, y0 in zip(together, starts, strict=True):
+        alone = settle(spec, y0)
+        assert (many.kind, many.time, many.reason) == (alone.kind, alone.time, alone.reason)
+        assert many.state.tobytes() == alone.state.tobytes()
+        assert many.section1.tobytes() == alone.section1.tobytes()
+        assert many.section2.tobytes() == alone.section2.tobytes()
+    for one, many in zip(few, together[::7], strict=True):
+        assert one.state.tobytes() == many.state.tobytes()
 
 
 def test_the_settled_starts_are_the_same_on_one_process_or_two() -> None:

@@ -9,6 +9,7 @@ import pytest
 from scipy.linalg import expm
 
 from bogie.dynamics import DOP5, DOP853, METHODS, Section, integrate
+from bogie.dynamics.integration import integrate_many
 from bogie.errors import InputError, IntegrationError
 from tests.bogie.systems import BLOWUP, LORENZ, OSCILLATOR, SQRT, STOP, linear_system
 
@@ -226,6 +227,57 @@ def test_same_input_same_output_bit_for_bit() -> None:
     assert a.y_final.tobytes() == b.y_final.tobytes()
     assert a.crossings.t.tobytes() == b.crossings.t.tobytes()
     assert a.stats == b.stats
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_integrate_many_gives_each_row_what_integrate_gives_it_bit_for_bit(method: str) -> None:
+    """Rows of the stop oscillator (switching points, section crossings on both sides), some
+    pressing into the stop, some clear of it, each with its own first step: every row's end,
+    crossings, peaks, last step and statistics are those of integrate() from that row, so no
+    row depends on the others (their number, their order)."""
+    rng = np.random.default_rng(3)
+    states = rng.uniform(-2.0, 2.0, (9, 2))
+    steps = np.array([0.0, 1e-3, 0.05, 0.0, 0.2, 1e-4, 0.0, 0.01, 0.5])
+    kwargs = dict(method=method, rtol=1e-8, atol=1e-11, section=Section.zero_of(2, 1, 0))
+    rows = integrate_many(STOP, [400.0], states, 2.5, first_steps=steps, **kwargs)
+    assert sum(r.stats.switches_located for r in rows) > 0
+    for state, step, row in zip(states, steps, rows, strict=True):
+        one = integrate(STOP, [400.0], state, 2.5, first_step=step or None, **kwargs)
+        assert row.y_final.tobytes() == one.y_final.tobytes()
+        assert row.crossings.t.tobytes() == one.crossings.t.tobytes()
+        assert row.crossings.y.tobytes() == one.crossings.y.tobytes()
+        assert np.array_equal(row.crossings.section, one.crossings.section)
+        assert row.amplitudes.tobytes() == one.amplitudes.tobytes()
+        assert (row.last_step, row.stats, row.status) == (one.last_step, one.stats, one.status)
+    alone = integrate_many(STOP, [400.0], states[4:5], 2.5, first_steps=steps[4:5], **kwargs)
+    assert alone[0].y_final.tobytes() == rows[4].y_final.tobytes()
+
+
+def test_integrate_many_reports_each_rows_failure_on_its_own() -> None:
+    rows = integrate_many(BLOWUP, [], [[1.0], [-1.0], [0.5]], 2.0)
+    one = integrate(BLOWUP, [], [1.0], 2.0)
+    assert rows[0].status == one.status != "success"
+    assert rows[0].message == one.message
+    assert rows[1].status == "success"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(states=[[1.0, 0.0, 0.0]]), "shape"),
+        (dict(states=[[1.0, math.inf]]), "finite"),
+        (dict(first_steps=[-1.0]), "first_steps"),
+        (dict(first_steps=[0.1, 0.1]), "first_steps"),
+        (dict(sample_rate=10.0), "sample_rate"),
+        (dict(t_end=0.0), "t_end"),
+    ],
+)
+def test_integrate_many_misuse_raises_input_error(kwargs: dict, match: str) -> None:
+    call = dict(states=[[1.0, 0.0]], t_end=1.0)
+    call.update(kwargs)
+    states, t_end = call.pop("states"), call.pop("t_end")
+    with pytest.raises(InputError, match=match):
+        integrate_many(OSCILLATOR, W, states, t_end, **call)
 
 
 def test_samples_are_uniform_and_end_at_t_end() -> None:
