@@ -7,7 +7,7 @@
 // symmetric), one number format on every axis, a least span on the axes of section maps.
 
 import {
-  ATTRACTOR_COLOURS, ATTRACTOR_SYMBOLS, AXIS_NUMBERS, BRANCH_COLOURS, CHANGES, COLOURS,
+  ATTRACTOR_COLOURS, ATTRACTOR_SYMBOLS, AXIS_NUMBERS, BRANCH_COLOURS, CHANGES, COLOURS, CROSSING_NAMES,
   LABEL_SPACING, MAX_LABELS, MIN_SPAN_FLOOR, MIN_SPAN_FRACTION, OTHER_BRANCH_COLOUR, OVERLAY_BRANCH_COLOUR, OVERLAY_MEASURES,
   SPECTRUM_RANGE,
 } from "./figure_style.js";
@@ -642,7 +642,9 @@ export function cyclesFigure(records, count = 8) {
 // its points in the order of their values (a speed the model lacks at a value: a gap); the
 // Hopf curve and the curves of C, D and G continued as lines, the generalised Hopf points GH,
 // the double Hopf (HH) and zero-Hopf (ZH) points on the Hopf curve, where a curve's orbit
-// meets a flange (grazing-fold, ...) and the cusps of cycles where the curve of C ends marked.
+// meets a flange (grazing-fold, ...), where another multiplier of a curve's cycle crosses the
+// unit circle (fold-pitchfork, fold-flip, ...) and the cusps of cycles where the curve of C ends
+// marked.
 const MAP_CURVES = { hopf_speed: "V_A", fold_speed: "V_C", branch_point_speed: "V_D",
   grazing_speed: "V_G" };
 const CONTINUED = [["fold_curve", "V_C"], ["branch_point_curve", "V_D"], ["grazing_curve", "V_G"]];
@@ -650,10 +652,16 @@ const MARKED = [
   ["generalised_hopf", "hopf_speed", () => "GH", "top center", "diamond", "generalised Hopf"],
   ["double_hopf", "hopf_speed", (p) => (p.kind === "double_hopf" ? "HH" : "ZH"), "top center",
     "square", "double Hopf"],
-  ["curve_grazing", "speed", (p) => p.kind.replace("_", "-"), "bottom center", "x",
+  ["curve_grazing", "speed", (p) => p.kind.replaceAll("_", "-"), "bottom center", "x",
     "a curve meets a flange"],
   ["cusp", "speed", () => "cusp", "bottom center", "triangle-up", "cusp of cycles"],
+  ["curve_crossing", "speed", (p) => crossingWords(p.kind), "top center", "star",
+    "another multiplier crosses"],
 ];
+// figure_style.crossing_words: a crossing's name in the field, else its kind with hyphens.
+export function crossingWords(kind) {
+  return CROSSING_NAMES[kind] ?? kind.replaceAll("_", "-");
+}
 export function mapFigure(records) {
   const points = records.filter((r) => r.type === "map_point")
     .sort((a, b) => a.value - b.value);

@@ -21,7 +21,11 @@ A chaotic transient that outlasts the budget is taken for irregular motion: no f
 tells the two apart.
 
 So a start that falls on a cycle costs a few periods, not a fixed transient: early stop on
-recurrence is the engine's gain over a loop of fixed-length integrations. :func:`settle_all`
+recurrence is the engine's gain over a loop of fixed-length integrations. :func:`settle_many`
+settles many starts together: those not yet told are integrated a segment at a time in one
+compiled call (:func:`bogie.dynamics.integration.integrate_many`), each with its own step size
+(carried from segment to segment) and section crossings, and each leaves once told; every
+start's result is the one :func:`settle`, the one-start reference, gives it. :func:`settle_all`
 settles many starts on an executor, in contiguous chunks, one per worker.
 
 :func:`group_attractors` joins the settled starts into attractors: the same kind and period,

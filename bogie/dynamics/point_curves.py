@@ -20,6 +20,13 @@ yields the cusp (:class:`Cusp`). The curves of the other kinds turn back where t
 becomes tangential in the first parameter (a multiplier that only touches its value, a strike
 that only touches the surface): there they end.
 
+Along a curve of folds, symmetry-breaking pitchforks, period doublings or branch points the
+orbit's other multipliers are watched too (those beside the trivial one and the point's own;
+on the half-period map for a symmetric orbit): where one crosses the unit circle between two
+values, at +1, at -1 or as a complex pair, the codimension-2 point is located
+(:class:`MultiplierCrossing`): a fold-pitchfork where a fold of symmetric cycles also breaks
+their symmetry, a fold-flip where a fold's cycle also doubles its period, and so on.
+
 A fold-of-cycles curve is also born at a generalised Hopf point (GH) of the Hopf curve: on its
 subcritical side the small cycles born at the Hopf point turn back at a fold close by.
 :func:`fold_curve_from_generalised_hopf` switches there.
@@ -35,10 +42,19 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from bogie.dynamics.equilibria import locate_hopf
-from bogie.dynamics.events import FOLD, GRAZING
+from bogie.dynamics.events import (
+    BRANCH_POINT,
+    FOLD,
+    GRAZING,
+    NEIMARK_SACKER,
+    PERIOD_DOUBLING,
+    SPECIAL_KINDS,
+    SYMMETRY_BREAKING,
+)
 from bogie.dynamics.integration import Section
 from bogie.dynamics.orbits import OrbitPoint, OrbitSettings, SpecialPoint
 from bogie.dynamics.periodic import Start, cycle_from_hopf, follow_branch, start_from_guess
+from bogie.dynamics.shooting import nontrivial
 from bogie.dynamics.system import System
 from bogie.errors import BogieError, ConvergenceError
 
@@ -94,12 +110,73 @@ class GrazingMeeting:
     precision: float
 
 
+@dataclass(frozen=True)
+class MultiplierCrossing:
+    """Where another multiplier of a curve's special orbit crosses the unit circle, a
+    codimension-2 point: ``kind`` joins the curve's kind and the kind the crossing alone would
+    be (in the order of :data:`SPECIAL_KINDS`), e.g. "fold_symmetry_breaking" where a fold
+    of symmetric cycles loses its symmetry too (a fold-pitchfork: the curves of C and D meet),
+    "fold_period_doubling" (a fold-flip), "fold_neimark_sacker". ``multiplier``: the one
+    crossing, nearest its crossing (of the half-period map on a symmetric orbit); located to
+    ``precision`` in the second parameter."""
+
+    kind: str
+    second: float
+    first: float
+    multiplier: complex
+    precision: float
+
+
 # A switching function's largest value over an orbit counts as reaching its surface above
 # this fraction of its spread over the orbit below zero: a fold that sits at the contact (a
 # corner of its branch) is located next to it, 4e-6 of the spread away on the Bautin form
 # between stops.
 CLEAR = 1e-4
 MEETING_PRECISION = 1e-7  # of the second parameter's step, where a meeting is located
+CROSSING_BRACKET = 1e-4  # of the step: a multiplier's crossing bisected to this, then interpolated
+
+# The kinds whose own critical multiplier (besides the trivial one) is known, and where it lies
+# (on the half-period map for a symmetric orbit): another one crossing is watched on their
+# curves.
+OWN_MULTIPLIER = {FOLD: 1.0, SYMMETRY_BREAKING: -1.0, PERIOD_DOUBLING: -1.0, BRANCH_POINT: 1.0}
+
+
+def _beside(point: OrbitPoint) -> NDArray[np.complex128]:
+    """The orbit's multipliers (of the half-period map where it is symmetric) without the
+    trivial one and the special point's own critical one."""
+    assert point.special is not None
+    values = point.half_multipliers if point.half_multipliers is not None else point.multipliers
+    values = nontrivial(values)
+    own = OWN_MULTIPLIER[point.special.kind]
+    return np.delete(values, int(np.argmin(np.abs(values - own))))
+
+
+def _outside(point: OrbitPoint) -> tuple[int, int, int]:
+    """How many of the multipliers beside the point's own lie outside the unit circle: real
+    beyond +1, real beyond -1, complex."""
+    values = _beside(point)
+    out = values[np.abs(values) > 1.0]
+    real = np.abs(out.imag) <= 1e-12 * np.abs(out)
+    return (
+        int(np.sum(real & (out.real > 0))),
+        int(np.sum(real & (out.real < 0))),
+        int(np.sum(~real)),
+    )
+
+
+def _crossing_kind(point: OrbitPoint, category: int) -> tuple[str, complex]:
+    """The codimension-2 kind of a crossing of ``category`` (0: at +1, 1: at -1, 2: complex)
+    on the curve of ``point``'s kind, and the multiplier nearest that crossing."""
+    assert point.special is not None
+    values = _beside(point)
+    alone = (FOLD, SYMMETRY_BREAKING if point.symmetric else PERIOD_DOUBLING, NEIMARK_SACKER)
+    if category == 2:
+        values = values[np.abs(values.imag) > 1e-12 * np.abs(values)]
+        nearest = values[int(np.argmin(np.abs(np.abs(values) - 1.0)))]
+    else:
+        nearest = values[int(np.argmin(np.abs(values - (1.0 if category == 0 else -1.0))))]
+    kinds = sorted((point.special.kind, alone[category]), key=SPECIAL_KINDS.index)
+    return "_".join(kinds), complex(nearest)
 
 
 def _clear(point: OrbitPoint) -> frozenset[int]:
@@ -231,14 +308,15 @@ def follow_point_curve(
     state_scale: ArrayLike | None = None,
     halvings: int = HALVINGS,
     name: str = "the second parameter",
-) -> Iterator[CurvePoint | Cusp | GrazingMeeting | CurveEnd]:
+) -> Iterator[CurvePoint | Cusp | GrazingMeeting | MultiplierCrossing | CurveEnd]:
     """The curve of the special point ``found`` (at ``values[0]`` of the second parameter;
     ``before`` the branch point before it) over ``values``: a :class:`CurvePoint` at each,
     then a :class:`CurveEnd`. Where the point is not found again at the next value, the
     values halfway are tried first (at most ``halvings`` times in a row); a fold lost where it
     meets the fold of the other turn yields its :class:`Cusp` before the end; where the
     point's orbit reaches a switching surface, or leaves it, between two values, the
-    :class:`GrazingMeeting` is yielded before the later point. ``name``: the second
+    :class:`GrazingMeeting`, and where another of its multipliers crosses the unit circle the
+    :class:`MultiplierCrossing`, are yielded before the later point. ``name``: the second
     parameter's, for the end's reason."""
 
     reached = [(values[0], found, before)]  # (every value reached, the halfway ones too)
@@ -258,6 +336,53 @@ def follow_point_curve(
         middle = (last + value) / 2
         point, prior = reach(last, middle, point, prior, left - 1)
         return reach(middle, value, point, prior, left - 1)
+
+    def crossing(
+        low: float, high: float, point: OrbitPoint, prior: OrbitPoint, after: OrbitPoint
+    ) -> list[MultiplierCrossing]:
+        """Where the multipliers beside the point's own change how many lie outside the unit
+        circle between the values low (``point``) and high (``after``): for each category
+        that changed, bisection on its count (each middle reached from the low end) to
+        :data:`CROSSING_BRACKET` of the step, then the crossing multiplier's distance from
+        the circle interpolated to zero across the last bracket (the precision: the bracket,
+        or what the multipliers' error, the trivial one's, moves the crossing by)."""
+        found = []
+        tolerance = CROSSING_BRACKET * abs(high - low)
+        for category in range(3):
+            count = _outside(point)[category]
+            if _outside(after)[category] == count:
+                continue
+            a, b, a_point, a_prior, b_point = low, high, point, prior, after
+            while abs(b - a) > tolerance:
+                middle = 0.5 * (a + b)
+                try:
+                    got, got_prior = next_point(
+                        system,
+                        vector_at(middle),
+                        index,
+                        a_point,
+                        a_prior,
+                        settings,
+                        state_scale=state_scale,
+                    )
+                except BogieError:
+                    break
+                if _outside(got)[category] == count:
+                    a, a_point, a_prior = middle, got, got_prior
+                else:
+                    b, b_point = middle, got
+            kind, m_a = _crossing_kind(a_point, category)
+            m_b = _crossing_kind(b_point, category)[1]
+            d_a, d_b = abs(m_a) - 1.0, abs(m_b) - 1.0
+            at = a + (b - a) * d_a / (d_a - d_b) if d_a != d_b else 0.5 * (a + b)
+            first = a_point.value + (b_point.value - a_point.value) * (at - a) / (b - a)
+            # (the multipliers are known to about the trivial one's error: so is the crossing,
+            # through the rate its distance from the circle changes at)
+            error = max(a_point.trivial_multiplier_error, b_point.trivial_multiplier_error)
+            slope = abs(d_b - d_a) / abs(b - a)
+            precision = max(abs(b - a), error / slope if slope > 0 else math.inf)
+            found.append(MultiplierCrossing(kind, at, first, m_a, precision))
+        return found
 
     def meeting(
         low: float, high: float, point: OrbitPoint, prior: OrbitPoint, changed: int
@@ -322,6 +447,8 @@ def follow_point_curve(
                 met = meeting(values[k - 1], values[k], last, last_before, changed)
                 if met is not None:
                     yield met
+        if found.special.kind in OWN_MULTIPLIER and _outside(last) != _outside(found):
+            yield from crossing(values[k - 1], values[k], last, last_before, found)
         yield CurvePoint(values[k], found)
     yield CurveEnd("reached the last value", len(values))
 
@@ -510,7 +637,7 @@ def fold_curve_from_generalised_hopf(
     *,
     amplitude: float,
     state_scale: ArrayLike | None = None,
-) -> Iterator[CurvePoint | Cusp | GrazingMeeting | CurveEnd]:
+) -> Iterator[CurvePoint | Cusp | GrazingMeeting | MultiplierCrossing | CurveEnd]:
     """The fold-of-cycles curve born at a generalised Hopf point, over ``values`` of the second
     parameter: ``values[0]`` a little past GH on its subcritical side, the rest going away from
     it. At ``values[0]`` the Hopf point is located in ``first_range`` (from ``equilibrium``),

@@ -959,3 +959,53 @@ BAUTIN_STOPS = System(
     symmetry=-np.eye(2),
     variational=bautin_stops_variational,
 )
+
+
+@njit(cache=True)
+def _bautin_z(y, p, out):  # type: ignore[no-untyped-def]
+    """The Bautin normal form in (x, y) (frequency w) with a transverse z, z' = (r^2 - c) z -
+    z^3; p = [b1, b2, w, c]. Odd, so R = -I maps solutions to solutions, and the cycles r^2 = s
+    (b1 + b2 s - s^2 = 0, z = 0) are symmetric. On the half-period map z's multiplier is
+    -exp(pi (s - c) / w): the symmetry breaks on the cycles s = c, the curve b1 = c^2 - b2 c.
+    The fold of cycles b1 = -b2^2 / 4 (s = b2 / 2) breaks the symmetry too where b2 = 2 c: a
+    fold-pitchfork (fold-symmetry-breaking) point at (b1, b2) = (-c^2, 2 c), where the two
+    curves touch."""
+    r2 = y[0] * y[0] + y[1] * y[1]
+    radial = p[0] + p[1] * r2 - r2 * r2
+    out[0] = radial * y[0] - p[2] * y[1]
+    out[1] = p[2] * y[0] + radial * y[1]
+    out[2] = (r2 - p[3]) * y[2] - y[2] ** 3
+
+
+@njit(cache=True)
+def _bautin_z_variational(y, p, out):  # type: ignore[no-untyped-def]
+    n = 3
+    _bautin_z(y[:n], p, out[:n])
+    shifted = np.empty(n, dtype=np.complex128)
+    value = np.empty(n, dtype=np.complex128)
+    for j in range(y.size // n - 1):
+        start = n * (j + 1)
+        for i in range(n):
+            shifted[i] = y[i] + 1e-30j * y[start + i]
+        _bautin_z(shifted, p, value)
+        for i in range(n):
+            out[start + i] = value[i].imag / 1e-30
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bautin_z_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _bautin_z(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bautin_z_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _bautin_z_variational(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+BAUTIN_Z = System(
+    name="bautin_z",
+    state_names=("x", "y", "z"),
+    rhs=bautin_z_rhs,
+    symmetry=-np.eye(3),
+    variational=bautin_z_variational,
+)

@@ -280,3 +280,35 @@ def test_a_hopf_point_whose_type_test_fails_keeps_its_speed_and_says_why() -> No
     assert point["hopf_type"] is None
     assert point["hopf_type_failure"].startswith("the type test of A failed: Newton")
     assert "hopf" not in point["unreached"]
+
+
+def test_a_multiplier_crossing_on_a_curve_is_named_as_the_field_names_it() -> None:
+    """A curve_crossing record (a fold of symmetric cycles whose half-period multiplier passes
+    -1: the curves of C and D meet) is a valid record, said as a fold-pitchfork in its note,
+    the summary and the figure, and filed in the document's curve_crossings."""
+    from pydantic import TypeAdapter
+
+    from bogie.studies.map.format import MapDocument, MapRecord
+
+    crossing = {
+        "type": "curve_crossing",
+        "kind": "fold_symmetry_breaking",
+        "curve": "fold",
+        "parameter": "k0",
+        "unit": "N/m",
+        "value": 1.2e8,
+        "speed": 74.5,
+        "multiplier": [-1.0, 0.0],
+        "precision": 1e-3,
+    }
+    TypeAdapter(MapRecord).validate_python(crossing)
+    study = registry.get("map")
+    assert study.note is not None and study.note(crossing).startswith("fold-pitchfork point")
+    found = options()
+    document = study.document(found, [crossing])
+    MapDocument.model_validate(document)
+    assert document["curve_crossings"] == [crossing]
+    assert "a fold-pitchfork point at 1.2e+08 (V 74.500000 m/s)" in study.summary(document)
+    assert study.figure is not None
+    (marked,) = [t for t in study.figure(document).data if t.name == "another multiplier crosses"]
+    assert list(marked.text) == ["fold-pitchfork"]

@@ -22,6 +22,7 @@ from bogie.dynamics.point_curves import (
     CurvePoint,
     Cusp,
     GrazingMeeting,
+    MultiplierCrossing,
     first_special,
     fold_curve_from_generalised_hopf,
     follow_point_curve,
@@ -31,6 +32,7 @@ from bogie.dynamics.point_curves import (
 from tests.bogie.systems import (
     BAUTIN,
     BAUTIN_STOPS,
+    BAUTIN_Z,
     CASCADE,
     CUSP,
     GRAZER,
@@ -359,3 +361,75 @@ def test_a_fold_curve_that_reaches_a_stop_locates_the_grazing_fold() -> None:
     previous, following = items[at - 1], items[at + 1]
     assert isinstance(previous, CurvePoint) and isinstance(following, CurvePoint)
     assert previous.second <= meeting.second + meeting.precision <= following.second
+
+
+def _bautin_z(b2: float) -> np.ndarray:
+    return np.array([0.0, b2, 1.0, 0.5])  # (w = 1, c = 1/2)
+
+
+BAUTIN_Z_SETTINGS = OrbitSettings(ds=0.01, ds_max=0.05, mu_min=-1.0, mu_max=1.0, rtol=1e-11)
+
+
+def _bautin_z_cycles(s: float, toward: float):  # type: ignore[no-untyped-def]
+    """BAUTIN_Z's branch of cycles r^2 = s at b2 = 0.6 (b1 = s^2 - b2 s), going toward the
+    cycle r^2 = ``toward``."""
+    return start_from_guess(
+        BAUTIN_Z,
+        [s * s - 0.6 * s, 0.6, 1.0, 0.5],
+        0,
+        [math.sqrt(s), 0.0, 0.0],
+        2 * math.pi,
+        s * s - 0.6 * s,
+        second=(np.array([math.sqrt(toward), 0.0, 0.0]), toward**2 - 0.6 * toward),
+        state_scale=1.0,
+        settings=BAUTIN_Z_SETTINGS,
+    )
+
+
+def test_a_fold_curve_that_loses_its_symmetry_locates_the_fold_pitchfork() -> None:
+    """BAUTIN_Z (w = 1, c = 1/2): the fold of cycles b1 = -b2^2 / 4 (s = r^2 = b2 / 2, period
+    2 pi) is symmetric, and z's multiplier on the half-period map there, -exp(pi (b2 / 2 -
+    c)), passes -1 at b2 = 2 c = 1: the fold-symmetry-breaking point (fold-pitchfork) at
+    (b1, b2) = (-1/4, 1), found once, between the values, with its multiplier at -1."""
+    settings = BAUTIN_Z_SETTINGS
+    start = _bautin_z_cycles(0.4, toward=0.38)  # (the fold's cycle: s = 0.3)
+    found, before = first_special(
+        start, settings, lambda p: p.special is not None and p.special.kind == FOLD
+    )
+    assert found.symmetric and found.value == pytest.approx(-0.09, abs=1e-8)
+    values = list(np.linspace(0.6, 1.4, 9))
+    items = list(
+        follow_point_curve(BAUTIN_Z, _bautin_z, 0, values, found, before, settings, state_scale=1.0)
+    )
+    points = _curve(items)
+    for p in points:
+        assert p.point.value == pytest.approx(-(p.second**2) / 4, abs=1e-8)
+    (crossing,) = [item for item in items if isinstance(item, MultiplierCrossing)]
+    assert crossing.kind == "fold_symmetry_breaking"
+    assert abs(crossing.second - 1.0) <= crossing.precision < 1e-5
+    assert crossing.first == pytest.approx(-0.25, abs=1e-5)
+    assert crossing.multiplier.real == pytest.approx(-1.0, abs=1e-4)
+    assert items.index(crossing) == 4  # (after the point at b2 = 0.9, before 1.0's)
+
+
+def test_a_pitchfork_curve_that_meets_a_fold_locates_the_fold_pitchfork() -> None:
+    """The other curve through that point: BAUTIN_Z's symmetry breaks on the cycles s = c,
+    b1 = c^2 - b2 c; their radial multiplier on the half-period map, exp(2 pi s (b2 - 2 s)),
+    passes +1 at b2 = 2 c = 1, where the curve touches the fold's: fold_symmetry_breaking
+    again, at (-1/4, 1)."""
+    settings = BAUTIN_Z_SETTINGS
+    start = _bautin_z_cycles(0.4, toward=0.42)  # (the symmetry breaks at s = c = 0.5)
+    found, before = first_special(
+        start, settings, lambda p: p.special is not None and p.special.kind == SYMMETRY_BREAKING
+    )
+    assert found.value == pytest.approx(0.25 - 0.3, abs=1e-8)
+    values = list(np.linspace(0.6, 1.4, 9))
+    items = list(
+        follow_point_curve(BAUTIN_Z, _bautin_z, 0, values, found, before, settings, state_scale=1.0)
+    )
+    for p in _curve(items):  # (past the fold-pitchfork, to its stated precision, 1e-7)
+        assert p.point.value == pytest.approx(0.25 - 0.5 * p.second, abs=1e-7)
+    (crossing,) = [item for item in items if isinstance(item, MultiplierCrossing)]
+    assert crossing.kind == "fold_symmetry_breaking"
+    assert abs(crossing.second - 1.0) <= crossing.precision < 1e-5
+    assert crossing.multiplier.real == pytest.approx(1.0, abs=1e-4)

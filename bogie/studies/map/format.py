@@ -138,6 +138,25 @@ class CurveGrazingRecord(Entry):
     precision: float = Field(description="of the value, in its unit")
 
 
+class CurveCrossingRecord(Entry):
+    """Where another Floquet multiplier of a curve's orbit crosses the unit circle (codimension
+    2: fold_symmetry_breaking, a fold-pitchfork, where the curves of C and D meet;
+    fold_period_doubling, a fold-flip; fold_neimark_sacker; ...)."""
+
+    type: Literal["curve_crossing"]
+    kind: str = Field(description="the curve's kind and the crossing's, joined by _")
+    curve: Literal["fold", "branch_point"]
+    parameter: str
+    unit: str
+    value: float = Field(description="the parameter's value there, in its unit")
+    speed: float = Field(description="the speed there [m/s]")
+    multiplier: tuple[float, float] = Field(
+        description="the crossing multiplier there (real, imaginary; of the half-period map on "
+        "a symmetric cycle)"
+    )
+    precision: float = Field(description="of the value, in its unit")
+
+
 class SpecialCurveEndRecord(Entry):
     """Why a curve of C, D or G ended (the last value, or where the point was lost)."""
 
@@ -157,6 +176,7 @@ MapRecord = Annotated[
     | SpecialCurveRecord
     | CuspRecord
     | CurveGrazingRecord
+    | CurveCrossingRecord
     | SpecialCurveEndRecord,
     Field(discriminator="type"),
 ]
@@ -195,5 +215,8 @@ class MapDocument(Entry):
     cusps: list[CuspRecord] = Field([], description="where the curve of C meets another fold")
     curve_grazings: list[CurveGrazingRecord] = Field(
         [], description="where a curve's orbit reaches or leaves a flange"
+    )
+    curve_crossings: list[CurveCrossingRecord] = Field(
+        [], description="where another multiplier of a curve's orbit crosses the unit circle"
     )
     curve_ends: list[SpecialCurveEndRecord] = Field(description="one per curve of C, D or G")

@@ -25,6 +25,7 @@ from bogie.dynamics.point_curves import (
     CurveEnd,
     Cusp,
     GrazingMeeting,
+    MultiplierCrossing,
     first_special,
     follow_point_curve,
 )
@@ -123,6 +124,19 @@ def special_curve(
                 "value": item.second,
                 "speed": item.first,
                 "switching_function": item.switching_function,
+                "precision": item.precision,
+            }
+            continue
+        if isinstance(item, MultiplierCrossing):
+            yield {
+                "type": "curve_crossing",
+                "kind": item.kind,
+                "curve": curve,
+                "parameter": parameter,
+                "unit": unit,
+                "value": item.second,
+                "speed": item.first,
+                "multiplier": [item.multiplier.real, item.multiplier.imag],
                 "precision": item.precision,
             }
             continue

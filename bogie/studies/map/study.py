@@ -8,6 +8,7 @@ from typing import Any
 
 from bogie.dynamics.executors import Executor, Task
 from bogie.studies.cost import HOPF_CPU
+from bogie.studies.figure_style import crossing_words
 from bogie.studies.map import (
     CURVE_POINTS,
     CURVE_RECORDS,
@@ -47,7 +48,10 @@ def _of_curve(record: Record, curve: str) -> bool:
         return record["type"] in CURVE_RECORDS
     return (
         record["type"] == RECORD_TYPES[curve]
-        or (record["type"] in ("cusp", "curve_grazing") and record["curve"] == curve)
+        or (
+            record["type"] in ("cusp", "curve_grazing", "curve_crossing")
+            and record["curve"] == curve
+        )
         or _ends(record, curve)
     )
 
@@ -132,6 +136,7 @@ def document(options: MapOptions, records: Sequence[Record]) -> Record:
         **{name: [dict(r) for r in records if r["type"] == name] for name in RECORD_TYPES.values()},
         "cusps": [dict(r) for r in records if r["type"] == "cusp"],
         "curve_grazings": [dict(r) for r in records if r["type"] == "curve_grazing"],
+        "curve_crossings": [dict(r) for r in records if r["type"] == "curve_crossing"],
         "curve_ends": [dict(r) for r in records if r["type"] == "special_curve_end"],
     }
 
@@ -190,6 +195,13 @@ def note(record: Record) -> str | None:
             f"at {record['parameter']} = {record['value']:.8g} (+-{record['precision']:.1e}), "
             f"V = {record['speed']:.6f} m/s"
         )
+    if record["type"] == "curve_crossing":
+        return (
+            f"{crossing_words(record['kind'])} point (another multiplier of the curve of "
+            f"{SPEEDS[record['curve']]}'s cycle crosses the unit circle) at "
+            f"{record['parameter']} = {record['value']:.8g} (+-{record['precision']:.1e}), "
+            f"V = {record['speed']:.6f} m/s"
+        )
     if record["type"] == "cusp":
         return (
             f"a cusp of cycles (the fold C meets a fold of the other turn) at "
@@ -239,6 +251,10 @@ def summary(document: Record) -> str:
     lines += [
         f"  a {g['kind'].replace('_', '-')} point at {g['value']:.8g} (V {g['speed']:.6f} m/s)"
         for g in document.get("curve_grazings", [])
+    ]
+    lines += [
+        f"  a {crossing_words(c['kind'])} point at {c['value']:.8g} (V {c['speed']:.6f} m/s)"
+        for c in document.get("curve_crossings", [])
     ]
     for change in document["changes"]:
         low, high = change["between"]
@@ -300,6 +316,13 @@ def figure(document: Record) -> Any:
             "a curve meets a flange",
         ),
         (document.get("cusps", []), "speed", lambda p: "cusp", "bottom center", "cusp of cycles"),
+        (
+            document.get("curve_crossings", []),
+            "speed",
+            lambda p: crossing_words(p["kind"]),
+            "top center",
+            "another multiplier crosses",
+        ),
     ):
         if marked:
             made.add_trace(

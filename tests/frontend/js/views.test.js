@@ -70,9 +70,15 @@ test("a critical-speed map draws each speed it has against the parameter, in ord
   const crossing = { type: "double_hopf", kind: "zero_hopf", value: 1.1, hopf_speed: 91 };
   const meets = { type: "curve_grazing", kind: "grazing_fold", curve: "fold", value: 1.3,
     speed: 74.1 };
-  const ended = mapFigure([...fold, grazing, cusp, crossing, meets, point(1, 74)]);
+  const pitchfork = { type: "curve_crossing", kind: "fold_symmetry_breaking", curve: "fold",
+    value: 1.4, speed: 74.15 };
+  const other = { ...pitchfork, kind: "symmetry_breaking_symmetry_breaking", value: 1.45 };
+  const ended = mapFigure([...fold, grazing, cusp, crossing, meets, pitchfork, other,
+    point(1, 74)]);
   assert.deepEqual(ended.data.map((t) => t.name), ["double Hopf", "a curve meets a flange",
-    "cusp of cycles", "V_C (continued)", "V_G (continued)", "V_A", "V_C"]);
+    "cusp of cycles", "another multiplier crosses", "V_C (continued)", "V_G (continued)", "V_A",
+    "V_C"]);
+  assert.deepEqual(ended.data[3].text, ["fold-pitchfork", "symmetry-breaking-symmetry-breaking"]);
   assert.deepEqual(ended.data[0].text, ["ZH"]);
   assert.deepEqual(ended.data[1].text, ["grazing-fold"]);
   assert.deepEqual([ended.data[2].x, ended.data[2].y, ended.data[2].text], [[1.6], [74.2], ["cusp"]]);
