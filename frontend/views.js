@@ -643,8 +643,8 @@ export function cyclesFigure(records, count = 8) {
 // Hopf curve and the curves of C, D and G continued as lines, the generalised Hopf points GH,
 // the double Hopf (HH) and zero-Hopf (ZH) points on the Hopf curve, where a curve's orbit
 // meets a flange (grazing-fold, ...), where another multiplier of a curve's cycle crosses the
-// unit circle (fold-pitchfork, fold-flip, ...) and the cusps of cycles where the curve of C ends
-// marked.
+// unit circle (fold-pitchfork, fold-flip, ...), where a curve of D or G turns back in the
+// parameter and the cusps of cycles where the curve of C ends marked.
 const MAP_CURVES = { hopf_speed: "V_A", fold_speed: "V_C", branch_point_speed: "V_D",
   grazing_speed: "V_G" };
 const CONTINUED = [["fold_curve", "V_C"], ["branch_point_curve", "V_D"], ["grazing_curve", "V_G"]];
@@ -655,6 +655,8 @@ const MARKED = [
   ["curve_grazing", "speed", (p) => p.kind.replaceAll("_", "-"), "bottom center", "x",
     "a curve meets a flange"],
   ["cusp", "speed", () => "cusp", "bottom center", "triangle-up", "cusp of cycles"],
+  ["curve_turn", "speed", () => "turn", "bottom center", "triangle-down",
+    "a curve turns back"],
   ["curve_crossing", "speed", (p) => crossingWords(p.kind), "top center", "star",
     "another multiplier crosses"],
 ];

@@ -11,14 +11,17 @@ own locator finds the special point of the same identity again (:func:`same_poin
 point costs a few cycles, and every kind the branch continuation locates can be followed,
 grazings of each strike among them.
 
-The second parameter moves on the values given, so a curve cannot turn back in it; where the
-point is not found again, the step is halved a few times, then the curve ends with the reason.
+The second parameter moves on the values given; where the point is not found again, the step
+is halved a few times, then the curve ends with the reason, or turns back (below).
 A fold that stays nondegenerate persists as a function of the second parameter (the implicit
 function theorem on its defining system), so a fold curve turns back in it only where its fold
 degenerates, at a cusp, where it meets the fold of the other turn: a fold curve lost there
 yields the cusp (:class:`Cusp`). The curves of the other kinds turn back where their crossing
 becomes tangential in the first parameter (a multiplier that only touches its value, a strike
-that only touches the surface): there they end.
+that only touches the surface): there the point meets another of its kind on the branch (two
+pitchforks bounding a stretch of instability that closes, two grazings of one strike), and both
+vanish past it. A curve lost there yields the turn (:class:`CurveTurn`) and goes on from that
+other point back over the values.
 
 Along a curve of folds, symmetry-breaking pitchforks, period doublings or branch points the
 orbit's other multipliers are watched too (those beside the trivial one and the point's own;
@@ -63,6 +66,7 @@ Vector = NDArray[np.float64]
 VectorAt = Callable[[float], Vector]
 SEARCH_POINTS = 12  # branch points followed each way from a restart before it gives up
 HALVINGS = 3  # a step of the second parameter where the point is lost is halved at most this often
+SAME_POINT = 100  # two special points closer than this many times their precision are one
 
 
 @dataclass(frozen=True)
@@ -90,6 +94,20 @@ class Cusp:
     goes as the distance to the cusp to the power 3/2 (exactly so in the normal form), to
     ``precision`` in the second parameter (how much the estimate moves with one point fewer;
     the distance to the last point where only two are known)."""
+
+    second: float
+    first: float
+    precision: float
+
+
+@dataclass(frozen=True)
+class CurveTurn:
+    """Where a curve turns back in the second parameter: its point meets another of its kind
+    on the branch (two pitchforks, two grazings of one strike, ...) and both vanish past it,
+    the first and second parameters' values there. Estimated from the gap between the two at
+    the curve's last points, which goes as the square root of the distance to the turn, to
+    ``precision`` in the second parameter (as a :class:`Cusp`). The curve goes on from the
+    other point, back over the values."""
 
     second: float
     first: float
@@ -308,18 +326,23 @@ def follow_point_curve(
     state_scale: ArrayLike | None = None,
     halvings: int = HALVINGS,
     name: str = "the second parameter",
-) -> Iterator[CurvePoint | Cusp | GrazingMeeting | MultiplierCrossing | CurveEnd]:
+    turns: int = 1,
+) -> Iterator[CurvePoint | Cusp | CurveTurn | GrazingMeeting | MultiplierCrossing | CurveEnd]:
     """The curve of the special point ``found`` (at ``values[0]`` of the second parameter;
     ``before`` the branch point before it) over ``values``: a :class:`CurvePoint` at each,
     then a :class:`CurveEnd`. Where the point is not found again at the next value, the
     values halfway are tried first (at most ``halvings`` times in a row); a fold lost where it
-    meets the fold of the other turn yields its :class:`Cusp` before the end; where the
+    meets the fold of the other turn yields its :class:`Cusp` before the end; a point of
+    another kind lost where it meets another of its kind on the branch yields the
+    :class:`CurveTurn`, and the curve goes on from that other point back over the values
+    (at most ``turns`` times), its end's reason saying so; where the
     point's orbit reaches a switching surface, or leaves it, between two values, the
     :class:`GrazingMeeting`, and where another of its multipliers crosses the unit circle the
     :class:`MultiplierCrossing`, are yielded before the later point. ``name``: the second
     parameter's, for the end's reason."""
 
     reached = [(values[0], found, before)]  # (every value reached, the halfway ones too)
+    closing_at = (system, vector_at, index, reached)  # (_closing's first arguments)
 
     def reach(
         last: float, value: float, point: OrbitPoint, prior: OrbitPoint, left: int
@@ -432,14 +455,50 @@ def follow_point_curve(
         try:
             found, before = reach(values[k - 1], values[k], found, before, halvings)
         except BogieError as exc:
-            assert found.special is not None
-            if found.special.kind == FOLD:
-                cusp = _cusp(
-                    system, vector_at, index, reached[-3:], values[k], settings, state_scale
+            wanted = found.special
+            assert wanted is not None
+            lost = CurveEnd(f"lost after {name} = {values[k - 1]:.6g}: {exc}", k)
+            if wanted.kind == FOLD:  # (a fold curve turns back only at a cusp: it ends there)
+                cusp = _closing(
+                    *closing_at, values[k], settings, state_scale, _of_other_turn(wanted), 1.5
                 )
                 if cusp is not None:
-                    yield cusp
-            yield CurveEnd(f"lost after {name} = {values[k - 1]:.6g}: {exc}", k)
+                    yield Cusp(cusp.second, cusp.first, cusp.precision)
+                yield lost
+                return
+            turn = None
+            if turns > 0:
+                turn = _closing(
+                    *closing_at,
+                    values[k],
+                    settings,
+                    state_scale,
+                    _again(wanted),
+                    0.5,
+                )
+            if turn is None:
+                yield lost
+                return
+            yield CurveTurn(turn.second, turn.first, turn.precision)
+            forward = values[k] - values[k - 1]
+            back = [v for v in reversed(values[:k]) if (v - turn.value) * forward < 0]
+            for item in follow_point_curve(
+                system,
+                vector_at,
+                index,
+                [turn.value, *back],
+                *turn.partner,
+                settings,
+                state_scale=state_scale,
+                halvings=halvings,
+                name=name,
+                turns=turns - 1,
+            ):
+                if isinstance(item, CurveEnd):
+                    reason = f"turned back at {name} = {turn.second:.6g}, then {item.reason}"
+                    yield CurveEnd(reason, k + item.points)
+                else:
+                    yield item
             return
         assert found.special is not None
         if found.special.kind != GRAZING:
@@ -453,59 +512,87 @@ def follow_point_curve(
     yield CurveEnd("reached the last value", len(values))
 
 
-def partner_fold(
+def partner(
     system: System,
     base_vector: ArrayLike,
     index: int,
-    fold: OrbitPoint,
+    point: OrbitPoint,
     before: OrbitPoint,
     settings: OrbitSettings,
+    other: Callable[[SpecialPoint], bool],
     *,
     state_scale: ArrayLike | None = None,
-) -> OrbitPoint | None:
-    """The nearest fold of the other turn on the branch of the fold ``fold`` (``before``: a
-    branch point beside it), within :data:`SEARCH_POINTS` branch points each way, in steps no
-    longer than the first step of ``settings`` (near a cusp the two folds lie within a step
-    of each other); None where there is none."""
-    assert fold.special is not None
+) -> tuple[OrbitPoint, OrbitPoint] | None:
+    """The nearest special point that ``other`` takes on the branch of the special point
+    ``point`` (``before``: a branch point beside it), and the branch point before it, within
+    :data:`SEARCH_POINTS` branch points each way, in steps no longer than the first step of
+    ``settings`` (where two points meet they lie within a step of each other); None where
+    there is none."""
     short = replace(settings, ds_max=settings.ds)
     try:
         start = start_from_guess(
             system,
             base_vector,
             index,
-            fold.state,
-            fold.period,
-            fold.value,
+            point.state,
+            point.period,
+            point.value,
             second=(before.state, before.value),
             state_scale=state_scale,
             settings=short,
-            symmetric=fold.symmetric,
+            symmetric=point.symmetric,
         )
     except (BogieError, np.linalg.LinAlgError):
         return None
 
-    def other_turn(point: OrbitPoint) -> bool:
-        assert point.special is not None and fold.special is not None
-        return point.special.kind == FOLD and point.special.turn != fold.special.turn
+    def taken(candidate: OrbitPoint) -> bool:
+        # (not the point itself, located again beside the restart)
+        assert candidate.special is not None and point.special is not None
+        apart = abs(candidate.value - point.value)
+        alike = SAME_POINT * max(candidate.special.precision, point.special.precision)
+        return other(candidate.special) and apart > alike
 
-    found: list[OrbitPoint] = []
+    found: list[tuple[OrbitPoint, OrbitPoint]] = []
     for direction in (start.direction, -start.direction):
         try:
             found.append(
                 first_special(
                     Start(start.shooting, start.corrected, direction),
                     short,
-                    other_turn,
+                    taken,
                     max_points=SEARCH_POINTS,
-                )[0]
+                )
             )
         except BogieError:
             continue
-    return min(found, key=lambda p: abs(p.value - fold.value), default=None)
+    return min(found, key=lambda pair: abs(pair[0].value - point.value), default=None)
 
 
-def _cusp(
+def _of_other_turn(wanted: SpecialPoint) -> Callable[[SpecialPoint], bool]:
+    """Whether a special point is a fold of the other turn than the fold ``wanted``."""
+    return lambda special: special.kind == FOLD and special.turn != wanted.turn
+
+
+def _again(wanted: SpecialPoint) -> Callable[[SpecialPoint], bool]:
+    """Whether a special point is ``wanted`` again (:func:`same_point`)."""
+    return lambda special: same_point(special, wanted)
+
+
+@dataclass(frozen=True)
+class _Closing:
+    """Where a curve's point and its partner on the branch meet, estimated from their closing
+    gap at the curve's last values: the values of both parameters there, the estimate's
+    precision, and the partner (with the branch point before it) at the last value where it
+    was found, ``value``."""
+
+    second: float
+    first: float
+    precision: float
+    value: float
+    partner: tuple[OrbitPoint, OrbitPoint]
+
+
+def _closing(
     system: System,
     vector_at: VectorAt,
     index: int,
@@ -513,18 +600,26 @@ def _cusp(
     lost: float,
     settings: OrbitSettings,
     state_scale: ArrayLike | None,
-) -> Cusp | None:
-    """The cusp a lost fold curve runs into, from its last points (value, fold, the branch
-    point before it) and the value where it was lost; None where the folds' gap does not
-    close toward it."""
-    known: list[tuple[float, float, float]] = []  # (value, gap^(2/3), middle of the two)
-    for value, fold, before in last:
-        partner = partner_fold(
-            system, vector_at(value), index, fold, before, settings, state_scale=state_scale
+    other: Callable[[SpecialPoint], bool],
+    power: float,
+) -> _Closing | None:
+    """Where the curve's point, lost after its last points ``last`` (value, point, the branch
+    point before it), meets its partner (the nearest point that ``other`` takes on its
+    branch): the gap between the two in the first parameter goes as the distance to the
+    meeting to the ``power`` (3/2 at a cusp, 1/2 at a turn), so gap^(1/power) is
+    extrapolated to zero through the last two values where both are known (its shift with one
+    value fewer: the precision). None where the gap does not close toward the value ``lost``
+    where the curve was lost."""
+    known: list[tuple[float, float, float]] = []  # (value, gap^(1/power), middle of the two)
+    partners: list[tuple[float, OrbitPoint, OrbitPoint]] = []
+    for value, point, before in last[-3:]:
+        found = partner(
+            system, vector_at(value), index, point, before, settings, other, state_scale=state_scale
         )
-        if partner is not None:
-            gap = abs(partner.value - fold.value)
-            known.append((value, gap ** (2 / 3), 0.5 * (partner.value + fold.value)))
+        if found is not None:
+            gap = abs(found[0].value - point.value)
+            known.append((value, gap ** (1 / power), 0.5 * (found[0].value + point.value)))
+            partners.append((value, *found))
     if len(known) < 2:
         return None
 
@@ -539,14 +634,17 @@ def _cusp(
 
     second, first = estimate(known[-2], known[-1])
     v2 = known[-1][0]
-    # (a cusp past the last point reached, and not far past where the curve was lost)
+    # (a meeting past the last point reached, and not far past where the curve was lost)
     if not (math.isfinite(second) and 0 <= (second - v2) / (lost - v2) <= 2):
         return None
     if len(known) == 3:
         precision = abs(second - estimate(known[0], known[1])[0])
     else:
         precision = abs(second - v2)
-    return Cusp(second, first, precision if math.isfinite(precision) else abs(second - v2))
+    if not math.isfinite(precision):
+        precision = abs(second - v2)
+    value, point, before = partners[-1]
+    return _Closing(second, first, precision, value, (point, before))
 
 
 def start_from_hopf_point(
@@ -637,7 +735,7 @@ def fold_curve_from_generalised_hopf(
     *,
     amplitude: float,
     state_scale: ArrayLike | None = None,
-) -> Iterator[CurvePoint | Cusp | GrazingMeeting | MultiplierCrossing | CurveEnd]:
+) -> Iterator[CurvePoint | Cusp | CurveTurn | GrazingMeeting | MultiplierCrossing | CurveEnd]:
     """The fold-of-cycles curve born at a generalised Hopf point, over ``values`` of the second
     parameter: ``values[0]`` a little past GH on its subcritical side, the rest going away from
     it. At ``values[0]`` the Hopf point is located in ``first_range`` (from ``equilibrium``),

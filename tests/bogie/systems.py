@@ -969,12 +969,17 @@ def _bautin_z(y, p, out):  # type: ignore[no-untyped-def]
     -exp(pi (s - c) / w): the symmetry breaks on the cycles s = c, the curve b1 = c^2 - b2 c.
     The fold of cycles b1 = -b2^2 / 4 (s = b2 / 2) breaks the symmetry too where b2 = 2 c: a
     fold-pitchfork (fold-symmetry-breaking) point at (b1, b2) = (-c^2, 2 c), where the two
-    curves touch."""
+    curves touch.
+
+    With p[4] = 1 the rate is 4 s (1 - s) - c instead (largest, 1, at s = 1/2): the symmetry
+    breaks on two cycles, s = (1 -+ (1 - c)^(1/2)) / 2, which meet at c = 1, where the curve of
+    the pitchforks over c turns back."""
     r2 = y[0] * y[0] + y[1] * y[1]
     radial = p[0] + p[1] * r2 - r2 * r2
+    bump = p[4] if p.size > 4 else 0.0
     out[0] = radial * y[0] - p[2] * y[1]
     out[1] = p[2] * y[0] + radial * y[1]
-    out[2] = (r2 - p[3]) * y[2] - y[2] ** 3
+    out[2] = ((1.0 - bump) * r2 + bump * 4.0 * r2 * (1.0 - r2) - p[3]) * y[2] - y[2] ** 3
 
 
 @njit(cache=True)

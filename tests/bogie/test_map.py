@@ -312,3 +312,41 @@ def test_a_multiplier_crossing_on_a_curve_is_named_as_the_field_names_it() -> No
     assert study.figure is not None
     (marked,) = [t for t in study.figure(document).data if t.name == "another multiplier crosses"]
     assert list(marked.text) == ["fold-pitchfork"]
+
+
+def test_the_curve_of_d_turns_back_where_the_unstable_stretch_between_two_pitchforks_closes() -> (
+    None
+):
+    """gao2012 along lam: at lam = 0.0545 the symmetric cycles of the branch from A lose their
+    symmetry at 85.13 m/s and regain it at 85.44 m/s (two pitchforks), and the stretch between
+    them closes as lam rises. The curve of D from 0.053 to 0.0555 turns back there (near
+    0.05477) and goes on from the upper pitchfork back to 0.053: at 0.0545 its two points are
+    the branch's two pitchforks (within 1e-3 m/s: much closer, one locator)."""
+    from bogie.dynamics.events import SYMMETRY_BREAKING
+    from bogie.dynamics.periodic import follow_branch
+    from bogie.studies.continuation import ContinuationOptions, branch_settings, start_from_hopf
+    from bogie.studies.simulate import SECTIONS
+
+    found = options(parameter="lam", start=0.053, stop=0.0555, count=2, curves=["branch_point"])
+    found = found.model_copy(update={"curve_points": 6})
+    document = registry.get("map").document(found, list(registry.get("map").run(found)))
+    (turn,) = document["curve_turns"]
+    assert turn["value"] == pytest.approx(0.05477, abs=max(turn["precision"], 1e-5))
+    assert 85.13 < turn["speed"] < 85.44
+    (end,) = document["curve_ends"]
+    assert end["reason"].startswith("turned back at lam = 0.0547")
+    assert end["reason"].endswith("then reached the last value")
+    at = [p["speed"] for p in document["branch_point_curve"] if p["value"] == pytest.approx(0.0545)]
+    settings = branch_settings(ContinuationOptions(v_min=40.0, v_max=140.0))
+    params = with_value(presets.get("gao2012"), "lam", 0.0545)
+    start = start_from_hopf(params, ContinuationOptions(v_min=40.0, v_max=140.0), settings=settings)
+    pitchforks = []
+    for point in follow_branch(start, settings, section=SECTIONS):
+        if point.special is not None and point.special.kind == SYMMETRY_BREAKING:
+            pitchforks.append(point.value)
+        if len(pitchforks) == 2:
+            break
+    assert sorted(at) == pytest.approx(pitchforks, abs=1e-3)
+    assert pitchforks == pytest.approx([85.13, 85.44], abs=0.01)
+    speeds = [p["speed"] for p in document["branch_point_curve"]]
+    assert speeds == sorted(speeds)  # (up to the turn and past it: V_D rises along the curve)

@@ -20,6 +20,7 @@ from bogie.dynamics.periodic import continue_orbits, start_from_guess
 from bogie.dynamics.point_curves import (
     CurveEnd,
     CurvePoint,
+    CurveTurn,
     Cusp,
     GrazingMeeting,
     MultiplierCrossing,
@@ -370,12 +371,14 @@ def _bautin_z(b2: float) -> np.ndarray:
 BAUTIN_Z_SETTINGS = OrbitSettings(ds=0.01, ds_max=0.05, mu_min=-1.0, mu_max=1.0, rtol=1e-11)
 
 
-def _bautin_z_cycles(s: float, toward: float):  # type: ignore[no-untyped-def]
+def _bautin_z_cycles(  # type: ignore[no-untyped-def]
+    s: float, toward: float, *, bump: bool = False, c: float = 0.5
+):
     """BAUTIN_Z's branch of cycles r^2 = s at b2 = 0.6 (b1 = s^2 - b2 s), going toward the
     cycle r^2 = ``toward``."""
     return start_from_guess(
         BAUTIN_Z,
-        [s * s - 0.6 * s, 0.6, 1.0, 0.5],
+        [s * s - 0.6 * s, 0.6, 1.0, c, 1.0 if bump else 0.0],
         0,
         [math.sqrt(s), 0.0, 0.0],
         2 * math.pi,
@@ -433,3 +436,54 @@ def test_a_pitchfork_curve_that_meets_a_fold_locates_the_fold_pitchfork() -> Non
     assert crossing.kind == "fold_symmetry_breaking"
     assert abs(crossing.second - 1.0) <= crossing.precision < 1e-5
     assert crossing.multiplier.real == pytest.approx(1.0, abs=1e-4)
+
+
+def test_a_pitchfork_curve_that_turns_back_goes_on_from_the_other_pitchfork() -> None:
+    """BAUTIN_Z with the bump (b2 = 0.6, w = 1): the symmetry breaks on the cycles s (b1 =
+    s^2 - b2 s) where 4 s (1 - s) = c, s = (1 -+ (1 - c)^(1/2)) / 2: over c the curve turns back
+    at c = 1 (s = 1/2, b1 = 0.25 - 0.3), where the two pitchforks meet. Followed from the inner
+    one at c = 0.8 toward 1.1, it turns at c = 1 (the turn located, its gap closing as the
+    square root: the estimate is exact), and goes on from the outer one back to c = 0.8, exact
+    all along."""
+    settings = BAUTIN_Z_SETTINGS
+    start = _bautin_z_cycles(0.2, toward=0.22, bump=True, c=0.8)
+    found, before = first_special(
+        start, settings, lambda p: p.special is not None and p.special.kind == SYMMETRY_BREAKING
+    )
+    inner = (1 - math.sqrt(0.2)) / 2
+    assert found.value == pytest.approx(inner**2 - 0.6 * inner, abs=1e-8)
+    values = list(np.linspace(0.8, 1.1, 7))
+    items = list(
+        follow_point_curve(
+            BAUTIN_Z,
+            lambda c: np.array([0.0, 0.6, 1.0, c, 1.0]),
+            0,
+            values,
+            found,
+            before,
+            settings,
+            state_scale=1.0,
+        )
+    )
+    (turn,) = [item for item in items if isinstance(item, CurveTurn)]
+    assert abs(turn.second - 1.0) <= turn.precision < 0.01
+    assert turn.first == pytest.approx(0.25 - 0.3, abs=1e-6)
+    points = [item for item in items if isinstance(item, CurvePoint)]
+    at = items.index(turn)
+    ahead = [p for p in points if items.index(p) < at]
+    back = [p for p in points if items.index(p) > at]
+    assert [round(p.second, 6) for p in ahead] == [0.8, 0.85, 0.9, 0.95]
+    # (back from the outer pitchfork where the last halving reached, 1 - 0.05 / 8)
+    assert [round(p.second, 6) for p in back] == [0.99375, 0.95, 0.9, 0.85, 0.8]
+    # On the way the inner pitchfork passes the branch's fold (s = b2 / 2 = 0.3, c = 0.84): a
+    # fold-pitchfork, seen from the pitchfork's curve.
+    (crossing,) = [item for item in items if isinstance(item, MultiplierCrossing)]
+    assert crossing.kind == "fold_symmetry_breaking"
+    assert abs(crossing.second - 0.84) <= crossing.precision < 1e-5
+    for p, side in [(p, -1) for p in ahead] + [(p, 1) for p in back]:
+        s = (1 + side * math.sqrt(max(1 - p.second, 0.0))) / 2
+        assert p.point.value == pytest.approx(s * s - 0.6 * s, abs=1e-7)
+    end = items[-1]
+    assert isinstance(end, CurveEnd)
+    assert end.reason == "turned back at the second parameter = 1, then reached the last value"
+    assert end.points == len(points) == 9

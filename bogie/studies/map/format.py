@@ -157,6 +157,21 @@ class CurveCrossingRecord(Entry):
     precision: float = Field(description="of the value, in its unit")
 
 
+class CurveTurnRecord(Entry):
+    """Where the curve of D or G turns back in the parameter: its point meets another of its
+    kind on the branch (two pitchforks bounding a stretch of unstable symmetric cycles that
+    closes, two grazings of one strike) and both vanish past it; the curve goes on from the
+    other one, back over the values."""
+
+    type: Literal["curve_turn"]
+    curve: Literal["branch_point", "grazing"]
+    parameter: str
+    unit: str
+    value: float = Field(description="the parameter's value there, in its unit")
+    speed: float = Field(description="the speed there [m/s]")
+    precision: float = Field(description="of the value, in its unit")
+
+
 class SpecialCurveEndRecord(Entry):
     """Why a curve of C, D or G ended (the last value, or where the point was lost)."""
 
@@ -177,6 +192,7 @@ MapRecord = Annotated[
     | CuspRecord
     | CurveGrazingRecord
     | CurveCrossingRecord
+    | CurveTurnRecord
     | SpecialCurveEndRecord,
     Field(discriminator="type"),
 ]
@@ -218,5 +234,8 @@ class MapDocument(Entry):
     )
     curve_crossings: list[CurveCrossingRecord] = Field(
         [], description="where another multiplier of a curve's orbit crosses the unit circle"
+    )
+    curve_turns: list[CurveTurnRecord] = Field(
+        [], description="where the curve of D or G turns back in the parameter"
     )
     curve_ends: list[SpecialCurveEndRecord] = Field(description="one per curve of C, D or G")

@@ -10,8 +10,10 @@ flange) is located again (:func:`bogie.dynamics.point_curves.follow_point_curve`
 point costs a few cycles, not the branch from A.
 
 The parameter moves on a fine grid (``points`` values from start to stop, the map's grid among
-them), so the curve cannot turn back in the parameter; where the point is not found again the
-curve ends there, with the reason.
+them); where the point is not found again the curve ends there, with the reason, or, where it
+meets another point of its kind (the curve of D where the stretch of unstable symmetric cycles
+between two pitchforks closes), turns back and goes on from that other point back over the
+values.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from bogie.dynamics.events import GRAZING
 from bogie.dynamics.orbits import OrbitPoint, OrbitSettings
 from bogie.dynamics.point_curves import (
     CurveEnd,
+    CurveTurn,
     Cusp,
     GrazingMeeting,
     MultiplierCrossing,
@@ -137,6 +140,17 @@ def special_curve(
                 "value": item.second,
                 "speed": item.first,
                 "multiplier": [item.multiplier.real, item.multiplier.imag],
+                "precision": item.precision,
+            }
+            continue
+        if isinstance(item, CurveTurn):
+            yield {
+                "type": "curve_turn",
+                "curve": curve,
+                "parameter": parameter,
+                "unit": unit,
+                "value": item.second,
+                "speed": item.first,
                 "precision": item.precision,
             }
             continue

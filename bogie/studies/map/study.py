@@ -49,7 +49,7 @@ def _of_curve(record: Record, curve: str) -> bool:
     return (
         record["type"] == RECORD_TYPES[curve]
         or (
-            record["type"] in ("cusp", "curve_grazing", "curve_crossing")
+            record["type"] in ("cusp", "curve_grazing", "curve_crossing", "curve_turn")
             and record["curve"] == curve
         )
         or _ends(record, curve)
@@ -137,6 +137,7 @@ def document(options: MapOptions, records: Sequence[Record]) -> Record:
         "cusps": [dict(r) for r in records if r["type"] == "cusp"],
         "curve_grazings": [dict(r) for r in records if r["type"] == "curve_grazing"],
         "curve_crossings": [dict(r) for r in records if r["type"] == "curve_crossing"],
+        "curve_turns": [dict(r) for r in records if r["type"] == "curve_turn"],
         "curve_ends": [dict(r) for r in records if r["type"] == "special_curve_end"],
     }
 
@@ -202,6 +203,12 @@ def note(record: Record) -> str | None:
             f"{record['parameter']} = {record['value']:.8g} (+-{record['precision']:.1e}), "
             f"V = {record['speed']:.6f} m/s"
         )
+    if record["type"] == "curve_turn":
+        return (
+            f"the curve of {SPEEDS[record['curve']]} turns back at {record['parameter']} = "
+            f"{record['value']:.8g} (+-{record['precision']:.1e}), V = {record['speed']:.6f} "
+            "m/s: its point meets another of its kind there"
+        )
     if record["type"] == "cusp":
         return (
             f"a cusp of cycles (the fold C meets a fold of the other turn) at "
@@ -251,6 +258,11 @@ def summary(document: Record) -> str:
     lines += [
         f"  a {g['kind'].replace('_', '-')} point at {g['value']:.8g} (V {g['speed']:.6f} m/s)"
         for g in document.get("curve_grazings", [])
+    ]
+    lines += [
+        f"  the curve of {SPEEDS[t['curve']]} turns back at {t['value']:.8g} "
+        f"(V {t['speed']:.6f} m/s)"
+        for t in document.get("curve_turns", [])
     ]
     lines += [
         f"  a {crossing_words(c['kind'])} point at {c['value']:.8g} (V {c['speed']:.6f} m/s)"
@@ -316,6 +328,13 @@ def figure(document: Record) -> Any:
             "a curve meets a flange",
         ),
         (document.get("cusps", []), "speed", lambda p: "cusp", "bottom center", "cusp of cycles"),
+        (
+            document.get("curve_turns", []),
+            "speed",
+            lambda p: "turn",
+            "bottom center",
+            "a curve turns back",
+        ),
         (
             document.get("curve_crossings", []),
             "speed",

@@ -73,12 +73,14 @@ test("a critical-speed map draws each speed it has against the parameter, in ord
   const pitchfork = { type: "curve_crossing", kind: "fold_symmetry_breaking", curve: "fold",
     value: 1.4, speed: 74.15 };
   const other = { ...pitchfork, kind: "symmetry_breaking_symmetry_breaking", value: 1.45 };
-  const ended = mapFigure([...fold, grazing, cusp, crossing, meets, pitchfork, other,
+  const turn = { type: "curve_turn", curve: "branch_point", value: 1.5, speed: 85.2 };
+  const ended = mapFigure([...fold, grazing, cusp, crossing, meets, pitchfork, other, turn,
     point(1, 74)]);
   assert.deepEqual(ended.data.map((t) => t.name), ["double Hopf", "a curve meets a flange",
-    "cusp of cycles", "another multiplier crosses", "V_C (continued)", "V_G (continued)", "V_A",
-    "V_C"]);
-  assert.deepEqual(ended.data[3].text, ["fold-pitchfork", "symmetry-breaking-symmetry-breaking"]);
+    "cusp of cycles", "a curve turns back", "another multiplier crosses", "V_C (continued)",
+    "V_G (continued)", "V_A", "V_C"]);
+  assert.deepEqual(ended.data[3].text, ["turn"]);
+  assert.deepEqual(ended.data[4].text, ["fold-pitchfork", "symmetry-breaking-symmetry-breaking"]);
   assert.deepEqual(ended.data[0].text, ["ZH"]);
   assert.deepEqual(ended.data[1].text, ["grazing-fold"]);
   assert.deepEqual([ended.data[2].x, ended.data[2].y, ended.data[2].text], [[1.6], [74.2], ["cusp"]]);
