@@ -347,15 +347,18 @@ def follow_point_curve(
     def reach(
         last: float, value: float, point: OrbitPoint, prior: OrbitPoint, left: int
     ) -> tuple[OrbitPoint, OrbitPoint]:
-        try:
-            got = next_point(
-                system, vector_at(value), index, point, prior, settings, state_scale=state_scale
-            )
-            reached.append((value, *got))
-            return got
-        except BogieError:
-            if left == 0:
-                raise
+        # (then in short steps: near a turn or a cusp the point and its partner lie within
+        # one step of the branch, where neither is seen)
+        for tried in (settings, _short(settings)):
+            try:
+                got = next_point(
+                    system, vector_at(value), index, point, prior, tried, state_scale=state_scale
+                )
+                reached.append((value, *got))
+                return got
+            except BogieError:
+                if left == 0 and tried is not settings:
+                    raise
         middle = (last + value) / 2
         point, prior = reach(last, middle, point, prior, left - 1)
         return reach(middle, value, point, prior, left - 1)
@@ -526,24 +529,8 @@ def partner(
     """The nearest special point that ``other`` takes on the branch of the special point
     ``point`` (``before``: a branch point beside it), and the branch point before it, within
     :data:`SEARCH_POINTS` branch points each way, in steps no longer than the first step of
-    ``settings`` (where two points meet they lie within a step of each other); None where
-    there is none."""
-    short = replace(settings, ds_max=settings.ds)
-    try:
-        start = start_from_guess(
-            system,
-            base_vector,
-            index,
-            point.state,
-            point.period,
-            point.value,
-            second=(before.state, before.value),
-            state_scale=state_scale,
-            settings=short,
-            symmetric=point.symmetric,
-        )
-    except (BogieError, np.linalg.LinAlgError):
-        return None
+    ``settings``, then, where none is found, in short ones (:func:`_short`: where two points
+    meet they lie close to each other); None where there is none."""
 
     def taken(candidate: OrbitPoint) -> bool:
         # (not the point itself, located again beside the restart)
@@ -552,20 +539,46 @@ def partner(
         alike = SAME_POINT * max(candidate.special.precision, point.special.precision)
         return other(candidate.special) and apart > alike
 
-    found: list[tuple[OrbitPoint, OrbitPoint]] = []
-    for direction in (start.direction, -start.direction):
+    for steps in (replace(settings, ds_max=settings.ds), _short(settings)):
         try:
-            found.append(
-                first_special(
-                    Start(start.shooting, start.corrected, direction),
-                    short,
-                    taken,
-                    max_points=SEARCH_POINTS,
-                )
+            start = start_from_guess(
+                system,
+                base_vector,
+                index,
+                point.state,
+                point.period,
+                point.value,
+                second=(before.state, before.value),
+                state_scale=state_scale,
+                settings=steps,
+                symmetric=point.symmetric,
             )
-        except BogieError:
-            continue
-    return min(found, key=lambda pair: abs(pair[0].value - point.value), default=None)
+        except (BogieError, np.linalg.LinAlgError):
+            return None
+        found: list[tuple[OrbitPoint, OrbitPoint]] = []
+        for direction in (start.direction, -start.direction):
+            try:
+                found.append(
+                    first_special(
+                        Start(start.shooting, start.corrected, direction),
+                        steps,
+                        taken,
+                        max_points=SEARCH_POINTS,
+                    )
+                )
+            except BogieError:
+                continue
+        if found:
+            return min(found, key=lambda pair: abs(pair[0].value - point.value))
+    return None
+
+
+def _short(settings: OrbitSettings) -> OrbitSettings:
+    """``settings`` in steps of a quarter of their first: close to where two special points
+    meet (a cusp, a turn) they lie within a step of each other, and a step over both sees
+    neither."""
+    step = settings.ds / 4
+    return replace(settings, ds=step, ds_max=step, ds_min=min(settings.ds_min, step))
 
 
 def _of_other_turn(wanted: SpecialPoint) -> Callable[[SpecialPoint], bool]:
@@ -608,8 +621,8 @@ def _closing(
     branch): the gap between the two in the first parameter goes as the distance to the
     meeting to the ``power`` (3/2 at a cusp, 1/2 at a turn), so gap^(1/power) is
     extrapolated to zero through the last two values where both are known (its shift with one
-    value fewer: the precision). None where the gap does not close toward the value ``lost``
-    where the curve was lost."""
+    value fewer: the precision; with two known, the last step's width). None where the gap
+    does not close toward the value ``lost`` where the curve was lost."""
     known: list[tuple[float, float, float]] = []  # (value, gap^(1/power), middle of the two)
     partners: list[tuple[float, OrbitPoint, OrbitPoint]] = []
     for value, point, before in last[-3:]:
@@ -637,12 +650,11 @@ def _closing(
     # (a meeting past the last point reached, and not far past where the curve was lost)
     if not (math.isfinite(second) and 0 <= (second - v2) / (lost - v2) <= 2):
         return None
+    # (with two values known, the estimate's shift is unknown: within the last step)
+    precision = abs(lost - v2)
     if len(known) == 3:
-        precision = abs(second - estimate(known[0], known[1])[0])
-    else:
-        precision = abs(second - v2)
-    if not math.isfinite(precision):
-        precision = abs(second - v2)
+        shift = abs(second - estimate(known[0], known[1])[0])
+        precision = shift if math.isfinite(shift) else precision
     value, point, before = partners[-1]
     return _Closing(second, first, precision, value, (point, before))
 
