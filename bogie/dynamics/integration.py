@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 import warnings
 from collections.abc import Mapping
@@ -301,7 +302,11 @@ def integrate_many(
     steps = np.zeros(len(rows)) if first_steps is None else np.array(first_steps, dtype=float)
     if steps.shape != (len(rows),) or not np.all(np.isfinite(steps) & (steps >= 0.0)):
         raise InputError(f"first_steps must be {len(rows)} finite numbers >= 0 (0: Hairer's)")
-    plan = _Plan.of(system, p, t_end, sample_rate=None, first_step=0.0, **options)
+    unknown = sorted(set(options) - set(_INTEGRATE_DEFAULTS))
+    if unknown:
+        raise InputError(f"integrate_many takes no {', '.join(unknown)}")
+    given = {**_INTEGRATE_DEFAULTS, **options, "sample_rate": None, "first_step": 0.0}
+    plan = _Plan.of(system, p, t_end, **given)
     status, t_final, y_final, last_step, peaks, stats, offsets, cross_t, cross_y, cross_s = (
         rk.integrate_rows(
             *plan.functions,
@@ -333,6 +338,14 @@ def integrate_many(
     return trajectories
 
 
+# integrate()'s options and their defaults, as its signature declares them (integrate_many's)
+_INTEGRATE_DEFAULTS = {
+    name: parameter.default
+    for name, parameter in inspect.signature(integrate).parameters.items()
+    if parameter.kind is inspect.Parameter.KEYWORD_ONLY
+}
+
+
 @dataclass(frozen=True)
 class _Plan:
     """The validated arguments of the compiled integrator, and how its raw result is read."""
@@ -354,17 +367,18 @@ class _Plan:
         p: ArrayLike,
         t_end: float,
         *,
-        method: str = "DOP853",
-        rtol: float = 1e-8,
-        atol: ArrayLike = 1e-12,
-        sample_rate: float | None = None,
-        section: Section | None = None,
-        locate_switches: bool = True,
-        max_steps: int = 10_000_000,
-        first_step: float = 0.0,
-        max_step: float = math.inf,
-        frozen_pieces: Mapping[int, bool] | None = None,
+        method: str,
+        rtol: float,
+        atol: ArrayLike,
+        sample_rate: float | None,
+        section: Section | None,
+        locate_switches: bool,
+        max_steps: int,
+        first_step: float,  # [s] 0: Hairer's initial step
+        max_step: float,
+        frozen_pieces: Mapping[int, bool] | None,
     ) -> _Plan:
+        """The plan of :func:`integrate`'s arguments (its defaults are the only ones)."""
         n = system.dimension
         pair = PAIRS.get(method.upper()) if isinstance(method, str) else None
         if pair is None:

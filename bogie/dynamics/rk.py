@@ -198,6 +198,22 @@ def _illinois(
 
 
 @njit(cache=True, error_model="numpy")
+def _grown(cross_t, cross_y, cross_section, filled, capacity):
+    """The crossings' buffers (times, states, section labels) with room for ``capacity``, their
+    first ``filled`` entries kept."""
+    n = cross_y.shape[1]
+    new_t = np.empty(capacity)
+    new_y = np.empty((capacity, n))
+    new_s = np.empty(capacity, dtype=np.int8)
+    for k in range(filled):
+        new_t[k] = cross_t[k]
+        new_s[k] = cross_section[k]
+        for i in range(n):
+            new_y[k, i] = cross_y[k, i]
+    return new_t, new_y, new_s
+
+
+@njit(cache=True, error_model="numpy")
 def _initial_step(f, p, y, f0, order, rtol, atol, h_max, t_span, y_stage, f_stage, n):
     """Hairer's ``hinit``: a first step from the local scale of ``y`` and ``f``."""
     dnf = 0.0
@@ -627,15 +643,9 @@ def integrate_compiled(f, g, p, y0, t_end, control, recording, switching):
                     )
                 if n_cross == capacity:
                     capacity *= 2
-                    new_t = np.empty(capacity)
-                    new_y = np.empty((capacity, n))
-                    new_s = np.empty(capacity, dtype=np.int8)
-                    for k in range(n_cross):
-                        new_t[k] = cross_t[k]
-                        new_s[k] = cross_section[k]
-                        for i in range(n):
-                            new_y[k, i] = cross_y[k, i]
-                    cross_t, cross_y, cross_section = new_t, new_y, new_s
+                    cross_t, cross_y, cross_section = _grown(
+                        cross_t, cross_y, cross_section, n_cross, capacity
+                    )
                 _dense_state(F, y, theta, buffer, n)
                 cross_t[n_cross] = t + theta * h
                 for i in range(n):
@@ -739,17 +749,12 @@ def integrate_rows(f, g, p, states, first_steps, t_end, control, recording, swit
             stats[row, i] = raw.stats[i]
         begin = offsets[row]
         count = raw.crossing_t.size
-        while begin + count > capacity:
-            capacity *= 2
-            new_t = np.empty(capacity)
-            new_y = np.empty((capacity, n))
-            new_s = np.empty(capacity, dtype=np.int8)
-            for k in range(begin):
-                new_t[k] = cross_t[k]
-                new_s[k] = cross_section[k]
-                for i in range(n):
-                    new_y[k, i] = cross_y[k, i]
-            cross_t, cross_y, cross_section = new_t, new_y, new_s
+        if begin + count > capacity:
+            while begin + count > capacity:
+                capacity *= 2
+            cross_t, cross_y, cross_section = _grown(
+                cross_t, cross_y, cross_section, begin, capacity
+            )
         for k in range(count):
             cross_t[begin + k] = raw.crossing_t[k]
             cross_section[begin + k] = raw.crossing_section[k]
