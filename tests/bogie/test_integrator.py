@@ -270,6 +270,7 @@ def test_integrate_many_reports_each_rows_failure_on_its_own() -> None:
         (dict(first_steps=[0.1, 0.1]), "first_steps"),
         (dict(sample_rate=10.0), "sample_rate"),
         (dict(t_end=0.0), "t_end"),
+        (dict(bogus=1.0), "bogus"),
     ],
 )
 def test_integrate_many_misuse_raises_input_error(kwargs: dict, match: str) -> None:
