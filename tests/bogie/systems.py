@@ -1014,3 +1014,58 @@ BAUTIN_Z = System(
     symmetry=-np.eye(3),
     variational=bautin_z_variational,
 )
+
+
+@njit(cache=True)
+def _bautin_twist(y, p, out):  # type: ignore[no-untyped-def]
+    """The Bautin normal form in (x, y) (frequency w) with a transverse plane (u, v) that turns
+    by half a revolution a period (a Moebius band): in axes turning at half the cycle's phase
+    theta, (xi, eta)' = (s - c, -1) (xi, eta) on the cycle r^2 = s; p = [b1, b2, w, c]. Over a
+    period the plane turns by pi, so its multipliers are -exp(2 pi (s - c) / w) and -exp(-2 pi
+    / w): one passes -1 on the cycles s = c. On the fold of cycles b1 = -b2^2 / 4 (s = b2 / 2)
+    that is at b2 = 2 c: a fold-flip (fold-period-doubling) point at (b1, b2) = (-c^2, 2 c).
+    No symmetry (R = -I would turn the axes by pi too)."""
+    r2 = y[0] * y[0] + y[1] * y[1]
+    radial = p[0] + p[1] * r2 - r2 * r2
+    out[0] = radial * y[0] - p[2] * y[1]
+    out[1] = p[2] * y[0] + radial * y[1]
+    r = np.sqrt(r2) if r2.real > 0 else 1.0 + 0.0 * r2
+    cos, sin = y[0] / r, y[1] / r  # (of theta; the rotated rates need no half angle)
+    grow, damp = r2 - p[3], -1.0
+    mean, half = 0.5 * (grow + damp), 0.5 * (grow - damp)
+    u, v = y[2], y[3]
+    out[2] = (mean + half * cos) * u + half * sin * v - 0.5 * p[2] * v
+    out[3] = half * sin * u + (mean - half * cos) * v + 0.5 * p[2] * u
+
+
+@njit(cache=True)
+def _bautin_twist_variational(y, p, out):  # type: ignore[no-untyped-def]
+    n = 4
+    _bautin_twist(y[:n], p, out[:n])
+    shifted = np.empty(n, dtype=np.complex128)
+    value = np.empty(n, dtype=np.complex128)
+    for j in range(y.size // n - 1):
+        start = n * (j + 1)
+        for i in range(n):
+            shifted[i] = y[i] + 1e-30j * y[start + i]
+        _bautin_twist(shifted, p, value)
+        for i in range(n):
+            out[start + i] = value[i].imag / 1e-30
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bautin_twist_rhs(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _bautin_twist(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+@cfunc(SYSTEM_FUNCTION, cache=True)
+def bautin_twist_variational(n, y, n_p, p, out):  # type: ignore[no-untyped-def]
+    _bautin_twist_variational(carray(y, n), carray(p, n_p), carray(out, n))
+
+
+BAUTIN_TWIST = System(
+    name="bautin_twist",
+    state_names=("x", "y", "u", "v"),
+    rhs=bautin_twist_rhs,
+    variational=bautin_twist_variational,
+)

@@ -2,7 +2,9 @@
 (:mod:`bogie.dynamics.point_curves`) against systems whose curves are known exactly: the
 fold-of-cycles curve born at the Bautin normal form's generalised Hopf point, a symmetric
 normal form's pitchfork curve, the grazing curves of two oscillators between stops, a
-period-doubling curve, a fold curve that ends at a cusp, and one that meets a grazing curve."""
+period-doubling curve, a fold curve that ends at a cusp, one that meets a grazing curve, fold
+curves that lose their symmetry (fold-pitchfork) or double their period (fold-flip), and a
+pitchfork curve that turns back."""
 
 from __future__ import annotations
 
@@ -33,6 +35,7 @@ from bogie.dynamics.point_curves import (
 from tests.bogie.systems import (
     BAUTIN,
     BAUTIN_STOPS,
+    BAUTIN_TWIST,
     BAUTIN_Z,
     CASCADE,
     CUSP,
@@ -487,3 +490,44 @@ def test_a_pitchfork_curve_that_turns_back_goes_on_from_the_other_pitchfork() ->
     assert isinstance(end, CurveEnd)
     assert end.reason == "turned back at the second parameter = 1, then reached the last value"
     assert end.points == len(points) == 9
+
+
+def test_a_fold_curve_whose_cycle_doubles_its_period_locates_the_fold_flip() -> None:
+    """BAUTIN_TWIST (w = 1, c = 1/2; no symmetry): the fold of cycles b1 = -b2^2 / 4 (s =
+    b2 / 2, period 2 pi), whose twisted plane's multiplier -exp(2 pi (b2 / 2 - c)) passes -1
+    at b2 = 2 c = 1: the fold-period-doubling point (fold-flip) at (-1/4, 1)."""
+    settings = BAUTIN_Z_SETTINGS
+    s = 0.4
+    start = start_from_guess(
+        BAUTIN_TWIST,
+        [s * s - 0.6 * s, 0.6, 1.0, 0.5],
+        0,
+        [math.sqrt(s), 0.0, 0.0, 0.0],
+        2 * math.pi,
+        s * s - 0.6 * s,
+        second=(np.array([math.sqrt(0.38), 0.0, 0.0, 0.0]), 0.38**2 - 0.6 * 0.38),
+        state_scale=1.0,
+        settings=settings,
+    )
+    found, before = first_special(
+        start, settings, lambda p: p.special is not None and p.special.kind == FOLD
+    )
+    assert not found.symmetric and found.value == pytest.approx(-0.09, abs=1e-8)
+    items = list(
+        follow_point_curve(
+            BAUTIN_TWIST,
+            lambda b2: np.array([0.0, b2, 1.0, 0.5]),
+            0,
+            list(np.linspace(0.6, 1.4, 9)),
+            found,
+            before,
+            settings,
+            state_scale=1.0,
+        )
+    )
+    for p in _curve(items):
+        assert p.point.value == pytest.approx(-(p.second**2) / 4, abs=1e-8)
+    (crossing,) = [item for item in items if isinstance(item, MultiplierCrossing)]
+    assert crossing.kind == "fold_period_doubling"
+    assert abs(crossing.second - 1.0) <= crossing.precision < 1e-5
+    assert crossing.multiplier.real == pytest.approx(-1.0, abs=1e-4)
