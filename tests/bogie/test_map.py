@@ -105,6 +105,8 @@ def test_the_continued_curves_of_c_d_and_g_are_the_grids_points_at_its_values() 
     speeds = [p["speed"] for p in grazing]
     assert max(speeds) - min(speeds) < 1e-6  # (the locator's tolerance; C moves by 7 mm/s)
     assert document["curve_grazings"] == [] and document["cusps"] == []  # (C's orbit touches)
+    # (no other multiplier of C's, D's or G's cycle crosses the circle, and none turns back)
+    assert document["curve_crossings"] == [] and document["curve_turns"] == []
     gaps = [g["speed"] - c["speed"] for g, c in zip(grazing, document["fold_curve"], strict=True)]
     assert all(gap > 0 for gap in gaps) and gaps == sorted(gaps, reverse=True)
 
