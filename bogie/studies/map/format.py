@@ -110,12 +110,9 @@ class SpecialCurveRecord(Entry):
     strike: str | None = Field(None, description="G: which strike of which flange grazes")
 
 
-class CuspRecord(Entry):
-    """Where the curve of C, lost, meets a fold of the other turn: a cusp of cycles, estimated
-    from the closing gap between the two folds at its last points."""
+class CurveMeetingRecord(Entry):
+    """The fields every codimension-2 point on a curve of C, D or G has (the records below)."""
 
-    type: Literal["cusp"]
-    curve: Literal["fold"]
     parameter: str
     unit: str
     value: float = Field(description="the parameter's value there, in its unit")
@@ -123,22 +120,25 @@ class CuspRecord(Entry):
     precision: float = Field(description="of the value, in its unit")
 
 
-class CurveGrazingRecord(Entry):
+class CuspRecord(CurveMeetingRecord):
+    """Where the curve of C, lost, meets a fold of the other turn: a cusp of cycles, estimated
+    from the closing gap between the two folds at its last points."""
+
+    type: Literal["cusp"]
+    curve: Literal["fold"]
+
+
+class CurveGrazingRecord(CurveMeetingRecord):
     """Where the orbit of a curve's point reaches a flange, or leaves it (codimension 2:
     grazing_fold on the curve of C, grazing_symmetry_breaking on D's, ...)."""
 
     type: Literal["curve_grazing"]
     kind: str = Field(description="grazing_ and the point's kind")
     curve: Literal["fold", "branch_point"]
-    parameter: str
-    unit: str
-    value: float = Field(description="the parameter's value there, in its unit")
-    speed: float = Field(description="the speed there [m/s]")
     switching_function: int = Field(description="which flange (0: wheelset 1's, 1: 2's)")
-    precision: float = Field(description="of the value, in its unit")
 
 
-class CurveCrossingRecord(Entry):
+class CurveCrossingRecord(CurveMeetingRecord):
     """Where another Floquet multiplier of a curve's orbit crosses the unit circle (codimension
     2: fold_symmetry_breaking, a fold-pitchfork, where the curves of C and D meet;
     fold_period_doubling, a fold-flip; fold_neimark_sacker; ...)."""
@@ -146,18 +146,13 @@ class CurveCrossingRecord(Entry):
     type: Literal["curve_crossing"]
     kind: str = Field(description="the curve's kind and the crossing's, joined by _")
     curve: Literal["fold", "branch_point"]
-    parameter: str
-    unit: str
-    value: float = Field(description="the parameter's value there, in its unit")
-    speed: float = Field(description="the speed there [m/s]")
     multiplier: tuple[float, float] = Field(
         description="the crossing multiplier there (real, imaginary; of the half-period map on "
         "a symmetric cycle)"
     )
-    precision: float = Field(description="of the value, in its unit")
 
 
-class CurveTurnRecord(Entry):
+class CurveTurnRecord(CurveMeetingRecord):
     """Where the curve of D or G turns back in the parameter: its point meets another of its
     kind on the branch (two pitchforks bounding a stretch of unstable symmetric cycles that
     closes, two grazings of one strike) and both vanish past it; the curve goes on from the
@@ -165,11 +160,6 @@ class CurveTurnRecord(Entry):
 
     type: Literal["curve_turn"]
     curve: Literal["branch_point", "grazing"]
-    parameter: str
-    unit: str
-    value: float = Field(description="the parameter's value there, in its unit")
-    speed: float = Field(description="the speed there [m/s]")
-    precision: float = Field(description="of the value, in its unit")
 
 
 class SpecialCurveEndRecord(Entry):

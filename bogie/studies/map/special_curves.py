@@ -97,6 +97,22 @@ def special_curve(
             "points": 0,
         }
         return
+
+    def met(
+        record_type: str, item: GrazingMeeting | MultiplierCrossing | CurveTurn | Cusp, **more: Any
+    ) -> dict[str, Any]:
+        """The record of a codimension-2 point on the curve (``more``: its own fields)."""
+        return {
+            "type": record_type,
+            "curve": curve,
+            "parameter": parameter,
+            "unit": unit,
+            "value": item.second,
+            "speed": item.first,
+            **more,
+            "precision": item.precision,
+        }
+
     for item in follow_point_curve(
         BOGIE,
         lambda value: with_value(params, parameter, value).to_vector(1.0),
@@ -118,52 +134,16 @@ def special_curve(
             }
             return
         if isinstance(item, GrazingMeeting):
-            yield {
-                "type": "curve_grazing",
-                "kind": item.kind,
-                "curve": curve,
-                "parameter": parameter,
-                "unit": unit,
-                "value": item.second,
-                "speed": item.first,
-                "switching_function": item.switching_function,
-                "precision": item.precision,
-            }
+            yield met(
+                "curve_grazing", item, kind=item.kind, switching_function=item.switching_function
+            )
             continue
         if isinstance(item, MultiplierCrossing):
-            yield {
-                "type": "curve_crossing",
-                "kind": item.kind,
-                "curve": curve,
-                "parameter": parameter,
-                "unit": unit,
-                "value": item.second,
-                "speed": item.first,
-                "multiplier": [item.multiplier.real, item.multiplier.imag],
-                "precision": item.precision,
-            }
+            multiplier = [item.multiplier.real, item.multiplier.imag]
+            yield met("curve_crossing", item, kind=item.kind, multiplier=multiplier)
             continue
-        if isinstance(item, CurveTurn):
-            yield {
-                "type": "curve_turn",
-                "curve": curve,
-                "parameter": parameter,
-                "unit": unit,
-                "value": item.second,
-                "speed": item.first,
-                "precision": item.precision,
-            }
-            continue
-        if isinstance(item, Cusp):
-            yield {
-                "type": "cusp",
-                "curve": curve,
-                "parameter": parameter,
-                "unit": unit,
-                "value": item.second,
-                "speed": item.first,
-                "precision": item.precision,
-            }
+        if isinstance(item, CurveTurn | Cusp):
+            yield met("curve_turn" if isinstance(item, CurveTurn) else "cusp", item)
             continue
         point, special = item.point, item.point.special
         assert special is not None
