@@ -40,6 +40,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -363,40 +364,63 @@ def follow_point_curve(
         point, prior = reach(last, middle, point, prior, left - 1)
         return reach(middle, value, point, prior, left - 1)
 
+    def halved(
+        low: float,
+        high: float,
+        point: OrbitPoint,
+        prior: OrbitPoint,
+        after: OrbitPoint | None,
+        side: Callable[[OrbitPoint], bool],
+        tolerance: float,
+    ) -> _Halved:
+        """Bisection between the values low (``point``, ``prior`` the branch point before it)
+        and high (``after``) of where ``side`` changes, each middle reached from the low end,
+        down to ``tolerance``; it stops where a middle is not reached."""
+        wanted = side(point)
+        middles: list[tuple[float, OrbitPoint]] = []
+        while abs(high - low) > tolerance:
+            middle = 0.5 * (low + high)
+            try:
+                got, got_prior = next_point(
+                    system,
+                    vector_at(middle),
+                    index,
+                    point,
+                    prior,
+                    settings,
+                    state_scale=state_scale,
+                )
+            except BogieError:
+                return _Halved(low, high, point, after, middles, complete=False)
+            middles.append((middle, got))
+            if side(got) == wanted:
+                low, point, prior = middle, got, got_prior
+            else:
+                high, after = middle, got
+        return _Halved(low, high, point, after, middles, complete=True)
+
     def crossing(
         low: float, high: float, point: OrbitPoint, prior: OrbitPoint, after: OrbitPoint
     ) -> list[MultiplierCrossing]:
         """Where the multipliers beside the point's own change how many lie outside the unit
         circle between the values low (``point``) and high (``after``): for each category
-        that changed, bisection on its count (each middle reached from the low end) to
-        :data:`CROSSING_BRACKET` of the step, then the crossing multiplier's distance from
-        the circle interpolated to zero across the last bracket (the precision: the bracket,
-        or what the multipliers' error, the trivial one's, moves the crossing by)."""
+        that changed, bisection on its count to :data:`CROSSING_BRACKET` of the step, then
+        the crossing multiplier's distance from the circle interpolated to zero across the
+        last bracket (the precision: the bracket, or what the multipliers' error, the trivial
+        one's, moves the crossing by)."""
         found = []
         tolerance = CROSSING_BRACKET * abs(high - low)
         for category in range(3):
             count = _outside(point)[category]
             if _outside(after)[category] == count:
                 continue
-            a, b, a_point, a_prior, b_point = low, high, point, prior, after
-            while abs(b - a) > tolerance:
-                middle = 0.5 * (a + b)
-                try:
-                    got, got_prior = next_point(
-                        system,
-                        vector_at(middle),
-                        index,
-                        a_point,
-                        a_prior,
-                        settings,
-                        state_scale=state_scale,
-                    )
-                except BogieError:
-                    break
-                if _outside(got)[category] == count:
-                    a, a_point, a_prior = middle, got, got_prior
-                else:
-                    b, b_point = middle, got
+
+            def as_low(q: OrbitPoint, category: int = category, count: int = count) -> bool:
+                return _outside(q)[category] == count
+
+            bracket = halved(low, high, point, prior, after, as_low, tolerance)
+            a, b, a_point, b_point = bracket.low, bracket.high, bracket.point, bracket.after
+            assert b_point is not None
             kind, m_a = _crossing_kind(a_point, category)
             m_b = _crossing_kind(b_point, category)[1]
             d_a, d_b = abs(m_a) - 1.0, abs(m_b) - 1.0
@@ -414,43 +438,36 @@ def follow_point_curve(
         low: float, high: float, point: OrbitPoint, prior: OrbitPoint, changed: int
     ) -> GrazingMeeting | None:
         """Where function ``changed`` stops (or starts) being clear of the orbit between the
-        values low (``point``) and high: bisection, each middle reached from the low end; then
-        the function's largest value over the orbit extrapolated to zero through the first two
-        values where it was clear (nearer the meeting a corner of the branch beside the point
-        shifts its location: the shift between the two estimates is the precision)."""
+        values low (``point``) and high: bisection; then the function's largest value over the
+        orbit extrapolated to zero through the first two values where it was clear (nearer the
+        meeting a corner of the branch beside the point shifts its location: the shift between
+        the two estimates is the precision)."""
         kind = f"grazing_{point.special.kind}" if point.special is not None else "grazing"
-        side = changed in _clear(point)
-        clear: list[tuple[float, float]] = []  # (value, its largest value over the orbit)
-        if side:
-            clear.append((low, float(point.switching_extrema[changed, 0])))
-        tolerance = MEETING_PRECISION * abs(high - low)
-        while abs(high - low) > tolerance:
-            middle = 0.5 * (low + high)
-            try:
-                got, got_prior = next_point(
-                    system,
-                    vector_at(middle),
-                    index,
-                    point,
-                    prior,
-                    settings,
-                    state_scale=state_scale,
-                )
-            except BogieError:
-                return None
-            if changed in _clear(got):
-                clear.append((middle, float(got.switching_extrema[changed, 0])))
-            if (changed in _clear(got)) == side:
-                low, point, prior = middle, got, got_prior
-            else:
-                high = middle
+        bracket = halved(
+            low,
+            high,
+            point,
+            prior,
+            None,
+            lambda q: changed in _clear(q),
+            MEETING_PRECISION * abs(high - low),
+        )
+        if not bracket.complete:
+            return None
+        # (value, the function's largest value over the orbit) where the orbit is clear of it
+        clear = [
+            (value, float(q.switching_extrema[changed, 0]))
+            for value, q in [(low, point), *bracket.middles]
+            if changed in _clear(q)
+        ]
+        low, high = bracket.low, bracket.high
         at = 0.5 * (low + high)
         if len(clear) >= 2:
             (v1, e1), (v2, e2) = clear[:2]
             if e2 != e1:
                 at = v2 - e2 * (v2 - v1) / (e2 - e1)
         precision = max(abs(high - low), abs(at - 0.5 * (low + high)))
-        return GrazingMeeting(kind, at, point.value, changed, precision)
+        return GrazingMeeting(kind, at, bracket.point.value, changed, precision)
 
     yield CurvePoint(values[0], found)
     for k in range(1, len(values)):
@@ -579,6 +596,19 @@ def _short(settings: OrbitSettings) -> OrbitSettings:
     neither."""
     step = settings.ds / 4
     return replace(settings, ds=step, ds_max=step, ds_min=min(settings.ds_min, step))
+
+
+class _Halved(NamedTuple):
+    """A bisection's last bracket (its values, the point at the low end and the one at the
+    high end, None where none was reached there), every middle reached with its point, and
+    whether it ran to its tolerance."""
+
+    low: float
+    high: float
+    point: OrbitPoint
+    after: OrbitPoint | None
+    middles: list[tuple[float, OrbitPoint]]
+    complete: bool
 
 
 def _of_other_turn(wanted: SpecialPoint) -> Callable[[SpecialPoint], bool]:
