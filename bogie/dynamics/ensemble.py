@@ -6,7 +6,10 @@ the crossings of its last ``window`` segments on the section pair as a sweep doe
 (:func:`bogie.dynamics.classify.classify_sections`). It stops as soon as the motion is told:
 
 - **stationary**: at rest (its peaks below ``rest`` of the scale, per kept component, and not
-  growing over the window) or still dying out when the budget ends;
+  growing over the window), or dying out as the linearisation says rest does (its peaks below
+  ``early_rest`` of the scale and, from each segment of the window to the next, shrinking at
+  ``RATE_SHARE`` of the slowest decay rate of the stable origin or faster: :func:`rest_decay`),
+  or still dying out when the budget ends;
 - **periodic**: the crossings repeat and, a segment later, still do: the points moved by at
   most half the classifier's tolerance, and for a period of several points the gaps between
   them did not close (a start spiralling slowly onto a cycle looks for a while like a cycle of
@@ -26,7 +29,8 @@ settles many starts together: those not yet told are integrated a segment at a t
 compiled call (:func:`bogie.dynamics.integration.integrate_many`), each with its own step size
 (carried from segment to segment) and section crossings, and each leaves once told; every
 start's result is the one :func:`settle`, the one-start reference, gives it. :func:`settle_all`
-settles many starts on an executor, in contiguous chunks, one per worker.
+settles many starts on an executor, in contiguous chunks, one per worker, and the previous
+parameter value's attractors as seeds (with the plain rest test).
 
 :func:`group_attractors` joins the settled starts into attractors: the same kind and period,
 their fingerprints within ``tolerance`` of their amplitude; a fingerprint whose mirror image
@@ -39,7 +43,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -66,6 +70,13 @@ UNRESOLVED = "unresolved"
 KINDS = (STATIONARY, PERIODIC, IRREGULAR)  # the attractors' kinds (unresolved is none)
 WINDOW = 3  # segments classified together, by default
 SPREAD_TOL = 0.01  # change of a cycle's inner gaps over a segment that still counts as settled
+# A start told at rest before its peaks fall below ``rest``: below ``early_rest`` of the scale
+# (by default this), where its peaks shrink from segment to segment at least at this share of
+# the origin's slowest linear decay rate. Near a small unstable cycle (a subcritical Hopf
+# point) motion drifts slowly, away from it outside, so a start decaying at the linear rate is
+# inside the basin of rest.
+EARLY_REST = 1e-2
+RATE_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -83,6 +94,7 @@ class EnsembleSpec:
     budget: float  # [s] at most per start
     window: int = WINDOW  # segments classified together
     rest: float = 1e-3  # peaks below this fraction of scale: at rest
+    early_rest: float = EARLY_REST  # below this, dying out at the linear rate: at rest (0: off)
     tolerance: float = 0.05  # fingerprints this close (relative to their size) are one attractor
     integrator: dict[str, Any] = field(default_factory=dict)  # options of integrate()
     classify: ClassifyOptions = field(default_factory=ClassifyOptions)
@@ -104,6 +116,8 @@ class EnsembleSpec:
             )
         if self.window < 2:
             raise InputError(f"window must be at least 2 segments; got {self.window}")
+        if not 0 <= self.early_rest <= 1:
+            raise InputError(f"early_rest must be in [0, 1]; got {self.early_rest!r}")
 
 
 @dataclass(frozen=True)
@@ -129,7 +143,7 @@ class Settled:
 def settle(spec: EnsembleSpec, y0: NDArray[np.float64]) -> Settled:
     """Integrate from ``y0`` until its motion is told, or for ``spec.budget`` seconds: one
     start alone, a segment a call (the reference :func:`settle_many` is checked against)."""
-    watch = _Watch(spec, y0)
+    watch = _Watch(spec, y0, rest_decay(spec))
     while True:
         run = integrate(
             spec.system,
@@ -150,7 +164,8 @@ def settle_many(spec: EnsembleSpec, starts: NDArray[np.float64]) -> list[Settled
     a segment at a time, in one compiled call (:func:`integrate_many`); each start is looked
     at after each segment and leaves as soon as it is told. Each start's result is the one
     :func:`settle` gives it, bit for bit."""
-    watches = [_Watch(spec, y0) for y0 in starts]
+    decay = rest_decay(spec)
+    watches = [_Watch(spec, y0, decay) for y0 in starts]
     told: list[Settled | None] = [None] * len(watches)
     going = list(range(len(watches)))
     while going:
@@ -170,12 +185,31 @@ def settle_many(spec: EnsembleSpec, starts: NDArray[np.float64]) -> list[Settled
     return [one for one in told if one is not None]
 
 
+def rest_decay(spec: EnsembleSpec) -> float | None:
+    """[1/s] How fast motion dies out at the origin: minus the largest real part of the
+    eigenvalues of the Jacobian there, where the origin is an equilibrium (its field negligible
+    against the Jacobian's at the scale's size) and linearly stable; else None (rest is then
+    told by ``rest`` alone)."""
+    system, p = spec.system, spec.parameters
+    if system.jacobian is None:
+        return None
+    origin = np.zeros(system.dimension)
+    jacobian = system.evaluate_jacobian(origin, p)
+    size = float(np.max(np.abs(jacobian))) * float(np.max(spec.scale))
+    if not np.all(np.abs(system.evaluate(origin, p)) <= 1e-12 * size):
+        return None
+    rate = -float(np.max(np.linalg.eigvals(jacobian).real))
+    return rate if math.isfinite(rate) and rate > 0 else None
+
+
 class _Watch:
     """One start being settled: its state, its step size, and its crossings and peaks over the
-    last window of segments, looked at after each segment (:meth:`look`)."""
+    last window of segments, looked at after each segment (:meth:`look`). ``decay``: the
+    origin's :func:`rest_decay`."""
 
-    def __init__(self, spec: EnsembleSpec, y0: NDArray[np.float64]) -> None:
+    def __init__(self, spec: EnsembleSpec, y0: NDArray[np.float64], decay: float | None) -> None:
         self.spec = spec
+        self.decay = decay
         self.columns = list(spec.keep)
         self.R = np.asarray(spec.system.symmetry)
         self.scale = np.asarray(spec.scale, dtype=np.float64)
@@ -228,8 +262,7 @@ class _Watch:
         t = np.concatenate(self.times)
         y, order = np.concatenate(self.points), np.concatenate(self.labels)
         top = np.max(self.peaks, axis=0)
-        # At rest: small and not growing (an unstable equilibrium's neighbourhood is small too)
-        if np.all(top <= spec.rest * self.scale) and np.all(self.peaks[-1] <= self.peaks[0]):
+        if self._resting(top):
             return _at_rest(None, state, columns, R, elapsed)
         on1 = order == 1
         first, second = y[on1][:, columns], (y[~on1] @ R.T)[:, columns]
@@ -253,6 +286,18 @@ class _Watch:
         else:
             self.candidate = None
         return None
+
+    def _resting(self, top: NDArray[np.float64]) -> bool:
+        """Whether the window's peaks say rest: small and not growing (an unstable
+        equilibrium's neighbourhood is small too), or below ``early_rest`` and shrinking from
+        segment to segment as fast as ``RATE_SHARE`` of the linear decay or faster."""
+        spec, scale, peaks = self.spec, self.scale, np.array(self.peaks)
+        if np.all(top <= spec.rest * scale) and np.all(peaks[-1] <= peaks[0]):
+            return True
+        if self.decay is None or not np.all(peaks[-1] <= spec.early_rest * scale):
+            return False
+        shrink = math.exp(-RATE_SHARE * self.decay * spec.segment)
+        return bool(np.all(peaks[1:] <= shrink * peaks[:-1]))
 
     def _at_budget(self) -> Settled:
         """Where the start went when the budget ended untold."""
@@ -349,13 +394,23 @@ def settle_task(spec: EnsembleSpec, starts: NDArray[np.float64]) -> Iterator[Set
 
 
 def settle_all(
-    executor: Executor, spec: EnsembleSpec, starts: NDArray[np.float64]
+    executor: Executor,
+    spec: EnsembleSpec,
+    starts: NDArray[np.float64],
+    seeds: NDArray[np.float64] | None = None,
 ) -> list[Settled]:
-    """Every start settled, in the order of ``starts``: in contiguous chunks, one per worker
-    (each start alone decides its end, so the result is the same on any number of workers)."""
+    """Every start settled, in the order of ``starts``, then each of ``seeds`` (the previous
+    parameter value's attractors), these with the plain rest test alone (``early_rest`` 0):
+    a seed at rest ends nearer the origin than a start told early, and so stays in the basin
+    of rest as it shrinks toward a Hopf point. In contiguous chunks, one per worker, and the
+    seeds' (each start alone decides its end, so the result is the same on any number of
+    workers)."""
     chunks = [c for c in np.array_split(starts, max(executor.workers, 1)) if len(c)]
-    found: list[list[Settled]] = [[] for _ in chunks]
-    for index, settled in executor.stream([Task(settle_task, (spec, chunk)) for chunk in chunks]):
+    tasks = [Task(settle_task, (spec, chunk)) for chunk in chunks]
+    if seeds is not None and len(seeds):
+        tasks.append(Task(settle_task, (replace(spec, early_rest=0.0), seeds)))
+    found: list[list[Settled]] = [[] for _ in tasks]
+    for index, settled in executor.stream(tasks):
         found[index].append(settled)
     return list(itertools.chain.from_iterable(found))
 
@@ -433,7 +488,8 @@ def join(
     one appended where none is its own), and return that attractor (None: unresolved). A
     fingerprint within ``tolerance`` of a group's first member joins it, and one within
     ``tolerance`` of its mirror image becomes (or joins) the group's second member; an
-    attractor is symmetric where its fingerprint is its own mirror image."""
+    attractor is symmetric where its fingerprint is its own mirror image. Rest keeps the
+    fingerprint and end state of its start nearest the origin."""
     if one.kind == UNRESOLVED:
         return None
     fingerprint = (one.section1, one.section2)
@@ -442,6 +498,10 @@ def join(
             continue
         if distance(group.fingerprints[0], fingerprint, one.kind, scale) <= tolerance:
             group.members[0].append(index)
+            if one.kind == STATIONARY and _size(one.section1, scale) < _size(
+                group.fingerprints[0][0], scale
+            ):  # (rest is kept by its start nearest the equilibrium: the best seed onward)
+                group.fingerprints[0], group.states[0] = fingerprint, one.state
             return group
         mirrored = distance(_mirror(group.fingerprints[0]), fingerprint, one.kind, scale)
         if not group.symmetric and mirrored <= tolerance:
@@ -456,6 +516,10 @@ def join(
         Attractor(one.kind, _points(one), symmetric, [fingerprint], [[index]], [one.state])
     )
     return groups[-1]
+
+
+def _size(points: NDArray[np.float64], scale: NDArray[np.float64]) -> float:
+    return float(np.max(np.abs(points) / scale))
 
 
 def _points(one: Settled) -> tuple[int, int] | None:

@@ -15,10 +15,12 @@ import pytest
 from bogie.dynamics.analysis import record_attractor
 from bogie.dynamics.classify import IRREGULAR, PERIODIC, STATIONARY
 from bogie.dynamics.ensemble import (
+    EARLY_REST,
     UNRESOLVED,
     EnsembleSpec,
     group_attractors,
     match_attractors,
+    rest_decay,
     settle,
     settle_all,
     settle_many,
@@ -144,6 +146,39 @@ def test_an_unstable_equilibrium_is_not_called_at_rest() -> None:
     settled = settle(spec, np.array([1e-9, 0.0]))
     assert settled.kind == PERIODIC
     np.testing.assert_allclose(settled.section1[0, 0], math.sqrt(mu), rtol=1e-5)
+
+
+def test_rest_is_told_early_where_the_motion_dies_out_as_the_linearisation_says() -> None:
+    """The Hopf normal form before a subcritical Hopf point, r' = r (-1 + 4e4 r^2) (four turns
+    a segment): the origin
+    decays at rate 1, and an unstable cycle of radius r_u = 0.005 (below EARLY_REST of the
+    scale) bounds its basin. Every start inside it is told at rest, those that reach the
+    linear rate at the window's first look, before their peaks fall below ``rest``; no start
+    outside it is (each grows, slowly at first, and blows up). Seeds are told by the plain
+    rest test."""
+    spec = EnsembleSpec(
+        HOPF_NORMAL_FORM,
+        np.array([-1.0, 8 * math.pi, 4e4]),
+        Section.zero_of(2, 1, side_index=0),
+        (0, 1),
+        np.array([1.0, 1.0]),
+        segment=1.0,
+        budget=20.0,
+        integrator=TIGHT,
+    )
+    assert rest_decay(spec) == pytest.approx(1.0)
+    r_u = 0.005
+    assert r_u < EARLY_REST * 1.0
+    for radius in (0.3 * r_u, 0.9 * r_u, 0.99 * r_u, 1.01 * r_u, 1.1 * r_u, 2 * r_u):
+        settled = settle(spec, np.array([radius, 0.0]))
+        assert (settled.kind == STATIONARY) == (radius < r_u), (radius, settled)
+    start = np.array([[0.3 * r_u, 0.0]])
+    early, seeded = settle_all(SerialExecutor(), spec, start, seeds=start)
+    assert early.time == spec.window * spec.segment
+    assert 0.3 * r_u > spec.rest  # (the window's first peak: the plain rest test would go on)
+    # A seed (the previous value's attractor) is told by the plain test: nearer the origin.
+    assert seeded.kind == STATIONARY and seeded.time > early.time
+    assert np.max(np.abs(seeded.state)) <= spec.rest
 
 
 def test_a_slow_spiral_onto_a_cycle_is_not_taken_for_a_cycle_of_three_points() -> None:

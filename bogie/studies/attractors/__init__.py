@@ -311,7 +311,7 @@ def attractor_map(
     for index in range(len(stored), len(speeds)):
         spec = options.ensemble(params, speeds[index], options.scale())
         starts = options.random_starts(index)
-        settled = settle_all(pool, spec, np.concatenate([starts, seeds(previous)]))
+        settled = settle_all(pool, spec, starts, seeds(previous))
         record, previous = speed_record(
             options, spec, speeds[index], settled, starts, previous, names
         )
