@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from bogie.dynamics import periods
 from bogie.errors import InputError
 
 STATIONARY = "stationary"
@@ -200,11 +201,14 @@ def classify_sections(
     safe = np.maximum(scales, 1e-3 * amplitude)
     first, second = first / safe, second / safe
     found: tuple[int, int] | None
+    rules = options.max_period, options.min_repeats, options.cluster_tol, options.settle_ratio
     if order is None:  # no interleaving given: each section's sequence on its own
-        n1, n2 = _period(first, options), _period(second, options)
-        found = None if n1 is None or n2 is None else (n1, n2)
+        n1, n2 = periods.period(first, *rules), periods.period(second, *rules)
+        found = None if -1 in (n1, n2) else (n1, n2)
     else:
-        found = _joint_period(first, second, np.asarray(order), options)
+        points, labels = _interleaved(first, second, np.asarray(order))
+        n1, n2 = periods.joint_period(points, labels, *rules)
+        found = None if n1 < 0 else (n1, n2)
     if found is not None:
         n1, n2 = found
         centres1, centres2 = first[-n1:], second[-n2:]  # one period of each, its latest
@@ -214,6 +218,10 @@ def classify_sections(
     if len(first) < 2 or len(second) < 2:
         return Classification(IRREGULAR, None, None, math.inf, amplitude)
     return _compare_clouds(first, second, amplitude, options)
+
+
+# The period search, readable: the reference the compiled one (bogie.dynamics.periods, which
+# classify_sections calls) is tested against.
 
 
 def _tail(count: int, period: int, options: ClassifyOptions) -> int:
@@ -265,12 +273,7 @@ def _joint_period(
 ) -> tuple[int, int] | None:
     """The smallest period of the interleaved sequence of crossings (``order``: section 1 or 2
     of each crossing, in time order), as (crossings of section 1, of section 2) per period."""
-    if order.shape != (len(first) + len(second),):
-        raise InputError("order must give the section of every crossing, in time order")
-    labels = order.astype(np.int64)
-    points = np.empty((labels.size, first.shape[1]))
-    points[labels == 1] = first
-    points[labels != 1] = second
+    points, labels = _interleaved(first, second, order)
     for period in range(1, 2 * options.max_period + 1):
         length = _tail(labels.size, period, options)
         if not length:
@@ -285,6 +288,19 @@ def _joint_period(
         if _repeats(points, period, options):
             return n1, n2
     return None
+
+
+def _interleaved(
+    first: NDArray[np.float64], second: NDArray[np.float64], order: NDArray[Any]
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """The crossings of both sections in time order, and their sections (``order``)."""
+    if order.shape != (len(first) + len(second),):
+        raise InputError("order must give the section of every crossing, in time order")
+    labels = order.astype(np.int64)
+    points = np.empty((labels.size, first.shape[1]))
+    points[labels == 1] = first
+    points[labels != 1] = second
+    return points, labels
 
 
 def _compare_clouds(
