@@ -7,8 +7,8 @@
 // symmetric), one number format on every axis, a least span on the axes of section maps.
 
 import {
-  ATTRACTOR_COLOURS, ATTRACTOR_SYMBOLS, AXIS_NUMBERS, BRANCH_COLOURS, CHANGES, COLOURS, CROSSING_NAMES,
-  LABEL_SPACING, MAX_LABELS, MIN_SPAN_FLOOR, MIN_SPAN_FRACTION, OTHER_BRANCH_COLOUR, OVERLAY_BRANCH_COLOUR, OVERLAY_MEASURES,
+  ATTRACTOR_COLOURS, ATTRACTOR_SYMBOLS, AXIS_NUMBERS, BRANCH_COLOURS, CHANGES, COLOURS,
+  LABEL_SPACING, MAP_MARKERS, MAX_LABELS, MIN_SPAN_FLOOR, MIN_SPAN_FRACTION, OTHER_BRANCH_COLOUR, OVERLAY_BRANCH_COLOUR, OVERLAY_MEASURES,
   SPECTRUM_RANGE,
 } from "./figure_style.js";
 
@@ -648,21 +648,10 @@ export function cyclesFigure(records, count = 8) {
 const MAP_CURVES = { hopf_speed: "V_A", fold_speed: "V_C", branch_point_speed: "V_D",
   grazing_speed: "V_G" };
 const CONTINUED = [["fold_curve", "V_C"], ["branch_point_curve", "V_D"], ["grazing_curve", "V_G"]];
-const MARKED = [
-  ["generalised_hopf", "hopf_speed", () => "GH", "top center", "diamond", "generalised Hopf"],
-  ["double_hopf", "hopf_speed", (p) => (p.kind === "double_hopf" ? "HH" : "ZH"), "top center",
-    "square", "double Hopf"],
-  ["curve_grazing", "speed", (p) => p.kind.replaceAll("_", "-"), "bottom center", "x",
-    "a curve meets a flange"],
-  ["cusp", "speed", () => "cusp", "bottom center", "triangle-up", "cusp of cycles"],
-  ["curve_turn", "speed", () => "turn", "bottom center", "triangle-down",
-    "a curve turns back"],
-  ["curve_crossing", "speed", (p) => crossingWords(p.kind), "top center", "star",
-    "another multiplier crosses"],
-];
-// figure_style.crossing_words: a crossing's name in the field, else its kind with hyphens.
-export function crossingWords(kind) {
-  return CROSSING_NAMES[kind] ?? kind.replaceAll("_", "-");
+// figure_style.marker_label: a marker's fixed label, else its kind's word, else its kind with
+// hyphens.
+export function markerLabel(marker, record) {
+  return marker.label ?? marker.labels[record.kind] ?? record.kind.replaceAll("_", "-");
 }
 export function mapFigure(records) {
   const points = records.filter((r) => r.type === "map_point")
@@ -675,12 +664,13 @@ export function mapFigure(records) {
       hovertemplate: "V_A = %{y:.4f} m/s<br>%{x:.6g}<extra></extra>" });
   }
   // The codimension-2 points, each kind marked and named on the curve it lies on.
-  for (const [type, speed, text, position, symbol, name] of MARKED) {
-    const marked = records.filter((r) => r.type === type);
+  for (const marker of MAP_MARKERS) {
+    const marked = records.filter((r) => r.type === marker.type);
     if (marked.length) {
-      data.push({ type: "scatter", mode: "markers+text", name,
-        x: marked.map((p) => p.value), y: marked.map((p) => p[speed]), text: marked.map(text),
-        textposition: position, marker: { size: 9, symbol } });
+      data.push({ type: "scatter", mode: "markers+text", name: marker.name,
+        x: marked.map((p) => p.value), y: marked.map((p) => p[marker.speed]),
+        text: marked.map((p) => markerLabel(marker, p)), textposition: marker.position,
+        marker: { size: 9, symbol: marker.symbol } });
     }
   }
   for (const [type, name] of CONTINUED) {

@@ -36,6 +36,7 @@ UNIT_MODULES = frozenset(
         "bogie/test_branching.py",
         "bogie/test_classify.py",
         "bogie/test_periods.py",
+        "bogie/test_cycle_check.py",
         "bogie/test_equilibria.py",
         "bogie/test_figures.py",
         "bogie/test_generated_sources.py",

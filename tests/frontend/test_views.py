@@ -832,6 +832,55 @@ def test_the_downloads_work_under_the_pages_csp(browser: Any, server: LiveServer
         view.close()
 
 
+# One record of each codimension-2 point a map marks (of several kinds where it has them).
+MAP_POINTS = [
+    {"type": "generalised_hopf", "value": 1.0, "hopf_speed": 90.0},
+    {"type": "double_hopf", "kind": "double_hopf", "value": 2.0, "hopf_speed": 91.0},
+    {"type": "double_hopf", "kind": "zero_hopf", "value": 2.5, "hopf_speed": 91.5},
+    {"type": "curve_grazing", "kind": "grazing_fold", "value": 3.0, "speed": 75.0},
+    {"type": "cusp", "value": 4.0, "speed": 76.0},
+    {"type": "curve_turn", "value": 5.0, "speed": 85.0},
+    {"type": "curve_crossing", "kind": "fold_period_doubling", "value": 6.0, "speed": 77.0},
+    {"type": "curve_crossing", "kind": "fold_fold_fold", "value": 6.5, "speed": 77.5},
+]
+
+
+def test_the_page_marks_a_maps_codimension_2_points_as_the_core_s_figure_does(page: Any) -> None:
+    """views.mapFigure and the map study's figure (both from figure_style.MAP_MARKERS) draw
+    the same markers: one trace per kind of point, of the same name, symbol, places and
+    labels (a kind's name in the field, else its kind with hyphens)."""
+    from bogie.studies import registry
+    from bogie.studies.map import MapOptions
+
+    study = registry.get("map")
+    found = MapOptions(parameter="k0", start=1e7, stop=2e7)
+    assert study.figure is not None
+    core = study.figure(study.document(found, MAP_POINTS))
+    drawn = page.evaluate(
+        "async (records) => (await import('/ui/views.js')).mapFigure(records).data", MAP_POINTS
+    )
+    page_markers = [t for t in drawn if t["mode"] == "markers+text"]
+    core_markers = [t for t in core.data if t.mode == "markers+text"]
+    assert len(page_markers) == len(core_markers) == 6
+    for shown, made in zip(page_markers, core_markers, strict=True):
+        assert shown["name"] == made.name
+        assert shown["marker"]["symbol"] == made.marker.symbol
+        assert shown["x"] == list(made.x) and shown["y"] == list(made.y)
+        assert shown["text"] == list(made.text)
+        assert shown["textposition"] == made.textposition
+    labels = [text for t in page_markers for text in t["text"]]
+    assert labels == [
+        "GH",
+        "HH",
+        "ZH",
+        "grazing-fold",
+        "cusp",
+        "turn",
+        "fold-flip",
+        "fold-fold-fold",
+    ]
+
+
 def test_a_critical_speed_map_is_drawn_and_a_click_continues_at_its_value(
     page: Any, server: LiveServer, tmp_path: Path
 ) -> None:

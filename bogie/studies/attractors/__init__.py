@@ -5,7 +5,9 @@ At each speed of the range, ``starts`` initial states drawn uniformly from a box
 (half-widths per state component, the rest zero; a recorded seed, so the same request draws the
 same starts) and the end states of the previous speed's attractors are each integrated until
 the motion is told (:mod:`bogie.dynamics.ensemble`: at rest, a cycle seen twice, settled
-irregular motion, or unresolved when the budget ends). The settled starts are grouped into
+irregular motion, or unresolved when the budget ends). A cycle that few starts found is checked
+by shooting (:mod:`bogie.dynamics.cycle_check`): starts that lingered on an unstable cycle are
+unresolved, not an attractor. The settled starts are grouped into
 attractors (rest, a symmetric cycle, an asymmetric pair, irregular motion), named, and the names
 carried from speed to speed. Each attractor's basin fraction counts the random starts only (the
 seeds from the previous speed find attractors whose basins are small, and count zero).
@@ -29,6 +31,7 @@ from numpy.typing import NDArray
 from pydantic import Field, ValidationInfo, field_validator
 
 from bogie.dynamics.classify import STATIONARY, Classification
+from bogie.dynamics.cycle_check import confirmed
 from bogie.dynamics.ensemble import (
     UNRESOLVED,
     WINDOW,
@@ -312,6 +315,7 @@ def attractor_map(
         spec = options.ensemble(params, speeds[index], options.scale())
         starts = options.random_starts(index)
         settled = settle_all(pool, spec, starts, seeds(previous))
+        settled = confirmed(pool, spec, settled, options.starts)
         record, previous = speed_record(
             options, spec, speeds[index], settled, starts, previous, names
         )

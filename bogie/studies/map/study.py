@@ -8,7 +8,7 @@ from typing import Any
 
 from bogie.dynamics.executors import Executor, Task
 from bogie.studies.cost import HOPF_CPU
-from bogie.studies.figure_style import crossing_words
+from bogie.studies.figure_style import MAP_MARKERS, crossing_words, marker_label
 from bogie.studies.map import (
     CURVE_POINTS,
     CURVE_RECORDS,
@@ -130,14 +130,13 @@ def document(options: MapOptions, records: Sequence[Record]) -> Record:
             map_changes(points), [r for r in records if r["type"] == "double_hopf"]
         ),
         "hopf_curve": [dict(r) for r in records if r["type"] == "hopf_curve"],
-        "generalised_hopf": [dict(r) for r in records if r["type"] == "generalised_hopf"],
-        "double_hopf": [dict(r) for r in records if r["type"] == "double_hopf"],
         "hopf_curve_end": next((dict(r) for r in records if r["type"] == "hopf_curve_end"), None),
         **{name: [dict(r) for r in records if r["type"] == name] for name in RECORD_TYPES.values()},
-        "cusps": [dict(r) for r in records if r["type"] == "cusp"],
-        "curve_grazings": [dict(r) for r in records if r["type"] == "curve_grazing"],
-        "curve_crossings": [dict(r) for r in records if r["type"] == "curve_crossing"],
-        "curve_turns": [dict(r) for r in records if r["type"] == "curve_turn"],
+        # (the codimension-2 points, each kind in its list: view 13 marks them from these)
+        **{
+            marker["document"]: [dict(r) for r in records if r["type"] == marker["type"]]
+            for marker in MAP_MARKERS
+        },
         "curve_ends": [dict(r) for r in records if r["type"] == "special_curve_end"],
     }
 
@@ -305,53 +304,18 @@ def figure(document: Record) -> Any:
             )
         )
     # The codimension-2 points, each kind marked and named on the curve it lies on.
-    for marked, speed, text, position, name in (
-        (
-            document["generalised_hopf"],
-            "hopf_speed",
-            lambda p: "GH",
-            "top center",
-            "generalised Hopf",
-        ),
-        (
-            document.get("double_hopf", []),
-            "hopf_speed",
-            lambda p: "HH" if p["kind"] == "double_hopf" else "ZH",
-            "top center",
-            "double Hopf",
-        ),
-        (
-            document.get("curve_grazings", []),
-            "speed",
-            lambda p: p["kind"].replace("_", "-"),
-            "bottom center",
-            "a curve meets a flange",
-        ),
-        (document.get("cusps", []), "speed", lambda p: "cusp", "bottom center", "cusp of cycles"),
-        (
-            document.get("curve_turns", []),
-            "speed",
-            lambda p: "turn",
-            "bottom center",
-            "a curve turns back",
-        ),
-        (
-            document.get("curve_crossings", []),
-            "speed",
-            lambda p: crossing_words(p["kind"]),
-            "top center",
-            "another multiplier crosses",
-        ),
-    ):
+    for marker in MAP_MARKERS:
+        marked = document.get(marker["document"], [])
         if marked:
             made.add_trace(
                 go.Scatter(
                     x=[p["value"] for p in marked],
-                    y=[p[speed] for p in marked],
+                    y=[p[marker["speed"]] for p in marked],
                     mode="markers+text",
-                    text=[text(p) for p in marked],
-                    textposition=position,
-                    name=name,
+                    text=[marker_label(marker, p) for p in marked],
+                    textposition=marker["position"],
+                    marker={"size": 9, "symbol": marker["symbol"]},
+                    name=marker["name"],
                 )
             )
     for curve in RECORD_TYPES:
