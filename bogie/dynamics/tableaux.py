@@ -118,9 +118,7 @@ def _dop853() -> RungeKuttaPair:
         c_extra=np.ascontiguousarray(coefficients_853.C[s + 1 :]),
         D=np.ascontiguousarray(coefficients_853.D),
         dense_order=7,
-        # (Hairer's DOP853 allows beta up to 0.04, its default 0: with 0.04 a quarter of the
-        # bogie's steps fewer are rejected, from 26 to 9 %, and it takes 7 % fewer evaluations)
-        beta=0.04,
+        beta=0.0,
         fac_min=0.333,
         fac_max=6.0,
     )
