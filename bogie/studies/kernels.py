@@ -18,6 +18,7 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
+from bogie.dynamics import periods
 from bogie.dynamics.executors import Task
 from bogie.errors import InputError
 from bogie.model import BOGIE, presets, state
@@ -26,8 +27,12 @@ from bogie.studies.simulate import simulate
 
 def _integrator() -> None:
     # The integrator (one specialisation serves every system: it is typed by the functions'
-    # signature), with the bogie's vector field and switching functions.
+    # signature), with the bogie's vector field and switching functions; and the classifier's
+    # period search, which every study that integrates calls.
     simulate(presets.get("reference"), 100.0, state(yw1=0.012), 0.01, sample_rate=1000.0)
+    points, labels = np.zeros((4, 2)), np.array([1, 2, 1, 2], dtype=np.int64)
+    periods.joint_period(points, labels, 2, 2, 1e-3, 2.0)
+    periods.period(points, 2, 2, 1e-3, 2.0)
 
 
 def _jacobian() -> None:
