@@ -640,8 +640,9 @@ export function cyclesFigure(records, count = 8) {
 // on the page): lyapunov (view 9 of docs/figures.md), calibration (its evaluations).
 // View 13, the critical-speed map: V_A, V_C, V_D (and V_G) against the map's parameter, from
 // its points in the order of their values (a speed the model lacks at a value: a gap); the
-// Hopf curve and the curves of C, D and G continued as lines, the generalised Hopf points GH,
-// the double Hopf (HH) and zero-Hopf (ZH) points on the Hopf curve, where a curve's orbit
+// Hopf curve and the curves of C, D and G (and of the later grazings, G2, ...) continued as
+// lines, the generalised Hopf points GH, the double Hopf (HH) and zero-Hopf (ZH) points on the
+// Hopf curve, where a curve's orbit
 // meets a flange (grazing-fold, ...), where another multiplier of a curve's cycle crosses the
 // unit circle (fold-pitchfork, fold-flip, ...), where a curve of D or G turns back in the
 // parameter and the cusps of cycles where the curve of C ends marked.
@@ -673,11 +674,15 @@ export function mapFigure(records) {
         marker: { size: 9, symbol: marker.symbol } });
     }
   }
-  for (const [type, name] of CONTINUED) {
+  // (a curve of each order apart: G, then the later grazings G2, G3, ...)
+  for (const [type, speed] of CONTINUED) {
     const continued = records.filter((r) => r.type === type);
-    if (continued.length) {
+    const orders = [...new Set(continued.map((p) => p.order ?? 1))].sort((a, b) => a - b);
+    for (const order of orders) {
+      const line = continued.filter((p) => (p.order ?? 1) === order);
+      const name = `${speed}${order > 1 ? order : ""}`;
       data.push({ type: "scatter", mode: "lines", name: `${name} (continued)`,
-        x: continued.map((p) => p.value), y: continued.map((p) => p.speed),
+        x: line.map((p) => p.value), y: line.map((p) => p.speed),
         hovertemplate: `${name} = %{y:.4f} m/s<br>%{x:.6g}<extra></extra>` });
     }
   }

@@ -50,6 +50,48 @@ def test_the_linear_critical_speed_does_not_depend_on_the_flange_and_the_nonline
     assert all(p["unreached"] == {} and "branch_point_speed" not in p for p in points)
 
 
+def test_each_later_grazing_of_the_branch_from_a_is_continued_as_a_curve_of_its_own() -> None:
+    """gao2012 along k0 from half the printed value to the printed one, three strikes asked:
+    at half the flange stiffness the branch from A grazes twice below 140 m/s (wheelset 1's
+    flange, then wheelset 2's), so G and G2 are continued to the last value, each of its one
+    strike, and G3 is said to be missing at the first; at the printed k0, G2 is the grazing of
+    wheelset 2's flange that the branch from A meets there (within 1e-3 m/s: much closer)."""
+    from bogie.dynamics.events import GRAZING
+    from bogie.studies.branches import strike_name
+    from bogie.studies.continuation import ContinuationOptions, periodic_branch_from_hopf
+
+    found = options(start=7.3e7, count=2, curves=["grazing"], strikes=3, curve_points=3)
+    study = registry.get("map")
+    document = study.document(found, list(study.run(found)))
+    ends = [(e["order"], e["reason"]) for e in document["curve_ends"]]
+    assert ends[:2] == [(1, "reached the last value"), (2, "reached the last value")]
+    assert ends[2][0] == 3 and ends[2][1].startswith("none at k0 = 7.3e+07")
+    curves = {
+        order: [p for p in document["grazing_curve"] if p["order"] == order] for order in (1, 2)
+    }
+    assert [p["value"] for p in curves[2]] == pytest.approx(found.curve_values())
+    strikes = [{p["strike"] for p in curves[order]} for order in (1, 2)]
+    assert strikes == [
+        {"flange of wheelset 1 (yw1^2 - eta^2), strike 1, side +"},
+        {"flange of wheelset 2 (yw2^2 - eta^2), strike 1, side -"},
+    ]
+    second = curves[2][-1]
+    printed = presets.get("gao2012")
+    branch = periodic_branch_from_hopf(printed, ContinuationOptions(v_max=100.0))
+    grazing = next(
+        p
+        for p in branch
+        if p.special is not None
+        and p.special.kind == GRAZING
+        and strike_name(p.special.as_dict()) == second["strike"]
+    )
+    assert second["value"] == printed.k0
+    assert second["speed"] == pytest.approx(grazing.value, abs=1e-3)
+    assert study.figure is not None
+    names = [t.name for t in study.figure(document).data if t.mode == "lines"]
+    assert names == ["V_G (continued)", "V_G2 (continued)"]
+
+
 def test_a_special_point_the_model_lacks_is_said_so_and_the_rest_kept() -> None:
     """The soft flange of a twentieth of the printed k0 on gao2012: no D below 140 m/s (the stable
     symmetric cycles go on), where the printed k0 has D at 125.04 m/s."""
@@ -170,6 +212,8 @@ def test_the_records_are_the_same_on_one_process_or_two() -> None:
         ({"start": -1.0}, "k0 = -1 is not allowed"),
         ({"curves": ["hopf", "hopf"]}, "each curve once"),
         ({"count": 1}, "count"),
+        ({"strikes": 2}, "strikes = 2 follows grazing curves: add grazing to the curves"),
+        ({"strikes": 9, "curves": ["grazing"]}, "strikes"),
     ],
 )
 def test_bad_input_is_refused_naming_it(given: dict[str, Any], named: str) -> None:

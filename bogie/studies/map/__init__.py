@@ -50,6 +50,7 @@ DEFAULT_CURVES = ("hopf", "fold", "branch_point")
 Curve = Literal[CURVE_NAMES]  # type: ignore[valid-type]
 MAX_VALUES = 200
 MAX_CURVE_POINTS = 1000
+MAX_STRIKES = 8
 
 
 class MapOptions(StudyOptions):
@@ -73,6 +74,14 @@ class MapOptions(StudyOptions):
         description="the special points followed: hopf (A), fold (C), branch_point (D), "
         "grazing (G: where the cycles born at A first touch a flange)",
     )
+    strikes: int = Field(
+        1,
+        ge=1,
+        le=MAX_STRIKES,
+        description="how many grazings of the branch from A (at the first value) are followed "
+        "as curves, in the order met: G, G2, G3, ... (each where a strike of a flange begins or "
+        "ends; 1: G alone)",
+    )
     curve_points: int = Field(
         100,
         ge=2,
@@ -95,6 +104,14 @@ class MapOptions(StudyOptions):
         if len(set(curves)) != len(curves):
             raise ValueError(f"each curve once; got {curves}")
         return curves
+
+    @model_validator(mode="after")
+    def _strikes_of_the_grazing_curve(self) -> MapOptions:
+        if self.strikes > 1 and "grazing" not in self.curves:
+            raise ValueError(
+                f"strikes = {self.strikes} follows grazing curves: add grazing to the curves"
+            )
+        return self
 
     @model_validator(mode="after")
     def _values(self) -> MapOptions:
@@ -262,6 +279,14 @@ def with_value(params: BogieParams, parameter: str, value: float) -> BogieParams
     if first == 0:
         raise ParameterError(f"{parameter}: {members[0]} is 0, the others have no ratio to it")
     return params.replace(**{m: getattr(params, m) * value / first for m in members})
+
+
+SPEED_NAMES = {"hopf": "V_A", "fold": "V_C", "branch_point": "V_D", "grazing": "V_G"}
+
+
+def curve_name(curve: str, order: int = 1) -> str:
+    """The name of a curve's speed: V_A, V_C, V_D, V_G; the later grazings' V_G2, V_G3, ..."""
+    return f"{SPEED_NAMES[curve]}{order if order > 1 else ''}"
 
 
 def unit_of(parameter: str) -> str:

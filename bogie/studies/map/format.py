@@ -99,6 +99,9 @@ class SpecialCurveRecord(Entry):
     (``grazing_curve``) continued over the parameter."""
 
     type: Literal["fold_curve", "branch_point_curve", "grazing_curve"]
+    order: int = Field(
+        1, ge=1, description="which of its kind on the branch from A (G2: the second grazing)"
+    )
     parameter: str
     unit: str
     value: float = Field(description="the parameter's value, in its unit")
@@ -113,6 +116,9 @@ class SpecialCurveRecord(Entry):
 class CurveMeetingRecord(Entry):
     """The fields every codimension-2 point on a curve of C, D or G has (the records below)."""
 
+    order: int = Field(
+        1, ge=1, description="which of its kind on the branch from A (G2: the second grazing)"
+    )
     parameter: str
     unit: str
     value: float = Field(description="the parameter's value there, in its unit")
@@ -167,6 +173,9 @@ class SpecialCurveEndRecord(Entry):
 
     type: Literal["special_curve_end"]
     curve: Literal["fold", "branch_point", "grazing"]
+    order: int = Field(
+        1, ge=1, description="which of its kind on the branch from A (G2: the second grazing)"
+    )
     parameter: str
     reason: str
     points: int
@@ -217,7 +226,9 @@ class MapDocument(Entry):
     hopf_curve_end: HopfCurveEndRecord | None = Field(description="null: not continued")
     fold_curve: list[SpecialCurveRecord] = Field(description="C's, in the order of the values")
     branch_point_curve: list[SpecialCurveRecord] = Field(description="D's, in that order")
-    grazing_curve: list[SpecialCurveRecord] = Field([], description="G's, in that order")
+    grazing_curve: list[SpecialCurveRecord] = Field(
+        [], description="G's (then G2's, ...), in that order"
+    )
     cusps: list[CuspRecord] = Field([], description="where the curve of C meets another fold")
     curve_grazings: list[CurveGrazingRecord] = Field(
         [], description="where a curve's orbit reaches or leaves a flange"

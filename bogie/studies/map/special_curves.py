@@ -1,6 +1,7 @@
 """The curves of C (the fold of cycles, the nonlinear critical speed), of D (where the stable
-symmetric cycles end) and of G (where the cycles born at A first touch a flange) continued over
-a second parameter of the bogie.
+symmetric cycles end) and of G (where the cycles born at A first touch a flange; and of each
+later grazing on their branch, G2, G3, ...: a strike of a flange beginning or ending)
+continued over a second parameter of the bogie.
 
 At the first value of the parameter the point is found as the map's grid finds it (the branch
 from the Hopf point, :func:`bogie.studies.calibrate.model_quantities`' path). At each next value
@@ -50,22 +51,25 @@ RECORD_TYPES = {
 
 
 def first_point(
-    params: BogieParams, curve: str, settings: OrbitSettings
+    params: BogieParams, curve: str, settings: OrbitSettings, order: int = 1
 ) -> tuple[OrbitPoint, OrbitPoint]:
-    """The special point of ``curve`` on the branch from the Hopf point, and the branch point
-    before it (their difference is the branch's direction there)."""
+    """The special point of ``curve`` on the branch from the Hopf point (for "grazing" the
+    ``order``-th grazing met), and the branch point before it (their difference is the
+    branch's direction there)."""
     start = start_from_hopf(params, _options(settings), settings=settings)
     past_fold = False
+    grazings = 0
 
     def accept(point: OrbitPoint) -> bool:
-        nonlocal past_fold
+        nonlocal past_fold, grazings
         assert point.special is not None
         if curve == "branch_point" and past_fold and ends_stable_symmetric(point):
             return True
         past_fold = past_fold or is_critical_fold(point)
-        return (curve == "fold" and is_critical_fold(point)) or (
-            curve == "grazing" and point.special.kind == GRAZING
-        )
+        if curve == "grazing" and point.special.kind == GRAZING:
+            grazings += 1
+            return grazings == order
+        return curve == "fold" and is_critical_fold(point)
 
     return first_special(start, settings, accept, section=SECTIONS)
 
@@ -81,17 +85,22 @@ def special_curve(
     curve: str,
     v_min: float,
     v_max: float,
+    order: int = 1,
 ) -> Iterator[dict[str, Any]]:
-    """The records of the curve of ``curve`` ("fold": C, "branch_point": D, "grazing": G) over
-    ``values`` of ``parameter``, then its end record."""
+    """The records of the curve of ``curve`` ("fold": C, "branch_point": D, "grazing": G, the
+    ``order``-th grazing on the branch from A) over ``values`` of ``parameter``, then its end
+    record; each record says its curve and order."""
     unit = unit_of(parameter)
     settings = branch_settings(ContinuationOptions(v_min=v_min, v_max=v_max))
     try:
-        found, before = first_point(with_value(params, parameter, values[0]), curve, settings)
+        found, before = first_point(
+            with_value(params, parameter, values[0]), curve, settings, order
+        )
     except BogieError as exc:
         yield {
             "type": "special_curve_end",
             "curve": curve,
+            "order": order,
             "parameter": parameter,
             "reason": f"none at {parameter} = {values[0]:.6g}: {exc}",
             "points": 0,
@@ -105,6 +114,7 @@ def special_curve(
         return {
             "type": record_type,
             "curve": curve,
+            "order": order,
             "parameter": parameter,
             "unit": unit,
             "value": item.second,
@@ -128,6 +138,7 @@ def special_curve(
             yield {
                 "type": "special_curve_end",
                 "curve": curve,
+                "order": order,
                 "parameter": parameter,
                 "reason": item.reason,
                 "points": item.points,
@@ -149,6 +160,7 @@ def special_curve(
         assert special is not None
         yield {
             "type": RECORD_TYPES[curve],
+            "order": order,
             "parameter": parameter,
             "unit": unit,
             "value": item.second,
@@ -161,8 +173,17 @@ def special_curve(
         }
 
 
-def special_curve_task(params: BogieParams, options: Any, curve: str) -> Iterator[dict[str, Any]]:
-    """A map's curve of ``curve`` as an executor's task (its options a MapOptions)."""
+def special_curve_task(
+    params: BogieParams, options: Any, curve: str, order: int = 1
+) -> Iterator[dict[str, Any]]:
+    """A map's curve of ``curve`` (the ``order``-th grazing's for "grazing") as an executor's
+    task (its options a MapOptions)."""
     return special_curve(
-        params, options.parameter, options.curve_values(), curve, options.v_min, options.v_max
+        params,
+        options.parameter,
+        options.curve_values(),
+        curve,
+        options.v_min,
+        options.v_max,
+        order,
     )

@@ -14,7 +14,9 @@ from bogie.studies.map import (
     CURVE_RECORDS,
     CURVE_STEP,
     CURVES,
+    SPEED_NAMES,
     MapOptions,
+    curve_name,
     hopf_curve,
     map_changes,
     point_task,
@@ -25,7 +27,6 @@ from bogie.studies.map.format import MapDocument, MapRecord
 from bogie.studies.map.special_curves import RECORD_TYPES, special_curve_task
 from bogie.studies.registry import Cost, Record, Study, register
 
-SPEEDS = {"hopf": "V_A", "fold": "V_C", "branch_point": "V_D", "grazing": "V_G"}
 # [s] A, C and D of one bogie, as a map measures them (the branch followed from A to D): 2.0 s
 # (the reference bogie with mu = 0.3, D at 87 m/s) to 7.8 s (gao2012, and the reference bogie:
 # D at 125 m/s), measured on this project's 2-core machine on 24 December 2026.
@@ -35,25 +36,33 @@ SPECIAL_POINTS_CPU = 7.8
 CURVE_POINT_CPU = 0.5
 
 
-def _ends(record: Record, curve: str) -> bool:
-    """Whether ``record`` ends the continued curve of ``curve``."""
+def _ends(record: Record, curve: str, order: int = 1) -> bool:
+    """Whether ``record`` ends the continued curve of ``curve`` (its ``order``-th)."""
     if curve == "hopf":
         return bool(record["type"] == "hopf_curve_end")
-    return record["type"] == "special_curve_end" and record["curve"] == curve
+    return record["type"] == "special_curve_end" and _named(record, curve, order)
 
 
-def _of_curve(record: Record, curve: str) -> bool:
-    """Whether ``record`` belongs to the continued curve of ``curve``."""
+def _named(record: Record, curve: str, order: int) -> bool:
+    return bool(record["curve"] == curve and record.get("order", 1) == order)
+
+
+def _of_curve(record: Record, curve: str, order: int = 1) -> bool:
+    """Whether ``record`` belongs to the continued curve of ``curve`` (its ``order``-th)."""
     if curve == "hopf":
         return record["type"] in CURVE_RECORDS
     return (
-        record["type"] == RECORD_TYPES[curve]
+        (record["type"] == RECORD_TYPES[curve] and record.get("order", 1) == order)
         or (
             record["type"] in ("cusp", "curve_grazing", "curve_crossing", "curve_turn")
-            and record["curve"] == curve
+            and _named(record, curve, order)
         )
-        or _ends(record, curve)
+        or _ends(record, curve, order)
     )
+
+
+def _curve_name(record: Record) -> str:
+    return curve_name(record["curve"], record.get("order", 1))
 
 
 def run(options: MapOptions, executor: Executor, done: Sequence[Record]) -> Iterator[Record]:
@@ -67,15 +76,21 @@ def run(options: MapOptions, executor: Executor, done: Sequence[Record]) -> Iter
     tasks: list[Task] = []
     ends: list[Callable[[Record], bool]] = []
     skips: list[int] = []
-    for curve in (c for c in CURVES if c in options.curves):
-        stored = [r for r in done if _of_curve(r, curve)]
-        if any(_ends(r, curve) for r in stored):
+    followed = [
+        (curve, order)
+        for curve in CURVES
+        if curve in options.curves
+        for order in range(1, (options.strikes if curve == "grazing" else 1) + 1)
+    ]
+    for curve, order in followed:
+        stored = [r for r in done if _of_curve(r, curve, order)]
+        if any(_ends(r, curve, order) for r in stored):
             continue
         if curve == "hopf":
             tasks.append(Task(hopf_curve, (params, options)))
         else:
-            tasks.append(Task(special_curve_task, (params, options, curve)))
-        ends.append(functools.partial(_ends, curve=curve))
+            tasks.append(Task(special_curve_task, (params, options, curve, order)))
+        ends.append(functools.partial(_ends, curve=curve, order=order))
         skips.append(len(stored))
     stored_values = {r["value"] for r in done if r["type"] == "map_point"}
     curves = tuple(options.curves)
@@ -165,9 +180,9 @@ def cost(options: MapOptions, workers: int = 1) -> Cost:
     steps = 2 * max(1 / CURVE_STEP, options.curve_points)
     curve = HOPF_CPU * min(CURVE_POINTS, steps) if "hopf" in options.curves else 0.0
     # The curves of C and D: the first point as the grid's, then a restart per value.
-    special = len(set(RECORD_TYPES) & set(options.curves)) * (
-        SPECIAL_POINTS_CPU + len(options.curve_values()) * CURVE_POINT_CPU
-    )
+    curves = len(set(RECORD_TYPES) & set(options.curves))
+    curves += options.strikes - 1 if "grazing" in options.curves else 0
+    special = curves * (SPECIAL_POINTS_CPU + len(options.curve_values()) * CURVE_POINT_CPU)
     return Cost(
         progress=options.count,
         cpu_seconds=options.count * per_point + curve + special,
@@ -191,20 +206,20 @@ def note(record: Record) -> str | None:
     if record["type"] == "curve_grazing":
         return (
             f"{record['kind'].replace('_', '-')} point (the orbit of the curve of "
-            f"{SPEEDS[record['curve']]} reaches or leaves flange {record['switching_function']}) "
+            f"{_curve_name(record)} reaches or leaves flange {record['switching_function']}) "
             f"at {record['parameter']} = {record['value']:.8g} (+-{record['precision']:.1e}), "
             f"V = {record['speed']:.6f} m/s"
         )
     if record["type"] == "curve_crossing":
         return (
             f"{crossing_words(record['kind'])} point (another multiplier of the curve of "
-            f"{SPEEDS[record['curve']]}'s cycle crosses the unit circle) at "
+            f"{_curve_name(record)}'s cycle crosses the unit circle) at "
             f"{record['parameter']} = {record['value']:.8g} (+-{record['precision']:.1e}), "
             f"V = {record['speed']:.6f} m/s"
         )
     if record["type"] == "curve_turn":
         return (
-            f"the curve of {SPEEDS[record['curve']]} turns back at {record['parameter']} = "
+            f"the curve of {_curve_name(record)} turns back at {record['parameter']} = "
             f"{record['value']:.8g} (+-{record['precision']:.1e}), V = {record['speed']:.6f} "
             "m/s: its point meets another of its kind there"
         )
@@ -217,17 +232,17 @@ def note(record: Record) -> str | None:
     if record["type"] == "hopf_curve_end":
         return f"the Hopf curve: {record['points']} points, {record['reason']}"
     if record["type"] == "special_curve_end":
-        speed = SPEEDS[record["curve"]]
+        speed = _curve_name(record)
         return f"the curve of {speed}: {record['points']} points, {record['reason']}"
     if record["type"] != "map_point":
         return None
     speeds = [
-        f"{SPEEDS[curve]} {record[CURVES[curve][0]]:.4f}"
+        f"{SPEED_NAMES[curve]} {record[CURVES[curve][0]]:.4f}"
         for curve in CURVES
         if record.get(CURVES[curve][0]) is not None
     ]
     kind = f" ({record['hopf_type']})" if record.get("hopf_type") else ""
-    missing = "".join(f"; no {SPEEDS[c]}: {why}" for c, why in record["unreached"].items())
+    missing = "".join(f"; no {SPEED_NAMES[c]}: {why}" for c, why in record["unreached"].items())
     return f"{record['parameter']} = {record['value']:.6g}: " + ", ".join(speeds) + kind + missing
 
 
@@ -247,9 +262,7 @@ def summary(document: Record) -> str:
             for hh in document.get("double_hopf", [])
         ]
     for end in document["curve_ends"]:
-        lines.append(
-            f"the curve of {SPEEDS[end['curve']]}: {end['points']} points ({end['reason']})"
-        )
+        lines.append(f"the curve of {_curve_name(end)}: {end['points']} points ({end['reason']})")
     lines += [
         f"  a cusp of cycles at {cusp['value']:.8g} (V {cusp['speed']:.6f} m/s)"
         for cusp in document.get("cusps", [])
@@ -259,8 +272,7 @@ def summary(document: Record) -> str:
         for g in document.get("curve_grazings", [])
     ]
     lines += [
-        f"  the curve of {SPEEDS[t['curve']]} turns back at {t['value']:.8g} "
-        f"(V {t['speed']:.6f} m/s)"
+        f"  the curve of {_curve_name(t)} turns back at {t['value']:.8g} (V {t['speed']:.6f} m/s)"
         for t in document.get("curve_turns", [])
     ]
     lines += [
@@ -274,8 +286,8 @@ def summary(document: Record) -> str:
             "crosses first (a double Hopf point on the continued curve lies between)",
             "generalised_hopf": f"the Hopf point turns {change['after']}: a generalised Hopf "
             "point GH",
-            "appears": f"{SPEEDS[change['curve']]} appears",
-            "disappears": f"{SPEEDS[change['curve']]} disappears",
+            "appears": f"{SPEED_NAMES[change['curve']]} appears",
+            "disappears": f"{SPEED_NAMES[change['curve']]} disappears",
         }[change["kind"]]
         lines.append(f"  between {low:.6g} and {high:.6g}: {what}")
     return "\n".join(lines)
@@ -319,17 +331,18 @@ def figure(document: Record) -> Any:
                 )
             )
     for curve in RECORD_TYPES:
-        continued = document[RECORD_TYPES[curve]]
-        if continued:
+        continued = document.get(RECORD_TYPES[curve], [])
+        for order in sorted({p.get("order", 1) for p in continued}):
+            line = [p for p in continued if p.get("order", 1) == order]
             made.add_trace(
                 go.Scatter(
-                    x=[p["value"] for p in continued],
-                    y=[p["speed"] for p in continued],
+                    x=[p["value"] for p in line],
+                    y=[p["speed"] for p in line],
                     mode="lines",
-                    name=f"{SPEEDS[curve]} (continued)",
+                    name=f"{curve_name(curve, order)} (continued)",
                 )
             )
-    for curve, speed in SPEEDS.items():
+    for curve, speed in SPEED_NAMES.items():
         key = CURVES[curve][0]
         if any(key in p for p in points):
             made.add_trace(
