@@ -36,8 +36,8 @@ def largest_multiplier(spec: EnsembleSpec, settled: Settled) -> float | None:
     """The largest modulus of the nontrivial Floquet multipliers (over the whole period) of the
     cycle ``settled`` (a periodic start) ended on: from its end state, a window's integration
     gives the period (the time of ``n1`` crossings of section 1) and a point on the orbit,
-    which shooting corrects at the ensemble's parameters. None where there is no such guess or the
-    shooting fails."""
+    which shooting corrects at the ensemble's parameters. None where there is no such guess or
+    the shooting fails."""
     if settled.points is None:
         return None
     n1 = settled.points[0]

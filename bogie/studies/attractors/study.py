@@ -11,9 +11,10 @@ from bogie.studies.attractors.format import AttractorsDocument, SpeedAttractorsR
 from bogie.studies.cost import cpu_seconds_per_second
 from bogie.studies.registry import Cost, Record, Study, register
 
-# [s] simulated until a start of the bogie is told, on average: 3 to 9 s from the default box
-# (gao2012 at 80, 100 and 130 m/s, 60 starts each), measured on 24 December 2026.
-SETTLE_SECONDS = 8.0
+# [s] simulated until a start of the bogie is told, on average: 5.9 s from the default box over
+# the attractor map of gao2012 from 60 to 160 m/s (3 to 8 s a speed), measured on 24 December
+# 2026.
+SETTLE_SECONDS = 6.0
 
 
 def run(options: AttractorOptions, executor: Executor, done: Sequence[Record]) -> Iterator[Record]:
