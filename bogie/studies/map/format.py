@@ -94,14 +94,18 @@ class HopfCurveEndRecord(Entry):
     points: int
 
 
+# Which of its kind on the branch from A a continued curve's point is (G2: the second grazing).
+Order = Annotated[
+    int, Field(ge=1, description="which of its kind on the branch from A (G2: the second grazing)")
+]
+
+
 class SpecialCurveRecord(Entry):
     """A point of the curve of C (``fold_curve``), of D (``branch_point_curve``) or of G
     (``grazing_curve``) continued over the parameter."""
 
     type: Literal["fold_curve", "branch_point_curve", "grazing_curve"]
-    order: int = Field(
-        1, ge=1, description="which of its kind on the branch from A (G2: the second grazing)"
-    )
+    order: Order = 1
     parameter: str
     unit: str
     value: float = Field(description="the parameter's value, in its unit")
@@ -116,9 +120,7 @@ class SpecialCurveRecord(Entry):
 class CurveMeetingRecord(Entry):
     """The fields every codimension-2 point on a curve of C, D or G has (the records below)."""
 
-    order: int = Field(
-        1, ge=1, description="which of its kind on the branch from A (G2: the second grazing)"
-    )
+    order: Order = 1
     parameter: str
     unit: str
     value: float = Field(description="the parameter's value there, in its unit")
@@ -173,9 +175,7 @@ class SpecialCurveEndRecord(Entry):
 
     type: Literal["special_curve_end"]
     curve: Literal["fold", "branch_point", "grazing"]
-    order: int = Field(
-        1, ge=1, description="which of its kind on the branch from A (G2: the second grazing)"
-    )
+    order: Order = 1
     parameter: str
     reason: str
     points: int
