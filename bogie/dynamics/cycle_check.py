@@ -9,18 +9,28 @@ attracts them (an unstable one attracts a set of no volume); one found by a few 
 symmetric) and its nontrivial multipliers are those of the map's derivative.
 :func:`confirmed` checks, on an executor, each cycle that at most ``CHECKED_SHARE`` of the
 random starts (or one) settled on, and tells its starts unresolved where it is unstable (a
-multiplier outside the unit circle): they are never counted as an attractor.
+multiplier outside the unit circle): they are never counted as an attractor. Where attractors
+are found one start after another (a basin image, row by row), :func:`unless_unstable` checks
+each cycle new to them as it comes, and keeps the unstable ones apart (:class:`Unstable`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from bogie.dynamics.classify import PERIODIC
-from bogie.dynamics.ensemble import UNRESOLVED, EnsembleSpec, Settled, group_attractors
+from bogie.dynamics.ensemble import (
+    UNRESOLVED,
+    Attractor,
+    EnsembleSpec,
+    Settled,
+    group_attractors,
+    home,
+    join,
+)
 from bogie.dynamics.executors import Executor, Task
 from bogie.dynamics.integration import integrate
 from bogie.dynamics.orbits import OrbitSettings
@@ -101,3 +111,33 @@ def confirmed(
             for i in (i for member in group.members for i in member):
                 told[i] = replace(told[i], kind=UNRESOLVED, reason=UNSTABLE_REASON.format(largest))
     return told
+
+
+@dataclass
+class Unstable:
+    """The cycles found unstable so far, and the largest multiplier of each."""
+
+    cycles: list[Attractor] = field(default_factory=list)
+    multipliers: list[float] = field(default_factory=list)
+
+
+def unless_unstable(
+    spec: EnsembleSpec, one: Settled, index: int, groups: Sequence[Attractor], unstable: Unstable
+) -> Settled:
+    """Start ``index``, settled as ``one``, unresolved where it lies on an unstable cycle: one
+    of ``unstable``'s, or one new to ``groups`` (the attractors found so far) that shooting
+    finds unstable (it joins ``unstable``); else as it is."""
+    scale, tolerance = spec.scale, spec.tolerance
+    if one.kind != PERIODIC or home(groups, one, scale, tolerance) is not None:
+        return one
+    known = home(unstable.cycles, one, scale, tolerance)
+    if known is not None:
+        largest = unstable.multipliers[unstable.cycles.index(known[0])]
+    else:
+        found = largest_multiplier(spec, one)
+        if found is None or found <= 1:
+            return one
+        largest = found
+        join(unstable.cycles, one, index, scale, tolerance)
+        unstable.multipliers.append(largest)
+    return replace(one, kind=UNRESOLVED, reason=UNSTABLE_REASON.format(largest))

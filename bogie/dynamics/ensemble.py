@@ -485,37 +485,51 @@ def join(
     tolerance: float,
 ) -> Attractor | None:
     """Put start ``index``, settled as ``one``, with its attractor among ``groups`` (a new
-    one appended where none is its own), and return that attractor (None: unresolved). A
-    fingerprint within ``tolerance`` of a group's first member joins it, and one within
-    ``tolerance`` of its mirror image becomes (or joins) the group's second member; an
-    attractor is symmetric where its fingerprint is its own mirror image. Rest keeps the
-    fingerprint and end state of its start nearest the origin."""
+    one appended where none is its own, :func:`home`), and return that attractor (None:
+    unresolved). An attractor is symmetric where its fingerprint is its own mirror image.
+    Rest keeps the fingerprint and end state of its start nearest the origin."""
     if one.kind == UNRESOLVED:
         return None
+    fingerprint = (one.section1, one.section2)
+    found = home(groups, one, scale, tolerance)
+    if found is None:
+        symmetric = distance(fingerprint, _mirror(fingerprint), one.kind, scale) <= tolerance
+        groups.append(
+            Attractor(one.kind, _points(one), symmetric, [fingerprint], [[index]], [one.state])
+        )
+        return groups[-1]
+    group, member = found
+    if member == 1 and len(group.members) == 1:  # (the pair's second member, first met)
+        group.fingerprints.append(fingerprint)
+        group.members.append([])
+        group.states.append(one.state)
+    group.members[member].append(index)
+    if (
+        member == 0
+        and one.kind == STATIONARY
+        and _size(one.section1, scale) < _size(group.fingerprints[0][0], scale)
+    ):  # (rest is kept by its start nearest the equilibrium: the best seed onward)
+        group.fingerprints[0], group.states[0] = fingerprint, one.state
+    return group
+
+
+def home(
+    groups: Sequence[Attractor], one: Settled, scale: NDArray[np.float64], tolerance: float
+) -> tuple[Attractor, int] | None:
+    """The attractor among ``groups`` that ``one`` (settled, not unresolved) lies on, and
+    which member: 0 where its fingerprint is within ``tolerance`` of the group's first
+    member's, 1 where it is within ``tolerance`` of that one's mirror image (an asymmetric
+    pair's second member); None where it lies on none."""
     fingerprint = (one.section1, one.section2)
     for group in groups:
         if group.kind != one.kind or group.points != _points(one):
             continue
         if distance(group.fingerprints[0], fingerprint, one.kind, scale) <= tolerance:
-            group.members[0].append(index)
-            if one.kind == STATIONARY and _size(one.section1, scale) < _size(
-                group.fingerprints[0][0], scale
-            ):  # (rest is kept by its start nearest the equilibrium: the best seed onward)
-                group.fingerprints[0], group.states[0] = fingerprint, one.state
-            return group
+            return group, 0
         mirrored = distance(_mirror(group.fingerprints[0]), fingerprint, one.kind, scale)
         if not group.symmetric and mirrored <= tolerance:
-            if len(group.members) == 1:
-                group.fingerprints.append(fingerprint)
-                group.members.append([])
-                group.states.append(one.state)
-            group.members[1].append(index)
-            return group
-    symmetric = distance(fingerprint, _mirror(fingerprint), one.kind, scale) <= tolerance
-    groups.append(
-        Attractor(one.kind, _points(one), symmetric, [fingerprint], [[index]], [one.state])
-    )
-    return groups[-1]
+            return group, 1
+    return None
 
 
 def _size(points: NDArray[np.float64], scale: NDArray[np.float64]) -> float:

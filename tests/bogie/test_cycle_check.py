@@ -1,17 +1,26 @@
 """Cycles that few starts settled on are checked by shooting: on the quintic Hopf form, whose
 cycles' multipliers are known, a start that lingers on the unstable cycle is told periodic by
-the ensemble engine, and the check makes it unresolved; the stable cycle and rest stay."""
+the ensemble engine, and the check makes it unresolved; the stable cycle and rest stay; so
+too where the starts are met one after another, as a basin image meets them."""
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
 
 from bogie.dynamics.classify import PERIODIC, STATIONARY
-from bogie.dynamics.cycle_check import confirmed, largest_multiplier
-from bogie.dynamics.ensemble import UNRESOLVED, EnsembleSpec, group_attractors, settle, settle_many
+from bogie.dynamics.cycle_check import Unstable, confirmed, largest_multiplier, unless_unstable
+from bogie.dynamics.ensemble import (
+    UNRESOLVED,
+    EnsembleSpec,
+    group_attractors,
+    join,
+    settle,
+    settle_many,
+)
 from bogie.dynamics.executors import SerialExecutor
 from bogie.dynamics.integration import Section
 from tests.bogie.systems import QUINTIC_HOPF
@@ -74,3 +83,28 @@ def test_a_start_lingering_on_the_unstable_cycle_is_not_an_attractor() -> None:
     assert told[:-1] == settled[:-1]
     after = group_attractors(told, spec().scale, spec().tolerance)
     assert sorted(g.kind for g in after) == [PERIODIC, STATIONARY]
+
+
+def test_starts_met_one_after_another_on_an_unstable_cycle_are_unresolved() -> None:
+    """As a basin image meets them: the stable cycle is kept; the first start on the unstable
+    cycle is checked and unresolved, and so is a second one on it (known unstable, with its
+    multiplier); the attractors are the stable cycle alone."""
+    stable = settle(spec(), np.array([radius(1), 0.0]))
+    lingering = [
+        settle(spec(), np.array([radius(-1) * (1 + 1e-9), 0.0])),
+        settle(spec(), np.array([0.0, radius(-1) * (1 + 2e-9)])),
+    ]
+    groups: list[Any] = []
+    unstable = Unstable()
+    told = []
+    for index, one in enumerate([stable, *lingering]):
+        checked = unless_unstable(spec(), one, index, groups, unstable)
+        join(groups, checked, index, spec().scale, spec().tolerance)
+        told.append(checked)
+    assert [one.kind for one in told] == [PERIODIC, UNRESOLVED, UNRESOLVED]
+    assert (
+        told[1].reason
+        == told[2].reason
+        == (f"lingered on an unstable cycle (largest multiplier {multiplier(radius(-1)):.6g})")
+    )
+    assert [g.kind for g in groups] == [PERIODIC] and len(unstable.cycles) == 1

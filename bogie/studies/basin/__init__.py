@@ -1,8 +1,9 @@
 """Basins of attraction: at one speed, a grid of initial states over two state components (the
 others as given, else zero), each settled by the ensemble engine (:mod:`bogie.dynamics.ensemble`)
-and coloured by the attractor it falls on. The rows are computed in parallel and released in
-order, the attractors named in the order the rows meet them, so the image is the same on any
-number of workers and after a resume.
+and coloured by the attractor it falls on (a start that lingered on a cycle that shooting finds
+unstable is unresolved: :func:`bogie.dynamics.cycle_check.unless_unstable`). The rows are
+computed in parallel and released in order, the attractors named in the order the rows meet
+them, so the image is the same on any number of workers and after a resume.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import Field, model_validator
 
+from bogie.dynamics.cycle_check import Unstable, unless_unstable
 from bogie.dynamics.ensemble import Attractor, EnsembleSpec, join, settle_task
 from bogie.dynamics.executors import Executor, SerialExecutor, Task
 from bogie.model.params import BogieParams
@@ -114,11 +116,13 @@ def basin_records(
     rows = [j for j in range(options.resolution) if j not in done]
     tasks = [Task(settle_task, (spec, options.row_starts(j))) for j in rows]
     settled: dict[int, list[Any]] = {}
+    unstable = Unstable()
     released = 0
     for index, one in pool.stream(tasks):
         settled.setdefault(index, []).append(one)
         while len(settled.get(released, [])) == options.resolution:
-            yield from _row(options, spec, rows[released], settled.pop(released), groups, names)
+            row = settled.pop(released)
+            yield from _row(options, spec, rows[released], row, groups, names, unstable)
             released += 1
 
 
@@ -129,11 +133,14 @@ def _row(
     settled: Sequence[Any],
     groups: list[Attractor],
     names: list[str],
+    unstable: Unstable,
 ) -> Iterator[dict[str, Any]]:
     cells: list[str | None] = []
     for column, one in enumerate(settled):
-        before = len(groups)
-        found = join(groups, one, row * options.resolution + column, spec.scale, spec.tolerance)
+        before, index = len(groups), row * options.resolution + column
+        # (a start that lingered on an unstable cycle is unresolved, not an attractor's)
+        one = unless_unstable(spec, one, index, groups, unstable)
+        found = join(groups, one, index, spec.scale, spec.tolerance)
         if len(groups) > before:
             names.append(f"{NAME_PREFIX}{len(names) + 1}")
             yield _attractor(options, names[-1], groups[-1], one)
