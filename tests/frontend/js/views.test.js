@@ -84,6 +84,11 @@ test("a critical-speed map draws each speed it has against the parameter, in ord
   assert.deepEqual(ended.data[0].text, ["ZH"]);
   assert.deepEqual(ended.data[1].text, ["grazing-fold"]);
   assert.deepEqual([ended.data[2].x, ended.data[2].y, ended.data[2].text], [[1.6], [74.2], ["cusp"]]);
+  // The later grazings' curves, each a line of its own (G2 after G).
+  const later = fold.map((p) => ({ ...p, type: "grazing_curve", order: 2, speed: 81.9 }));
+  const strikes = mapFigure([grazing, ...later]);
+  assert.deepEqual(strikes.data.map((t) => t.name), ["V_G (continued)", "V_G2 (continued)"]);
+  assert.deepEqual(strikes.data[1].y, [81.9, 81.9]);
 });
 
 test("an attractor map draws the attractors' resultant diagram, their basins under it", () => {
