@@ -226,8 +226,10 @@ def _message(error: Any, sources: Sequence[tuple[str, ParameterFile]], spec: str
     """One validation error in the words of the command line: the flag, and the field where
     the file or the service has it (``--params FILE: values.kpy: ...; got 'abc'``)."""
     where = [str(part) for part in error["loc"]]
+    if not where:  # (a rule over several options: its words name them)
+        return error_text(error)
     if where[:1] != ["params"]:
-        name = "--" + where[0].replace("_", "-") if where else ""
+        name = "--" + where[0].replace("_", "-")
         detail = ".".join(where[1:])
         return f"{name}{' ' + detail if detail else ''}: {error_text(error)}"
     for label, read in reversed(sources):  # (a file's values replace the service's)

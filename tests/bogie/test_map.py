@@ -227,6 +227,12 @@ def test_the_command_line_refuses_bad_input_with_exit_status_2(
     argv = ["map", "--parameter", "k0", "--start", "-1", "--stop", "1e7", "--quiet"]
     assert main(argv) == 2
     assert "k0 = -1 is not allowed" in capsys.readouterr().err
+    # A rule over several options is said in its own words (no flag to name).
+    argv = ["map", "--parameter", "k0", "--start", "1e7", "--stop", "2e7", "--strikes", "2"]
+    assert main(argv) == 2
+    assert capsys.readouterr().err.strip().endswith(
+        "bogie: error: strikes = 2 follows grazing curves: add grazing to the curves"
+    )
 
 
 def test_the_command_line_maps_the_hopf_point_alone_and_its_speed_ignores_the_friction(
