@@ -230,7 +230,8 @@ def test_the_command_line_refuses_bad_input_with_exit_status_2(
     # A rule over several options is said in its own words (no flag to name).
     argv = ["map", "--parameter", "k0", "--start", "1e7", "--stop", "2e7", "--strikes", "2"]
     assert main(argv) == 2
-    assert capsys.readouterr().err.strip().endswith(
+    said = capsys.readouterr().err.strip()
+    assert said.endswith(
         "bogie: error: strikes = 2 follows grazing curves: add grazing to the curves"
     )
 
