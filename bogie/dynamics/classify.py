@@ -40,7 +40,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from bogie.dynamics import periods
 from bogie.errors import InputError
 
 STATIONARY = "stationary"
@@ -200,6 +199,9 @@ def classify_sections(
     # largest amplitude, so that its noise does not split periods.
     safe = np.maximum(scales, 1e-3 * amplitude)
     first, second = first / safe, second / safe
+    # (compiled: imported here, so that importing the classifier's names imports no numba)
+    from bogie.dynamics import periods
+
     found: tuple[int, int] | None
     rules = options.max_period, options.min_repeats, options.cluster_tol, options.settle_ratio
     if order is None:  # no interleaving given: each section's sequence on its own

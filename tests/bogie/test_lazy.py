@@ -84,8 +84,12 @@ def test_an_unknown_name_is_an_attribute_error() -> None:
 
 def test_the_light_modules_import_no_compiled_engine() -> None:
     # The errors, parameters, presets and study options, and the service's module: what the
-    # server imports before it answers, without numba or scipy (about a second on 2 cores).
-    light = "bogie.errors, bogie.model.params, bogie.model.presets, bogie.studies.options, app.main"
+    # server imports before it answers, without numba or scipy (about a second on 2 cores);
+    # and the figures' conventions (the classifier's words among them).
+    light = (
+        "bogie.errors, bogie.model.params, bogie.model.presets, bogie.studies.options, app.main, "
+        "bogie.studies.figure_style"
+    )
     code = f"import sys, {light}; print(sorted({{'numba', 'scipy'}} & set(sys.modules)))"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]"
