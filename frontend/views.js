@@ -9,7 +9,7 @@
 import {
   ATTRACTOR_COLOURS, ATTRACTOR_SYMBOLS, AXIS_NUMBERS, BRANCH_COLOURS, CHANGES, COLOURS,
   LABEL_SPACING, MAP_MARKERS, MAX_LABELS, MIN_SPAN_FLOOR, MIN_SPAN_FRACTION, OTHER_BRANCH_COLOUR, OVERLAY_BRANCH_COLOUR, OVERLAY_MEASURES,
-  SPECTRUM_RANGE,
+  SPECTRUM_RANGE, SPEED_NAMES,
 } from "./figure_style.js";
 
 export { COLOURS };
@@ -646,9 +646,11 @@ export function cyclesFigure(records, count = 8) {
 // meets a flange (grazing-fold, ...), where another multiplier of a curve's cycle crosses the
 // unit circle (fold-pitchfork, fold-flip, ...), where a curve of D or G turns back in the
 // parameter and the cusps of cycles where the curve of C ends marked.
-const MAP_CURVES = { hopf_speed: "V_A", fold_speed: "V_C", branch_point_speed: "V_D",
-  grazing_speed: "V_G" };
-const CONTINUED = [["fold_curve", "V_C"], ["branch_point_curve", "V_D"], ["grazing_curve", "V_G"]];
+// (the grid's speed of curve c is its record's c_speed, a continued curve's records c_curve)
+const MAP_CURVES = Object.fromEntries(Object.entries(SPEED_NAMES)
+  .map(([curve, name]) => [`${curve}_speed`, name]));
+const CONTINUED = Object.entries(SPEED_NAMES).filter(([curve]) => curve !== "hopf")
+  .map(([curve, name]) => [`${curve}_curve`, name]);
 // figure_style.marker_label: a marker's fixed label, else its kind's word, else its kind with
 // hyphens.
 export function markerLabel(marker, record) {

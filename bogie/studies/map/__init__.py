@@ -26,6 +26,7 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from bogie.errors import ConvergenceError, ParameterError
 from bogie.model.params import PARAMETER_NAMES, BogieParams
+from bogie.studies.figure_style import SPEED_NAMES
 from bogie.studies.options import Flags, Speed, StudyOptions, above_v_min, parse_names
 
 # The parameters a map can vary: the continuous ones (spin_preload is a model variant).
@@ -279,9 +280,6 @@ def with_value(params: BogieParams, parameter: str, value: float) -> BogieParams
     if first == 0:
         raise ParameterError(f"{parameter}: {members[0]} is 0, the others have no ratio to it")
     return params.replace(**{m: getattr(params, m) * value / first for m in members})
-
-
-SPEED_NAMES = {"hopf": "V_A", "fold": "V_C", "branch_point": "V_D", "grazing": "V_G"}
 
 
 def curve_name(curve: str, order: int = 1) -> str:
