@@ -89,11 +89,12 @@ def check_task(spec: EnsembleSpec, settled: Settled) -> Iterator[float | None]:
 
 def confirmed(
     executor: Executor, spec: EnsembleSpec, settled: Sequence[Settled], count: int
-) -> list[Settled]:
+) -> tuple[list[Settled], list[Attractor]]:
     """``settled`` (the first ``count`` the random starts, the rest seeds), the starts on each
     cycle that at most ``CHECKED_SHARE`` of the random starts found, or one (seeds alone
     included), told unresolved where the cycle is unstable (:func:`largest_multiplier` above
-    1; a cycle whose shooting fails is kept)."""
+    1; a cycle whose shooting fails is kept); and their attractors (grouped once more only
+    where a start was told unresolved)."""
     groups = group_attractors(settled, spec.scale, spec.tolerance)
     few_starts = max(1.0, CHECKED_SHARE * count)
     few = [
@@ -105,12 +106,17 @@ def confirmed(
     tasks = [Task(check_task, (spec, settled[group.members[0][0]])) for group in few]
     multipliers = dict(executor.stream(tasks))
     told = list(settled)
-    for index, group in enumerate(few):
-        largest = multipliers[index]
-        if largest is not None and largest > 1:
-            for i in (i for member in group.members for i in member):
-                told[i] = replace(told[i], kind=UNRESOLVED, reason=UNSTABLE_REASON.format(largest))
-    return told
+    unstable = [
+        (group, largest)
+        for index, group in enumerate(few)
+        if (largest := multipliers[index]) is not None and largest > 1
+    ]
+    for group, largest in unstable:
+        for i in (i for member in group.members for i in member):
+            told[i] = replace(told[i], kind=UNRESOLVED, reason=UNSTABLE_REASON.format(largest))
+    if unstable:
+        groups = group_attractors(told, spec.scale, spec.tolerance)
+    return told, groups
 
 
 @dataclass

@@ -74,14 +74,13 @@ def test_a_start_lingering_on_the_unstable_cycle_is_not_an_attractor() -> None:
     assert settled[-1].kind == PERIODIC
     before = group_attractors(settled, spec().scale, spec().tolerance)
     assert len(before) == 3
-    told = confirmed(SerialExecutor(), spec(), settled, len(starts) + 1)
+    told, after = confirmed(SerialExecutor(), spec(), settled, len(starts) + 1)
     assert told[-1].kind == UNRESOLVED
     assert (
         told[-1].reason
         == f"lingered on an unstable cycle (largest multiplier {multiplier(radius(-1)):.6g})"
     )
     assert told[:-1] == settled[:-1]
-    after = group_attractors(told, spec().scale, spec().tolerance)
     assert sorted(g.kind for g in after) == [PERIODIC, STATIONARY]
 
 

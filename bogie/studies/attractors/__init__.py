@@ -38,7 +38,6 @@ from bogie.dynamics.ensemble import (
     Attractor,
     EnsembleSpec,
     Settled,
-    group_attractors,
     match_attractors,
     settle_all,
 )
@@ -170,14 +169,15 @@ def speed_record(
     spec: EnsembleSpec,
     speed: float,
     settled: Sequence[Settled],
+    attractors: Sequence[Attractor],
     starts: NDArray[np.float64],
     previous: Sequence[tuple[str, Attractor]],
     names: Iterator[str],
 ) -> tuple[dict[str, Any], list[tuple[str, Attractor]]]:
     """The record of one speed from its settled starts (the random ones first, then the
-    seeds), and its named attractors for the next speed."""
+    seeds) and their ``attractors`` (:func:`group_attractors`' of them), and its named
+    attractors for the next speed."""
     count = options.starts
-    attractors = group_attractors(settled, spec.scale, spec.tolerance)
     found = match_attractors(previous, attractors, spec.scale, names)
     named = list(zip(found, attractors, strict=True))
     unresolved = [s for s in settled[:count] if s.kind == UNRESOLVED]
@@ -315,8 +315,8 @@ def attractor_map(
         spec = options.ensemble(params, speeds[index], options.scale())
         starts = options.random_starts(index)
         settled = settle_all(pool, spec, starts, seeds(previous))
-        settled = confirmed(pool, spec, settled, options.starts)
+        settled, attractors = confirmed(pool, spec, settled, options.starts)
         record, previous = speed_record(
-            options, spec, speeds[index], settled, starts, previous, names
+            options, spec, speeds[index], settled, attractors, starts, previous, names
         )
         yield record
